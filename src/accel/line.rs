@@ -1,0 +1,172 @@
+//! Which side of each mesh edge a ray's line passes: the one predicate behind the ray walk
+//! and the boundary entry test.
+//!
+//! The line L through o and q = o + d crosses triangle (a, b, c) exactly when the Plücker
+//! sides P(a -> b), P(b -> c), P(c -> a) (see [`line_edge_side`]) all have one sign:
+//! positive when L travels along the normal that (a, b, c) define by the right-hand rule
+//! (for a face listed counter-clockwise from outside: L leaves the tet), negative when it
+//! travels against it (L enters). The crossing point has barycentric weights
+//!   (w_a, w_b, w_c) proportional to (P(b -> c), P(c -> a), P(a -> b)).
+//!
+//! Each edge's side is computed once per line for the edge's canonical direction (lower node
+//! index first) with the exact predicate, and negated for the other direction. Two tets that
+//! share a face therefore see bit-identical sides for it: a ray can never slip between them.
+//!
+//! Ties (L meets an edge's line exactly: rays through vertices, along edges, in faces) are
+//! broken by simulation of simplicity: L is translated by the infinitesimal
+//! delta = (eps, eps^2, eps^3), which changes the side of edge (a, b) to
+//!   P + delta . ((a - b) x d),
+//! so a zero P takes the sign of the first non-zero component x, y, z of (a - b) x d. That
+//! vector vanishes only for edges parallel to d, which the translated line never crosses (it
+//! is parallel to them); such an edge keeps side 0 and no face containing it is ever crossed.
+//! Because the translated line is a real line, every tet it enters it leaves through exactly
+//! one other face, so the walk is consistent with a line, never loops and never skips a tet.
+
+use glam::DVec3;
+
+use crate::geometry::line_edge_side;
+
+/// The side of one directed edge: its exact sign after tie-breaking, and the f64 value of P
+/// (zero for ties) that serves as an unnormalised barycentric weight.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Side {
+    pub sign: i8,
+    pub value: f64,
+}
+
+impl Side {
+    fn reversed(self) -> Side {
+        Side {
+            sign: -self.sign,
+            value: -self.value,
+        }
+    }
+}
+
+/// A ray's supporting line, with the point q = o + d that fixes it for the predicates.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Line {
+    pub origin: DVec3,
+    pub direction: DVec3,
+    q: DVec3,
+    /// q - o as rounded: the direction the predicates actually see.
+    d_exact: DVec3,
+}
+
+impl Line {
+    pub fn new(origin: DVec3, direction: DVec3) -> Line {
+        let q = origin + direction;
+        Line {
+            origin,
+            direction,
+            q,
+            d_exact: q - origin,
+        }
+    }
+
+    /// The side of the directed edge between nodes `from` and `to` at positions `a`, `b`.
+    #[inline]
+    pub fn side(&self, from: u32, a: DVec3, to: u32, b: DVec3) -> Side {
+        if from > to {
+            return self.side(to, b, from, a).reversed();
+        }
+        let value = line_edge_side(self.origin, self.q, a, b);
+        let sign = if value > 0.0 {
+            1
+        } else if value < 0.0 {
+            -1
+        } else {
+            let w = (a - b).cross(self.d_exact);
+            [w.x, w.y, w.z]
+                .into_iter()
+                .find(|&c| c != 0.0)
+                .map_or(0, |c| if c > 0.0 { 1 } else { -1 })
+        };
+        Side { sign, value }
+    }
+
+    /// The parameter t of the point sum w_i p_i / sum w_i on the line (weights of a crossing),
+    /// computed in coordinates relative to the origin so that far-away meshes keep precision.
+    #[inline]
+    pub fn param_of(&self, weights: [f64; 3], points: [DVec3; 3]) -> f64 {
+        let total: f64 = weights.iter().sum();
+        let along: f64 = (0..3)
+            .map(|i| weights[i] * (points[i] - self.origin).dot(self.direction))
+            .sum();
+        along / (total * self.direction.length_squared())
+    }
+}
+
+/// How L crosses a triangle whose three directed edge sides are given in its vertex order
+/// (a -> b, b -> c, c -> a): the common sign, and the weights of (a, b, c) normalised to sum 1.
+/// None if the signs differ or one is zero (L does not cross it).
+#[inline]
+pub(crate) fn crossing(sides: [Side; 3]) -> Option<(i8, [f64; 3])> {
+    let sign = sides[0].sign;
+    if sign == 0 || sides[1].sign != sign || sides[2].sign != sign {
+        return None;
+    }
+    let s = f64::from(sign);
+    // w_a ~ P(b -> c), w_b ~ P(c -> a), w_c ~ P(a -> b); ties contribute weight 0.
+    let raw = [
+        (s * sides[1].value).max(0.0),
+        (s * sides[2].value).max(0.0),
+        (s * sides[0].value).max(0.0),
+    ];
+    let total: f64 = raw.iter().sum();
+    let weights = if total > 0.0 && total.is_finite() {
+        raw.map(|w| w / total)
+    } else {
+        // Every side tied: L meets the triangle in a vertex on all three edge lines only
+        // through the perturbation; any point of it serves (the crossing has no extent).
+        [1.0, 0.0, 0.0]
+    };
+    Some((sign, weights))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_side_of_an_edge_is_antisymmetric_also_for_ties() {
+        let line = Line::new(DVec3::new(0.0, 0.0, -1.0), DVec3::Z);
+        // The line passes exactly through node a = origin-ish: a tie broken by SoS.
+        let (a, b) = (DVec3::ZERO, DVec3::X);
+        let forward = line.side(3, a, 7, b);
+        let backward = line.side(7, b, 3, a);
+        assert_eq!(forward.value, 0.0);
+        assert_ne!(forward.sign, 0);
+        assert_eq!(forward.sign, -backward.sign);
+    }
+
+    #[test]
+    fn edges_parallel_to_the_line_have_no_side() {
+        let line = Line::new(DVec3::ZERO, DVec3::Z);
+        let s = line.side(0, DVec3::new(0.0, 0.0, 1.0), 1, DVec3::new(0.0, 0.0, 2.0));
+        assert_eq!(s.sign, 0);
+        let off = line.side(0, DVec3::new(1.0, 0.0, 1.0), 1, DVec3::new(1.0, 0.0, 2.0));
+        assert_eq!(off.sign, 0, "parallel lines have a zero Plücker product");
+    }
+
+    #[test]
+    fn a_line_through_a_shared_edge_crosses_exactly_one_of_the_two_triangles() {
+        // Two triangles in z = 0 sharing edge (0,0,0)-(1,1,0), both counter-clockwise from +z.
+        let p = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y];
+        let line = Line::new(DVec3::new(0.5, 0.5, -1.0), DVec3::Z);
+        let tri = |i: usize, j: usize, k: usize| {
+            let ids = [i as u32, j as u32, k as u32];
+            crossing([
+                line.side(ids[0], p[i], ids[1], p[j]),
+                line.side(ids[1], p[j], ids[2], p[k]),
+                line.side(ids[2], p[k], ids[0], p[i]),
+            ])
+        };
+        let first = tri(0, 1, 2);
+        let second = tri(0, 2, 3);
+        assert!(first.is_some() != second.is_some(), "{first:?} {second:?}");
+        let (sign, w) = first.or(second).unwrap();
+        assert_eq!(sign, 1);
+        assert!((w.iter().sum::<f64>() - 1.0).abs() < 1e-15);
+    }
+}

@@ -1,0 +1,45 @@
+//! Acceleration structures over the mesh: point location (a BVH over tets), the boundary
+//! BVH where rays enter, and the exact cell-to-cell ray walk.
+
+mod boundary;
+mod frame;
+mod line;
+pub mod locate;
+pub mod walk;
+
+use std::time::{Duration, Instant};
+
+pub use boundary::BoundaryIndex;
+pub use locate::TetLocator;
+pub use walk::{Ray, Segment, TetWalker, Walk};
+
+use crate::mesh::TetMesh;
+
+/// The index of a mesh: both BVHs, and how long they took to build.
+pub struct MeshIndex {
+    pub locator: TetLocator,
+    pub boundary: BoundaryIndex,
+    pub build_time: Duration,
+}
+
+impl MeshIndex {
+    pub fn build(mesh: &TetMesh) -> MeshIndex {
+        let start = Instant::now();
+        let locator = TetLocator::build(mesh);
+        let boundary = BoundaryIndex::build(mesh);
+        MeshIndex {
+            locator,
+            boundary,
+            build_time: start.elapsed(),
+        }
+    }
+
+    /// A tet containing p, or None outside the mesh.
+    pub fn locate(&self, mesh: &TetMesh, p: glam::DVec3) -> Option<u32> {
+        self.locator.locate(mesh, p)
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        self.locator.memory_bytes() + self.boundary.memory_bytes()
+    }
+}

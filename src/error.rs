@@ -1,0 +1,84 @@
+//! The library's one error type.
+//!
+//! Every error that comes from user input names the file, the place in it (line or byte
+//! offset, and the record where there is one) and what was expected, so that a user can open
+//! the file and see the problem. The binary maps all of them to exit code 1 (usage errors
+//! from clap exit with 2).
+
+use std::fmt;
+use std::path::{Path, PathBuf};
+
+/// A place in an input file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Place {
+    /// 1-based line number of a text file.
+    Line(usize),
+    /// 0-based byte offset (binary data, or where line numbers mean nothing).
+    Byte(usize),
+    /// The whole file (e.g. it is empty).
+    File,
+}
+
+impl fmt::Display for Place {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            Place::Line(line) => write!(f, "line {line}"),
+            Place::Byte(offset) => write!(f, "byte {offset}"),
+            Place::File => write!(f, "file"),
+        }
+    }
+}
+
+/// Errors of the meshhaze library.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The file could not be opened, read or written.
+    #[error("{}: {source}", path.display())]
+    Io {
+        path: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is malformed at a known place.
+    #[error("{}: {place}: {message}", path.display())]
+    Parse {
+        path: PathBuf,
+        place: Place,
+        message: String,
+    },
+    /// The file is well formed but holds something meshhaze does not handle (yet).
+    #[error("{}: {message}", path.display())]
+    Unsupported { path: PathBuf, message: String },
+    /// A mesh that does not satisfy the invariants meshhaze relies on.
+    #[error("invalid mesh: {0}")]
+    InvalidMesh(String),
+    /// An option that does not fit the data (an array that does not exist, an empty window).
+    #[error("{0}")]
+    Usage(String),
+}
+
+impl Error {
+    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
+        Error::Io {
+            path: path.to_path_buf(),
+            source,
+        }
+    }
+
+    pub(crate) fn parse(path: &Path, place: Place, message: impl Into<String>) -> Self {
+        Error::Parse {
+            path: path.to_path_buf(),
+            place,
+            message: message.into(),
+        }
+    }
+
+    pub(crate) fn unsupported(path: &Path, message: impl Into<String>) -> Self {
+        Error::Unsupported {
+            path: path.to_path_buf(),
+            message: message.into(),
+        }
+    }
+}
+
+pub type Result<T, E = Error> = std::result::Result<T, E>;

@@ -1,0 +1,257 @@
+//! The transfer: value v -> relative density rho in [0, 1] (DESIGN.md §1).
+//!
+//! On the window [lo, hi]:  linear  rho = (v - lo) / (hi - lo),
+//!                          log     rho = ln(v / lo) / ln(hi / lo)   (0 < lo < hi).
+//! Below lo, rho = 0. Above hi, rho = 1 ([`Outside::Clamp`]) or 0 ([`Outside::Cut`], to show
+//! only a part of the field). A window with lo = hi is a step: rho = 1 for v >= hi when
+//! clamping, 0 everywhere when cutting.
+//!
+//! The transfer applies to the interpolated value (post-classification). Along a segment v is
+//! linear, so the segment is split where v crosses lo and hi; on each piece rho is 0, 1, linear
+//! in v, or ln of a linear function, and [`Transfer::mean_density`] integrates every case in
+//! closed form: optical depths are exact for both scales.
+
+/// How density is mapped inside the window.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Scale {
+    Linear,
+    Log,
+}
+
+/// What values above the window become.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Outside {
+    /// Above hi: rho = 1.
+    Clamp,
+    /// Above hi: rho = 0.
+    Cut,
+}
+
+/// A value-to-density map (see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Transfer {
+    lo: f64,
+    hi: f64,
+    scale: Scale,
+    above: Outside,
+}
+
+impl Transfer {
+    /// A transfer on [lo, hi]. Errors if the window is not finite, lo > hi, or a log window
+    /// does not lie in (0, inf).
+    pub fn new(lo: f64, hi: f64, scale: Scale, above: Outside) -> crate::Result<Transfer> {
+        let bad = |why: &str| Err(crate::Error::Usage(format!("window [{lo}, {hi}] {why}")));
+        if !(lo.is_finite() && hi.is_finite()) {
+            return bad("is not finite");
+        }
+        if lo > hi {
+            return bad("has lo > hi");
+        }
+        if scale == Scale::Log && lo <= 0.0 {
+            return bad("must lie above 0 for a log scale (lo > 0)");
+        }
+        Ok(Transfer {
+            lo,
+            hi,
+            scale,
+            above,
+        })
+    }
+
+    pub fn window(&self) -> (f64, f64) {
+        (self.lo, self.hi)
+    }
+
+    pub fn scale(&self) -> Scale {
+        self.scale
+    }
+
+    pub fn above(&self) -> Outside {
+        self.above
+    }
+
+    fn above_density(&self) -> f64 {
+        match self.above {
+            Outside::Clamp => 1.0,
+            Outside::Cut => 0.0,
+        }
+    }
+
+    /// rho(v) for a value inside the window (lo <= v <= hi, lo < hi).
+    fn inside(&self, v: f64) -> f64 {
+        let rho = match self.scale {
+            Scale::Linear => (v - self.lo) / (self.hi - self.lo),
+            Scale::Log => (v / self.lo).ln() / (self.hi / self.lo).ln(),
+        };
+        rho.clamp(0.0, 1.0)
+    }
+
+    /// The relative density of value v.
+    pub fn density(&self, v: f64) -> f64 {
+        if v < self.lo {
+            0.0
+        } else if v > self.hi || self.lo == self.hi {
+            self.above_density()
+        } else {
+            self.inside(v)
+        }
+    }
+
+    /// The exact mean of rho(v(s)) over s in [0, 1] for v(s) = v0 + s (v1 - v0), so that the
+    /// optical depth of a segment of length l is sigma_t * l * mean_density(v0, v1).
+    pub fn mean_density(&self, v0: f64, v1: f64) -> f64 {
+        if v0 == v1 {
+            return self.density(v0);
+        }
+        // Breakpoints where v crosses the window's ends, in s order.
+        let s_of = |v: f64| ((v - v0) / (v1 - v0)).clamp(0.0, 1.0);
+        let (s_a, s_b) = {
+            let (a, b) = (s_of(self.lo), s_of(self.hi));
+            (a.min(b), a.max(b))
+        };
+        let v_at = |s: f64| v0 + s * (v1 - v0);
+        let mut total = 0.0;
+        for (sa, sb) in [(0.0, s_a), (s_a, s_b), (s_b, 1.0)] {
+            if sb <= sa {
+                continue;
+            }
+            let mid = v_at(0.5 * (sa + sb));
+            let piece = if mid < self.lo {
+                0.0
+            } else if mid > self.hi || self.lo == self.hi {
+                self.above_density()
+            } else {
+                // Inside the window: clamp the ends onto it so rounding at a breakpoint
+                // cannot leave it.
+                let (va, vb) = (
+                    v_at(sa).clamp(self.lo, self.hi),
+                    v_at(sb).clamp(self.lo, self.hi),
+                );
+                self.mean_inside(va, vb)
+            };
+            total += (sb - sa) * piece;
+        }
+        total
+    }
+
+    /// Mean of rho over v linear from va to vb, both in the window.
+    fn mean_inside(&self, va: f64, vb: f64) -> f64 {
+        match self.scale {
+            Scale::Linear => 0.5 * (self.inside(va) + self.inside(vb)),
+            Scale::Log => {
+                let mean_ln = mean_ln_linear(va, vb);
+                ((mean_ln - self.lo.ln()) / (self.hi / self.lo).ln()).clamp(0.0, 1.0)
+            }
+        }
+    }
+}
+
+/// Mean of ln v for v linear from a to b (a, b > 0):
+///   (F(b) - F(a)) / (b - a),  F(v) = v ln v - v,
+/// written around the midpoint m = (a + b) / 2 with r = (b - a) / (2 m) in (-1, 1):
+///   ln m + ((1 + r) ln(1 + r) - (1 - r) ln(1 - r)) / (2 r) - 1,
+/// whose only cancellation is in the last two terms, O(r^2) small next to ln m, so the
+/// absolute error is a few ulps of ln m for every r.
+fn mean_ln_linear(a: f64, b: f64) -> f64 {
+    let m = 0.5 * (a + b);
+    let r = (b - a) / (a + b);
+    if r.abs() < 1e-4 {
+        // Series: ln m - r^2/6 - r^4/20 (next term r^6/42 is below 1e-25).
+        let r2 = r * r;
+        return m.ln() - r2 / 6.0 - r2 * r2 / 20.0;
+    }
+    if r.abs() >= 1.0 {
+        // One end is 0: the limit of the formula, ln(2m) - 1 (integrable log singularity).
+        return (2.0 * m).ln() - 1.0;
+    }
+    m.ln() + ((1.0 + r) * r.ln_1p() - (1.0 - r) * (-r).ln_1p()) / (2.0 * r) - 1.0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Midpoint-rule mean of rho over a linear v, as an independent check.
+    fn numeric_mean(t: &Transfer, v0: f64, v1: f64) -> f64 {
+        let n = 200_000;
+        (0..n)
+            .map(|i| t.density(v0 + (i as f64 + 0.5) / n as f64 * (v1 - v0)))
+            .sum::<f64>()
+            / n as f64
+    }
+
+    #[test]
+    fn linear_mean_density_is_exact_across_both_window_ends() {
+        let t = Transfer::new(1.0, 3.0, Scale::Linear, Outside::Clamp).unwrap();
+        // v from 0 to 4: 1/4 below (0), 1/2 ramp (mean 1/2), 1/4 above (1).
+        assert!((t.mean_density(0.0, 4.0) - 0.5).abs() < 1e-15);
+        assert!((t.mean_density(4.0, 0.0) - 0.5).abs() < 1e-15);
+        let cut = Transfer::new(1.0, 3.0, Scale::Linear, Outside::Cut).unwrap();
+        assert!((cut.mean_density(0.0, 4.0) - 0.25).abs() < 1e-15);
+        for (v0, v1) in [
+            (1.5, 2.5),
+            (-3.0, 2.0),
+            (2.9, 7.0),
+            (5.0, 6.0),
+            (-1.0, -2.0),
+        ] {
+            let exact = t.mean_density(v0, v1);
+            assert!((exact - numeric_mean(&t, v0, v1)).abs() < 1e-6, "{v0} {v1}");
+        }
+    }
+
+    #[test]
+    fn log_mean_density_matches_quadrature() {
+        let t = Transfer::new(0.01, 100.0, Scale::Log, Outside::Clamp).unwrap();
+        for (v0, v1) in [
+            (0.02, 50.0),
+            (0.001, 1000.0),
+            (3.0, 3.0000001),
+            (5.0, 0.5),
+            (0.0, 1.0),
+        ] {
+            let exact = t.mean_density(v0, v1);
+            let numeric = numeric_mean(&t, v0, v1);
+            assert!(
+                (exact - numeric).abs() < 1e-6,
+                "{v0} {v1}: {exact} vs {numeric}"
+            );
+        }
+    }
+
+    #[test]
+    fn mean_ln_is_stable_for_nearly_equal_ends() {
+        // Reference: ln m - sum_j r^(2j) / (2j (2j + 1)), four terms, exact to r^10.
+        for a in [1e-30, 1e-3, 1.0, 7.0, 1e30] {
+            for rel in [0.0, 1e-12, 1e-6, 1e-4, 3e-4, 1e-3, 1e-2] {
+                let b = a * (1.0 + rel);
+                let (m, r) = (0.5 * (a + b), (b - a) / (a + b));
+                let r2 = r * r;
+                let want =
+                    m.ln() - r2 / 6.0 - r2 * r2 / 20.0 - r2.powi(3) / 42.0 - r2.powi(4) / 72.0;
+                let got = mean_ln_linear(a, b);
+                assert!(
+                    (got - want).abs() <= 1e-14 * want.abs().max(1.0),
+                    "{a} {b}: {got} vs {want}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn a_window_with_lo_equal_hi_is_a_step() {
+        let t = Transfer::new(2.0, 2.0, Scale::Linear, Outside::Clamp).unwrap();
+        assert_eq!(t.density(1.9), 0.0);
+        assert_eq!(t.density(2.0), 1.0);
+        assert!((t.mean_density(1.0, 3.0) - 0.5).abs() < 1e-15);
+        let cut = Transfer::new(2.0, 2.0, Scale::Linear, Outside::Cut).unwrap();
+        assert_eq!(cut.mean_density(1.0, 3.0), 0.0);
+    }
+
+    #[test]
+    fn bad_windows_are_refused() {
+        assert!(Transfer::new(2.0, 1.0, Scale::Linear, Outside::Clamp).is_err());
+        assert!(Transfer::new(0.0, 1.0, Scale::Log, Outside::Clamp).is_err());
+        assert!(Transfer::new(f64::NAN, 1.0, Scale::Linear, Outside::Clamp).is_err());
+    }
+}

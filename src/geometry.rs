@@ -1,0 +1,157 @@
+//! Small geometric helpers shared by the mesh and the acceleration structures: exact
+//! orientation predicates and axis-aligned bounds in f64.
+//!
+//! Every sign that decides topology (which side of a face a point is on, which face a ray
+//! leaves through) comes from Shewchuk's adaptive exact predicates (the `robust` crate), so
+//! it is the sign of the exact determinant of the f64 inputs, never a rounding accident.
+
+use glam::DVec3;
+use robust::Coord3D;
+
+fn coord(p: DVec3) -> Coord3D<f64> {
+    Coord3D {
+        x: p.x,
+        y: p.y,
+        z: p.z,
+    }
+}
+
+/// Six times the signed volume of the tetrahedron (a, b, c, d):
+///   V6 = (b - a) . ((c - a) x (d - a)),
+/// with the exact sign (the magnitude is a close f64 approximation). Positive when
+/// (b, c, d) turn counter-clockwise seen from a, i.e. the right-handed orientation.
+#[inline]
+pub fn orient3d(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
+    // robust::orient3d(pa, pb, pc, pd) = det[pa - pd; pb - pd; pc - pd].
+    robust::orient3d(coord(b), coord(c), coord(d), coord(a))
+}
+
+/// The Plücker side of the directed edge u -> v with respect to the line through o and q:
+///   P(u -> v) = det[u - o; v - o; q - o] = (q - o) . ((u - o) x (v - o)),
+/// with the exact sign. P > 0 when the line, travelling from o to q, passes the edge
+/// counter-clockwise seen from the edge's head; P(v -> u) = -P(u -> v) exactly.
+#[inline]
+pub fn line_edge_side(o: DVec3, q: DVec3, u: DVec3, v: DVec3) -> f64 {
+    robust::orient3d(coord(u), coord(v), coord(q), coord(o))
+}
+
+/// An axis-aligned box in f64.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bounds {
+    pub min: DVec3,
+    pub max: DVec3,
+}
+
+impl Bounds {
+    /// The empty box (min = +inf, max = -inf): the identity of `union`.
+    pub const EMPTY: Bounds = Bounds {
+        min: DVec3::INFINITY,
+        max: DVec3::NEG_INFINITY,
+    };
+
+    pub fn from_points<'a>(points: impl IntoIterator<Item = &'a DVec3>) -> Bounds {
+        points.into_iter().fold(Bounds::EMPTY, |b, &p| b.grow(p))
+    }
+
+    #[must_use]
+    pub fn grow(self, p: DVec3) -> Bounds {
+        Bounds {
+            min: self.min.min(p),
+            max: self.max.max(p),
+        }
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.min.x > self.max.x || self.min.y > self.max.y || self.min.z > self.max.z
+    }
+
+    pub fn center(&self) -> DVec3 {
+        0.5 * (self.min + self.max)
+    }
+
+    pub fn diagonal(&self) -> DVec3 {
+        self.max - self.min
+    }
+
+    pub fn contains(&self, p: DVec3) -> bool {
+        p.cmpge(self.min).all() && p.cmple(self.max).all()
+    }
+
+    /// The parameter interval [t0, t1] where o + t d lies in the box (slab test), or None.
+    /// Components of d that are zero are handled exactly (the ray is inside the slab or not).
+    pub fn clip_ray(&self, o: DVec3, d: DVec3) -> Option<(f64, f64)> {
+        let mut t0 = f64::NEG_INFINITY;
+        let mut t1 = f64::INFINITY;
+        for axis in 0..3 {
+            let (lo, hi, oa, da) = (self.min[axis], self.max[axis], o[axis], d[axis]);
+            if da == 0.0 {
+                if oa < lo || oa > hi {
+                    return None;
+                }
+            } else {
+                let (a, b) = ((lo - oa) / da, (hi - oa) / da);
+                t0 = t0.max(a.min(b));
+                t1 = t1.min(a.max(b));
+            }
+        }
+        (t0 <= t1).then_some((t0, t1))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn orient3d_is_positive_for_the_right_handed_unit_tet() {
+        let v = orient3d(DVec3::ZERO, DVec3::X, DVec3::Y, DVec3::Z);
+        assert_eq!(v, 1.0);
+        assert_eq!(orient3d(DVec3::ZERO, DVec3::Y, DVec3::X, DVec3::Z), -1.0);
+    }
+
+    #[test]
+    fn orient3d_is_exactly_zero_for_coplanar_points_far_from_the_origin() {
+        let o = DVec3::new(1e6, -1e6, 1e6);
+        let a = o + DVec3::new(1e-3, 0.0, 0.0);
+        let b = o + DVec3::new(0.0, 1e-3, 0.0);
+        let c = o + DVec3::new(1e-3, 1e-3, 0.0);
+        assert_eq!(orient3d(o, a, b, c), 0.0);
+        assert!(orient3d(o, a, b, o + DVec3::new(0.0, 0.0, 1e-3)) > 0.0);
+    }
+
+    #[test]
+    fn line_edge_side_is_positive_for_a_line_leaving_through_a_counter_clockwise_triangle() {
+        // Triangle in z = 0, counter-clockwise seen from +z; a line travelling along +z.
+        let (a, b, c) = (DVec3::ZERO, DVec3::X, DVec3::Y);
+        let o = DVec3::new(0.2, 0.2, -1.0);
+        let q = o + DVec3::Z;
+        let sides = [
+            line_edge_side(o, q, a, b),
+            line_edge_side(o, q, b, c),
+            line_edge_side(o, q, c, a),
+        ];
+        assert!(sides.iter().all(|&s| s > 0.0), "{sides:?}");
+        // The sides are the barycentric weights of the crossing point (0.2, 0.2): c, a, b.
+        let total: f64 = sides.iter().sum();
+        assert!((sides[0] / total - 0.2).abs() < 1e-15);
+        assert!((sides[1] / total - 0.6).abs() < 1e-15);
+        assert_eq!(line_edge_side(o, q, b, a), -sides[0]);
+    }
+
+    #[test]
+    fn clip_ray_handles_axis_parallel_rays() {
+        let b = Bounds {
+            min: DVec3::ZERO,
+            max: DVec3::ONE,
+        };
+        assert_eq!(
+            b.clip_ray(DVec3::new(-1.0, 0.5, 0.5), DVec3::X),
+            Some((1.0, 2.0))
+        );
+        assert_eq!(b.clip_ray(DVec3::new(-1.0, 1.5, 0.5), DVec3::X), None);
+        assert_eq!(
+            b.clip_ray(DVec3::new(-1.0, 1.0, 1.0), DVec3::X),
+            Some((1.0, 2.0))
+        );
+    }
+}

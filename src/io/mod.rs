@@ -1,0 +1,285 @@
+//! Readers and writers. A reader turns a file into [`MeshData`] (nodes, tets, the cells it
+//! skipped, the arrays it found); [`FieldMesh::load`] then builds the mesh and picks the field.
+
+mod scanner;
+pub mod tetgen;
+pub mod vtk_legacy;
+
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+
+use glam::DVec3;
+
+use crate::error::{Error, Place, Result};
+use crate::field::NodalField;
+use crate::mesh::TetMesh;
+
+/// Which data an array is attached to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Association {
+    Point,
+    Cell,
+}
+
+/// A named array read from a file, component-interleaved (x0 y0 z0 x1 ...).
+#[derive(Debug, Clone)]
+pub struct DataArray {
+    pub name: String,
+    pub association: Association,
+    pub components: usize,
+    pub values: Vec<f64>,
+    /// The first value that is NaN or infinite: its index in `values` and where it is.
+    pub first_non_finite: Option<(usize, Place)>,
+}
+
+impl DataArray {
+    pub fn tuples(&self) -> usize {
+        self.values.len() / self.components.max(1)
+    }
+
+    /// (min, max) over the finite values of component `c`, or of the magnitude if `c` is None.
+    pub fn range(&self, component: Option<usize>) -> (f64, f64) {
+        (0..self.tuples())
+            .map(|i| self.scalar(i, component))
+            .filter(|v| v.is_finite())
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
+                (lo.min(v), hi.max(v))
+            })
+    }
+
+    /// Tuple i reduced to a scalar: component c, or the Euclidean magnitude.
+    fn scalar(&self, i: usize, component: Option<usize>) -> f64 {
+        let tuple = &self.values[i * self.components..(i + 1) * self.components];
+        match component {
+            Some(c) => tuple[c],
+            None if self.components == 1 => tuple[0],
+            None => tuple.iter().map(|v| v * v).sum::<f64>().sqrt(),
+        }
+    }
+}
+
+/// A VTK cell type and how many cells of it a file holds.
+pub type CellCounts = BTreeMap<u8, usize>;
+
+/// What a reader found in a file.
+#[derive(Debug, Clone, Default)]
+pub struct MeshData {
+    pub nodes: Vec<DVec3>,
+    pub tets: Vec<[u32; 4]>,
+    /// Every cell in the file by VTK cell type number (tets included).
+    pub cell_counts: CellCounts,
+    /// Cells of dimension 0 to 2 (vertices, lines, boundary triangles), skipped.
+    pub skipped_cells: usize,
+    pub arrays: Vec<DataArray>,
+}
+
+/// Which array (and which part of it) becomes the field: `NAME`, `NAME:K` (component K,
+/// 0-based), `NAME:magnitude`. Vector arrays default to their magnitude.
+#[derive(Debug, Clone, PartialEq, Eq, Default)]
+pub struct ArraySpec {
+    pub name: Option<String>,
+    pub component: Option<usize>,
+}
+
+impl std::str::FromStr for ArraySpec {
+    type Err = String;
+    fn from_str(text: &str) -> std::result::Result<ArraySpec, String> {
+        let (name, component) = match text.rsplit_once(':') {
+            Some((name, "magnitude")) => (name, None),
+            Some((name, k)) if k.parse::<usize>().is_ok() => (name, k.parse().ok()),
+            _ => (text, None),
+        };
+        if name.is_empty() {
+            return Err(format!("'{text}' names no array"));
+        }
+        Ok(ArraySpec {
+            name: Some(name.to_string()),
+            component,
+        })
+    }
+}
+
+/// Time spent in each stage of loading.
+#[derive(Debug, Clone, Default)]
+pub struct LoadTimes {
+    pub read: Duration,
+    pub mesh: Duration,
+}
+
+/// A loaded field: the mesh, the chosen nodal field, and what the file held.
+#[derive(Debug, Clone)]
+pub struct FieldMesh {
+    pub path: PathBuf,
+    pub mesh: TetMesh,
+    pub field: NodalField,
+    pub cell_counts: CellCounts,
+    pub skipped_cells: usize,
+    /// Every array of the file, the chosen one included.
+    pub arrays: Vec<DataArray>,
+    pub times: LoadTimes,
+}
+
+impl FieldMesh {
+    /// Reads a field file (`.vtk`, or TetGen `.node`/`.ele`) and builds its mesh.
+    pub fn load(path: &Path, spec: &ArraySpec) -> Result<FieldMesh> {
+        let start = Instant::now();
+        let data = read_mesh_data(path)?;
+        let read = start.elapsed();
+        let start = Instant::now();
+        let field = select_field(path, &data, spec)?;
+        let mesh = TetMesh::new(data.nodes, data.tets)?;
+        let times = LoadTimes {
+            read,
+            mesh: start.elapsed(),
+        };
+        Ok(FieldMesh {
+            path: path.to_path_buf(),
+            mesh,
+            field,
+            cell_counts: data.cell_counts,
+            skipped_cells: data.skipped_cells,
+            arrays: data.arrays,
+            times,
+        })
+    }
+}
+
+/// Reads any supported mesh file by its extension.
+pub fn read_mesh_data(path: &Path) -> Result<MeshData> {
+    let extension = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match extension.as_deref() {
+        Some("vtk") => vtk_legacy::read(path),
+        Some("node" | "ele") => tetgen::read(path),
+        _ => Err(Error::unsupported(
+            path,
+            "unknown file type: meshhaze reads legacy VTK (.vtk) and TetGen (.node + .ele)",
+        )),
+    }
+}
+
+/// Reads a whole file, naming it in the error.
+pub(crate) fn read_file(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|e| Error::io(path, e))
+}
+
+/// Picks the array named by `spec` (default: the first point array) as the nodal field.
+/// Refuses cell arrays (issue: cell data), arrays of the wrong length and non-finite values.
+pub fn select_field(path: &Path, data: &MeshData, spec: &ArraySpec) -> Result<NodalField> {
+    let points: Vec<&DataArray> = data
+        .arrays
+        .iter()
+        .filter(|a| a.association == Association::Point)
+        .collect();
+    let list = || {
+        let names: Vec<String> = data
+            .arrays
+            .iter()
+            .map(|a| {
+                let kind = match a.association {
+                    Association::Point => "point",
+                    Association::Cell => "cell",
+                };
+                format!("'{}' ({kind}, {} components)", a.name, a.components)
+            })
+            .collect();
+        if names.is_empty() {
+            "the file has no arrays".to_string()
+        } else {
+            format!("arrays: {}", names.join(", "))
+        }
+    };
+    let array = match &spec.name {
+        Some(name) => match points.iter().find(|a| &a.name == name) {
+            Some(a) => *a,
+            None if data.arrays.iter().any(|a| &a.name == name) => {
+                return Err(Error::unsupported(
+                    path,
+                    format!(
+                        "'{name}' is a cell array; meshhaze renders point arrays for now ({})",
+                        list()
+                    ),
+                ));
+            }
+            None => {
+                return Err(Error::Usage(format!(
+                    "{}: no point array '{name}'; {}",
+                    path.display(),
+                    list()
+                )));
+            }
+        },
+        None => *points.first().ok_or_else(|| {
+            Error::unsupported(path, format!("no point array to render ({})", list()))
+        })?,
+    };
+    if array.tuples() != data.nodes.len() {
+        return Err(Error::unsupported(
+            path,
+            format!(
+                "array '{}' has {} tuples but the mesh has {} nodes",
+                array.name,
+                array.tuples(),
+                data.nodes.len()
+            ),
+        ));
+    }
+    if let Some(c) = spec.component.filter(|&c| c >= array.components) {
+        return Err(Error::Usage(format!(
+            "{}: array '{}' has {} components; component {c} does not exist",
+            path.display(),
+            array.name,
+            array.components
+        )));
+    }
+    if let Some((index, place)) = array.first_non_finite {
+        return Err(Error::parse(
+            path,
+            place,
+            format!(
+                "array '{}' has a non-finite value ({}) at node {}",
+                array.name,
+                array.values[index],
+                index / array.components
+            ),
+        ));
+    }
+    let name = match (spec.component, array.components) {
+        (Some(c), _) => format!("{}:{c}", array.name),
+        (None, 1) => array.name.clone(),
+        (None, _) => format!("{}:magnitude", array.name),
+    };
+    let values = (0..array.tuples())
+        .map(|i| array.scalar(i, spec.component))
+        .collect();
+    Ok(NodalField::new(name, values))
+}
+
+/// Writes a file atomically: into a temporary file beside it, then renamed over it, so a
+/// reader never sees half a file and a failed write leaves the old file intact.
+pub fn write_atomically(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path.file_name().unwrap_or_default().to_string_lossy();
+    let temp = dir.join(format!(".{name}.{}.tmp", std::process::id()));
+    let result = (|| {
+        let file = std::fs::File::create(&temp)?;
+        let mut out = std::io::BufWriter::new(file);
+        write(&mut out)?;
+        out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&temp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&temp);
+    }
+    result.map_err(|e| Error::io(path, e))
+}

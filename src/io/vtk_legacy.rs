@@ -1,0 +1,860 @@
+//! Legacy VTK (`.vtk`) unstructured grids: reader and writer.
+//!
+//! Reads ASCII and BINARY files (binary is always big-endian), the classic cell layout
+//! (`CELLS n size` with `npts id...` records, versions up to 4.2) and the 5.x layout
+//! (`CELLS n_offsets n_conn` + `OFFSETS` + `CONNECTIVITY`, n_offsets = cells + 1), POINTS of
+//! any numeric type, and every attribute of POINT_DATA and CELL_DATA: SCALARS (any
+//! LOOKUP_TABLE, optional component count), VECTORS, NORMALS, TENSORS, TEXTURE_COORDINATES,
+//! COLOR_SCALARS, GLOBAL_IDS, PEDIGREE_IDS, lookup-table definitions, FIELD arrays, and
+//! VTK 9 METADATA blocks. `long`, `unsigned_long` and `vtkIdType` have a build-dependent
+//! width; in binary files the width (8 or 4 bytes) is inferred from what follows the block.
+//! Cells of dimension 0–2 are skipped and counted; volume cells other than tetrahedra are
+//! refused with their types and counts.
+
+use std::path::Path;
+
+use glam::DVec3;
+
+use super::scanner::Scanner;
+use super::{Association, DataArray, MeshData, read_file};
+use crate::error::{Error, Place, Result};
+
+/// VTK_TETRA.
+const TETRA: u8 = 10;
+
+/// Name of a VTK cell type number (vtkCellType.h).
+pub fn cell_type_name(cell_type: u8) -> &'static str {
+    match cell_type {
+        1 => "vertex",
+        2 => "poly-vertex",
+        3 => "line",
+        4 => "poly-line",
+        5 => "triangle",
+        6 => "triangle strip",
+        7 => "polygon",
+        8 => "pixel",
+        9 => "quad",
+        10 => "tetra",
+        11 => "voxel",
+        12 => "hexahedron",
+        13 => "wedge",
+        14 => "pyramid",
+        15 => "pentagonal prism",
+        16 => "hexagonal prism",
+        21 => "quadratic edge",
+        22 => "quadratic triangle",
+        23 => "quadratic quad",
+        24 => "quadratic tetra",
+        25 => "quadratic hexahedron",
+        26 => "quadratic wedge",
+        27 => "quadratic pyramid",
+        28 => "biquadratic quad",
+        29 => "triquadratic hexahedron",
+        42 => "polyhedron",
+        68..=70 => "Lagrange curve/triangle/quad",
+        71 => "Lagrange tetra",
+        72 => "Lagrange hexahedron",
+        73 => "Lagrange wedge",
+        74 => "Lagrange pyramid",
+        75..=81 => "Bezier cell",
+        _ => "unknown cell type",
+    }
+}
+
+/// Cells of dimension 0 to 2: not part of a volume mesh (boundary triangles, markers).
+fn is_lower_dimensional(cell_type: u8) -> bool {
+    matches!(cell_type, 1..=9 | 21..=23 | 28 | 30..=32 | 34..=36 | 68..=70 | 75..=77)
+}
+
+/// Numeric types of legacy VTK data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum DataType {
+    U8,
+    I8,
+    U16,
+    I16,
+    U32,
+    I32,
+    U64,
+    I64,
+    F32,
+    F64,
+    /// `long`, `unsigned_long`, `vtkIdType`: 4 or 8 bytes depending on the writer's build.
+    IntOfUnknownWidth {
+        signed: bool,
+    },
+    Bit,
+}
+
+impl DataType {
+    fn parse(name: &str) -> Option<DataType> {
+        use DataType::*;
+        Some(match name.to_ascii_lowercase().as_str() {
+            "unsigned_char" | "vtktypeuint8" => U8,
+            "char" | "signed_char" | "vtktypeint8" => I8,
+            "unsigned_short" | "vtktypeuint16" => U16,
+            "short" | "vtktypeint16" => I16,
+            "unsigned_int" | "vtktypeuint32" => U32,
+            "int" | "vtktypeint32" => I32,
+            "vtktypeuint64" | "unsigned_long_long" => U64,
+            "vtktypeint64" | "long_long" => I64,
+            "float" | "vtktypefloat32" => F32,
+            "double" | "vtktypefloat64" => F64,
+            "long" | "vtkidtype" => IntOfUnknownWidth { signed: true },
+            "unsigned_long" => IntOfUnknownWidth { signed: false },
+            "bit" => Bit,
+            _ => return None,
+        })
+    }
+
+    /// Bytes per value; 0 for the types whose width is inferred or sub-byte.
+    fn width(self) -> usize {
+        use DataType::*;
+        match self {
+            U8 | I8 => 1,
+            U16 | I16 => 2,
+            U32 | I32 | F32 => 4,
+            U64 | I64 | F64 => 8,
+            IntOfUnknownWidth { .. } | Bit => 0,
+        }
+    }
+
+    fn is_integer(self) -> bool {
+        !matches!(self, DataType::F32 | DataType::F64)
+    }
+}
+
+/// Decodes one big-endian value of a fixed-width type.
+fn decode(bytes: &[u8], ty: DataType) -> f64 {
+    use DataType::*;
+    match ty {
+        U8 => f64::from(bytes[0]),
+        I8 => f64::from(bytes[0] as i8),
+        U16 => f64::from(u16::from_be_bytes([bytes[0], bytes[1]])),
+        I16 => f64::from(i16::from_be_bytes([bytes[0], bytes[1]])),
+        U32 => f64::from(u32::from_be_bytes(bytes[..4].try_into().unwrap())),
+        I32 => f64::from(i32::from_be_bytes(bytes[..4].try_into().unwrap())),
+        U64 => u64::from_be_bytes(bytes[..8].try_into().unwrap()) as f64,
+        I64 => i64::from_be_bytes(bytes[..8].try_into().unwrap()) as f64,
+        F32 => f64::from(f32::from_be_bytes(bytes[..4].try_into().unwrap())),
+        F64 => f64::from_be_bytes(bytes[..8].try_into().unwrap()),
+        IntOfUnknownWidth { .. } | Bit => unreachable!("resolved before decoding"),
+    }
+}
+
+/// Values read from a block, with where each came from for error messages.
+struct Block {
+    values: Vec<f64>,
+    /// Offset of the first byte of the block, and for ASCII the offset of every token.
+    start: usize,
+    token_offsets: Option<Vec<usize>>,
+    width: usize,
+}
+
+impl Block {
+    /// The file offset of value i.
+    fn offset(&self, i: usize) -> usize {
+        match &self.token_offsets {
+            Some(offsets) => offsets[i],
+            None => self.start + i * self.width,
+        }
+    }
+}
+
+struct Reader<'a> {
+    s: Scanner<'a>,
+    binary: bool,
+}
+
+impl<'a> Reader<'a> {
+    fn error(&self, at: usize, message: impl Into<String>) -> Error {
+        self.s.error_at(at, message)
+    }
+
+    fn data_type(&mut self) -> Result<DataType> {
+        let (name, at) = self.s.expect_token("a data type")?;
+        DataType::parse(name).ok_or_else(|| self.error(at, format!("unknown data type '{name}'")))
+    }
+
+    /// Reads `count` values of type `ty`: ASCII tokens or big-endian binary.
+    fn values(&mut self, count: usize, ty: DataType, what: &str) -> Result<Block> {
+        if self.binary {
+            self.binary_values(count, ty, what)
+        } else {
+            self.ascii_values(count, what)
+        }
+    }
+
+    fn ascii_values(&mut self, count: usize, what: &str) -> Result<Block> {
+        self.s.check_room(count, 0, what)?;
+        let mut values = Vec::with_capacity(count);
+        let mut offsets = Vec::with_capacity(count);
+        let start = self.s.pos();
+        for i in 0..count {
+            let (text, at) = self
+                .s
+                .expect_token(&format!("{what}: value {i} of {count}"))?;
+            let value = parse_ascii_number(text).ok_or_else(|| {
+                self.error(
+                    at,
+                    format!("{what}: value {i} of {count} is '{text}', not a number"),
+                )
+            })?;
+            values.push(value);
+            offsets.push(at);
+        }
+        Ok(Block {
+            values,
+            start,
+            token_offsets: Some(offsets),
+            width: 0,
+        })
+    }
+
+    fn binary_values(&mut self, count: usize, ty: DataType, what: &str) -> Result<Block> {
+        self.s.start_binary_block();
+        let ty = match ty {
+            DataType::IntOfUnknownWidth { signed } => self.infer_width(count, signed, what)?,
+            DataType::Bit => {
+                let (bytes, start) = self.s.bytes(count.div_ceil(8), what)?;
+                let values = (0..count)
+                    .map(|i| f64::from((bytes[i / 8] >> (7 - i % 8)) & 1))
+                    .collect();
+                return Ok(Block {
+                    values,
+                    start,
+                    token_offsets: None,
+                    width: 0,
+                });
+            }
+            ty => ty,
+        };
+        let width = ty.width();
+        self.s.check_room(count, width, what)?;
+        let (bytes, start) = self.s.bytes(count * width, what)?;
+        let values = bytes.chunks_exact(width).map(|b| decode(b, ty)).collect();
+        Ok(Block {
+            values,
+            start,
+            token_offsets: None,
+            width,
+        })
+    }
+
+    /// `long` and `vtkIdType` blocks: 8 bytes per value if what follows 8-byte values is the
+    /// end of the file or a keyword, else 4.
+    fn infer_width(&self, count: usize, signed: bool, what: &str) -> Result<DataType> {
+        let follows_cleanly = |width: usize| {
+            count
+                .checked_mul(width)
+                .is_some_and(|n| n <= self.s.remaining())
+                && {
+                    let after = self.s.bytes_from(self.s.pos() + count * width);
+                    let rest = after.iter().skip_while(|b| b.is_ascii_whitespace());
+                    rest.clone().next().is_none_or(|b| b.is_ascii_alphabetic())
+                }
+        };
+        let (wide, narrow) = if signed {
+            (DataType::I64, DataType::I32)
+        } else {
+            (DataType::U64, DataType::U32)
+        };
+        if follows_cleanly(8) {
+            Ok(wide)
+        } else if follows_cleanly(4) {
+            Ok(narrow)
+        } else {
+            Err(self.error(
+                self.s.pos(),
+                format!("{what}: {count} values of 4 or 8 bytes do not fit the bytes that follow"),
+            ))
+        }
+    }
+
+    /// Reads `count` non-negative integers that must fit in u32 (indices, offsets, types).
+    fn indices(&mut self, count: usize, ty: DataType, what: &str) -> Result<(Vec<u64>, Block)> {
+        if !ty.is_integer() {
+            return Err(self.error(self.s.pos(), format!("{what} must be integers")));
+        }
+        let block = self.values(count, ty, what)?;
+        let mut out = Vec::with_capacity(count);
+        for (i, &v) in block.values.iter().enumerate() {
+            if v < 0.0 || v.fract() != 0.0 {
+                return Err(self.error(
+                    block.offset(i),
+                    format!("{what}: entry {i} is {v}, not a non-negative integer"),
+                ));
+            }
+            out.push(v as u64);
+        }
+        Ok((out, block))
+    }
+
+    /// Skips a VTK 9 METADATA block: lines up to and including the first blank line.
+    fn skip_metadata(&mut self) {
+        while let Some((line, _)) = self.s.line() {
+            if line.iter().all(|b| b.is_ascii_whitespace()) {
+                break;
+            }
+        }
+    }
+
+    fn skip_metadata_if_present(&mut self) {
+        if self
+            .s
+            .peek_token()
+            .is_some_and(|t| t.eq_ignore_ascii_case(b"METADATA"))
+        {
+            let _ = self.s.token();
+            self.s.skip_to_next_line();
+            self.skip_metadata();
+        }
+    }
+}
+
+/// ASCII numbers as VTK writes them, including `nan`, `inf`, `-inf`, `1.#QNAN`.
+fn parse_ascii_number(text: &str) -> Option<f64> {
+    if let Ok(v) = text.parse::<f64>() {
+        return Some(v);
+    }
+    let lower = text.to_ascii_lowercase();
+    if lower.contains("nan") {
+        Some(f64::NAN)
+    } else if lower.contains("inf") {
+        Some(if lower.starts_with('-') {
+            f64::NEG_INFINITY
+        } else {
+            f64::INFINITY
+        })
+    } else {
+        None
+    }
+}
+
+/// Names in legacy VTK cannot hold spaces; writers encode them as %20.
+fn decode_name(name: &str) -> String {
+    name.replace("%20", " ")
+}
+
+/// Reads a legacy VTK unstructured grid.
+pub fn read(path: &Path) -> Result<MeshData> {
+    let bytes = read_file(path)?;
+    parse(path, &bytes)
+}
+
+/// Parses the bytes of a legacy VTK unstructured grid (`path` names it in errors).
+pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
+    let mut s = Scanner::new(path, bytes);
+    if bytes.is_empty() {
+        return Err(Error::parse(path, Place::File, "the file is empty"));
+    }
+    let (first, _) = s.line().expect("non-empty");
+    let first = String::from_utf8_lossy(first);
+    first
+        .trim()
+        .strip_prefix("# vtk DataFile Version")
+        .or_else(|| first.trim().strip_prefix("# vtk DataFile version"))
+        .ok_or_else(|| {
+            Error::parse(
+                path,
+                Place::Line(1),
+                format!(
+                    "expected '# vtk DataFile Version x.x', found '{}'",
+                    first.trim()
+                ),
+            )
+        })?;
+    s.line().ok_or_else(|| {
+        Error::parse(
+            path,
+            Place::Line(2),
+            "unexpected end of file: expected a title line",
+        )
+    })?;
+    let (format, at) = s.expect_token("ASCII or BINARY")?;
+    let binary = if format.eq_ignore_ascii_case("BINARY") {
+        true
+    } else if format.eq_ignore_ascii_case("ASCII") {
+        false
+    } else {
+        return Err(s.error_at(at, format!("expected ASCII or BINARY, found '{format}'")));
+    };
+    s.binary = binary;
+    let mut r = Reader { s, binary };
+    let mut data = MeshData::default();
+    let mut cells: Option<(Vec<u64>, Vec<u64>, usize)> = None; // offsets, connectivity, at
+    let mut types: Option<(Vec<u64>, usize)> = None;
+    let mut dataset_seen = false;
+
+    while let Some((keyword, at)) = r.s.token() {
+        let keyword = String::from_utf8_lossy(keyword).to_ascii_uppercase();
+        match keyword.as_str() {
+            "DATASET" => {
+                let (kind, at) = r.s.expect_token("a dataset type")?;
+                if !kind.eq_ignore_ascii_case("UNSTRUCTURED_GRID") {
+                    return Err(Error::unsupported(
+                        path,
+                        format!(
+                            "DATASET {kind} (at {}): meshhaze reads UNSTRUCTURED_GRID legacy files",
+                            r.s.place(at)
+                        ),
+                    ));
+                }
+                dataset_seen = true;
+            }
+            "FIELD" => {
+                // Dataset-level field data (TIME, CYCLE): read and dropped.
+                read_field_arrays(&mut r, Association::Point, None)?;
+            }
+            "POINTS" => {
+                let n = r.s.expect_usize("the number of points")?;
+                let ty = r.data_type()?;
+                let block = r.values(
+                    n.checked_mul(3)
+                        .ok_or_else(|| r.error(at, "point count overflows"))?,
+                    ty,
+                    "POINTS",
+                )?;
+                if let Some(i) = block.values.iter().position(|v| !v.is_finite()) {
+                    return Err(r.error(
+                        block.offset(i),
+                        format!("point {} has a non-finite coordinate", i / 3),
+                    ));
+                }
+                data.nodes = block
+                    .values
+                    .chunks_exact(3)
+                    .map(|c| DVec3::new(c[0], c[1], c[2]))
+                    .collect();
+                r.skip_metadata_if_present();
+            }
+            "METADATA" => {
+                r.s.skip_to_next_line();
+                r.skip_metadata();
+            }
+            "CELLS" => cells = Some(read_cells(&mut r, at)?),
+            "CELL_TYPES" => {
+                let n = r.s.expect_usize("the number of cell types")?;
+                let (values, _) = r.indices(n, DataType::I32, "CELL_TYPES")?;
+                types = Some((values, at));
+            }
+            "POINT_DATA" | "CELL_DATA" => {
+                let association = if keyword == "POINT_DATA" {
+                    Association::Point
+                } else {
+                    Association::Cell
+                };
+                let n = r.s.expect_usize("the number of tuples")?;
+                read_attributes(&mut r, association, n, &mut data.arrays)?;
+            }
+            other => {
+                return Err(r.error(at, format!("unexpected keyword '{other}' (expected DATASET, POINTS, CELLS, CELL_TYPES, POINT_DATA or CELL_DATA)")));
+            }
+        }
+    }
+    if !dataset_seen {
+        return Err(Error::parse(path, Place::File, "no DATASET line"));
+    }
+    let (offsets, connectivity, cells_at) =
+        cells.ok_or_else(|| Error::parse(path, Place::File, "no CELLS section"))?;
+    let (types, types_at) =
+        types.ok_or_else(|| Error::parse(path, Place::File, "no CELL_TYPES section"))?;
+    let n_cells = offsets.len() - 1;
+    if types.len() != n_cells {
+        return Err(r.error(
+            types_at,
+            format!(
+                "CELL_TYPES has {} entries but CELLS has {n_cells} cells",
+                types.len()
+            ),
+        ));
+    }
+    let mut refused = Vec::new();
+    for (c, &cell_type) in types.iter().enumerate() {
+        let cell_type = u8::try_from(cell_type).map_err(|_| {
+            r.error(
+                types_at,
+                format!("cell {c} has type {cell_type}, not a VTK cell type"),
+            )
+        })?;
+        *data.cell_counts.entry(cell_type).or_default() += 1;
+        let (a, b) = (offsets[c] as usize, offsets[c + 1] as usize);
+        if cell_type == TETRA {
+            if b - a != 4 {
+                return Err(r.error(
+                    cells_at,
+                    format!("cell {c} is a tetra with {} points", b - a),
+                ));
+            }
+            let mut tet = [0u32; 4];
+            for (k, &node) in connectivity[a..b].iter().enumerate() {
+                if node >= data.nodes.len() as u64 {
+                    return Err(r.error(
+                        cells_at,
+                        format!(
+                            "cell {c} references point {node} but the file has {} points",
+                            data.nodes.len()
+                        ),
+                    ));
+                }
+                tet[k] = node as u32;
+            }
+            data.tets.push(tet);
+        } else if is_lower_dimensional(cell_type) {
+            data.skipped_cells += 1;
+        } else {
+            refused.push(cell_type);
+        }
+    }
+    if !refused.is_empty() {
+        let listed: Vec<String> = data
+            .cell_counts
+            .iter()
+            .filter(|&(&t, _)| t != TETRA && !is_lower_dimensional(t))
+            .map(|(&t, &n)| format!("{n} {} (type {t})", cell_type_name(t)))
+            .collect();
+        return Err(Error::unsupported(
+            path,
+            format!(
+                "cells other than tetrahedra are not supported yet: {} (and {} tetra); split them into tetrahedra first",
+                listed.join(", "),
+                data.cell_counts.get(&TETRA).copied().unwrap_or(0)
+            ),
+        ));
+    }
+    Ok(data)
+}
+
+/// CELLS in either layout, as (offsets with n + 1 entries, connectivity, keyword offset).
+fn read_cells(r: &mut Reader, at: usize) -> Result<(Vec<u64>, Vec<u64>, usize)> {
+    let first = r.s.expect_usize("the number of cells")?;
+    let second = r.s.expect_usize("the size of the cell list")?;
+    let layout_5 =
+        r.s.peek_token()
+            .is_some_and(|t| t.eq_ignore_ascii_case(b"OFFSETS"));
+    if layout_5 {
+        // 5.x: first = cells + 1 offsets, second = connectivity length.
+        let _ = r.s.token();
+        let ty = r.data_type()?;
+        let (offsets, block) = r.indices(first, ty, "OFFSETS")?;
+        if first == 0 || offsets[0] != 0 {
+            return Err(r.error(
+                block.start,
+                "OFFSETS must start with 0 and have one entry more than there are cells",
+            ));
+        }
+        if let Some(i) = offsets.windows(2).position(|w| w[1] < w[0]) {
+            return Err(r.error(
+                block.offset(i + 1),
+                format!("OFFSETS decrease at entry {}", i + 1),
+            ));
+        }
+        if *offsets.last().unwrap() != second as u64 {
+            return Err(r.error(
+                block.offset(first - 1),
+                format!(
+                    "the last offset is {} but CELLS announced {second} connectivity entries",
+                    offsets.last().unwrap()
+                ),
+            ));
+        }
+        r.skip_metadata_if_present();
+        let (keyword, kat) = r.s.expect_token("CONNECTIVITY")?;
+        if !keyword.eq_ignore_ascii_case("CONNECTIVITY") {
+            return Err(r.error(kat, format!("expected CONNECTIVITY, found '{keyword}'")));
+        }
+        let ty = r.data_type()?;
+        let (connectivity, _) = r.indices(second, ty, "CONNECTIVITY")?;
+        r.skip_metadata_if_present();
+        Ok((offsets, connectivity, at))
+    } else {
+        // Classic: `npts id...` records, int32 in binary.
+        let (records, block) = r.indices(second, DataType::I32, "CELLS")?;
+        let mut offsets = Vec::with_capacity(first.min(second) + 1);
+        let mut connectivity = Vec::with_capacity(second.saturating_sub(first));
+        offsets.push(0);
+        let mut i = 0;
+        for c in 0..first {
+            let Some(&npts) = records.get(i) else {
+                return Err(r.error(
+                    block.start,
+                    format!(
+                        "CELLS announces {first} cells but its {second} entries end at cell {c}"
+                    ),
+                ));
+            };
+            let end = i + 1 + npts as usize;
+            if end > records.len() {
+                return Err(r.error(
+                    block.offset(i),
+                    format!(
+                        "cell {c} has {npts} points, more than the {second} entries of CELLS hold"
+                    ),
+                ));
+            }
+            connectivity.extend_from_slice(&records[i + 1..end]);
+            offsets.push(connectivity.len() as u64);
+            i = end;
+        }
+        if i != records.len() {
+            return Err(r.error(
+                block.start,
+                format!("CELLS announces size {second} but its {first} cells use {i} entries"),
+            ));
+        }
+        r.skip_metadata_if_present();
+        Ok((offsets, connectivity, at))
+    }
+}
+
+/// The attributes of one POINT_DATA or CELL_DATA section, up to the next section keyword.
+fn read_attributes(
+    r: &mut Reader,
+    association: Association,
+    n: usize,
+    arrays: &mut Vec<DataArray>,
+) -> Result<()> {
+    loop {
+        let Some(keyword) = r.s.peek_token() else {
+            return Ok(());
+        };
+        let keyword = String::from_utf8_lossy(keyword).to_ascii_uppercase();
+        const ATTRIBUTES: [&str; 12] = [
+            "SCALARS",
+            "VECTORS",
+            "NORMALS",
+            "TENSORS",
+            "TENSORS6",
+            "TEXTURE_COORDINATES",
+            "GLOBAL_IDS",
+            "PEDIGREE_IDS",
+            "COLOR_SCALARS",
+            "LOOKUP_TABLE",
+            "FIELD",
+            "METADATA",
+        ];
+        if keyword == "POINT_DATA" || keyword == "CELL_DATA" {
+            return Ok(());
+        }
+        if !ATTRIBUTES.contains(&keyword.as_str()) {
+            let at = r.s.pos();
+            r.s.skip_whitespace();
+            return Err(r.error(
+                at.max(r.s.pos()),
+                format!("unexpected keyword '{keyword}' in {association:?} data"),
+            ));
+        }
+        let (_, at) = r.s.token().expect("peeked");
+        match keyword.as_str() {
+            "SCALARS" => {
+                let (name, _) = r.s.expect_token("an array name")?;
+                let name = decode_name(name);
+                let ty = r.data_type()?;
+                // An optional component count ends the line; a LOOKUP_TABLE line may follow.
+                let rest =
+                    r.s.line()
+                        .map(|(l, _)| String::from_utf8_lossy(l).into_owned())
+                        .unwrap_or_default();
+                let components = match rest.split_whitespace().next() {
+                    None => 1,
+                    Some(k) => match k.parse::<usize>() {
+                        Ok(k) if (1..=4).contains(&k) => k,
+                        _ => {
+                            return Err(r.error(
+                                at,
+                                format!("SCALARS '{name}': component count '{k}' is not 1 to 4"),
+                            ));
+                        }
+                    },
+                };
+                if r.s
+                    .peek_token()
+                    .is_some_and(|t| t.eq_ignore_ascii_case(b"LOOKUP_TABLE"))
+                {
+                    let _ = r.s.token();
+                    r.s.expect_token("a lookup table name")?;
+                }
+                push_array(r, arrays, name, association, components, n, ty)?;
+            }
+            "VECTORS" | "NORMALS" | "TENSORS" | "TENSORS6" | "GLOBAL_IDS" | "PEDIGREE_IDS" => {
+                let (name, _) = r.s.expect_token("an array name")?;
+                let name = decode_name(name);
+                let ty = r.data_type()?;
+                let components = match keyword.as_str() {
+                    "TENSORS" => 9,
+                    "TENSORS6" => 6,
+                    "GLOBAL_IDS" | "PEDIGREE_IDS" => 1,
+                    _ => 3,
+                };
+                push_array(r, arrays, name, association, components, n, ty)?;
+            }
+            "TEXTURE_COORDINATES" => {
+                let (name, _) = r.s.expect_token("an array name")?;
+                let name = decode_name(name);
+                let dim = r.s.expect_usize("the texture dimension")?;
+                if !(1..=3).contains(&dim) {
+                    return Err(r.error(
+                        at,
+                        format!("TEXTURE_COORDINATES '{name}' has dimension {dim}"),
+                    ));
+                }
+                let ty = r.data_type()?;
+                push_array(r, arrays, name, association, dim, n, ty)?;
+            }
+            "COLOR_SCALARS" => {
+                let (name, _) = r.s.expect_token("an array name")?;
+                let name = decode_name(name);
+                let k = r.s.expect_usize("the number of colour components")?;
+                let ty = if r.binary {
+                    DataType::U8
+                } else {
+                    DataType::F32
+                };
+                push_array(r, arrays, name, association, k.max(1), n, ty)?;
+            }
+            "LOOKUP_TABLE" => {
+                // A table definition: `LOOKUP_TABLE name size`, size RGBA entries.
+                r.s.expect_token("a lookup table name")?;
+                let size = r.s.expect_usize("the lookup table size")?;
+                let count = size
+                    .checked_mul(4)
+                    .ok_or_else(|| r.error(at, "lookup table size overflows"))?;
+                let ty = if r.binary {
+                    DataType::U8
+                } else {
+                    DataType::F32
+                };
+                r.values(count, ty, "LOOKUP_TABLE")?;
+            }
+            "FIELD" => read_field_arrays(r, association, Some((n, arrays)))?,
+            "METADATA" => {
+                r.s.skip_to_next_line();
+                r.skip_metadata();
+            }
+            _ => unreachable!("filtered above"),
+        }
+    }
+}
+
+/// Reads `n` tuples of `components` values into a new array.
+fn push_array(
+    r: &mut Reader,
+    arrays: &mut Vec<DataArray>,
+    name: String,
+    association: Association,
+    components: usize,
+    n: usize,
+    ty: DataType,
+) -> Result<()> {
+    let count = n
+        .checked_mul(components)
+        .ok_or_else(|| r.error(r.s.pos(), "array size overflows"))?;
+    let block = r.values(count, ty, &format!("array '{name}'"))?;
+    let first_non_finite = block
+        .values
+        .iter()
+        .position(|v| !v.is_finite())
+        .map(|i| (i, r.s.place(block.offset(i))));
+    arrays.push(DataArray {
+        name,
+        association,
+        components,
+        values: block.values,
+        first_non_finite,
+    });
+    r.skip_metadata_if_present();
+    Ok(())
+}
+
+/// `FIELD name k` and its k arrays `name components tuples type`. With `target`, arrays of
+/// `n` tuples are kept; dataset-level field data (no target) is read and dropped.
+fn read_field_arrays(
+    r: &mut Reader,
+    association: Association,
+    mut target: Option<(usize, &mut Vec<DataArray>)>,
+) -> Result<()> {
+    r.s.expect_token("a field name")?;
+    let k = r.s.expect_usize("the number of field arrays")?;
+    for _ in 0..k {
+        let (name, at) = r.s.expect_token("a field array name")?;
+        if name.eq_ignore_ascii_case("NULL_ARRAY") {
+            continue;
+        }
+        let name = decode_name(name);
+        let components = r.s.expect_usize("the number of components")?;
+        let tuples = r.s.expect_usize("the number of tuples")?;
+        let ty = r.data_type()?;
+        let count = components
+            .checked_mul(tuples)
+            .ok_or_else(|| r.error(at, "field array size overflows"))?;
+        match &mut target {
+            Some((n, arrays)) => {
+                if tuples != *n {
+                    // Not one value per point or cell: read past it.
+                    r.values(count, ty, &format!("field array '{name}'"))?;
+                    r.skip_metadata_if_present();
+                } else {
+                    push_array(r, arrays, name, association, components.max(1), tuples, ty)?;
+                }
+            }
+            None => {
+                r.values(count, ty, &format!("field array '{name}'"))?;
+                r.skip_metadata_if_present();
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Writes a legacy VTK 5.1 BINARY unstructured grid of tets with point arrays
+/// (`OFFSETS`/`CONNECTIVITY` as vtktypeint64, points and arrays as double), atomically.
+pub fn write(
+    path: &Path,
+    nodes: &[DVec3],
+    tets: &[[u32; 4]],
+    arrays: &[(&str, &[f64])],
+) -> Result<()> {
+    super::write_atomically(path, |out| {
+        writeln!(out, "# vtk DataFile Version 5.1")?;
+        writeln!(out, "written by meshhaze")?;
+        writeln!(out, "BINARY")?;
+        writeln!(out, "DATASET UNSTRUCTURED_GRID")?;
+        writeln!(out, "POINTS {} double", nodes.len())?;
+        for p in nodes {
+            for c in p.to_array() {
+                out.write_all(&c.to_be_bytes())?;
+            }
+        }
+        writeln!(out)?;
+        writeln!(out, "CELLS {} {}", tets.len() + 1, 4 * tets.len())?;
+        writeln!(out, "OFFSETS vtktypeint64")?;
+        for i in 0..=tets.len() as u64 {
+            out.write_all(&(4 * i).to_be_bytes())?;
+        }
+        writeln!(out)?;
+        writeln!(out, "CONNECTIVITY vtktypeint64")?;
+        for tet in tets {
+            for &n in tet {
+                out.write_all(&u64::from(n).to_be_bytes())?;
+            }
+        }
+        writeln!(out)?;
+        writeln!(out, "CELL_TYPES {}", tets.len())?;
+        for _ in tets {
+            out.write_all(&i32::from(TETRA).to_be_bytes())?;
+        }
+        writeln!(out)?;
+        if !arrays.is_empty() {
+            writeln!(out, "POINT_DATA {}", nodes.len())?;
+        }
+        for (name, values) in arrays {
+            writeln!(out, "SCALARS {} double 1", name.replace(' ', "%20"))?;
+            writeln!(out, "LOOKUP_TABLE default")?;
+            for v in values.iter() {
+                out.write_all(&v.to_be_bytes())?;
+            }
+            writeln!(out)?;
+        }
+        Ok(())
+    })
+}
