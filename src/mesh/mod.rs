@@ -249,10 +249,16 @@ impl TetMesh {
                 }
                 let mut a = self.face_nodes(here);
                 let b = self.face_nodes(there);
-                // Opposite orientation: b is a reversed rotation of a.
+                let mut sorted = (a, b);
+                sorted.0.sort_unstable();
+                sorted.1.sort_unstable();
+                // Between positive tets b is a reversed rotation of a (opposite orientation);
+                // a degenerate tet's orientation is arbitrary.
                 a.reverse();
                 let rotations = [a, [a[1], a[2], a[0]], [a[2], a[0], a[1]]];
-                if !rotations.contains(&b) {
+                let flat = |t: u32| self.degenerate.binary_search(&t).is_ok();
+                let oriented = rotations.contains(&b) || flat(here.tet) || flat(there.tet);
+                if sorted.0 != sorted.1 || !oriented {
                     return fail(format!(
                         "tet {t} face {f} {:?} and tet {} face {} {b:?} are not one face seen from both sides",
                         self.face_nodes(here),

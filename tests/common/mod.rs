@@ -1,0 +1,241 @@
+//! Test meshes made in Rust (no Python needed for `cargo test`): Kuhn lattices of a box,
+//! optionally jittered, with a hole, or far from the origin, and brute-force oracles.
+#![allow(dead_code)] // each test binary uses a different part of this module
+
+use glam::DVec3;
+use meshhaze::accel::{MeshIndex, Ray, Segment, TetWalker};
+use meshhaze::field::NodalField;
+use meshhaze::geometry::Bounds;
+use meshhaze::mesh::TetMesh;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+/// A Kuhn (Freudenthal) lattice: n^3 cubes of side h, each cut into the six tets around its
+/// main diagonal, which is conforming across cubes. Interior nodes move by up to
+/// `jitter * h` per axis (the box faces stay flat); cubes of the middle third are removed
+/// when `hole` is set (a non-convex mesh with an inner boundary).
+pub struct Lattice {
+    pub n: usize,
+    pub h: f64,
+    pub jitter: f64,
+    pub seed: u64,
+    pub hole: bool,
+    pub offset: DVec3,
+}
+
+impl Lattice {
+    pub fn new(n: usize, h: f64) -> Lattice {
+        Lattice {
+            n,
+            h,
+            jitter: 0.0,
+            seed: 1,
+            hole: false,
+            offset: DVec3::ZERO,
+        }
+    }
+
+    pub fn jitter(mut self, jitter: f64, seed: u64) -> Lattice {
+        self.jitter = jitter;
+        self.seed = seed;
+        self
+    }
+
+    pub fn hole(mut self) -> Lattice {
+        self.hole = true;
+        self
+    }
+
+    pub fn offset(mut self, offset: DVec3) -> Lattice {
+        self.offset = offset;
+        self
+    }
+
+    pub fn in_hole(&self, i: usize, j: usize, k: usize) -> bool {
+        let (lo, hi) = (self.n / 3, self.n - self.n / 3);
+        self.hole && [i, j, k].iter().all(|&c| c >= lo && c < hi)
+    }
+
+    /// Nodes and tets (orientation as it falls: the mesh fixes it).
+    pub fn build(&self) -> (Vec<DVec3>, Vec<[u32; 4]>) {
+        let n = self.n;
+        let m = n + 1;
+        let mut rng = StdRng::seed_from_u64(self.seed);
+        let mut nodes = Vec::with_capacity(m * m * m);
+        for k in 0..m {
+            for j in 0..m {
+                for i in 0..m {
+                    let mut p = DVec3::new(i as f64, j as f64, k as f64) * self.h;
+                    let interior = [i, j, k].iter().all(|&c| c > 0 && c < n);
+                    if interior && self.jitter > 0.0 {
+                        let r = self.jitter * self.h;
+                        p += DVec3::new(
+                            rng.random_range(-r..r),
+                            rng.random_range(-r..r),
+                            rng.random_range(-r..r),
+                        );
+                    }
+                    nodes.push(p + self.offset);
+                }
+            }
+        }
+        let id = |i: usize, j: usize, k: usize| (i + m * (j + m * k)) as u32;
+        let mut tets = Vec::with_capacity(6 * n * n * n);
+        const AXES: [[usize; 3]; 6] = [
+            [0, 1, 2],
+            [0, 2, 1],
+            [1, 0, 2],
+            [1, 2, 0],
+            [2, 0, 1],
+            [2, 1, 0],
+        ];
+        for k in 0..n {
+            for j in 0..n {
+                for i in 0..n {
+                    if self.in_hole(i, j, k) {
+                        continue;
+                    }
+                    for axes in AXES {
+                        let mut c = [i, j, k];
+                        let mut tet = [id(c[0], c[1], c[2]); 4];
+                        for (step, &axis) in axes.iter().enumerate() {
+                            c[axis] += 1;
+                            tet[step + 1] = id(c[0], c[1], c[2]);
+                        }
+                        tets.push(tet);
+                    }
+                }
+            }
+        }
+        (nodes, tets)
+    }
+
+    pub fn mesh(&self) -> TetMesh {
+        let (nodes, tets) = self.build();
+        let mesh = TetMesh::new(nodes, tets).unwrap();
+        mesh.validate().unwrap();
+        mesh
+    }
+}
+
+/// A linear field v = a . (x - origin) + b sampled at the nodes.
+pub struct Linear {
+    pub a: DVec3,
+    pub b: f64,
+    pub origin: DVec3,
+}
+
+impl Linear {
+    pub fn value(&self, p: DVec3) -> f64 {
+        self.a.dot(p - self.origin) + self.b
+    }
+
+    pub fn field(&self, mesh: &TetMesh) -> NodalField {
+        NodalField::new(
+            "linear",
+            mesh.nodes().iter().map(|&p| self.value(p)).collect(),
+        )
+    }
+
+    /// The exact integral of v ds over t in [t0, t1] along the ray.
+    pub fn integral(&self, ray: &Ray, t0: f64, t1: f64) -> f64 {
+        let speed = ray.direction.length();
+        let at_origin = self.value(ray.origin);
+        let slope = self.a.dot(ray.direction);
+        speed * (at_origin * (t1 - t0) + 0.5 * slope * (t1 * t1 - t0 * t0))
+    }
+}
+
+/// Sum of v ds over the walk's segments (exact for linear v per segment).
+pub fn walk_integral(segments: &[Segment], ray: &Ray) -> f64 {
+    let speed = ray.direction.length();
+    segments
+        .iter()
+        .map(|s| (s.t_out - s.t_in) * speed * 0.5 * (s.v_in + s.v_out))
+        .sum()
+}
+
+/// Walks a ray and checks the invariants every walk must keep: no recoveries, segments
+/// in order with t_in < t_out, each starting where the last ended unless it left the mesh.
+pub fn walk_checked(
+    mesh: &TetMesh,
+    field: &NodalField,
+    index: &MeshIndex,
+    ray: Ray,
+    t_min: f64,
+    t_max: f64,
+) -> Vec<Segment> {
+    let walker = TetWalker::new(mesh, field.values(), index);
+    let mut walk = walker.walk(ray, t_min, t_max);
+    let segments: Vec<Segment> = walk.by_ref().collect();
+    assert_eq!(walk.recoveries(), 0, "the walk had to recover: {ray:?}");
+    for pair in segments.windows(2) {
+        assert!(pair[1].t_in >= pair[0].t_out, "segments overlap: {pair:?}");
+    }
+    for s in &segments {
+        assert!(
+            s.t_out > s.t_in && s.t_in >= t_min && s.t_out <= t_max,
+            "{s:?}"
+        );
+    }
+    segments
+}
+
+/// Brute force: the interval of t where the ray is inside tet t (clipping by its four face
+/// planes, f64), or None.
+pub fn clip_to_tet(mesh: &TetMesh, t: u32, ray: &Ray) -> Option<(f64, f64)> {
+    let p = mesh.tet_points(t);
+    let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
+    for f in 0..4 {
+        let [a, b, c] = meshhaze::mesh::FACE_VERTICES[f].map(|i| p[i]);
+        let normal = (b - a).cross(c - a); // outward
+        let distance = normal.dot(ray.origin - a); // > 0 outside
+        let rate = normal.dot(ray.direction);
+        if rate == 0.0 {
+            if distance > 0.0 {
+                return None;
+            }
+        } else {
+            let t = -distance / rate;
+            if rate > 0.0 {
+                t1 = t1.min(t);
+            } else {
+                t0 = t0.max(t);
+            }
+        }
+    }
+    (t0 < t1).then_some((t0, t1))
+}
+
+/// The brute-force covered length of the ray in [t_min, t_max] (union of tet intervals;
+/// tets do not overlap, so the sum).
+pub fn brute_length(mesh: &TetMesh, ray: &Ray, t_min: f64, t_max: f64) -> f64 {
+    (0..mesh.tet_count() as u32)
+        .filter_map(|t| clip_to_tet(mesh, t, ray))
+        .map(|(a, b)| (b.min(t_max) - a.max(t_min)).max(0.0))
+        .sum::<f64>()
+}
+
+pub fn random_point_in(rng: &mut StdRng, bounds: &Bounds) -> DVec3 {
+    let d = bounds.diagonal();
+    bounds.min
+        + DVec3::new(
+            rng.random::<f64>() * d.x,
+            rng.random::<f64>() * d.y,
+            rng.random::<f64>() * d.z,
+        )
+}
+
+pub fn random_unit(rng: &mut StdRng) -> DVec3 {
+    loop {
+        let v = DVec3::new(
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+            rng.random_range(-1.0..1.0),
+        );
+        let l = v.length_squared();
+        if l > 1e-6 && l <= 1.0 {
+            return v / l.sqrt();
+        }
+    }
+}

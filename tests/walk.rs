@@ -1,0 +1,384 @@
+//! The ray walk: exact line integrals of linear fields, and robustness for rays through
+//! vertices, along edges, in faces, from inside, missing, through holes and far from the
+//! origin.
+
+mod common;
+
+use common::{
+    Lattice, Linear, brute_length, clip_to_tet, random_point_in, random_unit, walk_checked,
+    walk_integral,
+};
+use glam::DVec3;
+use meshhaze::accel::{MeshIndex, Ray};
+use meshhaze::mesh::TetMesh;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+fn linear_for(mesh: &TetMesh) -> Linear {
+    Linear {
+        a: DVec3::new(2.0, -3.0, 0.5) / mesh.bounds().diagonal().length(),
+        b: 1.0,
+        origin: mesh.bounds().center(),
+    }
+}
+
+/// Checks one ray against the convex box it should cover exactly: length and integral.
+fn check_against_box(
+    mesh: &TetMesh,
+    index: &MeshIndex,
+    linear: &Linear,
+    ray: Ray,
+    t_min: f64,
+    t_max: f64,
+) {
+    let field = linear.field(mesh);
+    let segments = walk_checked(mesh, &field, index, ray, t_min, t_max);
+    let speed = ray.direction.length();
+    let walked: f64 = segments.iter().map(|s| s.t_out - s.t_in).sum::<f64>() * speed;
+    let scale = mesh.bounds().diagonal().length();
+    // A ray lying exactly in the plane of a boundary face touches the mesh in a set of zero
+    // volume: the tie-breaking translation puts it inside or outside (docs/walk.md).
+    let bounds = mesh.bounds();
+    let in_boundary_plane = (0..3).any(|axis| {
+        ray.direction[axis] == 0.0
+            && (ray.origin[axis] == bounds.min[axis] || ray.origin[axis] == bounds.max[axis])
+    });
+    if in_boundary_plane && walked == 0.0 {
+        return;
+    }
+    match bounds.clip_ray(ray.origin, ray.direction) {
+        Some((a, b)) if b.min(t_max) > a.max(t_min) => {
+            let (a, b) = (a.max(t_min), b.min(t_max));
+            let chord = (b - a) * speed;
+            assert!(
+                (walked - chord).abs() <= 1e-9 * scale,
+                "{ray:?}: walked {walked}, chord {chord}"
+            );
+            for pair in segments.windows(2) {
+                assert!(
+                    (pair[1].t_in - pair[0].t_out).abs() <= 1e-12 * (b - a).abs().max(1.0),
+                    "gap in a convex mesh: {pair:?}"
+                );
+            }
+            let exact = linear.integral(&ray, a, b);
+            let got = walk_integral(&segments, &ray);
+            assert!(
+                (got - exact).abs() <= 1e-9 * (scale * exact.abs().max(1.0)),
+                "{ray:?}: integral {got} vs {exact}"
+            );
+        }
+        _ => assert!(
+            walked <= 1e-9 * scale,
+            "{ray:?} misses the box but walked {walked}"
+        ),
+    }
+}
+
+#[test]
+fn random_rays_through_an_irregular_mesh_integrate_a_linear_field_exactly() {
+    let mesh = Lattice::new(8, 0.25).jitter(0.15, 7).mesh();
+    let index = MeshIndex::build(&mesh);
+    let linear = linear_for(&mesh);
+    let field = linear.field(&mesh);
+    let mut rng = StdRng::seed_from_u64(11);
+    let b = mesh.bounds();
+    for i in 0..3000 {
+        let target = random_point_in(&mut rng, &b);
+        let origin = b.center() + 3.0 * random_unit(&mut rng);
+        let ray = Ray::new(origin, (target - origin) * rng.random_range(0.1..10.0));
+        check_against_box(&mesh, &index, &linear, ray, 0.0, f64::INFINITY);
+        if i % 10 == 0 {
+            // Per tet: every tet the ray passes through with positive length appears once,
+            // with that length.
+            let segments = walk_checked(&mesh, &field, &index, ray, 0.0, f64::INFINITY);
+            for t in 0..mesh.tet_count() as u32 {
+                let brute = clip_to_tet(&mesh, t, &ray).map_or(0.0, |(a, b)| b - a);
+                let walked: f64 = segments
+                    .iter()
+                    .filter(|s| s.tet == t)
+                    .map(|s| s.t_out - s.t_in)
+                    .sum();
+                assert!(
+                    (brute - walked).abs() <= 1e-9 * (1.0 + brute),
+                    "ray {i} tet {t}: brute {brute}, walked {walked}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn rays_starting_inside_and_clipped_t_ranges_are_exact() {
+    let mesh = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 3).mesh();
+    let index = MeshIndex::build(&mesh);
+    let linear = linear_for(&mesh);
+    let mut rng = StdRng::seed_from_u64(5);
+    let b = mesh.bounds();
+    for _ in 0..1000 {
+        let origin = random_point_in(&mut rng, &b);
+        let ray = Ray::new(origin, random_unit(&mut rng));
+        check_against_box(&mesh, &index, &linear, ray, 0.0, f64::INFINITY);
+        let (t0, t1) = (rng.random_range(-1.0..0.5), rng.random_range(0.5..2.0));
+        check_against_box(&mesh, &index, &linear, ray, t0, t1);
+        check_against_box(&mesh, &index, &linear, ray, f64::NEG_INFINITY, t1);
+    }
+    // Starting exactly on nodes (on vertices, edges and faces of many tets at once).
+    for &node in mesh.nodes().iter().step_by(7) {
+        let ray = Ray::new(node, random_unit(&mut rng));
+        check_against_box(&mesh, &index, &linear, ray, 0.0, f64::INFINITY);
+    }
+}
+
+/// The unjittered lattice has dyadic coordinates: every constructed ray below passes exactly
+/// through nodes, along edges or inside faces, the hardest cases for a walk.
+fn degenerate_rays(mesh: &TetMesh, rng: &mut StdRng) -> Vec<Ray> {
+    let nodes = mesh.nodes();
+    let mut rays = Vec::new();
+    for _ in 0..300 {
+        // Through two nodes.
+        let a = nodes[rng.random_range(0..nodes.len())];
+        let b = nodes[rng.random_range(0..nodes.len())];
+        if a != b {
+            rays.push(Ray::new(a - 2.0 * (b - a), b - a));
+        }
+    }
+    for t in (0..mesh.tet_count() as u32).step_by(5) {
+        let p = mesh.tet_points(t);
+        // Along each edge, from outside the mesh.
+        for (i, j) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)] {
+            let d = p[j] - p[i];
+            rays.push(Ray::new(p[i] - 4.0 * d, d));
+        }
+        // Inside a face plane, through two edge midpoints; and through a face's edge to
+        // the opposite vertex.
+        let (m1, m2) = (0.5 * (p[0] + p[1]), 0.5 * (p[0] + p[2]));
+        rays.push(Ray::new(m1 - 3.0 * (m2 - m1), m2 - m1));
+        rays.push(Ray::new(m1 - 3.0 * (p[2] - m1), p[2] - m1));
+        // Through a vertex in a random direction.
+        rays.push(Ray::new(p[3] - 3.0 * random_unit(rng), random_unit(rng)));
+    }
+    // Along lattice lines and planes, and the cube diagonals the Kuhn tets share.
+    let b = mesh.bounds();
+    for k in 0..=4 {
+        let c = b.min + b.diagonal() * (k as f64 / 4.0);
+        for d in [
+            DVec3::X,
+            DVec3::Y,
+            DVec3::Z,
+            DVec3::ONE,
+            DVec3::new(1.0, 1.0, 0.0),
+            DVec3::new(1.0, -1.0, 0.0),
+        ] {
+            rays.push(Ray::new(c - 5.0 * d, d));
+        }
+    }
+    rays
+}
+
+#[test]
+fn rays_through_vertices_along_edges_and_in_faces_neither_leak_nor_loop() {
+    let mesh = Lattice::new(8, 0.125).mesh();
+    let index = MeshIndex::build(&mesh);
+    let linear = linear_for(&mesh);
+    let mut rng = StdRng::seed_from_u64(2);
+    let rays = degenerate_rays(&mesh, &mut rng);
+    assert!(rays.len() > 1000);
+    for ray in rays {
+        check_against_box(
+            &mesh,
+            &index,
+            &linear,
+            ray,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+        );
+        check_against_box(&mesh, &index, &linear, ray, 0.0, f64::INFINITY);
+    }
+}
+
+#[test]
+fn the_same_results_far_from_the_origin() {
+    let offset = DVec3::new(1e6, -1e6, 1e6);
+    for (h, jitter) in [(0.125, 0.0), (0.125, 0.15), (1e-3, 0.15)] {
+        let mesh = Lattice::new(8, h).jitter(jitter, 9).offset(offset).mesh();
+        let index = MeshIndex::build(&mesh);
+        let linear = linear_for(&mesh);
+        let mut rng = StdRng::seed_from_u64(4);
+        let b = mesh.bounds();
+        for _ in 0..500 {
+            let target = random_point_in(&mut rng, &b);
+            let origin = b.center() + 3.0 * b.diagonal().length() * random_unit(&mut rng);
+            check_against_box(
+                &mesh,
+                &index,
+                &linear,
+                Ray::new(origin, target - origin),
+                0.0,
+                f64::INFINITY,
+            );
+            let inside = random_point_in(&mut rng, &b);
+            check_against_box(
+                &mesh,
+                &index,
+                &linear,
+                Ray::new(inside, random_unit(&mut rng)),
+                0.0,
+                f64::INFINITY,
+            );
+        }
+        if jitter == 0.0 {
+            for ray in degenerate_rays(&mesh, &mut rng) {
+                check_against_box(
+                    &mesh,
+                    &index,
+                    &linear,
+                    ray,
+                    f64::NEG_INFINITY,
+                    f64::INFINITY,
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn rays_that_miss_give_no_segments() {
+    let mesh = Lattice::new(4, 0.25).mesh();
+    let index = MeshIndex::build(&mesh);
+    let field = linear_for(&mesh).field(&mesh);
+    for ray in [
+        Ray::new(DVec3::new(-1.0, 2.0, 0.5), DVec3::X),
+        Ray::new(DVec3::new(2.0, 2.0, 2.0), DVec3::ONE),
+        Ray::new(DVec3::new(0.5, 0.5, -1.0), -DVec3::Z), // pointing away
+        Ray::new(DVec3::new(-1.0, 1.0 + 1e-12, 0.5), DVec3::X), // grazing just outside
+    ] {
+        assert!(
+            walk_checked(&mesh, &field, &index, ray, 0.0, f64::INFINITY).is_empty(),
+            "{ray:?}"
+        );
+    }
+    // An empty t-range, and a range that ends before the mesh.
+    let ray = Ray::new(DVec3::new(-1.0, 0.5, 0.5), DVec3::X);
+    assert!(walk_checked(&mesh, &field, &index, ray, 2.0, 1.0).is_empty());
+    assert!(walk_checked(&mesh, &field, &index, ray, 0.0, 0.5).is_empty());
+}
+
+#[test]
+fn a_mesh_with_a_hole_is_left_and_entered_again() {
+    let lattice = Lattice::new(9, 1.0 / 9.0).jitter(0.15, 21).hole();
+    let mesh = lattice.mesh();
+    let index = MeshIndex::build(&mesh);
+    let linear = linear_for(&mesh);
+    let field = linear.field(&mesh);
+    let mut rng = StdRng::seed_from_u64(8);
+    let b = mesh.bounds();
+    let mut re_entries = 0;
+    for _ in 0..600 {
+        let target = b.center() + 0.2 * random_unit(&mut rng);
+        let origin = b.center() + 3.0 * random_unit(&mut rng);
+        let ray = Ray::new(origin, target - origin);
+        let segments = walk_checked(&mesh, &field, &index, ray, 0.0, f64::INFINITY);
+        let walked: f64 = segments.iter().map(|s| s.t_out - s.t_in).sum();
+        let brute = brute_length(&mesh, &ray, 0.0, f64::INFINITY);
+        assert!(
+            (walked - brute).abs() <= 1e-9,
+            "{ray:?}: walked {walked}, brute force {brute}"
+        );
+        // The integral over the covered intervals, segment by segment.
+        let exact: f64 = segments
+            .iter()
+            .map(|s| linear.integral(&ray, s.t_in, s.t_out))
+            .sum();
+        assert!((walk_integral(&segments, &ray) - exact).abs() <= 1e-9 * exact.abs().max(1.0));
+        re_entries += segments
+            .windows(2)
+            .filter(|w| w[1].t_in > w[0].t_out + 1e-9)
+            .count();
+    }
+    assert!(
+        re_entries > 300,
+        "the rays should cross the hole: {re_entries} re-entries"
+    );
+}
+
+#[test]
+fn a_flat_tet_between_non_conforming_halves_is_walked_through() {
+    // A square in z = 0 split along one diagonal above and the other below: the halves
+    // share no face; the flat tet (a, b, c, d) of the square joins them.
+    let nodes = vec![
+        DVec3::new(0.0, 0.0, 0.0),
+        DVec3::new(1.0, 0.0, 0.0),
+        DVec3::new(1.0, 1.0, 0.0),
+        DVec3::new(0.0, 1.0, 0.0),
+        DVec3::new(0.5, 0.5, 1.0),
+        DVec3::new(0.5, 0.5, -1.0),
+    ];
+    let tets = vec![
+        [0, 1, 2, 4],
+        [0, 2, 3, 4],
+        [0, 1, 3, 5],
+        [1, 2, 3, 5],
+        [0, 1, 2, 3],
+    ];
+    let mesh = TetMesh::new(nodes, tets).unwrap();
+    mesh.validate().unwrap();
+    assert_eq!(mesh.degenerate_tets(), &[4]);
+    assert_eq!(mesh.stats().boundary_faces, 8);
+    let index = MeshIndex::build(&mesh);
+    let linear = Linear {
+        a: DVec3::new(1.0, 2.0, 3.0),
+        b: 4.0,
+        origin: DVec3::ZERO,
+    };
+    let field = linear.field(&mesh);
+    let mut rng = StdRng::seed_from_u64(1);
+    let rays: Vec<Ray> = (0..500)
+        .map(|_| {
+            let p = DVec3::new(rng.random_range(0.3..0.7), rng.random_range(0.3..0.7), 0.0);
+            Ray::new(
+                p + DVec3::new(0.0, 0.0, 2.0) + 0.1 * random_unit(&mut rng),
+                -DVec3::Z,
+            )
+        })
+        .collect();
+    // Exactly through both diagonals of the square and its centre, where the ray lies in
+    // faces shared by two tets (brute-force clipping would count it twice): the chord of the
+    // bipyramid there is 2 (1 - 2 max(|x - 1/2|, |y - 1/2|)).
+    let mut exact_rays = Vec::new();
+    for p in [
+        DVec3::new(0.25, 0.25, 0.0),
+        DVec3::new(0.75, 0.25, 0.0),
+        DVec3::new(0.5, 0.5, 0.0),
+        DVec3::new(0.5, 0.2, 0.0),
+    ] {
+        let chord = 2.0 * (1.0 - 2.0 * (p.x - 0.5).abs().max((p.y - 0.5).abs()));
+        exact_rays.push((Ray::new(p + 2.0 * DVec3::Z, -DVec3::Z), chord));
+        exact_rays.push((Ray::new(p - 2.0 * DVec3::Z, DVec3::Z), chord));
+    }
+    let random_rays = rays.into_iter().map(|ray| {
+        (
+            ray,
+            brute_length(&mesh, &ray, 0.0, f64::INFINITY) * ray.direction.length(),
+        )
+    });
+    for (ray, chord) in random_rays.chain(exact_rays) {
+        let segments = walk_checked(&mesh, &field, &index, ray, 0.0, f64::INFINITY);
+        let walked: f64 =
+            segments.iter().map(|s| s.t_out - s.t_in).sum::<f64>() * ray.direction.length();
+        assert!(
+            (walked - chord).abs() <= 1e-12,
+            "{ray:?}: walked {walked}, chord {chord}"
+        );
+        assert!(
+            segments
+                .windows(2)
+                .all(|w| (w[1].t_in - w[0].t_out).abs() < 1e-12),
+            "{segments:?}"
+        );
+        let exact: f64 = segments
+            .iter()
+            .map(|s| linear.integral(&ray, s.t_in, s.t_out))
+            .sum();
+        assert!((walk_integral(&segments, &ray) - exact).abs() <= 1e-12);
+    }
+}
