@@ -47,7 +47,7 @@ struct FieldArgs {
     #[arg(long)]
     array: Option<ArraySpec>,
     /// The value window LO,HI mapped linearly to density 0..1 (default: the data range).
-    #[arg(long, value_parser = parse_range)]
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
     range: Option<(f64, f64)>,
     /// Map the window logarithmically: rho = ln(v/lo) / ln(hi/lo).
     #[arg(long)]

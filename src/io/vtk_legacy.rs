@@ -382,7 +382,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
     s.binary = binary;
     let mut r = Reader { s, binary };
     let mut data = MeshData::default();
-    let mut cells: Option<(Vec<u64>, Vec<u64>, usize)> = None; // offsets, connectivity, at
+    let mut cells: Option<CellList> = None;
     let mut types: Option<(Vec<u64>, usize)> = None;
     let mut dataset_seen = false;
 
@@ -432,7 +432,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
                 r.s.skip_to_next_line();
                 r.skip_metadata();
             }
-            "CELLS" => cells = Some(read_cells(&mut r, at)?),
+            "CELLS" => cells = Some(read_cells(&mut r)?),
             "CELL_TYPES" => {
                 let n = r.s.expect_usize("the number of cell types")?;
                 let (values, _) = r.indices(n, DataType::I32, "CELL_TYPES")?;
@@ -447,6 +447,9 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
                 let n = r.s.expect_usize("the number of tuples")?;
                 read_attributes(&mut r, association, n, &mut data.arrays)?;
             }
+            other if other.parse::<f64>().is_ok() => {
+                return Err(r.error(at, format!("found the number '{other}' where a keyword was expected: the section before holds more values than its header announces")));
+            }
             other => {
                 return Err(r.error(at, format!("unexpected keyword '{other}' (expected DATASET, POINTS, CELLS, CELL_TYPES, POINT_DATA or CELL_DATA)")));
             }
@@ -455,8 +458,17 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
     if !dataset_seen {
         return Err(Error::parse(path, Place::File, "no DATASET line"));
     }
-    let (offsets, connectivity, cells_at) =
-        cells.ok_or_else(|| Error::parse(path, Place::File, "no CELLS section"))?;
+    let CellList {
+        offsets,
+        connectivity,
+        records,
+        classic,
+    } = cells.ok_or_else(|| Error::parse(path, Place::File, "no CELLS section"))?;
+    // The file offset of the k-th node of cell c (classic records also hold the counts).
+    let node_at = |c: usize, k: usize| {
+        let entry = offsets[c] as usize + k;
+        records.offset(if classic { entry + c + 1 } else { entry })
+    };
     let (types, types_at) =
         types.ok_or_else(|| Error::parse(path, Place::File, "no CELL_TYPES section"))?;
     let n_cells = offsets.len() - 1;
@@ -482,7 +494,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
         if cell_type == TETRA {
             if b - a != 4 {
                 return Err(r.error(
-                    cells_at,
+                    node_at(c, 0),
                     format!("cell {c} is a tetra with {} points", b - a),
                 ));
             }
@@ -490,7 +502,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
             for (k, &node) in connectivity[a..b].iter().enumerate() {
                 if node >= data.nodes.len() as u64 {
                     return Err(r.error(
-                        cells_at,
+                        node_at(c, k),
                         format!(
                             "cell {c} references point {node} but the file has {} points",
                             data.nodes.len()
@@ -525,8 +537,17 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
     Ok(data)
 }
 
-/// CELLS in either layout, as (offsets with n + 1 entries, connectivity, keyword offset).
-fn read_cells(r: &mut Reader, at: usize) -> Result<(Vec<u64>, Vec<u64>, usize)> {
+/// CELLS in either layout.
+struct CellList {
+    /// n + 1 offsets into `connectivity`, from 0.
+    offsets: Vec<u64>,
+    connectivity: Vec<u64>,
+    /// Where the connectivity (5.x) or the records (classic) were read, for error places.
+    records: Block,
+    classic: bool,
+}
+
+fn read_cells(r: &mut Reader) -> Result<CellList> {
     let first = r.s.expect_usize("the number of cells")?;
     let second = r.s.expect_usize("the size of the cell list")?;
     let layout_5 =
@@ -564,18 +585,23 @@ fn read_cells(r: &mut Reader, at: usize) -> Result<(Vec<u64>, Vec<u64>, usize)> 
             return Err(r.error(kat, format!("expected CONNECTIVITY, found '{keyword}'")));
         }
         let ty = r.data_type()?;
-        let (connectivity, _) = r.indices(second, ty, "CONNECTIVITY")?;
+        let (connectivity, records) = r.indices(second, ty, "CONNECTIVITY")?;
         r.skip_metadata_if_present();
-        Ok((offsets, connectivity, at))
+        Ok(CellList {
+            offsets,
+            connectivity,
+            records,
+            classic: false,
+        })
     } else {
         // Classic: `npts id...` records, int32 in binary.
-        let (records, block) = r.indices(second, DataType::I32, "CELLS")?;
+        let (entries, block) = r.indices(second, DataType::I32, "CELLS")?;
         let mut offsets = Vec::with_capacity(first.min(second) + 1);
         let mut connectivity = Vec::with_capacity(second.saturating_sub(first));
         offsets.push(0);
         let mut i = 0;
         for c in 0..first {
-            let Some(&npts) = records.get(i) else {
+            let Some(&npts) = entries.get(i) else {
                 return Err(r.error(
                     block.start,
                     format!(
@@ -584,7 +610,7 @@ fn read_cells(r: &mut Reader, at: usize) -> Result<(Vec<u64>, Vec<u64>, usize)> 
                 ));
             };
             let end = i + 1 + npts as usize;
-            if end > records.len() {
+            if end > entries.len() {
                 return Err(r.error(
                     block.offset(i),
                     format!(
@@ -592,18 +618,23 @@ fn read_cells(r: &mut Reader, at: usize) -> Result<(Vec<u64>, Vec<u64>, usize)> 
                     ),
                 ));
             }
-            connectivity.extend_from_slice(&records[i + 1..end]);
+            connectivity.extend_from_slice(&entries[i + 1..end]);
             offsets.push(connectivity.len() as u64);
             i = end;
         }
-        if i != records.len() {
+        if i != entries.len() {
             return Err(r.error(
                 block.start,
                 format!("CELLS announces size {second} but its {first} cells use {i} entries"),
             ));
         }
         r.skip_metadata_if_present();
-        Ok((offsets, connectivity, at))
+        Ok(CellList {
+            offsets,
+            connectivity,
+            records: block,
+            classic: true,
+        })
     }
 }
 

@@ -1,0 +1,108 @@
+//! The real binary: exit codes, messages on stderr, what `info` prints.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn meshhaze(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_meshhaze"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs")
+}
+
+fn text(bytes: &[u8]) -> String {
+    String::from_utf8_lossy(bytes).into_owned()
+}
+
+#[test]
+fn info_describes_the_sample_field() {
+    assert!(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("meshes/dipole.vtk")
+            .exists()
+    );
+    let out = meshhaze(&["info", "meshes/dipole.vtk"]);
+    let stdout = text(&out.stdout);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    for expected in [
+        "nodes: 12236",
+        "67607 tetra (VTK type 10)",
+        "'E' (point, 3 components)",
+        "field: 'E:magnitude'",
+        "0 inverted",
+        "memory:",
+        "time: read",
+    ] {
+        assert!(
+            stdout.contains(expected),
+            "missing {expected:?} in:\n{stdout}"
+        );
+    }
+    // The default array is said on stderr.
+    assert!(text(&out.stderr).contains("rendering 'E:magnitude' (the first point array"));
+}
+
+#[test]
+fn a_chosen_array_and_window_are_used() {
+    let out = meshhaze(&[
+        "info",
+        "meshes/dipole.vtk",
+        "--array",
+        "E_magnitude",
+        "--range",
+        "0,60",
+        "--above",
+        "cut",
+    ]);
+    let stdout = text(&out.stdout);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(stdout.contains("field: 'E_magnitude'"), "{stdout}");
+    assert!(
+        stdout.contains("window [0.000000e0, 6.000000e1], Linear scale, above the window Cut"),
+        "{stdout}"
+    );
+    assert!(
+        text(&out.stderr).is_empty(),
+        "no default-array note when --array is given"
+    );
+}
+
+#[test]
+fn errors_exit_non_zero_and_name_the_problem() {
+    let out = meshhaze(&["info", "meshes/dipole.vtk", "--array", "pressure"]);
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("no point array 'pressure'")
+            && stderr.contains("'E' (point, 3 components)"),
+        "{stderr}"
+    );
+
+    let out = meshhaze(&["info", "tests/data/does_not_exist.vtk"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("tests/data/does_not_exist.vtk: No such file"),
+        "{}",
+        text(&out.stderr)
+    );
+
+    let out = meshhaze(&["info", "meshes/dipole.vtk", "--log", "--range", "-1,5"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("must lie above 0 for a log scale"),
+        "{}",
+        text(&out.stderr)
+    );
+
+    let out = meshhaze(&["info", "meshes/dipole.vtk", "--range", "5"]);
+    assert_eq!(out.status.code(), Some(2), "usage errors exit with 2");
+
+    let out = meshhaze(&["info", "meshes/floor.obj"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("unknown file type"),
+        "{}",
+        text(&out.stderr)
+    );
+}

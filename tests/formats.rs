@@ -1,0 +1,359 @@
+//! Readers: the same mesh written by meshio in three legacy VTK layouts and by hand in two
+//! TetGen variants loads to the same nodes, tets and values; every kind of bad input gives
+//! an error that names the file and the place, and nothing panics.
+
+use std::path::{Path, PathBuf};
+
+use meshhaze::io::{ArraySpec, FieldMesh, MeshData, read_mesh_data, vtk_legacy};
+use meshhaze::mesh::TetMesh;
+
+fn data_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data")
+}
+
+fn read(name: &str) -> MeshData {
+    read_mesh_data(&data_dir().join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+fn array<'a>(data: &'a MeshData, name: &str) -> &'a [f64] {
+    &data
+        .arrays
+        .iter()
+        .find(|a| a.name == name)
+        .unwrap_or_else(|| panic!("no array {name}"))
+        .values
+}
+
+#[test]
+fn every_layout_and_encoding_loads_the_same_mesh() {
+    let reference = read("small_51_binary.vtk");
+    assert_eq!(reference.nodes.len(), 85);
+    assert_eq!(reference.tets.len(), 303);
+    for name in [
+        "small_51_ascii.vtk",
+        "small_42_ascii.vtk",
+        "small.node",
+        "small0.ele",
+    ] {
+        let other = read(name);
+        assert_eq!(other.nodes, reference.nodes, "{name}: nodes");
+        assert_eq!(other.tets, reference.tets, "{name}: tets");
+    }
+    let lin = array(&reference, "lin");
+    for name in ["small_51_ascii.vtk", "small_42_ascii.vtk"] {
+        let other = read(name);
+        assert_eq!(array(&other, "lin"), lin, "{name}");
+        assert_eq!(array(&other, "vec"), array(&reference, "vec"), "{name}");
+    }
+    // TetGen: attribute 0 is lin, attribute 1 is vec.x.
+    assert_eq!(array(&read("small.node"), "0"), lin);
+    assert_eq!(array(&read("small0.node"), "0"), lin);
+    let vec_x: Vec<f64> = array(&reference, "vec").chunks(3).map(|c| c[0]).collect();
+    assert_eq!(array(&read("small.node"), "1"), vec_x.as_slice());
+    // lin = 2x - 3y + 0.5z + 1 and vec = position, as written.
+    for (i, p) in reference.nodes.iter().enumerate() {
+        assert!((lin[i] - (2.0 * p.x - 3.0 * p.y + 0.5 * p.z + 1.0)).abs() < 1e-12);
+    }
+}
+
+#[test]
+fn inverted_tets_are_fixed_on_load() {
+    let loaded = FieldMesh::load(
+        &data_dir().join("small_42_ascii.vtk"),
+        &ArraySpec::default(),
+    )
+    .unwrap();
+    assert_eq!(loaded.mesh.stats().inverted_fixed, 44);
+    assert_eq!(loaded.mesh.stats().degenerate, 0);
+    loaded.mesh.validate().unwrap();
+    let volume = loaded.mesh.quality().total_volume;
+    assert!((volume - 2.0).abs() < 1e-12, "{volume}");
+}
+
+#[test]
+fn scalars_lookup_tables_field_arrays_and_vector_magnitudes() {
+    let path = data_dir().join("tiny_field_scalars_lut.vtk");
+    let data = read_mesh_data(&path).unwrap();
+    assert_eq!(array(&data, "temp"), &[10.0, 11.5, 12.0, -3.25, 100.0]);
+    assert_eq!(array(&data, "pressure"), &[0.5, 1.5, 2.5, 3.5, 4.5]);
+    assert_eq!(
+        data.arrays
+            .iter()
+            .find(|a| a.name == "velocity")
+            .unwrap()
+            .components,
+        3
+    );
+    // Default: the first point array.
+    let loaded = FieldMesh::load(&path, &ArraySpec::default()).unwrap();
+    assert_eq!(loaded.field.name, "temp");
+    // A vector array is its magnitude unless a component is asked for.
+    let spec: ArraySpec = "velocity".parse().unwrap();
+    let loaded = FieldMesh::load(&path, &spec).unwrap();
+    assert_eq!(loaded.field.name, "velocity:magnitude");
+    assert!((loaded.field.value(3) - 14f64.sqrt()).abs() < 1e-6);
+    let spec: ArraySpec = "velocity:2".parse().unwrap();
+    let loaded = FieldMesh::load(&path, &spec).unwrap();
+    assert_eq!(loaded.field.values(), &[0.0, 0.0, 1.0, -3.0, 0.75]);
+    // Interpolation at the centroid of tet 0 is the mean of its node values.
+    let mesh = &loaded.mesh;
+    let centroid = mesh.tet_points(0).iter().sum::<glam::DVec3>() / 4.0;
+    let mean = mesh.tets()[0]
+        .iter()
+        .map(|&n| loaded.field.value(n))
+        .sum::<f64>()
+        / 4.0;
+    assert!((loaded.field.interpolate(mesh, 0, centroid).unwrap() - mean).abs() < 1e-12);
+}
+
+#[test]
+fn the_writer_round_trips_through_the_reader() {
+    let reference = read("small_51_binary.vtk");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("out.vtk");
+    let lin = array(&reference, "lin").to_vec();
+    vtk_legacy::write(
+        &path,
+        &reference.nodes,
+        &reference.tets,
+        &[("lin values", &lin)],
+    )
+    .unwrap();
+    let back = read_mesh_data(&path).unwrap();
+    assert_eq!(back.nodes, reference.nodes);
+    assert_eq!(back.tets, reference.tets);
+    assert_eq!(array(&back, "lin values"), lin.as_slice());
+}
+
+/// Writes `bytes` as a file named `name` and returns the load error text.
+fn load_error(name: &str, bytes: &[u8]) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join(name);
+    std::fs::write(&path, bytes).unwrap();
+    let err = FieldMesh::load(&path, &ArraySpec::default()).expect_err("bad input must be refused");
+    let text = err.to_string();
+    assert!(text.contains(name), "the error must name the file: {text}");
+    text
+}
+
+fn fixture(name: &str) -> Vec<u8> {
+    std::fs::read(data_dir().join(name)).unwrap()
+}
+
+fn replace_once(bytes: &[u8], from: &str, to: &str) -> Vec<u8> {
+    let at = bytes
+        .windows(from.len())
+        .position(|w| w == from.as_bytes())
+        .unwrap_or_else(|| panic!("fixture lacks {from:?}"));
+    [&bytes[..at], to.as_bytes(), &bytes[at + from.len()..]].concat()
+}
+
+/// small_51_ascii.vtk with the value of node 3 in array 'lin' replaced by nan.
+fn nan_in_lin() -> Vec<u8> {
+    let text = String::from_utf8(fixture("small_51_ascii.vtk")).unwrap();
+    let header = "lin 1 85 double\n";
+    let start = text.find(header).unwrap() + header.len();
+    let line_end = start + text[start..].find('\n').unwrap();
+    let mut values: Vec<&str> = text[start..line_end].split(' ').collect();
+    values[3] = "nan";
+    format!(
+        "{}{}{}",
+        &text[..start],
+        values.join(" "),
+        &text[line_end..]
+    )
+    .into_bytes()
+}
+
+#[test]
+fn bad_input_names_the_file_the_place_and_the_problem() {
+    let ascii = fixture("small_42_ascii.vtk");
+    let binary = fixture("small_51_binary.vtk");
+    let cases: Vec<(&str, Vec<u8>, &[&str])> = vec![
+        ("empty.vtk", Vec::new(), &["file: the file is empty"]),
+        (
+            "truncated.vtk",
+            binary[..binary.len() / 2].to_vec(),
+            &["byte ", "remain"],
+        ),
+        (
+            "truncated_ascii.vtk",
+            ascii[..ascii.len() / 2].to_vec(),
+            &["line ", "unexpected end of file"],
+        ),
+        (
+            "huge.vtk",
+            replace_once(&ascii, "CELLS 303 1515", "CELLS 1000000000000 1515"),
+            &["line 7", "1000000000000 cells"],
+        ),
+        (
+            "huge_binary.vtk",
+            replace_once(&binary, "CELLS 304 1212", "CELLS 1000000000001 1212"),
+            &["byte ", "1000000000001 values announced"],
+        ),
+        (
+            "huge_points.vtk",
+            replace_once(&ascii, "POINTS 85 double", "POINTS 1000000000000 double"),
+            &["line 5", "remain"],
+        ),
+        (
+            "short_cells.vtk",
+            replace_once(&ascii, "CELLS 303 1515", "CELLS 303 1514"),
+            &["line ", "cell 302 has 4 points"],
+        ),
+        (
+            "types_count.vtk",
+            replace_once(&ascii, "CELL_TYPES 303", "CELL_TYPES 302"),
+            &["line 1826", "more values than its header announces"],
+        ),
+        (
+            "nan.vtk",
+            nan_in_lin(),
+            &["line 1833", "non-finite value (NaN) at node 3"],
+        ),
+        (
+            "text.vtk",
+            replace_once(&ascii, "POINTS 85 double\n", "POINTS 85 double\nabc "),
+            &["line 6", "'abc', not a number"],
+        ),
+        (
+            "header.vtk",
+            b"hello\n".to_vec(),
+            &["line 1", "# vtk DataFile Version"],
+        ),
+        (
+            "polydata.vtk",
+            b"# vtk DataFile Version 3.0\nt\nASCII\nDATASET POLYDATA\n".to_vec(),
+            &["POLYDATA", "UNSTRUCTURED_GRID"],
+        ),
+        (
+            "utf8.vtk",
+            replace_once(&ascii, "POINTS 85 double", "POINTS 85 \u{fffd}double"),
+            &["line 5", "unknown data type"],
+        ),
+    ];
+    for (name, bytes, expected) in cases {
+        let text = load_error(name, &bytes);
+        for fragment in expected {
+            assert!(
+                text.contains(fragment),
+                "{name}: expected {fragment:?} in: {text}"
+            );
+        }
+    }
+}
+
+#[test]
+fn an_index_out_of_range_is_named_with_its_cell_and_line() {
+    let ascii = String::from_utf8(fixture("small_42_ascii.vtk")).unwrap();
+    // The first record is "4\na\nb\nc\nd": replace node a of cell 0.
+    let start = ascii.find("CELLS 303 1515\n").unwrap() + "CELLS 303 1515\n".len();
+    let line_of_cells = ascii[..start].lines().count();
+    let mut lines: Vec<&str> = ascii.lines().collect();
+    lines[line_of_cells + 1] = "85";
+    let text = load_error("index.vtk", lines.join("\n").as_bytes());
+    assert!(
+        text.contains(&format!("line {}", line_of_cells + 2)),
+        "{text}"
+    );
+    assert!(
+        text.contains("cell 0 references point 85 but the file has 85 points"),
+        "{text}"
+    );
+}
+
+#[test]
+fn non_tetrahedral_cells_are_refused_by_type_and_count() {
+    let text = "# vtk DataFile Version 4.2\nmixed\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 8 float\n\
+        0 0 0 1 0 0 1 1 0 0 1 0 0 0 1 1 0 1 1 1 1 0 1 1\n\
+        CELLS 4 21\n8 0 1 2 3 4 5 6 7\n4 0 1 3 4\n2 0 1\n3 0 1 2\nCELL_TYPES 4\n12\n10\n3\n5\n";
+    let message = load_error("hex.vtk", text.as_bytes());
+    assert!(message.contains("1 hexahedron (type 12)"), "{message}");
+    assert!(message.contains("1 tetra"), "{message}");
+    // Lower-dimensional cells alone are skipped, not refused.
+    let tets_and_lines = text
+        .replace("12\n10\n3\n5\n", "10\n10\n3\n5\n")
+        .replace("CELLS 4 21\n8 0 1 2 3 4 5 6 7", "CELLS 4 17\n4 1 2 3 6");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ok.vtk");
+    std::fs::write(&path, tets_and_lines).unwrap();
+    let data = read_mesh_data(&path).unwrap();
+    assert_eq!((data.tets.len(), data.skipped_cells), (2, 2));
+}
+
+#[test]
+fn bad_tetgen_input_is_named() {
+    let node = fixture("small0.node");
+    let ele = fixture("small0.ele");
+    let dir = tempfile::tempdir().unwrap();
+    let write = |node: &[u8], ele: &[u8]| {
+        std::fs::write(dir.path().join("m.node"), node).unwrap();
+        std::fs::write(dir.path().join("m.ele"), ele).unwrap();
+        FieldMesh::load(&dir.path().join("m.node"), &ArraySpec::default())
+            .unwrap_err()
+            .to_string()
+    };
+    let node_text = String::from_utf8(node.clone()).unwrap();
+    let ele_text = String::from_utf8(ele.clone()).unwrap();
+    let out_of_range = ele_text.replacen("\n0 ", "\n0 85 ", 1);
+    let message = write(&node, out_of_range.as_bytes());
+    assert!(
+        message.contains("m.ele") && message.contains("line ") && message.contains("node 85"),
+        "{message}"
+    );
+    let message = write(&node, b"");
+    assert!(
+        message.contains("m.ele") && message.contains("empty"),
+        "{message}"
+    );
+    let message = write(node_text.replacen("\n0 ", "\n3 ", 1).as_bytes(), &ele);
+    assert!(
+        message.contains("m.node") && message.contains("index 3"),
+        "{message}"
+    );
+    let message = write(
+        node_text
+            .replacen("85 3 1 0", "850000000 3 1 0", 1)
+            .as_bytes(),
+        &ele,
+    );
+    assert!(message.contains("remain"), "{message}");
+    let message = write(
+        &node,
+        ele_text.replacen("303 4 0", "303 10 0", 1).as_bytes(),
+    );
+    assert!(message.contains("10-node"), "{message}");
+}
+
+#[test]
+fn no_prefix_or_corruption_of_a_file_panics() {
+    for name in [
+        "small_51_binary.vtk",
+        "small_42_ascii.vtk",
+        "tiny_field_scalars_lut.vtk",
+    ] {
+        let bytes = fixture(name);
+        let path = Path::new(name);
+        for len in (0..bytes.len()).step_by(7) {
+            if let Ok(data) = vtk_legacy::parse(path, &bytes[..len]) {
+                let _ = TetMesh::new(data.nodes, data.tets);
+            }
+        }
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for _ in 0..3000 {
+            let mut corrupt = bytes.clone();
+            for _ in 0..4 {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                let at = (state % corrupt.len() as u64) as usize;
+                corrupt[at] = (state >> 32) as u8;
+            }
+            if let Ok(data) = vtk_legacy::parse(path, &corrupt) {
+                if let Ok(mesh) = TetMesh::new(data.nodes, data.tets) {
+                    let _ = mesh.validate();
+                }
+            }
+        }
+    }
+}

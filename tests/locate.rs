@@ -1,0 +1,99 @@
+//! Point location against brute force: random points, points exactly on faces, edges and
+//! vertices, points outside, and the same far from the origin.
+
+mod common;
+
+use common::{Lattice, random_point_in};
+use glam::DVec3;
+use meshhaze::accel::MeshIndex;
+use meshhaze::accel::locate::tet_contains;
+use meshhaze::mesh::TetMesh;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+fn brute_contains(mesh: &TetMesh, p: DVec3) -> bool {
+    (0..mesh.tet_count() as u32).any(|t| mesh.volume(t) > 0.0 && tet_contains(mesh, t, p))
+}
+
+fn check(mesh: &TetMesh, index: &MeshIndex, p: DVec3) {
+    let found = index.locate(mesh, p);
+    if let Some(t) = found {
+        assert!(tet_contains(mesh, t, p), "tet {t} does not contain {p}");
+    }
+    assert_eq!(found.is_some(), brute_contains(mesh, p), "at {p}");
+}
+
+fn special_points(mesh: &TetMesh) -> Vec<DVec3> {
+    let mut points = Vec::new();
+    for t in 0..mesh.tet_count() as u32 {
+        let p = mesh.tet_points(t);
+        points.extend(p);
+        points.push(0.5 * (p[0] + p[1])); // on an edge
+        points.push(0.5 * (p[2] + p[3]));
+        points.push(0.25 * (p[0] + p[1]) + 0.5 * p[2]); // in a face
+    }
+    points
+}
+
+#[test]
+fn location_agrees_with_brute_force() {
+    for offset in [DVec3::ZERO, DVec3::new(1e6, -1e6, 1e6)] {
+        for (jitter, hole) in [(0.0, false), (0.15, false), (0.15, true)] {
+            let mut lattice = Lattice::new(6, 1.0 / 8.0).jitter(jitter, 17).offset(offset);
+            if hole {
+                lattice = lattice.hole();
+            }
+            let mesh = lattice.mesh();
+            let index = MeshIndex::build(&mesh);
+            let mut rng = StdRng::seed_from_u64(3);
+            let b = mesh.bounds();
+            let grown = meshhaze::geometry::Bounds {
+                min: b.min - 0.1,
+                max: b.max + 0.1,
+            };
+            for _ in 0..3000 {
+                check(&mesh, &index, random_point_in(&mut rng, &grown));
+            }
+            // Points on vertices, edges and faces inside the mesh are always found. With
+            // jitter, a point computed on a boundary face may round to just outside: there
+            // brute force decides.
+            for p in special_points(&mesh) {
+                if jitter == 0.0 {
+                    let found = index.locate(&mesh, p);
+                    assert!(
+                        found.is_some_and(|t| tet_contains(&mesh, t, p)),
+                        "{p} not found (offset {offset})"
+                    );
+                } else {
+                    check(&mesh, &index, p);
+                }
+            }
+            // Just outside the box faces: never found.
+            for _ in 0..500 {
+                let mut p = random_point_in(&mut rng, &b);
+                let axis = rng.random_range(0..3);
+                p[axis] = if rng.random() {
+                    b.max[axis] + 1e-9 * b.diagonal().length()
+                } else {
+                    b.min[axis] - 1e-9 * b.diagonal().length()
+                };
+                assert_eq!(index.locate(&mesh, p), None, "{p} is outside");
+            }
+        }
+    }
+}
+
+#[test]
+fn locate_all_returns_every_tet_around_a_vertex() {
+    let mesh = Lattice::new(4, 0.25).mesh();
+    let index = MeshIndex::build(&mesh);
+    let centre = DVec3::splat(0.5); // a lattice node: 24 Kuhn tets share the centre of 8 cubes
+    let mut found = Vec::new();
+    index.locator.locate_all(&mesh, centre, &mut found);
+    found.sort_unstable();
+    let brute: Vec<u32> = (0..mesh.tet_count() as u32)
+        .filter(|&t| tet_contains(&mesh, t, centre))
+        .collect();
+    assert_eq!(found, brute);
+    assert_eq!(found.len(), 24);
+}
