@@ -1,1 +1,133 @@
-fn main() {}
+//! Foundation stages on the benchmark field (BENCHMARK.md: the dipole |E| on the box
+//! [-1, 1]^3) sampled on a jittered Kuhn lattice of ~1M tets (55^3 cubes x 6 = 998,250):
+//! load of the binary legacy VTK file, orientation + adjacency, BVH build, point location,
+//! and the ray walk. Run: `cargo bench --bench foundation`. Fixed seeds.
+
+#[path = "../tests/common/mod.rs"]
+mod common;
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Duration;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use glam::DVec3;
+use meshhaze::accel::{MeshIndex, Ray, TetWalker};
+use meshhaze::io::{ArraySpec, FieldMesh, vtk_legacy};
+use meshhaze::mesh::TetMesh;
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
+/// |E| of the softened dipole of BENCHMARK.md.
+fn dipole(p: DVec3) -> f64 {
+    let charges = [
+        (1.0, DVec3::new(0.0, 0.0, 0.35)),
+        (-1.0, DVec3::new(0.0, 0.0, -0.35)),
+    ];
+    let e: DVec3 = charges
+        .iter()
+        .map(|&(q, c)| {
+            let r = p - c;
+            q * r / (r.length_squared() + 0.08 * 0.08).powf(1.5)
+        })
+        .sum();
+    e.length()
+}
+
+fn bench_mesh() -> (Vec<DVec3>, Vec<[u32; 4]>, Vec<f64>) {
+    let lattice = common::Lattice::new(55, 2.0 / 55.0)
+        .jitter(0.15, 1)
+        .offset(DVec3::splat(-1.0));
+    let (nodes, tets) = lattice.build();
+    let values = nodes.iter().map(|&p| dipole(p)).collect();
+    (nodes, tets, values)
+}
+
+fn bench_file(nodes: &[DVec3], tets: &[[u32; 4]], values: &[f64]) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("target/bench-data");
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("dipole_lattice_1m.vtk");
+    vtk_legacy::write(&path, nodes, tets, &[("E_magnitude", values)]).unwrap();
+    path
+}
+
+fn foundation(c: &mut Criterion) {
+    let (nodes, tets, values) = bench_mesh();
+    let path = bench_file(&nodes, &tets, &values);
+    let n_tets = tets.len() as u64;
+
+    let mut group = c.benchmark_group("stages_1m_tets");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(8));
+    group.throughput(Throughput::Elements(n_tets));
+    group.bench_function("load_binary_vtk", |b| {
+        b.iter(|| black_box(FieldMesh::load(&path, &ArraySpec::default()).unwrap()))
+    });
+    group.bench_function("orientation_and_adjacency", |b| {
+        b.iter(|| black_box(TetMesh::new(nodes.clone(), tets.clone()).unwrap()))
+    });
+    let mesh = TetMesh::new(nodes.clone(), tets.clone()).unwrap();
+    group.bench_function("bvh_build", |b| {
+        b.iter(|| black_box(MeshIndex::build(&mesh)))
+    });
+    group.finish();
+
+    let index = MeshIndex::build(&mesh);
+    let bounds = mesh.bounds();
+    let mut rng = StdRng::seed_from_u64(7);
+    let points: Vec<DVec3> = (0..100_000)
+        .map(|_| common::random_point_in(&mut rng, &bounds))
+        .collect();
+    let mut group = c.benchmark_group("queries_1m_tets");
+    group.throughput(Throughput::Elements(points.len() as u64));
+    group.bench_function("point_location", |b| {
+        b.iter(|| {
+            points
+                .iter()
+                .filter(|&&p| index.locate(&mesh, p).is_some())
+                .count()
+        })
+    });
+
+    // Camera-like rays from outside through the box: count tet crossings per run.
+    let rays: Vec<Ray> = (0..2_000)
+        .map(|_| {
+            let target = common::random_point_in(&mut rng, &bounds);
+            let origin = DVec3::new(rng.random_range(-0.5..0.5), -4.5, 1.2);
+            Ray::new(origin, (target - origin).normalize())
+        })
+        .collect();
+    let walker = TetWalker::new(&mesh, &values, &index);
+    let crossings: u64 = rays
+        .iter()
+        .map(|&r| walker.walk(r, 0.0, f64::INFINITY).count() as u64)
+        .sum();
+    group.throughput(Throughput::Elements(crossings));
+    group.bench_function("walk_tet_crossings", |b| {
+        b.iter(|| {
+            rays.iter()
+                .map(|&r| {
+                    walker
+                        .walk(r, 0.0, f64::INFINITY)
+                        .map(|s| s.v_out)
+                        .sum::<f64>()
+                })
+                .sum::<f64>()
+        })
+    });
+    group.finish();
+
+    let per_tet = |bytes: usize| bytes as f64 / n_tets as f64;
+    println!(
+        "memory per tet: mesh + adjacency {:.1} B, BVHs {:.1} B, field {:.1} B; {} crossings for {} rays",
+        per_tet(mesh.memory_bytes()),
+        per_tet(index.memory_bytes()),
+        per_tet(values.len() * 8),
+        crossings,
+        rays.len()
+    );
+}
+
+criterion_group!(benches, foundation);
+criterion_main!(benches);

@@ -222,7 +222,7 @@ mod tests {
     #[test]
     fn mean_ln_is_stable_for_nearly_equal_ends() {
         // Reference: ln m - sum_j r^(2j) / (2j (2j + 1)), four terms, exact to r^10.
-        for a in [1e-30, 1e-3, 1.0, 7.0, 1e30] {
+        for a in [1e-30f64, 1e-3, 1.0, 7.0, 1e30] {
             for rel in [0.0, 1e-12, 1e-6, 1e-4, 3e-4, 1e-3, 1e-2] {
                 let b = a * (1.0 + rel);
                 let (m, r) = (0.5 * (a + b), (b - a) / (a + b));

@@ -80,7 +80,7 @@ impl<'a> Scanner<'a> {
         while self
             .data
             .get(self.pos)
-            .is_some_and(|b| !b.is_ascii_whitespace() && !(comments && *b == b'#'))
+            .is_some_and(|b| !(b.is_ascii_whitespace() || (comments && *b == b'#')))
         {
             self.pos += 1;
         }
