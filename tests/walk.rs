@@ -108,6 +108,39 @@ fn random_rays_through_an_irregular_mesh_integrate_a_linear_field_exactly() {
 }
 
 #[test]
+fn optical_depth_through_the_transfer_is_exact_per_segment() {
+    // Along a ray v is linear over the whole chord, so the exact optical depth is
+    // chord * mean_density(v at entry, v at exit); the walk must reproduce it segment by
+    // segment, across both window ends and for the log transfer.
+    use meshhaze::field::{Outside, Scale, Transfer};
+    let mesh = Lattice::new(8, 0.25).jitter(0.15, 5).mesh();
+    let index = MeshIndex::build(&mesh);
+    let linear = Linear { a: DVec3::new(3.0, -2.0, 1.0), b: 10.0, origin: mesh.bounds().center() };
+    let field = linear.field(&mesh);
+    let transfers = [
+        Transfer::new(8.0, 12.0, Scale::Linear, Outside::Clamp).unwrap(),
+        Transfer::new(8.0, 12.0, Scale::Linear, Outside::Cut).unwrap(),
+        Transfer::new(6.0, 13.0, Scale::Log, Outside::Clamp).unwrap(),
+    ];
+    let mut rng = StdRng::seed_from_u64(12);
+    let b = mesh.bounds();
+    for _ in 0..500 {
+        let target = random_point_in(&mut rng, &b);
+        let origin = b.center() + 3.0 * random_unit(&mut rng);
+        let ray = Ray::new(origin, target - origin);
+        let segments = walk_checked(&mesh, &field, &index, ray, 0.0, f64::INFINITY);
+        let (Some(first), Some(last)) = (segments.first(), segments.last()) else { continue };
+        let speed = ray.direction.length();
+        for transfer in &transfers {
+            let walked: f64 = segments.iter().map(|s| (s.t_out - s.t_in) * speed * transfer.mean_density(s.v_in, s.v_out)).sum();
+            let (v0, v1) = (linear.value(ray.at(first.t_in)), linear.value(ray.at(last.t_out)));
+            let exact = (last.t_out - first.t_in) * speed * transfer.mean_density(v0, v1);
+            assert!((walked - exact).abs() <= 1e-9 * exact.abs().max(1.0), "{transfer:?}: {walked} vs {exact}");
+        }
+    }
+}
+
+#[test]
 fn rays_starting_inside_and_clipped_t_ranges_are_exact() {
     let mesh = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 3).mesh();
     let index = MeshIndex::build(&mesh);
