@@ -100,12 +100,16 @@ fn errors_exit_non_zero_and_name_the_problem() {
 
     let dir = tempfile::tempdir().unwrap();
     let truncated = dir.path().join("cut.vtk");
-    let bytes = std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("meshes/dipole.vtk")).unwrap();
+    let bytes =
+        std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("meshes/dipole.vtk")).unwrap();
     std::fs::write(&truncated, &bytes[..bytes.len() / 3]).unwrap();
     let out = meshhaze(&["info", truncated.to_str().unwrap()]);
     assert_eq!(out.status.code(), Some(1));
     let stderr = text(&out.stderr);
-    assert!(stderr.contains("cut.vtk: byte ") && stderr.contains("remain in the file"), "{stderr}");
+    assert!(
+        stderr.contains("cut.vtk: byte ") && stderr.contains("remain in the file"),
+        "{stderr}"
+    );
 
     let out = meshhaze(&["info", "meshes/floor.obj"]);
     assert_eq!(out.status.code(), Some(1));

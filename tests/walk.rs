@@ -115,7 +115,11 @@ fn optical_depth_through_the_transfer_is_exact_per_segment() {
     use meshhaze::field::{Outside, Scale, Transfer};
     let mesh = Lattice::new(8, 0.25).jitter(0.15, 5).mesh();
     let index = MeshIndex::build(&mesh);
-    let linear = Linear { a: DVec3::new(3.0, -2.0, 1.0), b: 10.0, origin: mesh.bounds().center() };
+    let linear = Linear {
+        a: DVec3::new(3.0, -2.0, 1.0),
+        b: 10.0,
+        origin: mesh.bounds().center(),
+    };
     let field = linear.field(&mesh);
     let transfers = [
         Transfer::new(8.0, 12.0, Scale::Linear, Outside::Clamp).unwrap(),
@@ -129,13 +133,24 @@ fn optical_depth_through_the_transfer_is_exact_per_segment() {
         let origin = b.center() + 3.0 * random_unit(&mut rng);
         let ray = Ray::new(origin, target - origin);
         let segments = walk_checked(&mesh, &field, &index, ray, 0.0, f64::INFINITY);
-        let (Some(first), Some(last)) = (segments.first(), segments.last()) else { continue };
+        let (Some(first), Some(last)) = (segments.first(), segments.last()) else {
+            continue;
+        };
         let speed = ray.direction.length();
         for transfer in &transfers {
-            let walked: f64 = segments.iter().map(|s| (s.t_out - s.t_in) * speed * transfer.mean_density(s.v_in, s.v_out)).sum();
-            let (v0, v1) = (linear.value(ray.at(first.t_in)), linear.value(ray.at(last.t_out)));
+            let walked: f64 = segments
+                .iter()
+                .map(|s| (s.t_out - s.t_in) * speed * transfer.mean_density(s.v_in, s.v_out))
+                .sum();
+            let (v0, v1) = (
+                linear.value(ray.at(first.t_in)),
+                linear.value(ray.at(last.t_out)),
+            );
             let exact = (last.t_out - first.t_in) * speed * transfer.mean_density(v0, v1);
-            assert!((walked - exact).abs() <= 1e-9 * exact.abs().max(1.0), "{transfer:?}: {walked} vs {exact}");
+            assert!(
+                (walked - exact).abs() <= 1e-9 * exact.abs().max(1.0),
+                "{transfer:?}: {walked} vs {exact}"
+            );
         }
     }
 }

@@ -35,7 +35,8 @@ pub(crate) struct Side {
 }
 
 impl Side {
-    fn reversed(self) -> Side {
+    #[inline]
+    pub fn reversed(self) -> Side {
         Side {
             sign: -self.sign,
             value: -self.value,
@@ -97,13 +98,25 @@ impl Line {
     }
 }
 
+/// The common sign of a triangle's three directed edge sides, 0 if they differ or one is 0
+/// (L does not cross it).
+#[inline]
+pub(crate) fn crossing_sign(sides: [Side; 3]) -> i8 {
+    let sign = sides[0].sign;
+    if sides[1].sign == sign && sides[2].sign == sign {
+        sign
+    } else {
+        0
+    }
+}
+
 /// How L crosses a triangle whose three directed edge sides are given in its vertex order
 /// (a -> b, b -> c, c -> a): the common sign, and the weights of (a, b, c) normalised to sum 1.
 /// None if the signs differ or one is zero (L does not cross it).
 #[inline]
 pub(crate) fn crossing(sides: [Side; 3]) -> Option<(i8, [f64; 3])> {
-    let sign = sides[0].sign;
-    if sign == 0 || sides[1].sign != sign || sides[2].sign != sign {
+    let sign = crossing_sign(sides);
+    if sign == 0 {
         return None;
     }
     let s = f64::from(sign);

@@ -24,7 +24,7 @@ use glam::DVec3;
 
 use super::MeshIndex;
 use super::boundary::Entry;
-use super::line::{Line, Side, crossing};
+use super::line::{Line, Side, crossing, crossing_sign};
 use crate::mesh::{FACE_VERTICES, FaceRef, TetMesh};
 
 /// A ray o + t d, t in units of |d| (d need not be normalised).
@@ -105,8 +105,30 @@ const FACE_EDGES: [[(usize, bool); 3]; 4] = {
     table
 };
 
-/// How the line crosses each face of a tet: sign and weights, or None.
-type FaceCrossings = [Option<(i8, [f64; 3])>; 4];
+/// The line's sides of a tet's six edges, read per face.
+struct FaceCrossings([Side; 6]);
+
+impl FaceCrossings {
+    fn face_sides(&self, f: u8) -> [Side; 3] {
+        FACE_EDGES[f as usize].map(|(e, reversed)| {
+            if reversed {
+                self.0[e].reversed()
+            } else {
+                self.0[e]
+            }
+        })
+    }
+
+    /// The common sign of face f's three sides, 0 if the line does not cross it.
+    fn sign(&self, f: u8) -> i8 {
+        crossing_sign(self.face_sides(f))
+    }
+
+    /// The barycentric weights of the crossing point of a face the line crosses.
+    fn weights(&self, f: u8) -> [f64; 3] {
+        crossing(self.face_sides(f)).map_or([1.0, 0.0, 0.0], |(_, w)| w)
+    }
+}
 
 /// Where the line passes through a tet: the face it enters by and the face it leaves by.
 #[derive(Debug, Clone, Copy)]
@@ -155,6 +177,13 @@ impl<'a> TetWalker<'a> {
             steps: 0,
             step_limit: 4 * self.mesh.tet_count() + 64,
             recoveries: 0,
+            edge_cache: [(
+                u64::MAX,
+                Side {
+                    sign: 0,
+                    value: 0.0,
+                },
+            ); 6],
         };
         if t_min <= t_max {
             walk.state = walk.start(t_min, tet);
@@ -197,6 +226,8 @@ pub struct Walk<'a> {
     steps: usize,
     step_limit: usize,
     recoveries: usize,
+    /// Canonical sides (lower node index first) of the last tet's edges, keyed by node pair.
+    edge_cache: [(u64, Side); 6],
 }
 
 impl Walk<'_> {
@@ -206,25 +237,37 @@ impl Walk<'_> {
         self.recoveries
     }
 
-    /// The sides of the line for the six edges of tet t, and its crossing of each face.
-    fn crossings(&self, t: u32) -> FaceCrossings {
+    /// The line's sides of the six edges of tet t (see [`super::line`]), and how it crosses
+    /// each face. Sides are pure functions of an edge, so the three edges of the face the walk
+    /// came in by are taken from the previous tet's cache instead of computed again.
+    fn crossings(&mut self, t: u32) -> FaceCrossings {
         let mesh = self.walker.mesh;
         let nodes = mesh.tets()[t as usize];
         let p = nodes.map(|n| mesh.nodes()[n as usize]);
-        let sides: [Side; 6] = EDGES.map(|(i, j)| self.line.side(nodes[i], p[i], nodes[j], p[j]));
-        std::array::from_fn(|f| {
-            crossing(FACE_EDGES[f].map(|(e, reversed)| {
-                let s = sides[e];
-                if reversed {
-                    Side {
-                        sign: -s.sign,
-                        value: -s.value,
-                    }
-                } else {
-                    s
-                }
-            }))
-        })
+        let mut cache = [(
+            u64::MAX,
+            Side {
+                sign: 0,
+                value: 0.0,
+            },
+        ); 6];
+        let sides: [Side; 6] = std::array::from_fn(|e| {
+            let (i, j) = EDGES[e];
+            let (lo, hi) = if nodes[i] < nodes[j] { (i, j) } else { (j, i) };
+            let key = (u64::from(nodes[lo]) << 32) | u64::from(nodes[hi]);
+            let canonical = match self.edge_cache.iter().find(|c| c.0 == key) {
+                Some(&(_, side)) => side,
+                None => self.line.side(nodes[lo], p[lo], nodes[hi], p[hi]),
+            };
+            cache[e] = (key, canonical);
+            if lo == i {
+                canonical
+            } else {
+                canonical.reversed()
+            }
+        });
+        self.edge_cache = cache;
+        FaceCrossings(sides)
     }
 
     fn face_param(&self, face: FaceRef, weights: [f64; 3]) -> f64 {
@@ -234,13 +277,12 @@ impl Walk<'_> {
     }
 
     /// Entry and exit of the line through a positive tet, if it crosses it.
-    fn tet_crossing(&self, t: u32) -> Option<TetCrossing> {
+    fn tet_crossing(&mut self, t: u32) -> Option<TetCrossing> {
         let faces = self.crossings(t);
         let find = |sign: i8| {
-            (0..4u8).find_map(|f| match faces[f as usize] {
-                Some((s, w)) if s == sign => Some((f, w)),
-                _ => None,
-            })
+            (0..4u8)
+                .find(|&f| faces.sign(f) == sign)
+                .map(|f| (f, faces.weights(f)))
         };
         let (entry_face, w_in) = find(-1)?;
         let (exit_face, w_out) = find(1)?;
@@ -348,14 +390,13 @@ impl Iterator for Walk<'_> {
                     }
                     let faces = self.crossings(tet);
                     // The parity is the opposite of the sign of the face we came in by.
-                    let parity = match faces[entry_face as usize] {
-                        Some((sign, _)) => -sign,
-                        None => parity,
+                    let parity = match faces.sign(entry_face) {
+                        0 => parity,
+                        sign => -sign,
                     };
-                    let exit = (0..4u8).find_map(|f| match faces[f as usize] {
-                        Some((sign, w)) if f != entry_face && sign == parity => Some((f, w)),
-                        _ => None,
-                    });
+                    let exit = (0..4u8)
+                        .find(|&f| f != entry_face && faces.sign(f) == parity)
+                        .map(|f| (f, faces.weights(f)));
                     let Some((exit_face, weights)) = exit else {
                         self.recoveries += 1;
                         self.state = self.start(t, None);
