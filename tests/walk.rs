@@ -290,6 +290,33 @@ fn the_same_results_far_from_the_origin() {
 }
 
 #[test]
+fn a_walk_from_a_known_tet_equals_a_located_walk_and_survives_a_wrong_hint() {
+    use meshhaze::accel::TetWalker;
+    let mesh = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 13).mesh();
+    let index = MeshIndex::build(&mesh);
+    let field = linear_for(&mesh).field(&mesh);
+    let walker = TetWalker::new(&mesh, field.values(), &index);
+    let mut rng = StdRng::seed_from_u64(6);
+    for _ in 0..300 {
+        let origin = random_point_in(&mut rng, &mesh.bounds());
+        let ray = Ray::new(origin, random_unit(&mut rng));
+        let located: Vec<_> = walker.walk(ray, 0.0, f64::INFINITY).collect();
+        let tet = index.locate(&mesh, origin).unwrap();
+        let hinted: Vec<_> = walker
+            .walk_from(Some(tet), ray, 0.0, f64::INFINITY)
+            .collect();
+        assert_eq!(hinted, located);
+        let wrong = (tet + 1) % mesh.tet_count() as u32;
+        let corrected: Vec<_> = walker
+            .walk_from(Some(wrong), ray, 0.0, f64::INFINITY)
+            .collect();
+        let total =
+            |s: &[meshhaze::accel::Segment]| s.iter().map(|s| s.t_out - s.t_in).sum::<f64>();
+        assert!((total(&corrected) - total(&located)).abs() < 1e-12);
+    }
+}
+
+#[test]
 fn rays_that_miss_give_no_segments() {
     let mesh = Lattice::new(4, 0.25).mesh();
     let index = MeshIndex::build(&mesh);
