@@ -143,8 +143,10 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
             None => String::new(),
         };
         println!(
-            "  '{}' ({association}, {} components): {what} [{lo:.6e}, {hi:.6e}]{nan}",
-            array.name, array.components
+            "  '{}' ({association}, {} component{}): {what} [{lo:.6e}, {hi:.6e}]{nan}",
+            array.name,
+            array.components,
+            if array.components == 1 { "" } else { "s" }
         );
     }
     let (lo, hi) = loaded.field.range();
@@ -173,6 +175,10 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
         "tets: {} inverted (fixed), {} degenerate (zero volume), {} boundary faces, {} non-manifold faces",
         stats.inverted_fixed, stats.degenerate, stats.boundary_faces, stats.non_manifold_faces
     );
+    match mesh.validate() {
+        Ok(()) => println!("invariants: ok (orientation, symmetric face links, boundary, bounds)"),
+        Err(error) => println!("invariants: FAILED: {error}"),
+    }
     let quality = mesh.quality();
     println!(
         "quality: volume {:.6e} m^3 (tets {:.3e} to {:.3e}); mean ratio min {:.4}, mean {:.4}; {} tets below 0.1",

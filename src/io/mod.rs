@@ -184,7 +184,8 @@ pub fn select_field(path: &Path, data: &MeshData, spec: &ArraySpec) -> Result<No
                     Association::Point => "point",
                     Association::Cell => "cell",
                 };
-                format!("'{}' ({kind}, {} components)", a.name, a.components)
+                let plural = if a.components == 1 { "" } else { "s" };
+                format!("'{}' ({kind}, {} component{plural})", a.name, a.components)
             })
             .collect();
         if names.is_empty() {
