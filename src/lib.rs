@@ -32,6 +32,7 @@ pub mod field;
 pub mod geometry;
 pub mod io;
 pub mod mesh;
+pub mod optics;
 pub mod report;
 
 pub use error::{Error, Place, Result};
