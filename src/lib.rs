@@ -27,12 +27,16 @@
 //! ```
 
 pub mod accel;
+pub mod camera;
 pub mod error;
 pub mod field;
 pub mod geometry;
+pub mod hash;
 pub mod io;
+pub mod light;
 pub mod mesh;
 pub mod optics;
+pub mod pass;
 pub mod report;
 
 pub use error::{Error, Place, Result};

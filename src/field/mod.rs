@@ -3,7 +3,7 @@
 
 mod transfer;
 
-pub use transfer::{Outside, Scale, Transfer};
+pub use transfer::{DensityPiece, Outside, Scale, Transfer};
 
 use glam::DVec3;
 

@@ -97,41 +97,47 @@ impl Transfer {
         }
     }
 
+    /// The pieces of a segment along which v goes linearly from v0 to v1, split where v
+    /// crosses the window's ends: on each, rho is constant or the transfer of a linear v.
+    pub fn pieces(&self, v0: f64, v1: f64) -> impl Iterator<Item = DensityPiece> + '_ {
+        let (s_a, s_b) = if v0 == v1 {
+            (1.0, 1.0)
+        } else {
+            let s_of = |v: f64| ((v - v0) / (v1 - v0)).clamp(0.0, 1.0);
+            let (a, b) = (s_of(self.lo), s_of(self.hi));
+            (a.min(b), a.max(b))
+        };
+        let v_at = move |s: f64| v0 + s * (v1 - v0);
+        [(0.0, s_a), (s_a, s_b), (s_b, 1.0)]
+            .into_iter()
+            .filter(|(sa, sb)| sb > sa)
+            .map(move |(s0, s1)| {
+                let mid = v_at(0.5 * (s0 + s1));
+                let kind = if mid < self.lo {
+                    PieceKind::Constant(0.0)
+                } else if mid > self.hi || self.lo == self.hi {
+                    PieceKind::Constant(self.above_density())
+                } else {
+                    // Clamp the ends onto the window so rounding at a breakpoint cannot
+                    // leave it.
+                    PieceKind::Inside {
+                        va: v_at(s0).clamp(self.lo, self.hi),
+                        vb: v_at(s1).clamp(self.lo, self.hi),
+                    }
+                };
+                DensityPiece { s0, s1, kind }
+            })
+    }
+
     /// The exact mean of rho(v(s)) over s in [0, 1] for v(s) = v0 + s (v1 - v0), so that the
     /// optical depth of a segment of length l is sigma_t * l * mean_density(v0, v1).
     pub fn mean_density(&self, v0: f64, v1: f64) -> f64 {
         if v0 == v1 {
             return self.density(v0);
         }
-        // Breakpoints where v crosses the window's ends, in s order.
-        let s_of = |v: f64| ((v - v0) / (v1 - v0)).clamp(0.0, 1.0);
-        let (s_a, s_b) = {
-            let (a, b) = (s_of(self.lo), s_of(self.hi));
-            (a.min(b), a.max(b))
-        };
-        let v_at = |s: f64| v0 + s * (v1 - v0);
-        let mut total = 0.0;
-        for (sa, sb) in [(0.0, s_a), (s_a, s_b), (s_b, 1.0)] {
-            if sb <= sa {
-                continue;
-            }
-            let mid = v_at(0.5 * (sa + sb));
-            let piece = if mid < self.lo {
-                0.0
-            } else if mid > self.hi || self.lo == self.hi {
-                self.above_density()
-            } else {
-                // Inside the window: clamp the ends onto it so rounding at a breakpoint
-                // cannot leave it.
-                let (va, vb) = (
-                    v_at(sa).clamp(self.lo, self.hi),
-                    v_at(sb).clamp(self.lo, self.hi),
-                );
-                self.mean_inside(va, vb)
-            };
-            total += (sb - sa) * piece;
-        }
-        total
+        self.pieces(v0, v1)
+            .map(|p| (p.s1 - p.s0) * p.mean_density(self))
+            .sum()
     }
 
     /// Mean of rho over v linear from va to vb, both in the window.
@@ -143,6 +149,63 @@ impl Transfer {
                 ((mean_ln - self.lo.ln()) / (self.hi / self.lo).ln()).clamp(0.0, 1.0)
             }
         }
+    }
+}
+
+/// A part [s0, s1] of a segment (as fractions of it) with one form of rho.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DensityPiece {
+    pub s0: f64,
+    pub s1: f64,
+    kind: PieceKind,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum PieceKind {
+    Constant(f64),
+    /// Inside the window, v linear from va to vb.
+    Inside { va: f64, vb: f64 },
+}
+
+impl DensityPiece {
+    /// Mean of rho over the piece.
+    pub fn mean_density(&self, transfer: &Transfer) -> f64 {
+        match self.kind {
+            PieceKind::Constant(rho) => rho,
+            PieceKind::Inside { va, vb } => transfer.mean_inside(va, vb),
+        }
+    }
+
+    /// The fraction s in [s0, s1] where the integral of rho from s0 reaches x (in units of
+    /// rho times the segment fraction), for 0 <= x <= (s1 - s0) * mean_density.
+    /// Constant rho: s0 + x / rho. Linear rho from ra to rb over the length D = s1 - s0:
+    /// ra u + (rb - ra) u^2 / (2 D) = x, solved as u = 2x / (ra + sqrt(ra^2 + 2 (rb - ra) x / D))
+    /// (no cancellation). Log scale: bisection on the exact integral (60 halvings).
+    pub fn invert(&self, transfer: &Transfer, x: f64) -> f64 {
+        let length = self.s1 - self.s0;
+        let u = match self.kind {
+            PieceKind::Constant(rho) if rho > 0.0 => x / rho,
+            PieceKind::Constant(_) => length,
+            PieceKind::Inside { va, vb } if transfer.scale == Scale::Linear => {
+                let (ra, rb) = (transfer.inside(va), transfer.inside(vb));
+                let root = (ra * ra + 2.0 * (rb - ra) * x / length).max(0.0).sqrt();
+                if ra + root > 0.0 { 2.0 * x / (ra + root) } else { length }
+            }
+            PieceKind::Inside { va, vb } => {
+                let v_at = |u: f64| va + (vb - va) * u / length;
+                let (mut lo, mut hi) = (0.0, length);
+                for _ in 0..60 {
+                    let mid = 0.5 * (lo + hi);
+                    if mid * transfer.mean_inside(va, v_at(mid)) < x {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                0.5 * (lo + hi)
+            }
+        };
+        self.s0 + u.clamp(0.0, length)
     }
 }
 
@@ -234,6 +297,27 @@ mod tests {
                     (got - want).abs() <= 1e-14 * want.abs().max(1.0),
                     "{a} {b}: {got} vs {want}"
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn inverting_a_piece_finds_the_fraction_of_a_given_integral() {
+        for t in [
+            Transfer::new(1.0, 3.0, Scale::Linear, Outside::Clamp).unwrap(),
+            Transfer::new(0.5, 30.0, Scale::Log, Outside::Cut).unwrap(),
+        ] {
+            for (v0, v1) in [(0.0, 4.0), (2.5, 1.2), (40.0, 0.7), (2.0, 2.0)] {
+                for piece in t.pieces(v0, v1) {
+                    let total = (piece.s1 - piece.s0) * piece.mean_density(&t);
+                    for f in [0.0, 0.3, 0.9, 1.0] {
+                        let s = piece.invert(&t, f * total);
+                        // The integral from s0 to s, by the exact mean of the sub-piece.
+                        let v = |s: f64| v0 + s * (v1 - v0);
+                        let got = (s - piece.s0) * t.mean_density(v(piece.s0), v(s));
+                        assert!((got - f * total).abs() < 1e-9, "{t:?} {v0} {v1} {f}: {got} vs {}", f * total);
+                    }
+                }
             }
         }
     }

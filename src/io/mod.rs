@@ -1,6 +1,7 @@
 //! Readers and writers. A reader turns a file into [`MeshData`] (nodes, tets, the cells it
 //! skipped, the arrays it found); [`FieldMesh::load`] then builds the mesh and picks the field.
 
+pub mod image;
 mod scanner;
 pub mod tetgen;
 pub mod vtk_legacy;

@@ -1,4 +1,6 @@
-//! Optics of the medium: phase functions (more of the medium's coefficients and the
-//! direction bins on the sphere come with the two-pass tracer).
+//! Optics of the medium: phase functions, direction bins on the sphere, the medium's
+//! coefficients and the medium interface the passes walk through.
 
+pub mod bins;
+pub mod medium;
 pub mod phase;

@@ -1,0 +1,114 @@
+//! Images out: `.exr` = linear float32 RGB radiance (W / (m^2 sr)); `.png` = exposure, then
+//! sRGB encoding, 8 bit. Both written atomically. Haze here is grey, so R = G = B.
+
+use std::path::Path;
+
+use exr::prelude::{Image as ExrImage, SpecificChannels, Vec2, WritableImage};
+
+use super::write_atomically;
+use crate::error::{Error, Result};
+use crate::pass::render::Image;
+
+/// How radiance maps to display values in a PNG.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Exposure {
+    /// The 99.5th percentile of the image maps to 0.9 (before sRGB encoding).
+    Auto,
+    /// Display value = radiance * 2^EV.
+    Ev(f64),
+}
+
+/// The exposure value (EV) that `Exposure::Auto` picks for an image.
+pub fn auto_exposure(image: &Image) -> f64 {
+    let mut values: Vec<f32> = image.pixels.iter().copied().filter(|v| v.is_finite()).collect();
+    if values.is_empty() {
+        return 0.0;
+    }
+    let k = ((values.len() as f64 * 0.995) as usize).min(values.len() - 1);
+    let (_, &mut high, _) = values.select_nth_unstable_by(k, f32::total_cmp);
+    if high > 0.0 { (0.9 / f64::from(high)).log2() } else { 0.0 }
+}
+
+/// sRGB encoding of a linear value in [0, 1].
+pub fn srgb(linear: f64) -> f64 {
+    let c = linear.clamp(0.0, 1.0);
+    if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+}
+
+/// Writes the image by the file's extension; returns the EV used (PNG) or None (EXR).
+pub fn write_image(path: &Path, image: &Image, exposure: Exposure) -> Result<Option<f64>> {
+    let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    match extension.as_deref() {
+        Some("png") => {
+            let ev = match exposure {
+                Exposure::Auto => auto_exposure(image),
+                Exposure::Ev(ev) => ev,
+            };
+            let scale = 2f64.powf(ev);
+            let mut rgb = Vec::with_capacity(image.pixels.len() * 3);
+            for &v in &image.pixels {
+                let byte = (srgb(f64::from(v) * scale) * 255.0).round() as u8;
+                rgb.extend_from_slice(&[byte; 3]);
+            }
+            let mut encoded = Vec::new();
+            {
+                let mut encoder = png::Encoder::new(&mut encoded, image.width as u32, image.height as u32);
+                encoder.set_color(png::ColorType::Rgb);
+                encoder.set_depth(png::BitDepth::Eight);
+                encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+                let mut writer = encoder.write_header().map_err(|e| Error::io(path, std::io::Error::other(e)))?;
+                writer.write_image_data(&rgb).map_err(|e| Error::io(path, std::io::Error::other(e)))?;
+            }
+            write_atomically(path, |out| out.write_all(&encoded))?;
+            Ok(Some(ev))
+        }
+        Some("exr") => {
+            let (w, pixels) = (image.width, &image.pixels);
+            let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
+                let v = pixels[y * w + x];
+                (v, v, v)
+            });
+            let mut buffer = std::io::Cursor::new(Vec::new());
+            ExrImage::from_channels((image.width, image.height), channels)
+                .write()
+                .to_buffered(&mut buffer)
+                .map_err(|e| Error::io(path, std::io::Error::other(e)))?;
+            write_atomically(path, |out| out.write_all(buffer.get_ref()))?;
+            Ok(None)
+        }
+        _ => Err(Error::Usage(format!("{}: the image must be .png or .exr", path.display()))),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn srgb_matches_the_standard_at_its_knots() {
+        assert_eq!(srgb(0.0), 0.0);
+        assert!((srgb(1.0) - 1.0).abs() < 1e-12);
+        assert!((srgb(0.18) - 0.4613).abs() < 1e-3);
+    }
+
+    #[test]
+    fn png_and_exr_are_written_and_read_back() {
+        let dir = tempfile::tempdir().unwrap();
+        let image = Image { width: 3, height: 2, pixels: vec![0.0, 0.25, 0.5, 1.0, 2.0, 4.0] };
+        let ev = write_image(&dir.path().join("a.png"), &image, Exposure::Ev(-2.0)).unwrap();
+        assert_eq!(ev, Some(-2.0));
+        let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(dir.path().join("a.png")).unwrap()));
+        let mut reader = decoder.read_info().unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        reader.next_frame(&mut buf).unwrap();
+        assert_eq!(buf[3 * 4], (srgb(0.25) * 255.0).round() as u8); // 1.0 * 2^-2
+        write_image(&dir.path().join("a.exr"), &image, Exposure::Auto).unwrap();
+        let back = exr::prelude::read_first_rgba_layer_from_file(
+            dir.path().join("a.exr"),
+            |resolution, _| vec![0f32; resolution.width() * resolution.height()],
+            |pixels, position, (r, _g, _b, _a): (f32, f32, f32, f32)| pixels[position.y() * 3 + position.x()] = r,
+        )
+        .unwrap();
+        assert_eq!(back.layer_data.channel_data.pixels, image.pixels);
+    }
+}

@@ -1,0 +1,167 @@
+//! Light sources and their emission sampling (DESIGN.md §3). Every photon of a light carries
+//! the same power, so emission is sampled in proportion to the emitted radiant intensity.
+//!
+//! - Sun (global parallel light): travels along `direction`, irradiance E (W/m^2) on a plane
+//!   perpendicular to it. Photons start on a disc of the scene's bounding-sphere radius R,
+//!   perpendicular to the direction, outside the sphere: power E pi R^2.
+//! - Lamp (local light): intensity I (W/sr) at a point, isotropic (power 4 pi I) or a spot
+//!   with axis a, cone half-angle c and falloff I cos^n(alpha) inside the cone (the paper's
+//!   goniometric distribution): power 2 pi I (1 - cos^(n+1) c) / (n + 1).
+//! - Sky: uniform radiance L from every direction. Photons start on the bounding sphere with
+//!   cosine-weighted inward directions: power L pi 4 pi R^2 (what a uniform environment sends
+//!   into the sphere).
+
+use std::f64::consts::PI;
+
+use glam::DVec3;
+use rand::Rng;
+
+/// A sphere that contains everything lit: the field (and, later, the surfaces).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SceneSphere {
+    pub center: DVec3,
+    pub radius: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Spot {
+    /// Unit axis of the cone.
+    pub axis: [f64; 3],
+    /// Half-angle of the cone, degrees.
+    pub angle: f64,
+    /// Falloff exponent n of cos^n(alpha).
+    pub exponent: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "lowercase")]
+pub enum Light {
+    Sun { direction: [f64; 3], irradiance: f64 },
+    Lamp { position: [f64; 3], intensity: f64, spot: Option<Spot> },
+    Sky { radiance: f64 },
+}
+
+/// Builds an orthonormal basis (t, b) perpendicular to unit n (Duff et al. 2017).
+pub fn orthonormal_basis(n: DVec3) -> (DVec3, DVec3) {
+    let sign = 1f64.copysign(n.z);
+    let a = -1.0 / (sign + n.z);
+    let b = n.x * n.y * a;
+    (
+        DVec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x),
+        DVec3::new(b, sign + n.y * n.y * a, -n.y),
+    )
+}
+
+/// The unit direction with cosine mu to axis n and azimuth phi around it.
+pub fn direction_around(n: DVec3, mu: f64, phi: f64) -> DVec3 {
+    let (t, b) = orthonormal_basis(n);
+    let r = (1.0 - mu * mu).max(0.0).sqrt();
+    (t * (r * phi.cos()) + b * (r * phi.sin()) + n * mu).normalize()
+}
+
+impl Light {
+    /// Emitted power (W) into the scene sphere.
+    pub fn power(&self, sphere: SceneSphere) -> f64 {
+        match *self {
+            Light::Sun { irradiance, .. } => irradiance * PI * sphere.radius * sphere.radius,
+            Light::Lamp { intensity, spot: None, .. } => 4.0 * PI * intensity,
+            Light::Lamp { intensity, spot: Some(spot), .. } => {
+                let c = spot.angle.to_radians().cos();
+                2.0 * PI * intensity * (1.0 - c.powf(spot.exponent + 1.0)) / (spot.exponent + 1.0)
+            }
+            Light::Sky { radiance } => radiance * PI * 4.0 * PI * sphere.radius * sphere.radius,
+        }
+    }
+
+    /// A photon's origin and unit direction of travel, distributed in proportion to emitted
+    /// power.
+    pub fn sample_emission(&self, sphere: SceneSphere, rng: &mut impl Rng) -> (DVec3, DVec3) {
+        match *self {
+            Light::Sun { direction, .. } => {
+                let d = DVec3::from(direction).normalize();
+                let (t, b) = orthonormal_basis(d);
+                let r = sphere.radius * rng.random::<f64>().sqrt();
+                let phi = 2.0 * PI * rng.random::<f64>();
+                let origin = sphere.center - d * (1.01 * sphere.radius) + (t * phi.cos() + b * phi.sin()) * r;
+                (origin, d)
+            }
+            Light::Lamp { position, spot, .. } => {
+                let origin = DVec3::from(position);
+                let direction = match spot {
+                    None => direction_around(DVec3::Z, 2.0 * rng.random::<f64>() - 1.0, 2.0 * PI * rng.random::<f64>()),
+                    Some(spot) => {
+                        // pdf of mu proportional to mu^n on [cos c, 1]: invert the CDF.
+                        let n1 = spot.exponent + 1.0;
+                        let c = spot.angle.to_radians().cos().max(0.0);
+                        let mu = (c.powf(n1) + rng.random::<f64>() * (1.0 - c.powf(n1))).powf(1.0 / n1);
+                        direction_around(DVec3::from(spot.axis).normalize(), mu, 2.0 * PI * rng.random::<f64>())
+                    }
+                };
+                (origin, direction)
+            }
+            Light::Sky { .. } => {
+                let outward = direction_around(DVec3::Z, 2.0 * rng.random::<f64>() - 1.0, 2.0 * PI * rng.random::<f64>());
+                let origin = sphere.center + outward * sphere.radius;
+                // Cosine-weighted about the inward normal.
+                let mu = rng.random::<f64>().sqrt();
+                (origin, direction_around(-outward, mu, 2.0 * PI * rng.random::<f64>()))
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand::rngs::StdRng;
+
+    #[test]
+    fn the_basis_is_orthonormal() {
+        for n in [DVec3::Z, -DVec3::Z, DVec3::X, DVec3::new(0.3, -0.5, 0.8).normalize()] {
+            let (t, b) = orthonormal_basis(n);
+            for (u, v) in [(t, b), (t, n), (b, n)] {
+                assert!(u.dot(v).abs() < 1e-12);
+            }
+            assert!((t.length() - 1.0).abs() < 1e-12 && (b.length() - 1.0).abs() < 1e-12);
+            assert!((t.cross(b) - n).length() < 1e-12, "right-handed");
+        }
+    }
+
+    #[test]
+    fn a_spot_emits_its_power_inside_its_cone_with_cos_n_falloff() {
+        let spot = Spot { axis: [0.0, 0.0, -1.0], angle: 40.0, exponent: 3.0 };
+        let light = Light::Lamp { position: [0.0; 3], intensity: 2.0, spot: Some(spot) };
+        let sphere = SceneSphere { center: DVec3::ZERO, radius: 1.0 };
+        let mut rng = StdRng::seed_from_u64(1);
+        let n = 200_000;
+        let c = 40f64.to_radians().cos();
+        let mut mean_mu = 0.0;
+        for _ in 0..n {
+            let (_, d) = light.sample_emission(sphere, &mut rng);
+            let mu = -d.z;
+            assert!(mu >= c - 1e-12);
+            mean_mu += mu / n as f64;
+        }
+        // Mean of mu under pdf ~ mu^3 on [c, 1]: (4/5) (1 - c^5) / (1 - c^4).
+        let expected = 0.8 * (1.0 - c.powi(5)) / (1.0 - c.powi(4));
+        assert!((mean_mu - expected).abs() < 3e-3, "{mean_mu} vs {expected}");
+        let power = 2.0 * PI * 2.0 * (1.0 - c.powi(4)) / 4.0;
+        assert!((light.power(sphere) - power).abs() < 1e-12);
+    }
+
+    #[test]
+    fn sky_photons_enter_the_sphere_cosine_weighted() {
+        let sphere = SceneSphere { center: DVec3::new(1.0, 2.0, 3.0), radius: 2.0 };
+        let mut rng = StdRng::seed_from_u64(2);
+        let n = 100_000;
+        let mut mean_cos = 0.0;
+        for _ in 0..n {
+            let (o, d) = Light::Sky { radiance: 1.0 }.sample_emission(sphere, &mut rng);
+            assert!(((o - sphere.center).length() - 2.0).abs() < 1e-9);
+            let inward = (sphere.center - o).normalize();
+            mean_cos += d.dot(inward) / n as f64;
+        }
+        assert!((mean_cos - 2.0 / 3.0).abs() < 3e-3, "{mean_cos}");
+    }
+}

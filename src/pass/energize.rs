@@ -1,0 +1,183 @@
+//! Pass 1, energization (DESIGN.md §3): photons leave the lights, fly exact free paths with
+//! extinction sigma_t, and at each collision scatter with probability albedo (absorption by
+//! roulette: unbiased, and every photon's power ends in exactly one tally, so the energy
+//! balance is exact to rounding) or are absorbed. A scattering in cell j arriving along w_in
+//! deposits its power, P[j][bin(w_in)] += w (the collision estimator), and the new direction is
+//! sampled from the phase function.
+//!
+//! Determinism: photons are processed in chunks with one random stream per chunk (seeded by
+//! seed and chunk index); chunk results are merged in chunk order, so the result is the same
+//! for any number of threads.
+
+use std::time::Instant;
+
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
+
+use super::flight::sample_collision;
+use super::optical_grid::OpticalGrid;
+use crate::accel::Ray;
+use crate::light::{Light, SceneSphere, direction_around};
+use crate::optics::bins::DirectionBins;
+use crate::optics::medium::{Coefficients, Medium};
+use crate::optics::phase::Phase;
+
+/// Photons per random stream and per merge step.
+const CHUNK: u64 = 2048;
+
+/// Scatterings after which a path is cut (counted as `truncated`): bounds the time of
+/// albedo-1 media of huge optical thickness.
+pub const MAX_SCATTERINGS: u32 = 100_000;
+
+/// Where the emitted power went (W). emitted = absorbed_medium + absorbed_surfaces + escaped
+/// + truncated, to rounding.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct EnergyBalance {
+    pub emitted: f64,
+    pub absorbed_medium: f64,
+    pub absorbed_surfaces: f64,
+    pub escaped: f64,
+    pub truncated: f64,
+}
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct EnergizeStats {
+    pub photons: u64,
+    pub interceptions: u64,
+    /// Mean length travelled through the medium per photon (m).
+    pub mean_path_length: f64,
+    pub seconds: f64,
+    pub energy: EnergyBalance,
+    /// Power per light (W), in the order given.
+    pub light_power: Vec<f64>,
+}
+
+/// What pass 1 needs.
+pub struct Energize<'a> {
+    pub medium: &'a dyn Medium,
+    pub coefficients: Coefficients,
+    pub phase: Phase,
+    pub lights: &'a [Light],
+    pub sphere: SceneSphere,
+    pub grid: OpticalGrid,
+    pub bins: DirectionBins,
+    pub photons: u64,
+    pub seed: u64,
+}
+
+struct ChunkResult {
+    deposits: Vec<(u32, f64)>,
+    energy: EnergyBalance,
+    interceptions: u64,
+    path_length: f64,
+}
+
+/// A random stream for (seed, stream index), decorrelated by SplitMix64 finalisation.
+pub fn stream_rng(seed: u64, stream: u64) -> StdRng {
+    let mut z = seed ^ stream.wrapping_mul(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    StdRng::seed_from_u64(z ^ (z >> 31))
+}
+
+impl Energize<'_> {
+    /// Runs pass 1: the power deposits P (cells x bins) and the statistics.
+    pub fn run(&self, progress: &(dyn Fn(u64) + Sync)) -> (Vec<f64>, EnergizeStats) {
+        let start = Instant::now();
+        let light_power: Vec<f64> = self.lights.iter().map(|l| l.power(self.sphere)).collect();
+        let total: f64 = light_power.iter().sum();
+        let mut power = vec![0.0; self.grid.count() * self.bins.count()];
+        let mut stats = EnergizeStats { light_power: light_power.clone(), ..Default::default() };
+        if total <= 0.0 || self.photons == 0 {
+            return (power, stats);
+        }
+        let weight = total / self.photons as f64;
+        let chunks = self.photons.div_ceil(CHUNK);
+        let results: Vec<ChunkResult> = (0..chunks)
+            .into_par_iter()
+            .map(|chunk| {
+                let count = CHUNK.min(self.photons - chunk * CHUNK);
+                let result = self.chunk(chunk, count, weight, &light_power, total);
+                progress(count);
+                result
+            })
+            .collect();
+        let mut path_length = 0.0;
+        for result in &results {
+            for &(index, w) in &result.deposits {
+                power[index as usize] += w;
+            }
+            let (e, r) = (&mut stats.energy, &result.energy);
+            e.emitted += r.emitted;
+            e.absorbed_medium += r.absorbed_medium;
+            e.escaped += r.escaped;
+            e.truncated += r.truncated;
+            stats.interceptions += result.interceptions;
+            path_length += result.path_length;
+        }
+        stats.photons = self.photons;
+        stats.mean_path_length = path_length / self.photons as f64;
+        stats.seconds = start.elapsed().as_secs_f64();
+        (power, stats)
+    }
+
+    fn chunk(&self, chunk: u64, count: u64, weight: f64, light_power: &[f64], total: f64) -> ChunkResult {
+        let mut rng = stream_rng(self.seed, chunk);
+        let mut result = ChunkResult { deposits: Vec::new(), energy: EnergyBalance::default(), interceptions: 0, path_length: 0.0 };
+        let sigma_t = self.coefficients.sigma_t();
+        let albedo = self.coefficients.albedo();
+        let nb = self.bins.count();
+        for _ in 0..count {
+            // Choose a light in proportion to its power.
+            let mut pick = rng.random::<f64>() * total;
+            let light = self
+                .lights
+                .iter()
+                .zip(light_power)
+                .find(|(_, p)| {
+                    pick -= **p;
+                    pick < 0.0
+                })
+                .map_or(&self.lights[self.lights.len() - 1], |(l, _)| l);
+            let (mut origin, mut direction) = light.sample_emission(self.sphere, &mut rng);
+            result.energy.emitted += weight;
+            let mut hint = None;
+            let mut scatterings = 0;
+            loop {
+                let target = -(1.0 - rng.random::<f64>()).ln();
+                let ray = Ray::new(origin, direction);
+                let (collision, travelled) = if sigma_t > 0.0 {
+                    sample_collision(self.medium, sigma_t, ray, 0.0, hint, target)
+                } else {
+                    (None, 0.0)
+                };
+                result.path_length += travelled;
+                let Some(collision) = collision else {
+                    result.energy.escaped += weight;
+                    break;
+                };
+                if rng.random::<f64>() >= albedo {
+                    result.energy.absorbed_medium += weight;
+                    break;
+                }
+                let position = ray.at(collision.t);
+                if let Some(cell) = self.grid.cell_of(position) {
+                    result.deposits.push(((cell * nb + self.bins.bin(direction)) as u32, weight));
+                }
+                result.interceptions += 1;
+                scatterings += 1;
+                if scatterings >= MAX_SCATTERINGS {
+                    result.energy.truncated += weight;
+                    break;
+                }
+                let mu = self.phase.sample_mu(rng.random(), rng.random());
+                direction = direction_around(direction, mu, 2.0 * std::f64::consts::PI * rng.random::<f64>());
+                origin = position;
+                hint = Some(collision.cell);
+            }
+        }
+        result
+    }
+}
+

@@ -1,0 +1,69 @@
+//! Exact free-flight sampling and transmittance in the piecewise-linear medium (DESIGN.md §1).
+//!
+//! Along a walked segment the value is linear, the transfer splits it into pieces where rho is
+//! constant or the transfer of a linear value, and the optical depth of each piece is exact:
+//!   tau = sigma_t * l * (s1 - s0) * mean_density.
+//! A flight with target optical depth -ln(u) ends in the piece where the running tau passes
+//! the target, at the point found by [`DensityPiece::invert`] (a cancellation-free quadratic
+//! for the linear transfer). No step size, no bias.
+
+use std::ops::ControlFlow;
+
+use crate::accel::Ray;
+use crate::optics::medium::Medium;
+
+/// Where a flight ended.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Collision {
+    pub t: f64,
+    pub cell: u32,
+}
+
+/// Walks from t_min until the optical depth (with extinction `sigma_t` at rho = 1) reaches
+/// `target`: the collision, or None if the ray leaves the medium first. Also returns the
+/// length travelled inside walked segments (m).
+pub fn sample_collision(
+    medium: &dyn Medium,
+    sigma_t: f64,
+    ray: Ray,
+    t_min: f64,
+    hint: Option<u32>,
+    target: f64,
+) -> (Option<Collision>, f64) {
+    let transfer = *medium.transfer();
+    let speed = ray.direction.length();
+    let mut tau = 0.0;
+    let mut travelled = 0.0;
+    let mut found = None;
+    medium.walk(ray, t_min, f64::INFINITY, hint, &mut |s| {
+        let length = (s.t_out - s.t_in) * speed;
+        for piece in transfer.pieces(s.v_in, s.v_out) {
+            let piece_tau = sigma_t * length * (piece.s1 - piece.s0) * piece.mean_density(&transfer);
+            if tau + piece_tau >= target && piece_tau > 0.0 {
+                let fraction = piece.invert(&transfer, (target - tau) / (sigma_t * length));
+                let t = s.t_in + fraction * (s.t_out - s.t_in);
+                travelled += (t - s.t_in) * speed;
+                found = Some(Collision { t, cell: s.tet });
+                return ControlFlow::Break(());
+            }
+            tau += piece_tau;
+        }
+        travelled += length;
+        ControlFlow::Continue(())
+    });
+    (found, travelled)
+}
+
+/// exp(-optical depth) from t_min to t_max with extinction `sigma_t` at rho = 1; stops early
+/// once the transmittance is below `cutoff` (returns 0 then).
+pub fn transmittance(medium: &dyn Medium, sigma_t: f64, ray: Ray, t_min: f64, t_max: f64, cutoff: f64) -> f64 {
+    let transfer = *medium.transfer();
+    let speed = ray.direction.length();
+    let limit = -cutoff.ln();
+    let mut tau = 0.0;
+    medium.walk(ray, t_min, t_max, None, &mut |s| {
+        tau += sigma_t * (s.t_out - s.t_in) * speed * transfer.mean_density(s.v_in, s.v_out);
+        if tau > limit { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+    });
+    if tau > limit { 0.0 } else { (-tau).exp() }
+}

@@ -1,0 +1,132 @@
+//! The optical voxels: a regular grid of cells over the field's bounds, coarser than the
+//! mesh (DESIGN.md §3), and S_j = int over C_j of sigma_s dV.
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::accel::Ray;
+use crate::geometry::Bounds;
+use crate::optics::medium::Medium;
+
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct OpticalGrid {
+    pub min: [f64; 3],
+    pub max: [f64; 3],
+    pub dims: [usize; 3],
+}
+
+impl OpticalGrid {
+    pub fn new(bounds: Bounds, dims: [usize; 3]) -> OpticalGrid {
+        OpticalGrid {
+            min: bounds.min.to_array(),
+            max: bounds.max.to_array(),
+            dims: dims.map(|d| d.max(1)),
+        }
+    }
+
+    /// The default resolution: about cbrt(tets / 8) cells along the longest axis (8 to 64),
+    /// and proportionally fewer along the others, so a cell holds some tens of tets.
+    pub fn for_mesh(bounds: Bounds, tets: usize) -> OpticalGrid {
+        let along_longest = ((tets as f64 / 8.0).cbrt().round() as usize).clamp(8, 64);
+        let extent = bounds.diagonal();
+        let longest = extent.max_element().max(f64::MIN_POSITIVE);
+        let dims = extent.to_array().map(|e| ((e / longest * along_longest as f64).round() as usize).max(1));
+        OpticalGrid::new(bounds, dims)
+    }
+
+    pub fn count(&self) -> usize {
+        self.dims.iter().product()
+    }
+
+    fn cell_size(&self) -> DVec3 {
+        (DVec3::from(self.max) - DVec3::from(self.min)) / DVec3::from(self.dims.map(|d| d as f64))
+    }
+
+    pub fn cell_volume(&self) -> f64 {
+        let s = self.cell_size();
+        s.x * s.y * s.z
+    }
+
+    /// The cell containing p (points on the upper faces belong to the last cell), or None.
+    #[inline]
+    pub fn cell_of(&self, p: DVec3) -> Option<usize> {
+        let rel = (p - DVec3::from(self.min)) / self.cell_size();
+        let mut index = [0usize; 3];
+        for a in 0..3 {
+            let r = rel[a];
+            if !(r >= 0.0 && r <= self.dims[a] as f64) {
+                return None;
+            }
+            index[a] = (r as usize).min(self.dims[a] - 1);
+        }
+        Some(index[0] + self.dims[0] * (index[1] + self.dims[1] * index[2]))
+    }
+
+    /// Trilinear weights over cell centres at p: up to eight (cell, weight), clamped at the
+    /// grid's edges.
+    pub fn trilinear(&self, p: DVec3) -> [(usize, f64); 8] {
+        let rel = (p - DVec3::from(self.min)) / self.cell_size() - DVec3::splat(0.5);
+        let mut lo = [0usize; 3];
+        let mut hi = [0usize; 3];
+        let mut f = [0.0; 3];
+        for a in 0..3 {
+            let r = rel[a].clamp(0.0, (self.dims[a] - 1) as f64);
+            lo[a] = r.floor() as usize;
+            hi[a] = (lo[a] + 1).min(self.dims[a] - 1);
+            f[a] = r - lo[a] as f64;
+        }
+        std::array::from_fn(|k| {
+            let pick = |a: usize| if k >> a & 1 == 1 { (hi[a], f[a]) } else { (lo[a], 1.0 - f[a]) };
+            let ((i, wx), (j, wy), (l, wz)) = (pick(0), pick(1), pick(2));
+            (i + self.dims[0] * (j + self.dims[1] * l), wx * wy * wz)
+        })
+    }
+
+    /// S_j / sigma = int over C_j of rho dV for every cell (m^3), by exact line integrals of
+    /// rho along z (the value is linear on every walked segment; segments are cut at cell
+    /// boundaries) on a k x k grid of lines per cell column, midpoint rule across them. The
+    /// error is O((h/k)^2) in x and y only, and zero for density constant in x and y.
+    pub fn density_integrals(&self, medium: &dyn Medium) -> (Vec<f64>, usize) {
+        let [nx, ny, nz] = self.dims;
+        let k = ((40_000.0 / (nx * ny) as f64).sqrt().ceil() as usize).clamp(2, 16);
+        let size = self.cell_size();
+        let (min, max) = (DVec3::from(self.min), DVec3::from(self.max));
+        let transfer = *medium.transfer();
+        let columns: Vec<Vec<f64>> = (0..nx * ny)
+            .into_par_iter()
+            .map(|column| {
+                let (ix, iy) = (column % nx, column / nx);
+                let mut sums = vec![0.0; nz];
+                for sub in 0..k * k {
+                    let x = min.x + size.x * (ix as f64 + ((sub % k) as f64 + 0.5) / k as f64);
+                    let y = min.y + size.y * (iy as f64 + ((sub / k) as f64 + 0.5) / k as f64);
+                    let ray = Ray::new(DVec3::new(x, y, min.z), DVec3::Z);
+                    medium.walk(ray, f64::NEG_INFINITY, f64::INFINITY, None, &mut |s| {
+                        // Cut [t_in, t_out] (z - min.z) at the cells' z boundaries.
+                        let mut t = s.t_in.max(0.0);
+                        let end = s.t_out.min(max.z - min.z);
+                        while t < end {
+                            let cell = ((t / size.z) as usize).min(nz - 1);
+                            let next = (((cell + 1) as f64) * size.z).min(end);
+                            let next = if next <= t { end } else { next };
+                            let (va, vb) = (s.value_at(t), s.value_at(next));
+                            sums[cell] += (next - t) * transfer.mean_density(va, vb);
+                            t = next;
+                        }
+                        std::ops::ControlFlow::Continue(())
+                    });
+                }
+                let area = size.x * size.y / (k * k) as f64;
+                sums.iter_mut().for_each(|s| *s *= area);
+                sums
+            })
+            .collect();
+        let mut integrals = vec![0.0; self.count()];
+        for (column, sums) in columns.iter().enumerate() {
+            for (iz, &s) in sums.iter().enumerate() {
+                integrals[column + nx * ny * iz] = s;
+            }
+        }
+        (integrals, k * k * nx * ny)
+    }
+}

@@ -1,0 +1,125 @@
+//! Pass 2, rendering (DESIGN.md §3): camera rays walk the medium; for each piece of each
+//! segment with optical depth tau, starting at transmittance T,
+//!   L += T * albedo * (1 - exp(-tau)) * Ls(x, -d),   T *= exp(-tau),
+//! which is exact when Ls is constant on the piece (Ls is taken at the piece's midpoint);
+//! on leaving, L += T * background. The render may use its own absorption (kappa_render).
+//! A ray stops once T < 1e-9 (what it would still add is below 1e-9 of the background or of
+//! the brightest in-scattering it meets).
+
+use std::ops::ControlFlow;
+use std::time::Instant;
+
+use rayon::prelude::*;
+
+use super::energize::stream_rng;
+use super::illumination::Illumination;
+use crate::accel::Ray;
+use crate::camera::Camera;
+use crate::optics::medium::{Coefficients, Medium};
+use rand::Rng;
+
+/// Transmittance below which a camera ray stops.
+pub const T_CUTOFF: f64 = 1e-9;
+
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct RenderSettings {
+    pub spp: u32,
+    /// Radiance seen by rays that leave everything (W / (m^2 sr)).
+    pub background: f64,
+    pub seed: u64,
+}
+
+/// A single-channel radiance image, row-major from the top-left pixel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Image {
+    pub width: usize,
+    pub height: usize,
+    pub pixels: Vec<f32>,
+}
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct RenderStats {
+    pub camera_rays: u64,
+    pub seconds: f64,
+}
+
+/// The radiance arriving at the ray's origin from along it.
+pub fn radiance(medium: &dyn Medium, coefficients: Coefficients, illumination: Option<&Illumination>, background: f64, ray: Ray) -> f64 {
+    let transfer = *medium.transfer();
+    let sigma_t = coefficients.sigma_t();
+    let albedo = coefficients.albedo();
+    let speed = ray.direction.length();
+    let toward_eye = -ray.direction / speed;
+    let mut l = 0.0;
+    let mut t = 1.0;
+    if sigma_t > 0.0 {
+        medium.walk(ray, 0.0, f64::INFINITY, None, &mut |s| {
+            let length = (s.t_out - s.t_in) * speed;
+            for piece in transfer.pieces(s.v_in, s.v_out) {
+                let tau = sigma_t * length * (piece.s1 - piece.s0) * piece.mean_density(&transfer);
+                if tau <= 0.0 {
+                    continue;
+                }
+                let attenuation = (-tau).exp();
+                if let Some(illumination) = illumination {
+                    let mid = s.t_in + 0.5 * (piece.s0 + piece.s1) * (s.t_out - s.t_in);
+                    let ls = illumination.radiance(ray.at(mid), toward_eye);
+                    // 1 - exp(-tau) without cancellation for thin pieces.
+                    l += t * albedo * -(-tau).exp_m1() * ls;
+                }
+                t *= attenuation;
+                if t < T_CUTOFF {
+                    t = 0.0;
+                    return ControlFlow::Break(());
+                }
+            }
+            ControlFlow::Continue(())
+        });
+    }
+    l + t * background
+}
+
+/// Renders the image: spp = 1 is one ray through each pixel centre; more is stratified
+/// jitter on a ceil(sqrt(spp)) grid in the pixel. Rows in parallel; a random stream per pixel.
+pub fn render(
+    medium: &dyn Medium,
+    coefficients: Coefficients,
+    illumination: Option<&Illumination>,
+    camera: &Camera,
+    settings: &RenderSettings,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (Image, RenderStats) {
+    let start = Instant::now();
+    let (w, h) = (camera.width, camera.height);
+    let spp = settings.spp.max(1);
+    let grid = (f64::from(spp)).sqrt().ceil() as u32;
+    let rows: Vec<Vec<f32>> = (0..h)
+        .into_par_iter()
+        .map(|y| {
+            let row = (0..w)
+                .map(|x| {
+                    let mut sum = 0.0;
+                    if spp == 1 {
+                        let ray = camera.ray(x as f64 + 0.5, y as f64 + 0.5);
+                        sum = radiance(medium, coefficients, illumination, settings.background, ray);
+                    } else {
+                        let mut rng = stream_rng(settings.seed ^ 0x5eed_0f_9a55_2, (y * w + x) as u64);
+                        for s in 0..spp {
+                            let (i, j) = (s % grid, s / grid);
+                            let jx = (f64::from(i) + rng.random::<f64>()) / f64::from(grid);
+                            let jy = (f64::from(j) + rng.random::<f64>()) / f64::from(grid);
+                            let ray = camera.ray(x as f64 + jx, y as f64 + jy);
+                            sum += radiance(medium, coefficients, illumination, settings.background, ray);
+                        }
+                    }
+                    (sum / f64::from(spp)) as f32
+                })
+                .collect();
+            progress(w as u64);
+            row
+        })
+        .collect();
+    let image = Image { width: w, height: h, pixels: rows.concat() };
+    let stats = RenderStats { camera_rays: (w * h) as u64 * u64::from(spp), seconds: start.elapsed().as_secs_f64() };
+    (image, stats)
+}
