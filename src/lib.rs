@@ -38,5 +38,6 @@ pub mod mesh;
 pub mod optics;
 pub mod pass;
 pub mod report;
+pub mod scene;
 
 pub use error::{Error, Place, Result};

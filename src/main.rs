@@ -5,22 +5,129 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
+use std::sync::Mutex;
+
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use meshhaze::accel::MeshIndex;
 use meshhaze::field::{Outside, Scale, Transfer};
+use meshhaze::io::image::{Exposure, write_image};
 use meshhaze::io::{ArraySpec, Association, FieldMesh, vtk_legacy};
+use meshhaze::light::{Light, Spot};
+use meshhaze::pass::twopass::{self, Progress};
 use meshhaze::report::{format_bytes, peak_memory_bytes};
+use meshhaze::scene::{Scene, SceneSpec};
 
 #[derive(Parser)]
 #[command(
     name = "meshhaze",
     version,
-    about = "Scalar fields on tetrahedral meshes as physically lit haze"
+    about = "Scalar fields on tetrahedral meshes as physically lit haze",
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
 )]
 struct Cli {
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
+    #[command(flatten)]
+    render: RenderArgs,
+}
+
+/// `meshhaze FIELD [SURFACE...] -o out.png`: the two-pass haze render.
+#[derive(Args)]
+struct RenderArgs {
+    /// The field (.vtk or TetGen .node/.ele); may also come from --scene.
+    field: Option<PathBuf>,
+    /// Solid surfaces (OBJ, glTF): not rendered yet.
+    surfaces: Vec<PathBuf>,
+    /// The image: .png (exposed, sRGB) or .exr (linear radiance).
+    #[arg(short, long)]
+    output: Option<PathBuf>,
+    /// The point array: NAME, NAME:K or NAME:magnitude (default: the first point array).
+    #[arg(long)]
+    array: Option<String>,
+    /// The value window LO,HI mapped to density 0..1 (default: the data range).
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
+    range: Option<(f64, f64)>,
+    /// Map the window logarithmically.
+    #[arg(long)]
+    log: bool,
+    /// What values above the window become (default clamp).
+    #[arg(long, value_enum)]
+    above: Option<OutsideArg>,
+    /// Scattering coefficient at density 1 (1/m). Default: scaled to the field.
+    #[arg(long)]
+    sigma: Option<f64>,
+    /// Absorption coefficient at density 1 (1/m). Default: scaled to the field.
+    #[arg(long)]
+    kappa: Option<f64>,
+    /// Absorption used in pass 2 only (one illumination, several looks).
+    #[arg(long)]
+    kappa_render: Option<f64>,
+    /// isotropic | haze | rayleigh | hg:G | schlick:K | schlick2:R,K,K2 (default haze).
+    #[arg(long, allow_hyphen_values = true)]
+    phase: Option<String>,
+    /// A sun: direction of travel DX,DY,DZ and irradiance E in W/m^2 (default 1). Repeatable.
+    #[arg(long, allow_hyphen_values = true)]
+    sun: Vec<String>,
+    /// A lamp: X,Y,Z,I (W/sr), optionally a spot AX,AY,AZ,ANGLE,EXP. Repeatable.
+    #[arg(long, allow_hyphen_values = true)]
+    lamp: Vec<String>,
+    /// A uniform sky of radiance L (W/(m^2 sr)) from all directions. Repeatable.
+    #[arg(long)]
+    sky: Vec<f64>,
+    /// Optical voxels: N along every axis, or NX,NY,NZ (default: about cbrt(tets/8) along the longest).
+    #[arg(long)]
+    optical: Option<String>,
+    /// Direction bins NTHETA,NPHI (default from the phase function: 1 for isotropic).
+    #[arg(long)]
+    bins: Option<String>,
+    /// Photons of pass 1 (default 500000).
+    #[arg(long)]
+    rays: Option<u64>,
+    /// Camera position X,Y,Z (default: framed on the field's bounds).
+    #[arg(long, allow_hyphen_values = true)]
+    camera_position: Option<String>,
+    /// The point the camera looks at, X,Y,Z (default: the centre of the bounds).
+    #[arg(long, allow_hyphen_values = true)]
+    focal_point: Option<String>,
+    /// The camera's up direction X,Y,Z (default +z).
+    #[arg(long, allow_hyphen_values = true)]
+    view_up: Option<String>,
+    /// Vertical view angle in degrees (default 30).
+    #[arg(long)]
+    view_angle: Option<f64>,
+    /// Image size WxH (default 512x512).
+    #[arg(long)]
+    size: Option<String>,
+    /// Samples per pixel: 1 = the pixel centre, more = stratified jitter.
+    #[arg(long)]
+    spp: Option<u32>,
+    /// Radiance seen by rays that escape (default: the sky's, else 0). Lights nothing.
+    #[arg(long)]
+    background: Option<f64>,
+    /// PNG exposure in EV (default: automatic from the 99.5th percentile, printed).
+    #[arg(long, allow_hyphen_values = true)]
+    exposure: Option<f64>,
+    /// Seed of every random stream (default 1).
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Worker threads (default: all cores). The image does not depend on it.
+    #[arg(long)]
+    threads: Option<usize>,
+    /// A scene file (TOML) with any of these settings; flags override it.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Print the effective scene (TOML) to stdout; without -o, print only.
+    #[arg(long)]
+    print_scene: bool,
+    /// Write a JSON report of the run.
+    #[arg(long)]
+    report: Option<PathBuf>,
+    /// No progress bars.
+    #[arg(short, long)]
+    quiet: bool,
 }
 
 #[derive(Subcommand)]
@@ -29,7 +136,7 @@ enum Command {
     Info(InfoArgs),
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
 enum OutsideArg {
     /// Values above the window have density 1.
     Clamp,
@@ -214,10 +321,206 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Comma-separated numbers, exactly `n` of them (or any count in `counts`).
+fn numbers(text: &str, what: &str, counts: &[usize]) -> anyhow::Result<Vec<f64>> {
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| anyhow::anyhow!("{what} '{text}': expected comma-separated numbers"))?;
+    if !counts.contains(&values.len()) {
+        anyhow::bail!("{what} '{text}': expected {} numbers", counts.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(" or "));
+    }
+    Ok(values)
+}
+
+fn vector(text: &Option<String>, what: &str) -> anyhow::Result<Option<[f64; 3]>> {
+    text.as_deref()
+        .map(|t| numbers(t, what, &[3]).map(|v| [v[0], v[1], v[2]]))
+        .transpose()
+}
+
+impl RenderArgs {
+    /// The flags as a partial scene (what they leave open stays None).
+    fn spec(&self) -> anyhow::Result<SceneSpec> {
+        let mut lights = Vec::new();
+        for sun in &self.sun {
+            let v = numbers(sun, "--sun", &[3, 4])?;
+            lights.push(Light::Sun { direction: [v[0], v[1], v[2]], irradiance: v.get(3).copied().unwrap_or(1.0) });
+        }
+        for lamp in &self.lamp {
+            let v = numbers(lamp, "--lamp", &[4, 9])?;
+            let spot = (v.len() == 9).then(|| Spot { axis: [v[4], v[5], v[6]], angle: v[7], exponent: v[8] });
+            lights.push(Light::Lamp { position: [v[0], v[1], v[2]], intensity: v[3], spot });
+        }
+        lights.extend(self.sky.iter().map(|&radiance| Light::Sky { radiance }));
+        let optical = match self.optical.as_deref() {
+            None => None,
+            Some(text) => {
+                let v = numbers(text, "--optical", &[1, 3])?;
+                if v.iter().any(|&x| x < 1.0 || x.fract() != 0.0) {
+                    anyhow::bail!("--optical '{text}': cell counts are whole numbers >= 1");
+                }
+                Some(if v.len() == 1 {
+                    [v[0] as usize; 3]
+                } else {
+                    [v[0] as usize, v[1] as usize, v[2] as usize]
+                })
+            }
+        };
+        let bins = self
+            .bins
+            .as_deref()
+            .map(|t| numbers(t, "--bins", &[2]).map(|v| [v[0] as usize, v[1] as usize]))
+            .transpose()?;
+        let size = match self.size.as_deref() {
+            None => None,
+            Some(text) => {
+                let (w, h) = text.split_once(['x', 'X']).ok_or_else(|| anyhow::anyhow!("--size '{text}': expected WxH"))?;
+                Some([w.trim().parse()?, h.trim().parse()?])
+            }
+        };
+        Ok(SceneSpec {
+            field: self.field.clone(),
+            array: self.array.clone(),
+            range: self.range.map(|(lo, hi)| [lo, hi]),
+            log: self.log.then_some(true),
+            above: self.above.map(|a| match a {
+                OutsideArg::Clamp => "clamp".to_string(),
+                OutsideArg::Cut => "cut".to_string(),
+            }),
+            sigma: self.sigma,
+            kappa: self.kappa,
+            kappa_render: self.kappa_render,
+            phase: self.phase.clone(),
+            lights: (!lights.is_empty()).then_some(lights),
+            optical,
+            bins,
+            rays: self.rays,
+            camera_position: vector(&self.camera_position, "--camera-position")?,
+            focal_point: vector(&self.focal_point, "--focal-point")?,
+            view_up: vector(&self.view_up, "--view-up")?,
+            view_angle: self.view_angle,
+            size,
+            spp: self.spp,
+            background: self.background,
+            exposure: self.exposure,
+            seed: self.seed,
+        })
+    }
+}
+
+/// Progress bars on stderr, one per stage.
+struct Bars {
+    quiet: bool,
+    bar: Mutex<Option<ProgressBar>>,
+}
+
+impl Progress for Bars {
+    fn start(&self, stage: &str, total: u64) {
+        if self.quiet {
+            return;
+        }
+        let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+        bar.set_style(
+            ProgressStyle::with_template("{msg:18} [{bar:40}] {percent:>3}% {elapsed_precise} (eta {eta})")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+        bar.set_message(stage.to_string());
+        *self.bar.lock().expect("not poisoned") = Some(bar);
+    }
+
+    fn advance(&self, n: u64) {
+        if let Some(bar) = self.bar.lock().expect("not poisoned").as_ref() {
+            bar.inc(n);
+        }
+    }
+
+    fn finish(&self) {
+        if let Some(bar) = self.bar.lock().expect("not poisoned").take() {
+            bar.finish();
+        }
+    }
+}
+
+fn render(args: &RenderArgs) -> anyhow::Result<()> {
+    if let Some(threads) = args.threads {
+        rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build_global()?;
+    }
+    let from_file = match &args.scene {
+        Some(path) => SceneSpec::read(path)?,
+        None => SceneSpec::default(),
+    };
+    let spec = from_file.overlaid_by(args.spec()?);
+    let Some(field) = spec.field.clone() else {
+        anyhow::bail!("no field: give FIELD (a .vtk or TetGen file) or field = \"...\" in --scene");
+    };
+    if let Some(surface) = args.surfaces.first() {
+        anyhow::bail!("{}: solid surfaces are not rendered yet (the two-pass tracer comes first)", surface.display());
+    }
+    if args.output.is_none() && !args.print_scene {
+        anyhow::bail!("no output: give -o IMAGE.png or IMAGE.exr (or --print-scene)");
+    }
+    let start = Instant::now();
+    let array: ArraySpec = match &spec.array {
+        Some(text) => text.parse().map_err(|e: String| anyhow::anyhow!(e))?,
+        None => ArraySpec::default(),
+    };
+    let loaded = FieldMesh::load(&field, &array)?;
+    if array.name.is_none() {
+        eprintln!("meshhaze: rendering '{}' (the first point array; choose another with --array)", loaded.field.name);
+    }
+    let load_time = start.elapsed().as_secs_f64();
+    let scene = Scene::resolve(spec, &loaded)?;
+    if args.print_scene {
+        print!("{}", scene.spec.to_toml());
+    }
+    let Some(output) = &args.output else { return Ok(()) };
+    let t = Instant::now();
+    let index = MeshIndex::build(&loaded.mesh);
+    let index_time = t.elapsed().as_secs_f64();
+
+    let bars = Bars { quiet: args.quiet, bar: Mutex::new(None) };
+    let mut result = twopass::run(&loaded, &index, &scene, &bars);
+    let exposure = match scene.exposure {
+        Some(ev) => Exposure::Ev(ev),
+        None => Exposure::Auto,
+    };
+    let ev = write_image(output, &result.image, exposure)?;
+    let report = &mut result.report;
+    report.timings.load = load_time;
+    report.timings.index = index_time;
+    report.memory.index = index.memory_bytes();
+    report.memory.peak_resident = peak_memory_bytes();
+    report.exposure_ev = ev;
+    if !args.quiet {
+        let e = &report.energy;
+        if let Some(pass1) = &report.pass1 {
+            eprintln!(
+                "meshhaze: pass 1: {} photons, {} interceptions in {:.2} s; energy (W): emitted {:.6e}, absorbed {:.6e}, escaped {:.6e}",
+                pass1.photons, pass1.interceptions, pass1.seconds, e.emitted, e.absorbed_medium, e.escaped
+            );
+        }
+        eprintln!("meshhaze: pass 2: {} camera rays in {:.2} s", report.pass2.camera_rays, report.pass2.seconds);
+    }
+    if let Some(ev) = ev {
+        eprintln!("meshhaze: wrote {} (exposure {ev:+.2} EV{})", output.display(), if scene.exposure.is_none() { ", automatic" } else { "" });
+    } else {
+        eprintln!("meshhaze: wrote {} (linear radiance)", output.display());
+    }
+    if let Some(path) = &args.report {
+        report.timings.total = start.elapsed().as_secs_f64();
+        report.write(path)?;
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
-        Command::Info(args) => info(args),
+        Some(Command::Info(args)) => info(args),
+        None => render(&cli.render),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

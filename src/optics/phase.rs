@@ -160,9 +160,52 @@ impl Phase {
     }
 }
 
+impl std::str::FromStr for Phase {
+    type Err = crate::Error;
+
+    /// `isotropic`, `haze`, `rayleigh`, `hg:G`, `schlick:K` or `schlick2:R,K,K2`.
+    fn from_str(text: &str) -> crate::Result<Phase> {
+        let bad = || crate::Error::Usage(format!("phase '{text}': use isotropic, haze, rayleigh, hg:G, schlick:K or schlick2:R,K,K2 (|g|, |k| <= 1)"));
+        let numbers = |list: &str| -> crate::Result<Vec<f64>> {
+            list.split(',').map(|x| x.trim().parse::<f64>().map_err(|_| bad())).collect()
+        };
+        let parameter = |list: &str| -> crate::Result<f64> {
+            match numbers(list)?.as_slice() {
+                [x] if x.abs() <= 1.0 => Ok(*x),
+                _ => Err(bad()),
+            }
+        };
+        match text.split_once(':') {
+            None => match text {
+                "isotropic" => Ok(Phase::lobe(Lobe::Isotropic)),
+                "haze" => Ok(Phase::haze()),
+                "rayleigh" => Ok(Phase::rayleigh_like()),
+                _ => Err(bad()),
+            },
+            Some(("hg", g)) => Ok(Phase::lobe(Lobe::HenyeyGreenstein(parameter(g)?))),
+            Some(("schlick", k)) => Ok(Phase::lobe(Lobe::Schlick(parameter(k)?))),
+            Some(("schlick2", list)) => match numbers(list)?.as_slice() {
+                [r, k, k2] => Phase::schlick_mixture(*r, *k, *k2),
+                _ => Err(bad()),
+            },
+            _ => Err(bad()),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn phase_specs_parse_and_bad_ones_are_refused() {
+        assert_eq!("hg:0.6".parse::<Phase>().unwrap(), Phase::lobe(Lobe::HenyeyGreenstein(0.6)));
+        assert_eq!("schlick2:0.9,0.8,-0.4".parse::<Phase>().unwrap(), Phase::haze());
+        assert_eq!("isotropic".parse::<Phase>().unwrap(), Phase::lobe(Lobe::Isotropic));
+        for bad in ["hg:1.5", "hg:", "mie", "schlick2:0.5,0.2", "schlick:x"] {
+            assert!(bad.parse::<Phase>().is_err(), "{bad}");
+        }
+    }
 
     fn all() -> Vec<Phase> {
         let mut phases = vec![

@@ -6,3 +6,4 @@ pub mod flight;
 pub mod illumination;
 pub mod optical_grid;
 pub mod render;
+pub mod twopass;

@@ -1,5 +1,9 @@
 //! Run statistics: what a run did and what it held.
 
+mod run;
+
+pub use run::{FieldSummary, Memory, Optical, RunReport, Timings};
+
 /// The peak resident memory of this process in bytes (VmHWM on Linux), if the platform
 /// tells it.
 pub fn peak_memory_bytes() -> Option<u64> {

@@ -1,0 +1,113 @@
+//! The two-pass method end to end for a loaded field and a resolved scene: S_j, pass 1, the
+//! phase-matrix conversion, pass 2; leaving out what the scene does not need, and reporting
+//! what it did.
+
+use std::time::Instant;
+
+use super::energize::{Energize, EnergizeStats, EnergyBalance};
+use super::illumination::Illumination;
+use super::render::{Image, RenderStats, render};
+use crate::accel::MeshIndex;
+use crate::io::FieldMesh;
+use crate::optics::medium::{Medium, TetMedium};
+use crate::report::RunReport;
+use crate::scene::Scene;
+
+/// Progress display for long stages (a bar on stderr in the binary, nothing in tests).
+pub trait Progress: Sync {
+    fn start(&self, stage: &str, total: u64);
+    fn advance(&self, n: u64);
+    fn finish(&self);
+}
+
+/// No progress display.
+pub struct Silent;
+
+impl Progress for Silent {
+    fn start(&self, _: &str, _: u64) {}
+    fn advance(&self, _: u64) {}
+    fn finish(&self) {}
+}
+
+pub struct TwoPassResult {
+    pub image: Image,
+    pub illumination: Option<Illumination>,
+    pub report: RunReport,
+}
+
+/// Pass 1 (if the scene needs it) and pass 2.
+pub fn run(loaded: &FieldMesh, index: &MeshIndex, scene: &Scene, progress: &dyn Progress) -> TwoPassResult {
+    let start = Instant::now();
+    let medium = TetMedium::new(&loaded.mesh, &loaded.field, index, scene.transfer);
+    let mut report = RunReport::new(loaded, scene);
+    let light_power: f64 = scene.lights.iter().map(|l| l.power(scene.sphere)).sum();
+
+    let illumination = if scene.coefficients.sigma == 0.0 {
+        report.left_out.push("pass 1: sigma = 0, nothing scatters".into());
+        None
+    } else if light_power == 0.0 || scene.rays == 0 {
+        report.left_out.push("pass 1: no light power (or --rays 0)".into());
+        None
+    } else {
+        Some(energize(&medium, scene, progress, &mut report))
+    };
+    if scene.bins.count() == 1 {
+        report.left_out.push("direction bins: one bin (isotropic phase function)".into());
+    }
+    report.left_out.push("empty tets: walked without sampling (rho = 0 gives tau = 0)".into());
+
+    let pixels = (scene.camera.width * scene.camera.height) as u64;
+    progress.start("pass 2: render", pixels);
+    let (image, stats): (Image, RenderStats) = render(
+        &medium,
+        scene.render_coefficients,
+        illumination.as_ref(),
+        &scene.camera,
+        &scene.render,
+        &|n| progress.advance(n),
+    );
+    progress.finish();
+    report.timings.pass2 = stats.seconds;
+    report.pass2 = stats;
+    report.memory.illumination = illumination.as_ref().map_or(0, Illumination::memory_bytes);
+    report.timings.total = start.elapsed().as_secs_f64();
+    TwoPassResult { image, illumination, report }
+}
+
+fn energize(medium: &dyn Medium, scene: &Scene, progress: &dyn Progress, report: &mut RunReport) -> Illumination {
+    let t = Instant::now();
+    let (integrals, lines) = scene.grid.density_integrals(medium);
+    let sigma_s_volume: Vec<f64> = integrals.iter().map(|i| scene.coefficients.sigma * i).collect();
+    report.timings.density_integrals = t.elapsed().as_secs_f64();
+    report.optical.density_lines = lines;
+
+    progress.start("pass 1: photons", scene.rays);
+    let pass = Energize {
+        medium,
+        coefficients: scene.coefficients,
+        phase: scene.phase,
+        lights: &scene.lights,
+        sphere: scene.sphere,
+        grid: scene.grid,
+        bins: scene.bins,
+        photons: scene.rays,
+        seed: scene.seed,
+    };
+    let (power, stats): (Vec<f64>, EnergizeStats) = pass.run(&|n| progress.advance(n));
+    progress.finish();
+    report.timings.pass1 = stats.seconds;
+    report.energy = stats.energy;
+    report.pass1 = Some(stats);
+
+    let t = Instant::now();
+    let matrix = scene.bins.phase_matrix(&scene.phase, 3);
+    let illumination = Illumination::new(scene.grid, scene.bins, power, sigma_s_volume, &matrix);
+    report.timings.radiance_conversion = t.elapsed().as_secs_f64();
+    illumination
+}
+
+/// The energy balance's residual relative to the emitted power.
+pub fn balance_residual(energy: &EnergyBalance) -> f64 {
+    let out = energy.absorbed_medium + energy.absorbed_surfaces + energy.escaped + energy.truncated;
+    if energy.emitted > 0.0 { (energy.emitted - out).abs() / energy.emitted } else { 0.0 }
+}

@@ -1,0 +1,87 @@
+//! The JSON report of a run: every parameter (the filled-in scene), timings per stage,
+//! photons and interceptions, memory per structure, what was left out, and the energy
+//! bookkeeping in watts.
+
+use std::path::Path;
+
+use crate::io::{FieldMesh, write_atomically};
+use crate::pass::energize::{EnergizeStats, EnergyBalance};
+use crate::pass::render::RenderStats;
+use crate::scene::{Scene, SceneSpec};
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct Timings {
+    pub load: f64,
+    pub index: f64,
+    pub density_integrals: f64,
+    pub pass1: f64,
+    pub radiance_conversion: f64,
+    pub pass2: f64,
+    pub total: f64,
+}
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct Memory {
+    pub mesh: usize,
+    pub field: usize,
+    pub index: usize,
+    pub illumination: usize,
+    pub peak_resident: Option<u64>,
+}
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct FieldSummary {
+    pub path: String,
+    pub array: String,
+    pub nodes: usize,
+    pub tets: usize,
+    pub range: [f64; 2],
+}
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct Optical {
+    pub cells: [usize; 3],
+    pub bins: [usize; 2],
+    /// Lines integrated along z for S_j.
+    pub density_lines: usize,
+}
+
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct RunReport {
+    pub meshhaze_version: String,
+    pub scene: SceneSpec,
+    pub field: FieldSummary,
+    pub optical: Optical,
+    pub timings: Timings,
+    pub pass1: Option<EnergizeStats>,
+    pub pass2: RenderStats,
+    pub energy: EnergyBalance,
+    pub memory: Memory,
+    pub left_out: Vec<String>,
+    pub exposure_ev: Option<f64>,
+}
+
+impl RunReport {
+    pub fn new(loaded: &FieldMesh, scene: &Scene) -> RunReport {
+        let (lo, hi) = loaded.field.range();
+        RunReport {
+            meshhaze_version: env!("CARGO_PKG_VERSION").into(),
+            scene: scene.spec.clone(),
+            field: FieldSummary {
+                path: loaded.path.display().to_string(),
+                array: loaded.field.name.clone(),
+                nodes: loaded.mesh.nodes().len(),
+                tets: loaded.mesh.tet_count(),
+                range: [lo, hi],
+            },
+            optical: Optical { cells: scene.grid.dims, bins: [scene.bins.n_theta, scene.bins.n_phi], density_lines: 0 },
+            memory: Memory { mesh: loaded.mesh.memory_bytes(), field: loaded.field.memory_bytes(), ..Default::default() },
+            ..Default::default()
+        }
+    }
+
+    pub fn write(&self, path: &Path) -> crate::Result<()> {
+        let text = serde_json::to_string_pretty(self).expect("reports serialise");
+        write_atomically(path, |out| out.write_all(text.as_bytes()))
+    }
+}

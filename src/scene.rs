@@ -1,0 +1,230 @@
+//! A render's scene: everything a run needs, as a TOML file (`--scene`), from flags (which
+//! override the file), and with defaults derived from the field for whatever is left open.
+//! [`SceneSpec`] is the partial form (every entry optional); [`Scene::resolve`] fills it
+//! in and types it; the filled spec is what `--print-scene` writes, so a run can be repeated.
+
+use std::path::PathBuf;
+
+use glam::DVec3;
+
+use crate::camera::Camera;
+use crate::error::{Error, Result};
+use crate::field::{Outside, Scale, Transfer};
+use crate::io::FieldMesh;
+use crate::light::{Light, SceneSphere};
+use crate::optics::bins::DirectionBins;
+use crate::optics::medium::Coefficients;
+use crate::optics::phase::Phase;
+use crate::pass::optical_grid::OpticalGrid;
+use crate::pass::render::RenderSettings;
+
+/// The partial scene: a TOML file or the flags of one run.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct SceneSpec {
+    pub field: Option<PathBuf>,
+    pub array: Option<String>,
+    pub range: Option<[f64; 2]>,
+    pub log: Option<bool>,
+    /// "clamp" or "cut".
+    pub above: Option<String>,
+    pub sigma: Option<f64>,
+    pub kappa: Option<f64>,
+    pub kappa_render: Option<f64>,
+    /// isotropic | haze | rayleigh | hg:G | schlick:K | schlick2:R,K,K2
+    pub phase: Option<String>,
+    pub lights: Option<Vec<Light>>,
+    pub optical: Option<[usize; 3]>,
+    pub bins: Option<[usize; 2]>,
+    pub rays: Option<u64>,
+    pub camera_position: Option<[f64; 3]>,
+    pub focal_point: Option<[f64; 3]>,
+    pub view_up: Option<[f64; 3]>,
+    pub view_angle: Option<f64>,
+    pub size: Option<[usize; 2]>,
+    pub spp: Option<u32>,
+    pub background: Option<f64>,
+    pub exposure: Option<f64>,
+    pub seed: Option<u64>,
+}
+
+macro_rules! overlay {
+    ($base:expr, $over:expr, $($field:ident),*) => {
+        SceneSpec { $($field: $over.$field.or($base.$field)),* }
+    };
+}
+
+impl SceneSpec {
+    /// Reads a scene file.
+    pub fn read(path: &std::path::Path) -> Result<SceneSpec> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        toml::from_str(&text).map_err(|e| {
+            let place = e
+                .span()
+                .map_or(crate::Place::File, |span| crate::Place::Line(1 + text[..span.start].matches('\n').count()));
+            Error::parse(path, place, e.message().to_string())
+        })
+    }
+
+    /// This spec with every entry that `over` sets replaced by `over`'s.
+    pub fn overlaid_by(self, over: SceneSpec) -> SceneSpec {
+        overlay!(self, over, field, array, range, log, above, sigma, kappa, kappa_render, phase, lights, optical, bins, rays,
+            camera_position, focal_point, view_up, view_angle, size, spp, background, exposure, seed)
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("a scene always serialises")
+    }
+}
+
+/// A scene with every choice made and typed.
+#[derive(Debug, Clone)]
+pub struct Scene {
+    /// The filled-in spec (what `--print-scene` writes).
+    pub spec: SceneSpec,
+    pub transfer: Transfer,
+    pub coefficients: Coefficients,
+    /// Absorption used in pass 2 (the paper's "one illumination, several looks").
+    pub render_coefficients: Coefficients,
+    pub phase: Phase,
+    pub lights: Vec<Light>,
+    pub sphere: SceneSphere,
+    pub grid: OpticalGrid,
+    pub bins: DirectionBins,
+    pub rays: u64,
+    pub camera: Camera,
+    pub render: RenderSettings,
+    /// None: automatic.
+    pub exposure: Option<f64>,
+    pub seed: u64,
+}
+
+/// The default sun: from above and in front of the default camera (which looks along +y),
+/// travelling along (0.3, 0.5, -1) normalised, 1 W/m^2.
+pub const DEFAULT_SUN: [f64; 3] = [0.3, 0.5, -1.0];
+
+impl Scene {
+    /// Fills in the spec for a loaded field. The spec's array must be the one `loaded` was
+    /// loaded with.
+    pub fn resolve(spec: SceneSpec, loaded: &FieldMesh) -> Result<Scene> {
+        let mut spec = spec;
+        let bounds = loaded.mesh.bounds();
+        let extent = bounds.diagonal().max_element().max(f64::MIN_POSITIVE);
+
+        let (lo, hi) = loaded.field.range();
+        let [lo, hi] = *spec.range.get_or_insert([lo, hi]);
+        let scale = if *spec.log.get_or_insert(false) { Scale::Log } else { Scale::Linear };
+        let above = match spec.above.get_or_insert_with(|| "clamp".into()).as_str() {
+            "clamp" => Outside::Clamp,
+            "cut" => Outside::Cut,
+            other => return Err(Error::Usage(format!("above = '{other}': use clamp or cut"))),
+        };
+        let transfer = Transfer::new(lo, hi, scale, above)?;
+
+        // Default coefficients: optical depth 2 across the longest extent at the mean node
+        // density, albedo 0.8.
+        let mean_density = loaded.field.values().iter().map(|&v| transfer.density(v)).sum::<f64>()
+            / loaded.field.values().len().max(1) as f64;
+        let sigma_t = 2.0 / (extent * mean_density.max(0.01));
+        let sigma = *spec.sigma.get_or_insert(0.8 * sigma_t);
+        let kappa = *spec.kappa.get_or_insert(0.2 * sigma_t);
+        let kappa_render = *spec.kappa_render.get_or_insert(kappa);
+        for (name, value) in [("sigma", sigma), ("kappa", kappa), ("kappa-render", kappa_render)] {
+            if !(value >= 0.0 && value.is_finite()) {
+                return Err(Error::Usage(format!("{name} = {value}: coefficients are finite and >= 0 (1/m)")));
+            }
+        }
+        let phase: Phase = spec.phase.get_or_insert_with(|| "haze".into()).parse()?;
+
+        let lights = spec
+            .lights
+            .get_or_insert_with(|| vec![Light::Sun { direction: DEFAULT_SUN, irradiance: 1.0 }])
+            .clone();
+        for light in &lights {
+            light.validate()?;
+        }
+        let sphere = SceneSphere { center: bounds.center(), radius: 0.5 * bounds.diagonal().length().max(f64::MIN_POSITIVE) };
+
+        let grid = match spec.optical {
+            Some(dims) => OpticalGrid::new(bounds, dims),
+            None => OpticalGrid::for_mesh(bounds, loaded.mesh.tet_count()),
+        };
+        spec.optical = Some(grid.dims);
+        let bins = match spec.bins {
+            Some([n_theta, n_phi]) if n_theta >= 1 && n_phi >= 1 => DirectionBins { n_theta, n_phi },
+            Some(b) => return Err(Error::Usage(format!("bins = {b:?}: both counts must be >= 1"))),
+            None => DirectionBins::for_phase(&phase),
+        };
+        spec.bins = Some([bins.n_theta, bins.n_phi]);
+        let rays = *spec.rays.get_or_insert(500_000);
+
+        let [width, height] = *spec.size.get_or_insert([512, 512]);
+        let framing = Camera::framing(bounds, width.max(1), height.max(1));
+        let camera = Camera {
+            position: *spec.camera_position.get_or_insert(framing.position),
+            focal_point: *spec.focal_point.get_or_insert(framing.focal_point),
+            view_up: *spec.view_up.get_or_insert(framing.view_up),
+            view_angle: *spec.view_angle.get_or_insert(framing.view_angle),
+            width,
+            height,
+        };
+        camera.validate()?;
+        let seed = *spec.seed.get_or_insert(1);
+        let sky: f64 = lights
+            .iter()
+            .map(|l| if let Light::Sky { radiance } = l { *radiance } else { 0.0 })
+            .sum();
+        let render = RenderSettings {
+            spp: (*spec.spp.get_or_insert(1)).max(1),
+            // Escaping camera rays see the sky, if there is one.
+            background: *spec.background.get_or_insert(sky),
+            seed,
+        };
+        Ok(Scene {
+            exposure: spec.exposure,
+            spec,
+            transfer,
+            coefficients: Coefficients { sigma, kappa },
+            render_coefficients: Coefficients { sigma, kappa: kappa_render },
+            phase,
+            lights,
+            sphere,
+            grid,
+            bins,
+            rays,
+            camera,
+            render,
+            seed,
+        })
+    }
+}
+
+impl Light {
+    /// Checks a light's numbers (finite, non-negative powers, a non-zero direction).
+    pub fn validate(&self) -> Result<()> {
+        let bad = |why: String| Err(Error::Usage(format!("light {self:?}: {why}")));
+        match *self {
+            Light::Sun { direction, irradiance } => {
+                if !(DVec3::from(direction).length() > 0.0) || !(irradiance >= 0.0 && irradiance.is_finite()) {
+                    return bad("needs a non-zero direction and a finite irradiance >= 0".into());
+                }
+            }
+            Light::Lamp { position, intensity, spot } => {
+                if !DVec3::from(position).is_finite() || !(intensity >= 0.0 && intensity.is_finite()) {
+                    return bad("needs a finite position and intensity >= 0".into());
+                }
+                if let Some(spot) = spot {
+                    if !(DVec3::from(spot.axis).length() > 0.0) || !(spot.angle > 0.0 && spot.angle <= 180.0) || !(spot.exponent >= 0.0) {
+                        return bad("a spot needs a non-zero axis, a cone angle in (0, 180] and an exponent >= 0".into());
+                    }
+                }
+            }
+            Light::Sky { radiance } => {
+                if !(radiance >= 0.0 && radiance.is_finite()) {
+                    return bad("needs a finite radiance >= 0".into());
+                }
+            }
+        }
+        Ok(())
+    }
+}
