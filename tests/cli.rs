@@ -119,3 +119,43 @@ fn errors_exit_non_zero_and_name_the_problem() {
         text(&out.stderr)
     );
 }
+
+#[test]
+fn the_image_is_the_same_bit_for_bit_with_one_and_two_threads() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut images = Vec::new();
+    for threads in ["1", "2"] {
+        let out = dir.path().join(format!("t{threads}.exr"));
+        let report = dir.path().join(format!("t{threads}.json"));
+        let run = meshhaze(&[
+            "tests/data/small_51_binary.vtk", "--array", "lin", "--rays", "20000", "--size", "48x32", "--spp", "2",
+            "--threads", threads, "-q", "-o", out.to_str().unwrap(), "--report", report.to_str().unwrap(),
+        ]);
+        assert!(run.status.success(), "{}", text(&run.stderr));
+        images.push(std::fs::read(&out).unwrap());
+        let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+        let energy = &json["energy"];
+        let emitted = energy["emitted"].as_f64().unwrap();
+        let out_sum = energy["absorbed_medium"].as_f64().unwrap() + energy["absorbed_surfaces"].as_f64().unwrap() + energy["escaped"].as_f64().unwrap() + energy["truncated"].as_f64().unwrap();
+        assert!(emitted > 0.0 && ((emitted - out_sum) / emitted).abs() < 1e-6, "{energy}");
+        assert_eq!(json["pass1"]["photons"], 20000);
+        assert_eq!(json["scene"]["rays"], 20000);
+    }
+    assert_eq!(images[0], images[1]);
+}
+
+#[test]
+fn rendering_needs_an_output_and_refuses_surfaces_for_now() {
+    let out = meshhaze(&["meshes/dipole.vtk"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out.stderr).contains("no output"), "{}", text(&out.stderr));
+    let out = meshhaze(&["meshes/dipole.vtk", "meshes/floor.obj", "-o", "x.png"]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(text(&out.stderr).contains("floor.obj: solid surfaces are not rendered yet"), "{}", text(&out.stderr));
+    let out = meshhaze(&["meshes/dipole.vtk", "--print-scene", "--sun=0,0,-1,2"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let scene = text(&out.stdout);
+    for expected in ["sigma = ", "phase = \"haze\"", "kind = \"sun\"", "irradiance = 2.0", "rays = 500000"] {
+        assert!(scene.contains(expected), "{expected:?} missing in:\n{scene}");
+    }
+}
