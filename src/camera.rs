@@ -58,13 +58,13 @@ impl Camera {
         if self.width == 0 || self.height == 0 {
             return bad("the image size must be at least 1x1");
         }
-        if !(forward.length() > 0.0) {
+        if forward.length() == 0.0 || !forward.is_finite() {
             return bad("the focal point equals the position");
         }
         if forward.cross(DVec3::from(self.view_up)).length() == 0.0 {
             return bad("the view-up vector is parallel to the view direction");
         }
-        if !(self.view_angle > 0.0 && self.view_angle < 180.0) {
+        if !(1e-6..180.0).contains(&self.view_angle) {
             return bad("the view angle must lie in (0, 180) degrees");
         }
         Ok(())

@@ -37,7 +37,13 @@ mod tests {
     #[test]
     fn matches_the_reference_vectors() {
         assert_eq!(super::Fnv1a::default().finish(), 0xcbf29ce484222325);
-        assert_eq!(super::Fnv1a::default().bytes(b"a").finish(), 0xaf63dc4c8601ec8c);
-        assert_eq!(super::Fnv1a::default().bytes(b"foobar").finish(), 0x85944171f73967e8);
+        assert_eq!(
+            super::Fnv1a::default().bytes(b"a").finish(),
+            0xaf63dc4c8601ec8c
+        );
+        assert_eq!(
+            super::Fnv1a::default().bytes(b"foobar").finish(),
+            0x85944171f73967e8
+        );
     }
 }

@@ -15,6 +15,7 @@ use meshhaze::field::{Outside, Scale, Transfer};
 use meshhaze::io::image::{Exposure, write_image};
 use meshhaze::io::{ArraySpec, Association, FieldMesh, vtk_legacy};
 use meshhaze::light::{Light, Spot};
+use meshhaze::pass::illumination::Illumination;
 use meshhaze::pass::twopass::{self, Progress};
 use meshhaze::report::{format_bytes, peak_memory_bytes};
 use meshhaze::scene::{Scene, SceneSpec};
@@ -125,6 +126,12 @@ struct RenderArgs {
     /// Write a JSON report of the run.
     #[arg(long)]
     report: Option<PathBuf>,
+    /// Save the pass-1 result (versioned, checksummed, with the mesh fingerprint).
+    #[arg(long)]
+    save_illumination: Option<PathBuf>,
+    /// Skip pass 1 and use a saved illumination (refused if made for another mesh or medium).
+    #[arg(long)]
+    illumination: Option<PathBuf>,
     /// No progress bars.
     #[arg(short, long)]
     quiet: bool,
@@ -329,7 +336,14 @@ fn numbers(text: &str, what: &str, counts: &[usize]) -> anyhow::Result<Vec<f64>>
         .collect::<Result<_, _>>()
         .map_err(|_| anyhow::anyhow!("{what} '{text}': expected comma-separated numbers"))?;
     if !counts.contains(&values.len()) {
-        anyhow::bail!("{what} '{text}': expected {} numbers", counts.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(" or "));
+        anyhow::bail!(
+            "{what} '{text}': expected {} numbers",
+            counts
+                .iter()
+                .map(|c| c.to_string())
+                .collect::<Vec<_>>()
+                .join(" or ")
+        );
     }
     Ok(values)
 }
@@ -346,12 +360,23 @@ impl RenderArgs {
         let mut lights = Vec::new();
         for sun in &self.sun {
             let v = numbers(sun, "--sun", &[3, 4])?;
-            lights.push(Light::Sun { direction: [v[0], v[1], v[2]], irradiance: v.get(3).copied().unwrap_or(1.0) });
+            lights.push(Light::Sun {
+                direction: [v[0], v[1], v[2]],
+                irradiance: v.get(3).copied().unwrap_or(1.0),
+            });
         }
         for lamp in &self.lamp {
             let v = numbers(lamp, "--lamp", &[4, 9])?;
-            let spot = (v.len() == 9).then(|| Spot { axis: [v[4], v[5], v[6]], angle: v[7], exponent: v[8] });
-            lights.push(Light::Lamp { position: [v[0], v[1], v[2]], intensity: v[3], spot });
+            let spot = (v.len() == 9).then(|| Spot {
+                axis: [v[4], v[5], v[6]],
+                angle: v[7],
+                exponent: v[8],
+            });
+            lights.push(Light::Lamp {
+                position: [v[0], v[1], v[2]],
+                intensity: v[3],
+                spot,
+            });
         }
         lights.extend(self.sky.iter().map(|&radiance| Light::Sky { radiance }));
         let optical = match self.optical.as_deref() {
@@ -376,7 +401,9 @@ impl RenderArgs {
         let size = match self.size.as_deref() {
             None => None,
             Some(text) => {
-                let (w, h) = text.split_once(['x', 'X']).ok_or_else(|| anyhow::anyhow!("--size '{text}': expected WxH"))?;
+                let (w, h) = text
+                    .split_once(['x', 'X'])
+                    .ok_or_else(|| anyhow::anyhow!("--size '{text}': expected WxH"))?;
                 Some([w.trim().parse()?, h.trim().parse()?])
             }
         };
@@ -423,9 +450,11 @@ impl Progress for Bars {
         }
         let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
         bar.set_style(
-            ProgressStyle::with_template("{msg:18} [{bar:40}] {percent:>3}% {elapsed_precise} (eta {eta})")
-                .expect("valid template")
-                .progress_chars("=> "),
+            ProgressStyle::with_template(
+                "{msg:18} [{bar:40}] {percent:>3}% {elapsed_precise} (eta {eta})",
+            )
+            .expect("valid template")
+            .progress_chars("=> "),
         );
         bar.set_message(stage.to_string());
         *self.bar.lock().expect("not poisoned") = Some(bar);
@@ -446,7 +475,9 @@ impl Progress for Bars {
 
 fn render(args: &RenderArgs) -> anyhow::Result<()> {
     if let Some(threads) = args.threads {
-        rayon::ThreadPoolBuilder::new().num_threads(threads.max(1)).build_global()?;
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.max(1))
+            .build_global()?;
     }
     let from_file = match &args.scene {
         Some(path) => SceneSpec::read(path)?,
@@ -457,7 +488,10 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         anyhow::bail!("no field: give FIELD (a .vtk or TetGen file) or field = \"...\" in --scene");
     };
     if let Some(surface) = args.surfaces.first() {
-        anyhow::bail!("{}: solid surfaces are not rendered yet (the two-pass tracer comes first)", surface.display());
+        anyhow::bail!(
+            "{}: solid surfaces are not rendered yet (the two-pass tracer comes first)",
+            surface.display()
+        );
     }
     if args.output.is_none() && !args.print_scene {
         anyhow::bail!("no output: give -o IMAGE.png or IMAGE.exr (or --print-scene)");
@@ -469,20 +503,36 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     };
     let loaded = FieldMesh::load(&field, &array)?;
     if array.name.is_none() {
-        eprintln!("meshhaze: rendering '{}' (the first point array; choose another with --array)", loaded.field.name);
+        eprintln!(
+            "meshhaze: rendering '{}' (the first point array; choose another with --array)",
+            loaded.field.name
+        );
     }
     let load_time = start.elapsed().as_secs_f64();
     let scene = Scene::resolve(spec, &loaded)?;
     if args.print_scene {
         print!("{}", scene.spec.to_toml());
     }
-    let Some(output) = &args.output else { return Ok(()) };
+    let Some(output) = &args.output else {
+        return Ok(());
+    };
     let t = Instant::now();
     let index = MeshIndex::build(&loaded.mesh);
     let index_time = t.elapsed().as_secs_f64();
 
-    let bars = Bars { quiet: args.quiet, bar: Mutex::new(None) };
-    let mut result = twopass::run(&loaded, &index, &scene, &bars);
+    let bars = Bars {
+        quiet: args.quiet,
+        bar: Mutex::new(None),
+    };
+    let header = twopass::illumination_header(&loaded, &index, &scene);
+    let saved = match &args.illumination {
+        Some(path) => Some(Illumination::load(path, &header, &scene.phase)?),
+        None => None,
+    };
+    let mut result = twopass::run(&loaded, &index, &scene, saved, &bars);
+    if let (Some(path), Some(illumination)) = (&args.save_illumination, &result.illumination) {
+        illumination.save(path, &header)?;
+    }
     let exposure = match scene.exposure {
         Some(ev) => Exposure::Ev(ev),
         None => Exposure::Auto,
@@ -499,13 +549,29 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         if let Some(pass1) = &report.pass1 {
             eprintln!(
                 "meshhaze: pass 1: {} photons, {} interceptions in {:.2} s; energy (W): emitted {:.6e}, absorbed {:.6e}, escaped {:.6e}",
-                pass1.photons, pass1.interceptions, pass1.seconds, e.emitted, e.absorbed_medium, e.escaped
+                pass1.photons,
+                pass1.interceptions,
+                pass1.seconds,
+                e.emitted,
+                e.absorbed_medium,
+                e.escaped
             );
         }
-        eprintln!("meshhaze: pass 2: {} camera rays in {:.2} s", report.pass2.camera_rays, report.pass2.seconds);
+        eprintln!(
+            "meshhaze: pass 2: {} camera rays in {:.2} s",
+            report.pass2.camera_rays, report.pass2.seconds
+        );
     }
     if let Some(ev) = ev {
-        eprintln!("meshhaze: wrote {} (exposure {ev:+.2} EV{})", output.display(), if scene.exposure.is_none() { ", automatic" } else { "" });
+        eprintln!(
+            "meshhaze: wrote {} (exposure {ev:+.2} EV{})",
+            output.display(),
+            if scene.exposure.is_none() {
+                ", automatic"
+            } else {
+                ""
+            }
+        );
     } else {
         eprintln!("meshhaze: wrote {} (linear radiance)", output.display());
     }

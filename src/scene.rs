@@ -59,17 +59,41 @@ impl SceneSpec {
     pub fn read(path: &std::path::Path) -> Result<SceneSpec> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         toml::from_str(&text).map_err(|e| {
-            let place = e
-                .span()
-                .map_or(crate::Place::File, |span| crate::Place::Line(1 + text[..span.start].matches('\n').count()));
+            let place = e.span().map_or(crate::Place::File, |span| {
+                crate::Place::Line(1 + text[..span.start].matches('\n').count())
+            });
             Error::parse(path, place, e.message().to_string())
         })
     }
 
     /// This spec with every entry that `over` sets replaced by `over`'s.
     pub fn overlaid_by(self, over: SceneSpec) -> SceneSpec {
-        overlay!(self, over, field, array, range, log, above, sigma, kappa, kappa_render, phase, lights, optical, bins, rays,
-            camera_position, focal_point, view_up, view_angle, size, spp, background, exposure, seed)
+        overlay!(
+            self,
+            over,
+            field,
+            array,
+            range,
+            log,
+            above,
+            sigma,
+            kappa,
+            kappa_render,
+            phase,
+            lights,
+            optical,
+            bins,
+            rays,
+            camera_position,
+            focal_point,
+            view_up,
+            view_angle,
+            size,
+            spp,
+            background,
+            exposure,
+            seed
+        )
     }
 
     pub fn to_toml(&self) -> String {
@@ -113,7 +137,11 @@ impl Scene {
 
         let (lo, hi) = loaded.field.range();
         let [lo, hi] = *spec.range.get_or_insert([lo, hi]);
-        let scale = if *spec.log.get_or_insert(false) { Scale::Log } else { Scale::Linear };
+        let scale = if *spec.log.get_or_insert(false) {
+            Scale::Log
+        } else {
+            Scale::Linear
+        };
         let above = match spec.above.get_or_insert_with(|| "clamp".into()).as_str() {
             "clamp" => Outside::Clamp,
             "cut" => Outside::Cut,
@@ -123,27 +151,46 @@ impl Scene {
 
         // Default coefficients: optical depth 2 across the longest extent at the mean node
         // density, albedo 0.8.
-        let mean_density = loaded.field.values().iter().map(|&v| transfer.density(v)).sum::<f64>()
+        let mean_density = loaded
+            .field
+            .values()
+            .iter()
+            .map(|&v| transfer.density(v))
+            .sum::<f64>()
             / loaded.field.values().len().max(1) as f64;
         let sigma_t = 2.0 / (extent * mean_density.max(0.01));
         let sigma = *spec.sigma.get_or_insert(0.8 * sigma_t);
         let kappa = *spec.kappa.get_or_insert(0.2 * sigma_t);
         let kappa_render = *spec.kappa_render.get_or_insert(kappa);
-        for (name, value) in [("sigma", sigma), ("kappa", kappa), ("kappa-render", kappa_render)] {
+        for (name, value) in [
+            ("sigma", sigma),
+            ("kappa", kappa),
+            ("kappa-render", kappa_render),
+        ] {
             if !(value >= 0.0 && value.is_finite()) {
-                return Err(Error::Usage(format!("{name} = {value}: coefficients are finite and >= 0 (1/m)")));
+                return Err(Error::Usage(format!(
+                    "{name} = {value}: coefficients are finite and >= 0 (1/m)"
+                )));
             }
         }
         let phase: Phase = spec.phase.get_or_insert_with(|| "haze".into()).parse()?;
 
         let lights = spec
             .lights
-            .get_or_insert_with(|| vec![Light::Sun { direction: DEFAULT_SUN, irradiance: 1.0 }])
+            .get_or_insert_with(|| {
+                vec![Light::Sun {
+                    direction: DEFAULT_SUN,
+                    irradiance: 1.0,
+                }]
+            })
             .clone();
         for light in &lights {
             light.validate()?;
         }
-        let sphere = SceneSphere { center: bounds.center(), radius: 0.5 * bounds.diagonal().length().max(f64::MIN_POSITIVE) };
+        let sphere = SceneSphere {
+            center: bounds.center(),
+            radius: 0.5 * bounds.diagonal().length().max(f64::MIN_POSITIVE),
+        };
 
         let grid = match spec.optical {
             Some(dims) => OpticalGrid::new(bounds, dims),
@@ -151,8 +198,14 @@ impl Scene {
         };
         spec.optical = Some(grid.dims);
         let bins = match spec.bins {
-            Some([n_theta, n_phi]) if n_theta >= 1 && n_phi >= 1 => DirectionBins { n_theta, n_phi },
-            Some(b) => return Err(Error::Usage(format!("bins = {b:?}: both counts must be >= 1"))),
+            Some([n_theta, n_phi]) if n_theta >= 1 && n_phi >= 1 => {
+                DirectionBins { n_theta, n_phi }
+            }
+            Some(b) => {
+                return Err(Error::Usage(format!(
+                    "bins = {b:?}: both counts must be >= 1"
+                )));
+            }
             None => DirectionBins::for_phase(&phase),
         };
         spec.bins = Some([bins.n_theta, bins.n_phi]);
@@ -172,7 +225,13 @@ impl Scene {
         let seed = *spec.seed.get_or_insert(1);
         let sky: f64 = lights
             .iter()
-            .map(|l| if let Light::Sky { radiance } = l { *radiance } else { 0.0 })
+            .map(|l| {
+                if let Light::Sky { radiance } = l {
+                    *radiance
+                } else {
+                    0.0
+                }
+            })
             .sum();
         let render = RenderSettings {
             spp: (*spec.spp.get_or_insert(1)).max(1),
@@ -185,7 +244,10 @@ impl Scene {
             spec,
             transfer,
             coefficients: Coefficients { sigma, kappa },
-            render_coefficients: Coefficients { sigma, kappa: kappa_render },
+            render_coefficients: Coefficients {
+                sigma,
+                kappa: kappa_render,
+            },
             phase,
             lights,
             sphere,
@@ -202,29 +264,34 @@ impl Scene {
 impl Light {
     /// Checks a light's numbers (finite, non-negative powers, a non-zero direction).
     pub fn validate(&self) -> Result<()> {
-        let bad = |why: String| Err(Error::Usage(format!("light {self:?}: {why}")));
-        match *self {
-            Light::Sun { direction, irradiance } => {
-                if !(DVec3::from(direction).length() > 0.0) || !(irradiance >= 0.0 && irradiance.is_finite()) {
-                    return bad("needs a non-zero direction and a finite irradiance >= 0".into());
-                }
-            }
-            Light::Lamp { position, intensity, spot } => {
-                if !DVec3::from(position).is_finite() || !(intensity >= 0.0 && intensity.is_finite()) {
-                    return bad("needs a finite position and intensity >= 0".into());
-                }
-                if let Some(spot) = spot {
-                    if !(DVec3::from(spot.axis).length() > 0.0) || !(spot.angle > 0.0 && spot.angle <= 180.0) || !(spot.exponent >= 0.0) {
-                        return bad("a spot needs a non-zero axis, a cone angle in (0, 180] and an exponent >= 0".into());
-                    }
-                }
-            }
-            Light::Sky { radiance } => {
-                if !(radiance >= 0.0 && radiance.is_finite()) {
-                    return bad("needs a finite radiance >= 0".into());
-                }
-            }
+        let power = |x: f64| x >= 0.0 && x.is_finite();
+        let direction = |d: [f64; 3]| DVec3::from(d).length() > 0.0 && DVec3::from(d).is_finite();
+        let (valid, rule) = match *self {
+            Light::Sun {
+                direction: d,
+                irradiance,
+            } => (
+                direction(d) && power(irradiance),
+                "a sun needs a non-zero direction and a finite irradiance >= 0",
+            ),
+            Light::Lamp {
+                position,
+                intensity,
+                spot,
+            } => (
+                DVec3::from(position).is_finite()
+                    && power(intensity)
+                    && spot.is_none_or(|s| {
+                        direction(s.axis) && s.angle > 0.0 && s.angle <= 180.0 && power(s.exponent)
+                    }),
+                "a lamp needs a finite position and intensity >= 0; a spot a non-zero axis, a cone angle in (0, 180] and an exponent >= 0",
+            ),
+            Light::Sky { radiance } => (power(radiance), "a sky needs a finite radiance >= 0"),
+        };
+        if valid {
+            Ok(())
+        } else {
+            Err(Error::Usage(format!("light {self:?}: {rule}")))
         }
-        Ok(())
     }
 }

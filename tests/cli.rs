@@ -128,16 +128,37 @@ fn the_image_is_the_same_bit_for_bit_with_one_and_two_threads() {
         let out = dir.path().join(format!("t{threads}.exr"));
         let report = dir.path().join(format!("t{threads}.json"));
         let run = meshhaze(&[
-            "tests/data/small_51_binary.vtk", "--array", "lin", "--rays", "20000", "--size", "48x32", "--spp", "2",
-            "--threads", threads, "-q", "-o", out.to_str().unwrap(), "--report", report.to_str().unwrap(),
+            "tests/data/small_51_binary.vtk",
+            "--array",
+            "lin",
+            "--rays",
+            "20000",
+            "--size",
+            "48x32",
+            "--spp",
+            "2",
+            "--threads",
+            threads,
+            "-q",
+            "-o",
+            out.to_str().unwrap(),
+            "--report",
+            report.to_str().unwrap(),
         ]);
         assert!(run.status.success(), "{}", text(&run.stderr));
         images.push(std::fs::read(&out).unwrap());
-        let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+        let json: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
         let energy = &json["energy"];
         let emitted = energy["emitted"].as_f64().unwrap();
-        let out_sum = energy["absorbed_medium"].as_f64().unwrap() + energy["absorbed_surfaces"].as_f64().unwrap() + energy["escaped"].as_f64().unwrap() + energy["truncated"].as_f64().unwrap();
-        assert!(emitted > 0.0 && ((emitted - out_sum) / emitted).abs() < 1e-6, "{energy}");
+        let out_sum = energy["absorbed_medium"].as_f64().unwrap()
+            + energy["absorbed_surfaces"].as_f64().unwrap()
+            + energy["escaped"].as_f64().unwrap()
+            + energy["truncated"].as_f64().unwrap();
+        assert!(
+            emitted > 0.0 && ((emitted - out_sum) / emitted).abs() < 1e-6,
+            "{energy}"
+        );
         assert_eq!(json["pass1"]["photons"], 20000);
         assert_eq!(json["scene"]["rays"], 20000);
     }
@@ -148,14 +169,120 @@ fn the_image_is_the_same_bit_for_bit_with_one_and_two_threads() {
 fn rendering_needs_an_output_and_refuses_surfaces_for_now() {
     let out = meshhaze(&["meshes/dipole.vtk"]);
     assert_eq!(out.status.code(), Some(1));
-    assert!(text(&out.stderr).contains("no output"), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("no output"),
+        "{}",
+        text(&out.stderr)
+    );
     let out = meshhaze(&["meshes/dipole.vtk", "meshes/floor.obj", "-o", "x.png"]);
     assert_eq!(out.status.code(), Some(1));
-    assert!(text(&out.stderr).contains("floor.obj: solid surfaces are not rendered yet"), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stderr).contains("floor.obj: solid surfaces are not rendered yet"),
+        "{}",
+        text(&out.stderr)
+    );
     let out = meshhaze(&["meshes/dipole.vtk", "--print-scene", "--sun=0,0,-1,2"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let scene = text(&out.stdout);
-    for expected in ["sigma = ", "phase = \"haze\"", "kind = \"sun\"", "irradiance = 2.0", "rays = 500000"] {
-        assert!(scene.contains(expected), "{expected:?} missing in:\n{scene}");
+    for expected in [
+        "sigma = ",
+        "phase = \"haze\"",
+        "kind = \"sun\"",
+        "irradiance = 2.0",
+        "rays = 500000",
+    ] {
+        assert!(
+            scene.contains(expected),
+            "{expected:?} missing in:\n{scene}"
+        );
     }
+}
+
+#[test]
+fn a_saved_illumination_gives_the_same_image_and_is_refused_for_another_medium() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let base = [
+        "tests/data/small_51_binary.vtk",
+        "--array",
+        "lin",
+        "--rays",
+        "20000",
+        "--size",
+        "40x30",
+        "-q",
+    ];
+    let run = |extra: &[&str]| {
+        let mut args: Vec<&str> = base.to_vec();
+        args.extend_from_slice(extra);
+        meshhaze(&args)
+    };
+    let (fresh, illum, reused) = (path("fresh.exr"), path("pass1.illum"), path("reused.exr"));
+    let out = run(&["-o", &fresh, "--save-illumination", &illum]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let out = run(&[
+        "-o",
+        &reused,
+        "--illumination",
+        &illum,
+        "--report",
+        &path("r.json"),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_eq!(
+        std::fs::read(&fresh).unwrap(),
+        std::fs::read(&reused).unwrap()
+    );
+    let report = std::fs::read_to_string(path("r.json")).unwrap();
+    assert!(report.contains("illumination read from a file"), "{report}");
+    // Another render-pass absorption is a new look at the same illumination: accepted.
+    let out = run(&[
+        "-o",
+        &path("look.exr"),
+        "--illumination",
+        &illum,
+        "--kappa-render",
+        "0",
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    // Another medium or another field: refused, saying what differs.
+    let out = run(&[
+        "-o",
+        &path("x.exr"),
+        "--illumination",
+        &illum,
+        "--sigma",
+        "3",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("was made for another mesh or medium: sigma:"),
+        "{}",
+        text(&out.stderr)
+    );
+    let out = run(&[
+        "-o",
+        &path("x.exr"),
+        "--illumination",
+        &illum,
+        "--range",
+        "0,1",
+    ]);
+    assert!(
+        text(&out.stderr).contains("mesh, values and transfer"),
+        "{}",
+        text(&out.stderr)
+    );
+    // A damaged file: refused by its checksum.
+    let mut bytes = std::fs::read(&illum).unwrap();
+    let middle = bytes.len() / 2;
+    bytes[middle] ^= 0xff;
+    std::fs::write(&illum, &bytes).unwrap();
+    let out = run(&["-o", &path("x.exr"), "--illumination", &illum]);
+    assert_eq!(out.status.code(), Some(1));
+    assert!(
+        text(&out.stderr).contains("checksum mismatch"),
+        "{}",
+        text(&out.stderr)
+    );
 }

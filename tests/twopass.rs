@@ -39,17 +39,33 @@ fn camera_spec(spec: SceneSpec, size: usize) -> SceneSpec {
 #[test]
 fn pure_absorption_of_a_linear_field_is_exact_per_pixel() {
     let lattice = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 3);
-    let linear = Linear { a: DVec3::new(2.0, -1.0, 0.5), b: 0.5, origin: DVec3::ZERO };
+    let linear = Linear {
+        a: DVec3::new(2.0, -1.0, 0.5),
+        b: 0.5,
+        origin: DVec3::ZERO,
+    };
     let loaded = field_mesh(&lattice, |p| linear.value(p));
     let index = MeshIndex::build(&loaded.mesh);
     let kappa = 3.0;
     let spec = camera_spec(
-        SceneSpec { range: Some([0.2, 1.2]), sigma: Some(0.0), kappa: Some(kappa), background: Some(1.0), ..Default::default() },
+        SceneSpec {
+            range: Some([0.2, 1.2]),
+            sigma: Some(0.0),
+            kappa: Some(kappa),
+            background: Some(1.0),
+            ..Default::default()
+        },
         40,
     );
     let scene = Scene::resolve(spec, &loaded).unwrap();
-    let result = twopass::run(&loaded, &index, &scene, &Silent);
-    assert!(result.report.left_out.iter().any(|l| l.contains("sigma = 0")));
+    let result = twopass::run(&loaded, &index, &scene, None, &Silent);
+    assert!(
+        result
+            .report
+            .left_out
+            .iter()
+            .any(|l| l.contains("sigma = 0"))
+    );
     let bounds = loaded.mesh.bounds();
     let mut checked = 0;
     for y in 0..40 {
@@ -59,23 +75,35 @@ fn pure_absorption_of_a_linear_field_is_exact_per_pixel() {
                 Some((t0, t1)) if t1 > t0.max(0.0) => {
                     let t0 = t0.max(0.0);
                     let length = (t1 - t0) * ray.direction.length();
-                    let mean = scene.transfer.mean_density(linear.value(ray.at(t0)), linear.value(ray.at(t1)));
+                    let mean = scene
+                        .transfer
+                        .mean_density(linear.value(ray.at(t0)), linear.value(ray.at(t1)));
                     checked += 1;
                     (-kappa * length * mean).exp()
                 }
                 _ => 1.0,
             };
             let got = f64::from(result.image.pixels[y * 40 + x]);
-            assert!((got - expected).abs() < 1e-4, "pixel ({x}, {y}): {got} vs {expected}");
+            assert!(
+                (got - expected).abs() < 1e-4,
+                "pixel ({x}, {y}): {got} vs {expected}"
+            );
         }
     }
-    assert!(checked > 400, "the box fills a good part of the image: {checked}");
+    assert!(
+        checked > 400,
+        "the box fills a good part of the image: {checked}"
+    );
 }
 
 #[test]
 fn the_white_furnace_makes_the_medium_vanish() {
     let lattice = Lattice::new(5, 0.2).jitter(0.15, 8);
-    let linear = Linear { a: DVec3::new(1.0, 0.5, -0.5), b: 0.3, origin: DVec3::ZERO };
+    let linear = Linear {
+        a: DVec3::new(1.0, 0.5, -0.5),
+        b: 0.3,
+        origin: DVec3::ZERO,
+    };
     let loaded = field_mesh(&lattice, |p| linear.value(p));
     let index = MeshIndex::build(&loaded.mesh);
     for phase in ["isotropic", "hg:0.7"] {
@@ -93,13 +121,16 @@ fn the_white_furnace_makes_the_medium_vanish() {
         );
         let scene = Scene::resolve(spec, &loaded).unwrap();
         assert_eq!(scene.render.background, 1.0, "escaping rays see the sky");
-        let result = twopass::run(&loaded, &index, &scene, &Silent);
+        let result = twopass::run(&loaded, &index, &scene, None, &Silent);
         let energy = result.report.energy;
         assert_eq!(energy.absorbed_medium, 0.0, "kappa = 0 absorbs nothing");
         assert!(balance_residual(&energy) < 1e-9);
         let pixels = &result.image.pixels;
         let mean = pixels.iter().map(|&p| f64::from(p)).sum::<f64>() / pixels.len() as f64;
-        let worst = pixels.iter().map(|&p| (f64::from(p) - 1.0).abs()).fold(0.0, f64::max);
+        let worst = pixels
+            .iter()
+            .map(|&p| (f64::from(p) - 1.0).abs())
+            .fold(0.0, f64::max);
         assert!((mean - 1.0).abs() < 0.01, "{phase}: mean {mean}");
         assert!(worst < 0.06, "{phase}: worst pixel off by {worst}");
     }
@@ -119,7 +150,10 @@ fn a_thin_box_under_a_sun_matches_single_scattering() {
         sigma: Some(sigma),
         kappa: Some(kappa),
         phase: Some("isotropic".into()),
-        lights: Some(vec![Light::Sun { direction: [0.0, 0.0, -1.0], irradiance: 1.0 }]),
+        lights: Some(vec![Light::Sun {
+            direction: [0.0, 0.0, -1.0],
+            irradiance: 1.0,
+        }]),
         optical: Some([1, 1, 8]),
         rays: Some(4_000_000),
         // An orthographic-like view: far away, narrow, looking along +y.
@@ -130,14 +164,24 @@ fn a_thin_box_under_a_sun_matches_single_scattering() {
         ..Default::default()
     };
     let scene = Scene::resolve(spec, &loaded).unwrap();
-    let result = twopass::run(&loaded, &index, &scene, &Silent);
+    let result = twopass::run(&loaded, &index, &scene, None, &Silent);
     let sigma_t = sigma + kappa;
     for y in 1..7 {
         let ray = scene.camera.ray(0.5, y as f64 + 0.5);
-        let (t0, _) = loaded.mesh.bounds().clip_ray(ray.origin, ray.direction).unwrap();
+        let (t0, _) = loaded
+            .mesh
+            .bounds()
+            .clip_ray(ray.origin, ray.direction)
+            .unwrap();
         let z = ray.at(t0).z;
-        let expected = sigma / (4.0 * std::f64::consts::PI) * (-sigma_t * (1.0 - z)).exp() * (1.0 - (-sigma_t).exp()) / sigma_t;
+        let expected = sigma / (4.0 * std::f64::consts::PI)
+            * (-sigma_t * (1.0 - z)).exp()
+            * (1.0 - (-sigma_t).exp())
+            / sigma_t;
         let got = f64::from(result.image.pixels[y]);
-        assert!((got / expected - 1.0).abs() < 0.05, "row {y} (z {z:.3}): {got} vs {expected}");
+        assert!(
+            (got / expected - 1.0).abs() < 0.05,
+            "row {y} (z {z:.3}): {got} vs {expected}"
+        );
     }
 }

@@ -164,7 +164,10 @@ pub struct DensityPiece {
 enum PieceKind {
     Constant(f64),
     /// Inside the window, v linear from va to vb.
-    Inside { va: f64, vb: f64 },
+    Inside {
+        va: f64,
+        vb: f64,
+    },
 }
 
 impl DensityPiece {
@@ -189,7 +192,11 @@ impl DensityPiece {
             PieceKind::Inside { va, vb } if transfer.scale == Scale::Linear => {
                 let (ra, rb) = (transfer.inside(va), transfer.inside(vb));
                 let root = (ra * ra + 2.0 * (rb - ra) * x / length).max(0.0).sqrt();
-                if ra + root > 0.0 { 2.0 * x / (ra + root) } else { length }
+                if ra + root > 0.0 {
+                    2.0 * x / (ra + root)
+                } else {
+                    length
+                }
             }
             PieceKind::Inside { va, vb } => {
                 let v_at = |u: f64| va + (vb - va) * u / length;
@@ -315,7 +322,11 @@ mod tests {
                         // The integral from s0 to s, by the exact mean of the sub-piece.
                         let v = |s: f64| v0 + s * (v1 - v0);
                         let got = (s - piece.s0) * t.mean_density(v(piece.s0), v(s));
-                        assert!((got - f * total).abs() < 1e-9, "{t:?} {v0} {v1} {f}: {got} vs {}", f * total);
+                        assert!(
+                            (got - f * total).abs() < 1e-9,
+                            "{t:?} {v0} {v1} {f}: {got} vs {}",
+                            f * total
+                        );
                     }
                 }
             }

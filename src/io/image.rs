@@ -20,24 +20,40 @@ pub enum Exposure {
 
 /// The exposure value (EV) that `Exposure::Auto` picks for an image.
 pub fn auto_exposure(image: &Image) -> f64 {
-    let mut values: Vec<f32> = image.pixels.iter().copied().filter(|v| v.is_finite()).collect();
+    let mut values: Vec<f32> = image
+        .pixels
+        .iter()
+        .copied()
+        .filter(|v| v.is_finite())
+        .collect();
     if values.is_empty() {
         return 0.0;
     }
     let k = ((values.len() as f64 * 0.995) as usize).min(values.len() - 1);
     let (_, &mut high, _) = values.select_nth_unstable_by(k, f32::total_cmp);
-    if high > 0.0 { (0.9 / f64::from(high)).log2() } else { 0.0 }
+    if high > 0.0 {
+        (0.9 / f64::from(high)).log2()
+    } else {
+        0.0
+    }
 }
 
 /// sRGB encoding of a linear value in [0, 1].
 pub fn srgb(linear: f64) -> f64 {
     let c = linear.clamp(0.0, 1.0);
-    if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 }
+    if c <= 0.003_130_8 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    }
 }
 
 /// Writes the image by the file's extension; returns the EV used (PNG) or None (EXR).
 pub fn write_image(path: &Path, image: &Image, exposure: Exposure) -> Result<Option<f64>> {
-    let extension = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let extension = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
     match extension.as_deref() {
         Some("png") => {
             let ev = match exposure {
@@ -52,12 +68,17 @@ pub fn write_image(path: &Path, image: &Image, exposure: Exposure) -> Result<Opt
             }
             let mut encoded = Vec::new();
             {
-                let mut encoder = png::Encoder::new(&mut encoded, image.width as u32, image.height as u32);
+                let mut encoder =
+                    png::Encoder::new(&mut encoded, image.width as u32, image.height as u32);
                 encoder.set_color(png::ColorType::Rgb);
                 encoder.set_depth(png::BitDepth::Eight);
                 encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-                let mut writer = encoder.write_header().map_err(|e| Error::io(path, std::io::Error::other(e)))?;
-                writer.write_image_data(&rgb).map_err(|e| Error::io(path, std::io::Error::other(e)))?;
+                let mut writer = encoder
+                    .write_header()
+                    .map_err(|e| Error::io(path, std::io::Error::other(e)))?;
+                writer
+                    .write_image_data(&rgb)
+                    .map_err(|e| Error::io(path, std::io::Error::other(e)))?;
             }
             write_atomically(path, |out| out.write_all(&encoded))?;
             Ok(Some(ev))
@@ -76,7 +97,10 @@ pub fn write_image(path: &Path, image: &Image, exposure: Exposure) -> Result<Opt
             write_atomically(path, |out| out.write_all(buffer.get_ref()))?;
             Ok(None)
         }
-        _ => Err(Error::Usage(format!("{}: the image must be .png or .exr", path.display()))),
+        _ => Err(Error::Usage(format!(
+            "{}: the image must be .png or .exr",
+            path.display()
+        ))),
     }
 }
 
@@ -94,10 +118,16 @@ mod tests {
     #[test]
     fn png_and_exr_are_written_and_read_back() {
         let dir = tempfile::tempdir().unwrap();
-        let image = Image { width: 3, height: 2, pixels: vec![0.0, 0.25, 0.5, 1.0, 2.0, 4.0] };
+        let image = Image {
+            width: 3,
+            height: 2,
+            pixels: vec![0.0, 0.25, 0.5, 1.0, 2.0, 4.0],
+        };
         let ev = write_image(&dir.path().join("a.png"), &image, Exposure::Ev(-2.0)).unwrap();
         assert_eq!(ev, Some(-2.0));
-        let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(dir.path().join("a.png")).unwrap()));
+        let decoder = png::Decoder::new(std::io::BufReader::new(
+            std::fs::File::open(dir.path().join("a.png")).unwrap(),
+        ));
         let mut reader = decoder.read_info().unwrap();
         let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         reader.next_frame(&mut buf).unwrap();
@@ -106,7 +136,9 @@ mod tests {
         let back = exr::prelude::read_first_rgba_layer_from_file(
             dir.path().join("a.exr"),
             |resolution, _| vec![0f32; resolution.width() * resolution.height()],
-            |pixels, position, (r, _g, _b, _a): (f32, f32, f32, f32)| pixels[position.y() * 3 + position.x()] = r,
+            |pixels, position, (r, _g, _b, _a): (f32, f32, f32, f32)| {
+                pixels[position.y() * 3 + position.x()] = r
+            },
         )
         .unwrap();
         assert_eq!(back.layer_data.channel_data.pixels, image.pixels);

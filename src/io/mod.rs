@@ -164,7 +164,7 @@ pub fn read_mesh_data(path: &Path) -> Result<MeshData> {
 }
 
 /// Reads a whole file, naming it in the error.
-pub(crate) fn read_file(path: &Path) -> Result<Vec<u8>> {
+pub fn read_file(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| Error::io(path, e))
 }
 

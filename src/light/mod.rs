@@ -36,9 +36,18 @@ pub struct Spot {
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum Light {
-    Sun { direction: [f64; 3], irradiance: f64 },
-    Lamp { position: [f64; 3], intensity: f64, spot: Option<Spot> },
-    Sky { radiance: f64 },
+    Sun {
+        direction: [f64; 3],
+        irradiance: f64,
+    },
+    Lamp {
+        position: [f64; 3],
+        intensity: f64,
+        spot: Option<Spot>,
+    },
+    Sky {
+        radiance: f64,
+    },
 }
 
 /// Builds an orthonormal basis (t, b) perpendicular to unit n (Duff et al. 2017).
@@ -64,8 +73,16 @@ impl Light {
     pub fn power(&self, sphere: SceneSphere) -> f64 {
         match *self {
             Light::Sun { irradiance, .. } => irradiance * PI * sphere.radius * sphere.radius,
-            Light::Lamp { intensity, spot: None, .. } => 4.0 * PI * intensity,
-            Light::Lamp { intensity, spot: Some(spot), .. } => {
+            Light::Lamp {
+                intensity,
+                spot: None,
+                ..
+            } => 4.0 * PI * intensity,
+            Light::Lamp {
+                intensity,
+                spot: Some(spot),
+                ..
+            } => {
                 let c = spot.angle.to_radians().cos();
                 2.0 * PI * intensity * (1.0 - c.powf(spot.exponent + 1.0)) / (spot.exponent + 1.0)
             }
@@ -82,29 +99,46 @@ impl Light {
                 let (t, b) = orthonormal_basis(d);
                 let r = sphere.radius * rng.random::<f64>().sqrt();
                 let phi = 2.0 * PI * rng.random::<f64>();
-                let origin = sphere.center - d * (1.01 * sphere.radius) + (t * phi.cos() + b * phi.sin()) * r;
+                let origin = sphere.center - d * (1.01 * sphere.radius)
+                    + (t * phi.cos() + b * phi.sin()) * r;
                 (origin, d)
             }
             Light::Lamp { position, spot, .. } => {
                 let origin = DVec3::from(position);
                 let direction = match spot {
-                    None => direction_around(DVec3::Z, 2.0 * rng.random::<f64>() - 1.0, 2.0 * PI * rng.random::<f64>()),
+                    None => direction_around(
+                        DVec3::Z,
+                        2.0 * rng.random::<f64>() - 1.0,
+                        2.0 * PI * rng.random::<f64>(),
+                    ),
                     Some(spot) => {
                         // pdf of mu proportional to mu^n on [cos c, 1]: invert the CDF.
                         let n1 = spot.exponent + 1.0;
                         let c = spot.angle.to_radians().cos().max(0.0);
-                        let mu = (c.powf(n1) + rng.random::<f64>() * (1.0 - c.powf(n1))).powf(1.0 / n1);
-                        direction_around(DVec3::from(spot.axis).normalize(), mu, 2.0 * PI * rng.random::<f64>())
+                        let mu =
+                            (c.powf(n1) + rng.random::<f64>() * (1.0 - c.powf(n1))).powf(1.0 / n1);
+                        direction_around(
+                            DVec3::from(spot.axis).normalize(),
+                            mu,
+                            2.0 * PI * rng.random::<f64>(),
+                        )
                     }
                 };
                 (origin, direction)
             }
             Light::Sky { .. } => {
-                let outward = direction_around(DVec3::Z, 2.0 * rng.random::<f64>() - 1.0, 2.0 * PI * rng.random::<f64>());
+                let outward = direction_around(
+                    DVec3::Z,
+                    2.0 * rng.random::<f64>() - 1.0,
+                    2.0 * PI * rng.random::<f64>(),
+                );
                 let origin = sphere.center + outward * sphere.radius;
                 // Cosine-weighted about the inward normal.
                 let mu = rng.random::<f64>().sqrt();
-                (origin, direction_around(-outward, mu, 2.0 * PI * rng.random::<f64>()))
+                (
+                    origin,
+                    direction_around(-outward, mu, 2.0 * PI * rng.random::<f64>()),
+                )
             }
         }
     }
@@ -118,7 +152,12 @@ mod tests {
 
     #[test]
     fn the_basis_is_orthonormal() {
-        for n in [DVec3::Z, -DVec3::Z, DVec3::X, DVec3::new(0.3, -0.5, 0.8).normalize()] {
+        for n in [
+            DVec3::Z,
+            -DVec3::Z,
+            DVec3::X,
+            DVec3::new(0.3, -0.5, 0.8).normalize(),
+        ] {
             let (t, b) = orthonormal_basis(n);
             for (u, v) in [(t, b), (t, n), (b, n)] {
                 assert!(u.dot(v).abs() < 1e-12);
@@ -130,9 +169,20 @@ mod tests {
 
     #[test]
     fn a_spot_emits_its_power_inside_its_cone_with_cos_n_falloff() {
-        let spot = Spot { axis: [0.0, 0.0, -1.0], angle: 40.0, exponent: 3.0 };
-        let light = Light::Lamp { position: [0.0; 3], intensity: 2.0, spot: Some(spot) };
-        let sphere = SceneSphere { center: DVec3::ZERO, radius: 1.0 };
+        let spot = Spot {
+            axis: [0.0, 0.0, -1.0],
+            angle: 40.0,
+            exponent: 3.0,
+        };
+        let light = Light::Lamp {
+            position: [0.0; 3],
+            intensity: 2.0,
+            spot: Some(spot),
+        };
+        let sphere = SceneSphere {
+            center: DVec3::ZERO,
+            radius: 1.0,
+        };
         let mut rng = StdRng::seed_from_u64(1);
         let n = 200_000;
         let c = 40f64.to_radians().cos();
@@ -152,7 +202,10 @@ mod tests {
 
     #[test]
     fn sky_photons_enter_the_sphere_cosine_weighted() {
-        let sphere = SceneSphere { center: DVec3::new(1.0, 2.0, 3.0), radius: 2.0 };
+        let sphere = SceneSphere {
+            center: DVec3::new(1.0, 2.0, 3.0),
+            radius: 2.0,
+        };
         let mut rng = StdRng::seed_from_u64(2);
         let n = 100_000;
         let mut mean_cos = 0.0;

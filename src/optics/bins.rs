@@ -15,7 +15,10 @@ pub struct DirectionBins {
 }
 
 impl DirectionBins {
-    pub const ONE: DirectionBins = DirectionBins { n_theta: 1, n_phi: 1 };
+    pub const ONE: DirectionBins = DirectionBins {
+        n_theta: 1,
+        n_phi: 1,
+    };
 
     pub fn count(&self) -> usize {
         self.n_theta * self.n_phi
@@ -29,7 +32,10 @@ impl DirectionBins {
     /// (cos theta, phi in [0, 2 pi)) of a unit direction.
     fn coordinates(w: DVec3) -> (f64, f64) {
         let phi = w.y.atan2(w.x);
-        (w.z.clamp(-1.0, 1.0), if phi < 0.0 { phi + 2.0 * PI } else { phi })
+        (
+            w.z.clamp(-1.0, 1.0),
+            if phi < 0.0 { phi + 2.0 * PI } else { phi },
+        )
     }
 
     /// The bin of unit direction w.
@@ -55,7 +61,8 @@ impl DirectionBins {
     /// clamping in cos theta: up to four (bin, weight) pairs with weights summing to 1.
     pub fn interpolation(&self, w: DVec3) -> [(usize, f64); 4] {
         let (mu, phi) = Self::coordinates(w);
-        let x = ((mu + 1.0) * 0.5 * self.n_theta as f64 - 0.5).clamp(0.0, (self.n_theta - 1) as f64);
+        let x =
+            ((mu + 1.0) * 0.5 * self.n_theta as f64 - 0.5).clamp(0.0, (self.n_theta - 1) as f64);
         let y = phi / (2.0 * PI) * self.n_phi as f64 - 0.5;
         let (i0, fx) = (x.floor() as usize, x - x.floor());
         let i1 = (i0 + 1).min(self.n_theta - 1);
@@ -102,7 +109,9 @@ impl DirectionBins {
             }
             let row: f64 = matrix[m * n..(m + 1) * n].iter().sum::<f64>() * self.solid_angle();
             if row > 0.0 {
-                matrix[m * n..(m + 1) * n].iter_mut().for_each(|v| *v /= row);
+                matrix[m * n..(m + 1) * n]
+                    .iter_mut()
+                    .for_each(|v| *v /= row);
             }
         }
         matrix
@@ -130,12 +139,17 @@ mod tests {
 
     #[test]
     fn bins_cover_the_sphere_with_equal_solid_angle() {
-        let bins = DirectionBins { n_theta: 6, n_phi: 12 };
+        let bins = DirectionBins {
+            n_theta: 6,
+            n_phi: 12,
+        };
         let mut counts = vec![0usize; bins.count()];
         let n = 600_000;
         let mut state = 12345u64;
         let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
         for _ in 0..n {
@@ -146,7 +160,10 @@ mod tests {
         }
         let expected = n as f64 / bins.count() as f64;
         for c in counts {
-            assert!((c as f64 - expected).abs() < 5.0 * expected.sqrt(), "{c} vs {expected}");
+            assert!(
+                (c as f64 - expected).abs() < 5.0 * expected.sqrt(),
+                "{c} vs {expected}"
+            );
         }
         for m in 0..bins.count() {
             assert_eq!(bins.bin(bins.direction_in(m, 0.5, 0.5)), m);
@@ -155,7 +172,10 @@ mod tests {
 
     #[test]
     fn interpolation_weights_sum_to_one_and_hit_bin_centres() {
-        let bins = DirectionBins { n_theta: 5, n_phi: 8 };
+        let bins = DirectionBins {
+            n_theta: 5,
+            n_phi: 8,
+        };
         for m in 0..bins.count() {
             let centre = bins.direction_in(m, 0.5, 0.5);
             let w = bins.interpolation(centre);
@@ -167,7 +187,10 @@ mod tests {
 
     #[test]
     fn phase_matrix_rows_conserve_energy_and_follow_the_lobe() {
-        let bins = DirectionBins { n_theta: 6, n_phi: 12 };
+        let bins = DirectionBins {
+            n_theta: 6,
+            n_phi: 12,
+        };
         let phase = Phase::lobe(Lobe::HenyeyGreenstein(0.6));
         let phi = bins.phase_matrix(&phase, 4);
         let n = bins.count();
@@ -175,7 +198,9 @@ mod tests {
             let row: f64 = phi[m * n..(m + 1) * n].iter().sum::<f64>() * bins.solid_angle();
             assert!((row - 1.0).abs() < 1e-12);
             // Forward scattering: the largest entry of a row is its own bin.
-            let max = (0..n).max_by(|&a, &b| phi[m * n + a].total_cmp(&phi[m * n + b])).unwrap();
+            let max = (0..n)
+                .max_by(|&a, &b| phi[m * n + a].total_cmp(&phi[m * n + b]))
+                .unwrap();
             assert_eq!(max, m);
         }
     }

@@ -61,7 +61,12 @@ pub struct TetMedium<'a> {
 }
 
 impl<'a> TetMedium<'a> {
-    pub fn new(mesh: &'a TetMesh, field: &'a NodalField, index: &'a MeshIndex, transfer: Transfer) -> TetMedium<'a> {
+    pub fn new(
+        mesh: &'a TetMesh,
+        field: &'a NodalField,
+        index: &'a MeshIndex,
+        transfer: Transfer,
+    ) -> TetMedium<'a> {
         let mut hash = Fnv1a::default();
         for p in mesh.nodes() {
             hash.f64(p.x).f64(p.y).f64(p.z);
@@ -75,7 +80,9 @@ impl<'a> TetMedium<'a> {
             hash.f64(v);
         }
         let (lo, hi) = transfer.window();
-        hash.f64(lo).f64(hi).bytes(format!("{:?}{:?}", transfer.scale(), transfer.above()).as_bytes());
+        hash.f64(lo)
+            .f64(hi)
+            .bytes(format!("{:?}{:?}", transfer.scale(), transfer.above()).as_bytes());
         TetMedium {
             walker: TetWalker::new(mesh, field.values(), index),
             transfer,

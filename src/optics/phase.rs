@@ -165,9 +165,15 @@ impl std::str::FromStr for Phase {
 
     /// `isotropic`, `haze`, `rayleigh`, `hg:G`, `schlick:K` or `schlick2:R,K,K2`.
     fn from_str(text: &str) -> crate::Result<Phase> {
-        let bad = || crate::Error::Usage(format!("phase '{text}': use isotropic, haze, rayleigh, hg:G, schlick:K or schlick2:R,K,K2 (|g|, |k| <= 1)"));
+        let bad = || {
+            crate::Error::Usage(format!(
+                "phase '{text}': use isotropic, haze, rayleigh, hg:G, schlick:K or schlick2:R,K,K2 (|g|, |k| <= 1)"
+            ))
+        };
         let numbers = |list: &str| -> crate::Result<Vec<f64>> {
-            list.split(',').map(|x| x.trim().parse::<f64>().map_err(|_| bad())).collect()
+            list.split(',')
+                .map(|x| x.trim().parse::<f64>().map_err(|_| bad()))
+                .collect()
         };
         let parameter = |list: &str| -> crate::Result<f64> {
             match numbers(list)?.as_slice() {
@@ -199,9 +205,18 @@ mod tests {
 
     #[test]
     fn phase_specs_parse_and_bad_ones_are_refused() {
-        assert_eq!("hg:0.6".parse::<Phase>().unwrap(), Phase::lobe(Lobe::HenyeyGreenstein(0.6)));
-        assert_eq!("schlick2:0.9,0.8,-0.4".parse::<Phase>().unwrap(), Phase::haze());
-        assert_eq!("isotropic".parse::<Phase>().unwrap(), Phase::lobe(Lobe::Isotropic));
+        assert_eq!(
+            "hg:0.6".parse::<Phase>().unwrap(),
+            Phase::lobe(Lobe::HenyeyGreenstein(0.6))
+        );
+        assert_eq!(
+            "schlick2:0.9,0.8,-0.4".parse::<Phase>().unwrap(),
+            Phase::haze()
+        );
+        assert_eq!(
+            "isotropic".parse::<Phase>().unwrap(),
+            Phase::lobe(Lobe::Isotropic)
+        );
         for bad in ["hg:1.5", "hg:", "mie", "schlick2:0.5,0.2", "schlick:x"] {
             assert!(bad.parse::<Phase>().is_err(), "{bad}");
         }

@@ -88,7 +88,10 @@ impl Energize<'_> {
         let light_power: Vec<f64> = self.lights.iter().map(|l| l.power(self.sphere)).collect();
         let total: f64 = light_power.iter().sum();
         let mut power = vec![0.0; self.grid.count() * self.bins.count()];
-        let mut stats = EnergizeStats { light_power: light_power.clone(), ..Default::default() };
+        let mut stats = EnergizeStats {
+            light_power: light_power.clone(),
+            ..Default::default()
+        };
         if total <= 0.0 || self.photons == 0 {
             return (power, stats);
         }
@@ -122,9 +125,21 @@ impl Energize<'_> {
         (power, stats)
     }
 
-    fn chunk(&self, chunk: u64, count: u64, weight: f64, light_power: &[f64], total: f64) -> ChunkResult {
+    fn chunk(
+        &self,
+        chunk: u64,
+        count: u64,
+        weight: f64,
+        light_power: &[f64],
+        total: f64,
+    ) -> ChunkResult {
         let mut rng = stream_rng(self.seed, chunk);
-        let mut result = ChunkResult { deposits: Vec::new(), energy: EnergyBalance::default(), interceptions: 0, path_length: 0.0 };
+        let mut result = ChunkResult {
+            deposits: Vec::new(),
+            energy: EnergyBalance::default(),
+            interceptions: 0,
+            path_length: 0.0,
+        };
         let sigma_t = self.coefficients.sigma_t();
         let albedo = self.coefficients.albedo();
         let nb = self.bins.count();
@@ -163,7 +178,9 @@ impl Energize<'_> {
                 }
                 let position = ray.at(collision.t);
                 if let Some(cell) = self.grid.cell_of(position) {
-                    result.deposits.push(((cell * nb + self.bins.bin(direction)) as u32, weight));
+                    result
+                        .deposits
+                        .push(((cell * nb + self.bins.bin(direction)) as u32, weight));
                 }
                 result.interceptions += 1;
                 scatterings += 1;
@@ -172,7 +189,11 @@ impl Energize<'_> {
                     break;
                 }
                 let mu = self.phase.sample_mu(rng.random(), rng.random());
-                direction = direction_around(direction, mu, 2.0 * std::f64::consts::PI * rng.random::<f64>());
+                direction = direction_around(
+                    direction,
+                    mu,
+                    2.0 * std::f64::consts::PI * rng.random::<f64>(),
+                );
                 origin = position;
                 hint = Some(collision.cell);
             }
@@ -180,4 +201,3 @@ impl Energize<'_> {
         result
     }
 }
-

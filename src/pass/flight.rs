@@ -38,7 +38,8 @@ pub fn sample_collision(
     medium.walk(ray, t_min, f64::INFINITY, hint, &mut |s| {
         let length = (s.t_out - s.t_in) * speed;
         for piece in transfer.pieces(s.v_in, s.v_out) {
-            let piece_tau = sigma_t * length * (piece.s1 - piece.s0) * piece.mean_density(&transfer);
+            let piece_tau =
+                sigma_t * length * (piece.s1 - piece.s0) * piece.mean_density(&transfer);
             if tau + piece_tau >= target && piece_tau > 0.0 {
                 let fraction = piece.invert(&transfer, (target - tau) / (sigma_t * length));
                 let t = s.t_in + fraction * (s.t_out - s.t_in);
@@ -56,14 +57,25 @@ pub fn sample_collision(
 
 /// exp(-optical depth) from t_min to t_max with extinction `sigma_t` at rho = 1; stops early
 /// once the transmittance is below `cutoff` (returns 0 then).
-pub fn transmittance(medium: &dyn Medium, sigma_t: f64, ray: Ray, t_min: f64, t_max: f64, cutoff: f64) -> f64 {
+pub fn transmittance(
+    medium: &dyn Medium,
+    sigma_t: f64,
+    ray: Ray,
+    t_min: f64,
+    t_max: f64,
+    cutoff: f64,
+) -> f64 {
     let transfer = *medium.transfer();
     let speed = ray.direction.length();
     let limit = -cutoff.ln();
     let mut tau = 0.0;
     medium.walk(ray, t_min, t_max, None, &mut |s| {
         tau += sigma_t * (s.t_out - s.t_in) * speed * transfer.mean_density(s.v_in, s.v_out);
-        if tau > limit { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+        if tau > limit {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
     });
     if tau > limit { 0.0 } else { (-tau).exp() }
 }

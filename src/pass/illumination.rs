@@ -21,7 +21,13 @@ pub struct Illumination {
 
 impl Illumination {
     /// The store from pass 1's deposits, converted to radiance with the phase matrix.
-    pub fn new(grid: OpticalGrid, bins: DirectionBins, power: Vec<f64>, sigma_s_volume: Vec<f64>, phase_matrix: &[f64]) -> Illumination {
+    pub fn new(
+        grid: OpticalGrid,
+        bins: DirectionBins,
+        power: Vec<f64>,
+        sigma_s_volume: Vec<f64>,
+        phase_matrix: &[f64],
+    ) -> Illumination {
         let nb = bins.count();
         let mut radiance = vec![0f32; power.len()];
         for j in 0..grid.count() {
@@ -38,7 +44,13 @@ impl Illumination {
                 radiance[j * nb + n] = (sum / s) as f32;
             }
         }
-        Illumination { grid, bins, power, sigma_s_volume, radiance }
+        Illumination {
+            grid,
+            bins,
+            power,
+            sigma_s_volume,
+            radiance,
+        }
     }
 
     /// Ls at p leaving along unit w_out: trilinear over the centres of cells that hold
@@ -57,7 +69,10 @@ impl Illumination {
             let l: f64 = if nb == 1 {
                 f64::from(self.radiance[base])
             } else {
-                directions.iter().map(|&(n, wd)| wd * f64::from(self.radiance[base + n])).sum()
+                directions
+                    .iter()
+                    .map(|&(n, wd)| wd * f64::from(self.radiance[base + n]))
+                    .sum()
             };
             total += w * l;
             weight += w;
@@ -66,6 +81,172 @@ impl Illumination {
     }
 
     pub fn memory_bytes(&self) -> usize {
-        self.power.capacity() * 8 + self.sigma_s_volume.capacity() * 8 + self.radiance.capacity() * 4
+        self.power.capacity() * 8
+            + self.sigma_s_volume.capacity() * 8
+            + self.radiance.capacity() * 4
+    }
+}
+
+/// What a saved illumination was made with: everything pass 1's result depends on.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct IlluminationHeader {
+    pub meshhaze_version: String,
+    /// Fingerprint of mesh, node values and transfer ([`crate::optics::medium::Medium::fingerprint`]).
+    pub medium: String,
+    pub sigma: f64,
+    pub kappa: f64,
+    pub phase: String,
+    pub lights: Vec<crate::light::Light>,
+    pub grid: OpticalGrid,
+    pub bins: DirectionBins,
+    pub rays: u64,
+    pub seed: u64,
+}
+
+impl IlluminationHeader {
+    /// The entries in which `other` differs from this header, as "name: this vs other".
+    pub fn differences(&self, other: &IlluminationHeader) -> Vec<String> {
+        let mut out = Vec::new();
+        let mut check = |name: &str, a: String, b: String| {
+            if a != b {
+                out.push(format!("{name}: {a} (file) vs {b} (this run)"));
+            }
+        };
+        check(
+            "mesh, values and transfer",
+            self.medium.clone(),
+            other.medium.clone(),
+        );
+        check("sigma", self.sigma.to_string(), other.sigma.to_string());
+        check("kappa", self.kappa.to_string(), other.kappa.to_string());
+        check("phase", self.phase.clone(), other.phase.clone());
+        check(
+            "lights",
+            format!("{:?}", self.lights),
+            format!("{:?}", other.lights),
+        );
+        check(
+            "optical grid",
+            format!("{:?}", self.grid.dims),
+            format!("{:?}", other.grid.dims),
+        );
+        check(
+            "grid bounds",
+            format!("{:?} {:?}", self.grid.min, self.grid.max),
+            format!("{:?} {:?}", other.grid.min, other.grid.max),
+        );
+        check(
+            "direction bins",
+            format!("{:?}", self.bins),
+            format!("{:?}", other.bins),
+        );
+        out
+    }
+}
+
+const MAGIC: &[u8; 16] = b"MESHHAZE-ILLUM\0\0";
+const VERSION: u32 = 1;
+
+impl Illumination {
+    /// Writes the pass-1 result: magic, version, a JSON header, P and S_j as little-endian
+    /// f64, and an FNV-1a checksum of all that precedes it; atomically.
+    pub fn save(&self, path: &std::path::Path, header: &IlluminationHeader) -> crate::Result<()> {
+        let json = serde_json::to_vec(header).expect("headers serialise");
+        let mut bytes = Vec::with_capacity(
+            32 + json.len() + 8 * (self.power.len() + self.sigma_s_volume.len()),
+        );
+        bytes.extend_from_slice(MAGIC);
+        bytes.extend_from_slice(&VERSION.to_le_bytes());
+        bytes.extend_from_slice(&(json.len() as u32).to_le_bytes());
+        bytes.extend_from_slice(&json);
+        for v in self.power.iter().chain(&self.sigma_s_volume) {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        let checksum = crate::hash::Fnv1a::default().bytes(&bytes).finish();
+        bytes.extend_from_slice(&checksum.to_le_bytes());
+        crate::io::write_atomically(path, |out| out.write_all(&bytes))
+    }
+
+    /// Reads a saved illumination, checks it, and converts it to radiance with `phase`.
+    /// Refuses a file whose header differs from `expected`, saying what differs.
+    pub fn load(
+        path: &std::path::Path,
+        expected: &IlluminationHeader,
+        phase: &crate::optics::phase::Phase,
+    ) -> crate::Result<Illumination> {
+        use crate::error::{Error, Place};
+        let bytes = crate::io::read_file(path)?;
+        let bad = |at: usize, message: String| Error::parse(path, Place::Byte(at), message);
+        if bytes.len() < 32 || &bytes[..16] != MAGIC {
+            return Err(bad(0, "not a meshhaze illumination file".into()));
+        }
+        let version = u32::from_le_bytes(bytes[16..20].try_into().unwrap());
+        if version != VERSION {
+            return Err(bad(
+                16,
+                format!(
+                    "illumination format version {version}; this meshhaze reads version {VERSION}"
+                ),
+            ));
+        }
+        let (body, tail) = bytes.split_at(bytes.len() - 8);
+        if crate::hash::Fnv1a::default().bytes(body).finish()
+            != u64::from_le_bytes(tail.try_into().unwrap())
+        {
+            return Err(bad(
+                body.len(),
+                "checksum mismatch: the file is damaged or truncated".into(),
+            ));
+        }
+        let header_len = u32::from_le_bytes(bytes[20..24].try_into().unwrap()) as usize;
+        let header_end = 24usize
+            .checked_add(header_len)
+            .filter(|&e| e <= body.len())
+            .ok_or_else(|| bad(20, "header length beyond the file".into()))?;
+        let header: IlluminationHeader = serde_json::from_slice(&bytes[24..header_end])
+            .map_err(|e| bad(24, format!("header: {e}")))?;
+        let differences = header.differences(expected);
+        if !differences.is_empty() {
+            return Err(Error::Usage(format!(
+                "{} was made for another mesh or medium: {}",
+                path.display(),
+                differences.join("; ")
+            )));
+        }
+        let (cells, bins) = (header.grid.count(), header.bins.count());
+        let values = &body[header_end..];
+        if values.len() != 8 * (cells * bins + cells) {
+            return Err(bad(
+                header_end,
+                format!(
+                    "expected {} values for {cells} cells x {bins} bins, found {} bytes",
+                    cells * bins + cells,
+                    values.len()
+                ),
+            ));
+        }
+        let mut numbers = values
+            .chunks_exact(8)
+            .map(|c| f64::from_le_bytes(c.try_into().unwrap()));
+        let power: Vec<f64> = numbers.by_ref().take(cells * bins).collect();
+        let sigma_s_volume: Vec<f64> = numbers.collect();
+        if let Some(i) = power
+            .iter()
+            .chain(&sigma_s_volume)
+            .position(|v| !v.is_finite() || *v < 0.0)
+        {
+            return Err(bad(
+                header_end + 8 * i,
+                format!("value {i} is negative or not finite"),
+            ));
+        }
+        let matrix = header.bins.phase_matrix(phase, 3);
+        Ok(Illumination::new(
+            header.grid,
+            header.bins,
+            power,
+            sigma_s_volume,
+            &matrix,
+        ))
     }
 }

@@ -30,7 +30,9 @@ impl OpticalGrid {
         let along_longest = ((tets as f64 / 8.0).cbrt().round() as usize).clamp(8, 64);
         let extent = bounds.diagonal();
         let longest = extent.max_element().max(f64::MIN_POSITIVE);
-        let dims = extent.to_array().map(|e| ((e / longest * along_longest as f64).round() as usize).max(1));
+        let dims = extent
+            .to_array()
+            .map(|e| ((e / longest * along_longest as f64).round() as usize).max(1));
         OpticalGrid::new(bounds, dims)
     }
 
@@ -76,7 +78,13 @@ impl OpticalGrid {
             f[a] = r - lo[a] as f64;
         }
         std::array::from_fn(|k| {
-            let pick = |a: usize| if k >> a & 1 == 1 { (hi[a], f[a]) } else { (lo[a], 1.0 - f[a]) };
+            let pick = |a: usize| {
+                if k >> a & 1 == 1 {
+                    (hi[a], f[a])
+                } else {
+                    (lo[a], 1.0 - f[a])
+                }
+            };
             let ((i, wx), (j, wy), (l, wz)) = (pick(0), pick(1), pick(2));
             (i + self.dims[0] * (j + self.dims[1] * l), wx * wy * wz)
         })

@@ -44,7 +44,13 @@ pub struct RenderStats {
 }
 
 /// The radiance arriving at the ray's origin from along it.
-pub fn radiance(medium: &dyn Medium, coefficients: Coefficients, illumination: Option<&Illumination>, background: f64, ray: Ray) -> f64 {
+pub fn radiance(
+    medium: &dyn Medium,
+    coefficients: Coefficients,
+    illumination: Option<&Illumination>,
+    background: f64,
+    ray: Ray,
+) -> f64 {
     let transfer = *medium.transfer();
     let sigma_t = coefficients.sigma_t();
     let albedo = coefficients.albedo();
@@ -101,15 +107,23 @@ pub fn render(
                     let mut sum = 0.0;
                     if spp == 1 {
                         let ray = camera.ray(x as f64 + 0.5, y as f64 + 0.5);
-                        sum = radiance(medium, coefficients, illumination, settings.background, ray);
+                        sum =
+                            radiance(medium, coefficients, illumination, settings.background, ray);
                     } else {
-                        let mut rng = stream_rng(settings.seed ^ 0x5eed_0f_9a55_2, (y * w + x) as u64);
+                        let mut rng =
+                            stream_rng(settings.seed ^ 0x05ee_d0f9_a552, (y * w + x) as u64);
                         for s in 0..spp {
                             let (i, j) = (s % grid, s / grid);
                             let jx = (f64::from(i) + rng.random::<f64>()) / f64::from(grid);
                             let jy = (f64::from(j) + rng.random::<f64>()) / f64::from(grid);
                             let ray = camera.ray(x as f64 + jx, y as f64 + jy);
-                            sum += radiance(medium, coefficients, illumination, settings.background, ray);
+                            sum += radiance(
+                                medium,
+                                coefficients,
+                                illumination,
+                                settings.background,
+                                ray,
+                            );
                         }
                     }
                     (sum / f64::from(spp)) as f32
@@ -119,7 +133,14 @@ pub fn render(
             row
         })
         .collect();
-    let image = Image { width: w, height: h, pixels: rows.concat() };
-    let stats = RenderStats { camera_rays: (w * h) as u64 * u64::from(spp), seconds: start.elapsed().as_secs_f64() };
+    let image = Image {
+        width: w,
+        height: h,
+        pixels: rows.concat(),
+    };
+    let stats = RenderStats {
+        camera_rays: (w * h) as u64 * u64::from(spp),
+        seconds: start.elapsed().as_secs_f64(),
+    };
     (image, stats)
 }

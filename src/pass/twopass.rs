@@ -5,7 +5,7 @@
 use std::time::Instant;
 
 use super::energize::{Energize, EnergizeStats, EnergyBalance};
-use super::illumination::Illumination;
+use super::illumination::{Illumination, IlluminationHeader};
 use super::render::{Image, RenderStats, render};
 use crate::accel::MeshIndex;
 use crate::io::FieldMesh;
@@ -35,26 +35,66 @@ pub struct TwoPassResult {
     pub report: RunReport,
 }
 
-/// Pass 1 (if the scene needs it) and pass 2.
-pub fn run(loaded: &FieldMesh, index: &MeshIndex, scene: &Scene, progress: &dyn Progress) -> TwoPassResult {
+/// What a saved illumination for this scene and field must match.
+pub fn illumination_header(
+    loaded: &FieldMesh,
+    index: &MeshIndex,
+    scene: &Scene,
+) -> IlluminationHeader {
+    let medium = TetMedium::new(&loaded.mesh, &loaded.field, index, scene.transfer);
+    IlluminationHeader {
+        meshhaze_version: env!("CARGO_PKG_VERSION").into(),
+        medium: format!("{:016x}", medium.fingerprint()),
+        sigma: scene.coefficients.sigma,
+        kappa: scene.coefficients.kappa,
+        phase: scene.spec.phase.clone().unwrap_or_default(),
+        lights: scene.lights.clone(),
+        grid: scene.grid,
+        bins: scene.bins,
+        rays: scene.rays,
+        seed: scene.seed,
+    }
+}
+
+/// Pass 1 (if the scene needs it and no saved illumination is given) and pass 2.
+pub fn run(
+    loaded: &FieldMesh,
+    index: &MeshIndex,
+    scene: &Scene,
+    saved: Option<Illumination>,
+    progress: &dyn Progress,
+) -> TwoPassResult {
     let start = Instant::now();
     let medium = TetMedium::new(&loaded.mesh, &loaded.field, index, scene.transfer);
     let mut report = RunReport::new(loaded, scene);
     let light_power: f64 = scene.lights.iter().map(|l| l.power(scene.sphere)).sum();
 
-    let illumination = if scene.coefficients.sigma == 0.0 {
-        report.left_out.push("pass 1: sigma = 0, nothing scatters".into());
+    let illumination = if saved.is_some() {
+        report
+            .left_out
+            .push("pass 1: illumination read from a file".into());
+        saved
+    } else if scene.coefficients.sigma == 0.0 {
+        report
+            .left_out
+            .push("pass 1: sigma = 0, nothing scatters".into());
         None
     } else if light_power == 0.0 || scene.rays == 0 {
-        report.left_out.push("pass 1: no light power (or --rays 0)".into());
+        report
+            .left_out
+            .push("pass 1: no light power (or --rays 0)".into());
         None
     } else {
         Some(energize(&medium, scene, progress, &mut report))
     };
     if scene.bins.count() == 1 {
-        report.left_out.push("direction bins: one bin (isotropic phase function)".into());
+        report
+            .left_out
+            .push("direction bins: one bin (isotropic phase function)".into());
     }
-    report.left_out.push("empty tets: walked without sampling (rho = 0 gives tau = 0)".into());
+    report
+        .left_out
+        .push("empty tets: walked without sampling (rho = 0 gives tau = 0)".into());
 
     let pixels = (scene.camera.width * scene.camera.height) as u64;
     progress.start("pass 2: render", pixels);
@@ -71,13 +111,25 @@ pub fn run(loaded: &FieldMesh, index: &MeshIndex, scene: &Scene, progress: &dyn 
     report.pass2 = stats;
     report.memory.illumination = illumination.as_ref().map_or(0, Illumination::memory_bytes);
     report.timings.total = start.elapsed().as_secs_f64();
-    TwoPassResult { image, illumination, report }
+    TwoPassResult {
+        image,
+        illumination,
+        report,
+    }
 }
 
-fn energize(medium: &dyn Medium, scene: &Scene, progress: &dyn Progress, report: &mut RunReport) -> Illumination {
+fn energize(
+    medium: &dyn Medium,
+    scene: &Scene,
+    progress: &dyn Progress,
+    report: &mut RunReport,
+) -> Illumination {
     let t = Instant::now();
     let (integrals, lines) = scene.grid.density_integrals(medium);
-    let sigma_s_volume: Vec<f64> = integrals.iter().map(|i| scene.coefficients.sigma * i).collect();
+    let sigma_s_volume: Vec<f64> = integrals
+        .iter()
+        .map(|i| scene.coefficients.sigma * i)
+        .collect();
     report.timings.density_integrals = t.elapsed().as_secs_f64();
     report.optical.density_lines = lines;
 
@@ -109,5 +161,9 @@ fn energize(medium: &dyn Medium, scene: &Scene, progress: &dyn Progress, report:
 /// The energy balance's residual relative to the emitted power.
 pub fn balance_residual(energy: &EnergyBalance) -> f64 {
     let out = energy.absorbed_medium + energy.absorbed_surfaces + energy.escaped + energy.truncated;
-    if energy.emitted > 0.0 { (energy.emitted - out).abs() / energy.emitted } else { 0.0 }
+    if energy.emitted > 0.0 {
+        (energy.emitted - out).abs() / energy.emitted
+    } else {
+        0.0
+    }
 }

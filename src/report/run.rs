@@ -74,8 +74,16 @@ impl RunReport {
                 tets: loaded.mesh.tet_count(),
                 range: [lo, hi],
             },
-            optical: Optical { cells: scene.grid.dims, bins: [scene.bins.n_theta, scene.bins.n_phi], density_lines: 0 },
-            memory: Memory { mesh: loaded.mesh.memory_bytes(), field: loaded.field.memory_bytes(), ..Default::default() },
+            optical: Optical {
+                cells: scene.grid.dims,
+                bins: [scene.bins.n_theta, scene.bins.n_phi],
+                density_lines: 0,
+            },
+            memory: Memory {
+                mesh: loaded.mesh.memory_bytes(),
+                field: loaded.field.memory_bytes(),
+                ..Default::default()
+            },
             ..Default::default()
         }
     }
