@@ -186,6 +186,9 @@ impl DensityPiece {
     /// (no cancellation). Log scale: bisection on the exact integral (60 halvings).
     pub fn invert(&self, transfer: &Transfer, x: f64) -> f64 {
         let length = self.s1 - self.s0;
+        if x <= 0.0 {
+            return self.s0;
+        }
         let u = match self.kind {
             PieceKind::Constant(rho) if rho > 0.0 => x / rho,
             PieceKind::Constant(_) => length,

@@ -131,7 +131,7 @@ mod tests {
         let mut reader = decoder.read_info().unwrap();
         let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         reader.next_frame(&mut buf).unwrap();
-        assert_eq!(buf[3 * 4], (srgb(0.25) * 255.0).round() as u8); // 1.0 * 2^-2
+        assert_eq!(buf[3 * 3], (srgb(0.25) * 255.0).round() as u8); // pixel 3: 1.0 * 2^-2
         write_image(&dir.path().join("a.exr"), &image, Exposure::Auto).unwrap();
         let back = exr::prelude::read_first_rgba_layer_from_file(
             dir.path().join("a.exr"),
