@@ -185,3 +185,55 @@ fn a_thin_box_under_a_sun_matches_single_scattering() {
         );
     }
 }
+
+#[test]
+fn the_error_falls_as_one_over_the_square_root_of_the_photons() {
+    let lattice = Lattice::new(4, 0.25).jitter(0.15, 4);
+    let linear = Linear {
+        a: DVec3::new(1.0, 0.5, -0.5),
+        b: 0.3,
+        origin: DVec3::ZERO,
+    };
+    let loaded = field_mesh(&lattice, |p| linear.value(p));
+    let index = MeshIndex::build(&loaded.mesh);
+    let render = |rays: u64, seed: u64| {
+        let spec = camera_spec(
+            SceneSpec {
+                sigma: Some(2.0),
+                kappa: Some(0.5),
+                phase: Some("hg:0.5".into()),
+                optical: Some([4, 4, 4]),
+                bins: Some([4, 8]),
+                rays: Some(rays),
+                seed: Some(seed),
+                ..Default::default()
+            },
+            16,
+        );
+        let scene = Scene::resolve(spec, &loaded).unwrap();
+        twopass::run(&loaded, &index, &scene, None, &Silent)
+            .image
+            .pixels
+    };
+    let reference = render(2_560_000, 99);
+    let rmse = |image: &[f32]| {
+        (image
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (f64::from(*a) - f64::from(*b)).powi(2))
+            .sum::<f64>()
+            / image.len() as f64)
+            .sqrt()
+    };
+    let errors: Vec<f64> = [(10_000, 1), (40_000, 2), (160_000, 3)]
+        .iter()
+        .map(|&(rays, seed)| rmse(&render(rays, seed)))
+        .collect();
+    for pair in errors.windows(2) {
+        let ratio = pair[0] / pair[1];
+        assert!(
+            (1.5..2.7).contains(&ratio),
+            "4x the photons should halve the error: {errors:?}"
+        );
+    }
+}
