@@ -237,3 +237,64 @@ fn the_error_falls_as_one_over_the_square_root_of_the_photons() {
         );
     }
 }
+
+#[test]
+fn skipping_empty_tets_changes_nothing_but_the_work() {
+    // The distance from the centre with the window [0, 0.3]: cut above it, the density is
+    // zero outside a ball. The render over the occupied sub-mesh must equal camera rays that
+    // walk every tet, pixel for pixel.
+    let lattice = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 6);
+    let loaded = field_mesh(&lattice, |p| (p - DVec3::splat(0.5)).length());
+    let index = MeshIndex::build(&loaded.mesh);
+    for above in ["clamp", "cut"] {
+        let spec = camera_spec(
+            SceneSpec {
+                range: Some([0.0, 0.3]),
+                above: Some(above.into()),
+                sigma: Some(3.0),
+                kappa: Some(1.0),
+                rays: Some(20_000),
+                background: Some(0.5),
+                ..Default::default()
+            },
+            20,
+        );
+        let scene = Scene::resolve(spec, &loaded).unwrap();
+        let skipped = twopass::run(&loaded, &index, &scene, None, &Silent);
+        let note = skipped
+            .report
+            .left_out
+            .iter()
+            .find(|l| l.starts_with("empty tets"))
+            .cloned();
+        // Against camera rays that walk every tet of the full mesh.
+        let full = meshhaze::optics::medium::TetMedium::new(
+            &loaded.mesh,
+            &loaded.field,
+            &index,
+            scene.transfer,
+        );
+        for (i, &pixel) in skipped.image.pixels.iter().enumerate().step_by(7) {
+            let ray = scene
+                .camera
+                .ray((i % 20) as f64 + 0.5, (i / 20) as f64 + 0.5);
+            let direct = meshhaze::pass::render::radiance(
+                &full,
+                scene.render_coefficients,
+                skipped.illumination.as_ref(),
+                scene.render.background,
+                ray,
+            );
+            assert!(
+                (f64::from(pixel) - direct).abs() <= 1e-6 * direct.abs().max(1e-3),
+                "{above}: pixel {i}: {pixel} vs {direct}"
+            );
+        }
+        if above == "cut" {
+            assert!(
+                note.is_some_and(|n| n.contains("have density 0 everywhere")),
+                "the cut window leaves tets empty"
+            );
+        }
+    }
+}

@@ -53,6 +53,32 @@ pub trait Medium: Sync {
     fn fingerprint(&self) -> u64;
 }
 
+/// The tets a ray must walk: those whose density is not zero everywhere, as a mesh of
+/// their own (same nodes). Rays cross the empty space between them in one jump, through the
+/// boundary BVH, as they cross the holes of a mesh: exact, since rho = 0 there adds nothing.
+/// A tet is empty when all its values lie below the window (or at lo of a proper window), or
+/// above it when the transfer cuts there; the value is linear inside, so rho is 0 throughout.
+/// None when no tet is empty (walk the mesh itself).
+pub fn occupied_submesh(
+    mesh: &TetMesh,
+    field: &NodalField,
+    transfer: &Transfer,
+) -> Option<TetMesh> {
+    let (lo, hi) = transfer.window();
+    let cut = transfer.above() == crate::field::Outside::Cut;
+    let empty = |tet: &[u32; 4]| {
+        let values = tet.map(|n| field.value(n));
+        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+        max < lo || (lo < hi && max <= lo) || (cut && min > hi)
+    };
+    let occupied: Vec<[u32; 4]> = mesh.tets().iter().filter(|t| !empty(t)).copied().collect();
+    if occupied.len() == mesh.tet_count() {
+        return None;
+    }
+    Some(TetMesh::new(mesh.nodes().to_vec(), occupied).expect("a subset of a valid mesh is valid"))
+}
+
 /// The tetrahedral field as a medium.
 pub struct TetMedium<'a> {
     walker: TetWalker<'a>,

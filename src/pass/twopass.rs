@@ -9,7 +9,7 @@ use super::illumination::{Illumination, IlluminationHeader};
 use super::render::{Image, RenderStats, render};
 use crate::accel::MeshIndex;
 use crate::io::FieldMesh;
-use crate::optics::medium::{Medium, TetMedium};
+use crate::optics::medium::{Medium, TetMedium, occupied_submesh};
 use crate::report::RunReport;
 use crate::scene::Scene;
 
@@ -65,8 +65,25 @@ pub fn run(
     progress: &dyn Progress,
 ) -> TwoPassResult {
     let start = Instant::now();
-    let medium = TetMedium::new(&loaded.mesh, &loaded.field, index, scene.transfer);
     let mut report = RunReport::new(loaded, scene);
+    let skip = occupied_submesh(&loaded.mesh, &loaded.field, &scene.transfer).map(|mesh| {
+        let index = MeshIndex::build(&mesh);
+        (mesh, index)
+    });
+    let (mesh, index) = match &skip {
+        Some((mesh, own)) => {
+            report.left_out.push(format!(
+                "empty tets: {} of {} have density 0 everywhere; rays jump over them",
+                loaded.mesh.tet_count() - mesh.tet_count(),
+                loaded.mesh.tet_count()
+            ));
+            report.memory.empty_space_skipping = mesh.memory_bytes() + own.memory_bytes();
+            (mesh, own)
+        }
+        None => (&loaded.mesh, index),
+    };
+    report.timings.empty_space_skipping = start.elapsed().as_secs_f64();
+    let medium = TetMedium::new(mesh, &loaded.field, index, scene.transfer);
     let light_power: f64 = scene.lights.iter().map(|l| l.power(scene.sphere)).sum();
 
     let illumination = if saved.is_some() {
@@ -92,9 +109,6 @@ pub fn run(
             .left_out
             .push("direction bins: one bin (isotropic phase function)".into());
     }
-    report
-        .left_out
-        .push("empty tets: walked without sampling (rho = 0 gives tau = 0)".into());
 
     let pixels = (scene.camera.width * scene.camera.height) as u64;
     progress.start("pass 2: render", pixels);

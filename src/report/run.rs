@@ -13,6 +13,7 @@ use crate::scene::{Scene, SceneSpec};
 pub struct Timings {
     pub load: f64,
     pub index: f64,
+    pub empty_space_skipping: f64,
     pub density_integrals: f64,
     pub pass1: f64,
     pub radiance_conversion: f64,
@@ -25,6 +26,8 @@ pub struct Memory {
     pub mesh: usize,
     pub field: usize,
     pub index: usize,
+    /// The sub-mesh of non-empty tets and its BVHs.
+    pub empty_space_skipping: usize,
     pub illumination: usize,
     pub peak_resident: Option<u64>,
 }

@@ -1,0 +1,81 @@
+//! The two passes on the sample scene of the README (meshes/dipole.vtk, |E| with the window
+//! [2, 60], default sun, haze phase, coefficients scaled to the field): pass 1 with 100,000
+//! photons, pass 2 at 512x512 with one ray per pixel. Run: `cargo bench --bench passes`.
+
+use std::path::Path;
+use std::time::Duration;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use meshhaze::accel::MeshIndex;
+use meshhaze::io::FieldMesh;
+use meshhaze::optics::medium::TetMedium;
+use meshhaze::pass::energize::Energize;
+use meshhaze::pass::illumination::Illumination;
+use meshhaze::pass::render::render;
+use meshhaze::scene::{Scene, SceneSpec};
+
+fn passes(c: &mut Criterion) {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("meshes/dipole.vtk");
+    let loaded = FieldMesh::load(&path, &"E_magnitude".parse().unwrap()).unwrap();
+    let index = MeshIndex::build(&loaded.mesh);
+    let spec = SceneSpec {
+        range: Some([2.0, 60.0]),
+        rays: Some(100_000),
+        ..Default::default()
+    };
+    let scene = Scene::resolve(spec, &loaded).unwrap();
+    let medium = TetMedium::new(&loaded.mesh, &loaded.field, &index, scene.transfer);
+    let pass1 = Energize {
+        medium: &medium,
+        coefficients: scene.coefficients,
+        phase: scene.phase,
+        lights: &scene.lights,
+        sphere: scene.sphere,
+        grid: scene.grid,
+        bins: scene.bins,
+        photons: scene.rays,
+        seed: 1,
+    };
+    let (power, stats) = pass1.run(&|_| {});
+    println!(
+        "pass 1: {} photons, {} interceptions in {:.3} s: {:.0} photons/s, {:.0} interceptions/s",
+        stats.photons,
+        stats.interceptions,
+        stats.seconds,
+        stats.photons as f64 / stats.seconds,
+        stats.interceptions as f64 / stats.seconds
+    );
+    let mut group = c.benchmark_group("sample_scene");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(10));
+    group.throughput(Throughput::Elements(scene.rays));
+    group.bench_function("pass1_100k_photons", |b| b.iter(|| pass1.run(&|_| {})));
+
+    let (integrals, _) = scene.grid.density_integrals(&medium);
+    let sigma_s: Vec<f64> = integrals
+        .iter()
+        .map(|i| scene.coefficients.sigma * i)
+        .collect();
+    let matrix = scene.bins.phase_matrix(&scene.phase, 3);
+    let illumination = Illumination::new(scene.grid, scene.bins, power, sigma_s, &matrix);
+    group.throughput(Throughput::Elements(
+        (scene.camera.width * scene.camera.height) as u64,
+    ));
+    group.bench_function("pass2_512x512", |b| {
+        b.iter(|| {
+            render(
+                &medium,
+                scene.render_coefficients,
+                Some(&illumination),
+                &scene.camera,
+                &scene.render,
+                &|_| {},
+            )
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, passes);
+criterion_main!(benches);
