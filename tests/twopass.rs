@@ -298,3 +298,83 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
         }
     }
 }
+
+/// A wide slab [-6, 6]^2 x [0, 1] of uniform density under a normal sun: the power absorbed
+/// in its central 2 x 2 m column, per unit incident power, against plane-parallel
+/// adding-doubling values (Prahl's method, iadpython 0.5.3; tests/data/slab_adding_doubling.json,
+/// made by tools/slab_reference.py). Pass 1 absorbs by roulette with constant albedo, so the
+/// absorbed power of a cell is (1 - a) / a times its scattered power.
+#[test]
+fn total_absorption_of_a_wide_slab_matches_adding_doubling() {
+    let table: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/tests/data/slab_adding_doubling.json"
+        ))
+        .unwrap(),
+    )
+    .unwrap();
+    let mut lattice_mesh = Lattice::new(12, 1.0 / 12.0).jitter(0.15, 9).build();
+    for p in &mut lattice_mesh.0 {
+        *p = DVec3::new(12.0 * p.x - 6.0, 12.0 * p.y - 6.0, p.z);
+    }
+    let mesh = meshhaze::mesh::TetMesh::new(lattice_mesh.0, lattice_mesh.1).unwrap();
+    let values = vec![1.0; mesh.nodes().len()];
+    let loaded = FieldMesh {
+        path: "slab".into(),
+        field: meshhaze::field::NodalField::new("v", values),
+        mesh,
+        cell_counts: Default::default(),
+        skipped_cells: 0,
+        arrays: Vec::new(),
+        times: Default::default(),
+    };
+    let index = MeshIndex::build(&loaded.mesh);
+    let mut compared = 0;
+    for case in table["cases"].as_array().unwrap() {
+        let (a, b, g) = (
+            case["albedo"].as_f64().unwrap(),
+            case["optical_thickness"].as_f64().unwrap(),
+            case["g"].as_f64().unwrap(),
+        );
+        // Three cases cover isotropic and forward scattering, thin and thick (the others add
+        // time, not coverage).
+        let chosen = [(0.9, 1.0, 0.0), (0.99, 4.0, 0.0), (0.9, 1.0, 0.75)];
+        if !chosen.contains(&(a, b, g)) {
+            continue;
+        }
+        let spec = SceneSpec {
+            range: Some([0.0, 1.0]),
+            sigma: Some(a * b),
+            kappa: Some((1.0 - a) * b),
+            phase: Some(format!("hg:{g}")),
+            lights: Some(vec![Light::Sun {
+                direction: [0.0, 0.0, -1.0],
+                irradiance: 1.0,
+            }]),
+            optical: Some([12, 12, 1]),
+            bins: Some([1, 1]),
+            rays: Some(2_000_000),
+            size: Some([1, 1]),
+            ..Default::default()
+        };
+        let scene = Scene::resolve(spec, &loaded).unwrap();
+        let result = twopass::run(&loaded, &index, &scene, None, &Silent);
+        let power = &result.illumination.expect("pass 1 ran").power;
+        let central: f64 = [5usize, 6]
+            .iter()
+            .flat_map(|&i| [5usize, 6].map(move |j| power[i + 12 * j]))
+            .sum();
+        let absorbed = (1.0 - a) / a * central / 4.0; // per m^2 of incident irradiance 1 W/m^2
+        let expected = case["absorbed"].as_f64().unwrap();
+        eprintln!(
+            "slab a {a}, b {b}, g {g}: absorbed {absorbed:.5}, adding-doubling {expected:.5}"
+        );
+        assert!(
+            (absorbed / expected - 1.0).abs() < 0.03,
+            "a {a}, b {b}, g {g}: absorbed {absorbed:.5} vs adding-doubling {expected:.5}"
+        );
+        compared += 1;
+    }
+    assert_eq!(compared, 3);
+}
