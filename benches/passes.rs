@@ -1,6 +1,6 @@
 //! The two passes on the sample scene of the README (meshes/dipole.vtk, |E| with the window
-//! [2, 60], default sun, haze phase, coefficients scaled to the field): pass 1 with 100,000
-//! photons, pass 2 at 512x512 with one ray per pixel. Run: `cargo bench --bench passes`.
+//! [2, 60], default sun, haze phase, coefficients scaled to the field, empty tets skipped):
+//! pass 1 with 100,000 photons, pass 2 at 512x512 with one ray per pixel. Run: `cargo bench --bench passes`.
 
 use std::path::Path;
 use std::time::Duration;
@@ -8,7 +8,7 @@ use std::time::Duration;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use meshhaze::accel::MeshIndex;
 use meshhaze::io::FieldMesh;
-use meshhaze::optics::medium::TetMedium;
+use meshhaze::optics::medium::{TetMedium, occupied_submesh};
 use meshhaze::pass::energize::Energize;
 use meshhaze::pass::illumination::Illumination;
 use meshhaze::pass::render::render;
@@ -24,7 +24,10 @@ fn passes(c: &mut Criterion) {
         ..Default::default()
     };
     let scene = Scene::resolve(spec, &loaded).unwrap();
-    let medium = TetMedium::new(&loaded.mesh, &loaded.field, &index, scene.transfer);
+    // As a run does: walk only the tets that hold haze.
+    let occupied = occupied_submesh(&loaded.mesh, &loaded.field, &scene.transfer).unwrap();
+    let occupied_index = MeshIndex::build(&occupied);
+    let medium = TetMedium::new(&occupied, &loaded.field, &occupied_index, scene.transfer);
     let pass1 = Energize {
         medium: &medium,
         coefficients: scene.coefficients,
