@@ -17,7 +17,6 @@ use meshhaze::scene::{Scene, SceneSpec};
 fn passes(c: &mut Criterion) {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("meshes/dipole.vtk");
     let loaded = FieldMesh::load(&path, &"E_magnitude".parse().unwrap()).unwrap();
-    let index = MeshIndex::build(&loaded.mesh);
     let spec = SceneSpec {
         range: Some([2.0, 60.0]),
         rays: Some(100_000),
