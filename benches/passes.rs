@@ -22,7 +22,7 @@ fn passes(c: &mut Criterion) {
         rays: Some(100_000),
         ..Default::default()
     };
-    let scene = Scene::resolve(spec, &loaded).unwrap();
+    let scene = Scene::resolve(spec, &loaded, None).unwrap();
     // As a run does: walk only the tets that hold haze.
     let occupied = occupied_submesh(&loaded.mesh, &loaded.field, &scene.transfer).unwrap();
     let occupied_index = MeshIndex::build(&occupied);
@@ -37,8 +37,11 @@ fn passes(c: &mut Criterion) {
         bins: scene.bins,
         photons: scene.rays,
         seed: 1,
+        surfaces: None,
+        surface_offset: 0.0,
     };
-    let (power, stats) = pass1.run(&|_| {});
+    let (deposits, stats) = pass1.run(&|_| {});
+    let power = deposits.power;
     println!(
         "pass 1: {} photons, {} interceptions in {:.3} s: {:.0} photons/s, {:.0} interceptions/s",
         stats.photons,
@@ -70,6 +73,7 @@ fn passes(c: &mut Criterion) {
                 &medium,
                 scene.render_coefficients,
                 Some(&illumination),
+                None,
                 &scene.camera,
                 &scene.render,
                 &|_| {},

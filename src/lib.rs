@@ -39,5 +39,6 @@ pub mod optics;
 pub mod pass;
 pub mod report;
 pub mod scene;
+pub mod surface;
 
 pub use error::{Error, Place, Result};

@@ -13,12 +13,13 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use meshhaze::accel::MeshIndex;
 use meshhaze::field::{Outside, Scale, Transfer};
 use meshhaze::io::image::{Exposure, write_image};
-use meshhaze::io::{ArraySpec, Association, FieldMesh, vtk_legacy};
+use meshhaze::io::{ArraySpec, Association, FieldMesh, read_surfaces, vtk_legacy};
 use meshhaze::light::{Light, Spot};
 use meshhaze::pass::illumination::Illumination;
 use meshhaze::pass::twopass::{self, Progress};
 use meshhaze::report::{format_bytes, peak_memory_bytes};
 use meshhaze::scene::{Scene, SceneSpec};
+use meshhaze::surface::{Surfaces, luminance};
 
 #[derive(Parser)]
 #[command(
@@ -40,8 +41,11 @@ struct Cli {
 struct RenderArgs {
     /// The field (.vtk or TetGen .node/.ele); may also come from --scene.
     field: Option<PathBuf>,
-    /// Solid surfaces (OBJ, glTF): not rendered yet.
+    /// Solid surfaces: OBJ (.obj) or glTF (.gltf, .glb) files; a floor receives the haze's shadow.
     surfaces: Vec<PathBuf>,
+    /// Diffuse reflectance R or R,G,B (its luminance) replacing the surfaces' materials.
+    #[arg(long)]
+    reflectance: Option<String>,
     /// The image: .png (exposed, sRGB) or .exr (linear radiance).
     #[arg(short, long)]
     output: Option<PathBuf>,
@@ -407,8 +411,23 @@ impl RenderArgs {
                 Some([w.trim().parse()?, h.trim().parse()?])
             }
         };
+        let reflectance = self
+            .reflectance
+            .as_deref()
+            .map(|t| {
+                numbers(t, "--reflectance", &[1, 3]).map(|v| {
+                    if v.len() == 3 {
+                        luminance([v[0], v[1], v[2]])
+                    } else {
+                        v[0]
+                    }
+                })
+            })
+            .transpose()?;
         Ok(SceneSpec {
             field: self.field.clone(),
+            surfaces: (!self.surfaces.is_empty()).then(|| self.surfaces.clone()),
+            reflectance,
             array: self.array.clone(),
             range: self.range.map(|(lo, hi)| [lo, hi]),
             log: self.log.then_some(true),
@@ -487,12 +506,6 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     let Some(field) = spec.field.clone() else {
         anyhow::bail!("no field: give FIELD (a .vtk or TetGen file) or field = \"...\" in --scene");
     };
-    if let Some(surface) = args.surfaces.first() {
-        anyhow::bail!(
-            "{}: solid surfaces are not rendered yet (the two-pass tracer comes first)",
-            surface.display()
-        );
-    }
     if args.output.is_none() && !args.print_scene {
         anyhow::bail!("no output: give -o IMAGE.png or IMAGE.exr (or --print-scene)");
     }
@@ -509,7 +522,22 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         );
     }
     let load_time = start.elapsed().as_secs_f64();
-    let scene = Scene::resolve(spec, &loaded)?;
+    let surfaces = match spec.surfaces.as_deref() {
+        Some(paths) if !paths.is_empty() => {
+            let mut meshes = read_surfaces(paths)?;
+            if let Some(r) = spec.reflectance {
+                meshes.override_reflectance(r);
+            }
+            Some(Surfaces::new(meshes))
+        }
+        _ => None,
+    };
+    if surfaces.is_some() && (args.save_illumination.is_some() || args.illumination.is_some()) {
+        anyhow::bail!(
+            "saved illumination does not hold the surfaces' irradiance store yet: render scenes with surfaces in one run"
+        );
+    }
+    let scene = Scene::resolve(spec, &loaded, surfaces.as_ref().map(Surfaces::bounds))?;
     if args.print_scene {
         print!("{}", scene.spec.to_toml());
     }
@@ -529,7 +557,7 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         Some(path) => Some(Illumination::load(path, &header, &scene.phase)?),
         None => None,
     };
-    let mut result = twopass::run(&loaded, &index, &scene, saved, &bars);
+    let mut result = twopass::run(&loaded, &index, &scene, saved, surfaces.as_ref(), &bars);
     if let (Some(path), Some(illumination)) = (&args.save_illumination, &result.illumination) {
         illumination.save(path, &header)?;
     }

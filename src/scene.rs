@@ -10,6 +10,7 @@ use glam::DVec3;
 use crate::camera::Camera;
 use crate::error::{Error, Result};
 use crate::field::{Outside, Scale, Transfer};
+use crate::geometry::Bounds;
 use crate::io::FieldMesh;
 use crate::light::{Light, SceneSphere};
 use crate::optics::bins::DirectionBins;
@@ -23,6 +24,10 @@ use crate::pass::render::RenderSettings;
 #[serde(default, deny_unknown_fields)]
 pub struct SceneSpec {
     pub field: Option<PathBuf>,
+    /// Solid surfaces (OBJ, glTF).
+    pub surfaces: Option<Vec<PathBuf>>,
+    /// Diffuse reflectance replacing the surfaces' materials (grey value).
+    pub reflectance: Option<f64>,
     pub array: Option<String>,
     pub range: Option<[f64; 2]>,
     pub log: Option<bool>,
@@ -72,6 +77,8 @@ impl SceneSpec {
             self,
             over,
             field,
+            surfaces,
+            reflectance,
             array,
             range,
             log,
@@ -127,13 +134,31 @@ pub struct Scene {
 /// travelling along (0.3, 0.5, -1) normalised, 1 W/m^2.
 pub const DEFAULT_SUN: [f64; 3] = [0.3, 0.5, -1.0];
 
+/// The default sun when there are surfaces: from the left and a little in front, 33 degrees
+/// above the horizon, so the haze's shadow falls on the floor beside the haze as the default
+/// camera sees it, not hidden behind it.
+pub const DEFAULT_SUN_WITH_SURFACES: [f64; 3] = [0.8, 0.15, -0.55];
+
 impl Scene {
     /// Fills in the spec for a loaded field. The spec's array must be the one `loaded` was
     /// loaded with.
-    pub fn resolve(spec: SceneSpec, loaded: &FieldMesh) -> Result<Scene> {
+    pub fn resolve(spec: SceneSpec, loaded: &FieldMesh, surfaces: Option<Bounds>) -> Result<Scene> {
         let mut spec = spec;
-        let bounds = loaded.mesh.bounds();
-        let extent = bounds.diagonal().max_element().max(f64::MIN_POSITIVE);
+        let field_bounds = loaded.mesh.bounds();
+        // Lights and the default camera cover the field and the surfaces.
+        let bounds = match surfaces {
+            Some(s) if !s.is_empty() => Bounds {
+                min: field_bounds.min.min(s.min),
+                max: field_bounds.max.max(s.max),
+            },
+            _ => field_bounds,
+        };
+        if let Some(r) = spec.reflectance {
+            if !(0.0..=1.0).contains(&r) {
+                return Err(Error::Usage(format!("reflectance {r}: it lies in [0, 1]")));
+            }
+        }
+        let extent = field_bounds.diagonal().max_element().max(f64::MIN_POSITIVE);
 
         let (lo, hi) = loaded.field.range();
         let [lo, hi] = *spec.range.get_or_insert([lo, hi]);
@@ -193,8 +218,8 @@ impl Scene {
         };
 
         let grid = match spec.optical {
-            Some(dims) => OpticalGrid::new(bounds, dims),
-            None => OpticalGrid::for_mesh(bounds, loaded.mesh.tet_count()),
+            Some(dims) => OpticalGrid::new(field_bounds, dims),
+            None => OpticalGrid::for_mesh(field_bounds, loaded.mesh.tet_count()),
         };
         spec.optical = Some(grid.dims);
         let bins = match spec.bins {

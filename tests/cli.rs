@@ -166,7 +166,7 @@ fn the_image_is_the_same_bit_for_bit_with_one_and_two_threads() {
 }
 
 #[test]
-fn rendering_needs_an_output_and_refuses_surfaces_for_now() {
+fn rendering_needs_an_output_and_renders_a_floor() {
     let out = meshhaze(&["meshes/dipole.vtk"]);
     assert_eq!(out.status.code(), Some(1));
     assert!(
@@ -174,10 +174,41 @@ fn rendering_needs_an_output_and_refuses_surfaces_for_now() {
         "{}",
         text(&out.stderr)
     );
-    let out = meshhaze(&["meshes/dipole.vtk", "meshes/floor.obj", "-o", "x.png"]);
+    let dir = tempfile::tempdir().unwrap();
+    let image = dir.path().join("floor.png");
+    let report = dir.path().join("floor.json");
+    let out = meshhaze(&[
+        "meshes/dipole.vtk",
+        "meshes/floor.obj",
+        "--array",
+        "E_magnitude",
+        "--range",
+        "2,60",
+        "--rays",
+        "20000",
+        "--size",
+        "64x64",
+        "-q",
+        "-o",
+        image.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    assert_eq!(json["surfaces"]["triangles"], 2);
+    assert!(json["energy"]["absorbed_surfaces"].as_f64().unwrap() > 0.0);
+    let out = meshhaze(&[
+        "meshes/dipole.vtk",
+        "meshes/floor.obj",
+        "-o",
+        "x.png",
+        "--illumination",
+        "y.illum",
+    ]);
     assert_eq!(out.status.code(), Some(1));
     assert!(
-        text(&out.stderr).contains("floor.obj: solid surfaces are not rendered yet"),
+        text(&out.stderr).contains("does not hold the surfaces"),
         "{}",
         text(&out.stderr)
     );

@@ -57,8 +57,8 @@ fn pure_absorption_of_a_linear_field_is_exact_per_pixel() {
         },
         40,
     );
-    let scene = Scene::resolve(spec, &loaded).unwrap();
-    let result = twopass::run(&loaded, &index, &scene, None, &Silent);
+    let scene = Scene::resolve(spec, &loaded, None).unwrap();
+    let result = twopass::run(&loaded, &index, &scene, None, None, &Silent);
     assert!(
         result
             .report
@@ -119,9 +119,9 @@ fn the_white_furnace_makes_the_medium_vanish() {
             },
             24,
         );
-        let scene = Scene::resolve(spec, &loaded).unwrap();
+        let scene = Scene::resolve(spec, &loaded, None).unwrap();
         assert_eq!(scene.render.background, 1.0, "escaping rays see the sky");
-        let result = twopass::run(&loaded, &index, &scene, None, &Silent);
+        let result = twopass::run(&loaded, &index, &scene, None, None, &Silent);
         let energy = result.report.energy;
         assert_eq!(energy.absorbed_medium, 0.0, "kappa = 0 absorbs nothing");
         assert!(balance_residual(&energy) < 1e-9);
@@ -163,8 +163,8 @@ fn a_thin_box_under_a_sun_matches_single_scattering() {
         size: Some([1, 8]),
         ..Default::default()
     };
-    let scene = Scene::resolve(spec, &loaded).unwrap();
-    let result = twopass::run(&loaded, &index, &scene, None, &Silent);
+    let scene = Scene::resolve(spec, &loaded, None).unwrap();
+    let result = twopass::run(&loaded, &index, &scene, None, None, &Silent);
     let sigma_t = sigma + kappa;
     for y in 1..7 {
         let ray = scene.camera.ray(0.5, y as f64 + 0.5);
@@ -210,8 +210,8 @@ fn the_error_falls_as_one_over_the_square_root_of_the_photons() {
             },
             16,
         );
-        let scene = Scene::resolve(spec, &loaded).unwrap();
-        twopass::run(&loaded, &index, &scene, None, &Silent)
+        let scene = Scene::resolve(spec, &loaded, None).unwrap();
+        twopass::run(&loaded, &index, &scene, None, None, &Silent)
             .image
             .pixels
     };
@@ -259,8 +259,8 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
             },
             20,
         );
-        let scene = Scene::resolve(spec, &loaded).unwrap();
-        let skipped = twopass::run(&loaded, &index, &scene, None, &Silent);
+        let scene = Scene::resolve(spec, &loaded, None).unwrap();
+        let skipped = twopass::run(&loaded, &index, &scene, None, None, &Silent);
         let note = skipped
             .report
             .left_out
@@ -282,6 +282,7 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
                 &full,
                 scene.render_coefficients,
                 skipped.illumination.as_ref(),
+                None,
                 scene.render.background,
                 ray,
             );
@@ -358,8 +359,8 @@ fn total_absorption_of_a_wide_slab_matches_adding_doubling() {
             size: Some([1, 1]),
             ..Default::default()
         };
-        let scene = Scene::resolve(spec, &loaded).unwrap();
-        let result = twopass::run(&loaded, &index, &scene, None, &Silent);
+        let scene = Scene::resolve(spec, &loaded, None).unwrap();
+        let result = twopass::run(&loaded, &index, &scene, None, None, &Silent);
         let power = &result.illumination.expect("pass 1 ran").power;
         let central: f64 = [5usize, 6]
             .iter()

@@ -1,7 +1,9 @@
 //! Readers and writers. A reader turns a file into [`MeshData`] (nodes, tets, the cells it
 //! skipped, the arrays it found); [`FieldMesh::load`] then builds the mesh and picks the field.
 
+pub mod gltf;
 pub mod image;
+pub mod obj;
 mod scanner;
 pub mod tetgen;
 pub mod vtk_legacy;
@@ -161,6 +163,29 @@ pub fn read_mesh_data(path: &Path) -> Result<MeshData> {
             "unknown file type: meshhaze reads legacy VTK (.vtk) and TetGen (.node + .ele)",
         )),
     }
+}
+
+/// Reads surface files (`.obj`, `.gltf`, `.glb`) into one set of triangles.
+pub fn read_surfaces(paths: &[PathBuf]) -> Result<crate::surface::SurfaceMeshes> {
+    let mut all = crate::surface::SurfaceMeshes::default();
+    for path in paths {
+        let extension = path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        let meshes = match extension.as_deref() {
+            Some("obj") => obj::read(path)?,
+            Some("gltf" | "glb") => gltf::read(path)?,
+            _ => {
+                return Err(Error::unsupported(
+                    path,
+                    "unknown surface type: meshhaze reads OBJ (.obj) and glTF (.gltf, .glb)",
+                ));
+            }
+        };
+        all.append(meshes);
+    }
+    Ok(all)
 }
 
 /// Reads a whole file, naming it in the error.

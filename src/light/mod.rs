@@ -90,6 +90,30 @@ impl Light {
         }
     }
 
+    /// A lamp's radiant intensity (W/sr) along the unit direction w leaving it.
+    pub fn intensity_toward(&self, w: DVec3) -> f64 {
+        match *self {
+            Light::Lamp {
+                intensity,
+                spot: None,
+                ..
+            } => intensity,
+            Light::Lamp {
+                intensity,
+                spot: Some(spot),
+                ..
+            } => {
+                let mu = w.dot(DVec3::from(spot.axis).normalize());
+                if mu >= spot.angle.to_radians().cos() && mu > 0.0 {
+                    intensity * mu.powf(spot.exponent)
+                } else {
+                    0.0
+                }
+            }
+            _ => 0.0,
+        }
+    }
+
     /// A photon's origin and unit direction of travel, distributed in proportion to emitted
     /// power.
     pub fn sample_emission(&self, sphere: SceneSphere, rng: &mut impl Rng) -> (DVec3, DVec3) {

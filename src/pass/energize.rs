@@ -22,6 +22,8 @@ use crate::light::{Light, SceneSphere, direction_around};
 use crate::optics::bins::DirectionBins;
 use crate::optics::medium::{Coefficients, Medium};
 use crate::optics::phase::Phase;
+use crate::surface::Surfaces;
+use crate::surface::store::SurfaceStore;
 
 /// Photons per random stream and per merge step.
 const CHUNK: u64 = 2048;
@@ -64,10 +66,23 @@ pub struct Energize<'a> {
     pub bins: DirectionBins,
     pub photons: u64,
     pub seed: u64,
+    /// Surfaces and their irradiance store, if the scene has any.
+    pub surfaces: Option<(&'a Surfaces, &'a SurfaceStore)>,
+    /// How far a reflected photon starts off its surface (m).
+    pub surface_offset: f64,
+}
+
+/// What pass 1 deposited.
+pub struct Deposits {
+    /// P (cells x bins), W.
+    pub power: Vec<f64>,
+    /// (surface store index, W) in a fixed order.
+    pub surface: Vec<(u32, f64)>,
 }
 
 struct ChunkResult {
     deposits: Vec<(u32, f64)>,
+    surface_deposits: Vec<(u32, f64)>,
     energy: EnergyBalance,
     interceptions: u64,
     path_length: f64,
@@ -82,8 +97,8 @@ pub fn stream_rng(seed: u64, stream: u64) -> StdRng {
 }
 
 impl Energize<'_> {
-    /// Runs pass 1: the power deposits P (cells x bins) and the statistics.
-    pub fn run(&self, progress: &(dyn Fn(u64) + Sync)) -> (Vec<f64>, EnergizeStats) {
+    /// Runs pass 1: the deposits and the statistics.
+    pub fn run(&self, progress: &(dyn Fn(u64) + Sync)) -> (Deposits, EnergizeStats) {
         let start = Instant::now();
         let light_power: Vec<f64> = self.lights.iter().map(|l| l.power(self.sphere)).collect();
         let total: f64 = light_power.iter().sum();
@@ -93,7 +108,13 @@ impl Energize<'_> {
             ..Default::default()
         };
         if total <= 0.0 || self.photons == 0 {
-            return (power, stats);
+            return (
+                Deposits {
+                    power,
+                    surface: Vec::new(),
+                },
+                stats,
+            );
         }
         let weight = total / self.photons as f64;
         let chunks = self.photons.div_ceil(CHUNK);
@@ -107,13 +128,16 @@ impl Energize<'_> {
             })
             .collect();
         let mut path_length = 0.0;
+        let mut surface = Vec::new();
         for result in &results {
+            surface.extend_from_slice(&result.surface_deposits);
             for &(index, w) in &result.deposits {
                 power[index as usize] += w;
             }
             let (e, r) = (&mut stats.energy, &result.energy);
             e.emitted += r.emitted;
             e.absorbed_medium += r.absorbed_medium;
+            e.absorbed_surfaces += r.absorbed_surfaces;
             e.escaped += r.escaped;
             e.truncated += r.truncated;
             stats.interceptions += result.interceptions;
@@ -122,7 +146,7 @@ impl Energize<'_> {
         stats.photons = self.photons;
         stats.mean_path_length = path_length / self.photons as f64;
         stats.seconds = start.elapsed().as_secs_f64();
-        (power, stats)
+        (Deposits { power, surface }, stats)
     }
 
     fn chunk(
@@ -136,6 +160,7 @@ impl Energize<'_> {
         let mut rng = stream_rng(self.seed, chunk);
         let mut result = ChunkResult {
             deposits: Vec::new(),
+            surface_deposits: Vec::new(),
             energy: EnergyBalance::default(),
             interceptions: 0,
             path_length: 0.0,
@@ -159,18 +184,54 @@ impl Energize<'_> {
             result.energy.emitted += weight;
             let mut hint = None;
             let mut scatterings = 0;
+            let mut bounced = false;
+            let is_sky = matches!(light, Light::Sky { .. });
             loop {
                 let target = -(1.0 - rng.random::<f64>()).ln();
                 let ray = Ray::new(origin, direction);
+                // The surface ahead, if any, ends the flight through the medium.
+                let surface_hit = self
+                    .surfaces
+                    .and_then(|(s, _)| s.intersect(&ray, 0.0, f64::INFINITY));
+                let t_surface = surface_hit.map_or(f64::INFINITY, |h| h.t);
                 let (collision, travelled) = if sigma_t > 0.0 {
-                    sample_collision(self.medium, sigma_t, ray, 0.0, hint, target)
+                    sample_collision(self.medium, sigma_t, ray, (0.0, t_surface), hint, target)
                 } else {
                     (None, 0.0)
                 };
                 result.path_length += travelled;
                 let Some(collision) = collision else {
-                    result.energy.escaped += weight;
-                    break;
+                    let (Some(hit), Some((surfaces, store))) = (surface_hit, self.surfaces) else {
+                        result.energy.escaped += weight;
+                        break;
+                    };
+                    // A surface: store what scattered or bounced before (and the sky's light,
+                    // which pass 2 has no shadow ray for), then reflect or absorb.
+                    let geometric = surfaces.triangle(hit.triangle).normal();
+                    let (normal, side) = if geometric.dot(direction) < 0.0 {
+                        (geometric, 0)
+                    } else {
+                        (-geometric, 1)
+                    };
+                    if bounced || scatterings > 0 || is_sky {
+                        result
+                            .surface_deposits
+                            .push((store.index(&hit, side) as u32, weight));
+                    }
+                    if rng.random::<f64>() >= surfaces.reflectance(&hit) {
+                        result.energy.absorbed_surfaces += weight;
+                        break;
+                    }
+                    bounced = true;
+                    let mu = rng.random::<f64>().sqrt(); // cosine-weighted about the normal
+                    direction = direction_around(
+                        normal,
+                        mu,
+                        2.0 * std::f64::consts::PI * rng.random::<f64>(),
+                    );
+                    origin = ray.at(hit.t) + normal * self.surface_offset;
+                    hint = None;
+                    continue;
                 };
                 if rng.random::<f64>() >= albedo {
                     result.energy.absorbed_medium += weight;

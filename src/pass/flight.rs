@@ -20,13 +20,13 @@ pub struct Collision {
 }
 
 /// Walks from t_min until the optical depth (with extinction `sigma_t` at rho = 1) reaches
-/// `target`: the collision, or None if the ray leaves the medium first. Also returns the
-/// length travelled inside walked segments (m).
+/// `target`: the collision, or None if the ray reaches t_max (a surface) or leaves the
+/// medium first. Also returns the length travelled inside walked segments (m).
 pub fn sample_collision(
     medium: &dyn Medium,
     sigma_t: f64,
     ray: Ray,
-    t_min: f64,
+    (t_min, t_max): (f64, f64),
     hint: Option<u32>,
     target: f64,
 ) -> (Option<Collision>, f64) {
@@ -35,7 +35,7 @@ pub fn sample_collision(
     let mut tau = 0.0;
     let mut travelled = 0.0;
     let mut found = None;
-    medium.walk(ray, t_min, f64::INFINITY, hint, &mut |s| {
+    medium.walk(ray, t_min, t_max, hint, &mut |s| {
         let length = (s.t_out - s.t_in) * speed;
         for piece in transfer.pieces(s.v_in, s.v_out) {
             let piece_tau =

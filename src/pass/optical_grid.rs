@@ -40,7 +40,7 @@ impl OpticalGrid {
         self.dims.iter().product()
     }
 
-    fn cell_size(&self) -> DVec3 {
+    pub fn cell_size(&self) -> DVec3 {
         (DVec3::from(self.max) - DVec3::from(self.min)) / DVec3::from(self.dims.map(|d| d as f64))
     }
 

@@ -11,11 +11,17 @@ use std::time::Instant;
 
 use rayon::prelude::*;
 
+use glam::DVec3;
+
 use super::energize::stream_rng;
+use super::flight::transmittance;
 use super::illumination::Illumination;
 use crate::accel::Ray;
 use crate::camera::Camera;
+use crate::light::Light;
 use crate::optics::medium::{Coefficients, Medium};
+use crate::surface::store::SurfaceStore;
+use crate::surface::{SurfaceHit, Surfaces};
 use rand::Rng;
 
 /// Transmittance below which a camera ray stops.
@@ -43,14 +49,101 @@ pub struct RenderStats {
     pub seconds: f64,
 }
 
-/// The radiance arriving at the ray's origin from along it.
+/// What pass 2 needs to shade surfaces: Lambertian radiance R / pi * (direct irradiance by
+/// shadow rays through the medium to every sun and lamp + the irradiance pass 1 stored).
+pub struct SurfaceShading<'a> {
+    pub surfaces: &'a Surfaces,
+    pub store: Option<&'a SurfaceStore>,
+    pub lights: &'a [Light],
+    /// Extinction at rho = 1 along the light's paths (pass 1's coefficients).
+    pub sigma_t: f64,
+    /// How far shadow rays start off the surface (m).
+    pub offset: f64,
+}
+
+impl SurfaceShading<'_> {
+    /// Irradiance from the suns and lamps at p with unit normal n (facing the viewer):
+    /// E cos(theta) T for a sun, I(w) cos(theta) / r^2 T for a lamp, where T is the exact
+    /// transmittance of the shadow ray and 0 if a surface blocks it.
+    pub fn direct_irradiance(&self, medium: &dyn Medium, p: DVec3, n: DVec3) -> f64 {
+        let start = p + n * self.offset;
+        let mut total = 0.0;
+        for light in self.lights {
+            let (direction, distance, power) = match *light {
+                Light::Sun {
+                    direction,
+                    irradiance,
+                } => (
+                    -DVec3::from(direction).normalize(),
+                    f64::INFINITY,
+                    irradiance,
+                ),
+                Light::Lamp { position, .. } => {
+                    let to = DVec3::from(position) - start;
+                    let distance = to.length();
+                    if distance == 0.0 {
+                        continue;
+                    }
+                    let w = to / distance;
+                    (
+                        w,
+                        distance,
+                        light.intensity_toward(-w) / (distance * distance),
+                    )
+                }
+                Light::Sky { .. } => continue,
+            };
+            let cos = n.dot(direction);
+            if cos <= 0.0 || power <= 0.0 {
+                continue;
+            }
+            let shadow = Ray::new(start, direction);
+            if self
+                .surfaces
+                .intersect(&shadow, 0.0, distance * (1.0 - 1e-9))
+                .is_some()
+            {
+                continue;
+            }
+            let t = if self.sigma_t > 0.0 {
+                transmittance(medium, self.sigma_t, shadow, 0.0, distance, T_CUTOFF)
+            } else {
+                1.0
+            };
+            total += power * cos * t;
+        }
+        total
+    }
+
+    /// The radiance leaving the surface hit toward the ray's origin.
+    pub fn radiance(&self, medium: &dyn Medium, hit: &SurfaceHit, ray: &Ray) -> f64 {
+        let geometric = self.surfaces.triangle(hit.triangle).normal();
+        let (n, side) = if geometric.dot(ray.direction) < 0.0 {
+            (geometric, 0)
+        } else {
+            (-geometric, 1)
+        };
+        let p = ray.at(hit.t);
+        let stored = self
+            .store
+            .map_or(0.0, |s| s.irradiance(self.surfaces, hit, side));
+        self.surfaces.reflectance(hit) / std::f64::consts::PI
+            * (self.direct_irradiance(medium, p, n) + stored)
+    }
+}
+
+/// The radiance arriving at the ray's origin from along it: the medium up to the first
+/// surface, then the surface, or the background.
 pub fn radiance(
     medium: &dyn Medium,
     coefficients: Coefficients,
     illumination: Option<&Illumination>,
+    shading: Option<&SurfaceShading>,
     background: f64,
     ray: Ray,
 ) -> f64 {
+    let hit = shading.and_then(|s| s.surfaces.intersect(&ray, 0.0, f64::INFINITY));
+    let t_end = hit.map_or(f64::INFINITY, |h| h.t);
     let transfer = *medium.transfer();
     let sigma_t = coefficients.sigma_t();
     let albedo = coefficients.albedo();
@@ -59,7 +152,7 @@ pub fn radiance(
     let mut l = 0.0;
     let mut t = 1.0;
     if sigma_t > 0.0 {
-        medium.walk(ray, 0.0, f64::INFINITY, None, &mut |s| {
+        medium.walk(ray, 0.0, t_end, None, &mut |s| {
             let length = (s.t_out - s.t_in) * speed;
             for piece in transfer.pieces(s.v_in, s.v_out) {
                 let tau = sigma_t * length * (piece.s1 - piece.s0) * piece.mean_density(&transfer);
@@ -82,7 +175,13 @@ pub fn radiance(
             ControlFlow::Continue(())
         });
     }
-    l + t * background
+    if t == 0.0 {
+        return l;
+    }
+    match (hit, shading) {
+        (Some(hit), Some(shading)) => l + t * shading.radiance(medium, &hit, &ray),
+        _ => l + t * background,
+    }
 }
 
 /// Renders the image: spp = 1 is one ray through each pixel centre; more is stratified
@@ -91,6 +190,7 @@ pub fn render(
     medium: &dyn Medium,
     coefficients: Coefficients,
     illumination: Option<&Illumination>,
+    shading: Option<&SurfaceShading>,
     camera: &Camera,
     settings: &RenderSettings,
     progress: &(dyn Fn(u64) + Sync),
@@ -107,8 +207,14 @@ pub fn render(
                     let mut sum = 0.0;
                     if spp == 1 {
                         let ray = camera.ray(x as f64 + 0.5, y as f64 + 0.5);
-                        sum =
-                            radiance(medium, coefficients, illumination, settings.background, ray);
+                        sum = radiance(
+                            medium,
+                            coefficients,
+                            illumination,
+                            shading,
+                            settings.background,
+                            ray,
+                        );
                     } else {
                         let mut rng =
                             stream_rng(settings.seed ^ 0x05ee_d0f9_a552, (y * w + x) as u64);
@@ -121,6 +227,7 @@ pub fn render(
                                 medium,
                                 coefficients,
                                 illumination,
+                                shading,
                                 settings.background,
                                 ray,
                             );

@@ -4,14 +4,16 @@
 
 use std::time::Instant;
 
-use super::energize::{Energize, EnergizeStats, EnergyBalance};
+use super::energize::{Deposits, Energize, EnergizeStats, EnergyBalance};
 use super::illumination::{Illumination, IlluminationHeader};
-use super::render::{Image, RenderStats, render};
+use super::render::{Image, RenderStats, SurfaceShading, render};
 use crate::accel::MeshIndex;
 use crate::io::FieldMesh;
 use crate::optics::medium::{Medium, TetMedium, occupied_submesh};
-use crate::report::RunReport;
+use crate::report::{RunReport, SurfaceReport};
 use crate::scene::Scene;
+use crate::surface::Surfaces;
+use crate::surface::store::SurfaceStore;
 
 /// Progress display for long stages (a bar on stderr in the binary, nothing in tests).
 pub trait Progress: Sync {
@@ -62,6 +64,7 @@ pub fn run(
     index: &MeshIndex,
     scene: &Scene,
     saved: Option<Illumination>,
+    surfaces: Option<&Surfaces>,
     progress: &dyn Progress,
 ) -> TwoPassResult {
     let start = Instant::now();
@@ -84,6 +87,24 @@ pub fn run(
     };
     report.timings.empty_space_skipping = start.elapsed().as_secs_f64();
     let medium = TetMedium::new(mesh, &loaded.field, index, scene.transfer);
+    let offset = 1e-7 * scene.sphere.radius;
+    let mut store = surfaces.map(|s| {
+        let store = SurfaceStore::new(s, scene.grid.cell_size().min_element());
+        report.surfaces = Some(SurfaceReport {
+            triangles: s.meshes.triangles.len(),
+            parts: s
+                .meshes
+                .parts
+                .iter()
+                .map(|p| format!("{} ({} triangles, {:.4} m^2)", p.name, p.triangles, p.area))
+                .collect(),
+            bvh_build_seconds: s.build_time.as_secs_f64(),
+            store_cells: store.cells(),
+            store_cell_size: store.cell_size,
+        });
+        report.memory.surfaces = s.memory_bytes() + store.memory_bytes();
+        store
+    });
     let light_power: f64 = scene.lights.iter().map(|l| l.power(scene.sphere)).sum();
 
     let illumination = if saved.is_some() {
@@ -91,10 +112,10 @@ pub fn run(
             .left_out
             .push("pass 1: illumination read from a file".into());
         saved
-    } else if scene.coefficients.sigma == 0.0 {
+    } else if scene.coefficients.sigma == 0.0 && surfaces.is_none() {
         report
             .left_out
-            .push("pass 1: sigma = 0, nothing scatters".into());
+            .push("pass 1: sigma = 0 and no surfaces, nothing scatters".into());
         None
     } else if light_power == 0.0 || scene.rays == 0 {
         report
@@ -102,7 +123,13 @@ pub fn run(
             .push("pass 1: no light power (or --rays 0)".into());
         None
     } else {
-        Some(energize(&medium, scene, progress, &mut report))
+        Some(energize(
+            &medium,
+            scene,
+            surfaces.zip(store.as_mut()),
+            progress,
+            &mut report,
+        ))
     };
     if scene.bins.count() == 1 {
         report
@@ -112,10 +139,18 @@ pub fn run(
 
     let pixels = (scene.camera.width * scene.camera.height) as u64;
     progress.start("pass 2: render", pixels);
+    let shading = surfaces.map(|surfaces| SurfaceShading {
+        surfaces,
+        store: store.as_ref(),
+        lights: &scene.lights,
+        sigma_t: scene.coefficients.sigma_t(),
+        offset,
+    });
     let (image, stats): (Image, RenderStats) = render(
         &medium,
         scene.render_coefficients,
         illumination.as_ref(),
+        shading.as_ref(),
         &scene.camera,
         &scene.render,
         &|n| progress.advance(n),
@@ -135,6 +170,7 @@ pub fn run(
 fn energize(
     medium: &dyn Medium,
     scene: &Scene,
+    surfaces: Option<(&Surfaces, &mut SurfaceStore)>,
     progress: &dyn Progress,
     report: &mut RunReport,
 ) -> Illumination {
@@ -158,8 +194,14 @@ fn energize(
         bins: scene.bins,
         photons: scene.rays,
         seed: scene.seed,
+        surfaces: surfaces.as_ref().map(|(s, store)| (*s, &**store)),
+        surface_offset: 1e-7 * scene.sphere.radius,
     };
-    let (power, stats): (Vec<f64>, EnergizeStats) = pass.run(&|n| progress.advance(n));
+    let (deposits, stats): (Deposits, EnergizeStats) = pass.run(&|n| progress.advance(n));
+    let power = deposits.power;
+    if let Some((_, store)) = surfaces {
+        store.deposit(deposits.surface);
+    }
     progress.finish();
     report.timings.pass1 = stats.seconds;
     report.energy = stats.energy;

@@ -2,7 +2,7 @@
 
 mod run;
 
-pub use run::{FieldSummary, Memory, Optical, RunReport, Timings};
+pub use run::{FieldSummary, Memory, Optical, RunReport, SurfaceReport, Timings};
 
 /// The peak resident memory of this process in bytes (VmHWM on Linux), if the platform
 /// tells it.

@@ -29,6 +29,7 @@ pub struct Memory {
     /// The sub-mesh of non-empty tets and its BVHs.
     pub empty_space_skipping: usize,
     pub illumination: usize,
+    pub surfaces: usize,
     pub peak_resident: Option<u64>,
 }
 
@@ -49,6 +50,17 @@ pub struct Optical {
     pub density_lines: usize,
 }
 
+/// The scene's surfaces: what was loaded and the store pass 1 fills.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct SurfaceReport {
+    pub triangles: usize,
+    pub parts: Vec<String>,
+    pub bvh_build_seconds: f64,
+    /// Cells of the irradiance store (each with two sides), and their target edge (m).
+    pub store_cells: usize,
+    pub store_cell_size: f64,
+}
+
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct RunReport {
     pub meshhaze_version: String,
@@ -60,6 +72,7 @@ pub struct RunReport {
     pub pass2: RenderStats,
     pub energy: EnergyBalance,
     pub memory: Memory,
+    pub surfaces: Option<SurfaceReport>,
     pub left_out: Vec<String>,
     pub exposure_ev: Option<f64>,
 }
