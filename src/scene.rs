@@ -203,8 +203,13 @@ impl Scene {
         let lights = spec
             .lights
             .get_or_insert_with(|| {
+                let direction = if surfaces.is_some() {
+                    DEFAULT_SUN_WITH_SURFACES
+                } else {
+                    DEFAULT_SUN
+                };
                 vec![Light::Sun {
-                    direction: DEFAULT_SUN,
+                    direction,
                     irradiance: 1.0,
                 }]
             })
