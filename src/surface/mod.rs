@@ -343,6 +343,23 @@ mod tests {
     }
 
     #[test]
+    fn textures_are_sampled_bilinearly_with_wrapping() {
+        let t = Texture {
+            width: 2,
+            height: 1,
+            texels: vec![0.0, 1.0],
+        };
+        assert!((t.sample(DVec2::new(0.25, 0.5)) - 0.0).abs() < 1e-12); // texel 0's centre
+        assert!((t.sample(DVec2::new(0.75, 0.5)) - 1.0).abs() < 1e-12); // texel 1's centre
+        assert!((t.sample(DVec2::new(0.5, 0.5)) - 0.5).abs() < 1e-12);
+        assert!(
+            (t.sample(DVec2::new(1.0, 0.5)) - 0.5).abs() < 1e-12,
+            "wraps to texel 0"
+        );
+        assert!((t.sample(DVec2::new(1.25, 7.5)) - 0.0).abs() < 1e-12);
+    }
+
+    #[test]
     fn barycentrics_reproduce_the_hit_point() {
         let tri = [
             DVec3::new(0.0, 0.0, 1.0),
