@@ -1,6 +1,7 @@
 //! The passes: energization (pass 1) into the optical-voxel store, rendering (pass 2) from it,
 //! and the exact free-flight sampling both rely on.
 
+pub mod direct;
 pub mod energize;
 pub mod flight;
 pub mod illumination;

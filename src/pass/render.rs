@@ -13,12 +13,11 @@ use rayon::prelude::*;
 
 use glam::DVec3;
 
+use super::direct::DirectLight;
 use super::energize::stream_rng;
-use super::flight::transmittance;
 use super::illumination::Illumination;
 use crate::accel::Ray;
 use crate::camera::Camera;
-use crate::light::Light;
 use crate::optics::medium::{Coefficients, Medium};
 use crate::surface::store::SurfaceStore;
 use crate::surface::{SurfaceHit, Surfaces};
@@ -54,64 +53,17 @@ pub struct RenderStats {
 pub struct SurfaceShading<'a> {
     pub surfaces: &'a Surfaces,
     pub store: Option<&'a SurfaceStore>,
-    pub lights: &'a [Light],
-    /// Extinction at rho = 1 along the light's paths (pass 1's coefficients).
-    pub sigma_t: f64,
+    pub direct: DirectLight<'a>,
     /// How far shadow rays start off the surface (m).
     pub offset: f64,
 }
 
 impl SurfaceShading<'_> {
     /// Irradiance from the suns and lamps at p with unit normal n (facing the viewer):
-    /// E cos(theta) T for a sun, I(w) cos(theta) / r^2 T for a lamp, where T is the exact
-    /// transmittance of the shadow ray and 0 if a surface blocks it.
+    /// sum of cos(theta) E T over the lights (see [`DirectLight`]).
     pub fn direct_irradiance(&self, medium: &dyn Medium, p: DVec3, n: DVec3) -> f64 {
-        let start = p + n * self.offset;
         let mut total = 0.0;
-        for light in self.lights {
-            let (direction, distance, power) = match *light {
-                Light::Sun {
-                    direction,
-                    irradiance,
-                } => (
-                    -DVec3::from(direction).normalize(),
-                    f64::INFINITY,
-                    irradiance,
-                ),
-                Light::Lamp { position, .. } => {
-                    let to = DVec3::from(position) - start;
-                    let distance = to.length();
-                    if distance == 0.0 {
-                        continue;
-                    }
-                    let w = to / distance;
-                    (
-                        w,
-                        distance,
-                        light.intensity_toward(-w) / (distance * distance),
-                    )
-                }
-                Light::Sky { .. } => continue,
-            };
-            let cos = n.dot(direction);
-            if cos <= 0.0 || power <= 0.0 {
-                continue;
-            }
-            let shadow = Ray::new(start, direction);
-            if self
-                .surfaces
-                .intersect(&shadow, 0.0, distance * (1.0 - 1e-9))
-                .is_some()
-            {
-                continue;
-            }
-            let t = if self.sigma_t > 0.0 {
-                transmittance(medium, self.sigma_t, shadow, 0.0, distance, T_CUTOFF)
-            } else {
-                1.0
-            };
-            total += power * cos * t;
-        }
+        self.direct.for_each(medium, p + n * self.offset, |w| n.dot(w) > 0.0, |w, e| total += n.dot(w) * e);
         total
     }
 

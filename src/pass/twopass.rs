@@ -4,6 +4,7 @@
 
 use std::time::Instant;
 
+use super::direct::DirectLight;
 use super::energize::{Deposits, Energize, EnergizeStats, EnergyBalance};
 use super::illumination::{Illumination, IlluminationHeader};
 use super::render::{Image, RenderStats, SurfaceShading, render};
@@ -142,8 +143,7 @@ pub fn run(
     let shading = surfaces.map(|surfaces| SurfaceShading {
         surfaces,
         store: store.as_ref(),
-        lights: &scene.lights,
-        sigma_t: scene.coefficients.sigma_t(),
+        direct: DirectLight { lights: &scene.lights, surfaces: Some(surfaces), sigma_t: scene.coefficients.sigma_t() },
         offset,
     });
     let (image, stats): (Image, RenderStats) = render(
