@@ -18,7 +18,7 @@ use meshhaze::light::{Light, Spot};
 use meshhaze::pass::illumination::Illumination;
 use meshhaze::pass::twopass::{self, Progress};
 use meshhaze::report::{format_bytes, peak_memory_bytes};
-use meshhaze::scene::{Scene, SceneSpec};
+use meshhaze::scene::{Method, Scene, SceneSpec};
 use meshhaze::surface::{Surfaces, luminance};
 
 #[derive(Parser)]
@@ -46,6 +46,9 @@ struct RenderArgs {
     /// Diffuse reflectance R or R,G,B (its luminance) replacing the surfaces' materials.
     #[arg(long)]
     reflectance: Option<String>,
+    /// twopass (default: the two-pass method) or pathtrace (the unbiased reference).
+    #[arg(long)]
+    method: Option<String>,
     /// The image: .png (exposed, sRGB) or .exr (linear radiance).
     #[arg(short, long)]
     output: Option<PathBuf>,
@@ -425,6 +428,7 @@ impl RenderArgs {
             })
             .transpose()?;
         Ok(SceneSpec {
+            method: self.method.clone(),
             field: self.field.clone(),
             surfaces: (!self.surfaces.is_empty()).then(|| self.surfaces.clone()),
             reflectance,
@@ -557,7 +561,17 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         Some(path) => Some(Illumination::load(path, &header, &scene.phase)?),
         None => None,
     };
-    let mut result = twopass::run(&loaded, &index, &scene, saved, surfaces.as_ref(), &bars);
+    let mut result = match scene.method {
+        Method::TwoPass => twopass::run(&loaded, &index, &scene, saved, surfaces.as_ref(), &bars),
+        Method::PathTrace => {
+            if saved.is_some() || args.save_illumination.is_some() {
+                anyhow::bail!(
+                    "--method pathtrace has no pass 1: it neither reads nor writes illumination"
+                );
+            }
+            twopass::run_pathtrace(&loaded, &index, &scene, surfaces.as_ref(), &bars)
+        }
+    };
     if let (Some(path), Some(illumination)) = (&args.save_illumination, &result.illumination) {
         illumination.save(path, &header)?;
     }

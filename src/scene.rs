@@ -23,6 +23,8 @@ use crate::pass::render::RenderSettings;
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct SceneSpec {
+    /// "twopass" (default) or "pathtrace" (the reference).
+    pub method: Option<String>,
     pub field: Option<PathBuf>,
     /// Solid surfaces (OBJ, glTF).
     pub surfaces: Option<Vec<PathBuf>>,
@@ -76,6 +78,7 @@ impl SceneSpec {
         overlay!(
             self,
             over,
+            method,
             field,
             surfaces,
             reflectance,
@@ -108,9 +111,19 @@ impl SceneSpec {
     }
 }
 
+/// How the image is computed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// The two-pass method over optical voxels.
+    TwoPass,
+    /// The unbiased reference path tracer.
+    PathTrace,
+}
+
 /// A scene with every choice made and typed.
 #[derive(Debug, Clone)]
 pub struct Scene {
+    pub method: Method,
     /// The filled-in spec (what `--print-scene` writes).
     pub spec: SceneSpec,
     pub transfer: Transfer,
@@ -144,6 +157,15 @@ impl Scene {
     /// loaded with.
     pub fn resolve(spec: SceneSpec, loaded: &FieldMesh, surfaces: Option<Bounds>) -> Result<Scene> {
         let mut spec = spec;
+        let method = match spec.method.get_or_insert_with(|| "twopass".into()).as_str() {
+            "twopass" => Method::TwoPass,
+            "pathtrace" => Method::PathTrace,
+            other => {
+                return Err(Error::Usage(format!(
+                    "method '{other}': use twopass or pathtrace"
+                )));
+            }
+        };
         let field_bounds = loaded.mesh.bounds();
         // Lights and the default camera cover the field and the surfaces.
         let bounds = match surfaces {
@@ -270,6 +292,7 @@ impl Scene {
             seed,
         };
         Ok(Scene {
+            method,
             exposure: spec.exposure,
             spec,
             transfer,

@@ -23,10 +23,23 @@ pub struct DirectLight<'a> {
 impl DirectLight<'_> {
     /// Calls `visit(w, E T)` for every sun and lamp seen from `start` for which `wanted(w)`
     /// holds (checked before any shadow ray is traced).
-    pub fn for_each(&self, medium: &dyn Medium, start: DVec3, wanted: impl Fn(DVec3) -> bool, mut visit: impl FnMut(DVec3, f64)) {
+    pub fn for_each(
+        &self,
+        medium: &dyn Medium,
+        start: DVec3,
+        wanted: impl Fn(DVec3) -> bool,
+        mut visit: impl FnMut(DVec3, f64),
+    ) {
         for light in self.lights {
             let (w, distance, irradiance) = match *light {
-                Light::Sun { direction, irradiance } => (-DVec3::from(direction).normalize(), f64::INFINITY, irradiance),
+                Light::Sun {
+                    direction,
+                    irradiance,
+                } => (
+                    -DVec3::from(direction).normalize(),
+                    f64::INFINITY,
+                    irradiance,
+                ),
                 Light::Lamp { position, .. } => {
                     let to = DVec3::from(position) - start;
                     let distance = to.length();
@@ -34,7 +47,11 @@ impl DirectLight<'_> {
                         continue;
                     }
                     let w = to / distance;
-                    (w, distance, light.intensity_toward(-w) / (distance * distance))
+                    (
+                        w,
+                        distance,
+                        light.intensity_toward(-w) / (distance * distance),
+                    )
                 }
                 Light::Sky { .. } => continue,
             };
@@ -42,10 +59,17 @@ impl DirectLight<'_> {
                 continue;
             }
             let shadow = Ray::new(start, w);
-            if self.surfaces.is_some_and(|s| s.intersect(&shadow, 0.0, distance * (1.0 - 1e-9)).is_some()) {
+            if self
+                .surfaces
+                .is_some_and(|s| s.intersect(&shadow, 0.0, distance * (1.0 - 1e-9)).is_some())
+            {
                 continue;
             }
-            let t = if self.sigma_t > 0.0 { transmittance(medium, self.sigma_t, shadow, 0.0, distance, T_CUTOFF) } else { 1.0 };
+            let t = if self.sigma_t > 0.0 {
+                transmittance(medium, self.sigma_t, shadow, 0.0, distance, T_CUTOFF)
+            } else {
+                1.0
+            };
             if t > 0.0 {
                 visit(w, irradiance * t);
             }

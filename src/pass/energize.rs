@@ -194,10 +194,10 @@ impl Energize<'_> {
                     .surfaces
                     .and_then(|(s, _)| s.intersect(&ray, 0.0, f64::INFINITY));
                 let t_surface = surface_hit.map_or(f64::INFINITY, |h| h.t);
-                let (collision, travelled) = if sigma_t > 0.0 {
+                let (collision, travelled, _) = if sigma_t > 0.0 {
                     sample_collision(self.medium, sigma_t, ray, (0.0, t_surface), hint, target)
                 } else {
-                    (None, 0.0)
+                    (None, 0.0, 0.0)
                 };
                 result.path_length += travelled;
                 let Some(collision) = collision else {

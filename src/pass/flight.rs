@@ -21,7 +21,8 @@ pub struct Collision {
 
 /// Walks from t_min until the optical depth (with extinction `sigma_t` at rho = 1) reaches
 /// `target`: the collision, or None if the ray reaches t_max (a surface) or leaves the
-/// medium first. Also returns the length travelled inside walked segments (m).
+/// medium first. Also returns the length travelled inside walked segments (m) and the optical
+/// depth covered (`target` at a collision).
 pub fn sample_collision(
     medium: &dyn Medium,
     sigma_t: f64,
@@ -29,7 +30,7 @@ pub fn sample_collision(
     (t_min, t_max): (f64, f64),
     hint: Option<u32>,
     target: f64,
-) -> (Option<Collision>, f64) {
+) -> (Option<Collision>, f64, f64) {
     let transfer = *medium.transfer();
     let speed = ray.direction.length();
     let mut tau = 0.0;
@@ -45,6 +46,7 @@ pub fn sample_collision(
                 let t = s.t_in + fraction * (s.t_out - s.t_in);
                 travelled += (t - s.t_in) * speed;
                 found = Some(Collision { t, cell: s.tet });
+                tau = target;
                 return ControlFlow::Break(());
             }
             tau += piece_tau;
@@ -52,7 +54,7 @@ pub fn sample_collision(
         travelled += length;
         ControlFlow::Continue(())
     });
-    (found, travelled)
+    (found, travelled, tau)
 }
 
 /// exp(-optical depth) from t_min to t_max with extinction `sigma_t` at rho = 1; stops early

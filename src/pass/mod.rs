@@ -6,5 +6,6 @@ pub mod energize;
 pub mod flight;
 pub mod illumination;
 pub mod optical_grid;
+pub mod pathtrace;
 pub mod render;
 pub mod twopass;

@@ -63,7 +63,12 @@ impl SurfaceShading<'_> {
     /// sum of cos(theta) E T over the lights (see [`DirectLight`]).
     pub fn direct_irradiance(&self, medium: &dyn Medium, p: DVec3, n: DVec3) -> f64 {
         let mut total = 0.0;
-        self.direct.for_each(medium, p + n * self.offset, |w| n.dot(w) > 0.0, |w, e| total += n.dot(w) * e);
+        self.direct.for_each(
+            medium,
+            p + n * self.offset,
+            |w| n.dot(w) > 0.0,
+            |w, e| total += n.dot(w) * e,
+        );
         total
     }
 

@@ -7,9 +7,11 @@ use std::time::Instant;
 use super::direct::DirectLight;
 use super::energize::{Deposits, Energize, EnergizeStats, EnergyBalance};
 use super::illumination::{Illumination, IlluminationHeader};
+use super::pathtrace::PathTracer;
 use super::render::{Image, RenderStats, SurfaceShading, render};
 use crate::accel::MeshIndex;
 use crate::io::FieldMesh;
+use crate::mesh::TetMesh;
 use crate::optics::medium::{Medium, TetMedium, occupied_submesh};
 use crate::report::{RunReport, SurfaceReport};
 use crate::scene::Scene;
@@ -59,6 +61,91 @@ pub fn illumination_header(
     }
 }
 
+/// The mesh the methods walk: the sub-mesh of non-empty tets when some are empty (noted in
+/// the report), else the mesh itself.
+fn walked_mesh<'a>(
+    loaded: &'a FieldMesh,
+    index: &'a MeshIndex,
+    scene: &Scene,
+    report: &mut RunReport,
+    storage: &'a mut Option<(TetMesh, MeshIndex)>,
+) -> (&'a TetMesh, &'a MeshIndex) {
+    *storage = occupied_submesh(&loaded.mesh, &loaded.field, &scene.transfer).map(|mesh| {
+        let index = MeshIndex::build(&mesh);
+        (mesh, index)
+    });
+    match storage {
+        Some((mesh, own)) => {
+            report.left_out.push(format!(
+                "empty tets: {} of {} have density 0 everywhere; rays jump over them",
+                loaded.mesh.tet_count() - mesh.tet_count(),
+                loaded.mesh.tet_count()
+            ));
+            report.memory.empty_space_skipping = mesh.memory_bytes() + own.memory_bytes();
+            (mesh, own)
+        }
+        None => (&loaded.mesh, index),
+    }
+}
+
+/// The reference path tracer (`--method pathtrace`) on the same scene.
+pub fn run_pathtrace(
+    loaded: &FieldMesh,
+    index: &MeshIndex,
+    scene: &Scene,
+    surfaces: Option<&Surfaces>,
+    progress: &dyn Progress,
+) -> TwoPassResult {
+    let start = Instant::now();
+    let mut report = RunReport::new(loaded, scene);
+    let mut skip = None;
+    let (mesh, index) = walked_mesh(loaded, index, scene, &mut report, &mut skip);
+    report.timings.empty_space_skipping = start.elapsed().as_secs_f64();
+    let medium = TetMedium::new(mesh, &loaded.field, index, scene.transfer);
+    let sky = scene
+        .lights
+        .iter()
+        .map(|l| {
+            if let crate::light::Light::Sky { radiance } = l {
+                *radiance
+            } else {
+                0.0
+            }
+        })
+        .sum();
+    let tracer = PathTracer {
+        medium: &medium,
+        coefficients: scene.coefficients,
+        render_coefficients: scene.render_coefficients,
+        phase: scene.phase,
+        direct: DirectLight {
+            lights: &scene.lights,
+            surfaces,
+            sigma_t: scene.coefficients.sigma_t(),
+        },
+        surfaces,
+        sky,
+        offset: 1e-7 * scene.sphere.radius,
+    };
+    report
+        .left_out
+        .push("pass 1 and the optical voxels: the path tracer needs neither".into());
+    progress.start(
+        "path tracing",
+        (scene.camera.width * scene.camera.height) as u64,
+    );
+    let (image, stats) = tracer.render(&scene.camera, &scene.render, &|n| progress.advance(n));
+    progress.finish();
+    report.timings.pass2 = stats.seconds;
+    report.pass2 = stats;
+    report.timings.total = start.elapsed().as_secs_f64();
+    TwoPassResult {
+        image,
+        illumination: None,
+        report,
+    }
+}
+
 /// Pass 1 (if the scene needs it and no saved illumination is given) and pass 2.
 pub fn run(
     loaded: &FieldMesh,
@@ -70,22 +157,8 @@ pub fn run(
 ) -> TwoPassResult {
     let start = Instant::now();
     let mut report = RunReport::new(loaded, scene);
-    let skip = occupied_submesh(&loaded.mesh, &loaded.field, &scene.transfer).map(|mesh| {
-        let index = MeshIndex::build(&mesh);
-        (mesh, index)
-    });
-    let (mesh, index) = match &skip {
-        Some((mesh, own)) => {
-            report.left_out.push(format!(
-                "empty tets: {} of {} have density 0 everywhere; rays jump over them",
-                loaded.mesh.tet_count() - mesh.tet_count(),
-                loaded.mesh.tet_count()
-            ));
-            report.memory.empty_space_skipping = mesh.memory_bytes() + own.memory_bytes();
-            (mesh, own)
-        }
-        None => (&loaded.mesh, index),
-    };
+    let mut skip = None;
+    let (mesh, index) = walked_mesh(loaded, index, scene, &mut report, &mut skip);
     report.timings.empty_space_skipping = start.elapsed().as_secs_f64();
     let medium = TetMedium::new(mesh, &loaded.field, index, scene.transfer);
     let offset = 1e-7 * scene.sphere.radius;
@@ -143,7 +216,11 @@ pub fn run(
     let shading = surfaces.map(|surfaces| SurfaceShading {
         surfaces,
         store: store.as_ref(),
-        direct: DirectLight { lights: &scene.lights, surfaces: Some(surfaces), sigma_t: scene.coefficients.sigma_t() },
+        direct: DirectLight {
+            lights: &scene.lights,
+            surfaces: Some(surfaces),
+            sigma_t: scene.coefficients.sigma_t(),
+        },
         offset,
     });
     let (image, stats): (Image, RenderStats) = render(

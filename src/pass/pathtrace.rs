@@ -1,0 +1,185 @@
+//! The reference (DESIGN.md §4): an unbiased volumetric path tracer on the same mesh, medium,
+//! lights, sky and surfaces, sharing the walk, the exact free flights, the phase functions and
+//! the shadow rays with the two-pass method, so the two differ only in the method.
+//!
+//! From the camera, a path flies exact free paths sampled with the scattering coefficient
+//! sigma_s and carries the absorption as a weight, beta *= exp(-kappa int rho ds) (the paper's
+//! volume attenuation), so pure absorption is exact and no path is lost to it; at a surface it
+//! reflects with probability R, cosine-weighted (else it ends). Paths with beta < 0.05 play
+//! Russian roulette (survive with probability beta / 0.05 at beta = 0.05): unbiased.
+//! At each scattering and each surface point, next-event estimation adds the suns and lamps:
+//!   in the medium   p(w . d) E T      (w toward the light, d the path's direction),
+//!   on a surface    R / pi cos E T.
+//! A path that leaves everything sees the background if it is the camera ray, else the sky
+//! (suns and lamps are delta lights: only next-event estimation reaches them). The camera
+//! segment uses the render-pass absorption like pass 2; later segments the physical one.
+
+use std::time::Instant;
+
+use rand::Rng;
+use rand::rngs::StdRng;
+use rayon::prelude::*;
+
+use super::direct::DirectLight;
+use super::energize::{MAX_SCATTERINGS, stream_rng};
+use super::flight::{sample_collision, transmittance};
+use super::render::{Image, RenderSettings, RenderStats};
+use crate::accel::Ray;
+use crate::camera::Camera;
+use crate::light::direction_around;
+use crate::optics::medium::{Coefficients, Medium};
+use crate::optics::phase::Phase;
+use crate::surface::Surfaces;
+
+pub struct PathTracer<'a> {
+    pub medium: &'a dyn Medium,
+    pub coefficients: Coefficients,
+    /// Coefficients of the camera segment (`--kappa-render`).
+    pub render_coefficients: Coefficients,
+    pub phase: Phase,
+    pub direct: DirectLight<'a>,
+    pub surfaces: Option<&'a Surfaces>,
+    /// Radiance escaping secondary paths see (the sky's).
+    pub sky: f64,
+    /// How far paths leave a surface (m).
+    pub offset: f64,
+}
+
+impl PathTracer<'_> {
+    /// One path's estimate of the radiance arriving along `ray` (its origin is the eye).
+    pub fn radiance(&self, ray: Ray, background: f64, rng: &mut StdRng) -> f64 {
+        let mut l = 0.0;
+        let mut beta = 1.0;
+        let (mut origin, mut d) = (ray.origin, ray.direction.normalize());
+        let mut hint = None;
+        for depth in 0..=MAX_SCATTERINGS {
+            let Coefficients { sigma, kappa } = if depth == 0 {
+                self.render_coefficients
+            } else {
+                self.coefficients
+            };
+            let ray = Ray::new(origin, d);
+            let hit = self
+                .surfaces
+                .and_then(|s| s.intersect(&ray, 0.0, f64::INFINITY));
+            let t_surface = hit.map_or(f64::INFINITY, |h| h.t);
+            let collision = if sigma > 0.0 {
+                let target = -(1.0 - rng.random::<f64>()).ln();
+                let (collision, _, tau_s) =
+                    sample_collision(self.medium, sigma, ray, (0.0, t_surface), hint, target);
+                beta *= (-kappa / sigma * tau_s).exp();
+                collision
+            } else {
+                if kappa > 0.0 {
+                    beta *= transmittance(self.medium, kappa, ray, 0.0, t_surface, 0.0);
+                }
+                None
+            };
+            if beta < 0.05 {
+                if rng.random::<f64>() * 0.05 >= beta {
+                    return l;
+                }
+                beta = 0.05;
+            }
+            if let Some(c) = collision {
+                let x = ray.at(c.t);
+                self.direct.for_each(
+                    self.medium,
+                    x,
+                    |_| true,
+                    |w, e| l += beta * self.phase.value(w.dot(d)) * e,
+                );
+                // Light arrives along w_in with p(w_in . (-d)); the path continues along -w_in.
+                let mu = self.phase.sample_mu(rng.random(), rng.random());
+                d = -direction_around(-d, mu, 2.0 * std::f64::consts::PI * rng.random::<f64>());
+                origin = x;
+                hint = Some(c.cell);
+                continue;
+            }
+            if let (Some(hit), Some(surfaces)) = (hit, self.surfaces) {
+                let geometric = surfaces.triangle(hit.triangle).normal();
+                let n = if geometric.dot(d) < 0.0 {
+                    geometric
+                } else {
+                    -geometric
+                };
+                let p = ray.at(hit.t) + n * self.offset;
+                let r = surfaces.reflectance(&hit);
+                self.direct.for_each(
+                    self.medium,
+                    p,
+                    |w| n.dot(w) > 0.0,
+                    |w, e| l += beta * r / std::f64::consts::PI * n.dot(w) * e,
+                );
+                if rng.random::<f64>() >= r {
+                    return l;
+                }
+                d = direction_around(
+                    n,
+                    rng.random::<f64>().sqrt(),
+                    2.0 * std::f64::consts::PI * rng.random::<f64>(),
+                );
+                origin = p;
+                hint = None;
+                continue;
+            }
+            return l + beta * if depth == 0 { background } else { self.sky };
+        }
+        l
+    }
+
+    /// The image, spp paths per pixel (one stream per pixel; stratified jitter as pass 2).
+    pub fn render(
+        &self,
+        camera: &Camera,
+        settings: &RenderSettings,
+        progress: &(dyn Fn(u64) + Sync),
+    ) -> (Image, RenderStats) {
+        let start = Instant::now();
+        let (w, h) = (camera.width, camera.height);
+        let spp = settings.spp.max(1);
+        let grid = f64::from(spp).sqrt().ceil() as u32;
+        let rows: Vec<Vec<f32>> = (0..h)
+            .into_par_iter()
+            .map(|y| {
+                let row = (0..w)
+                    .map(|x| {
+                        let mut rng = stream_rng(settings.seed ^ 0x7a7e_5eed, (y * w + x) as u64);
+                        let mut sum = 0.0;
+                        for s in 0..spp {
+                            let (jx, jy) = if spp == 1 {
+                                (0.5, 0.5)
+                            } else {
+                                let (i, j) = (s % grid, s / grid);
+                                (
+                                    (f64::from(i) + rng.random::<f64>()) / f64::from(grid),
+                                    (f64::from(j) + rng.random::<f64>()) / f64::from(grid),
+                                )
+                            };
+                            sum += self.radiance(
+                                camera.ray(x as f64 + jx, y as f64 + jy),
+                                settings.background,
+                                &mut rng,
+                            );
+                        }
+                        (sum / f64::from(spp)) as f32
+                    })
+                    .collect();
+                progress(w as u64);
+                row
+            })
+            .collect();
+        let image = Image {
+            width: w,
+            height: h,
+            pixels: rows.concat(),
+        };
+        (
+            image,
+            RenderStats {
+                camera_rays: (w * h) as u64 * u64::from(spp),
+                seconds: start.elapsed().as_secs_f64(),
+            },
+        )
+    }
+}

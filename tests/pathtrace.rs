@@ -1,0 +1,238 @@
+//! The reference path tracer against closed forms, and the two-pass method against it.
+
+mod common;
+
+use common::{Lattice, Linear};
+use glam::DVec3;
+use meshhaze::accel::MeshIndex;
+use meshhaze::io::FieldMesh;
+use meshhaze::light::Light;
+use meshhaze::pass::twopass::{self, Silent};
+use meshhaze::scene::{Scene, SceneSpec};
+
+fn field_mesh(lattice: &Lattice, value: impl Fn(DVec3) -> f64) -> FieldMesh {
+    let mesh = lattice.mesh();
+    let values = mesh.nodes().iter().map(|&p| value(p)).collect();
+    FieldMesh {
+        path: "lattice".into(),
+        field: meshhaze::field::NodalField::new("v", values),
+        mesh,
+        cell_counts: Default::default(),
+        skipped_cells: 0,
+        arrays: Vec::new(),
+        times: Default::default(),
+    }
+}
+
+fn view(spec: SceneSpec, size: usize) -> SceneSpec {
+    SceneSpec {
+        camera_position: Some([0.5, -2.5, 0.6]),
+        focal_point: Some([0.5, 0.5, 0.45]),
+        view_up: Some([0.0, 0.0, 1.0]),
+        view_angle: Some(40.0),
+        size: Some([size, size]),
+        ..spec
+    }
+}
+
+fn path_traced(loaded: &FieldMesh, spec: SceneSpec) -> (Scene, Vec<f32>) {
+    let index = MeshIndex::build(&loaded.mesh);
+    let scene = Scene::resolve(
+        SceneSpec {
+            method: Some("pathtrace".into()),
+            ..spec
+        },
+        loaded,
+        None,
+    )
+    .unwrap();
+    let result = twopass::run_pathtrace(loaded, &index, &scene, None, &Silent);
+    (scene, result.image.pixels)
+}
+
+#[test]
+fn pure_absorption_is_exact_and_the_furnace_returns_exactly_one() {
+    let lattice = Lattice::new(5, 0.2).jitter(0.15, 11);
+    let linear = Linear {
+        a: DVec3::new(2.0, -1.0, 0.5),
+        b: 0.5,
+        origin: DVec3::ZERO,
+    };
+    let loaded = field_mesh(&lattice, |p| linear.value(p));
+    let kappa = 2.5;
+    let (scene, pixels) = path_traced(
+        &loaded,
+        view(
+            SceneSpec {
+                range: Some([0.2, 1.2]),
+                sigma: Some(0.0),
+                kappa: Some(kappa),
+                background: Some(1.0),
+                ..Default::default()
+            },
+            24,
+        ),
+    );
+    let bounds = loaded.mesh.bounds();
+    for (i, &pixel) in pixels.iter().enumerate() {
+        let ray = scene
+            .camera
+            .ray((i % 24) as f64 + 0.5, (i / 24) as f64 + 0.5);
+        let expected = match bounds.clip_ray(ray.origin, ray.direction) {
+            Some((t0, t1)) if t1 > t0.max(0.0) => {
+                let t0 = t0.max(0.0);
+                let length = (t1 - t0) * ray.direction.length();
+                (-kappa
+                    * length
+                    * scene
+                        .transfer
+                        .mean_density(linear.value(ray.at(t0)), linear.value(ray.at(t1))))
+                .exp()
+            }
+            _ => 1.0,
+        };
+        assert!(
+            (f64::from(pixel) - expected).abs() < 1e-5,
+            "pixel {i}: {pixel} vs {expected}"
+        );
+    }
+    // Albedo 1 under a sky of radiance 1: every path ends seeing radiance 1, whatever it did.
+    for phase in ["isotropic", "hg:0.8", "schlick:-0.6"] {
+        let spec = SceneSpec {
+            sigma: Some(6.0),
+            kappa: Some(0.0),
+            phase: Some(phase.into()),
+            lights: Some(vec![Light::Sky { radiance: 1.0 }]),
+            spp: Some(4),
+            ..Default::default()
+        };
+        let (_, pixels) = path_traced(&loaded, view(spec, 16));
+        assert!(
+            pixels.iter().all(|&p| (p - 1.0).abs() < 1e-6),
+            "{phase}: {:?}",
+            pixels
+                .iter()
+                .fold((f32::MAX, f32::MIN), |(a, b), &p| (a.min(p), b.max(p)))
+        );
+    }
+}
+
+#[test]
+fn a_thin_box_under_a_sun_matches_single_scattering() {
+    let lattice = Lattice::new(4, 0.25).jitter(0.15, 2);
+    let loaded = field_mesh(&lattice, |_| 1.0);
+    let (sigma, kappa) = (0.02, 0.08);
+    let spec = SceneSpec {
+        range: Some([0.0, 1.0]),
+        sigma: Some(sigma),
+        kappa: Some(kappa),
+        phase: Some("isotropic".into()),
+        lights: Some(vec![Light::Sun {
+            direction: [0.0, 0.0, -1.0],
+            irradiance: 1.0,
+        }]),
+        camera_position: Some([0.5, -200.0, 0.5]),
+        focal_point: Some([0.5, 0.5, 0.5]),
+        view_angle: Some(0.25),
+        size: Some([1, 8]),
+        spp: Some(200_000),
+        ..Default::default()
+    };
+    let (scene, pixels) = path_traced(&loaded, spec);
+    let sigma_t = sigma + kappa;
+    for (y, &pixel) in pixels.iter().enumerate().take(7).skip(1) {
+        let ray = scene.camera.ray(0.5, y as f64 + 0.5);
+        let (t0, _) = loaded
+            .mesh
+            .bounds()
+            .clip_ray(ray.origin, ray.direction)
+            .unwrap();
+        let z = ray.at(t0).z;
+        let expected = sigma / (4.0 * std::f64::consts::PI)
+            * (-sigma_t * (1.0 - z)).exp()
+            * (1.0 - (-sigma_t).exp())
+            / sigma_t;
+        let got = f64::from(pixel);
+        // MC error ~1.5 %, double scattering ~1 %.
+        assert!(
+            (got / expected - 1.0).abs() < 0.05,
+            "row {y} (z {z:.3}): {got} vs {expected}"
+        );
+    }
+}
+
+/// Mean over 6 x 6 pixel blocks of a 24 x 24 image (averages out the reference's noise).
+fn blocks(image: &[f32]) -> Vec<f64> {
+    (0..16)
+        .map(|b| {
+            let (bx, by) = (b % 4, b / 4);
+            (0..36)
+                .map(|k| f64::from(image[(6 * by + k / 6) * 24 + 6 * bx + k % 6]))
+                .sum::<f64>()
+                / 36.0
+        })
+        .collect()
+}
+
+#[test]
+fn the_two_pass_method_converges_toward_the_path_tracer() {
+    let lattice = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 4);
+    let loaded = field_mesh(&lattice, |p| {
+        (1.0 - 1.6 * (p - DVec3::splat(0.5)).length()).max(0.0)
+    });
+    let index = MeshIndex::build(&loaded.mesh);
+    let base = SceneSpec {
+        range: Some([0.0, 1.0]),
+        sigma: Some(3.0),
+        kappa: Some(0.75),
+        phase: Some("hg:0.4".into()),
+        lights: Some(vec![Light::Sun {
+            direction: [0.4, 0.6, -1.0],
+            irradiance: 1.0,
+        }]),
+        ..Default::default()
+    };
+    let (_, reference) = path_traced(
+        &loaded,
+        view(
+            SceneSpec {
+                spp: Some(2048),
+                ..base.clone()
+            },
+            24,
+        ),
+    );
+    let reference = blocks(&reference);
+    let mean_ref = reference.iter().sum::<f64>() / reference.len() as f64;
+    let mut errors = Vec::new();
+    for (rays, optical, bins) in [(20_000, 3, [4, 8]), (400_000, 6, [12, 24])] {
+        let spec = view(
+            SceneSpec {
+                rays: Some(rays),
+                optical: Some([optical; 3]),
+                bins: Some(bins),
+                ..base.clone()
+            },
+            24,
+        );
+        let scene = Scene::resolve(spec, &loaded, None).unwrap();
+        let image = blocks(
+            &twopass::run(&loaded, &index, &scene, None, None, &Silent)
+                .image
+                .pixels,
+        );
+        let rmse = (image
+            .iter()
+            .zip(&reference)
+            .map(|(a, b)| (a - b).powi(2))
+            .sum::<f64>()
+            / image.len() as f64)
+            .sqrt();
+        errors.push(rmse / mean_ref);
+    }
+    eprintln!(
+        "relative RMSE (6x6 blocks) of the two-pass method against the path tracer: {errors:?}"
+    );
+    assert!(errors[1] < errors[0], "{errors:?}");
+    assert!(errors[1] < 0.06, "{errors:?}");
+}
