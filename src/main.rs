@@ -17,6 +17,7 @@ use meshhaze::io::{ArraySpec, Association, FieldMesh, read_surfaces, vtk_legacy}
 use meshhaze::light::{Light, Spot};
 use meshhaze::pass::illumination::Illumination;
 use meshhaze::pass::twopass::{self, Progress};
+use meshhaze::report::converge;
 use meshhaze::report::{format_bytes, peak_memory_bytes};
 use meshhaze::scene::{Method, Scene, SceneSpec};
 use meshhaze::surface::{Surfaces, luminance};
@@ -148,6 +149,9 @@ struct RenderArgs {
 enum Command {
     /// Describe a field file: nodes, cells by type, arrays, bounds, mesh quality, memory, load time.
     Info(InfoArgs),
+    /// Error against run time: a converged reference, then sweeps of the two-pass method
+    /// (rays x optical resolution x bins) and of the path tracer (spp), into --out-dir.
+    Converge(ConvergeArgs),
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -176,6 +180,33 @@ struct FieldArgs {
     /// What values above the window become.
     #[arg(long, value_enum, default_value = "clamp")]
     above: OutsideArg,
+}
+
+#[derive(Args)]
+struct ConvergeArgs {
+    #[command(flatten)]
+    scene: RenderArgs,
+    /// Where converge.csv, converge.md, converge.png, converge.svg (and reference.exr) go.
+    #[arg(long)]
+    out_dir: PathBuf,
+    /// A converged reference image (.exr); default: path-traced with --reference-spp.
+    #[arg(long)]
+    reference: Option<PathBuf>,
+    /// Paths per pixel of the path-traced reference.
+    #[arg(long, default_value_t = 256)]
+    reference_spp: u32,
+    /// Photons of the two-pass points.
+    #[arg(long, value_delimiter = ',', default_values_t = [20_000u64, 80_000, 320_000, 1_280_000])]
+    sweep_rays: Vec<u64>,
+    /// Optical cells along every axis (default: the scene's).
+    #[arg(long, value_delimiter = ',')]
+    sweep_optical: Vec<usize>,
+    /// Direction bins as NTHETAxNPHI (default: the scene's).
+    #[arg(long, value_delimiter = ',')]
+    sweep_bins: Vec<String>,
+    /// Paths per pixel of the path-tracer points.
+    #[arg(long, value_delimiter = ',', default_values_t = [1u32, 4, 16, 64])]
+    sweep_spp: Vec<u32>,
 }
 
 #[derive(Args)]
@@ -496,7 +527,16 @@ impl Progress for Bars {
     }
 }
 
-fn render(args: &RenderArgs) -> anyhow::Result<()> {
+/// What a render and a convergence study share: the thread pool, the scene spec (file,
+/// then flags), the field and the surfaces.
+struct Inputs {
+    spec: SceneSpec,
+    loaded: FieldMesh,
+    surfaces: Option<Surfaces>,
+    load_time: f64,
+}
+
+fn load_inputs(args: &RenderArgs) -> anyhow::Result<Inputs> {
     if let Some(threads) = args.threads {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads.max(1))
@@ -510,9 +550,6 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     let Some(field) = spec.field.clone() else {
         anyhow::bail!("no field: give FIELD (a .vtk or TetGen file) or field = \"...\" in --scene");
     };
-    if args.output.is_none() && !args.print_scene {
-        anyhow::bail!("no output: give -o IMAGE.png or IMAGE.exr (or --print-scene)");
-    }
     let start = Instant::now();
     let array: ArraySpec = match &spec.array {
         Some(text) => text.parse().map_err(|e: String| anyhow::anyhow!(e))?,
@@ -536,6 +573,25 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         }
         _ => None,
     };
+    Ok(Inputs {
+        spec,
+        loaded,
+        surfaces,
+        load_time,
+    })
+}
+
+fn render(args: &RenderArgs) -> anyhow::Result<()> {
+    if args.output.is_none() && !args.print_scene {
+        anyhow::bail!("no output: give -o IMAGE.png or IMAGE.exr (or --print-scene)");
+    }
+    let start = Instant::now();
+    let Inputs {
+        spec,
+        loaded,
+        surfaces,
+        load_time,
+    } = load_inputs(args)?;
     if surfaces.is_some() && (args.save_illumination.is_some() || args.illumination.is_some()) {
         anyhow::bail!(
             "saved illumination does not hold the surfaces' irradiance store yet: render scenes with surfaces in one run"
@@ -624,10 +680,90 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+fn converge(args: &ConvergeArgs) -> anyhow::Result<()> {
+    let Inputs {
+        spec,
+        loaded,
+        surfaces,
+        ..
+    } = load_inputs(&args.scene)?;
+    let index = MeshIndex::build(&loaded.mesh);
+    let bars = Bars {
+        quiet: args.scene.quiet,
+        bar: Mutex::new(None),
+    };
+    let bounds = surfaces.as_ref().map(Surfaces::bounds);
+    let base = Scene::resolve(spec.clone(), &loaded, bounds)?;
+    let (width, height) = (base.camera.width, base.camera.height);
+    let reference = match &args.reference {
+        Some(path) => converge::read_reference(path, width, height)?,
+        None => {
+            let scene = Scene::resolve(
+                SceneSpec {
+                    method: Some("pathtrace".into()),
+                    spp: Some(args.reference_spp),
+                    seed: Some(base.seed ^ 0x5eed),
+                    ..spec.clone()
+                },
+                &loaded,
+                bounds,
+            )?;
+            let result = twopass::run_pathtrace(&loaded, &index, &scene, surfaces.as_ref(), &bars);
+            std::fs::create_dir_all(&args.out_dir)?;
+            write_image(
+                &args.out_dir.join("reference.exr"),
+                &result.image,
+                Exposure::Auto,
+            )?;
+            eprintln!(
+                "meshhaze: reference: {} spp in {:.1} s",
+                args.reference_spp, result.report.pass2.seconds
+            );
+            result.image.pixels
+        }
+    };
+    let bins = args
+        .sweep_bins
+        .iter()
+        .map(|t| {
+            let (a, b) = t
+                .split_once(['x', 'X'])
+                .ok_or_else(|| anyhow::anyhow!("--sweep-bins '{t}': expected NTHETAxNPHI"))?;
+            Ok([a.trim().parse()?, b.trim().parse()?])
+        })
+        .collect::<anyhow::Result<Vec<[usize; 2]>>>()?;
+    let sweep = converge::Sweep {
+        rays: args.sweep_rays.clone(),
+        optical: args.sweep_optical.clone(),
+        bins,
+        spp: args.sweep_spp.clone(),
+    };
+    let points = converge::sweep(
+        &loaded,
+        &index,
+        &spec,
+        surfaces.as_ref(),
+        &sweep,
+        &reference,
+        &bars,
+    )?;
+    converge::write_outputs(&args.out_dir, &points)?;
+    print!(
+        "{}",
+        std::fs::read_to_string(args.out_dir.join("converge.md"))?
+    );
+    eprintln!(
+        "meshhaze: wrote converge.csv, converge.md, converge.png, converge.svg in {}",
+        args.out_dir.display()
+    );
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Some(Command::Info(args)) => info(args),
+        Some(Command::Converge(args)) => converge(args),
         None => render(&cli.render),
     };
     match result {

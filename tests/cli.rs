@@ -317,3 +317,66 @@ fn a_saved_illumination_gives_the_same_image_and_is_refused_for_another_medium()
         text(&out.stderr)
     );
 }
+
+#[test]
+fn converge_writes_the_table_the_csv_and_both_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = meshhaze(&[
+        "converge",
+        "tests/data/small_51_binary.vtk",
+        "--array",
+        "lin",
+        "--size",
+        "16x12",
+        "-q",
+        "--out-dir",
+        dir.path().to_str().unwrap(),
+        "--reference-spp",
+        "16",
+        "--sweep-rays",
+        "2000,8000",
+        "--sweep-optical",
+        "2,4",
+        "--sweep-bins",
+        "2x4",
+        "--sweep-spp",
+        "1,4",
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let csv = std::fs::read_to_string(dir.path().join("converge.csv")).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next(),
+        Some("method,rays,optical,bins,spp,seconds,rmse,rel_rmse,max_abs")
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 2 * 2 + 2, "{csv}");
+    assert_eq!(
+        rows.iter()
+            .filter(|r| r.starts_with("twopass,2000,2x2x2,2x4,"))
+            .count(),
+        1,
+        "{csv}"
+    );
+    assert_eq!(
+        rows.iter().filter(|r| r.starts_with("pathtrace,")).count(),
+        2,
+        "{csv}"
+    );
+    for name in [
+        "converge.md",
+        "converge.png",
+        "converge.svg",
+        "reference.exr",
+    ] {
+        assert!(
+            std::fs::metadata(dir.path().join(name)).unwrap().len() > 100,
+            "{name}"
+        );
+    }
+    assert!(
+        text(&out.stdout).contains("| twopass | 8000 | 4x4x4 | 2x4 |"),
+        "{}",
+        text(&out.stdout)
+    );
+}

@@ -1,5 +1,6 @@
 //! Run statistics: what a run did and what it held.
 
+pub mod converge;
 mod run;
 
 pub use run::{FieldSummary, Memory, Optical, RunReport, SurfaceReport, Timings};
