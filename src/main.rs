@@ -151,7 +151,7 @@ enum Command {
     Info(InfoArgs),
     /// Error against run time: a converged reference, then sweeps of the two-pass method
     /// (rays x optical resolution x bins) and of the path tracer (spp), into --out-dir.
-    Converge(ConvergeArgs),
+    Converge(Box<ConvergeArgs>),
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
