@@ -96,19 +96,23 @@ fn pure_absorption_is_exact_and_the_furnace_returns_exactly_one() {
             "pixel {i}: {pixel} vs {expected}"
         );
     }
-    // Albedo 1 under a sky of radiance 1: every path ends seeing radiance 1, whatever it did.
+    // Albedo 1 under a sky of radiance 1: the medium vanishes. Forced collisions split each
+    // path's 1 into what passes through and what scatters, and roulette ends long paths, so
+    // a pixel is 1 on average: within 1 % over the image and 8 % per pixel at 16 spp.
     for phase in ["isotropic", "hg:0.8", "schlick:-0.6"] {
         let spec = SceneSpec {
             sigma: Some(6.0),
             kappa: Some(0.0),
             phase: Some(phase.into()),
             lights: Some(vec![Light::Sky { radiance: 1.0 }]),
-            spp: Some(4),
+            spp: Some(16),
             ..Default::default()
         };
         let (_, pixels) = path_traced(&loaded, view(spec, 16));
+        let mean = pixels.iter().map(|&p| f64::from(p)).sum::<f64>() / pixels.len() as f64;
+        assert!((mean - 1.0).abs() < 0.01, "{phase}: mean {mean}");
         assert!(
-            pixels.iter().all(|&p| (p - 1.0).abs() < 1e-6),
+            pixels.iter().all(|&p| (p - 1.0).abs() < 0.08),
             "{phase}: {:?}",
             pixels
                 .iter()

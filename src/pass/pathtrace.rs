@@ -4,7 +4,10 @@
 //!
 //! From the camera, a path flies exact free paths sampled with the scattering coefficient
 //! sigma_s and carries the absorption as a weight, beta *= exp(-kappa int rho ds) (the paper's
-//! volume attenuation), so pure absorption is exact and no path is lost to it; at a surface it
+//! volume attenuation), so pure absorption is exact and no path is lost to it. On a segment
+//! that leaves the scene, the light passing through it is added at once (weight exp(-tau_s))
+//! and the collision is forced into the medium (weight 1 - exp(-tau_s)): in thin haze every
+//! path scatters instead of most escaping unscattered. At a surface it
 //! reflects with probability R, cosine-weighted (else it ends). Paths with beta < 0.05 play
 //! Russian roulette (survive with probability beta / 0.05 at beta = 0.05): unbiased.
 //! At each scattering and each surface point, next-event estimation adds the suns and lamps:
@@ -63,7 +66,28 @@ impl PathTracer<'_> {
                 .surfaces
                 .and_then(|s| s.intersect(&ray, 0.0, f64::INFINITY));
             let t_surface = hit.map_or(f64::INFINITY, |h| h.t);
-            let collision = if sigma > 0.0 {
+            let environment = if depth == 0 { background } else { self.sky };
+            let collision = if sigma > 0.0 && hit.is_none() {
+                // An open segment: add the light that passes through it, exp(-tau_s) of it,
+                // and force the collision into the medium with weight 1 - exp(-tau_s)
+                // (forced collisions: every path scatters in thin haze).
+                let open = (0.0, f64::INFINITY);
+                let (_, _, tau_total) =
+                    sample_collision(self.medium, sigma, ray, open, hint, f64::INFINITY);
+                l += beta * (-(1.0 + kappa / sigma) * tau_total).exp() * environment;
+                let scattered = -(-tau_total).exp_m1();
+                if scattered <= 0.0 {
+                    return l;
+                }
+                let target = -(-rng.random::<f64>() * scattered).ln_1p();
+                let (collision, _, tau_s) =
+                    sample_collision(self.medium, sigma, ray, open, hint, target);
+                if collision.is_none() {
+                    return l; // rounding put the target past the medium's end
+                }
+                beta *= scattered * (-kappa / sigma * tau_s).exp();
+                collision
+            } else if sigma > 0.0 {
                 let target = -(1.0 - rng.random::<f64>()).ln();
                 let (collision, _, tau_s) =
                     sample_collision(self.medium, sigma, ray, (0.0, t_surface), hint, target);
@@ -123,7 +147,10 @@ impl PathTracer<'_> {
                 hint = None;
                 continue;
             }
-            return l + beta * if depth == 0 { background } else { self.sky };
+            if sigma > 0.0 {
+                return l; // what passes through an open segment is already added
+            }
+            return l + beta * environment;
         }
         l
     }
