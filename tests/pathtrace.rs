@@ -10,20 +10,6 @@ use meshhaze::light::Light;
 use meshhaze::pass::twopass::{self, Silent};
 use meshhaze::scene::{Scene, SceneSpec};
 
-fn field_mesh(lattice: &Lattice, value: impl Fn(DVec3) -> f64) -> FieldMesh {
-    let mesh = lattice.mesh();
-    let values = mesh.nodes().iter().map(|&p| value(p)).collect();
-    FieldMesh {
-        path: "lattice".into(),
-        field: meshhaze::field::NodalField::new("v", values),
-        mesh,
-        cell_counts: Default::default(),
-        skipped_cells: 0,
-        arrays: Vec::new(),
-        times: Default::default(),
-    }
-}
-
 fn view(spec: SceneSpec, size: usize) -> SceneSpec {
     SceneSpec {
         camera_position: Some([0.5, -2.5, 0.6]),
@@ -58,7 +44,7 @@ fn pure_absorption_is_exact_and_the_furnace_returns_exactly_one() {
         b: 0.5,
         origin: DVec3::ZERO,
     };
-    let loaded = field_mesh(&lattice, |p| linear.value(p));
+    let loaded = lattice.field(|p| linear.value(p));
     let kappa = 2.5;
     let (scene, pixels) = path_traced(
         &loaded,
@@ -124,7 +110,7 @@ fn pure_absorption_is_exact_and_the_furnace_returns_exactly_one() {
 #[test]
 fn a_thin_box_under_a_sun_matches_single_scattering() {
     let lattice = Lattice::new(4, 0.25).jitter(0.15, 2);
-    let loaded = field_mesh(&lattice, |_| 1.0);
+    let loaded = lattice.field(|_| 1.0);
     let (sigma, kappa) = (0.02, 0.08);
     let spec = SceneSpec {
         range: Some([0.0, 1.0]),
@@ -181,9 +167,7 @@ fn blocks(image: &[f32]) -> Vec<f64> {
 #[test]
 fn the_two_pass_method_converges_toward_the_path_tracer() {
     let lattice = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 4);
-    let loaded = field_mesh(&lattice, |p| {
-        (1.0 - 1.6 * (p - DVec3::splat(0.5)).length()).max(0.0)
-    });
+    let loaded = lattice.field(|p| (1.0 - 1.6 * (p - DVec3::splat(0.5)).length()).max(0.0));
     let index = MeshIndex::build(&loaded.mesh);
     let base = SceneSpec {
         range: Some([0.0, 1.0]),

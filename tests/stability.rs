@@ -11,20 +11,6 @@ use meshhaze::light::Light;
 use meshhaze::pass::twopass::{self, Silent, balance_residual};
 use meshhaze::scene::{Scene, SceneSpec};
 
-fn field_mesh(lattice: &Lattice, value: impl Fn(DVec3) -> f64) -> FieldMesh {
-    let mesh = lattice.mesh();
-    let values = mesh.nodes().iter().map(|&p| value(p)).collect();
-    FieldMesh {
-        path: "lattice".into(),
-        field: meshhaze::field::NodalField::new("v", values),
-        mesh,
-        cell_counts: Default::default(),
-        skipped_cells: 0,
-        arrays: Vec::new(),
-        times: Default::default(),
-    }
-}
-
 /// Renders with both methods; checks finiteness and the energy balance; returns the images.
 fn both(loaded: &FieldMesh, spec: SceneSpec) -> (Vec<f32>, Vec<f32>) {
     let index = MeshIndex::build(&loaded.mesh);
@@ -69,7 +55,7 @@ fn unit_box() -> Lattice {
 
 #[test]
 fn optically_thick_media_end_and_block_the_background() {
-    let loaded = field_mesh(&unit_box(), |_| 1.0);
+    let loaded = unit_box().field(|_| 1.0);
     for sigma_t in [1e3, 1e8, 1e12] {
         let spec = SceneSpec {
             range: Some([0.0, 1.0]),
@@ -103,7 +89,7 @@ fn optically_thick_media_end_and_block_the_background() {
 fn nearly_empty_and_extreme_coefficients_stay_finite() {
     let lattice = unit_box();
     // Densities down to 1e-30, a field zero almost everywhere, sigma and kappa of 0 and 1e12.
-    let tiny = field_mesh(&lattice, |p| 1e-30 * (1.0 + p.x));
+    let tiny = lattice.field(|p| 1e-30 * (1.0 + p.x));
     both(
         &tiny,
         SceneSpec {
@@ -114,7 +100,7 @@ fn nearly_empty_and_extreme_coefficients_stay_finite() {
             ..Default::default()
         },
     );
-    let spike = field_mesh(&lattice, |p| {
+    let spike = lattice.field(|p| {
         if (p - DVec3::splat(0.5)).length() < 0.1 {
             1.0
         } else {
@@ -159,7 +145,7 @@ fn nearly_empty_and_extreme_coefficients_stay_finite() {
 
 #[test]
 fn delta_phase_functions_pass_light_straight_on() {
-    let loaded = field_mesh(&unit_box(), |p| p.z);
+    let loaded = unit_box().field(|p| p.z);
     for phase in [
         "hg:1",
         "hg:-1",
@@ -183,7 +169,7 @@ fn delta_phase_functions_pass_light_straight_on() {
 
 #[test]
 fn cameras_and_lamps_inside_the_mesh_and_lights_that_miss() {
-    let loaded = field_mesh(&unit_box(), |p| p.x);
+    let loaded = unit_box().field(|p| p.x);
     let inside = SceneSpec {
         range: Some([0.0, 1.0]),
         camera_position: Some([0.5, 0.5, 0.5]),
@@ -224,7 +210,7 @@ fn coordinates_near_a_million_with_millimetre_cells() {
     let lattice = Lattice::new(4, 1e-3)
         .jitter(0.15, 7)
         .offset(DVec3::new(1e6, -1e6, 1e6));
-    let loaded = field_mesh(&lattice, |p| (p.x - 1e6) * 1e3);
+    let loaded = lattice.field(|p| (p.x - 1e6) * 1e3);
     let spec = SceneSpec {
         range: Some([0.0, 4.0]),
         sigma: Some(2000.0),

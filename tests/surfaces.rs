@@ -13,17 +13,7 @@ use meshhaze::scene::{Scene, SceneSpec};
 use meshhaze::surface::Surfaces;
 
 fn field_mesh(value: impl Fn(DVec3) -> f64) -> FieldMesh {
-    let mesh = Lattice::new(4, 0.25).jitter(0.15, 5).mesh();
-    let values = mesh.nodes().iter().map(|&p| value(p)).collect();
-    FieldMesh {
-        path: "lattice".into(),
-        field: meshhaze::field::NodalField::new("v", values),
-        mesh,
-        cell_counts: Default::default(),
-        skipped_cells: 0,
-        arrays: Vec::new(),
-        times: Default::default(),
-    }
+    Lattice::new(4, 0.25).jitter(0.15, 5).field(value)
 }
 
 /// The floor z = -0.5, x, y in [-1.5, 2.5] (around the unit box), as OBJ with Kd 0.6.

@@ -6,24 +6,9 @@ mod common;
 use common::{Lattice, Linear};
 use glam::DVec3;
 use meshhaze::accel::MeshIndex;
-use meshhaze::io::FieldMesh;
 use meshhaze::light::Light;
 use meshhaze::pass::twopass::{self, Silent, balance_residual};
 use meshhaze::scene::{Scene, SceneSpec};
-
-fn field_mesh(lattice: &Lattice, value: impl Fn(DVec3) -> f64) -> FieldMesh {
-    let mesh = lattice.mesh();
-    let values = mesh.nodes().iter().map(|&p| value(p)).collect();
-    FieldMesh {
-        path: "lattice".into(),
-        field: meshhaze::field::NodalField::new("v", values),
-        mesh,
-        cell_counts: Default::default(),
-        skipped_cells: 0,
-        arrays: Vec::new(),
-        times: Default::default(),
-    }
-}
 
 fn camera_spec(spec: SceneSpec, size: usize) -> SceneSpec {
     SceneSpec {
@@ -44,7 +29,7 @@ fn pure_absorption_of_a_linear_field_is_exact_per_pixel() {
         b: 0.5,
         origin: DVec3::ZERO,
     };
-    let loaded = field_mesh(&lattice, |p| linear.value(p));
+    let loaded = lattice.field(|p| linear.value(p));
     let index = MeshIndex::build(&loaded.mesh);
     let kappa = 3.0;
     let spec = camera_spec(
@@ -104,7 +89,7 @@ fn the_white_furnace_makes_the_medium_vanish() {
         b: 0.3,
         origin: DVec3::ZERO,
     };
-    let loaded = field_mesh(&lattice, |p| linear.value(p));
+    let loaded = lattice.field(|p| linear.value(p));
     let index = MeshIndex::build(&loaded.mesh);
     for phase in ["isotropic", "hg:0.7"] {
         let spec = camera_spec(
@@ -142,7 +127,7 @@ fn a_thin_box_under_a_sun_matches_single_scattering() {
     // sigma_t = 0.1 (double scattering ~ 1 % of single). A horizontal camera ray at height z
     // sees L = sigma_s E e^(-sigma_t (1 - z)) / (4 pi) (1 - e^(-sigma_t)) / sigma_t.
     let lattice = Lattice::new(4, 0.25).jitter(0.15, 2);
-    let loaded = field_mesh(&lattice, |_| 1.0);
+    let loaded = lattice.field(|_| 1.0);
     let index = MeshIndex::build(&loaded.mesh);
     let (sigma, kappa) = (0.02, 0.08);
     let spec = SceneSpec {
@@ -194,7 +179,7 @@ fn the_error_falls_as_one_over_the_square_root_of_the_photons() {
         b: 0.3,
         origin: DVec3::ZERO,
     };
-    let loaded = field_mesh(&lattice, |p| linear.value(p));
+    let loaded = lattice.field(|p| linear.value(p));
     let index = MeshIndex::build(&loaded.mesh);
     let render = |rays: u64, seed: u64| {
         let spec = camera_spec(
@@ -244,7 +229,7 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
     // zero outside a ball. The render over the occupied sub-mesh must equal camera rays that
     // walk every tet, pixel for pixel.
     let lattice = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 6);
-    let loaded = field_mesh(&lattice, |p| (p - DVec3::splat(0.5)).length());
+    let loaded = lattice.field(|p| (p - DVec3::splat(0.5)).length());
     let index = MeshIndex::build(&loaded.mesh);
     for above in ["clamp", "cut"] {
         let spec = camera_spec(
@@ -320,16 +305,7 @@ fn total_absorption_of_a_wide_slab_matches_adding_doubling() {
         *p = DVec3::new(12.0 * p.x - 6.0, 12.0 * p.y - 6.0, p.z);
     }
     let mesh = meshhaze::mesh::TetMesh::new(lattice_mesh.0, lattice_mesh.1).unwrap();
-    let values = vec![1.0; mesh.nodes().len()];
-    let loaded = FieldMesh {
-        path: "slab".into(),
-        field: meshhaze::field::NodalField::new("v", values),
-        mesh,
-        cell_counts: Default::default(),
-        skipped_cells: 0,
-        arrays: Vec::new(),
-        times: Default::default(),
-    };
+    let loaded = common::field_on(mesh, |_| 1.0);
     let index = MeshIndex::build(&loaded.mesh);
     let mut compared = 0;
     for case in table["cases"].as_array().unwrap() {

@@ -17,16 +17,13 @@
 //! (suns and lamps are delta lights: only next-event estimation reaches them). The camera
 //! segment uses the render-pass absorption like pass 2; later segments the physical one.
 
-use std::time::Instant;
-
 use rand::Rng;
 use rand::rngs::StdRng;
-use rayon::prelude::*;
 
 use super::direct::DirectLight;
-use super::energize::{MAX_SCATTERINGS, stream_rng};
+use super::energize::MAX_SCATTERINGS;
 use super::flight::{sample_collision, transmittance};
-use super::render::{Image, RenderSettings, RenderStats};
+use super::render::{Image, RenderSettings, RenderStats, render_pixels};
 use crate::accel::Ray;
 use crate::camera::Camera;
 use crate::light::direction_around;
@@ -155,58 +152,15 @@ impl PathTracer<'_> {
         l
     }
 
-    /// The image, spp paths per pixel (one stream per pixel; stratified jitter as pass 2).
+    /// The image, spp paths per pixel (sampled as pass 2 samples its pixels).
     pub fn render(
         &self,
         camera: &Camera,
         settings: &RenderSettings,
         progress: &(dyn Fn(u64) + Sync),
     ) -> (Image, RenderStats) {
-        let start = Instant::now();
-        let (w, h) = (camera.width, camera.height);
-        let spp = settings.spp.max(1);
-        let grid = f64::from(spp).sqrt().ceil() as u32;
-        let rows: Vec<Vec<f32>> = (0..h)
-            .into_par_iter()
-            .map(|y| {
-                let row = (0..w)
-                    .map(|x| {
-                        let mut rng = stream_rng(settings.seed ^ 0x7a7e_5eed, (y * w + x) as u64);
-                        let mut sum = 0.0;
-                        for s in 0..spp {
-                            let (jx, jy) = if spp == 1 {
-                                (0.5, 0.5)
-                            } else {
-                                let (i, j) = (s % grid, s / grid);
-                                (
-                                    (f64::from(i) + rng.random::<f64>()) / f64::from(grid),
-                                    (f64::from(j) + rng.random::<f64>()) / f64::from(grid),
-                                )
-                            };
-                            sum += self.radiance(
-                                camera.ray(x as f64 + jx, y as f64 + jy),
-                                settings.background,
-                                &mut rng,
-                            );
-                        }
-                        (sum / f64::from(spp)) as f32
-                    })
-                    .collect();
-                progress(w as u64);
-                row
-            })
-            .collect();
-        let image = Image {
-            width: w,
-            height: h,
-            pixels: rows.concat(),
-        };
-        (
-            image,
-            RenderStats {
-                camera_rays: (w * h) as u64 * u64::from(spp),
-                seconds: start.elapsed().as_secs_f64(),
-            },
-        )
+        render_pixels(camera, settings, 0x7a7e_5eed, progress, |ray, rng| {
+            self.radiance(ray, settings.background, rng)
+        })
     }
 }

@@ -22,6 +22,7 @@ use crate::optics::medium::{Coefficients, Medium};
 use crate::surface::store::SurfaceStore;
 use crate::surface::{SurfaceHit, Surfaces};
 use rand::Rng;
+use rand::rngs::StdRng;
 
 /// Transmittance below which a camera ray stops.
 pub const T_CUTOFF: f64 = 1e-9;
@@ -141,8 +142,7 @@ pub fn radiance(
     }
 }
 
-/// Renders the image: spp = 1 is one ray through each pixel centre; more is stratified
-/// jitter on a ceil(sqrt(spp)) grid in the pixel. Rows in parallel; a random stream per pixel.
+/// Renders the image by pass 2: see [`render_pixels`] for the sampling of each pixel.
 pub fn render(
     medium: &dyn Medium,
     coefficients: Coefficients,
@@ -152,43 +152,51 @@ pub fn render(
     settings: &RenderSettings,
     progress: &(dyn Fn(u64) + Sync),
 ) -> (Image, RenderStats) {
+    render_pixels(camera, settings, 0x05ee_d0f9_a552, progress, |ray, _| {
+        radiance(
+            medium,
+            coefficients,
+            illumination,
+            shading,
+            settings.background,
+            ray,
+        )
+    })
+}
+
+/// Every pixel's mean of `settings.spp` estimates `estimate(ray, rng)`: spp = 1 is one ray
+/// through the pixel centre, more is stratified jitter on a ceil(sqrt(spp)) grid in the pixel.
+/// Rows in parallel, one random stream per pixel (from the seed and `salt`), so the image does
+/// not depend on the number of threads.
+pub fn render_pixels(
+    camera: &Camera,
+    settings: &RenderSettings,
+    salt: u64,
+    progress: &(dyn Fn(u64) + Sync),
+    estimate: impl Fn(Ray, &mut StdRng) -> f64 + Sync,
+) -> (Image, RenderStats) {
     let start = Instant::now();
     let (w, h) = (camera.width, camera.height);
     let spp = settings.spp.max(1);
-    let grid = (f64::from(spp)).sqrt().ceil() as u32;
+    let grid = f64::from(spp).sqrt().ceil() as u32;
     let rows: Vec<Vec<f32>> = (0..h)
         .into_par_iter()
         .map(|y| {
             let row = (0..w)
                 .map(|x| {
+                    let mut rng = stream_rng(settings.seed ^ salt, (y * w + x) as u64);
                     let mut sum = 0.0;
-                    if spp == 1 {
-                        let ray = camera.ray(x as f64 + 0.5, y as f64 + 0.5);
-                        sum = radiance(
-                            medium,
-                            coefficients,
-                            illumination,
-                            shading,
-                            settings.background,
-                            ray,
-                        );
-                    } else {
-                        let mut rng =
-                            stream_rng(settings.seed ^ 0x05ee_d0f9_a552, (y * w + x) as u64);
-                        for s in 0..spp {
+                    for s in 0..spp {
+                        let (jx, jy) = if spp == 1 {
+                            (0.5, 0.5)
+                        } else {
                             let (i, j) = (s % grid, s / grid);
-                            let jx = (f64::from(i) + rng.random::<f64>()) / f64::from(grid);
-                            let jy = (f64::from(j) + rng.random::<f64>()) / f64::from(grid);
-                            let ray = camera.ray(x as f64 + jx, y as f64 + jy);
-                            sum += radiance(
-                                medium,
-                                coefficients,
-                                illumination,
-                                shading,
-                                settings.background,
-                                ray,
-                            );
-                        }
+                            (
+                                (f64::from(i) + rng.random::<f64>()) / f64::from(grid),
+                                (f64::from(j) + rng.random::<f64>()) / f64::from(grid),
+                            )
+                        };
+                        sum += estimate(camera.ray(x as f64 + jx, y as f64 + jy), &mut rng);
                     }
                     (sum / f64::from(spp)) as f32
                 })

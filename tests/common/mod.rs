@@ -110,11 +110,30 @@ impl Lattice {
         (nodes, tets)
     }
 
+    /// The lattice with node values `value(p)`, as a loaded field.
+    pub fn field(&self, value: impl Fn(DVec3) -> f64) -> meshhaze::io::FieldMesh {
+        field_on(self.mesh(), value)
+    }
+
     pub fn mesh(&self) -> TetMesh {
         let (nodes, tets) = self.build();
         let mesh = TetMesh::new(nodes, tets).unwrap();
         mesh.validate().unwrap();
         mesh
+    }
+}
+
+/// A mesh with node values `value(p)`, as a loaded field.
+pub fn field_on(mesh: TetMesh, value: impl Fn(DVec3) -> f64) -> meshhaze::io::FieldMesh {
+    let values = mesh.nodes().iter().map(|&p| value(p)).collect();
+    meshhaze::io::FieldMesh {
+        path: "generated".into(),
+        field: NodalField::new("v", values),
+        mesh,
+        cell_counts: Default::default(),
+        skipped_cells: 0,
+        arrays: Vec::new(),
+        times: Default::default(),
     }
 }
 
