@@ -2,7 +2,7 @@
 //! BVH where rays enter, and the exact cell-to-cell ray walk.
 
 mod boundary;
-mod frame;
+pub(crate) mod frame;
 mod line;
 pub mod locate;
 pub mod walk;

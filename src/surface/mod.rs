@@ -18,6 +18,7 @@ use obvhs::bvh2::builder::build_bvh2;
 use obvhs::ray::{Ray as BvhRay, RayHit};
 
 use crate::accel::Ray;
+use crate::accel::frame::Frame;
 use crate::geometry::Bounds;
 
 /// Rec. 709 luminance of a linear RGB colour.
@@ -183,8 +184,7 @@ pub fn intersect_triangle(
 pub struct Surfaces {
     pub meshes: SurfaceMeshes,
     bvh: Bvh2,
-    center: DVec3,
-    pad: f32,
+    frame: Frame,
     bounds: Bounds,
     pub build_time: Duration,
 }
@@ -193,36 +193,18 @@ impl Surfaces {
     pub fn new(meshes: SurfaceMeshes) -> Surfaces {
         let start = std::time::Instant::now();
         let bounds = Bounds::from_points(meshes.triangles.iter().flat_map(|t| t.vertices.iter()));
-        let center = if bounds.is_empty() {
-            DVec3::ZERO
-        } else {
-            bounds.center()
-        };
-        let extent = if bounds.is_empty() {
-            0.0
-        } else {
-            bounds.diagonal().max_element()
-        };
-        let pad = (1e-6 * extent) as f32 + f32::MIN_POSITIVE;
+        let frame = Frame::new(bounds);
         let aabbs: Vec<Aabb> = meshes
             .triangles
             .iter()
-            .map(|t| {
-                let local = t
-                    .vertices
-                    .map(|p| glam::Vec3A::from((p - center).as_vec3()));
-                let min = local[0].min(local[1]).min(local[2]) - pad;
-                let max = local[0].max(local[1]).max(local[2]) + pad;
-                Aabb::new(min, max)
-            })
+            .map(|t| frame.aabb(&t.vertices))
             .collect();
         let mut time = Duration::ZERO;
         let bvh = build_bvh2(&aabbs, BvhBuildParams::fast_build(), &mut time);
         Surfaces {
             meshes,
             bvh,
-            center,
-            pad,
+            frame,
             bounds,
             build_time: start.elapsed(),
         }
@@ -242,8 +224,8 @@ impl Surfaces {
             return None;
         }
         let (box_in, box_out) = Bounds {
-            min: self.bounds.min - f64::from(self.pad),
-            max: self.bounds.max + f64::from(self.pad),
+            min: self.bounds.min - f64::from(self.frame.pad()),
+            max: self.bounds.max + f64::from(self.frame.pad()),
         }
         .clip_ray(ray.origin, ray.direction)?;
         let (start, end) = (t_min.max(box_in), t_max.min(box_out));
@@ -253,10 +235,10 @@ impl Surfaces {
         let speed = ray.direction.length();
         let origin = ray.origin + start * ray.direction;
         let bvh_ray = BvhRay::new(
-            (origin - self.center).as_vec3().into(),
+            self.frame.local(origin),
             (ray.direction / speed).as_vec3().into(),
             0.0,
-            ((end - start) * speed * (1.0 + 1e-6)) as f32 + self.pad,
+            ((end - start) * speed * (1.0 + 1e-6)) as f32 + self.frame.pad(),
         );
         let mut best: Option<SurfaceHit> = None;
         let mut hit = RayHit::none();
@@ -276,7 +258,7 @@ impl Surfaces {
                         b1,
                         b2,
                     });
-                    ((t - start).max(0.0) * speed * (1.0 + 1e-6)) as f32 + self.pad
+                    ((t - start).max(0.0) * speed * (1.0 + 1e-6)) as f32 + self.frame.pad()
                 }
                 None => f32::INFINITY,
             }
