@@ -11,6 +11,7 @@ use super::pathtrace::PathTracer;
 use super::render::{Image, RenderStats, SurfaceShading, render};
 use crate::accel::MeshIndex;
 use crate::io::FieldMesh;
+use crate::light::SceneSphere;
 use crate::mesh::TetMesh;
 use crate::optics::medium::{Medium, TetMedium, occupied_submesh};
 use crate::report::{RunReport, SurfaceReport};
@@ -179,7 +180,19 @@ pub fn run(
         report.memory.surfaces = s.memory_bytes() + store.memory_bytes();
         store
     });
-    let light_power: f64 = scene.lights.iter().map(|l| l.power(scene.sphere)).sum();
+    // Without surfaces only the non-empty tets can scatter: aim the photons at them.
+    let sphere = if surfaces.is_none() && mesh.tet_count() < loaded.mesh.tet_count() {
+        occupied_sphere(mesh).unwrap_or(scene.sphere)
+    } else {
+        scene.sphere
+    };
+    if sphere != scene.sphere {
+        report.left_out.push(format!(
+            "photons outside the haze: lights aim at the sphere around the non-empty tets (radius {:.4} m instead of {:.4} m)",
+            sphere.radius, scene.sphere.radius
+        ));
+    }
+    let light_power: f64 = scene.lights.iter().map(|l| l.power(sphere)).sum();
 
     let illumination = if saved.is_some() {
         report
@@ -200,6 +213,7 @@ pub fn run(
         Some(energize(
             &medium,
             scene,
+            sphere,
             surfaces.zip(store.as_mut()),
             progress,
             &mut report,
@@ -247,6 +261,7 @@ pub fn run(
 fn energize(
     medium: &dyn Medium,
     scene: &Scene,
+    sphere: SceneSphere,
     surfaces: Option<(&Surfaces, &mut SurfaceStore)>,
     progress: &dyn Progress,
     report: &mut RunReport,
@@ -266,7 +281,7 @@ fn energize(
         coefficients: scene.coefficients,
         phase: scene.phase,
         lights: &scene.lights,
-        sphere: scene.sphere,
+        sphere,
         grid: scene.grid,
         bins: scene.bins,
         photons: scene.rays,
@@ -289,6 +304,20 @@ fn energize(
     let illumination = Illumination::new(scene.grid, scene.bins, power, sigma_s_volume, &matrix);
     report.timings.radiance_conversion = t.elapsed().as_secs_f64();
     illumination
+}
+
+/// The bounding sphere of the nodes of a mesh's tets, or None for a mesh without tets.
+fn occupied_sphere(mesh: &TetMesh) -> Option<SceneSphere> {
+    let bounds = crate::geometry::Bounds::from_points(
+        mesh.tets()
+            .iter()
+            .flatten()
+            .map(|&n| &mesh.nodes()[n as usize]),
+    );
+    (!bounds.is_empty()).then(|| SceneSphere {
+        center: bounds.center(),
+        radius: 0.5 * bounds.diagonal().length() * (1.0 + 1e-9) + f64::MIN_POSITIVE,
+    })
 }
 
 /// The energy balance's residual relative to the emitted power.
