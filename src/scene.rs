@@ -275,16 +275,7 @@ impl Scene {
         };
         camera.validate()?;
         let seed = *spec.seed.get_or_insert(1);
-        let sky: f64 = lights
-            .iter()
-            .map(|l| {
-                if let Light::Sky { radiance } = l {
-                    *radiance
-                } else {
-                    0.0
-                }
-            })
-            .sum();
+        let sky = crate::light::sky_radiance(&lights);
         let render = RenderSettings {
             spp: (*spec.spp.get_or_insert(1)).max(1),
             // Escaping camera rays see the sky, if there is one.
@@ -311,6 +302,13 @@ impl Scene {
             render,
             seed,
         })
+    }
+}
+
+impl Scene {
+    /// How far rays leaving a surface start off it (m): 1e-7 of the scene's radius.
+    pub fn surface_offset(&self) -> f64 {
+        1e-7 * self.sphere.radius
     }
 }
 

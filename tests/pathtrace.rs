@@ -109,40 +109,16 @@ fn pure_absorption_is_exact_and_the_furnace_returns_exactly_one() {
 
 #[test]
 fn a_thin_box_under_a_sun_matches_single_scattering() {
-    let lattice = Lattice::new(4, 0.25).jitter(0.15, 2);
-    let loaded = lattice.field(|_| 1.0);
-    let (sigma, kappa) = (0.02, 0.08);
-    let spec = SceneSpec {
-        range: Some([0.0, 1.0]),
-        sigma: Some(sigma),
-        kappa: Some(kappa),
-        phase: Some("isotropic".into()),
-        lights: Some(vec![Light::Sun {
-            direction: [0.0, 0.0, -1.0],
-            irradiance: 1.0,
-        }]),
-        camera_position: Some([0.5, -200.0, 0.5]),
-        focal_point: Some([0.5, 0.5, 0.5]),
-        view_angle: Some(0.25),
-        size: Some([1, 8]),
-        spp: Some(200_000),
-        ..Default::default()
-    };
-    let (scene, pixels) = path_traced(&loaded, spec);
-    let sigma_t = sigma + kappa;
-    for (y, &pixel) in pixels.iter().enumerate().take(7).skip(1) {
-        let ray = scene.camera.ray(0.5, y as f64 + 0.5);
-        let (t0, _) = loaded
-            .mesh
-            .bounds()
-            .clip_ray(ray.origin, ray.direction)
-            .unwrap();
-        let z = ray.at(t0).z;
-        let expected = sigma / (4.0 * std::f64::consts::PI)
-            * (-sigma_t * (1.0 - z)).exp()
-            * (1.0 - (-sigma_t).exp())
-            / sigma_t;
-        let got = f64::from(pixel);
+    let loaded = Lattice::new(4, 0.25).jitter(0.15, 2).field(|_| 1.0);
+    let (scene, pixels) = path_traced(
+        &loaded,
+        SceneSpec {
+            spp: Some(200_000),
+            ..common::thin_box_spec()
+        },
+    );
+    for (y, z, expected) in common::thin_box_expected(&scene.camera, &loaded.mesh.bounds()) {
+        let got = f64::from(pixels[y]);
         // MC error ~1.5 %, double scattering ~1 %.
         assert!(
             (got / expected - 1.0).abs() < 0.05,

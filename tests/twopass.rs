@@ -123,46 +123,16 @@ fn the_white_furnace_makes_the_medium_vanish() {
 
 #[test]
 fn a_thin_box_under_a_sun_matches_single_scattering() {
-    // Uniform density 1 in [0, 1]^3, sun straight down with E = 1, albedo 0.2 and
-    // sigma_t = 0.1 (double scattering ~ 1 % of single). A horizontal camera ray at height z
-    // sees L = sigma_s E e^(-sigma_t (1 - z)) / (4 pi) (1 - e^(-sigma_t)) / sigma_t.
-    let lattice = Lattice::new(4, 0.25).jitter(0.15, 2);
-    let loaded = lattice.field(|_| 1.0);
+    let loaded = Lattice::new(4, 0.25).jitter(0.15, 2).field(|_| 1.0);
     let index = MeshIndex::build(&loaded.mesh);
-    let (sigma, kappa) = (0.02, 0.08);
     let spec = SceneSpec {
-        range: Some([0.0, 1.0]),
-        sigma: Some(sigma),
-        kappa: Some(kappa),
-        phase: Some("isotropic".into()),
-        lights: Some(vec![Light::Sun {
-            direction: [0.0, 0.0, -1.0],
-            irradiance: 1.0,
-        }]),
         optical: Some([1, 1, 8]),
         rays: Some(4_000_000),
-        // An orthographic-like view: far away, narrow, looking along +y.
-        camera_position: Some([0.5, -200.0, 0.5]),
-        focal_point: Some([0.5, 0.5, 0.5]),
-        view_angle: Some(0.25),
-        size: Some([1, 8]),
-        ..Default::default()
+        ..common::thin_box_spec()
     };
     let scene = Scene::resolve(spec, &loaded, None).unwrap();
     let result = twopass::run(&loaded, &index, &scene, None, None, &Silent);
-    let sigma_t = sigma + kappa;
-    for y in 1..7 {
-        let ray = scene.camera.ray(0.5, y as f64 + 0.5);
-        let (t0, _) = loaded
-            .mesh
-            .bounds()
-            .clip_ray(ray.origin, ray.direction)
-            .unwrap();
-        let z = ray.at(t0).z;
-        let expected = sigma / (4.0 * std::f64::consts::PI)
-            * (-sigma_t * (1.0 - z)).exp()
-            * (1.0 - (-sigma_t).exp())
-            / sigma_t;
+    for (y, z, expected) in common::thin_box_expected(&scene.camera, &loaded.mesh.bounds()) {
         let got = f64::from(result.image.pixels[y]);
         assert!(
             (got / expected - 1.0).abs() < 0.05,

@@ -50,6 +50,20 @@ pub enum Light {
     },
 }
 
+/// The total radiance of the skies among `lights` (what an escaping ray sees of them).
+pub fn sky_radiance(lights: &[Light]) -> f64 {
+    lights
+        .iter()
+        .map(|l| {
+            if let Light::Sky { radiance } = l {
+                *radiance
+            } else {
+                0.0
+            }
+        })
+        .sum()
+}
+
 /// Builds an orthonormal basis (t, b) perpendicular to unit n (Duff et al. 2017).
 pub fn orthonormal_basis(n: DVec3) -> (DVec3, DVec3) {
     let sign = 1f64.copysign(n.z);

@@ -117,6 +117,13 @@ impl<'a> TetMedium<'a> {
     }
 }
 
+impl TetMedium<'_> {
+    /// The mesh this medium walks.
+    pub fn mesh(&self) -> &TetMesh {
+        self.walker.mesh
+    }
+}
+
 impl Medium for TetMedium<'_> {
     fn bounds(&self) -> Bounds {
         self.walker.mesh.bounds()

@@ -62,20 +62,22 @@ pub fn illumination_header(
     }
 }
 
-/// The mesh the methods walk: the sub-mesh of non-empty tets when some are empty (noted in
-/// the report), else the mesh itself.
-fn walked_mesh<'a>(
+/// The medium both methods walk: over the sub-mesh of non-empty tets when some are empty
+/// (built into `storage` and noted in the report, with its time), else over the mesh itself.
+fn walked_medium<'a>(
     loaded: &'a FieldMesh,
     index: &'a MeshIndex,
     scene: &Scene,
     report: &mut RunReport,
     storage: &'a mut Option<(TetMesh, MeshIndex)>,
-) -> (&'a TetMesh, &'a MeshIndex) {
+) -> TetMedium<'a> {
+    let start = Instant::now();
     *storage = occupied_submesh(&loaded.mesh, &loaded.field, &scene.transfer).map(|mesh| {
         let index = MeshIndex::build(&mesh);
         (mesh, index)
     });
-    match storage {
+    let stored: &'a Option<(TetMesh, MeshIndex)> = storage;
+    let (mesh, index) = match stored {
         Some((mesh, own)) => {
             report.left_out.push(format!(
                 "empty tets: {} of {} have density 0 everywhere; rays jump over them",
@@ -86,7 +88,9 @@ fn walked_mesh<'a>(
             (mesh, own)
         }
         None => (&loaded.mesh, index),
-    }
+    };
+    report.timings.empty_space_skipping = start.elapsed().as_secs_f64();
+    TetMedium::new(mesh, &loaded.field, index, scene.transfer)
 }
 
 /// The reference path tracer (`--method pathtrace`) on the same scene.
@@ -100,20 +104,8 @@ pub fn run_pathtrace(
     let start = Instant::now();
     let mut report = RunReport::new(loaded, scene);
     let mut skip = None;
-    let (mesh, index) = walked_mesh(loaded, index, scene, &mut report, &mut skip);
-    report.timings.empty_space_skipping = start.elapsed().as_secs_f64();
-    let medium = TetMedium::new(mesh, &loaded.field, index, scene.transfer);
-    let sky = scene
-        .lights
-        .iter()
-        .map(|l| {
-            if let crate::light::Light::Sky { radiance } = l {
-                *radiance
-            } else {
-                0.0
-            }
-        })
-        .sum();
+    let medium = walked_medium(loaded, index, scene, &mut report, &mut skip);
+    let sky = crate::light::sky_radiance(&scene.lights);
     let tracer = PathTracer {
         medium: &medium,
         coefficients: scene.coefficients,
@@ -126,7 +118,7 @@ pub fn run_pathtrace(
         },
         surfaces,
         sky,
-        offset: 1e-7 * scene.sphere.radius,
+        offset: scene.surface_offset(),
     };
     report
         .left_out
@@ -159,10 +151,8 @@ pub fn run(
     let start = Instant::now();
     let mut report = RunReport::new(loaded, scene);
     let mut skip = None;
-    let (mesh, index) = walked_mesh(loaded, index, scene, &mut report, &mut skip);
-    report.timings.empty_space_skipping = start.elapsed().as_secs_f64();
-    let medium = TetMedium::new(mesh, &loaded.field, index, scene.transfer);
-    let offset = 1e-7 * scene.sphere.radius;
+    let medium = walked_medium(loaded, index, scene, &mut report, &mut skip);
+    let offset = scene.surface_offset();
     let mut store = surfaces.map(|s| {
         let store = SurfaceStore::new(s, scene.grid.cell_size().min_element());
         report.surfaces = Some(SurfaceReport {
@@ -181,8 +171,9 @@ pub fn run(
         store
     });
     // Without surfaces only the non-empty tets can scatter: aim the photons at them.
-    let sphere = if surfaces.is_none() && mesh.tet_count() < loaded.mesh.tet_count() {
-        occupied_sphere(mesh).unwrap_or(scene.sphere)
+    let walked = medium.mesh();
+    let sphere = if surfaces.is_none() && walked.tet_count() < loaded.mesh.tet_count() {
+        occupied_sphere(walked).unwrap_or(scene.sphere)
     } else {
         scene.sphere
     };
@@ -287,7 +278,7 @@ fn energize(
         photons: scene.rays,
         seed: scene.seed,
         surfaces: surfaces.as_ref().map(|(s, store)| (*s, &**store)),
-        surface_offset: 1e-7 * scene.sphere.radius,
+        surface_offset: scene.surface_offset(),
     };
     let (deposits, stats): (Deposits, EnergizeStats) = pass.run(&|n| progress.advance(n));
     let power = deposits.power;

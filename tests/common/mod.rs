@@ -258,3 +258,52 @@ pub fn random_unit(rng: &mut StdRng) -> DVec3 {
         }
     }
 }
+
+/// The thin box of the single-scattering tests: uniform density 1 in [0, 1]^3 with
+/// sigma = 0.02 and kappa = 0.08 (albedo 0.2, sigma_t = 0.1: double scattering ~1 % of
+/// single), isotropic, a sun straight down with E = 1, seen along +y by a far, narrow camera
+/// one pixel wide and eight high.
+pub fn thin_box_spec() -> meshhaze::scene::SceneSpec {
+    meshhaze::scene::SceneSpec {
+        range: Some([0.0, 1.0]),
+        sigma: Some(THIN_BOX.0),
+        kappa: Some(THIN_BOX.1),
+        phase: Some("isotropic".into()),
+        lights: Some(vec![meshhaze::light::Light::Sun {
+            direction: [0.0, 0.0, -1.0],
+            irradiance: 1.0,
+        }]),
+        camera_position: Some([0.5, -200.0, 0.5]),
+        focal_point: Some([0.5, 0.5, 0.5]),
+        view_angle: Some(0.25),
+        size: Some([1, 8]),
+        ..Default::default()
+    }
+}
+
+/// (sigma, kappa) of [`thin_box_spec`].
+pub const THIN_BOX: (f64, f64) = (0.02, 0.08);
+
+/// For the rows 1 to 6 of the thin-box image: (row, height z where the ray enters, single-
+/// scattering radiance L = sigma E e^(-sigma_t (1 - z)) / (4 pi) (1 - e^(-sigma_t)) / sigma_t).
+pub fn thin_box_expected(
+    camera: &meshhaze::camera::Camera,
+    bounds: &Bounds,
+) -> Vec<(usize, f64, f64)> {
+    let (sigma, kappa) = THIN_BOX;
+    let sigma_t = sigma + kappa;
+    (1..7)
+        .map(|y| {
+            let ray = camera.ray(0.5, y as f64 + 0.5);
+            let (t0, _) = bounds
+                .clip_ray(ray.origin, ray.direction)
+                .expect("the row sees the box");
+            let z = ray.at(t0).z;
+            let radiance = sigma / (4.0 * std::f64::consts::PI)
+                * (-sigma_t * (1.0 - z)).exp()
+                * (1.0 - (-sigma_t).exp())
+                / sigma_t;
+            (y, z, radiance)
+        })
+        .collect()
+}
