@@ -189,10 +189,12 @@ struct ConvergeArgs {
     /// Where converge.csv, converge.md, converge.png, converge.svg (and reference.exr) go.
     #[arg(long)]
     out_dir: PathBuf,
-    /// A converged reference image (.exr); default: path-traced with --reference-spp.
-    #[arg(long)]
-    reference: Option<PathBuf>,
-    /// Paths per pixel of the path-traced reference.
+    /// A converged reference image (.exr), or two independent ones A.exr,B.exr whose
+    /// difference measures the reference's own noise (subtracted from every error); default:
+    /// path-traced in two halves of --reference-spp / 2 each.
+    #[arg(long, value_delimiter = ',', num_args = 1..=2)]
+    reference: Vec<PathBuf>,
+    /// Paths per pixel of the path-traced reference (both halves together).
     #[arg(long, default_value_t = 256)]
     reference_spp: u32,
     /// Photons of the two-pass points.
@@ -695,33 +697,55 @@ fn converge(args: &ConvergeArgs) -> anyhow::Result<()> {
     let bounds = surfaces.as_ref().map(Surfaces::bounds);
     let base = Scene::resolve(spec.clone(), &loaded, bounds)?;
     let (width, height) = (base.camera.width, base.camera.height);
-    let reference = match &args.reference {
-        Some(path) => converge::read_reference(path, width, height)?,
-        None => {
-            let scene = Scene::resolve(
-                SceneSpec {
-                    method: Some("pathtrace".into()),
-                    spp: Some(args.reference_spp),
-                    seed: Some(base.seed ^ 0x5eed),
-                    ..spec.clone()
-                },
-                &loaded,
-                bounds,
-            )?;
-            let result = twopass::run_pathtrace(&loaded, &index, &scene, surfaces.as_ref(), &bars);
+    let reference = match args.reference.as_slice() {
+        [one] => converge::Reference::single(converge::read_reference(one, width, height)?),
+        [a, b] => converge::Reference::from_halves(
+            &converge::read_reference(a, width, height)?,
+            &converge::read_reference(b, width, height)?,
+        ),
+        _ => {
+            let spp = (args.reference_spp / 2).max(1);
             std::fs::create_dir_all(&args.out_dir)?;
-            write_image(
-                &args.out_dir.join("reference.exr"),
-                &result.image,
-                Exposure::Auto,
-            )?;
-            eprintln!(
-                "meshhaze: reference: {} spp in {:.1} s",
-                args.reference_spp, result.report.pass2.seconds
-            );
-            result.image.pixels
+            let mut halves = Vec::new();
+            for (half, name) in ["reference_a.exr", "reference_b.exr"].iter().enumerate() {
+                let scene = Scene::resolve(
+                    SceneSpec {
+                        method: Some("pathtrace".into()),
+                        spp: Some(spp),
+                        seed: Some(base.seed ^ (0x5eed + half as u64)),
+                        ..spec.clone()
+                    },
+                    &loaded,
+                    bounds,
+                )?;
+                let result =
+                    twopass::run_pathtrace(&loaded, &index, &scene, surfaces.as_ref(), &bars);
+                write_image(&args.out_dir.join(name), &result.image, Exposure::Auto)?;
+                eprintln!(
+                    "meshhaze: reference half {}: {spp} spp in {:.1} s",
+                    half + 1,
+                    result.report.pass2.seconds
+                );
+                halves.push(result.image);
+            }
+            let reference = converge::Reference::from_halves(&halves[0].pixels, &halves[1].pixels);
+            let mean = meshhaze::pass::render::Image {
+                pixels: reference.pixels.clone(),
+                ..halves[0].clone()
+            };
+            write_image(&args.out_dir.join("reference.exr"), &mean, Exposure::Auto)?;
+            reference
         }
     };
+    eprintln!(
+        "meshhaze: reference noise {:.2} % relative RMSE{}",
+        100.0 * reference.relative_noise(),
+        if reference.noise_variance > 0.0 {
+            " (subtracted)"
+        } else {
+            " (unknown: one image)"
+        }
+    );
     let bins = args
         .sweep_bins
         .iter()
@@ -747,7 +771,7 @@ fn converge(args: &ConvergeArgs) -> anyhow::Result<()> {
         &reference,
         &bars,
     )?;
-    converge::write_outputs(&args.out_dir, &points)?;
+    converge::write_outputs(&args.out_dir, &points, &reference)?;
     print!(
         "{}",
         std::fs::read_to_string(args.out_dir.join("converge.md"))?

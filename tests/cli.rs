@@ -368,15 +368,30 @@ fn converge_writes_the_table_the_csv_and_both_plots() {
         "converge.png",
         "converge.svg",
         "reference.exr",
+        "reference_a.exr",
+        "reference_b.exr",
     ] {
         assert!(
             std::fs::metadata(dir.path().join(name)).unwrap().len() > 100,
             "{name}"
         );
     }
+    let table = text(&out.stdout);
     assert!(
-        text(&out.stdout).contains("| twopass | 8000 | 4x4x4 | 2x4 |"),
-        "{}",
-        text(&out.stdout)
+        table.contains("| twopass | 8000 | 4x4x4 | 2x4 |"),
+        "{table}"
     );
+    // The reference came in two halves, so its noise is known, and every family has a row
+    // of the reach table.
+    assert!(
+        table.contains("subtracted from every error below"),
+        "{table}"
+    );
+    for family in [
+        "| twopass, optical 2x2x2, bins 2x4 |",
+        "| twopass, optical 4x4x4, bins 2x4 |",
+        "| pathtrace |",
+    ] {
+        assert!(table.contains(family), "{family}: {table}");
+    }
 }

@@ -3,8 +3,11 @@
 //! the path tracer (spp), each point timed; written as `converge.csv`, `converge.md` and a
 //! log-log plot of relative RMSE against seconds (`converge.png`, `converge.svg`).
 //!
-//! rmse = sqrt(mean (image - reference)^2), rel_rmse = rmse / mean(reference),
-//! max_abs = max |image - reference|, over all pixels.
+//! rmse = sqrt(mean (image - reference)^2 - var(reference)), rel_rmse = rmse / mean(reference),
+//! max_abs = max |image - reference|, over all pixels. The reference's own noise var(reference)
+//! is known when it is the mean of two independent renders (see [`Reference`]); subtracting it
+//! makes the error the image's own, so errors well below the reference's noise can be measured.
+//! For every setting family, the seconds to reach 10 %, 3 % and 1 % (see [`reach`]).
 
 use std::fmt::Write as _;
 use std::path::Path;
@@ -45,18 +48,68 @@ pub struct Sweep {
     pub spp: Vec<u32>,
 }
 
-/// (rmse, rel_rmse, max_abs) of an image against a reference of the same size.
-pub fn error_metrics(image: &[f32], reference: &[f32]) -> (f64, f64, f64) {
+/// A converged reference image and the variance of its own noise.
+///
+/// From two independent renders a and b of the same scene, the reference is r = (a + b) / 2
+/// and its noise variance, averaged over pixels, is mean (a - b)^2 / 4 (for independent,
+/// identically distributed a and b, E (a - b)^2 = 2 var a and var r = var a / 2). An image x
+/// rendered independently of both has E (x - r)^2 = E (x - truth)^2 + var r, so
+/// [`error_metrics`] subtracts var r. A single image has an unknown noise, taken as 0.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Reference {
+    pub pixels: Vec<f32>,
+    /// Mean over pixels of the variance of the reference's noise (0: unknown).
+    pub noise_variance: f64,
+}
+
+impl Reference {
+    pub fn single(pixels: Vec<f32>) -> Reference {
+        Reference {
+            pixels,
+            noise_variance: 0.0,
+        }
+    }
+
+    /// The mean of two independent renders of equal effort, with their noise variance.
+    pub fn from_halves(a: &[f32], b: &[f32]) -> Reference {
+        let n = a.len().max(1) as f64;
+        let noise_variance = a
+            .iter()
+            .zip(b)
+            .map(|(&x, &y)| (f64::from(x) - f64::from(y)).powi(2) / 4.0)
+            .sum::<f64>()
+            / n;
+        Reference {
+            pixels: a.iter().zip(b).map(|(&x, &y)| 0.5 * (x + y)).collect(),
+            noise_variance,
+        }
+    }
+
+    /// The reference's own noise as a relative RMSE.
+    pub fn relative_noise(&self) -> f64 {
+        let mean = self.pixels.iter().map(|&r| f64::from(r)).sum::<f64>()
+            / self.pixels.len().max(1) as f64;
+        if mean > 0.0 {
+            self.noise_variance.sqrt() / mean
+        } else {
+            0.0
+        }
+    }
+}
+
+/// (rmse, rel_rmse, max_abs) of an image against a reference of the same size, the
+/// reference's noise variance subtracted from the mean squared difference (never below 0).
+pub fn error_metrics(image: &[f32], reference: &Reference) -> (f64, f64, f64) {
     let n = image.len().max(1) as f64;
-    let mean = reference.iter().map(|&r| f64::from(r)).sum::<f64>() / n;
+    let mean = reference.pixels.iter().map(|&r| f64::from(r)).sum::<f64>() / n;
     let mut sum = 0.0;
     let mut max_abs: f64 = 0.0;
-    for (&a, &b) in image.iter().zip(reference) {
+    for (&a, &b) in image.iter().zip(&reference.pixels) {
         let d = f64::from(a) - f64::from(b);
         sum += d * d;
         max_abs = max_abs.max(d.abs());
     }
-    let rmse = (sum / n).sqrt();
+    let rmse = (sum / n - reference.noise_variance).max(0.0).sqrt();
     (
         rmse,
         if mean > 0.0 {
@@ -102,7 +155,7 @@ pub fn sweep(
     spec: &SceneSpec,
     surfaces: Option<&Surfaces>,
     sweep: &Sweep,
-    reference: &[f32],
+    reference: &Reference,
     progress: &dyn Progress,
 ) -> Result<Vec<ConvergePoint>> {
     let bounds = surfaces.map(Surfaces::bounds);
@@ -184,12 +237,89 @@ fn family(p: &ConvergePoint) -> String {
     }
 }
 
+/// How a setting family reaches a target relative RMSE.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reach {
+    /// Reached: the seconds, interpolated in log-log between the points around the target.
+    Reached(f64),
+    /// Not reached, but the last points still fall as fast as noise (error ~ t^-s, s >= 0.35):
+    /// the seconds by 1/sqrt(t) from the last point, t_last (e_last / target)^2, a lower
+    /// bound if a bias floor lies below the last point.
+    Extrapolated(f64),
+    /// Not reached and no longer falling like noise: the lowest error measured (a floor).
+    Floor(f64),
+}
+
+/// Slope below which a family counts as noise-limited (error ~ t^-0.5 in pure noise).
+const NOISE_SLOPE: f64 = -0.35;
+
+/// When `family` ((seconds, rel_rmse), any order) reaches `target`.
+pub fn reach(family: &[(f64, f64)], target: f64) -> Reach {
+    let mut points: Vec<(f64, f64)> = family
+        .iter()
+        .copied()
+        .filter(|(t, e)| t.is_finite() && *t > 0.0 && e.is_finite())
+        .collect();
+    points.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let Some(hit) = points.iter().position(|&(_, e)| e <= target) else {
+        let lowest = points.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+        return match points.as_slice() {
+            [.., (t0, e0), (t1, e1)]
+                if *e0 > 0.0 && (e1 / e0).ln() / (t1 / t0).ln() <= NOISE_SLOPE =>
+            {
+                Reach::Extrapolated(t1 * (e1 / target).powi(2))
+            }
+            _ => Reach::Floor(lowest),
+        };
+    };
+    if hit == 0 || points[hit].1 <= 0.0 {
+        return Reach::Reached(points[hit].0);
+    }
+    let ((t0, e0), (t1, e1)) = (points[hit - 1], points[hit]);
+    let f = (target / e0).ln() / (e1 / e0).ln();
+    Reach::Reached(t0 * (t1 / t0).powf(f))
+}
+
+impl std::fmt::Display for Reach {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Reach::Reached(t) => write!(f, "{t:.3} s"),
+            Reach::Extrapolated(t) => write!(f, "about {t:.0} s (extrapolated)"),
+            Reach::Floor(e) => write!(f, "floor {:.2} %", 100.0 * e),
+        }
+    }
+}
+
+/// Targets of the reach table.
+pub const TARGETS: [f64; 3] = [0.10, 0.03, 0.01];
+
 /// Writes converge.csv, converge.md, converge.png and converge.svg into `dir`.
-pub fn write_outputs(dir: &Path, points: &[ConvergePoint]) -> Result<()> {
+pub fn write_outputs(dir: &Path, points: &[ConvergePoint], reference: &Reference) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let mut csv = String::from("method,rays,optical,bins,spp,seconds,rmse,rel_rmse,max_abs\n");
-    let mut md = String::from(
-        "| method | rays | optical | bins | spp | seconds | rmse | rel. rmse | max abs |\n|---|---:|---|---|---:|---:|---:|---:|---:|\n",
+    let mut md = if reference.noise_variance > 0.0 {
+        format!(
+            "Reference noise: {:.2} % relative RMSE (two independent halves), subtracted from every error below.\n\n",
+            100.0 * reference.relative_noise()
+        )
+    } else {
+        "Reference noise: unknown (one image), not subtracted.\n\n".to_string()
+    };
+    md.push_str("| setting family | 10 % | 3 % | 1 % |\n|---|---:|---:|---:|\n");
+    let mut families: Vec<String> = points.iter().map(family).collect();
+    families.sort();
+    families.dedup();
+    for name in &families {
+        let curve: Vec<(f64, f64)> = points
+            .iter()
+            .filter(|p| &family(p) == name)
+            .map(|p| (p.seconds, p.rel_rmse))
+            .collect();
+        let [a, b, c] = TARGETS.map(|target| reach(&curve, target));
+        let _ = writeln!(md, "| {name} | {a} | {b} | {c} |");
+    }
+    md.push_str(
+        "\n| method | rays | optical | bins | spp | seconds | rmse | rel. rmse | max abs |\n|---|---:|---|---|---:|---:|---:|---:|---:|\n",
     );
     for p in points {
         let optical = format!("{}x{}x{}", p.optical[0], p.optical[1], p.optical[2]);
@@ -313,11 +443,50 @@ mod tests {
 
     #[test]
     fn metrics_of_a_known_difference() {
-        let reference = [1.0f32, 1.0, 1.0, 1.0];
+        let reference = Reference::single(vec![1.0f32, 1.0, 1.0, 1.0]);
         let image = [1.0f32, 1.0, 1.0, 3.0];
         let (rmse, rel, max) = error_metrics(&image, &reference);
         assert!(
             (rmse - 1.0).abs() < 1e-12 && (rel - 1.0).abs() < 1e-12 && (max - 2.0).abs() < 1e-12
         );
+    }
+
+    #[test]
+    fn the_reference_noise_is_measured_from_two_halves_and_subtracted() {
+        // Truth 1 everywhere; the halves carry noise +-0.2, so var(a) = 0.04 and the mean
+        // r = (a + b) / 2 has var 0.02 where the halves disagree.
+        let a = [1.2f32, 0.8, 1.2, 0.8];
+        let b = [0.8f32, 1.2, 1.2, 0.8];
+        let reference = Reference::from_halves(&a, &b);
+        assert_eq!(reference.pixels, vec![1.0, 1.0, 1.2, 0.8]);
+        assert!((reference.noise_variance - 0.02).abs() < 1e-7);
+        // An image equal to the truth differs from r by var 0.02 on average: its error is 0.
+        let (rmse, _, _) = error_metrics(&[1.0; 4], &reference);
+        assert!(rmse < 1e-3, "{rmse}");
+        // An image off by 0.3 everywhere: mean (x - r)^2 = 0.09 + 0.02, minus 0.02.
+        let (rmse, _, _) = error_metrics(&[1.3; 4], &reference);
+        assert!((rmse - 0.3).abs() < 1e-3, "{rmse}");
+    }
+
+    #[test]
+    fn reach_interpolates_extrapolates_noise_and_reports_floors() {
+        // Pure noise, e = 0.2 / sqrt(t): 10 % at t = 4, 1 % at t = 400.
+        let noise: Vec<(f64, f64)> = [1.0, 2.0, 8.0, 32.0]
+            .iter()
+            .map(|&t: &f64| (t, 0.2 / t.sqrt()))
+            .collect();
+        let Reach::Reached(t10) = reach(&noise, 0.10) else {
+            panic!("10 % is reached")
+        };
+        assert!((t10 - 4.0).abs() < 1e-9, "{t10}");
+        let Reach::Extrapolated(t1) = reach(&noise, 0.01) else {
+            panic!("1 % is extrapolated")
+        };
+        assert!((t1 - 400.0).abs() < 1e-6, "{t1}");
+        // A bias floor at 5 %: not falling any more.
+        let floor = [(1.0, 0.2), (4.0, 0.06), (16.0, 0.051), (64.0, 0.05)];
+        assert_eq!(reach(&floor, 0.03), Reach::Floor(0.05));
+        // Reached at the first point.
+        assert_eq!(reach(&floor, 0.5), Reach::Reached(1.0));
     }
 }
