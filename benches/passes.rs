@@ -1,6 +1,7 @@
 //! The two passes on the sample scene of the README (meshes/dipole.vtk, |E| with the window
 //! [2, 60], default sun, haze phase, coefficients scaled to the field, empty tets skipped):
-//! pass 1 with 100,000 photons, pass 2 at 512x512 with one ray per pixel. Run: `cargo bench --bench passes`.
+//! pass 1 with 100,000 photons, the shadow rays from the nodes, pass 2 at 512x512 with one ray
+//! per pixel. Run: `cargo bench --bench passes`.
 
 use std::path::Path;
 use std::time::Duration;
@@ -9,9 +10,11 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use meshhaze::accel::MeshIndex;
 use meshhaze::io::FieldMesh;
 use meshhaze::optics::medium::{TetMedium, occupied_submesh};
+use meshhaze::pass::direct::DirectLight;
 use meshhaze::pass::energize::Energize;
 use meshhaze::pass::illumination::Illumination;
-use meshhaze::pass::render::render;
+use meshhaze::pass::node_shadows::NodeShadows;
+use meshhaze::pass::render::{Gather, render};
 use meshhaze::scene::{Scene, SceneSpec};
 
 fn passes(c: &mut Criterion) {
@@ -64,6 +67,16 @@ fn passes(c: &mut Criterion) {
         .collect();
     let matrix = scene.bins.phase_matrix(&scene.phase, 3);
     let illumination = Illumination::new(scene.grid, scene.bins, power, sigma_s, &matrix);
+    let direct = DirectLight {
+        lights: &scene.lights,
+        surfaces: None,
+        sigma_t: scene.coefficients.sigma_t(),
+    };
+    let shadows = NodeShadows::build(&medium, &direct);
+    group.throughput(Throughput::Elements(shadows.shadow_rays));
+    group.bench_function("node_shadows", |b| {
+        b.iter(|| NodeShadows::build(&medium, &direct))
+    });
     group.throughput(Throughput::Elements(
         (scene.camera.width * scene.camera.height) as u64,
     ));
@@ -72,7 +85,10 @@ fn passes(c: &mut Criterion) {
             render(
                 &medium,
                 scene.render_coefficients,
-                Some(&illumination),
+                Gather {
+                    store: Some(&illumination),
+                    direct: Some((&shadows, scene.phase)),
+                },
                 None,
                 &scene.camera,
                 &scene.render,

@@ -198,5 +198,5 @@ fn the_two_pass_method_converges_toward_the_path_tracer() {
         "relative RMSE (6x6 blocks) of the two-pass method against the path tracer: {errors:?}"
     );
     assert!(errors[1] < errors[0], "{errors:?}");
-    assert!(errors[1] < 0.06, "{errors:?}");
+    assert!(errors[1] < 0.03, "{errors:?}");
 }

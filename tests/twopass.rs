@@ -7,6 +7,9 @@ use common::{Lattice, Linear};
 use glam::DVec3;
 use meshhaze::accel::MeshIndex;
 use meshhaze::light::Light;
+use meshhaze::pass::direct::DirectLight;
+use meshhaze::pass::node_shadows::NodeShadows;
+use meshhaze::pass::render::Gather;
 use meshhaze::pass::twopass::{self, Silent, balance_residual};
 use meshhaze::scene::{Scene, SceneSpec};
 
@@ -121,23 +124,32 @@ fn the_white_furnace_makes_the_medium_vanish() {
     }
 }
 
+/// Single scattering is pass 2's own (shadow rays from the nodes): with no photons at all the
+/// image is the closed form, since the optical depth to the sun is linear in z (so its
+/// interpolation is exact) and nearly constant along each camera ray. Photons add the multiple scattering, which is
+/// small (albedo 0.2, tau 0.1) and positive.
 #[test]
 fn a_thin_box_under_a_sun_matches_single_scattering() {
     let loaded = Lattice::new(4, 0.25).jitter(0.15, 2).field(|_| 1.0);
     let index = MeshIndex::build(&loaded.mesh);
-    let spec = SceneSpec {
-        optical: Some([1, 1, 8]),
-        rays: Some(4_000_000),
-        ..common::thin_box_spec()
-    };
-    let scene = Scene::resolve(spec, &loaded, None).unwrap();
-    let result = twopass::run(&loaded, &index, &scene, None, None, &Silent);
-    for (y, z, expected) in common::thin_box_expected(&scene.camera, &loaded.mesh.bounds()) {
-        let got = f64::from(result.image.pixels[y]);
-        assert!(
-            (got / expected - 1.0).abs() < 0.05,
-            "row {y} (z {z:.3}): {got} vs {expected}"
-        );
+    for rays in [0, 200_000] {
+        let spec = SceneSpec {
+            optical: Some([1, 1, 8]),
+            rays: Some(rays),
+            ..common::thin_box_spec()
+        };
+        let scene = Scene::resolve(spec, &loaded, None).unwrap();
+        let result = twopass::run(&loaded, &index, &scene, None, None, &Silent);
+        for (y, z, expected) in common::thin_box_expected(&scene.camera, &loaded.mesh.bounds()) {
+            let excess = f64::from(result.image.pixels[y]) / expected - 1.0;
+            // The closed form takes the ray as level; the rays tilt by up to 0.002 rad, which
+            // changes the depth to the sun along them by up to 2e-4.
+            let allowed = if rays == 0 { -5e-4..5e-4 } else { 0.0..0.03 };
+            assert!(
+                allowed.contains(&excess),
+                "{rays} photons, row {y} (z {z:.3}): {excess:+.3e} above single scattering"
+            );
+        }
     }
 }
 
@@ -180,9 +192,17 @@ fn the_error_falls_as_one_over_the_square_root_of_the_photons() {
             / image.len() as f64)
             .sqrt()
     };
-    let errors: Vec<f64> = [(10_000, 1), (40_000, 2), (160_000, 3)]
+    // The RMSE of a 16 x 16 image over 4^3 cells scatters from seed to seed: average the
+    // mean squared error over three seeds per photon count.
+    let errors: Vec<f64> = [10_000, 40_000, 160_000]
         .iter()
-        .map(|&(rays, seed)| rmse(&render(rays, seed)))
+        .map(|&rays| {
+            let mse = (1..=3)
+                .map(|seed| rmse(&render(rays, rays + seed)).powi(2))
+                .sum::<f64>()
+                / 3.0;
+            mse.sqrt()
+        })
         .collect();
     for pair in errors.windows(2) {
         let ratio = pair[0] / pair[1];
@@ -229,6 +249,14 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
             &index,
             scene.transfer,
         );
+        let shadows = NodeShadows::build(
+            &full,
+            &DirectLight {
+                lights: &scene.lights,
+                surfaces: None,
+                sigma_t: scene.coefficients.sigma_t(),
+            },
+        );
         for (i, &pixel) in skipped.image.pixels.iter().enumerate().step_by(7) {
             let ray = scene
                 .camera
@@ -236,7 +264,10 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
             let direct = meshhaze::pass::render::radiance(
                 &full,
                 scene.render_coefficients,
-                skipped.illumination.as_ref(),
+                Gather {
+                    store: skipped.illumination.as_ref(),
+                    direct: Some((&shadows, scene.phase)),
+                },
                 None,
                 scene.render.background,
                 ray,
@@ -259,7 +290,8 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
 /// in its central 2 x 2 m column, per unit incident power, against plane-parallel
 /// adding-doubling values (Prahl's method, iadpython 0.5.3; tests/data/slab_adding_doubling.json,
 /// made by tools/slab_reference.py). Pass 1 absorbs by roulette with constant albedo, so the
-/// absorbed power of a cell is (1 - a) / a times its scattered power.
+/// absorbed power of a cell is (1 - a) / a times its scattered power: P's multiple scattering
+/// plus the first collisions, a (1 - exp(-b)) per m^2 in closed form.
 #[test]
 fn total_absorption_of_a_wide_slab_matches_adding_doubling() {
     let table: serde_json::Value = serde_json::from_str(
@@ -312,7 +344,10 @@ fn total_absorption_of_a_wide_slab_matches_adding_doubling() {
             .iter()
             .flat_map(|&i| [5usize, 6].map(move |j| power[i + 12 * j]))
             .sum();
-        let absorbed = (1.0 - a) / a * central / 4.0; // per m^2 of incident irradiance 1 W/m^2
+        // P holds what scattered after an earlier scattering; the first collisions of the
+        // normal sun's light scatter a (1 - exp(-b)) per m^2 (pass 2 computes that part).
+        let first = a * -(-b).exp_m1();
+        let absorbed = (1.0 - a) / a * (central / 4.0 + first); // per m^2 of irradiance 1 W/m^2
         let expected = case["absorbed"].as_f64().unwrap();
         eprintln!(
             "slab a {a}, b {b}, g {g}: absorbed {absorbed:.5}, adding-doubling {expected:.5}"
@@ -324,4 +359,37 @@ fn total_absorption_of_a_wide_slab_matches_adding_doubling() {
         compared += 1;
     }
     assert_eq!(compared, 3);
+}
+
+/// The optical depth from every node to a sun, against the closed form of a uniform box, also
+/// for nodes on the boundary faces whose shadow ray runs along the face.
+#[test]
+fn node_optical_depths_to_a_sun_are_exact_on_the_boundary_too() {
+    let loaded = Lattice::new(4, 0.25).jitter(0.15, 2).field(|_| 1.0);
+    let index = MeshIndex::build(&loaded.mesh);
+    let scene = Scene::resolve(common::thin_box_spec(), &loaded, None).unwrap();
+    let medium = meshhaze::optics::medium::TetMedium::new(
+        &loaded.mesh,
+        &loaded.field,
+        &index,
+        scene.transfer,
+    );
+    let sigma_t = scene.coefficients.sigma_t();
+    let shadows = NodeShadows::build(
+        &medium,
+        &DirectLight {
+            lights: &scene.lights,
+            surfaces: None,
+            sigma_t,
+        },
+    );
+    let (_, depths) = shadows.optical_depths().next().expect("one sun");
+    for (i, p) in loaded.mesh.nodes().iter().enumerate() {
+        let exact = sigma_t * (1.0 - p.z);
+        assert!(
+            (f64::from(depths[i]) - exact).abs() < 1e-6,
+            "node {i} at {p}: {} vs {exact}",
+            depths[i]
+        );
+    }
 }

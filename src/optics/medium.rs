@@ -4,6 +4,8 @@
 
 use std::ops::ControlFlow;
 
+use glam::DVec3;
+
 use crate::accel::{MeshIndex, Ray, Segment, TetWalker};
 use crate::field::{NodalField, Transfer};
 use crate::geometry::Bounds;
@@ -51,6 +53,72 @@ pub trait Medium: Sync {
 
     /// Identifies geometry, values and transfer (saved illumination must match it).
     fn fingerprint(&self) -> u64;
+
+    /// The nodes that the cells use (None for a node no cell uses): where attributes live
+    /// that are interpolated like the value (see [`Medium::node_weights`]).
+    fn node_sites(&self) -> Vec<Option<NodeSite>>;
+
+    /// The nodes of `cell` and their weights at p (in the cell), so that an attribute a given
+    /// at the nodes interpolates to sum w_i a_i, as the value does (barycentric in a tet).
+    fn node_weights(&self, cell: u32, p: DVec3) -> NodeWeights;
+}
+
+/// A node, and one cell that uses it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NodeSite {
+    pub position: DVec3,
+    pub cell: u32,
+    /// The centroid of that cell: a ray that must see the node as a point of the cell (the
+    /// limit from inside, also on the boundary and for rays along a face) starts a tiny step
+    /// from the node toward it.
+    pub inside: DVec3,
+}
+
+impl NodeSite {
+    /// The node moved by 1e-9 of the way toward the cell's centroid: inside the cell.
+    pub fn start(&self) -> DVec3 {
+        self.position + 1e-9 * (self.inside - self.position)
+    }
+}
+
+/// Up to eight (node, weight) pairs whose weights sum to 1.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct NodeWeights {
+    pub count: usize,
+    pub nodes: [u32; 8],
+    pub weights: [f64; 8],
+}
+
+impl NodeWeights {
+    /// sum w_i a[node_i].
+    pub fn interpolate(&self, attribute: &[f32]) -> f64 {
+        (0..self.count)
+            .map(|i| self.weights[i] * f64::from(attribute[self.nodes[i] as usize]))
+            .sum()
+    }
+
+    /// The pairs.
+    pub fn iter(&self) -> impl Iterator<Item = (u32, f64)> + '_ {
+        (0..self.count).map(|i| (self.nodes[i], self.weights[i]))
+    }
+}
+
+/// Barycentric coordinates of p in the tet (a, b, c, d), clamped to [0, 1] and renormalised
+/// (p on a face may come out a rounding error outside). Solved relative to a, so that
+/// coordinates far from the origin keep the precision of the cell's size. A flat tet gives
+/// equal weights.
+pub fn barycentric(tet: [DVec3; 4], p: DVec3) -> [f64; 4] {
+    let [a, b, c, d] = tet;
+    let m = glam::DMat3::from_cols(b - a, c - a, d - a);
+    let det = m.determinant();
+    let scale = (b - a).length() * (c - a).length() * (d - a).length();
+    if det.is_nan() || det.abs() <= 1e-12 * scale {
+        return [0.25; 4];
+    }
+    let l = m.inverse() * (p - a);
+    let raw = [1.0 - l.x - l.y - l.z, l.x, l.y, l.z].map(|w| w.clamp(0.0, 1.0));
+    let sum: f64 = raw.iter().sum();
+    raw.map(|w| w / sum)
 }
 
 /// The tets a ray must walk: those whose density is not zero everywhere, as a mesh of
@@ -150,5 +218,35 @@ impl Medium for TetMedium<'_> {
 
     fn fingerprint(&self) -> u64 {
         self.fingerprint
+    }
+
+    fn node_sites(&self) -> Vec<Option<NodeSite>> {
+        let mesh = self.walker.mesh;
+        let mut sites = vec![None; mesh.nodes().len()];
+        for (cell, tet) in mesh.tets().iter().enumerate() {
+            let corners = tet.map(|n| mesh.nodes()[n as usize]);
+            let inside = 0.25 * (corners[0] + corners[1] + corners[2] + corners[3]);
+            for (&n, &position) in tet.iter().zip(&corners) {
+                sites[n as usize].get_or_insert(NodeSite {
+                    position,
+                    cell: cell as u32,
+                    inside,
+                });
+            }
+        }
+        sites
+    }
+
+    fn node_weights(&self, cell: u32, p: DVec3) -> NodeWeights {
+        let mesh = self.walker.mesh;
+        let tet = mesh.tets()[cell as usize];
+        let weights = barycentric(tet.map(|n| mesh.nodes()[n as usize]), p);
+        let mut out = NodeWeights {
+            count: 4,
+            ..Default::default()
+        };
+        out.nodes[..4].copy_from_slice(&tet);
+        out.weights[..4].copy_from_slice(&weights);
+        out
     }
 }

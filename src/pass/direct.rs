@@ -20,7 +20,56 @@ pub struct DirectLight<'a> {
     pub sigma_t: f64,
 }
 
+/// A sun or lamp as seen from a point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Incidence {
+    /// Unit direction from the point toward the light.
+    pub toward: DVec3,
+    /// Distance to the light (infinite for a sun).
+    pub distance: f64,
+    /// Irradiance on a plane facing the light, before the medium: E, or I(-w) / r^2.
+    pub irradiance: f64,
+}
+
+impl Incidence {
+    /// The light seen from `point`; None for a sky, and for a lamp at the point itself.
+    pub fn of(light: &Light, point: DVec3) -> Option<Incidence> {
+        match *light {
+            Light::Sun {
+                direction,
+                irradiance,
+            } => Some(Incidence {
+                toward: -DVec3::from(direction).normalize(),
+                distance: f64::INFINITY,
+                irradiance,
+            }),
+            Light::Lamp { position, .. } => {
+                let to = DVec3::from(position) - point;
+                let distance = to.length();
+                (distance > 0.0).then(|| {
+                    let toward = to / distance;
+                    Incidence {
+                        toward,
+                        distance,
+                        irradiance: light.intensity_toward(-toward) / (distance * distance),
+                    }
+                })
+            }
+            Light::Sky { .. } => None,
+        }
+    }
+}
+
 impl DirectLight<'_> {
+    /// Whether a surface lies between `start` and the light.
+    pub fn blocked(&self, start: DVec3, incidence: &Incidence) -> bool {
+        let shadow = Ray::new(start, incidence.toward);
+        self.surfaces.is_some_and(|s| {
+            s.intersect(&shadow, 0.0, incidence.distance * (1.0 - 1e-9))
+                .is_some()
+        })
+    }
+
     /// Calls `visit(w, E T)` for every sun and lamp seen from `start` for which `wanted(w)`
     /// holds (checked before any shadow ray is traced).
     pub fn for_each(
@@ -31,47 +80,30 @@ impl DirectLight<'_> {
         mut visit: impl FnMut(DVec3, f64),
     ) {
         for light in self.lights {
-            let (w, distance, irradiance) = match *light {
-                Light::Sun {
-                    direction,
-                    irradiance,
-                } => (
-                    -DVec3::from(direction).normalize(),
-                    f64::INFINITY,
-                    irradiance,
-                ),
-                Light::Lamp { position, .. } => {
-                    let to = DVec3::from(position) - start;
-                    let distance = to.length();
-                    if distance == 0.0 {
-                        continue;
-                    }
-                    let w = to / distance;
-                    (
-                        w,
-                        distance,
-                        light.intensity_toward(-w) / (distance * distance),
-                    )
-                }
-                Light::Sky { .. } => continue,
-            };
-            if irradiance <= 0.0 || !wanted(w) {
+            let Some(incidence) = Incidence::of(light, start) else {
                 continue;
-            }
-            let shadow = Ray::new(start, w);
-            if self
-                .surfaces
-                .is_some_and(|s| s.intersect(&shadow, 0.0, distance * (1.0 - 1e-9)).is_some())
+            };
+            if incidence.irradiance <= 0.0
+                || !wanted(incidence.toward)
+                || self.blocked(start, &incidence)
             {
                 continue;
             }
             let t = if self.sigma_t > 0.0 {
-                transmittance(medium, self.sigma_t, shadow, 0.0, distance, T_CUTOFF)
+                let shadow = Ray::new(start, incidence.toward);
+                transmittance(
+                    medium,
+                    self.sigma_t,
+                    shadow,
+                    0.0,
+                    incidence.distance,
+                    T_CUTOFF,
+                )
             } else {
                 1.0
             };
             if t > 0.0 {
-                visit(w, irradiance * t);
+                visit(incidence.toward, incidence.irradiance * t);
             }
         }
     }

@@ -3,7 +3,11 @@
 //! roulette: unbiased, and every photon's power ends in exactly one tally, so the energy
 //! balance is exact to rounding) or are absorbed. A scattering in cell j arriving along w_in
 //! deposits its power, P[j][bin(w_in)] += w (the collision estimator), and the new direction is
-//! sampled from the phase function.
+//! sampled from the phase function. Light straight from a sun or lamp (a photon's first
+//! collision before any bounce) is not deposited: pass 2 computes that single scattering
+//! itself (see [`super::node_shadows`]), as it computes their direct light on surfaces; the
+//! sky's light is deposited from the first collision on, since pass 2 has no shadow ray
+//! for it.
 //!
 //! Determinism: photons are processed in chunks with one random stream per chunk (seeded by
 //! seed and chunk index); chunk results are merged in chunk order, so the result is the same
@@ -238,7 +242,8 @@ impl Energize<'_> {
                     break;
                 }
                 let position = ray.at(collision.t);
-                if let Some(cell) = self.grid.cell_of(position) {
+                let direct = scatterings == 0 && !bounced && !is_sky;
+                if let Some(cell) = self.grid.cell_of(position).filter(|_| !direct) {
                     result
                         .deposits
                         .push(((cell * nb + self.bins.bin(direction)) as u32, weight));

@@ -57,8 +57,8 @@ pub fn sample_collision(
     (found, travelled, tau)
 }
 
-/// exp(-optical depth) from t_min to t_max with extinction `sigma_t` at rho = 1; stops early
-/// once the transmittance is below `cutoff` (returns 0 then).
+/// exp(-tau) of the segment [t_min, t_max] of `ray` (exact: rho is linear on every walked
+/// segment), 0 once it falls below `cutoff` (the walk stops there).
 pub fn transmittance(
     medium: &dyn Medium,
     sigma_t: f64,
@@ -67,11 +67,26 @@ pub fn transmittance(
     t_max: f64,
     cutoff: f64,
 ) -> f64 {
+    let limit = -cutoff.ln();
+    let tau = optical_depth(medium, sigma_t, ray, (t_min, t_max), None, limit);
+    if tau > limit { 0.0 } else { (-tau).exp() }
+}
+
+/// tau = sigma_t int rho ds over the segment [t_min, t_max] of `ray`, exactly; the walk stops
+/// once tau exceeds `limit` (the value returned is then only known to exceed it). `hint`: a
+/// cell known to hold the point at t_min.
+pub fn optical_depth(
+    medium: &dyn Medium,
+    sigma_t: f64,
+    ray: Ray,
+    (t_min, t_max): (f64, f64),
+    hint: Option<u32>,
+    limit: f64,
+) -> f64 {
     let transfer = *medium.transfer();
     let speed = ray.direction.length();
-    let limit = -cutoff.ln();
     let mut tau = 0.0;
-    medium.walk(ray, t_min, t_max, None, &mut |s| {
+    medium.walk(ray, t_min, t_max, hint, &mut |s| {
         tau += sigma_t * (s.t_out - s.t_in) * speed * transfer.mean_density(s.v_in, s.v_out);
         if tau > limit {
             ControlFlow::Break(())
@@ -79,5 +94,5 @@ pub fn transmittance(
             ControlFlow::Continue(())
         }
     });
-    if tau > limit { 0.0 } else { (-tau).exp() }
+    tau
 }

@@ -145,7 +145,9 @@ impl IlluminationHeader {
 }
 
 const MAGIC: &[u8; 16] = b"MESHHAZE-ILLUM\0\0";
-const VERSION: u32 = 1;
+/// 2: P holds only light that has scattered or bounced before (pass 2 computes the direct
+/// single scattering from suns and lamps).
+const VERSION: u32 = 2;
 
 impl Illumination {
     /// Writes the pass-1 result: magic, version, a JSON header, P and S_j as little-endian

@@ -5,6 +5,7 @@ pub mod direct;
 pub mod energize;
 pub mod flight;
 pub mod illumination;
+pub mod node_shadows;
 pub mod optical_grid;
 pub mod pathtrace;
 pub mod render;

@@ -1,8 +1,9 @@
 //! Pass 2, rendering (DESIGN.md §3): camera rays walk the medium; for each piece of each
 //! segment with optical depth tau, starting at transmittance T,
-//!   L += T * albedo * (1 - exp(-tau)) * Ls(x, -d),   T *= exp(-tau),
-//! which is exact when Ls is constant on the piece (Ls is taken at the piece's midpoint);
-//! on leaving, L += T * background. The render may use its own absorption (kappa_render).
+//!   L += T * albedo * (1 - exp(-tau)) * (Ls(x, -d) + Ld(x', -d)),   T *= exp(-tau),
+//! which is exact when Ls is constant on the piece (Ls is taken at the piece's midpoint x);
+//! Ld is the direct single scattering from suns and lamps at the piece's median collision
+//! point x' ([`NodeShadows`]); on leaving, L += T * background. The render may use its own absorption (kappa_render).
 //! A ray stops once T < 1e-9 (what it would still add is below 1e-9 of the background or of
 //! the brightest in-scattering it meets).
 
@@ -16,9 +17,11 @@ use glam::DVec3;
 use super::direct::DirectLight;
 use super::energize::stream_rng;
 use super::illumination::Illumination;
+use super::node_shadows::NodeShadows;
 use crate::accel::Ray;
 use crate::camera::Camera;
 use crate::optics::medium::{Coefficients, Medium};
+use crate::optics::phase::Phase;
 use crate::surface::store::SurfaceStore;
 use crate::surface::{SurfaceHit, Surfaces};
 use rand::Rng;
@@ -90,12 +93,21 @@ impl SurfaceShading<'_> {
     }
 }
 
+/// What camera rays gather in the medium: the in-scattered radiance of pass 1's store (light
+/// that has scattered or bounced before), and the direct single scattering from suns and
+/// lamps with the phase function.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Gather<'a> {
+    pub store: Option<&'a Illumination>,
+    pub direct: Option<(&'a NodeShadows, Phase)>,
+}
+
 /// The radiance arriving at the ray's origin from along it: the medium up to the first
 /// surface, then the surface, or the background.
 pub fn radiance(
     medium: &dyn Medium,
     coefficients: Coefficients,
-    illumination: Option<&Illumination>,
+    gather: Gather,
     shading: Option<&SurfaceShading>,
     background: f64,
     ray: Ray,
@@ -118,12 +130,19 @@ pub fn radiance(
                     continue;
                 }
                 let attenuation = (-tau).exp();
-                if let Some(illumination) = illumination {
+                let ls = gather.store.map_or(0.0, |store| {
                     let mid = s.t_in + 0.5 * (piece.s0 + piece.s1) * (s.t_out - s.t_in);
-                    let ls = illumination.radiance(ray.at(mid), toward_eye);
-                    // 1 - exp(-tau) without cancellation for thin pieces.
-                    l += t * albedo * -(-tau).exp_m1() * ls;
-                }
+                    store.radiance(ray.at(mid), toward_eye)
+                });
+                let ld = gather.direct.map_or(0.0, |(shadows, phase)| {
+                    // ln 2 - ln(1 + exp(-tau)): half the piece's interception probability.
+                    let median = std::f64::consts::LN_2 - attenuation.ln_1p();
+                    let fraction = piece.invert(&transfer, median / (sigma_t * length));
+                    let x = ray.at(s.t_in + fraction * (s.t_out - s.t_in));
+                    shadows.in_scattered(&phase, &medium.node_weights(s.tet, x), x, toward_eye)
+                });
+                // 1 - exp(-tau) without cancellation for thin pieces.
+                l += t * albedo * -(-tau).exp_m1() * (ls + ld);
                 t *= attenuation;
                 if t < T_CUTOFF {
                     t = 0.0;
@@ -146,7 +165,7 @@ pub fn radiance(
 pub fn render(
     medium: &dyn Medium,
     coefficients: Coefficients,
-    illumination: Option<&Illumination>,
+    gather: Gather,
     shading: Option<&SurfaceShading>,
     camera: &Camera,
     settings: &RenderSettings,
@@ -156,7 +175,7 @@ pub fn render(
         radiance(
             medium,
             coefficients,
-            illumination,
+            gather,
             shading,
             settings.background,
             ray,

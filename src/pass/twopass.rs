@@ -7,8 +7,9 @@ use std::time::Instant;
 use super::direct::DirectLight;
 use super::energize::{Deposits, Energize, EnergizeStats, EnergyBalance};
 use super::illumination::{Illumination, IlluminationHeader};
+use super::node_shadows::NodeShadows;
 use super::pathtrace::PathTracer;
-use super::render::{Image, RenderStats, SurfaceShading, render};
+use super::render::{Gather, Image, RenderStats, SurfaceShading, render};
 use crate::accel::MeshIndex;
 use crate::io::FieldMesh;
 use crate::light::SceneSphere;
@@ -216,6 +217,30 @@ pub fn run(
             .push("direction bins: one bin (isotropic phase function)".into());
     }
 
+    // Direct single scattering from suns and lamps: one shadow ray per node and light.
+    let shadows = if scene.render_coefficients.sigma > 0.0 {
+        let t = Instant::now();
+        let shadows = NodeShadows::build(
+            &medium,
+            &DirectLight {
+                lights: &scene.lights,
+                surfaces,
+                sigma_t: scene.coefficients.sigma_t(),
+            },
+        );
+        report.timings.node_shadows = t.elapsed().as_secs_f64();
+        report.memory.node_shadows = shadows.memory_bytes();
+        report.shadow_rays = shadows.shadow_rays;
+        (!shadows.is_empty()).then_some(shadows)
+    } else {
+        None
+    };
+    if shadows.is_none() {
+        report
+            .left_out
+            .push("direct single scattering: no sun or lamp, or sigma = 0".into());
+    }
+
     let pixels = (scene.camera.width * scene.camera.height) as u64;
     progress.start("pass 2: render", pixels);
     let shading = surfaces.map(|surfaces| SurfaceShading {
@@ -228,10 +253,14 @@ pub fn run(
         },
         offset,
     });
+    let gather = Gather {
+        store: illumination.as_ref(),
+        direct: shadows.as_ref().map(|s| (s, scene.phase)),
+    };
     let (image, stats): (Image, RenderStats) = render(
         &medium,
         scene.render_coefficients,
-        illumination.as_ref(),
+        gather,
         shading.as_ref(),
         &scene.camera,
         &scene.render,

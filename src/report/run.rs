@@ -14,6 +14,8 @@ pub struct Timings {
     pub load: f64,
     pub index: f64,
     pub empty_space_skipping: f64,
+    /// Shadow rays from the nodes to the suns and lamps (direct single scattering).
+    pub node_shadows: f64,
     pub density_integrals: f64,
     pub pass1: f64,
     pub radiance_conversion: f64,
@@ -28,6 +30,7 @@ pub struct Memory {
     pub index: usize,
     /// The sub-mesh of non-empty tets and its BVHs.
     pub empty_space_skipping: usize,
+    pub node_shadows: usize,
     pub illumination: usize,
     pub surfaces: usize,
     pub peak_resident: Option<u64>,
@@ -70,6 +73,8 @@ pub struct RunReport {
     pub timings: Timings,
     pub pass1: Option<EnergizeStats>,
     pub pass2: RenderStats,
+    /// Shadow rays from nodes to suns and lamps, for pass 2's direct single scattering.
+    pub shadow_rays: u64,
     pub energy: EnergyBalance,
     pub memory: Memory,
     pub surfaces: Option<SurfaceReport>,
