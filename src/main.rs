@@ -13,12 +13,18 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use meshhaze::accel::MeshIndex;
 use meshhaze::field::{Outside, Scale, Transfer};
 use meshhaze::io::image::{Exposure, write_image};
-use meshhaze::io::{ArraySpec, Association, FieldMesh, read_surfaces, vtk_legacy};
+use meshhaze::io::{
+    ArraySpec, Association, FieldFile, FieldMesh, GridFile, read_surfaces, vtk_legacy,
+};
 use meshhaze::light::{Light, Spot};
+use meshhaze::optics::grid_medium::GridMedium;
+use meshhaze::optics::medium::TetMedium;
 use meshhaze::pass::illumination::Illumination;
 use meshhaze::pass::twopass::{self, Progress};
+use meshhaze::report::RunReport;
 use meshhaze::report::converge;
 use meshhaze::report::{format_bytes, peak_memory_bytes};
+use meshhaze::scene::FieldSource;
 use meshhaze::scene::{Method, Scene, SceneSpec};
 use meshhaze::surface::{Surfaces, luminance};
 
@@ -40,7 +46,8 @@ struct Cli {
 /// `meshhaze FIELD [SURFACE...] -o out.png`: the two-pass haze render.
 #[derive(Args)]
 struct RenderArgs {
-    /// The field (.vtk or TetGen .node/.ele); may also come from --scene.
+    /// The field: a mesh (.vtk, TetGen .node/.ele) or a voxel grid (.vti, STRUCTURED_POINTS
+    /// .vtk); may also come from --scene.
     field: Option<PathBuf>,
     /// Solid surfaces: OBJ (.obj) or glTF (.gltf, .glb) files; a floor receives the haze's shadow.
     surfaces: Vec<PathBuf>,
@@ -140,6 +147,9 @@ struct RenderArgs {
     /// Skip pass 1 and use a saved illumination (refused if made for another mesh or medium).
     #[arg(long)]
     illumination: Option<PathBuf>,
+    /// For a voxel-grid field (.vti, STRUCTURED_POINTS): nearest or trilinear (default).
+    #[arg(long)]
+    grid_interpolation: Option<String>,
     /// No progress bars.
     #[arg(short, long)]
     quiet: bool,
@@ -152,6 +162,39 @@ enum Command {
     /// Error against run time: a converged reference, then sweeps of the two-pass method
     /// (rays x optical resolution x bins) and of the path tracer (spp), into --out-dir.
     Converge(Box<ConvergeArgs>),
+    /// Sample a mesh field on a regular grid of N points per axis over its bounds: .vti
+    /// (the values, VTK ImageData) or .vol (the density, Mitsuba 3's grid format).
+    Resample(ResampleArgs),
+    /// Render the mesh and grid versions of its field (same scene and seed) and compare:
+    /// compare.md, compare.csv, difference images and a side-by-side sheet in --out-dir.
+    Compare(Box<CompareArgs>),
+}
+
+#[derive(Args)]
+struct ResampleArgs {
+    #[command(flatten)]
+    field: FieldArgs,
+    /// Points per axis: N, or NX,NY,NZ.
+    #[arg(long)]
+    grid: String,
+    /// The grid file: .vti or .vol.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// No progress bar.
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    #[command(flatten)]
+    scene: RenderArgs,
+    /// Grid points per axis of each grid version.
+    #[arg(long, value_delimiter = ',', default_values_t = [32usize, 64, 128])]
+    grid: Vec<usize>,
+    /// Where compare.md, compare.csv, difference_N.png and sheet.png go.
+    #[arg(long)]
+    out_dir: PathBuf,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -230,20 +273,27 @@ fn parse_range(text: &str) -> Result<(f64, f64), String> {
 }
 
 impl FieldArgs {
-    fn load(&self) -> anyhow::Result<FieldMesh> {
+    fn load(&self) -> anyhow::Result<FieldFile> {
         let spec = self.array.clone().unwrap_or_default();
-        let loaded = FieldMesh::load(&self.field, &spec)?;
+        let loaded = FieldFile::load(&self.field, &spec)?;
         if spec.name.is_none() {
-            eprintln!(
-                "meshhaze: rendering '{}' (the first point array; choose another with --array)",
-                loaded.field.name
-            );
+            note_first_array(&loaded);
         }
         Ok(loaded)
     }
 
-    fn transfer(&self, loaded: &FieldMesh) -> anyhow::Result<Transfer> {
-        let (lo, hi) = self.range.unwrap_or_else(|| loaded.field.range());
+    fn load_mesh(&self) -> anyhow::Result<FieldMesh> {
+        match self.load()? {
+            FieldFile::Mesh(m) => Ok(m),
+            FieldFile::Grid(_) => anyhow::bail!(
+                "{}: a voxel grid; this command takes a mesh",
+                self.field.display()
+            ),
+        }
+    }
+
+    fn transfer(&self, loaded: &dyn FieldSource) -> anyhow::Result<Transfer> {
+        let (lo, hi) = self.range.unwrap_or_else(|| loaded.range());
         let scale = if self.log { Scale::Log } else { Scale::Linear };
         let above = match self.above {
             OutsideArg::Clamp => Outside::Clamp,
@@ -254,7 +304,10 @@ impl FieldArgs {
 }
 
 fn info(args: &InfoArgs) -> anyhow::Result<()> {
-    let loaded = args.field.load()?;
+    let loaded = match args.field.load()? {
+        FieldFile::Mesh(m) => m,
+        FieldFile::Grid(g) => return grid_info(&args.field, &g),
+    };
     let start = Instant::now();
     let index = MeshIndex::build(&loaded.mesh);
     let index_time = start.elapsed();
@@ -277,32 +330,7 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
             loaded.skipped_cells
         );
     }
-    println!("arrays:");
-    for array in &loaded.arrays {
-        let association = match array.association {
-            Association::Point => "point",
-            Association::Cell => "cell",
-        };
-        let (lo, hi) = array.range(None);
-        let what = if array.components == 1 {
-            "range"
-        } else {
-            "magnitude range"
-        };
-        let nan = match array.first_non_finite {
-            Some((i, place)) => format!(
-                ", non-finite value at tuple {} ({place})",
-                i / array.components
-            ),
-            None => String::new(),
-        };
-        println!(
-            "  '{}' ({association}, {} component{}): {what} [{lo:.6e}, {hi:.6e}]{nan}",
-            array.name,
-            array.components,
-            if array.components == 1 { "" } else { "s" }
-        );
-    }
+    print_arrays(&loaded.arrays);
     let (lo, hi) = loaded.field.range();
     println!("field: '{}', range [{lo:.6e}, {hi:.6e}]", loaded.field.name);
     let (w_lo, w_hi) = transfer.window();
@@ -489,6 +517,7 @@ impl RenderArgs {
             background: self.background,
             exposure: self.exposure,
             seed: self.seed,
+            grid_interpolation: self.grid_interpolation.clone(),
         })
     }
 }
@@ -533,7 +562,7 @@ impl Progress for Bars {
 /// then flags), the field and the surfaces.
 struct Inputs {
     spec: SceneSpec,
-    loaded: FieldMesh,
+    loaded: FieldFile,
     surfaces: Option<Surfaces>,
     load_time: f64,
 }
@@ -557,12 +586,9 @@ fn load_inputs(args: &RenderArgs) -> anyhow::Result<Inputs> {
         Some(text) => text.parse().map_err(|e: String| anyhow::anyhow!(e))?,
         None => ArraySpec::default(),
     };
-    let loaded = FieldMesh::load(&field, &array)?;
+    let loaded = FieldFile::load(&field, &array)?;
     if array.name.is_none() {
-        eprintln!(
-            "meshhaze: rendering '{}' (the first point array; choose another with --array)",
-            loaded.field.name
-        );
+        note_first_array(&loaded);
     }
     let load_time = start.elapsed().as_secs_f64();
     let surfaces = match spec.surfaces.as_deref() {
@@ -599,36 +625,77 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
             "saved illumination does not hold the surfaces' irradiance store yet: render scenes with surfaces in one run"
         );
     }
-    let scene = Scene::resolve(spec, &loaded, surfaces.as_ref().map(Surfaces::bounds))?;
+    let source: &dyn FieldSource = match &loaded {
+        FieldFile::Mesh(m) => m,
+        FieldFile::Grid(g) => g,
+    };
+    let scene = Scene::resolve(spec, source, surfaces.as_ref().map(Surfaces::bounds))?;
     if args.print_scene {
         print!("{}", scene.spec.to_toml());
     }
     let Some(output) = &args.output else {
         return Ok(());
     };
-    let t = Instant::now();
-    let index = MeshIndex::build(&loaded.mesh);
-    let index_time = t.elapsed().as_secs_f64();
-
     let bars = Bars {
         quiet: args.quiet,
         bar: Mutex::new(None),
     };
-    let header = twopass::illumination_header(&loaded, &index, &scene);
+    if scene.method == Method::PathTrace
+        && (args.illumination.is_some() || args.save_illumination.is_some())
+    {
+        anyhow::bail!("--method pathtrace has no pass 1: it neither reads nor writes illumination");
+    }
+    let t = Instant::now();
+    let (index, grid_medium) = match &loaded {
+        FieldFile::Mesh(m) => (Some(MeshIndex::build(&m.mesh)), None),
+        FieldFile::Grid(g) => (
+            None,
+            Some(GridMedium::new(
+                &g.grid,
+                scene.grid_interpolation,
+                scene.transfer,
+            )?),
+        ),
+    };
+    let index_time = t.elapsed().as_secs_f64();
+    let header = match (&loaded, &index, &grid_medium) {
+        (FieldFile::Mesh(m), Some(index), _) => twopass::illumination_header(
+            &TetMedium::new(&m.mesh, &m.field, index, scene.transfer),
+            &scene,
+        ),
+        (_, _, Some(medium)) => twopass::illumination_header(medium, &scene),
+        _ => unreachable!("a mesh has an index, a grid a medium"),
+    };
     let saved = match &args.illumination {
         Some(path) => Some(Illumination::load(path, &header, &scene.phase)?),
         None => None,
     };
-    let mut result = match scene.method {
-        Method::TwoPass => twopass::run(&loaded, &index, &scene, saved, surfaces.as_ref(), &bars),
-        Method::PathTrace => {
-            if saved.is_some() || args.save_illumination.is_some() {
-                anyhow::bail!(
-                    "--method pathtrace has no pass 1: it neither reads nor writes illumination"
-                );
-            }
-            twopass::run_pathtrace(&loaded, &index, &scene, surfaces.as_ref(), &bars)
+    let surfaces = surfaces.as_ref();
+    let mut result = match (&loaded, &index, &grid_medium, scene.method) {
+        (FieldFile::Mesh(m), Some(index), _, Method::TwoPass) => {
+            twopass::run(m, index, &scene, saved, surfaces, &bars)
         }
+        (FieldFile::Mesh(m), Some(index), _, Method::PathTrace) => {
+            twopass::run_pathtrace(m, index, &scene, surfaces, &bars)
+        }
+        (FieldFile::Grid(g), _, Some(medium), method) => {
+            let report = RunReport::new(g, &scene);
+            if method == Method::TwoPass {
+                twopass::run_medium(
+                    medium,
+                    &scene,
+                    scene.sphere,
+                    saved,
+                    surfaces,
+                    &bars,
+                    report,
+                    start,
+                )
+            } else {
+                twopass::pathtrace_medium(medium, &scene, surfaces, &bars, report, start)
+            }
+        }
+        _ => unreachable!("a mesh has an index, a grid a medium"),
     };
     if let (Some(path), Some(illumination)) = (&args.save_illumination, &result.illumination) {
         illumination.save(path, &header)?;
@@ -641,7 +708,7 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     let report = &mut result.report;
     report.timings.load = load_time;
     report.timings.index = index_time;
-    report.memory.index = index.memory_bytes();
+    report.memory.index = index.as_ref().map_or(0, MeshIndex::memory_bytes);
     report.memory.peak_resident = peak_memory_bytes();
     report.exposure_ev = ev;
     if !args.quiet {
@@ -689,6 +756,11 @@ fn converge(args: &ConvergeArgs) -> anyhow::Result<()> {
         surfaces,
         ..
     } = load_inputs(&args.scene)?;
+    let FieldFile::Mesh(loaded) = loaded else {
+        anyhow::bail!(
+            "converge studies a tet mesh; a voxel grid is compared with `meshhaze compare`"
+        );
+    };
     let index = MeshIndex::build(&loaded.mesh);
     let bars = Bars {
         quiet: args.scene.quiet,
@@ -783,11 +855,190 @@ fn converge(args: &ConvergeArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Says which array is rendered when none was named.
+fn note_first_array(loaded: &FieldFile) {
+    let (name, which) = match loaded {
+        FieldFile::Mesh(m) => (&m.field.name, "the first point array"),
+        FieldFile::Grid(g) => (&g.grid.name, "the first array"),
+    };
+    eprintln!("meshhaze: rendering '{name}' ({which}; choose another with --array)");
+}
+
+fn print_arrays(arrays: &[meshhaze::io::DataArray]) {
+    println!("arrays:");
+    for array in arrays {
+        let association = match array.association {
+            Association::Point => "point",
+            Association::Cell => "cell",
+        };
+        let (lo, hi) = array.range(None);
+        let what = if array.components == 1 {
+            "range"
+        } else {
+            "magnitude range"
+        };
+        let nan = match array.first_non_finite {
+            Some((i, place)) => format!(
+                ", non-finite value at tuple {} ({place})",
+                i / array.components
+            ),
+            None => String::new(),
+        };
+        println!(
+            "  '{}' ({association}, {} component{}): {what} [{lo:.6e}, {hi:.6e}]{nan}",
+            array.name,
+            array.components,
+            if array.components == 1 { "" } else { "s" }
+        );
+    }
+}
+
+fn grid_info(field: &FieldArgs, file: &GridFile) -> anyhow::Result<()> {
+    let grid = &file.grid;
+    let transfer = field.transfer(file)?;
+    println!("file: {}", file.path.display());
+    let [nx, ny, nz] = grid.dims;
+    println!(
+        "grid: {nx}x{ny}x{nz} points, origin {}, spacing {}; values at {:?} ({} samples, {} without data)",
+        grid.origin,
+        grid.spacing,
+        grid.sampling,
+        grid.values().len(),
+        grid.missing()
+    );
+    print_arrays(&file.arrays);
+    let (lo, hi) = grid.range();
+    println!("field: '{}', range [{lo:.6e}, {hi:.6e}]", grid.name);
+    let (w_lo, w_hi) = transfer.window();
+    println!(
+        "density: window [{w_lo:.6e}, {w_hi:.6e}], {:?} scale, above the window {:?}",
+        transfer.scale(),
+        transfer.above()
+    );
+    let b = grid.bounds();
+    println!(
+        "bounds: x [{:.6}, {:.6}]  y [{:.6}, {:.6}]  z [{:.6}, {:.6}]",
+        b.min.x, b.max.x, b.min.y, b.max.y, b.min.z, b.max.z
+    );
+    println!(
+        "memory: values {}; peak resident {}",
+        format_bytes(grid.memory_bytes() as u64),
+        peak_memory_bytes().map_or("unknown".into(), format_bytes)
+    );
+    println!("time: read {:.3} s", file.times.read.as_secs_f64());
+    Ok(())
+}
+
+/// `meshhaze resample FIELD --grid N -o out.vti|out.vol`.
+fn resample(args: &ResampleArgs) -> anyhow::Result<()> {
+    let loaded = args.field.load_mesh()?;
+    let transfer = args.field.transfer(&loaded)?;
+    let dims = match numbers(&args.grid, "--grid", &[1, 3])?.as_slice() {
+        [n] => [*n; 3],
+        [a, b, c] => [*a, *b, *c],
+        _ => unreachable!("one or three numbers"),
+    };
+    if dims
+        .iter()
+        .any(|&n| n < 2.0 || n.fract() != 0.0 || n > 4096.0)
+    {
+        anyhow::bail!(
+            "--grid '{}': whole numbers from 2 to 4096 per axis",
+            args.grid
+        );
+    }
+    let dims = dims.map(|n| n as usize);
+    let index = MeshIndex::build(&loaded.mesh);
+    let bars = Bars {
+        quiet: args.quiet,
+        bar: Mutex::new(None),
+    };
+    let start = Instant::now();
+    bars.start("resampling", dims.iter().product::<usize>() as u64);
+    let grid = meshhaze::field::resample::resample(
+        &loaded.mesh,
+        &loaded.field,
+        &index,
+        loaded.mesh.bounds(),
+        dims,
+        &|n| bars.advance(n),
+    )?;
+    bars.finish();
+    let seconds = start.elapsed().as_secs_f64();
+    let extension = args
+        .output
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match extension.as_deref() {
+        Some("vti") => meshhaze::io::vti::write(&args.output, &grid)?,
+        Some("vol") => meshhaze::io::vol::write(&args.output, &grid, &transfer)?,
+        _ => anyhow::bail!(
+            "{}: write .vti (VTK ImageData, the values) or .vol (Mitsuba 3, the density)",
+            args.output.display()
+        ),
+    }
+    eprintln!(
+        "meshhaze: resampled '{}' at {}x{}x{} points in {seconds:.2} s ({} outside the mesh); wrote {}",
+        grid.name,
+        dims[0],
+        dims[1],
+        dims[2],
+        grid.missing(),
+        args.output.display()
+    );
+    Ok(())
+}
+
+/// `meshhaze compare FIELD [SURFACES] --grid 32,64,128 --out-dir DIR`.
+fn compare(args: &CompareArgs) -> anyhow::Result<()> {
+    let Inputs {
+        spec,
+        loaded,
+        surfaces,
+        ..
+    } = load_inputs(&args.scene)?;
+    let FieldFile::Mesh(loaded) = loaded else {
+        anyhow::bail!("compare renders a tet mesh against grid versions of it; give a mesh");
+    };
+    let index = MeshIndex::build(&loaded.mesh);
+    let scene = Scene::resolve(spec, &loaded, surfaces.as_ref().map(Surfaces::bounds))?;
+    if scene.method != Method::TwoPass {
+        anyhow::bail!("compare uses the two-pass method");
+    }
+    let bars = Bars {
+        quiet: args.scene.quiet,
+        bar: Mutex::new(None),
+    };
+    let comparison = meshhaze::report::compare::compare(
+        &loaded,
+        &index,
+        &scene,
+        surfaces.as_ref(),
+        &args.grid,
+        scene.grid_interpolation,
+        &bars,
+    )?;
+    let command: Vec<String> = std::env::args().collect();
+    meshhaze::report::compare::write_outputs(&args.out_dir, &comparison, &command.join(" "))?;
+    print!(
+        "{}",
+        std::fs::read_to_string(args.out_dir.join("compare.md"))?
+    );
+    eprintln!(
+        "meshhaze: wrote compare.md, compare.csv, difference_N.png and sheet.png in {}",
+        args.out_dir.display()
+    );
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Some(Command::Info(args)) => info(args),
         Some(Command::Converge(args)) => converge(args),
+        Some(Command::Resample(args)) => resample(args),
+        Some(Command::Compare(args)) => compare(args),
         None => render(&cli.render),
     };
     match result {

@@ -11,9 +11,10 @@ use crate::camera::Camera;
 use crate::error::{Error, Result};
 use crate::field::{Outside, Scale, Transfer};
 use crate::geometry::Bounds;
-use crate::io::FieldMesh;
+use crate::io::{FieldMesh, GridFile};
 use crate::light::{Light, SceneSphere};
 use crate::optics::bins::DirectionBins;
+use crate::optics::grid_medium::GridInterpolation;
 use crate::optics::medium::Coefficients;
 use crate::optics::phase::Phase;
 use crate::pass::optical_grid::OpticalGrid;
@@ -53,6 +54,8 @@ pub struct SceneSpec {
     pub background: Option<f64>,
     pub exposure: Option<f64>,
     pub seed: Option<u64>,
+    /// For a voxel-grid field: "nearest" or "trilinear" (default).
+    pub grid_interpolation: Option<String>,
 }
 
 macro_rules! overlay {
@@ -102,7 +105,8 @@ impl SceneSpec {
             spp,
             background,
             exposure,
-            seed
+            seed,
+            grid_interpolation
         )
     }
 
@@ -141,11 +145,94 @@ pub struct Scene {
     /// None: automatic.
     pub exposure: Option<f64>,
     pub seed: u64,
+    /// How a voxel-grid field is read between samples (a mesh ignores it).
+    pub grid_interpolation: GridInterpolation,
 }
 
 /// The default sun: from above and in front of the default camera (which looks along +y),
 /// travelling along (0.3, 0.5, -1) normalised, 1 W/m^2.
 pub const DEFAULT_SUN: [f64; 3] = [0.3, 0.5, -1.0];
+
+/// What a scene needs of its field: where it lies, its values, how many cells it has, and
+/// what a report says of it. A tet mesh and a voxel grid both provide it.
+pub trait FieldSource {
+    fn bounds(&self) -> Bounds;
+    /// The values (NaN: a sample without data).
+    fn values(&self) -> &[f64];
+    /// (min, max) of the finite values.
+    fn range(&self) -> (f64, f64);
+    /// Cells of the medium (tets, voxels), for the default optical resolution.
+    fn cell_count(&self) -> usize;
+    fn summary(&self) -> crate::report::FieldSummary;
+}
+
+impl FieldSource for FieldMesh {
+    fn bounds(&self) -> Bounds {
+        self.mesh.bounds()
+    }
+
+    fn values(&self) -> &[f64] {
+        self.field.values()
+    }
+
+    fn range(&self) -> (f64, f64) {
+        self.field.range()
+    }
+
+    fn cell_count(&self) -> usize {
+        self.mesh.tet_count()
+    }
+
+    fn summary(&self) -> crate::report::FieldSummary {
+        let (lo, hi) = self.field.range();
+        crate::report::FieldSummary {
+            path: self.path.display().to_string(),
+            array: self.field.name.clone(),
+            nodes: self.mesh.nodes().len(),
+            cells: self.mesh.tet_count(),
+            kind: "tetrahedra".into(),
+            range: [lo, hi],
+        }
+    }
+}
+
+impl FieldSource for GridFile {
+    fn bounds(&self) -> Bounds {
+        self.grid.bounds()
+    }
+
+    fn values(&self) -> &[f64] {
+        self.grid.values()
+    }
+
+    fn range(&self) -> (f64, f64) {
+        self.grid.range()
+    }
+
+    fn cell_count(&self) -> usize {
+        self.grid
+            .dims
+            .iter()
+            .map(|&n| n.saturating_sub(1).max(1))
+            .product()
+    }
+
+    fn summary(&self) -> crate::report::FieldSummary {
+        let (lo, hi) = self.grid.range();
+        let [nx, ny, nz] = self.grid.dims;
+        crate::report::FieldSummary {
+            path: self.path.display().to_string(),
+            array: self.grid.name.clone(),
+            nodes: self.grid.values().len(),
+            cells: self.cell_count(),
+            kind: format!(
+                "grid of {nx}x{ny}x{nz} points, values at {:?}",
+                self.grid.sampling
+            ),
+            range: [lo, hi],
+        }
+    }
+}
 
 /// The default sun when there are surfaces: from the left and a little in front, 33 degrees
 /// above the horizon, so the haze's shadow falls on the floor beside the haze as the default
@@ -155,7 +242,11 @@ pub const DEFAULT_SUN_WITH_SURFACES: [f64; 3] = [0.8, 0.15, -0.55];
 impl Scene {
     /// Fills in the spec for a loaded field. The spec's array must be the one `loaded` was
     /// loaded with.
-    pub fn resolve(spec: SceneSpec, loaded: &FieldMesh, surfaces: Option<Bounds>) -> Result<Scene> {
+    pub fn resolve(
+        spec: SceneSpec,
+        loaded: &dyn FieldSource,
+        surfaces: Option<Bounds>,
+    ) -> Result<Scene> {
         let mut spec = spec;
         let method = match spec.method.get_or_insert_with(|| "twopass".into()).as_str() {
             "twopass" => Method::TwoPass,
@@ -166,7 +257,7 @@ impl Scene {
                 )));
             }
         };
-        let field_bounds = loaded.mesh.bounds();
+        let field_bounds = loaded.bounds();
         // Lights and the default camera cover the field and the surfaces.
         let bounds = match surfaces {
             Some(s) if !s.is_empty() => Bounds {
@@ -182,7 +273,7 @@ impl Scene {
         }
         let extent = field_bounds.diagonal().max_element().max(f64::MIN_POSITIVE);
 
-        let (lo, hi) = loaded.field.range();
+        let (lo, hi) = loaded.range();
         let [lo, hi] = *spec.range.get_or_insert([lo, hi]);
         let scale = if *spec.log.get_or_insert(false) {
             Scale::Log
@@ -198,13 +289,13 @@ impl Scene {
 
         // Default coefficients: optical depth 2 across the longest extent at the mean node
         // density, albedo 0.8.
-        let mean_density = loaded
-            .field
-            .values()
+        let values = loaded.values();
+        let mean_density = values
             .iter()
+            .filter(|v| !v.is_nan())
             .map(|&v| transfer.density(v))
             .sum::<f64>()
-            / loaded.field.values().len().max(1) as f64;
+            / values.len().max(1) as f64;
         let sigma_t = 2.0 / (extent * mean_density.max(0.01));
         let sigma = *spec.sigma.get_or_insert(0.8 * sigma_t);
         let kappa = *spec.kappa.get_or_insert(0.2 * sigma_t);
@@ -246,7 +337,7 @@ impl Scene {
 
         let grid = match spec.optical {
             Some(dims) => OpticalGrid::new(field_bounds, dims),
-            None => OpticalGrid::for_mesh(field_bounds, loaded.mesh.tet_count()),
+            None => OpticalGrid::for_mesh(field_bounds, loaded.cell_count()),
         };
         spec.optical = Some(grid.dims);
         let bins = match spec.bins {
@@ -282,8 +373,13 @@ impl Scene {
             background: *spec.background.get_or_insert(sky),
             seed,
         };
+        let grid_interpolation = match spec.grid_interpolation.as_deref() {
+            Some(text) => text.parse()?,
+            None => GridInterpolation::Trilinear,
+        };
         Ok(Scene {
             method,
+            grid_interpolation,
             exposure: spec.exposure,
             spec,
             transfer,

@@ -1,8 +1,9 @@
-//! Acceleration structures over the mesh: point location (a BVH over tets), the boundary
-//! BVH where rays enter, and the exact cell-to-cell ray walk.
+//! Acceleration structures: point location (a BVH over tets), the boundary
+//! BVH where rays enter, the exact cell-to-cell ray walk, and the walk through regular grids.
 
 mod boundary;
 pub(crate) mod frame;
+pub mod grid_walk;
 mod line;
 pub mod locate;
 pub mod walk;

@@ -1,6 +1,8 @@
 //! The density function: node values interpolated linearly in each tet, and the transfer
 //! that maps a value to a relative density.
 
+pub mod grid;
+pub mod resample;
 mod transfer;
 
 pub use transfer::{DensityPiece, Outside, Scale, Transfer};

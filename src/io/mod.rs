@@ -6,6 +6,8 @@ pub mod image;
 pub mod obj;
 mod scanner;
 pub mod tetgen;
+pub mod vol;
+pub mod vti;
 pub mod vtk_legacy;
 
 use std::collections::BTreeMap;
@@ -17,6 +19,7 @@ use glam::DVec3;
 
 use crate::error::{Error, Place, Result};
 use crate::field::NodalField;
+use crate::field::grid::{Sampling, VoxelGrid};
 use crate::mesh::TetMesh;
 
 /// Which data an array is attached to.
@@ -53,7 +56,7 @@ impl DataArray {
     }
 
     /// Tuple i reduced to a scalar: component c, or the Euclidean magnitude.
-    fn scalar(&self, i: usize, component: Option<usize>) -> f64 {
+    pub fn scalar(&self, i: usize, component: Option<usize>) -> f64 {
         let tuple = &self.values[i * self.components..(i + 1) * self.components];
         match component {
             Some(c) => tuple[c],
@@ -76,6 +79,27 @@ pub struct MeshData {
     /// Cells of dimension 0 to 2 (vertices, lines, boundary triangles), skipped.
     pub skipped_cells: usize,
     pub arrays: Vec<DataArray>,
+    /// For a regular grid (STRUCTURED_POINTS, ImageData): its lattice, instead of cells.
+    pub lattice: Option<Lattice>,
+}
+
+/// The lattice of a regular grid: points per axis, the first point, the spacing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lattice {
+    pub dims: [usize; 3],
+    pub origin: DVec3,
+    pub spacing: DVec3,
+}
+
+impl Default for Lattice {
+    /// VTK's defaults: one point, at the origin, spacing 1.
+    fn default() -> Lattice {
+        Lattice {
+            dims: [1; 3],
+            origin: DVec3::ZERO,
+            spacing: DVec3::ONE,
+        }
+    }
 }
 
 /// Which array (and which part of it) becomes the field: `NAME`, `NAME:K` (component K,
@@ -124,12 +148,120 @@ pub struct FieldMesh {
     pub times: LoadTimes,
 }
 
+/// A regular grid read from a file, with the array chosen as its field.
+pub struct GridFile {
+    pub path: PathBuf,
+    pub grid: VoxelGrid,
+    /// Every array of the file, the chosen one included.
+    pub arrays: Vec<DataArray>,
+    pub times: LoadTimes,
+}
+
+/// What a field file holds: a mesh, or a regular grid.
+pub enum FieldFile {
+    Mesh(FieldMesh),
+    Grid(GridFile),
+}
+
+impl FieldFile {
+    /// Reads a field file of any supported kind.
+    pub fn load(path: &Path, spec: &ArraySpec) -> Result<FieldFile> {
+        let start = Instant::now();
+        let data = read_mesh_data(path)?;
+        let read = start.elapsed();
+        if data.lattice.is_some() {
+            GridFile::from_data(path, data, spec, read).map(FieldFile::Grid)
+        } else {
+            FieldMesh::from_data(path, data, spec, read).map(FieldFile::Mesh)
+        }
+    }
+}
+
+impl GridFile {
+    /// Reads a grid file (legacy STRUCTURED_POINTS `.vtk`, `.vti`).
+    pub fn load(path: &Path, spec: &ArraySpec) -> Result<GridFile> {
+        let start = Instant::now();
+        let data = read_mesh_data(path)?;
+        let read = start.elapsed();
+        GridFile::from_data(path, data, spec, read)
+    }
+
+    fn from_data(
+        path: &Path,
+        data: MeshData,
+        spec: &ArraySpec,
+        read: Duration,
+    ) -> Result<GridFile> {
+        let Some(lattice) = data.lattice else {
+            return Err(Error::Usage(format!(
+                "{}: a mesh, not a regular grid",
+                path.display()
+            )));
+        };
+        let start = Instant::now();
+        let (array, name) = choose_array(path, &data.arrays, spec, true)?;
+        let sampling = match array.association {
+            Association::Point => Sampling::Points,
+            Association::Cell => Sampling::Cells,
+        };
+        if let Some((index, place)) = array.first_non_finite {
+            let v = array.values[index];
+            if v.is_infinite() {
+                return Err(Error::parse(
+                    path,
+                    place,
+                    format!(
+                        "array '{}' has an infinite value at sample {}",
+                        array.name,
+                        index / array.components
+                    ),
+                ));
+            }
+        }
+        let values = (0..array.tuples())
+            .map(|i| array.scalar(i, spec.component))
+            .collect();
+        let grid = VoxelGrid::new(
+            name,
+            lattice.dims,
+            lattice.origin,
+            lattice.spacing,
+            sampling,
+            values,
+        )
+        .map_err(|e| Error::parse(path, Place::File, e.to_string()))?;
+        Ok(GridFile {
+            path: path.to_path_buf(),
+            grid,
+            arrays: data.arrays,
+            times: LoadTimes {
+                read,
+                mesh: start.elapsed(),
+            },
+        })
+    }
+}
+
 impl FieldMesh {
     /// Reads a field file (`.vtk`, or TetGen `.node`/`.ele`) and builds its mesh.
     pub fn load(path: &Path, spec: &ArraySpec) -> Result<FieldMesh> {
         let start = Instant::now();
         let data = read_mesh_data(path)?;
-        let read = start.elapsed();
+        FieldMesh::from_data(path, data, spec, start.elapsed())
+    }
+
+    fn from_data(
+        path: &Path,
+        data: MeshData,
+        spec: &ArraySpec,
+        read: Duration,
+    ) -> Result<FieldMesh> {
+        if data.lattice.is_some() {
+            return Err(Error::Usage(format!(
+                "{}: a regular grid, not a mesh (it renders as a voxel grid)",
+                path.display()
+            )));
+        }
         let start = Instant::now();
         let field = select_field(path, &data, spec)?;
         let mesh = TetMesh::new(data.nodes, data.tets)?;
@@ -157,10 +289,11 @@ pub fn read_mesh_data(path: &Path) -> Result<MeshData> {
         .map(str::to_ascii_lowercase);
     match extension.as_deref() {
         Some("vtk") => vtk_legacy::read(path),
+        Some("vti") => vti::read(path),
         Some("node" | "ele") => tetgen::read(path),
         _ => Err(Error::unsupported(
             path,
-            "unknown file type: meshhaze reads legacy VTK (.vtk) and TetGen (.node + .ele)",
+            "unknown file type: meshhaze reads legacy VTK (.vtk), VTK ImageData (.vti) and TetGen (.node + .ele)",
         )),
     }
 }
@@ -196,14 +329,51 @@ pub fn read_file(path: &Path) -> Result<Vec<u8>> {
 /// Picks the array named by `spec` (default: the first point array) as the nodal field.
 /// Refuses cell arrays (issue: cell data), arrays of the wrong length and non-finite values.
 pub fn select_field(path: &Path, data: &MeshData, spec: &ArraySpec) -> Result<NodalField> {
-    let points: Vec<&DataArray> = data
-        .arrays
+    let (array, name) = choose_array(path, &data.arrays, spec, false)?;
+    if array.tuples() != data.nodes.len() {
+        return Err(Error::unsupported(
+            path,
+            format!(
+                "array '{}' has {} tuples but the mesh has {} nodes",
+                array.name,
+                array.tuples(),
+                data.nodes.len()
+            ),
+        ));
+    }
+    if let Some((index, place)) = array.first_non_finite {
+        return Err(Error::parse(
+            path,
+            place,
+            format!(
+                "array '{}' has a non-finite value ({}) at node {}",
+                array.name,
+                array.values[index],
+                index / array.components
+            ),
+        ));
+    }
+    let values = (0..array.tuples())
+        .map(|i| array.scalar(i, spec.component))
+        .collect();
+    Ok(NodalField::new(name, values))
+}
+
+/// The array named by `spec` (default: the first point array) and the field's name (with
+/// the component or "magnitude"). Cell arrays only where `cells_allowed` (grids); a wrong
+/// name lists the arrays that exist.
+fn choose_array<'a>(
+    path: &Path,
+    arrays: &'a [DataArray],
+    spec: &ArraySpec,
+    cells_allowed: bool,
+) -> Result<(&'a DataArray, String)> {
+    let usable: Vec<&DataArray> = arrays
         .iter()
-        .filter(|a| a.association == Association::Point)
+        .filter(|a| cells_allowed || a.association == Association::Point)
         .collect();
     let list = || {
-        let names: Vec<String> = data
-            .arrays
+        let names: Vec<String> = arrays
             .iter()
             .map(|a| {
                 let kind = match a.association {
@@ -221,40 +391,30 @@ pub fn select_field(path: &Path, data: &MeshData, spec: &ArraySpec) -> Result<No
         }
     };
     let array = match &spec.name {
-        Some(name) => match points.iter().find(|a| &a.name == name) {
+        Some(name) => match usable.iter().find(|a| &a.name == name) {
             Some(a) => *a,
-            None if data.arrays.iter().any(|a| &a.name == name) => {
+            None if arrays.iter().any(|a| &a.name == name) => {
                 return Err(Error::unsupported(
                     path,
                     format!(
-                        "'{name}' is a cell array; meshhaze renders point arrays for now ({})",
+                        "'{name}' is a cell array; meshhaze renders point arrays of meshes for now ({})",
                         list()
                     ),
                 ));
             }
             None => {
                 return Err(Error::Usage(format!(
-                    "{}: no point array '{name}'; {}",
+                    "{}: no {}array '{name}'; {}",
                     path.display(),
+                    if cells_allowed { "" } else { "point " },
                     list()
                 )));
             }
         },
-        None => *points.first().ok_or_else(|| {
-            Error::unsupported(path, format!("no point array to render ({})", list()))
-        })?,
+        None => *usable
+            .first()
+            .ok_or_else(|| Error::unsupported(path, format!("no array to render ({})", list())))?,
     };
-    if array.tuples() != data.nodes.len() {
-        return Err(Error::unsupported(
-            path,
-            format!(
-                "array '{}' has {} tuples but the mesh has {} nodes",
-                array.name,
-                array.tuples(),
-                data.nodes.len()
-            ),
-        ));
-    }
     if let Some(c) = spec.component.filter(|&c| c >= array.components) {
         return Err(Error::Usage(format!(
             "{}: array '{}' has {} components; component {c} does not exist",
@@ -263,27 +423,12 @@ pub fn select_field(path: &Path, data: &MeshData, spec: &ArraySpec) -> Result<No
             array.components
         )));
     }
-    if let Some((index, place)) = array.first_non_finite {
-        return Err(Error::parse(
-            path,
-            place,
-            format!(
-                "array '{}' has a non-finite value ({}) at node {}",
-                array.name,
-                array.values[index],
-                index / array.components
-            ),
-        ));
-    }
     let name = match (spec.component, array.components) {
         (Some(c), _) => format!("{}:{c}", array.name),
         (None, 1) => array.name.clone(),
         (None, _) => format!("{}:magnitude", array.name),
     };
-    let values = (0..array.tuples())
-        .map(|i| array.scalar(i, spec.component))
-        .collect();
-    Ok(NodalField::new(name, values))
+    Ok((array, name))
 }
 
 /// Writes a file atomically: into a temporary file beside it, then renamed over it, so a

@@ -188,5 +188,6 @@ pub fn read(path: &Path) -> Result<MeshData> {
         cell_counts,
         skipped_cells: 0,
         arrays,
+        lattice: None,
     })
 }

@@ -16,7 +16,7 @@ use std::path::Path;
 use glam::DVec3;
 
 use super::scanner::Scanner;
-use super::{Association, DataArray, MeshData, read_file};
+use super::{Association, DataArray, Lattice, MeshData, read_file};
 use crate::error::{Error, Place, Result};
 
 /// VTK_TETRA.
@@ -391,16 +391,46 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
         match keyword.as_str() {
             "DATASET" => {
                 let (kind, at) = r.s.expect_token("a dataset type")?;
-                if !kind.eq_ignore_ascii_case("UNSTRUCTURED_GRID") {
+                if kind.eq_ignore_ascii_case("STRUCTURED_POINTS") {
+                    data.lattice = Some(Lattice::default());
+                } else if !kind.eq_ignore_ascii_case("UNSTRUCTURED_GRID") {
                     return Err(Error::unsupported(
                         path,
                         format!(
-                            "DATASET {kind} (at {}): meshhaze reads UNSTRUCTURED_GRID legacy files",
+                            "DATASET {kind} (at {}): meshhaze reads UNSTRUCTURED_GRID and STRUCTURED_POINTS legacy files",
                             r.s.place(at)
                         ),
                     ));
                 }
                 dataset_seen = true;
+            }
+            "DIMENSIONS" | "ORIGIN" | "SPACING" | "ASPECT_RATIO" => {
+                let Some(lattice) = data.lattice.as_mut() else {
+                    return Err(r.error(
+                        at,
+                        format!("{keyword} belongs to STRUCTURED_POINTS, not to this dataset"),
+                    ));
+                };
+                if keyword == "DIMENSIONS" {
+                    for k in 0..3 {
+                        lattice.dims[k] = r.s.expect_usize("a dimension")?;
+                    }
+                } else {
+                    let mut xyz = [0.0; 3];
+                    for x in &mut xyz {
+                        let (text, at) = r.s.expect_token("a coordinate")?;
+                        *x = parse_ascii_number(text)
+                            .filter(|v| v.is_finite())
+                            .ok_or_else(|| {
+                                r.error(at, format!("{keyword}: '{text}' is not a finite number"))
+                            })?;
+                    }
+                    if keyword == "ORIGIN" {
+                        lattice.origin = DVec3::from(xyz);
+                    } else {
+                        lattice.spacing = DVec3::from(xyz);
+                    }
+                }
             }
             "FIELD" => {
                 // Dataset-level field data (TIME, CYCLE): read and dropped.
@@ -457,6 +487,9 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
     }
     if !dataset_seen {
         return Err(Error::parse(path, Place::File, "no DATASET line"));
+    }
+    if data.lattice.is_some() {
+        return Ok(data);
     }
     let CellList {
         offsets,

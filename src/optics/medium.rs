@@ -103,24 +103,6 @@ impl NodeWeights {
     }
 }
 
-/// Barycentric coordinates of p in the tet (a, b, c, d), clamped to [0, 1] and renormalised
-/// (p on a face may come out a rounding error outside). Solved relative to a, so that
-/// coordinates far from the origin keep the precision of the cell's size. A flat tet gives
-/// equal weights.
-pub fn barycentric(tet: [DVec3; 4], p: DVec3) -> [f64; 4] {
-    let [a, b, c, d] = tet;
-    let m = glam::DMat3::from_cols(b - a, c - a, d - a);
-    let det = m.determinant();
-    let scale = (b - a).length() * (c - a).length() * (d - a).length();
-    if det.is_nan() || det.abs() <= 1e-12 * scale {
-        return [0.25; 4];
-    }
-    let l = m.inverse() * (p - a);
-    let raw = [1.0 - l.x - l.y - l.z, l.x, l.y, l.z].map(|w| w.clamp(0.0, 1.0));
-    let sum: f64 = raw.iter().sum();
-    raw.map(|w| w / sum)
-}
-
 /// The tets a ray must walk: those whose density is not zero everywhere, as a mesh of
 /// their own (same nodes). Rays cross the empty space between them in one jump, through the
 /// boundary BVH, as they cross the holes of a mesh: exact, since rho = 0 there adds nothing.
@@ -240,7 +222,17 @@ impl Medium for TetMedium<'_> {
     fn node_weights(&self, cell: u32, p: DVec3) -> NodeWeights {
         let mesh = self.walker.mesh;
         let tet = mesh.tets()[cell as usize];
-        let weights = barycentric(tet.map(|n| mesh.nodes()[n as usize]), p);
+        // Clamped to [0, 1] and renormalised: p on a face may come out a rounding error
+        // outside. A flat tet gives equal weights.
+        let weights = mesh.barycentric(cell, p).map_or([0.25; 4], |w| {
+            let w = w.map(|x| x.clamp(0.0, 1.0));
+            let sum: f64 = w.iter().sum();
+            if sum > 0.0 {
+                w.map(|x| x / sum)
+            } else {
+                [0.25; 4]
+            }
+        });
         let mut out = NodeWeights {
             count: 4,
             ..Default::default()

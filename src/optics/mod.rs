@@ -2,5 +2,6 @@
 //! coefficients and the medium interface the passes walk through.
 
 pub mod bins;
+pub mod grid_medium;
 pub mod medium;
 pub mod phase;

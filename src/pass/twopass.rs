@@ -43,12 +43,7 @@ pub struct TwoPassResult {
 }
 
 /// What a saved illumination for this scene and field must match.
-pub fn illumination_header(
-    loaded: &FieldMesh,
-    index: &MeshIndex,
-    scene: &Scene,
-) -> IlluminationHeader {
-    let medium = TetMedium::new(&loaded.mesh, &loaded.field, index, scene.transfer);
+pub fn illumination_header(medium: &dyn Medium, scene: &Scene) -> IlluminationHeader {
     IlluminationHeader {
         meshhaze_version: env!("CARGO_PKG_VERSION").into(),
         medium: format!("{:016x}", medium.fingerprint()),
@@ -104,11 +99,24 @@ pub fn run_pathtrace(
 ) -> TwoPassResult {
     let start = Instant::now();
     let mut report = RunReport::new(loaded, scene);
+    report.memory.mesh = loaded.mesh.memory_bytes();
     let mut skip = None;
     let medium = walked_medium(loaded, index, scene, &mut report, &mut skip);
+    pathtrace_medium(&medium, scene, surfaces, progress, report, start)
+}
+
+/// The path tracer through any medium; `report` and `start` carry what came before.
+pub fn pathtrace_medium(
+    medium: &dyn Medium,
+    scene: &Scene,
+    surfaces: Option<&Surfaces>,
+    progress: &dyn Progress,
+    mut report: RunReport,
+    start: Instant,
+) -> TwoPassResult {
     let sky = crate::light::sky_radiance(&scene.lights);
     let tracer = PathTracer {
-        medium: &medium,
+        medium,
         coefficients: scene.coefficients,
         render_coefficients: scene.render_coefficients,
         phase: scene.phase,
@@ -151,8 +159,34 @@ pub fn run(
 ) -> TwoPassResult {
     let start = Instant::now();
     let mut report = RunReport::new(loaded, scene);
+    report.memory.mesh = loaded.mesh.memory_bytes();
     let mut skip = None;
     let medium = walked_medium(loaded, index, scene, &mut report, &mut skip);
+    // Without surfaces only the non-empty tets can scatter: aim the photons at them.
+    let walked = medium.mesh();
+    let sphere = if surfaces.is_none() && walked.tet_count() < loaded.mesh.tet_count() {
+        occupied_sphere(walked).unwrap_or(scene.sphere)
+    } else {
+        scene.sphere
+    };
+    run_medium(
+        &medium, scene, sphere, saved, surfaces, progress, report, start,
+    )
+}
+
+/// The two passes through any medium, with photons aimed at `sphere`; `report` and `start`
+/// carry what came before.
+#[allow(clippy::too_many_arguments)]
+pub fn run_medium(
+    medium: &dyn Medium,
+    scene: &Scene,
+    sphere: SceneSphere,
+    saved: Option<Illumination>,
+    surfaces: Option<&Surfaces>,
+    progress: &dyn Progress,
+    mut report: RunReport,
+    start: Instant,
+) -> TwoPassResult {
     let offset = scene.surface_offset();
     let mut store = surfaces.map(|s| {
         let store = SurfaceStore::new(s, scene.grid.cell_size().min_element());
@@ -171,13 +205,6 @@ pub fn run(
         report.memory.surfaces = s.memory_bytes() + store.memory_bytes();
         store
     });
-    // Without surfaces only the non-empty tets can scatter: aim the photons at them.
-    let walked = medium.mesh();
-    let sphere = if surfaces.is_none() && walked.tet_count() < loaded.mesh.tet_count() {
-        occupied_sphere(walked).unwrap_or(scene.sphere)
-    } else {
-        scene.sphere
-    };
     if sphere != scene.sphere {
         report.left_out.push(format!(
             "photons outside the haze: lights aim at the sphere around the non-empty tets (radius {:.4} m instead of {:.4} m)",
@@ -203,7 +230,7 @@ pub fn run(
         None
     } else {
         Some(energize(
-            &medium,
+            medium,
             scene,
             sphere,
             surfaces.zip(store.as_mut()),
@@ -221,7 +248,7 @@ pub fn run(
     let shadows = if scene.render_coefficients.sigma > 0.0 {
         let t = Instant::now();
         let shadows = NodeShadows::build(
-            &medium,
+            medium,
             &DirectLight {
                 lights: &scene.lights,
                 surfaces,
@@ -258,7 +285,7 @@ pub fn run(
         direct: shadows.as_ref().map(|s| (s, scene.phase)),
     };
     let (image, stats): (Image, RenderStats) = render(
-        &medium,
+        medium,
         scene.render_coefficients,
         gather,
         shading.as_ref(),

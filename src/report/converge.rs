@@ -360,8 +360,6 @@ pub fn write_outputs(dir: &Path, points: &[ConvergePoint], reference: &Reference
     Ok(())
 }
 
-static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
-
 fn plot<B: DrawingBackend>(
     area: DrawingArea<B, plotters::coord::Shift>,
     points: &[ConvergePoint],
@@ -369,7 +367,7 @@ fn plot<B: DrawingBackend>(
 where
     B::ErrorType: 'static,
 {
-    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, super::FONT);
     let finite: Vec<&ConvergePoint> = points
         .iter()
         .filter(|p| p.rel_rmse.is_finite() && p.rel_rmse > 0.0 && p.seconds > 0.0)

@@ -4,10 +4,10 @@
 
 use std::path::Path;
 
-use crate::io::{FieldMesh, write_atomically};
+use crate::io::write_atomically;
 use crate::pass::energize::{EnergizeStats, EnergyBalance};
 use crate::pass::render::RenderStats;
-use crate::scene::{Scene, SceneSpec};
+use crate::scene::{FieldSource, Scene, SceneSpec};
 
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct Timings {
@@ -40,8 +40,12 @@ pub struct Memory {
 pub struct FieldSummary {
     pub path: String,
     pub array: String,
+    /// Mesh nodes, or grid samples.
     pub nodes: usize,
-    pub tets: usize,
+    /// Tets, or voxels walked.
+    pub cells: usize,
+    /// "tetrahedra", or "grid NXxNYxNZ, nearest|trilinear".
+    pub kind: String,
     pub range: [f64; 2],
 }
 
@@ -83,26 +87,18 @@ pub struct RunReport {
 }
 
 impl RunReport {
-    pub fn new(loaded: &FieldMesh, scene: &Scene) -> RunReport {
-        let (lo, hi) = loaded.field.range();
+    pub fn new(loaded: &dyn FieldSource, scene: &Scene) -> RunReport {
         RunReport {
             meshhaze_version: env!("CARGO_PKG_VERSION").into(),
             scene: scene.spec.clone(),
-            field: FieldSummary {
-                path: loaded.path.display().to_string(),
-                array: loaded.field.name.clone(),
-                nodes: loaded.mesh.nodes().len(),
-                tets: loaded.mesh.tet_count(),
-                range: [lo, hi],
-            },
+            field: loaded.summary(),
             optical: Optical {
                 cells: scene.grid.dims,
                 bins: [scene.bins.n_theta, scene.bins.n_phi],
                 density_lines: 0,
             },
             memory: Memory {
-                mesh: loaded.mesh.memory_bytes(),
-                field: loaded.field.memory_bytes(),
+                field: loaded.values().len() * 8,
                 ..Default::default()
             },
             ..Default::default()

@@ -1,0 +1,64 @@
+//! A mesh field sampled on a regular grid: the value at each lattice point by point location
+//! in the tets (BVH, exact containment) and barycentric interpolation, so a field linear in
+//! the mesh is reproduced exactly at every point; points outside every tet get NaN (no data).
+
+use rayon::prelude::*;
+
+use super::NodalField;
+use super::grid::{Sampling, VoxelGrid};
+use crate::accel::MeshIndex;
+use crate::error::Result;
+use crate::geometry::Bounds;
+use crate::mesh::TetMesh;
+
+/// The field at n[0] x n[1] x n[2] points spanning `bounds` (each n >= 2), z-slices in
+/// parallel (each point on its own: the result does not depend on the thread count);
+/// `progress(points)` after each slice.
+pub fn resample(
+    mesh: &TetMesh,
+    field: &NodalField,
+    index: &MeshIndex,
+    bounds: Bounds,
+    n: [usize; 3],
+    progress: &(dyn Fn(u64) + Sync),
+) -> Result<VoxelGrid> {
+    let n = n.map(|k| k.max(2));
+    let spacing = bounds.diagonal()
+        / glam::DVec3::new((n[0] - 1) as f64, (n[1] - 1) as f64, (n[2] - 1) as f64);
+    // A flat axis still needs a positive spacing.
+    let spacing = spacing.max(glam::DVec3::splat(f64::MIN_POSITIVE));
+    let slices: Vec<Vec<f64>> = (0..n[2])
+        .into_par_iter()
+        .map(|k| {
+            let mut slice = Vec::with_capacity(n[0] * n[1]);
+            for j in 0..n[1] {
+                for i in 0..n[0] {
+                    // The last point of an axis is the bound itself, not origin + (n-1) h.
+                    let at = |c: usize, count: usize, axis: usize| {
+                        if c + 1 == count {
+                            bounds.max[axis]
+                        } else {
+                            bounds.min[axis] + c as f64 * spacing[axis]
+                        }
+                    };
+                    let p = glam::DVec3::new(at(i, n[0], 0), at(j, n[1], 1), at(k, n[2], 2));
+                    let value = index
+                        .locate(mesh, p)
+                        .and_then(|t| field.interpolate(mesh, t, p))
+                        .unwrap_or(f64::NAN);
+                    slice.push(value);
+                }
+            }
+            progress((n[0] * n[1]) as u64);
+            slice
+        })
+        .collect();
+    VoxelGrid::new(
+        field.name.clone(),
+        n,
+        bounds.min,
+        spacing,
+        Sampling::Points,
+        slices.concat(),
+    )
+}
