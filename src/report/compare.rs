@@ -35,6 +35,8 @@ pub struct CompareRow {
     pub field_bytes: usize,
     pub resample_seconds: f64,
     pub pass1_seconds: f64,
+    /// Shadow rays from the nodes (or grid samples) to the suns and lamps.
+    pub shadows_seconds: f64,
     pub pass2_seconds: f64,
     pub rmse: f64,
     pub rel_rmse: f64,
@@ -85,6 +87,7 @@ pub fn compare(
         field_bytes: loaded.mesh.memory_bytes() + index.memory_bytes() + loaded.values().len() * 8,
         resample_seconds: 0.0,
         pass1_seconds: mesh.report.timings.pass1,
+        shadows_seconds: mesh.report.timings.node_shadows,
         pass2_seconds: mesh.report.timings.pass2,
         rmse: 0.0,
         rel_rmse: 0.0,
@@ -149,6 +152,7 @@ pub fn compare(
             field_bytes: file.grid.memory_bytes(),
             resample_seconds,
             pass1_seconds: result.report.timings.pass1,
+            shadows_seconds: result.report.timings.node_shadows,
             pass2_seconds: result.report.timings.pass2,
             rmse,
             rel_rmse,
@@ -168,19 +172,20 @@ pub fn compare(
 pub fn write_outputs(dir: &Path, comparison: &Comparison, command: &str) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let mut csv = String::from(
-        "field,field_bytes,resample_seconds,pass1_seconds,pass2_seconds,rmse,rel_rmse,psnr_db\n",
+        "field,field_bytes,resample_seconds,pass1_seconds,shadows_seconds,pass2_seconds,rmse,rel_rmse,psnr_db\n",
     );
     let mut md = format!(
-        "`{command}`\n\n| field | memory | resample s | pass 1 s | pass 2 s | RMSE | rel. RMSE | PSNR (dB) |\n|---|---:|---:|---:|---:|---:|---:|---:|\n"
+        "`{command}`\n\n| field | memory | resample s | pass 1 s | shadows s | pass 2 s | RMSE | rel. RMSE | PSNR (dB) |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|\n"
     );
     for r in &comparison.rows {
         let _ = writeln!(
             csv,
-            "{},{},{:.6},{:.6},{:.6},{:.6e},{:.6e},{:.3}",
+            "{},{},{:.6},{:.6},{:.6},{:.6},{:.6e},{:.6e},{:.3}",
             r.field,
             r.field_bytes,
             r.resample_seconds,
             r.pass1_seconds,
+            r.shadows_seconds,
             r.pass2_seconds,
             r.rmse,
             r.rel_rmse,
@@ -193,11 +198,12 @@ pub fn write_outputs(dir: &Path, comparison: &Comparison, command: &str) -> Resu
         };
         let _ = writeln!(
             md,
-            "| {} | {} | {:.2} | {:.2} | {:.2} | {:.3e} | {:.2} % | {psnr} |",
+            "| {} | {} | {:.2} | {:.2} | {:.2} | {:.2} | {:.3e} | {:.2} % | {psnr} |",
             r.field,
             crate::report::format_bytes(r.field_bytes as u64),
             r.resample_seconds,
             r.pass1_seconds,
+            r.shadows_seconds,
             r.pass2_seconds,
             r.rmse,
             100.0 * r.rel_rmse
