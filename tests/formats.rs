@@ -357,3 +357,128 @@ fn no_prefix_or_corruption_of_a_file_panics() {
         }
     }
 }
+
+/// The same mesh written as .vtu by meshio 5.3.5 and by VTK 9.7.2 (tools/gen_test_vtu.py) in
+/// every encoding they write: ascii (meshio rounds to 12 digits), inline base64 with the
+/// header in one stream with the data or on its own (zlib), appended raw and base64, zlib,
+/// UInt64 headers, Float32 points, Int64 connectivity and offsets, UInt8 or Int64 types.
+#[test]
+fn vtu_files_written_by_meshio_and_vtk_load_the_same_mesh() {
+    let dir = data_dir().join("vtu");
+    let expected: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("expected.json")).unwrap()).unwrap();
+    let floats = |v: &serde_json::Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|x| match x.as_array() {
+                Some(row) => row.iter().map(|y| y.as_f64().unwrap()).collect(),
+                None => vec![x.as_f64().unwrap()],
+            })
+            .collect()
+    };
+    let points = floats(&expected["points"]);
+    let tets: Vec<[u32; 4]> = expected["tets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| {
+            let t: Vec<u32> = t
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|n| n.as_u64().unwrap() as u32)
+                .collect();
+            [t[0], t[1], t[2], t[3]]
+        })
+        .collect();
+    let (lin, vec) = (floats(&expected["lin"]), floats(&expected["vec"]));
+    let files = expected["files"].as_object().unwrap();
+    let mut checked = 0;
+    for (name, about) in files {
+        if name == "vtk_mixed_cells.vtu" {
+            continue;
+        }
+        let data = read(&format!("vtu/{name}"));
+        let exact = about.get("exact").and_then(|e| e.as_bool()).unwrap_or(true);
+        // meshio's ascii keeps 12 significant digits; Float32 points keep 7.
+        let tolerance = if !exact {
+            1e-11
+        } else if name.contains("float32") {
+            1e-7
+        } else {
+            0.0
+        };
+        let close = |a: f64, b: f64| (a - b).abs() <= tolerance * b.abs().max(1.0);
+        let coordinates: Vec<f64> = data.nodes.iter().flat_map(|p| p.to_array()).collect();
+        assert_eq!(coordinates.len(), points.len(), "{name}");
+        let mismatch = coordinates
+            .iter()
+            .zip(&points)
+            .position(|(a, b)| !close(*a, *b));
+        assert!(
+            mismatch.is_none(),
+            "{name}: coordinate {mismatch:?}: {:?} vs {:?}",
+            mismatch.map(|i| coordinates[i]),
+            mismatch.map(|i| points[i])
+        );
+        assert_eq!(data.tets, tets, "{name}: tets");
+        let (a_lin, a_vec) = (array(&data, "lin"), array(&data, "vec"));
+        assert!(
+            a_lin.iter().zip(&lin).all(|(a, b)| close(*a, *b)),
+            "{name}: lin"
+        );
+        assert!(
+            a_vec.iter().zip(&vec).all(|(a, b)| close(*a, *b)),
+            "{name}: vec"
+        );
+        assert_eq!(a_vec.len(), 255, "{name}");
+        checked += 1;
+    }
+    assert_eq!(checked, 9);
+    // A mesh with a triangle and a hexahedron among the tets: counted and refused by type.
+    let error = match FieldMesh::load(&dir.join("vtk_mixed_cells.vtu"), &ArraySpec::default()) {
+        Ok(_) => panic!("a hexahedron is refused"),
+        Err(e) => e.to_string(),
+    };
+    assert!(
+        error.contains("1 hexahedron (type 12)") && error.contains("303 tetra"),
+        "{error}"
+    );
+}
+
+#[test]
+fn no_prefix_or_corruption_of_a_vtu_or_vti_file_panics() {
+    for name in [
+        "vtu/vtk_appended_raw_zlib.vtu",
+        "vtu/meshio_binary_zlib.vtu",
+        "vtu/vtk_defaults.vtu",
+        "grids/binary_zlib.vti",
+        "grids/appended_zlib_uint64.vti",
+    ] {
+        let bytes = fixture(name);
+        let path = Path::new(name);
+        let parse = |b: &[u8]| {
+            if name.ends_with(".vtu") {
+                let _ = meshhaze::io::vtu::parse(path, b);
+            } else {
+                let _ = meshhaze::io::vti::parse(path, b);
+            }
+        };
+        for len in (0..bytes.len()).step_by(13) {
+            parse(&bytes[..len]);
+        }
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..1500 {
+            let mut corrupt = bytes.clone();
+            for _ in 0..4 {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                let at = (state % corrupt.len() as u64) as usize;
+                corrupt[at] = (state >> 32) as u8;
+            }
+            parse(&corrupt);
+        }
+    }
+}

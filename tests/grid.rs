@@ -543,3 +543,48 @@ fn damaged_grid_files_name_the_place_and_the_problem() {
         );
     }
 }
+
+/// NRRD volumes written by pynrrd (tools/gen_test_nrrd.py): attached raw float64, a detached
+/// header with big-endian float32 and space directions, gzip, and cell-centred values.
+#[test]
+fn nrrd_volumes_written_by_pynrrd_load_at_their_places() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/grids");
+    let f = |p: DVec3| 1.5 * p.x - 2.0 * p.y + 0.25 * p.z + 3.0;
+    for (name, sampling, tolerance) in [
+        ("attached.nrrd", Sampling::Points, 0.0),
+        ("detached.nhdr", Sampling::Points, 1e-6),
+        ("gzip.nrrd", Sampling::Points, 0.0),
+        ("cells.nrrd", Sampling::Cells, 0.0),
+    ] {
+        let grid = GridFile::load(&dir.join(name), &Default::default())
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+            .grid;
+        assert_eq!(grid.sampling, sampling, "{name}");
+        assert_eq!(grid.spacing, DVec3::new(0.5, 0.25, 1.0), "{name}");
+        let samples = grid.samples();
+        let expected = match sampling {
+            Sampling::Points => [5, 4, 3],
+            Sampling::Cells => [4, 3, 2],
+        };
+        assert_eq!(samples, expected, "{name}");
+        for k in 0..samples[2] {
+            for j in 0..samples[1] {
+                for i in 0..samples[0] {
+                    let p = grid.sample_position([i, j, k]);
+                    // attached.nrrd and gzip.nrrd carry no origin: their first point is 0.
+                    let shift = if name == "attached.nrrd" || name == "gzip.nrrd" {
+                        DVec3::new(-1.0, 0.5, 2.0)
+                    } else {
+                        DVec3::ZERO
+                    };
+                    let v = grid.values()[grid.sample_index([i, j, k])];
+                    assert!(
+                        (v - f(p + shift)).abs() <= tolerance * 10.0,
+                        "{name} ({i}, {j}, {k}): {v} vs {}",
+                        f(p + shift)
+                    );
+                }
+            }
+        }
+    }
+}

@@ -3,12 +3,15 @@
 
 pub mod gltf;
 pub mod image;
+pub mod nrrd;
 pub mod obj;
 mod scanner;
 pub mod tetgen;
 pub mod vol;
 pub mod vti;
 pub mod vtk_legacy;
+mod vtk_xml;
+pub mod vtu;
 
 use std::collections::BTreeMap;
 use std::io::Write;
@@ -290,10 +293,12 @@ pub fn read_mesh_data(path: &Path) -> Result<MeshData> {
     match extension.as_deref() {
         Some("vtk") => vtk_legacy::read(path),
         Some("vti") => vti::read(path),
+        Some("vtu") => vtu::read(path),
+        Some("nrrd" | "nhdr") => nrrd::read(path),
         Some("node" | "ele") => tetgen::read(path),
         _ => Err(Error::unsupported(
             path,
-            "unknown file type: meshhaze reads legacy VTK (.vtk), VTK ImageData (.vti) and TetGen (.node + .ele)",
+            "unknown file type: meshhaze reads legacy VTK (.vtk), VTK XML (.vtu, .vti), NRRD (.nrrd, .nhdr) and TetGen (.node + .ele)",
         )),
     }
 }

@@ -514,11 +514,33 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
             ),
         ));
     }
+    collect_tets(
+        path,
+        &mut data,
+        (&offsets, &connectivity, &types),
+        &|c, k| r.s.place(node_at(c, k)),
+        r.s.place(types_at),
+    )?;
+    Ok(data)
+}
+
+/// The tets of a cell list (n + 1 offsets into the connectivity, a VTK type per cell): tetra
+/// kept, cells of dimension 0 to 2 skipped and counted, other volume cells refused with their
+/// types and counts. `node_place(c, k)` locates the k-th node of cell c, `types_place` the
+/// cell types, for errors.
+pub(super) fn collect_tets(
+    path: &Path,
+    data: &mut MeshData,
+    (offsets, connectivity, types): (&[u64], &[u64], &[u64]),
+    node_place: &dyn Fn(usize, usize) -> Place,
+    types_place: Place,
+) -> Result<()> {
     let mut refused = Vec::new();
     for (c, &cell_type) in types.iter().enumerate() {
         let cell_type = u8::try_from(cell_type).map_err(|_| {
-            r.error(
-                types_at,
+            Error::parse(
+                path,
+                types_place,
                 format!("cell {c} has type {cell_type}, not a VTK cell type"),
             )
         })?;
@@ -526,16 +548,18 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
         let (a, b) = (offsets[c] as usize, offsets[c + 1] as usize);
         if cell_type == TETRA {
             if b - a != 4 {
-                return Err(r.error(
-                    node_at(c, 0),
+                return Err(Error::parse(
+                    path,
+                    node_place(c, 0),
                     format!("cell {c} is a tetra with {} points", b - a),
                 ));
             }
             let mut tet = [0u32; 4];
             for (k, &node) in connectivity[a..b].iter().enumerate() {
                 if node >= data.nodes.len() as u64 {
-                    return Err(r.error(
-                        node_at(c, k),
+                    return Err(Error::parse(
+                        path,
+                        node_place(c, k),
                         format!(
                             "cell {c} references point {node} but the file has {} points",
                             data.nodes.len()
@@ -567,7 +591,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
             ),
         ));
     }
-    Ok(data)
+    Ok(())
 }
 
 /// CELLS in either layout.

@@ -265,12 +265,48 @@ impl Medium for GridMedium<'_> {
         self.fingerprint
     }
 
+    /// Samples that some cell with density interpolates from; the others are left out (None).
+    /// A cell of eight samples is empty when all its values lie below the window (or at lo
+    /// of a proper window), or above it when the transfer cuts there: its interpolated values
+    /// lie between their minimum and maximum, so its density is 0 throughout.
     fn node_sites(&self) -> Vec<Option<NodeSite>> {
         let [nx, ny, nz] = self.grid.samples();
+        let (lo, hi) = self.transfer.window();
+        let cut = self.transfer.above() == crate::field::Outside::Cut;
+        let mut needed = vec![false; nx * ny * nz];
+        let index = |i: usize, j: usize, k: usize| i + nx * (j + ny * k);
+        let step = |n: usize| if n > 1 { 1 } else { 0 };
+        for k in 0..nz.saturating_sub(step(nz)).max(1) {
+            for j in 0..ny.saturating_sub(step(ny)).max(1) {
+                for i in 0..nx.saturating_sub(step(nx)).max(1) {
+                    let corners = [0, 1, 2, 3, 4, 5, 6, 7].map(|c| {
+                        index(
+                            i + (c & 1) * step(nx),
+                            j + (c >> 1 & 1) * step(ny),
+                            k + (c >> 2 & 1) * step(nz),
+                        )
+                    });
+                    let values = corners.map(|c| self.values[c]);
+                    let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+                    let empty = max < lo || (lo < hi && max <= lo) || (cut && min > hi);
+                    if !empty {
+                        for c in corners {
+                            needed[c] = true;
+                        }
+                    }
+                }
+            }
+        }
+        let needed = |i: usize, j: usize, k: usize| needed[index(i, j, k)];
         let mut sites = Vec::with_capacity(nx * ny * nz);
         for k in 0..nz {
             for j in 0..ny {
                 for i in 0..nx {
+                    if !needed(i, j, k) {
+                        sites.push(None);
+                        continue;
+                    }
                     let position = self.grid.sample_position([i, j, k]);
                     let c = [0, 1, 2].map(|a| self.cells.axes[a].interval(position[a]));
                     let inside = DVec3::from([0, 1, 2].map(|a| {
