@@ -46,8 +46,8 @@ struct Cli {
 /// `meshhaze FIELD [SURFACE...] -o out.png`: the two-pass haze render.
 #[derive(Args)]
 struct RenderArgs {
-    /// The field: a mesh (.vtk, TetGen .node/.ele) or a voxel grid (.vti, STRUCTURED_POINTS
-    /// .vtk); may also come from --scene.
+    /// The field: a mesh (.vtk, .vtu, TetGen .node/.ele) or a voxel grid (.vti, .nrrd,
+    /// .nhdr, STRUCTURED_POINTS .vtk); may also come from --scene.
     field: Option<PathBuf>,
     /// Solid surfaces: OBJ (.obj) or glTF (.gltf, .glb) files; a floor receives the haze's shadow.
     surfaces: Vec<PathBuf>,
@@ -93,7 +93,7 @@ struct RenderArgs {
     /// A uniform sky of radiance L (W/(m^2 sr)) from all directions. Repeatable.
     #[arg(long)]
     sky: Vec<f64>,
-    /// Optical voxels: N along every axis, or NX,NY,NZ (default: about cbrt(tets/8) along the longest).
+    /// Optical voxels: N along every axis, or NX,NY,NZ (default: about cbrt(min(cells/8, rays/40)) along the longest).
     #[arg(long)]
     optical: Option<String>,
     /// Direction bins NTHETA,NPHI (default from the phase function: 1 for isotropic).
@@ -208,7 +208,8 @@ enum OutsideArg {
 /// The field and how its values become density.
 #[derive(Args)]
 struct FieldArgs {
-    /// The field: a legacy VTK unstructured grid (.vtk) or a TetGen mesh (.node/.ele).
+    /// The field: a mesh (.vtk, .vtu, TetGen .node/.ele) or a voxel grid (.vti, .nrrd,
+    /// .nhdr, STRUCTURED_POINTS .vtk).
     field: PathBuf,
     /// The point array to render: NAME, NAME:K (component K) or NAME:magnitude; for TetGen
     /// the attribute index. Default: the first point array (vectors as their magnitude).
@@ -579,7 +580,7 @@ fn load_inputs(args: &RenderArgs) -> anyhow::Result<Inputs> {
     };
     let spec = from_file.overlaid_by(args.spec()?);
     let Some(field) = spec.field.clone() else {
-        anyhow::bail!("no field: give FIELD (a .vtk or TetGen file) or field = \"...\" in --scene");
+        anyhow::bail!("no field: give FIELD (a mesh or grid file) or field = \"...\" in --scene");
     };
     let start = Instant::now();
     let array: ArraySpec = match &spec.array {

@@ -335,9 +335,10 @@ impl Scene {
             radius: 0.5 * bounds.diagonal().length().max(f64::MIN_POSITIVE),
         };
 
+        let rays = *spec.rays.get_or_insert(500_000);
         let grid = match spec.optical {
             Some(dims) => OpticalGrid::new(field_bounds, dims),
-            None => OpticalGrid::for_mesh(field_bounds, loaded.cell_count()),
+            None => OpticalGrid::for_field(field_bounds, loaded.cell_count(), rays),
         };
         spec.optical = Some(grid.dims);
         let bins = match spec.bins {
@@ -352,7 +353,6 @@ impl Scene {
             None => DirectionBins::for_phase(&phase),
         };
         spec.bins = Some([bins.n_theta, bins.n_phi]);
-        let rays = *spec.rays.get_or_insert(500_000);
 
         let [width, height] = *spec.size.get_or_insert([512, 512]);
         let framing = Camera::framing(bounds, width.max(1), height.max(1));

@@ -266,6 +266,12 @@ fn a_saved_illumination_gives_the_same_image_and_is_refused_for_another_medium()
     );
     let report = std::fs::read_to_string(path("r.json")).unwrap();
     assert!(report.contains("illumination read from a file"), "{report}");
+    // The node shadows came with it: no shadow ray was traced.
+    assert!(
+        report.contains("node shadows: read with the illumination"),
+        "{report}"
+    );
+    assert!(report.contains("\"shadow_rays\": 0"), "{report}");
     // Another render-pass absorption is a new look at the same illumination: accepted.
     let out = run(&[
         "-o",

@@ -1,7 +1,12 @@
 //! Pass 1, energization (DESIGN.md §3): photons leave the lights, fly exact free paths with
 //! extinction sigma_t, and at each collision scatter with probability albedo (absorption by
-//! roulette: unbiased, and every photon's power ends in exactly one tally, so the energy
-//! balance is exact to rounding) or are absorbed. A scattering in cell j arriving along w_in
+//! roulette) or are absorbed. A photon's first flight, when no surface lies ahead, is a forced
+//! collision: the part exp(-tau) of its power that would cross the medium unscattered (tau
+//! of the whole flight, by one walk) escapes by weight, and the rest, w (1 - exp(-tau)),
+//! collides at a depth sampled within the flight, -ln(1 - u (1 - exp(-tau))). Since pass 2
+//! computes single scattering itself, the photons that would cross unscattered carried
+//! nothing to store; forcing makes every photon from a sun or lamp count. Each part of every
+//! photon's power ends in exactly one tally, so the energy balance is exact to rounding. A scattering in cell j arriving along w_in
 //! deposits its power, P[j][bin(w_in)] += w (the collision estimator), and the new direction is
 //! sampled from the phase function. Light straight from a sun or lamp (a photon's first
 //! collision before any bounce) is not deposited: pass 2 computes that single scattering
@@ -19,7 +24,7 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
-use super::flight::sample_collision;
+use super::flight::{optical_depth, sample_collision};
 use super::optical_grid::OpticalGrid;
 use crate::accel::Ray;
 use crate::light::{Light, SceneSphere, direction_around};
@@ -186,18 +191,45 @@ impl Energize<'_> {
                 .map_or(&self.lights[self.lights.len() - 1], |(l, _)| l);
             let (mut origin, mut direction) = light.sample_emission(self.sphere, &mut rng);
             result.energy.emitted += weight;
+            let mut w = weight;
             let mut hint = None;
             let mut scatterings = 0;
             let mut bounced = false;
             let is_sky = matches!(light, Light::Sky { .. });
             loop {
-                let target = -(1.0 - rng.random::<f64>()).ln();
                 let ray = Ray::new(origin, direction);
                 // The surface ahead, if any, ends the flight through the medium.
                 let surface_hit = self
                     .surfaces
                     .and_then(|(s, _)| s.intersect(&ray, 0.0, f64::INFINITY));
                 let t_surface = surface_hit.map_or(f64::INFINITY, |h| h.t);
+                let u = rng.random::<f64>();
+                let target = if scatterings == 0 && !bounced && surface_hit.is_none() {
+                    // Forced first collision: what crosses unscattered escapes by weight,
+                    // the rest collides somewhere along the flight.
+                    let depth = if sigma_t > 0.0 {
+                        optical_depth(
+                            self.medium,
+                            sigma_t,
+                            ray,
+                            (0.0, f64::INFINITY),
+                            None,
+                            f64::INFINITY,
+                        )
+                    } else {
+                        0.0
+                    };
+                    let interacting = -(-depth).exp_m1();
+                    if interacting <= 0.0 {
+                        result.energy.escaped += w;
+                        break;
+                    }
+                    result.energy.escaped += w * (1.0 - interacting);
+                    w *= interacting;
+                    -(-u * interacting).ln_1p()
+                } else {
+                    -(1.0 - u).ln()
+                };
                 let (collision, travelled, _) = if sigma_t > 0.0 {
                     sample_collision(self.medium, sigma_t, ray, (0.0, t_surface), hint, target)
                 } else {
@@ -206,7 +238,7 @@ impl Energize<'_> {
                 result.path_length += travelled;
                 let Some(collision) = collision else {
                     let (Some(hit), Some((surfaces, store))) = (surface_hit, self.surfaces) else {
-                        result.energy.escaped += weight;
+                        result.energy.escaped += w;
                         break;
                     };
                     // A surface: store what scattered or bounced before (and the sky's light,
@@ -220,10 +252,10 @@ impl Energize<'_> {
                     if bounced || scatterings > 0 || is_sky {
                         result
                             .surface_deposits
-                            .push((store.index(&hit, side) as u32, weight));
+                            .push((store.index(&hit, side) as u32, w));
                     }
                     if rng.random::<f64>() >= surfaces.reflectance(&hit) {
-                        result.energy.absorbed_surfaces += weight;
+                        result.energy.absorbed_surfaces += w;
                         break;
                     }
                     bounced = true;
@@ -238,7 +270,7 @@ impl Energize<'_> {
                     continue;
                 };
                 if rng.random::<f64>() >= albedo {
-                    result.energy.absorbed_medium += weight;
+                    result.energy.absorbed_medium += w;
                     break;
                 }
                 let position = ray.at(collision.t);
@@ -246,12 +278,12 @@ impl Energize<'_> {
                 if let Some(cell) = self.grid.cell_of(position).filter(|_| !direct) {
                     result
                         .deposits
-                        .push(((cell * nb + self.bins.bin(direction)) as u32, weight));
+                        .push(((cell * nb + self.bins.bin(direction)) as u32, w));
                 }
                 result.interceptions += 1;
                 scatterings += 1;
                 if scatterings >= MAX_SCATTERINGS {
-                    result.energy.truncated += weight;
+                    result.energy.truncated += w;
                     break;
                 }
                 let mu = self.phase.sample_mu(rng.random(), rng.random());

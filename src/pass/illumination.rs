@@ -4,6 +4,7 @@
 
 use glam::DVec3;
 
+use super::node_shadows::NodeShadows;
 use super::optical_grid::OpticalGrid;
 use crate::optics::bins::DirectionBins;
 
@@ -17,6 +18,9 @@ pub struct Illumination {
     pub sigma_s_volume: Vec<f64>,
     /// Ls[j * bins + n] (W / (m^2 sr)).
     radiance: Vec<f32>,
+    /// The optical depths from the nodes to the suns and lamps that pass 2 used (saved with
+    /// the illumination: they depend only on what its header fixes).
+    pub shadows: Option<NodeShadows>,
 }
 
 impl Illumination {
@@ -50,6 +54,7 @@ impl Illumination {
             power,
             sigma_s_volume,
             radiance,
+            shadows: None,
         }
     }
 
@@ -146,12 +151,13 @@ impl IlluminationHeader {
 
 const MAGIC: &[u8; 16] = b"MESHHAZE-ILLUM\0\0";
 /// 2: P holds only light that has scattered or bounced before (pass 2 computes the direct
-/// single scattering from suns and lamps).
+/// single scattering from suns and lamps), and the node shadows follow S_j.
 const VERSION: u32 = 2;
 
 impl Illumination {
     /// Writes the pass-1 result: magic, version, a JSON header, P and S_j as little-endian
-    /// f64, and an FNV-1a checksum of all that precedes it; atomically.
+    /// f64, the node shadows (u32 count of lights, then per light a u64 count and the optical
+    /// depths as f32), and an FNV-1a checksum of all that precedes it; atomically.
     pub fn save(&self, path: &std::path::Path, header: &IlluminationHeader) -> crate::Result<()> {
         let json = serde_json::to_vec(header).expect("headers serialise");
         let mut bytes = Vec::with_capacity(
@@ -163,6 +169,18 @@ impl Illumination {
         bytes.extend_from_slice(&json);
         for v in self.power.iter().chain(&self.sigma_s_volume) {
             bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        let depths: Vec<&[f32]> = self
+            .shadows
+            .iter()
+            .flat_map(|s| s.optical_depths().map(|(_, d)| d))
+            .collect();
+        bytes.extend_from_slice(&(depths.len() as u32).to_le_bytes());
+        for d in depths {
+            bytes.extend_from_slice(&(d.len() as u64).to_le_bytes());
+            for v in d {
+                bytes.extend_from_slice(&v.to_le_bytes());
+            }
         }
         let checksum = crate::hash::Fnv1a::default().bytes(&bytes).finish();
         bytes.extend_from_slice(&checksum.to_le_bytes());
@@ -216,17 +234,19 @@ impl Illumination {
             )));
         }
         let (cells, bins) = (header.grid.count(), header.bins.count());
-        let values = &body[header_end..];
-        if values.len() != 8 * (cells * bins + cells) {
-            return Err(bad(
-                header_end,
-                format!(
-                    "expected {} values for {cells} cells x {bins} bins, found {} bytes",
-                    cells * bins + cells,
-                    values.len()
-                ),
-            ));
-        }
+        let store_bytes = 8 * (cells * bins + cells);
+        let values = body
+            .get(header_end..header_end + store_bytes)
+            .ok_or_else(|| {
+                bad(
+                    header_end,
+                    format!(
+                        "expected {} values for {cells} cells x {bins} bins, found {} bytes",
+                        cells * bins + cells,
+                        body.len() - header_end
+                    ),
+                )
+            })?;
         let mut numbers = values
             .chunks_exact(8)
             .map(|c| f64::from_le_bytes(c.try_into().unwrap()));
@@ -242,13 +262,68 @@ impl Illumination {
                 format!("value {i} is negative or not finite"),
             ));
         }
+        let shadows = read_shadows(&body[header_end + store_bytes..], &header.lights)
+            .map_err(|(at, m)| bad(header_end + store_bytes + at, m))?;
         let matrix = header.bins.phase_matrix(phase, 3);
-        Ok(Illumination::new(
-            header.grid,
-            header.bins,
-            power,
-            sigma_s_volume,
-            &matrix,
-        ))
+        let mut illumination =
+            Illumination::new(header.grid, header.bins, power, sigma_s_volume, &matrix);
+        illumination.shadows = shadows;
+        Ok(illumination)
     }
+}
+
+/// The node shadows after S_j: (offset in `bytes`, message) on error. None when the file
+/// holds none (the scene had no sun or lamp, or sigma was 0).
+fn read_shadows(
+    bytes: &[u8],
+    lights: &[crate::light::Light],
+) -> std::result::Result<Option<NodeShadows>, (usize, String)> {
+    let count = bytes
+        .get(..4)
+        .map(|b| u32::from_le_bytes(b.try_into().unwrap()) as usize)
+        .ok_or((0, "the node shadows' count is missing".to_string()))?;
+    let shadowing: Vec<crate::light::Light> = lights
+        .iter()
+        .copied()
+        .filter(|l| !matches!(l, crate::light::Light::Sky { .. }))
+        .collect();
+    if count != 0 && count != shadowing.len() {
+        return Err((
+            0,
+            format!(
+                "node shadows for {count} lights, the header has {} suns and lamps",
+                shadowing.len()
+            ),
+        ));
+    }
+    let mut at = 4;
+    let mut depths = Vec::new();
+    for light in shadowing.iter().take(count) {
+        let n = bytes
+            .get(at..at + 8)
+            .map(|b| u64::from_le_bytes(b.try_into().unwrap()))
+            .and_then(|n| usize::try_from(n).ok())
+            .ok_or((at, "a node count is missing".to_string()))?;
+        let end = n
+            .checked_mul(4)
+            .and_then(|b| b.checked_add(at + 8))
+            .filter(|&e| e <= bytes.len())
+            .ok_or((at, format!("{n} node depths run past the end of the file")))?;
+        let values: Vec<f32> = bytes[at + 8..end]
+            .chunks_exact(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .collect();
+        if let Some(i) = values.iter().position(|v| v.is_nan() || *v < 0.0) {
+            return Err((at + 8 + 4 * i, format!("node depth {i} is negative or NaN")));
+        }
+        depths.push((*light, values));
+        at = end;
+    }
+    if at != bytes.len() {
+        return Err((
+            at,
+            format!("{} bytes after the node shadows", bytes.len() - at),
+        ));
+    }
+    Ok((count > 0).then(|| NodeShadows::from_depths(depths)))
 }

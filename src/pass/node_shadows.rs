@@ -85,6 +85,14 @@ impl NodeShadows {
         }
     }
 
+    /// Shadows read back (see [`super::illumination::Illumination::load`]).
+    pub fn from_depths(lights: Vec<(Light, Vec<f32>)>) -> NodeShadows {
+        NodeShadows {
+            lights,
+            shadow_rays: 0,
+        }
+    }
+
     /// Each sun and lamp with the optical depth from every node to it (0 for unused nodes).
     pub fn optical_depths(&self) -> impl Iterator<Item = (&Light, &[f32])> {
         self.lights.iter().map(|(l, d)| (l, d.as_slice()))

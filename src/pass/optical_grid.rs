@@ -24,10 +24,13 @@ impl OpticalGrid {
         }
     }
 
-    /// The default resolution: about cbrt(tets / 8) cells along the longest axis (8 to 64),
-    /// and proportionally fewer along the others, so a cell holds some tens of tets.
-    pub fn for_mesh(bounds: Bounds, tets: usize) -> OpticalGrid {
-        let along_longest = ((tets as f64 / 8.0).cbrt().round() as usize).clamp(8, 64);
+    /// The default resolution: about cbrt(min(cells / 8, photons / 40)) cells along the
+    /// longest axis (8 to 64), and proportionally fewer along the others, so that a cell holds
+    /// some tens of the field's cells and receives some tens of photons (a finer grid than the
+    /// photons can fill only adds noise).
+    pub fn for_field(bounds: Bounds, cells: usize, photons: u64) -> OpticalGrid {
+        let target = (cells as f64 / 8.0).min(photons as f64 / 40.0);
+        let along_longest = (target.cbrt().round() as usize).clamp(8, 64);
         let extent = bounds.diagonal();
         let longest = extent.max_element().max(f64::MIN_POSITIVE);
         let dims = extent

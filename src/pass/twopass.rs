@@ -213,7 +213,7 @@ pub fn run_medium(
     }
     let light_power: f64 = scene.lights.iter().map(|l| l.power(sphere)).sum();
 
-    let illumination = if saved.is_some() {
+    let mut illumination = if saved.is_some() {
         report
             .left_out
             .push("pass 1: illumination read from a file".into());
@@ -244,8 +244,24 @@ pub fn run_medium(
             .push("direction bins: one bin (isotropic phase function)".into());
     }
 
-    // Direct single scattering from suns and lamps: one shadow ray per node and light.
-    let shadows = if scene.render_coefficients.sigma > 0.0 {
+    // Direct single scattering from suns and lamps: one shadow ray per node and light
+    // (read with a saved illumination when it holds them).
+    let saved_shadows = illumination
+        .as_mut()
+        .and_then(|i| i.shadows.take())
+        .filter(|s| {
+            let nodes = medium.node_sites().len();
+            s.optical_depths().all(|(_, d)| d.len() == nodes)
+        });
+    let shadows = if scene.render_coefficients.sigma == 0.0 {
+        None
+    } else if let Some(shadows) = saved_shadows {
+        report
+            .left_out
+            .push("node shadows: read with the illumination".into());
+        report.memory.node_shadows = shadows.memory_bytes();
+        Some(shadows)
+    } else {
         let t = Instant::now();
         let shadows = NodeShadows::build(
             medium,
@@ -259,8 +275,6 @@ pub fn run_medium(
         report.memory.node_shadows = shadows.memory_bytes();
         report.shadow_rays = shadows.shadow_rays;
         (!shadows.is_empty()).then_some(shadows)
-    } else {
-        None
     };
     if shadows.is_none() {
         report
@@ -297,6 +311,10 @@ pub fn run_medium(
     report.timings.pass2 = stats.seconds;
     report.pass2 = stats;
     report.memory.illumination = illumination.as_ref().map_or(0, Illumination::memory_bytes);
+    // Kept with the illumination, so a saved pass 1 carries them.
+    if let Some(illumination) = illumination.as_mut() {
+        illumination.shadows = shadows;
+    }
     report.timings.total = start.elapsed().as_secs_f64();
     TwoPassResult {
         image,
