@@ -12,8 +12,9 @@ same image size and the same thread count, rendered in one run, alternating:
      Its "pass 2 frame" is `timings.pass2 + timings.node_shadows` from the JSON
      report: pass 2 is the camera rays, which gather the in-scattered light from
      the saved pass-1 illumination (multiple scattering) and add direct single
-     scattering of the sun through per-node shadow rays (node_shadows) -- both
-     are redone for every view when a saved illumination is loaded. Also
+     scattering of the sun from the per-node shadow depths (node_shadows: saved
+     with the illumination since meshhaze 0.1 of 2026-12-15, so 0 then; older
+     binaries retrace them for every view). Also
      printed: pass 2 alone and the whole process wall time (which adds loading
      the .vtk, building the point-location index and the empty-space skipping
      structure, and writing the PNG).

@@ -3,7 +3,8 @@
 //! roulette) or are absorbed. A photon's first flight, when no surface lies ahead, is a forced
 //! collision: the part exp(-tau) of its power that would cross the medium unscattered (tau
 //! of the whole flight, by one walk) escapes by weight, and the rest, w (1 - exp(-tau)),
-//! collides at a depth sampled within the flight, -ln(1 - u (1 - exp(-tau))). Since pass 2
+//! collides at a depth sampled within the flight, -ln(1 - u (1 - exp(-tau))), among the
+//! segments that walk recorded. Since pass 2
 //! computes single scattering itself, the photons that would cross unscattered carried
 //! nothing to store; forcing makes every photon from a sun or lamp count. Each part of every
 //! photon's power ends in exactly one tally, so the energy balance is exact to rounding. A scattering in cell j arriving along w_in
@@ -24,7 +25,7 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
-use super::flight::{optical_depth, sample_collision};
+use super::flight::{collide_in, record_flight, sample_collision};
 use super::optical_grid::OpticalGrid;
 use crate::accel::Ray;
 use crate::light::{Light, SceneSphere, direction_around};
@@ -176,6 +177,8 @@ impl Energize<'_> {
         };
         let sigma_t = self.coefficients.sigma_t();
         let albedo = self.coefficients.albedo();
+        let transfer = *self.medium.transfer();
+        let mut segments = Vec::new();
         let nb = self.bins.count();
         for _ in 0..count {
             // Choose a light in proportion to its power.
@@ -204,18 +207,12 @@ impl Energize<'_> {
                     .and_then(|(s, _)| s.intersect(&ray, 0.0, f64::INFINITY));
                 let t_surface = surface_hit.map_or(f64::INFINITY, |h| h.t);
                 let u = rng.random::<f64>();
-                let target = if scatterings == 0 && !bounced && surface_hit.is_none() {
+                let forced = scatterings == 0 && !bounced && surface_hit.is_none();
+                let (collision, travelled, _) = if forced {
                     // Forced first collision: what crosses unscattered escapes by weight,
-                    // the rest collides somewhere along the flight.
+                    // the rest collides somewhere along the flight (one walk records it).
                     let depth = if sigma_t > 0.0 {
-                        optical_depth(
-                            self.medium,
-                            sigma_t,
-                            ray,
-                            (0.0, f64::INFINITY),
-                            None,
-                            f64::INFINITY,
-                        )
+                        record_flight(self.medium, sigma_t, ray, &mut segments)
                     } else {
                         0.0
                     };
@@ -226,11 +223,10 @@ impl Energize<'_> {
                     }
                     result.energy.escaped += w * (1.0 - interacting);
                     w *= interacting;
-                    -(-u * interacting).ln_1p()
-                } else {
-                    -(1.0 - u).ln()
-                };
-                let (collision, travelled, _) = if sigma_t > 0.0 {
+                    let target = -(-u * interacting).ln_1p();
+                    collide_in(&segments, &transfer, sigma_t, ray, target)
+                } else if sigma_t > 0.0 {
+                    let target = -(1.0 - u).ln();
                     sample_collision(self.medium, sigma_t, ray, (0.0, t_surface), hint, target)
                 } else {
                     (None, 0.0, 0.0)

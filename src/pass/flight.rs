@@ -9,7 +9,8 @@
 
 use std::ops::ControlFlow;
 
-use crate::accel::Ray;
+use crate::accel::{Ray, Segment};
+use crate::field::Transfer;
 use crate::optics::medium::Medium;
 
 /// Where a flight ended.
@@ -33,28 +34,89 @@ pub fn sample_collision(
 ) -> (Option<Collision>, f64, f64) {
     let transfer = *medium.transfer();
     let speed = ray.direction.length();
-    let mut tau = 0.0;
-    let mut travelled = 0.0;
-    let mut found = None;
+    let mut flight = Flight::default();
     medium.walk(ray, t_min, t_max, hint, &mut |s| {
-        let length = (s.t_out - s.t_in) * speed;
-        for piece in transfer.pieces(s.v_in, s.v_out) {
-            let piece_tau =
-                sigma_t * length * (piece.s1 - piece.s0) * piece.mean_density(&transfer);
-            if tau + piece_tau >= target && piece_tau > 0.0 {
-                let fraction = piece.invert(&transfer, (target - tau) / (sigma_t * length));
-                let t = s.t_in + fraction * (s.t_out - s.t_in);
-                travelled += (t - s.t_in) * speed;
-                found = Some(Collision { t, cell: s.tet });
-                tau = target;
-                return ControlFlow::Break(());
-            }
-            tau += piece_tau;
+        if flight.advance(s, &transfer, sigma_t, speed, target) {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
         }
-        travelled += length;
+    });
+    (flight.found, flight.travelled, flight.tau)
+}
+
+/// The segments of a whole flight, and its optical depth; [`collide_in`] then samples a
+/// collision in them without walking again.
+pub fn record_flight(
+    medium: &dyn Medium,
+    sigma_t: f64,
+    ray: Ray,
+    segments: &mut Vec<Segment>,
+) -> f64 {
+    let transfer = *medium.transfer();
+    let speed = ray.direction.length();
+    segments.clear();
+    let mut tau = 0.0;
+    medium.walk(ray, 0.0, f64::INFINITY, None, &mut |s| {
+        tau += sigma_t * (s.t_out - s.t_in) * speed * transfer.mean_density(s.v_in, s.v_out);
+        segments.push(*s);
         ControlFlow::Continue(())
     });
-    (found, travelled, tau)
+    tau
+}
+
+/// [`sample_collision`] over recorded segments.
+pub fn collide_in(
+    segments: &[Segment],
+    transfer: &Transfer,
+    sigma_t: f64,
+    ray: Ray,
+    target: f64,
+) -> (Option<Collision>, f64, f64) {
+    let speed = ray.direction.length();
+    let mut flight = Flight::default();
+    for s in segments {
+        if flight.advance(s, transfer, sigma_t, speed, target) {
+            break;
+        }
+    }
+    (flight.found, flight.travelled, flight.tau)
+}
+
+/// A flight in progress: the optical depth and length covered, and the collision once found.
+#[derive(Default)]
+struct Flight {
+    tau: f64,
+    travelled: f64,
+    found: Option<Collision>,
+}
+
+impl Flight {
+    /// Goes through segment `s`; true once the running optical depth reaches `target`.
+    fn advance(
+        &mut self,
+        s: &Segment,
+        transfer: &Transfer,
+        sigma_t: f64,
+        speed: f64,
+        target: f64,
+    ) -> bool {
+        let length = (s.t_out - s.t_in) * speed;
+        for piece in transfer.pieces(s.v_in, s.v_out) {
+            let piece_tau = sigma_t * length * (piece.s1 - piece.s0) * piece.mean_density(transfer);
+            if self.tau + piece_tau >= target && piece_tau > 0.0 {
+                let fraction = piece.invert(transfer, (target - self.tau) / (sigma_t * length));
+                let t = s.t_in + fraction * (s.t_out - s.t_in);
+                self.travelled += (t - s.t_in) * speed;
+                self.found = Some(Collision { t, cell: s.tet });
+                self.tau = target;
+                return true;
+            }
+            self.tau += piece_tau;
+        }
+        self.travelled += length;
+        false
+    }
 }
 
 /// exp(-tau) of the segment [t_min, t_max] of `ray` (exact: rho is linear on every walked
