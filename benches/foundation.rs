@@ -129,5 +129,11 @@ fn foundation(c: &mut Criterion) {
     );
 }
 
-criterion_group!(benches, foundation);
+criterion_group! {
+    name = benches;
+    // No HTML plots: plotters is built with embedded fonts only (ab_glyph), and criterion's
+    // plots look for a system font.
+    config = Criterion::default().without_plots();
+    targets = foundation
+}
 criterion_main!(benches);

@@ -99,5 +99,11 @@ fn passes(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, passes);
+criterion_group! {
+    name = benches;
+    // No HTML plots: plotters is built with embedded fonts only (ab_glyph), and criterion's
+    // plots look for a system font.
+    config = Criterion::default().without_plots();
+    targets = passes
+}
 criterion_main!(benches);
