@@ -136,6 +136,23 @@ fn load_error(name: &str, bytes: &[u8]) -> String {
     text
 }
 
+/// `count` copies of `bytes`, each with 4 bytes overwritten at places and with values drawn
+/// by xorshift64 from `seed`.
+fn corruptions(bytes: &[u8], seed: u64, count: usize) -> impl Iterator<Item = Vec<u8>> + '_ {
+    let mut state = seed;
+    (0..count).map(move |_| {
+        let mut corrupt = bytes.to_vec();
+        for _ in 0..4 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            let at = (state % corrupt.len() as u64) as usize;
+            corrupt[at] = (state >> 32) as u8;
+        }
+        corrupt
+    })
+}
+
 fn fixture(name: &str) -> Vec<u8> {
     std::fs::read(data_dir().join(name)).unwrap()
 }
@@ -339,16 +356,7 @@ fn no_prefix_or_corruption_of_a_file_panics() {
                 let _ = TetMesh::new(data.nodes, data.tets);
             }
         }
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        for _ in 0..3000 {
-            let mut corrupt = bytes.clone();
-            for _ in 0..4 {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                let at = (state % corrupt.len() as u64) as usize;
-                corrupt[at] = (state >> 32) as u8;
-            }
+        for corrupt in corruptions(&bytes, 0x9e37_79b9_7f4a_7c15, 3000) {
             if let Ok(data) = vtk_legacy::parse(path, &corrupt) {
                 if let Ok(mesh) = TetMesh::new(data.nodes, data.tets) {
                     let _ = mesh.validate();
@@ -468,16 +476,7 @@ fn no_prefix_or_corruption_of_a_vtu_or_vti_file_panics() {
         for len in (0..bytes.len()).step_by(13) {
             parse(&bytes[..len]);
         }
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        for _ in 0..1500 {
-            let mut corrupt = bytes.clone();
-            for _ in 0..4 {
-                state ^= state << 13;
-                state ^= state >> 7;
-                state ^= state << 17;
-                let at = (state % corrupt.len() as u64) as usize;
-                corrupt[at] = (state >> 32) as u8;
-            }
+        for corrupt in corruptions(&bytes, 0x2545_f491_4f6c_dd1d, 1500) {
             parse(&corrupt);
         }
     }

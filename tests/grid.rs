@@ -302,6 +302,42 @@ fn vti_and_vol_written_by_meshhaze_read_back_identically() {
     }
 }
 
+/// The two-pass render of `loaded` resampled on a grid of `n` points, trilinear.
+fn render_grid_version(
+    loaded: &meshhaze::io::FieldMesh,
+    index: &MeshIndex,
+    scene: &Scene,
+    n: [usize; 3],
+) -> meshhaze::pass::render::Image {
+    let grid = resample(
+        &loaded.mesh,
+        &loaded.field,
+        index,
+        loaded.mesh.bounds(),
+        n,
+        &|_| {},
+    )
+    .unwrap();
+    let file = GridFile {
+        path: loaded.path.clone(),
+        grid,
+        arrays: Vec::new(),
+        times: LoadTimes::default(),
+    };
+    let medium = GridMedium::new(&file.grid, GridInterpolation::Trilinear, scene.transfer).unwrap();
+    twopass::run_medium(
+        &medium,
+        scene,
+        scene.sphere,
+        None,
+        None,
+        &Silent,
+        RunReport::new(&file, scene),
+        std::time::Instant::now(),
+    )
+    .image
+}
+
 /// A field that is not linear: the grid versions differ from the mesh, less as N grows.
 /// Emission-absorption converges to the mesh at second order; with scattering (no photons:
 /// pass 2's direct single scattering, no noise) the difference falls toward what the node
@@ -326,34 +362,7 @@ fn the_mesh_versus_grid_difference_falls_as_the_grid_grows() {
         let mesh = twopass::run(&loaded, &index, &scene, None, None, &Silent).image;
         let mut errors = Vec::new();
         for n in [5, 9, 17, 33] {
-            let grid = resample(
-                &loaded.mesh,
-                &loaded.field,
-                &index,
-                loaded.mesh.bounds(),
-                [n; 3],
-                &|_| {},
-            )
-            .unwrap();
-            let file = GridFile {
-                path: loaded.path.clone(),
-                grid,
-                arrays: Vec::new(),
-                times: LoadTimes::default(),
-            };
-            let medium =
-                GridMedium::new(&file.grid, GridInterpolation::Trilinear, scene.transfer).unwrap();
-            let image = twopass::run_medium(
-                &medium,
-                &scene,
-                scene.sphere,
-                None,
-                None,
-                &Silent,
-                RunReport::new(&file, &scene),
-                std::time::Instant::now(),
-            )
-            .image;
+            let image = render_grid_version(&loaded, &index, &scene, [n; 3]);
             let (rmse, _, _) = meshhaze::report::compare::image_error(&image.pixels, &mesh.pixels);
             errors.push(rmse);
         }
@@ -388,33 +397,7 @@ fn a_linear_field_on_a_grid_renders_pure_absorption_exactly_like_the_mesh() {
     };
     let scene = Scene::resolve(spec, &loaded, None).unwrap();
     let mesh = twopass::run(&loaded, &index, &scene, None, None, &Silent).image;
-    let grid = resample(
-        &loaded.mesh,
-        &loaded.field,
-        &index,
-        loaded.mesh.bounds(),
-        [4, 5, 3],
-        &|_| {},
-    )
-    .unwrap();
-    let file = GridFile {
-        path: loaded.path.clone(),
-        grid,
-        arrays: Vec::new(),
-        times: LoadTimes::default(),
-    };
-    let medium = GridMedium::new(&file.grid, GridInterpolation::Trilinear, scene.transfer).unwrap();
-    let image = twopass::run_medium(
-        &medium,
-        &scene,
-        scene.sphere,
-        None,
-        None,
-        &Silent,
-        RunReport::new(&file, &scene),
-        std::time::Instant::now(),
-    )
-    .image;
+    let image = render_grid_version(&loaded, &index, &scene, [4, 5, 3]);
     let mut seen = 0;
     for (i, (a, b)) in image.pixels.iter().zip(&mesh.pixels).enumerate() {
         assert!((a - b).abs() < 1e-6, "pixel {i}: grid {a} vs mesh {b}");

@@ -11,6 +11,7 @@ use std::path::Path;
 
 use glam::DVec3;
 
+use super::vtk_xml::Scalar;
 use super::{Association, DataArray, Lattice, MeshData, read_file};
 use crate::error::{Error, Place, Result};
 
@@ -19,79 +20,31 @@ pub fn read(path: &Path) -> Result<MeshData> {
     parse(path, &bytes)
 }
 
-#[derive(Debug, Clone, Copy)]
-enum Scalar {
-    I8,
-    U8,
-    I16,
-    U16,
-    I32,
-    U32,
-    I64,
-    U64,
-    F32,
-    F64,
-}
-
-impl Scalar {
-    fn parse(name: &str) -> Option<Scalar> {
-        Some(match name {
-            "signed char" | "int8" | "int8_t" => Scalar::I8,
-            "uchar" | "unsigned char" | "uint8" | "uint8_t" => Scalar::U8,
-            "short" | "short int" | "signed short" | "signed short int" | "int16" | "int16_t" => {
-                Scalar::I16
-            }
-            "ushort" | "unsigned short" | "unsigned short int" | "uint16" | "uint16_t" => {
-                Scalar::U16
-            }
-            "int" | "signed int" | "int32" | "int32_t" => Scalar::I32,
-            "uint" | "unsigned int" | "uint32" | "uint32_t" => Scalar::U32,
-            "longlong"
-            | "long long"
-            | "long long int"
-            | "signed long long"
-            | "signed long long int"
-            | "int64"
-            | "int64_t" => Scalar::I64,
-            "ulonglong"
-            | "unsigned long long"
-            | "unsigned long long int"
-            | "uint64"
-            | "uint64_t" => Scalar::U64,
-            "float" => Scalar::F32,
-            "double" => Scalar::F64,
-            _ => return None,
-        })
-    }
-
-    fn width(self) -> usize {
-        match self {
-            Scalar::I8 | Scalar::U8 => 1,
-            Scalar::I16 | Scalar::U16 => 2,
-            Scalar::I32 | Scalar::U32 | Scalar::F32 => 4,
-            Scalar::I64 | Scalar::U64 | Scalar::F64 => 8,
+/// The scalar type of a NRRD `type` name (every spelling the format allows).
+fn scalar_type(name: &str) -> Option<Scalar> {
+    Some(match name {
+        "signed char" | "int8" | "int8_t" => Scalar::I8,
+        "uchar" | "unsigned char" | "uint8" | "uint8_t" => Scalar::U8,
+        "short" | "short int" | "signed short" | "signed short int" | "int16" | "int16_t" => {
+            Scalar::I16
         }
-    }
-
-    fn decode(self, b: &[u8], big: bool) -> f64 {
-        let mut a = [0u8; 8];
-        a[..b.len()].copy_from_slice(b);
-        if big {
-            a[..b.len()].reverse();
+        "ushort" | "unsigned short" | "unsigned short int" | "uint16" | "uint16_t" => Scalar::U16,
+        "int" | "signed int" | "int32" | "int32_t" => Scalar::I32,
+        "uint" | "unsigned int" | "uint32" | "uint32_t" => Scalar::U32,
+        "longlong"
+        | "long long"
+        | "long long int"
+        | "signed long long"
+        | "signed long long int"
+        | "int64"
+        | "int64_t" => Scalar::I64,
+        "ulonglong" | "unsigned long long" | "unsigned long long int" | "uint64" | "uint64_t" => {
+            Scalar::U64
         }
-        match self {
-            Scalar::I8 => f64::from(b[0] as i8),
-            Scalar::U8 => f64::from(b[0]),
-            Scalar::I16 => f64::from(i16::from_le_bytes([a[0], a[1]])),
-            Scalar::U16 => f64::from(u16::from_le_bytes([a[0], a[1]])),
-            Scalar::I32 => f64::from(i32::from_le_bytes([a[0], a[1], a[2], a[3]])),
-            Scalar::U32 => f64::from(u32::from_le_bytes([a[0], a[1], a[2], a[3]])),
-            Scalar::I64 => i64::from_le_bytes(a) as f64,
-            Scalar::U64 => u64::from_le_bytes(a) as f64,
-            Scalar::F32 => f64::from(f32::from_le_bytes([a[0], a[1], a[2], a[3]])),
-            Scalar::F64 => f64::from_le_bytes(a),
-        }
-    }
+        "float" => Scalar::F32,
+        "double" => Scalar::F64,
+        _ => return None,
+    })
 }
 
 /// A vector "(x,y,z)" of a NRRD header.
@@ -139,7 +92,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
         get(name).ok_or_else(|| Error::parse(path, Place::File, format!("no '{name}' field")))
     };
     let (line, _, type_name) = require("type")?;
-    let scalar = Scalar::parse(type_name)
+    let scalar = scalar_type(type_name)
         .ok_or_else(|| bad(*line, format!("type '{type_name}' is not a numeric type")))?;
     let (line, _, dimension) = require("dimension")?;
     if dimension.trim() != "3" {
