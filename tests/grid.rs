@@ -511,6 +511,16 @@ fn damaged_grid_files_name_the_place_and_the_problem() {
             }),
             "Float65",
         ),
+        (
+            "ascii.vti",
+            Box::new(|b: Vec<u8>| {
+                String::from_utf8(b)
+                    .unwrap()
+                    .replace("Extent=\"0 4 0 3 0 2\"", "Extent=\"0 4e15 0 3e15 0 2e15\"")
+                    .into_bytes()
+            }),
+            "too many points",
+        ),
     ];
     for (name, damage, message) in cases {
         let bytes = damage(std::fs::read(source.join(name)).unwrap());

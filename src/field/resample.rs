@@ -11,6 +11,9 @@ use crate::error::Result;
 use crate::geometry::Bounds;
 use crate::mesh::TetMesh;
 
+/// The most points a resampled grid may have.
+pub const MAX_POINTS: usize = 1 << 30;
+
 /// The field at n[0] x n[1] x n[2] points spanning `bounds` (each n >= 2), z-slices in
 /// parallel (each point on its own: the result does not depend on the thread count);
 /// `progress(points)` after each slice.
@@ -23,6 +26,13 @@ pub fn resample(
     progress: &(dyn Fn(u64) + Sync),
 ) -> Result<VoxelGrid> {
     let n = n.map(|k| k.max(2));
+    let points = n.iter().try_fold(1usize, |a, &k| a.checked_mul(k));
+    if points.is_none_or(|p| p > MAX_POINTS) {
+        return Err(crate::Error::Usage(format!(
+            "a grid of {}x{}x{} points: at most {MAX_POINTS} points (8 GiB of values)",
+            n[0], n[1], n[2]
+        )));
+    }
     let spacing = bounds.diagonal()
         / glam::DVec3::new((n[0] - 1) as f64, (n[1] - 1) as f64, (n[2] - 1) as f64);
     // A flat axis still needs a positive spacing.

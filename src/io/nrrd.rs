@@ -225,7 +225,10 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
             ));
         }
     };
-    let count = samples.iter().product::<usize>();
+    let count = samples
+        .iter()
+        .try_fold(1usize, |a, &n| a.checked_mul(n))
+        .ok_or_else(|| Error::parse(path, Place::File, "sizes overflow"))?;
     let needed = count
         .checked_mul(scalar.width())
         .and_then(|n| n.checked_add(byte_skip))

@@ -100,11 +100,15 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
         origin: origin + spacing * DVec3::new(whole[0], whole[2], whole[4]),
         spacing,
     };
-    let points = dims.iter().product::<usize>();
+    let too_large = || bad(at, format!("WholeExtent {whole:?}: too many points"));
+    let points = dims
+        .iter()
+        .try_fold(1usize, |a, &n| a.checked_mul(n))
+        .ok_or_else(too_large)?;
     let cells = dims
         .iter()
-        .map(|&n| n.saturating_sub(1).max(1))
-        .product::<usize>();
+        .try_fold(1usize, |a, &n| a.checked_mul(n.saturating_sub(1).max(1)))
+        .ok_or_else(too_large)?;
     let mut arrays = Vec::new();
     for entry in &document.arrays {
         let (association, tuples) = match entry.section {
@@ -112,7 +116,8 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
             Section::CellData => (Association::Cell, cells),
             Section::Points | Section::Cells => continue,
         };
-        let (values, start) = document.values(path, entry, Some(tuples * entry.components))?;
+        let count = tuples.checked_mul(entry.components).ok_or_else(too_large)?;
+        let (values, start) = document.values(path, entry, Some(count))?;
         let first_non_finite = values
             .iter()
             .position(|v| !v.is_finite())

@@ -74,7 +74,18 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
                 format!("Points have {} components, expected 3", points.components),
             ));
         }
-        let (xyz, start) = document.values(path, points, Some(3 * n_points))?;
+        let overflow = || {
+            Error::parse(
+                path,
+                Place::Byte(piece.at),
+                format!("Piece {p}: {n_points} points or {n_cells} cells overflow"),
+            )
+        };
+        let (xyz, start) = document.values(
+            path,
+            points,
+            Some(n_points.checked_mul(3).ok_or_else(overflow)?),
+        )?;
         if let Some(i) = xyz.iter().position(|v| !v.is_finite()) {
             return Err(Error::parse(
                 path,
@@ -164,8 +175,8 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
             (Section::CellData, Association::Cell, n_cells),
         ] {
             for entry in in_piece(section) {
-                let (values, start) =
-                    document.values(path, entry, Some(tuples * entry.components))?;
+                let count = tuples.checked_mul(entry.components).ok_or_else(overflow)?;
+                let (values, start) = document.values(path, entry, Some(count))?;
                 let first_non_finite = values
                     .iter()
                     .position(|v| !v.is_finite())
