@@ -1,19 +1,19 @@
 //! Pass 1, energization (DESIGN.md §3): photons leave the lights, fly exact free paths with
 //! extinction sigma_t, and at each collision scatter with probability albedo (absorption by
-//! roulette) or are absorbed. A photon's first flight, when no surface lies ahead, is a forced
-//! collision: the part exp(-tau) of its power that would cross the medium unscattered (tau
-//! of the whole flight, by one walk) escapes by weight, and the rest, w (1 - exp(-tau)),
-//! collides at a depth sampled within the flight, -ln(1 - u (1 - exp(-tau))), among the
-//! segments that walk recorded. Since pass 2
-//! computes single scattering itself, the photons that would cross unscattered carried
-//! nothing to store; forcing makes every photon from a sun or lamp count. Each part of every
-//! photon's power ends in exactly one tally, so the energy balance is exact to rounding. A scattering in cell j arriving along w_in
-//! deposits its power, P[j][bin(w_in)] += w (the collision estimator), and the new direction is
-//! sampled from the phase function. Light straight from a sun or lamp (a photon's first
-//! collision before any bounce) is not deposited: pass 2 computes that single scattering
-//! itself (see [`super::node_shadows`]), as it computes their direct light on surfaces; the
-//! sky's light is deposited from the first collision on, since pass 2 has no shadow ray
-//! for it.
+//! roulette) or are absorbed. A photon's first flight is a forced collision: of its power w,
+//! the part w exp(-tau) that would cross unscattered (tau of the whole flight, up to the
+//! surface ahead if any, by one walk) escapes by weight, or goes on to the surface as a
+//! branch of its own; the rest, w (1 - exp(-tau)), collides at a depth sampled within the
+//! flight, -ln(1 - u (1 - exp(-tau))), among the segments that walk recorded. Since pass 2
+//! computes single scattering itself, a photon that crossed unscattered carried nothing to
+//! store; forced, every photon from a sun or lamp counts. Each part of every photon's power
+//! ends in exactly one tally, so the energy balance is exact to rounding. A scattering in
+//! cell j arriving along w_in deposits its power, P[j][bin(w_in)] += w (the collision
+//! estimator), and the new direction is sampled from the phase function. Light straight from
+//! a sun or lamp (a photon's first collision before any bounce) is not deposited: pass 2
+//! computes that single scattering itself (see [`super::node_shadows`]), as it computes their
+//! direct light on surfaces; the sky's light is deposited from the first collision on, since
+//! pass 2 has no shadow ray for it.
 //!
 //! Determinism: photons are processed in chunks with one random stream per chunk (seeded by
 //! seed and chunk index); chunk results are merged in chunk order, so the result is the same
@@ -192,106 +192,141 @@ impl Energize<'_> {
                     pick < 0.0
                 })
                 .map_or(&self.lights[self.lights.len() - 1], |(l, _)| l);
-            let (mut origin, mut direction) = light.sample_emission(self.sphere, &mut rng);
+            let (origin, direction) = light.sample_emission(self.sphere, &mut rng);
             result.energy.emitted += weight;
-            let mut w = weight;
-            let mut hint = None;
-            let mut scatterings = 0;
-            let mut bounced = false;
             let is_sky = matches!(light, Light::Sky { .. });
-            loop {
-                let ray = Ray::new(origin, direction);
-                // The surface ahead, if any, ends the flight through the medium.
-                let surface_hit = self
-                    .surfaces
-                    .and_then(|(s, _)| s.intersect(&ray, 0.0, f64::INFINITY));
-                let t_surface = surface_hit.map_or(f64::INFINITY, |h| h.t);
-                let u = rng.random::<f64>();
-                let forced = scatterings == 0 && !bounced && surface_hit.is_none();
-                let (collision, travelled, _) = if forced {
-                    // Forced first collision: what crosses unscattered escapes by weight,
-                    // the rest collides somewhere along the flight (one walk records it).
-                    let depth = if sigma_t > 0.0 {
-                        record_flight(self.medium, sigma_t, ray, &mut segments)
+            let mut branches = vec![Branch {
+                origin,
+                direction,
+                w: weight,
+                straight_to_surface: false,
+            }];
+            while let Some(branch) = branches.pop() {
+                let Branch {
+                    mut origin,
+                    mut direction,
+                    mut w,
+                    mut straight_to_surface,
+                } = branch;
+                let mut hint = None;
+                let mut scatterings = 0;
+                let mut bounced = false;
+                loop {
+                    let ray = Ray::new(origin, direction);
+                    // The surface ahead, if any, ends the flight through the medium.
+                    let surface_hit = self
+                        .surfaces
+                        .and_then(|(s, _)| s.intersect(&ray, 0.0, f64::INFINITY));
+                    let t_surface = surface_hit.map_or(f64::INFINITY, |h| h.t);
+                    let u = rng.random::<f64>();
+                    let (collision, travelled, _) = if straight_to_surface {
+                        // The part of a split photon that crosses to the surface unscattered.
+                        straight_to_surface = false;
+                        (None, 0.0, 0.0)
+                    } else if scatterings == 0 && !bounced && sigma_t > 0.0 {
+                        // Forced first collision: what crosses unscattered escapes (or reaches
+                        // the surface ahead, as a branch of its own) by weight, the rest collides
+                        // somewhere along the flight (one walk records it).
+                        let depth =
+                            record_flight(self.medium, sigma_t, ray, t_surface, &mut segments);
+                        let interacting = -(-depth).exp_m1();
+                        if interacting > 0.0 {
+                            let crossing = w * (1.0 - interacting);
+                            if surface_hit.is_some() {
+                                branches.push(Branch {
+                                    origin,
+                                    direction,
+                                    w: crossing,
+                                    straight_to_surface: true,
+                                });
+                            } else {
+                                result.energy.escaped += crossing;
+                            }
+                            w *= interacting;
+                            let target = -(-u * interacting).ln_1p();
+                            collide_in(&segments, &transfer, sigma_t, ray, target)
+                        } else {
+                            (None, 0.0, 0.0)
+                        }
+                    } else if sigma_t > 0.0 {
+                        let target = -(1.0 - u).ln();
+                        sample_collision(self.medium, sigma_t, ray, (0.0, t_surface), hint, target)
                     } else {
-                        0.0
+                        (None, 0.0, 0.0)
                     };
-                    let interacting = -(-depth).exp_m1();
-                    if interacting <= 0.0 {
-                        result.energy.escaped += w;
+                    result.path_length += travelled;
+                    let Some(collision) = collision else {
+                        let (Some(hit), Some((surfaces, store))) = (surface_hit, self.surfaces)
+                        else {
+                            result.energy.escaped += w;
+                            break;
+                        };
+                        // A surface: store what scattered or bounced before (and the sky's light,
+                        // which pass 2 has no shadow ray for), then reflect or absorb.
+                        let geometric = surfaces.triangle(hit.triangle).normal();
+                        let (normal, side) = if geometric.dot(direction) < 0.0 {
+                            (geometric, 0)
+                        } else {
+                            (-geometric, 1)
+                        };
+                        if bounced || scatterings > 0 || is_sky {
+                            result
+                                .surface_deposits
+                                .push((store.index(&hit, side) as u32, w));
+                        }
+                        if rng.random::<f64>() >= surfaces.reflectance(&hit) {
+                            result.energy.absorbed_surfaces += w;
+                            break;
+                        }
+                        bounced = true;
+                        let mu = rng.random::<f64>().sqrt(); // cosine-weighted about the normal
+                        direction = direction_around(
+                            normal,
+                            mu,
+                            2.0 * std::f64::consts::PI * rng.random::<f64>(),
+                        );
+                        origin = ray.at(hit.t) + normal * self.surface_offset;
+                        hint = None;
+                        continue;
+                    };
+                    if rng.random::<f64>() >= albedo {
+                        result.energy.absorbed_medium += w;
                         break;
                     }
-                    result.energy.escaped += w * (1.0 - interacting);
-                    w *= interacting;
-                    let target = -(-u * interacting).ln_1p();
-                    collide_in(&segments, &transfer, sigma_t, ray, target)
-                } else if sigma_t > 0.0 {
-                    let target = -(1.0 - u).ln();
-                    sample_collision(self.medium, sigma_t, ray, (0.0, t_surface), hint, target)
-                } else {
-                    (None, 0.0, 0.0)
-                };
-                result.path_length += travelled;
-                let Some(collision) = collision else {
-                    let (Some(hit), Some((surfaces, store))) = (surface_hit, self.surfaces) else {
-                        result.energy.escaped += w;
-                        break;
-                    };
-                    // A surface: store what scattered or bounced before (and the sky's light,
-                    // which pass 2 has no shadow ray for), then reflect or absorb.
-                    let geometric = surfaces.triangle(hit.triangle).normal();
-                    let (normal, side) = if geometric.dot(direction) < 0.0 {
-                        (geometric, 0)
-                    } else {
-                        (-geometric, 1)
-                    };
-                    if bounced || scatterings > 0 || is_sky {
+                    let position = ray.at(collision.t);
+                    let direct = scatterings == 0 && !bounced && !is_sky;
+                    if let Some(cell) = self.grid.cell_of(position).filter(|_| !direct) {
                         result
-                            .surface_deposits
-                            .push((store.index(&hit, side) as u32, w));
+                            .deposits
+                            .push(((cell * nb + self.bins.bin(direction)) as u32, w));
                     }
-                    if rng.random::<f64>() >= surfaces.reflectance(&hit) {
-                        result.energy.absorbed_surfaces += w;
+                    result.interceptions += 1;
+                    scatterings += 1;
+                    if scatterings >= MAX_SCATTERINGS {
+                        result.energy.truncated += w;
                         break;
                     }
-                    bounced = true;
-                    let mu = rng.random::<f64>().sqrt(); // cosine-weighted about the normal
+                    let mu = self.phase.sample_mu(rng.random(), rng.random());
                     direction = direction_around(
-                        normal,
+                        direction,
                         mu,
                         2.0 * std::f64::consts::PI * rng.random::<f64>(),
                     );
-                    origin = ray.at(hit.t) + normal * self.surface_offset;
-                    hint = None;
-                    continue;
-                };
-                if rng.random::<f64>() >= albedo {
-                    result.energy.absorbed_medium += w;
-                    break;
+                    origin = position;
+                    hint = Some(collision.cell);
                 }
-                let position = ray.at(collision.t);
-                let direct = scatterings == 0 && !bounced && !is_sky;
-                if let Some(cell) = self.grid.cell_of(position).filter(|_| !direct) {
-                    result
-                        .deposits
-                        .push(((cell * nb + self.bins.bin(direction)) as u32, w));
-                }
-                result.interceptions += 1;
-                scatterings += 1;
-                if scatterings >= MAX_SCATTERINGS {
-                    result.energy.truncated += w;
-                    break;
-                }
-                let mu = self.phase.sample_mu(rng.random(), rng.random());
-                direction = direction_around(
-                    direction,
-                    mu,
-                    2.0 * std::f64::consts::PI * rng.random::<f64>(),
-                );
-                origin = position;
-                hint = Some(collision.cell);
             }
         }
         result
     }
+}
+
+/// A photon, or the part of one that a forced first collision split off.
+struct Branch {
+    origin: glam::DVec3,
+    direction: glam::DVec3,
+    w: f64,
+    /// Crosses to the surface ahead without colliding (its power is the part of the photon
+    /// that would have).
+    straight_to_surface: bool,
 }

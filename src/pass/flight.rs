@@ -45,19 +45,20 @@ pub fn sample_collision(
     (flight.found, flight.travelled, flight.tau)
 }
 
-/// The segments of a whole flight, and its optical depth; [`collide_in`] then samples a
-/// collision in them without walking again.
+/// The segments of a whole flight up to t_max, and its optical depth; [`collide_in`] then
+/// samples a collision in them without walking again.
 pub fn record_flight(
     medium: &dyn Medium,
     sigma_t: f64,
     ray: Ray,
+    t_max: f64,
     segments: &mut Vec<Segment>,
 ) -> f64 {
     let transfer = *medium.transfer();
     let speed = ray.direction.length();
     segments.clear();
     let mut tau = 0.0;
-    medium.walk(ray, 0.0, f64::INFINITY, None, &mut |s| {
+    medium.walk(ray, 0.0, t_max, None, &mut |s| {
         tau += sigma_t * (s.t_out - s.t_in) * speed * transfer.mean_density(s.v_in, s.v_out);
         segments.push(*s);
         ControlFlow::Continue(())
