@@ -66,12 +66,6 @@ impl RectilinearGrid {
         (i + nx * (j + ny * k)) as u32
     }
 
-    pub fn cell_coordinates(&self, index: u32) -> [usize; 3] {
-        let [nx, ny, _] = self.cells();
-        let index = index as usize;
-        [index % nx, (index / nx) % ny, index / (nx * ny)]
-    }
-
     /// Visits, in order, the cells that the part [t_min, t_max] of `ray` crosses, with the
     /// parameters where it enters and leaves each, until `visit` breaks.
     pub fn walk(

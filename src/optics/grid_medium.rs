@@ -163,11 +163,6 @@ impl<'a> GridMedium<'a> {
         self.interpolation
     }
 
-    /// Cells the walk steps through along each axis.
-    pub fn cells(&self) -> [usize; 3] {
-        self.cells.cells()
-    }
-
     /// The value at p in cell `c` (trilinear between the cell's end samples).
     fn value_in(&self, c: [usize; 3], p: DVec3) -> f64 {
         let mut corners = [(0usize, 0usize, 0.0f64); 3];
