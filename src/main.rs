@@ -349,11 +349,7 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
         transfer.above(),
         mesh.tet_count()
     );
-    let b = mesh.bounds();
-    println!(
-        "bounds: x [{:.6}, {:.6}]  y [{:.6}, {:.6}]  z [{:.6}, {:.6}]",
-        b.min.x, b.max.x, b.min.y, b.max.y, b.min.z, b.max.z
-    );
+    print_bounds(mesh.bounds());
     println!(
         "tets: {} inverted (fixed), {} degenerate (zero volume), {} boundary faces, {} non-manifold faces",
         stats.inverted_fixed, stats.degenerate, stats.boundary_faces, stats.non_manifold_faces
@@ -865,6 +861,13 @@ fn note_first_array(loaded: &FieldFile) {
     eprintln!("meshhaze: rendering '{name}' ({which}; choose another with --array)");
 }
 
+fn print_bounds(b: meshhaze::geometry::Bounds) {
+    println!(
+        "bounds: x [{:.6}, {:.6}]  y [{:.6}, {:.6}]  z [{:.6}, {:.6}]",
+        b.min.x, b.max.x, b.min.y, b.max.y, b.min.z, b.max.z
+    );
+}
+
 fn print_arrays(arrays: &[meshhaze::io::DataArray]) {
     println!("arrays:");
     for array in arrays {
@@ -916,11 +919,7 @@ fn grid_info(field: &FieldArgs, file: &GridFile) -> anyhow::Result<()> {
         transfer.scale(),
         transfer.above()
     );
-    let b = grid.bounds();
-    println!(
-        "bounds: x [{:.6}, {:.6}]  y [{:.6}, {:.6}]  z [{:.6}, {:.6}]",
-        b.min.x, b.max.x, b.min.y, b.max.y, b.min.z, b.max.z
-    );
+    print_bounds(grid.bounds());
     println!(
         "memory: values {}; peak resident {}",
         format_bytes(grid.memory_bytes() as u64),

@@ -70,6 +70,16 @@ impl Transfer {
         self.above
     }
 
+    /// Whether rho is 0 for every value of a cell whose interpolated values lie between the
+    /// smallest and largest of `values` (its nodes'): all below the window (or at lo of a
+    /// proper window), or all above it when the transfer cuts there.
+    pub fn is_empty_over(&self, values: &[f64]) -> bool {
+        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let (lo, hi) = (self.lo, self.hi);
+        max < lo || (lo < hi && max <= lo) || (self.above == Outside::Cut && min > hi)
+    }
+
     fn above_density(&self) -> f64 {
         match self.above {
             Outside::Clamp => 1.0,

@@ -58,6 +58,10 @@ pub struct GridMedium<'a> {
     /// Per axis and cell: the samples at its two ends (equal for nearest and for border
     /// half cells).
     ends: [Vec<(usize, usize)>; 3],
+    /// Per axis: the samples' coordinates.
+    coordinates: [Vec<f64>; 3],
+    /// Index steps of a sample along x, y and z in `values`.
+    strides: [usize; 3],
     /// The values, NaN replaced by a value below the window.
     values: Vec<f64>,
     transfer: Transfer,
@@ -152,6 +156,12 @@ impl<'a> GridMedium<'a> {
             interpolation,
             cells: RectilinearGrid { axes: [x, y, z] },
             ends: ends.try_into().expect("three axes"),
+            coordinates: [0, 1, 2].map(|k| {
+                (0..samples[k])
+                    .map(|i| grid.sample_position([i; 3])[k])
+                    .collect()
+            }),
+            strides: [1, samples[0], samples[0] * samples[1]],
             values,
             transfer,
             tolerance: VALUE_TOLERANCE * width.max(f64::MIN_POSITIVE),
@@ -171,14 +181,14 @@ impl<'a> GridMedium<'a> {
             let u = if i0 == i1 {
                 0.0
             } else {
-                let a = self.grid.sample_position([i0; 3])[k];
-                let b = self.grid.sample_position([i1; 3])[k];
+                let (a, b) = (self.coordinates[k][i0], self.coordinates[k][i1]);
                 ((p[k] - a) / (b - a)).clamp(0.0, 1.0)
             };
             corners[k] = (i0, i1, u);
         }
         let [(x0, x1, u), (y0, y1, v), (z0, z1, w)] = corners;
-        let at = |i, j, k| self.values[self.grid.sample_index([i, j, k])];
+        let [sx, sy, sz] = self.strides;
+        let at = |i: usize, j: usize, k: usize| self.values[i * sx + j * sy + k * sz];
         let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
         let face = |k| {
             lerp(
@@ -261,13 +271,10 @@ impl Medium for GridMedium<'_> {
     }
 
     /// Samples that some cell with density interpolates from; the others are left out (None).
-    /// A cell of eight samples is empty when all its values lie below the window (or at lo
-    /// of a proper window), or above it when the transfer cuts there: its interpolated values
-    /// lie between their minimum and maximum, so its density is 0 throughout.
+    /// A cell of eight samples is empty by [`Transfer::is_empty_over`] (its interpolated
+    /// values lie between its samples' smallest and largest).
     fn node_sites(&self) -> Vec<Option<NodeSite>> {
         let [nx, ny, nz] = self.grid.samples();
-        let (lo, hi) = self.transfer.window();
-        let cut = self.transfer.above() == crate::field::Outside::Cut;
         let mut needed = vec![false; nx * ny * nz];
         let index = |i: usize, j: usize, k: usize| i + nx * (j + ny * k);
         let step = |n: usize| if n > 1 { 1 } else { 0 };
@@ -281,11 +288,10 @@ impl Medium for GridMedium<'_> {
                             k + (c >> 2 & 1) * step(nz),
                         )
                     });
-                    let values = corners.map(|c| self.values[c]);
-                    let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-                    let min = values.iter().copied().fold(f64::INFINITY, f64::min);
-                    let empty = max < lo || (lo < hi && max <= lo) || (cut && min > hi);
-                    if !empty {
+                    if !self
+                        .transfer
+                        .is_empty_over(&corners.map(|c| self.values[c]))
+                    {
                         for c in corners {
                             needed[c] = true;
                         }

@@ -114,14 +114,7 @@ pub fn occupied_submesh(
     field: &NodalField,
     transfer: &Transfer,
 ) -> Option<TetMesh> {
-    let (lo, hi) = transfer.window();
-    let cut = transfer.above() == crate::field::Outside::Cut;
-    let empty = |tet: &[u32; 4]| {
-        let values = tet.map(|n| field.value(n));
-        let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-        let min = values.iter().copied().fold(f64::INFINITY, f64::min);
-        max < lo || (lo < hi && max <= lo) || (cut && min > hi)
-    };
+    let empty = |tet: &[u32; 4]| transfer.is_empty_over(&tet.map(|n| field.value(n)));
     let occupied: Vec<[u32; 4]> = mesh.tets().iter().filter(|t| !empty(t)).copied().collect();
     if occupied.len() == mesh.tet_count() {
         return None;

@@ -58,15 +58,17 @@ pub fn illumination_header(medium: &dyn Medium, scene: &Scene) -> IlluminationHe
     }
 }
 
-/// The medium both methods walk: over the sub-mesh of non-empty tets when some are empty
-/// (built into `storage` and noted in the report, with its time), else over the mesh itself.
+/// The medium both methods walk, and the run's report begun: over the sub-mesh of non-empty
+/// tets when some are empty (built into `storage` and noted in the report, with its time),
+/// else over the mesh itself.
 fn walked_medium<'a>(
     loaded: &'a FieldMesh,
     index: &'a MeshIndex,
     scene: &Scene,
-    report: &mut RunReport,
     storage: &'a mut Option<(TetMesh, MeshIndex)>,
-) -> TetMedium<'a> {
+) -> (TetMedium<'a>, RunReport) {
+    let mut report = RunReport::new(loaded, scene);
+    report.memory.mesh = loaded.mesh.memory_bytes();
     let start = Instant::now();
     *storage = occupied_submesh(&loaded.mesh, &loaded.field, &scene.transfer).map(|mesh| {
         let index = MeshIndex::build(&mesh);
@@ -86,7 +88,10 @@ fn walked_medium<'a>(
         None => (&loaded.mesh, index),
     };
     report.timings.empty_space_skipping = start.elapsed().as_secs_f64();
-    TetMedium::new(mesh, &loaded.field, index, scene.transfer)
+    (
+        TetMedium::new(mesh, &loaded.field, index, scene.transfer),
+        report,
+    )
 }
 
 /// The reference path tracer (`--method pathtrace`) on the same scene.
@@ -98,10 +103,8 @@ pub fn run_pathtrace(
     progress: &dyn Progress,
 ) -> TwoPassResult {
     let start = Instant::now();
-    let mut report = RunReport::new(loaded, scene);
-    report.memory.mesh = loaded.mesh.memory_bytes();
     let mut skip = None;
-    let medium = walked_medium(loaded, index, scene, &mut report, &mut skip);
+    let (medium, report) = walked_medium(loaded, index, scene, &mut skip);
     pathtrace_medium(&medium, scene, surfaces, progress, report, start)
 }
 
@@ -158,10 +161,8 @@ pub fn run(
     progress: &dyn Progress,
 ) -> TwoPassResult {
     let start = Instant::now();
-    let mut report = RunReport::new(loaded, scene);
-    report.memory.mesh = loaded.mesh.memory_bytes();
     let mut skip = None;
-    let medium = walked_medium(loaded, index, scene, &mut report, &mut skip);
+    let (medium, report) = walked_medium(loaded, index, scene, &mut skip);
     // Without surfaces only the non-empty tets can scatter: aim the photons at them.
     let walked = medium.mesh();
     let sphere = if surfaces.is_none() && walked.tet_count() < loaded.mesh.tet_count() {
