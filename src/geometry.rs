@@ -26,6 +26,24 @@ pub fn orient3d(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
     robust::orient3d(coord(b), coord(c), coord(d), coord(a))
 }
 
+/// The in-sphere determinant of the positive tet (a, b, c, d) (see [`orient3d`]) and the
+/// point e, with the exact sign: positive when e lies strictly inside the sphere through
+/// a, b, c, d, zero on it, negative outside (Shewchuk's `insphere`, whose own orientation
+/// convention is the opposite of ours, hence the swapped arguments).
+#[inline]
+pub fn insphere(a: DVec3, b: DVec3, c: DVec3, d: DVec3, e: DVec3) -> f64 {
+    robust::insphere(coord(b), coord(c), coord(d), coord(a), coord(e))
+}
+
+/// The 2D orientation of (a, b, c) in the xy plane with the exact sign:
+///   (b - a) x (c - a) . z,
+/// positive when a, b, c turn counter-clockwise seen from +z.
+#[inline]
+pub fn orient2d(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
+    let p = |v: [f64; 2]| robust::Coord { x: v[0], y: v[1] };
+    robust::orient2d(p(a), p(b), p(c))
+}
+
 /// The Plücker side of the directed edge u -> v with respect to the line through o and q:
 ///   P(u -> v) = det[u - o; v - o; q - o] = (q - o) . ((u - o) x (v - o)),
 /// with the exact sign. P > 0 when the line, travelling from o to q, passes the edge

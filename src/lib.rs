@@ -38,6 +38,7 @@ pub mod mesh;
 pub mod optics;
 pub mod pass;
 pub mod report;
+pub mod scatter;
 pub mod scene;
 pub mod surface;
 

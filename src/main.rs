@@ -1,13 +1,14 @@
 //! The meshhaze command line: parse, call the library, print. Rendering (`meshhaze FIELD
 //! [SURFACE...] -o out.png`) keeps the top level; other jobs are subcommands.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::time::Instant;
 
 use std::sync::Mutex;
 
 use clap::{Args, Parser, Subcommand, ValueEnum};
+use glam::DVec3;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use meshhaze::accel::MeshIndex;
@@ -24,6 +25,7 @@ use meshhaze::pass::twopass::{self, Progress};
 use meshhaze::report::RunReport;
 use meshhaze::report::converge;
 use meshhaze::report::{format_bytes, peak_memory_bytes};
+use meshhaze::scatter::{Arrangement, Interpolation, ScatterOptions, ScatterReport};
 use meshhaze::scene::FieldSource;
 use meshhaze::scene::{Method, Scene, SceneSpec};
 use meshhaze::surface::{Surfaces, luminance};
@@ -150,6 +152,8 @@ struct RenderArgs {
     /// For a voxel-grid field (.vti, STRUCTURED_POINTS): nearest or trilinear (default).
     #[arg(long)]
     grid_interpolation: Option<String>,
+    #[command(flatten)]
+    samples: SampleArgs,
     /// No progress bars.
     #[arg(short, long)]
     quiet: bool,
@@ -162,9 +166,13 @@ enum Command {
     /// Error against run time: a converged reference, then sweeps of the two-pass method
     /// (rays x optical resolution x bins) and of the path tracer (spp), into --out-dir.
     Converge(Box<ConvergeArgs>),
-    /// Sample a mesh field on a regular grid of N points per axis over its bounds: .vti
-    /// (the values, VTK ImageData) or .vol (the density, Mitsuba 3's grid format).
+    /// Sample a field on a regular grid of N points per axis over its bounds: .vti (the
+    /// values, VTK ImageData) or .vol (the density, Mitsuba 3's grid format); or, with
+    /// --onto MESH, at another mesh's nodes (.vtu).
     Resample(ResampleArgs),
+    /// Build the mesh of scattered samples (3D Delaunay, layers or slab, as in rendering)
+    /// and write it with the field at its nodes (.vtu or legacy .vtk).
+    Tetrahedralize(TetrahedralizeArgs),
     /// Render the mesh and grid versions of its field (same scene and seed) and compare:
     /// compare.md, compare.csv, difference images and a side-by-side sheet in --out-dir.
     Compare(Box<CompareArgs>),
@@ -175,14 +183,29 @@ struct ResampleArgs {
     #[command(flatten)]
     field: FieldArgs,
     /// Points per axis: N, or NX,NY,NZ.
+    #[arg(long, required_unless_present = "onto", conflicts_with = "onto")]
+    grid: Option<String>,
+    /// Interpolate the field at this mesh's nodes instead (.vtk, .vtu, .node/.ele).
     #[arg(long)]
-    grid: String,
-    /// The grid file: .vti or .vol.
+    onto: Option<PathBuf>,
+    /// With --onto: the value of nodes outside the field's mesh (default 0; NaN allowed).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    outside: f64,
+    /// The output: .vti or .vol for --grid, .vtu or .vtk for --onto.
     #[arg(short, long)]
     output: PathBuf,
     /// No progress bar.
     #[arg(short, long)]
     quiet: bool,
+}
+
+#[derive(Args)]
+struct TetrahedralizeArgs {
+    #[command(flatten)]
+    field: FieldArgs,
+    /// The mesh file: .vtu or legacy .vtk.
+    #[arg(short, long)]
+    output: PathBuf,
 }
 
 #[derive(Args)]
@@ -224,6 +247,34 @@ struct FieldArgs {
     /// What values above the window become.
     #[arg(long, value_enum, default_value = "clamp")]
     above: OutsideArg,
+    #[command(flatten)]
+    samples: SampleArgs,
+}
+
+/// How scattered samples (a table, POLYDATA, a `.node` file alone, vertex cells) become cells.
+#[derive(Args)]
+struct SampleArgs {
+    /// Scattered samples: auto (layers if on a few horizontal planes, a slab if on one
+    /// plane, else volume), volume (3D Delaunay), layers or slab.
+    #[arg(long, value_enum)]
+    samples: Option<Arrangement>,
+    /// Scattered samples on layers: natural (Sibson, default) or barycentric interpolation
+    /// of each layer onto the common triangulation.
+    #[arg(long, value_enum)]
+    interpolation: Option<Interpolation>,
+    /// Scattered samples on one plane: the slab's thickness (default 1/20 of their extent).
+    #[arg(long)]
+    slab_thickness: Option<f64>,
+}
+
+impl SampleArgs {
+    fn options(&self) -> ScatterOptions {
+        ScatterOptions {
+            arrangement: self.samples.unwrap_or_default(),
+            interpolation: self.interpolation.unwrap_or_default(),
+            slab_thickness: self.slab_thickness,
+        }
+    }
 }
 
 #[derive(Args)]
@@ -276,7 +327,7 @@ fn parse_range(text: &str) -> Result<(f64, f64), String> {
 impl FieldArgs {
     fn load(&self) -> anyhow::Result<FieldFile> {
         let spec = self.array.clone().unwrap_or_default();
-        let loaded = FieldFile::load(&self.field, &spec)?;
+        let loaded = FieldFile::load(&self.field, &spec, &self.samples.options())?;
         if spec.name.is_none() {
             note_first_array(&loaded);
         }
@@ -317,6 +368,9 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
     let stats = mesh.stats();
 
     println!("file: {}", loaded.path.display());
+    if let Some(scatter) = &loaded.scatter {
+        print_scatter(scatter);
+    }
     println!("nodes: {}", mesh.nodes().len());
     println!("cells:");
     for (&cell_type, &count) in &loaded.cell_counts {
@@ -515,6 +569,9 @@ impl RenderArgs {
             exposure: self.exposure,
             seed: self.seed,
             grid_interpolation: self.grid_interpolation.clone(),
+            samples: self.samples.samples,
+            sample_interpolation: self.samples.interpolation,
+            slab_thickness: self.samples.slab_thickness,
         })
     }
 }
@@ -583,7 +640,7 @@ fn load_inputs(args: &RenderArgs) -> anyhow::Result<Inputs> {
         Some(text) => text.parse().map_err(|e: String| anyhow::anyhow!(e))?,
         None => ArraySpec::default(),
     };
-    let loaded = FieldFile::load(&field, &array)?;
+    let loaded = FieldFile::load(&field, &array, &spec.scatter_options())?;
     if array.name.is_none() {
         note_first_array(&loaded);
     }
@@ -897,6 +954,32 @@ fn print_arrays(arrays: &[meshhaze::io::DataArray]) {
     }
 }
 
+/// How scattered samples became the mesh.
+fn print_scatter(r: &ScatterReport) {
+    println!(
+        "samples: {} points, {} duplicates merged (their values averaged)",
+        r.samples, r.duplicates
+    );
+    match r.arrangement {
+        Arrangement::Layers => println!(
+            "  {} horizontal layers, each triangulated and interpolated onto a common triangulation ({} of its nodes outside a layer's hull: prisms there left out)",
+            r.layers, r.undefined_layer_nodes
+        ),
+        Arrangement::Slab => println!(
+            "  one plane: a slab {:.6e} thick (--slab-thickness)",
+            r.slab_thickness
+        ),
+        _ => println!(
+            "  3D Delaunay tetrahedralisation ({} cavity repairs on cospherical ties); linear in each tet, 0 outside the hull",
+            r.cavity_repairs
+        ),
+    }
+    println!(
+        "  {} nodes, {} tets, volume {:.6e}, built in {:.3} s",
+        r.nodes, r.tets, r.hull_volume, r.seconds
+    );
+}
+
 fn grid_info(field: &FieldArgs, file: &GridFile) -> anyhow::Result<()> {
     let grid = &file.grid;
     let transfer = field.transfer(file)?;
@@ -929,11 +1012,107 @@ fn grid_info(field: &FieldArgs, file: &GridFile) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Writes tets and point arrays as .vtu or legacy .vtk, by the output's extension.
+fn write_mesh(
+    path: &Path,
+    nodes: &[DVec3],
+    tets: &[[u32; 4]],
+    arrays: &[(&str, &[f64])],
+) -> anyhow::Result<()> {
+    let extension = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    match extension.as_deref() {
+        Some("vtu") => meshhaze::io::vtu::write(path, nodes, tets, arrays)?,
+        Some("vtk") => vtk_legacy::write(path, nodes, tets, arrays)?,
+        _ => anyhow::bail!(
+            "{}: write .vtu (VTK XML) or .vtk (legacy VTK)",
+            path.display()
+        ),
+    }
+    Ok(())
+}
+
+/// `meshhaze tetrahedralize SAMPLES -o mesh.vtu`.
+fn tetrahedralize(args: &TetrahedralizeArgs) -> anyhow::Result<()> {
+    let loaded = args.field.load_mesh()?;
+    let Some(scatter) = &loaded.scatter else {
+        anyhow::bail!(
+            "{}: already a mesh with volume cells; tetrahedralize takes scattered samples",
+            loaded.path.display()
+        );
+    };
+    print_scatter(scatter);
+    write_mesh(
+        &args.output,
+        loaded.mesh.nodes(),
+        loaded.mesh.tets(),
+        &[(&loaded.field.name, loaded.field.values())],
+    )?;
+    eprintln!("meshhaze: wrote {}", args.output.display());
+    Ok(())
+}
+
+/// `meshhaze resample FIELD --onto MESH -o out.vtu`.
+fn resample_onto(args: &ResampleArgs, onto: &Path) -> anyhow::Result<()> {
+    let loaded = args.field.load_mesh()?;
+    let target = meshhaze::io::read_mesh_data(onto)?;
+    if target.tets.is_empty() {
+        anyhow::bail!("{}: no tetrahedra to resample onto", onto.display());
+    }
+    let index = MeshIndex::build(&loaded.mesh);
+    let bars = Bars {
+        quiet: args.quiet,
+        bar: Mutex::new(None),
+    };
+    let start = Instant::now();
+    let nodes = &target.nodes;
+    bars.start("resampling", nodes.len() as u64);
+    let mut values = meshhaze::field::resample::sample_points(
+        &loaded.mesh,
+        &loaded.field,
+        &index,
+        nodes,
+        &|n| bars.advance(n),
+    );
+    bars.finish();
+    let outside = values.iter().filter(|v| v.is_nan()).count();
+    for v in values.iter_mut().filter(|v| v.is_nan()) {
+        *v = args.outside;
+    }
+    // The target's own scalar point arrays go along; the new array is last.
+    let mut arrays: Vec<(&str, &[f64])> = target
+        .arrays
+        .iter()
+        .filter(|a| a.association == Association::Point && a.components == 1)
+        .filter(|a| a.name != loaded.field.name)
+        .map(|a| (a.name.as_str(), a.values.as_slice()))
+        .collect();
+    arrays.push((&loaded.field.name, &values));
+    write_mesh(&args.output, nodes, &target.tets, &arrays)?;
+    eprintln!(
+        "meshhaze: '{}' at the {} nodes of {} in {:.2} s ({outside} outside the field's mesh, set to {}); wrote {}",
+        loaded.field.name,
+        nodes.len(),
+        onto.display(),
+        start.elapsed().as_secs_f64(),
+        args.outside,
+        args.output.display()
+    );
+    Ok(())
+}
+
 /// `meshhaze resample FIELD --grid N -o out.vti|out.vol`.
 fn resample(args: &ResampleArgs) -> anyhow::Result<()> {
+    let grid = match (&args.grid, &args.onto) {
+        (_, Some(onto)) => return resample_onto(args, onto),
+        (Some(grid), None) => grid,
+        (None, None) => anyhow::bail!("resample needs --grid N or --onto MESH"),
+    };
     let loaded = args.field.load_mesh()?;
     let transfer = args.field.transfer(&loaded)?;
-    let dims = match numbers(&args.grid, "--grid", &[1, 3])?.as_slice() {
+    let dims = match numbers(grid, "--grid", &[1, 3])?.as_slice() {
         [n] => [*n; 3],
         [a, b, c] => [*a, *b, *c],
         _ => unreachable!("one or three numbers"),
@@ -942,10 +1121,7 @@ fn resample(args: &ResampleArgs) -> anyhow::Result<()> {
         .iter()
         .any(|&n| n < 2.0 || n.fract() != 0.0 || n > 4096.0)
     {
-        anyhow::bail!(
-            "--grid '{}': whole numbers from 2 to 4096 per axis",
-            args.grid
-        );
+        anyhow::bail!("--grid '{grid}': whole numbers from 2 to 4096 per axis");
     }
     let dims = dims.map(|n| n as usize);
     let index = MeshIndex::build(&loaded.mesh);
@@ -1038,6 +1214,7 @@ fn main() -> ExitCode {
         Some(Command::Info(args)) => info(args),
         Some(Command::Converge(args)) => converge(args),
         Some(Command::Resample(args)) => resample(args),
+        Some(Command::Tetrahedralize(args)) => tetrahedralize(args),
         Some(Command::Compare(args)) => compare(args),
         None => render(&cli.render),
     };

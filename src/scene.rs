@@ -19,6 +19,7 @@ use crate::optics::medium::Coefficients;
 use crate::optics::phase::Phase;
 use crate::pass::optical_grid::OpticalGrid;
 use crate::pass::render::RenderSettings;
+use crate::scatter::{Arrangement, Interpolation, ScatterOptions};
 
 /// The partial scene: a TOML file or the flags of one run.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -56,6 +57,13 @@ pub struct SceneSpec {
     pub seed: Option<u64>,
     /// For a voxel-grid field: "nearest" or "trilinear" (default).
     pub grid_interpolation: Option<String>,
+    /// For scattered samples: how they become cells.
+    pub samples: Option<Arrangement>,
+    /// For scattered samples on layers: how a layer's value is carried onto the common
+    /// triangulation.
+    pub sample_interpolation: Option<Interpolation>,
+    /// For scattered samples on one plane: the slab's thickness (m).
+    pub slab_thickness: Option<f64>,
 }
 
 macro_rules! overlay {
@@ -106,8 +114,20 @@ impl SceneSpec {
             background,
             exposure,
             seed,
-            grid_interpolation
+            grid_interpolation,
+            samples,
+            sample_interpolation,
+            slab_thickness
         )
+    }
+
+    /// How scattered samples become cells.
+    pub fn scatter_options(&self) -> ScatterOptions {
+        ScatterOptions {
+            arrangement: self.samples.unwrap_or_default(),
+            interpolation: self.sample_interpolation.unwrap_or_default(),
+            slab_thickness: self.slab_thickness,
+        }
     }
 
     pub fn to_toml(&self) -> String {

@@ -401,3 +401,92 @@ fn converge_writes_the_table_the_csv_and_both_plots() {
         assert!(table.contains(family), "{family}: {table}");
     }
 }
+
+/// Scattered samples through the binary: `info` says how they became cells,
+/// `tetrahedralize` writes the mesh, `resample --onto` carries the field to another mesh's
+/// nodes (exactly, for a linear field inside the hull) and sets the outside ones.
+#[test]
+fn samples_are_tetrahedralized_and_resampled_onto_another_mesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let samples = dir.path().join("samples.csv");
+    let mut csv = String::from("x,y,z,T\n");
+    // A 5^3 lattice jittered by a fixed rule, and the box corners: a convex hull of [0,1]^3.
+    for i in 0..125u32 {
+        let (a, b, c) = (i % 5, i / 5 % 5, i / 25);
+        let jitter = |k: u32| f64::from((i * 7 + k * 13) % 11) / 110.0 - 0.045;
+        let on_side = |v: u32| v == 0 || v == 4;
+        let coordinate = |v: u32, k: u32| {
+            let x = f64::from(v) / 4.0;
+            if on_side(v) { x } else { x + jitter(k) }
+        };
+        let p = [coordinate(a, 0), coordinate(b, 1), coordinate(c, 2)];
+        let t = p[0] + 2.0 * p[1] - p[2];
+        csv.push_str(&format!("{:?},{:?},{:?},{:?}\n", p[0], p[1], p[2], t));
+    }
+    std::fs::write(&samples, csv).unwrap();
+    let samples = samples.to_str().unwrap();
+
+    let out = meshhaze(&["info", samples]);
+    let stdout = text(&out.stdout);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    for expected in [
+        "samples: 125 points, 0 duplicates",
+        "3D Delaunay",
+        "volume 1.000000e0",
+    ] {
+        assert!(
+            stdout.contains(expected),
+            "missing {expected:?} in:\n{stdout}"
+        );
+    }
+
+    let mesh = dir.path().join("mesh.vtu");
+    let out = meshhaze(&["tetrahedralize", samples, "-o", mesh.to_str().unwrap()]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let written = meshhaze::io::read_mesh_data(&mesh).unwrap();
+    assert_eq!(written.nodes.len(), 125);
+
+    // The target: the sample mesh (legacy .vtk) scaled by 1.2 about the centre, so some of
+    // its nodes lie outside the samples' hull.
+    let target = dir.path().join("target.vtk");
+    let scaled: Vec<glam::DVec3> = written
+        .nodes
+        .iter()
+        .map(|&p| glam::DVec3::splat(0.5) + 1.2 * (p - glam::DVec3::splat(0.5)))
+        .collect();
+    meshhaze::io::vtk_legacy::write(&target, &scaled, &written.tets, &[]).unwrap();
+    let onto = dir.path().join("onto.vtu");
+    let out = meshhaze(&[
+        "resample",
+        samples,
+        "--onto",
+        target.to_str().unwrap(),
+        "--outside",
+        "-1",
+        "-o",
+        onto.to_str().unwrap(),
+        "-q",
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let back = meshhaze::io::read_mesh_data(&onto).unwrap();
+    let values = &back.arrays.iter().find(|a| a.name == "T").unwrap().values;
+    let (mut inside, mut outside) = (0, 0);
+    for (p, &v) in back.nodes.iter().zip(values) {
+        let in_hull = (0..3).all(|k| (0.0..=1.0).contains(&p[k]));
+        if v == -1.0 {
+            outside += 1;
+            assert!(
+                !in_hull,
+                "{p} is inside the unit box but got the outside value"
+            );
+        } else {
+            inside += 1;
+            assert!((v - (p.x + 2.0 * p.y - p.z)).abs() < 1e-12, "{p}: {v}");
+        }
+    }
+    assert!(
+        inside > 20 && outside > 20,
+        "{inside} inside, {outside} outside"
+    );
+    assert!(text(&out.stderr).contains(&format!("{outside} outside")));
+}

@@ -239,9 +239,9 @@ fn bad_input_names_the_file_the_place_and_the_problem() {
             &["line 1", "# vtk DataFile Version"],
         ),
         (
-            "polydata.vtk",
-            b"# vtk DataFile Version 3.0\nt\nASCII\nDATASET POLYDATA\n".to_vec(),
-            &["POLYDATA", "UNSTRUCTURED_GRID"],
+            "rectilinear.vtk",
+            b"# vtk DataFile Version 3.0\nt\nASCII\nDATASET RECTILINEAR_GRID\n".to_vec(),
+            &["RECTILINEAR_GRID", "UNSTRUCTURED_GRID"],
         ),
         (
             "utf8.vtk",

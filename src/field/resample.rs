@@ -72,3 +72,31 @@ pub fn resample(
         slices.concat(),
     )
 }
+
+/// The field at arbitrary `points` (e.g. another mesh's nodes), NaN outside every tet; in
+/// parallel chunks, `progress(points)` after each.
+pub fn sample_points(
+    mesh: &TetMesh,
+    field: &NodalField,
+    index: &MeshIndex,
+    points: &[glam::DVec3],
+    progress: &(dyn Fn(u64) + Sync),
+) -> Vec<f64> {
+    const CHUNK: usize = 4096;
+    points
+        .par_chunks(CHUNK)
+        .flat_map_iter(|chunk| {
+            let values: Vec<f64> = chunk
+                .iter()
+                .map(|&p| {
+                    index
+                        .locate(mesh, p)
+                        .and_then(|t| field.interpolate(mesh, t, p))
+                        .unwrap_or(f64::NAN)
+                })
+                .collect();
+            progress(chunk.len() as u64);
+            values
+        })
+        .collect()
+}

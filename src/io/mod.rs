@@ -1,10 +1,13 @@
 //! Readers and writers. A reader turns a file into [`MeshData`] (nodes, tets, the cells it
 //! skipped, the arrays it found); [`FieldMesh::load`] then builds the mesh and picks the field.
+//! Nodes without volume cells (a table of samples, POLYDATA, a `.node` file alone, a mesh of
+//! vertex cells) are scattered samples: the mesh is built from them by [`crate::scatter`].
 
 pub mod gltf;
 pub mod image;
 pub mod nrrd;
 pub mod obj;
+pub mod samples;
 mod scanner;
 pub mod tetgen;
 pub mod vol;
@@ -24,6 +27,7 @@ use crate::error::{Error, Place, Result};
 use crate::field::NodalField;
 use crate::field::grid::{Sampling, VoxelGrid};
 use crate::mesh::TetMesh;
+use crate::scatter::{self, ScatterOptions, ScatterReport};
 
 /// Which data an array is attached to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -149,6 +153,8 @@ pub struct FieldMesh {
     /// Every array of the file, the chosen one included.
     pub arrays: Vec<DataArray>,
     pub times: LoadTimes,
+    /// For scattered samples: how the mesh was built from them.
+    pub scatter: Option<Box<ScatterReport>>,
 }
 
 /// A regular grid read from a file, with the array chosen as its field.
@@ -167,15 +173,16 @@ pub enum FieldFile {
 }
 
 impl FieldFile {
-    /// Reads a field file of any supported kind.
-    pub fn load(path: &Path, spec: &ArraySpec) -> Result<FieldFile> {
+    /// Reads a field file of any supported kind; scattered samples become a mesh as
+    /// `scatter` says.
+    pub fn load(path: &Path, spec: &ArraySpec, scatter: &ScatterOptions) -> Result<FieldFile> {
         let start = Instant::now();
         let data = read_mesh_data(path)?;
         let read = start.elapsed();
         if data.lattice.is_some() {
             GridFile::from_data(path, data, spec, read).map(FieldFile::Grid)
         } else {
-            FieldMesh::from_data(path, data, spec, read).map(FieldFile::Mesh)
+            FieldMesh::from_data(path, data, spec, scatter, read).map(FieldFile::Mesh)
         }
     }
 }
@@ -246,17 +253,25 @@ impl GridFile {
 }
 
 impl FieldMesh {
-    /// Reads a field file (`.vtk`, or TetGen `.node`/`.ele`) and builds its mesh.
+    /// Reads a mesh file (or scattered samples, built with the default [`ScatterOptions`])
+    /// and builds its mesh.
     pub fn load(path: &Path, spec: &ArraySpec) -> Result<FieldMesh> {
         let start = Instant::now();
         let data = read_mesh_data(path)?;
-        FieldMesh::from_data(path, data, spec, start.elapsed())
+        FieldMesh::from_data(
+            path,
+            data,
+            spec,
+            &ScatterOptions::default(),
+            start.elapsed(),
+        )
     }
 
     fn from_data(
         path: &Path,
         data: MeshData,
         spec: &ArraySpec,
+        scatter: &ScatterOptions,
         read: Duration,
     ) -> Result<FieldMesh> {
         if data.lattice.is_some() {
@@ -266,8 +281,22 @@ impl FieldMesh {
             )));
         }
         let start = Instant::now();
-        let field = select_field(path, &data, spec)?;
-        let mesh = TetMesh::new(data.nodes, data.tets)?;
+        let mut field = select_field(path, &data, spec)?;
+        let (mesh, report) = if data.tets.is_empty() {
+            let built = scatter::build(&data.nodes, field.values(), scatter).map_err(|e| {
+                Error::unsupported(
+                    path,
+                    format!("no volume cells, so the nodes are scattered samples; {e}"),
+                )
+            })?;
+            field = NodalField::new(field.name.clone(), built.values);
+            (
+                TetMesh::new(built.nodes, built.tets)?,
+                Some(Box::new(built.report)),
+            )
+        } else {
+            (TetMesh::new(data.nodes, data.tets)?, None)
+        };
         let times = LoadTimes {
             read,
             mesh: start.elapsed(),
@@ -280,6 +309,7 @@ impl FieldMesh {
             skipped_cells: data.skipped_cells,
             arrays: data.arrays,
             times,
+            scatter: report,
         })
     }
 }
@@ -296,9 +326,10 @@ pub fn read_mesh_data(path: &Path) -> Result<MeshData> {
         Some("vtu") => vtu::read(path),
         Some("nrrd" | "nhdr") => nrrd::read(path),
         Some("node" | "ele") => tetgen::read(path),
+        Some("csv" | "tsv" | "txt" | "xyz") => samples::read(path),
         _ => Err(Error::unsupported(
             path,
-            "unknown file type: meshhaze reads legacy VTK (.vtk), VTK XML (.vtu, .vti), NRRD (.nrrd, .nhdr) and TetGen (.node + .ele)",
+            "unknown file type: meshhaze reads legacy VTK (.vtk), VTK XML (.vtu, .vti), NRRD (.nrrd, .nhdr), TetGen (.node + .ele, or .node alone) and sample tables (.csv, .tsv, .txt, .xyz)",
         )),
     }
 }

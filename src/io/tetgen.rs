@@ -5,7 +5,8 @@
 //! then `index n1 n2 n3 n4 [region]`. `#` starts a comment anywhere; blank lines are free.
 //! Indices start at 0 or 1 (TetGen's `-z`); the base is that of the first `.node` record and
 //! `.ele` uses the same. The node attributes become point arrays named `0`, `1`, ...
-//! 10-node (quadratic) tets are refused for now.
+//! 10-node (quadratic) tets are refused for now. A `.node` file given without a `.ele` beside
+//! it holds scattered samples (its attributes are their values).
 
 use std::path::{Path, PathBuf};
 
@@ -46,7 +47,16 @@ fn integer(s: &mut Scanner, what: &str) -> Result<usize> {
 pub fn read(path: &Path) -> Result<MeshData> {
     let (node_path, ele_path) = paths(path);
     let node_bytes = read_file(&node_path)?;
-    let ele_bytes = read_file(&ele_path)?;
+    // A `.node` file named alone, without its `.ele`, holds scattered samples.
+    let samples_only = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("node"))
+        && !ele_path.exists();
+    let ele_bytes = if samples_only {
+        Vec::new()
+    } else {
+        read_file(&ele_path)?
+    };
 
     let mut s = Scanner::new(&node_path, &node_bytes);
     if s.at_end() {
@@ -129,6 +139,13 @@ pub fn read(path: &Path) -> Result<MeshData> {
         })
         .collect();
 
+    if samples_only {
+        return Ok(MeshData {
+            nodes,
+            arrays,
+            ..MeshData::default()
+        });
+    }
     let mut s = Scanner::new(&ele_path, &ele_bytes);
     if s.at_end() {
         return Err(s.error_at(0, "the file is empty"));

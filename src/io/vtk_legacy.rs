@@ -9,7 +9,8 @@
 //! VTK 9 METADATA blocks. `long`, `unsigned_long` and `vtkIdType` have a build-dependent
 //! width; in binary files the width (8 or 4 bytes) is inferred from what follows the block.
 //! Cells of dimension 0–2 are skipped and counted; volume cells other than tetrahedra are
-//! refused with their types and counts.
+//! refused with their types and counts. POLYDATA files are read for their points and point
+//! data (scattered samples); their VERTICES, LINES, POLYGONS and strips are counted.
 
 use std::path::Path;
 
@@ -385,6 +386,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
     let mut cells: Option<CellList> = None;
     let mut types: Option<(Vec<u64>, usize)> = None;
     let mut dataset_seen = false;
+    let mut polydata = false;
 
     while let Some((keyword, at)) = r.s.token() {
         let keyword = String::from_utf8_lossy(keyword).to_ascii_uppercase();
@@ -393,11 +395,13 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
                 let (kind, at) = r.s.expect_token("a dataset type")?;
                 if kind.eq_ignore_ascii_case("STRUCTURED_POINTS") {
                     data.lattice = Some(Lattice::default());
+                } else if kind.eq_ignore_ascii_case("POLYDATA") {
+                    polydata = true;
                 } else if !kind.eq_ignore_ascii_case("UNSTRUCTURED_GRID") {
                     return Err(Error::unsupported(
                         path,
                         format!(
-                            "DATASET {kind} (at {}): meshhaze reads UNSTRUCTURED_GRID and STRUCTURED_POINTS legacy files",
+                            "DATASET {kind} (at {}): meshhaze reads UNSTRUCTURED_GRID, STRUCTURED_POINTS and POLYDATA (as scattered samples) legacy files",
                             r.s.place(at)
                         ),
                     ));
@@ -463,6 +467,11 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
                 r.skip_metadata();
             }
             "CELLS" => cells = Some(read_cells(&mut r)?),
+            "VERTICES" | "LINES" | "POLYGONS" | "TRIANGLE_STRIPS" if polydata => {
+                // POLYDATA's points are the samples; its cells carry no volume.
+                let list = read_cells(&mut r)?;
+                data.skipped_cells += list.offsets.len() - 1;
+            }
             "CELL_TYPES" => {
                 let n = r.s.expect_usize("the number of cell types")?;
                 let (values, _) = r.indices(n, DataType::I32, "CELL_TYPES")?;
@@ -488,7 +497,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
     if !dataset_seen {
         return Err(Error::parse(path, Place::File, "no DATASET line"));
     }
-    if data.lattice.is_some() {
+    if data.lattice.is_some() || polydata {
         return Ok(data);
     }
     let CellList {

@@ -217,3 +217,73 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
     )?;
     Ok(data)
 }
+
+/// Writes tets with point arrays as an UnstructuredGrid: appended raw little-endian data
+/// with a UInt64 header, Float64 points and values, Int64 connectivity and offsets.
+pub fn write(
+    path: &Path,
+    nodes: &[DVec3],
+    tets: &[[u32; 4]],
+    point_arrays: &[(&str, &[f64])],
+) -> Result<()> {
+    use super::vtk_xml::xml_escape;
+    let mut blocks: Vec<Vec<u8>> = Vec::new();
+    let mut xml = format!(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <UnstructuredGrid>\n    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n",
+        nodes.len(),
+        tets.len()
+    );
+    let mut offset = 0usize;
+    let mut array = |xml: &mut String, ty: &str, name: &str, components: usize, data: Vec<u8>| {
+        xml.push_str(&format!(
+            "        <DataArray type=\"{ty}\" Name=\"{}\" NumberOfComponents=\"{components}\" format=\"appended\" offset=\"{offset}\"/>\n",
+            xml_escape(name)
+        ));
+        offset += 8 + data.len();
+        blocks.push(data);
+    };
+    let f64s = |values: &mut dyn Iterator<Item = f64>| -> Vec<u8> {
+        values.flat_map(f64::to_le_bytes).collect()
+    };
+    xml.push_str("      <PointData>\n");
+    for (name, values) in point_arrays {
+        array(
+            &mut xml,
+            "Float64",
+            name,
+            1,
+            f64s(&mut values.iter().copied()),
+        );
+    }
+    xml.push_str("      </PointData>\n      <Points>\n");
+    array(
+        &mut xml,
+        "Float64",
+        "Points",
+        3,
+        f64s(&mut nodes.iter().flat_map(|p| p.to_array())),
+    );
+    xml.push_str("      </Points>\n      <Cells>\n");
+    let connectivity = tets
+        .iter()
+        .flatten()
+        .flat_map(|&n| i64::from(n).to_le_bytes())
+        .collect();
+    array(&mut xml, "Int64", "connectivity", 1, connectivity);
+    let offsets = (1..=tets.len() as i64)
+        .flat_map(|c| (4 * c).to_le_bytes())
+        .collect();
+    array(&mut xml, "Int64", "offsets", 1, offsets);
+    array(&mut xml, "UInt8", "types", 1, vec![10u8; tets.len()]);
+    xml.push_str(
+        "      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n  <AppendedData encoding=\"raw\">\n   _",
+    );
+    super::write_atomically(path, |out| {
+        out.write_all(xml.as_bytes())?;
+        for block in &blocks {
+            out.write_all(&(block.len() as u64).to_le_bytes())?;
+            out.write_all(block)?;
+        }
+        out.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
+    })
+}

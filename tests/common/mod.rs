@@ -134,6 +134,7 @@ pub fn field_on(mesh: TetMesh, value: impl Fn(DVec3) -> f64) -> meshhaze::io::Fi
         skipped_cells: 0,
         arrays: Vec::new(),
         times: Default::default(),
+        scatter: None,
     }
 }
 
