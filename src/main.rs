@@ -48,8 +48,9 @@ struct Cli {
 /// `meshhaze FIELD [SURFACE...] -o out.png`: the two-pass haze render.
 #[derive(Args)]
 struct RenderArgs {
-    /// The field: a mesh (.vtk, .vtu, TetGen .node/.ele) or a voxel grid (.vti, .nrrd,
-    /// .nhdr, STRUCTURED_POINTS .vtk); may also come from --scene.
+    /// The field: a mesh (.vtk, .vtu, TetGen .node/.ele), a voxel grid (.vti, .nrrd, .nhdr,
+    /// STRUCTURED_POINTS .vtk) or scattered samples (.csv, .tsv, .txt, .xyz, POLYDATA .vtk,
+    /// .node alone); may also come from --scene.
     field: Option<PathBuf>,
     /// Solid surfaces: OBJ (.obj) or glTF (.gltf, .glb) files; a floor receives the haze's shadow.
     surfaces: Vec<PathBuf>,
@@ -231,8 +232,9 @@ enum OutsideArg {
 /// The field and how its values become density.
 #[derive(Args)]
 struct FieldArgs {
-    /// The field: a mesh (.vtk, .vtu, TetGen .node/.ele) or a voxel grid (.vti, .nrrd,
-    /// .nhdr, STRUCTURED_POINTS .vtk).
+    /// The field: a mesh (.vtk, .vtu, TetGen .node/.ele), a voxel grid (.vti, .nrrd, .nhdr,
+    /// STRUCTURED_POINTS .vtk) or scattered samples (.csv, .tsv, .txt, .xyz, POLYDATA .vtk,
+    /// .node alone).
     field: PathBuf,
     /// The point array to render: NAME, NAME:K (component K) or NAME:magnitude; for TetGen
     /// the attribute index. Default: the first point array (vectors as their magnitude).
@@ -960,6 +962,7 @@ fn print_scatter(r: &ScatterReport) {
         "samples: {} points, {} duplicates merged (their values averaged)",
         r.samples, r.duplicates
     );
+    println!("  arranged as {:?}: {}", r.arrangement, r.reason);
     match r.arrangement {
         Arrangement::Layers => println!(
             "  {} horizontal layers, each triangulated and interpolated onto a common triangulation ({} of its nodes outside a layer's hull: prisms there left out)",
@@ -969,10 +972,7 @@ fn print_scatter(r: &ScatterReport) {
             "  one plane: a slab {:.6e} thick (--slab-thickness)",
             r.slab_thickness
         ),
-        _ => println!(
-            "  3D Delaunay tetrahedralisation ({} cavity repairs on cospherical ties); linear in each tet, 0 outside the hull",
-            r.cavity_repairs
-        ),
+        _ => println!("  3D Delaunay tetrahedralisation; linear in each tet, 0 outside the hull"),
     }
     println!(
         "  {} nodes, {} tets, volume {:.6e}, built in {:.3} s",

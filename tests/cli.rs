@@ -473,12 +473,10 @@ fn samples_are_tetrahedralized_and_resampled_onto_another_mesh() {
     let (mut inside, mut outside) = (0, 0);
     for (p, &v) in back.nodes.iter().zip(values) {
         let in_hull = (0..3).all(|k| (0.0..=1.0).contains(&p[k]));
+        // The samples' hull is the unit box exactly (its corners and faces are sampled).
+        assert_eq!(in_hull, v != -1.0, "{p}: {v}");
         if v == -1.0 {
             outside += 1;
-            assert!(
-                !in_hull,
-                "{p} is inside the unit box but got the outside value"
-            );
         } else {
             inside += 1;
             assert!((v - (p.x + 2.0 * p.y - p.z)).abs() < 1e-12, "{p}: {v}");

@@ -29,11 +29,26 @@ fn volume(points: &[DVec3], tet: [u32; 4]) -> f64 {
     orient3d(a, b, c, d) / 6.0
 }
 
-/// A valid mesh ([`check_conforming`]) with no flat tet that is locally Delaunay across
-/// every face: the far vertex of each neighbour is not strictly inside the circumsphere
-/// (for a triangulation of a convex hull, that is the Delaunay property). Returns the mesh.
+/// A valid mesh ([`check_conforming`]) with no flat tet whose closed boundary has every
+/// point on its inner side (so the tets fill the convex hull), and that is locally Delaunay
+/// across every face: the far vertex of each neighbour is not strictly inside the
+/// circumsphere (for a triangulation of a convex hull, that is the Delaunay property).
+/// Returns the mesh.
 fn check_triangulation(points: &[DVec3], tets: &[[u32; 4]], distinct: usize) -> TetMesh {
     let mesh = check_conforming(points, tets, distinct);
+    // Every point on the inner side of every boundary face (all points for small sets, a
+    // stride through them for large ones).
+    let stride = (points.len() / 5000).max(1);
+    for &face in mesh.boundary_faces() {
+        let [a, b, c] = mesh.face_nodes(face).map(|n| points[n as usize]);
+        for p in points.iter().step_by(stride) {
+            // The face's nodes run counter-clockwise seen from outside: inside is negative.
+            assert!(
+                orient3d(a, b, c, *p) <= 0.0,
+                "{p} is outside the boundary face {face:?}"
+            );
+        }
+    }
     assert_eq!(mesh.stats().inverted_fixed, 0);
     assert_eq!(mesh.stats().degenerate, 0);
     for t in 0..mesh.tet_count() as u32 {
@@ -363,13 +378,113 @@ fn check_conforming(points: &[DVec3], tets: &[[u32; 4]], distinct: usize) -> Tet
         })
         .collect();
     edges.sort_unstable();
-    for pair in edges.chunks(2) {
-        assert!(
-            pair.len() == 2 && pair[0] == pair[1],
-            "open boundary at {pair:?}"
+    for run in edges.chunk_by(|a, b| a == b) {
+        assert_eq!(
+            run.len(),
+            2,
+            "boundary edge {:?} is in {} boundary faces",
+            run[0],
+            run.len()
         );
     }
     mesh
+}
+
+/// Layers with hulls of their own (the middle one smaller, one z written as -0.0 and 0.0
+/// in turn): the prisms over common vertices outside a layer's hull are left out and the
+/// rest still reproduces the linear field and is conforming.
+#[test]
+fn layers_with_different_hulls_leave_out_the_prisms_outside() {
+    let linear = Linear {
+        a: DVec3::new(1.0, 2.0, -1.0),
+        b: 0.0,
+        origin: DVec3::ZERO,
+    };
+    let mut rng = StdRng::seed_from_u64(21);
+    let mut points = Vec::new();
+    for (k, z) in [0.0, 0.5, 1.0].into_iter().enumerate() {
+        let (lo, hi) = if k == 1 { (0.2, 0.8) } else { (0.0, 1.0) };
+        for corner in [[lo, lo], [hi, lo], [lo, hi], [hi, hi]] {
+            points.push(DVec3::new(corner[0], corner[1], z));
+        }
+        for i in 0..60 {
+            let sign = if k == 0 && i % 2 == 1 { -1.0 } else { 1.0 };
+            points.push(DVec3::new(
+                lo + (hi - lo) * rng.random::<f64>(),
+                lo + (hi - lo) * rng.random::<f64>(),
+                sign * z,
+            ));
+        }
+    }
+    let values: Vec<f64> = points.iter().map(|&p| linear.value(p)).collect();
+    let options = ScatterOptions {
+        arrangement: Arrangement::Layers,
+        ..ScatterOptions::default()
+    };
+    let field = scatter::build(&points, &values, &options).unwrap();
+    assert_eq!(field.report.layers, 3, "-0.0 and 0.0 are one level");
+    assert!(
+        field.report.undefined_layer_nodes > 50,
+        "{:?}",
+        field.report
+    );
+    for (p, v) in field.nodes.iter().zip(&field.values) {
+        assert!((v - linear.value(*p)).abs() < 1e-12, "{p}: {v}");
+        // No node used by a tet lies outside the middle layer's square on the middle layer.
+        if p.z == 0.5 {
+            assert!(
+                (0.2..=0.8).contains(&p.x) && (0.2..=0.8).contains(&p.y),
+                "{p}"
+            );
+        }
+    }
+    check_conforming(&field.nodes, &field.tets, field.nodes.len());
+    // The stack is at most the middle square's prism column, and more than half of it.
+    assert!(field.report.hull_volume <= 0.36 + 1e-12 && field.report.hull_volume > 0.18);
+    // Auto does not take layers whose hulls differ this much: most of the bottom and top
+    // layers' nodes would be undefined on a common triangulation with the 2-3 square.
+    let shifted: Vec<DVec3> = points
+        .iter()
+        .map(|&p| {
+            if p.z == 0.5 {
+                p + DVec3::new(2.0, 2.0, 0.0)
+            } else {
+                p
+            }
+        })
+        .collect();
+    let auto = scatter::build(&shifted, &values, &ScatterOptions::default()).unwrap();
+    assert_eq!(
+        auto.report.arrangement,
+        Arrangement::Volume,
+        "{}",
+        auto.report.reason
+    );
+    assert!(
+        auto.report.reason.contains("outside their layer's hull"),
+        "{}",
+        auto.report.reason
+    );
+}
+
+/// Points on a slanted line (not exactly collinear in f64) are refused as a line, not
+/// turned into a sliver slab or a mesh of flat tets.
+#[test]
+fn nearly_collinear_samples_are_refused_as_a_line() {
+    let points: Vec<DVec3> = (0..50)
+        .map(|i| f64::from(i) * DVec3::new(0.1, 0.3, 0.7))
+        .collect();
+    let values = vec![1.0; points.len()];
+    for arrangement in [Arrangement::Auto, Arrangement::Volume] {
+        let options = ScatterOptions {
+            arrangement,
+            ..ScatterOptions::default()
+        };
+        match scatter::build(&points, &values, &options) {
+            Ok(field) => panic!("{arrangement:?}: {} tets from a line", field.tets.len()),
+            Err(e) => assert!(e.to_string().contains("on one line"), "{e}"),
+        }
+    }
 }
 
 /// Layered samples of a linear field render pure absorption exactly: the walk through the

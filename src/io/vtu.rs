@@ -219,7 +219,8 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
 }
 
 /// Writes tets with point arrays as an UnstructuredGrid: appended raw little-endian data
-/// with a UInt64 header, Float64 points and values, Int64 connectivity and offsets.
+/// with a UInt64 header, Float64 points and values, Int64 connectivity and offsets. The
+/// blocks are streamed to the file, never held in memory.
 pub fn write(
     path: &Path,
     nodes: &[DVec3],
@@ -227,63 +228,57 @@ pub fn write(
     point_arrays: &[(&str, &[f64])],
 ) -> Result<()> {
     use super::vtk_xml::xml_escape;
-    let mut blocks: Vec<Vec<u8>> = Vec::new();
-    let mut xml = format!(
-        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <UnstructuredGrid>\n    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n",
-        nodes.len(),
-        tets.len()
-    );
-    let mut offset = 0usize;
-    let mut array = |xml: &mut String, ty: &str, name: &str, components: usize, data: Vec<u8>| {
-        xml.push_str(&format!(
-            "        <DataArray type=\"{ty}\" Name=\"{}\" NumberOfComponents=\"{components}\" format=\"appended\" offset=\"{offset}\"/>\n",
-            xml_escape(name)
-        ));
-        offset += 8 + data.len();
-        blocks.push(data);
-    };
-    let f64s = |values: &mut dyn Iterator<Item = f64>| -> Vec<u8> {
-        values.flat_map(f64::to_le_bytes).collect()
-    };
-    xml.push_str("      <PointData>\n");
-    for (name, values) in point_arrays {
-        array(
-            &mut xml,
-            "Float64",
-            name,
-            1,
-            f64s(&mut values.iter().copied()),
-        );
-    }
-    xml.push_str("      </PointData>\n      <Points>\n");
-    array(
-        &mut xml,
-        "Float64",
-        "Points",
-        3,
-        f64s(&mut nodes.iter().flat_map(|p| p.to_array())),
-    );
-    xml.push_str("      </Points>\n      <Cells>\n");
-    let connectivity = tets
+    // (type, name, components, bytes) of each block, in file order.
+    let mut blocks: Vec<(&str, String, usize, usize)> = point_arrays
         .iter()
-        .flatten()
-        .flat_map(|&n| i64::from(n).to_le_bytes())
+        .map(|(name, values)| ("Float64", xml_escape(name), 1, 8 * values.len()))
         .collect();
-    array(&mut xml, "Int64", "connectivity", 1, connectivity);
-    let offsets = (1..=tets.len() as i64)
-        .flat_map(|c| (4 * c).to_le_bytes())
-        .collect();
-    array(&mut xml, "Int64", "offsets", 1, offsets);
-    array(&mut xml, "UInt8", "types", 1, vec![10u8; tets.len()]);
-    xml.push_str(
-        "      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n  <AppendedData encoding=\"raw\">\n   _",
+    blocks.push(("Float64", "Points".into(), 3, 24 * nodes.len()));
+    blocks.push(("Int64", "connectivity".into(), 1, 32 * tets.len()));
+    blocks.push(("Int64", "offsets".into(), 1, 8 * tets.len()));
+    blocks.push(("UInt8", "types".into(), 1, tets.len()));
+    let mut offset = 0;
+    let mut elements = Vec::new();
+    for (ty, name, components, bytes) in &blocks {
+        elements.push(format!(
+            "        <DataArray type=\"{ty}\" Name=\"{name}\" NumberOfComponents=\"{components}\" format=\"appended\" offset=\"{offset}\"/>\n"
+        ));
+        offset += 8 + bytes;
+    }
+    let k = point_arrays.len();
+    let xml = format!(
+        "<?xml version=\"1.0\"?>\n<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\" header_type=\"UInt64\">\n  <UnstructuredGrid>\n    <Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n      <PointData>\n{}      </PointData>\n      <Points>\n{}      </Points>\n      <Cells>\n{}      </Cells>\n    </Piece>\n  </UnstructuredGrid>\n  <AppendedData encoding=\"raw\">\n   _",
+        nodes.len(),
+        tets.len(),
+        elements[..k].concat(),
+        elements[k],
+        elements[k + 1..].concat()
     );
     super::write_atomically(path, |out| {
         out.write_all(xml.as_bytes())?;
-        for block in &blocks {
-            out.write_all(&(block.len() as u64).to_le_bytes())?;
-            out.write_all(block)?;
+        let header = |out: &mut dyn std::io::Write, block: usize| {
+            out.write_all(&(blocks[block].3 as u64).to_le_bytes())
+        };
+        for (i, (_, values)) in point_arrays.iter().enumerate() {
+            header(out, i)?;
+            for v in *values {
+                out.write_all(&v.to_le_bytes())?;
+            }
         }
+        header(out, k)?;
+        for c in nodes.iter().flat_map(|p| p.to_array()) {
+            out.write_all(&c.to_le_bytes())?;
+        }
+        header(out, k + 1)?;
+        for &n in tets.iter().flatten() {
+            out.write_all(&i64::from(n).to_le_bytes())?;
+        }
+        header(out, k + 2)?;
+        for c in 1..=tets.len() as i64 {
+            out.write_all(&(4 * c).to_le_bytes())?;
+        }
+        header(out, k + 3)?;
+        out.write_all(&vec![10u8; tets.len()])?;
         out.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
     })
 }

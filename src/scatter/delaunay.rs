@@ -10,13 +10,16 @@
 //!   the circle is the trace of the circumsphere of the finite tet behind the face on that
 //!   plane, so it is that tet's in-sphere sign.
 //! - The cavity (the conflicting tets, connected through faces) is replaced by the cone from
-//!   p over its boundary. Cospherical and coplanar ties (a lattice is full of them) can make a
-//!   cone tet flat; the cavity then grows across that face until every new tet is strictly
-//!   positive, which keeps the triangulation valid and Delaunay (the tet taken in has p on
-//!   its circumsphere).
+//!   p over its boundary. No cone tet is flat, ties included (a lattice is full of them):
+//!   across a face between a conflicting and a non-conflicting tet, the power of p with
+//!   respect to the two circumspheres differs in sign, and the difference of two sphere
+//!   powers is an affine function vanishing on the face's plane, so p lies strictly on the
+//!   conflicting side. The same holds for ghosts with the coplanar rule. (Debug builds
+//!   check it for every cone tet.)
 //! - Point location walks from the last new tet through faces that p lies beyond
-//!   (visibility walk, starting at a face chosen by a cheap random number so that it cannot
-//!   cycle); with the Hilbert-sorted insertion order the walks are a few steps long.
+//!   (visibility walk, trying the faces from one chosen by a cheap random number); in a
+//!   Delaunay triangulation such a walk never returns to a tet, and with the Hilbert-sorted
+//!   insertion order it is a few steps long.
 //! - A point equal to an inserted vertex is merged into it and counted.
 
 use glam::DVec3;
@@ -44,6 +47,8 @@ pub enum DelaunayError {
     NonFinite { index: usize, point: DVec3 },
     #[error("{0} points are more than a tetrahedralisation indexes (2^30)")]
     TooManyPoints(usize),
+    #[error("the tetrahedralisation needs more than 2^30 tets (after {0} points)")]
+    TooManyTets(usize),
 }
 
 /// The Delaunay tetrahedralisation of a point set.
@@ -58,8 +63,6 @@ pub struct Tetrahedralization {
     pub duplicates: usize,
     /// Faces of the convex hull.
     pub hull_faces: usize,
-    /// Tets taken into a cavity although not in conflict, to keep new tets non-flat.
-    pub cavity_repairs: usize,
 }
 
 /// Tetrahedralises `points` (Delaunay, exact predicates), inserted in the BRIO order of
@@ -89,7 +92,7 @@ pub fn tetrahedralize(points: &[DVec3]) -> Result<Tetrahedralization, DelaunayEr
         if start.contains(&i) {
             continue;
         }
-        if let Some(existing) = builder.insert(r as u32) {
+        if let Some(existing) = builder.insert(r as u32)? {
             representative[i as usize] = order[existing as usize];
         }
     }
@@ -98,7 +101,6 @@ pub fn tetrahedralize(points: &[DVec3]) -> Result<Tetrahedralization, DelaunayEr
         .enumerate()
         .filter(|&(i, &r)| r as usize != i)
         .count();
-    let cavity_repairs = builder.repairs;
     let (mut tets, hull_faces) = builder.finish();
     for tet in &mut tets {
         *tet = tet.map(|r| order[r as usize]);
@@ -108,7 +110,6 @@ pub fn tetrahedralize(points: &[DVec3]) -> Result<Tetrahedralization, DelaunayEr
         representative,
         duplicates,
         hull_faces,
-        cavity_repairs,
     })
 }
 
@@ -166,6 +167,9 @@ fn collinear(a: DVec3, b: DVec3, c: DVec3) -> bool {
 /// A face link `tet << 2 | face`.
 type Link = u32;
 
+/// Tet slots (finite and ghost) that a [`Link`] can address.
+const MAX_SLOTS: usize = 1 << 30;
+
 fn link(tet: u32, face: usize) -> Link {
     tet << 2 | face as u32
 }
@@ -196,7 +200,6 @@ struct Builder<'a> {
     epoch: u32,
     last: u32,
     random: u32,
-    repairs: usize,
     cavity: Vec<u32>,
     stack: Vec<u32>,
     cone: Vec<ConeTet>,
@@ -217,7 +220,6 @@ impl<'a> Builder<'a> {
             epoch: 0,
             last: 0,
             random: 0x9e37_79b9,
-            repairs: 0,
             cavity: Vec::new(),
             stack: Vec::new(),
             cone: Vec::new(),
@@ -265,27 +267,25 @@ impl<'a> Builder<'a> {
         )
     }
 
-    /// Inserts point `p`; returns the vertex it repeats, if it does.
-    fn insert(&mut self, p: u32) -> Option<u32> {
+    /// Inserts point `p` (a rank); returns the vertex it repeats, if it does.
+    fn insert(&mut self, p: u32) -> Result<Option<u32>, DelaunayError> {
         let start = self.locate(p);
         let vertices = self.tets[start as usize];
         if let Some(&same) = vertices
             .iter()
             .find(|&&v| v != INFINITE && self.point(v) == self.point(p))
         {
-            return Some(same);
+            return Ok(Some(same));
         }
         self.epoch += 1;
         self.grow_cavity(start, p);
-        while let Some(flat) = self.cone_faces(p) {
-            self.repairs += 1;
-            self.stamp[flat as usize] = 2 * self.epoch;
-            self.cavity.push(flat);
-            self.stack.push(flat);
-            self.expand(p);
+        self.cone_faces(p);
+        let growth = self.cone.len().saturating_sub(self.cavity.len());
+        if self.tets.len() - self.free.len() + growth > MAX_SLOTS {
+            return Err(DelaunayError::TooManyTets(p as usize));
         }
         self.fill_cavity();
-        None
+        Ok(None)
     }
 
     /// The tet where the walk towards p stops: a finite tet containing p, or a ghost whose
@@ -371,9 +371,8 @@ impl<'a> Builder<'a> {
         }
     }
 
-    /// Collects the cone over the cavity boundary into `self.cone`; returns a tet outside a
-    /// boundary face whose cone tet would be flat, if there is one.
-    fn cone_faces(&mut self, p: u32) -> Option<u32> {
+    /// Collects the cone over the cavity boundary into `self.cone`.
+    fn cone_faces(&mut self, p: u32) {
         let inside = 2 * self.epoch;
         self.cone.clear();
         for &t in &self.cavity {
@@ -391,13 +390,13 @@ impl<'a> Builder<'a> {
                 });
             }
         }
-        self.cone
-            .iter()
-            .find(|c| self.is_flat(c.vertices))
-            .map(|c| c.outside >> 2)
+        debug_assert!(
+            self.cone.iter().all(|c| !self.is_flat(c.vertices)),
+            "a flat cone tet (see the module doc)"
+        );
     }
 
-    /// A finite tet of zero volume, or a ghost whose finite face is a line.
+    /// A finite tet of zero or negative volume, or a ghost whose finite face is a line.
     fn is_flat(&self, v: [u32; 4]) -> bool {
         match v.iter().position(|&i| i == INFINITE) {
             None => self.orient(v) <= 0.0,
@@ -479,6 +478,8 @@ struct EdgeTable {
     keys: Vec<u64>,
     values: Vec<Link>,
     mask: usize,
+    /// 64 - log2(table size): the multiplicative hash's top bits index the table.
+    shift: u32,
 }
 
 impl EdgeTable {
@@ -493,11 +494,12 @@ impl EdgeTable {
             self.keys.fill(Self::EMPTY);
         }
         self.mask = self.keys.len() - 1;
+        self.shift = 64 - self.keys.len().trailing_zeros();
     }
 
     /// The value stored under `key`, removed; or None after storing `value` under it.
     fn take_or_insert(&mut self, key: u64, value: Link) -> Option<Link> {
-        let mut slot = (key.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> 40) as usize & self.mask;
+        let mut slot = (key.wrapping_mul(0x9e37_79b9_7f4a_7c15) >> self.shift) as usize;
         loop {
             let k = self.keys[slot];
             if k == key {

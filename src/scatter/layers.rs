@@ -76,9 +76,12 @@ pub fn stack(
 ) -> Result<ScatterField, ScatterError> {
     let mut per_level: Vec<Vec<Site>> = vec![Vec::new(); levels.len()];
     for (p, &value) in points.iter().zip(values) {
-        let k = levels
-            .binary_search_by(|z| z.total_cmp(&p.z))
-            .expect("every z is a level");
+        let Ok(k) = levels.binary_search_by(|z| z.total_cmp(&p.z)) else {
+            return Err(ScatterError::Layers(format!(
+                "a sample at z = {} is on none of the layers",
+                p.z
+            )));
+        };
         per_level[k].push(Site {
             xy: Point2::new(p.x, p.y),
             value,
@@ -133,26 +136,35 @@ pub fn stack(
     let tets = prisms(&triangles(&common), levels.len() - 1, m, &nodes, |n| {
         !node_values[n].is_nan()
     });
+    let layer_nodes = nodes.len();
     let mut field = compact(nodes, node_values, tets);
+    field.report.layer_nodes = layer_nodes;
     field.report.undefined_layer_nodes = undefined;
     Ok(field)
 }
 
-/// The plane of `points` if they lie on one (within [`PLANAR_TOLERANCE`] of their
-/// extent): a point on it, two unit in-plane axes and the unit normal.
-pub fn plane_of(points: &[DVec3]) -> Option<[DVec3; 4]> {
+/// Whether `points` lie on one plane, and not on one line (within [`PLANAR_TOLERANCE`] of
+/// their extent).
+pub fn coplanar(points: &[DVec3]) -> bool {
     let extent = Bounds::from_points(points).diagonal().max_element();
-    let (u, v, n) = plane_axes(points)?;
-    let a = points[0];
-    points
-        .iter()
-        .all(|p| (*p - a).dot(n).abs() <= PLANAR_TOLERANCE * extent)
-        .then_some([a, u, v, n])
+    plane_axes(points).is_some_and(|(_, _, n)| {
+        let a = points[0];
+        points
+            .iter()
+            .all(|p| (*p - a).dot(n).abs() <= PLANAR_TOLERANCE * extent)
+    })
+}
+
+/// Whether `points` lie on one line (within [`PLANAR_TOLERANCE`] of their extent).
+pub fn collinear(points: &[DVec3]) -> bool {
+    plane_axes(points).is_none()
 }
 
 /// In-plane axes and normal from a wide triangle of `points`: the first point, the point
-/// farthest from it, the point farthest from their line.
+/// farthest from it, the point farthest from their line; None if all lie on a line (within
+/// [`PLANAR_TOLERANCE`] of their extent).
 fn plane_axes(points: &[DVec3]) -> Option<(DVec3, DVec3, DVec3)> {
+    let extent = Bounds::from_points(points).diagonal().max_element();
     let a = *points.first()?;
     let farthest = |key: &dyn Fn(DVec3) -> f64| {
         points
@@ -163,6 +175,9 @@ fn plane_axes(points: &[DVec3]) -> Option<(DVec3, DVec3, DVec3)> {
     let b = farthest(&|p| (p - a).length_squared())?;
     let u = (b - a).try_normalize()?;
     let c = farthest(&|p| (p - a).cross(u).length_squared())?;
+    if (c - a).cross(u).length() <= PLANAR_TOLERANCE * extent {
+        return None;
+    }
     let n = u.cross(c - a).try_normalize()?;
     Some((u, n.cross(u), n))
 }

@@ -102,10 +102,12 @@ pub struct ScatterReport {
     pub tets: usize,
     /// Volume covered by the tets: the convex hull for Volume.
     pub hull_volume: f64,
-    /// Delaunay: tets taken into a cavity to keep new tets non-flat on ties.
-    pub cavity_repairs: usize,
-    /// Layers: nodes of the common triangulation outside a layer's hull (no value there).
+    /// Layers: nodes of the common triangulation on all layers.
+    pub layer_nodes: usize,
+    /// Layers: of those, nodes outside their layer's hull (no value there).
     pub undefined_layer_nodes: usize,
+    /// Why this arrangement (asked for, or what auto found).
+    pub reason: String,
     pub seconds: f64,
 }
 
@@ -190,86 +192,119 @@ pub fn build(
         }
         .into());
     }
-    let merged = merge_duplicates(points, values);
+    // -0.0 + 0.0 = +0.0: equal points compare equal bit for bit from here on.
+    let points: Vec<DVec3> = points.iter().map(|&p| p + DVec3::ZERO).collect();
+    let merged = merge_duplicates(&points, values);
     let mut report = ScatterReport {
         samples: points.len(),
         duplicates: merged.duplicates,
         ..ScatterReport::default()
     };
     let extent = Bounds::from_points(&merged.points).diagonal().max_element();
-    let slab = |report: &mut ScatterReport| {
+    let planar = layers::coplanar(&merged.points);
+    let levels = horizontal_levels(&merged.points);
+    let slab = || {
         let thickness = options.slab_thickness.unwrap_or(extent / 20.0);
-        report.arrangement = Arrangement::Slab;
-        report.slab_thickness = thickness;
-        layers::slab(&merged.points, &merged.values, thickness)
+        layers::slab(&merged.points, &merged.values, thickness).map(|f| (f, thickness))
     };
-    let mut field = match options.arrangement {
-        Arrangement::Slab => slab(&mut report)?,
-        Arrangement::Layers => {
-            let levels = horizontal_levels(&merged.points).ok_or_else(|| {
-                ScatterError::Layers(
-                    "the samples do not lie on horizontal layers (2 or more z values, each shared by 3 or more points)"
-                        .to_string(),
-                )
-            })?;
-            report.arrangement = Arrangement::Layers;
-            report.layers = levels.len();
-            layers::stack(
-                &merged.points,
-                &merged.values,
-                &levels,
-                options.interpolation,
-            )?
-        }
-        Arrangement::Auto if layers::plane_of(&merged.points).is_some() => slab(&mut report)?,
-        Arrangement::Volume | Arrangement::Auto => {
-            let levels = (options.arrangement == Arrangement::Auto)
-                .then(|| horizontal_levels(&merged.points))
-                .flatten();
-            let stacked = levels.and_then(|levels| {
-                layers::stack(
-                    &merged.points,
-                    &merged.values,
-                    &levels,
-                    options.interpolation,
-                )
-                .ok()
-                .map(|field| (levels.len(), field))
-            });
-            match stacked {
-                Some((count, field)) => {
-                    report.arrangement = Arrangement::Layers;
-                    report.layers = count;
-                    field
-                }
-                None if layers::plane_of(&merged.points).is_some() => {
-                    return Err(ScatterError::Layers(format!(
-                        "the {} distinct points lie in one plane (within {:e} of their extent): 3D Delaunay would give flat tets; use a slab",
-                        merged.points.len(),
-                        layers::PLANAR_TOLERANCE
-                    )));
-                }
-                None => match delaunay::tetrahedralize(&merged.points) {
-                    Ok(dt) => {
-                        report.arrangement = Arrangement::Volume;
-                        report.cavity_repairs = dt.cavity_repairs;
-                        ScatterField {
-                            nodes: merged.points.clone(),
-                            tets: dt.tets,
-                            values: merged.values.clone(),
-                            report: ScatterReport::default(),
-                        }
-                    }
-                    Err(delaunay::DelaunayError::Coplanar(_))
-                        if options.arrangement == Arrangement::Auto =>
-                    {
-                        slab(&mut report)?
-                    }
-                    Err(e) => return Err(e.into()),
-                },
+    let stack = |levels: &[f64]| {
+        layers::stack(
+            &merged.points,
+            &merged.values,
+            levels,
+            options.interpolation,
+        )
+    };
+    let volume = || -> Result<ScatterField, ScatterError> {
+        if layers::collinear(&merged.points) {
+            let n = merged.points.len();
+            return Err(if n < 3 {
+                delaunay::DelaunayError::TooFewPoints(n)
+            } else {
+                delaunay::DelaunayError::Collinear(n)
             }
+            .into());
         }
+        if planar {
+            return Err(ScatterError::Layers(format!(
+                "the {} distinct points lie in one plane (within {:e} of their extent): 3D Delaunay would give flat tets; use a slab",
+                merged.points.len(),
+                layers::PLANAR_TOLERANCE
+            )));
+        }
+        let dt = delaunay::tetrahedralize(&merged.points)?;
+        Ok(ScatterField {
+            nodes: merged.points.clone(),
+            tets: dt.tets,
+            values: merged.values.clone(),
+            report: ScatterReport::default(),
+        })
     };
+    let no_layers = || {
+        ScatterError::Layers(
+            "the samples do not lie on horizontal layers (2 or more z values, each shared by 3 or more points, 4 or more on average)"
+                .to_string(),
+        )
+    };
+    let (arrangement, reason, mut field) = match options.arrangement {
+        Arrangement::Slab => {
+            let (field, thickness) = slab()?;
+            report.slab_thickness = thickness;
+            (Arrangement::Slab, "asked for".to_string(), field)
+        }
+        Arrangement::Layers => {
+            let levels = levels.ok_or_else(no_layers)?;
+            report.layers = levels.len();
+            (
+                Arrangement::Layers,
+                "asked for".to_string(),
+                stack(&levels)?,
+            )
+        }
+        Arrangement::Volume => (Arrangement::Volume, "asked for".to_string(), volume()?),
+        Arrangement::Auto if planar => {
+            let (field, thickness) = slab()?;
+            report.slab_thickness = thickness;
+            let reason = "the points lie in one plane".to_string();
+            (Arrangement::Slab, reason, field)
+        }
+        Arrangement::Auto => match levels.map(|levels| (levels.len(), stack(&levels))) {
+            // Layers whose hulls differ much leave much undefined: a volume serves better.
+            Some((count, Ok(field)))
+                if !field.tets.is_empty()
+                    && 4 * field.report.undefined_layer_nodes <= field.report.layer_nodes =>
+            {
+                report.layers = count;
+                let reason = format!("the points lie on {count} horizontal levels");
+                (Arrangement::Layers, reason, field)
+            }
+            Some((count, Ok(field))) => {
+                let reason = format!(
+                    "the points lie on {count} horizontal levels, but {} of the {} layer nodes fall outside their layer's hull",
+                    field.report.undefined_layer_nodes, field.report.layer_nodes
+                );
+                (Arrangement::Volume, reason, volume()?)
+            }
+            Some((count, Err(e))) => {
+                let reason = format!("the points lie on {count} horizontal levels, but {e}");
+                (Arrangement::Volume, reason, volume()?)
+            }
+            None => (
+                Arrangement::Volume,
+                "the points are neither on one plane nor on horizontal levels".to_string(),
+                volume()?,
+            ),
+        },
+    };
+    if field.tets.is_empty() {
+        return Err(ScatterError::Layers(format!(
+            "the {} samples give no cells ({arrangement:?}: {reason})",
+            points.len()
+        )));
+    }
+    report.arrangement = arrangement;
+    report.reason = reason;
+    report.layer_nodes = field.report.layer_nodes;
     report.undefined_layer_nodes = field.report.undefined_layer_nodes;
     report.nodes = field.nodes.len();
     report.tets = field.tets.len();
