@@ -63,7 +63,8 @@ struct RenderArgs {
     /// The image: .png (exposed, sRGB) or .exr (linear radiance).
     #[arg(short, long)]
     output: Option<PathBuf>,
-    /// The point array: NAME, NAME:K or NAME:magnitude (default: the first point array).
+    /// The array: NAME, NAME:K or NAME:magnitude, then @point or @cell where both exist;
+    /// cell arrays are averaged to the nodes by volume (default: the first point array).
     #[arg(long)]
     array: Option<String>,
     /// The value window LO,HI mapped to density 0..1 (default: the data range).
@@ -236,8 +237,10 @@ struct FieldArgs {
     /// STRUCTURED_POINTS .vtk) or scattered samples (.csv, .tsv, .txt, .xyz, POLYDATA .vtk,
     /// .node alone).
     field: PathBuf,
-    /// The point array to render: NAME, NAME:K (component K) or NAME:magnitude; for TetGen
-    /// the attribute index. Default: the first point array (vectors as their magnitude).
+    /// The array to render: NAME, NAME:K (component K) or NAME:magnitude, then @point or
+    /// @cell where both exist; for TetGen the attribute index; cell arrays are averaged to
+    /// the nodes by volume. Default: the first point array, else the first cell array
+    /// (vectors as their magnitude).
     #[arg(long)]
     array: Option<ArraySpec>,
     /// The value window LO,HI mapped linearly to density 0..1 (default: the data range).
@@ -333,6 +336,7 @@ impl FieldArgs {
         if spec.name.is_none() {
             note_first_array(&loaded);
         }
+        note_cell_data(&loaded);
         Ok(loaded)
     }
 
@@ -389,7 +393,14 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
     }
     print_arrays(&loaded.arrays);
     let (lo, hi) = loaded.field.range();
-    println!("field: '{}', range [{lo:.6e}, {hi:.6e}]", loaded.field.name);
+    let source = match loaded.source {
+        Association::Point => "",
+        Association::Cell => " (cell data averaged to the nodes, weighted by volume)",
+    };
+    println!(
+        "field: '{}'{source}, range [{lo:.6e}, {hi:.6e}]",
+        loaded.field.name
+    );
     let (w_lo, w_hi) = transfer.window();
     let empty = mesh
         .tets()
@@ -646,6 +657,7 @@ fn load_inputs(args: &RenderArgs) -> anyhow::Result<Inputs> {
     if array.name.is_none() {
         note_first_array(&loaded);
     }
+    note_cell_data(&loaded);
     let load_time = start.elapsed().as_secs_f64();
     let surfaces = match spec.surfaces.as_deref() {
         Some(paths) if !paths.is_empty() => {
@@ -914,10 +926,25 @@ fn converge(args: &ConvergeArgs) -> anyhow::Result<()> {
 /// Says which array is rendered when none was named.
 fn note_first_array(loaded: &FieldFile) {
     let (name, which) = match loaded {
+        FieldFile::Mesh(m) if m.source == Association::Cell => {
+            (&m.field.name, "the first array, there being no point array")
+        }
         FieldFile::Mesh(m) => (&m.field.name, "the first point array"),
         FieldFile::Grid(g) => (&g.grid.name, "the first array"),
     };
     eprintln!("meshhaze: rendering '{name}' ({which}; choose another with --array)");
+}
+
+/// Says that a mesh's field comes from cell data, and how it was made nodal.
+fn note_cell_data(loaded: &FieldFile) {
+    if let FieldFile::Mesh(m) = loaded
+        && m.source == Association::Cell
+    {
+        eprintln!(
+            "meshhaze: '{}' is cell data: averaged to the nodes, weighted by the tets' volumes",
+            m.field.name
+        );
+    }
 }
 
 fn print_bounds(b: meshhaze::geometry::Bounds) {

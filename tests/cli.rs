@@ -74,8 +74,7 @@ fn errors_exit_non_zero_and_name_the_problem() {
     assert_eq!(out.status.code(), Some(1));
     let stderr = text(&out.stderr);
     assert!(
-        stderr.contains("no point array 'pressure'")
-            && stderr.contains("'E' (point, 3 components)"),
+        stderr.contains("no array 'pressure'") && stderr.contains("'E' (point, 3 components)"),
         "{stderr}"
     );
 

@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 use meshhaze::io::{ArraySpec, FieldMesh, MeshData, read_mesh_data, vtk_legacy};
 use meshhaze::mesh::TetMesh;
 
+mod common;
+
 fn data_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data")
 }
@@ -480,4 +482,200 @@ fn no_prefix_or_corruption_of_a_vtu_or_vti_file_panics() {
             parse(&corrupt);
         }
     }
+}
+
+fn gmsh_dir() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/gmsh")
+}
+
+/// Gmsh's own files (tools/gen_test_gmsh.py, gmsh 4.15.2) in 4.1 and 2.2, ASCII and binary,
+/// with sparse, unordered node tags, points, lines and triangles to skip, two time steps of
+/// a node view and an element view: the same nodes, tets and values as gmsh itself reads.
+#[test]
+fn gmsh_files_load_with_their_views_in_every_version_and_encoding() {
+    let expected: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(gmsh_dir().join("expected.json")).unwrap())
+            .unwrap();
+    for name in [
+        "box_41_ascii.msh",
+        "box_41_binary.msh",
+        "box_22_ascii.msh",
+        "box_22_binary.msh",
+    ] {
+        let reference = if name.contains("22") {
+            &expected["msh22"]
+        } else {
+            &expected
+        };
+        // ASCII files print doubles with %.16g: within 2 ulp.
+        let tolerance = if name.contains("ascii") { 1e-15 } else { 0.0 };
+        let close = |a: f64, b: f64| (a - b).abs() <= tolerance * a.abs().max(b.abs());
+        let data = read_mesh_data(&gmsh_dir().join(name)).unwrap_or_else(|e| panic!("{e}"));
+        let tags: Vec<String> = reference["node_tags_in_file_order"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| t.as_u64().unwrap().to_string())
+            .collect();
+        assert_eq!(data.nodes.len(), tags.len(), "{name}");
+        for (p, tag) in data.nodes.iter().zip(&tags) {
+            let xyz = &reference["nodes"][tag];
+            for k in 0..3 {
+                assert!(close(p[k], xyz[k].as_f64().unwrap()), "{name}: node {tag}");
+            }
+        }
+        let index_of = |tag: u64| tags.iter().position(|t| *t == tag.to_string()).unwrap() as u32;
+        let tets: Vec<[u32; 4]> = reference["tets"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|t| {
+                let v: Vec<u32> = t
+                    .as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|n| index_of(n.as_u64().unwrap()))
+                    .collect();
+                [v[0], v[1], v[2], v[3]]
+            })
+            .collect();
+        assert_eq!(data.tets, tets, "{name}");
+        assert_eq!(
+            data.skipped_cells,
+            8 + 48 + 252,
+            "{name}: points, lines, triangles"
+        );
+        let array = |n: &str| {
+            data.arrays
+                .iter()
+                .find(|a| a.name == n)
+                .unwrap_or_else(|| panic!("{name}: no '{n}'"))
+        };
+        for (view, array_name, scale) in [("lin", "lin", 1.0), ("lin", "lin#1", 2.0)] {
+            let a = array(array_name);
+            assert_eq!(a.association, meshhaze::io::Association::Point);
+            for (i, tag) in tags.iter().enumerate() {
+                let v = scale * reference["views"][view][tag].as_f64().unwrap();
+                assert!(
+                    close(a.values[i], v),
+                    "{name}: {array_name} at node {tag}: {} vs {v}",
+                    a.values[i]
+                );
+            }
+        }
+        let vec = array("vec");
+        assert_eq!(vec.components, 3);
+        for (i, tag) in tags.iter().enumerate() {
+            for k in 0..3 {
+                let v = reference["views"]["vec"][tag][k].as_f64().unwrap();
+                assert!(close(vec.values[3 * i + k], v), "{name}: vec at {tag}");
+            }
+        }
+        // The element view covers the tets only; the other cells have no value (NaN).
+        let cid = array("cid");
+        assert_eq!(cid.association, meshhaze::io::Association::Cell);
+        assert_eq!(cid.values.len(), 681);
+        let tet_tags = reference["tet_tags"].as_array().unwrap();
+        for (t, &cell) in data.tet_cells.iter().enumerate() {
+            let tag = tet_tags[t].as_u64().unwrap().to_string();
+            let v = reference["views"]["cid"][&tag].as_f64().unwrap();
+            assert_eq!(cid.values[cell as usize], v, "{name}: cid of tet {tag}");
+        }
+        assert_eq!(cid.values.iter().filter(|v| v.is_nan()).count(), 681 - 373);
+        // Rendered as the field: the chosen view, and the cell view averaged to the nodes.
+        let mesh = FieldMesh::load(&gmsh_dir().join(name), &"lin".parse().unwrap()).unwrap();
+        assert_eq!(mesh.mesh.tet_count(), 373);
+        let cells = FieldMesh::load(&gmsh_dir().join(name), &"cid".parse().unwrap()).unwrap();
+        assert_eq!(cells.source, meshhaze::io::Association::Cell);
+    }
+}
+
+#[test]
+fn damaged_gmsh_files_name_the_place_and_the_problem() {
+    let text = std::fs::read_to_string(gmsh_dir().join("box_41_ascii.msh")).unwrap();
+    let binary = std::fs::read(gmsh_dir().join("box_41_binary.msh")).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let nodes_at = text.find("$Nodes").unwrap();
+    let first_element_line = text[text.find("$Elements").unwrap()..]
+        .lines()
+        .nth(3)
+        .unwrap()
+        .to_string();
+    let mut bad_tag = first_element_line
+        .split_whitespace()
+        .map(String::from)
+        .collect::<Vec<_>>();
+    bad_tag[1] = "99999999".into();
+    let cases: Vec<(&str, Vec<u8>, Vec<&str>)> = vec![
+        (
+            "version.msh",
+            text.replacen("4.1 0 8", "3.0 0 8", 1).into_bytes(),
+            vec!["MSH format 3.0"],
+        ),
+        (
+            "truncated.msh",
+            text.as_bytes()[..nodes_at + 400].to_vec(),
+            vec!["line 35", "only 387 bytes remain"],
+        ),
+        (
+            "unknown_node.msh",
+            text.replacen(&first_element_line, &bad_tag.join(" "), 1)
+                .into_bytes(),
+            vec!["node tag 99999999", "line"],
+        ),
+        (
+            "count.msh",
+            text.replacen("$EndNodes", "1 2 3\n$EndNodes", 1)
+                .into_bytes(),
+            vec!["expected $EndNodes"],
+        ),
+        (
+            "binary_truncated.msh",
+            binary[..binary.len() / 2].to_vec(),
+            vec!["byte"],
+        ),
+    ];
+    for (file, bytes, wanted) in cases {
+        let path = dir.path().join(file);
+        std::fs::write(&path, bytes).unwrap();
+        let message = match read_mesh_data(&path) {
+            Ok(_) => panic!("{file}: a damaged file was read"),
+            Err(e) => e.to_string(),
+        };
+        for w in wanted {
+            assert!(message.contains(w), "{file}: expected {w:?} in: {message}");
+        }
+    }
+    // Truncation at every 97th byte of both encodings: an error, never a panic.
+    for source in [text.as_bytes(), &binary[..]] {
+        for cut in (0..source.len()).step_by(97) {
+            let _ = meshhaze::io::gmsh::parse(std::path::Path::new("cut.msh"), &source[..cut]);
+        }
+    }
+}
+
+/// A linear function of the cell centroids, averaged to the nodes by volume, is the same
+/// function at every interior node of a Kuhn lattice (the star of a node is centrally
+/// symmetric, so its volume-weighted centroid is the node).
+#[test]
+fn cell_data_averaged_to_nodes_reproduces_a_linear_cell_field_inside() {
+    let lattice = common::Lattice::new(4, 0.25);
+    let (nodes, tets) = lattice.build();
+    let f = |p: glam::DVec3| 2.0 * p.x - p.y + 0.5 * p.z + 1.0;
+    let per_tet: Vec<f64> = tets
+        .iter()
+        .map(|t| f(t.iter().map(|&n| nodes[n as usize]).sum::<glam::DVec3>() / 4.0))
+        .collect();
+    let values = meshhaze::io::cell_to_nodes(&nodes, &tets, &per_tet);
+    let mut interior = 0;
+    for (p, v) in nodes.iter().zip(&values) {
+        if (0..3).all(|k| p[k] > 1e-9 && p[k] < 1.0 - 1e-9) {
+            interior += 1;
+            assert!((v - f(*p)).abs() < 1e-12, "{p}: {v} vs {}", f(*p));
+        }
+    }
+    assert_eq!(interior, 27);
+    // Constant cell data stays constant, at every node.
+    let constant = meshhaze::io::cell_to_nodes(&nodes, &tets, &vec![3.5; tets.len()]);
+    assert!(constant.iter().all(|&v| (v - 3.5).abs() < 1e-14));
 }

@@ -4,6 +4,7 @@
 //! vertex cells) are scattered samples: the mesh is built from them by [`crate::scatter`].
 
 pub mod gltf;
+pub mod gmsh;
 pub mod image;
 pub mod nrrd;
 pub mod obj;
@@ -81,6 +82,8 @@ pub type CellCounts = BTreeMap<u8, usize>;
 pub struct MeshData {
     pub nodes: Vec<DVec3>,
     pub tets: Vec<[u32; 4]>,
+    /// For each tet, its index among all the file's cells (where cell arrays are indexed).
+    pub tet_cells: Vec<u32>,
     /// Every cell in the file by VTK cell type number (tets included).
     pub cell_counts: CellCounts,
     /// Cells of dimension 0 to 2 (vertices, lines, boundary triangles), skipped.
@@ -110,16 +113,23 @@ impl Default for Lattice {
 }
 
 /// Which array (and which part of it) becomes the field: `NAME`, `NAME:K` (component K,
-/// 0-based), `NAME:magnitude`. Vector arrays default to their magnitude.
+/// 0-based), `NAME:magnitude`, each optionally followed by `@point` or `@cell` where a file
+/// has both under one name. Vector arrays default to their magnitude.
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct ArraySpec {
     pub name: Option<String>,
     pub component: Option<usize>,
+    pub association: Option<Association>,
 }
 
 impl std::str::FromStr for ArraySpec {
     type Err = String;
     fn from_str(text: &str) -> std::result::Result<ArraySpec, String> {
+        let (text, association) = match text.rsplit_once('@') {
+            Some((name, "point")) => (name, Some(Association::Point)),
+            Some((name, "cell")) => (name, Some(Association::Cell)),
+            _ => (text, None),
+        };
         let (name, component) = match text.rsplit_once(':') {
             Some((name, "magnitude")) => (name, None),
             Some((name, k)) if k.parse::<usize>().is_ok() => (name, k.parse().ok()),
@@ -131,6 +141,7 @@ impl std::str::FromStr for ArraySpec {
         Ok(ArraySpec {
             name: Some(name.to_string()),
             component,
+            association,
         })
     }
 }
@@ -155,6 +166,9 @@ pub struct FieldMesh {
     pub times: LoadTimes,
     /// For scattered samples: how the mesh was built from them.
     pub scatter: Option<Box<ScatterReport>>,
+    /// Where the field's array lives: at the nodes, or on the cells (then averaged to the
+    /// nodes by volume).
+    pub source: Association,
 }
 
 /// A regular grid read from a file, with the array chosen as its field.
@@ -281,7 +295,7 @@ impl FieldMesh {
             )));
         }
         let start = Instant::now();
-        let mut field = select_field(path, &data, spec)?;
+        let (mut field, source) = select_field(path, &data, spec)?;
         let (mesh, report) = if data.tets.is_empty() {
             let built = scatter::build(&data.nodes, field.values(), scatter).map_err(|e| {
                 Error::unsupported(
@@ -310,6 +324,7 @@ impl FieldMesh {
             arrays: data.arrays,
             times,
             scatter: report,
+            source,
         })
     }
 }
@@ -324,12 +339,13 @@ pub fn read_mesh_data(path: &Path) -> Result<MeshData> {
         Some("vtk") => vtk_legacy::read(path),
         Some("vti") => vti::read(path),
         Some("vtu") => vtu::read(path),
+        Some("msh") => gmsh::read(path),
         Some("nrrd" | "nhdr") => nrrd::read(path),
         Some("node" | "ele") => tetgen::read(path),
         Some("csv" | "tsv" | "txt" | "xyz") => samples::read(path),
         _ => Err(Error::unsupported(
             path,
-            "unknown file type: meshhaze reads legacy VTK (.vtk), VTK XML (.vtu, .vti), NRRD (.nrrd, .nhdr), TetGen (.node + .ele, or .node alone) and sample tables (.csv, .tsv, .txt, .xyz)",
+            "unknown file type: meshhaze reads legacy VTK (.vtk), VTK XML (.vtu, .vti), Gmsh (.msh 4.1, 2.2), NRRD (.nrrd, .nhdr), TetGen (.node + .ele, or .node alone) and sample tables (.csv, .tsv, .txt, .xyz)",
         )),
     }
 }
@@ -362,42 +378,106 @@ pub fn read_file(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| Error::io(path, e))
 }
 
-/// Picks the array named by `spec` (default: the first point array) as the nodal field.
-/// Refuses cell arrays (issue: cell data), arrays of the wrong length and non-finite values.
-pub fn select_field(path: &Path, data: &MeshData, spec: &ArraySpec) -> Result<NodalField> {
-    let (array, name) = choose_array(path, &data.arrays, spec, false)?;
-    if array.tuples() != data.nodes.len() {
+/// Picks the array named by `spec` (default: the first point array, else the first cell
+/// array) as the nodal field. A cell array is averaged to the nodes weighted by volume
+/// ([`cell_to_nodes`]). Refuses arrays of the wrong length and non-finite values.
+pub fn select_field(
+    path: &Path,
+    data: &MeshData,
+    spec: &ArraySpec,
+) -> Result<(NodalField, Association)> {
+    let (array, name) = choose_array(path, &data.arrays, spec, true)?;
+    let expected = match array.association {
+        Association::Point => data.nodes.len(),
+        Association::Cell => data.cell_counts.values().sum(),
+    };
+    if array.tuples() != expected {
+        let what = match array.association {
+            Association::Point => "nodes",
+            Association::Cell => "cells",
+        };
         return Err(Error::unsupported(
             path,
             format!(
-                "array '{}' has {} tuples but the mesh has {} nodes",
+                "array '{}' has {} tuples but the mesh has {expected} {what}",
                 array.name,
                 array.tuples(),
-                data.nodes.len()
             ),
         ));
     }
-    if let Some((index, place)) = array.first_non_finite {
-        return Err(Error::parse(
+    let non_finite = |index: usize, place: Place, what: &str| {
+        Error::parse(
             path,
             place,
             format!(
-                "array '{}' has a non-finite value ({}) at node {}",
+                "array '{}' has a non-finite value ({}) at {what} {}",
                 array.name,
                 array.values[index],
                 index / array.components
             ),
-        ));
-    }
-    let values = (0..array.tuples())
+        )
+    };
+    let values: Vec<f64> = (0..array.tuples())
         .map(|i| array.scalar(i, spec.component))
         .collect();
-    Ok(NodalField::new(name, values))
+    match array.association {
+        Association::Point => {
+            if let Some((index, place)) = array.first_non_finite {
+                return Err(non_finite(index, place, "node"));
+            }
+            Ok((NodalField::new(name, values), Association::Point))
+        }
+        Association::Cell => {
+            // Only the tets' values matter (skipped cells may hold anything).
+            if let Some(&c) = data
+                .tet_cells
+                .iter()
+                .find(|&&c| !values[c as usize].is_finite())
+            {
+                let place = array.first_non_finite.map_or(Place::File, |(_, p)| p);
+                return Err(non_finite(c as usize * array.components, place, "cell"));
+            }
+            let per_tet: Vec<f64> = data.tet_cells.iter().map(|&c| values[c as usize]).collect();
+            let averaged = cell_to_nodes(&data.nodes, &data.tets, &per_tet);
+            Ok((NodalField::new(name, averaged), Association::Cell))
+        }
+    }
 }
 
-/// The array named by `spec` (default: the first point array) and the field's name (with
-/// the component or "magnitude"). Cell arrays only where `cells_allowed` (grids); a wrong
-/// name lists the arrays that exist.
+/// Cell values averaged to the nodes, weighted by volume (ParaView's Cell Data to Point
+/// Data, with weights):
+///   v_n = sum_{t ∋ n} |V_t| c_t / sum_{t ∋ n} |V_t|,
+/// the plain mean where all the tets around a node are flat; 0 at nodes no tet uses. A
+/// field constant over the cells around a node keeps its value there.
+pub fn cell_to_nodes(nodes: &[DVec3], tets: &[[u32; 4]], per_tet: &[f64]) -> Vec<f64> {
+    let mut weighted = vec![0.0; nodes.len()];
+    let mut weight = vec![0.0; nodes.len()];
+    let mut sum = vec![0.0; nodes.len()];
+    let mut count = vec![0u32; nodes.len()];
+    for (tet, &c) in tets.iter().zip(per_tet) {
+        let [a, b, cc, d] = tet.map(|n| nodes[n as usize]);
+        let volume = crate::geometry::orient3d(a, b, cc, d).abs() / 6.0;
+        for &n in tet {
+            let n = n as usize;
+            weighted[n] += volume * c;
+            weight[n] += volume;
+            sum[n] += c;
+            count[n] += 1;
+        }
+    }
+    (0..nodes.len())
+        .map(|n| match (weight[n] > 0.0, count[n]) {
+            (true, _) => weighted[n] / weight[n],
+            (false, 0) => 0.0,
+            (false, k) => sum[n] / f64::from(k),
+        })
+        .collect()
+}
+
+/// The array named by `spec` (default: the first point array, else the first cell array
+/// where `cells_allowed`) and the field's name (with the component or "magnitude"). A wrong
+/// name lists the arrays that exist; a name shared by a point and a cell array needs
+/// `@point` or `@cell`.
 fn choose_array<'a>(
     path: &Path,
     arrays: &'a [DataArray],
@@ -407,6 +487,10 @@ fn choose_array<'a>(
     let usable: Vec<&DataArray> = arrays
         .iter()
         .filter(|a| cells_allowed || a.association == Association::Point)
+        .filter(|a| {
+            spec.association
+                .is_none_or(|wanted| a.association == wanted)
+        })
         .collect();
     let list = || {
         let names: Vec<String> = arrays
@@ -427,28 +511,34 @@ fn choose_array<'a>(
         }
     };
     let array = match &spec.name {
-        Some(name) => match usable.iter().find(|a| &a.name == name) {
-            Some(a) => *a,
-            None if arrays.iter().any(|a| &a.name == name) => {
-                return Err(Error::unsupported(
-                    path,
-                    format!(
-                        "'{name}' is a cell array; meshhaze renders point arrays of meshes for now ({})",
+        Some(name) => {
+            let named: Vec<&&DataArray> = usable.iter().filter(|a| &a.name == name).collect();
+            match named.as_slice() {
+                [a] => **a,
+                [_, _, ..] => {
+                    return Err(Error::Usage(format!(
+                        "{}: '{name}' names a point array and a cell array; say '{name}@point' or '{name}@cell'",
+                        path.display()
+                    )));
+                }
+                [] => {
+                    return Err(Error::Usage(format!(
+                        "{}: no {}array '{name}'; {}",
+                        path.display(),
+                        match spec.association {
+                            Some(Association::Point) => "point ",
+                            Some(Association::Cell) => "cell ",
+                            None => "",
+                        },
                         list()
-                    ),
-                ));
+                    )));
+                }
             }
-            None => {
-                return Err(Error::Usage(format!(
-                    "{}: no {}array '{name}'; {}",
-                    path.display(),
-                    if cells_allowed { "" } else { "point " },
-                    list()
-                )));
-            }
-        },
+        }
         None => *usable
-            .first()
+            .iter()
+            .find(|a| a.association == Association::Point)
+            .or(usable.first())
             .ok_or_else(|| Error::unsupported(path, format!("no array to render ({})", list())))?,
     };
     if let Some(c) = spec.component.filter(|&c| c >= array.components) {

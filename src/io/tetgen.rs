@@ -201,6 +201,7 @@ pub fn read(path: &Path) -> Result<MeshData> {
     cell_counts.insert(10, tets.len());
     Ok(MeshData {
         nodes,
+        tet_cells: (0..tets.len() as u32).collect(),
         tets,
         cell_counts,
         skipped_cells: 0,

@@ -51,6 +51,14 @@ pub fn cell_type_name(cell_type: u8) -> &'static str {
         27 => "quadratic pyramid",
         28 => "biquadratic quad",
         29 => "triquadratic hexahedron",
+        30 => "quadratic-linear quad",
+        31 => "quadratic-linear wedge",
+        32 => "biquadratic-quadratic wedge",
+        33 => "biquadratic-quadratic hexahedron",
+        34 => "biquadratic triangle",
+        35 => "cubic line",
+        36 => "quadratic polygon",
+        37 => "triquadratic pyramid",
         42 => "polyhedron",
         68..=70 => "Lagrange curve/triangle/quad",
         71 => "Lagrange tetra",
@@ -63,8 +71,9 @@ pub fn cell_type_name(cell_type: u8) -> &'static str {
 }
 
 /// Cells of dimension 0 to 2: not part of a volume mesh (boundary triangles, markers).
-fn is_lower_dimensional(cell_type: u8) -> bool {
-    matches!(cell_type, 1..=9 | 21..=23 | 28 | 30..=32 | 34..=36 | 68..=70 | 75..=77)
+pub(super) fn is_lower_dimensional(cell_type: u8) -> bool {
+    // 31 and 32 are wedges (quadratic-linear, biquadratic-quadratic): volume cells.
+    matches!(cell_type, 1..=9 | 21..=23 | 28 | 30 | 34..=36 | 68..=70 | 75..=77)
 }
 
 /// Numeric types of legacy VTK data.
@@ -578,6 +587,7 @@ pub(super) fn collect_tets(
                 tet[k] = node as u32;
             }
             data.tets.push(tet);
+            data.tet_cells.push(c as u32);
         } else if is_lower_dimensional(cell_type) {
             data.skipped_cells += 1;
         } else {

@@ -135,6 +135,7 @@ pub fn field_on(mesh: TetMesh, value: impl Fn(DVec3) -> f64) -> meshhaze::io::Fi
         arrays: Vec::new(),
         times: Default::default(),
         scatter: None,
+        source: meshhaze::io::Association::Point,
     }
 }
 
