@@ -17,6 +17,7 @@ use meshhaze::io::image::{Exposure, write_image};
 use meshhaze::io::{
     ArraySpec, Association, FieldFile, FieldMesh, GridFile, read_surfaces, vtk_legacy,
 };
+use meshhaze::io::{LoadOptions, NanPolicy};
 use meshhaze::light::{Light, Spot};
 use meshhaze::optics::grid_medium::GridMedium;
 use meshhaze::optics::medium::TetMedium;
@@ -155,7 +156,7 @@ struct RenderArgs {
     #[arg(long)]
     grid_interpolation: Option<String>,
     #[command(flatten)]
-    samples: SampleArgs,
+    input: InputArgs,
     /// No progress bars.
     #[arg(short, long)]
     quiet: bool,
@@ -253,12 +254,17 @@ struct FieldArgs {
     #[arg(long, value_enum, default_value = "clamp")]
     above: OutsideArg,
     #[command(flatten)]
-    samples: SampleArgs,
+    input: InputArgs,
 }
 
-/// How scattered samples (a table, POLYDATA, a `.node` file alone, vertex cells) become cells.
+/// How a file becomes a field: non-finite values, and how scattered samples (a table,
+/// POLYDATA, a `.node` file alone, vertex cells) become cells.
 #[derive(Args)]
-struct SampleArgs {
+struct InputArgs {
+    /// NaN or infinite values of a mesh's field: refuse (default, naming the first),
+    /// zero, or skip-cells (leave out the tets that touch one).
+    #[arg(long, value_enum)]
+    nan: Option<NanPolicy>,
     /// Scattered samples: auto (layers if on a few horizontal planes, a slab if on one
     /// plane, else volume), volume (3D Delaunay), layers or slab.
     #[arg(long, value_enum)]
@@ -272,12 +278,15 @@ struct SampleArgs {
     slab_thickness: Option<f64>,
 }
 
-impl SampleArgs {
-    fn options(&self) -> ScatterOptions {
-        ScatterOptions {
-            arrangement: self.samples.unwrap_or_default(),
-            interpolation: self.interpolation.unwrap_or_default(),
-            slab_thickness: self.slab_thickness,
+impl InputArgs {
+    fn options(&self) -> LoadOptions {
+        LoadOptions {
+            scatter: ScatterOptions {
+                arrangement: self.samples.unwrap_or_default(),
+                interpolation: self.interpolation.unwrap_or_default(),
+                slab_thickness: self.slab_thickness,
+            },
+            nan: self.nan.unwrap_or_default(),
         }
     }
 }
@@ -332,11 +341,11 @@ fn parse_range(text: &str) -> Result<(f64, f64), String> {
 impl FieldArgs {
     fn load(&self) -> anyhow::Result<FieldFile> {
         let spec = self.array.clone().unwrap_or_default();
-        let loaded = FieldFile::load(&self.field, &spec, &self.samples.options())?;
+        let loaded = FieldFile::load(&self.field, &spec, &self.input.options())?;
         if spec.name.is_none() {
             note_first_array(&loaded);
         }
-        note_cell_data(&loaded);
+        note_field(&loaded);
         Ok(loaded)
     }
 
@@ -582,9 +591,10 @@ impl RenderArgs {
             exposure: self.exposure,
             seed: self.seed,
             grid_interpolation: self.grid_interpolation.clone(),
-            samples: self.samples.samples,
-            sample_interpolation: self.samples.interpolation,
-            slab_thickness: self.samples.slab_thickness,
+            samples: self.input.samples,
+            sample_interpolation: self.input.interpolation,
+            slab_thickness: self.input.slab_thickness,
+            nan: self.input.nan,
         })
     }
 }
@@ -653,11 +663,11 @@ fn load_inputs(args: &RenderArgs) -> anyhow::Result<Inputs> {
         Some(text) => text.parse().map_err(|e: String| anyhow::anyhow!(e))?,
         None => ArraySpec::default(),
     };
-    let loaded = FieldFile::load(&field, &array, &spec.scatter_options())?;
+    let loaded = FieldFile::load(&field, &array, &spec.load_options())?;
     if array.name.is_none() {
         note_first_array(&loaded);
     }
-    note_cell_data(&loaded);
+    note_field(&loaded);
     let load_time = start.elapsed().as_secs_f64();
     let surfaces = match spec.surfaces.as_deref() {
         Some(paths) if !paths.is_empty() => {
@@ -935,14 +945,32 @@ fn note_first_array(loaded: &FieldFile) {
     eprintln!("meshhaze: rendering '{name}' ({which}; choose another with --array)");
 }
 
-/// Says that a mesh's field comes from cell data, and how it was made nodal.
-fn note_cell_data(loaded: &FieldFile) {
-    if let FieldFile::Mesh(m) = loaded
-        && m.source == Association::Cell
-    {
+/// Says how a mesh's field was made: from cell data, with non-finite values replaced or
+/// their tets left out.
+fn note_field(loaded: &FieldFile) {
+    let FieldFile::Mesh(m) = loaded else {
+        return;
+    };
+    if m.source == Association::Cell {
         eprintln!(
             "meshhaze: '{}' is cell data: averaged to the nodes, weighted by the tets' volumes",
             m.field.name
+        );
+    }
+    let n = m.non_finite;
+    if n.values > 0 {
+        eprintln!(
+            "meshhaze: '{}' has {} non-finite values: {}",
+            m.field.name,
+            n.values,
+            if n.tets_left_out > 0 {
+                format!(
+                    "{} tets that touch them left out (--nan skip-cells)",
+                    n.tets_left_out
+                )
+            } else {
+                "taken as 0 (--nan zero)".to_string()
+            }
         );
     }
 }

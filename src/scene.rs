@@ -12,6 +12,7 @@ use crate::error::{Error, Result};
 use crate::field::{Outside, Scale, Transfer};
 use crate::geometry::Bounds;
 use crate::io::{FieldMesh, GridFile};
+use crate::io::{LoadOptions, NanPolicy};
 use crate::light::{Light, SceneSphere};
 use crate::optics::bins::DirectionBins;
 use crate::optics::grid_medium::GridInterpolation;
@@ -64,6 +65,8 @@ pub struct SceneSpec {
     pub sample_interpolation: Option<Interpolation>,
     /// For scattered samples on one plane: the slab's thickness (m).
     pub slab_thickness: Option<f64>,
+    /// A mesh field's NaN and infinite values: refuse, zero or skip-cells.
+    pub nan: Option<NanPolicy>,
 }
 
 macro_rules! overlay {
@@ -117,16 +120,20 @@ impl SceneSpec {
             grid_interpolation,
             samples,
             sample_interpolation,
-            slab_thickness
+            slab_thickness,
+            nan
         )
     }
 
-    /// How scattered samples become cells.
-    pub fn scatter_options(&self) -> ScatterOptions {
-        ScatterOptions {
-            arrangement: self.samples.unwrap_or_default(),
-            interpolation: self.sample_interpolation.unwrap_or_default(),
-            slab_thickness: self.slab_thickness,
+    /// How the field file becomes a field.
+    pub fn load_options(&self) -> LoadOptions {
+        LoadOptions {
+            scatter: ScatterOptions {
+                arrangement: self.samples.unwrap_or_default(),
+                interpolation: self.sample_interpolation.unwrap_or_default(),
+                slab_thickness: self.slab_thickness,
+            },
+            nan: self.nan.unwrap_or_default(),
         }
     }
 

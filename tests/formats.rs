@@ -679,3 +679,79 @@ fn cell_data_averaged_to_nodes_reproduces_a_linear_cell_field_inside() {
     let constant = meshhaze::io::cell_to_nodes(&nodes, &tets, &vec![3.5; tets.len()]);
     assert!(constant.iter().all(|&v| (v - 3.5).abs() < 1e-14));
 }
+
+/// A NaN at node 3: refused by default (naming node and line), taken as 0 with `--nan
+/// zero`, and with `--nan skip-cells` exactly the tets around node 3 are left out; a NaN on
+/// a cell of a cell array leaves out that tet alone.
+#[test]
+fn non_finite_values_are_refused_zeroed_or_their_tets_left_out() {
+    use meshhaze::io::{FieldFile, LoadOptions, NanPolicy};
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("nan.vtk");
+    std::fs::write(&path, nan_in_lin()).unwrap();
+    let spec: ArraySpec = "lin".parse().unwrap();
+    let load = |nan: NanPolicy, path: &Path, spec: &ArraySpec| {
+        let options = LoadOptions {
+            nan,
+            ..LoadOptions::default()
+        };
+        match FieldFile::load(path, spec, &options) {
+            Ok(FieldFile::Mesh(m)) => Ok(m),
+            Ok(FieldFile::Grid(_)) => panic!("a mesh"),
+            Err(e) => Err(e.to_string()),
+        }
+    };
+    let refused = load(NanPolicy::Refuse, &path, &spec).unwrap_err();
+    assert!(
+        refused.contains("at node 3") && refused.contains("--nan"),
+        "{refused}"
+    );
+    let whole = FieldMesh::load(&data_dir().join("small_51_ascii.vtk"), &spec).unwrap();
+    let zero = load(NanPolicy::Zero, &path, &spec).unwrap();
+    assert_eq!(zero.field.values()[3], 0.0);
+    assert_eq!(zero.non_finite.values, 1);
+    assert_eq!(zero.mesh.tet_count(), whole.mesh.tet_count());
+    let skipped = load(NanPolicy::SkipCells, &path, &spec).unwrap();
+    let around = whole.mesh.tets().iter().filter(|t| t.contains(&3)).count();
+    assert!(around > 0);
+    assert_eq!(skipped.non_finite.tets_left_out, around);
+    assert_eq!(skipped.mesh.tet_count(), whole.mesh.tet_count() - around);
+    assert!(skipped.mesh.tets().iter().all(|t| !t.contains(&3)));
+    assert!(skipped.field.values().iter().all(|v| v.is_finite()));
+
+    // Cell data: one NaN cell value.
+    let mut data = read_mesh_data(&data_dir().join("small_51_ascii.vtk")).unwrap();
+    let mut cell_values: Vec<f64> = (0..data.tets.len()).map(|c| c as f64).collect();
+    cell_values[7] = f64::NAN;
+    let cells = dir.path().join("cells.vtk");
+    data.arrays.clear();
+    let bytes = {
+        vtk_legacy::write(&cells, &data.nodes, &data.tets, &[]).unwrap();
+        // The writer writes BINARY (big-endian): append the cell array the same way.
+        let mut b = std::fs::read(&cells).unwrap();
+        b.extend_from_slice(
+            format!(
+                "CELL_DATA {}\nSCALARS c double 1\nLOOKUP_TABLE default\n",
+                data.tets.len()
+            )
+            .as_bytes(),
+        );
+        for v in &cell_values {
+            b.extend_from_slice(&v.to_be_bytes());
+        }
+        b.push(b'\n');
+        b
+    };
+    std::fs::write(&cells, bytes).unwrap();
+    data.tets.clear();
+    let spec: ArraySpec = "c".parse().unwrap();
+    assert!(
+        load(NanPolicy::Refuse, &cells, &spec)
+            .unwrap_err()
+            .contains("at cell 7")
+    );
+    let skipped = load(NanPolicy::SkipCells, &cells, &spec).unwrap();
+    assert_eq!(skipped.non_finite.tets_left_out, 1);
+    assert_eq!(skipped.source, meshhaze::io::Association::Cell);
+    assert_eq!(skipped.mesh.tet_count(), whole.mesh.tet_count() - 1);
+}

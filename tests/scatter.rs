@@ -618,7 +618,7 @@ fn sample_files_load_and_the_written_mesh_reads_back() {
     for (name, text) in &files {
         let path = dir.path().join(name);
         std::fs::write(&path, text).unwrap();
-        let loaded = match FieldFile::load(&path, &ArraySpec::default(), &ScatterOptions::default())
+        let loaded = match FieldFile::load(&path, &ArraySpec::default(), &Default::default())
             .unwrap_or_else(|e| panic!("{name}: {e}"))
         {
             FieldFile::Mesh(m) => m,

@@ -187,22 +187,66 @@ impl<'a> Reader<'a> {
     }
 }
 
-/// Nodes by tag.
+/// Nodes by tag: a dense table over the tag range when it is not much wider than the
+/// number of nodes, else a hash map.
 #[derive(Default)]
 struct NodeTable {
-    index: HashMap<i64, u32>,
+    /// (tag, where) of each node in storage order, until [`NodeTable::finish`].
+    read: Vec<(i64, usize)>,
+    dense: Option<(i64, Vec<u32>)>,
+    sparse: HashMap<i64, u32>,
 }
 
 impl NodeTable {
-    fn insert(&mut self, r: &Reader, tag: i64, at: usize, index: usize) -> Result<()> {
-        if self.index.insert(tag, index as u32).is_some() {
-            return Err(r.error(at, format!("node tag {tag} appears twice")));
+    fn push(&mut self, tag: i64, at: usize) {
+        self.read.push((tag, at));
+    }
+
+    /// Builds the lookup; refuses a tag given twice.
+    fn finish(&mut self, r: &Reader) -> Result<()> {
+        let (min, max) = self
+            .read
+            .iter()
+            .fold((i64::MAX, i64::MIN), |(lo, hi), &(t, _)| {
+                (lo.min(t), hi.max(t))
+            });
+        let n = self.read.len();
+        let twice = |tag: i64, at: usize| r.error(at, format!("node tag {tag} appears twice"));
+        if n > 0 && max.abs_diff(min) <= 4 * n as u64 + 1024 {
+            let mut table = vec![u32::MAX; (max - min + 1) as usize];
+            for (i, &(tag, at)) in self.read.iter().enumerate() {
+                let slot = &mut table[(tag - min) as usize];
+                if *slot != u32::MAX {
+                    return Err(twice(tag, at));
+                }
+                *slot = i as u32;
+            }
+            self.dense = Some((min, table));
+        } else {
+            for (i, &(tag, at)) in self.read.iter().enumerate() {
+                if self.sparse.insert(tag, i as u32).is_some() {
+                    return Err(twice(tag, at));
+                }
+            }
         }
+        self.read = Vec::new();
         Ok(())
     }
 
+    fn index(&self, tag: i64) -> Option<u32> {
+        match &self.dense {
+            Some((min, table)) => tag
+                .checked_sub(*min)
+                .and_then(|k| usize::try_from(k).ok())
+                .and_then(|k| table.get(k))
+                .copied()
+                .filter(|&i| i != u32::MAX),
+            None => self.sparse.get(&tag).copied(),
+        }
+    }
+
     fn get(&self, r: &Reader, tag: i64, at: usize, element: i64) -> Result<u64> {
-        self.index.get(&tag).map(|&i| u64::from(i)).ok_or_else(|| {
+        self.index(tag).map(u64::from).ok_or_else(|| {
             r.error(
                 at,
                 format!(
@@ -313,13 +357,22 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
         return Err(Error::parse(path, Place::File, "no $Nodes section"));
     }
     elements.offsets.push(elements.connectivity.len() as u64);
-    let element_index: HashMap<i64, usize> = elements
-        .tags
+    // Element tags are looked up only for element views.
+    let element_index: HashMap<i64, usize> = if views
         .iter()
-        .enumerate()
-        .map(|(i, &t)| (t, i))
-        .collect();
-    data.arrays = views_to_arrays(&r, views, &nodes, &element_index, data.nodes.len());
+        .any(|(v, _)| v.association == Association::Cell)
+    {
+        elements
+            .tags
+            .iter()
+            .enumerate()
+            .map(|(i, &t)| (t, i))
+            .collect()
+    } else {
+        HashMap::new()
+    };
+    let counts = (data.nodes.len(), elements.tags.len());
+    data.arrays = views_to_arrays(&r, views, &nodes, &element_index, counts);
     let places = &elements.places;
     collect_tets(
         path,
@@ -367,10 +420,11 @@ fn read_nodes_41(r: &mut Reader, data: &mut MeshData, table: &mut NodeTable) -> 
             if !xyz.iter().all(|c| c.is_finite()) {
                 return Err(r.error(at, format!("node {tag} has a non-finite coordinate")));
             }
-            table.insert(r, tag, at, data.nodes.len())?;
+            table.push(tag, at);
             data.nodes.push(DVec3::from(xyz));
         }
     }
+    table.finish(r)?;
     if data.nodes.len() != total {
         return Err(r.error(
             r.s.pos(),
@@ -395,10 +449,10 @@ fn read_nodes_22(r: &mut Reader, data: &mut MeshData, table: &mut NodeTable) -> 
         if !xyz.iter().all(|c| c.is_finite()) {
             return Err(r.error(at, format!("node {tag} has a non-finite coordinate")));
         }
-        table.insert(r, tag, at, data.nodes.len())?;
+        table.push(tag, at);
         data.nodes.push(DVec3::from(xyz));
     }
-    Ok(())
+    table.finish(r)
 }
 
 /// The node count and VTK type of a Gmsh element type, or an error naming it.
@@ -603,16 +657,13 @@ fn views_to_arrays(
     views: Vec<(View, usize)>,
     nodes: &NodeTable,
     elements: &HashMap<i64, usize>,
-    node_count: usize,
+    (node_count, element_count): (usize, usize),
 ) -> Vec<DataArray> {
     let mut arrays: Vec<DataArray> = Vec::new();
     for (view, at) in views {
         let (size, index): (usize, Box<dyn Fn(i64) -> Option<usize>>) = match view.association {
-            Association::Point => (
-                node_count,
-                Box::new(|t| nodes.index.get(&t).map(|&i| i as usize)),
-            ),
-            Association::Cell => (elements.len(), Box::new(|t| elements.get(&t).copied())),
+            Association::Point => (node_count, Box::new(|t| nodes.index(t).map(|i| i as usize))),
+            Association::Cell => (element_count, Box::new(|t| elements.get(&t).copied())),
         };
         let c = view.components;
         let mut values = vec![f64::NAN; size * c];

@@ -146,6 +146,46 @@ impl std::str::FromStr for ArraySpec {
     }
 }
 
+/// What a mesh field's NaN and infinite values become.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum NanPolicy {
+    /// Refuse the file, naming the first offending node or cell and where it is.
+    #[default]
+    Refuse,
+    /// Take them as 0.
+    Zero,
+    /// Leave out every tet that touches one (a node's value, or the cell's own).
+    SkipCells,
+}
+
+/// How a field file becomes a field.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct LoadOptions {
+    /// For scattered samples: how they become cells.
+    pub scatter: ScatterOptions,
+    pub nan: NanPolicy,
+}
+
+/// What was done with non-finite values of the field's array.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct NonFinite {
+    /// Values that were NaN or infinite (at nodes or on cells in use).
+    pub values: usize,
+    /// Tets left out for them (`skip-cells`).
+    pub tets_left_out: usize,
+}
+
 /// Time spent in each stage of loading.
 #[derive(Debug, Clone, Default)]
 pub struct LoadTimes {
@@ -169,6 +209,7 @@ pub struct FieldMesh {
     /// Where the field's array lives: at the nodes, or on the cells (then averaged to the
     /// nodes by volume).
     pub source: Association,
+    pub non_finite: NonFinite,
 }
 
 /// A regular grid read from a file, with the array chosen as its field.
@@ -187,16 +228,15 @@ pub enum FieldFile {
 }
 
 impl FieldFile {
-    /// Reads a field file of any supported kind; scattered samples become a mesh as
-    /// `scatter` says.
-    pub fn load(path: &Path, spec: &ArraySpec, scatter: &ScatterOptions) -> Result<FieldFile> {
+    /// Reads a field file of any supported kind, as `options` say.
+    pub fn load(path: &Path, spec: &ArraySpec, options: &LoadOptions) -> Result<FieldFile> {
         let start = Instant::now();
         let data = read_mesh_data(path)?;
         let read = start.elapsed();
         if data.lattice.is_some() {
             GridFile::from_data(path, data, spec, read).map(FieldFile::Grid)
         } else {
-            FieldMesh::from_data(path, data, spec, scatter, read).map(FieldFile::Mesh)
+            FieldMesh::from_data(path, data, spec, options, read).map(FieldFile::Mesh)
         }
     }
 }
@@ -267,25 +307,19 @@ impl GridFile {
 }
 
 impl FieldMesh {
-    /// Reads a mesh file (or scattered samples, built with the default [`ScatterOptions`])
-    /// and builds its mesh.
+    /// Reads a mesh file (or scattered samples) with the default [`LoadOptions`] and builds
+    /// its mesh.
     pub fn load(path: &Path, spec: &ArraySpec) -> Result<FieldMesh> {
         let start = Instant::now();
         let data = read_mesh_data(path)?;
-        FieldMesh::from_data(
-            path,
-            data,
-            spec,
-            &ScatterOptions::default(),
-            start.elapsed(),
-        )
+        FieldMesh::from_data(path, data, spec, &LoadOptions::default(), start.elapsed())
     }
 
     fn from_data(
         path: &Path,
-        data: MeshData,
+        mut data: MeshData,
         spec: &ArraySpec,
-        scatter: &ScatterOptions,
+        options: &LoadOptions,
         read: Duration,
     ) -> Result<FieldMesh> {
         if data.lattice.is_some() {
@@ -295,14 +329,26 @@ impl FieldMesh {
             )));
         }
         let start = Instant::now();
-        let (mut field, source) = select_field(path, &data, spec)?;
+        let (mut field, source, non_finite) = select_field(path, &mut data, spec, options.nan)?;
         let (mesh, report) = if data.tets.is_empty() {
-            let built = scatter::build(&data.nodes, field.values(), scatter).map_err(|e| {
-                Error::unsupported(
-                    path,
-                    format!("no volume cells, so the nodes are scattered samples; {e}"),
-                )
-            })?;
+            if options.nan == NanPolicy::SkipCells {
+                // Samples without a value are left out before the cells are built.
+                let kept: Vec<usize> = (0..data.nodes.len())
+                    .filter(|&i| field.values()[i].is_finite())
+                    .collect();
+                data.nodes = kept.iter().map(|&i| data.nodes[i]).collect();
+                field = NodalField::new(
+                    field.name.clone(),
+                    kept.iter().map(|&i| field.values()[i]).collect(),
+                );
+            }
+            let built =
+                scatter::build(&data.nodes, field.values(), &options.scatter).map_err(|e| {
+                    Error::unsupported(
+                        path,
+                        format!("no volume cells, so the nodes are scattered samples; {e}"),
+                    )
+                })?;
             field = NodalField::new(field.name.clone(), built.values);
             (
                 TetMesh::new(built.nodes, built.tets)?,
@@ -325,6 +371,7 @@ impl FieldMesh {
             times,
             scatter: report,
             source,
+            non_finite,
         })
     }
 }
@@ -380,68 +427,109 @@ pub fn read_file(path: &Path) -> Result<Vec<u8>> {
 
 /// Picks the array named by `spec` (default: the first point array, else the first cell
 /// array) as the nodal field. A cell array is averaged to the nodes weighted by volume
-/// ([`cell_to_nodes`]). Refuses arrays of the wrong length and non-finite values.
+/// ([`cell_to_nodes`]). Refuses arrays of the wrong length; non-finite values are refused,
+/// zeroed, or their tets left out of `data`, as `nan` says. For samples (no tets) they are
+/// kept, for the caller to leave out under `skip-cells`.
 pub fn select_field(
     path: &Path,
-    data: &MeshData,
+    data: &mut MeshData,
     spec: &ArraySpec,
-) -> Result<(NodalField, Association)> {
+    nan: NanPolicy,
+) -> Result<(NodalField, Association, NonFinite)> {
     let (array, name) = choose_array(path, &data.arrays, spec, true)?;
-    let expected = match array.association {
+    let association = array.association;
+    let what = match association {
+        Association::Point => "node",
+        Association::Cell => "cell",
+    };
+    let expected = match association {
         Association::Point => data.nodes.len(),
         Association::Cell => data.cell_counts.values().sum(),
     };
     if array.tuples() != expected {
-        let what = match array.association {
-            Association::Point => "nodes",
-            Association::Cell => "cells",
-        };
         return Err(Error::unsupported(
             path,
             format!(
-                "array '{}' has {} tuples but the mesh has {expected} {what}",
+                "array '{}' has {} tuples but the mesh has {expected} {what}s",
                 array.name,
                 array.tuples(),
             ),
         ));
     }
-    let non_finite = |index: usize, place: Place, what: &str| {
-        Error::parse(
-            path,
-            place,
-            format!(
-                "array '{}' has a non-finite value ({}) at {what} {}",
-                array.name,
-                array.values[index],
-                index / array.components
-            ),
-        )
-    };
-    let values: Vec<f64> = (0..array.tuples())
+    let mut values: Vec<f64> = (0..array.tuples())
         .map(|i| array.scalar(i, spec.component))
         .collect();
-    match array.association {
-        Association::Point => {
-            if let Some((index, place)) = array.first_non_finite {
-                return Err(non_finite(index, place, "node"));
-            }
-            Ok((NodalField::new(name, values), Association::Point))
-        }
-        Association::Cell => {
-            // Only the tets' values matter (skipped cells may hold anything).
-            if let Some(&c) = data
-                .tet_cells
-                .iter()
-                .find(|&&c| !values[c as usize].is_finite())
-            {
+    // Only the values the tets use count (skipped cells may hold anything).
+    let used: Vec<usize> = match association {
+        Association::Point => (0..values.len()).collect(),
+        Association::Cell => data.tet_cells.iter().map(|&c| c as usize).collect(),
+    };
+    let bad = used.iter().filter(|&&i| !values[i].is_finite()).count();
+    let mut non_finite = NonFinite {
+        values: bad,
+        tets_left_out: 0,
+    };
+    if bad > 0 {
+        match nan {
+            NanPolicy::Refuse => {
+                let first = used
+                    .iter()
+                    .copied()
+                    .find(|&i| !values[i].is_finite())
+                    .unwrap_or(0);
                 let place = array.first_non_finite.map_or(Place::File, |(_, p)| p);
-                return Err(non_finite(c as usize * array.components, place, "cell"));
+                return Err(Error::parse(
+                    path,
+                    place,
+                    format!(
+                        "array '{}' has a non-finite value ({}) at {what} {first} (--nan zero or --nan skip-cells to go on)",
+                        array.name, values[first]
+                    ),
+                ));
             }
-            let per_tet: Vec<f64> = data.tet_cells.iter().map(|&c| values[c as usize]).collect();
-            let averaged = cell_to_nodes(&data.nodes, &data.tets, &per_tet);
-            Ok((NodalField::new(name, averaged), Association::Cell))
+            NanPolicy::Zero => {
+                for v in values.iter_mut().filter(|v| !v.is_finite()) {
+                    *v = 0.0;
+                }
+            }
+            NanPolicy::SkipCells if !data.tets.is_empty() => {
+                let keep: Vec<bool> = data
+                    .tets
+                    .iter()
+                    .zip(&data.tet_cells)
+                    .map(|(tet, &c)| match association {
+                        Association::Point => tet.iter().all(|&n| values[n as usize].is_finite()),
+                        Association::Cell => values[c as usize].is_finite(),
+                    })
+                    .collect();
+                let before = data.tets.len();
+                let mut flags = keep.iter();
+                data.tets.retain(|_| *flags.next().unwrap_or(&false));
+                let mut flags = keep.iter();
+                data.tet_cells.retain(|_| *flags.next().unwrap_or(&false));
+                non_finite.tets_left_out = before - data.tets.len();
+                if data.tets.is_empty() {
+                    return Err(Error::unsupported(
+                        path,
+                        format!("every tet touches a non-finite value of '{}'", array.name),
+                    ));
+                }
+                // Nodes left without tets: their value no longer matters.
+                for v in values.iter_mut().filter(|v| !v.is_finite()) {
+                    *v = 0.0;
+                }
+            }
+            NanPolicy::SkipCells => {}
         }
     }
+    let field = match association {
+        Association::Point => NodalField::new(name, values),
+        Association::Cell => {
+            let per_tet: Vec<f64> = data.tet_cells.iter().map(|&c| values[c as usize]).collect();
+            NodalField::new(name, cell_to_nodes(&data.nodes, &data.tets, &per_tet))
+        }
+    };
+    Ok((field, association, non_finite))
 }
 
 /// Cell values averaged to the nodes, weighted by volume (ParaView's Cell Data to Point

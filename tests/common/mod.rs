@@ -136,6 +136,7 @@ pub fn field_on(mesh: TetMesh, value: impl Fn(DVec3) -> f64) -> meshhaze::io::Fi
         times: Default::default(),
         scatter: None,
         source: meshhaze::io::Association::Point,
+        non_finite: Default::default(),
     }
 }
 
