@@ -17,7 +17,7 @@ use meshhaze::io::image::{Exposure, write_image};
 use meshhaze::io::{
     ArraySpec, Association, FieldFile, FieldMesh, GridFile, read_surfaces, vtk_legacy,
 };
-use meshhaze::io::{LoadOptions, NanPolicy};
+use meshhaze::io::{LoadOptions, NanPolicy, TimeChoice};
 use meshhaze::light::{Light, Spot};
 use meshhaze::optics::grid_medium::GridMedium;
 use meshhaze::optics::medium::TetMedium;
@@ -265,6 +265,12 @@ struct InputArgs {
     /// zero, or skip-cells (leave out the tets that touch one).
     #[arg(long, value_enum)]
     nan: Option<NanPolicy>,
+    /// For a .pvd collection: the time step at this time (default: the first).
+    #[arg(long, conflicts_with = "step", allow_hyphen_values = true)]
+    time: Option<f64>,
+    /// For a .pvd collection: the N-th time step, from 0, in increasing time.
+    #[arg(long)]
+    step: Option<usize>,
     /// Scattered samples: auto (layers if on a few horizontal planes, a slab if on one
     /// plane, else volume), volume (3D Delaunay), layers or slab.
     #[arg(long, value_enum)]
@@ -287,6 +293,31 @@ impl InputArgs {
                 slab_thickness: self.slab_thickness,
             },
             nan: self.nan.unwrap_or_default(),
+            time: TimeChoice::from_flags(self.time, self.step),
+        }
+    }
+}
+
+/// For a .pvd collection: which of its time steps was read.
+fn note_time_step(path: &Path, choice: TimeChoice) {
+    let is_pvd = path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("pvd"));
+    if let Ok(steps) = is_pvd
+        .then(|| meshhaze::io::collection::timesteps(path))
+        .transpose()
+        && let Some(steps) = steps
+    {
+        let times: Vec<f64> = steps.iter().map(|(t, _)| *t).collect();
+        if let Some(i) = choice.index(&times) {
+            eprintln!(
+                "meshhaze: {}: step {i} of {} (time {}, {} part{}); choose with --time or --step",
+                path.display(),
+                times.len(),
+                times[i],
+                steps[i].1.len(),
+                if steps[i].1.len() == 1 { "" } else { "s" }
+            );
         }
     }
 }
@@ -341,7 +372,9 @@ fn parse_range(text: &str) -> Result<(f64, f64), String> {
 impl FieldArgs {
     fn load(&self) -> anyhow::Result<FieldFile> {
         let spec = self.array.clone().unwrap_or_default();
-        let loaded = FieldFile::load(&self.field, &spec, &self.input.options())?;
+        let options = self.input.options();
+        let loaded = FieldFile::load(&self.field, &spec, &options)?;
+        note_time_step(&self.field, options.time);
         if spec.name.is_none() {
             note_first_array(&loaded);
         }
@@ -595,6 +628,8 @@ impl RenderArgs {
             sample_interpolation: self.input.interpolation,
             slab_thickness: self.input.slab_thickness,
             nan: self.input.nan,
+            time: self.input.time,
+            step: self.input.step,
         })
     }
 }
@@ -663,7 +698,9 @@ fn load_inputs(args: &RenderArgs) -> anyhow::Result<Inputs> {
         Some(text) => text.parse().map_err(|e: String| anyhow::anyhow!(e))?,
         None => ArraySpec::default(),
     };
-    let loaded = FieldFile::load(&field, &array, &spec.load_options())?;
+    let options = spec.load_options();
+    let loaded = FieldFile::load(&field, &array, &options)?;
+    note_time_step(&field, options.time);
     if array.name.is_none() {
         note_first_array(&loaded);
     }

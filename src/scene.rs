@@ -12,7 +12,7 @@ use crate::error::{Error, Result};
 use crate::field::{Outside, Scale, Transfer};
 use crate::geometry::Bounds;
 use crate::io::{FieldMesh, GridFile};
-use crate::io::{LoadOptions, NanPolicy};
+use crate::io::{LoadOptions, NanPolicy, TimeChoice};
 use crate::light::{Light, SceneSphere};
 use crate::optics::bins::DirectionBins;
 use crate::optics::grid_medium::GridInterpolation;
@@ -67,6 +67,10 @@ pub struct SceneSpec {
     pub slab_thickness: Option<f64>,
     /// A mesh field's NaN and infinite values: refuse, zero or skip-cells.
     pub nan: Option<NanPolicy>,
+    /// For a `.pvd` collection: the time step at this time.
+    pub time: Option<f64>,
+    /// For a `.pvd` collection: the N-th time step (from 0, in increasing time).
+    pub step: Option<usize>,
 }
 
 macro_rules! overlay {
@@ -121,7 +125,9 @@ impl SceneSpec {
             samples,
             sample_interpolation,
             slab_thickness,
-            nan
+            nan,
+            time,
+            step
         )
     }
 
@@ -134,6 +140,7 @@ impl SceneSpec {
                 slab_thickness: self.slab_thickness,
             },
             nan: self.nan.unwrap_or_default(),
+            time: TimeChoice::from_flags(self.time, self.step),
         }
     }
 

@@ -755,3 +755,171 @@ fn non_finite_values_are_refused_zeroed_or_their_tets_left_out() {
     assert_eq!(skipped.source, meshhaze::io::Association::Cell);
     assert_eq!(skipped.mesh.tet_count(), whole.mesh.tet_count() - 1);
 }
+
+fn vtu_more() -> std::path::PathBuf {
+    std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/vtu_more")
+}
+
+fn vtu_more_expected() -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(vtu_more().join("expected.json")).unwrap())
+        .unwrap()
+}
+
+fn floats(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect()
+}
+
+/// VTK 9.7.2's LZ4 (raw blocks) and LZMA (xz streams) compressors, appended and inline,
+/// UInt64 and UInt32 headers, and zlib and LZ4 over many 1 KiB blocks: bit-exact values.
+#[test]
+fn lz4_lzma_and_multi_block_vtu_files_load_bit_exactly() {
+    let e = vtu_more_expected();
+    let points = floats(&serde_json::Value::Array(
+        e["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|p| p.as_array().unwrap().clone())
+            .collect(),
+    ));
+    for name in [
+        "lz4_appended.vtu",
+        "lz4_binary.vtu",
+        "lzma_appended.vtu",
+        "lzma_binary.vtu",
+        "lz4_uint32_blocks.vtu",
+        "zlib_blocks.vtu",
+    ] {
+        let data =
+            read_mesh_data(&vtu_more().join(name)).unwrap_or_else(|err| panic!("{name}: {err}"));
+        let xyz: Vec<f64> = data.nodes.iter().flat_map(|p| p.to_array()).collect();
+        assert_eq!(xyz, points, "{name}: points");
+        assert_eq!(data.tets.len(), 384, "{name}");
+        let get = |n: &str| &data.arrays.iter().find(|a| a.name == n).unwrap().values;
+        assert_eq!(get("lin"), &floats(&e["lin"]), "{name}: lin");
+        assert_eq!(get("vec"), &floats(&e["vec"]), "{name}: vec");
+        assert_eq!(get("cid"), &floats(&e["cid"]), "{name}: cid");
+    }
+    // A damaged LZ4 block and an xz stream cut short are errors, not panics.
+    let bytes = std::fs::read(vtu_more().join("lzma_appended.vtu")).unwrap();
+    let at = bytes
+        .windows(6)
+        .position(|w| w == [0xfd, b'7', b'z', b'X', b'Z', 0])
+        .unwrap();
+    for (i, damage) in [(at + 20, 0x55u8), (at + 40, 0xaa)].into_iter().enumerate() {
+        let mut bad = bytes.clone();
+        bad[damage.0] ^= damage.1;
+        let path =
+            std::env::temp_dir().join(format!("meshhaze_bad_lzma_{}_{i}.vtu", std::process::id()));
+        std::fs::write(&path, &bad).unwrap();
+        let result = read_mesh_data(&path);
+        let _ = std::fs::remove_file(&path);
+        assert!(result.is_err(), "a damaged xz stream was read");
+    }
+}
+
+/// A .pvtu whose three pieces duplicate their interface nodes (as VTK writes them): welded
+/// back to the whole grid's 125 nodes, with its tets, point and cell values.
+#[test]
+fn pvtu_pieces_are_merged_with_shared_nodes_welded() {
+    let e = vtu_more_expected();
+    let data = read_mesh_data(&vtu_more().join("parallel.pvtu")).unwrap();
+    assert_eq!(data.nodes.len(), 125, "189 piece nodes weld to 125");
+    assert_eq!(data.tets.len(), 384);
+    let whole: Vec<glam::DVec3> = e["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| {
+            let c = floats(p);
+            glam::DVec3::new(c[0], c[1], c[2])
+        })
+        .collect();
+    let lin = floats(&e["lin"]);
+    let at = |p: glam::DVec3| whole.iter().position(|&q| q == p).unwrap();
+    let merged_lin = &data.arrays.iter().find(|a| a.name == "lin").unwrap().values;
+    for (i, &p) in data.nodes.iter().enumerate() {
+        assert_eq!(merged_lin[i], lin[at(p)]);
+    }
+    let tets: Vec<[usize; 4]> = e["tets"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| {
+            let v: Vec<usize> = t
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|n| n.as_u64().unwrap() as usize)
+                .collect();
+            [v[0], v[1], v[2], v[3]]
+        })
+        .collect();
+    for (t, tet) in data.tets.iter().enumerate() {
+        assert_eq!(tet.map(|n| at(data.nodes[n as usize])), tets[t], "tet {t}");
+    }
+    let cid = &data.arrays.iter().find(|a| a.name == "cid").unwrap().values;
+    assert_eq!(cid, &floats(&e["cid"]));
+    let mesh = FieldMesh::load(&vtu_more().join("parallel.pvtu"), &"lin".parse().unwrap()).unwrap();
+    // The outer surface alone (6 sides x 16 squares x 2 triangles): no crack between pieces.
+    assert_eq!(mesh.mesh.stats().boundary_faces, 6 * 16 * 2);
+}
+
+/// A .pvd time series: the first step by default, --step and --time choose, the order of
+/// the DataSet elements does not matter, a wrong time lists the times, and the two parts
+/// of one step are merged.
+#[test]
+fn pvd_steps_are_chosen_by_time_or_index() {
+    use meshhaze::io::{TimeChoice, read_mesh_data_at};
+    let e = vtu_more_expected();
+    let lin = floats(&e["lin"]);
+    let lin_of = |file: &str, choice: TimeChoice| {
+        let data = read_mesh_data_at(&vtu_more().join(file), choice).unwrap();
+        data.arrays
+            .iter()
+            .find(|a| a.name == "lin")
+            .unwrap()
+            .values
+            .clone()
+    };
+    for file in ["series.pvd", "series_unordered.pvd"] {
+        for (choice, scale) in [
+            (TimeChoice::First, 1.0),
+            (TimeChoice::Step(1), 2.0),
+            (TimeChoice::Step(2), 3.0),
+            (TimeChoice::Time(0.5), 2.0),
+            (TimeChoice::Time(1.25), 3.0),
+        ] {
+            let got = lin_of(file, choice);
+            let want: Vec<f64> = lin.iter().map(|v| v * scale).collect();
+            assert_eq!(got, want, "{file} {choice:?}");
+        }
+        let message = read_mesh_data_at(&vtu_more().join(file), TimeChoice::Time(0.7))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            message.contains("no step at time 0.7") && message.contains("0, 0.5, 1.25"),
+            "{message}"
+        );
+    }
+    let parts = read_mesh_data_at(&vtu_more().join("multipart.pvd"), TimeChoice::First).unwrap();
+    assert_eq!(parts.tets.len(), 256);
+    // The two parts' nodes, welded: the distinct whole-grid points they map to.
+    let mut distinct: Vec<u64> = (0..2)
+        .flat_map(|k| {
+            e["parallel"]["pieces"][k]["point_map"]
+                .as_array()
+                .unwrap()
+                .clone()
+        })
+        .map(|v| v.as_u64().unwrap())
+        .collect();
+    distinct.sort_unstable();
+    distinct.dedup();
+    assert_eq!(parts.nodes.len(), distinct.len());
+    assert!(distinct.len() < 2 * 63, "the parts share nodes");
+}

@@ -3,6 +3,7 @@
 //! Nodes without volume cells (a table of samples, POLYDATA, a `.node` file alone, a mesh of
 //! vertex cells) are scattered samples: the mesh is built from them by [`crate::scatter`].
 
+pub mod collection;
 pub mod gltf;
 pub mod gmsh;
 pub mod image;
@@ -29,6 +30,7 @@ use crate::field::NodalField;
 use crate::field::grid::{Sampling, VoxelGrid};
 use crate::mesh::TetMesh;
 use crate::scatter::{self, ScatterOptions, ScatterReport};
+pub use collection::TimeChoice;
 
 /// Which data an array is attached to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -175,6 +177,8 @@ pub struct LoadOptions {
     /// For scattered samples: how they become cells.
     pub scatter: ScatterOptions,
     pub nan: NanPolicy,
+    /// For a `.pvd` collection: which time step.
+    pub time: TimeChoice,
 }
 
 /// What was done with non-finite values of the field's array.
@@ -231,7 +235,7 @@ impl FieldFile {
     /// Reads a field file of any supported kind, as `options` say.
     pub fn load(path: &Path, spec: &ArraySpec, options: &LoadOptions) -> Result<FieldFile> {
         let start = Instant::now();
-        let data = read_mesh_data(path)?;
+        let data = read_mesh_data_at(path, options.time)?;
         let read = start.elapsed();
         if data.lattice.is_some() {
             GridFile::from_data(path, data, spec, read).map(FieldFile::Grid)
@@ -376,13 +380,20 @@ impl FieldMesh {
     }
 }
 
-/// Reads any supported mesh file by its extension.
+/// Reads any supported mesh file by its extension (a `.pvd` at its first time step).
 pub fn read_mesh_data(path: &Path) -> Result<MeshData> {
+    read_mesh_data_at(path, TimeChoice::First)
+}
+
+/// Reads any supported mesh file by its extension, a `.pvd` at the chosen time step.
+pub fn read_mesh_data_at(path: &Path, time: TimeChoice) -> Result<MeshData> {
     let extension = path
         .extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase);
     match extension.as_deref() {
+        Some("pvtu") => collection::read_pvtu(path),
+        Some("pvd") => collection::read_pvd(path, time).map(|(data, _, _)| data),
         Some("vtk") => vtk_legacy::read(path),
         Some("vti") => vti::read(path),
         Some("vtu") => vtu::read(path),
@@ -392,7 +403,7 @@ pub fn read_mesh_data(path: &Path) -> Result<MeshData> {
         Some("csv" | "tsv" | "txt" | "xyz") => samples::read(path),
         _ => Err(Error::unsupported(
             path,
-            "unknown file type: meshhaze reads legacy VTK (.vtk), VTK XML (.vtu, .vti), Gmsh (.msh 4.1, 2.2), NRRD (.nrrd, .nhdr), TetGen (.node + .ele, or .node alone) and sample tables (.csv, .tsv, .txt, .xyz)",
+            "unknown file type: meshhaze reads legacy VTK (.vtk), VTK XML (.vtu, .pvtu, .pvd, .vti), Gmsh (.msh 4.1, 2.2), NRRD (.nrrd, .nhdr), TetGen (.node + .ele, or .node alone) and sample tables (.csv, .tsv, .txt, .xyz)",
         )),
     }
 }

@@ -2,7 +2,8 @@
 //! order, header type and compressor; the dataset element; pieces; DataArray elements by the
 //! section they are in), and the decoding of a DataArray in any of its forms: `ascii`, inline
 //! `binary` (base64, the header encoded on its own or together with the data) and `appended`
-//! (`raw` or `base64`), uncompressed or zlib-compressed (`vtkZLibDataCompressor`), with UInt32
+//! (`raw` or `base64`), uncompressed or compressed (`vtkZLibDataCompressor`,
+//! `vtkLZ4DataCompressor`: LZ4 blocks, `vtkLZMADataCompressor`: xz streams), with UInt32
 //! or UInt64 block headers, any numeric type, either byte order. Every count and size is
 //! checked against the bytes that remain before anything is allocated; errors name the byte
 //! offset and the array.
@@ -88,7 +89,92 @@ pub struct Encoding {
     big_endian: bool,
     /// Width of the block header's integers: 4 (UInt32) or 8 (UInt64).
     header: usize,
-    zlib: bool,
+    compressor: Option<Compressor>,
+}
+
+/// A sink that refuses to hold more than `limit` bytes (a decompression bomb stops there).
+struct Bounded {
+    bytes: Vec<u8>,
+    limit: usize,
+}
+
+impl std::io::Write for Bounded {
+    fn write(&mut self, data: &[u8]) -> std::io::Result<usize> {
+        if self.bytes.len() + data.len() > self.limit {
+            return Err(std::io::Error::other(format!(
+                "inflates to more than the {} bytes announced",
+                self.limit
+            )));
+        }
+        self.bytes.extend_from_slice(data);
+        Ok(data.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// The compressors VTK writes blocks with.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Compressor {
+    /// vtkZLibDataCompressor: a zlib stream per block.
+    Zlib,
+    /// vtkLZ4DataCompressor: an LZ4 block (no frame) per block.
+    Lz4,
+    /// vtkLZMADataCompressor: an xz stream per block.
+    Lzma,
+}
+
+impl Compressor {
+    /// Block `i`, which must decompress to exactly `want` bytes, appended to `out`.
+    fn decompress(
+        self,
+        block: &[u8],
+        want: usize,
+        i: usize,
+        out: &mut Vec<u8>,
+    ) -> std::result::Result<(), String> {
+        let before = out.len();
+        let failed = |name: &str, e: String| format!("{name} block {i}: {e}");
+        match self {
+            Compressor::Zlib => {
+                flate2::read::ZlibDecoder::new(block)
+                    .take(want as u64 + 1)
+                    .read_to_end(out)
+                    .map_err(|e| failed("zlib", e.to_string()))?;
+            }
+            Compressor::Lz4 => {
+                // LZ4 expands at most 255-fold: a larger announced size is a damaged header,
+                // not a reason to allocate it.
+                if want > 255 * block.len() + 16 {
+                    return Err(failed(
+                        "lz4",
+                        format!("{} bytes cannot inflate to {want}", block.len()),
+                    ));
+                }
+                let inflated = lz4_flex::block::decompress(block, want)
+                    .map_err(|e| failed("lz4", e.to_string()))?;
+                out.extend_from_slice(&inflated);
+            }
+            Compressor::Lzma => {
+                let mut inflated = Bounded {
+                    bytes: Vec::with_capacity(want.min(64 * block.len() + 1024)),
+                    limit: want,
+                };
+                lzma_rs::xz_decompress(&mut std::io::BufReader::new(block), &mut inflated)
+                    .map_err(|e| failed("lzma", e.to_string()))?;
+                out.extend_from_slice(&inflated.bytes);
+            }
+        }
+        if out.len() - before != want {
+            return Err(format!(
+                "{self:?} block {i} inflates to {} bytes, the header announces {want}",
+                out.len() - before
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Encoding {
@@ -106,7 +192,7 @@ impl Encoding {
     /// Bytes of the block header at the start of `b`: one count, or the compression header
     /// (blocks, block size, last block size, then each block's compressed size).
     fn header_len(&self, b: &[u8]) -> Option<usize> {
-        if !self.zlib {
+        if self.compressor.is_none() {
             return Some(self.header);
         }
         if b.len() < self.header {
@@ -164,6 +250,8 @@ pub struct Document<'a> {
     /// The element named by the file type (ImageData, UnstructuredGrid).
     pub dataset: Option<Element>,
     pub pieces: Vec<Element>,
+    /// The DataSet elements of a Collection (`.pvd`).
+    pub datasets: Vec<Element>,
     pub arrays: Vec<ArrayEntry>,
     file: &'a [u8],
     /// The encoding of the AppendedData element and where its data starts (after the '_').
@@ -201,10 +289,11 @@ pub fn parse_document<'a>(path: &Path, bytes: &'a [u8]) -> Result<Document<'a>> 
         encoding: Encoding {
             big_endian: false,
             header: 4,
-            zlib: false,
+            compressor: None,
         },
         dataset: None,
         pieces: Vec::new(),
+        datasets: Vec::new(),
         arrays: Vec::new(),
         file: bytes,
         appended,
@@ -256,20 +345,23 @@ pub fn parse_document<'a>(path: &Path, bytes: &'a [u8]) -> Result<Document<'a>> 
                                 ));
                             }
                         };
-                        encoding.zlib = match element.get("compressor") {
-                            None | Some("") => false,
-                            Some("vtkZLibDataCompressor") => true,
+                        encoding.compressor = match element.get("compressor") {
+                            None | Some("") => None,
+                            Some("vtkZLibDataCompressor") => Some(Compressor::Zlib),
+                            Some("vtkLZ4DataCompressor") => Some(Compressor::Lz4),
+                            Some("vtkLZMADataCompressor") => Some(Compressor::Lzma),
                             Some(other) => {
                                 return Err(Error::unsupported(
                                     path,
                                     format!(
-                                        "compressor '{other}' (byte {at}): meshhaze reads uncompressed and zlib-compressed (vtkZLibDataCompressor) files"
+                                        "compressor '{other}' (byte {at}): meshhaze reads uncompressed files and vtkZLibDataCompressor, vtkLZ4DataCompressor and vtkLZMADataCompressor blocks"
                                     ),
                                 ));
                             }
                         };
                     }
                     b"Piece" => document.pieces.push(element),
+                    b"DataSet" => document.datasets.push(element),
                     b"Points" if !empty => section = Some(Section::Points),
                     b"Cells" if !empty => section = Some(Section::Cells),
                     b"PointData" if !empty => section = Some(Section::PointData),
@@ -513,22 +605,23 @@ fn raw_block(b: &[u8], encoding: Encoding) -> std::result::Result<Vec<u8>, Strin
             )
         })?;
     let body = &b[header..];
-    if !encoding.zlib {
+    let Some(compressor) = encoding.compressor else {
         let n =
             usize::try_from(encoding.word(b, 0)).map_err(|_| "byte count overflows".to_string())?;
         return body
             .get(..n)
             .map(<[u8]>::to_vec)
             .ok_or_else(|| format!("the header announces {n} bytes, {} remain", body.len()));
-    }
-    inflate_blocks(&b[..header], body, encoding)
+    };
+    inflate_blocks(&b[..header], body, encoding, compressor)
 }
 
-/// zlib blocks after a compression header: each inflated to its announced size.
+/// Compressed blocks after a compression header: each inflated to its announced size.
 fn inflate_blocks(
     header: &[u8],
     body: &[u8],
     encoding: Encoding,
+    compressor: Compressor,
 ) -> std::result::Result<Vec<u8>, String> {
     let blocks = encoding.word(header, 0) as usize;
     let block_size = encoding.word(header, 1) as usize;
@@ -560,17 +653,9 @@ fn inflate_blocks(
         } else {
             block_size
         };
-        let before = out.len();
-        flate2::read::ZlibDecoder::new(&body[at..at + size])
-            .take(want as u64 + 1)
-            .read_to_end(&mut out)
-            .map_err(|e| format!("zlib block {i} (at byte {at} of the data): {e}"))?;
-        if out.len() - before != want {
-            return Err(format!(
-                "zlib block {i} inflates to {} bytes, the header announces {want}",
-                out.len() - before
-            ));
-        }
+        compressor
+            .decompress(&body[at..at + size], want, i, &mut out)
+            .map_err(|e| format!("{e} (at byte {at} of the data)"))?;
         at += size;
     }
     Ok(out)
@@ -598,7 +683,7 @@ fn decode_base64_block(text: &[u8], encoding: Encoding) -> std::result::Result<V
     let header = header
         .get(..header_len)
         .ok_or("the block header is cut short")?;
-    let data_len = if encoding.zlib {
+    let data_len = if encoding.compressor.is_some() {
         let blocks = (header_len / encoding.header).saturating_sub(3);
         (0..blocks)
             .map(|i| encoding.word(header, 3 + i) as usize)
@@ -620,15 +705,15 @@ fn decode_base64_block(text: &[u8], encoding: Encoding) -> std::result::Result<V
         )?;
         all[header_len..].to_vec()
     };
-    if !encoding.zlib {
+    let Some(compressor) = encoding.compressor else {
         return body.get(..data_len).map(<[u8]>::to_vec).ok_or_else(|| {
             format!(
                 "the header announces {data_len} bytes, {} remain",
                 body.len()
             )
         });
-    }
-    inflate_blocks(header, &body, encoding)
+    };
+    inflate_blocks(header, &body, encoding, compressor)
 }
 
 /// Text for an XML attribute.

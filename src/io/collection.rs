@@ -1,0 +1,284 @@
+//! VTK XML datasets spread over several files: `.pvtu` (the pieces of one mesh) and `.pvd`
+//! (a collection of time steps, each of one or more parts).
+//!
+//! - Pieces and parts are read as `.vtu` files (paths relative to the listing file) and
+//!   merged: nodes with exactly equal coordinates are welded into one (VTK duplicates the
+//!   nodes on piece interfaces), point arrays keep the first piece's value of a welded node,
+//!   cell arrays follow their cells, and an array missing from a piece is NaN there.
+//! - A `.pvd` step is chosen by its time (`--time T`, which must be one of the listed
+//!   times) or its index among the distinct times in increasing order (`--step N`); the
+//!   default is the first. The `DataSet` elements may be listed in any order.
+
+use std::path::{Path, PathBuf};
+
+use super::vtk_xml::parse_document;
+use super::{Association, DataArray, MeshData, read_file, vtu};
+use crate::error::{Error, Place, Result};
+
+/// Which time step of a `.pvd` collection to read.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum TimeChoice {
+    /// The earliest.
+    #[default]
+    First,
+    /// The step at exactly this time.
+    Time(f64),
+    /// The N-th distinct time, from 0, in increasing order.
+    Step(usize),
+}
+
+impl TimeChoice {
+    /// From `--time T` (which wins) and `--step N`.
+    pub fn from_flags(time: Option<f64>, step: Option<usize>) -> TimeChoice {
+        match (time, step) {
+            (Some(t), _) => TimeChoice::Time(t),
+            (None, Some(n)) => TimeChoice::Step(n),
+            (None, None) => TimeChoice::First,
+        }
+    }
+
+    /// The index of the chosen step among `times` (increasing), if there is one.
+    pub fn index(self, times: &[f64]) -> Option<usize> {
+        match self {
+            TimeChoice::First => (!times.is_empty()).then_some(0),
+            TimeChoice::Time(t) => times.iter().position(|&s| s == t),
+            TimeChoice::Step(n) => (n < times.len()).then_some(n),
+        }
+    }
+}
+
+/// The listing's directory, for the relative paths in it.
+fn base_dir(path: &Path) -> &Path {
+    path.parent().unwrap_or(Path::new("."))
+}
+
+/// Reads a `.pvtu`: its pieces, merged.
+pub fn read_pvtu(path: &Path) -> Result<MeshData> {
+    let bytes = read_file(path)?;
+    let document = parse_document(path, &bytes)?;
+    if document.file_type != "PUnstructuredGrid" {
+        return Err(Error::unsupported(
+            path,
+            format!(
+                "VTKFile type '{}': a .pvtu lists the pieces of a PUnstructuredGrid",
+                document.file_type
+            ),
+        ));
+    }
+    let mut sources = Vec::new();
+    for piece in &document.pieces {
+        let source = piece.get("Source").ok_or_else(|| {
+            Error::parse(path, Place::Byte(piece.at), "a Piece without a Source file")
+        })?;
+        sources.push(base_dir(path).join(source));
+    }
+    if sources.is_empty() {
+        return Err(Error::parse(path, Place::File, "no Piece"));
+    }
+    merge(path, &sources)
+}
+
+/// The distinct times of a `.pvd`, increasing, each with the files of its parts.
+pub fn timesteps(path: &Path) -> Result<Vec<(f64, Vec<PathBuf>)>> {
+    let bytes = read_file(path)?;
+    let document = parse_document(path, &bytes)?;
+    if document.file_type != "Collection" {
+        return Err(Error::unsupported(
+            path,
+            format!(
+                "VTKFile type '{}': a .pvd is a Collection",
+                document.file_type
+            ),
+        ));
+    }
+    let mut steps: Vec<(f64, Vec<PathBuf>)> = Vec::new();
+    for dataset in &document.datasets {
+        let bad = |message: String| Error::parse(path, Place::Byte(dataset.at), message);
+        let file = dataset
+            .get("file")
+            .ok_or_else(|| bad("a DataSet without a file".into()))?;
+        let time = match dataset.get("timestep") {
+            None | Some("") => 0.0,
+            Some(text) => text
+                .trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|t| t.is_finite())
+                .ok_or_else(|| bad(format!("timestep '{text}' is not a number")))?,
+        };
+        let file = base_dir(path).join(file);
+        match steps.iter_mut().find(|(t, _)| *t == time) {
+            Some((_, files)) => files.push(file),
+            None => steps.push((time, vec![file])),
+        }
+    }
+    if steps.is_empty() {
+        return Err(Error::parse(path, Place::File, "no DataSet"));
+    }
+    steps.sort_by(|a, b| a.0.total_cmp(&b.0));
+    Ok(steps)
+}
+
+/// Reads the chosen step of a `.pvd`, its parts merged; returns it with the step's index
+/// and time.
+pub fn read_pvd(path: &Path, choice: TimeChoice) -> Result<(MeshData, usize, f64)> {
+    let steps = timesteps(path)?;
+    let listed = || {
+        let times: Vec<String> = steps.iter().map(|(t, _)| t.to_string()).collect();
+        format!("its {} times are {}", steps.len(), times.join(", "))
+    };
+    let times: Vec<f64> = steps.iter().map(|(t, _)| *t).collect();
+    let index = choice.index(&times).ok_or_else(|| {
+        let asked = match choice {
+            TimeChoice::Time(t) => format!("no step at time {t}"),
+            _ => "no such step (steps count from 0)".to_string(),
+        };
+        Error::Usage(format!("{}: {asked}; {}", path.display(), listed()))
+    })?;
+    let (time, files) = &steps[index];
+    for file in files {
+        let is_vtu = file
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("vtu"));
+        if !is_vtu {
+            return Err(Error::unsupported(
+                path,
+                format!("{}: collections of .vtu files only", file.display()),
+            ));
+        }
+    }
+    Ok((merge(path, files)?, index, *time))
+}
+
+/// The `.vtu` files merged into one mesh, nodes with equal coordinates welded.
+fn merge(listing: &Path, files: &[PathBuf]) -> Result<MeshData> {
+    let parts: Vec<MeshData> = files.iter().map(|f| vtu::read(f)).collect::<Result<_>>()?;
+    let mut merged = MeshData::default();
+    // Every node of every part, then the welded index of each.
+    let all: Vec<glam::DVec3> = parts.iter().flat_map(|p| p.nodes.iter().copied()).collect();
+    let key = |p: glam::DVec3| (p + glam::DVec3::ZERO).to_array().map(f64::to_bits);
+    let mut order: Vec<u32> = (0..all.len() as u32).collect();
+    order.sort_unstable_by_key(|&i| (key(all[i as usize]), i));
+    let mut welded = vec![0u32; all.len()];
+    for run in order.chunk_by(|&a, &b| key(all[a as usize]) == key(all[b as usize])) {
+        // The run is sorted by index: its first node is the one kept.
+        for &i in run {
+            welded[i as usize] = run[0];
+        }
+    }
+    // Kept nodes renumbered in their first appearance.
+    let mut index = vec![u32::MAX; all.len()];
+    for (i, &w) in welded.iter().enumerate() {
+        if w as usize == i {
+            index[i] = merged.nodes.len() as u32;
+            merged.nodes.push(all[i]);
+        }
+    }
+    let node_of = |global: usize| index[welded[global] as usize];
+    let mut node_base = 0;
+    let mut cell_base = 0u32;
+    for part in &parts {
+        for tet in &part.tets {
+            merged
+                .tets
+                .push(tet.map(|n| node_of(node_base + n as usize)));
+        }
+        merged
+            .tet_cells
+            .extend(part.tet_cells.iter().map(|&c| cell_base + c));
+        for (&t, &n) in &part.cell_counts {
+            *merged.cell_counts.entry(t).or_default() += n;
+        }
+        merged.skipped_cells += part.skipped_cells;
+        node_base += part.nodes.len();
+        cell_base += part.cell_counts.values().sum::<usize>() as u32;
+    }
+    merged.arrays = merge_arrays(listing, &parts, &welded, &index)?;
+    Ok(merged)
+}
+
+/// Arrays by name (and association) across parts: point values at the kept nodes, cell
+/// values one after the other; NaN where a part lacks the array.
+fn merge_arrays(
+    listing: &Path,
+    parts: &[MeshData],
+    welded: &[u32],
+    index: &[u32],
+) -> Result<Vec<DataArray>> {
+    let mut names: Vec<(String, Association, usize)> = Vec::new();
+    for part in parts {
+        for a in &part.arrays {
+            match names
+                .iter()
+                .find(|(n, s, _)| *n == a.name && *s == a.association)
+            {
+                Some(&(_, _, c)) if c != a.components => {
+                    return Err(Error::unsupported(
+                        listing,
+                        format!(
+                            "array '{}' has {c} components in one piece and {} in another",
+                            a.name, a.components
+                        ),
+                    ));
+                }
+                Some(_) => {}
+                None => names.push((a.name.clone(), a.association, a.components)),
+            }
+        }
+    }
+    let nodes = index.iter().filter(|&&i| i != u32::MAX).count();
+    let cells: usize = parts
+        .iter()
+        .map(|p| p.cell_counts.values().sum::<usize>())
+        .sum();
+    let mut arrays = Vec::new();
+    for (name, association, c) in names {
+        let size = match association {
+            Association::Point => nodes,
+            Association::Cell => cells,
+        };
+        let mut values = vec![f64::NAN; size * c];
+        let mut written = vec![false; size];
+        let (mut node_base, mut cell_base) = (0, 0);
+        for part in parts {
+            let found = part
+                .arrays
+                .iter()
+                .find(|a| a.name == name && a.association == association);
+            let count = match association {
+                Association::Point => part.nodes.len(),
+                Association::Cell => part.cell_counts.values().sum(),
+            };
+            if let Some(a) = found {
+                for i in 0..count.min(a.tuples()) {
+                    let target = match association {
+                        Association::Point => index[welded[node_base + i] as usize] as usize,
+                        Association::Cell => cell_base + i,
+                    };
+                    if !written[target] {
+                        written[target] = true;
+                        values[target * c..(target + 1) * c]
+                            .copy_from_slice(&a.values[i * c..(i + 1) * c]);
+                    }
+                }
+            }
+            node_base += part.nodes.len();
+            cell_base += match association {
+                Association::Point => 0,
+                Association::Cell => count,
+            };
+        }
+        let first_non_finite = values
+            .iter()
+            .position(|v| !v.is_finite())
+            .map(|i| (i, Place::File));
+        arrays.push(DataArray {
+            name,
+            association,
+            components: c,
+            values,
+            first_non_finite,
+        });
+    }
+    Ok(arrays)
+}
