@@ -32,6 +32,7 @@ pub mod error;
 pub mod field;
 pub mod geometry;
 pub mod hash;
+pub mod hilbert;
 pub mod io;
 pub mod light;
 pub mod mesh;

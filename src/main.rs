@@ -1033,10 +1033,14 @@ fn print_arrays(arrays: &[meshhaze::io::DataArray]) {
             "magnitude range"
         };
         let nan = match array.first_non_finite {
-            Some((i, place)) => format!(
-                ", non-finite value at tuple {} ({place})",
-                i / array.components
-            ),
+            Some((i, place)) => {
+                let count = array.values.iter().filter(|v| !v.is_finite()).count();
+                format!(
+                    ", {count} non-finite value{}, the first at tuple {} ({place})",
+                    if count == 1 { "" } else { "s" },
+                    i / array.components
+                )
+            }
             None => String::new(),
         };
         println!(

@@ -58,6 +58,14 @@ fn every_layout_and_encoding_loads_the_same_mesh() {
     }
 }
 
+/// The index of the mesh node at `p` (meshes are renumbered on load).
+fn node_at(mesh: &TetMesh, p: glam::DVec3) -> u32 {
+    mesh.nodes()
+        .iter()
+        .position(|&q| q == p)
+        .expect("a node there") as u32
+}
+
 #[test]
 fn inverted_tets_are_fixed_on_load() {
     let loaded = FieldMesh::load(
@@ -93,10 +101,14 @@ fn scalars_lookup_tables_field_arrays_and_vector_magnitudes() {
     let spec: ArraySpec = "velocity".parse().unwrap();
     let loaded = FieldMesh::load(&path, &spec).unwrap();
     assert_eq!(loaded.field.name, "velocity:magnitude");
-    assert!((loaded.field.value(3) - 14f64.sqrt()).abs() < 1e-6);
+    // The mesh is renumbered along a Hilbert curve: file node i is found by its position.
+    let node = |loaded: &FieldMesh, i: usize| node_at(&loaded.mesh, data.nodes[i]);
+    assert!((loaded.field.value(node(&loaded, 3)) - 14f64.sqrt()).abs() < 1e-6);
     let spec: ArraySpec = "velocity:2".parse().unwrap();
     let loaded = FieldMesh::load(&path, &spec).unwrap();
-    assert_eq!(loaded.field.values(), &[0.0, 0.0, 1.0, -3.0, 0.75]);
+    for (i, want) in [0.0, 0.0, 1.0, -3.0, 0.75].into_iter().enumerate() {
+        assert_eq!(loaded.field.value(node(&loaded, i)), want);
+    }
     // Interpolation at the centroid of tet 0 is the mean of its node values.
     let mesh = &loaded.mesh;
     let centroid = mesh.tet_points(0).iter().sum::<glam::DVec3>() / 4.0;
@@ -707,16 +719,25 @@ fn non_finite_values_are_refused_zeroed_or_their_tets_left_out() {
         "{refused}"
     );
     let whole = FieldMesh::load(&data_dir().join("small_51_ascii.vtk"), &spec).unwrap();
+    let file = read_mesh_data(&path).unwrap();
+    let p3 = file.nodes[3];
     let zero = load(NanPolicy::Zero, &path, &spec).unwrap();
-    assert_eq!(zero.field.values()[3], 0.0);
+    assert_eq!(zero.field.value(node_at(&zero.mesh, p3)), 0.0);
     assert_eq!(zero.non_finite.values, 1);
     assert_eq!(zero.mesh.tet_count(), whole.mesh.tet_count());
     let skipped = load(NanPolicy::SkipCells, &path, &spec).unwrap();
-    let around = whole.mesh.tets().iter().filter(|t| t.contains(&3)).count();
+    let around = file.tets.iter().filter(|t| t.contains(&3)).count();
     assert!(around > 0);
     assert_eq!(skipped.non_finite.tets_left_out, around);
     assert_eq!(skipped.mesh.tet_count(), whole.mesh.tet_count() - around);
-    assert!(skipped.mesh.tets().iter().all(|t| !t.contains(&3)));
+    let nodes = skipped.mesh.nodes();
+    assert!(
+        skipped
+            .mesh
+            .tets()
+            .iter()
+            .all(|t| t.iter().all(|&n| nodes[n as usize] != p3))
+    );
     assert!(skipped.field.values().iter().all(|v| v.is_finite()));
 
     // Cell data: one NaN cell value.

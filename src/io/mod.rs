@@ -29,6 +29,7 @@ use crate::error::{Error, Place, Result};
 use crate::field::NodalField;
 use crate::field::grid::{Sampling, VoxelGrid};
 use crate::mesh::TetMesh;
+use crate::mesh::renumber::Renumbering;
 use crate::scatter::{self, ScatterOptions, ScatterReport};
 pub use collection::TimeChoice;
 
@@ -334,7 +335,7 @@ impl FieldMesh {
         }
         let start = Instant::now();
         let (mut field, source, non_finite) = select_field(path, &mut data, spec, options.nan)?;
-        let (mesh, report) = if data.tets.is_empty() {
+        let report = if data.tets.is_empty() {
             if options.nan == NanPolicy::SkipCells {
                 // Samples without a value are left out before the cells are built.
                 let kept: Vec<usize> = (0..data.nodes.len())
@@ -353,14 +354,18 @@ impl FieldMesh {
                         format!("no volume cells, so the nodes are scattered samples; {e}"),
                     )
                 })?;
+            data.nodes = built.nodes;
+            data.tets = built.tets;
             field = NodalField::new(field.name.clone(), built.values);
-            (
-                TetMesh::new(built.nodes, built.tets)?,
-                Some(Box::new(built.report)),
-            )
+            Some(Box::new(built.report))
         } else {
-            (TetMesh::new(data.nodes, data.tets)?, None)
+            None
         };
+        // Near in space, near in memory (the file's numbering is not kept).
+        let renumbering = Renumbering::along_hilbert(&data.nodes, &data.tets);
+        let (nodes, tets, values) = renumbering.apply(&data.nodes, &data.tets, field.values());
+        let field = NodalField::new(field.name.clone(), values);
+        let mesh = TetMesh::new(nodes, tets)?;
         let times = LoadTimes {
             read,
             mesh: start.elapsed(),

@@ -12,6 +12,7 @@
 
 mod adjacency;
 mod quality;
+pub mod renumber;
 
 pub use quality::QualityStats;
 

@@ -11,9 +11,8 @@ use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
 use crate::geometry::Bounds;
+use crate::hilbert::{BITS, hilbert_index};
 
-/// Bits per axis of the Hilbert key (3 x 19 = 57 bits, below the round's bits).
-const BITS: u32 = 19;
 /// Rounds at most; the first holds the points left over by the geometric draw.
 const ROUNDS: u32 = 32;
 
@@ -48,71 +47,9 @@ pub fn brio(points: &[DVec3], seed: u64) -> Vec<u32> {
     keyed.into_iter().map(|(_, i)| i).collect()
 }
 
-/// The position of lattice point `x` (each coordinate below 2^BITS) along the 3D Hilbert
-/// curve (Skilling 2004: the coordinates are turned into the curve's "transpose" by
-/// undoing the excess rotations and Gray-coding, then interleaved bit by bit).
-fn hilbert_index(mut x: [u32; 3]) -> u64 {
-    let top = 1u32 << (BITS - 1);
-    let mut q = top;
-    while q > 1 {
-        let p = q - 1;
-        for i in 0..3 {
-            if x[i] & q != 0 {
-                x[0] ^= p;
-            } else {
-                let t = (x[0] ^ x[i]) & p;
-                x[0] ^= t;
-                x[i] ^= t;
-            }
-        }
-        q >>= 1;
-    }
-    x[1] ^= x[0];
-    x[2] ^= x[1];
-    let mut t = 0;
-    q = top;
-    while q > 1 {
-        if x[2] & q != 0 {
-            t ^= q - 1;
-        }
-        q >>= 1;
-    }
-    for v in &mut x {
-        *v ^= t;
-    }
-    let mut index = 0u64;
-    for bit in (0..BITS).rev() {
-        for v in x {
-            index = index << 1 | u64::from(v >> bit & 1);
-        }
-    }
-    index
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Consecutive cells of the curve are face neighbours: the 8^3 lattice visited in key
-    /// order moves by exactly one step along one axis each time.
-    #[test]
-    fn hilbert_curve_steps_to_face_neighbours() {
-        let n = 8u32;
-        let shift = BITS - 3;
-        let mut cells: Vec<(u64, [u32; 3])> = (0..n * n * n)
-            .map(|i| {
-                let c = [i % n, i / n % n, i / (n * n)];
-                (hilbert_index(c.map(|v| v << shift)), c)
-            })
-            .collect();
-        cells.sort_unstable();
-        cells.dedup_by_key(|c| c.0);
-        assert_eq!(cells.len(), 512, "keys are distinct");
-        for pair in cells.windows(2) {
-            let step: u32 = (0..3).map(|k| pair[0].1[k].abs_diff(pair[1].1[k])).sum();
-            assert_eq!(step, 1, "{:?} -> {:?}", pair[0].1, pair[1].1);
-        }
-    }
 
     #[test]
     fn brio_is_a_permutation() {

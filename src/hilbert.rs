@@ -1,0 +1,119 @@
+//! Positions along a 3D Hilbert curve: the order that puts points near each other in space
+//! near each other in memory (Delaunay insertion, mesh renumbering).
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::geometry::Bounds;
+
+/// Bits per axis of a key (3 x 19 = 57 bits; the top bits stay free for a round number).
+pub const BITS: u32 = 19;
+
+/// The indices of `points` sorted along a 3D Hilbert curve over their bounding cube
+/// (ties in index order): neighbours in space become neighbours in memory.
+pub fn hilbert_order(points: &[DVec3]) -> Vec<u32> {
+    let bounds = Bounds::from_points(points.iter().filter(|p| p.is_finite()));
+    let extent = bounds.diagonal().max_element();
+    let scale = if extent > 0.0 {
+        f64::from((1u32 << BITS) - 1) / extent
+    } else {
+        0.0
+    };
+    let mut keyed: Vec<(u64, u32)> = points
+        .par_iter()
+        .enumerate()
+        .map(|(i, p)| {
+            let q = if p.is_finite() {
+                ((*p - bounds.min) * scale).as_uvec3().to_array()
+            } else {
+                [0; 3]
+            };
+            (hilbert_index(q), i as u32)
+        })
+        .collect();
+    keyed.par_sort_unstable();
+    keyed.into_iter().map(|(_, i)| i).collect()
+}
+
+/// The position of lattice point `x` (each coordinate below 2^BITS) along the 3D Hilbert
+/// curve (Skilling 2004: the coordinates are turned into the curve's "transpose" by
+/// undoing the excess rotations and Gray-coding, then interleaved bit by bit).
+pub fn hilbert_index(mut x: [u32; 3]) -> u64 {
+    let top = 1u32 << (BITS - 1);
+    let mut q = top;
+    while q > 1 {
+        let p = q - 1;
+        for i in 0..3 {
+            if x[i] & q != 0 {
+                x[0] ^= p;
+            } else {
+                let t = (x[0] ^ x[i]) & p;
+                x[0] ^= t;
+                x[i] ^= t;
+            }
+        }
+        q >>= 1;
+    }
+    x[1] ^= x[0];
+    x[2] ^= x[1];
+    let mut t = 0;
+    q = top;
+    while q > 1 {
+        if x[2] & q != 0 {
+            t ^= q - 1;
+        }
+        q >>= 1;
+    }
+    for v in &mut x {
+        *v ^= t;
+    }
+    let mut index = 0u64;
+    for bit in (0..BITS).rev() {
+        for v in x {
+            index = index << 1 | u64::from(v >> bit & 1);
+        }
+    }
+    index
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Consecutive cells of the curve are face neighbours: the 8^3 lattice visited in key
+    /// order moves by exactly one step along one axis each time.
+    #[test]
+    fn hilbert_curve_steps_to_face_neighbours() {
+        let n = 8u32;
+        let shift = BITS - 3;
+        let mut cells: Vec<(u64, [u32; 3])> = (0..n * n * n)
+            .map(|i| {
+                let c = [i % n, i / n % n, i / (n * n)];
+                (hilbert_index(c.map(|v| v << shift)), c)
+            })
+            .collect();
+        cells.sort_unstable();
+        cells.dedup_by_key(|c| c.0);
+        assert_eq!(cells.len(), 512, "keys are distinct");
+        for pair in cells.windows(2) {
+            let step: u32 = (0..3).map(|k| pair[0].1[k].abs_diff(pair[1].1[k])).sum();
+            assert_eq!(step, 1, "{:?} -> {:?}", pair[0].1, pair[1].1);
+        }
+    }
+
+    #[test]
+    fn the_order_is_a_permutation() {
+        let points: Vec<DVec3> = (0..1000)
+            .map(|i| {
+                DVec3::new(
+                    f64::from(i % 10),
+                    f64::from(i / 10 % 10),
+                    f64::from(i / 100),
+                )
+            })
+            .collect();
+        let mut order = hilbert_order(&points);
+        order.sort_unstable();
+        assert_eq!(order, (0..1000).collect::<Vec<u32>>());
+    }
+}
