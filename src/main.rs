@@ -1000,13 +1000,13 @@ fn note_field(loaded: &FieldFile) {
             "meshhaze: '{}' has {} non-finite values: {}",
             m.field.name,
             n.values,
-            if n.tets_left_out > 0 {
-                format!(
+            match (n.policy, m.scatter.is_some()) {
+                (NanPolicy::SkipCells, true) => "those samples left out (--nan skip-cells)".into(),
+                (NanPolicy::SkipCells, false) => format!(
                     "{} tets that touch them left out (--nan skip-cells)",
                     n.tets_left_out
-                )
-            } else {
-                "taken as 0 (--nan zero)".to_string()
+                ),
+                _ => "taken as 0 (--nan zero)".to_string(),
             }
         );
     }

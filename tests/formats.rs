@@ -944,3 +944,76 @@ fn pvd_steps_are_chosen_by_time_or_index() {
     assert_eq!(parts.nodes.len(), distinct.len());
     assert!(distinct.len() < 2 * 63, "the parts share nodes");
 }
+
+/// The review's cases: an LZMA block whose header announces another size than its chunks
+/// is refused before inflating; a cell array of a .pvtu follows its cells through the
+/// merge (its nodal average is that of the whole grid); a NaN at a node no tet uses does
+/// not stop the file; a cell array on samples is refused with the reason.
+#[test]
+fn lzma_sizes_pvtu_cell_data_unused_nan_and_sample_cell_arrays() {
+    let dir = tempfile::tempdir().unwrap();
+    // LZMA: the first array's compression header (UInt64 words: blocks, block size, last
+    // block size, compressed sizes) with its last block size halved.
+    let mut bytes = std::fs::read(vtu_more().join("lzma_appended.vtu")).unwrap();
+    let data_at = bytes
+        .windows(13)
+        .position(|w| w == b"<AppendedData")
+        .unwrap();
+    let start = data_at + bytes[data_at..].iter().position(|&b| b == b'_').unwrap() + 1;
+    let word = |b: &[u8], i: usize| {
+        u64::from_le_bytes(b[start + 8 * i..start + 8 * i + 8].try_into().unwrap())
+    };
+    let (blocks, last) = (word(&bytes, 0), word(&bytes, 2));
+    assert_eq!(blocks, 1);
+    bytes[start + 16..start + 24].copy_from_slice(&(last / 2).to_le_bytes());
+    let path = dir.path().join("lzma_size.vtu");
+    std::fs::write(&path, bytes).unwrap();
+    let message = read_mesh_data(&path).unwrap_err().to_string();
+    assert!(message.contains("the header announces"), "{message}");
+
+    // The .pvtu's cell array averaged to nodes equals the whole grid's, node by node.
+    let merged =
+        FieldMesh::load(&vtu_more().join("parallel.pvtu"), &"cid".parse().unwrap()).unwrap();
+    let whole =
+        FieldMesh::load(&vtu_more().join("zlib_blocks.vtu"), &"cid".parse().unwrap()).unwrap();
+    assert_eq!(merged.source, meshhaze::io::Association::Cell);
+    for (i, &p) in merged.mesh.nodes().iter().enumerate() {
+        let j = node_at(&whole.mesh, p);
+        assert!(
+            (merged.field.value(i as u32) - whole.field.value(j)).abs() < 1e-12,
+            "{p}"
+        );
+    }
+
+    // A NaN at a node no tet uses.
+    let nodes = vec![
+        glam::DVec3::ZERO,
+        glam::DVec3::X,
+        glam::DVec3::Y,
+        glam::DVec3::Z,
+        glam::DVec3::ONE,
+    ];
+    let values = [1.0, 2.0, 3.0, 4.0, f64::NAN];
+    let unused = dir.path().join("unused.vtk");
+    vtk_legacy::write(&unused, &nodes, &[[0, 1, 2, 3]], &[("v", &values)]).unwrap();
+    let loaded = FieldMesh::load(&unused, &ArraySpec::default()).unwrap();
+    assert_eq!(loaded.mesh.tet_count(), 1);
+    assert_eq!(loaded.non_finite.values, 0);
+
+    // Samples with a cell array only.
+    let mut text =
+        String::from("# vtk DataFile Version 3.0\ns\nASCII\nDATASET POLYDATA\nPOINTS 5 double\n");
+    for p in &nodes {
+        text.push_str(&format!("{} {} {}\n", p.x, p.y, p.z));
+    }
+    text.push_str("VERTICES 5 10\n1 0\n1 1\n1 2\n1 3\n1 4\nCELL_DATA 5\nSCALARS c double 1\nLOOKUP_TABLE default\n1\n2\n3\n4\n5\n");
+    let samples = dir.path().join("cells.vtk");
+    std::fs::write(&samples, text).unwrap();
+    let message = FieldMesh::load(&samples, &"c".parse().unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        message.contains("is a cell array") && message.contains("no volume cells"),
+        "{message}"
+    );
+}

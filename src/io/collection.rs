@@ -1,10 +1,12 @@
 //! VTK XML datasets spread over several files: `.pvtu` (the pieces of one mesh) and `.pvd`
 //! (a collection of time steps, each of one or more parts).
 //!
-//! - Pieces and parts are read as `.vtu` files (paths relative to the listing file) and
-//!   merged: nodes with exactly equal coordinates are welded into one (VTK duplicates the
-//!   nodes on piece interfaces), point arrays keep the first piece's value of a welded node,
-//!   cell arrays follow their cells, and an array missing from a piece is NaN there.
+//! - Pieces and parts are read as `.vtu` files (a `.pvd` part may also be a `.pvtu`; paths
+//!   relative to the listing file) and merged: nodes of different parts with exactly equal
+//!   coordinates are welded into one (VTK duplicates the nodes on piece interfaces; equal
+//!   nodes within one part stay apart), point arrays keep the first part's value of a
+//!   welded node, cell arrays follow their cells, an array missing from a part is NaN there,
+//!   and cells VTK marks as ghosts (`vtkGhostType` bit 1) are left out.
 //! - A `.pvd` step is chosen by its time (`--time T`, which must be one of the listed
 //!   times) or its index among the distinct times in increasing order (`--step N`); the
 //!   default is the first. The `DataSet` elements may be listed in any order.
@@ -137,33 +139,96 @@ pub fn read_pvd(path: &Path, choice: TimeChoice) -> Result<(MeshData, usize, f64
     })?;
     let (time, files) = &steps[index];
     for file in files {
-        let is_vtu = file
+        let readable = file
             .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("vtu"));
-        if !is_vtu {
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("vtu") || e.eq_ignore_ascii_case("pvtu"));
+        if !readable {
             return Err(Error::unsupported(
                 path,
-                format!("{}: collections of .vtu files only", file.display()),
+                format!(
+                    "{}: collections of .vtu and .pvtu files only",
+                    file.display()
+                ),
             ));
         }
     }
     Ok((merge(path, files)?, index, *time))
 }
 
-/// The `.vtu` files merged into one mesh, nodes with equal coordinates welded.
+/// A part's file read as `.vtu` (or `.pvtu`), without the cells VTK marks as ghosts
+/// (`vtkGhostType` bit 1: a duplicate of a cell another piece owns).
+fn read_part(file: &Path) -> Result<MeshData> {
+    let is_pvtu = file
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("pvtu"));
+    let mut part = if is_pvtu {
+        read_pvtu(file)?
+    } else {
+        vtu::read(file)?
+    };
+    let ghost = part
+        .arrays
+        .iter()
+        .find(|a| a.name == "vtkGhostType" && a.association == Association::Cell)
+        .map(|a| a.values.clone());
+    if let Some(ghost) = ghost {
+        let duplicate = |c: u32| ghost.get(c as usize).is_some_and(|&g| (g as u64) & 1 == 1);
+        let keep: Vec<bool> = part.tet_cells.iter().map(|&c| !duplicate(c)).collect();
+        let mut flags = keep.iter();
+        part.tets.retain(|_| *flags.next().unwrap_or(&true));
+        let mut flags = keep.iter();
+        part.tet_cells.retain(|_| *flags.next().unwrap_or(&true));
+    }
+    Ok(part)
+}
+
+/// The files merged into one mesh, nodes of different parts with equal coordinates welded
+/// (equal nodes within one part stay apart: they may be a crack on purpose). One file is
+/// read as it is.
 fn merge(listing: &Path, files: &[PathBuf]) -> Result<MeshData> {
-    let parts: Vec<MeshData> = files.iter().map(|f| vtu::read(f)).collect::<Result<_>>()?;
+    let parts: Vec<MeshData> = files.iter().map(|f| read_part(f)).collect::<Result<_>>()?;
+    if parts.len() == 1 {
+        return Ok(parts.into_iter().next().expect("one part"));
+    }
     let mut merged = MeshData::default();
     // Every node of every part, then the welded index of each.
     let all: Vec<glam::DVec3> = parts.iter().flat_map(|p| p.nodes.iter().copied()).collect();
+    if u32::try_from(all.len()).is_err() {
+        return Err(Error::unsupported(
+            listing,
+            "the parts hold more than 2^32 nodes",
+        ));
+    }
+    let starts: Vec<usize> = parts
+        .iter()
+        .scan(0, |at, p| {
+            let start = *at;
+            *at += p.nodes.len();
+            Some(start)
+        })
+        .collect();
+    let part_of = |i: usize| starts.partition_point(|&s| s <= i) - 1;
     let key = |p: glam::DVec3| (p + glam::DVec3::ZERO).to_array().map(f64::to_bits);
     let mut order: Vec<u32> = (0..all.len() as u32).collect();
     order.sort_unstable_by_key(|&i| (key(all[i as usize]), i));
     let mut welded = vec![0u32; all.len()];
     for run in order.chunk_by(|&a, &b| key(all[a as usize]) == key(all[b as usize])) {
-        // The run is sorted by index: its first node is the one kept.
+        // In index order: each node joins the first kept node no node of its part has
+        // joined yet, or is kept itself.
+        let mut kept: Vec<(u32, Vec<usize>)> = Vec::new();
         for &i in run {
-            welded[i as usize] = run[0];
+            let part = part_of(i as usize);
+            match kept.iter_mut().find(|(_, parts)| !parts.contains(&part)) {
+                Some((rep, parts)) => {
+                    welded[i as usize] = *rep;
+                    parts.push(part);
+                }
+                None => {
+                    welded[i as usize] = i;
+                    kept.push((i, vec![part]));
+                }
+            }
         }
     }
     // Kept nodes renumbered in their first appearance.
@@ -177,6 +242,16 @@ fn merge(listing: &Path, files: &[PathBuf]) -> Result<MeshData> {
     let node_of = |global: usize| index[welded[global] as usize];
     let mut node_base = 0;
     let mut cell_base = 0u32;
+    let total_cells: usize = parts
+        .iter()
+        .map(|p| p.cell_counts.values().sum::<usize>())
+        .sum();
+    if u32::try_from(total_cells).is_err() {
+        return Err(Error::unsupported(
+            listing,
+            "the parts hold more than 2^32 cells",
+        ));
+    }
     for part in &parts {
         for tet in &part.tets {
             merged

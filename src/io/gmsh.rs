@@ -7,7 +7,8 @@
 //!   skipped and counted, other volume elements refused with their types and counts.
 //! - `$NodeData` and `$ElementData` views become point and cell arrays named by the view's
 //!   first string tag. A view repeated at later time steps is named `NAME#STEP` (its integer
-//!   tag); entities a view leaves out are NaN (refused with the view's place if rendered).
+//!   tag); the partitions of one step are one array; entities a view leaves out are NaN
+//!   (refused with the view's place if rendered).
 //! - Other sections (`$PhysicalNames`, `$Entities`, `$Periodic`, ...) are skipped.
 //! - Binary data follows the layout of the Gmsh reference manual: in 4.1, counts and tags of
 //!   nodes and elements are `size_t` (the header's data size, 8), entity tags `int`; in 2.2
@@ -586,10 +587,17 @@ fn read_view(r: &mut Reader, section: &str) -> Result<View> {
     let binary = r.binary;
     r.binary = false;
     let string_count = r.s.expect_usize("the number of string tags")?;
+    r.s.check_room(string_count, 0, "string tags")?;
     let mut name = String::new();
     for i in 0..string_count {
         r.s.skip_whitespace();
-        let (line, _) = r.s.line().unwrap_or((b"", 0));
+        let at = r.s.pos();
+        let (line, _) = r.s.line().ok_or_else(|| {
+            r.error(
+                at,
+                format!("unexpected end of file: expected string tag {i} of {section}"),
+            )
+        })?;
         if i == 0 {
             name = String::from_utf8_lossy(line)
                 .trim()
@@ -598,11 +606,13 @@ fn read_view(r: &mut Reader, section: &str) -> Result<View> {
         }
     }
     let real_count = r.s.expect_usize("the number of real tags")?;
+    r.s.check_room(real_count, 0, "real tags")?;
     for _ in 0..real_count {
         r.double("a real tag")?;
     }
     let integer_count = r.s.expect_usize("the number of integer tags")?;
-    let mut integers = Vec::with_capacity(integer_count);
+    r.s.check_room(integer_count, 0, "integer tags")?;
+    let mut integers = Vec::new();
     for _ in 0..integer_count {
         integers.push(r.int("an integer tag")?);
     }
@@ -659,8 +669,21 @@ fn views_to_arrays(
     elements: &HashMap<i64, usize>,
     (node_count, element_count): (usize, usize),
 ) -> Vec<DataArray> {
-    let mut arrays: Vec<DataArray> = Vec::new();
+    // Partitions of one view (same name, step and association) are one array.
+    let mut merged: Vec<(View, usize)> = Vec::new();
     for (view, at) in views {
+        match merged.iter_mut().find(|(m, _)| {
+            m.name == view.name
+                && m.step == view.step
+                && m.association == view.association
+                && m.components == view.components
+        }) {
+            Some((m, _)) => m.entries.extend(view.entries),
+            None => merged.push((view, at)),
+        }
+    }
+    let mut arrays: Vec<DataArray> = Vec::new();
+    for (view, at) in merged {
         let (size, index): (usize, Box<dyn Fn(i64) -> Option<usize>>) = match view.association {
             Association::Point => (node_count, Box::new(|t| nodes.index(t).map(|i| i as usize))),
             Association::Cell => (element_count, Box::new(|t| elements.get(&t).copied())),
@@ -681,7 +704,10 @@ fn views_to_arrays(
                 first_non_finite = Some((i, r.s.place(at)));
             }
         }
-        let name = if arrays.iter().any(|a| a.name == view.name) {
+        let name = if arrays
+            .iter()
+            .any(|a| a.name == view.name && a.association == view.association)
+        {
             format!("{}#{}", view.name, view.step)
         } else {
             view.name

@@ -189,6 +189,8 @@ pub struct NonFinite {
     pub values: usize,
     /// Tets left out for them (`skip-cells`).
     pub tets_left_out: usize,
+    /// What was done with them.
+    pub policy: NanPolicy,
 }
 
 /// Time spent in each stage of loading.
@@ -452,7 +454,8 @@ pub fn select_field(
     spec: &ArraySpec,
     nan: NanPolicy,
 ) -> Result<(NodalField, Association, NonFinite)> {
-    let (array, name) = choose_array(path, &data.arrays, spec, true)?;
+    // Without volume cells (samples) there is nothing for cell values to live on.
+    let (array, name) = choose_array(path, &data.arrays, spec, !data.tets.is_empty())?;
     let association = array.association;
     let what = match association {
         Association::Point => "node",
@@ -475,15 +478,24 @@ pub fn select_field(
     let mut values: Vec<f64> = (0..array.tuples())
         .map(|i| array.scalar(i, spec.component))
         .collect();
-    // Only the values the tets use count (skipped cells may hold anything).
+    // Only the values the tets use count (skipped cells and unused nodes may hold
+    // anything); samples use all their values.
     let used: Vec<usize> = match association {
-        Association::Point => (0..values.len()).collect(),
+        Association::Point if data.tets.is_empty() => (0..values.len()).collect(),
+        Association::Point => {
+            let mut used = vec![false; values.len()];
+            for &n in data.tets.iter().flatten() {
+                used[n as usize] = true;
+            }
+            (0..values.len()).filter(|&i| used[i]).collect()
+        }
         Association::Cell => data.tet_cells.iter().map(|&c| c as usize).collect(),
     };
     let bad = used.iter().filter(|&&i| !values[i].is_finite()).count();
     let mut non_finite = NonFinite {
         values: bad,
         tets_left_out: 0,
+        policy: nan,
     };
     if bad > 0 {
         match nan {
@@ -493,7 +505,11 @@ pub fn select_field(
                     .copied()
                     .find(|&i| !values[i].is_finite())
                     .unwrap_or(0);
-                let place = array.first_non_finite.map_or(Place::File, |(_, p)| p);
+                // The reader's place is that of the array's first non-finite component.
+                let place = array
+                    .first_non_finite
+                    .filter(|&(i, _)| i / array.components == first)
+                    .map_or(Place::File, |(_, p)| p);
                 return Err(Error::parse(
                     path,
                     place,
@@ -508,7 +524,8 @@ pub fn select_field(
                     *v = 0.0;
                 }
             }
-            NanPolicy::SkipCells if !data.tets.is_empty() => {
+            NanPolicy::SkipCells if data.tets.is_empty() => {}
+            NanPolicy::SkipCells => {
                 let keep: Vec<bool> = data
                     .tets
                     .iter()
@@ -530,12 +547,14 @@ pub fn select_field(
                         format!("every tet touches a non-finite value of '{}'", array.name),
                     ));
                 }
-                // Nodes left without tets: their value no longer matters.
-                for v in values.iter_mut().filter(|v| !v.is_finite()) {
-                    *v = 0.0;
-                }
             }
-            NanPolicy::SkipCells => {}
+        }
+    }
+    // Values no tet uses (now) take no part: 0 rather than NaN in the field. Samples keep
+    // theirs, for the caller to leave out under skip-cells.
+    if !data.tets.is_empty() {
+        for v in values.iter_mut().filter(|v| !v.is_finite()) {
+            *v = 0.0;
         }
     }
     let field = match association {
@@ -623,6 +642,17 @@ fn choose_array<'a>(
                     return Err(Error::Usage(format!(
                         "{}: '{name}' names a point array and a cell array; say '{name}@point' or '{name}@cell'",
                         path.display()
+                    )));
+                }
+                [] if !cells_allowed
+                    && arrays
+                        .iter()
+                        .any(|a| &a.name == name && a.association == Association::Cell) =>
+                {
+                    return Err(Error::Usage(format!(
+                        "{}: '{name}' is a cell array, and these samples have no volume cells to carry it; {}",
+                        path.display(),
+                        list()
                     )));
                 }
                 [] => {

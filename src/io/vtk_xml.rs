@@ -92,7 +92,39 @@ pub struct Encoding {
     compressor: Option<Compressor>,
 }
 
-/// A sink that refuses to hold more than `limit` bytes (a decompression bomb stops there).
+/// The bytes the first block of an xz stream unpacks to, from its LZMA2 chunk headers:
+/// 12 bytes of stream header, a block header of 4 (first byte + 1) bytes, then chunks whose
+/// control byte is 0 (end), 1 or 2 (stored: 16-bit size - 1, then the bytes) or >= 0x80
+/// (LZMA: 21-bit unpacked size - 1, 16-bit packed size - 1, a properties byte from 0xC0 on).
+fn xz_unpacked_size(stream: &[u8]) -> Option<usize> {
+    if stream.get(..6)? != [0xfd, b'7', b'z', b'X', b'Z', 0] {
+        return None;
+    }
+    let mut at = 12 + 4 * (usize::from(*stream.get(12)?) + 1);
+    let mut total = 0usize;
+    loop {
+        let control = *stream.get(at)?;
+        let be16 =
+            |i: usize| Some(usize::from(*stream.get(i)?) << 8 | usize::from(*stream.get(i + 1)?));
+        match control {
+            0 => return Some(total),
+            1 | 2 => {
+                let size = be16(at + 1)? + 1;
+                total = total.checked_add(size)?;
+                at += 3 + size;
+            }
+            0x80..=0xff => {
+                let unpacked = (usize::from(control & 0x1f) << 16 | be16(at + 1)?) + 1;
+                let packed = be16(at + 3)? + 1;
+                total = total.checked_add(unpacked)?;
+                at += 5 + usize::from(control >= 0xc0) + packed;
+            }
+            _ => return None,
+        }
+    }
+}
+
+/// A sink that refuses to hold more than `limit` bytes.
 struct Bounded {
     bytes: Vec<u8>,
     limit: usize,
@@ -158,8 +190,20 @@ impl Compressor {
                 out.extend_from_slice(&inflated);
             }
             Compressor::Lzma => {
+                // lzma-rs holds the whole output before it writes any: the sizes the LZMA2
+                // chunks announce are checked first, so a bomb never inflates.
+                let unpacked = xz_unpacked_size(block)
+                    .ok_or_else(|| failed("lzma", "not an xz stream of LZMA2 chunks".into()))?;
+                if unpacked != want {
+                    return Err(failed(
+                        "lzma",
+                        format!(
+                            "its chunks unpack to {unpacked} bytes, the header announces {want}"
+                        ),
+                    ));
+                }
                 let mut inflated = Bounded {
-                    bytes: Vec::with_capacity(want.min(64 * block.len() + 1024)),
+                    bytes: Vec::with_capacity(want),
                     limit: want,
                 };
                 lzma_rs::xz_decompress(&mut std::io::BufReader::new(block), &mut inflated)
