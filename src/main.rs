@@ -433,6 +433,18 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
             loaded.skipped_cells
         );
     }
+    for (&cell_type, &count) in &loaded.split_cells {
+        let (tets, how) = match cell_type {
+            meshhaze::mesh::split::PYRAMID => (2, ""),
+            meshhaze::mesh::split::WEDGE => (3, ""),
+            _ => (12, " around a centre node"),
+        };
+        println!(
+            "  ({count} {} split into {tets} tets each{how}: {} tets; linear in each tet)",
+            vtk_legacy::cell_type_name(cell_type),
+            count * tets
+        );
+    }
     print_arrays(&loaded.arrays);
     let (lo, hi) = loaded.field.range();
     let source = match loaded.source {

@@ -9,6 +9,9 @@ use meshhaze::mesh::TetMesh;
 
 mod common;
 
+use rand::rngs::StdRng;
+use rand::{Rng, SeedableRng};
+
 fn data_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data")
 }
@@ -297,13 +300,16 @@ fn an_index_out_of_range_is_named_with_its_cell_and_line() {
 fn non_tetrahedral_cells_are_refused_by_type_and_count() {
     let text = "# vtk DataFile Version 4.2\nmixed\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 8 float\n\
         0 0 0 1 0 0 1 1 0 0 1 0 0 0 1 1 0 1 1 1 1 0 1 1\n\
-        CELLS 4 21\n8 0 1 2 3 4 5 6 7\n4 0 1 3 4\n2 0 1\n3 0 1 2\nCELL_TYPES 4\n12\n10\n3\n5\n";
+        CELLS 4 21\n8 0 1 2 3 4 5 6 7\n4 0 1 3 4\n2 0 1\n3 0 1 2\nCELL_TYPES 4\n25\n10\n3\n5\n";
     let message = load_error("hex.vtk", text.as_bytes());
-    assert!(message.contains("1 hexahedron (type 12)"), "{message}");
+    assert!(
+        message.contains("1 quadratic hexahedron (type 25)"),
+        "{message}"
+    );
     assert!(message.contains("1 tetra"), "{message}");
     // Lower-dimensional cells alone are skipped, not refused.
     let tets_and_lines = text
-        .replace("12\n10\n3\n5\n", "10\n10\n3\n5\n")
+        .replace("25\n10\n3\n5\n", "10\n10\n3\n5\n")
         .replace("CELLS 4 21\n8 0 1 2 3 4 5 6 7", "CELLS 4 17\n4 1 2 3 6");
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("ok.vtk");
@@ -458,15 +464,13 @@ fn vtu_files_written_by_meshio_and_vtk_load_the_same_mesh() {
         checked += 1;
     }
     assert_eq!(checked, 9);
-    // A mesh with a triangle and a hexahedron among the tets: counted and refused by type.
-    let error = match FieldMesh::load(&dir.join("vtk_mixed_cells.vtu"), &ArraySpec::default()) {
-        Ok(_) => panic!("a hexahedron is refused"),
-        Err(e) => e.to_string(),
-    };
-    assert!(
-        error.contains("1 hexahedron (type 12)") && error.contains("303 tetra"),
-        "{error}"
-    );
+    // A mesh with a triangle and a hexahedron among the tets: the triangle skipped, the
+    // hexahedron split into 12 tets around a centre node.
+    let mixed = FieldMesh::load(&dir.join("vtk_mixed_cells.vtu"), &ArraySpec::default()).unwrap();
+    assert_eq!(mixed.split_cells.get(&12), Some(&1));
+    assert_eq!(mixed.cell_counts.get(&10), Some(&303));
+    assert_eq!(mixed.mesh.tet_count(), 303 + 12);
+    assert_eq!(mixed.skipped_cells, 1);
 }
 
 #[test]
@@ -1016,4 +1020,139 @@ fn lzma_sizes_pvtu_cell_data_unused_nan_and_sample_cell_arrays() {
         message.contains("is a cell array") && message.contains("no volume cells"),
         "{message}"
     );
+}
+
+/// A mesh of 4^3 jittered cubes, each a hexahedron, two wedges (whole columns, so that
+/// their triangles meet triangles) or six pyramids around an added centre, in columns by
+/// (i + j) mod 3, with node numbers shuffled so that the quad diagonals go every way; written
+/// as a legacy ASCII VTK with the linear point array `lin`.
+fn mixed_cell_mesh_vtk(linear: impl Fn(glam::DVec3) -> f64) -> String {
+    let n = 4usize;
+    let mut rng = StdRng::seed_from_u64(5);
+    let mut points: Vec<glam::DVec3> = Vec::new();
+    for k in 0..=n {
+        for j in 0..=n {
+            for i in 0..=n {
+                let mut p = glam::DVec3::new(i as f64, j as f64, k as f64) / n as f64;
+                for (axis, c) in [(0, i), (1, j), (2, k)] {
+                    if c > 0 && c < n {
+                        p[axis] += (rng.random::<f64>() - 0.5) * 0.1 / n as f64;
+                    }
+                }
+                points.push(p);
+            }
+        }
+    }
+    let corner = |i: usize, j: usize, k: usize| (k * (n + 1) + j) * (n + 1) + i;
+    // A shuffled numbering: file index of lattice point q.
+    let mut shuffled: Vec<usize> = (0..points.len()).collect();
+    for i in (1..shuffled.len()).rev() {
+        shuffled.swap(i, rng.random_range(0..=i));
+    }
+    let mut cells: Vec<(u8, Vec<usize>)> = Vec::new();
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let h = [
+                    corner(i, j, k),
+                    corner(i + 1, j, k),
+                    corner(i + 1, j + 1, k),
+                    corner(i, j + 1, k),
+                    corner(i, j, k + 1),
+                    corner(i + 1, j, k + 1),
+                    corner(i + 1, j + 1, k + 1),
+                    corner(i, j + 1, k + 1),
+                ];
+                match (i + j) % 3 {
+                    0 => cells.push((12, h.to_vec())),
+                    1 => {
+                        cells.push((13, vec![h[0], h[1], h[2], h[4], h[5], h[6]]));
+                        cells.push((13, vec![h[0], h[2], h[3], h[4], h[6], h[7]]));
+                    }
+                    _ => {
+                        let centre = points.len();
+                        points.push(h.iter().map(|&q| points[q]).sum::<glam::DVec3>() / 8.0);
+                        shuffled.push(centre);
+                        for face in [
+                            [0, 1, 2, 3],
+                            [4, 7, 6, 5],
+                            [0, 4, 5, 1],
+                            [1, 5, 6, 2],
+                            [2, 6, 7, 3],
+                            [3, 7, 4, 0],
+                        ] {
+                            let mut v: Vec<usize> = face.iter().map(|&f| h[f]).collect();
+                            v.push(centre);
+                            cells.push((14, v));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // File order: point q is written at position file_of[q].
+    let mut file_of = vec![0; points.len()];
+    for (position, &q) in shuffled.iter().enumerate() {
+        file_of[q] = position;
+    }
+    let mut text = format!(
+        "# vtk DataFile Version 4.2\nmixed\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS {} double\n",
+        points.len()
+    );
+    for &q in &shuffled {
+        let p = points[q];
+        text.push_str(&format!("{:?} {:?} {:?}\n", p.x, p.y, p.z));
+    }
+    let size: usize = cells.iter().map(|(_, v)| v.len() + 1).sum();
+    text.push_str(&format!("CELLS {} {size}\n", cells.len()));
+    for (_, v) in &cells {
+        let ids: Vec<String> = v.iter().map(|&q| file_of[q].to_string()).collect();
+        text.push_str(&format!("{} {}\n", v.len(), ids.join(" ")));
+    }
+    text.push_str(&format!("CELL_TYPES {}\n", cells.len()));
+    for (t, _) in &cells {
+        text.push_str(&format!("{t}\n"));
+    }
+    text.push_str(&format!(
+        "POINT_DATA {}\nSCALARS lin double 1\nLOOKUP_TABLE default\n",
+        points.len()
+    ));
+    for &q in &shuffled {
+        text.push_str(&format!("{:?}\n", linear(points[q])));
+    }
+    text
+}
+
+/// Hexahedra, wedges and pyramids split into tets: a valid mesh with no crack (its boundary
+/// is the box's 6 x 16 quads in 2 triangles each), the box's volume, the linear field at
+/// every node (hexahedron centres included), and cell counts before and after the split.
+#[test]
+fn hexahedra_wedges_and_pyramids_split_conformingly() {
+    let linear = |p: glam::DVec3| 2.0 * p.x - p.y + 0.5 * p.z + 1.0;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("mixed.vtk");
+    std::fs::write(&path, mixed_cell_mesh_vtk(linear)).unwrap();
+    let loaded = FieldMesh::load(&path, &"lin".parse().unwrap()).unwrap();
+    let mesh = &loaded.mesh;
+    mesh.validate().unwrap();
+    assert_eq!(mesh.stats().non_manifold_faces, 0);
+    assert_eq!(mesh.stats().degenerate, 0);
+    assert_eq!(
+        mesh.stats().boundary_faces,
+        6 * 16 * 2,
+        "no crack between cells"
+    );
+    assert!((mesh.quality().total_volume - 1.0).abs() < 1e-12);
+    for (i, &p) in mesh.nodes().iter().enumerate() {
+        assert!(
+            (loaded.field.value(i as u32) - linear(p)).abs() < 1e-12,
+            "{p}"
+        );
+    }
+    let hexes = loaded.split_cells[&12];
+    let wedges = loaded.split_cells[&13];
+    let pyramids = loaded.split_cells[&14];
+    assert_eq!(hexes + wedges / 2 + pyramids / 6, 64);
+    assert_eq!(mesh.tet_count(), 12 * hexes + 3 * wedges + 2 * pyramids);
+    assert!(hexes > 0 && wedges > 0 && pyramids > 0);
 }

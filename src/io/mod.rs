@@ -91,6 +91,8 @@ pub struct MeshData {
     pub cell_counts: CellCounts,
     /// Cells of dimension 0 to 2 (vertices, lines, boundary triangles), skipped.
     pub skipped_cells: usize,
+    /// Hexahedra, voxels, wedges and pyramids split into tets, by VTK type.
+    pub split_cells: CellCounts,
     pub arrays: Vec<DataArray>,
     /// For a regular grid (STRUCTURED_POINTS, ImageData): its lattice, instead of cells.
     pub lattice: Option<Lattice>,
@@ -208,6 +210,8 @@ pub struct FieldMesh {
     pub field: NodalField,
     pub cell_counts: CellCounts,
     pub skipped_cells: usize,
+    /// Cells split into tets, by VTK type ([`crate::mesh::split`]).
+    pub split_cells: CellCounts,
     /// Every array of the file, the chosen one included.
     pub arrays: Vec<DataArray>,
     pub times: LoadTimes,
@@ -229,6 +233,8 @@ pub struct GridFile {
 }
 
 /// What a field file holds: a mesh, or a regular grid.
+// One value per run: the variants' size difference costs nothing worth a box.
+#[allow(clippy::large_enum_variant)]
 pub enum FieldFile {
     Mesh(FieldMesh),
     Grid(GridFile),
@@ -378,6 +384,7 @@ impl FieldMesh {
             field,
             cell_counts: data.cell_counts,
             skipped_cells: data.skipped_cells,
+            split_cells: data.split_cells,
             arrays: data.arrays,
             times,
             scatter: report,

@@ -204,8 +204,7 @@ pub fn read(path: &Path) -> Result<MeshData> {
         tet_cells: (0..tets.len() as u32).collect(),
         tets,
         cell_counts,
-        skipped_cells: 0,
         arrays,
-        lattice: None,
+        ..MeshData::default()
     })
 }

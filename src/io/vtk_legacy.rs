@@ -19,6 +19,7 @@ use glam::DVec3;
 use super::scanner::Scanner;
 use super::{Association, DataArray, Lattice, MeshData, read_file};
 use crate::error::{Error, Place, Result};
+use crate::mesh::split;
 
 /// VTK_TETRA.
 const TETRA: u8 = 10;
@@ -554,6 +555,9 @@ pub(super) fn collect_tets(
     types_place: Place,
 ) -> Result<()> {
     let mut refused = Vec::new();
+    let original_nodes = data.nodes.len();
+    // The corners of each split hexahedron, whose centre becomes a node.
+    let mut centres: Vec<[u32; 8]> = Vec::new();
     for (c, &cell_type) in types.iter().enumerate() {
         let cell_type = u8::try_from(cell_type).map_err(|_| {
             Error::parse(
@@ -574,13 +578,12 @@ pub(super) fn collect_tets(
             }
             let mut tet = [0u32; 4];
             for (k, &node) in connectivity[a..b].iter().enumerate() {
-                if node >= data.nodes.len() as u64 {
+                if node >= original_nodes as u64 {
                     return Err(Error::parse(
                         path,
                         node_place(c, k),
                         format!(
-                            "cell {c} references point {node} but the file has {} points",
-                            data.nodes.len()
+                            "cell {c} references point {node} but the file has {original_nodes} points"
                         ),
                     ));
                 }
@@ -588,27 +591,99 @@ pub(super) fn collect_tets(
             }
             data.tets.push(tet);
             data.tet_cells.push(c as u32);
+        } else if let Some(n) = split::node_count(cell_type) {
+            if b - a != n {
+                return Err(Error::parse(
+                    path,
+                    node_place(c, 0),
+                    format!(
+                        "cell {c} is a {} with {} points ({n} expected)",
+                        cell_type_name(cell_type),
+                        b - a
+                    ),
+                ));
+            }
+            let mut nodes = [0u32; 8];
+            for (k, &node) in connectivity[a..b].iter().enumerate() {
+                if node >= original_nodes as u64 {
+                    return Err(Error::parse(
+                        path,
+                        node_place(c, k),
+                        format!(
+                            "cell {c} references point {node} but the file has {original_nodes} points"
+                        ),
+                    ));
+                }
+                nodes[k] = node as u32;
+            }
+            let centre = (original_nodes + centres.len()) as u32;
+            if matches!(cell_type, split::HEXAHEDRON | split::VOXEL) {
+                centres.push(nodes);
+            }
+            let before = data.tets.len();
+            split::split(cell_type, &nodes[..n], centre, &mut data.tets);
+            data.tet_cells
+                .extend(std::iter::repeat_n(c as u32, data.tets.len() - before));
+            *data.split_cells.entry(cell_type).or_default() += 1;
         } else if is_lower_dimensional(cell_type) {
             data.skipped_cells += 1;
         } else {
             refused.push(cell_type);
         }
     }
+    add_centres(data, original_nodes, &centres)?;
     if !refused.is_empty() {
         let listed: Vec<String> = data
             .cell_counts
             .iter()
-            .filter(|&(&t, _)| t != TETRA && !is_lower_dimensional(t))
+            .filter(|&(&t, _)| {
+                t != TETRA && !is_lower_dimensional(t) && split::node_count(t).is_none()
+            })
             .map(|(&t, &n)| format!("{n} {} (type {t})", cell_type_name(t)))
             .collect();
         return Err(Error::unsupported(
             path,
             format!(
-                "cells other than tetrahedra are not supported yet: {} (and {} tetra); split them into tetrahedra first",
+                "cells other than tetrahedra, hexahedra, voxels, wedges and pyramids are not supported yet: {} (and {} tetra); split them into tetrahedra first",
                 listed.join(", "),
                 data.cell_counts.get(&TETRA).copied().unwrap_or(0)
             ),
         ));
+    }
+    Ok(())
+}
+
+/// The centre nodes of split hexahedra: at the mean of the corners, and every point array
+/// (of the file's node count) given the mean of the corner values there.
+fn add_centres(data: &mut MeshData, original: usize, centres: &[[u32; 8]]) -> Result<()> {
+    if centres.is_empty() {
+        return Ok(());
+    }
+    if original + centres.len() > u32::MAX as usize {
+        return Err(Error::InvalidMesh(format!(
+            "{original} nodes and {} hexahedron centres are more than 2^32",
+            centres.len()
+        )));
+    }
+    for corners in centres {
+        let sum: DVec3 = corners.iter().map(|&n| data.nodes[n as usize]).sum();
+        data.nodes.push(sum / 8.0);
+    }
+    for array in &mut data.arrays {
+        if array.association != Association::Point || array.tuples() != original {
+            continue;
+        }
+        let c = array.components;
+        for corners in centres {
+            for k in 0..c {
+                let mean = corners
+                    .iter()
+                    .map(|&n| array.values[n as usize * c + k])
+                    .sum::<f64>()
+                    / 8.0;
+                array.values.push(mean);
+            }
+        }
     }
     Ok(())
 }

@@ -13,6 +13,7 @@
 mod adjacency;
 mod quality;
 pub mod renumber;
+pub mod split;
 
 pub use quality::QualityStats;
 
