@@ -12,11 +12,11 @@ use std::time::Duration;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::DVec3;
-use meshhaze::accel::{MeshIndex, Ray, TetWalker};
+use meshhaze::accel::{MeshIndex, TetWalker};
 use meshhaze::io::{ArraySpec, FieldMesh, vtk_legacy};
 use meshhaze::mesh::TetMesh;
+use rand::SeedableRng;
 use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
 
 /// |E| of the softened dipole of BENCHMARK.md.
 fn dipole(p: DVec3) -> f64 {
@@ -91,13 +91,7 @@ fn foundation(c: &mut Criterion) {
     });
 
     // Camera-like rays from outside through the box: count tet crossings per run.
-    let rays: Vec<Ray> = (0..2_000)
-        .map(|_| {
-            let target = common::random_point_in(&mut rng, &bounds);
-            let origin = DVec3::new(rng.random_range(-0.5..0.5), -4.5, 1.2);
-            Ray::new(origin, (target - origin).normalize())
-        })
-        .collect();
+    let rays = common::camera_like_rays(&mut rng, &bounds, 2_000);
     let walker = TetWalker::new(&mesh, &values, &index);
     let crossings: u64 = rays
         .iter()

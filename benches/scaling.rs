@@ -13,10 +13,10 @@ use std::time::Duration;
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::DVec3;
-use meshhaze::accel::{MeshIndex, Ray, TetWalker};
+use meshhaze::accel::{MeshIndex, TetWalker};
 use meshhaze::mesh::TetMesh;
+use rand::SeedableRng;
 use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
 
 fn scaling(c: &mut Criterion) {
     for cubes in [12usize, 26, 55, 119] {
@@ -53,13 +53,7 @@ fn scaling(c: &mut Criterion) {
                     .count()
             })
         });
-        let rays: Vec<Ray> = (0..500)
-            .map(|_| {
-                let target = common::random_point_in(&mut rng, &bounds);
-                let origin = DVec3::new(rng.random_range(-0.5..0.5), -4.5, 1.2);
-                Ray::new(origin, (target - origin).normalize())
-            })
-            .collect();
+        let rays = common::camera_like_rays(&mut rng, &bounds, 500);
         let walker = TetWalker::new(&mesh, &values, &index);
         let crossings: u64 = rays
             .iter()

@@ -6,12 +6,14 @@ use rayon::prelude::*;
 
 use crate::geometry::Bounds;
 
-/// Bits per axis of a key (3 x 19 = 57 bits; the top bits stay free for a round number).
-pub const BITS: u32 = 19;
+/// Bits per axis of a key.
+const BITS: u32 = 19;
+/// Bits of a key (3 x 19 = 57): the bits above stay free (BRIO puts its round there).
+pub const KEY_BITS: u32 = 3 * BITS;
 
-/// The indices of `points` sorted along a 3D Hilbert curve over their bounding cube
-/// (ties in index order): neighbours in space become neighbours in memory.
-pub fn hilbert_order(points: &[DVec3]) -> Vec<u32> {
+/// The Hilbert key of each point: its position along the curve over the points' bounding
+/// cube, quantised to 2^19 per axis (non-finite points get key 0).
+pub fn hilbert_keys(points: &[DVec3]) -> Vec<u64> {
     let bounds = Bounds::from_points(points.iter().filter(|p| p.is_finite()));
     let extent = bounds.diagonal().max_element();
     let scale = if extent > 0.0 {
@@ -19,26 +21,35 @@ pub fn hilbert_order(points: &[DVec3]) -> Vec<u32> {
     } else {
         0.0
     };
-    let mut keyed: Vec<(u64, u32)> = points
+    points
         .par_iter()
-        .enumerate()
-        .map(|(i, p)| {
-            let q = if p.is_finite() {
-                ((*p - bounds.min) * scale).as_uvec3().to_array()
+        .map(|p| {
+            if p.is_finite() {
+                hilbert_index(((*p - bounds.min) * scale).as_uvec3().to_array())
             } else {
-                [0; 3]
-            };
-            (hilbert_index(q), i as u32)
+                0
+            }
         })
-        .collect();
+        .collect()
+}
+
+/// The indices sorted by `keys`, ties in index order.
+pub fn order_by(keys: &[u64]) -> Vec<u32> {
+    let mut keyed: Vec<(u64, u32)> = keys.iter().zip(0u32..).map(|(&k, i)| (k, i)).collect();
     keyed.par_sort_unstable();
     keyed.into_iter().map(|(_, i)| i).collect()
+}
+
+/// The indices of `points` sorted along a 3D Hilbert curve over their bounding cube
+/// (ties in index order): neighbours in space become neighbours in memory.
+pub fn hilbert_order(points: &[DVec3]) -> Vec<u32> {
+    order_by(&hilbert_keys(points))
 }
 
 /// The position of lattice point `x` (each coordinate below 2^BITS) along the 3D Hilbert
 /// curve (Skilling 2004: the coordinates are turned into the curve's "transpose" by
 /// undoing the excess rotations and Gray-coding, then interleaved bit by bit).
-pub fn hilbert_index(mut x: [u32; 3]) -> u64 {
+fn hilbert_index(mut x: [u32; 3]) -> u64 {
     let top = 1u32 << (BITS - 1);
     let mut q = top;
     while q > 1 {

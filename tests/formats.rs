@@ -9,6 +9,8 @@ use meshhaze::mesh::TetMesh;
 
 mod common;
 
+use common::json_floats as floats;
+
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -395,30 +397,10 @@ fn vtu_files_written_by_meshio_and_vtk_load_the_same_mesh() {
     let dir = data_dir().join("vtu");
     let expected: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("expected.json")).unwrap()).unwrap();
-    let floats = |v: &serde_json::Value| -> Vec<f64> {
-        v.as_array()
-            .unwrap()
-            .iter()
-            .flat_map(|x| match x.as_array() {
-                Some(row) => row.iter().map(|y| y.as_f64().unwrap()).collect(),
-                None => vec![x.as_f64().unwrap()],
-            })
-            .collect()
-    };
     let points = floats(&expected["points"]);
-    let tets: Vec<[u32; 4]> = expected["tets"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|t| {
-            let t: Vec<u32> = t
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|n| n.as_u64().unwrap() as u32)
-                .collect();
-            [t[0], t[1], t[2], t[3]]
-        })
+    let tets: Vec<[u32; 4]> = common::json_tets(&expected["tets"])
+        .into_iter()
+        .map(|t| t.map(|n| n as u32))
         .collect();
     let (lin, vec) = (floats(&expected["lin"]), floats(&expected["vec"]));
     let files = expected["files"].as_object().unwrap();
@@ -541,19 +523,9 @@ fn gmsh_files_load_with_their_views_in_every_version_and_encoding() {
             }
         }
         let index_of = |tag: u64| tags.iter().position(|t| *t == tag.to_string()).unwrap() as u32;
-        let tets: Vec<[u32; 4]> = reference["tets"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|t| {
-                let v: Vec<u32> = t
-                    .as_array()
-                    .unwrap()
-                    .iter()
-                    .map(|n| index_of(n.as_u64().unwrap()))
-                    .collect();
-                [v[0], v[1], v[2], v[3]]
-            })
+        let tets: Vec<[u32; 4]> = common::json_tets(&reference["tets"])
+            .into_iter()
+            .map(|t| t.map(index_of))
             .collect();
         assert_eq!(data.tets, tets, "{name}");
         assert_eq!(
@@ -790,27 +762,13 @@ fn vtu_more_expected() -> serde_json::Value {
         .unwrap()
 }
 
-fn floats(v: &serde_json::Value) -> Vec<f64> {
-    v.as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_f64().unwrap())
-        .collect()
-}
-
 /// VTK 9.7.2's LZ4 (raw blocks) and LZMA (xz streams) compressors, appended and inline,
 /// UInt64 and UInt32 headers, and zlib and LZ4 over many 1 KiB blocks: bit-exact values.
 #[test]
 fn lz4_lzma_and_multi_block_vtu_files_load_bit_exactly() {
     let e = vtu_more_expected();
-    let points = floats(&serde_json::Value::Array(
-        e["points"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .flat_map(|p| p.as_array().unwrap().clone())
-            .collect(),
-    ));
+    // Rows flattened: x0 y0 z0 x1 ...
+    let points = floats(&e["points"]);
     for name in [
         "lz4_appended.vtu",
         "lz4_binary.vtu",
@@ -855,34 +813,16 @@ fn pvtu_pieces_are_merged_with_shared_nodes_welded() {
     let data = read_mesh_data(&vtu_more().join("parallel.pvtu")).unwrap();
     assert_eq!(data.nodes.len(), 125, "189 piece nodes weld to 125");
     assert_eq!(data.tets.len(), 384);
-    let whole: Vec<glam::DVec3> = e["points"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| {
-            let c = floats(p);
-            glam::DVec3::new(c[0], c[1], c[2])
-        })
-        .collect();
+    let whole = common::json_points(&e["points"]);
     let lin = floats(&e["lin"]);
     let at = |p: glam::DVec3| whole.iter().position(|&q| q == p).unwrap();
     let merged_lin = &data.arrays.iter().find(|a| a.name == "lin").unwrap().values;
     for (i, &p) in data.nodes.iter().enumerate() {
         assert_eq!(merged_lin[i], lin[at(p)]);
     }
-    let tets: Vec<[usize; 4]> = e["tets"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|t| {
-            let v: Vec<usize> = t
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|n| n.as_u64().unwrap() as usize)
-                .collect();
-            [v[0], v[1], v[2], v[3]]
-        })
+    let tets: Vec<[usize; 4]> = common::json_tets(&e["tets"])
+        .into_iter()
+        .map(|t| t.map(|n| n as usize))
         .collect();
     for (t, tet) in data.tets.iter().enumerate() {
         assert_eq!(tet.map(|n| at(data.nodes[n as usize])), tets[t], "tet {t}");

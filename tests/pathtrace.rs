@@ -61,22 +61,8 @@ fn pure_absorption_is_exact_and_the_furnace_returns_exactly_one() {
     );
     let bounds = loaded.mesh.bounds();
     for (i, &pixel) in pixels.iter().enumerate() {
-        let ray = scene
-            .camera
-            .ray((i % 24) as f64 + 0.5, (i / 24) as f64 + 0.5);
-        let expected = match bounds.clip_ray(ray.origin, ray.direction) {
-            Some((t0, t1)) if t1 > t0.max(0.0) => {
-                let t0 = t0.max(0.0);
-                let length = (t1 - t0) * ray.direction.length();
-                (-kappa
-                    * length
-                    * scene
-                        .transfer
-                        .mean_density(linear.value(ray.at(t0)), linear.value(ray.at(t1))))
-                .exp()
-            }
-            _ => 1.0,
-        };
+        let expected = common::pure_absorption(&linear, &scene, &bounds, kappa, (i % 24, i / 24))
+            .unwrap_or(1.0);
         assert!(
             (f64::from(pixel) - expected).abs() < 1e-5,
             "pixel {i}: {pixel} vs {expected}"

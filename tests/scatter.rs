@@ -132,30 +132,13 @@ fn oracle(name: &str) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
 }
 
-fn oracle_points(record: &serde_json::Value) -> Vec<DVec3> {
-    record["points"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|p| {
-            let c: Vec<f64> = p
-                .as_array()
-                .unwrap()
-                .iter()
-                .map(|v| v.as_f64().unwrap())
-                .collect();
-            DVec3::new(c[0], c[1], c[2])
-        })
-        .collect()
-}
-
 /// Point sets in general position have one Delaunay tetrahedralisation: meshhaze's must be
 /// Qhull's (scipy, tools/gen_test_delaunay.py) tet for tet, and its hull Qhull's hull.
 #[test]
 fn the_tets_are_those_of_qhull() {
     for name in ["uniform_400", "clusters_600", "flat_500", "uniform_5000"] {
         let record = oracle(name);
-        let points = oracle_points(&record);
+        let points = common::json_points(&record["points"]);
         let dt = tetrahedralize(&points).unwrap();
         check_triangulation(&points, &dt.tets, points.len());
         assert_eq!(
@@ -174,18 +157,10 @@ fn the_tets_are_those_of_qhull() {
             (hull - expected).abs() <= 1e-9 * expected,
             "{name}: the tets fill {hull}, the hull is {expected}"
         );
-        if let Some(tets) = record["tets"].as_array() {
-            let mut theirs: Vec<[u32; 4]> = tets
-                .iter()
-                .map(|t| {
-                    let v: Vec<u32> = t
-                        .as_array()
-                        .unwrap()
-                        .iter()
-                        .map(|i| i.as_u64().unwrap() as u32)
-                        .collect();
-                    [v[0], v[1], v[2], v[3]]
-                })
+        if record.get("tets").is_some() {
+            let mut theirs: Vec<[u32; 4]> = common::json_tets(&record["tets"])
+                .into_iter()
+                .map(|t| t.map(|i| i as u32))
                 .collect();
             theirs.sort_unstable();
             let mut ours: Vec<[u32; 4]> = dt
@@ -517,18 +492,12 @@ fn layered_samples_render_pure_absorption_exactly() {
     let mut attenuated = 0;
     for y in 0..size {
         for x in 0..size {
-            let ray = scene.camera.ray(x as f64 + 0.5, y as f64 + 0.5);
-            let expected = match bounds.clip_ray(ray.origin, ray.direction) {
-                Some((t0, t1)) if t1 > t0.max(0.0) => {
-                    let t0 = t0.max(0.0);
-                    let length = (t1 - t0) * ray.direction.length();
-                    let mean = scene
-                        .transfer
-                        .mean_density(linear.value(ray.at(t0)), linear.value(ray.at(t1)));
+            let expected = match common::pure_absorption(&linear, &scene, &bounds, kappa, (x, y)) {
+                Some(transmittance) => {
                     attenuated += 1;
-                    (-kappa * length * mean).exp()
+                    transmittance
                 }
-                _ => 1.0,
+                None => 1.0,
             };
             let got = f64::from(image.pixels[y * size + x]);
             assert!(

@@ -58,18 +58,12 @@ fn pure_absorption_of_a_linear_field_is_exact_per_pixel() {
     let mut checked = 0;
     for y in 0..40 {
         for x in 0..40 {
-            let ray = scene.camera.ray(x as f64 + 0.5, y as f64 + 0.5);
-            let expected = match bounds.clip_ray(ray.origin, ray.direction) {
-                Some((t0, t1)) if t1 > t0.max(0.0) => {
-                    let t0 = t0.max(0.0);
-                    let length = (t1 - t0) * ray.direction.length();
-                    let mean = scene
-                        .transfer
-                        .mean_density(linear.value(ray.at(t0)), linear.value(ray.at(t1)));
+            let expected = match common::pure_absorption(&linear, &scene, &bounds, kappa, (x, y)) {
+                Some(transmittance) => {
                     checked += 1;
-                    (-kappa * length * mean).exp()
+                    transmittance
                 }
-                _ => 1.0,
+                None => 1.0,
             };
             let got = f64::from(result.image.pixels[y * 40 + x]);
             assert!(

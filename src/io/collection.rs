@@ -174,11 +174,7 @@ fn read_part(file: &Path) -> Result<MeshData> {
         .map(|a| a.values.clone());
     if let Some(ghost) = ghost {
         let duplicate = |c: u32| ghost.get(c as usize).is_some_and(|&g| (g as u64) & 1 == 1);
-        let keep: Vec<bool> = part.tet_cells.iter().map(|&c| !duplicate(c)).collect();
-        let mut flags = keep.iter();
-        part.tets.retain(|_| *flags.next().unwrap_or(&true));
-        let mut flags = keep.iter();
-        part.tet_cells.retain(|_| *flags.next().unwrap_or(&true));
+        part.retain_tets(|_, cell| !duplicate(cell));
     }
     Ok(part)
 }

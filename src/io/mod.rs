@@ -98,6 +98,23 @@ pub struct MeshData {
     pub lattice: Option<Lattice>,
 }
 
+impl MeshData {
+    /// Keeps the tets (and their cell indices) for which `keep(tet, cell)` holds.
+    pub fn retain_tets(&mut self, mut keep: impl FnMut(&[u32; 4], u32) -> bool) {
+        let kept: Vec<bool> = self
+            .tets
+            .iter()
+            .zip(&self.tet_cells)
+            .map(|(tet, &cell)| keep(tet, cell))
+            .collect();
+        let mut flags = kept.iter();
+        self.tets.retain(|_| *flags.next().expect("a flag per tet"));
+        let mut flags = kept.iter();
+        self.tet_cells
+            .retain(|_| *flags.next().expect("a flag per tet"));
+    }
+}
+
 /// The lattice of a regular grid: points per axis, the first point, the spacing.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Lattice {
@@ -533,25 +550,17 @@ pub fn select_field(
             }
             NanPolicy::SkipCells if data.tets.is_empty() => {}
             NanPolicy::SkipCells => {
-                let keep: Vec<bool> = data
-                    .tets
-                    .iter()
-                    .zip(&data.tet_cells)
-                    .map(|(tet, &c)| match association {
-                        Association::Point => tet.iter().all(|&n| values[n as usize].is_finite()),
-                        Association::Cell => values[c as usize].is_finite(),
-                    })
-                    .collect();
+                let array_name = array.name.clone();
                 let before = data.tets.len();
-                let mut flags = keep.iter();
-                data.tets.retain(|_| *flags.next().unwrap_or(&false));
-                let mut flags = keep.iter();
-                data.tet_cells.retain(|_| *flags.next().unwrap_or(&false));
+                data.retain_tets(|tet, cell| match association {
+                    Association::Point => tet.iter().all(|&n| values[n as usize].is_finite()),
+                    Association::Cell => values[cell as usize].is_finite(),
+                });
                 non_finite.tets_left_out = before - data.tets.len();
                 if data.tets.is_empty() {
                     return Err(Error::unsupported(
                         path,
-                        format!("every tet touches a non-finite value of '{}'", array.name),
+                        format!("every tet touches a non-finite value of '{array_name}'"),
                     ));
                 }
             }

@@ -8,43 +8,23 @@
 
 use glam::DVec3;
 use rand::{Rng, SeedableRng};
-use rayon::prelude::*;
 
-use crate::geometry::Bounds;
-use crate::hilbert::{BITS, hilbert_index};
+use crate::hilbert::{KEY_BITS, hilbert_keys, order_by};
 
 /// Rounds at most; the first holds the points left over by the geometric draw.
 const ROUNDS: u32 = 32;
 
 /// A BRIO permutation of the point indices, reproducible from `seed`.
 pub fn brio(points: &[DVec3], seed: u64) -> Vec<u32> {
-    let bounds = Bounds::from_points(points.iter().filter(|p| p.is_finite()));
-    let extent = bounds.diagonal().max_element();
-    let scale = if extent > 0.0 {
-        f64::from((1u32 << BITS) - 1) / extent
-    } else {
-        0.0
-    };
     let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
-    let rounds: Vec<u32> = points
-        .iter()
-        .map(|_| ROUNDS - 1 - rng.random::<u32>().trailing_zeros().min(ROUNDS - 1))
-        .collect();
-    let mut keyed: Vec<(u64, u32)> = points
-        .par_iter()
-        .zip(rounds.par_iter())
-        .enumerate()
-        .map(|(i, (p, &round))| {
-            let q = if p.is_finite() {
-                ((*p - bounds.min) * scale).as_uvec3().to_array()
-            } else {
-                [0; 3]
-            };
-            (u64::from(round) << (3 * BITS) | hilbert_index(q), i as u32)
+    let keys: Vec<u64> = hilbert_keys(points)
+        .into_iter()
+        .map(|key| {
+            let round = ROUNDS - 1 - rng.random::<u32>().trailing_zeros().min(ROUNDS - 1);
+            u64::from(round) << KEY_BITS | key
         })
         .collect();
-    keyed.par_sort_unstable();
-    keyed.into_iter().map(|(_, i)| i).collect()
+    order_by(&keys)
 }
 
 #[cfg(test)]

@@ -141,6 +141,50 @@ pub fn field_on(mesh: TetMesh, value: impl Fn(DVec3) -> f64) -> meshhaze::io::Fi
     }
 }
 
+/// The numbers of a JSON array, nested rows flattened (test-data oracles).
+pub fn json_floats(v: &serde_json::Value) -> Vec<f64> {
+    v.as_array()
+        .expect("a JSON array")
+        .iter()
+        .flat_map(|x| match x.as_array() {
+            Some(row) => row.iter().map(|y| y.as_f64().expect("a number")).collect(),
+            None => vec![x.as_f64().expect("a number")],
+        })
+        .collect()
+}
+
+/// A JSON array of [x, y, z] rows as points.
+pub fn json_points(v: &serde_json::Value) -> Vec<DVec3> {
+    json_floats(v)
+        .chunks_exact(3)
+        .map(|c| DVec3::new(c[0], c[1], c[2]))
+        .collect()
+}
+
+/// A JSON array of rows of four integers (tets by node index or tag).
+pub fn json_tets(v: &serde_json::Value) -> Vec<[u64; 4]> {
+    v.as_array()
+        .expect("a JSON array")
+        .iter()
+        .map(|t| {
+            let row = t.as_array().expect("a row");
+            std::array::from_fn(|k| row[k].as_u64().expect("an index"))
+        })
+        .collect()
+}
+
+/// Camera-like rays of the benches: from points around (0, -4.5, 1.2) towards random points
+/// of `bounds`.
+pub fn camera_like_rays(rng: &mut StdRng, bounds: &Bounds, n: usize) -> Vec<Ray> {
+    (0..n)
+        .map(|_| {
+            let target = random_point_in(rng, bounds);
+            let origin = DVec3::new(rng.random_range(-0.5..0.5), -4.5, 1.2);
+            Ray::new(origin, (target - origin).normalize())
+        })
+        .collect()
+}
+
 /// A linear field v = a . (x - origin) + b sampled at the nodes.
 pub struct Linear {
     pub a: DVec3,
@@ -167,6 +211,28 @@ impl Linear {
         let slope = self.a.dot(ray.direction);
         speed * (at_origin * (t1 - t0) + 0.5 * slope * (t1 * t1 - t0 * t0))
     }
+}
+
+/// The transmittance of the camera ray through pixel (x, y) (its centre) across the box
+/// `bounds` filled with this linear field under pure absorption kappa, in closed form
+/// (the mean density of a linear value over a segment): None where the ray misses the box.
+pub fn pure_absorption(
+    linear: &Linear,
+    scene: &meshhaze::scene::Scene,
+    bounds: &Bounds,
+    kappa: f64,
+    (x, y): (usize, usize),
+) -> Option<f64> {
+    let ray = scene.camera.ray(x as f64 + 0.5, y as f64 + 0.5);
+    let (t0, t1) = bounds
+        .clip_ray(ray.origin, ray.direction)
+        .filter(|&(t0, t1)| t1 > t0.max(0.0))?;
+    let t0 = t0.max(0.0);
+    let length = (t1 - t0) * ray.direction.length();
+    let mean = scene
+        .transfer
+        .mean_density(linear.value(ray.at(t0)), linear.value(ray.at(t1)));
+    Some((-kappa * length * mean).exp())
 }
 
 /// Sum of v ds over the walk's segments (exact for linear v per segment).
