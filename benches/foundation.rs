@@ -67,13 +67,15 @@ fn foundation(c: &mut Criterion) {
     group.bench_function("orientation_and_adjacency", |b| {
         b.iter(|| black_box(TetMesh::new(nodes.clone(), tets.clone()).unwrap()))
     });
-    let mesh = TetMesh::new(nodes.clone(), tets.clone()).unwrap();
+    // The queries run on the mesh as meshhaze loads it: renumbered along a Hilbert curve.
+    let loaded = FieldMesh::load(&path, &ArraySpec::default()).unwrap();
+    let (mesh, values) = (&loaded.mesh, loaded.field.values());
     group.bench_function("bvh_build", |b| {
-        b.iter(|| black_box(MeshIndex::build(&mesh)))
+        b.iter(|| black_box(MeshIndex::build(mesh)))
     });
     group.finish();
 
-    let index = MeshIndex::build(&mesh);
+    let index = MeshIndex::build(mesh);
     let bounds = mesh.bounds();
     let mut rng = StdRng::seed_from_u64(7);
     let points: Vec<DVec3> = (0..100_000)
@@ -85,14 +87,14 @@ fn foundation(c: &mut Criterion) {
         b.iter(|| {
             points
                 .iter()
-                .filter(|&&p| index.locate(&mesh, p).is_some())
+                .filter(|&&p| index.locate(mesh, p).is_some())
                 .count()
         })
     });
 
     // Camera-like rays from outside through the box: count tet crossings per run.
     let rays = common::camera_like_rays(&mut rng, &bounds, 2_000);
-    let walker = TetWalker::new(&mesh, &values, &index);
+    let walker = TetWalker::new(mesh, values, &index);
     let crossings: u64 = rays
         .iter()
         .map(|&r| walker.walk(r, 0.0, f64::INFINITY).count() as u64)

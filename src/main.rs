@@ -458,7 +458,6 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
     let (w_lo, w_hi) = transfer.window();
     let empty = mesh
         .tets()
-        .iter()
         .filter(|tet| {
             tet.iter()
                 .all(|&n| transfer.density(loaded.field.value(n)) == 0.0)
@@ -1155,7 +1154,7 @@ fn tetrahedralize(args: &TetrahedralizeArgs) -> anyhow::Result<()> {
     write_mesh(
         &args.output,
         loaded.mesh.nodes(),
-        loaded.mesh.tets(),
+        &loaded.mesh.tets().collect::<Vec<_>>(),
         &[(&loaded.field.name, loaded.field.values())],
     )?;
     eprintln!("meshhaze: wrote {}", args.output.display());

@@ -117,7 +117,8 @@ fn scalars_lookup_tables_field_arrays_and_vector_magnitudes() {
     // Interpolation at the centroid of tet 0 is the mean of its node values.
     let mesh = &loaded.mesh;
     let centroid = mesh.tet_points(0).iter().sum::<glam::DVec3>() / 4.0;
-    let mean = mesh.tets()[0]
+    let mean = mesh
+        .tet(0)
         .iter()
         .map(|&n| loaded.field.value(n))
         .sum::<f64>()
@@ -711,7 +712,6 @@ fn non_finite_values_are_refused_zeroed_or_their_tets_left_out() {
         skipped
             .mesh
             .tets()
-            .iter()
             .all(|t| t.iter().all(|&n| nodes[n as usize] != p3))
     );
     assert!(skipped.field.values().iter().all(|v| v.is_finite()));

@@ -55,7 +55,7 @@ fn check_triangulation(points: &[DVec3], tets: &[[u32; 4]], distinct: usize) -> 
         let [a, b, c, d] = mesh.tet_points(t);
         for face in 0..4u8 {
             if let Some(n) = mesh.neighbour(FaceRef { tet: t, face }) {
-                let far = mesh.nodes()[mesh.tets()[n.tet as usize][n.face as usize] as usize];
+                let far = mesh.nodes()[mesh.tet(n.tet)[n.face as usize] as usize];
                 assert!(
                     insphere(a, b, c, d, far) <= 0.0,
                     "tet {t}: the far vertex across face {face} is inside its circumsphere"
@@ -601,16 +601,17 @@ fn sample_files_load_and_the_written_mesh_reads_back() {
         }
         tet_counts.push(loaded.mesh.tet_count());
         let written = dir.path().join(format!("{name}.vtu"));
+        let tets: Vec<[u32; 4]> = loaded.mesh.tets().collect();
         meshhaze::io::vtu::write(
             &written,
             loaded.mesh.nodes(),
-            loaded.mesh.tets(),
+            &tets,
             &[("T", loaded.field.values())],
         )
         .unwrap();
         let back = read_mesh_data(&written).unwrap();
         assert_eq!(back.nodes, loaded.mesh.nodes());
-        assert_eq!(back.tets, loaded.mesh.tets());
+        assert_eq!(back.tets, tets);
         assert_eq!(back.arrays[0].values, loaded.field.values());
         let again = FieldMesh::load(&written, &ArraySpec::default()).unwrap();
         assert!(again.scatter.is_none(), "a mesh with tets is not samples");

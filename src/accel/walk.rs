@@ -74,59 +74,64 @@ fn lerp_value(t0: f64, v0: f64, t1: f64, v1: f64, t: f64) -> f64 {
 /// Local vertex pairs of the six edges of a tet.
 const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
 
-/// The local edge joining local vertices i and j, and whether it runs j -> i.
-const fn edge_between(i: usize, j: usize) -> (usize, bool) {
-    let mut e = 0;
-    while e < 6 {
-        if EDGES[e].0 == i && EDGES[e].1 == j {
-            return (e, false);
-        }
-        if EDGES[e].0 == j && EDGES[e].1 == i {
-            return (e, true);
-        }
-        e += 1;
-    }
-    panic!("not an edge");
+/// The walk's view of the tet it is in: four slots, each holding one corner (its node,
+/// position, projection (p - o) . d on the ray and field value), the line's sides of the
+/// directed edges between slots, and which slot holds each local corner of the tet.
+///
+/// A tet entered through a face shares three corners, and the three edges between them, with
+/// the tet before: those slots are kept, and only the slot of the corner left behind is
+/// refilled, so each step loads one new node and evaluates three predicates. Sides are pure
+/// functions of an edge (see [`super::line`]), so keeping them gives the same bits as
+/// computing them again.
+#[derive(Debug, Clone, Copy)]
+struct TetView {
+    node: [u32; 4],
+    position: [DVec3; 4],
+    projection: [f64; 4],
+    value: [f64; 4],
+    /// `side[a][b]`: the side of the edge from the corner in slot a to the one in slot b.
+    side: [[Side; 4]; 4],
+    /// `slot[k]`: the slot of the tet's local corner k.
+    slot: [usize; 4],
 }
 
-/// For each face, its three directed edges (a -> b, b -> c, c -> a) as local edges.
-const FACE_EDGES: [[(usize, bool); 3]; 4] = {
-    let mut table = [[(0, false); 3]; 4];
-    let mut f = 0;
-    while f < 4 {
-        let v = FACE_VERTICES[f];
-        table[f] = [
-            edge_between(v[0], v[1]),
-            edge_between(v[1], v[2]),
-            edge_between(v[2], v[0]),
-        ];
-        f += 1;
-    }
-    table
-};
+impl TetView {
+    const EMPTY: TetView = TetView {
+        node: [u32::MAX; 4],
+        position: [DVec3::ZERO; 4],
+        projection: [0.0; 4],
+        value: [0.0; 4],
+        side: [[Side {
+            sign: 0,
+            value: 0.0,
+        }; 4]; 4],
+        slot: [0, 1, 2, 3],
+    };
 
-/// The line's sides of a tet's six edges, read per face.
-struct FaceCrossings([Side; 6]);
-
-impl FaceCrossings {
+    /// The sides of face f's directed edges a -> b, b -> c, c -> a.
+    #[inline(always)]
     fn face_sides(&self, f: u8) -> [Side; 3] {
-        FACE_EDGES[f as usize].map(|(e, reversed)| {
-            if reversed {
-                self.0[e].reversed()
-            } else {
-                self.0[e]
-            }
-        })
+        let [a, b, c] = FACE_VERTICES[f as usize].map(|k| self.slot[k]);
+        [self.side[a][b], self.side[b][c], self.side[c][a]]
     }
 
     /// The common sign of face f's three sides, 0 if the line does not cross it.
+    #[inline(always)]
     fn sign(&self, f: u8) -> i8 {
         crossing_sign(self.face_sides(f))
     }
 
-    /// The barycentric weights of the crossing point of a face the line crosses.
-    fn weights(&self, f: u8) -> [f64; 3] {
-        crossing(self.face_sides(f)).map_or([1.0, 0.0, 0.0], |(_, w)| w)
+    /// The parameter and the field value of the crossing point of face f, which the line
+    /// crosses: the crossing's barycentric weights w applied to the face's corners,
+    ///   t = sum w_i (p_i - o) . d / (sum w_i |d|^2),   v = sum w_i v_i.
+    #[inline(always)]
+    fn crossing_point(&self, f: u8, length_squared: f64) -> (f64, f64) {
+        let w = crossing(self.face_sides(f)).map_or([1.0, 0.0, 0.0], |(_, w)| w);
+        let slots = FACE_VERTICES[f as usize].map(|k| self.slot[k]);
+        let total: f64 = w.iter().sum();
+        let along: f64 = (0..3).map(|i| w[i] * self.projection[slots[i]]).sum();
+        let value: f64 = (0..3).map(|i| w[i] * self.value[slots[i]]).sum();
+        (along / (total * length_squared), value)
     }
 }
 
@@ -177,13 +182,8 @@ impl<'a> TetWalker<'a> {
             steps: 0,
             step_limit: 4 * self.mesh.tet_count() + 64,
             recoveries: 0,
-            edge_cache: [(
-                u64::MAX,
-                Side {
-                    sign: 0,
-                    value: 0.0,
-                },
-            ); 6],
+            length_squared: ray.direction.length_squared(),
+            view: TetView::EMPTY,
         };
         if t_min <= t_max {
             walk.state = walk.start(t_min, tet);
@@ -226,8 +226,10 @@ pub struct Walk<'a> {
     steps: usize,
     step_limit: usize,
     recoveries: usize,
-    /// Canonical sides (lower node index first) of the last tet's edges, keyed by node pair.
-    edge_cache: [(u64, Side); 6],
+    /// |d|^2 of the ray's direction.
+    length_squared: f64,
+    /// The last tet looked at.
+    view: TetView,
 }
 
 impl Walk<'_> {
@@ -237,69 +239,68 @@ impl Walk<'_> {
         self.recoveries
     }
 
-    /// The line's sides of the six edges of tet t (see [`super::line`]), and how it crosses
-    /// each face. Sides are pure functions of an edge, so the three edges of the face the walk
-    /// came in by are taken from the previous tet's cache instead of computed again.
-    fn crossings(&mut self, t: u32) -> FaceCrossings {
+    /// Makes `self.view` the view of tet t: the corners t shares with the tet viewed before
+    /// keep their slots and edge sides, the others are loaded into the free slots and their
+    /// edges' sides computed (see [`super::line`]).
+    #[inline(always)]
+    fn look_at(&mut self, t: u32) {
         let mesh = self.walker.mesh;
-        let nodes = mesh.tets()[t as usize];
-        let p = nodes.map(|n| mesh.nodes()[n as usize]);
-        let mut cache = [(
-            u64::MAX,
-            Side {
-                sign: 0,
-                value: 0.0,
-            },
-        ); 6];
-        let sides: [Side; 6] = std::array::from_fn(|e| {
-            let (i, j) = EDGES[e];
-            let (lo, hi) = if nodes[i] < nodes[j] { (i, j) } else { (j, i) };
-            let key = (u64::from(nodes[lo]) << 32) | u64::from(nodes[hi]);
-            let canonical = match self.edge_cache.iter().find(|c| c.0 == key) {
-                Some(&(_, side)) => side,
-                None => self.line.side(nodes[lo], p[lo], nodes[hi], p[hi]),
-            };
-            cache[e] = (key, canonical);
-            if lo == i {
-                canonical
-            } else {
-                canonical.reversed()
+        let nodes = mesh.tet(t);
+        let view = &mut self.view;
+        let mut taken = [false; 4];
+        let mut found = [false; 4];
+        for (k, &node) in nodes.iter().enumerate() {
+            if let Some(s) = (0..4).find(|&s| !taken[s] && view.node[s] == node) {
+                view.slot[k] = s;
+                taken[s] = true;
+                found[k] = true;
             }
-        });
-        self.edge_cache = cache;
-        FaceCrossings(sides)
-    }
-
-    fn face_param(&self, face: FaceRef, weights: [f64; 3]) -> f64 {
-        let mesh = self.walker.mesh;
-        let points = mesh.face_nodes(face).map(|n| mesh.nodes()[n as usize]);
-        self.line.param_of(weights, points)
+        }
+        let mut fresh = [false; 4];
+        for k in 0..4 {
+            if found[k] {
+                continue;
+            }
+            let s = taken.iter().position(|&used| !used).unwrap_or(0);
+            taken[s] = true;
+            fresh[s] = true;
+            view.slot[k] = s;
+            let node = nodes[k];
+            let position = mesh.nodes()[node as usize];
+            view.node[s] = node;
+            view.position[s] = position;
+            view.projection[s] = (position - self.line.origin).dot(self.line.direction);
+            view.value[s] = self.walker.values[node as usize];
+        }
+        for (i, j) in EDGES {
+            let (a, b) = (view.slot[i], view.slot[j]);
+            if fresh[a] || fresh[b] {
+                let side = self.line.side(
+                    view.node[a],
+                    view.position[a],
+                    view.node[b],
+                    view.position[b],
+                );
+                view.side[a][b] = side;
+                view.side[b][a] = side.reversed();
+            }
+        }
     }
 
     /// Entry and exit of the line through a positive tet, if it crosses it.
     fn tet_crossing(&mut self, t: u32) -> Option<TetCrossing> {
-        let faces = self.crossings(t);
-        let find = |sign: i8| {
-            (0..4u8)
-                .find(|&f| faces.sign(f) == sign)
-                .map(|f| (f, faces.weights(f)))
-        };
-        let (entry_face, w_in) = find(-1)?;
-        let (exit_face, w_out) = find(1)?;
-        let entry = FaceRef {
-            tet: t,
-            face: entry_face,
-        };
-        let exit = FaceRef {
-            tet: t,
-            face: exit_face,
-        };
+        self.look_at(t);
+        let view = &self.view;
+        let entry_face = (0..4u8).find(|&f| view.sign(f) == -1)?;
+        let exit_face = (0..4u8).find(|&f| view.sign(f) == 1)?;
+        let (t_in, v_in) = view.crossing_point(entry_face, self.length_squared);
+        let (t_out, v_out) = view.crossing_point(exit_face, self.length_squared);
         Some(TetCrossing {
             entry_face,
-            t_in: self.face_param(entry, w_in),
-            v_in: self.walker.face_value(entry, w_in),
-            t_out: self.face_param(exit, w_out),
-            v_out: self.walker.face_value(exit, w_out),
+            t_in,
+            v_in,
+            t_out,
+            v_out,
         })
     }
 
@@ -388,16 +389,16 @@ impl Iterator for Walk<'_> {
                         self.state = State::Done;
                         continue;
                     }
-                    let faces = self.crossings(tet);
+                    self.walker.mesh.prefetch_neighbours(tet, entry_face);
+                    self.look_at(tet);
+                    let view = &self.view;
                     // The parity is the opposite of the sign of the face we came in by.
-                    let parity = match faces.sign(entry_face) {
+                    let parity = match view.sign(entry_face) {
                         0 => parity,
                         sign => -sign,
                     };
-                    let exit = (0..4u8)
-                        .find(|&f| f != entry_face && faces.sign(f) == parity)
-                        .map(|f| (f, faces.weights(f)));
-                    let Some((exit_face, weights)) = exit else {
+                    let exit_face = (0..4u8).find(|&f| f != entry_face && view.sign(f) == parity);
+                    let Some(exit_face) = exit_face else {
                         self.recoveries += 1;
                         self.state = self.start(t, None);
                         if let State::Inside { tet: again, .. } = self.state {
@@ -411,8 +412,8 @@ impl Iterator for Walk<'_> {
                         tet,
                         face: exit_face,
                     };
-                    let t_out = self.face_param(exit, weights).max(t);
-                    let v_out = self.walker.face_value(exit, weights);
+                    let (t_out, v_out) = view.crossing_point(exit_face, self.length_squared);
+                    let t_out = t_out.max(t);
                     let segment = if t_out >= self.t_max {
                         self.state = State::Done;
                         Segment {
@@ -454,19 +455,71 @@ impl Iterator for Walk<'_> {
 mod tests {
     use super::*;
 
+    /// The unit cube cut into the six Kuhn tets around its diagonal from (0,0,0) to (1,1,1).
+    fn kuhn_cube() -> TetMesh {
+        let nodes: Vec<DVec3> = (0..8)
+            .map(|i| DVec3::new((i & 1) as f64, (i >> 1 & 1) as f64, (i >> 2 & 1) as f64))
+            .collect();
+        let axes = [
+            [1, 2, 4],
+            [1, 4, 2],
+            [2, 1, 4],
+            [2, 4, 1],
+            [4, 1, 2],
+            [4, 2, 1],
+        ];
+        let tets = axes
+            .iter()
+            .map(|&[a, b, _]| [0, a, a + b, 7])
+            .collect::<Vec<[u32; 4]>>();
+        TetMesh::new(nodes, tets).unwrap()
+    }
+
+    /// The view of tet `to` reached from the view of `from`, and computed from nothing, agree
+    /// bit for bit on every corner and every directed edge side.
     #[test]
-    fn face_edges_run_around_each_face() {
-        for f in 0..4 {
-            let v = FACE_VERTICES[f];
-            for k in 0..3 {
-                let (e, reversed) = FACE_EDGES[f][k];
-                let (a, b) = if reversed {
-                    (EDGES[e].1, EDGES[e].0)
-                } else {
-                    EDGES[e]
-                };
-                assert_eq!((a, b), (v[k], v[(k + 1) % 3]));
+    fn a_view_carried_over_from_a_neighbour_equals_one_computed_afresh() {
+        let mesh = kuhn_cube();
+        let values: Vec<f64> = mesh
+            .nodes()
+            .iter()
+            .map(|p| p.x - 2.0 * p.y + 0.5 * p.z)
+            .collect();
+        let index = MeshIndex::build(&mesh);
+        let walker = TetWalker::new(&mesh, &values, &index);
+        let rays = [
+            Ray::new(DVec3::new(-1.0, 0.3, 0.6), DVec3::new(1.0, 0.1, -0.2)),
+            // Through the shared diagonal and through a vertex: ties broken by perturbation.
+            Ray::new(DVec3::new(-0.5, -0.5, -0.5), DVec3::ONE),
+            Ray::new(DVec3::new(-1.0, 0.0, 0.0), DVec3::new(1.0, 0.5, 0.25)),
+        ];
+        let mut pairs = 0;
+        for ray in rays {
+            for from in 0..mesh.tet_count() as u32 {
+                for face in 0..4 {
+                    let Some(next) = mesh.neighbour(FaceRef { tet: from, face }) else {
+                        continue;
+                    };
+                    let mut carried = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
+                    carried.look_at(from);
+                    carried.look_at(next.tet);
+                    let mut fresh = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
+                    fresh.look_at(next.tet);
+                    let (a, b) = (&carried.view, &fresh.view);
+                    for i in 0..4 {
+                        let (sa, sb) = (a.slot[i], b.slot[i]);
+                        assert_eq!(a.node[sa], b.node[sb]);
+                        assert_eq!(a.projection[sa].to_bits(), b.projection[sb].to_bits());
+                        assert_eq!(a.value[sa].to_bits(), b.value[sb].to_bits());
+                        for j in (0..4).filter(|&j| j != i) {
+                            let (x, y) = (a.side[sa][a.slot[j]], b.side[sb][b.slot[j]]);
+                            assert_eq!((x.sign, x.value.to_bits()), (y.sign, y.value.to_bits()));
+                        }
+                    }
+                    pairs += 1;
+                }
             }
         }
+        assert_eq!(pairs, 3 * 12, "6 tets with 2 inner faces each, per ray");
     }
 }

@@ -55,7 +55,7 @@ impl NodalField {
     /// None for a degenerate tet.
     pub fn interpolate(&self, mesh: &TetMesh, t: u32, p: DVec3) -> Option<f64> {
         let w = mesh.barycentric(t, p)?;
-        let nodes = mesh.tets()[t as usize];
+        let nodes = mesh.tet(t);
         Some((0..4).map(|i| w[i] * self.value(nodes[i])).sum())
     }
 

@@ -30,6 +30,21 @@ pub const FACE_VERTICES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0,
 /// bits, with `u32::MAX` meaning "no neighbour".
 pub const MAX_TETS: usize = (u32::MAX >> 2) as usize;
 
+/// A hint that `value` will be read soon (a no-op where the target has no prefetch).
+#[inline(always)]
+fn prefetch<T>(value: &T) {
+    // SAFETY: a prefetch is a hint: it never faults, reads nothing into the program and
+    // writes nothing; the pointer comes from a live reference and SSE is part of x86_64.
+    #[cfg(target_arch = "x86_64")]
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
+            (value as *const T).cast::<i8>(),
+        );
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = value;
+}
+
 /// One face of one tet.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct FaceRef {
@@ -57,6 +72,15 @@ impl FaceLink {
     }
 }
 
+/// One tet as the walk reads it: its nodes and its face links side by side, 32 bytes
+/// aligned to 32, so that a step into a tet touches one cache line.
+#[derive(Debug, Clone, Copy)]
+#[repr(C, align(32))]
+struct TetCell {
+    nodes: [u32; 4],
+    links: [FaceLink; 4],
+}
+
 /// What loading did to the input cells.
 #[derive(Debug, Clone, Default, PartialEq, Eq)]
 pub struct BuildStats {
@@ -74,8 +98,7 @@ pub struct BuildStats {
 #[derive(Debug, Clone)]
 pub struct TetMesh {
     nodes: Vec<DVec3>,
-    tets: Vec<[u32; 4]>,
-    neighbours: Vec<[FaceLink; 4]>,
+    cells: Vec<TetCell>,
     boundary: Vec<FaceRef>,
     degenerate: Vec<u32>,
     bounds: Bounds,
@@ -123,10 +146,14 @@ impl TetMesh {
         stats.boundary_faces = adjacency.boundary.len();
         stats.non_manifold_faces = adjacency.non_manifold_faces;
         let bounds = Bounds::from_points(&nodes);
+        let cells = tets
+            .into_iter()
+            .zip(adjacency.neighbours)
+            .map(|(nodes, links)| TetCell { nodes, links })
+            .collect();
         Ok(TetMesh {
             nodes,
-            tets,
-            neighbours: adjacency.neighbours,
+            cells,
             boundary: adjacency.boundary,
             degenerate,
             bounds,
@@ -138,31 +165,52 @@ impl TetMesh {
         &self.nodes
     }
 
-    pub fn tets(&self) -> &[[u32; 4]] {
-        &self.tets
+    /// The node indices of every tet, in tet order.
+    pub fn tets(&self) -> impl ExactSizeIterator<Item = [u32; 4]> + Clone + '_ {
+        self.cells.iter().map(|cell| cell.nodes)
+    }
+
+    /// The node indices of tet t.
+    #[inline]
+    pub fn tet(&self, t: u32) -> [u32; 4] {
+        self.cells[t as usize].nodes
     }
 
     pub fn tet_count(&self) -> usize {
-        self.tets.len()
+        self.cells.len()
     }
 
     /// The four corner positions of tet `t`.
     #[inline]
     pub fn tet_points(&self, t: u32) -> [DVec3; 4] {
-        self.tets[t as usize].map(|n| self.nodes[n as usize])
+        self.tet(t).map(|n| self.nodes[n as usize])
     }
 
     /// The node indices of face `face` of tet `t`, counter-clockwise seen from outside.
     #[inline]
     pub fn face_nodes(&self, face: FaceRef) -> [u32; 3] {
-        let tet = self.tets[face.tet as usize];
+        let tet = self.tet(face.tet);
         FACE_VERTICES[face.face as usize].map(|i| tet[i])
+    }
+
+    /// Asks the memory system for the records of tet t's face neighbours other than the
+    /// one across `except`, which a walk through t will need next.
+    #[inline(always)]
+    pub fn prefetch_neighbours(&self, t: u32, except: u8) {
+        let links = self.cells[t as usize].links;
+        for (f, link) in links.iter().enumerate() {
+            if f as u8 != except {
+                if let Some(next) = link.get() {
+                    prefetch(&self.cells[next.tet as usize]);
+                }
+            }
+        }
     }
 
     /// The tet face on the other side of `face`, or None on the boundary.
     #[inline]
     pub fn neighbour(&self, face: FaceRef) -> Option<FaceRef> {
-        self.neighbours[face.tet as usize][face.face as usize].get()
+        self.cells[face.tet as usize].links[face.face as usize].get()
     }
 
     /// Faces with no neighbour (outer surface and the walls of holes).
@@ -209,8 +257,7 @@ impl TetMesh {
     pub fn memory_bytes(&self) -> usize {
         use std::mem::size_of;
         self.nodes.capacity() * size_of::<DVec3>()
-            + self.tets.capacity() * size_of::<[u32; 4]>()
-            + self.neighbours.capacity() * size_of::<[FaceLink; 4]>()
+            + self.cells.capacity() * size_of::<TetCell>()
             + self.boundary.capacity() * size_of::<FaceRef>()
             + self.degenerate.capacity() * size_of::<u32>()
     }
@@ -222,11 +269,8 @@ impl TetMesh {
     /// neighbour, and bounds that contain every node.
     pub fn validate(&self) -> Result<()> {
         let fail = |message: String| Err(Error::InvalidMesh(message));
-        if self.neighbours.len() != self.tets.len() {
-            return fail("adjacency and tet counts differ".into());
-        }
         let mut degenerate = self.degenerate.iter().peekable();
-        for (t, tet) in self.tets.iter().enumerate() {
+        for (t, tet) in self.tets().enumerate() {
             if let Some(&n) = tet.iter().find(|&&n| n as usize >= self.nodes.len()) {
                 return fail(format!("tet {t} references missing node {n}"));
             }
@@ -239,7 +283,7 @@ impl TetMesh {
             }
         }
         let mut boundary = Vec::new();
-        for t in 0..self.tets.len() as u32 {
+        for t in 0..self.cells.len() as u32 {
             for f in 0..4u8 {
                 let here = FaceRef { tet: t, face: f };
                 let Some(there) = self.neighbour(here) else {
@@ -358,7 +402,7 @@ mod tests {
     #[test]
     fn validate_catches_a_broken_link() {
         let mut mesh = two_tets(false);
-        mesh.neighbours[1] = [FaceLink::NONE; 4];
+        mesh.cells[1].links = [FaceLink::NONE; 4];
         assert!(mesh.validate().is_err());
     }
 }

@@ -115,7 +115,7 @@ pub fn occupied_submesh(
     transfer: &Transfer,
 ) -> Option<TetMesh> {
     let empty = |tet: &[u32; 4]| transfer.is_empty_over(&tet.map(|n| field.value(n)));
-    let occupied: Vec<[u32; 4]> = mesh.tets().iter().filter(|t| !empty(t)).copied().collect();
+    let occupied: Vec<[u32; 4]> = mesh.tets().filter(|t| !empty(t)).collect();
     if occupied.len() == mesh.tet_count() {
         return None;
     }
@@ -141,7 +141,7 @@ impl<'a> TetMedium<'a> {
             hash.f64(p.x).f64(p.y).f64(p.z);
         }
         for tet in mesh.tets() {
-            for &n in tet {
+            for n in tet {
                 hash.u64(u64::from(n));
             }
         }
@@ -198,7 +198,7 @@ impl Medium for TetMedium<'_> {
     fn node_sites(&self) -> Vec<Option<NodeSite>> {
         let mesh = self.walker.mesh;
         let mut sites = vec![None; mesh.nodes().len()];
-        for (cell, tet) in mesh.tets().iter().enumerate() {
+        for (cell, tet) in mesh.tets().enumerate() {
             let corners = tet.map(|n| mesh.nodes()[n as usize]);
             let inside = 0.25 * (corners[0] + corners[1] + corners[2] + corners[3]);
             for (&n, &position) in tet.iter().zip(&corners) {
@@ -214,7 +214,7 @@ impl Medium for TetMedium<'_> {
 
     fn node_weights(&self, cell: u32, p: DVec3) -> NodeWeights {
         let mesh = self.walker.mesh;
-        let tet = mesh.tets()[cell as usize];
+        let tet = mesh.tet(cell);
         // Clamped to [0, 1] and renormalised: p on a face may come out a rounding error
         // outside. A flat tet gives equal weights.
         let weights = mesh.barycentric(cell, p).map_or([0.25; 4], |w| {

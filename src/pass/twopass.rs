@@ -375,10 +375,7 @@ fn energize(
 /// The bounding sphere of the nodes of a mesh's tets, or None for a mesh without tets.
 fn occupied_sphere(mesh: &TetMesh) -> Option<SceneSphere> {
     let bounds = crate::geometry::Bounds::from_points(
-        mesh.tets()
-            .iter()
-            .flatten()
-            .map(|&n| &mesh.nodes()[n as usize]),
+        mesh.tets().flatten().map(|n| &mesh.nodes()[n as usize]),
     );
     (!bounds.is_empty()).then(|| SceneSphere {
         center: bounds.center(),
