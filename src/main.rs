@@ -434,10 +434,13 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
         );
     }
     for (&cell_type, &count) in &loaded.split_cells {
-        let (tets, how) = match cell_type {
-            meshhaze::mesh::split::PYRAMID => (2, ""),
-            meshhaze::mesh::split::WEDGE => (3, ""),
-            _ => (12, " around a centre node"),
+        let tets = meshhaze::mesh::split::tets_per_cell(cell_type);
+        let how = match cell_type {
+            meshhaze::mesh::split::HEXAHEDRON | meshhaze::mesh::split::VOXEL => {
+                " around a centre node"
+            }
+            meshhaze::mesh::split::QUADRATIC_TETRA => " at their mid-edge nodes",
+            _ => "",
         };
         println!(
             "  ({count} {} split into {tets} tets each{how}: {} tets; linear in each tet)",
@@ -1005,6 +1008,9 @@ fn note_field(loaded: &FieldFile) {
             m.field.name
         );
     }
+    if let Some(q) = &m.quadratic {
+        eprintln!("meshhaze: {}", quadratic_note(q, &m.field));
+    }
     let n = m.non_finite;
     if n.values > 0 {
         eprintln!(
@@ -1021,6 +1027,31 @@ fn note_field(loaded: &FieldFile) {
             }
         );
     }
+}
+
+/// What rendering quadratic tets linear on their 8 tets costs in accuracy.
+fn quadratic_note(
+    q: &meshhaze::io::QuadraticReport,
+    field: &meshhaze::field::NodalField,
+) -> String {
+    let (lo, hi) = field.range();
+    let relative = if hi > lo {
+        format!(" ({:.3} % of its range)", 100.0 * q.error_bound / (hi - lo))
+    } else {
+        String::new()
+    };
+    let curved = if q.curved > 0 {
+        format!(
+            "; {} of them curved, their geometry taken as the 8 straight tets through their nodes",
+            q.curved
+        )
+    } else {
+        String::new()
+    };
+    format!(
+        "{} quadratic tets rendered linear on 8 tets each: '{}' there differs from their quadratic shape functions by at most {:.3e}{relative}, exact at all 10 nodes{curved}",
+        q.cells, field.name, q.error_bound
+    )
 }
 
 fn print_bounds(b: meshhaze::geometry::Bounds) {

@@ -1096,3 +1096,117 @@ fn hexahedra_wedges_and_pyramids_split_conformingly() {
     assert_eq!(mesh.tet_count(), 12 * hexes + 3 * wedges + 2 * pyramids);
     assert!(hexes > 0 && wedges > 0 && pyramids > 0);
 }
+
+/// The faces of a mesh's tets that no other tet shares, as sorted node triples.
+fn boundary_triangles(mesh: &TetMesh) -> Vec<[glam::DVec3; 3]> {
+    mesh.boundary_faces()
+        .iter()
+        .map(|&f| mesh.face_nodes(f).map(|n| mesh.nodes()[n as usize]))
+        .collect()
+}
+
+#[test]
+fn quadratic_tets_from_gmsh_and_meshio_split_into_eight_with_a_bound_that_holds() {
+    let dir = data_dir().join("quadratic");
+    let load = |name: &str, array: &str| {
+        FieldMesh::load(&dir.join(name), &array.parse().unwrap())
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    let quadratic = |p: glam::DVec3| p.x * p.x + 2.0 * p.y * p.z - p.z + 0.5 * p.x * p.y;
+    let linear = |p: glam::DVec3| p.x - 2.0 * p.y + 3.0 * p.z;
+    let reference = load("box2.vtu", "quad");
+    let parents = 159;
+    assert_eq!(reference.cell_counts.get(&24), Some(&parents));
+    assert_eq!(reference.split_cells.get(&24), Some(&parents));
+    let sorted_tets = |m: &FieldMesh| {
+        let mut tets: Vec<[u32; 4]> = m
+            .mesh
+            .tets()
+            .map(|mut t| {
+                t.sort_unstable();
+                t
+            })
+            .collect();
+        tets.sort_unstable();
+        tets
+    };
+    // gmsh's own file (its node order for the last two mid-edge nodes) and meshio's legacy
+    // file give the same nodes, tets and values as meshio's VTU.
+    for name in ["box2.msh", "box2.vtk"] {
+        let other = load(name, "quad");
+        assert_eq!(other.mesh.nodes(), reference.mesh.nodes(), "{name}");
+        assert_eq!(sorted_tets(&other), sorted_tets(&reference), "{name}");
+        for (a, b) in other.field.values().iter().zip(reference.field.values()) {
+            assert!((a - b).abs() < 1e-14, "{name}: {a} {b}");
+        }
+    }
+    let mesh = &reference.mesh;
+    mesh.validate().unwrap();
+    assert_eq!(mesh.tet_count(), 8 * parents);
+    assert_eq!(mesh.stats().degenerate, 0);
+    assert!((mesh.quality().total_volume - 1.0 * 1.2 * 0.8).abs() < 1e-12);
+    // No crack: every face without a neighbour lies in a face of the box.
+    let on_box = |p: glam::DVec3| {
+        [p.x, p.y, p.z]
+            .iter()
+            .zip([1.0, 1.2, 0.8])
+            .map(|(&c, side)| c.abs() < 1e-12 || (c - side).abs() < 1e-12)
+            .collect::<Vec<bool>>()
+    };
+    for triangle in boundary_triangles(mesh) {
+        let flags = triangle.map(on_box);
+        assert!(
+            (0..3).any(|axis| flags.iter().all(|f| f[axis])),
+            "a boundary face inside the box: {triangle:?}"
+        );
+    }
+    // Inside, the linear function on the 8 tets stays within the stated bound of the
+    // quadratic, and the bound is not vacuous; a linear field is exact.
+    let q = reference.quadratic.as_ref().expect("a quadratic report");
+    assert_eq!((q.cells, q.curved), (parents, 0));
+    let lin = load("box2.vtu", "lin");
+    let lin_bound = lin.quadratic.as_ref().unwrap().error_bound;
+    assert!(lin_bound < 1e-12, "{lin_bound}");
+    let index = meshhaze::accel::MeshIndex::build(mesh);
+    let mut rng = StdRng::seed_from_u64(15);
+    let mut worst: f64 = 0.0;
+    for _ in 0..20_000 {
+        let p = glam::DVec3::new(
+            rng.random_range(0.0..1.0),
+            rng.random_range(0.0..1.2),
+            rng.random_range(0.0..0.8),
+        );
+        let t = index.locate(mesh, p).expect("inside the box");
+        let rendered = reference.field.interpolate(mesh, t, p).unwrap();
+        worst = worst.max((rendered - quadratic(p)).abs());
+        let rendered_linear = lin.field.interpolate(&lin.mesh, t, p).unwrap();
+        assert!((rendered_linear - linear(p)).abs() < 1e-12);
+    }
+    assert!(worst <= q.error_bound, "{worst} > {}", q.error_bound);
+    assert!(worst >= 0.1 * q.error_bound, "{worst} vs {}", q.error_bound);
+}
+
+#[test]
+fn curved_quadratic_tets_are_counted_and_split_through_their_nodes() {
+    let path = data_dir().join("quadratic/ball2.vtu");
+    let ball = FieldMesh::load(&path, &ArraySpec::default()).unwrap();
+    let q = ball.quadratic.as_ref().unwrap();
+    // tools/gen_test_quadratic.py: 78 tetra10, every one with a mid-edge node on the sphere.
+    assert_eq!((q.cells, q.curved), (78, 78));
+    let mesh = &ball.mesh;
+    mesh.validate().unwrap();
+    assert_eq!(mesh.stats().degenerate, 0);
+    // No crack: every boundary face has its three nodes on the sphere.
+    for triangle in boundary_triangles(mesh) {
+        assert!(
+            triangle.iter().all(|p| (p.length() - 1.0).abs() < 1e-9),
+            "{triangle:?}"
+        );
+    }
+    let ball_volume = 4.0 / 3.0 * std::f64::consts::PI;
+    let volume = mesh.quality().total_volume;
+    assert!(
+        volume < ball_volume && volume > 0.9 * ball_volume,
+        "{volume}"
+    );
+}

@@ -257,8 +257,16 @@ fn merge(listing: &Path, files: &[PathBuf]) -> Result<MeshData> {
         merged
             .tet_cells
             .extend(part.tet_cells.iter().map(|&c| cell_base + c));
+        merged.quadratic_tets.extend(
+            part.quadratic_tets
+                .iter()
+                .map(|cell| cell.map(|n| node_of(node_base + n as usize))),
+        );
         for (&t, &n) in &part.cell_counts {
             *merged.cell_counts.entry(t).or_default() += n;
+        }
+        for (&t, &n) in &part.split_cells {
+            *merged.split_cells.entry(t).or_default() += n;
         }
         merged.skipped_cells += part.skipped_cells;
         node_base += part.nodes.len();

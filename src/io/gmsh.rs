@@ -23,6 +23,7 @@ use super::scanner::Scanner;
 use super::vtk_legacy::collect_tets;
 use super::{Association, DataArray, MeshData, read_file};
 use crate::error::{Error, Place, Result};
+use crate::mesh::split;
 
 /// For a Gmsh element type: its number of nodes and the VTK cell type it corresponds to.
 fn element_kind(gmsh_type: i64) -> Option<(usize, u8)> {
@@ -374,6 +375,14 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
     };
     let counts = (data.nodes.len(), elements.tags.len());
     data.arrays = views_to_arrays(&r, views, &nodes, &element_index, counts);
+    // Gmsh numbers a 10-node tet's last two mid-edge nodes the other way round from VTK:
+    // its node 8 is on edge (2, 3) and 9 on (1, 3).
+    for (c, &cell_type) in elements.types.iter().enumerate() {
+        if cell_type == u64::from(split::QUADRATIC_TETRA) {
+            let first = elements.offsets[c] as usize;
+            elements.connectivity.swap(first + 8, first + 9);
+        }
+    }
     let places = &elements.places;
     collect_tets(
         path,

@@ -30,6 +30,7 @@ use crate::field::NodalField;
 use crate::field::grid::{Sampling, VoxelGrid};
 use crate::mesh::TetMesh;
 use crate::mesh::renumber::Renumbering;
+use crate::mesh::split;
 use crate::scatter::{self, ScatterOptions, ScatterReport};
 pub use collection::TimeChoice;
 
@@ -91,8 +92,11 @@ pub struct MeshData {
     pub cell_counts: CellCounts,
     /// Cells of dimension 0 to 2 (vertices, lines, boundary triangles), skipped.
     pub skipped_cells: usize,
-    /// Hexahedra, voxels, wedges and pyramids split into tets, by VTK type.
+    /// Hexahedra, voxels, wedges, pyramids and quadratic tets split into tets, by VTK type.
     pub split_cells: CellCounts,
+    /// The nodes of each quadratic tet (VTK order), kept to bound how far the linear
+    /// function on its 8 tets is from its own quadratic one.
+    pub quadratic_tets: Vec<[u32; 10]>,
     pub arrays: Vec<DataArray>,
     /// For a regular grid (STRUCTURED_POINTS, ImageData): its lattice, instead of cells.
     pub lattice: Option<Lattice>,
@@ -212,6 +216,47 @@ pub struct NonFinite {
     pub policy: NanPolicy,
 }
 
+/// Quadratic (10-node) tets, each rendered linear on its 8 tets: how many, how many are
+/// curved (a mid-edge node off its straight edge), and the largest difference from the
+/// tets' own quadratic function ([`split::quadratic_error_bound`]), over every quadratic tet.
+#[derive(Debug, Clone, PartialEq)]
+pub struct QuadraticReport {
+    pub cells: usize,
+    pub curved: usize,
+    pub error_bound: f64,
+}
+
+impl QuadraticReport {
+    /// None when there are no quadratic tets.
+    fn of(cells: &[[u32; 10]], nodes: &[DVec3], values: &[f64]) -> Option<QuadraticReport> {
+        if cells.is_empty() {
+            return None;
+        }
+        let curved = cells
+            .iter()
+            .filter(|cell| {
+                split::QUADRATIC_TETRA_EDGES
+                    .iter()
+                    .enumerate()
+                    .any(|(k, &(i, j))| {
+                        let (a, b) = (nodes[cell[i] as usize], nodes[cell[j] as usize]);
+                        let off = nodes[cell[4 + k] as usize].distance(0.5 * (a + b));
+                        off > 1e-9 * a.distance(b)
+                    })
+            })
+            .count();
+        let error_bound = cells
+            .iter()
+            .filter_map(|cell| split::quadratic_error_bound(cell, nodes, values))
+            .fold(0.0, f64::max);
+        Some(QuadraticReport {
+            cells: cells.len(),
+            curved,
+            error_bound,
+        })
+    }
+}
+
 /// Time spent in each stage of loading.
 #[derive(Debug, Clone, Default)]
 pub struct LoadTimes {
@@ -229,6 +274,8 @@ pub struct FieldMesh {
     pub skipped_cells: usize,
     /// Cells split into tets, by VTK type ([`crate::mesh::split`]).
     pub split_cells: CellCounts,
+    /// For quadratic tets: how far the rendered field can be from their quadratic function.
+    pub quadratic: Option<QuadraticReport>,
     /// Every array of the file, the chosen one included.
     pub arrays: Vec<DataArray>,
     pub times: LoadTimes,
@@ -386,6 +433,7 @@ impl FieldMesh {
         } else {
             None
         };
+        let quadratic = QuadraticReport::of(&data.quadratic_tets, &data.nodes, field.values());
         // Near in space, near in memory (the file's numbering is not kept).
         let renumbering = Renumbering::along_hilbert(&data.nodes, &data.tets);
         let (nodes, tets, values) = renumbering.apply(&data.nodes, &data.tets, field.values());
@@ -402,6 +450,7 @@ impl FieldMesh {
             cell_counts: data.cell_counts,
             skipped_cells: data.skipped_cells,
             split_cells: data.split_cells,
+            quadratic,
             arrays: data.arrays,
             times,
             scatter: report,

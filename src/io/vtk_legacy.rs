@@ -603,7 +603,7 @@ pub(super) fn collect_tets(
                     ),
                 ));
             }
-            let mut nodes = [0u32; 8];
+            let mut nodes = [0u32; 10];
             for (k, &node) in connectivity[a..b].iter().enumerate() {
                 if node >= original_nodes as u64 {
                     return Err(Error::parse(
@@ -617,11 +617,14 @@ pub(super) fn collect_tets(
                 nodes[k] = node as u32;
             }
             let centre = (original_nodes + centres.len()) as u32;
+            if cell_type == split::QUADRATIC_TETRA {
+                data.quadratic_tets.push(nodes);
+            }
             if matches!(cell_type, split::HEXAHEDRON | split::VOXEL) {
-                centres.push(nodes);
+                centres.push(std::array::from_fn(|k| nodes[k]));
             }
             let before = data.tets.len();
-            split::split(cell_type, &nodes[..n], centre, &mut data.tets);
+            split::split(cell_type, &nodes[..n], centre, &data.nodes, &mut data.tets);
             data.tet_cells
                 .extend(std::iter::repeat_n(c as u32, data.tets.len() - before));
             *data.split_cells.entry(cell_type).or_default() += 1;
@@ -644,7 +647,7 @@ pub(super) fn collect_tets(
         return Err(Error::unsupported(
             path,
             format!(
-                "cells other than tetrahedra, hexahedra, voxels, wedges and pyramids are not supported yet: {} (and {} tetra); split them into tetrahedra first",
+                "cells other than tetrahedra (linear or 10-node), hexahedra, voxels, wedges and pyramids are not supported yet: {} (and {} tetra); split them into tetrahedra first",
                 listed.join(", "),
                 data.cell_counts.get(&TETRA).copied().unwrap_or(0)
             ),
