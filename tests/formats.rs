@@ -667,6 +667,22 @@ fn cell_data_averaged_to_nodes_reproduces_a_linear_cell_field_inside() {
     // Constant cell data stays constant, at every node.
     let constant = meshhaze::io::cell_to_nodes(&nodes, &tets, &vec![3.5; tets.len()]);
     assert!(constant.iter().all(|&v| (v - 3.5).abs() < 1e-14));
+    // Weighted by volume: two tets on the face (a, b, c), of volumes 1/6 (value 1) and 5/6
+    // (value 0), give its nodes 1/6 (a plain mean would give 1/2).
+    let nodes = [
+        glam::DVec3::ZERO,
+        glam::DVec3::X,
+        glam::DVec3::Y,
+        glam::DVec3::Z,
+        glam::DVec3::new(0.0, 0.0, -5.0),
+    ];
+    let values = meshhaze::io::cell_to_nodes(&nodes, &[[0, 1, 2, 3], [0, 2, 1, 4]], &[1.0, 0.0]);
+    for (v, expected) in values
+        .iter()
+        .zip([1.0 / 6.0, 1.0 / 6.0, 1.0 / 6.0, 1.0, 0.0])
+    {
+        assert!((v - expected).abs() < 1e-15, "{values:?}");
+    }
 }
 
 /// A NaN at node 3: refused by default (naming node and line), taken as 0 with `--nan
@@ -1208,5 +1224,120 @@ fn curved_quadratic_tets_are_counted_and_split_through_their_nodes() {
     assert!(
         volume < ball_volume && volume > 0.9 * ball_volume,
         "{volume}"
+    );
+}
+
+#[test]
+fn a_gmsh_mesh_repeated_before_its_views_loads_once_and_a_different_one_is_refused() {
+    // gmsh's default PostProcessing.SaveMesh 1 writes the mesh sections again before each
+    // view it appends: build such a file from box2.msh (mesh, then views).
+    let text = std::fs::read_to_string(data_dir().join("quadratic/box2.msh")).unwrap();
+    let end = text.find("$EndElements\n").unwrap() + "$EndElements\n".len();
+    let (mesh, views) = text.split_at(end);
+    let dir = tempfile::tempdir().unwrap();
+    let repeated = dir.path().join("repeated.msh");
+    std::fs::write(&repeated, format!("{mesh}{mesh}{views}")).unwrap();
+    let spec: ArraySpec = "quad".parse().unwrap();
+    let once = FieldMesh::load(&data_dir().join("quadratic/box2.msh"), &spec).unwrap();
+    let twice = FieldMesh::load(&repeated, &spec).unwrap();
+    assert_eq!(twice.mesh.nodes(), once.mesh.nodes());
+    assert_eq!(
+        twice.mesh.tets().collect::<Vec<_>>(),
+        once.mesh.tets().collect::<Vec<_>>()
+    );
+    assert_eq!(twice.field.values(), once.field.values());
+
+    // The second copy with one coordinate changed, or one node of one element: refused
+    // at the second section.
+    let second_line = |section: &str| {
+        let first = text.find(section).unwrap();
+        mesh[..first].lines().count() + mesh.lines().count() + 1
+    };
+    let moved = {
+        let end_nodes = mesh.find("\n$EndNodes").unwrap();
+        let last = mesh[..end_nodes].rfind('\n').unwrap() + 1; // the last node's coordinates
+        format!("{}0.123 0.456 0.789{}", &mesh[..last], &mesh[end_nodes..])
+    };
+    let elements_at = mesh.find("$Elements").unwrap();
+    let renumbered = {
+        let tail = &mesh[elements_at..];
+        let line = tail.lines().nth(3).unwrap(); // the first element
+        let mut fields: Vec<&str> = line.split_whitespace().collect();
+        fields.swap(1, 2);
+        mesh[..elements_at].to_string() + &tail.replacen(line, &fields.join(" "), 1)
+    };
+    for (altered, section) in [(moved, "$Nodes"), (renumbered, "$Elements")] {
+        let path = dir.path().join("altered.msh");
+        std::fs::write(&path, format!("{mesh}{altered}{views}")).unwrap();
+        let message = FieldMesh::load(&path, &spec).err().unwrap().to_string();
+        let expected = format!("line {}", second_line(section));
+        assert!(
+            message.contains(&expected) && message.contains(&format!("a second {section} section")),
+            "{message} (expected {expected})"
+        );
+    }
+}
+
+/// An ASCII .vtu of tets, for hand-made piece sets.
+fn vtu_of_tets(points: &[[f64; 3]], tets: &[[u32; 4]]) -> String {
+    let coordinates: Vec<String> = points.iter().flatten().map(|c| c.to_string()).collect();
+    let connectivity: Vec<String> = tets.iter().flatten().map(|n| n.to_string()).collect();
+    let offsets: Vec<String> = (1..=tets.len()).map(|k| (4 * k).to_string()).collect();
+    format!(
+        "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n\
+         <UnstructuredGrid><Piece NumberOfPoints=\"{}\" NumberOfCells=\"{}\">\n\
+         <Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">{}</DataArray></Points>\n\
+         <Cells><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">{}</DataArray>\n\
+         <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">{}</DataArray>\n\
+         <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">{}</DataArray></Cells>\n\
+         </Piece></UnstructuredGrid></VTKFile>\n",
+        points.len(),
+        tets.len(),
+        coordinates.join(" "),
+        connectivity.join(" "),
+        offsets.join(" "),
+        vec!["10"; tets.len()].join(" ")
+    )
+}
+
+/// Welding joins equal nodes of different pieces only: a crack inside one piece (two tets
+/// on one face, each with its own copies of its nodes) stays open.
+#[test]
+fn pvtu_welding_keeps_a_crack_inside_a_piece_open() {
+    let (o, x, y, z) = (
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+    );
+    // Piece 0: tet A = (o, x, y, z), and tet B on A's face (x, y, z) through copies of it.
+    let piece0 = vtu_of_tets(
+        &[o, x, y, z, x, y, z, [1.0, 1.0, 1.0]],
+        &[[0, 1, 2, 3], [4, 5, 6, 7]],
+    );
+    // Piece 1: tet C on A's face (o, x, y), with its own copies (VTK's piece interface).
+    let piece1 = vtu_of_tets(&[o, x, y, [0.0, 0.0, -1.0]], &[[0, 1, 2, 3]]);
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("crack_0.vtu"), piece0).unwrap();
+    std::fs::write(dir.path().join("crack_1.vtu"), piece1).unwrap();
+    let listing = dir.path().join("crack.pvtu");
+    std::fs::write(
+        &listing,
+        "<VTKFile type=\"PUnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n\
+         <PUnstructuredGrid GhostLevel=\"0\"><PPoints><PDataArray type=\"Float64\" NumberOfComponents=\"3\"/></PPoints>\n\
+         <Piece Source=\"crack_0.vtu\"/><Piece Source=\"crack_1.vtu\"/></PUnstructuredGrid></VTKFile>\n",
+    )
+    .unwrap();
+    let data = read_mesh_data(&listing).unwrap();
+    assert_eq!(
+        data.nodes.len(),
+        8 + 4 - 3,
+        "o, x, y of piece 1 welded; the crack kept"
+    );
+    let mesh = TetMesh::new(data.nodes, data.tets).unwrap();
+    assert_eq!(
+        mesh.stats().boundary_faces,
+        3 * 4 - 2,
+        "A and C share a face; A and B do not"
     );
 }

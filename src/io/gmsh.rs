@@ -247,6 +247,36 @@ impl NodeTable {
         }
     }
 
+    /// Every (tag, storage index) of the table.
+    fn entries(&self) -> Box<dyn Iterator<Item = (i64, u32)> + '_> {
+        match &self.dense {
+            Some((min, table)) => Box::new(
+                table
+                    .iter()
+                    .enumerate()
+                    .filter(|&(_, &i)| i != u32::MAX)
+                    .map(move |(k, &i)| (min + k as i64, i)),
+            ),
+            None => Box::new(self.sparse.iter().map(|(&tag, &i)| (tag, i))),
+        }
+    }
+
+    /// Whether `other`, with node positions `other_positions`, holds exactly the nodes of
+    /// this table at `positions`: the same tags at the same places (tags are unique in
+    /// both, so equal counts and every tag found make a bijection).
+    fn same_nodes(
+        &self,
+        positions: &[DVec3],
+        other: &NodeTable,
+        other_positions: &[DVec3],
+    ) -> bool {
+        positions.len() == other_positions.len()
+            && other.entries().all(|(tag, i)| {
+                self.index(tag)
+                    .is_some_and(|j| positions[j as usize] == other_positions[i as usize])
+            })
+    }
+
     fn get(&self, r: &Reader, tag: i64, at: usize, element: i64) -> Result<u64> {
         self.index(tag).map(u64::from).ok_or_else(|| {
             r.error(
@@ -339,7 +369,45 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
             // 4.1 binary: everything after the section's line is binary.
             r.s.start_binary_block();
         }
+        // gmsh writes the mesh again before the views it saves with PostProcessing.SaveMesh
+        // 1 (its default): a repeated section must hold the same nodes or elements.
+        let repeated = match section {
+            "Nodes" => !data.nodes.is_empty(),
+            "Elements" => !elements.types.is_empty(),
+            _ => false,
+        };
         match section {
+            "Nodes" if repeated => {
+                let (mut again, mut table) = (MeshData::default(), NodeTable::default());
+                if version_4 {
+                    read_nodes_41(&mut r, &mut again, &mut table)?;
+                } else {
+                    read_nodes_22(&mut r, &mut again, &mut table)?;
+                }
+                if !nodes.same_nodes(&data.nodes, &table, &again.nodes) {
+                    return Err(r.error(
+                        at,
+                        "a second $Nodes section with other nodes: meshhaze reads one mesh per file",
+                    ));
+                }
+            }
+            "Elements" if repeated => {
+                let mut again = Elements::default();
+                if version_4 {
+                    read_elements_41(&mut r, &nodes, &mut again)?;
+                } else {
+                    read_elements_22(&mut r, &nodes, &mut again)?;
+                }
+                let same = again.types == elements.types
+                    && again.connectivity == elements.connectivity
+                    && again.tags == elements.tags;
+                if !same {
+                    return Err(r.error(
+                        at,
+                        "a second $Elements section with other elements: meshhaze reads one mesh per file",
+                    ));
+                }
+            }
             "Nodes" if version_4 => read_nodes_41(&mut r, &mut data, &mut nodes)?,
             "Nodes" => read_nodes_22(&mut r, &mut data, &mut nodes)?,
             "Elements" if version_4 => read_elements_41(&mut r, &nodes, &mut elements)?,
