@@ -27,9 +27,9 @@ fn passes(c: &mut Criterion) {
     };
     let scene = Scene::resolve(spec, &loaded, None).unwrap();
     // As a run does: walk only the tets that hold haze.
-    let occupied = occupied_submesh(&loaded.mesh, &loaded.field, &scene.transfer).unwrap();
+    let (occupied, field) = occupied_submesh(&loaded.mesh, &loaded.field, &scene.transfer).unwrap();
     let occupied_index = MeshIndex::build(&occupied);
-    let medium = TetMedium::new(&occupied, &loaded.field, &occupied_index, scene.transfer);
+    let medium = TetMedium::new(&occupied, &field, &occupied_index, scene.transfer);
     let pass1 = Energize {
         medium: &medium,
         coefficients: scene.coefficients,

@@ -17,7 +17,7 @@ use meshhaze::io::image::{Exposure, write_image};
 use meshhaze::io::{
     ArraySpec, Association, FieldFile, FieldMesh, GridFile, read_surfaces, vtk_legacy,
 };
-use meshhaze::io::{LoadOptions, NanPolicy, TimeChoice};
+use meshhaze::io::{CellData, LoadOptions, NanPolicy, TimeChoice};
 use meshhaze::light::{Light, Spot};
 use meshhaze::optics::grid_medium::GridMedium;
 use meshhaze::optics::medium::TetMedium;
@@ -65,7 +65,8 @@ struct RenderArgs {
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// The array: NAME, NAME:K or NAME:magnitude, then @point or @cell where both exist;
-    /// cell arrays are averaged to the nodes by volume (default: the first point array).
+    /// a cell array is averaged to the nodes by volume or, with --cell-data constant, kept
+    /// per cell (default: the first point array).
     #[arg(long)]
     array: Option<String>,
     /// The value window LO,HI mapped to density 0..1 (default: the data range).
@@ -265,6 +266,10 @@ struct InputArgs {
     /// zero, or skip-cells (leave out the tets that touch one).
     #[arg(long, value_enum)]
     nan: Option<NanPolicy>,
+    /// A cell array as the field: nodal (default: averaged to the nodes weighted by
+    /// volume, then linear in each tet) or constant (each cell's own value, exact).
+    #[arg(long, value_enum)]
+    cell_data: Option<CellData>,
     /// For a .pvd collection: the time step at this time (default: the first).
     #[arg(long, conflicts_with = "step", allow_hyphen_values = true)]
     time: Option<f64>,
@@ -293,6 +298,7 @@ impl InputArgs {
                 slab_thickness: self.slab_thickness,
             },
             nan: self.nan.unwrap_or_default(),
+            cell_data: self.cell_data.unwrap_or_default(),
             time: TimeChoice::from_flags(self.time, self.step),
         }
     }
@@ -450,20 +456,23 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
     }
     print_arrays(&loaded.arrays);
     let (lo, hi) = loaded.field.range();
-    let source = match loaded.source {
-        Association::Point => "",
-        Association::Cell => " (cell data averaged to the nodes, weighted by volume)",
+    let source = match (loaded.source, loaded.field.cell_values().is_some()) {
+        (Association::Point, _) => "",
+        (Association::Cell, false) => " (cell data averaged to the nodes, weighted by volume)",
+        (Association::Cell, true) => " (cell data, constant per cell)",
     };
     println!(
         "field: '{}'{source}, range [{lo:.6e}, {hi:.6e}]",
         loaded.field.name
     );
     let (w_lo, w_hi) = transfer.window();
-    let empty = mesh
-        .tets()
-        .filter(|tet| {
-            tet.iter()
-                .all(|&n| transfer.density(loaded.field.value(n)) == 0.0)
+    let empty = (0..mesh.tet_count() as u32)
+        .filter(|&t| match loaded.field.cell_values() {
+            Some(per_tet) => transfer.density(per_tet[t as usize]) == 0.0,
+            None => mesh
+                .tet(t)
+                .iter()
+                .all(|&n| transfer.density(loaded.field.value(n)) == 0.0),
         })
         .count();
     println!(
@@ -642,6 +651,7 @@ impl RenderArgs {
             sample_interpolation: self.input.interpolation,
             slab_thickness: self.input.slab_thickness,
             nan: self.input.nan,
+            cell_data: self.input.cell_data,
             time: self.input.time,
             step: self.input.step,
         })
@@ -1003,10 +1013,7 @@ fn note_field(loaded: &FieldFile) {
         return;
     };
     if m.source == Association::Cell {
-        eprintln!(
-            "meshhaze: '{}' is cell data: averaged to the nodes, weighted by the tets' volumes",
-            m.field.name
-        );
+        eprintln!("meshhaze: {}", cell_data_note(m));
     }
     if let Some(q) = &m.quadratic {
         eprintln!("meshhaze: {}", quadratic_note(q, &m.field));
@@ -1026,6 +1033,21 @@ fn note_field(loaded: &FieldFile) {
                 _ => "taken as 0 (--nan zero)".to_string(),
             }
         );
+    }
+}
+
+/// How a cell array became the field.
+fn cell_data_note(m: &meshhaze::io::FieldMesh) -> String {
+    if m.field.cell_values().is_some() {
+        format!(
+            "'{}' is cell data: each cell's value, constant over its tets (--cell-data constant)",
+            m.field.name
+        )
+    } else {
+        format!(
+            "'{}' is cell data: averaged to the nodes, weighted by the tets' volumes (--cell-data nodal, the default; --cell-data constant keeps each cell's value)",
+            m.field.name
+        )
     }
 }
 

@@ -11,8 +11,8 @@ use crate::camera::Camera;
 use crate::error::{Error, Result};
 use crate::field::{Outside, Scale, Transfer};
 use crate::geometry::Bounds;
+use crate::io::{CellData, LoadOptions, NanPolicy, TimeChoice};
 use crate::io::{FieldMesh, GridFile};
-use crate::io::{LoadOptions, NanPolicy, TimeChoice};
 use crate::light::{Light, SceneSphere};
 use crate::optics::bins::DirectionBins;
 use crate::optics::grid_medium::GridInterpolation;
@@ -67,6 +67,8 @@ pub struct SceneSpec {
     pub slab_thickness: Option<f64>,
     /// A mesh field's NaN and infinite values: refuse, zero or skip-cells.
     pub nan: Option<NanPolicy>,
+    /// A cell array: averaged to the nodes (nodal) or constant per cell.
+    pub cell_data: Option<CellData>,
     /// For a `.pvd` collection: the time step at this time.
     pub time: Option<f64>,
     /// For a `.pvd` collection: the N-th time step (from 0, in increasing time).
@@ -126,6 +128,7 @@ impl SceneSpec {
             sample_interpolation,
             slab_thickness,
             nan,
+            cell_data,
             time,
             step
         )
@@ -140,6 +143,7 @@ impl SceneSpec {
                 slab_thickness: self.slab_thickness,
             },
             nan: self.nan.unwrap_or_default(),
+            cell_data: self.cell_data.unwrap_or_default(),
             time: TimeChoice::from_flags(self.time, self.step),
         }
     }

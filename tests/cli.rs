@@ -487,3 +487,55 @@ fn samples_are_tetrahedralized_and_resampled_onto_another_mesh() {
     );
     assert!(text(&out.stderr).contains(&format!("{outside} outside")));
 }
+
+/// `--cell-data constant` through info and a render whose window leaves some cells empty
+/// (the walk then skips them with their own values).
+#[test]
+fn cell_data_constant_is_said_and_renders_with_empty_cells_skipped() {
+    let file = "tests/data/gmsh/box_41_binary.msh";
+    let out = meshhaze(&["info", file, "--array", "cid", "--cell-data", "constant"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(
+        text(&out.stdout).contains("field: 'cid' (cell data, constant per cell)"),
+        "{}",
+        text(&out.stdout)
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let (image, report) = (dir.path().join("cid.png"), dir.path().join("cid.json"));
+    let run = meshhaze(&[
+        file,
+        "--array",
+        "cid",
+        "--cell-data",
+        "constant",
+        "--range",
+        "21000,24000",
+        "--rays",
+        "5000",
+        "--size",
+        "32x24",
+        "-o",
+        image.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ]);
+    let stderr = text(&run.stderr);
+    assert!(run.status.success(), "{stderr}");
+    assert!(
+        stderr.contains("constant over its tets (--cell-data constant)"),
+        "{stderr}"
+    );
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    let left_out = json["left_out"].to_string();
+    assert!(left_out.contains("empty tets"), "{left_out}");
+    let energy = &json["energy"];
+    let emitted = energy["emitted"].as_f64().unwrap();
+    let out_sum = energy["absorbed_medium"].as_f64().unwrap()
+        + energy["absorbed_surfaces"].as_f64().unwrap()
+        + energy["escaped"].as_f64().unwrap()
+        + energy["truncated"].as_f64().unwrap();
+    assert!(
+        emitted > 0.0 && ((emitted - out_sum) / emitted).abs() < 1e-6,
+        "{energy}"
+    );
+}

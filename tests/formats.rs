@@ -1341,3 +1341,58 @@ fn pvtu_welding_keeps_a_crack_inside_a_piece_open() {
         "A and C share a face; A and B do not"
     );
 }
+
+/// `--cell-data constant`: each tet carries its own cell's value (gmsh's element view
+/// `cid` = the element tag), the node values stay the volume-weighted averages.
+#[test]
+fn cell_data_constant_keeps_each_cells_value_on_its_tets() {
+    use meshhaze::io::{CellData, FieldFile, LoadOptions};
+    let path = gmsh_dir().join("box_41_binary.msh");
+    let spec: ArraySpec = "cid".parse().unwrap();
+    let load = |cell_data| {
+        let options = LoadOptions {
+            cell_data,
+            ..LoadOptions::default()
+        };
+        match FieldFile::load(&path, &spec, &options).unwrap() {
+            FieldFile::Mesh(m) => m,
+            FieldFile::Grid(_) => panic!("a mesh"),
+        }
+    };
+    let constant = load(CellData::Constant);
+    let nodal = load(CellData::Nodal);
+    assert!(nodal.field.cell_values().is_none());
+    assert_eq!(constant.field.values(), nodal.field.values());
+    // The file's own value of each tet, found by its corners.
+    let data = read_mesh_data(&path).unwrap();
+    let cid = array(&data, "cid");
+    let key = |corners: [glam::DVec3; 4]| {
+        let mut bits = corners.map(|p| p.to_array().map(f64::to_bits));
+        bits.sort_unstable();
+        bits
+    };
+    let by_corners: std::collections::HashMap<_, f64> = data
+        .tets
+        .iter()
+        .zip(&data.tet_cells)
+        .map(|(tet, &c)| (key(tet.map(|n| data.nodes[n as usize])), cid[c as usize]))
+        .collect();
+    let mesh = &constant.mesh;
+    let per_tet = constant.field.cell_values().expect("constant per tet");
+    assert_eq!(per_tet.len(), mesh.tet_count());
+    for t in 0..mesh.tet_count() as u32 {
+        assert_eq!(per_tet[t as usize], by_corners[&key(mesh.tet_points(t))]);
+        let centroid = mesh.tet_points(t).iter().sum::<glam::DVec3>() / 4.0;
+        assert_eq!(
+            constant.field.interpolate(mesh, t, centroid),
+            Some(per_tet[t as usize])
+        );
+    }
+    let (lo, hi) = constant.field.range();
+    let expected = per_tet
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+            (a.min(v), b.max(v))
+        });
+    assert_eq!((lo, hi), expected);
+}

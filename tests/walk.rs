@@ -457,3 +457,36 @@ fn a_flat_tet_between_non_conforming_halves_is_walked_through() {
         assert!((walk_integral(&segments, &ray) - exact).abs() <= 1e-12);
     }
 }
+
+/// A field constant per tet (`--cell-data constant`): every segment carries its tet's
+/// value, and the line integral across a jump between two regions is exact.
+#[test]
+fn a_field_constant_per_tet_is_integrated_exactly_across_its_jumps() {
+    let (nodes, tets) = Lattice::new(4, 0.25).build();
+    let mesh = TetMesh::new(nodes, tets).unwrap();
+    let index = MeshIndex::build(&mesh);
+    // 1 where the tet's centroid has x < 1/2, else 3: a jump on the lattice plane x = 1/2.
+    let per_tet: Vec<f64> = (0..mesh.tet_count() as u32)
+        .map(|t| {
+            let centroid = mesh.tet_points(t).iter().sum::<DVec3>() / 4.0;
+            if centroid.x < 0.5 { 1.0 } else { 3.0 }
+        })
+        .collect();
+    let node_values = vec![0.0; mesh.nodes().len()];
+    let walker =
+        meshhaze::accel::TetWalker::new(&mesh, &node_values, &index).constant_per_tet(&per_tet);
+    let mut rng = StdRng::seed_from_u64(5);
+    for _ in 0..200 {
+        let (y, z) = (rng.random_range(0.01..0.99), rng.random_range(0.01..0.99));
+        let ray = Ray::new(DVec3::new(-1.0, y, z), DVec3::X);
+        let mut integral = 0.0;
+        for s in walker.walk(ray, 0.0, f64::INFINITY) {
+            assert_eq!(
+                (s.v_in, s.v_out),
+                (per_tet[s.tet as usize], per_tet[s.tet as usize])
+            );
+            integral += (s.t_out - s.t_in) * s.v_in;
+        }
+        assert!((integral - 2.0).abs() < 1e-12, "{integral}");
+    }
+}

@@ -145,12 +145,14 @@ struct TetCrossing {
     v_out: f64,
 }
 
-/// Everything a walk needs: the mesh, the node values and the mesh's index.
+/// Everything a walk needs: the mesh, the node values and the mesh's index; for a field
+/// constant per tet, the value of each tet (then each segment has v_in = v_out = its tet's).
 #[derive(Clone, Copy)]
 pub struct TetWalker<'a> {
     pub mesh: &'a TetMesh,
     pub values: &'a [f64],
     pub index: &'a MeshIndex,
+    pub cell_values: Option<&'a [f64]>,
 }
 
 impl<'a> TetWalker<'a> {
@@ -160,6 +162,16 @@ impl<'a> TetWalker<'a> {
             mesh,
             values,
             index,
+            cell_values: None,
+        }
+    }
+
+    /// The walker of a field constant in each tet t at `per_tet[t]`.
+    pub fn constant_per_tet(self, per_tet: &'a [f64]) -> TetWalker<'a> {
+        debug_assert_eq!(per_tet.len(), self.mesh.tet_count());
+        TetWalker {
+            cell_values: Some(per_tet),
+            ..self
         }
     }
 
@@ -443,7 +455,14 @@ impl Iterator for Walk<'_> {
                         }
                     };
                     if segment.t_out > segment.t_in {
-                        return Some(segment);
+                        return Some(match self.walker.cell_values {
+                            Some(per_tet) => Segment {
+                                v_in: per_tet[tet as usize],
+                                v_out: per_tet[tet as usize],
+                                ..segment
+                            },
+                            None => segment,
+                        });
                     }
                 }
             }

@@ -12,12 +12,17 @@ use glam::DVec3;
 use crate::mesh::TetMesh;
 
 /// A scalar value per mesh node (P1 field): inside a tet the value is the barycentric
-/// blend of its four node values, so along a straight segment it is linear.
+/// blend of its four node values, so along a straight segment it is linear. Cell data may
+/// instead be constant per tet (`--cell-data constant`): then each tet has its own value and
+/// the node values (their volume-weighted averages) serve only where a value at a node is
+/// asked for.
 #[derive(Debug, Clone)]
 pub struct NodalField {
     /// What the values are: the array name, with the component or "magnitude" if chosen.
     pub name: String,
     values: Vec<f64>,
+    /// For a field constant per tet: the value of each tet.
+    cell_values: Option<Vec<f64>>,
     range: (f64, f64),
 }
 
@@ -33,7 +38,43 @@ impl NodalField {
         NodalField {
             name: name.into(),
             values,
+            cell_values: None,
             range,
+        }
+    }
+
+    /// A field constant in each tet t at `per_tet[t]`, with `values` at the nodes; its range
+    /// is that of the tets' values.
+    pub fn constant_per_tet(
+        name: impl Into<String>,
+        values: Vec<f64>,
+        per_tet: Vec<f64>,
+    ) -> NodalField {
+        let range = NodalField::new("", per_tet.clone()).range;
+        NodalField {
+            name: name.into(),
+            values,
+            cell_values: Some(per_tet),
+            range,
+        }
+    }
+
+    /// For a field constant per tet, the value of each tet.
+    pub fn cell_values(&self) -> Option<&[f64]> {
+        self.cell_values.as_deref()
+    }
+
+    /// The same field on the tets `kept` of its mesh (in that order), as a sub-mesh with the
+    /// same nodes sees it.
+    pub fn on_tets(&self, kept: &[u32]) -> NodalField {
+        NodalField {
+            name: self.name.clone(),
+            values: self.values.clone(),
+            cell_values: self
+                .cell_values
+                .as_ref()
+                .map(|c| kept.iter().map(|&t| c[t as usize]).collect()),
+            range: self.range,
         }
     }
 
@@ -46,20 +87,25 @@ impl NodalField {
         self.values[node as usize]
     }
 
-    /// (min, max) over the nodes; (inf, -inf) for an empty field.
+    /// (min, max) over the nodes (over the tets for a field constant per tet); (inf, -inf)
+    /// for an empty field.
     pub fn range(&self) -> (f64, f64) {
         self.range
     }
 
-    /// The interpolated value at p in tet t: sum_i w_i v_i with barycentric weights w.
-    /// None for a degenerate tet.
+    /// The interpolated value at p in tet t: sum_i w_i v_i with barycentric weights w (the
+    /// tet's own value for a field constant per tet). None for a degenerate tet.
     pub fn interpolate(&self, mesh: &TetMesh, t: u32, p: DVec3) -> Option<f64> {
         let w = mesh.barycentric(t, p)?;
+        if let Some(per_tet) = &self.cell_values {
+            return Some(per_tet[t as usize]);
+        }
         let nodes = mesh.tet(t);
         Some((0..4).map(|i| w[i] * self.value(nodes[i])).sum())
     }
 
     pub fn memory_bytes(&self) -> usize {
-        self.values.capacity() * std::mem::size_of::<f64>()
+        (self.values.capacity() + self.cell_values.as_ref().map_or(0, Vec::capacity))
+            * std::mem::size_of::<f64>()
     }
 }

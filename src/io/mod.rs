@@ -195,12 +195,35 @@ pub enum NanPolicy {
     SkipCells,
 }
 
+/// How a cell array becomes the field.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Default,
+    clap::ValueEnum,
+    serde::Serialize,
+    serde::Deserialize,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum CellData {
+    /// Averaged to the nodes weighted by volume ([`cell_to_nodes`]), then linear in each tet.
+    #[default]
+    Nodal,
+    /// Each cell's own value, constant over its tets (exact per segment).
+    Constant,
+}
+
 /// How a field file becomes a field.
 #[derive(Debug, Clone, Copy, Default)]
 pub struct LoadOptions {
     /// For scattered samples: how they become cells.
     pub scatter: ScatterOptions,
     pub nan: NanPolicy,
+    /// For a cell array: averaged to the nodes, or constant per cell.
+    pub cell_data: CellData,
     /// For a `.pvd` collection: which time step.
     pub time: TimeChoice,
 }
@@ -406,7 +429,8 @@ impl FieldMesh {
             )));
         }
         let start = Instant::now();
-        let (mut field, source, non_finite) = select_field(path, &mut data, spec, options.nan)?;
+        let (mut field, source, non_finite) =
+            select_field(path, &mut data, spec, options.nan, options.cell_data)?;
         let report = if data.tets.is_empty() {
             if options.nan == NanPolicy::SkipCells {
                 // Samples without a value are left out before the cells are built.
@@ -437,7 +461,18 @@ impl FieldMesh {
         // Near in space, near in memory (the file's numbering is not kept).
         let renumbering = Renumbering::along_hilbert(&data.nodes, &data.tets);
         let (nodes, tets, values) = renumbering.apply(&data.nodes, &data.tets, field.values());
-        let field = NodalField::new(field.name.clone(), values);
+        let field = match field.cell_values() {
+            Some(per_tet) => NodalField::constant_per_tet(
+                field.name.clone(),
+                values,
+                renumbering
+                    .tets
+                    .iter()
+                    .map(|&t| per_tet[t as usize])
+                    .collect(),
+            ),
+            None => NodalField::new(field.name.clone(), values),
+        };
         let mesh = TetMesh::new(nodes, tets)?;
         let times = LoadTimes {
             read,
@@ -520,12 +555,14 @@ pub fn read_file(path: &Path) -> Result<Vec<u8>> {
 /// array) as the nodal field. A cell array is averaged to the nodes weighted by volume
 /// ([`cell_to_nodes`]). Refuses arrays of the wrong length; non-finite values are refused,
 /// zeroed, or their tets left out of `data`, as `nan` says. For samples (no tets) they are
-/// kept, for the caller to leave out under `skip-cells`.
+/// kept, for the caller to leave out under `skip-cells`. With [`CellData::Constant`] a cell
+/// array also gives each tet its cell's value.
 pub fn select_field(
     path: &Path,
     data: &mut MeshData,
     spec: &ArraySpec,
     nan: NanPolicy,
+    cell_data: CellData,
 ) -> Result<(NodalField, Association, NonFinite)> {
     // Without volume cells (samples) there is nothing for cell values to live on.
     let (array, name) = choose_array(path, &data.arrays, spec, !data.tets.is_empty())?;
@@ -626,7 +663,11 @@ pub fn select_field(
         Association::Point => NodalField::new(name, values),
         Association::Cell => {
             let per_tet: Vec<f64> = data.tet_cells.iter().map(|&c| values[c as usize]).collect();
-            NodalField::new(name, cell_to_nodes(&data.nodes, &data.tets, &per_tet))
+            let at_nodes = cell_to_nodes(&data.nodes, &data.tets, &per_tet);
+            match cell_data {
+                CellData::Nodal => NodalField::new(name, at_nodes),
+                CellData::Constant => NodalField::constant_per_tet(name, at_nodes, per_tet),
+            }
         }
     };
     Ok((field, association, non_finite))

@@ -108,18 +108,27 @@ impl NodeWeights {
 /// boundary BVH, as they cross the holes of a mesh: exact, since rho = 0 there adds nothing.
 /// A tet is empty when all its values lie below the window (or at lo of a proper window), or
 /// above it when the transfer cuts there; the value is linear inside, so rho is 0 throughout.
-/// None when no tet is empty (walk the mesh itself).
+/// None when no tet is empty (walk the mesh itself); else the sub-mesh and the field as it
+/// sees it.
 pub fn occupied_submesh(
     mesh: &TetMesh,
     field: &NodalField,
     transfer: &Transfer,
-) -> Option<TetMesh> {
-    let empty = |tet: &[u32; 4]| transfer.is_empty_over(&tet.map(|n| field.value(n)));
-    let occupied: Vec<[u32; 4]> = mesh.tets().filter(|t| !empty(t)).collect();
-    if occupied.len() == mesh.tet_count() {
+) -> Option<(TetMesh, NodalField)> {
+    let empty = |t: u32| match field.cell_values() {
+        Some(per_tet) => transfer.is_empty_over(&[per_tet[t as usize]]),
+        None => transfer.is_empty_over(&mesh.tet(t).map(|n| field.value(n))),
+    };
+    let kept: Vec<u32> = (0..mesh.tet_count() as u32)
+        .filter(|&t| !empty(t))
+        .collect();
+    if kept.len() == mesh.tet_count() {
         return None;
     }
-    Some(TetMesh::new(mesh.nodes().to_vec(), occupied).expect("a subset of a valid mesh is valid"))
+    let tets = kept.iter().map(|&t| mesh.tet(t)).collect();
+    let submesh =
+        TetMesh::new(mesh.nodes().to_vec(), tets).expect("a subset of a valid mesh is valid");
+    Some((submesh, field.on_tets(&kept)))
 }
 
 /// The tetrahedral field as a medium.
@@ -148,12 +157,19 @@ impl<'a> TetMedium<'a> {
         for &v in field.values() {
             hash.f64(v);
         }
+        for &v in field.cell_values().unwrap_or_default() {
+            hash.f64(v);
+        }
         let (lo, hi) = transfer.window();
         hash.f64(lo)
             .f64(hi)
             .bytes(format!("{:?}{:?}", transfer.scale(), transfer.above()).as_bytes());
+        let walker = TetWalker::new(mesh, field.values(), index);
         TetMedium {
-            walker: TetWalker::new(mesh, field.values(), index),
+            walker: match field.cell_values() {
+                Some(per_tet) => walker.constant_per_tet(per_tet),
+                None => walker,
+            },
             transfer,
             fingerprint: hash.finish(),
         }

@@ -11,6 +11,7 @@ use super::node_shadows::NodeShadows;
 use super::pathtrace::PathTracer;
 use super::render::{Gather, Image, RenderStats, SurfaceShading, render};
 use crate::accel::MeshIndex;
+use crate::field::NodalField;
 use crate::io::FieldMesh;
 use crate::light::SceneSphere;
 use crate::mesh::TetMesh;
@@ -65,33 +66,31 @@ fn walked_medium<'a>(
     loaded: &'a FieldMesh,
     index: &'a MeshIndex,
     scene: &Scene,
-    storage: &'a mut Option<(TetMesh, MeshIndex)>,
+    storage: &'a mut Option<(TetMesh, MeshIndex, NodalField)>,
 ) -> (TetMedium<'a>, RunReport) {
     let mut report = RunReport::new(loaded, scene);
     report.memory.mesh = loaded.mesh.memory_bytes();
     let start = Instant::now();
-    *storage = occupied_submesh(&loaded.mesh, &loaded.field, &scene.transfer).map(|mesh| {
-        let index = MeshIndex::build(&mesh);
-        (mesh, index)
-    });
-    let stored: &'a Option<(TetMesh, MeshIndex)> = storage;
-    let (mesh, index) = match stored {
-        Some((mesh, own)) => {
+    *storage =
+        occupied_submesh(&loaded.mesh, &loaded.field, &scene.transfer).map(|(mesh, field)| {
+            let index = MeshIndex::build(&mesh);
+            (mesh, index, field)
+        });
+    let stored: &'a Option<(TetMesh, MeshIndex, NodalField)> = storage;
+    let (mesh, index, field) = match stored {
+        Some((mesh, own, field)) => {
             report.left_out.push(format!(
                 "empty tets: {} of {} have density 0 everywhere; rays jump over them",
                 loaded.mesh.tet_count() - mesh.tet_count(),
                 loaded.mesh.tet_count()
             ));
             report.memory.empty_space_skipping = mesh.memory_bytes() + own.memory_bytes();
-            (mesh, own)
+            (mesh, own, field)
         }
-        None => (&loaded.mesh, index),
+        None => (&loaded.mesh, index, &loaded.field),
     };
     report.timings.empty_space_skipping = start.elapsed().as_secs_f64();
-    (
-        TetMedium::new(mesh, &loaded.field, index, scene.transfer),
-        report,
-    )
+    (TetMedium::new(mesh, field, index, scene.transfer), report)
 }
 
 /// The reference path tracer (`--method pathtrace`) on the same scene.
