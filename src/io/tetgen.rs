@@ -52,13 +52,17 @@ pub fn read(path: &Path) -> Result<MeshData> {
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("node"))
         && !ele_path.exists();
-    let ele_bytes = if samples_only {
-        Vec::new()
-    } else {
-        read_file(&ele_path)?
-    };
+    if samples_only {
+        return parse(&node_path, &node_bytes, None);
+    }
+    let ele_bytes = read_file(&ele_path)?;
+    parse(&node_path, &node_bytes, Some((&ele_path, &ele_bytes)))
+}
 
-    let mut s = Scanner::new(&node_path, &node_bytes);
+/// Parses the bytes of a `.node` file and of its `.ele` file (None: the nodes are scattered
+/// samples); the paths name them in errors.
+pub fn parse(node_path: &Path, node_bytes: &[u8], ele: Option<(&Path, &[u8])>) -> Result<MeshData> {
+    let mut s = Scanner::new(node_path, node_bytes);
     if s.at_end() {
         return Err(s.error_at(0, "the file is empty"));
     }
@@ -139,14 +143,14 @@ pub fn read(path: &Path) -> Result<MeshData> {
         })
         .collect();
 
-    if samples_only {
+    let Some((ele_path, ele_bytes)) = ele else {
         return Ok(MeshData {
             nodes,
             arrays,
             ..MeshData::default()
         });
-    }
-    let mut s = Scanner::new(&ele_path, &ele_bytes);
+    };
+    let mut s = Scanner::new(ele_path, ele_bytes);
     if s.at_end() {
         return Err(s.error_at(0, "the file is empty"));
     }
@@ -155,7 +159,7 @@ pub fn read(path: &Path) -> Result<MeshData> {
     let per_tet = integer(&mut s, "the number of nodes per tetrahedron")?;
     if per_tet == 10 {
         return Err(Error::unsupported(
-            &ele_path,
+            ele_path,
             "10-node (quadratic) tetrahedra are not supported yet",
         ));
     }
