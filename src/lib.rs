@@ -13,6 +13,8 @@
 //! let path = std::path::Path::new("tests/data/tiny_field_scalars_lut.vtk");
 //! let loaded = FieldMesh::load(path, &"pressure".parse::<ArraySpec>().unwrap())?;
 //! let index = MeshIndex::build(&loaded.mesh);
+//! // (A field constant per tet, `--cell-data constant`, would add
+//! // `.constant_per_tet(per_tet)`; `TetMedium::new` does that itself.)
 //! let walker = TetWalker::new(&loaded.mesh, loaded.field.values(), &index);
 //!
 //! // A ray up the z axis through (0.2, 0.2): tet 0 for z in [0, 0.6], tet 1 up to z = 1.

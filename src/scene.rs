@@ -195,7 +195,8 @@ pub const DEFAULT_SUN: [f64; 3] = [0.3, 0.5, -1.0];
 /// what a report says of it. A tet mesh and a voxel grid both provide it.
 pub trait FieldSource {
     fn bounds(&self) -> Bounds;
-    /// The values (NaN: a sample without data).
+    /// The values the medium is made of: per node, per tet for a field constant per tet,
+    /// per voxel or grid point (NaN: a sample without data).
     fn values(&self) -> &[f64];
     /// (min, max) of the finite values.
     fn range(&self) -> (f64, f64);
@@ -210,7 +211,7 @@ impl FieldSource for FieldMesh {
     }
 
     fn values(&self) -> &[f64] {
-        self.field.values()
+        self.field.cell_values().unwrap_or(self.field.values())
     }
 
     fn range(&self) -> (f64, f64) {
@@ -326,7 +327,7 @@ impl Scene {
         let transfer = Transfer::new(lo, hi, scale, above)?;
 
         // Default coefficients: optical depth 2 across the longest extent at the mean node
-        // density, albedo 0.8.
+        // (or tet, or voxel) density, albedo 0.8.
         let values = loaded.values();
         let mean_density = values
             .iter()

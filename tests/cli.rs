@@ -11,6 +11,21 @@ fn meshhaze(args: &[&str]) -> Output {
         .expect("the binary runs")
 }
 
+/// A run's report balances its energy: what was emitted was absorbed, escaped or truncated,
+/// to 1e-6.
+fn assert_energy_balance(report: &serde_json::Value) {
+    let energy = &report["energy"];
+    let emitted = energy["emitted"].as_f64().unwrap();
+    let out_sum = energy["absorbed_medium"].as_f64().unwrap()
+        + energy["absorbed_surfaces"].as_f64().unwrap()
+        + energy["escaped"].as_f64().unwrap()
+        + energy["truncated"].as_f64().unwrap();
+    assert!(
+        emitted > 0.0 && ((emitted - out_sum) / emitted).abs() < 1e-6,
+        "{energy}"
+    );
+}
+
 fn text(bytes: &[u8]) -> String {
     String::from_utf8_lossy(bytes).into_owned()
 }
@@ -148,16 +163,7 @@ fn the_image_is_the_same_bit_for_bit_with_one_and_two_threads() {
         images.push(std::fs::read(&out).unwrap());
         let json: serde_json::Value =
             serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
-        let energy = &json["energy"];
-        let emitted = energy["emitted"].as_f64().unwrap();
-        let out_sum = energy["absorbed_medium"].as_f64().unwrap()
-            + energy["absorbed_surfaces"].as_f64().unwrap()
-            + energy["escaped"].as_f64().unwrap()
-            + energy["truncated"].as_f64().unwrap();
-        assert!(
-            emitted > 0.0 && ((emitted - out_sum) / emitted).abs() < 1e-6,
-            "{energy}"
-        );
+        assert_energy_balance(&json);
         assert_eq!(json["pass1"]["photons"], 20000);
         assert_eq!(json["scene"]["rays"], 20000);
     }
@@ -528,14 +534,5 @@ fn cell_data_constant_is_said_and_renders_with_empty_cells_skipped() {
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
     let left_out = json["left_out"].to_string();
     assert!(left_out.contains("empty tets"), "{left_out}");
-    let energy = &json["energy"];
-    let emitted = energy["emitted"].as_f64().unwrap();
-    let out_sum = energy["absorbed_medium"].as_f64().unwrap()
-        + energy["absorbed_surfaces"].as_f64().unwrap()
-        + energy["escaped"].as_f64().unwrap()
-        + energy["truncated"].as_f64().unwrap();
-    assert!(
-        emitted > 0.0 && ((emitted - out_sum) / emitted).abs() < 1e-6,
-        "{energy}"
-    );
+    assert_energy_balance(&json);
 }

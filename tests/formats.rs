@@ -1388,6 +1388,33 @@ fn cell_data_constant_keeps_each_cells_value_on_its_tets() {
             Some(per_tet[t as usize])
         );
     }
+    // Empty-space skipping keeps each occupied tet's own value: window [21000, 24000] over
+    // the tags 20000 + 5k leaves some cells empty.
+    let transfer = meshhaze::field::Transfer::new(
+        21000.0,
+        24000.0,
+        meshhaze::field::Scale::Linear,
+        meshhaze::field::Outside::Clamp,
+    )
+    .unwrap();
+    let (sub, sub_field) =
+        meshhaze::optics::medium::occupied_submesh(mesh, &constant.field, &transfer).unwrap();
+    assert!(sub.tet_count() < mesh.tet_count() && sub.tet_count() > 0);
+    let full_by_nodes: std::collections::HashMap<[u32; 4], f64> = (0..mesh.tet_count() as u32)
+        .map(|t| {
+            let mut nodes = mesh.tet(t);
+            nodes.sort_unstable();
+            (nodes, per_tet[t as usize])
+        })
+        .collect();
+    let sub_values = sub_field.cell_values().unwrap();
+    assert_eq!(sub_values.len(), sub.tet_count());
+    for t in 0..sub.tet_count() as u32 {
+        let mut nodes = sub.tet(t);
+        nodes.sort_unstable();
+        assert_eq!(sub_values[t as usize], full_by_nodes[&nodes]);
+        assert!(sub_values[t as usize] > 21000.0);
+    }
     let (lo, hi) = constant.field.range();
     let expected = per_tet
         .iter()

@@ -1,35 +1,24 @@
-//! What every reader target does with what a reader accepts: choose the field and build
-//! the mesh, as loading does. Errors are fine; a panic, an abort or a hang is a finding.
+//! What every reader target does with what a reader accepts: build the field and its mesh
+//! as loading does (field selection, cells from samples, quadratic bounds, renumbering,
+//! adjacency), under each NaN policy that goes on and each cell-data mode. Errors are fine;
+//! a panic, an abort or a hang is a finding.
 
 use std::path::Path;
 
-use meshhaze::io::{ArraySpec, CellData, MeshData, NanPolicy, select_field};
-use meshhaze::mesh::TetMesh;
+use meshhaze::io::{ArraySpec, CellData, FieldMesh, LoadOptions, MeshData, NanPolicy};
 
 pub fn build(path: &Path, data: meshhaze::Result<MeshData>) {
-    let Ok(mut data) = data else {
+    let Ok(data) = data else {
         return;
     };
-    for cell_data in [CellData::Nodal, CellData::Constant] {
-        let mut copy = data.clone();
-        let _ = select_field(
-            path,
-            &mut copy,
-            &ArraySpec::default(),
-            NanPolicy::SkipCells,
-            cell_data,
-        );
-    }
-    if select_field(
-        path,
-        &mut data,
-        &ArraySpec::default(),
-        NanPolicy::Zero,
-        CellData::Nodal,
-    )
-    .is_ok()
-        && !data.tets.is_empty()
-    {
-        let _ = TetMesh::new(data.nodes, data.tets);
+    for nan in [NanPolicy::Zero, NanPolicy::SkipCells] {
+        for cell_data in [CellData::Nodal, CellData::Constant] {
+            let options = LoadOptions {
+                nan,
+                cell_data,
+                ..LoadOptions::default()
+            };
+            let _ = FieldMesh::build(path, data.clone(), &ArraySpec::default(), &options);
+        }
     }
 }

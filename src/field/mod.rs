@@ -94,12 +94,13 @@ impl NodalField {
     }
 
     /// The interpolated value at p in tet t: sum_i w_i v_i with barycentric weights w (the
-    /// tet's own value for a field constant per tet). None for a degenerate tet.
+    /// tet's own value for a field constant per tet). None for a degenerate tet (unless the
+    /// field is constant per tet).
     pub fn interpolate(&self, mesh: &TetMesh, t: u32, p: DVec3) -> Option<f64> {
-        let w = mesh.barycentric(t, p)?;
         if let Some(per_tet) = &self.cell_values {
             return Some(per_tet[t as usize]);
         }
+        let w = mesh.barycentric(t, p)?;
         let nodes = mesh.tet(t);
         Some((0..4).map(|i| w[i] * self.value(nodes[i])).sum())
     }

@@ -360,6 +360,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
     let mut nodes = NodeTable::default();
     let mut elements = Elements::default();
     let mut views: Vec<(View, usize)> = Vec::new();
+    let (mut seen_nodes, mut seen_elements) = (false, false);
     while let Some((token, at)) = r.s.token() {
         let name = String::from_utf8_lossy(token).into_owned();
         let Some(section) = name.strip_prefix('$') else {
@@ -372,8 +373,8 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
         // gmsh writes the mesh again before the views it saves with PostProcessing.SaveMesh
         // 1 (its default): a repeated section must hold the same nodes or elements.
         let repeated = match section {
-            "Nodes" => !data.nodes.is_empty(),
-            "Elements" => !elements.types.is_empty(),
+            "Nodes" => std::mem::replace(&mut seen_nodes, true),
+            "Elements" => std::mem::replace(&mut seen_elements, true),
             _ => false,
         };
         match section {

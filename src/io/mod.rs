@@ -305,7 +305,7 @@ pub struct FieldMesh {
     /// For scattered samples: how the mesh was built from them.
     pub scatter: Option<Box<ScatterReport>>,
     /// Where the field's array lives: at the nodes, or on the cells (then averaged to the
-    /// nodes by volume).
+    /// nodes by volume, or constant per tet: [`CellData`]).
     pub source: Association,
     pub non_finite: NonFinite,
 }
@@ -415,6 +415,17 @@ impl FieldMesh {
         FieldMesh::from_data(path, data, spec, &LoadOptions::default(), start.elapsed())
     }
 
+    /// Builds the field and its mesh from data a reader returned for `path` (the loading
+    /// stages after reading: field, cells from samples, renumbering, adjacency).
+    pub fn build(
+        path: &Path,
+        data: MeshData,
+        spec: &ArraySpec,
+        options: &LoadOptions,
+    ) -> Result<FieldMesh> {
+        FieldMesh::from_data(path, data, spec, options, Duration::ZERO)
+    }
+
     fn from_data(
         path: &Path,
         mut data: MeshData,
@@ -457,7 +468,13 @@ impl FieldMesh {
         } else {
             None
         };
-        let quadratic = QuadraticReport::of(&data.quadratic_tets, &data.nodes, field.values());
+        // The bound is on the quadratic shape functions of node values (cell data has none).
+        let quadratic = match source {
+            Association::Point => {
+                QuadraticReport::of(&data.quadratic_tets, &data.nodes, field.values())
+            }
+            Association::Cell => None,
+        };
         // Near in space, near in memory (the file's numbering is not kept).
         let renumbering = Renumbering::along_hilbert(&data.nodes, &data.tets);
         let (nodes, tets, values) = renumbering.apply(&data.nodes, &data.tets, field.values());
@@ -643,6 +660,11 @@ pub fn select_field(
                     Association::Cell => values[cell as usize].is_finite(),
                 });
                 non_finite.tets_left_out = before - data.tets.len();
+                // Quadratic cells that lost tets take no part in the error bound.
+                if association == Association::Point {
+                    data.quadratic_tets
+                        .retain(|cell| cell.iter().all(|&n| values[n as usize].is_finite()));
+                }
                 if data.tets.is_empty() {
                     return Err(Error::unsupported(
                         path,

@@ -61,7 +61,8 @@ pub fn tets_per_cell(cell_type: u8) -> usize {
         PYRAMID => 2,
         WEDGE => 3,
         QUADRATIC_TETRA => 8,
-        _ => 12,
+        HEXAHEDRON | VOXEL => 12,
+        _ => unreachable!("only splittable types are split"),
     }
 }
 
@@ -147,8 +148,9 @@ pub fn split(cell_type: u8, v: &[u32], centre: u32, positions: &[DVec3], out: &m
 /// radius) as well as <= max_i |v_i - x|^2 <= h^2 (h: its longest edge), so
 ///   |u - linear| <= 1/2 |H|_F min(R^2, h^2),
 /// maximised over the 8 sub-tets (|H|_F, the Frobenius norm, bounds the spectral norm). None
-/// for a flat tetra. For a curved one (mid-edge nodes off their edges) it is the bound of
-/// the straight tetra through its corners.
+/// for a flat tetra. For a curved one (mid-edge nodes off their edges) the shape functions
+/// live on the curved cell, so this is an estimate: H of the straight tetra through its
+/// corners, the reach of the 8 tets through its nodes.
 pub fn quadratic_error_bound(v: &[u32], positions: &[DVec3], u: &[f64]) -> Option<f64> {
     let p = |i: usize| positions[v[i] as usize];
     let value = |i: usize| u[v[i] as usize];

@@ -23,7 +23,7 @@ use crate::optics::grid_medium::{GridInterpolation, GridMedium};
 use crate::pass::render::Image;
 use crate::pass::twopass::{self, Progress};
 use crate::report::RunReport;
-use crate::scene::{FieldSource, Scene};
+use crate::scene::Scene;
 use crate::surface::Surfaces;
 
 /// One render of the comparison.
@@ -84,7 +84,9 @@ pub fn compare(
     let mesh = twopass::run(loaded, index, scene, None, surfaces, progress);
     let mut rows = vec![CompareRow {
         field: "mesh".into(),
-        field_bytes: loaded.mesh.memory_bytes() + index.memory_bytes() + loaded.values().len() * 8,
+        field_bytes: loaded.mesh.memory_bytes()
+            + index.memory_bytes()
+            + loaded.field.memory_bytes(),
         resample_seconds: 0.0,
         pass1_seconds: mesh.report.timings.pass1,
         shadows_seconds: mesh.report.timings.node_shadows,
