@@ -1423,3 +1423,37 @@ fn cell_data_constant_keeps_each_cells_value_on_its_tets() {
         });
     assert_eq!((lo, hi), expected);
 }
+
+/// `--nan skip-cells` on a quadratic mesh: the quadratic cells that lose tets take no part
+/// in the error bound (their NaN would otherwise enter it as 0).
+#[test]
+fn quadratic_cells_cut_by_skip_cells_leave_the_error_bound() {
+    use meshhaze::io::{FieldFile, LoadOptions, NanPolicy};
+    let text = std::fs::read_to_string(data_dir().join("quadratic/box2.vtk")).unwrap();
+    // The first value of "quad" (node 0, a corner of the box) becomes NaN.
+    let header = "quad 1 358 double\n";
+    let at = text.find(header).unwrap() + header.len();
+    let first_end = at + text[at..].find(' ').unwrap();
+    let with_nan = format!("{}nan{}", &text[..at], &text[first_end..]);
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("nan.vtk");
+    std::fs::write(&path, with_nan).unwrap();
+    let options = LoadOptions {
+        nan: NanPolicy::SkipCells,
+        ..LoadOptions::default()
+    };
+    let FieldFile::Mesh(m) = FieldFile::load(&path, &"quad".parse().unwrap(), &options).unwrap()
+    else {
+        panic!("a mesh");
+    };
+    let q = m.quadratic.unwrap();
+    let data = read_mesh_data(&data_dir().join("quadratic/box2.vtk")).unwrap();
+    let around_node_0 = data
+        .quadratic_tets
+        .iter()
+        .filter(|c| c.contains(&0))
+        .count();
+    assert!(around_node_0 > 0);
+    assert_eq!(q.cells, 159 - around_node_0);
+    assert!(q.error_bound.is_finite() && q.error_bound > 0.0);
+}
