@@ -384,7 +384,7 @@ impl FieldArgs {
         if spec.name.is_none() {
             note_first_array(&loaded);
         }
-        note_field(&loaded);
+        note_field(&loaded, &options);
         Ok(loaded)
     }
 
@@ -728,7 +728,7 @@ fn load_inputs(args: &RenderArgs) -> anyhow::Result<Inputs> {
     if array.name.is_none() {
         note_first_array(&loaded);
     }
-    note_field(&loaded);
+    note_field(&loaded, &options);
     let load_time = start.elapsed().as_secs_f64();
     let surfaces = match spec.surfaces.as_deref() {
         Some(paths) if !paths.is_empty() => {
@@ -1007,13 +1007,18 @@ fn note_first_array(loaded: &FieldFile) {
 }
 
 /// Says how a mesh's field was made: from cell data, with non-finite values replaced or
-/// their tets left out.
-fn note_field(loaded: &FieldFile) {
+/// their tets left out, and when `--cell-data constant` has nothing to act on.
+fn note_field(loaded: &FieldFile, options: &LoadOptions) {
     let FieldFile::Mesh(m) = loaded else {
         return;
     };
-    if m.source == Association::Cell {
-        eprintln!("meshhaze: {}", cell_data_note(m));
+    match m.source {
+        Association::Cell => eprintln!("meshhaze: {}", cell_data_note(m)),
+        Association::Point if options.cell_data == CellData::Constant => eprintln!(
+            "meshhaze: '{}' is point data: --cell-data constant applies to cell arrays only",
+            m.field.name
+        ),
+        Association::Point => {}
     }
     if let Some(q) = &m.quadratic {
         eprintln!("meshhaze: {}", quadratic_note(q, &m.field));

@@ -203,11 +203,17 @@ pub trait FieldSource {
     /// Cells of the medium (tets, voxels), for the default optical resolution.
     fn cell_count(&self) -> usize;
     fn summary(&self) -> crate::report::FieldSummary;
+    /// Bytes the field's values take.
+    fn memory_bytes(&self) -> usize;
 }
 
 impl FieldSource for FieldMesh {
     fn bounds(&self) -> Bounds {
         self.mesh.bounds()
+    }
+
+    fn memory_bytes(&self) -> usize {
+        self.field.memory_bytes()
     }
 
     fn values(&self) -> &[f64] {
@@ -238,6 +244,10 @@ impl FieldSource for FieldMesh {
 impl FieldSource for GridFile {
     fn bounds(&self) -> Bounds {
         self.grid.bounds()
+    }
+
+    fn memory_bytes(&self) -> usize {
+        self.grid.memory_bytes()
     }
 
     fn values(&self) -> &[f64] {

@@ -506,6 +506,14 @@ fn cell_data_constant_is_said_and_renders_with_empty_cells_skipped() {
         "{}",
         text(&out.stdout)
     );
+    // On point data the flag has nothing to act on, and says so.
+    let point = meshhaze(&["info", file, "--array", "lin", "--cell-data", "constant"]);
+    assert!(point.status.success(), "{}", text(&point.stderr));
+    assert!(
+        text(&point.stderr).contains("--cell-data constant applies to cell arrays only"),
+        "{}",
+        text(&point.stderr)
+    );
     let dir = tempfile::tempdir().unwrap();
     let (image, report) = (dir.path().join("cid.png"), dir.path().join("cid.json"));
     let run = meshhaze(&[

@@ -98,7 +98,7 @@ impl RunReport {
                 density_lines: 0,
             },
             memory: Memory {
-                field: loaded.values().len() * 8,
+                field: loaded.memory_bytes(),
                 ..Default::default()
             },
             ..Default::default()
