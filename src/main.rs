@@ -1069,7 +1069,7 @@ fn quadratic_note(
     };
     let curved = if q.curved > 0 {
         format!(
-            "; {} of them curved, their geometry taken as the 8 straight tets through their nodes",
+            "; {} of them curved, their geometry taken as the 8 straight tets through their nodes and their bound only an estimate",
             q.curved
         )
     } else {
