@@ -55,22 +55,10 @@ fn scaling(c: &mut Criterion) {
         });
         let rays = common::camera_like_rays(&mut rng, &bounds, 500);
         let walker = TetWalker::new(&mesh, &values, &index);
-        let crossings: u64 = rays
-            .iter()
-            .map(|&r| walker.walk(r, 0.0, f64::INFINITY).count() as u64)
-            .sum();
+        let crossings = common::tet_crossings(&walker, &rays);
         group.throughput(Throughput::Elements(crossings));
         group.bench_function(BenchmarkId::new("walk_tet_crossings", n), |b| {
-            b.iter(|| {
-                rays.iter()
-                    .map(|&r| {
-                        walker
-                            .walk(r, 0.0, f64::INFINITY)
-                            .map(|s| s.v_out)
-                            .sum::<f64>()
-                    })
-                    .sum::<f64>()
-            })
+            b.iter(|| common::walk_all(&walker, &rays))
         });
         group.finish();
         println!(

@@ -568,41 +568,8 @@ pub(super) fn collect_tets(
         })?;
         *data.cell_counts.entry(cell_type).or_default() += 1;
         let (a, b) = (offsets[c] as usize, offsets[c + 1] as usize);
-        if cell_type == TETRA {
-            if b - a != 4 {
-                return Err(Error::parse(
-                    path,
-                    node_place(c, 0),
-                    format!("cell {c} is a tetra with {} points", b - a),
-                ));
-            }
-            let mut tet = [0u32; 4];
-            for (k, &node) in connectivity[a..b].iter().enumerate() {
-                if node >= original_nodes as u64 {
-                    return Err(Error::parse(
-                        path,
-                        node_place(c, k),
-                        format!(
-                            "cell {c} references point {node} but the file has {original_nodes} points"
-                        ),
-                    ));
-                }
-                tet[k] = node as u32;
-            }
-            data.tets.push(tet);
-            data.tet_cells.push(c as u32);
-        } else if let Some(n) = split::node_count(cell_type) {
-            if b - a != n {
-                return Err(Error::parse(
-                    path,
-                    node_place(c, 0),
-                    format!(
-                        "cell {c} is a {} with {} points ({n} expected)",
-                        cell_type_name(cell_type),
-                        b - a
-                    ),
-                ));
-            }
+        // The cell's nodes, checked against the file's points.
+        let cell_nodes = || -> Result<[u32; 10]> {
             let mut nodes = [0u32; 10];
             for (k, &node) in connectivity[a..b].iter().enumerate() {
                 if node >= original_nodes as u64 {
@@ -616,6 +583,32 @@ pub(super) fn collect_tets(
                 }
                 nodes[k] = node as u32;
             }
+            Ok(nodes)
+        };
+        if cell_type == TETRA {
+            if b - a != 4 {
+                return Err(Error::parse(
+                    path,
+                    node_place(c, 0),
+                    format!("cell {c} is a tetra with {} points", b - a),
+                ));
+            }
+            let nodes = cell_nodes()?;
+            data.tets.push([nodes[0], nodes[1], nodes[2], nodes[3]]);
+            data.tet_cells.push(c as u32);
+        } else if let Some(n) = split::node_count(cell_type) {
+            if b - a != n {
+                return Err(Error::parse(
+                    path,
+                    node_place(c, 0),
+                    format!(
+                        "cell {c} is a {} with {} points ({n} expected)",
+                        cell_type_name(cell_type),
+                        b - a
+                    ),
+                ));
+            }
+            let nodes = cell_nodes()?;
             let centre = (original_nodes + centres.len()) as u32;
             if cell_type == split::QUADRATIC_TETRA {
                 data.quadratic_tets.push(nodes);

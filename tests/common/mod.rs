@@ -186,6 +186,25 @@ pub fn camera_like_rays(rng: &mut StdRng, bounds: &Bounds, n: usize) -> Vec<Ray>
         .collect()
 }
 
+/// The tets the rays cross, in all (the walk benches' throughput unit).
+pub fn tet_crossings(walker: &TetWalker, rays: &[Ray]) -> u64 {
+    rays.iter()
+        .map(|&r| walker.walk(r, 0.0, f64::INFINITY).count() as u64)
+        .sum()
+}
+
+/// Walks every ray to its end, summing the segments' exit values (the walk benches' work).
+pub fn walk_all(walker: &TetWalker, rays: &[Ray]) -> f64 {
+    rays.iter()
+        .map(|&r| {
+            walker
+                .walk(r, 0.0, f64::INFINITY)
+                .map(|s| s.v_out)
+                .sum::<f64>()
+        })
+        .sum()
+}
+
 /// A linear field v = a . (x - origin) + b sampled at the nodes.
 pub struct Linear {
     pub a: DVec3,
