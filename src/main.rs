@@ -449,10 +449,13 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
             _ => "",
         };
         println!(
-            "  ({count} {} split into {tets} tets each{how}: {} tets; linear in each tet)",
+            "  ({count} {} split into {tets} tets each{how}: {} tets)",
             vtk_legacy::cell_type_name(cell_type),
             count * tets
         );
+    }
+    if let Some(p) = &loaded.parents {
+        println!("  ({})", parent_note(p));
     }
     print_arrays(&loaded.arrays);
     let (lo, hi) = loaded.field.range();
@@ -467,16 +470,10 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
     );
     let (w_lo, w_hi) = transfer.window();
     let empty = (0..mesh.tet_count() as u32)
-        .filter(|&t| match loaded.field.cell_values() {
-            Some(per_tet) => transfer.density(per_tet[t as usize]) == 0.0,
-            None => mesh
-                .tet(t)
-                .iter()
-                .all(|&n| transfer.density(loaded.field.value(n)) == 0.0),
-        })
+        .filter(|&t| meshhaze::optics::medium::is_empty_tet(mesh, &loaded.field, &transfer, t))
         .count();
     println!(
-        "density: window [{w_lo:.6e}, {w_hi:.6e}], {:?} scale, above the window {:?}; {empty} of {} tets are empty (density 0 at all four nodes)",
+        "density: window [{w_lo:.6e}, {w_hi:.6e}], {:?} scale, above the window {:?}; {empty} of {} tets are empty (density 0 throughout)",
         transfer.scale(),
         transfer.above(),
         mesh.tet_count()
@@ -1020,8 +1017,8 @@ fn note_field(loaded: &FieldFile, options: &LoadOptions) {
         ),
         Association::Point => {}
     }
-    if let Some(q) = &m.quadratic {
-        eprintln!("meshhaze: {}", quadratic_note(q, &m.field));
+    if let Some(p) = &m.parents {
+        eprintln!("meshhaze: {}", parent_note(p));
     }
     let n = m.non_finite;
     if n.values > 0 {
@@ -1056,28 +1053,25 @@ fn cell_data_note(m: &meshhaze::io::FieldMesh) -> String {
     }
 }
 
-/// What rendering quadratic tets linear on their 8 tets costs in accuracy.
-fn quadratic_note(
-    q: &meshhaze::io::QuadraticReport,
-    field: &meshhaze::field::NodalField,
-) -> String {
-    let (lo, hi) = field.range();
-    let relative = if hi > lo {
-        format!(" ({:.3} % of its range)", 100.0 * q.error_bound / (hi - lo))
-    } else {
-        String::new()
-    };
-    let curved = if q.curved > 0 {
+/// Which split cells keep their own function, and how closely rays follow it.
+fn parent_note(p: &meshhaze::io::ParentReport) -> String {
+    let cells: Vec<String> = p
+        .cells
+        .iter()
+        .map(|(shape, n)| format!("{n} {}", shape.name()))
+        .collect();
+    let estimate = if p.not_affine > 0 {
         format!(
-            "; {} of them curved, their geometry taken as the 8 straight tets through their nodes and their bound only an estimate",
-            q.curved
+            "; {} of them are not affine (distorted, curved or pyramids), and there it is an estimate",
+            p.not_affine
         )
     } else {
         String::new()
     };
     format!(
-        "{} quadratic tets rendered linear on 8 tets each: '{}' there differs from their quadratic shape functions by at most {:.3e}{relative}, exact at all 10 nodes{curved}",
-        q.cells, field.name, q.error_bound
+        "split cells keep their own function inside their tets: {}; rays follow it in linear pieces within {:e} of the transfer window{estimate}",
+        cells.join(", "),
+        meshhaze::optics::VALUE_TOLERANCE
     )
 }
 

@@ -4,6 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
+use meshhaze::field::{NodalField, Shape};
 use meshhaze::io::{ArraySpec, FieldMesh, MeshData, read_mesh_data, vtk_legacy};
 use meshhaze::mesh::TetMesh;
 
@@ -1113,6 +1114,230 @@ fn hexahedra_wedges_and_pyramids_split_conformingly() {
     assert!(hexes > 0 && wedges > 0 && pyramids > 0);
 }
 
+/// Rays across the box [0, size] through `loaded`'s medium: the integral of the walked value
+/// along each stays within the tolerance of the pieces (times the chord) of the integral of
+/// `exact`, by 5-point Gauss-Legendre on the chord, which is exact for the polynomials of
+/// degree at most 9 that trilinear and quadratic fields are along a line. The same values
+/// walked linear per tet (`split_only`) miss it by more than 10 times that, somewhere.
+fn assert_rays_follow(
+    loaded: &FieldMesh,
+    split_only: &NodalField,
+    size: glam::DVec3,
+    exact: impl Fn(glam::DVec3) -> f64,
+) {
+    use meshhaze::accel::{MeshIndex, Ray};
+    use meshhaze::field::{Outside, Scale, Transfer};
+    use meshhaze::optics::medium::{Medium, TetMedium};
+    use std::ops::ControlFlow;
+    let mesh = &loaded.mesh;
+    let index = MeshIndex::build(mesh);
+    let (lo, hi) = loaded.field.range();
+    let transfer = Transfer::new(lo, hi, Scale::Linear, Outside::Clamp).unwrap();
+    let tolerance = meshhaze::optics::pieces::tolerance((lo, hi), (lo, hi));
+    let medium = TetMedium::new(mesh, &loaded.field, &index, transfer);
+    let linear = TetMedium::new(mesh, split_only, &index, transfer);
+    let walked = |medium: &TetMedium, ray: Ray| {
+        let mut integral = 0.0;
+        medium.walk(ray, f64::NEG_INFINITY, f64::INFINITY, None, &mut |s| {
+            integral += 0.5 * (s.v_in + s.v_out) * (s.t_out - s.t_in);
+            ControlFlow::Continue(())
+        });
+        integral
+    };
+    const GAUSS: [(f64, f64); 5] = [
+        (0.0, 0.568_888_888_888_888_9),
+        (-0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
+        (0.538_469_310_105_683_1, 0.478_628_670_499_366_5),
+        (-0.906_179_845_938_664, 0.236_926_885_056_189_1),
+        (0.906_179_845_938_664, 0.236_926_885_056_189_1),
+    ];
+    let mut rng = StdRng::seed_from_u64(21);
+    let mut split_worst: f64 = 0.0;
+    for _ in 0..300 {
+        let mut inside = || size * glam::DVec3::new(rng.random(), rng.random(), rng.random());
+        let (a, b) = (inside(), inside());
+        let direction = (b - a).normalize();
+        let ray = Ray::new(a - 3.0 * size.length() * direction, direction);
+        // The chord: the ray's parameters in the box.
+        let (mut t0, mut t1) = (f64::NEG_INFINITY, f64::INFINITY);
+        for axis in 0..3 {
+            let (u, v) = (
+                (0.0 - ray.origin[axis]) / direction[axis],
+                (size[axis] - ray.origin[axis]) / direction[axis],
+            );
+            t0 = t0.max(u.min(v));
+            t1 = t1.min(u.max(v));
+        }
+        let expected: f64 = GAUSS
+            .iter()
+            .map(|&(x, w)| {
+                0.5 * (t1 - t0) * w * exact(ray.at(0.5 * (t0 + t1) + 0.5 * (t1 - t0) * x))
+            })
+            .sum();
+        let error = (walked(&medium, ray) - expected).abs();
+        assert!(
+            error <= tolerance * (t1 - t0) * (1.0 + 1e-6) + 1e-12,
+            "{ray:?}: off by {error}, allowed {}",
+            tolerance * (t1 - t0)
+        );
+        split_worst = split_worst.max((walked(&linear, ray) - expected).abs() / (t1 - t0));
+    }
+    assert!(
+        split_worst > 10.0 * tolerance,
+        "{split_worst} vs {tolerance}"
+    );
+}
+
+/// A box of hexahedra and voxels (every other cell) on unevenly spaced planes, with the
+/// trilinear point array `tri`, as legacy ASCII VTK.
+fn hexahedron_grid_vtk(trilinear: impl Fn(glam::DVec3) -> f64) -> String {
+    let planes = [
+        vec![0.0, 0.3, 0.7, 1.2, 1.5],
+        vec![0.0, 0.5, 0.8, 1.4],
+        vec![0.0, 0.2, 0.6, 0.9, 1.3, 1.6],
+    ];
+    let count = planes.each_ref().map(Vec::len);
+    let point = |i: usize, j: usize, k: usize| (k * count[1] + j) * count[0] + i;
+    let mut text = format!(
+        "# vtk DataFile Version 4.2\nhexahedra\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS {} double\n",
+        count.iter().product::<usize>()
+    );
+    let mut values = Vec::new();
+    for &z in &planes[2] {
+        for &y in &planes[1] {
+            for &x in &planes[0] {
+                text.push_str(&format!("{x:?} {y:?} {z:?}\n"));
+                values.push(trilinear(glam::DVec3::new(x, y, z)));
+            }
+        }
+    }
+    let mut cells = Vec::new();
+    for k in 0..count[2] - 1 {
+        for j in 0..count[1] - 1 {
+            for i in 0..count[0] - 1 {
+                let c = |di: usize, dj: usize, dk: usize| point(i + di, j + dj, k + dk);
+                cells.push(if (i + j + k) % 2 == 0 {
+                    (
+                        12,
+                        [
+                            c(0, 0, 0),
+                            c(1, 0, 0),
+                            c(1, 1, 0),
+                            c(0, 1, 0),
+                            c(0, 0, 1),
+                            c(1, 0, 1),
+                            c(1, 1, 1),
+                            c(0, 1, 1),
+                        ],
+                    )
+                } else {
+                    (
+                        11,
+                        [
+                            c(0, 0, 0),
+                            c(1, 0, 0),
+                            c(0, 1, 0),
+                            c(1, 1, 0),
+                            c(0, 0, 1),
+                            c(1, 0, 1),
+                            c(0, 1, 1),
+                            c(1, 1, 1),
+                        ],
+                    )
+                });
+            }
+        }
+    }
+    text.push_str(&format!("CELLS {} {}\n", cells.len(), 9 * cells.len()));
+    for (_, v) in &cells {
+        let ids: Vec<String> = v.iter().map(usize::to_string).collect();
+        text.push_str(&format!("8 {}\n", ids.join(" ")));
+    }
+    text.push_str(&format!("CELL_TYPES {}\n", cells.len()));
+    for (t, _) in &cells {
+        text.push_str(&format!("{t}\n"));
+    }
+    text.push_str(&format!(
+        "POINT_DATA {}\nSCALARS tri double 1\nLOOKUP_TABLE default\n",
+        values.len()
+    ));
+    for v in values {
+        text.push_str(&format!("{v:?}\n"));
+    }
+    text
+}
+
+/// A trilinear field on hexahedra and voxels is the hexahedra's own function: exact at any
+/// point (where the 12 tets' linear function is not), and rays follow it within the stated
+/// tolerance.
+#[test]
+fn a_trilinear_field_on_hexahedra_and_voxels_is_reproduced_exactly_at_any_point() {
+    let trilinear = |p: glam::DVec3| {
+        1.0 + p.x + 2.0 * p.y - p.z + 3.0 * p.x * p.y - 2.0 * p.y * p.z
+            + p.x * p.z
+            + 4.0 * p.x * p.y * p.z
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("hexahedra.vtk");
+    std::fs::write(&path, hexahedron_grid_vtk(trilinear)).unwrap();
+    let loaded = FieldMesh::load(&path, &"tri".parse().unwrap()).unwrap();
+    let mesh = &loaded.mesh;
+    mesh.validate().unwrap();
+    assert_eq!(loaded.split_cells.get(&12).copied().unwrap_or(0), 30);
+    assert_eq!(loaded.split_cells.get(&11).copied().unwrap_or(0), 30);
+    let report = loaded.parents.as_ref().expect("a parent report");
+    assert_eq!(report.cells.get(&Shape::Hexahedron), Some(&60));
+    assert_eq!(report.not_affine, 0);
+    let size = glam::DVec3::new(1.5, 1.4, 1.6);
+    let split_only = NodalField::new("tri", loaded.field.values().to_vec());
+    let index = meshhaze::accel::MeshIndex::build(mesh);
+    let mut rng = StdRng::seed_from_u64(16);
+    let mut split_error: f64 = 0.0;
+    for _ in 0..20_000 {
+        let p = size * glam::DVec3::new(rng.random(), rng.random(), rng.random());
+        let t = index.locate(mesh, p).expect("inside the box");
+        let rendered = loaded.field.interpolate(mesh, t, p).unwrap();
+        assert!((rendered - trilinear(p)).abs() < 1e-12, "{p}: {rendered}");
+        split_error =
+            split_error.max((split_only.interpolate(mesh, t, p).unwrap() - trilinear(p)).abs());
+    }
+    assert!(split_error > 1e-2, "{split_error}");
+    assert_rays_follow(&loaded, &split_only, size, trilinear);
+}
+
+/// Distorted hexahedra, wedges and pyramids (the jittered mixed mesh) reproduce a linear
+/// field at any point: their isoparametric maps do exactly, and Newton's method finds the
+/// reference point to 1e-10 of the cell's size.
+#[test]
+fn distorted_hexahedra_wedges_and_pyramids_reproduce_a_linear_field_at_any_point() {
+    let linear = |p: glam::DVec3| 2.0 * p.x - p.y + 0.5 * p.z + 1.0;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("mixed.vtk");
+    std::fs::write(&path, mixed_cell_mesh_vtk(linear)).unwrap();
+    let loaded = FieldMesh::load(&path, &"lin".parse().unwrap()).unwrap();
+    let report = loaded.parents.as_ref().expect("a parent report");
+    for shape in [Shape::Hexahedron, Shape::Wedge, Shape::Pyramid] {
+        assert!(
+            report.cells.get(&shape).is_some_and(|&n| n > 0),
+            "{shape:?}"
+        );
+    }
+    assert!(report.not_affine >= report.cells[&Shape::Pyramid]);
+    let mesh = &loaded.mesh;
+    let index = meshhaze::accel::MeshIndex::build(mesh);
+    let mut rng = StdRng::seed_from_u64(17);
+    for _ in 0..20_000 {
+        let p = glam::DVec3::new(rng.random(), rng.random(), rng.random());
+        let t = index.locate(mesh, p).expect("inside the box");
+        let rendered = loaded.field.interpolate(mesh, t, p).unwrap();
+        assert!(
+            (rendered - linear(p)).abs() < 1e-9,
+            "{p}: {rendered} vs {}",
+            linear(p)
+        );
+    }
+}
+
 /// The faces of a mesh's tets that no other tet shares, as sorted node triples.
 fn boundary_triangles(mesh: &TetMesh) -> Vec<[glam::DVec3; 3]> {
     mesh.boundary_faces()
@@ -1122,7 +1347,7 @@ fn boundary_triangles(mesh: &TetMesh) -> Vec<[glam::DVec3; 3]> {
 }
 
 #[test]
-fn quadratic_tets_from_gmsh_and_meshio_split_into_eight_with_a_bound_that_holds() {
+fn quadratic_tets_from_gmsh_and_meshio_split_into_eight_keep_their_quadratic_function() {
     let dir = data_dir().join("quadratic");
     let load = |name: &str, array: &str| {
         FieldMesh::load(&dir.join(name), &array.parse().unwrap())
@@ -1176,16 +1401,17 @@ fn quadratic_tets_from_gmsh_and_meshio_split_into_eight_with_a_bound_that_holds(
             "a boundary face inside the box: {triangle:?}"
         );
     }
-    // Inside, the linear function on the 8 tets stays within the stated bound of the
-    // quadratic, and the bound is not vacuous; a linear field is exact.
-    let q = reference.quadratic.as_ref().expect("a quadratic report");
-    assert_eq!((q.cells, q.curved), (parents, 0));
+    // Inside, the value is the tets' own quadratic function (exact, where the 8 tets' linear
+    // function is not) and a linear field stays exact; rays follow the quadratic within the
+    // stated tolerance.
+    let report = reference.parents.as_ref().expect("a parent report");
+    assert_eq!(report.cells.get(&Shape::QuadraticTetra), Some(&parents));
+    assert_eq!(report.not_affine, 0);
     let lin = load("box2.vtu", "lin");
-    let lin_bound = lin.quadratic.as_ref().unwrap().error_bound;
-    assert!(lin_bound < 1e-12, "{lin_bound}");
+    let split_only = NodalField::new("quad", reference.field.values().to_vec());
     let index = meshhaze::accel::MeshIndex::build(mesh);
     let mut rng = StdRng::seed_from_u64(15);
-    let mut worst: f64 = 0.0;
+    let mut split_error: f64 = 0.0;
     for _ in 0..20_000 {
         let p = glam::DVec3::new(
             rng.random_range(0.0..1.0),
@@ -1194,21 +1420,25 @@ fn quadratic_tets_from_gmsh_and_meshio_split_into_eight_with_a_bound_that_holds(
         );
         let t = index.locate(mesh, p).expect("inside the box");
         let rendered = reference.field.interpolate(mesh, t, p).unwrap();
-        worst = worst.max((rendered - quadratic(p)).abs());
+        assert!((rendered - quadratic(p)).abs() < 1e-12, "{p}: {rendered}");
+        split_error =
+            split_error.max((split_only.interpolate(mesh, t, p).unwrap() - quadratic(p)).abs());
         let rendered_linear = lin.field.interpolate(&lin.mesh, t, p).unwrap();
         assert!((rendered_linear - linear(p)).abs() < 1e-12);
     }
-    assert!(worst <= q.error_bound, "{worst} > {}", q.error_bound);
-    assert!(worst >= 0.1 * q.error_bound, "{worst} vs {}", q.error_bound);
+    assert!(split_error > 1e-2, "{split_error}");
+    let size = glam::DVec3::new(1.0, 1.2, 0.8);
+    assert_rays_follow(&reference, &split_only, size, quadratic);
 }
 
 #[test]
 fn curved_quadratic_tets_are_counted_and_split_through_their_nodes() {
     let path = data_dir().join("quadratic/ball2.vtu");
     let ball = FieldMesh::load(&path, &ArraySpec::default()).unwrap();
-    let q = ball.quadratic.as_ref().unwrap();
+    let report = ball.parents.as_ref().unwrap();
     // tools/gen_test_quadratic.py: 78 tetra10, every one with a mid-edge node on the sphere.
-    assert_eq!((q.cells, q.curved), (78, 78));
+    assert_eq!(report.cells.get(&Shape::QuadraticTetra), Some(&78));
+    assert_eq!(report.not_affine, 78);
     let mesh = &ball.mesh;
     mesh.validate().unwrap();
     assert_eq!(mesh.stats().degenerate, 0);
@@ -1298,6 +1528,70 @@ fn vtu_of_tets(points: &[[f64; 3]], tets: &[[u32; 4]]) -> String {
         offsets.join(" "),
         vec!["10"; tets.len()].join(" ")
     )
+}
+
+/// A .pvtu of two pieces, one hexahedron each, side by side: the merged mesh keeps both
+/// parents, with their nodes welded, and a trilinear field is exact at any point of both.
+#[test]
+fn pvtu_pieces_keep_their_hexahedra_functions() {
+    let trilinear = |p: glam::DVec3| 1.0 + p.x - p.y * p.z + 2.0 * p.x * p.y * p.z;
+    let dir = tempfile::tempdir().unwrap();
+    for k in 0..2 {
+        let corners: Vec<glam::DVec3> = (0..8)
+            .map(|c| {
+                let r = meshhaze::field::Shape::Hexahedron.reference(c);
+                glam::DVec3::new(r.x + k as f64, r.y, r.z)
+            })
+            .collect();
+        let coordinates: Vec<String> = corners
+            .iter()
+            .flat_map(|p| p.to_array())
+            .map(|c| c.to_string())
+            .collect();
+        let values: Vec<String> = corners.iter().map(|&p| trilinear(p).to_string()).collect();
+        let piece = format!(
+            "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n\
+             <UnstructuredGrid><Piece NumberOfPoints=\"8\" NumberOfCells=\"1\">\n\
+             <PointData><DataArray type=\"Float64\" Name=\"tri\" format=\"ascii\">{}</DataArray></PointData>\n\
+             <Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">{}</DataArray></Points>\n\
+             <Cells><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">0 1 2 3 4 5 6 7</DataArray>\n\
+             <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">8</DataArray>\n\
+             <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">12</DataArray></Cells>\n\
+             </Piece></UnstructuredGrid></VTKFile>\n",
+            values.join(" "),
+            coordinates.join(" ")
+        );
+        std::fs::write(dir.path().join(format!("hex_{k}.vtu")), piece).unwrap();
+    }
+    let listing = dir.path().join("hex.pvtu");
+    std::fs::write(
+        &listing,
+        "<VTKFile type=\"PUnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n\
+         <PUnstructuredGrid GhostLevel=\"0\"><PPointData><PDataArray type=\"Float64\" Name=\"tri\"/></PPointData>\n\
+         <PPoints><PDataArray type=\"Float64\" NumberOfComponents=\"3\"/></PPoints>\n\
+         <Piece Source=\"hex_0.vtu\"/><Piece Source=\"hex_1.vtu\"/></PUnstructuredGrid></VTKFile>\n",
+    )
+    .unwrap();
+    let loaded = FieldMesh::load(&listing, &"tri".parse().unwrap()).unwrap();
+    // 16 corners, 4 welded, and 2 centres.
+    assert_eq!(loaded.mesh.nodes().len(), 16 - 4 + 2);
+    let report = loaded.parents.as_ref().unwrap();
+    assert_eq!(report.cells.get(&Shape::Hexahedron), Some(&2));
+    assert_eq!(report.not_affine, 0);
+    let mesh = &loaded.mesh;
+    assert_eq!(
+        mesh.stats().boundary_faces,
+        10 * 2,
+        "no crack at the shared face"
+    );
+    let index = meshhaze::accel::MeshIndex::build(mesh);
+    let mut rng = StdRng::seed_from_u64(18);
+    for _ in 0..2_000 {
+        let p = glam::DVec3::new(2.0 * rng.random::<f64>(), rng.random(), rng.random());
+        let t = index.locate(mesh, p).expect("inside");
+        let rendered = loaded.field.interpolate(mesh, t, p).unwrap();
+        assert!((rendered - trilinear(p)).abs() < 1e-12, "{p}: {rendered}");
+    }
 }
 
 /// Welding joins equal nodes of different pieces only: a crack inside one piece (two tets
@@ -1424,10 +1718,11 @@ fn cell_data_constant_keeps_each_cells_value_on_its_tets() {
     assert_eq!((lo, hi), expected);
 }
 
-/// `--nan skip-cells` on a quadratic mesh: the quadratic cells that lose tets take no part
-/// in the error bound (their NaN would otherwise enter it as 0).
+/// `--nan skip-cells` on a quadratic mesh: the quadratic cells that lose tets render what
+/// is left of them linear (their function would otherwise take the NaN as 0), the others keep
+/// theirs.
 #[test]
-fn quadratic_cells_cut_by_skip_cells_leave_the_error_bound() {
+fn quadratic_cells_cut_by_skip_cells_render_their_remaining_tets_linear() {
     use meshhaze::io::{FieldFile, LoadOptions, NanPolicy};
     let text = std::fs::read_to_string(data_dir().join("quadratic/box2.vtk")).unwrap();
     // The first value of "quad" (node 0, a corner of the box) becomes NaN.
@@ -1446,14 +1741,28 @@ fn quadratic_cells_cut_by_skip_cells_leave_the_error_bound() {
     else {
         panic!("a mesh");
     };
-    let q = m.quadratic.unwrap();
+    let report = m.parents.as_ref().unwrap();
     let data = read_mesh_data(&data_dir().join("quadratic/box2.vtk")).unwrap();
     let around_node_0 = data
-        .quadratic_tets
+        .parents
         .iter()
-        .filter(|c| c.contains(&0))
+        .filter(|c| c.nodes().contains(&0))
         .count();
     assert!(around_node_0 > 0);
-    assert_eq!(q.cells, 159 - around_node_0);
-    assert!(q.error_bound.is_finite() && q.error_bound > 0.0);
+    assert_eq!(
+        report.cells.get(&Shape::QuadraticTetra),
+        Some(&(159 - around_node_0))
+    );
+    let parents = m.field.parents().unwrap();
+    let orphans: Vec<u32> = (0..m.mesh.tet_count() as u32)
+        .filter(|&t| parents.of_tet(t).is_none())
+        .collect();
+    assert!(!orphans.is_empty());
+    for t in orphans {
+        let p = m.mesh.tet_points(t).iter().sum::<glam::DVec3>() / 4.0;
+        let w = m.mesh.barycentric(t, p).unwrap();
+        let linear: f64 = (0..4).map(|i| w[i] * m.field.value(m.mesh.tet(t)[i])).sum();
+        assert_eq!(m.field.interpolate(&m.mesh, t, p), Some(linear));
+        assert!(linear.is_finite());
+    }
 }

@@ -1,5 +1,5 @@
 //! What every reader target does with what a reader accepts: build the field and its mesh
-//! as loading does (field selection, cells from samples, quadratic bounds, renumbering,
+//! as loading does (field selection, cells from samples, parent cells, renumbering,
 //! adjacency), under each NaN policy that goes on and each cell-data mode. Errors are fine;
 //! a panic, an abort or a hang is a finding.
 

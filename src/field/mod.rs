@@ -1,10 +1,13 @@
-//! The density function: node values interpolated linearly in each tet, and the transfer
-//! that maps a value to a relative density.
+//! The density function: node values interpolated linearly in each tet (or by the shape
+//! functions of the cell a tet was split from), and the transfer that maps a value to a
+//! relative density.
 
 pub mod grid;
+pub mod parent;
 pub mod resample;
 mod transfer;
 
+pub use parent::{ParentCell, ParentCells, Shape};
 pub use transfer::{DensityPiece, Outside, Scale, Transfer};
 
 use glam::DVec3;
@@ -15,7 +18,8 @@ use crate::mesh::TetMesh;
 /// blend of its four node values, so along a straight segment it is linear. Cell data may
 /// instead be constant per tet (`--cell-data constant`): then each tet has its own value and
 /// the node values (their volume-weighted averages) serve only where a value at a node is
-/// asked for.
+/// asked for. Tets split from a hexahedron, wedge, pyramid or quadratic tet take the value of
+/// that parent cell's own function instead ([`ParentCells`]).
 #[derive(Debug, Clone)]
 pub struct NodalField {
     /// What the values are: the array name, with the component or "magnitude" if chosen.
@@ -23,6 +27,8 @@ pub struct NodalField {
     values: Vec<f64>,
     /// For a field constant per tet: the value of each tet.
     cell_values: Option<Vec<f64>>,
+    /// For node values on split cells: the cells whose shape functions they feed.
+    parents: Option<ParentCells>,
     range: (f64, f64),
 }
 
@@ -39,8 +45,16 @@ impl NodalField {
             name: name.into(),
             values,
             cell_values: None,
+            parents: None,
             range,
         }
+    }
+
+    /// The same node values, inside the tets that have one given by their parent cell's
+    /// function.
+    pub fn with_parents(self, parents: Option<ParentCells>) -> NodalField {
+        debug_assert!(parents.is_none() || self.cell_values.is_none());
+        NodalField { parents, ..self }
     }
 
     /// A field constant in each tet t at `per_tet[t]`, with `values` at the nodes; its range
@@ -55,6 +69,7 @@ impl NodalField {
             name: name.into(),
             values,
             cell_values: Some(per_tet),
+            parents: None,
             range,
         }
     }
@@ -62,6 +77,11 @@ impl NodalField {
     /// For a field constant per tet, the value of each tet.
     pub fn cell_values(&self) -> Option<&[f64]> {
         self.cell_values.as_deref()
+    }
+
+    /// For node values on split cells: the parent cells of the tets.
+    pub fn parents(&self) -> Option<&ParentCells> {
+        self.parents.as_ref()
     }
 
     /// The same field on the tets `kept` of its mesh (in that order), as a sub-mesh with the
@@ -74,6 +94,7 @@ impl NodalField {
                 .cell_values
                 .as_ref()
                 .map(|c| kept.iter().map(|&t| c[t as usize]).collect()),
+            parents: self.parents.as_ref().and_then(|p| p.on_tets(kept)),
             range: self.range,
         }
     }
@@ -94,11 +115,19 @@ impl NodalField {
     }
 
     /// The interpolated value at p in tet t: sum_i w_i v_i with barycentric weights w (the
-    /// tet's own value for a field constant per tet). None for a degenerate tet (unless the
-    /// field is constant per tet).
+    /// tet's own value for a field constant per tet, its parent cell's function where it has
+    /// one). None for a degenerate tet (unless the field is constant per tet, or the tet has
+    /// a parent).
     pub fn interpolate(&self, mesh: &TetMesh, t: u32, p: DVec3) -> Option<f64> {
         if let Some(per_tet) = &self.cell_values {
             return Some(per_tet[t as usize]);
+        }
+        if let Some(value) = self
+            .parents
+            .as_ref()
+            .and_then(|parents| parents.value(mesh, &self.values, t, p))
+        {
+            return Some(value);
         }
         let w = mesh.barycentric(t, p)?;
         let nodes = mesh.tet(t);
@@ -108,5 +137,6 @@ impl NodalField {
     pub fn memory_bytes(&self) -> usize {
         (self.values.capacity() + self.cell_values.as_ref().map_or(0, Vec::capacity))
             * std::mem::size_of::<f64>()
+            + self.parents.as_ref().map_or(0, ParentCells::memory_bytes)
     }
 }

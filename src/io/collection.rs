@@ -16,6 +16,8 @@ use std::path::{Path, PathBuf};
 use super::vtk_xml::parse_document;
 use super::{Association, DataArray, MeshData, read_file, vtu};
 use crate::error::{Error, Place, Result};
+use crate::field::ParentCell;
+use crate::field::parent::NO_PARENT;
 
 /// Which time step of a `.pvd` collection to read.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -257,11 +259,25 @@ fn merge(listing: &Path, files: &[PathBuf]) -> Result<MeshData> {
         merged
             .tet_cells
             .extend(part.tet_cells.iter().map(|&c| cell_base + c));
-        merged.quadratic_tets.extend(
-            part.quadratic_tets
-                .iter()
-                .map(|cell| cell.map(|n| node_of(node_base + n as usize))),
-        );
+        let parent_base = merged.parents.len() as u32;
+        if part.tet_parents.is_empty() {
+            merged
+                .tet_parents
+                .extend(std::iter::repeat_n(NO_PARENT, part.tets.len()));
+        } else {
+            merged
+                .tet_parents
+                .extend(part.tet_parents.iter().map(|&p| match p {
+                    NO_PARENT => NO_PARENT,
+                    p => parent_base + p,
+                }));
+        }
+        merged
+            .parents
+            .extend(part.parents.iter().map(|cell| ParentCell {
+                nodes: cell.nodes.map(|n| node_of(node_base + n as usize)),
+                ..*cell
+            }));
         for (&t, &n) in &part.cell_counts {
             *merged.cell_counts.entry(t).or_default() += n;
         }

@@ -26,11 +26,11 @@ use std::time::{Duration, Instant};
 use glam::DVec3;
 
 use crate::error::{Error, Place, Result};
-use crate::field::NodalField;
 use crate::field::grid::{Sampling, VoxelGrid};
+use crate::field::parent::NO_PARENT;
+use crate::field::{NodalField, ParentCell, ParentCells, Shape};
 use crate::mesh::TetMesh;
 use crate::mesh::renumber::Renumbering;
-use crate::mesh::split;
 use crate::scatter::{self, ScatterOptions, ScatterReport};
 pub use collection::TimeChoice;
 
@@ -94,16 +94,19 @@ pub struct MeshData {
     pub skipped_cells: usize,
     /// Hexahedra, voxels, wedges, pyramids and quadratic tets split into tets, by VTK type.
     pub split_cells: CellCounts,
-    /// The nodes of each quadratic tet (VTK order), kept to bound how far the linear
-    /// function on its 8 tets is from its own quadratic one.
-    pub quadratic_tets: Vec<[u32; 10]>,
+    /// The split cells, whose own functions give the value inside their tets.
+    pub parents: Vec<ParentCell>,
+    /// Empty, or per tet: the index of its cell in `parents` ([`NO_PARENT`] for a tet
+    /// that is a cell of the file).
+    pub tet_parents: Vec<u32>,
     pub arrays: Vec<DataArray>,
     /// For a regular grid (STRUCTURED_POINTS, ImageData): its lattice, instead of cells.
     pub lattice: Option<Lattice>,
 }
 
 impl MeshData {
-    /// Keeps the tets (and their cell indices) for which `keep(tet, cell)` holds.
+    /// Keeps the tets (and their cell indices and parents) for which `keep(tet, cell)`
+    /// holds.
     pub fn retain_tets(&mut self, mut keep: impl FnMut(&[u32; 4], u32) -> bool) {
         let kept: Vec<bool> = self
             .tets
@@ -116,6 +119,11 @@ impl MeshData {
         let mut flags = kept.iter();
         self.tet_cells
             .retain(|_| *flags.next().expect("a flag per tet"));
+        if !self.tet_parents.is_empty() {
+            let mut flags = kept.iter();
+            self.tet_parents
+                .retain(|_| *flags.next().expect("a flag per tet"));
+        }
     }
 }
 
@@ -239,44 +247,30 @@ pub struct NonFinite {
     pub policy: NanPolicy,
 }
 
-/// Quadratic (10-node) tets, each rendered linear on its 8 tets: how many, how many are
-/// curved (a mid-edge node off its straight edge), and the largest difference from the
-/// tets' own quadratic function ([`split::quadratic_error_bound`]), over every quadratic tet.
+/// The split cells whose own functions carry the field (node values only): how many of each
+/// shape, and how many of them have a map that is not affine (distorted hexahedra, curved
+/// quadratic tets, every pyramid). Along a ray the value in an affine cell is a polynomial of
+/// degree at most 3, which the walk's linear pieces follow within a stated bound; elsewhere
+/// that bound is an estimate.
 #[derive(Debug, Clone, PartialEq)]
-pub struct QuadraticReport {
-    pub cells: usize,
-    pub curved: usize,
-    pub error_bound: f64,
+pub struct ParentReport {
+    pub cells: BTreeMap<Shape, usize>,
+    pub not_affine: usize,
 }
 
-impl QuadraticReport {
-    /// None when there are no quadratic tets.
-    fn of(cells: &[[u32; 10]], nodes: &[DVec3], values: &[f64]) -> Option<QuadraticReport> {
-        if cells.is_empty() {
-            return None;
+impl ParentReport {
+    fn of(parents: &ParentCells, nodes: &[DVec3]) -> ParentReport {
+        let mut report = ParentReport {
+            cells: BTreeMap::new(),
+            not_affine: 0,
+        };
+        for cell in parents.cells() {
+            *report.cells.entry(cell.shape).or_default() += 1;
+            if !cell.is_affine(nodes) {
+                report.not_affine += 1;
+            }
         }
-        let curved = cells
-            .iter()
-            .filter(|cell| {
-                split::QUADRATIC_TETRA_EDGES
-                    .iter()
-                    .enumerate()
-                    .any(|(k, &(i, j))| {
-                        let (a, b) = (nodes[cell[i] as usize], nodes[cell[j] as usize]);
-                        let off = nodes[cell[4 + k] as usize].distance(0.5 * (a + b));
-                        off > 1e-9 * a.distance(b)
-                    })
-            })
-            .count();
-        let error_bound = cells
-            .iter()
-            .filter_map(|cell| split::quadratic_error_bound(cell, nodes, values))
-            .fold(0.0, f64::max);
-        Some(QuadraticReport {
-            cells: cells.len(),
-            curved,
-            error_bound,
-        })
+        report
     }
 }
 
@@ -297,8 +291,8 @@ pub struct FieldMesh {
     pub skipped_cells: usize,
     /// Cells split into tets, by VTK type ([`crate::mesh::split`]).
     pub split_cells: CellCounts,
-    /// For quadratic tets: how far the rendered field can be from their quadratic function.
-    pub quadratic: Option<QuadraticReport>,
+    /// For node values on split cells: the cells whose own functions give the value.
+    pub parents: Option<ParentReport>,
     /// Every array of the file, the chosen one included.
     pub arrays: Vec<DataArray>,
     pub times: LoadTimes,
@@ -468,13 +462,6 @@ impl FieldMesh {
         } else {
             None
         };
-        // The bound is on the quadratic shape functions of node values (cell data has none).
-        let quadratic = match source {
-            Association::Point => {
-                QuadraticReport::of(&data.quadratic_tets, &data.nodes, field.values())
-            }
-            Association::Cell => None,
-        };
         // Near in space, near in memory (the file's numbering is not kept).
         let renumbering = Renumbering::along_hilbert(&data.nodes, &data.tets);
         let (nodes, tets, values) = renumbering.apply(&data.nodes, &data.tets, field.values());
@@ -488,8 +475,10 @@ impl FieldMesh {
                     .map(|&t| per_tet[t as usize])
                     .collect(),
             ),
-            None => NodalField::new(field.name.clone(), values),
+            None => NodalField::new(field.name.clone(), values)
+                .with_parents(parent_cells(&data, &renumbering)),
         };
+        let parents = field.parents().map(|p| ParentReport::of(p, &nodes));
         let mesh = TetMesh::new(nodes, tets)?;
         let times = LoadTimes {
             read,
@@ -502,7 +491,7 @@ impl FieldMesh {
             cell_counts: data.cell_counts,
             skipped_cells: data.skipped_cells,
             split_cells: data.split_cells,
-            quadratic,
+            parents,
             arrays: data.arrays,
             times,
             scatter: report,
@@ -660,10 +649,21 @@ pub fn select_field(
                     Association::Cell => values[cell as usize].is_finite(),
                 });
                 non_finite.tets_left_out = before - data.tets.len();
-                // Quadratic cells that lost tets take no part in the error bound.
-                if association == Association::Point {
-                    data.quadratic_tets
-                        .retain(|cell| cell.iter().all(|&n| values[n as usize].is_finite()));
+                // A split cell that lost a node's value renders what is left of it linear
+                // per tet.
+                if association == Association::Point && !data.tet_parents.is_empty() {
+                    let broken: Vec<bool> = data
+                        .parents
+                        .iter()
+                        .map(|c| c.nodes().iter().any(|&n| !values[n as usize].is_finite()))
+                        .collect();
+                    for p in data
+                        .tet_parents
+                        .iter_mut()
+                        .filter(|p| **p != NO_PARENT && broken[**p as usize])
+                    {
+                        *p = NO_PARENT;
+                    }
                 }
                 if data.tets.is_empty() {
                     return Err(Error::unsupported(
@@ -693,6 +693,29 @@ pub fn select_field(
         }
     };
     Ok((field, association, non_finite))
+}
+
+/// The parent cells of the renumbered tets, their nodes renumbered (None without split
+/// cells).
+fn parent_cells(data: &MeshData, renumbering: &Renumbering) -> Option<ParentCells> {
+    if data.tet_parents.is_empty() {
+        return None;
+    }
+    let rank = renumbering.node_ranks();
+    let cells: Vec<ParentCell> = data
+        .parents
+        .iter()
+        .map(|c| ParentCell {
+            nodes: c.nodes.map(|n| rank[n as usize]),
+            ..*c
+        })
+        .collect();
+    let of_tet = renumbering
+        .tets
+        .iter()
+        .map(|&t| data.tet_parents[t as usize])
+        .collect();
+    ParentCells::new(&cells, of_tet)
 }
 
 /// Cell values averaged to the nodes, weighted by volume (ParaView's Cell Data to Point

@@ -19,6 +19,7 @@ use glam::DVec3;
 use super::scanner::Scanner;
 use super::{Association, DataArray, Lattice, MeshData, read_file};
 use crate::error::{Error, Place, Result};
+use crate::field::parent::NO_PARENT;
 use crate::mesh::split;
 
 /// VTK_TETRA.
@@ -596,6 +597,7 @@ pub(super) fn collect_tets(
             let nodes = cell_nodes()?;
             data.tets.push([nodes[0], nodes[1], nodes[2], nodes[3]]);
             data.tet_cells.push(c as u32);
+            data.tet_parents.push(NO_PARENT);
         } else if let Some(n) = split::node_count(cell_type) {
             if b - a != n {
                 return Err(Error::parse(
@@ -610,16 +612,17 @@ pub(super) fn collect_tets(
             }
             let nodes = cell_nodes()?;
             let centre = (original_nodes + centres.len()) as u32;
-            if cell_type == split::QUADRATIC_TETRA {
-                data.quadratic_tets.push(nodes);
-            }
             if matches!(cell_type, split::HEXAHEDRON | split::VOXEL) {
                 centres.push(std::array::from_fn(|k| nodes[k]));
             }
             let before = data.tets.len();
             split::split(cell_type, &nodes[..n], centre, &data.nodes, &mut data.tets);
-            data.tet_cells
-                .extend(std::iter::repeat_n(c as u32, data.tets.len() - before));
+            let added = data.tets.len() - before;
+            data.tet_cells.extend(std::iter::repeat_n(c as u32, added));
+            let parent = u32::try_from(data.parents.len())
+                .map_err(|_| Error::unsupported(path, "more than 2^32 split cells"))?;
+            data.parents.push(split::parent_cell(cell_type, nodes));
+            data.tet_parents.extend(std::iter::repeat_n(parent, added));
             *data.split_cells.entry(cell_type).or_default() += 1;
         } else if is_lower_dimensional(cell_type) {
             data.skipped_cells += 1;

@@ -26,6 +26,15 @@ impl Renumbering {
         }
     }
 
+    /// The new index of each old node: `node_ranks()[old] = new`.
+    pub fn node_ranks(&self) -> Vec<u32> {
+        let mut rank = vec![0u32; self.nodes.len()];
+        for (new, &old) in self.nodes.iter().enumerate() {
+            rank[old as usize] = new as u32;
+        }
+        rank
+    }
+
     /// Nodes, tets (their node indices renumbered) and per-node values in the new orders.
     pub fn apply(
         &self,
@@ -33,10 +42,7 @@ impl Renumbering {
         tets: &[[u32; 4]],
         values: &[f64],
     ) -> (Vec<DVec3>, Vec<[u32; 4]>, Vec<f64>) {
-        let mut rank = vec![0u32; self.nodes.len()];
-        for (new, &old) in self.nodes.iter().enumerate() {
-            rank[old as usize] = new as u32;
-        }
+        let rank = self.node_ranks();
         (
             self.nodes.iter().map(|&i| nodes[i as usize]).collect(),
             self.tets

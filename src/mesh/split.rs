@@ -14,12 +14,12 @@
 //!   added). Each face is cut into its 4 sub-triangles, whatever the neighbour, so the split
 //!   conforms.
 //!
-//! Inside a split cell the field is linear per tet: exact for fields linear in the cell,
-//! an approximation of the cell's own trilinear (or, for a pyramid, rational, or for a
-//! quadratic tet, quadratic) function otherwise. For quadratic tets the difference is bounded
-//! by [`quadratic_error_bound`].
+//! The split serves the walk and the point location. The value inside each tet is that of
+//! the cell it came from ([`parent_cell`], [`crate::field::parent`]), not linear per tet.
 
-use glam::{DMat3, DVec3};
+use glam::DVec3;
+
+use crate::field::{ParentCell, Shape};
 
 /// VTK cell types this module splits.
 pub const HEXAHEDRON: u8 = 12;
@@ -27,6 +27,9 @@ pub const VOXEL: u8 = 11;
 pub const WEDGE: u8 = 13;
 pub const PYRAMID: u8 = 14;
 pub const QUADRATIC_TETRA: u8 = 24;
+
+/// A voxel's nodes (x fastest, then y, then z) in hexahedron order (cyclic around each face).
+const VOXEL_AS_HEXAHEDRON: [usize; 8] = [0, 1, 3, 2, 4, 5, 7, 6];
 
 /// The number of nodes of a splittable VTK cell type.
 pub fn node_count(cell_type: u8) -> Option<usize> {
@@ -120,9 +123,9 @@ pub fn split(cell_type: u8, v: &[u32], centre: u32, positions: &[DVec3], out: &m
         }
         HEXAHEDRON | VOXEL => {
             let h: [u32; 8] = if cell_type == VOXEL {
-                [v[0], v[1], v[3], v[2], v[4], v[5], v[7], v[6]]
+                VOXEL_AS_HEXAHEDRON.map(|k| v[k])
             } else {
-                [v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7]]
+                std::array::from_fn(|k| v[k])
             };
             for face in [
                 [0, 1, 2, 3],
@@ -139,74 +142,20 @@ pub fn split(cell_type: u8, v: &[u32], centre: u32, positions: &[DVec3], out: &m
     }
 }
 
-/// How far the linear function on the 8 tets of a straight-sided quadratic tetra can be
-/// from the tetra's own quadratic function u (the 10 shape functions, values `u` in VTK
-/// order). With H the (constant) Hessian of u, for x in a sub-tet with vertices v_i and
-/// barycentric weights w_i, Taylor's formula at x gives exactly
-///   u(x) - sum w_i u(v_i) = -1/2 sum w_i (v_i - x)^T H (v_i - x),
-/// and sum w_i |v_i - x|^2 = R^2 - |x - c|^2 <= R^2 (c, R: the sub-tet's circumcentre and
-/// radius) as well as <= max_i |v_i - x|^2 <= h^2 (h: its longest edge), so
-///   |u - linear| <= 1/2 |H|_F min(R^2, h^2),
-/// maximised over the 8 sub-tets (|H|_F, the Frobenius norm, bounds the spectral norm). None
-/// for a flat tetra. For a curved one (mid-edge nodes off their edges) the shape functions
-/// live on the curved cell, so this is an estimate: H of the straight tetra through its
-/// corners, the reach of the 8 tets through its nodes.
-pub fn quadratic_error_bound(v: &[u32], positions: &[DVec3], u: &[f64]) -> Option<f64> {
-    let p = |i: usize| positions[v[i] as usize];
-    let value = |i: usize| u[v[i] as usize];
-    // Barycentric gradients: the rows of the inverse of [p1 - p0, p2 - p0, p3 - p0]^T.
-    let edges = DMat3::from_cols(p(1) - p(0), p(2) - p(0), p(3) - p(0)).transpose();
-    let det = edges.determinant();
-    if det == 0.0 || !det.is_finite() {
-        return None;
-    }
-    let inverse = edges.inverse();
-    let g1 = inverse.col(0);
-    let g2 = inverse.col(1);
-    let g3 = inverse.col(2);
-    let g = [-(g1 + g2 + g3), g1, g2, g3];
-    let outer = |a: DVec3, b: DVec3| DMat3::from_cols(a * b.x, a * b.y, a * b.z);
-    // u = sum_i u_i w_i (2 w_i - 1) + sum_(i,j) 4 u_ij w_i w_j, so
-    // H = sum_i 4 u_i g_i g_i^T + sum_(i,j) 4 u_ij (g_i g_j^T + g_j g_i^T).
-    let mut hessian = DMat3::ZERO;
-    for (i, gi) in g.iter().enumerate() {
-        hessian += outer(*gi, *gi) * (4.0 * value(i));
-    }
-    for (k, &(i, j)) in QUADRATIC_TETRA_EDGES.iter().enumerate() {
-        hessian += (outer(g[i], g[j]) + outer(g[j], g[i])) * (4.0 * value(4 + k));
-    }
-    let norm = hessian
-        .to_cols_array()
-        .iter()
-        .map(|x| x * x)
-        .sum::<f64>()
-        .sqrt();
-    let mut tets = Vec::with_capacity(8);
-    split(QUADRATIC_TETRA, v, 0, positions, &mut tets);
-    let reach = tets
-        .iter()
-        .map(|tet| {
-            let q = tet.map(|n| positions[n as usize]);
-            let longest = (0..4)
-                .flat_map(|i| (i + 1..4).map(move |j| (i, j)))
-                .map(|(i, j)| q[i].distance_squared(q[j]))
-                .fold(0.0, f64::max);
-            circumradius_squared(q).map_or(longest, |r2| r2.min(longest))
-        })
-        .fold(0.0, f64::max);
-    Some(0.5 * norm * reach)
-}
-
-/// The squared circumradius of a tet, None if it is flat.
-fn circumradius_squared(q: [DVec3; 4]) -> Option<f64> {
-    let (a, b, c) = (q[1] - q[0], q[2] - q[0], q[3] - q[0]);
-    let det = 2.0 * a.dot(b.cross(c));
-    if det == 0.0 {
-        return None;
-    }
-    let centre = (a.length_squared() * b.cross(c)
-        + b.length_squared() * c.cross(a)
-        + c.length_squared() * a.cross(b))
-        / det;
-    Some(centre.length_squared())
+/// The parent cell of a splittable cell of `cell_type` with nodes `v` (VTK order; a voxel's
+/// put in hexahedron order).
+pub fn parent_cell(cell_type: u8, v: [u32; 10]) -> ParentCell {
+    let shape = match cell_type {
+        HEXAHEDRON | VOXEL => Shape::Hexahedron,
+        WEDGE => Shape::Wedge,
+        PYRAMID => Shape::Pyramid,
+        QUADRATIC_TETRA => Shape::QuadraticTetra,
+        _ => unreachable!("only splittable types have parents"),
+    };
+    let nodes = if cell_type == VOXEL {
+        std::array::from_fn(|k| VOXEL_AS_HEXAHEDRON.get(k).map_or(0, |&i| v[i]))
+    } else {
+        v
+    };
+    ParentCell { shape, nodes }
 }

@@ -5,11 +5,10 @@
 //! exact. `trilinear`: the cells are the boxes between samples (with half cells at the border
 //! for cell-centred data, where the value is held constant outward); along a ray inside one
 //! cell the trilinear value is a cubic f(s). It is walked as linear pieces through points of
-//! the cubic: the pieces' count n is chosen from the exact bound of linear interpolation,
-//!   |f - f_lin| <= max |f''| / (8 n^2)  (f'' is linear in s, so its maximum is at an end),
-//! so that the value is never off by more than 1e-4 of the transfer window (a linear transfer
-//! is then within 1e-4 in density); a field that is linear along the ray (a linear field,
-//! which trilinear interpolation reproduces) has f'' = 0 and is walked exactly, in one piece.
+//! the cubic ([`super::pieces`]), so that the value is never off by more than 1e-4 of the
+//! transfer window (a linear transfer is then within 1e-4 in density); a field that is linear
+//! along the ray (a linear field, which trilinear interpolation reproduces) has f'' = 0 and is
+//! walked exactly, in one piece.
 //! A sample without data (NaN) takes a value below the window: density 0.
 
 use std::ops::ControlFlow;
@@ -17,6 +16,7 @@ use std::ops::ControlFlow;
 use glam::DVec3;
 
 use super::medium::{Medium, NodeSite, NodeWeights};
+use super::pieces;
 use crate::accel::grid_walk::{AxisPlanes, RectilinearGrid};
 use crate::accel::{Ray, Segment};
 use crate::error::{Error, Result};
@@ -44,12 +44,6 @@ impl std::str::FromStr for GridInterpolation {
         }
     }
 }
-
-/// Most linear pieces per cell crossing.
-const MAX_PIECES: usize = 64;
-
-/// Error allowed in the value, relative to the transfer window.
-const VALUE_TOLERANCE: f64 = 1e-4;
 
 pub struct GridMedium<'a> {
     grid: &'a VoxelGrid,
@@ -164,7 +158,7 @@ impl<'a> GridMedium<'a> {
             strides: [1, samples[0], samples[0] * samples[1]],
             values,
             transfer,
-            tolerance: VALUE_TOLERANCE * width.max(f64::MIN_POSITIVE),
+            tolerance: pieces::tolerance((lo, hi), grid.range()),
             fingerprint: hash.finish(),
         })
     }
@@ -235,34 +229,8 @@ impl Medium for GridMedium<'_> {
                     v_out: v,
                 });
             }
-            // The cubic through four points, f(s) = c0 + c1 s + c2 s^2 + c3 s^3 on [0, 1].
-            let f = [0.0, 1.0 / 3.0, 2.0 / 3.0, 1.0].map(|s| value(t0 + s * (t1 - t0)));
-            let c3 = 4.5 * (f[3] - 3.0 * f[2] + 3.0 * f[1] - f[0]);
-            let c2 = 4.5 * (f[2] - 2.0 * f[1] + f[0]) - c3;
-            let c1 = f[3] - f[0] - c2 - c3;
-            let curvature = (2.0 * c2).abs().max((2.0 * c2 + 6.0 * c3).abs());
-            let pieces =
-                ((curvature / (8.0 * self.tolerance)).sqrt().ceil() as usize).clamp(1, MAX_PIECES);
-            let cubic = |s: f64| f[0] + s * (c1 + s * (c2 + s * c3));
-            let mut v_in = f[0];
-            for i in 0..pieces {
-                let (s0, s1) = (i as f64 / pieces as f64, (i + 1) as f64 / pieces as f64);
-                let v_out = if i + 1 == pieces { f[3] } else { cubic(s1) };
-                let segment = Segment {
-                    tet,
-                    t_in: t0 + s0 * (t1 - t0),
-                    t_out: if i + 1 == pieces {
-                        t1
-                    } else {
-                        t0 + s1 * (t1 - t0)
-                    },
-                    v_in,
-                    v_out,
-                };
-                visit(&segment)?;
-                v_in = v_out;
-            }
-            ControlFlow::Continue(())
+            let f = [0.0, 1.0, 2.0, 3.0].map(|i| value(t0 + i / 3.0 * (t1 - t0)));
+            pieces::visit_cubic_pieces(t0, &[(tet, t1)], f, self.tolerance, visit)
         });
     }
 

@@ -6,8 +6,9 @@ use std::ops::ControlFlow;
 
 use glam::DVec3;
 
+use super::pieces;
 use crate::accel::{MeshIndex, Ray, Segment, TetWalker};
-use crate::field::{NodalField, Transfer};
+use crate::field::{NodalField, ParentCells, Transfer};
 use crate::geometry::Bounds;
 use crate::hash::Fnv1a;
 use crate::mesh::TetMesh;
@@ -103,24 +104,36 @@ impl NodeWeights {
     }
 }
 
-/// The tets a ray must walk: those whose density is not zero everywhere, as a mesh of
-/// their own (same nodes). Rays cross the empty space between them in one jump, through the
-/// boundary BVH, as they cross the holes of a mesh: exact, since rho = 0 there adds nothing.
-/// A tet is empty when all its values lie below the window (or at lo of a proper window), or
-/// above it when the transfer cuts there; the value is linear inside, so rho is 0 throughout.
-/// None when no tet is empty (walk the mesh itself); else the sub-mesh and the field as it
-/// sees it.
+/// Whether the density of tet t is 0 throughout: all its values lie below the window (or
+/// at lo of a proper window), or above it when the transfer cuts there. The value is linear
+/// inside a tet, so its corners' values decide; a tet with a parent cell is judged by values
+/// that bound the parent's function ([`crate::field::ParentCell::hull_values`]).
+pub fn is_empty_tet(mesh: &TetMesh, field: &NodalField, transfer: &Transfer, t: u32) -> bool {
+    match (
+        field.cell_values(),
+        field.parents().and_then(|p| p.of_tet(t)),
+    ) {
+        (Some(per_tet), _) => transfer.is_empty_over(&[per_tet[t as usize]]),
+        (None, Some(parent)) => {
+            let (hull, count) = parent.hull_values(field.values());
+            transfer.is_empty_over(&hull[..count])
+        }
+        (None, None) => transfer.is_empty_over(&mesh.tet(t).map(|n| field.value(n))),
+    }
+}
+
+/// The tets a ray must walk: those whose density is not zero everywhere
+/// ([`is_empty_tet`]), as a mesh of their own (same nodes). Rays cross the empty space
+/// between them in one jump, through the boundary BVH, as they cross the holes of a mesh:
+/// exact, since rho = 0 there adds nothing. None when no tet is empty (walk the mesh itself);
+/// else the sub-mesh and the field as it sees it.
 pub fn occupied_submesh(
     mesh: &TetMesh,
     field: &NodalField,
     transfer: &Transfer,
 ) -> Option<(TetMesh, NodalField)> {
-    let empty = |t: u32| match field.cell_values() {
-        Some(per_tet) => transfer.is_empty_over(&[per_tet[t as usize]]),
-        None => transfer.is_empty_over(&mesh.tet(t).map(|n| field.value(n))),
-    };
     let kept: Vec<u32> = (0..mesh.tet_count() as u32)
-        .filter(|&t| !empty(t))
+        .filter(|&t| !is_empty_tet(mesh, field, transfer, t))
         .collect();
     if kept.len() == mesh.tet_count() {
         return None;
@@ -131,10 +144,15 @@ pub fn occupied_submesh(
     Some((submesh, field.on_tets(&kept)))
 }
 
-/// The tetrahedral field as a medium.
+/// The tetrahedral field as a medium. In a tet split from a cell the value is the cell's
+/// own function ([`crate::field::parent`]); rays follow it in linear pieces through the
+/// cubic that four of its points along the segment give ([`super::pieces`]).
 pub struct TetMedium<'a> {
     walker: TetWalker<'a>,
+    parents: Option<&'a ParentCells>,
     transfer: Transfer,
+    /// The error allowed in the value along pieces of a parent cell's function.
+    tolerance: f64,
     fingerprint: u64,
 }
 
@@ -160,6 +178,21 @@ impl<'a> TetMedium<'a> {
         for &v in field.cell_values().unwrap_or_default() {
             hash.f64(v);
         }
+        if let Some(parents) = field.parents() {
+            for t in 0..mesh.tet_count() as u32 {
+                match parents.of_tet(t) {
+                    Some(cell) => {
+                        hash.u64(cell.shape as u64);
+                        for &n in cell.nodes() {
+                            hash.u64(u64::from(n));
+                        }
+                    }
+                    None => {
+                        hash.u64(u64::MAX);
+                    }
+                }
+            }
+        }
         let (lo, hi) = transfer.window();
         hash.f64(lo)
             .f64(hi)
@@ -170,13 +203,54 @@ impl<'a> TetMedium<'a> {
                 Some(per_tet) => walker.constant_per_tet(per_tet),
                 None => walker,
             },
+            parents: field.parents(),
+            tolerance: pieces::tolerance(transfer.window(), field.range()),
             transfer,
             fingerprint: hash.finish(),
         }
     }
 }
 
+/// Most tets of one parent cell walked as one span (a hexahedron has 12).
+const SPAN_CELLS: usize = 16;
+
+/// Consecutive segments of a ray in the tets of one parent cell: from t0, tet `cells[k].0`
+/// up to t = `cells[k].1`.
+struct ParentSpan {
+    parent: Option<u32>,
+    t0: f64,
+    cells: [(u32, f64); SPAN_CELLS],
+    count: usize,
+}
+
 impl TetMedium<'_> {
+    /// Visits the pieces of a span: the parent's value at four points of it, followed within
+    /// the tolerance ([`pieces`]). Newton's method starts at the ends from their places in
+    /// their tets, and inside from the line between the ends' reference points (exact where
+    /// the parent's map is affine).
+    fn visit_span(
+        &self,
+        span: &ParentSpan,
+        ray: Ray,
+        visit: &mut dyn FnMut(&Segment) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let parents = self.parents.expect("spans only where there are parents");
+        let (mesh, values) = (self.walker.mesh, self.walker.values);
+        let cells = &span.cells[..span.count];
+        let (first, last) = (cells[0].0, cells[cells.len() - 1].0);
+        let cell = parents.of_tet(first).expect("a tet with a parent");
+        let (t0, t1) = (span.t0, cells[cells.len() - 1].1);
+        let at = |s: f64| ray.at(t0 + s * (t1 - t0));
+        let end = |tet: u32, p: DVec3| {
+            cell.evaluate(mesh.nodes(), values, p, parents.guess(mesh, tet, p))
+        };
+        let (r0, f0) = end(first, at(0.0));
+        let (r3, f3) = end(last, at(1.0));
+        let inner = |s: f64| cell.evaluate(mesh.nodes(), values, at(s), r0.lerp(r3, s)).1;
+        let f = [f0, inner(1.0 / 3.0), inner(2.0 / 3.0), f3];
+        pieces::visit_cubic_pieces(t0, cells, f, self.tolerance, visit)
+    }
+
     /// The mesh this medium walks.
     pub fn mesh(&self) -> &TetMesh {
         self.walker.mesh
@@ -200,10 +274,45 @@ impl Medium for TetMedium<'_> {
         hint: Option<u32>,
         visit: &mut dyn FnMut(&Segment) -> ControlFlow<()>,
     ) {
+        let Some(parents) = self.parents else {
+            for segment in self.walker.walk_from(hint, ray, t_min, t_max) {
+                if visit(&segment).is_break() {
+                    return;
+                }
+            }
+            return;
+        };
+        // The segments of one crossing of a parent cell, walked as one span.
+        let mut span = ParentSpan {
+            parent: None,
+            t0: 0.0,
+            cells: [(0, 0.0); SPAN_CELLS],
+            count: 0,
+        };
         for segment in self.walker.walk_from(hint, ray, t_min, t_max) {
-            if visit(&segment).is_break() {
+            let parent = parents.index_of_tet(segment.tet);
+            let joins = span.count > 0
+                && parent == span.parent
+                && span.count < SPAN_CELLS
+                && segment.t_in == span.cells[span.count - 1].1;
+            if !joins && span.count > 0 && self.visit_span(&span, ray, visit).is_break() {
                 return;
             }
+            if parent.is_none() {
+                span.count = 0;
+                if visit(&segment).is_break() {
+                    return;
+                }
+                continue;
+            }
+            if !joins {
+                (span.parent, span.t0, span.count) = (parent, segment.t_in, 0);
+            }
+            span.cells[span.count] = (segment.tet, segment.t_out);
+            span.count += 1;
+        }
+        if span.count > 0 {
+            let _ = self.visit_span(&span, ray, visit);
         }
     }
 

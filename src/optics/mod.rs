@@ -5,3 +5,6 @@ pub mod bins;
 pub mod grid_medium;
 pub mod medium;
 pub mod phase;
+pub mod pieces;
+
+pub use pieces::VALUE_TOLERANCE;

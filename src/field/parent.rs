@@ -1,0 +1,473 @@
+//! Parent cells: the hexahedra, wedges, pyramids and quadratic tets that were split into tets
+//! for the walk ([`crate::mesh::split`]) keep their own function inside. With reference
+//! coordinates r and the cell's shape functions N_k (the isoparametric map
+//! x(r) = sum_k N_k(r) x_k), the value at x is
+//!   u(x) = sum_k N_k(r(x)) u_k,
+//! r(x) found by Newton's method on x(r) = x from the point's place in its sub-tet (exact at
+//! once where the map is affine). The split only serves the walk and the point location: the
+//! field does not show it.
+//!
+//! Shape functions (VTK's parametric cells):
+//! - hexahedron, r in [0, 1]^3: N_k = prod_a (r_a or 1 - r_a), trilinear (a voxel is stored
+//!   in hexahedron order);
+//! - wedge: N = lambda_i(r, s) (1 - t) on the first triangle, lambda_i(r, s) t on the second,
+//!   lambda = (1 - r - s, r, s);
+//! - pyramid: the base's bilinear functions times (1 - t), and t at the apex (vtkPyramid);
+//! - quadratic tetra: lambda_i (2 lambda_i - 1) at the corners and 4 lambda_i lambda_j at the
+//!   mid-edge nodes, lambda = (1 - r - s - t, r, s, t).
+//!
+//! Where the map is affine (a parallelepiped, a wedge whose triangles are translates of each
+//! other, a straight quadratic tetra) r is linear along a ray, so the value is a polynomial of
+//! degree at most 3 in the ray's parameter; on a distorted or curved cell (and on every
+//! pyramid, whose map collapses at the apex) it is not.
+
+use glam::{DMat3, DVec3};
+
+use crate::mesh::TetMesh;
+use crate::mesh::split::QUADRATIC_TETRA_EDGES;
+
+/// The kinds of parent cell, by their shape functions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Shape {
+    Hexahedron,
+    Wedge,
+    Pyramid,
+    QuadraticTetra,
+}
+
+/// The reference corners of a VTK hexahedron, r in {0, 1}^3: the bottom quad, then the top.
+const HEXAHEDRON_CORNERS: [[usize; 3]; 8] = [
+    [0, 0, 0],
+    [1, 0, 0],
+    [1, 1, 0],
+    [0, 1, 0],
+    [0, 0, 1],
+    [1, 0, 1],
+    [1, 1, 1],
+    [0, 1, 1],
+];
+
+/// The most nodes a parent cell has.
+pub const MAX_NODES: usize = 10;
+
+/// Newton iterations before the map is taken as converged (affine maps need one).
+const NEWTON_STEPS: usize = 12;
+
+impl Shape {
+    pub fn node_count(self) -> usize {
+        match self {
+            Shape::Hexahedron => 8,
+            Shape::Wedge => 6,
+            Shape::Pyramid => 5,
+            Shape::QuadraticTetra => 10,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Shape::Hexahedron => "hexahedra (trilinear)",
+            Shape::Wedge => "wedges (linear x linear)",
+            Shape::Pyramid => "pyramids (VTK's collapsed trilinear)",
+            Shape::QuadraticTetra => "quadratic tetra (10-node)",
+        }
+    }
+
+    /// The reference coordinates of local node k.
+    pub fn reference(self, k: usize) -> DVec3 {
+        let hex = |k: usize| DVec3::from(HEXAHEDRON_CORNERS[k].map(|c| c as f64));
+        const TRIANGLE: [[f64; 2]; 3] = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]];
+        const TETRA: [[f64; 3]; 4] = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ];
+        match self {
+            Shape::Hexahedron => hex(k),
+            Shape::Wedge => {
+                let [r, s] = TRIANGLE[k % 3];
+                DVec3::new(r, s, (k / 3) as f64)
+            }
+            Shape::Pyramid if k == 4 => DVec3::new(0.5, 0.5, 1.0),
+            Shape::Pyramid => hex(k),
+            Shape::QuadraticTetra if k < 4 => DVec3::from(TETRA[k]),
+            Shape::QuadraticTetra => {
+                let (i, j) = QUADRATIC_TETRA_EDGES[k - 4];
+                0.5 * (DVec3::from(TETRA[i]) + DVec3::from(TETRA[j]))
+            }
+        }
+    }
+
+    /// The shape functions N_k(r) and their gradients dN_k/dr, k < `node_count`.
+    pub fn functions(self, r: DVec3) -> ([f64; MAX_NODES], [DVec3; MAX_NODES]) {
+        let mut n = [0.0; MAX_NODES];
+        let mut g = [DVec3::ZERO; MAX_NODES];
+        // A factor that is r_a at 1 and 1 - r_a at 0, with its derivative.
+        let factor = |c: f64, x: f64| if c > 0.5 { (x, 1.0) } else { (1.0 - x, -1.0) };
+        match self {
+            Shape::Hexahedron => {
+                // Per axis: the factors (1 - r_a, r_a) and their derivatives (-1, 1).
+                let f = [[1.0 - r.x, r.x], [1.0 - r.y, r.y], [1.0 - r.z, r.z]];
+                const D: [f64; 2] = [-1.0, 1.0];
+                for (k, &[i, j, l]) in HEXAHEDRON_CORNERS.iter().enumerate() {
+                    let (fx, fy, fz) = (f[0][i], f[1][j], f[2][l]);
+                    n[k] = fx * fy * fz;
+                    g[k] = DVec3::new(D[i] * fy * fz, fx * D[j] * fz, fx * fy * D[l]);
+                }
+            }
+            Shape::Wedge => {
+                let lambda = [1.0 - r.x - r.y, r.x, r.y];
+                let grad = [(-1.0, -1.0), (1.0, 0.0), (0.0, 1.0)];
+                for k in 0..6 {
+                    let (l, (gr, gs)) = (lambda[k % 3], grad[k % 3]);
+                    let (h, dh) = factor((k / 3) as f64, r.z);
+                    n[k] = l * h;
+                    g[k] = DVec3::new(gr * h, gs * h, l * dh);
+                }
+            }
+            Shape::Pyramid => {
+                for k in 0..4 {
+                    let c = self.reference(k);
+                    let (fx, dx) = factor(c.x, r.x);
+                    let (fy, dy) = factor(c.y, r.y);
+                    let (fz, dz) = (1.0 - r.z, -1.0);
+                    n[k] = fx * fy * fz;
+                    g[k] = DVec3::new(dx * fy * fz, fx * dy * fz, fx * fy * dz);
+                }
+                n[4] = r.z;
+                g[4] = DVec3::Z;
+            }
+            Shape::QuadraticTetra => {
+                let lambda = [1.0 - r.x - r.y - r.z, r.x, r.y, r.z];
+                let grad = [DVec3::NEG_ONE, DVec3::X, DVec3::Y, DVec3::Z];
+                for i in 0..4 {
+                    n[i] = lambda[i] * (2.0 * lambda[i] - 1.0);
+                    g[i] = (4.0 * lambda[i] - 1.0) * grad[i];
+                }
+                for (k, &(i, j)) in QUADRATIC_TETRA_EDGES.iter().enumerate() {
+                    n[4 + k] = 4.0 * lambda[i] * lambda[j];
+                    g[4 + k] = 4.0 * (lambda[j] * grad[i] + lambda[i] * grad[j]);
+                }
+            }
+        }
+        (n, g)
+    }
+}
+
+/// One parent cell: its shape and its nodes in VTK order (a voxel's in hexahedron order).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ParentCell {
+    pub shape: Shape,
+    pub nodes: [u32; MAX_NODES],
+}
+
+impl ParentCell {
+    pub fn nodes(&self) -> &[u32] {
+        &self.nodes[..self.shape.node_count()]
+    }
+
+    /// The reference coordinates r of p and the value there, sum_k N_k(r) u_k, by Newton's
+    /// method from `guess`: steps r <- r - J(r)^-1 (x(r) - p) until |x(r) - p| is below
+    /// 1e-10 of the cell's size |J|_F (where J is singular, as at a pyramid's apex, the last
+    /// r). An exact guess (an affine map) settles at once, to rounding.
+    pub fn evaluate(
+        &self,
+        positions: &[DVec3],
+        values: &[f64],
+        p: DVec3,
+        guess: DVec3,
+    ) -> (DVec3, f64) {
+        let mut r = guess;
+        for step in 0..=NEWTON_STEPS {
+            let (n, g) = self.shape.functions(r);
+            let mut x = DVec3::ZERO;
+            let mut jacobian = DMat3::ZERO;
+            for (k, &node) in self.nodes().iter().enumerate() {
+                let q = positions[node as usize];
+                x += n[k] * q;
+                jacobian += DMat3::from_cols(q * g[k].x, q * g[k].y, q * g[k].z);
+            }
+            let residual = x - p;
+            let size = jacobian.x_axis.length_squared()
+                + jacobian.y_axis.length_squared()
+                + jacobian.z_axis.length_squared();
+            let det = jacobian.determinant();
+            let settled = residual.length_squared() <= 1e-20 * size;
+            if settled || step == NEWTON_STEPS || det == 0.0 || !det.is_finite() {
+                let value = self
+                    .nodes()
+                    .iter()
+                    .zip(&n)
+                    .map(|(&node, w)| w * values[node as usize])
+                    .sum();
+                return (r, value);
+            }
+            let next = r - jacobian.inverse() * residual;
+            if !next.is_finite() {
+                return (r, self.value_at(values, r));
+            }
+            r = next;
+        }
+        unreachable!("the last step returns")
+    }
+
+    /// sum_k N_k(r) u_k.
+    pub fn value_at(&self, values: &[f64], r: DVec3) -> f64 {
+        let (n, _) = self.shape.functions(r);
+        self.nodes()
+            .iter()
+            .zip(&n)
+            .map(|(&node, w)| w * values[node as usize])
+            .sum()
+    }
+
+    /// Values whose range holds the cell's whole range: the node values where the shape
+    /// functions are nonnegative (hexahedron, wedge, pyramid); for a quadratic tetra its
+    /// Bernstein coefficients, u_i at the corners and 2 u_ij - (u_i + u_j) / 2 at the edges
+    /// (u = sum of them times the quadratic Bernstein polynomials, which are nonnegative and
+    /// sum to 1).
+    pub fn hull_values(&self, values: &[f64]) -> ([f64; MAX_NODES], usize) {
+        let count = self.shape.node_count();
+        let mut out = [0.0; MAX_NODES];
+        for (o, &n) in out.iter_mut().zip(self.nodes()) {
+            *o = values[n as usize];
+        }
+        if self.shape == Shape::QuadraticTetra {
+            for (k, &(i, j)) in QUADRATIC_TETRA_EDGES.iter().enumerate() {
+                out[4 + k] = 2.0 * out[4 + k] - 0.5 * (out[i] + out[j]);
+            }
+        }
+        (out, count)
+    }
+
+    /// Whether x(r) is affine: every node where the affine map through four of them puts it
+    /// (within 1e-9 of the cell's size). A pyramid's map never is.
+    pub fn is_affine(&self, positions: &[DVec3]) -> bool {
+        let basis: [usize; 4] = match self.shape {
+            Shape::Hexahedron => [0, 1, 3, 4],
+            Shape::Wedge | Shape::QuadraticTetra => [0, 1, 2, 3],
+            Shape::Pyramid => return false,
+        };
+        let at = |k: usize| positions[self.nodes[k] as usize];
+        let r = |k: usize| self.shape.reference(k) - self.shape.reference(basis[0]);
+        let x = DMat3::from_cols(
+            at(basis[1]) - at(basis[0]),
+            at(basis[2]) - at(basis[0]),
+            at(basis[3]) - at(basis[0]),
+        );
+        let reference = DMat3::from_cols(r(basis[1]), r(basis[2]), r(basis[3]));
+        let linear = x * reference.inverse();
+        let size = (0..self.shape.node_count())
+            .map(|k| at(k).distance(at(basis[0])))
+            .fold(0.0, f64::max);
+        (0..self.shape.node_count())
+            .all(|k| (at(basis[0]) + linear * r(k)).distance(at(k)) <= 1e-9 * size)
+    }
+}
+
+/// No parent: the tet is a cell of the file.
+pub const NO_PARENT: u32 = u32::MAX;
+
+/// The parent cells of a mesh's tets.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ParentCells {
+    /// The cells that have tets.
+    cells: Vec<ParentCell>,
+    /// Per tet: the index of its parent cell, or [`NO_PARENT`].
+    of_tet: Vec<u32>,
+}
+
+impl ParentCells {
+    /// The parents `of_tet` names (an index into `cells` per tet, or [`NO_PARENT`]); cells
+    /// without tets are left out. None when no tet has a parent.
+    pub fn new(cells: &[ParentCell], mut of_tet: Vec<u32>) -> Option<ParentCells> {
+        let mut index = vec![NO_PARENT; cells.len()];
+        let mut kept = Vec::new();
+        for c in of_tet.iter_mut().filter(|c| **c != NO_PARENT) {
+            let slot = &mut index[*c as usize];
+            if *slot == NO_PARENT {
+                *slot = kept.len() as u32;
+                kept.push(cells[*c as usize]);
+            }
+            *c = *slot;
+        }
+        (!kept.is_empty()).then_some(ParentCells {
+            cells: kept,
+            of_tet,
+        })
+    }
+
+    pub fn cells(&self) -> &[ParentCell] {
+        &self.cells
+    }
+
+    /// The parent cell of tet t, if it has one.
+    #[inline]
+    pub fn of_tet(&self, t: u32) -> Option<&ParentCell> {
+        match self.of_tet[t as usize] {
+            NO_PARENT => None,
+            c => Some(&self.cells[c as usize]),
+        }
+    }
+
+    /// The index of the parent cell of tet t, if it has one (tets of one cell share it).
+    #[inline]
+    pub fn index_of_tet(&self, t: u32) -> Option<u32> {
+        match self.of_tet[t as usize] {
+            NO_PARENT => None,
+            c => Some(c),
+        }
+    }
+
+    /// The same parents for the tets `kept` of the mesh (in that order).
+    pub fn on_tets(&self, kept: &[u32]) -> Option<ParentCells> {
+        ParentCells::new(
+            &self.cells,
+            kept.iter().map(|&t| self.of_tet[t as usize]).collect(),
+        )
+    }
+
+    /// The value of the parent of tet t at p (a point of t), None if t has no parent.
+    pub fn value(&self, mesh: &TetMesh, values: &[f64], t: u32, p: DVec3) -> Option<f64> {
+        let cell = self.of_tet(t)?;
+        let guess = self.guess(mesh, t, p);
+        Some(cell.evaluate(mesh.nodes(), values, p, guess).1)
+    }
+
+    /// Where p's barycentric weights in tet t put it among the reference coordinates of t's
+    /// corners in t's parent (a node that is not the parent's own is a hexahedron's centre,
+    /// at r = (1/2, 1/2, 1/2)): exact where the parent's map is affine.
+    pub fn guess(&self, mesh: &TetMesh, t: u32, p: DVec3) -> DVec3 {
+        let cell = self.of_tet(t).expect("a tet with a parent");
+        let weights = mesh.barycentric(t, p).unwrap_or([0.25; 4]);
+        mesh.tet(t)
+            .iter()
+            .zip(weights)
+            .map(|(&node, w)| {
+                let local = cell.nodes().iter().position(|&n| n == node);
+                w * local.map_or(DVec3::splat(0.5), |k| cell.shape.reference(k))
+            })
+            .sum()
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        self.cells.capacity() * std::mem::size_of::<ParentCell>()
+            + self.of_tet.capacity() * std::mem::size_of::<u32>()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SHAPES: [Shape; 4] = [
+        Shape::Hexahedron,
+        Shape::Wedge,
+        Shape::Pyramid,
+        Shape::QuadraticTetra,
+    ];
+
+    /// N_k(r_j) = delta_kj, sum_k N_k = 1 and sum_k grad N_k = 0 everywhere, and each
+    /// gradient matches central differences.
+    #[test]
+    fn shape_functions_interpolate_their_nodes_sum_to_one_and_have_their_gradients() {
+        for shape in SHAPES {
+            let count = shape.node_count();
+            for j in 0..count {
+                let (n, _) = shape.functions(shape.reference(j));
+                for (k, &nk) in n.iter().enumerate().take(count) {
+                    let expected = if k == j { 1.0 } else { 0.0 };
+                    assert!((nk - expected).abs() < 1e-14, "{shape:?} N{k}(r{j}) = {nk}");
+                }
+            }
+            let r = DVec3::new(0.21, 0.17, 0.33);
+            let (n, g) = shape.functions(r);
+            assert!((n.iter().sum::<f64>() - 1.0).abs() < 1e-14, "{shape:?}");
+            assert!(g.iter().sum::<DVec3>().length() < 1e-13, "{shape:?}");
+            let h = 1e-6;
+            for (k, gradient) in g.iter().enumerate().take(count) {
+                let numeric = DVec3::from([DVec3::X, DVec3::Y, DVec3::Z].map(|e| {
+                    (shape.functions(r + h * e).0[k] - shape.functions(r - h * e).0[k]) / (2.0 * h)
+                }));
+                assert!((numeric - *gradient).length() < 1e-8, "{shape:?} grad N{k}");
+            }
+        }
+    }
+
+    /// A twisted hexahedron (not affine): Newton finds the reference point of any x(r).
+    #[test]
+    fn the_inverse_map_of_a_distorted_hexahedron_recovers_the_reference_point() {
+        let mut positions: Vec<DVec3> = (0..8).map(|k| Shape::Hexahedron.reference(k)).collect();
+        positions[6] += DVec3::new(0.3, 0.4, 0.2);
+        positions[1] += DVec3::new(0.1, -0.1, 0.05);
+        let cell = ParentCell {
+            shape: Shape::Hexahedron,
+            nodes: [0, 1, 2, 3, 4, 5, 6, 7, 0, 0],
+        };
+        assert!(!cell.is_affine(&positions));
+        // Node values of the function r + 2 s t (in the hexahedron's span).
+        let n_values: Vec<f64> = (0..8)
+            .map(|k| {
+                let c = Shape::Hexahedron.reference(k);
+                c.x + 2.0 * c.y * c.z
+            })
+            .collect();
+        for r in [
+            DVec3::new(0.1, 0.2, 0.3),
+            DVec3::new(0.9, 0.95, 0.99),
+            DVec3::ZERO,
+            DVec3::ONE,
+        ] {
+            let (n, _) = Shape::Hexahedron.functions(r);
+            let x: DVec3 = (0..8).map(|k| n[k] * positions[k]).sum();
+            let (found, value) = cell.evaluate(&positions, &n_values, x, DVec3::splat(0.5));
+            assert!((value - (r.x + 2.0 * r.y * r.z)).abs() < 1e-9, "{value}");
+            assert!((found - r).length() < 1e-9, "{r} -> {found}");
+        }
+    }
+
+    #[test]
+    fn affine_maps_are_told_from_distorted_ones() {
+        let skew = DMat3::from_cols(
+            DVec3::new(2.0, 0.1, 0.0),
+            DVec3::new(0.3, 1.0, 0.2),
+            DVec3::new(0.0, -0.4, 0.7),
+        );
+        let origin = DVec3::new(1e6, -2e6, 3e5);
+        for shape in [Shape::Hexahedron, Shape::Wedge, Shape::QuadraticTetra] {
+            let mut positions: Vec<DVec3> = (0..shape.node_count())
+                .map(|k| origin + skew * shape.reference(k))
+                .collect();
+            let cell = ParentCell {
+                shape,
+                nodes: std::array::from_fn(|k| (k % shape.node_count()) as u32),
+            };
+            assert!(cell.is_affine(&positions), "{shape:?}");
+            let last = positions.len() - 1;
+            positions[last] += DVec3::splat(1e-3);
+            assert!(!cell.is_affine(&positions), "{shape:?} moved");
+        }
+    }
+
+    /// The Bernstein coefficients of a quadratic tetra bound its values; its node values do
+    /// not (the quadratic overshoots them along an edge).
+    #[test]
+    fn the_hull_of_a_quadratic_tetra_holds_its_overshoot() {
+        let shape = Shape::QuadraticTetra;
+        let cell = ParentCell {
+            shape,
+            nodes: std::array::from_fn(|k| k as u32),
+        };
+        // 0 at the corners except 1 at corner 1, 1 at the mid-edge node of (0, 1):
+        // u = 3 s - 2 s^2 along that edge, 1.125 at s = 3/4.
+        let mut values = [0.0; 10];
+        values[1] = 1.0;
+        values[4] = 1.0;
+        let peak = cell.value_at(&values, DVec3::new(0.75, 0.0, 0.0));
+        assert!((peak - 1.125).abs() < 1e-14, "{peak}");
+        let (hull, count) = cell.hull_values(&values);
+        let max = hull[..count].iter().copied().fold(f64::MIN, f64::max);
+        assert!(max >= peak, "{max}");
+        assert!(values.iter().copied().fold(f64::MIN, f64::max) < peak);
+    }
+}
