@@ -359,11 +359,97 @@ fn bad_tetgen_input_is_named() {
         &ele,
     );
     assert!(message.contains("remain"), "{message}");
-    let message = write(
-        &node,
-        ele_text.replacen("303 4 0", "303 10 0", 1).as_bytes(),
+    let message = write(&node, ele_text.replacen("303 4 0", "303 7 0", 1).as_bytes());
+    assert!(message.contains("7 nodes per tetrahedron"), "{message}");
+}
+
+/// TetGen's `-o2` output: 10-node tets whose mid-edge nodes come in an order of TetGen's own
+/// (here each tet's is shuffled) are matched to their edges by position and keep their
+/// quadratic function; a mid-edge node off every edge's midpoint is refused by line.
+#[test]
+fn tetgen_10_node_tets_are_matched_by_position_and_keep_their_quadratic_function() {
+    let quadratic = |p: glam::DVec3| p.x * p.y - 2.0 * p.z * p.z + p.x + 0.5;
+    let base = read("small.node");
+    let (corners, tets) = (base.nodes.clone(), base.tets.clone());
+    let mut nodes = corners.clone();
+    let mut midpoint = std::collections::BTreeMap::new();
+    let mut rng = StdRng::seed_from_u64(19);
+    let mut records = Vec::new();
+    for tet in &tets {
+        let mut mids: Vec<u32> = [(0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3)]
+            .iter()
+            .map(|&(i, j)| {
+                let key = (tet[i].min(tet[j]), tet[i].max(tet[j]));
+                *midpoint.entry(key).or_insert_with(|| {
+                    let p = 0.5 * (corners[key.0 as usize] + corners[key.1 as usize]);
+                    nodes.push(p);
+                    (nodes.len() - 1) as u32
+                })
+            })
+            .collect();
+        for i in (1..mids.len()).rev() {
+            mids.swap(i, rng.random_range(0..=i));
+        }
+        records.push([tet.to_vec(), mids].concat());
+    }
+    let mut node_text = format!("{} 3 1 0\n", nodes.len());
+    for (i, p) in nodes.iter().enumerate() {
+        node_text.push_str(&format!(
+            "{i} {:?} {:?} {:?} {:?}\n",
+            p.x,
+            p.y,
+            p.z,
+            quadratic(*p)
+        ));
+    }
+    let mut ele_text = format!("{} 10 0\n", records.len());
+    for (i, r) in records.iter().enumerate() {
+        let ids: Vec<String> = r.iter().map(u32::to_string).collect();
+        ele_text.push_str(&format!("{i} {}\n", ids.join(" ")));
+    }
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("q.node"), &node_text).unwrap();
+    std::fs::write(dir.path().join("q.ele"), &ele_text).unwrap();
+    let loaded = FieldMesh::load(&dir.path().join("q.ele"), &ArraySpec::default()).unwrap();
+    assert_eq!(loaded.cell_counts.get(&24), Some(&tets.len()));
+    let report = loaded.parents.as_ref().unwrap();
+    assert_eq!(report.cells.get(&Shape::QuadraticTetra), Some(&tets.len()));
+    assert_eq!(report.not_affine, 0);
+    let mesh = &loaded.mesh;
+    assert_eq!(mesh.tet_count(), 8 * tets.len());
+    mesh.validate().unwrap();
+    // At random points of random cells, the value is the quadratic (a shuffled order taken
+    // as VTK's would put mid-edge values on the wrong edges).
+    let index = meshhaze::accel::MeshIndex::build(mesh);
+    for _ in 0..5_000 {
+        let tet = tets[rng.random_range(0..tets.len())];
+        let w: [f64; 4] = std::array::from_fn(|_| rng.random::<f64>());
+        let sum: f64 = w.iter().sum();
+        let p: glam::DVec3 = (0..4).map(|k| w[k] / sum * corners[tet[k] as usize]).sum();
+        let t = index.locate(mesh, p).expect("inside");
+        let rendered = loaded.field.interpolate(mesh, t, p).unwrap();
+        assert!((rendered - quadratic(p)).abs() < 1e-12, "{p}: {rendered}");
+    }
+    // The first tet's first mid-edge node moved off its edge.
+    let moved = records[0][4] as usize;
+    let line = node_text.lines().nth(moved + 1).unwrap();
+    let p = nodes[moved] + glam::DVec3::splat(1e-2);
+    let node_moved = node_text.replacen(
+        line,
+        &format!("{moved} {:?} {:?} {:?} 0.0", p.x, p.y, p.z),
+        1,
     );
-    assert!(message.contains("10-node"), "{message}");
+    std::fs::write(dir.path().join("q.node"), node_moved).unwrap();
+    let message = FieldMesh::load(&dir.path().join("q.ele"), &ArraySpec::default())
+        .unwrap_err()
+        .to_string();
+    assert!(
+        message.contains("q.ele")
+            && message.contains("line 2")
+            && message.contains("tetrahedron 0")
+            && message.contains("no edge's midpoint"),
+        "{message}"
+    );
 }
 
 #[test]

@@ -74,6 +74,11 @@ impl<'a> Scanner<'a> {
         self.skip(false);
     }
 
+    /// Skips whitespace and `#` comments: the position is then that of the next token.
+    pub fn skip_whitespace_and_comments(&mut self) {
+        self.skip(true);
+    }
+
     fn token_impl(&mut self, comments: bool) -> Option<(&'a [u8], usize)> {
         self.skip(comments);
         let start = self.pos;

@@ -1,12 +1,15 @@
 //! TetGen `.node` + `.ele` meshes (how a Delaunay tetrahedralisation made elsewhere arrives).
 //!
 //! `.node`: `<points> <dim = 3> <attributes> <boundary markers 0|1>`, then
-//! `index x y z [attribute...] [marker]`. `.ele`: `<tets> <nodes per tet = 4> <region 0|1>`,
-//! then `index n1 n2 n3 n4 [region]`. `#` starts a comment anywhere; blank lines are free.
+//! `index x y z [attribute...] [marker]`. `.ele`: `<tets> <nodes per tet = 4 or 10>
+//! <region 0|1>`, then `index n1 n2 n3 n4 [n5 ... n10] [region]`. `#` starts a comment anywhere; blank lines are free.
 //! Indices start at 0 or 1 (TetGen's `-z`); the base is that of the first `.node` record and
 //! `.ele` uses the same. The node attributes become point arrays named `0`, `1`, ...
-//! 10-node (quadratic) tets are refused for now. A `.node` file given without a `.ele` beside
-//! it holds scattered samples (its attributes are their values).
+//! 10-node (quadratic) tets (`-o2`) list their six mid-edge nodes after the corners in
+//! TetGen's own order: each is matched to the edge whose midpoint it sits on (TetGen puts
+//! them there), so no order is assumed, and a node that sits on no edge's midpoint is refused.
+//! They are split and keep their quadratic function like VTK's (type 24). A `.node` file
+//! given without a `.ele` beside it holds scattered samples (its attributes are their values).
 
 use std::path::{Path, PathBuf};
 
@@ -14,7 +17,12 @@ use glam::DVec3;
 
 use super::scanner::Scanner;
 use super::{Association, DataArray, MeshData, read_file};
-use crate::error::{Error, Result};
+use crate::error::Result;
+use crate::field::parent::NO_PARENT;
+use crate::mesh::split;
+
+/// VTK's tetra.
+const TETRA: u8 = 10;
 
 /// The `.node` and `.ele` paths for a path naming either (or their common stem).
 pub fn paths(path: &Path) -> (PathBuf, PathBuf) {
@@ -157,16 +165,10 @@ pub fn parse(node_path: &Path, node_bytes: &[u8], ele: Option<(&Path, &[u8])>) -
     let n_tets = integer(&mut s, "the number of tetrahedra")?;
     let header_at = s.pos();
     let per_tet = integer(&mut s, "the number of nodes per tetrahedron")?;
-    if per_tet == 10 {
-        return Err(Error::unsupported(
-            ele_path,
-            "10-node (quadratic) tetrahedra are not supported yet",
-        ));
-    }
-    if per_tet != 4 {
+    if per_tet != 4 && per_tet != 10 {
         return Err(s.error_at(
             header_at,
-            format!("{per_tet} nodes per tetrahedron (4 expected)"),
+            format!("{per_tet} nodes per tetrahedron (4 or 10 expected)"),
         ));
     }
     let n_regions = integer(&mut s, "the number of region attributes")?;
@@ -176,9 +178,14 @@ pub fn parse(node_path: &Path, node_bytes: &[u8], ele: Option<(&Path, &[u8])>) -
             format!("{n_regions} region attributes (0 or 1 allowed)"),
         ));
     }
-    s.check_room(n_tets.saturating_mul(5 + n_regions), 0, "tetrahedra")?;
-    let mut tets = Vec::with_capacity(n_tets);
+    s.check_room(
+        n_tets.saturating_mul(1 + per_tet + n_regions),
+        0,
+        "tetrahedra",
+    )?;
+    let mut data = MeshData::default();
     for i in 0..n_tets {
+        s.skip_whitespace_and_comments();
         let at = s.pos();
         let index = integer(&mut s, "a tetrahedron index")?;
         if index != base + i {
@@ -187,8 +194,8 @@ pub fn parse(node_path: &Path, node_bytes: &[u8], ele: Option<(&Path, &[u8])>) -
                 format!("tetrahedron index {index} where {} was expected", base + i),
             ));
         }
-        let mut tet = [0u32; 4];
-        for slot in &mut tet {
+        let mut cell = [0u32; 10];
+        for slot in &mut cell[..per_tet] {
             let at = s.pos();
             let node = integer(&mut s, "a node index")?;
             if node < base || node - base >= n {
@@ -196,19 +203,67 @@ pub fn parse(node_path: &Path, node_bytes: &[u8], ele: Option<(&Path, &[u8])>) -
             }
             *slot = (node - base) as u32;
         }
-        tets.push(tet);
         if n_regions == 1 {
             number(&mut s, "a region attribute")?;
         }
+        if per_tet == 4 {
+            data.tets.push([cell[0], cell[1], cell[2], cell[3]]);
+            data.tet_parents.push(NO_PARENT);
+        } else {
+            let cell = in_vtk_order(cell, &nodes)
+                .map_err(|problem| s.error_at(at, format!("tetrahedron {index}: {problem}")))?;
+            split::split(split::QUADRATIC_TETRA, &cell, 0, &nodes, &mut data.tets);
+            data.tet_parents
+                .resize(data.tets.len(), data.parents.len() as u32);
+            data.parents
+                .push(split::parent_cell(split::QUADRATIC_TETRA, cell));
+        }
+        data.tet_cells.resize(data.tets.len(), i as u32);
     }
-    let mut cell_counts = super::CellCounts::new();
-    cell_counts.insert(10, tets.len());
+    let cell_type = if per_tet == 4 {
+        TETRA
+    } else {
+        split::QUADRATIC_TETRA
+    };
+    data.cell_counts.insert(cell_type, n_tets);
+    if per_tet == 10 {
+        data.split_cells.insert(cell_type, n_tets);
+    }
     Ok(MeshData {
         nodes,
-        tet_cells: (0..tets.len() as u32).collect(),
-        tets,
-        cell_counts,
         arrays,
-        ..MeshData::default()
+        ..data
     })
+}
+
+/// A TetGen 10-node tet in VTK's order: the corners, then the node at the midpoint of each
+/// of VTK's edges (0,1), (1,2), (0,2), (0,3), (1,3), (2,3), found by position (within 1e-6
+/// of the edge's length).
+fn in_vtk_order(cell: [u32; 10], nodes: &[DVec3]) -> std::result::Result<[u32; 10], String> {
+    let at = |k: usize| nodes[cell[k] as usize];
+    let mut vtk = [u32::MAX; 10];
+    vtk[..4].copy_from_slice(&cell[..4]);
+    for (m, &node) in cell.iter().enumerate().skip(4) {
+        let p = nodes[node as usize];
+        let edge = split::QUADRATIC_TETRA_EDGES
+            .iter()
+            .position(|&(i, j)| {
+                let length = at(i).distance(at(j));
+                p.distance(0.5 * (at(i) + at(j))) <= 1e-6 * length
+            })
+            .ok_or_else(|| {
+                format!(
+                    "its node {} is at no edge's midpoint (TetGen puts -o2 nodes there)",
+                    m + 1
+                )
+            })?;
+        if vtk[4 + edge] != u32::MAX {
+            return Err(format!(
+                "two of its nodes are at the midpoint of one edge (node {})",
+                m + 1
+            ));
+        }
+        vtk[4 + edge] = node;
+    }
+    Ok(vtk)
 }
