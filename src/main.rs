@@ -445,9 +445,15 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
             meshhaze::mesh::split::HEXAHEDRON | meshhaze::mesh::split::VOXEL => {
                 " around a centre node"
             }
-            meshhaze::mesh::split::QUADRATIC_TETRA => " at their mid-edge nodes",
             _ => "",
         };
+        if tets == 1 {
+            println!(
+                "  ({count} {}: the tet of each one's corners)",
+                vtk_legacy::cell_type_name(cell_type)
+            );
+            continue;
+        }
         println!(
             "  ({count} {} split into {tets} tets each{how}: {} tets)",
             vtk_legacy::cell_type_name(cell_type),
@@ -1069,7 +1075,7 @@ fn parent_note(p: &meshhaze::io::ParentReport) -> String {
         String::new()
     };
     format!(
-        "split cells keep their own function inside their tets: {}; rays follow it in linear pieces within {:e} of the transfer window{estimate}",
+        "split cells keep their own function inside their tets: {}; rays follow it in linear pieces within {:e} of the transfer window (or of the data range, if wider){estimate}",
         cells.join(", "),
         meshhaze::optics::VALUE_TOLERANCE
     )

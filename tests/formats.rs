@@ -416,7 +416,7 @@ fn tetgen_10_node_tets_are_matched_by_position_and_keep_their_quadratic_function
     assert_eq!(report.cells.get(&Shape::QuadraticTetra), Some(&tets.len()));
     assert_eq!(report.not_affine, 0);
     let mesh = &loaded.mesh;
-    assert_eq!(mesh.tet_count(), 8 * tets.len());
+    assert_eq!(mesh.tet_count(), tets.len());
     mesh.validate().unwrap();
     // At random points of random cells, the value is the quadratic (a shuffled order taken
     // as VTK's would put mid-edge values on the wrong edges).
@@ -1200,6 +1200,61 @@ fn hexahedra_wedges_and_pyramids_split_conformingly() {
     assert!(hexes > 0 && wedges > 0 && pyramids > 0);
 }
 
+/// A smooth field that is no polynomial: each cell's function differs from its neighbours'
+/// extended, so a tet given the wrong parent shows.
+fn wavy(p: glam::DVec3) -> f64 {
+    (12.9898 * p.x + 78.233 * p.y + 37.719 * p.z).sin() + 0.3 * (5.0 * p.x * p.y).cos()
+}
+
+/// Every split cell of the file at `path` keeps its own function through loading (reader,
+/// renumbering, merging, skipping): at a random inner reference point r of each cell, x(r)
+/// and u(r) from the file's own nodes and values of `name`, and the loaded field at x(r),
+/// agree.
+fn assert_each_cell_keeps_its_function(path: &Path, name: &str, seed: u64) {
+    let data = read_mesh_data(path).unwrap();
+    let values = array(&data, name);
+    let loaded = FieldMesh::load(path, &name.parse().unwrap()).unwrap();
+    let mesh = &loaded.mesh;
+    let index = meshhaze::accel::MeshIndex::build(mesh);
+    let mut rng = StdRng::seed_from_u64(seed);
+    assert!(!data.parents.is_empty());
+    for (c, cell) in data.parents.iter().enumerate() {
+        // Inside the reference shape, away from its faces.
+        let r = loop {
+            let r = glam::DVec3::new(rng.random(), rng.random(), rng.random()) * 0.8
+                + glam::DVec3::splat(0.1);
+            let inner = match cell.shape {
+                Shape::Hexahedron | Shape::Pyramid => r.z < 0.8 || cell.shape == Shape::Hexahedron,
+                Shape::Wedge => r.x + r.y < 0.8,
+                Shape::QuadraticTetra => r.element_sum() < 0.8,
+            };
+            if inner {
+                break r;
+            }
+        };
+        let (n, _) = cell.shape.functions(r);
+        let x: glam::DVec3 = cell
+            .nodes()
+            .iter()
+            .zip(&n)
+            .map(|(&k, w)| *w * data.nodes[k as usize])
+            .sum();
+        let u: f64 = cell
+            .nodes()
+            .iter()
+            .zip(&n)
+            .map(|(&k, w)| w * values[k as usize])
+            .sum();
+        let t = index.locate(mesh, x).expect("inside");
+        let got = loaded.field.interpolate(mesh, t, x).unwrap();
+        assert!(
+            (got - u).abs() < 1e-9,
+            "cell {c} ({:?}) at {x}: {got} vs {u}",
+            cell.shape
+        );
+    }
+}
+
 /// Rays across the box [0, size] through `loaded`'s medium: the integral of the walked value
 /// along each stays within the tolerance of the pieces (times the chord) of the integral of
 /// `exact`, by 5-point Gauss-Legendre on the chord, which is exact for the polynomials of
@@ -1389,6 +1444,8 @@ fn a_trilinear_field_on_hexahedra_and_voxels_is_reproduced_exactly_at_any_point(
     }
     assert!(split_error > 1e-2, "{split_error}");
     assert_rays_follow(&loaded, &split_only, size, trilinear);
+    std::fs::write(&path, hexahedron_grid_vtk(wavy)).unwrap();
+    assert_each_cell_keeps_its_function(&path, "tri", 20);
 }
 
 /// Distorted hexahedra, wedges and pyramids (the jittered mixed mesh) reproduce a linear
@@ -1422,6 +1479,8 @@ fn distorted_hexahedra_wedges_and_pyramids_reproduce_a_linear_field_at_any_point
             linear(p)
         );
     }
+    std::fs::write(&path, mixed_cell_mesh_vtk(wavy)).unwrap();
+    assert_each_cell_keeps_its_function(&path, "lin", 21);
 }
 
 /// The faces of a mesh's tets that no other tet shares, as sorted node triples.
@@ -1433,7 +1492,7 @@ fn boundary_triangles(mesh: &TetMesh) -> Vec<[glam::DVec3; 3]> {
 }
 
 #[test]
-fn quadratic_tets_from_gmsh_and_meshio_split_into_eight_keep_their_quadratic_function() {
+fn quadratic_tets_from_gmsh_and_meshio_keep_their_quadratic_function() {
     let dir = data_dir().join("quadratic");
     let load = |name: &str, array: &str| {
         FieldMesh::load(&dir.join(name), &array.parse().unwrap())
@@ -1463,13 +1522,27 @@ fn quadratic_tets_from_gmsh_and_meshio_split_into_eight_keep_their_quadratic_fun
         let other = load(name, "quad");
         assert_eq!(other.mesh.nodes(), reference.mesh.nodes(), "{name}");
         assert_eq!(sorted_tets(&other), sorted_tets(&reference), "{name}");
+        // Gmsh's last two mid-edge nodes swapped to VTK's order: the same parent cells.
+        let cells = |m: &FieldMesh| {
+            let mut cells: Vec<Vec<u32>> = m
+                .field
+                .parents()
+                .unwrap()
+                .cells()
+                .iter()
+                .map(|c| c.nodes().to_vec())
+                .collect();
+            cells.sort_unstable();
+            cells
+        };
+        assert_eq!(cells(&other), cells(&reference), "{name}");
         for (a, b) in other.field.values().iter().zip(reference.field.values()) {
             assert!((a - b).abs() < 1e-14, "{name}: {a} {b}");
         }
     }
     let mesh = &reference.mesh;
     mesh.validate().unwrap();
-    assert_eq!(mesh.tet_count(), 8 * parents);
+    assert_eq!(mesh.tet_count(), parents);
     assert_eq!(mesh.stats().degenerate, 0);
     assert!((mesh.quality().total_volume - 1.0 * 1.2 * 0.8).abs() < 1e-12);
     // No crack: every face without a neighbour lies in a face of the box.
@@ -1515,10 +1588,25 @@ fn quadratic_tets_from_gmsh_and_meshio_split_into_eight_keep_their_quadratic_fun
     assert!(split_error > 1e-2, "{split_error}");
     let size = glam::DVec3::new(1.0, 1.2, 0.8);
     assert_rays_follow(&reference, &split_only, size, quadratic);
+    // With values no quadratic holds, each cell keeps its own function.
+    let text = std::fs::read_to_string(dir.join("box2.vtk")).unwrap();
+    let header = "quad 1 358 double\n";
+    let at = text.find(header).unwrap() + header.len();
+    let end = at + text[at..].find('\n').unwrap();
+    let nodes = read_mesh_data(&dir.join("box2.vtk")).unwrap().nodes;
+    let values: Vec<String> = nodes.iter().map(|&p| format!("{:?}", wavy(p))).collect();
+    let scratch = tempfile::tempdir().unwrap();
+    let path = scratch.path().join("wavy.vtk");
+    std::fs::write(
+        &path,
+        format!("{}{}{}", &text[..at], values.join(" "), &text[end..]),
+    )
+    .unwrap();
+    assert_each_cell_keeps_its_function(&path, "quad", 22);
 }
 
 #[test]
-fn curved_quadratic_tets_are_counted_and_split_through_their_nodes() {
+fn curved_quadratic_tets_are_counted_and_walked_through_their_corners() {
     let path = data_dir().join("quadratic/ball2.vtu");
     let ball = FieldMesh::load(&path, &ArraySpec::default()).unwrap();
     let report = ball.parents.as_ref().unwrap();
@@ -1536,9 +1624,10 @@ fn curved_quadratic_tets_are_counted_and_split_through_their_nodes() {
         );
     }
     let ball_volume = 4.0 / 3.0 * std::f64::consts::PI;
+    // Walked straight through the corners: a coarse inscribed polyhedron (78 tets).
     let volume = mesh.quality().total_volume;
     assert!(
-        volume < ball_volume && volume > 0.9 * ball_volume,
+        volume < ball_volume && volume > 0.8 * ball_volume,
         "{volume}"
     );
 }
@@ -1617,10 +1706,9 @@ fn vtu_of_tets(points: &[[f64; 3]], tets: &[[u32; 4]]) -> String {
 }
 
 /// A .pvtu of two pieces, one hexahedron each, side by side: the merged mesh keeps both
-/// parents, with their nodes welded, and a trilinear field is exact at any point of both.
+/// parents, with their nodes welded, and each keeps its own function.
 #[test]
 fn pvtu_pieces_keep_their_hexahedra_functions() {
-    let trilinear = |p: glam::DVec3| 1.0 + p.x - p.y * p.z + 2.0 * p.x * p.y * p.z;
     let dir = tempfile::tempdir().unwrap();
     for k in 0..2 {
         let corners: Vec<glam::DVec3> = (0..8)
@@ -1634,7 +1722,7 @@ fn pvtu_pieces_keep_their_hexahedra_functions() {
             .flat_map(|p| p.to_array())
             .map(|c| c.to_string())
             .collect();
-        let values: Vec<String> = corners.iter().map(|&p| trilinear(p).to_string()).collect();
+        let values: Vec<String> = corners.iter().map(|&p| wavy(p).to_string()).collect();
         let piece = format!(
             "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n\
              <UnstructuredGrid><Piece NumberOfPoints=\"8\" NumberOfCells=\"1\">\n\
@@ -1670,14 +1758,7 @@ fn pvtu_pieces_keep_their_hexahedra_functions() {
         10 * 2,
         "no crack at the shared face"
     );
-    let index = meshhaze::accel::MeshIndex::build(mesh);
-    let mut rng = StdRng::seed_from_u64(18);
-    for _ in 0..2_000 {
-        let p = glam::DVec3::new(2.0 * rng.random::<f64>(), rng.random(), rng.random());
-        let t = index.locate(mesh, p).expect("inside");
-        let rendered = loaded.field.interpolate(mesh, t, p).unwrap();
-        assert!((rendered - trilinear(p)).abs() < 1e-12, "{p}: {rendered}");
-    }
+    assert_each_cell_keeps_its_function(&listing, "tri", 18);
 }
 
 /// Welding joins equal nodes of different pieces only: a crack inside one piece (two tets
@@ -1804,18 +1885,28 @@ fn cell_data_constant_keeps_each_cells_value_on_its_tets() {
     assert_eq!((lo, hi), expected);
 }
 
-/// `--nan skip-cells` on a quadratic mesh: the quadratic cells that lose tets render what
-/// is left of them linear (their function would otherwise take the NaN as 0), the others keep
-/// theirs.
+/// `--nan skip-cells` on a quadratic mesh: a cell that touches the NaN only through a
+/// mid-edge node (in no tet) is left out whole, since its function uses that node; the
+/// others keep theirs.
 #[test]
-fn quadratic_cells_cut_by_skip_cells_render_their_remaining_tets_linear() {
+fn quadratic_cells_touching_a_nan_mid_edge_node_are_skipped_whole() {
     use meshhaze::io::{FieldFile, LoadOptions, NanPolicy};
+    let data = read_mesh_data(&data_dir().join("quadratic/box2.vtk")).unwrap();
+    let mid = data.parents[0].nodes()[4] as usize;
+    let touching = data
+        .parents
+        .iter()
+        .filter(|c| c.nodes().contains(&(mid as u32)))
+        .count();
+    assert!(touching > 0);
+    // The value of "quad" at that node becomes NaN.
     let text = std::fs::read_to_string(data_dir().join("quadratic/box2.vtk")).unwrap();
-    // The first value of "quad" (node 0, a corner of the box) becomes NaN.
     let header = "quad 1 358 double\n";
     let at = text.find(header).unwrap() + header.len();
-    let first_end = at + text[at..].find(' ').unwrap();
-    let with_nan = format!("{}nan{}", &text[..at], &text[first_end..]);
+    let end = at + text[at..].find("\n").unwrap();
+    let mut values: Vec<String> = text[at..end].split(' ').map(str::to_string).collect();
+    values[mid] = "nan".to_string();
+    let with_nan = format!("{}{}{}", &text[..at], values.join(" "), &text[end..]);
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("nan.vtk");
     std::fs::write(&path, with_nan).unwrap();
@@ -1827,28 +1918,17 @@ fn quadratic_cells_cut_by_skip_cells_render_their_remaining_tets_linear() {
     else {
         panic!("a mesh");
     };
+    assert_eq!(m.non_finite.values, 1);
     let report = m.parents.as_ref().unwrap();
-    let data = read_mesh_data(&data_dir().join("quadratic/box2.vtk")).unwrap();
-    let around_node_0 = data
-        .parents
-        .iter()
-        .filter(|c| c.nodes().contains(&0))
-        .count();
-    assert!(around_node_0 > 0);
     assert_eq!(
         report.cells.get(&Shape::QuadraticTetra),
-        Some(&(159 - around_node_0))
+        Some(&(159 - touching))
     );
+    assert_eq!(m.mesh.tet_count(), 159 - touching);
     let parents = m.field.parents().unwrap();
-    let orphans: Vec<u32> = (0..m.mesh.tet_count() as u32)
-        .filter(|&t| parents.of_tet(t).is_none())
-        .collect();
-    assert!(!orphans.is_empty());
-    for t in orphans {
+    for t in 0..m.mesh.tet_count() as u32 {
+        assert!(parents.of_tet(t).is_some());
         let p = m.mesh.tet_points(t).iter().sum::<glam::DVec3>() / 4.0;
-        let w = m.mesh.barycentric(t, p).unwrap();
-        let linear: f64 = (0..4).map(|i| w[i] * m.field.value(m.mesh.tet(t)[i])).sum();
-        assert_eq!(m.field.interpolate(&m.mesh, t, p), Some(linear));
-        assert!(linear.is_finite());
+        assert!(m.field.interpolate(&m.mesh, t, p).unwrap().is_finite());
     }
 }

@@ -4,8 +4,13 @@
 //! x(r) = sum_k N_k(r) x_k), the value at x is
 //!   u(x) = sum_k N_k(r(x)) u_k,
 //! r(x) found by Newton's method on x(r) = x from the point's place in its sub-tet (exact at
-//! once where the map is affine). The split only serves the walk and the point location: the
-//! field does not show it.
+//! once where the map is affine). The split only serves the walk and the point location: on
+//! cells with planar faces the field does not show it. Where a cell's faces are not planar
+//! (a distorted hexahedron, a curved quadratic tet) its sub-tets reach a little beyond or
+//! short of its own shape: there the function is extended a little (up to
+//! [`REFERENCE_SLACK`]), and two such cells may differ slightly on the face they share.
+//! Where the map cannot place a point at all (a folded or flat cell), the tet's own linear
+//! value stands.
 //!
 //! Shape functions (VTK's parametric cells):
 //! - hexahedron, r in [0, 1]^3: N_k = prod_a (r_a or 1 - r_a), trilinear (a voxel is stored
@@ -50,6 +55,10 @@ const HEXAHEDRON_CORNERS: [[usize; 3]; 8] = [
 /// The most nodes a parent cell has.
 pub const MAX_NODES: usize = 10;
 
+/// How far (in reference coordinates) a point may lie outside its cell's reference shape
+/// and still take the cell's function.
+pub const REFERENCE_SLACK: f64 = 0.25;
+
 /// Newton iterations before the map is taken as converged (affine maps need one).
 const NEWTON_STEPS: usize = 12;
 
@@ -69,6 +78,18 @@ impl Shape {
             Shape::Wedge => "wedges (linear x linear)",
             Shape::Pyramid => "pyramids (VTK's collapsed trilinear)",
             Shape::QuadraticTetra => "quadratic tetra (10-node)",
+        }
+    }
+
+    /// Whether r lies in the reference cell, widened by [`REFERENCE_SLACK`] (a sub-tet of a
+    /// cell with non-planar faces reaches a little beyond the cell's own shape).
+    pub fn holds(self, r: DVec3) -> bool {
+        let (lo, hi) = (-REFERENCE_SLACK, 1.0 + REFERENCE_SLACK);
+        let unit = |x: f64| (lo..=hi).contains(&x);
+        match self {
+            Shape::Hexahedron | Shape::Pyramid => unit(r.x) && unit(r.y) && unit(r.z),
+            Shape::Wedge => r.x >= lo && r.y >= lo && r.x + r.y <= hi && unit(r.z),
+            Shape::QuadraticTetra => r.min_element() >= lo && r.element_sum() <= hi,
         }
     }
 
@@ -168,55 +189,56 @@ impl ParentCell {
 
     /// The reference coordinates r of p and the value there, sum_k N_k(r) u_k, by Newton's
     /// method from `guess`: steps r <- r - J(r)^-1 (x(r) - p) until |x(r) - p| is below
-    /// 1e-10 of the cell's size |J|_F (where J is singular, as at a pyramid's apex, the last
-    /// r). An exact guess (an affine map) settles at once, to rounding.
+    /// 1e-10 of the cell's size |J|_F. Positions are taken relative to the cell's first node,
+    /// so that rounding scales with the cell, not with its distance from the origin. An exact
+    /// guess (an affine map) settles at once, to rounding. None where Newton does not settle
+    /// (a folded or flat cell, a pyramid's apex), leaves the cell by more than
+    /// [`REFERENCE_SLACK`] or meets a value that is not finite: the caller then keeps the
+    /// tet's own linear value.
     pub fn evaluate(
         &self,
         positions: &[DVec3],
         values: &[f64],
         p: DVec3,
         guess: DVec3,
-    ) -> (DVec3, f64) {
+    ) -> Option<(DVec3, f64)> {
+        let origin = positions[self.nodes[0] as usize];
+        let target = p - origin;
         let mut r = guess;
-        for step in 0..=NEWTON_STEPS {
+        for _ in 0..=NEWTON_STEPS {
             let (n, g) = self.shape.functions(r);
             let mut x = DVec3::ZERO;
             let mut jacobian = DMat3::ZERO;
             for (k, &node) in self.nodes().iter().enumerate() {
-                let q = positions[node as usize];
+                let q = positions[node as usize] - origin;
                 x += n[k] * q;
                 jacobian += DMat3::from_cols(q * g[k].x, q * g[k].y, q * g[k].z);
             }
-            let residual = x - p;
+            let residual = x - target;
             let size = jacobian.x_axis.length_squared()
                 + jacobian.y_axis.length_squared()
                 + jacobian.z_axis.length_squared();
+            if residual.length_squared() <= 1e-20 * size {
+                let value = self.blend(&n, values);
+                return (self.shape.holds(r) && value.is_finite()).then_some((r, value));
+            }
             let det = jacobian.determinant();
-            let settled = residual.length_squared() <= 1e-20 * size;
-            if settled || step == NEWTON_STEPS || det == 0.0 || !det.is_finite() {
-                let value = self
-                    .nodes()
-                    .iter()
-                    .zip(&n)
-                    .map(|(&node, w)| w * values[node as usize])
-                    .sum();
-                return (r, value);
+            if det == 0.0 || !det.is_finite() {
+                return None;
             }
-            let next = r - jacobian.inverse() * residual;
-            if !next.is_finite() {
-                return (r, self.value_at(values, r));
+            r -= jacobian.inverse() * residual;
+            if !r.is_finite() {
+                return None;
             }
-            r = next;
         }
-        unreachable!("the last step returns")
+        None
     }
 
-    /// sum_k N_k(r) u_k.
-    pub fn value_at(&self, values: &[f64], r: DVec3) -> f64 {
-        let (n, _) = self.shape.functions(r);
+    /// sum_k N_k u_k for shape function values N.
+    fn blend(&self, n: &[f64; MAX_NODES], values: &[f64]) -> f64 {
         self.nodes()
             .iter()
-            .zip(&n)
+            .zip(n)
             .map(|(&node, w)| w * values[node as usize])
             .sum()
     }
@@ -241,27 +263,29 @@ impl ParentCell {
     }
 
     /// Whether x(r) is affine: every node where the affine map through four of them puts it
-    /// (within 1e-9 of the cell's size). A pyramid's map never is.
+    /// (within 1e-9 of the cell's size, plus the rounding of its coordinates). A pyramid's
+    /// map never is.
     pub fn is_affine(&self, positions: &[DVec3]) -> bool {
         let basis: [usize; 4] = match self.shape {
             Shape::Hexahedron => [0, 1, 3, 4],
             Shape::Wedge | Shape::QuadraticTetra => [0, 1, 2, 3],
             Shape::Pyramid => return false,
         };
-        let at = |k: usize| positions[self.nodes[k] as usize];
+        // Relative to the first basis node: rounding then scales with the cell.
+        let at =
+            |k: usize| positions[self.nodes[k] as usize] - positions[self.nodes[basis[0]] as usize];
         let r = |k: usize| self.shape.reference(k) - self.shape.reference(basis[0]);
-        let x = DMat3::from_cols(
-            at(basis[1]) - at(basis[0]),
-            at(basis[2]) - at(basis[0]),
-            at(basis[3]) - at(basis[0]),
-        );
+        let x = DMat3::from_cols(at(basis[1]), at(basis[2]), at(basis[3]));
         let reference = DMat3::from_cols(r(basis[1]), r(basis[2]), r(basis[3]));
         let linear = x * reference.inverse();
         let size = (0..self.shape.node_count())
-            .map(|k| at(k).distance(at(basis[0])))
+            .map(|k| at(k).length())
             .fold(0.0, f64::max);
+        // Coordinates far from the origin carry their own rounding, whatever the cell's size.
+        let rounding =
+            4.0 * f64::EPSILON * positions[self.nodes[basis[0]] as usize].abs().max_element();
         (0..self.shape.node_count())
-            .all(|k| (at(basis[0]) + linear * r(k)).distance(at(k)) <= 1e-9 * size)
+            .all(|k| (linear * r(k)).distance(at(k)) <= 1e-9 * size + rounding)
     }
 }
 
@@ -327,11 +351,13 @@ impl ParentCells {
         )
     }
 
-    /// The value of the parent of tet t at p (a point of t), None if t has no parent.
+    /// The value of the parent of tet t at p (a point of t), None if t has no parent or the
+    /// parent's map cannot place p ([`ParentCell::evaluate`]).
     pub fn value(&self, mesh: &TetMesh, values: &[f64], t: u32, p: DVec3) -> Option<f64> {
         let cell = self.of_tet(t)?;
         let guess = self.guess(mesh, t, p);
-        Some(cell.evaluate(mesh.nodes(), values, p, guess).1)
+        cell.evaluate(mesh.nodes(), values, p, guess)
+            .map(|(_, value)| value)
     }
 
     /// Where p's barycentric weights in tet t put it among the reference coordinates of t's
@@ -420,7 +446,9 @@ mod tests {
         ] {
             let (n, _) = Shape::Hexahedron.functions(r);
             let x: DVec3 = (0..8).map(|k| n[k] * positions[k]).sum();
-            let (found, value) = cell.evaluate(&positions, &n_values, x, DVec3::splat(0.5));
+            let (found, value) = cell
+                .evaluate(&positions, &n_values, x, DVec3::splat(0.5))
+                .expect("inside the cell");
             assert!((value - (r.x + 2.0 * r.y * r.z)).abs() < 1e-9, "{value}");
             assert!((found - r).length() < 1e-9, "{r} -> {found}");
         }
@@ -433,19 +461,33 @@ mod tests {
             DVec3::new(0.3, 1.0, 0.2),
             DVec3::new(0.0, -0.4, 0.7),
         );
+        // Far from the origin, down to millimetre cells: rounding scales with the cell.
         let origin = DVec3::new(1e6, -2e6, 3e5);
-        for shape in [Shape::Hexahedron, Shape::Wedge, Shape::QuadraticTetra] {
+        for (shape, scale) in [Shape::Hexahedron, Shape::Wedge, Shape::QuadraticTetra]
+            .into_iter()
+            .flat_map(|shape| [(shape, 1.0), (shape, 1e-3)])
+        {
             let mut positions: Vec<DVec3> = (0..shape.node_count())
-                .map(|k| origin + skew * shape.reference(k))
+                .map(|k| origin + scale * (skew * shape.reference(k)))
                 .collect();
             let cell = ParentCell {
                 shape,
                 nodes: std::array::from_fn(|k| (k % shape.node_count()) as u32),
             };
-            assert!(cell.is_affine(&positions), "{shape:?}");
+            assert!(cell.is_affine(&positions), "{shape:?} {scale}");
+            // An affine map places any point from the exact guess at once.
+            let r = DVec3::new(0.2, 0.1, 0.3);
+            let p = origin + scale * (skew * r);
+            let values: Vec<f64> = (0..shape.node_count()).map(|k| k as f64).collect();
+            let (found, _) = cell.evaluate(&positions, &values, p, r).unwrap();
+            // (Millimetres at 1e6 keep only about 7 digits within the cell.)
+            assert!(
+                (found - r).length() < 1e-9 / scale,
+                "{shape:?} {scale}: {found}"
+            );
             let last = positions.len() - 1;
-            positions[last] += DVec3::splat(1e-3);
-            assert!(!cell.is_affine(&positions), "{shape:?} moved");
+            positions[last] += DVec3::splat(1e-3 * scale);
+            assert!(!cell.is_affine(&positions), "{shape:?} {scale} moved");
         }
     }
 
@@ -463,7 +505,7 @@ mod tests {
         let mut values = [0.0; 10];
         values[1] = 1.0;
         values[4] = 1.0;
-        let peak = cell.value_at(&values, DVec3::new(0.75, 0.0, 0.0));
+        let peak = cell.blend(&shape.functions(DVec3::new(0.75, 0.0, 0.0)).0, &values);
         assert!((peak - 1.125).abs() < 1e-14, "{peak}");
         let (hull, count) = cell.hull_values(&values);
         let max = hull[..count].iter().copied().fold(f64::MIN, f64::max);

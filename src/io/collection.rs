@@ -176,7 +176,7 @@ fn read_part(file: &Path) -> Result<MeshData> {
         .map(|a| a.values.clone());
     if let Some(ghost) = ghost {
         let duplicate = |c: u32| ghost.get(c as usize).is_some_and(|&g| (g as u64) & 1 == 1);
-        part.retain_tets(|_, cell| !duplicate(cell));
+        part.retain_tets(|_, cell, _| !duplicate(cell));
     }
     Ok(part)
 }

@@ -31,6 +31,7 @@ use crate::field::parent::NO_PARENT;
 use crate::field::{NodalField, ParentCell, ParentCells, Shape};
 use crate::mesh::TetMesh;
 use crate::mesh::renumber::Renumbering;
+use crate::mesh::split::QUADRATIC_TETRA_EDGES;
 use crate::scatter::{self, ScatterOptions, ScatterReport};
 pub use collection::TimeChoice;
 
@@ -105,14 +106,14 @@ pub struct MeshData {
 }
 
 impl MeshData {
-    /// Keeps the tets (and their cell indices and parents) for which `keep(tet, cell)`
-    /// holds.
-    pub fn retain_tets(&mut self, mut keep: impl FnMut(&[u32; 4], u32) -> bool) {
-        let kept: Vec<bool> = self
-            .tets
-            .iter()
-            .zip(&self.tet_cells)
-            .map(|(tet, &cell)| keep(tet, cell))
+    /// Keeps the tets (and their cell indices and parents) for which
+    /// `keep(tet, cell, parent)` holds (parent: an index into `parents`, or [`NO_PARENT`]).
+    pub fn retain_tets(&mut self, mut keep: impl FnMut(&[u32; 4], u32, u32) -> bool) {
+        let kept: Vec<bool> = (0..self.tets.len())
+            .map(|t| {
+                let parent = self.tet_parents.get(t).copied().unwrap_or(NO_PARENT);
+                keep(&self.tets[t], self.tet_cells[t], parent)
+            })
             .collect();
         let mut flags = kept.iter();
         self.tets.retain(|_| *flags.next().expect("a flag per tet"));
@@ -247,7 +248,8 @@ pub struct NonFinite {
     pub policy: NanPolicy,
 }
 
-/// The split cells whose own functions carry the field (node values only): how many of each
+/// The split cells whose own functions carry the field (node values, or cell data averaged
+/// to the nodes as with `--cell-data nodal`, not `--cell-data constant`): how many of each
 /// shape, and how many of them have a map that is not affine (distorted hexahedra, curved
 /// quadratic tets, every pyramid). Along a ray the value in an affine cell is a polynomial of
 /// degree at most 3, which the walk's linear pieces follow within a stated bound; elsewhere
@@ -599,9 +601,15 @@ pub fn select_field(
     let used: Vec<usize> = match association {
         Association::Point if data.tets.is_empty() => (0..values.len()).collect(),
         Association::Point => {
+            // A split cell's nodes all carry its function, in its tets or not.
             let mut used = vec![false; values.len()];
             for &n in data.tets.iter().flatten() {
                 used[n as usize] = true;
+            }
+            for cell in &data.parents {
+                for &n in cell.nodes() {
+                    used[n as usize] = true;
+                }
             }
             (0..values.len()).filter(|&i| used[i]).collect()
         }
@@ -644,27 +652,20 @@ pub fn select_field(
             NanPolicy::SkipCells => {
                 let array_name = array.name.clone();
                 let before = data.tets.len();
-                data.retain_tets(|tet, cell| match association {
-                    Association::Point => tet.iter().all(|&n| values[n as usize].is_finite()),
+                // A split cell goes as a whole: its function uses all its nodes.
+                let whole: Vec<bool> = data
+                    .parents
+                    .iter()
+                    .map(|c| c.nodes().iter().all(|&n| values[n as usize].is_finite()))
+                    .collect();
+                data.retain_tets(|tet, cell, parent| match association {
+                    Association::Point => {
+                        tet.iter().all(|&n| values[n as usize].is_finite())
+                            && (parent == NO_PARENT || whole[parent as usize])
+                    }
                     Association::Cell => values[cell as usize].is_finite(),
                 });
                 non_finite.tets_left_out = before - data.tets.len();
-                // A split cell that lost a node's value renders what is left of it linear
-                // per tet.
-                if association == Association::Point && !data.tet_parents.is_empty() {
-                    let broken: Vec<bool> = data
-                        .parents
-                        .iter()
-                        .map(|c| c.nodes().iter().any(|&n| !values[n as usize].is_finite()))
-                        .collect();
-                    for p in data
-                        .tet_parents
-                        .iter_mut()
-                        .filter(|p| **p != NO_PARENT && broken[**p as usize])
-                    {
-                        *p = NO_PARENT;
-                    }
-                }
                 if data.tets.is_empty() {
                     return Err(Error::unsupported(
                         path,
@@ -685,7 +686,19 @@ pub fn select_field(
         Association::Point => NodalField::new(name, values),
         Association::Cell => {
             let per_tet: Vec<f64> = data.tet_cells.iter().map(|&c| values[c as usize]).collect();
-            let at_nodes = cell_to_nodes(&data.nodes, &data.tets, &per_tet);
+            let mut at_nodes = cell_to_nodes(&data.nodes, &data.tets, &per_tet);
+            // Mid-edge nodes are in no tet: they take the mean of their edge's corners, so a
+            // quadratic cell shows the cell data linear between its corners.
+            for cell in data
+                .parents
+                .iter()
+                .filter(|c| c.shape == Shape::QuadraticTetra)
+            {
+                for (k, &(i, j)) in QUADRATIC_TETRA_EDGES.iter().enumerate() {
+                    let (a, b) = (cell.nodes[i] as usize, cell.nodes[j] as usize);
+                    at_nodes[cell.nodes[4 + k] as usize] = 0.5 * (at_nodes[a] + at_nodes[b]);
+                }
+            }
             match cell_data {
                 CellData::Nodal => NodalField::new(name, at_nodes),
                 CellData::Constant => NodalField::constant_per_tet(name, at_nodes, per_tet),

@@ -212,7 +212,7 @@ pub fn parse(node_path: &Path, node_bytes: &[u8], ele: Option<(&Path, &[u8])>) -
         } else {
             let cell = in_vtk_order(cell, &nodes)
                 .map_err(|problem| s.error_at(at, format!("tetrahedron {index}: {problem}")))?;
-            split::split(split::QUADRATIC_TETRA, &cell, 0, &nodes, &mut data.tets);
+            split::split(split::QUADRATIC_TETRA, &cell, 0, &mut data.tets);
             data.tet_parents
                 .resize(data.tets.len(), data.parents.len() as u32);
             data.parents

@@ -616,7 +616,7 @@ pub(super) fn collect_tets(
                 centres.push(std::array::from_fn(|k| nodes[k]));
             }
             let before = data.tets.len();
-            split::split(cell_type, &nodes[..n], centre, &data.nodes, &mut data.tets);
+            split::split(cell_type, &nodes[..n], centre, &mut data.tets);
             let added = data.tets.len() - before;
             data.tet_cells.extend(std::iter::repeat_n(c as u32, added));
             let parent = u32::try_from(data.parents.len())

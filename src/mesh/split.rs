@@ -9,15 +9,13 @@
 //! - hexahedron and voxel: a node added at the centroid, and each face's two triangles joined
 //!   to it (12 tets); the centre takes the mean of the corner values, which is the trilinear
 //!   function's value there;
-//! - quadratic tetra (10 nodes): cut at its mid-edge nodes into the 4 corner tets and the
-//!   inner octahedron, which is cut along its shortest diagonal into 4 (8 tets, no node
-//!   added). Each face is cut into its 4 sub-triangles, whatever the neighbour, so the split
-//!   conforms.
+//! - quadratic tetra (10 nodes): the tet of its corners (its mid-edge nodes carry its
+//!   function, not its geometry: a curved one is walked straight).
 //!
 //! The split serves the walk and the point location. The value inside each tet is that of
-//! the cell it came from ([`parent_cell`], [`crate::field::parent`]), not linear per tet.
-
-use glam::DVec3;
+//! the cell it came from ([`parent_cell`], [`crate::field::parent`]), not linear per tet, so
+//! a quadratic cell needs no more tets than its corners make, and its faces meet a
+//! neighbour's, linear or quadratic, corner to corner.
 
 use crate::field::{ParentCell, Shape};
 
@@ -63,7 +61,7 @@ pub fn tets_per_cell(cell_type: u8) -> usize {
     match cell_type {
         PYRAMID => 2,
         WEDGE => 3,
-        QUADRATIC_TETRA => 8,
+        QUADRATIC_TETRA => 1,
         HEXAHEDRON | VOXEL => 12,
         _ => unreachable!("only splittable types are split"),
     }
@@ -74,41 +72,11 @@ pub fn tets_per_cell(cell_type: u8) -> usize {
 pub const QUADRATIC_TETRA_EDGES: [(usize, usize); 6] =
     [(0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3)];
 
-/// The 8 tets of a quadratic tetra with nodes `v` (VTK order) at `positions`: the corner tets,
-/// and the inner octahedron cut along its shortest diagonal (the first of equal ones).
-fn quadratic_tetra(v: &[u32], positions: &[DVec3]) -> [[u32; 4]; 8] {
-    // The octahedron's three diagonals join opposite mid-edge nodes; for each, the other
-    // four mid-edge nodes in cyclic order around it (consecutive ones share a corner).
-    const DIAGONALS: [((usize, usize), [usize; 4]); 3] = [
-        ((4, 9), [5, 8, 7, 6]),
-        ((5, 7), [4, 6, 9, 8]),
-        ((6, 8), [4, 5, 9, 7]),
-    ];
-    let length = |(a, b): (usize, usize)| {
-        positions[v[a] as usize].distance_squared(positions[v[b] as usize])
-    };
-    let &((a, b), ring) = DIAGONALS
-        .iter()
-        .min_by(|x, y| length(x.0).total_cmp(&length(y.0)))
-        .expect("three diagonals");
-    let t = |l: [usize; 4]| l.map(|i| v[i]);
-    [
-        t([0, 4, 6, 7]),
-        t([4, 1, 5, 8]),
-        t([6, 5, 2, 9]),
-        t([7, 8, 9, 3]),
-        t([a, b, ring[0], ring[1]]),
-        t([a, b, ring[1], ring[2]]),
-        t([a, b, ring[2], ring[3]]),
-        t([a, b, ring[3], ring[0]]),
-    ]
-}
-
-/// The tets of a cell of `cell_type` with nodes `v` (VTK order) at `positions`; `centre` is
-/// the index of the node added at a hexahedron's centroid. Orientation is left to the mesh.
-pub fn split(cell_type: u8, v: &[u32], centre: u32, positions: &[DVec3], out: &mut Vec<[u32; 4]>) {
+/// The tets of a cell of `cell_type` with nodes `v` (VTK order); `centre` is the index of the
+/// node added at a hexahedron's centroid. Orientation is left to the mesh.
+pub fn split(cell_type: u8, v: &[u32], centre: u32, out: &mut Vec<[u32; 4]>) {
     match cell_type {
-        QUADRATIC_TETRA => out.extend(quadratic_tetra(v, positions)),
+        QUADRATIC_TETRA => out.push([v[0], v[1], v[2], v[3]]),
         PYRAMID => out.extend(pyramid([v[0], v[1], v[2], v[3]], v[4])),
         WEDGE => {
             let k = (0..6).min_by_key(|&i| v[i]).expect("six nodes");

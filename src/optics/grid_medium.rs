@@ -6,9 +6,9 @@
 //! for cell-centred data, where the value is held constant outward); along a ray inside one
 //! cell the trilinear value is a cubic f(s). It is walked as linear pieces through points of
 //! the cubic ([`super::pieces`]), so that the value is never off by more than 1e-4 of the
-//! transfer window (a linear transfer is then within 1e-4 in density); a field that is linear
-//! along the ray (a linear field, which trilinear interpolation reproduces) has f'' = 0 and is
-//! walked exactly, in one piece.
+//! wider of the transfer window and the data range (up to 256 pieces per cell; 64 before
+//! 2026-12-16); a field that is linear along the ray (a linear field, which trilinear
+//! interpolation reproduces) has f'' = 0 and is walked exactly, in one piece.
 //! A sample without data (NaN) takes a value below the window: density 0.
 
 use std::ops::ControlFlow;

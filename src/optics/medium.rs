@@ -60,7 +60,8 @@ pub trait Medium: Sync {
     fn node_sites(&self) -> Vec<Option<NodeSite>>;
 
     /// The nodes of `cell` and their weights at p (in the cell), so that an attribute a given
-    /// at the nodes interpolates to sum w_i a_i, as the value does (barycentric in a tet).
+    /// at the nodes interpolates to sum w_i a_i (barycentric in a tet, as the value is in a
+    /// tet that has no parent cell; attributes stay barycentric in a parent's tets too).
     fn node_weights(&self, cell: u32, p: DVec3) -> NodeWeights;
 }
 
@@ -244,10 +245,33 @@ impl TetMedium<'_> {
         let end = |tet: u32, p: DVec3| {
             cell.evaluate(mesh.nodes(), values, p, parents.guess(mesh, tet, p))
         };
-        let (r0, f0) = end(first, at(0.0));
-        let (r3, f3) = end(last, at(1.0));
-        let inner = |s: f64| cell.evaluate(mesh.nodes(), values, at(s), r0.lerp(r3, s)).1;
-        let f = [f0, inner(1.0 / 3.0), inner(2.0 / 3.0), f3];
+        // Where the parent's map cannot place a point, the tet's own linear value.
+        let linear = |tet: u32, p: DVec3| {
+            let weights = mesh.barycentric(tet, p).unwrap_or([0.25; 4]);
+            (0..4)
+                .map(|i| weights[i] * values[mesh.tet(tet)[i] as usize])
+                .sum::<f64>()
+        };
+        let tet_at = |s: f64| {
+            let t = t0 + s * (t1 - t0);
+            cells[cells
+                .partition_point(|&(_, end)| end < t)
+                .min(cells.len() - 1)]
+            .0
+        };
+        let (start, stop) = (end(first, at(0.0)), end(last, at(1.0)));
+        let f: [f64; 4] = std::array::from_fn(|i| {
+            let s = i as f64 / 3.0;
+            let placed = match (i, start, stop) {
+                (0, _, _) => start,
+                (3, _, _) => stop,
+                (_, Some((r0, _)), Some((r3, _))) => {
+                    cell.evaluate(mesh.nodes(), values, at(s), r0.lerp(r3, s))
+                }
+                _ => end(tet_at(s), at(s)),
+            };
+            placed.map_or_else(|| linear(tet_at(s), at(s)), |(_, value)| value)
+        });
         pieces::visit_cubic_pieces(t0, cells, f, self.tolerance, visit)
     }
 

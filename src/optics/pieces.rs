@@ -64,6 +64,9 @@ pub fn visit_cubic_pieces(
         } else {
             (cut, cubic((cut - t0) / length))
         };
+        if t_out.is_nan() {
+            break;
+        }
         if t_out > t_in {
             visit(&Segment {
                 tet,
