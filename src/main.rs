@@ -1068,7 +1068,7 @@ fn parent_note(p: &meshhaze::io::ParentReport) -> String {
         .collect();
     let estimate = if p.not_affine > 0 {
         format!(
-            "; {} of them are not affine (distorted, curved or pyramids), and there it is an estimate",
+            "; {} of them are not affine (distorted, curved or pyramids), and there it is an estimate (curved quadratic tets are walked straight, through their corners)",
             p.not_affine
         )
     } else {

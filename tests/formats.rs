@@ -430,6 +430,29 @@ fn tetgen_10_node_tets_are_matched_by_position_and_keep_their_quadratic_function
         let rendered = loaded.field.interpolate(mesh, t, p).unwrap();
         assert!((rendered - quadratic(p)).abs() < 1e-12, "{p}: {rendered}");
     }
+    // 1-based, with a region attribute per tet: the same mesh and field.
+    let one_based_nodes: String = node_text
+        .lines()
+        .enumerate()
+        .map(|(k, line)| match k {
+            0 => format!("{line}\n"),
+            _ => {
+                let (index, rest) = line.split_once(' ').unwrap();
+                format!("{} {rest}\n", index.parse::<usize>().unwrap() + 1)
+            }
+        })
+        .collect();
+    let mut one_based_ele = format!("{} 10 1\n", records.len());
+    for (i, r) in records.iter().enumerate() {
+        let ids: Vec<String> = r.iter().map(|n| (n + 1).to_string()).collect();
+        one_based_ele.push_str(&format!("{} {} 7\n", i + 1, ids.join(" ")));
+    }
+    std::fs::write(dir.path().join("one.node"), &one_based_nodes).unwrap();
+    std::fs::write(dir.path().join("one.ele"), &one_based_ele).unwrap();
+    let one = FieldMesh::load(&dir.path().join("one.ele"), &ArraySpec::default()).unwrap();
+    assert_eq!(one.mesh.nodes(), loaded.mesh.nodes());
+    assert_eq!(one.field.values(), loaded.field.values());
+    assert_eq!(one.field.parents(), loaded.field.parents());
     // The first tet's first mid-edge node moved off its edge.
     let moved = records[0][4] as usize;
     let line = node_text.lines().nth(moved + 1).unwrap();
@@ -1206,8 +1229,8 @@ fn wavy(p: glam::DVec3) -> f64 {
     (12.9898 * p.x + 78.233 * p.y + 37.719 * p.z).sin() + 0.3 * (5.0 * p.x * p.y).cos()
 }
 
-/// Every split cell of the file at `path` keeps its own function through loading (reader,
-/// renumbering, merging, skipping): at a random inner reference point r of each cell, x(r)
+/// Every split cell of the file at `path` keeps its own function through loading (the
+/// tets' parents, renumbering): at a random inner reference point r of each cell, x(r)
 /// and u(r) from the file's own nodes and values of `name`, and the loaded field at x(r),
 /// agree.
 fn assert_each_cell_keeps_its_function(path: &Path, name: &str, seed: u64) {
@@ -1560,7 +1583,7 @@ fn quadratic_tets_from_gmsh_and_meshio_keep_their_quadratic_function() {
             "a boundary face inside the box: {triangle:?}"
         );
     }
-    // Inside, the value is the tets' own quadratic function (exact, where the 8 tets' linear
+    // Inside, the value is the cells' own quadratic function (exact, where the corner tets' linear
     // function is not) and a linear field stays exact; rays follow the quadratic within the
     // stated tolerance.
     let report = reference.parents.as_ref().expect("a parent report");
@@ -1625,11 +1648,8 @@ fn curved_quadratic_tets_are_counted_and_walked_through_their_corners() {
     }
     let ball_volume = 4.0 / 3.0 * std::f64::consts::PI;
     // Walked straight through the corners: a coarse inscribed polyhedron (78 tets).
-    let volume = mesh.quality().total_volume;
-    assert!(
-        volume < ball_volume && volume > 0.8 * ball_volume,
-        "{volume}"
-    );
+    let volume = mesh.quality().total_volume / ball_volume;
+    assert!((volume - 0.862).abs() < 0.005, "{volume}");
 }
 
 #[test]
@@ -1709,6 +1729,7 @@ fn vtu_of_tets(points: &[[f64; 3]], tets: &[[u32; 4]]) -> String {
 /// parents, with their nodes welded, and each keeps its own function.
 #[test]
 fn pvtu_pieces_keep_their_hexahedra_functions() {
+    let trilinear = |p: glam::DVec3| 1.0 + p.x - p.y * p.z + 2.0 * p.x * p.y * p.z;
     let dir = tempfile::tempdir().unwrap();
     for k in 0..2 {
         let corners: Vec<glam::DVec3> = (0..8)
@@ -1723,16 +1744,19 @@ fn pvtu_pieces_keep_their_hexahedra_functions() {
             .map(|c| c.to_string())
             .collect();
         let values: Vec<String> = corners.iter().map(|&p| wavy(p).to_string()).collect();
+        let exact: Vec<String> = corners.iter().map(|&p| trilinear(p).to_string()).collect();
         let piece = format!(
             "<VTKFile type=\"UnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n\
              <UnstructuredGrid><Piece NumberOfPoints=\"8\" NumberOfCells=\"1\">\n\
-             <PointData><DataArray type=\"Float64\" Name=\"tri\" format=\"ascii\">{}</DataArray></PointData>\n\
+             <PointData><DataArray type=\"Float64\" Name=\"tri\" format=\"ascii\">{}</DataArray>\n\
+             <DataArray type=\"Float64\" Name=\"exact\" format=\"ascii\">{}</DataArray></PointData>\n\
              <Points><DataArray type=\"Float64\" NumberOfComponents=\"3\" format=\"ascii\">{}</DataArray></Points>\n\
              <Cells><DataArray type=\"Int64\" Name=\"connectivity\" format=\"ascii\">0 1 2 3 4 5 6 7</DataArray>\n\
              <DataArray type=\"Int64\" Name=\"offsets\" format=\"ascii\">8</DataArray>\n\
              <DataArray type=\"UInt8\" Name=\"types\" format=\"ascii\">12</DataArray></Cells>\n\
              </Piece></UnstructuredGrid></VTKFile>\n",
             values.join(" "),
+            exact.join(" "),
             coordinates.join(" ")
         );
         std::fs::write(dir.path().join(format!("hex_{k}.vtu")), piece).unwrap();
@@ -1741,7 +1765,7 @@ fn pvtu_pieces_keep_their_hexahedra_functions() {
     std::fs::write(
         &listing,
         "<VTKFile type=\"PUnstructuredGrid\" version=\"1.0\" byte_order=\"LittleEndian\">\n\
-         <PUnstructuredGrid GhostLevel=\"0\"><PPointData><PDataArray type=\"Float64\" Name=\"tri\"/></PPointData>\n\
+         <PUnstructuredGrid GhostLevel=\"0\"><PPointData><PDataArray type=\"Float64\" Name=\"tri\"/><PDataArray type=\"Float64\" Name=\"exact\"/></PPointData>\n\
          <PPoints><PDataArray type=\"Float64\" NumberOfComponents=\"3\"/></PPoints>\n\
          <Piece Source=\"hex_0.vtu\"/><Piece Source=\"hex_1.vtu\"/></PUnstructuredGrid></VTKFile>\n",
     )
@@ -1759,6 +1783,16 @@ fn pvtu_pieces_keep_their_hexahedra_functions() {
         "no crack at the shared face"
     );
     assert_each_cell_keeps_its_function(&listing, "tri", 18);
+    // Independently of the reader: a trilinear field is exact at any point of both.
+    let exact = FieldMesh::load(&listing, &"exact".parse().unwrap()).unwrap();
+    let index = meshhaze::accel::MeshIndex::build(&exact.mesh);
+    let mut rng = StdRng::seed_from_u64(23);
+    for _ in 0..2_000 {
+        let p = glam::DVec3::new(2.0 * rng.random::<f64>(), rng.random(), rng.random());
+        let t = index.locate(&exact.mesh, p).expect("inside");
+        let rendered = exact.field.interpolate(&exact.mesh, t, p).unwrap();
+        assert!((rendered - trilinear(p)).abs() < 1e-12, "{p}: {rendered}");
+    }
 }
 
 /// Welding joins equal nodes of different pieces only: a crack inside one piece (two tets

@@ -51,22 +51,28 @@ impl NodalField {
     }
 
     /// The same node values, inside the tets that have one given by their parent cell's
-    /// function. The range grows to hold the parents' whole ranges (a quadratic cell
-    /// overshoots its node values: [`ParentCell::hull_values`]).
+    /// function. The range stays that of the node values (a quadratic cell may overshoot
+    /// it; empty-space skipping bounds that with [`ParentCell::hull_values`]).
     pub fn with_parents(self, parents: Option<ParentCells>) -> NodalField {
         debug_assert!(parents.is_none() || self.cell_values.is_none());
-        let mut range = self.range;
-        for cell in parents.iter().flat_map(ParentCells::cells) {
-            let (hull, count) = cell.hull_values(&self.values);
-            for &v in &hull[..count] {
-                range = (range.0.min(v), range.1.max(v));
-            }
+        NodalField { parents, ..self }
+    }
+
+    /// The same field with its range taken over the nodes that are `used` only (values no
+    /// cell uses, set to 0, take no part).
+    pub fn with_range_over(self, used: &[bool]) -> NodalField {
+        if self.cell_values.is_some() {
+            return self;
         }
-        NodalField {
-            parents,
-            range,
-            ..self
-        }
+        let range = self
+            .values
+            .iter()
+            .zip(used)
+            .filter(|(_, u)| **u)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), (&v, _)| {
+                (lo.min(v), hi.max(v))
+            });
+        NodalField { range, ..self }
     }
 
     /// A field constant in each tet t at `per_tet[t]`, with `values` at the nodes; its range
@@ -120,8 +126,8 @@ impl NodalField {
         self.values[node as usize]
     }
 
-    /// (min, max) over the nodes (over the tets for a field constant per tet; with the
-    /// parent cells' overshoot where they have one); (inf, -inf) for an empty field.
+    /// (min, max) over the nodes (over the tets for a field constant per tet); (inf, -inf)
+    /// for an empty field.
     pub fn range(&self) -> (f64, f64) {
         self.range
     }

@@ -480,6 +480,17 @@ impl FieldMesh {
             None => NodalField::new(field.name.clone(), values)
                 .with_parents(parent_cells(&data, &renumbering)),
         };
+        // The range over the nodes the cells use (the others hold 0 for the values they lack).
+        let mut used = vec![false; nodes.len()];
+        for &n in tets.iter().flatten() {
+            used[n as usize] = true;
+        }
+        for cell in field.parents().iter().flat_map(|p| p.cells()) {
+            for &n in cell.nodes() {
+                used[n as usize] = true;
+            }
+        }
+        let field = field.with_range_over(&used);
         let parents = field.parents().map(|p| ParentReport::of(p, &nodes));
         let mesh = TetMesh::new(nodes, tets)?;
         let times = LoadTimes {
@@ -606,8 +617,8 @@ pub fn select_field(
             for &n in data.tets.iter().flatten() {
                 used[n as usize] = true;
             }
-            for cell in &data.parents {
-                for &n in cell.nodes() {
+            for &p in data.tet_parents.iter().filter(|&&p| p != NO_PARENT) {
+                for &n in data.parents[p as usize].nodes() {
                     used[n as usize] = true;
                 }
             }
@@ -686,17 +697,25 @@ pub fn select_field(
         Association::Point => NodalField::new(name, values),
         Association::Cell => {
             let per_tet: Vec<f64> = data.tet_cells.iter().map(|&c| values[c as usize]).collect();
-            let mut at_nodes = cell_to_nodes(&data.nodes, &data.tets, &per_tet);
-            // Mid-edge nodes are in no tet: they take the mean of their edge's corners, so a
-            // quadratic cell shows the cell data linear between its corners.
+            let averaged = cell_to_nodes(&data.nodes, &data.tets, &per_tet);
+            // Mid-edge nodes in no tet take the mean of their edge's corners, so a quadratic
+            // cell shows the cell data linear between its corners.
+            let mut in_tet = vec![false; data.nodes.len()];
+            for &n in data.tets.iter().flatten() {
+                in_tet[n as usize] = true;
+            }
+            let mut at_nodes = averaged.clone();
             for cell in data
                 .parents
                 .iter()
                 .filter(|c| c.shape == Shape::QuadraticTetra)
             {
                 for (k, &(i, j)) in QUADRATIC_TETRA_EDGES.iter().enumerate() {
-                    let (a, b) = (cell.nodes[i] as usize, cell.nodes[j] as usize);
-                    at_nodes[cell.nodes[4 + k] as usize] = 0.5 * (at_nodes[a] + at_nodes[b]);
+                    let mid = cell.nodes[4 + k] as usize;
+                    if !in_tet[mid] {
+                        let (a, b) = (cell.nodes[i] as usize, cell.nodes[j] as usize);
+                        at_nodes[mid] = 0.5 * (averaged[a] + averaged[b]);
+                    }
                 }
             }
             match cell_data {

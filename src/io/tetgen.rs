@@ -8,7 +8,8 @@
 //! 10-node (quadratic) tets (`-o2`) list their six mid-edge nodes after the corners in
 //! TetGen's own order: each is matched to the edge whose midpoint it sits on (TetGen puts
 //! them there), so no order is assumed, and a node that sits on no edge's midpoint is refused.
-//! They are split and keep their quadratic function like VTK's (type 24). A `.node` file
+//! They are walked as their corner tet and keep their quadratic function, like VTK's (type
+//! 24). A `.node` file
 //! given without a `.ele` beside it holds scattered samples (its attributes are their values).
 
 use std::path::{Path, PathBuf};
@@ -98,6 +99,7 @@ pub fn parse(node_path: &Path, node_bytes: &[u8], ele: Option<(&Path, &[u8])>) -
     let mut first_non_finite = vec![None; n_attributes];
     let mut base = 0;
     for i in 0..n {
+        s.skip_whitespace_and_comments();
         let at = s.pos();
         let index = integer(&mut s, "a point index")?;
         if i == 0 {
@@ -237,19 +239,25 @@ pub fn parse(node_path: &Path, node_bytes: &[u8], ele: Option<(&Path, &[u8])>) -
 }
 
 /// A TetGen 10-node tet in VTK's order: the corners, then the node at the midpoint of each
-/// of VTK's edges (0,1), (1,2), (0,2), (0,3), (1,3), (2,3), found by position (within 1e-6
-/// of the edge's length).
+/// of VTK's edges (0,1), (1,2), (0,2), (0,3), (1,3), (2,3), found by position: the nearest
+/// midpoint, within 1e-3 of its edge's length plus the rounding of coordinates printed
+/// with few digits or far from the origin (1e-9 of their size).
 fn in_vtk_order(cell: [u32; 10], nodes: &[DVec3]) -> std::result::Result<[u32; 10], String> {
     let at = |k: usize| nodes[cell[k] as usize];
     let mut vtk = [u32::MAX; 10];
     vtk[..4].copy_from_slice(&cell[..4]);
     for (m, &node) in cell.iter().enumerate().skip(4) {
         let p = nodes[node as usize];
-        let edge = split::QUADRATIC_TETRA_EDGES
-            .iter()
-            .position(|&(i, j)| {
-                let length = at(i).distance(at(j));
-                p.distance(0.5 * (at(i) + at(j))) <= 1e-6 * length
+        let off = |&(i, j): &(usize, usize)| p.distance(0.5 * (at(i) + at(j)));
+        let edge = (0..6)
+            .min_by(|&a, &b| {
+                let edges = &split::QUADRATIC_TETRA_EDGES;
+                off(&edges[a]).total_cmp(&off(&edges[b]))
+            })
+            .filter(|&e| {
+                let (i, j) = split::QUADRATIC_TETRA_EDGES[e];
+                let rounding = 1e-9 * p.abs().max_element();
+                off(&(i, j)) <= 1e-3 * at(i).distance(at(j)) + rounding
             })
             .ok_or_else(|| {
                 format!(

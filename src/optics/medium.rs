@@ -265,9 +265,9 @@ impl TetMedium<'_> {
             let placed = match (i, start, stop) {
                 (0, _, _) => start,
                 (3, _, _) => stop,
-                (_, Some((r0, _)), Some((r3, _))) => {
-                    cell.evaluate(mesh.nodes(), values, at(s), r0.lerp(r3, s))
-                }
+                (_, Some((r0, _)), Some((r3, _))) => cell
+                    .evaluate(mesh.nodes(), values, at(s), r0.lerp(r3, s))
+                    .or_else(|| end(tet_at(s), at(s))),
                 _ => end(tet_at(s), at(s)),
             };
             placed.map_or_else(|| linear(tet_at(s), at(s)), |(_, value)| value)

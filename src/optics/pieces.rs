@@ -43,6 +43,9 @@ pub fn visit_cubic_pieces(
     let Some(&(_, t1)) = cells.last() else {
         return ControlFlow::Continue(());
     };
+    if !(t0.is_finite() && t1.is_finite()) {
+        return ControlFlow::Continue(());
+    }
     // f(s) = c0 + c1 s + c2 s^2 + c3 s^3 through the four points.
     let c3 = 4.5 * (f[3] - 3.0 * f[2] + 3.0 * f[1] - f[0]);
     let c2 = 4.5 * (f[2] - 2.0 * f[1] + f[0]) - c3;
@@ -64,9 +67,6 @@ pub fn visit_cubic_pieces(
         } else {
             (cut, cubic((cut - t0) / length))
         };
-        if t_out.is_nan() {
-            break;
-        }
         if t_out > t_in {
             visit(&Segment {
                 tet,
