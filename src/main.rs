@@ -442,9 +442,9 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
     for (&cell_type, &count) in &loaded.split_cells {
         let tets = meshhaze::mesh::split::tets_per_cell(cell_type);
         let how = match cell_type {
-            meshhaze::mesh::split::HEXAHEDRON | meshhaze::mesh::split::VOXEL => {
-                " around a centre node"
-            }
+            meshhaze::mesh::split::HEXAHEDRON
+            | meshhaze::mesh::split::VOXEL
+            | meshhaze::mesh::split::QUADRATIC_HEXAHEDRON => " around a centre node",
             _ => "",
         };
         if tets == 1 {
@@ -1066,10 +1066,10 @@ fn parent_note(p: &meshhaze::io::ParentReport) -> String {
         .iter()
         .map(|(shape, n)| format!("{n} {}", shape.name()))
         .collect();
-    let estimate = if p.not_affine > 0 {
+    let estimate = if p.estimated > 0 {
         format!(
-            "; {} of them are not affine (distorted, curved or pyramids), and there it is an estimate (curved quadratic tets are walked straight, through their corners)",
-            p.not_affine
+            "; for {} of them (distorted, curved, pyramids, 20-node hexahedra) it is an estimate (curved quadratic cells are walked straight, through their corners)",
+            p.estimated
         )
     } else {
         String::new()

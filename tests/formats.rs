@@ -304,16 +304,13 @@ fn an_index_out_of_range_is_named_with_its_cell_and_line() {
 fn non_tetrahedral_cells_are_refused_by_type_and_count() {
     let text = "# vtk DataFile Version 4.2\nmixed\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 8 float\n\
         0 0 0 1 0 0 1 1 0 0 1 0 0 0 1 1 0 1 1 1 1 0 1 1\n\
-        CELLS 4 21\n8 0 1 2 3 4 5 6 7\n4 0 1 3 4\n2 0 1\n3 0 1 2\nCELL_TYPES 4\n25\n10\n3\n5\n";
+        CELLS 4 21\n8 0 1 2 3 4 5 6 7\n4 0 1 3 4\n2 0 1\n3 0 1 2\nCELL_TYPES 4\n42\n10\n3\n5\n";
     let message = load_error("hex.vtk", text.as_bytes());
-    assert!(
-        message.contains("1 quadratic hexahedron (type 25)"),
-        "{message}"
-    );
+    assert!(message.contains("1 polyhedron (type 42)"), "{message}");
     assert!(message.contains("1 tetra"), "{message}");
     // Lower-dimensional cells alone are skipped, not refused.
     let tets_and_lines = text
-        .replace("25\n10\n3\n5\n", "10\n10\n3\n5\n")
+        .replace("42\n10\n3\n5\n", "10\n10\n3\n5\n")
         .replace("CELLS 4 21\n8 0 1 2 3 4 5 6 7", "CELLS 4 17\n4 1 2 3 6");
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("ok.vtk");
@@ -414,7 +411,7 @@ fn tetgen_10_node_tets_are_matched_by_position_and_keep_their_quadratic_function
     assert_eq!(loaded.cell_counts.get(&24), Some(&tets.len()));
     let report = loaded.parents.as_ref().unwrap();
     assert_eq!(report.cells.get(&Shape::QuadraticTetra), Some(&tets.len()));
-    assert_eq!(report.not_affine, 0);
+    assert_eq!(report.estimated, 0);
     let mesh = &loaded.mesh;
     assert_eq!(mesh.tet_count(), tets.len());
     mesh.validate().unwrap();
@@ -1248,8 +1245,9 @@ fn assert_each_cell_keeps_its_function(path: &Path, name: &str, seed: u64) {
                 + glam::DVec3::splat(0.1);
             let inner = match cell.shape {
                 Shape::Hexahedron | Shape::Pyramid => r.z < 0.8 || cell.shape == Shape::Hexahedron,
-                Shape::Wedge => r.x + r.y < 0.8,
+                Shape::Wedge | Shape::QuadraticWedge => r.x + r.y < 0.8,
                 Shape::QuadraticTetra => r.element_sum() < 0.8,
+                Shape::QuadraticHexahedron => true,
             };
             if inner {
                 break r;
@@ -1451,7 +1449,7 @@ fn a_trilinear_field_on_hexahedra_and_voxels_is_reproduced_exactly_at_any_point(
     assert_eq!(loaded.split_cells.get(&11).copied().unwrap_or(0), 30);
     let report = loaded.parents.as_ref().expect("a parent report");
     assert_eq!(report.cells.get(&Shape::Hexahedron), Some(&60));
-    assert_eq!(report.not_affine, 0);
+    assert_eq!(report.estimated, 0);
     let size = glam::DVec3::new(1.5, 1.4, 1.6);
     let split_only = NodalField::new("tri", loaded.field.values().to_vec());
     let index = meshhaze::accel::MeshIndex::build(mesh);
@@ -1471,6 +1469,201 @@ fn a_trilinear_field_on_hexahedra_and_voxels_is_reproduced_exactly_at_any_point(
     assert_each_cell_keeps_its_function(&path, "tri", 20);
 }
 
+/// A box of 3^3 cubes on unevenly spaced planes: 20-node hexahedra, and columns of two
+/// 15-node wedges per cube (whole columns, so that triangles meet triangles), with `f` at
+/// every node (corners and mid-edge nodes, shared), as legacy ASCII VTK (types 25 and 26).
+fn quadratic_cell_grid_vtk(f: impl Fn(glam::DVec3) -> f64) -> String {
+    let planes = [
+        vec![0.0, 0.4, 0.7, 1.2],
+        vec![0.0, 0.3, 0.9, 1.1],
+        vec![0.0, 0.5, 0.6, 1.3],
+    ];
+    let mut points: Vec<glam::DVec3> = Vec::new();
+    for &z in &planes[2] {
+        for &y in &planes[1] {
+            for &x in &planes[0] {
+                points.push(glam::DVec3::new(x, y, z));
+            }
+        }
+    }
+    let corner = |i: usize, j: usize, k: usize| (k * 4 + j) * 4 + i;
+    let mut mids = std::collections::BTreeMap::new();
+    let mut mid = |a: usize, b: usize, points: &mut Vec<glam::DVec3>| {
+        *mids.entry((a.min(b), a.max(b))).or_insert_with(|| {
+            points.push(0.5 * (points[a] + points[b]));
+            points.len() - 1
+        })
+    };
+    let mut cells: Vec<(u8, Vec<usize>)> = Vec::new();
+    for k in 0..3 {
+        for j in 0..3 {
+            for i in 0..3 {
+                let h = [
+                    corner(i, j, k),
+                    corner(i + 1, j, k),
+                    corner(i + 1, j + 1, k),
+                    corner(i, j + 1, k),
+                    corner(i, j, k + 1),
+                    corner(i + 1, j, k + 1),
+                    corner(i + 1, j + 1, k + 1),
+                    corner(i, j + 1, k + 1),
+                ];
+                let with_mids = |v: Vec<usize>,
+                                 edges: &[(usize, usize)],
+                                 points: &mut Vec<glam::DVec3>,
+                                 mid: &mut dyn FnMut(
+                    usize,
+                    usize,
+                    &mut Vec<glam::DVec3>,
+                ) -> usize| {
+                    let mut all = v.clone();
+                    for &(a, b) in edges {
+                        all.push(mid(v[a], v[b], points));
+                    }
+                    all
+                };
+                if (i + j) % 2 == 0 {
+                    let edges = meshhaze::field::parent::QUADRATIC_HEXAHEDRON_EDGES;
+                    cells.push((25, with_mids(h.to_vec(), &edges, &mut points, &mut mid)));
+                } else {
+                    let edges = meshhaze::field::parent::QUADRATIC_WEDGE_EDGES;
+                    for w in [[0, 1, 2, 4, 5, 6], [0, 2, 3, 4, 6, 7]] {
+                        let v = w.iter().map(|&c| h[c]).collect();
+                        cells.push((26, with_mids(v, &edges, &mut points, &mut mid)));
+                    }
+                }
+            }
+        }
+    }
+    let mut text = format!(
+        "# vtk DataFile Version 4.2\nquadratic\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS {} double\n",
+        points.len()
+    );
+    for p in &points {
+        text.push_str(&format!("{:?} {:?} {:?}\n", p.x, p.y, p.z));
+    }
+    let size: usize = cells.iter().map(|(_, v)| v.len() + 1).sum();
+    text.push_str(&format!("CELLS {} {size}\n", cells.len()));
+    for (_, v) in &cells {
+        let ids: Vec<String> = v.iter().map(usize::to_string).collect();
+        text.push_str(&format!("{} {}\n", v.len(), ids.join(" ")));
+    }
+    text.push_str(&format!("CELL_TYPES {}\n", cells.len()));
+    for (t, _) in &cells {
+        text.push_str(&format!("{t}\n"));
+    }
+    text.push_str(&format!(
+        "POINT_DATA {}\nSCALARS u double 1\nLOOKUP_TABLE default\n",
+        points.len()
+    ));
+    for &p in &points {
+        text.push_str(&format!("{:?}\n", f(p)));
+    }
+    text
+}
+
+/// 20-node hexahedra and 15-node wedges: walked as their corners' split (no crack between
+/// them), and a quadratic field (in both cells' spaces) exact at any point; with values no
+/// polynomial holds, each keeps its own function.
+#[test]
+fn quadratic_hexahedra_and_wedges_keep_their_serendipity_functions() {
+    let quadratic = |p: glam::DVec3| p.x * p.x - p.y * p.z + 2.0 * p.x * p.z + p.y + 1.0;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("quadratic.vtk");
+    std::fs::write(&path, quadratic_cell_grid_vtk(quadratic)).unwrap();
+    let loaded = FieldMesh::load(&path, &"u".parse().unwrap()).unwrap();
+    let mesh = &loaded.mesh;
+    mesh.validate().unwrap();
+    assert_eq!(mesh.stats().boundary_faces, 6 * 9 * 2, "no crack");
+    assert!((mesh.quality().total_volume - 1.2 * 1.1 * 1.3).abs() < 1e-12);
+    let report = loaded.parents.as_ref().unwrap();
+    let hexahedra = report.cells[&Shape::QuadraticHexahedron];
+    assert_eq!((hexahedra, report.cells[&Shape::QuadraticWedge]), (15, 24));
+    assert_eq!(
+        report.estimated, hexahedra,
+        "only the 20-node hexahedra (quartic on lines)"
+    );
+    let index = meshhaze::accel::MeshIndex::build(mesh);
+    let mut rng = StdRng::seed_from_u64(24);
+    let size = glam::DVec3::new(1.2, 1.1, 1.3);
+    for _ in 0..20_000 {
+        let p = size * glam::DVec3::new(rng.random(), rng.random(), rng.random());
+        let t = index.locate(mesh, p).expect("inside the box");
+        let rendered = loaded.field.interpolate(mesh, t, p).unwrap();
+        assert!((rendered - quadratic(p)).abs() < 1e-11, "{p}: {rendered}");
+    }
+    std::fs::write(&path, quadratic_cell_grid_vtk(wavy)).unwrap();
+    assert_each_cell_keeps_its_function(&path, "u", 25);
+}
+
+/// gmsh's own 20-node hexahedra and 15-node prisms (its node order, not VTK's) and
+/// meshio's conversion of the hexahedra: every mid-edge node, put in VTK's order, sits at
+/// the midpoint of the edge that order gives it; the .msh and .vtu give the same cells; the
+/// quadratic field is exact inside.
+#[test]
+fn gmsh_serendipity_cells_are_put_in_vtk_order() {
+    let quadratic = |p: glam::DVec3| p.x * p.x - p.y * p.z + 2.0 * p.x * p.z + p.y + 1.0;
+    let dir = data_dir().join("quadratic");
+    let cells = |m: &FieldMesh| {
+        let mut cells: Vec<Vec<u32>> = m
+            .field
+            .parents()
+            .unwrap()
+            .cells()
+            .iter()
+            .map(|c| c.nodes().to_vec())
+            .collect();
+        cells.sort_unstable();
+        cells
+    };
+    let mut loaded = Vec::new();
+    for (name, shape, count) in [
+        ("hex20.msh", Shape::QuadraticHexahedron, 8),
+        ("hex20.vtu", Shape::QuadraticHexahedron, 8),
+        ("wedge15.msh", Shape::QuadraticWedge, 208),
+    ] {
+        let m = FieldMesh::load(&dir.join(name), &"u".parse().unwrap())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        m.mesh.validate().unwrap();
+        assert!(
+            (m.mesh.quality().total_volume - 0.96).abs() < 1e-12,
+            "{name}"
+        );
+        assert_eq!(
+            m.parents.as_ref().unwrap().cells.get(&shape),
+            Some(&count),
+            "{name}"
+        );
+        let nodes = m.mesh.nodes();
+        for cell in m.field.parents().unwrap().cells() {
+            let (first, edges) = cell.shape.mid_edges().unwrap();
+            for (k, &(i, j)) in edges.iter().enumerate() {
+                let [a, b, c] = [i, j, first + k].map(|l| nodes[cell.nodes[l] as usize]);
+                assert!(
+                    c.distance(0.5 * (a + b)) < 1e-12,
+                    "{name}: node {}",
+                    first + k
+                );
+            }
+        }
+        let index = meshhaze::accel::MeshIndex::build(&m.mesh);
+        let mut rng = StdRng::seed_from_u64(26);
+        for _ in 0..5_000 {
+            let p = glam::DVec3::new(1.0, 1.2, 0.8)
+                * glam::DVec3::new(rng.random(), rng.random(), rng.random());
+            let t = index.locate(&m.mesh, p).expect("inside");
+            let rendered = m.field.interpolate(&m.mesh, t, p).unwrap();
+            assert!(
+                (rendered - quadratic(p)).abs() < 1e-11,
+                "{name} {p}: {rendered}"
+            );
+        }
+        loaded.push(m);
+    }
+    assert_eq!(loaded[0].mesh.nodes(), loaded[1].mesh.nodes());
+    assert_eq!(cells(&loaded[0]), cells(&loaded[1]));
+}
+
 /// Distorted hexahedra, wedges and pyramids (the jittered mixed mesh) reproduce a linear
 /// field at any point: their isoparametric maps do exactly, and Newton's method finds the
 /// reference point to 1e-10 of the cell's size.
@@ -1488,7 +1681,7 @@ fn distorted_hexahedra_wedges_and_pyramids_reproduce_a_linear_field_at_any_point
             "{shape:?}"
         );
     }
-    assert!(report.not_affine >= report.cells[&Shape::Pyramid]);
+    assert!(report.estimated >= report.cells[&Shape::Pyramid]);
     let mesh = &loaded.mesh;
     let index = meshhaze::accel::MeshIndex::build(mesh);
     let mut rng = StdRng::seed_from_u64(17);
@@ -1588,7 +1781,7 @@ fn quadratic_tets_from_gmsh_and_meshio_keep_their_quadratic_function() {
     // stated tolerance.
     let report = reference.parents.as_ref().expect("a parent report");
     assert_eq!(report.cells.get(&Shape::QuadraticTetra), Some(&parents));
-    assert_eq!(report.not_affine, 0);
+    assert_eq!(report.estimated, 0);
     let lin = load("box2.vtu", "lin");
     let split_only = NodalField::new("quad", reference.field.values().to_vec());
     let index = meshhaze::accel::MeshIndex::build(mesh);
@@ -1635,7 +1828,7 @@ fn curved_quadratic_tets_are_counted_and_walked_through_their_corners() {
     let report = ball.parents.as_ref().unwrap();
     // tools/gen_test_quadratic.py: 78 tetra10, every one with a mid-edge node on the sphere.
     assert_eq!(report.cells.get(&Shape::QuadraticTetra), Some(&78));
-    assert_eq!(report.not_affine, 78);
+    assert_eq!(report.estimated, 78);
     let mesh = &ball.mesh;
     mesh.validate().unwrap();
     assert_eq!(mesh.stats().degenerate, 0);
@@ -1775,7 +1968,7 @@ fn pvtu_pieces_keep_their_hexahedra_functions() {
     assert_eq!(loaded.mesh.nodes().len(), 16 - 4 + 2);
     let report = loaded.parents.as_ref().unwrap();
     assert_eq!(report.cells.get(&Shape::Hexahedron), Some(&2));
-    assert_eq!(report.not_affine, 0);
+    assert_eq!(report.estimated, 0);
     let mesh = &loaded.mesh;
     assert_eq!(
         mesh.stats().boundary_faces,

@@ -19,7 +19,14 @@
 //!   lambda = (1 - r - s, r, s);
 //! - pyramid: the base's bilinear functions times (1 - t), and t at the apex (vtkPyramid);
 //! - quadratic tetra: lambda_i (2 lambda_i - 1) at the corners and 4 lambda_i lambda_j at the
-//!   mid-edge nodes, lambda = (1 - r - s - t, r, s, t).
+//!   mid-edge nodes, lambda = (1 - r - s - t, r, s, t);
+//! - quadratic (20-node, serendipity) hexahedron, with xi = 2 r - 1 in [-1, 1]^3 and a node's
+//!   own coordinates c: 1/8 (1 + xi.c_x)(1 + eta.c_y)(1 + zeta.c_z)(xi.c_x + eta.c_y +
+//!   zeta.c_z - 2) at the corners, 1/4 (1 - xi^2)(1 + eta.c_y)(1 + zeta.c_z) at a mid-edge
+//!   node on an x edge (and likewise for y and z edges);
+//! - quadratic (15-node) wedge, with zeta = 2 t - 1 and c = -1 below, +1 above:
+//!   1/2 L (2 L - 1)(1 + zeta.c) - 1/2 L (1 - zeta^2) at the corners, 2 L_a L_b (1 + zeta.c)
+//!   on the triangles' edges, L (1 - zeta^2) on the vertical edges.
 //!
 //! Where the map is affine (a parallelepiped, a wedge whose triangles are translates of each
 //! other, a straight quadratic tetra) r is linear along a ray, so the value is a polynomial of
@@ -38,7 +45,37 @@ pub enum Shape {
     Wedge,
     Pyramid,
     QuadraticTetra,
+    QuadraticHexahedron,
+    QuadraticWedge,
 }
+
+/// The mid-edge nodes of VTK's quadratic hexahedron (nodes 8..19) and wedge (6..14), by the
+/// corners of their edges.
+pub const QUADRATIC_HEXAHEDRON_EDGES: [(usize, usize); 12] = [
+    (0, 1),
+    (1, 2),
+    (2, 3),
+    (3, 0),
+    (4, 5),
+    (5, 6),
+    (6, 7),
+    (7, 4),
+    (0, 4),
+    (1, 5),
+    (2, 6),
+    (3, 7),
+];
+pub const QUADRATIC_WEDGE_EDGES: [(usize, usize); 9] = [
+    (0, 1),
+    (1, 2),
+    (2, 0),
+    (3, 4),
+    (4, 5),
+    (5, 3),
+    (0, 3),
+    (1, 4),
+    (2, 5),
+];
 
 /// The reference corners of a VTK hexahedron, r in {0, 1}^3: the bottom quad, then the top.
 const HEXAHEDRON_CORNERS: [[usize; 3]; 8] = [
@@ -53,7 +90,7 @@ const HEXAHEDRON_CORNERS: [[usize; 3]; 8] = [
 ];
 
 /// The most nodes a parent cell has.
-pub const MAX_NODES: usize = 10;
+pub const MAX_NODES: usize = 20;
 
 /// How far (in reference coordinates) a point may lie outside its cell's reference shape
 /// and still take the cell's function.
@@ -69,6 +106,8 @@ impl Shape {
             Shape::Wedge => 6,
             Shape::Pyramid => 5,
             Shape::QuadraticTetra => 10,
+            Shape::QuadraticHexahedron => 20,
+            Shape::QuadraticWedge => 15,
         }
     }
 
@@ -78,7 +117,38 @@ impl Shape {
             Shape::Wedge => "wedges (linear x linear)",
             Shape::Pyramid => "pyramids (VTK's collapsed trilinear)",
             Shape::QuadraticTetra => "quadratic tetra (10-node)",
+            Shape::QuadraticHexahedron => "quadratic hexahedra (20-node serendipity)",
+            Shape::QuadraticWedge => "quadratic wedges (15-node)",
         }
+    }
+
+    /// For quadratic shapes, the mid-edge nodes: the first one's local index, and the corners
+    /// of each one's edge.
+    pub fn mid_edges(self) -> Option<(usize, &'static [(usize, usize)])> {
+        match self {
+            Shape::QuadraticTetra => Some((4, &QUADRATIC_TETRA_EDGES)),
+            Shape::QuadraticHexahedron => Some((8, &QUADRATIC_HEXAHEDRON_EDGES)),
+            Shape::QuadraticWedge => Some((6, &QUADRATIC_WEDGE_EDGES)),
+            _ => None,
+        }
+    }
+
+    /// For shapes whose functions change sign at no node but elsewhere (the serendipity
+    /// cells): an upper bound of max over the cell of sum_k |N_k| (measured on a 41-point
+    /// grid per axis, rounded up; a unit test checks it on a finer one). None where the
+    /// functions are nonnegative or a tighter bound is used.
+    pub fn lebesgue(self) -> Option<f64> {
+        match self {
+            Shape::QuadraticHexahedron => Some(5.0),
+            Shape::QuadraticWedge => Some(3.7),
+            _ => None,
+        }
+    }
+
+    /// Whether the cell's function is a polynomial of degree at most 3 along any line where
+    /// its map is affine (not the 20-node hexahedron: x^2 y z is among its terms).
+    pub fn cubic_along_lines(self) -> bool {
+        self != Shape::QuadraticHexahedron
     }
 
     /// Whether r lies in the reference cell, widened by [`REFERENCE_SLACK`] (a sub-tet of a
@@ -87,8 +157,12 @@ impl Shape {
         let (lo, hi) = (-REFERENCE_SLACK, 1.0 + REFERENCE_SLACK);
         let unit = |x: f64| (lo..=hi).contains(&x);
         match self {
-            Shape::Hexahedron | Shape::Pyramid => unit(r.x) && unit(r.y) && unit(r.z),
-            Shape::Wedge => r.x >= lo && r.y >= lo && r.x + r.y <= hi && unit(r.z),
+            Shape::Hexahedron | Shape::Pyramid | Shape::QuadraticHexahedron => {
+                unit(r.x) && unit(r.y) && unit(r.z)
+            }
+            Shape::Wedge | Shape::QuadraticWedge => {
+                r.x >= lo && r.y >= lo && r.x + r.y <= hi && unit(r.z)
+            }
             Shape::QuadraticTetra => r.min_element() >= lo && r.element_sum() <= hi,
         }
     }
@@ -115,6 +189,16 @@ impl Shape {
             Shape::QuadraticTetra => {
                 let (i, j) = QUADRATIC_TETRA_EDGES[k - 4];
                 0.5 * (DVec3::from(TETRA[i]) + DVec3::from(TETRA[j]))
+            }
+            Shape::QuadraticHexahedron if k < 8 => hex(k),
+            Shape::QuadraticHexahedron => {
+                let (i, j) = QUADRATIC_HEXAHEDRON_EDGES[k - 8];
+                0.5 * (hex(i) + hex(j))
+            }
+            Shape::QuadraticWedge if k < 6 => Shape::Wedge.reference(k),
+            Shape::QuadraticWedge => {
+                let (i, j) = QUADRATIC_WEDGE_EDGES[k - 6];
+                0.5 * (Shape::Wedge.reference(i) + Shape::Wedge.reference(j))
             }
         }
     }
@@ -170,6 +254,77 @@ impl Shape {
                     g[4 + k] = 4.0 * (lambda[j] * grad[i] + lambda[i] * grad[j]);
                 }
             }
+            Shape::QuadraticHexahedron => {
+                // In xi = 2 r - 1; d/dr = 2 d/dxi.
+                let xi = 2.0 * r - DVec3::ONE;
+                for k in 0..20 {
+                    let c = 2.0 * self.reference(k) - DVec3::ONE;
+                    let f = DVec3::ONE + xi * c;
+                    if k < 8 {
+                        let sum = xi.dot(c) - 2.0;
+                        let product = f.x * f.y * f.z;
+                        n[k] = 0.125 * product * sum;
+                        let d = DVec3::new(c.x * f.y * f.z, f.x * c.y * f.z, f.x * f.y * c.z);
+                        g[k] = 0.25 * (d * sum + product * c);
+                    } else {
+                        // The axis along the edge has c = 0 there.
+                        let q = DVec3::new(
+                            if c.x == 0.0 { 1.0 - xi.x * xi.x } else { f.x },
+                            if c.y == 0.0 { 1.0 - xi.y * xi.y } else { f.y },
+                            if c.z == 0.0 { 1.0 - xi.z * xi.z } else { f.z },
+                        );
+                        let dq = DVec3::new(
+                            if c.x == 0.0 { -2.0 * xi.x } else { c.x },
+                            if c.y == 0.0 { -2.0 * xi.y } else { c.y },
+                            if c.z == 0.0 { -2.0 * xi.z } else { c.z },
+                        );
+                        n[k] = 0.25 * q.x * q.y * q.z;
+                        g[k] =
+                            0.5 * DVec3::new(dq.x * q.y * q.z, q.x * dq.y * q.z, q.x * q.y * dq.z);
+                    }
+                }
+            }
+            Shape::QuadraticWedge => {
+                let lambda = [1.0 - r.x - r.y, r.x, r.y];
+                let grad = [(-1.0, -1.0), (1.0, 0.0), (0.0, 1.0)];
+                let zeta = 2.0 * r.z - 1.0;
+                // Corners: below (c = -1), then above (c = +1).
+                for k in 0..6 {
+                    let (l, (gr, gs)) = (lambda[k % 3], grad[k % 3]);
+                    let c = if k < 3 { -1.0 } else { 1.0 };
+                    let (h, bubble) = (1.0 + zeta * c, 1.0 - zeta * zeta);
+                    n[k] = 0.5 * l * (2.0 * l - 1.0) * h - 0.5 * l * bubble;
+                    let dl = 0.5 * (4.0 * l - 1.0) * h - 0.5 * bubble;
+                    let dzeta = 0.5 * l * (2.0 * l - 1.0) * c + l * zeta;
+                    g[k] = DVec3::new(dl * gr, dl * gs, 2.0 * dzeta);
+                }
+                for (k, &(a, b)) in QUADRATIC_WEDGE_EDGES.iter().enumerate() {
+                    let node = 6 + k;
+                    if k < 6 {
+                        // An edge of a triangle: a, b on the same level.
+                        let (a, b) = (a % 3, b % 3);
+                        let c = if k < 3 { -1.0 } else { 1.0 };
+                        let h = 1.0 + zeta * c;
+                        let (la, lb) = (lambda[a], lambda[b]);
+                        n[node] = 2.0 * la * lb * h;
+                        let d = |i: usize| (grad[i].0, grad[i].1);
+                        let (dar, das) = d(a);
+                        let (dbr, dbs) = d(b);
+                        g[node] = DVec3::new(
+                            2.0 * h * (dar * lb + la * dbr),
+                            2.0 * h * (das * lb + la * dbs),
+                            2.0 * 2.0 * la * lb * c,
+                        );
+                    } else {
+                        // A vertical edge at corner a.
+                        let l = lambda[a];
+                        let (gr, gs) = grad[a];
+                        let bubble = 1.0 - zeta * zeta;
+                        n[node] = l * bubble;
+                        g[node] = DVec3::new(gr * bubble, gs * bubble, 2.0 * l * (-2.0 * zeta));
+                    }
+                }
+            }
         }
         (n, g)
     }
@@ -185,6 +340,19 @@ pub struct ParentCell {
 impl ParentCell {
     pub fn nodes(&self) -> &[u32] {
         &self.nodes[..self.shape.node_count()]
+    }
+
+    /// The same cell with its nodes renamed by `rename` (the slots past its node count
+    /// stay 0).
+    pub fn with_nodes_renamed(&self, rename: impl Fn(u32) -> u32) -> ParentCell {
+        let mut nodes = [0; MAX_NODES];
+        for (new, &old) in nodes.iter_mut().zip(self.nodes()) {
+            *new = rename(old);
+        }
+        ParentCell {
+            shape: self.shape,
+            nodes,
+        }
     }
 
     /// The reference coordinates r of p and the value there, sum_k N_k(r) u_k, by Newton's
@@ -247,12 +415,25 @@ impl ParentCell {
     /// functions are nonnegative (hexahedron, wedge, pyramid); for a quadratic tetra its
     /// Bernstein coefficients, u_i at the corners and 2 u_ij - (u_i + u_j) / 2 at the edges
     /// (u = sum of them times the quadratic Bernstein polynomials, which are nonnegative and
-    /// sum to 1).
+    /// sum to 1); for the serendipity cells, with m the middle and h the half-width of the
+    /// node values, m -+ Lambda h, since u - m = sum N_k (u_k - m) and sum |N_k| <= Lambda
+    /// ([`Shape::lebesgue`]).
     pub fn hull_values(&self, values: &[f64]) -> ([f64; MAX_NODES], usize) {
         let count = self.shape.node_count();
         let mut out = [0.0; MAX_NODES];
         for (o, &n) in out.iter_mut().zip(self.nodes()) {
             *o = values[n as usize];
+        }
+        if let Some(lambda) = self.shape.lebesgue() {
+            let (lo, hi) = out[..count]
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
+                    (lo.min(v), hi.max(v))
+                });
+            let (middle, half) = (0.5 * (lo + hi), 0.5 * (hi - lo));
+            out[0] = middle - lambda * half;
+            out[1] = middle + lambda * half;
+            return (out, 2);
         }
         if self.shape == Shape::QuadraticTetra {
             for (k, &(i, j)) in QUADRATIC_TETRA_EDGES.iter().enumerate() {
@@ -267,8 +448,8 @@ impl ParentCell {
     /// map never is.
     pub fn is_affine(&self, positions: &[DVec3]) -> bool {
         let basis: [usize; 4] = match self.shape {
-            Shape::Hexahedron => [0, 1, 3, 4],
-            Shape::Wedge | Shape::QuadraticTetra => [0, 1, 2, 3],
+            Shape::Hexahedron | Shape::QuadraticHexahedron => [0, 1, 3, 4],
+            Shape::Wedge | Shape::QuadraticTetra | Shape::QuadraticWedge => [0, 1, 2, 3],
             Shape::Pyramid => return false,
         };
         // Relative to the first basis node: rounding then scales with the cell.
@@ -386,12 +567,38 @@ impl ParentCells {
 mod tests {
     use super::*;
 
-    const SHAPES: [Shape; 4] = [
+    const SHAPES: [Shape; 6] = [
         Shape::Hexahedron,
         Shape::Wedge,
         Shape::Pyramid,
         Shape::QuadraticTetra,
+        Shape::QuadraticHexahedron,
+        Shape::QuadraticWedge,
     ];
+
+    /// sum_k |N_k| stays within each serendipity shape's stated bound on a grid finer than
+    /// the one it was measured on (and reaches it: the bound is not loose).
+    #[test]
+    fn the_lebesgue_bounds_hold() {
+        for shape in [Shape::QuadraticHexahedron, Shape::QuadraticWedge] {
+            let bound = shape.lebesgue().unwrap();
+            let steps = 60;
+            let mut worst: f64 = 0.0;
+            for i in 0..=steps {
+                for j in 0..=steps {
+                    for k in 0..=steps {
+                        let r = DVec3::new(i as f64, j as f64, k as f64) / steps as f64;
+                        if shape == Shape::QuadraticWedge && r.x + r.y > 1.0 {
+                            continue;
+                        }
+                        let (n, _) = shape.functions(r);
+                        worst = worst.max(n[..shape.node_count()].iter().map(|x| x.abs()).sum());
+                    }
+                }
+            }
+            assert!(worst <= bound && worst > 0.95 * bound, "{shape:?}: {worst}");
+        }
+    }
 
     /// N_k(r_j) = delta_kj, sum_k N_k = 1 and sum_k grad N_k = 0 everywhere, and each
     /// gradient matches central differences.
@@ -428,7 +635,7 @@ mod tests {
         positions[1] += DVec3::new(0.1, -0.1, 0.05);
         let cell = ParentCell {
             shape: Shape::Hexahedron,
-            nodes: [0, 1, 2, 3, 4, 5, 6, 7, 0, 0],
+            nodes: std::array::from_fn(|k| if k < 8 { k as u32 } else { 0 }),
         };
         assert!(!cell.is_affine(&positions));
         // Node values of the function r + 2 s t (in the hexahedron's span).
@@ -463,9 +670,15 @@ mod tests {
         );
         // Far from the origin, down to millimetre cells: rounding scales with the cell.
         let origin = DVec3::new(1e6, -2e6, 3e5);
-        for (shape, scale) in [Shape::Hexahedron, Shape::Wedge, Shape::QuadraticTetra]
-            .into_iter()
-            .flat_map(|shape| [(shape, 1.0), (shape, 1e-3)])
+        for (shape, scale) in [
+            Shape::Hexahedron,
+            Shape::Wedge,
+            Shape::QuadraticTetra,
+            Shape::QuadraticHexahedron,
+            Shape::QuadraticWedge,
+        ]
+        .into_iter()
+        .flat_map(|shape| [(shape, 1.0), (shape, 1e-3)])
         {
             let mut positions: Vec<DVec3> = (0..shape.node_count())
                 .map(|k| origin + scale * (skew * shape.reference(k)))

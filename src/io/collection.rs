@@ -16,7 +16,6 @@ use std::path::{Path, PathBuf};
 use super::vtk_xml::parse_document;
 use super::{Association, DataArray, MeshData, read_file, vtu};
 use crate::error::{Error, Place, Result};
-use crate::field::ParentCell;
 use crate::field::parent::NO_PARENT;
 
 /// Which time step of a `.pvd` collection to read.
@@ -272,12 +271,11 @@ fn merge(listing: &Path, files: &[PathBuf]) -> Result<MeshData> {
                     p => parent_base + p,
                 }));
         }
-        merged
-            .parents
-            .extend(part.parents.iter().map(|cell| ParentCell {
-                nodes: cell.nodes.map(|n| node_of(node_base + n as usize)),
-                ..*cell
-            }));
+        merged.parents.extend(
+            part.parents
+                .iter()
+                .map(|cell| cell.with_nodes_renamed(|n| node_of(node_base + n as usize))),
+        );
         for (&t, &n) in &part.cell_counts {
             *merged.cell_counts.entry(t).or_default() += n;
         }

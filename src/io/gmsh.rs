@@ -444,12 +444,20 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
     };
     let counts = (data.nodes.len(), elements.tags.len());
     data.arrays = views_to_arrays(&r, views, &nodes, &element_index, counts);
-    // Gmsh numbers a 10-node tet's last two mid-edge nodes the other way round from VTK:
-    // its node 8 is on edge (2, 3) and 9 on (1, 3).
+    // Gmsh numbers the mid-edge nodes of quadratic cells its own way: put them in VTK's
+    // order (a 10-node tet's last two are swapped).
     for (c, &cell_type) in elements.types.iter().enumerate() {
-        if cell_type == u64::from(split::QUADRATIC_TETRA) {
-            let first = elements.offsets[c] as usize;
-            elements.connectivity.swap(first + 8, first + 9);
+        let order: &[usize] = match u8::try_from(cell_type) {
+            Ok(split::QUADRATIC_TETRA) => &GMSH_TETRA10_AS_VTK,
+            Ok(split::QUADRATIC_HEXAHEDRON) => &GMSH_HEXAHEDRON20_AS_VTK,
+            Ok(split::QUADRATIC_WEDGE) => &GMSH_WEDGE15_AS_VTK,
+            _ => continue,
+        };
+        let first = elements.offsets[c] as usize;
+        let cell = &mut elements.connectivity[first..first + order.len()];
+        let gmsh: Vec<u64> = cell.to_vec();
+        for (slot, &k) in cell.iter_mut().zip(order) {
+            *slot = gmsh[k];
         }
     }
     let places = &elements.places;
@@ -462,6 +470,17 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
     )?;
     Ok(data)
 }
+
+/// VTK's node k of a quadratic cell is Gmsh's node `..._AS_VTK[k]`: a 10-node tet's edges
+/// (1,3) and (2,3) are Gmsh's 9 and 8; a 20-node hexahedron's edges (VTK: the bottom ring,
+/// the top ring, the verticals) are Gmsh's (0,1) (0,3) (0,4) (1,2) (1,5) (2,3) (2,6) (3,7)
+/// (4,5) (4,7) (5,6) (6,7); a 15-node wedge's (VTK: (0,1) (1,2) (2,0) (3,4) (4,5) (5,3) (0,3)
+/// (1,4) (2,5)) are Gmsh's (0,1) (0,2) (0,3) (1,2) (1,4) (2,5) (3,4) (3,5) (4,5).
+const GMSH_TETRA10_AS_VTK: [usize; 10] = [0, 1, 2, 3, 4, 5, 6, 7, 9, 8];
+const GMSH_HEXAHEDRON20_AS_VTK: [usize; 20] = [
+    0, 1, 2, 3, 4, 5, 6, 7, 8, 11, 13, 9, 16, 18, 19, 17, 10, 12, 14, 15,
+];
+const GMSH_WEDGE15_AS_VTK: [usize; 15] = [0, 1, 2, 3, 4, 5, 6, 9, 7, 12, 14, 13, 8, 10, 11];
 
 fn read_nodes_41(r: &mut Reader, data: &mut MeshData, table: &mut NodeTable) -> Result<()> {
     let blocks = r.count("the number of node blocks", 4, 20)?;

@@ -31,7 +31,6 @@ use crate::field::parent::NO_PARENT;
 use crate::field::{NodalField, ParentCell, ParentCells, Shape};
 use crate::mesh::TetMesh;
 use crate::mesh::renumber::Renumbering;
-use crate::mesh::split::QUADRATIC_TETRA_EDGES;
 use crate::scatter::{self, ScatterOptions, ScatterReport};
 pub use collection::TimeChoice;
 
@@ -250,26 +249,26 @@ pub struct NonFinite {
 
 /// The split cells whose own functions carry the field (node values, or cell data averaged
 /// to the nodes as with `--cell-data nodal`, not `--cell-data constant`): how many of each
-/// shape, and how many of them have a map that is not affine (distorted hexahedra, curved
-/// quadratic tets, every pyramid). Along a ray the value in an affine cell is a polynomial of
-/// degree at most 3, which the walk's linear pieces follow within a stated bound; elsewhere
-/// that bound is an estimate.
+/// shape, and how many of them the walk's bound is only an estimate for: cells whose map is
+/// not affine (distorted hexahedra, curved quadratic cells, every pyramid) and 20-node
+/// hexahedra (quartic along a line). Along a ray the value in the others is a polynomial of
+/// degree at most 3, which the walk's linear pieces follow within a stated bound.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ParentReport {
     pub cells: BTreeMap<Shape, usize>,
-    pub not_affine: usize,
+    pub estimated: usize,
 }
 
 impl ParentReport {
     fn of(parents: &ParentCells, nodes: &[DVec3]) -> ParentReport {
         let mut report = ParentReport {
             cells: BTreeMap::new(),
-            not_affine: 0,
+            estimated: 0,
         };
         for cell in parents.cells() {
             *report.cells.entry(cell.shape).or_default() += 1;
-            if !cell.is_affine(nodes) {
-                report.not_affine += 1;
+            if !(cell.is_affine(nodes) && cell.shape.cubic_along_lines()) {
+                report.estimated += 1;
             }
         }
         report
@@ -705,13 +704,12 @@ pub fn select_field(
                 in_tet[n as usize] = true;
             }
             let mut at_nodes = averaged.clone();
-            for cell in data
-                .parents
-                .iter()
-                .filter(|c| c.shape == Shape::QuadraticTetra)
-            {
-                for (k, &(i, j)) in QUADRATIC_TETRA_EDGES.iter().enumerate() {
-                    let mid = cell.nodes[4 + k] as usize;
+            for cell in &data.parents {
+                let Some((first, edges)) = cell.shape.mid_edges() else {
+                    continue;
+                };
+                for (k, &(i, j)) in edges.iter().enumerate() {
+                    let mid = cell.nodes[first + k] as usize;
                     if !in_tet[mid] {
                         let (a, b) = (cell.nodes[i] as usize, cell.nodes[j] as usize);
                         at_nodes[mid] = 0.5 * (averaged[a] + averaged[b]);
@@ -737,10 +735,7 @@ fn parent_cells(data: &MeshData, renumbering: &Renumbering) -> Option<ParentCell
     let cells: Vec<ParentCell> = data
         .parents
         .iter()
-        .map(|c| ParentCell {
-            nodes: c.nodes.map(|n| rank[n as usize]),
-            ..*c
-        })
+        .map(|c| c.with_nodes_renamed(|n| rank[n as usize]))
         .collect();
     let of_tet = renumbering
         .tets

@@ -19,7 +19,7 @@ use glam::DVec3;
 use super::scanner::Scanner;
 use super::{Association, DataArray, MeshData, read_file};
 use crate::error::Result;
-use crate::field::parent::NO_PARENT;
+use crate::field::parent::{MAX_NODES, NO_PARENT};
 use crate::mesh::split;
 
 /// VTK's tetra.
@@ -242,9 +242,9 @@ pub fn parse(node_path: &Path, node_bytes: &[u8], ele: Option<(&Path, &[u8])>) -
 /// of VTK's edges (0,1), (1,2), (0,2), (0,3), (1,3), (2,3), found by position: the nearest
 /// midpoint, within 1e-3 of its edge's length plus the rounding of coordinates printed
 /// with few digits or far from the origin (1e-9 of their size).
-fn in_vtk_order(cell: [u32; 10], nodes: &[DVec3]) -> std::result::Result<[u32; 10], String> {
+fn in_vtk_order(cell: [u32; 10], nodes: &[DVec3]) -> std::result::Result<[u32; MAX_NODES], String> {
     let at = |k: usize| nodes[cell[k] as usize];
-    let mut vtk = [u32::MAX; 10];
+    let mut vtk = [u32::MAX; MAX_NODES];
     vtk[..4].copy_from_slice(&cell[..4]);
     for (m, &node) in cell.iter().enumerate().skip(4) {
         let p = nodes[node as usize];
@@ -273,5 +273,6 @@ fn in_vtk_order(cell: [u32; 10], nodes: &[DVec3]) -> std::result::Result<[u32; 1
         }
         vtk[4 + edge] = node;
     }
+    vtk[10..].fill(0);
     Ok(vtk)
 }

@@ -19,7 +19,7 @@ use glam::DVec3;
 use super::scanner::Scanner;
 use super::{Association, DataArray, Lattice, MeshData, read_file};
 use crate::error::{Error, Place, Result};
-use crate::field::parent::NO_PARENT;
+use crate::field::parent::{MAX_NODES, NO_PARENT};
 use crate::mesh::split;
 
 /// VTK_TETRA.
@@ -570,8 +570,8 @@ pub(super) fn collect_tets(
         *data.cell_counts.entry(cell_type).or_default() += 1;
         let (a, b) = (offsets[c] as usize, offsets[c + 1] as usize);
         // The cell's nodes, checked against the file's points.
-        let cell_nodes = || -> Result<[u32; 10]> {
-            let mut nodes = [0u32; 10];
+        let cell_nodes = || -> Result<[u32; MAX_NODES]> {
+            let mut nodes = [0u32; MAX_NODES];
             for (k, &node) in connectivity[a..b].iter().enumerate() {
                 if node >= original_nodes as u64 {
                     return Err(Error::parse(
@@ -612,7 +612,10 @@ pub(super) fn collect_tets(
             }
             let nodes = cell_nodes()?;
             let centre = (original_nodes + centres.len()) as u32;
-            if matches!(cell_type, split::HEXAHEDRON | split::VOXEL) {
+            if matches!(
+                cell_type,
+                split::HEXAHEDRON | split::VOXEL | split::QUADRATIC_HEXAHEDRON
+            ) {
                 centres.push(std::array::from_fn(|k| nodes[k]));
             }
             let before = data.tets.len();
@@ -643,7 +646,7 @@ pub(super) fn collect_tets(
         return Err(Error::unsupported(
             path,
             format!(
-                "cells other than tetrahedra (linear or 10-node), hexahedra, voxels, wedges and pyramids are not supported yet: {} (and {} tetra); split them into tetrahedra first",
+                "cells other than tetrahedra, hexahedra, voxels, wedges, pyramids and the quadratic tetrahedra (10-node), hexahedra (20-node) and wedges (15-node) are not supported yet: {} (and {} tetra); split them into tetrahedra first",
                 listed.join(", "),
                 data.cell_counts.get(&TETRA).copied().unwrap_or(0)
             ),

@@ -9,14 +9,16 @@
 //! - hexahedron and voxel: a node added at the centroid, and each face's two triangles joined
 //!   to it (12 tets); the centre takes the mean of the corner values, which is the trilinear
 //!   function's value there;
-//! - quadratic tetra (10 nodes): the tet of its corners (its mid-edge nodes carry its
-//!   function, not its geometry: a curved one is walked straight).
+//! - quadratic tetra (10 nodes): the tet of its corners; a quadratic hexahedron (20 nodes)
+//!   or wedge (15 nodes): split as the linear cell of its corners. Their mid-edge nodes carry
+//!   their functions, not their geometry: a curved one is walked straight.
 //!
 //! The split serves the walk and the point location. The value inside each tet is that of
 //! the cell it came from ([`parent_cell`], [`crate::field::parent`]), not linear per tet, so
 //! a quadratic cell needs no more tets than its corners make, and its faces meet a
 //! neighbour's, linear or quadratic, corner to corner.
 
+use crate::field::parent::MAX_NODES;
 use crate::field::{ParentCell, Shape};
 
 /// VTK cell types this module splits.
@@ -25,6 +27,8 @@ pub const VOXEL: u8 = 11;
 pub const WEDGE: u8 = 13;
 pub const PYRAMID: u8 = 14;
 pub const QUADRATIC_TETRA: u8 = 24;
+pub const QUADRATIC_HEXAHEDRON: u8 = 25;
+pub const QUADRATIC_WEDGE: u8 = 26;
 
 /// A voxel's nodes (x fastest, then y, then z) in hexahedron order (cyclic around each face).
 const VOXEL_AS_HEXAHEDRON: [usize; 8] = [0, 1, 3, 2, 4, 5, 7, 6];
@@ -36,6 +40,8 @@ pub fn node_count(cell_type: u8) -> Option<usize> {
         WEDGE => Some(6),
         PYRAMID => Some(5),
         QUADRATIC_TETRA => Some(10),
+        QUADRATIC_HEXAHEDRON => Some(20),
+        QUADRATIC_WEDGE => Some(15),
         _ => None,
     }
 }
@@ -60,9 +66,9 @@ fn pyramid(base: [u32; 4], apex: u32) -> [[u32; 4]; 2] {
 pub fn tets_per_cell(cell_type: u8) -> usize {
     match cell_type {
         PYRAMID => 2,
-        WEDGE => 3,
+        WEDGE | QUADRATIC_WEDGE => 3,
         QUADRATIC_TETRA => 1,
-        HEXAHEDRON | VOXEL => 12,
+        HEXAHEDRON | VOXEL | QUADRATIC_HEXAHEDRON => 12,
         _ => unreachable!("only splittable types are split"),
     }
 }
@@ -78,7 +84,7 @@ pub fn split(cell_type: u8, v: &[u32], centre: u32, out: &mut Vec<[u32; 4]>) {
     match cell_type {
         QUADRATIC_TETRA => out.push([v[0], v[1], v[2], v[3]]),
         PYRAMID => out.extend(pyramid([v[0], v[1], v[2], v[3]], v[4])),
-        WEDGE => {
+        WEDGE | QUADRATIC_WEDGE => {
             let k = (0..6).min_by_key(|&i| v[i]).expect("six nodes");
             // Relabel so that the smallest vertex is a0: rotate, and swap the two
             // triangles if it is on the top one.
@@ -89,7 +95,7 @@ pub fn split(cell_type: u8, v: &[u32], centre: u32, out: &mut Vec<[u32; 4]>) {
             out.push([a[0], b[0], b[1], b[2]]);
             out.extend(pyramid([a[1], a[2], b[2], b[1]], a[0]));
         }
-        HEXAHEDRON | VOXEL => {
+        HEXAHEDRON | VOXEL | QUADRATIC_HEXAHEDRON => {
             let h: [u32; 8] = if cell_type == VOXEL {
                 VOXEL_AS_HEXAHEDRON.map(|k| v[k])
             } else {
@@ -112,12 +118,14 @@ pub fn split(cell_type: u8, v: &[u32], centre: u32, out: &mut Vec<[u32; 4]>) {
 
 /// The parent cell of a splittable cell of `cell_type` with nodes `v` (VTK order; a voxel's
 /// put in hexahedron order).
-pub fn parent_cell(cell_type: u8, v: [u32; 10]) -> ParentCell {
+pub fn parent_cell(cell_type: u8, v: [u32; MAX_NODES]) -> ParentCell {
     let shape = match cell_type {
         HEXAHEDRON | VOXEL => Shape::Hexahedron,
         WEDGE => Shape::Wedge,
         PYRAMID => Shape::Pyramid,
         QUADRATIC_TETRA => Shape::QuadraticTetra,
+        QUADRATIC_HEXAHEDRON => Shape::QuadraticHexahedron,
+        QUADRATIC_WEDGE => Shape::QuadraticWedge,
         _ => unreachable!("only splittable types have parents"),
     };
     let nodes = if cell_type == VOXEL {
