@@ -300,6 +300,21 @@ fn an_index_out_of_range_is_named_with_its_cell_and_line() {
     );
 }
 
+/// Found by fuzzing (vtk_legacy, 2026-12-16): a classic CELLS record whose point count is
+/// near 2^64 wrapped the record's end around and sliced backwards. It is refused by cell.
+#[test]
+fn a_cell_record_with_an_absurd_point_count_is_refused() {
+    let text = "# vtk DataFile Version 3.0\nhuge\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 4 float\n\
+        0 0 0 1 0 0 0 1 0 0 0 1\nCELLS 1 5\n18446744073709551615 0 1 2 3\nCELL_TYPES 1\n10\n";
+    let message = load_error("huge.vtk", text.as_bytes());
+    assert!(
+        message.contains("huge.vtk")
+            && message.contains("cell 0 has")
+            && message.contains("points"),
+        "{message}"
+    );
+}
+
 #[test]
 fn non_tetrahedral_cells_are_refused_by_type_and_count() {
     let text = "# vtk DataFile Version 4.2\nmixed\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 8 float\n\

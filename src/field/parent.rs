@@ -133,10 +133,10 @@ impl Shape {
         }
     }
 
-    /// For shapes whose functions change sign at no node but elsewhere (the serendipity
-    /// cells): an upper bound of max over the cell of sum_k |N_k| (measured on a 41-point
-    /// grid per axis, rounded up; a unit test checks it on a finer one). None where the
-    /// functions are nonnegative or a tighter bound is used.
+    /// For the serendipity cells, whose functions change sign: an upper bound of the maximum
+    /// over the cell of sum_k |N_k| (5 at the hexahedron's centre, exactly; 11/3 at the
+    /// wedge's (1/3, 1/3, 1/2), rounded up; a unit test checks both on a 61-point grid per
+    /// axis). None where the functions are nonnegative or a tighter bound is used.
     pub fn lebesgue(self) -> Option<f64> {
         match self {
             Shape::QuadraticHexahedron => Some(5.0),
@@ -149,6 +149,22 @@ impl Shape {
     /// its map is affine (not the 20-node hexahedron: x^2 y z is among its terms).
     pub fn cubic_along_lines(self) -> bool {
         self != Shape::QuadraticHexahedron
+    }
+
+    /// An upper bound of the maximum of sum_k |N_k| over the reference cell widened by
+    /// [`REFERENCE_SLACK`], where a cell whose sub-tets reach past it (not affine) extends
+    /// its function: exact for the linear shapes (1.5^3, 3, 2.25 x 1.25 + 1/4), measured on
+    /// a 47-point grid per axis and rounded up for the quadratic ones (a unit test checks
+    /// all on a finer grid).
+    pub fn lebesgue_extended(self) -> f64 {
+        match self {
+            Shape::Hexahedron => 3.375,
+            Shape::Wedge => 3.0,
+            Shape::Pyramid => 3.0625,
+            Shape::QuadraticTetra => 11.5,
+            Shape::QuadraticHexahedron => 14.9,
+            Shape::QuadraticWedge => 13.4,
+        }
     }
 
     /// Whether r lies in the reference cell, widened by [`REFERENCE_SLACK`] (a sub-tet of a
@@ -417,14 +433,20 @@ impl ParentCell {
     /// (u = sum of them times the quadratic Bernstein polynomials, which are nonnegative and
     /// sum to 1); for the serendipity cells, with m the middle and h the half-width of the
     /// node values, m -+ Lambda h, since u - m = sum N_k (u_k - m) and sum |N_k| <= Lambda
-    /// ([`Shape::lebesgue`]).
-    pub fn hull_values(&self, values: &[f64]) -> ([f64; MAX_NODES], usize) {
+    /// ([`Shape::lebesgue`]). With `extended` (a cell that is not affine, whose function is
+    /// extended a little past it), m -+ Lambda' h with the bound over the widened cell
+    /// ([`Shape::lebesgue_extended`]).
+    pub fn hull_values(&self, values: &[f64], extended: bool) -> ([f64; MAX_NODES], usize) {
         let count = self.shape.node_count();
         let mut out = [0.0; MAX_NODES];
         for (o, &n) in out.iter_mut().zip(self.nodes()) {
             *o = values[n as usize];
         }
-        if let Some(lambda) = self.shape.lebesgue() {
+        let lambda = match extended {
+            true => Some(self.shape.lebesgue_extended()),
+            false => self.shape.lebesgue(),
+        };
+        if let Some(lambda) = lambda {
             let (lo, hi) = out[..count]
                 .iter()
                 .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| {
@@ -576,6 +598,113 @@ mod tests {
         Shape::QuadraticWedge,
     ];
 
+    /// sum_k |N_k| over the widened reference cell stays within each shape's extended bound,
+    /// on a grid finer than the one it was measured on, and reaches it.
+    #[test]
+    fn the_extended_lebesgue_bounds_hold() {
+        let (lo, hi) = (-REFERENCE_SLACK, 1.0 + REFERENCE_SLACK);
+        for shape in SHAPES {
+            let bound = shape.lebesgue_extended();
+            let steps = 60;
+            let mut worst: f64 = 0.0;
+            for i in 0..=steps {
+                for j in 0..=steps {
+                    for k in 0..=steps {
+                        let r = DVec3::splat(lo)
+                            + DVec3::new(i as f64, j as f64, k as f64) / steps as f64 * (hi - lo);
+                        if shape.holds(r) {
+                            let (n, _) = shape.functions(r);
+                            worst =
+                                worst.max(n[..shape.node_count()].iter().map(|x| x.abs()).sum());
+                        }
+                    }
+                }
+            }
+            assert!(worst <= bound && worst > 0.99 * bound, "{shape:?}: {worst}");
+        }
+    }
+
+    /// The reference coordinates are VTK's parametric coordinates, node for node
+    /// (vtkQuadraticHexahedron's and vtkQuadraticWedge's tables): so, with the Kronecker
+    /// property, the node orders are VTK's.
+    #[test]
+    fn quadratic_reference_nodes_are_vtks() {
+        let hexahedron: [[f64; 3]; 20] = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [1.0, 0.0, 1.0],
+            [1.0, 1.0, 1.0],
+            [0.0, 1.0, 1.0],
+            [0.5, 0.0, 0.0],
+            [1.0, 0.5, 0.0],
+            [0.5, 1.0, 0.0],
+            [0.0, 0.5, 0.0],
+            [0.5, 0.0, 1.0],
+            [1.0, 0.5, 1.0],
+            [0.5, 1.0, 1.0],
+            [0.0, 0.5, 1.0],
+            [0.0, 0.0, 0.5],
+            [1.0, 0.0, 0.5],
+            [1.0, 1.0, 0.5],
+            [0.0, 1.0, 0.5],
+        ];
+        let wedge: [[f64; 3]; 15] = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [1.0, 0.0, 1.0],
+            [0.0, 1.0, 1.0],
+            [0.5, 0.0, 0.0],
+            [0.5, 0.5, 0.0],
+            [0.0, 0.5, 0.0],
+            [0.5, 0.0, 1.0],
+            [0.5, 0.5, 1.0],
+            [0.0, 0.5, 1.0],
+            [0.0, 0.0, 0.5],
+            [1.0, 0.0, 0.5],
+            [0.0, 1.0, 0.5],
+        ];
+        for (k, &p) in hexahedron.iter().enumerate() {
+            assert_eq!(
+                Shape::QuadraticHexahedron.reference(k),
+                DVec3::from(p),
+                "{k}"
+            );
+        }
+        for (k, &p) in wedge.iter().enumerate() {
+            assert_eq!(Shape::QuadraticWedge.reference(k), DVec3::from(p), "{k}");
+        }
+    }
+
+    /// Past a cell's face the function is extended, and the extended hull holds it (the
+    /// cell's own does not).
+    #[test]
+    fn the_extended_hull_holds_values_just_outside_a_cell() {
+        let shape = Shape::QuadraticWedge;
+        let positions: Vec<DVec3> = (0..15).map(|k| shape.reference(k)).collect();
+        let cell = ParentCell {
+            shape,
+            nodes: std::array::from_fn(|k| if k < 15 { k as u32 } else { 0 }),
+        };
+        let outside = DVec3::new(0.5, -0.125, 0.5);
+        let (n, _) = shape.functions(outside);
+        // Node values +-1 following the signs of the functions there: the largest value.
+        let values: Vec<f64> = n[..15].iter().map(|w| w.signum()).collect();
+        assert!(n[..15].iter().map(|w| w.abs()).sum::<f64>() > shape.lebesgue().unwrap());
+        let p: DVec3 = (0..15).map(|k| n[k] * positions[k]).sum();
+        let (_, value) = cell.evaluate(&positions, &values, p, outside).unwrap();
+        let top = |extended| {
+            let (hull, count) = cell.hull_values(&values, extended);
+            hull[..count].iter().copied().fold(f64::MIN, f64::max)
+        };
+        assert!(value > top(false), "{value}");
+        assert!(value <= top(true), "{value}");
+    }
+
     /// sum_k |N_k| stays within each serendipity shape's stated bound on a grid finer than
     /// the one it was measured on (and reaches it: the bound is not loose).
     #[test]
@@ -720,7 +849,7 @@ mod tests {
         values[4] = 1.0;
         let peak = cell.blend(&shape.functions(DVec3::new(0.75, 0.0, 0.0)).0, &values);
         assert!((peak - 1.125).abs() < 1e-14, "{peak}");
-        let (hull, count) = cell.hull_values(&values);
+        let (hull, count) = cell.hull_values(&values, false);
         let max = hull[..count].iter().copied().fold(f64::MIN, f64::max);
         assert!(max >= peak, "{max}");
         assert!(values.iter().copied().fold(f64::MIN, f64::max) < peak);

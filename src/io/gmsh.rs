@@ -455,7 +455,8 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
         };
         let first = elements.offsets[c] as usize;
         let cell = &mut elements.connectivity[first..first + order.len()];
-        let gmsh: Vec<u64> = cell.to_vec();
+        let mut gmsh = [0u64; 20];
+        gmsh[..cell.len()].copy_from_slice(cell);
         for (slot, &k) in cell.iter_mut().zip(order) {
             *slot = gmsh[k];
         }

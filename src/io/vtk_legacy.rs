@@ -557,8 +557,9 @@ pub(super) fn collect_tets(
 ) -> Result<()> {
     let mut refused = Vec::new();
     let original_nodes = data.nodes.len();
-    // The corners of each split hexahedron, whose centre becomes a node.
-    let mut centres: Vec<[u32; 8]> = Vec::new();
+    // The nodes of each split hexahedron (and whether it has 20), whose centre becomes a
+    // node.
+    let mut centres: Vec<([u32; MAX_NODES], bool)> = Vec::new();
     for (c, &cell_type) in types.iter().enumerate() {
         let cell_type = u8::try_from(cell_type).map_err(|_| {
             Error::parse(
@@ -616,7 +617,7 @@ pub(super) fn collect_tets(
                 cell_type,
                 split::HEXAHEDRON | split::VOXEL | split::QUADRATIC_HEXAHEDRON
             ) {
-                centres.push(std::array::from_fn(|k| nodes[k]));
+                centres.push((nodes, cell_type == split::QUADRATIC_HEXAHEDRON));
             }
             let before = data.tets.len();
             split::split(cell_type, &nodes[..n], centre, &mut data.tets);
@@ -655,9 +656,32 @@ pub(super) fn collect_tets(
     Ok(())
 }
 
-/// The centre nodes of split hexahedra: at the mean of the corners, and every point array
-/// (of the file's node count) given the mean of the corner values there.
-fn add_centres(data: &mut MeshData, original: usize, centres: &[[u32; 8]]) -> Result<()> {
+/// A hexahedron's centre, node for node: `(node, weight)` pairs whose weighted sums give
+/// its position and values there, x(1/2, 1/2, 1/2) and u(1/2, 1/2, 1/2): the mean of the
+/// corners for a linear one, -1/4 of each corner and +1/4 of each mid-edge node for a
+/// 20-node one (its serendipity functions there).
+fn centre_weights(
+    nodes: &[u32; MAX_NODES],
+    quadratic: bool,
+) -> impl Iterator<Item = (u32, f64)> + '_ {
+    let count = if quadratic { 20 } else { 8 };
+    nodes[..count].iter().enumerate().map(move |(k, &n)| {
+        let w = match (quadratic, k < 8) {
+            (false, _) => 0.125,
+            (true, true) => -0.25,
+            (true, false) => 0.25,
+        };
+        (n, w)
+    })
+}
+
+/// The centre nodes of split hexahedra ([`centre_weights`]), and every point array (of the
+/// file's node count) given the value there.
+fn add_centres(
+    data: &mut MeshData,
+    original: usize,
+    centres: &[([u32; MAX_NODES], bool)],
+) -> Result<()> {
     if centres.is_empty() {
         return Ok(());
     }
@@ -667,23 +691,23 @@ fn add_centres(data: &mut MeshData, original: usize, centres: &[[u32; 8]]) -> Re
             centres.len()
         )));
     }
-    for corners in centres {
-        let sum: DVec3 = corners.iter().map(|&n| data.nodes[n as usize]).sum();
-        data.nodes.push(sum / 8.0);
+    for (nodes, quadratic) in centres {
+        let centre: DVec3 = centre_weights(nodes, *quadratic)
+            .map(|(n, w)| w * data.nodes[n as usize])
+            .sum();
+        data.nodes.push(centre);
     }
     for array in &mut data.arrays {
         if array.association != Association::Point || array.tuples() != original {
             continue;
         }
         let c = array.components;
-        for corners in centres {
+        for (nodes, quadratic) in centres {
             for k in 0..c {
-                let mean = corners
-                    .iter()
-                    .map(|&n| array.values[n as usize * c + k])
-                    .sum::<f64>()
-                    / 8.0;
-                array.values.push(mean);
+                let value = centre_weights(nodes, *quadratic)
+                    .map(|(n, w)| w * array.values[n as usize * c + k])
+                    .sum::<f64>();
+                array.values.push(value);
             }
         }
     }
@@ -762,7 +786,10 @@ fn read_cells(r: &mut Reader) -> Result<CellList> {
                     ),
                 ));
             };
-            let end = i + 1 + npts as usize;
+            let end = usize::try_from(npts)
+                .ok()
+                .and_then(|n| n.checked_add(i + 1))
+                .unwrap_or(usize::MAX);
             if end > entries.len() {
                 return Err(r.error(
                     block.offset(i),

@@ -7,8 +7,9 @@
 //! - wedge: relabelled so that its smallest vertex is a0 (bottom a0 a1 a2, top b0 b1 b2);
 //!   (a0, b0, b1, b2), and the pyramid (a1, a2, b2, b1; a0) cut through its base (3 tets);
 //! - hexahedron and voxel: a node added at the centroid, and each face's two triangles joined
-//!   to it (12 tets); the centre takes the mean of the corner values, which is the trilinear
-//!   function's value there;
+//!   to it (12 tets); the centre takes the cell's own value there (the mean of the corner
+//!   values for a linear one, -1/4 of the corners' plus 1/4 of the mid-edge nodes' for a
+//!   20-node one);
 //! - quadratic tetra (10 nodes): the tet of its corners; a quadratic hexahedron (20 nodes)
 //!   or wedge (15 nodes): split as the linear cell of its corners. Their mid-edge nodes carry
 //!   their functions, not their geometry: a curved one is walked straight.

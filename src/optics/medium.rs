@@ -108,7 +108,8 @@ impl NodeWeights {
 /// Whether the density of tet t is 0 throughout: all its values lie below the window (or
 /// at lo of a proper window), or above it when the transfer cuts there. The value is linear
 /// inside a tet, so its corners' values decide; a tet with a parent cell is judged by values
-/// that bound the parent's function ([`crate::field::ParentCell::hull_values`]).
+/// that bound the parent's function ([`crate::field::ParentCell::hull_values`]), over the
+/// slightly widened cell where it is not affine (its sub-tets reach past it).
 pub fn is_empty_tet(mesh: &TetMesh, field: &NodalField, transfer: &Transfer, t: u32) -> bool {
     match (
         field.cell_values(),
@@ -116,7 +117,8 @@ pub fn is_empty_tet(mesh: &TetMesh, field: &NodalField, transfer: &Transfer, t: 
     ) {
         (Some(per_tet), _) => transfer.is_empty_over(&[per_tet[t as usize]]),
         (None, Some(parent)) => {
-            let (hull, count) = parent.hull_values(field.values());
+            let extended = !parent.is_affine(mesh.nodes());
+            let (hull, count) = parent.hull_values(field.values(), extended);
             transfer.is_empty_over(&hull[..count])
         }
         (None, None) => transfer.is_empty_over(&mesh.tet(t).map(|n| field.value(n))),
