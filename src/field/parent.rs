@@ -223,6 +223,13 @@ impl Shape {
     pub fn functions(self, r: DVec3) -> ([f64; MAX_NODES], [DVec3; MAX_NODES]) {
         let mut n = [0.0; MAX_NODES];
         let mut g = [DVec3::ZERO; MAX_NODES];
+        self.fill_functions(r, &mut n, &mut g);
+        (n, g)
+    }
+
+    /// [`Shape::functions`] into `n` and `g` (their first `node_count` entries), so that a
+    /// loop reuses its arrays.
+    fn fill_functions(self, r: DVec3, n: &mut [f64; MAX_NODES], g: &mut [DVec3; MAX_NODES]) {
         // A factor that is r_a at 1 and 1 - r_a at 0, with its derivative.
         let factor = |c: f64, x: f64| if c > 0.5 { (x, 1.0) } else { (1.0 - x, -1.0) };
         match self {
@@ -342,7 +349,6 @@ impl Shape {
                 }
             }
         }
-        (n, g)
     }
 }
 
@@ -389,8 +395,10 @@ impl ParentCell {
         let origin = positions[self.nodes[0] as usize];
         let target = p - origin;
         let mut r = guess;
+        let mut n = [0.0; MAX_NODES];
+        let mut g = [DVec3::ZERO; MAX_NODES];
         for _ in 0..=NEWTON_STEPS {
-            let (n, g) = self.shape.functions(r);
+            self.shape.fill_functions(r, &mut n, &mut g);
             let mut x = DVec3::ZERO;
             let mut jacobian = DMat3::ZERO;
             for (k, &node) in self.nodes().iter().enumerate() {
