@@ -1100,6 +1100,41 @@ fn lzma_sizes_pvtu_cell_data_unused_nan_and_sample_cell_arrays() {
     );
 }
 
+/// A legacy ASCII VTK unstructured grid: `points`, `cells` (VTK type, point indices) and
+/// one point array `name` with `values`.
+fn legacy_vtk(
+    points: &[glam::DVec3],
+    cells: &[(u8, Vec<usize>)],
+    name: &str,
+    values: &[f64],
+) -> String {
+    let mut text = format!(
+        "# vtk DataFile Version 4.2\nmeshhaze test\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS {} double\n",
+        points.len()
+    );
+    for p in points {
+        text.push_str(&format!("{:?} {:?} {:?}\n", p.x, p.y, p.z));
+    }
+    let size: usize = cells.iter().map(|(_, v)| v.len() + 1).sum();
+    text.push_str(&format!("CELLS {} {size}\n", cells.len()));
+    for (_, v) in cells {
+        let ids: Vec<String> = v.iter().map(usize::to_string).collect();
+        text.push_str(&format!("{} {}\n", v.len(), ids.join(" ")));
+    }
+    text.push_str(&format!("CELL_TYPES {}\n", cells.len()));
+    for (t, _) in cells {
+        text.push_str(&format!("{t}\n"));
+    }
+    text.push_str(&format!(
+        "POINT_DATA {}\nSCALARS {name} double 1\nLOOKUP_TABLE default\n",
+        values.len()
+    ));
+    for v in values {
+        text.push_str(&format!("{v:?}\n"));
+    }
+    text
+}
+
 /// A mesh of 4^3 jittered cubes, each a hexahedron, two wedges (whole columns, so that
 /// their triangles meet triangles) or six pyramids around an added centre, in columns by
 /// (i + j) mod 3, with node numbers shuffled so that the quad diagonals go every way; written
@@ -1173,32 +1208,13 @@ fn mixed_cell_mesh_vtk(linear: impl Fn(glam::DVec3) -> f64) -> String {
     for (position, &q) in shuffled.iter().enumerate() {
         file_of[q] = position;
     }
-    let mut text = format!(
-        "# vtk DataFile Version 4.2\nmixed\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS {} double\n",
-        points.len()
-    );
-    for &q in &shuffled {
-        let p = points[q];
-        text.push_str(&format!("{:?} {:?} {:?}\n", p.x, p.y, p.z));
-    }
-    let size: usize = cells.iter().map(|(_, v)| v.len() + 1).sum();
-    text.push_str(&format!("CELLS {} {size}\n", cells.len()));
-    for (_, v) in &cells {
-        let ids: Vec<String> = v.iter().map(|&q| file_of[q].to_string()).collect();
-        text.push_str(&format!("{} {}\n", v.len(), ids.join(" ")));
-    }
-    text.push_str(&format!("CELL_TYPES {}\n", cells.len()));
-    for (t, _) in &cells {
-        text.push_str(&format!("{t}\n"));
-    }
-    text.push_str(&format!(
-        "POINT_DATA {}\nSCALARS lin double 1\nLOOKUP_TABLE default\n",
-        points.len()
-    ));
-    for &q in &shuffled {
-        text.push_str(&format!("{:?}\n", linear(points[q])));
-    }
-    text
+    let in_file: Vec<glam::DVec3> = shuffled.iter().map(|&q| points[q]).collect();
+    let cells: Vec<(u8, Vec<usize>)> = cells
+        .into_iter()
+        .map(|(t, v)| (t, v.iter().map(|&q| file_of[q]).collect()))
+        .collect();
+    let values: Vec<f64> = in_file.iter().map(|&p| linear(p)).collect();
+    legacy_vtk(&in_file, &cells, "lin", &values)
 }
 
 /// Hexahedra, wedges and pyramids split into tets: a valid mesh with no crack (its boundary
@@ -1375,16 +1391,11 @@ fn hexahedron_grid_vtk(trilinear: impl Fn(glam::DVec3) -> f64) -> String {
     ];
     let count = planes.each_ref().map(Vec::len);
     let point = |i: usize, j: usize, k: usize| (k * count[1] + j) * count[0] + i;
-    let mut text = format!(
-        "# vtk DataFile Version 4.2\nhexahedra\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS {} double\n",
-        count.iter().product::<usize>()
-    );
-    let mut values = Vec::new();
+    let mut points = Vec::new();
     for &z in &planes[2] {
         for &y in &planes[1] {
             for &x in &planes[0] {
-                text.push_str(&format!("{x:?} {y:?} {z:?}\n"));
-                values.push(trilinear(glam::DVec3::new(x, y, z)));
+                points.push(glam::DVec3::new(x, y, z));
             }
         }
     }
@@ -1425,23 +1436,9 @@ fn hexahedron_grid_vtk(trilinear: impl Fn(glam::DVec3) -> f64) -> String {
             }
         }
     }
-    text.push_str(&format!("CELLS {} {}\n", cells.len(), 9 * cells.len()));
-    for (_, v) in &cells {
-        let ids: Vec<String> = v.iter().map(usize::to_string).collect();
-        text.push_str(&format!("8 {}\n", ids.join(" ")));
-    }
-    text.push_str(&format!("CELL_TYPES {}\n", cells.len()));
-    for (t, _) in &cells {
-        text.push_str(&format!("{t}\n"));
-    }
-    text.push_str(&format!(
-        "POINT_DATA {}\nSCALARS tri double 1\nLOOKUP_TABLE default\n",
-        values.len()
-    ));
-    for v in values {
-        text.push_str(&format!("{v:?}\n"));
-    }
-    text
+    let cells: Vec<(u8, Vec<usize>)> = cells.into_iter().map(|(t, v)| (t, v.to_vec())).collect();
+    let values: Vec<f64> = points.iter().map(|&p| trilinear(p)).collect();
+    legacy_vtk(&points, &cells, "tri", &values)
 }
 
 /// A trilinear field on hexahedra and voxels is the hexahedra's own function: exact at any
@@ -1550,31 +1547,8 @@ fn quadratic_cell_grid_vtk(f: impl Fn(glam::DVec3) -> f64) -> String {
             }
         }
     }
-    let mut text = format!(
-        "# vtk DataFile Version 4.2\nquadratic\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS {} double\n",
-        points.len()
-    );
-    for p in &points {
-        text.push_str(&format!("{:?} {:?} {:?}\n", p.x, p.y, p.z));
-    }
-    let size: usize = cells.iter().map(|(_, v)| v.len() + 1).sum();
-    text.push_str(&format!("CELLS {} {size}\n", cells.len()));
-    for (_, v) in &cells {
-        let ids: Vec<String> = v.iter().map(usize::to_string).collect();
-        text.push_str(&format!("{} {}\n", v.len(), ids.join(" ")));
-    }
-    text.push_str(&format!("CELL_TYPES {}\n", cells.len()));
-    for (t, _) in &cells {
-        text.push_str(&format!("{t}\n"));
-    }
-    text.push_str(&format!(
-        "POINT_DATA {}\nSCALARS u double 1\nLOOKUP_TABLE default\n",
-        points.len()
-    ));
-    for &p in &points {
-        text.push_str(&format!("{:?}\n", f(p)));
-    }
-    text
+    let values: Vec<f64> = points.iter().map(|&p| f(p)).collect();
+    legacy_vtk(&points, &cells, "u", &values)
 }
 
 /// 20-node hexahedra and 15-node wedges: walked as their corners' split (no crack between
