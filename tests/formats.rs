@@ -1100,6 +1100,20 @@ fn lzma_sizes_pvtu_cell_data_unused_nan_and_sample_cell_arrays() {
     );
 }
 
+/// The nodes of each parent cell of a loaded mesh, sorted (to compare two loadings).
+fn sorted_parent_cells(m: &FieldMesh) -> Vec<Vec<u32>> {
+    let mut cells: Vec<Vec<u32>> = m
+        .field
+        .parents()
+        .unwrap()
+        .cells()
+        .iter()
+        .map(|c| c.nodes().to_vec())
+        .collect();
+    cells.sort_unstable();
+    cells
+}
+
 /// A legacy ASCII VTK unstructured grid: `points`, `cells` (VTK type, point indices) and
 /// one point array `name` with `values`.
 fn legacy_vtk(
@@ -1593,18 +1607,6 @@ fn quadratic_hexahedra_and_wedges_keep_their_serendipity_functions() {
 fn gmsh_serendipity_cells_are_put_in_vtk_order() {
     let quadratic = |p: glam::DVec3| p.x * p.x - p.y * p.z + 2.0 * p.x * p.z + p.y + 1.0;
     let dir = data_dir().join("quadratic");
-    let cells = |m: &FieldMesh| {
-        let mut cells: Vec<Vec<u32>> = m
-            .field
-            .parents()
-            .unwrap()
-            .cells()
-            .iter()
-            .map(|c| c.nodes().to_vec())
-            .collect();
-        cells.sort_unstable();
-        cells
-    };
     let mut loaded = Vec::new();
     for (name, shape, count) in [
         ("hex20.msh", Shape::QuadraticHexahedron, 8),
@@ -1650,7 +1652,10 @@ fn gmsh_serendipity_cells_are_put_in_vtk_order() {
         loaded.push(m);
     }
     assert_eq!(loaded[0].mesh.nodes(), loaded[1].mesh.nodes());
-    assert_eq!(cells(&loaded[0]), cells(&loaded[1]));
+    assert_eq!(
+        sorted_parent_cells(&loaded[0]),
+        sorted_parent_cells(&loaded[1])
+    );
 }
 
 /// Distorted hexahedra, wedges and pyramids (the jittered mixed mesh) reproduce a linear
@@ -1728,19 +1733,11 @@ fn quadratic_tets_from_gmsh_and_meshio_keep_their_quadratic_function() {
         assert_eq!(other.mesh.nodes(), reference.mesh.nodes(), "{name}");
         assert_eq!(sorted_tets(&other), sorted_tets(&reference), "{name}");
         // Gmsh's last two mid-edge nodes swapped to VTK's order: the same parent cells.
-        let cells = |m: &FieldMesh| {
-            let mut cells: Vec<Vec<u32>> = m
-                .field
-                .parents()
-                .unwrap()
-                .cells()
-                .iter()
-                .map(|c| c.nodes().to_vec())
-                .collect();
-            cells.sort_unstable();
-            cells
-        };
-        assert_eq!(cells(&other), cells(&reference), "{name}");
+        assert_eq!(
+            sorted_parent_cells(&other),
+            sorted_parent_cells(&reference),
+            "{name}"
+        );
         for (a, b) in other.field.values().iter().zip(reference.field.values()) {
             assert!((a - b).abs() < 1e-14, "{name}: {a} {b}");
         }
