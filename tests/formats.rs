@@ -300,6 +300,20 @@ fn an_index_out_of_range_is_named_with_its_cell_and_line() {
     );
 }
 
+/// The field's range (the default window) is that of the nodes the cells use: a point no
+/// cell uses, whatever its value, takes no part.
+#[test]
+fn the_range_leaves_out_nodes_no_cell_uses() {
+    let text = "# vtk DataFile Version 3.0\nunused\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 5 float\n\
+        0 0 0 1 0 0 0 1 0 0 0 1 5 5 5\nCELLS 1 5\n4 0 1 2 3\nCELL_TYPES 1\n10\n\
+        POINT_DATA 5\nSCALARS v double 1\nLOOKUP_TABLE default\n1 2 3 4 100\n";
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("unused.vtk");
+    std::fs::write(&path, text).unwrap();
+    let loaded = FieldMesh::load(&path, &"v".parse().unwrap()).unwrap();
+    assert_eq!(loaded.field.range(), (1.0, 4.0));
+}
+
 /// Found by fuzzing (vtk_legacy, 2026-12-16): a classic CELLS record whose point count is
 /// near 2^64 wrapped the record's end around and sliced backwards. It is refused by cell.
 #[test]
@@ -1418,39 +1432,20 @@ fn hexahedron_grid_vtk(trilinear: impl Fn(glam::DVec3) -> f64) -> String {
         for j in 0..count[1] - 1 {
             for i in 0..count[0] - 1 {
                 let c = |di: usize, dj: usize, dk: usize| point(i + di, j + dj, k + dk);
+                // A hexahedron's corners in VTK's order, a voxel's x fastest.
+                let hexahedron = (0..8).map(|k| {
+                    let r = Shape::Hexahedron.reference(k).as_uvec3();
+                    c(r.x as usize, r.y as usize, r.z as usize)
+                });
+                let voxel = (0..8).map(|k| c(k & 1, k >> 1 & 1, k >> 2 & 1));
                 cells.push(if (i + j + k) % 2 == 0 {
-                    (
-                        12,
-                        [
-                            c(0, 0, 0),
-                            c(1, 0, 0),
-                            c(1, 1, 0),
-                            c(0, 1, 0),
-                            c(0, 0, 1),
-                            c(1, 0, 1),
-                            c(1, 1, 1),
-                            c(0, 1, 1),
-                        ],
-                    )
+                    (12, hexahedron.collect::<Vec<_>>())
                 } else {
-                    (
-                        11,
-                        [
-                            c(0, 0, 0),
-                            c(1, 0, 0),
-                            c(0, 1, 0),
-                            c(1, 1, 0),
-                            c(0, 0, 1),
-                            c(1, 0, 1),
-                            c(0, 1, 1),
-                            c(1, 1, 1),
-                        ],
-                    )
+                    (11, voxel.collect())
                 });
             }
         }
     }
-    let cells: Vec<(u8, Vec<usize>)> = cells.into_iter().map(|(t, v)| (t, v.to_vec())).collect();
     let values: Vec<f64> = points.iter().map(|&p| trilinear(p)).collect();
     legacy_vtk(&points, &cells, "tri", &values)
 }

@@ -480,15 +480,11 @@ impl FieldMesh {
                 .with_parents(parent_cells(&data, &renumbering)),
         };
         // The range over the nodes the cells use (the others hold 0 for the values they lack).
-        let mut used = vec![false; nodes.len()];
-        for &n in tets.iter().flatten() {
-            used[n as usize] = true;
-        }
-        for cell in field.parents().iter().flat_map(|p| p.cells()) {
-            for &n in cell.nodes() {
-                used[n as usize] = true;
-            }
-        }
+        let used = nodes_in_use(
+            nodes.len(),
+            &tets,
+            field.parents().iter().flat_map(|p| p.cells()),
+        );
         let field = field.with_range_over(&used);
         let parents = field.parents().map(|p| ParentReport::of(p, &nodes));
         let mesh = TetMesh::new(nodes, tets)?;
@@ -612,15 +608,12 @@ pub fn select_field(
         Association::Point if data.tets.is_empty() => (0..values.len()).collect(),
         Association::Point => {
             // A split cell's nodes all carry its function, in its tets or not.
-            let mut used = vec![false; values.len()];
-            for &n in data.tets.iter().flatten() {
-                used[n as usize] = true;
-            }
-            for &p in data.tet_parents.iter().filter(|&&p| p != NO_PARENT) {
-                for &n in data.parents[p as usize].nodes() {
-                    used[n as usize] = true;
-                }
-            }
+            let with_tets = data
+                .tet_parents
+                .iter()
+                .filter(|&&p| p != NO_PARENT)
+                .map(|&p| &data.parents[p as usize]);
+            let used = nodes_in_use(values.len(), &data.tets, with_tets);
             (0..values.len()).filter(|&i| used[i]).collect()
         }
         Association::Cell => data.tet_cells.iter().map(|&c| c as usize).collect(),
@@ -699,10 +692,7 @@ pub fn select_field(
             let averaged = cell_to_nodes(&data.nodes, &data.tets, &per_tet);
             // Mid-edge nodes in no tet take the mean of their edge's corners, so a quadratic
             // cell shows the cell data linear between its corners.
-            let mut in_tet = vec![false; data.nodes.len()];
-            for &n in data.tets.iter().flatten() {
-                in_tet[n as usize] = true;
-            }
+            let in_tet = nodes_in_use(data.nodes.len(), &data.tets, []);
             let mut at_nodes = averaged.clone();
             for cell in &data.parents {
                 let Some((first, edges)) = cell.shape.mid_edges() else {
@@ -723,6 +713,24 @@ pub fn select_field(
         }
     };
     Ok((field, association, non_finite))
+}
+
+/// Which of `count` nodes the cells use: the tets' corners and every node of `parents`.
+fn nodes_in_use<'a>(
+    count: usize,
+    tets: &[[u32; 4]],
+    parents: impl IntoIterator<Item = &'a ParentCell>,
+) -> Vec<bool> {
+    let mut used = vec![false; count];
+    for &n in tets.iter().flatten() {
+        used[n as usize] = true;
+    }
+    for cell in parents {
+        for &n in cell.nodes() {
+            used[n as usize] = true;
+        }
+    }
+    used
 }
 
 /// The parent cells of the renumbered tets, their nodes renumbered (None without split
