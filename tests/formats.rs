@@ -1128,6 +1128,15 @@ fn sorted_parent_cells(m: &FieldMesh) -> Vec<Vec<u32>> {
     cells
 }
 
+/// The corners of a hexahedron in VTK's order, `corner(a, b, c)` giving the lattice point at
+/// offsets a, b, c in {0, 1}.
+fn hexahedron_at(corner: impl Fn(usize, usize, usize) -> usize) -> [usize; 8] {
+    std::array::from_fn(|k| {
+        let r = Shape::Hexahedron.reference(k).as_uvec3();
+        corner(r.x as usize, r.y as usize, r.z as usize)
+    })
+}
+
 /// A legacy ASCII VTK unstructured grid: `points`, `cells` (VTK type, point indices) and
 /// one point array `name` with `values`.
 fn legacy_vtk(
@@ -1194,16 +1203,7 @@ fn mixed_cell_mesh_vtk(linear: impl Fn(glam::DVec3) -> f64) -> String {
     for k in 0..n {
         for j in 0..n {
             for i in 0..n {
-                let h = [
-                    corner(i, j, k),
-                    corner(i + 1, j, k),
-                    corner(i + 1, j + 1, k),
-                    corner(i, j + 1, k),
-                    corner(i, j, k + 1),
-                    corner(i + 1, j, k + 1),
-                    corner(i + 1, j + 1, k + 1),
-                    corner(i, j + 1, k + 1),
-                ];
+                let h = hexahedron_at(|a, b, c| corner(i + a, j + b, k + c));
                 match (i + j) % 3 {
                     0 => cells.push((12, h.to_vec())),
                     1 => {
@@ -1432,14 +1432,10 @@ fn hexahedron_grid_vtk(trilinear: impl Fn(glam::DVec3) -> f64) -> String {
         for j in 0..count[1] - 1 {
             for i in 0..count[0] - 1 {
                 let c = |di: usize, dj: usize, dk: usize| point(i + di, j + dj, k + dk);
-                // A hexahedron's corners in VTK's order, a voxel's x fastest.
-                let hexahedron = (0..8).map(|k| {
-                    let r = Shape::Hexahedron.reference(k).as_uvec3();
-                    c(r.x as usize, r.y as usize, r.z as usize)
-                });
+                // A voxel's corners x fastest.
                 let voxel = (0..8).map(|k| c(k & 1, k >> 1 & 1, k >> 2 & 1));
                 cells.push(if (i + j + k) % 2 == 0 {
-                    (12, hexahedron.collect::<Vec<_>>())
+                    (12, hexahedron_at(c).to_vec())
                 } else {
                     (11, voxel.collect())
                 });
@@ -1519,16 +1515,7 @@ fn quadratic_cell_grid_vtk(f: impl Fn(glam::DVec3) -> f64) -> String {
     for k in 0..3 {
         for j in 0..3 {
             for i in 0..3 {
-                let h = [
-                    corner(i, j, k),
-                    corner(i + 1, j, k),
-                    corner(i + 1, j + 1, k),
-                    corner(i, j + 1, k),
-                    corner(i, j, k + 1),
-                    corner(i + 1, j, k + 1),
-                    corner(i + 1, j + 1, k + 1),
-                    corner(i, j + 1, k + 1),
-                ];
+                let h = hexahedron_at(|a, b, c| corner(i + a, j + b, k + c));
                 let with_mids = |v: Vec<usize>,
                                  edges: &[(usize, usize)],
                                  points: &mut Vec<glam::DVec3>,
