@@ -440,6 +440,13 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
         );
     }
     for (&cell_type, &count) in &loaded.split_cells {
+        if cell_type == meshhaze::mesh::split::POLYHEDRON {
+            println!(
+                "  ({count} polyhedra split into {} tets around a node at the mean of each one's vertices: triangles and quads (cut through their smallest vertex) joined to it, larger faces fanned from a node at their own centre)",
+                loaded.polyhedron_tets
+            );
+            continue;
+        }
         let tets = meshhaze::mesh::split::tets_per_cell(cell_type);
         let how = match cell_type {
             meshhaze::mesh::split::HEXAHEDRON

@@ -333,13 +333,16 @@ fn a_cell_record_with_an_absurd_point_count_is_refused() {
 fn non_tetrahedral_cells_are_refused_by_type_and_count() {
     let text = "# vtk DataFile Version 4.2\nmixed\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 8 float\n\
         0 0 0 1 0 0 1 1 0 0 1 0 0 0 1 1 0 1 1 1 1 0 1 1\n\
-        CELLS 4 21\n8 0 1 2 3 4 5 6 7\n4 0 1 3 4\n2 0 1\n3 0 1 2\nCELL_TYPES 4\n42\n10\n3\n5\n";
+        CELLS 4 21\n8 0 1 2 3 4 5 6 7\n4 0 1 3 4\n2 0 1\n3 0 1 2\nCELL_TYPES 4\n72\n10\n3\n5\n";
     let message = load_error("hex.vtk", text.as_bytes());
-    assert!(message.contains("1 polyhedron (type 42)"), "{message}");
+    assert!(
+        message.contains("1 Lagrange hexahedron (type 72)"),
+        "{message}"
+    );
     assert!(message.contains("1 tetra"), "{message}");
     // Lower-dimensional cells alone are skipped, not refused.
     let tets_and_lines = text
-        .replace("42\n10\n3\n5\n", "10\n10\n3\n5\n")
+        .replace("72\n10\n3\n5\n", "10\n10\n3\n5\n")
         .replace("CELLS 4 21\n8 0 1 2 3 4 5 6 7", "CELLS 4 17\n4 1 2 3 6");
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("ok.vtk");
@@ -1303,7 +1306,9 @@ fn assert_each_cell_keeps_its_function(path: &Path, name: &str, seed: u64) {
             let r = glam::DVec3::new(rng.random(), rng.random(), rng.random()) * 0.8
                 + glam::DVec3::splat(0.1);
             let inner = match cell.shape {
-                Shape::Hexahedron | Shape::Pyramid => r.z < 0.8 || cell.shape == Shape::Hexahedron,
+                Shape::Hexahedron | Shape::Pyramid | Shape::QuadraticPyramid => {
+                    r.z < 0.8 || cell.shape == Shape::Hexahedron
+                }
                 Shape::Wedge | Shape::QuadraticWedge => r.x + r.y < 0.8,
                 Shape::QuadraticTetra => r.element_sum() < 0.8,
                 Shape::QuadraticHexahedron => true,
@@ -2126,4 +2131,367 @@ fn quadratic_cells_touching_a_nan_mid_edge_node_are_skipped_whole() {
         let p = m.mesh.tet_points(t).iter().sum::<glam::DVec3>() / 4.0;
         assert!(m.field.interpolate(&m.mesh, t, p).unwrap().is_finite());
     }
+}
+
+/// tests/data/polyhedra (tools/gen_test_polyhedra.py): a checkerboard of hexahedra and
+/// polyhedra whose boundary faces carry extra vertices (pentagons, hexagons), written by
+/// VTK 9.7.2 (VTU 2.3's face arrays, ASCII and appended zlib; legacy 4.2 and 5.1) and in the
+/// VTU layout of VTK 9.0-9.3 (`faces`, `faceoffsets`). All load to the same mesh: the box's
+/// volume, no crack (the boundary's area is the box's), the hexahedra's and polyhedra's cell
+/// values on their tets, and the linear point field exact at any point.
+#[test]
+fn polyhedra_load_alike_from_every_vtk_layout() {
+    use meshhaze::io::{CellData, FieldFile, LoadOptions};
+    let dir = data_dir().join("polyhedra");
+    let expected: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("polyhedra_expected.json")).unwrap(),
+    )
+    .unwrap();
+    let linear = |p: glam::DVec3| 2.0 * p.x - p.y + 0.5 * p.z + 1.0;
+    let mut meshes = Vec::new();
+    for name in [
+        "mixed_vtk97.vtu",
+        "mixed_vtk97_binary.vtu",
+        "mixed_meshio.vtu",
+        "mixed_42.vtk",
+        "mixed_51.vtk",
+    ] {
+        let path = dir.join(name);
+        let m =
+            FieldMesh::load(&path, &"u".parse().unwrap()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let mesh = &m.mesh;
+        mesh.validate().unwrap();
+        assert_eq!(m.cell_counts.get(&42), Some(&6), "{name}");
+        assert_eq!(m.cell_counts.get(&12), Some(&6), "{name}");
+        assert_eq!(
+            m.split_cells.get(&42),
+            expected["polyhedra"].as_u64().map(|n| n as usize).as_ref()
+        );
+        // Per polyhedron: 2 tets per quad, n per larger face.
+        let tets: usize = expected["face_vertices_per_polyhedron"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .flat_map(|faces| faces.as_array().unwrap().iter())
+            .map(|n| match n.as_u64().unwrap() {
+                4 => 2,
+                n => n as usize,
+            })
+            .sum();
+        assert_eq!(m.polyhedron_tets, tets, "{name}");
+        assert_eq!(mesh.tet_count(), 6 * 12 + tets, "{name}");
+        let quality = mesh.quality();
+        assert!((quality.total_volume - 2.0).abs() < 1e-12, "{name}");
+        assert_eq!(mesh.stats().degenerate, 0, "{name}: no flat tet");
+        let area: f64 = boundary_triangles(mesh)
+            .iter()
+            .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
+            .sum();
+        assert!((area - 10.0).abs() < 1e-12, "{name}: boundary area {area}");
+        let index = meshhaze::accel::MeshIndex::build(mesh);
+        let mut rng = StdRng::seed_from_u64(42);
+        for _ in 0..2_000 {
+            let p = glam::DVec3::new(2.0, 1.0, 1.0)
+                * glam::DVec3::new(rng.random(), rng.random(), rng.random());
+            let t = index.locate(mesh, p).expect("inside the box");
+            let value = m.field.interpolate(mesh, t, p).unwrap();
+            assert!((value - linear(p)).abs() < 1e-12, "{name} {p}: {value}");
+        }
+        // Piecewise constant cell data: each tet carries its cell's index.
+        let options = LoadOptions {
+            cell_data: CellData::Constant,
+            ..LoadOptions::default()
+        };
+        let FieldFile::Mesh(by_cell) = FieldFile::load(&path, &"c".parse().unwrap(), &options)
+            .unwrap_or_else(|e| panic!("{name}: {e}"))
+        else {
+            panic!("{name}: a mesh")
+        };
+        let values = by_cell.field.cell_values().expect("constant per cell");
+        let mut per_cell = std::collections::BTreeMap::new();
+        for &v in values {
+            *per_cell.entry(v as u32).or_insert(0) += 1;
+        }
+        assert_eq!(per_cell.len(), 12, "{name}: every cell has tets");
+        assert!(per_cell.values().sum::<usize>() == mesh.tet_count());
+        meshes.push(m);
+    }
+    for m in &meshes[1..] {
+        assert_eq!(m.mesh.nodes().len(), meshes[0].mesh.nodes().len());
+        for (a, b) in m.mesh.nodes().iter().zip(meshes[0].mesh.nodes()) {
+            assert!(a.distance(*b) < 1e-12, "{}: {a} vs {b}", m.path.display());
+        }
+    }
+}
+
+/// Broken polyhedra are refused by cell, with what is wrong: an open surface (a face left
+/// out), a face of 2 points, a point out of range, a face stream longer than its faces, and
+/// VTU polyhedra without face arrays or with a face offset past the faces.
+#[test]
+fn broken_polyhedra_are_named_by_cell_and_problem() {
+    // A unit cube as one polyhedron, in legacy 4.2 (the record is the face stream).
+    let cube = |stream: &str| {
+        format!(
+            "# vtk DataFile Version 4.2\ncube\nASCII\nDATASET UNSTRUCTURED_GRID\nPOINTS 8 double\n\
+             0 0 0 1 0 0 0 1 0 1 1 0 0 0 1 1 0 1 0 1 1 1 1 1\nCELLS 1 {}\n{} {stream}\nCELL_TYPES 1\n42\n\
+             POINT_DATA 8\nSCALARS u double 1\nLOOKUP_TABLE default\n0 1 2 3 4 5 6 7\n",
+            stream.split_whitespace().count() + 1,
+            stream.split_whitespace().count()
+        )
+    };
+    let faces = "4 0 2 3 1 4 4 5 7 6 4 0 1 5 4 4 2 6 7 3 4 0 4 6 2 4 1 3 7 5";
+    let good = cube(&format!("6 {faces}"));
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("good.vtk"), &good).unwrap();
+    let m = FieldMesh::load(&dir.path().join("good.vtk"), &"u".parse().unwrap()).unwrap();
+    assert!((m.mesh.quality().total_volume - 1.0).abs() < 1e-14);
+    for (stream, expected) in [
+        (
+            "5 4 0 2 3 1 4 4 5 7 6 4 0 1 5 4 4 2 6 7 3 4 0 4 6 2".to_string(),
+            "edge (1, 3) is on 1 of them",
+        ),
+        (
+            format!("6 {}", faces.replacen("4 0 2 3 1", "2 0 2", 1)),
+            "face 0 has 2 points",
+        ),
+        (
+            format!("6 {}", faces.replacen("4 0 2 3 1", "4 0 2 3 9", 1)),
+            "references point 9",
+        ),
+        (
+            format!("6 {faces} 4"),
+            "the 6 faces end at entry 31 but the stream has 32",
+        ),
+        (
+            format!("6 {}", faces.replacen("4 0 2 3 1", "4 0 2 0 1", 1)),
+            "lists point 0 twice",
+        ),
+        ("3 3 0 1 2 3 0 1 4 3 0 2 4".to_string(), "3 faces"),
+    ] {
+        let message = load_error("poly.vtk", cube(&stream).as_bytes());
+        assert!(
+            message.contains("cell 0 (a polyhedron)") && message.contains(expected),
+            "{expected}: {message}"
+        );
+    }
+    // VTU, the old layout: faceoffsets past the faces, or missing.
+    let vtu = std::fs::read_to_string(data_dir().join("polyhedra/mixed_meshio.vtu")).unwrap();
+    let message = load_error(
+        "poly.vtu",
+        vtu.replacen("-1 33 -1 70", "-1 33 -1 700", 1).as_bytes(),
+    );
+    assert!(message.contains("faceoffsets entry 3 is 700"), "{message}");
+    let start = vtu
+        .find("<DataArray type=\"Int64\" Name=\"faceoffsets\"")
+        .unwrap();
+    let end = start + vtu[start..].find("</DataArray>").unwrap() + "</DataArray>".len();
+    let without = format!("{}{}", &vtu[..start], &vtu[end..]);
+    let message = load_error("poly.vtu", without.as_bytes());
+    assert!(message.contains("'faceoffsets'"), "{message}");
+    // VTU 2.3, its polyhedron_to_faces rewritten: a face index past the faces, and a face
+    // used by three cells (which would also let a small file repeat a large face without
+    // bound).
+    let vtu = std::fs::read_to_string(data_dir().join("polyhedra/mixed_vtk97.vtu")).unwrap();
+    let start = vtu.find("Name=\"polyhedron_to_faces\"").unwrap();
+    let open = start + vtu[start..].find('>').unwrap() + 1;
+    let close = start + vtu[start..].find("</DataArray>").unwrap();
+    let entries: Vec<&str> = vtu[open..close].split_whitespace().collect();
+    let with_first = |first: &[&str]| {
+        let mut e = entries.clone();
+        e[..first.len()].copy_from_slice(first);
+        format!("{}{}{}", &vtu[..open], e.join(" "), &vtu[close..])
+    };
+    for (first, expected) in [
+        (&["99"][..], "polyhedron_to_faces entry 0 is face 99"),
+        (&["0", "0", "0"][..], "entry 2 uses face 0 a third time"),
+    ] {
+        let message = load_error("poly.vtu", with_first(first).as_bytes());
+        assert!(message.contains(expected), "{message}");
+    }
+}
+
+/// 13-node pyramids from gmsh (its node order, sparse shuffled tags) and from VTK 9.7.2
+/// (tools/gen_test_pyramid13.py): the mid-edge nodes land where VTK's order puts them, both
+/// files give the same cells, and at 4 points in each cell (VTK's own x(r) and
+/// vtkQuadraticPyramid's weights, tests/data/quadratic/pyramid13_vtk_samples.json) the
+/// loaded field gives VTK's value.
+#[test]
+fn quadratic_pyramids_give_vtks_values_from_gmsh_and_vtu() {
+    let dir = data_dir().join("quadratic");
+    let samples: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.join("pyramid13_vtk_samples.json")).unwrap(),
+    )
+    .unwrap();
+    let points = floats(&samples["points"]);
+    let values = floats(&samples["values"]);
+    assert_eq!(values.len(), 192);
+    let mut loaded = Vec::new();
+    for name in ["pyramid13.msh", "pyramid13.vtu"] {
+        let m = FieldMesh::load(&dir.join(name), &"u".parse().unwrap())
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        m.mesh.validate().unwrap();
+        assert!(
+            (m.mesh.quality().total_volume - 0.96).abs() < 1e-12,
+            "{name}"
+        );
+        let report = m.parents.as_ref().unwrap();
+        assert_eq!(
+            report.cells.get(&Shape::QuadraticPyramid),
+            Some(&48),
+            "{name}"
+        );
+        let nodes = m.mesh.nodes();
+        for cell in m.field.parents().unwrap().cells() {
+            let (first, edges) = cell.shape.mid_edges().unwrap();
+            for (k, &(i, j)) in edges.iter().enumerate() {
+                let [a, b, c] = [i, j, first + k].map(|l| nodes[cell.nodes[l] as usize]);
+                assert!(
+                    c.distance(0.5 * (a + b)) < 1e-12,
+                    "{name}: node {}",
+                    first + k
+                );
+            }
+        }
+        let index = meshhaze::accel::MeshIndex::build(&m.mesh);
+        for (p, &expected) in points.chunks_exact(3).zip(&values) {
+            let p = glam::DVec3::from_slice(p);
+            let t = index.locate(&m.mesh, p).expect("inside");
+            let got = m.field.interpolate(&m.mesh, t, p).unwrap();
+            assert!(
+                (got - expected).abs() < 1e-9,
+                "{name} {p}: {got} vs VTK's {expected}"
+            );
+        }
+        loaded.push(m);
+    }
+    let corners = |m: &FieldMesh| {
+        let mut cells: Vec<Vec<[u64; 3]>> = m
+            .field
+            .parents()
+            .unwrap()
+            .cells()
+            .iter()
+            .map(|c| {
+                c.nodes()
+                    .iter()
+                    .map(|&n| m.mesh.nodes()[n as usize].to_array().map(f64::to_bits))
+                    .collect()
+            })
+            .collect();
+        cells.sort_unstable();
+        cells
+    };
+    assert_eq!(corners(&loaded[0]), corners(&loaded[1]));
+}
+
+/// Two cubes as polyhedra whose shared face is a pentagon (a point on its bottom edge, so
+/// both bottoms are pentagons too): the pentagon's centre node is one node for both cells,
+/// so they meet without a crack; a linear field stays exact. And a polyhedron meets a
+/// hexahedron on a quad without a crack.
+#[test]
+fn polyhedra_sharing_a_pentagon_share_its_centre_node() {
+    let points: Vec<glam::DVec3> = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [2.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [1.0, 1.0, 0.0],
+        [2.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [1.0, 0.0, 1.0],
+        [2.0, 0.0, 1.0],
+        [0.0, 1.0, 1.0],
+        [1.0, 1.0, 1.0],
+        [2.0, 1.0, 1.0],
+        [1.0, 0.5, 0.0],
+    ]
+    .map(glam::DVec3::from)
+    .to_vec();
+    let stream = |faces: &[&[usize]]| {
+        let mut s = vec![faces.len()];
+        for f in faces {
+            s.push(f.len());
+            s.extend_from_slice(f);
+        }
+        s
+    };
+    let shared: &[usize] = &[1, 12, 4, 10, 7];
+    let cells = [
+        (
+            42,
+            stream(&[
+                &[0, 1, 12, 4, 3],
+                &[6, 7, 10, 9],
+                &[0, 1, 7, 6],
+                &[3, 4, 10, 9],
+                &[0, 3, 9, 6],
+                shared,
+            ]),
+        ),
+        (
+            42,
+            stream(&[
+                &[1, 2, 5, 4, 12],
+                &[7, 8, 11, 10],
+                &[1, 2, 8, 7],
+                &[4, 5, 11, 10],
+                &[2, 5, 11, 8],
+                // The other way round, as the other cell sees it.
+                &[7, 10, 4, 12, 1],
+            ]),
+        ),
+    ];
+    let m = load_two_cubes(&points, &cells);
+    // 13 points, 2 cell centres and 3 pentagon centres (both bottoms and the shared face).
+    assert_eq!(m.mesh.nodes().len(), 18);
+    // A polyhedron beside a hexahedron: their quad, listed from a corner next to its
+    // smallest, is cut alike from both sides.
+    let cells = [
+        (
+            42,
+            stream(&[
+                &[0, 1, 4, 3],
+                &[6, 7, 10, 9],
+                &[0, 1, 7, 6],
+                &[3, 4, 10, 9],
+                &[0, 3, 9, 6],
+                &[4, 10, 7, 1],
+            ]),
+        ),
+        (12, vec![1, 2, 5, 4, 7, 8, 11, 10]),
+    ];
+    load_two_cubes(&points[..12], &cells);
+}
+
+/// The two unit cubes of [`polyhedra_sharing_a_pentagon_share_its_centre_node`], loaded
+/// with a linear field and checked: the volume, no crack (the boundary's area is the
+/// box's), the field exact at any point.
+fn load_two_cubes(points: &[glam::DVec3], cells: &[(u8, Vec<usize>)]) -> FieldMesh {
+    let linear = |p: glam::DVec3| 3.0 * p.x - 2.0 * p.y + p.z;
+    let values: Vec<f64> = points.iter().map(|&p| linear(p)).collect();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("two.vtk");
+    std::fs::write(&path, legacy_vtk(points, cells, "u", &values)).unwrap();
+    let m = FieldMesh::load(&path, &"u".parse().unwrap()).unwrap();
+    let mesh = &m.mesh;
+    mesh.validate().unwrap();
+    assert!((mesh.quality().total_volume - 2.0).abs() < 1e-14);
+    let area: f64 = boundary_triangles(mesh)
+        .iter()
+        .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
+        .sum();
+    assert!(
+        (area - 10.0).abs() < 1e-12,
+        "no crack: boundary area {area}"
+    );
+    let index = meshhaze::accel::MeshIndex::build(mesh);
+    let mut rng = StdRng::seed_from_u64(43);
+    for _ in 0..1_000 {
+        let p = glam::DVec3::new(2.0, 1.0, 1.0)
+            * glam::DVec3::new(rng.random(), rng.random(), rng.random());
+        let t = index.locate(mesh, p).expect("inside");
+        let value = m.field.interpolate(mesh, t, p).unwrap();
+        assert!((value - linear(p)).abs() < 1e-12, "{p}: {value}");
+    }
+    m
 }

@@ -26,7 +26,15 @@
 //!   node on an x edge (and likewise for y and z edges);
 //! - quadratic (15-node) wedge, with zeta = 2 t - 1 and c = -1 below, +1 above:
 //!   1/2 L (2 L - 1)(1 + zeta.c) - 1/2 L (1 - zeta^2) at the corners, 2 L_a L_b (1 + zeta.c)
-//!   on the triangles' edges, L (1 - zeta^2) on the vertical edges.
+//!   on the triangles' edges, L (1 - zeta^2) on the vertical edges;
+//! - quadratic (13-node) pyramid, vtkQuadraticPyramid's: with (a, b, c) = 2 r - 1 in
+//!   [-1, 1]^3 and, at base corner k, A = a.a_k, B = b.b_k (a_k, b_k = -+1):
+//!   -1/16 (1 + A)(1 + B)(1 - c)(4 - 3 A - 3 B + 2 A B + 2 c - A c - B c + 2 A B c) at the
+//!   corners, c (1 + c) / 2 at the apex, 1/8 (1 - a^2)(1 + B)(1 - c)(2 - B (1 + c)) on the
+//!   base's edges along a (and likewise along b), 1/4 (1 + A)(1 + B)(1 - c^2) on the edges to
+//!   the apex. Like the linear pyramid's, the map collapses the top face r_z = 1 to the
+//!   apex; on the base it is the 8-node serendipity quad, on each side face the 6-node
+//!   quadratic triangle, so it meets 20-node hexahedra and 10-node tets conformingly.
 //!
 //! Where the map is affine (a parallelepiped, a wedge whose triangles are translates of each
 //! other, a straight quadratic tetra) r is linear along a ray, so the value is a polynomial of
@@ -47,6 +55,7 @@ pub enum Shape {
     QuadraticTetra,
     QuadraticHexahedron,
     QuadraticWedge,
+    QuadraticPyramid,
 }
 
 /// The mid-edge nodes of VTK's quadratic hexahedron (nodes 8..19) and wedge (6..14), by the
@@ -75,6 +84,19 @@ pub const QUADRATIC_WEDGE_EDGES: [(usize, usize); 9] = [
     (0, 3),
     (1, 4),
     (2, 5),
+];
+
+/// The mid-edge nodes of VTK's quadratic pyramid (nodes 5..12): the base's ring, then the
+/// edges to the apex.
+pub const QUADRATIC_PYRAMID_EDGES: [(usize, usize); 8] = [
+    (0, 1),
+    (1, 2),
+    (2, 3),
+    (3, 0),
+    (0, 4),
+    (1, 4),
+    (2, 4),
+    (3, 4),
 ];
 
 /// The reference corners of a VTK hexahedron, r in {0, 1}^3: the bottom quad, then the top.
@@ -108,6 +130,7 @@ impl Shape {
             Shape::QuadraticTetra => 10,
             Shape::QuadraticHexahedron => 20,
             Shape::QuadraticWedge => 15,
+            Shape::QuadraticPyramid => 13,
         }
     }
 
@@ -119,6 +142,7 @@ impl Shape {
             Shape::QuadraticTetra => "quadratic tetra (10-node)",
             Shape::QuadraticHexahedron => "quadratic hexahedra (20-node serendipity)",
             Shape::QuadraticWedge => "quadratic wedges (15-node)",
+            Shape::QuadraticPyramid => "quadratic pyramids (13-node, VTK's collapsed serendipity)",
         }
     }
 
@@ -129,26 +153,30 @@ impl Shape {
             Shape::QuadraticTetra => Some((4, &QUADRATIC_TETRA_EDGES)),
             Shape::QuadraticHexahedron => Some((8, &QUADRATIC_HEXAHEDRON_EDGES)),
             Shape::QuadraticWedge => Some((6, &QUADRATIC_WEDGE_EDGES)),
+            Shape::QuadraticPyramid => Some((5, &QUADRATIC_PYRAMID_EDGES)),
             _ => None,
         }
     }
 
     /// For the serendipity cells, whose functions change sign: an upper bound of the maximum
     /// over the cell of sum_k |N_k| (5 at the hexahedron's centre, exactly; 11/3 at the
-    /// wedge's (1/3, 1/3, 1/2), rounded up; a unit test checks both on a 61-point grid per
-    /// axis). None where the functions are nonnegative or a tighter bound is used.
+    /// wedge's (1/3, 1/3, 1/2), rounded up; 7/2 at the pyramid's (1/2, 1/2, 1/4), exactly; a
+    /// unit test checks all on a 61-point grid per axis). None where the functions are
+    /// nonnegative or a tighter bound is used.
     pub fn lebesgue(self) -> Option<f64> {
         match self {
             Shape::QuadraticHexahedron => Some(5.0),
             Shape::QuadraticWedge => Some(3.7),
+            Shape::QuadraticPyramid => Some(3.5),
             _ => None,
         }
     }
 
     /// Whether the cell's function is a polynomial of degree at most 3 along any line where
-    /// its map is affine (not the 20-node hexahedron: x^2 y z is among its terms).
+    /// its map is affine (not the 20-node hexahedron: x^2 y z is among its terms; not the
+    /// quadratic pyramid, whose corners carry a b c^2 and whose map is never affine).
     pub fn cubic_along_lines(self) -> bool {
-        self != Shape::QuadraticHexahedron
+        !matches!(self, Shape::QuadraticHexahedron | Shape::QuadraticPyramid)
     }
 
     /// An upper bound of the maximum of sum_k |N_k| over the reference cell widened by
@@ -164,6 +192,7 @@ impl Shape {
             Shape::QuadraticTetra => 11.5,
             Shape::QuadraticHexahedron => 14.9,
             Shape::QuadraticWedge => 13.4,
+            Shape::QuadraticPyramid => 16.1,
         }
     }
 
@@ -173,9 +202,10 @@ impl Shape {
         let (lo, hi) = (-REFERENCE_SLACK, 1.0 + REFERENCE_SLACK);
         let unit = |x: f64| (lo..=hi).contains(&x);
         match self {
-            Shape::Hexahedron | Shape::Pyramid | Shape::QuadraticHexahedron => {
-                unit(r.x) && unit(r.y) && unit(r.z)
-            }
+            Shape::Hexahedron
+            | Shape::Pyramid
+            | Shape::QuadraticHexahedron
+            | Shape::QuadraticPyramid => unit(r.x) && unit(r.y) && unit(r.z),
             Shape::Wedge | Shape::QuadraticWedge => {
                 r.x >= lo && r.y >= lo && r.x + r.y <= hi && unit(r.z)
             }
@@ -216,6 +246,14 @@ impl Shape {
                 let (i, j) = QUADRATIC_WEDGE_EDGES[k - 6];
                 0.5 * (Shape::Wedge.reference(i) + Shape::Wedge.reference(j))
             }
+            Shape::QuadraticPyramid if k < 5 => Shape::Pyramid.reference(k),
+            Shape::QuadraticPyramid if k < 9 => {
+                let (i, j) = QUADRATIC_PYRAMID_EDGES[k - 5];
+                0.5 * (hex(i) + hex(j))
+            }
+            // Halfway up from a base corner in the collapsed cube (VTK's parametric
+            // coordinates): the middle of the edge to the apex.
+            Shape::QuadraticPyramid => hex(k - 9) + DVec3::new(0.0, 0.0, 0.5),
         }
     }
 
@@ -230,6 +268,7 @@ impl Shape {
     /// [`Shape::functions`] into `n` and `g` (their first `node_count` entries), so that a
     /// loop reuses its arrays.
     fn fill_functions(self, r: DVec3, n: &mut [f64; MAX_NODES], g: &mut [DVec3; MAX_NODES]) {
+        let hex = |k: usize| DVec3::from(HEXAHEDRON_CORNERS[k].map(|c| c as f64));
         // A factor that is r_a at 1 and 1 - r_a at 0, with its derivative.
         let factor = |c: f64, x: f64| if c > 0.5 { (x, 1.0) } else { (1.0 - x, -1.0) };
         match self {
@@ -346,6 +385,65 @@ impl Shape {
                         n[node] = l * bubble;
                         g[node] = DVec3::new(gr * bubble, gs * bubble, 2.0 * l * (-2.0 * zeta));
                     }
+                }
+            }
+            Shape::QuadraticPyramid => {
+                // In (a, b, c) = 2 r - 1; d/dr = 2 d/d(a, b, c).
+                let [a, b, c] = (2.0 * r - DVec3::ONE).to_array();
+                // A base corner's signs (a_k, b_k).
+                let signs = |k: usize| {
+                    let h = hex(k);
+                    (2.0 * h.x - 1.0, 2.0 * h.y - 1.0)
+                };
+                for k in 0..4 {
+                    let (sa, sb) = signs(k);
+                    let (u, v) = (sa * a, sb * b);
+                    let p = 4.0 - 3.0 * u - 3.0 * v + 2.0 * u * v + 2.0 * c - u * c - v * c
+                        + 2.0 * u * v * c;
+                    let (du, dv) = ((1.0 + v) * (1.0 - c), (1.0 + u) * (1.0 - c));
+                    n[k] = -(1.0 + u) * du * p / 16.0;
+                    let dn_du = -du * (p + (1.0 + u) * (-3.0 + 2.0 * v - c + 2.0 * v * c)) / 16.0;
+                    let dn_dv = -dv * (p + (1.0 + v) * (-3.0 + 2.0 * u - c + 2.0 * u * c)) / 16.0;
+                    let dn_dc =
+                        -(1.0 + u) * (1.0 + v) * (-p + (1.0 - c) * (2.0 - u - v + 2.0 * u * v))
+                            / 16.0;
+                    g[k] = 2.0 * DVec3::new(sa * dn_du, sb * dn_dv, dn_dc);
+                }
+                n[4] = 0.5 * c * (1.0 + c);
+                g[4] = DVec3::new(0.0, 0.0, 1.0 + 2.0 * c);
+                for (k, &(i, j)) in QUADRATIC_PYRAMID_EDGES[..4].iter().enumerate() {
+                    let node = 5 + k;
+                    let (si, ti) = signs(i);
+                    // Along a (the corners' b signs agree) or along b; `along` is the
+                    // coordinate that varies on the edge, `across` the one that stays at the
+                    // edge's sign `side`.
+                    let along_a = ti == signs(j).1;
+                    let (along, across, side) = if along_a { (a, b, ti) } else { (b, a, si) };
+                    let w = side * across;
+                    let bubble = 1.0 - along * along;
+                    let tail = 2.0 - w * (1.0 + c);
+                    n[node] = bubble * (1.0 + w) * (1.0 - c) * tail / 8.0;
+                    let d_along = -2.0 * along * (1.0 + w) * (1.0 - c) * tail / 8.0;
+                    let d_w = bubble * (1.0 - c) * (tail - (1.0 + w) * (1.0 + c)) / 8.0;
+                    let d_c = bubble * (1.0 + w) * (-2.0 + 2.0 * w * c) / 8.0;
+                    let (d_a, d_b) = if along_a {
+                        (d_along, side * d_w)
+                    } else {
+                        (side * d_w, d_along)
+                    };
+                    g[node] = 2.0 * DVec3::new(d_a, d_b, d_c);
+                }
+                for k in 0..4 {
+                    let (sa, sb) = signs(k);
+                    let (u, v) = (1.0 + sa * a, 1.0 + sb * b);
+                    let bubble = 1.0 - c * c;
+                    n[9 + k] = 0.25 * u * v * bubble;
+                    g[9 + k] = 2.0
+                        * DVec3::new(
+                            0.25 * sa * v * bubble,
+                            0.25 * sb * u * bubble,
+                            -0.5 * c * u * v,
+                        );
                 }
             }
         }
@@ -480,7 +578,7 @@ impl ParentCell {
         let basis: [usize; 4] = match self.shape {
             Shape::Hexahedron | Shape::QuadraticHexahedron => [0, 1, 3, 4],
             Shape::Wedge | Shape::QuadraticTetra | Shape::QuadraticWedge => [0, 1, 2, 3],
-            Shape::Pyramid => return false,
+            Shape::Pyramid | Shape::QuadraticPyramid => return false,
         };
         // Relative to the first basis node: rounding then scales with the cell.
         let at =
@@ -597,13 +695,14 @@ impl ParentCells {
 mod tests {
     use super::*;
 
-    const SHAPES: [Shape; 6] = [
+    const SHAPES: [Shape; 7] = [
         Shape::Hexahedron,
         Shape::Wedge,
         Shape::Pyramid,
         Shape::QuadraticTetra,
         Shape::QuadraticHexahedron,
         Shape::QuadraticWedge,
+        Shape::QuadraticPyramid,
     ];
 
     /// sum_k |N_k| over the widened reference cell stays within each shape's extended bound,
@@ -688,6 +787,102 @@ mod tests {
         }
     }
 
+    /// The 13-node pyramid's functions are vtkQuadraticPyramid's: its weights at three
+    /// parametric points, printed by VTK 9.7.2's Python InterpolationFunctions.
+    #[test]
+    fn quadratic_pyramid_functions_are_vtks() {
+        let samples: [([f64; 3], [f64; 13]); 3] = [
+            (
+                [0.3, 0.2, 0.1],
+                [
+                    -0.074592, -0.201312, -0.126792, -0.172872, -0.08, 0.568512, 0.179712,
+                    0.160272, 0.387072, 0.2016, 0.0864, 0.0216, 0.0504,
+                ],
+            ),
+            (
+                [0.8, 0.35, 0.6],
+                [
+                    -0.128128, -0.203008, -0.168448, -0.107968, 0.12, 0.136448, 0.186368, 0.105728,
+                    0.099008, 0.1248, 0.4992, 0.2688, 0.0672,
+                ],
+            ),
+            (
+                [0.1, 0.7, 0.3],
+                [
+                    -0.167832, -0.070392, -0.094472, -0.102312, -0.12, 0.084672, 0.072912,
+                    0.155232, 0.402192, 0.2268, 0.0252, 0.0588, 0.5292,
+                ],
+            ),
+        ];
+        for (r, expected) in samples {
+            let (n, _) = Shape::QuadraticPyramid.functions(DVec3::from(r));
+            for k in 0..13 {
+                assert!((n[k] - expected[k]).abs() < 1e-14, "{r:?} N{k} = {}", n[k]);
+            }
+        }
+        // VTK's parametric coordinates, but for the apex, which the collapsed cube puts
+        // anywhere on r_z = 1 (VTK lists (0, 0, 1)).
+        for (k, expected) in [
+            (5, [0.5, 0.0, 0.0]),
+            (8, [0.0, 0.5, 0.0]),
+            (11, [1.0, 1.0, 0.5]),
+        ] {
+            assert_eq!(Shape::QuadraticPyramid.reference(k), DVec3::from(expected));
+        }
+        let apex = Shape::QuadraticPyramid
+            .functions(DVec3::new(0.0, 0.0, 1.0))
+            .0;
+        assert_eq!(apex[4], 1.0);
+    }
+
+    /// On its base the 13-node pyramid is the 20-node hexahedron's bottom face (the 8-node
+    /// serendipity quad); on its side face (0, 1, 4) the 6-node quadratic triangle, in the
+    /// face's barycentric coordinates: so it meets those cells and 10-node tets without a
+    /// jump. (The other side faces are this one turned.)
+    #[test]
+    fn quadratic_pyramid_faces_are_the_serendipity_quad_and_the_quadratic_triangle() {
+        let pyramid = Shape::QuadraticPyramid;
+        for (x, y) in [(0.3, 0.8), (0.55, 0.1), (0.9, 0.45)] {
+            let on_base = pyramid.functions(DVec3::new(x, y, 0.0)).0;
+            let hexahedron = Shape::QuadraticHexahedron
+                .functions(DVec3::new(x, y, 0.0))
+                .0;
+            for (p, h) in [
+                (0, 0),
+                (1, 1),
+                (2, 2),
+                (3, 3),
+                (5, 8),
+                (6, 9),
+                (7, 10),
+                (8, 11),
+            ] {
+                assert!(
+                    (on_base[p] - hexahedron[h]).abs() < 1e-14,
+                    "N{p} at ({x}, {y})"
+                );
+            }
+            assert!(on_base[4].abs() + on_base[9..].iter().map(|w| w.abs()).sum::<f64>() < 1e-14);
+            // The side face r_y = 0: lambda = ((1 - t)(1 - r), (1 - t) r, t) at nodes 0, 1, 4.
+            let (r, t) = (x, 0.8 * y);
+            let side = pyramid.functions(DVec3::new(r, 0.0, t)).0;
+            let lambda = [(1.0 - t) * (1.0 - r), (1.0 - t) * r, t];
+            let mut triangle = [0.0; 13];
+            for (node, l) in [0, 1, 4].into_iter().zip(lambda) {
+                triangle[node] = l * (2.0 * l - 1.0);
+            }
+            for (node, (i, j)) in [(5, (0, 1)), (9, (0, 2)), (10, (1, 2))] {
+                triangle[node] = 4.0 * lambda[i] * lambda[j];
+            }
+            for k in 0..13 {
+                assert!(
+                    (side[k] - triangle[k]).abs() < 1e-14,
+                    "N{k} at ({r}, 0, {t})"
+                );
+            }
+        }
+    }
+
     /// Past a cell's face the function is extended, and the extended hull holds it (the
     /// cell's own does not).
     #[test]
@@ -717,7 +912,11 @@ mod tests {
     /// the one it was measured on (and reaches it: the bound is not loose).
     #[test]
     fn the_lebesgue_bounds_hold() {
-        for shape in [Shape::QuadraticHexahedron, Shape::QuadraticWedge] {
+        for shape in [
+            Shape::QuadraticHexahedron,
+            Shape::QuadraticWedge,
+            Shape::QuadraticPyramid,
+        ] {
             let bound = shape.lebesgue().unwrap();
             let steps = 60;
             let mut worst: f64 = 0.0;

@@ -283,6 +283,7 @@ fn merge(listing: &Path, files: &[PathBuf]) -> Result<MeshData> {
             *merged.split_cells.entry(t).or_default() += n;
         }
         merged.skipped_cells += part.skipped_cells;
+        merged.polyhedron_tets += part.polyhedron_tets;
         node_base += part.nodes.len();
         cell_base += part.cell_counts.values().sum::<usize>() as u32;
     }

@@ -3,7 +3,8 @@
 //! - Node tags may be sparse and in any order; nodes are numbered in the order they are
 //!   stored, and elements refer to them by tag.
 //! - Elements are classified through their VTK cell types (so that counts, skipped cells and
-//!   refusals read as for VTK files): tetrahedra are kept, points, lines and surfaces
+//!   refusals read as for VTK files): tetrahedra are kept, hexahedra, prisms, pyramids and
+//!   their quadratic forms split ([`crate::mesh::split`]), points, lines and surfaces
 //!   skipped and counted, other volume elements refused with their types and counts.
 //! - `$NodeData` and `$ElementData` views become point and cell arrays named by the view's
 //!   first string tag. A view repeated at later time steps is named `NAME#STEP` (its integer
@@ -451,6 +452,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
             Ok(split::QUADRATIC_TETRA) => &GMSH_TETRA10_AS_VTK,
             Ok(split::QUADRATIC_HEXAHEDRON) => &GMSH_HEXAHEDRON20_AS_VTK,
             Ok(split::QUADRATIC_WEDGE) => &GMSH_WEDGE15_AS_VTK,
+            Ok(split::QUADRATIC_PYRAMID) => &GMSH_PYRAMID13_AS_VTK,
             _ => continue,
         };
         let first = elements.offsets[c] as usize;
@@ -476,12 +478,15 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
 /// (1,3) and (2,3) are Gmsh's 9 and 8; a 20-node hexahedron's edges (VTK: the bottom ring,
 /// the top ring, the verticals) are Gmsh's (0,1) (0,3) (0,4) (1,2) (1,5) (2,3) (2,6) (3,7)
 /// (4,5) (4,7) (5,6) (6,7); a 15-node wedge's (VTK: (0,1) (1,2) (2,0) (3,4) (4,5) (5,3) (0,3)
-/// (1,4) (2,5)) are Gmsh's (0,1) (0,2) (0,3) (1,2) (1,4) (2,5) (3,4) (3,5) (4,5).
+/// (1,4) (2,5)) are Gmsh's (0,1) (0,2) (0,3) (1,2) (1,4) (2,5) (3,4) (3,5) (4,5); a 13-node
+/// pyramid's (VTK: the base's ring (0,1) (1,2) (2,3) (3,0), then (0,4) (1,4) (2,4) (3,4)) are
+/// Gmsh's (0,1) (0,3) (0,4) (1,2) (1,4) (2,3) (2,4) (3,4).
 const GMSH_TETRA10_AS_VTK: [usize; 10] = [0, 1, 2, 3, 4, 5, 6, 7, 9, 8];
 const GMSH_HEXAHEDRON20_AS_VTK: [usize; 20] = [
     0, 1, 2, 3, 4, 5, 6, 7, 8, 11, 13, 9, 16, 18, 19, 17, 10, 12, 14, 15,
 ];
 const GMSH_WEDGE15_AS_VTK: [usize; 15] = [0, 1, 2, 3, 4, 5, 6, 9, 7, 12, 14, 13, 8, 10, 11];
+const GMSH_PYRAMID13_AS_VTK: [usize; 13] = [0, 1, 2, 3, 4, 5, 8, 10, 6, 7, 9, 11, 12];
 
 fn read_nodes_41(r: &mut Reader, data: &mut MeshData, table: &mut NodeTable) -> Result<()> {
     let blocks = r.count("the number of node blocks", 4, 20)?;

@@ -92,8 +92,11 @@ pub struct MeshData {
     pub cell_counts: CellCounts,
     /// Cells of dimension 0 to 2 (vertices, lines, boundary triangles), skipped.
     pub skipped_cells: usize,
-    /// Hexahedra, voxels, wedges, pyramids and quadratic tets split into tets, by VTK type.
+    /// Hexahedra, voxels, wedges, pyramids, polyhedra and quadratic cells split into tets,
+    /// by VTK type.
     pub split_cells: CellCounts,
+    /// The tets the polyhedra were split into (their number varies with their faces).
+    pub polyhedron_tets: usize,
     /// The split cells, whose own functions give the value inside their tets.
     pub parents: Vec<ParentCell>,
     /// Empty, or per tet: the index of its cell in `parents` ([`NO_PARENT`] for a tet
@@ -292,6 +295,8 @@ pub struct FieldMesh {
     pub skipped_cells: usize,
     /// Cells split into tets, by VTK type ([`crate::mesh::split`]).
     pub split_cells: CellCounts,
+    /// The tets the polyhedra were split into.
+    pub polyhedron_tets: usize,
     /// For node values on split cells: the cells whose own functions give the value.
     pub parents: Option<ParentReport>,
     /// Every array of the file, the chosen one included.
@@ -499,6 +504,7 @@ impl FieldMesh {
             cell_counts: data.cell_counts,
             skipped_cells: data.skipped_cells,
             split_cells: data.split_cells,
+            polyhedron_tets: data.polyhedron_tets,
             parents,
             arrays: data.arrays,
             times,

@@ -8,10 +8,12 @@
 //! COLOR_SCALARS, GLOBAL_IDS, PEDIGREE_IDS, lookup-table definitions, FIELD arrays, and
 //! VTK 9 METADATA blocks. `long`, `unsigned_long` and `vtkIdType` have a build-dependent
 //! width; in binary files the width (8 or 4 bytes) is inferred from what follows the block.
-//! Cells of dimension 0–2 are skipped and counted; volume cells other than tetrahedra are
-//! refused with their types and counts. POLYDATA files are read for their points and point
+//! Cells of dimension 0–2 are skipped and counted; hexahedra, voxels, wedges, pyramids,
+//! their quadratic forms and polyhedra (whose record is their face stream) are split
+//! ([`crate::mesh::split`]); other volume cells are refused with their types and counts. POLYDATA files are read for their points and point
 //! data (scattered samples); their VERTICES, LINES, POLYGONS and strips are counted.
 
+use std::collections::HashMap;
 use std::path::Path;
 
 use glam::DVec3;
@@ -544,9 +546,10 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
     Ok(data)
 }
 
-/// The tets of a cell list (n + 1 offsets into the connectivity, a VTK type per cell): tetra
-/// kept, cells of dimension 0 to 2 skipped and counted, other volume cells refused with their
-/// types and counts. `node_place(c, k)` locates the k-th node of cell c, `types_place` the
+/// The tets of a cell list (n + 1 offsets into the connectivity, a VTK type per cell; a
+/// polyhedron's connectivity is its face stream): tetra kept, the cells of
+/// [`crate::mesh::split`] split, cells of dimension 0 to 2 skipped and counted, other volume
+/// cells refused with their types and counts. `node_place(c, k)` locates the k-th node of cell c, `types_place` the
 /// cell types, for errors.
 pub(super) fn collect_tets(
     path: &Path,
@@ -557,9 +560,11 @@ pub(super) fn collect_tets(
 ) -> Result<()> {
     let mut refused = Vec::new();
     let original_nodes = data.nodes.len();
-    // The nodes of each split hexahedron (and whether it has 20), whose centre becomes a
-    // node.
-    let mut centres: Vec<([u32; MAX_NODES], bool)> = Vec::new();
+    // The nodes added at the centres of split hexahedra and polyhedra (and of polyhedra's
+    // larger faces), as weighted sums of their nodes.
+    let mut centres = Centres::default();
+    // The nodes at the centres of polyhedra's faces of 5 or more points, by their points.
+    let mut face_centres: HashMap<Vec<u64>, u32> = HashMap::new();
     for (c, &cell_type) in types.iter().enumerate() {
         let cell_type = u8::try_from(cell_type).map_err(|_| {
             Error::parse(
@@ -617,7 +622,10 @@ pub(super) fn collect_tets(
                 cell_type,
                 split::HEXAHEDRON | split::VOXEL | split::QUADRATIC_HEXAHEDRON
             ) {
-                centres.push((nodes, cell_type == split::QUADRATIC_HEXAHEDRON));
+                centres.push(centre_weights(
+                    &nodes,
+                    cell_type == split::QUADRATIC_HEXAHEDRON,
+                ));
             }
             let before = data.tets.len();
             split::split(cell_type, &nodes[..n], centre, &mut data.tets);
@@ -627,6 +635,37 @@ pub(super) fn collect_tets(
                 .map_err(|_| Error::unsupported(path, "more than 2^32 split cells"))?;
             data.parents.push(split::parent_cell(cell_type, nodes));
             data.tet_parents.extend(std::iter::repeat_n(parent, added));
+            *data.split_cells.entry(cell_type).or_default() += 1;
+        } else if cell_type == split::POLYHEDRON {
+            let faces = split::polyhedron_faces(&connectivity[a..b], original_nodes).map_err(
+                |(k, what)| {
+                    Error::parse(
+                        path,
+                        node_place(c, k),
+                        format!("cell {c} (a polyhedron): {what}"),
+                    )
+                },
+            )?;
+            let mut vertices: Vec<u64> = faces.concat();
+            vertices.sort_unstable();
+            vertices.dedup();
+            let centre = (original_nodes + centres.len()) as u32;
+            centres.push_mean(vertices.into_iter());
+            let mut face_centre = |face: &[u64]| {
+                let mut key: Vec<u64> = face.to_vec();
+                key.sort_unstable();
+                *face_centres.entry(key).or_insert_with(|| {
+                    centres.push_mean(face.iter().copied());
+                    (original_nodes + centres.len() - 1) as u32
+                })
+            };
+            let before = data.tets.len();
+            split::split_polyhedron(&faces, centre, &mut face_centre, &mut data.tets);
+            let added = data.tets.len() - before;
+            data.tet_cells.extend(std::iter::repeat_n(c as u32, added));
+            data.tet_parents
+                .extend(std::iter::repeat_n(NO_PARENT, added));
+            data.polyhedron_tets += added;
             *data.split_cells.entry(cell_type).or_default() += 1;
         } else if is_lower_dimensional(cell_type) {
             data.skipped_cells += 1;
@@ -640,14 +679,17 @@ pub(super) fn collect_tets(
             .cell_counts
             .iter()
             .filter(|&(&t, _)| {
-                t != TETRA && !is_lower_dimensional(t) && split::node_count(t).is_none()
+                t != TETRA
+                    && t != split::POLYHEDRON
+                    && !is_lower_dimensional(t)
+                    && split::node_count(t).is_none()
             })
             .map(|(&t, &n)| format!("{n} {} (type {t})", cell_type_name(t)))
             .collect();
         return Err(Error::unsupported(
             path,
             format!(
-                "cells other than tetrahedra, hexahedra, voxels, wedges, pyramids and the quadratic tetrahedra (10-node), hexahedra (20-node) and wedges (15-node) are not supported yet: {} (and {} tetra); split them into tetrahedra first",
+                "cells other than tetrahedra, hexahedra, voxels, wedges, pyramids, polyhedra and the quadratic tetrahedra (10-node), hexahedra (20-node), wedges (15-node) and pyramids (13-node) are not supported yet: {} (and {} tetra); split them into tetrahedra first",
                 listed.join(", "),
                 data.cell_counts.get(&TETRA).copied().unwrap_or(0)
             ),
@@ -675,25 +717,53 @@ fn centre_weights(
     })
 }
 
-/// The centre nodes of split hexahedra ([`centre_weights`]), and every point array (of the
-/// file's node count) given the value there.
-fn add_centres(
-    data: &mut MeshData,
-    original: usize,
-    centres: &[([u32; MAX_NODES], bool)],
-) -> Result<()> {
-    if centres.is_empty() {
+/// The nodes added at the centres of split hexahedra and polyhedra, each a weighted sum of
+/// the cell's nodes (position and values alike).
+#[derive(Default)]
+struct Centres {
+    weights: Vec<(u32, f64)>,
+    /// Per centre, the end of its weights.
+    ends: Vec<usize>,
+}
+
+impl Centres {
+    fn len(&self) -> usize {
+        self.ends.len()
+    }
+
+    fn push(&mut self, weights: impl IntoIterator<Item = (u32, f64)>) {
+        self.weights.extend(weights);
+        self.ends.push(self.weights.len());
+    }
+
+    /// A centre at the mean of `nodes`.
+    fn push_mean(&mut self, nodes: impl ExactSizeIterator<Item = u64>) {
+        let weight = 1.0 / nodes.len() as f64;
+        self.push(nodes.map(|n| (n as u32, weight)));
+    }
+
+    fn iter(&self) -> impl Iterator<Item = &[(u32, f64)]> {
+        let starts = std::iter::once(0).chain(self.ends.iter().copied());
+        starts.zip(&self.ends).map(|(a, &b)| &self.weights[a..b])
+    }
+}
+
+/// The centre nodes of split hexahedra and polyhedra, and every point array (of the file's
+/// node count) given the value there.
+fn add_centres(data: &mut MeshData, original: usize, centres: &Centres) -> Result<()> {
+    if centres.len() == 0 {
         return Ok(());
     }
     if original + centres.len() > u32::MAX as usize {
         return Err(Error::InvalidMesh(format!(
-            "{original} nodes and {} hexahedron centres are more than 2^32",
+            "{original} nodes and {} cell centres are more than 2^32",
             centres.len()
         )));
     }
-    for (nodes, quadratic) in centres {
-        let centre: DVec3 = centre_weights(nodes, *quadratic)
-            .map(|(n, w)| w * data.nodes[n as usize])
+    for weights in centres.iter() {
+        let centre: DVec3 = weights
+            .iter()
+            .map(|&(n, w)| w * data.nodes[n as usize])
             .sum();
         data.nodes.push(centre);
     }
@@ -702,10 +772,11 @@ fn add_centres(
             continue;
         }
         let c = array.components;
-        for (nodes, quadratic) in centres {
+        for weights in centres.iter() {
             for k in 0..c {
-                let value = centre_weights(nodes, *quadratic)
-                    .map(|(n, w)| w * array.values[n as usize * c + k])
+                let value = weights
+                    .iter()
+                    .map(|&(n, w)| w * array.values[n as usize * c + k])
                     .sum::<f64>();
                 array.values.push(value);
             }

@@ -1,8 +1,11 @@
 //! VTK XML UnstructuredGrid (`.vtu`): points (Float32 or Float64), cells (connectivity,
 //! offsets and types of any integer type), point and cell arrays, in every encoding that
 //! [`super::vtk_xml`] decodes. Pieces are appended one after the other (their node numbers
-//! shifted; nodes shared between pieces are not welded). Cells are classified as in the
-//! legacy reader: tets kept, cells of dimension 0 to 2 skipped and counted, other volume
+//! shifted; nodes shared between pieces are not welded). Polyhedra's faces are read from
+//! either layout (VTK 9.0–9.3's `faces` and `faceoffsets`, VTK 9.4's `face_connectivity`,
+//! `face_offsets`, `polyhedron_to_faces` and `polyhedron_offsets`) into the legacy face
+//! stream. Cells are then classified as in the legacy reader: tets kept, the cells of
+//! [`crate::mesh::split`] split, cells of dimension 0 to 2 skipped and counted, other volume
 //! cells refused with their types and counts.
 
 use std::path::Path;
@@ -13,6 +16,7 @@ use super::vtk_legacy::collect_tets;
 use super::vtk_xml::{Section, parse_document};
 use super::{Association, DataArray, MeshData, read_file};
 use crate::error::{Error, Place, Result};
+use crate::mesh::split;
 
 pub fn read(path: &Path) -> Result<MeshData> {
     let bytes = read_file(path)?;
@@ -106,32 +110,34 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
                     )
                 })
         };
-        if in_piece(Section::Cells).any(|a| a.name == "faces") {
-            return Err(Error::unsupported(
-                path,
-                format!("Piece {p}: polyhedron cells (faces) are not supported yet"),
-            ));
-        }
+        let has = |name: &str| in_piece(Section::Cells).any(|a| a.name == name);
+        // Integers of a Cells array; `signed` admits -1 (the old layout's "no faces").
+        let read_integers =
+            |name: &str, count: Option<usize>, signed: bool| -> Result<(Vec<i64>, usize, usize)> {
+                let entry = cell_array(name)?;
+                let (values, start) = document.values(path, entry, count)?;
+                let width = entry.scalar.width();
+                let lowest = if signed { -1.0 } else { 0.0 };
+                let list = values
+                    .iter()
+                    .enumerate()
+                    .map(|(i, &v)| {
+                        if v >= lowest && v.fract() == 0.0 && v < 2f64.powi(53) {
+                            Ok(v as i64)
+                        } else {
+                            Err(Error::parse(
+                                path,
+                                Place::Byte(start + i * width),
+                                format!("{name} entry {i} is {v}, not an index"),
+                            ))
+                        }
+                    })
+                    .collect::<Result<Vec<i64>>>()?;
+                Ok((list, start, width))
+            };
         let integers = |name: &str, count: Option<usize>| -> Result<(Vec<u64>, usize, usize)> {
-            let entry = cell_array(name)?;
-            let (values, start) = document.values(path, entry, count)?;
-            let width = entry.scalar.width();
-            let list = values
-                .iter()
-                .enumerate()
-                .map(|(i, &v)| {
-                    if v >= 0.0 && v.fract() == 0.0 && v < 2f64.powi(53) {
-                        Ok(v as u64)
-                    } else {
-                        Err(Error::parse(
-                            path,
-                            Place::Byte(start + i * width),
-                            format!("{name} entry {i} is {v}, not an index"),
-                        ))
-                    }
-                })
-                .collect::<Result<Vec<u64>>>()?;
-            Ok((list, start, width))
+            let (list, start, width) = read_integers(name, count, false)?;
+            Ok((list.into_iter().map(|v| v as u64).collect(), start, width))
         };
         let (ends, ends_at, _) = integers("offsets", Some(n_cells))?;
         let (cell_types, types_at, _) = integers("types", Some(n_cells))?;
@@ -161,14 +167,69 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
                 ),
             ));
         }
-        let shift = connectivity.len() as u64;
+        let faces = if cell_types.contains(&(split::POLYHEDRON as u64)) {
+            let shape = (n_points, n_cells, base);
+            let faces = if has("faces") {
+                let (streams, at, width) = read_integers("faces", None, false)?;
+                let (ends, ends_at, _) = read_integers("faceoffsets", Some(n_cells), true)?;
+                let faces = (streams, Place::Byte(at), width);
+                PieceFaces::old_layout(path, p, shape, faces, (&ends, Place::Byte(ends_at)))?
+            } else if has("face_connectivity") {
+                let array = |name: &str| -> Result<(Vec<u64>, Place, usize)> {
+                    let (list, at, width) = integers(name, None)?;
+                    Ok((list, Place::Byte(at), width))
+                };
+                PieceFaces::new_layout(
+                    path,
+                    p,
+                    shape,
+                    [
+                        array("face_connectivity")?,
+                        array("face_offsets")?,
+                        array("polyhedron_to_faces")?,
+                        array("polyhedron_offsets")?,
+                    ],
+                )?
+            } else {
+                return Err(Error::parse(
+                    path,
+                    Place::Byte(piece.at),
+                    format!(
+                        "Piece {p} has polyhedron cells but its Cells give no faces ('faces' and 'faceoffsets', or 'face_connectivity', 'face_offsets', 'polyhedron_to_faces' and 'polyhedron_offsets')"
+                    ),
+                ));
+            };
+            Some(faces)
+        } else {
+            None
+        };
         let mut start_of_cell = 0;
-        for &end in &ends {
-            offsets.push(shift + end);
-            cell_places.push((nodes_at + start_of_cell as usize * node_width, node_width));
+        for (c, &end) in ends.iter().enumerate() {
+            // A polyhedron's connectivity becomes its face stream, as in legacy files.
+            match faces
+                .as_ref()
+                .filter(|_| cell_types[c] == split::POLYHEDRON as u64)
+            {
+                Some(faces) => {
+                    let (stream, place) = faces.stream(c).ok_or_else(|| {
+                        Error::parse(
+                            path,
+                            types_place,
+                            format!("Piece {p}: cell {c} is a polyhedron but has no faces"),
+                        )
+                    })?;
+                    connectivity.extend_from_slice(stream);
+                    cell_places.push(place);
+                }
+                None => {
+                    let cell = &nodes[start_of_cell as usize..end as usize];
+                    connectivity.extend(cell.iter().map(|&n| n + base));
+                    cell_places.push((nodes_at + start_of_cell as usize * node_width, node_width));
+                }
+            }
+            offsets.push(connectivity.len() as u64);
             start_of_cell = end;
         }
-        connectivity.extend(nodes.iter().map(|&n| n + base));
         types.extend(cell_types);
         for (section, association, tuples) in [
             (Section::PointData, Association::Point, n_points),
@@ -281,4 +342,196 @@ pub fn write(
         out.write_all(&vec![10u8; tets.len()])?;
         out.write_all(b"\n  </AppendedData>\n</VTKFile>\n")
     })
+}
+
+/// The faces of a piece's polyhedra, from either of VTK's layouts, as face streams (the
+/// legacy layout: the number of faces, then each face's number of points and their
+/// indices), indices shifted by the nodes of the pieces before.
+struct PieceFaces {
+    streams: Vec<u64>,
+    /// Per cell: its stream's range (empty: no faces) and where it was read, as the byte of
+    /// its first entry and the width of one (0 where entries are not laid out in order).
+    cells: Vec<((usize, usize), (usize, usize))>,
+}
+
+impl PieceFaces {
+    /// Cell c's face stream and where it was read, None if it has no faces.
+    fn stream(&self, c: usize) -> Option<(&[u64], (usize, usize))> {
+        let ((a, b), place) = self.cells[c];
+        (b > a).then(|| (&self.streams[a..b], place))
+    }
+
+    /// VTK 9.0–9.3's layout: `faces`, every polyhedron's face stream one after the other, and
+    /// `faceoffsets`, per cell the end of its stream or -1.
+    fn old_layout(
+        path: &Path,
+        p: usize,
+        (n_points, n_cells, base): (usize, usize, u64),
+        (faces, faces_at, width): (Vec<i64>, Place, usize),
+        (ends, ends_at): (&[i64], Place),
+    ) -> Result<PieceFaces> {
+        let byte = |place: Place, i: usize| match place {
+            Place::Byte(at) => at + i * width,
+            _ => 0,
+        };
+        let mut out = PieceFaces {
+            streams: Vec::with_capacity(faces.len()),
+            cells: Vec::with_capacity(n_cells),
+        };
+        let mut start = 0usize;
+        for (c, &end) in ends.iter().enumerate() {
+            if end < 0 {
+                out.cells.push(((0, 0), (0, 0)));
+                continue;
+            }
+            let end = end as usize;
+            if end < start || end > faces.len() {
+                return Err(Error::parse(
+                    path,
+                    ends_at,
+                    format!(
+                        "Piece {p}: faceoffsets entry {c} is {end}, outside {start}..={}",
+                        faces.len()
+                    ),
+                ));
+            }
+            let first = out.streams.len();
+            let stream = &faces[start..end];
+            // Shift the point indices, not the counts: entry 0 is the number of faces, and
+            // each face's point count comes after the previous face's points.
+            let mut next_count = 1;
+            for (i, &v) in stream.iter().enumerate() {
+                let v = v as u64;
+                let is_count = i == 0 || i == next_count;
+                if i == next_count {
+                    next_count = (i + 1).saturating_add(v as usize);
+                }
+                if is_count {
+                    out.streams.push(v);
+                    continue;
+                }
+                if v >= n_points as u64 {
+                    return Err(Error::parse(
+                        path,
+                        Place::Byte(byte(faces_at, start + i)),
+                        format!(
+                            "Piece {p}: cell {c}'s faces reference point {v} but the piece has {n_points} points"
+                        ),
+                    ));
+                }
+                out.streams.push(v + base);
+            }
+            out.cells
+                .push(((first, out.streams.len()), (byte(faces_at, start), width)));
+            start = end;
+        }
+        Ok(out)
+    }
+
+    /// VTK 9.4's layout: `face_connectivity` with `face_offsets` (each face's end), and
+    /// `polyhedron_to_faces` with `polyhedron_offsets` (each cell's end among them).
+    fn new_layout(
+        path: &Path,
+        p: usize,
+        (n_points, n_cells, base): (usize, usize, u64),
+        [points, face_ends, to_faces, cell_ends]: [(Vec<u64>, Place, usize); 4],
+    ) -> Result<PieceFaces> {
+        let byte = |(_, place, width): &(Vec<u64>, Place, usize), i: usize| match place {
+            Place::Byte(at) => Place::Byte(at + i * width),
+            other => *other,
+        };
+        let ends_within = |name: &str, array: &(Vec<u64>, Place, usize), limit: usize| {
+            let mut previous = 0;
+            for (i, &end) in array.0.iter().enumerate() {
+                if end < previous || end as usize > limit {
+                    return Err(Error::parse(
+                        path,
+                        byte(array, i),
+                        format!(
+                            "Piece {p}: {name} entry {i} is {end}, outside {previous}..={limit}"
+                        ),
+                    ));
+                }
+                previous = end;
+            }
+            Ok(())
+        };
+        ends_within("face_offsets", &face_ends, points.0.len())?;
+        ends_within("polyhedron_offsets", &cell_ends, to_faces.0.len())?;
+        if cell_ends.0.len() != n_cells {
+            return Err(Error::parse(
+                path,
+                cell_ends.1,
+                format!(
+                    "Piece {p}: polyhedron_offsets has {} entries for {n_cells} cells",
+                    cell_ends.0.len()
+                ),
+            ));
+        }
+        if let Some(i) = points.0.iter().position(|&n| n >= n_points as u64) {
+            return Err(Error::parse(
+                path,
+                byte(&points, i),
+                format!(
+                    "Piece {p}: face_connectivity entry {i} references point {} but the piece has {n_points} points",
+                    points.0[i]
+                ),
+            ));
+        }
+        let n_faces = face_ends.0.len();
+        let face = |f: usize| {
+            let start = if f == 0 {
+                0
+            } else {
+                face_ends.0[f - 1] as usize
+            };
+            &points.0[start..face_ends.0[f] as usize]
+        };
+        let mut out = PieceFaces {
+            streams: Vec::new(),
+            cells: Vec::with_capacity(n_cells),
+        };
+        // How many polyhedra use each face: at most two, which bounds the streams by the
+        // arrays' own sizes.
+        let mut uses = vec![0u8; n_faces];
+        let mut start = 0;
+        for &end in &cell_ends.0 {
+            let (a, end) = (start, end as usize);
+            start = end;
+            let first = out.streams.len();
+            if end > a {
+                out.streams.push((end - a) as u64);
+            }
+            for i in a..end {
+                let f = to_faces.0[i] as usize;
+                if f >= n_faces {
+                    return Err(Error::parse(
+                        path,
+                        byte(&to_faces, i),
+                        format!(
+                            "Piece {p}: polyhedron_to_faces entry {i} is face {f} but there are {n_faces}"
+                        ),
+                    ));
+                }
+                uses[f] += 1;
+                if uses[f] > 2 {
+                    return Err(Error::parse(
+                        path,
+                        byte(&to_faces, i),
+                        format!(
+                            "Piece {p}: polyhedron_to_faces entry {i} uses face {f} a third time (a face bounds at most two cells)"
+                        ),
+                    ));
+                }
+                out.streams.push(face(f).len() as u64);
+                out.streams.extend(face(f).iter().map(|&n| n + base));
+            }
+            let at = match byte(&to_faces, a) {
+                Place::Byte(at) => at,
+                _ => 0,
+            };
+            out.cells.push(((first, out.streams.len()), (at, 0)));
+        }
+        Ok(out)
+    }
 }

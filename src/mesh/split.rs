@@ -1,4 +1,5 @@
-//! Conforming splits of hexahedra, voxels, wedges, pyramids and quadratic tets into tets.
+//! Conforming splits of hexahedra, voxels, wedges, pyramids and their quadratic forms into
+//! tets.
 //!
 //! Every quad face is cut by the diagonal through its vertex of smallest global index, a
 //! rule both cells sharing the face apply alike, so the tets of neighbouring cells meet face
@@ -10,8 +11,16 @@
 //!   to it (12 tets); the centre takes the cell's own value there (the mean of the corner
 //!   values for a linear one, -1/4 of the corners' plus 1/4 of the mid-edge nodes' for a
 //!   20-node one);
-//! - quadratic tetra (10 nodes): the tet of its corners; a quadratic hexahedron (20 nodes)
-//!   or wedge (15 nodes): split as the linear cell of its corners. Their mid-edge nodes carry
+//! - polyhedron (faces given): a node added at the mean of its vertices, and one at the mean
+//!   of each face's vertices where the face has 5 or more (shared by the two cells on it);
+//!   each takes the mean of those vertices' values. Triangles are joined to the cell's node
+//!   as they are, quads cut as above, larger faces fanned from their own node (so that
+//!   collinear vertices, where a neighbour's edge was split, make no flat tet). The value
+//!   inside is linear per tet, not VTK's mean value coordinates: exact for a linear field,
+//!   the split shows for others. The cell is taken as star-shaped about its node, as CFD
+//!   cells are;
+//! - quadratic tetra (10 nodes): the tet of its corners; a quadratic hexahedron (20 nodes),
+//!   wedge (15 nodes) or pyramid (13 nodes): split as the linear cell of its corners. Their mid-edge nodes carry
 //!   their functions, not their geometry: a curved one is walked straight.
 //!
 //! The split serves the walk and the point location. The value inside each tet is that of
@@ -30,6 +39,8 @@ pub const PYRAMID: u8 = 14;
 pub const QUADRATIC_TETRA: u8 = 24;
 pub const QUADRATIC_HEXAHEDRON: u8 = 25;
 pub const QUADRATIC_WEDGE: u8 = 26;
+pub const QUADRATIC_PYRAMID: u8 = 27;
+pub const POLYHEDRON: u8 = 42;
 
 /// A voxel's nodes (x fastest, then y, then z) in hexahedron order (cyclic around each face).
 const VOXEL_AS_HEXAHEDRON: [usize; 8] = [0, 1, 3, 2, 4, 5, 7, 6];
@@ -43,6 +54,7 @@ pub fn node_count(cell_type: u8) -> Option<usize> {
         QUADRATIC_TETRA => Some(10),
         QUADRATIC_HEXAHEDRON => Some(20),
         QUADRATIC_WEDGE => Some(15),
+        QUADRATIC_PYRAMID => Some(13),
         _ => None,
     }
 }
@@ -66,7 +78,7 @@ fn pyramid(base: [u32; 4], apex: u32) -> [[u32; 4]; 2] {
 /// The number of tets [`split`] makes of a cell of a splittable type.
 pub fn tets_per_cell(cell_type: u8) -> usize {
     match cell_type {
-        PYRAMID => 2,
+        PYRAMID | QUADRATIC_PYRAMID => 2,
         WEDGE | QUADRATIC_WEDGE => 3,
         QUADRATIC_TETRA => 1,
         HEXAHEDRON | VOXEL | QUADRATIC_HEXAHEDRON => 12,
@@ -84,7 +96,7 @@ pub const QUADRATIC_TETRA_EDGES: [(usize, usize); 6] =
 pub fn split(cell_type: u8, v: &[u32], centre: u32, out: &mut Vec<[u32; 4]>) {
     match cell_type {
         QUADRATIC_TETRA => out.push([v[0], v[1], v[2], v[3]]),
-        PYRAMID => out.extend(pyramid([v[0], v[1], v[2], v[3]], v[4])),
+        PYRAMID | QUADRATIC_PYRAMID => out.extend(pyramid([v[0], v[1], v[2], v[3]], v[4])),
         WEDGE | QUADRATIC_WEDGE => {
             let k = (0..6).min_by_key(|&i| v[i]).expect("six nodes");
             // Relabel so that the smallest vertex is a0: rotate, and swap the two
@@ -117,6 +129,107 @@ pub fn split(cell_type: u8, v: &[u32], centre: u32, out: &mut Vec<[u32; 4]>) {
     }
 }
 
+/// The faces of a polyhedron from VTK's face stream: the number of faces, then each face as
+/// its number of points and their indices. Checked: at least 4 faces, each of at least 3
+/// distinct points below `points`, the stream used up exactly, and each edge on exactly two
+/// faces (a closed surface, so that its tets leave no gap). The error gives the stream entry
+/// where it shows.
+pub fn polyhedron_faces(stream: &[u64], points: usize) -> Result<Vec<&[u64]>, (usize, String)> {
+    let count = |k: usize, what: &str| {
+        stream
+            .get(k)
+            .map(|&n| n as usize)
+            .ok_or_else(|| (k, format!("the face stream ends before {what}")))
+    };
+    let n_faces = count(0, "the number of faces")?;
+    if n_faces < 4 {
+        return Err((0, format!("{n_faces} faces (a polyhedron has at least 4)")));
+    }
+    let mut faces = Vec::new();
+    let mut k = 1;
+    for f in 0..n_faces {
+        let n = count(k, &format!("face {f}'s point count"))?;
+        if n < 3 || n > stream.len() - k - 1 {
+            return Err((
+                k,
+                format!(
+                    "face {f} has {n} points ({} entries remain in the stream)",
+                    stream.len() - k - 1
+                ),
+            ));
+        }
+        let face = &stream[k + 1..k + 1 + n];
+        for (i, v) in face.iter().enumerate() {
+            if *v >= points as u64 {
+                return Err((
+                    k + 1 + i,
+                    format!("face {f} references point {v} but the file has {points} points"),
+                ));
+            }
+            if face[..i].contains(v) {
+                return Err((k + 1 + i, format!("face {f} lists point {v} twice")));
+            }
+        }
+        faces.push(face);
+        k += 1 + n;
+    }
+    if k != stream.len() {
+        return Err((
+            k,
+            format!(
+                "the {n_faces} faces end at entry {k} but the stream has {}",
+                stream.len()
+            ),
+        ));
+    }
+    let mut edges: Vec<(u64, u64)> = faces
+        .iter()
+        .flat_map(|face| {
+            (0..face.len()).map(|i| {
+                let (a, b) = (face[i], face[(i + 1) % face.len()]);
+                (a.min(b), a.max(b))
+            })
+        })
+        .collect();
+    edges.sort_unstable();
+    for run in edges.chunk_by(|x, y| x == y) {
+        if run.len() != 2 {
+            let (a, b) = run[0];
+            return Err((
+                0,
+                format!(
+                    "the faces are not closed: edge ({a}, {b}) is on {} of them (2 expected)",
+                    run.len()
+                ),
+            ));
+        }
+    }
+    Ok(faces)
+}
+
+/// The tets of a polyhedron with `faces` (node indices, as [`polyhedron_faces`] checked
+/// them) around the node `centre`: a triangle joined to it, a quad cut through its smallest
+/// vertex ([`quad`]), a larger face fanned from its own node `face_centre(face)`; so a face
+/// shared with another cell is cut alike from both sides.
+pub fn split_polyhedron(
+    faces: &[&[u64]],
+    centre: u32,
+    face_centre: &mut dyn FnMut(&[u64]) -> u32,
+    out: &mut Vec<[u32; 4]>,
+) {
+    for &face in faces {
+        let at = |i: usize| face[i % face.len()] as u32;
+        match face.len() {
+            3 => out.push([at(0), at(1), at(2), centre]),
+            4 => out.extend(pyramid([at(0), at(1), at(2), at(3)], centre)),
+            n => {
+                let middle = face_centre(face);
+                out.extend((0..n).map(|i| [at(i), at(i + 1), middle, centre]));
+            }
+        }
+    }
+}
+
 /// The parent cell of a splittable cell of `cell_type` with nodes `v` (VTK order; a voxel's
 /// put in hexahedron order).
 pub fn parent_cell(cell_type: u8, v: [u32; MAX_NODES]) -> ParentCell {
@@ -127,6 +240,7 @@ pub fn parent_cell(cell_type: u8, v: [u32; MAX_NODES]) -> ParentCell {
         QUADRATIC_TETRA => Shape::QuadraticTetra,
         QUADRATIC_HEXAHEDRON => Shape::QuadraticHexahedron,
         QUADRATIC_WEDGE => Shape::QuadraticWedge,
+        QUADRATIC_PYRAMID => Shape::QuadraticPyramid,
         _ => unreachable!("only splittable types have parents"),
     };
     let nodes = if cell_type == VOXEL {

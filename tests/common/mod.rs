@@ -133,6 +133,7 @@ pub fn field_on(mesh: TetMesh, value: impl Fn(DVec3) -> f64) -> meshhaze::io::Fi
         cell_counts: Default::default(),
         skipped_cells: 0,
         split_cells: Default::default(),
+        polyhedron_tets: 0,
         parents: None,
         arrays: Vec::new(),
         times: Default::default(),
