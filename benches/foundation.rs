@@ -91,6 +91,15 @@ fn foundation(c: &mut Criterion) {
                 .count()
         })
     });
+    group.bench_function("point_location_interleaved", |b| {
+        b.iter(|| {
+            index
+                .locate_many(mesh, &points)
+                .iter()
+                .filter(|t| t.is_some())
+                .count()
+        })
+    });
 
     // Camera-like rays from outside through the box: count tet crossings per run.
     let rays = common::camera_like_rays(&mut rng, &bounds, 2_000);

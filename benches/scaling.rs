@@ -53,6 +53,15 @@ fn scaling(c: &mut Criterion) {
                     .count()
             })
         });
+        group.bench_function(BenchmarkId::new("point_location_interleaved", n), |b| {
+            b.iter(|| {
+                index
+                    .locate_many(&mesh, &points)
+                    .iter()
+                    .filter(|t| t.is_some())
+                    .count()
+            })
+        });
         let rays = common::camera_like_rays(&mut rng, &bounds, 500);
         let walker = TetWalker::new(&mesh, &values, &index);
         let crossings = common::tet_crossings(&walker, &rays);

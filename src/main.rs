@@ -527,7 +527,7 @@ fn info(args: &InfoArgs) -> anyhow::Result<()> {
         peak_memory_bytes().map_or("unknown".into(), format_bytes)
     );
     println!(
-        "time: read {:.3} s, orientation + adjacency {:.3} s, BVHs {:.3} s",
+        "time: read {:.3} s, mesh (field, Hilbert renumbering, orientation, adjacency) {:.3} s, BVHs {:.3} s",
         loaded.times.read.as_secs_f64(),
         loaded.times.mesh.as_secs_f64(),
         index_time.as_secs_f64()

@@ -97,3 +97,69 @@ fn locate_all_returns_every_tet_around_a_vertex() {
     assert_eq!(found, brute);
     assert_eq!(found.len(), 24);
 }
+
+/// A walk from a hint ends where a located one does: from the previous point's tet (nearby
+/// queries), from a tet far away, and for points outside or in a hole (a walk from the hint
+/// that cannot reach p starts again from the seed), far from the origin too.
+#[test]
+fn location_from_a_hint_agrees_with_brute_force() {
+    for (offset, hole) in [(DVec3::ZERO, false), (DVec3::new(1e6, -1e6, 1e6), true)] {
+        let mut lattice = Lattice::new(6, 1.0 / 8.0).jitter(0.15, 19).offset(offset);
+        if hole {
+            lattice = lattice.hole();
+        }
+        let mesh = lattice.mesh();
+        let index = MeshIndex::build(&mesh);
+        let mut rng = StdRng::seed_from_u64(4);
+        let b = mesh.bounds();
+        let grown = meshhaze::geometry::Bounds {
+            min: b.min - 0.1,
+            max: b.max + 0.1,
+        };
+        let mut previous = None;
+        for i in 0..4000 {
+            let p = random_point_in(&mut rng, &grown);
+            let near = if i % 2 == 0 {
+                previous
+            } else {
+                Some(rng.random_range(0..mesh.tet_count() as u32))
+            };
+            let t = index.locate_near(&mesh, p, near);
+            if let Some(t) = t {
+                assert!(tet_contains(&mesh, t, p), "tet {t} does not contain {p}");
+            }
+            assert_eq!(t.is_some(), brute_contains(&mesh, p), "at {p}");
+            previous = t.or(previous);
+        }
+    }
+}
+
+/// The interleaved batch finds, point by point, the same tet as one query at a time (the
+/// same walks from the same seeds), with holes, far from the origin, outside and on the
+/// mesh's vertices, edges and faces.
+#[test]
+fn interleaved_location_finds_what_single_queries_find() {
+    for (offset, hole) in [(DVec3::ZERO, false), (DVec3::new(1e6, -1e6, 1e6), true)] {
+        let mut lattice = Lattice::new(6, 1.0 / 8.0).jitter(0.15, 23).offset(offset);
+        if hole {
+            lattice = lattice.hole();
+        }
+        let mesh = lattice.mesh();
+        let index = MeshIndex::build(&mesh);
+        let mut rng = StdRng::seed_from_u64(5);
+        let b = mesh.bounds();
+        let grown = meshhaze::geometry::Bounds {
+            min: b.min - 0.1,
+            max: b.max + 0.1,
+        };
+        let mut points: Vec<DVec3> = (0..3000)
+            .map(|_| random_point_in(&mut rng, &grown))
+            .collect();
+        points.extend(special_points(&mesh));
+        let found = index.locate_many(&mesh, &points);
+        assert!(found.iter().any(|t| t.is_none()) && found.iter().any(|t| t.is_some()));
+        for (&p, &t) in points.iter().zip(&found) {
+            assert_eq!(t, index.locate(&mesh, p), "at {p}");
+        }
+    }
+}

@@ -9,6 +9,8 @@
 //!   BVH (obvhs BVH2, PLOC, over the tets' padded boxes), whose answer is exact too. Either
 //!   way the tet returned contains p; which of several tets sharing a face is returned may
 //!   differ between the two.
+//! - A caller whose queries come close together (a grid's voxels along a row) may start the
+//!   walk at the previous answer instead ([`TetLocator::locate_near`]).
 //!
 //! p is in tet (v0, v1, v2, v3) when replacing any one vertex by p keeps the orientation
 //! non-negative: orient3d(.., p, ..) >= 0 for all four (exact predicates). The test is
@@ -37,6 +39,56 @@ pub fn tet_contains(mesh: &TetMesh, t: u32, p: DVec3) -> bool {
 
 /// Steps a walk may take before the BVH answers instead.
 pub const MAX_WALK: usize = 48;
+
+/// Queries [`TetLocator::locate_many`] walks at once.
+const LANES: usize = 8;
+
+/// What one step of a walk towards p found in tet t.
+enum WalkStep {
+    /// t is non-degenerate and contains p.
+    Found,
+    /// p lies beyond a face of t (or t is flat): the tet across it.
+    Next(u32),
+    /// That face is on the boundary.
+    Stopped,
+}
+
+/// Step `step` of a visibility walk towards p, in tet t: through the first face (from a
+/// start that rotates with the step) that p lies strictly beyond, by the exact orientation
+/// of p against it.
+#[inline]
+fn walk_step(mesh: &TetMesh, t: u32, p: DVec3, step: usize) -> WalkStep {
+    let v = mesh.tet_points(t);
+    let beyond = (0..4).map(|k| (k + step) & 3).find(|&f| {
+        let mut w = v;
+        w[f] = p;
+        orient3d(w[0], w[1], w[2], w[3]) < 0.0
+    });
+    let face = match beyond {
+        None if mesh.degenerate_tets().binary_search(&t).is_err() => return WalkStep::Found,
+        // A flat tet "contains" points off its plane: step through it.
+        None => step & 3,
+        Some(face) => face,
+    };
+    match mesh.neighbour(crate::mesh::FaceRef {
+        tet: t,
+        face: face as u8,
+    }) {
+        Some(next) => WalkStep::Next(next.tet),
+        None => WalkStep::Stopped,
+    }
+}
+
+/// One walk of [`TetLocator::locate_many`]: its query, the tet it is in, its step there, and
+/// whether that tet's nodes were asked of memory yet.
+#[derive(Clone, Copy)]
+struct Lane {
+    query: usize,
+    p: DVec3,
+    tet: u32,
+    step: usize,
+    nodes_asked: bool,
+}
 
 /// A grid of seed tets (jump) and a BVH over the non-degenerate tets of a mesh.
 pub struct TetLocator {
@@ -140,33 +192,15 @@ impl TetLocator {
         }
     }
 
-    /// The walk from the seed tet of p's cell to a non-degenerate tet containing p, or None
-    /// (no seed, the boundary reached, or too many steps).
-    fn walk_to(&self, mesh: &TetMesh, p: DVec3) -> Option<u32> {
-        let mut t = self.seeds.seed(p)?;
-        let degenerate = mesh.degenerate_tets();
+    /// The walk from tet `start` to a non-degenerate tet containing p, or None (the
+    /// boundary reached, or too many steps).
+    fn walk_from(&self, mesh: &TetMesh, start: u32, p: DVec3) -> Option<u32> {
+        let mut t = start;
         for step in 0..MAX_WALK {
-            let v = mesh.tet_points(t);
-            let mut beyond = None;
-            for k in 0..4 {
-                let f = (k + step) & 3;
-                let mut w = v;
-                w[f] = p;
-                if orient3d(w[0], w[1], w[2], w[3]) < 0.0 {
-                    beyond = Some(f as u8);
-                    break;
-                }
-            }
-            match beyond {
-                None if degenerate.binary_search(&t).is_err() => return Some(t),
-                // A flat tet "contains" points off its plane: step through it.
-                None => {
-                    let f = (step & 3) as u8;
-                    t = mesh
-                        .neighbour(crate::mesh::FaceRef { tet: t, face: f })?
-                        .tet;
-                }
-                Some(face) => t = mesh.neighbour(crate::mesh::FaceRef { tet: t, face })?.tet,
+            match walk_step(mesh, t, p, step) {
+                WalkStep::Found => return Some(t),
+                WalkStep::Next(next) => t = next,
+                WalkStep::Stopped => return None,
             }
         }
         None
@@ -188,9 +222,82 @@ impl TetLocator {
 
     /// A tet that contains p, or None outside the mesh.
     pub fn locate(&self, mesh: &TetMesh, p: DVec3) -> Option<u32> {
-        if let Some(t) = self.walk_to(mesh, p) {
-            return Some(t);
+        self.locate_near(mesh, p, None)
+    }
+
+    /// [`TetLocator::locate`], the walk starting at tet `near` where one is given (the tet
+    /// of a point close to p: the previous voxel of a row, the previous point along a
+    /// curve), else at the seed of p's grid cell; a walk from `near` that fails starts again
+    /// from the seed. Queries closer to each other than the seed grid's cells (a grid's
+    /// voxels along a row) then take a step or two each, in tets the cache holds; scattered
+    /// ones do better from the seed.
+    pub fn locate_near(&self, mesh: &TetMesh, p: DVec3, near: Option<u32>) -> Option<u32> {
+        let walked = near
+            .and_then(|t| self.walk_from(mesh, t, p))
+            .or_else(|| self.walk_from(mesh, self.seeds.seed(p)?, p));
+        walked.or_else(|| self.locate_in_bvh(mesh, p))
+    }
+
+    /// A tet containing each of `points`, the same that [`TetLocator::locate`] finds (the
+    /// same walks from the same seeds), with [`LANES`] walks interleaved: each step of one
+    /// asks memory for the next tet's record, then for its nodes, and lets the others work
+    /// meanwhile, so the cache misses of scattered queries overlap instead of adding up.
+    pub fn locate_many(&self, mesh: &TetMesh, points: &[DVec3]) -> Vec<Option<u32>> {
+        let mut found = vec![None; points.len()];
+        let mut lanes: [Option<Lane>; LANES] = [None; LANES];
+        let mut next = 0;
+        loop {
+            let mut busy = false;
+            for lane in &mut lanes {
+                while lane.is_none() && next < points.len() {
+                    let (query, p) = (next, points[next]);
+                    next += 1;
+                    match self.seeds.seed(p) {
+                        Some(tet) => {
+                            mesh.prefetch_tet(tet);
+                            *lane = Some(Lane {
+                                query,
+                                p,
+                                tet,
+                                step: 0,
+                                nodes_asked: false,
+                            });
+                        }
+                        None => found[query] = self.locate_in_bvh(mesh, p),
+                    }
+                }
+                let Some(walk) = lane else { continue };
+                busy = true;
+                if !walk.nodes_asked {
+                    mesh.prefetch_nodes(walk.tet);
+                    walk.nodes_asked = true;
+                    continue;
+                }
+                match walk_step(mesh, walk.tet, walk.p, walk.step) {
+                    WalkStep::Found => {
+                        found[walk.query] = Some(walk.tet);
+                        *lane = None;
+                    }
+                    WalkStep::Next(tet) if walk.step + 1 < MAX_WALK => {
+                        mesh.prefetch_tet(tet);
+                        walk.tet = tet;
+                        walk.step += 1;
+                        walk.nodes_asked = false;
+                    }
+                    _ => {
+                        found[walk.query] = self.locate_in_bvh(mesh, walk.p);
+                        *lane = None;
+                    }
+                }
+            }
+            if !busy {
+                return found;
+            }
         }
+    }
+
+    /// A tet containing p found by the BVH (exact, inclusive), None outside the mesh.
+    fn locate_in_bvh(&self, mesh: &TetMesh, p: DVec3) -> Option<u32> {
         let mut found = None;
         self.candidates(p, |t| {
             if tet_contains(mesh, t, p) {

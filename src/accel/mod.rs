@@ -40,6 +40,16 @@ impl MeshIndex {
         self.locator.locate(mesh, p)
     }
 
+    /// A tet containing p, the walk starting at `near` ([`TetLocator::locate_near`]).
+    pub fn locate_near(&self, mesh: &TetMesh, p: glam::DVec3, near: Option<u32>) -> Option<u32> {
+        self.locator.locate_near(mesh, p, near)
+    }
+
+    /// A tet containing each point, as `locate` finds it ([`TetLocator::locate_many`]).
+    pub fn locate_many(&self, mesh: &TetMesh, points: &[glam::DVec3]) -> Vec<Option<u32>> {
+        self.locator.locate_many(mesh, points)
+    }
+
     pub fn memory_bytes(&self) -> usize {
         self.locator.memory_bytes() + self.boundary.memory_bytes()
     }

@@ -41,6 +41,9 @@ pub fn resample(
         .into_par_iter()
         .map(|k| {
             let mut slice = Vec::with_capacity(n[0] * n[1]);
+            // Each walk starts at the tet of the point before (in this slice only, so that
+            // the answers do not depend on the threads).
+            let mut near = None;
             for j in 0..n[1] {
                 for i in 0..n[0] {
                     // The last point of an axis is the bound itself, not origin + (n-1) h.
@@ -52,8 +55,9 @@ pub fn resample(
                         }
                     };
                     let p = glam::DVec3::new(at(i, n[0], 0), at(j, n[1], 1), at(k, n[2], 2));
-                    let value = index
-                        .locate(mesh, p)
+                    let tet = index.locate_near(mesh, p, near);
+                    near = tet.or(near);
+                    let value = tet
                         .and_then(|t| field.interpolate(mesh, t, p))
                         .unwrap_or(f64::NAN);
                     slice.push(value);
@@ -86,12 +90,12 @@ pub fn sample_points(
     points
         .par_chunks(CHUNK)
         .flat_map_iter(|chunk| {
+            let tets = index.locate_many(mesh, chunk);
             let values: Vec<f64> = chunk
                 .iter()
-                .map(|&p| {
-                    index
-                        .locate(mesh, p)
-                        .and_then(|t| field.interpolate(mesh, t, p))
+                .zip(tets)
+                .map(|(&p, t)| {
+                    t.and_then(|t| field.interpolate(mesh, t, p))
                         .unwrap_or(f64::NAN)
                 })
                 .collect();

@@ -207,6 +207,20 @@ impl TetMesh {
         }
     }
 
+    /// Asks the memory system for tet t's record (nodes and face links).
+    #[inline(always)]
+    pub fn prefetch_tet(&self, t: u32) {
+        prefetch(&self.cells[t as usize]);
+    }
+
+    /// Asks the memory system for the positions of tet t's nodes.
+    #[inline(always)]
+    pub fn prefetch_nodes(&self, t: u32) {
+        for n in self.cells[t as usize].nodes {
+            prefetch(&self.nodes[n as usize]);
+        }
+    }
+
     /// The tet face on the other side of `face`, or None on the boundary.
     #[inline]
     pub fn neighbour(&self, face: FaceRef) -> Option<FaceRef> {
