@@ -2207,13 +2207,36 @@ fn polyhedra_load_alike_from_every_vtk_layout() {
         else {
             panic!("{name}: a mesh")
         };
+        // Cell k = i + 3 (j + 2 l) is the cuboid between planes i, j, l and the next ones.
+        let planes = [
+            vec![0.0, 0.7, 1.3, 2.0],
+            vec![0.0, 0.5, 1.0],
+            vec![0.0, 0.6, 1.0],
+        ];
         let values = by_cell.field.cell_values().expect("constant per cell");
-        let mut per_cell = std::collections::BTreeMap::new();
-        for &v in values {
-            *per_cell.entry(v as u32).or_insert(0) += 1;
+        let mut tets_per_cell = [0usize; 12];
+        for (t, &v) in values.iter().enumerate() {
+            let k = v as usize;
+            let (i, j, l) = (k % 3, k / 3 % 2, k / 6);
+            let centroid = 0.25
+                * by_cell
+                    .mesh
+                    .tet_points(t as u32)
+                    .iter()
+                    .sum::<glam::DVec3>();
+            for (axis, c) in [(0, i), (1, j), (2, l)] {
+                let (lo, hi) = (planes[axis][c], planes[axis][c + 1]);
+                assert!(
+                    (lo..=hi).contains(&centroid[axis]),
+                    "{name}: a tet of cell {k} at {centroid}"
+                );
+            }
+            tets_per_cell[k] += 1;
         }
-        assert_eq!(per_cell.len(), 12, "{name}: every cell has tets");
-        assert!(per_cell.values().sum::<usize>() == mesh.tet_count());
+        assert!(
+            tets_per_cell.iter().all(|&n| n >= 12),
+            "{name}: {tets_per_cell:?}"
+        );
         meshes.push(m);
     }
     for m in &meshes[1..] {
@@ -2494,4 +2517,91 @@ fn load_two_cubes(points: &[glam::DVec3], cells: &[(u8, Vec<usize>)]) -> FieldMe
         assert!((value - linear(p)).abs() < 1e-12, "{p}: {value}");
     }
     m
+}
+
+/// A tet written as a polyhedron with a point on one edge: its two faces at that edge are
+/// quads with three points on a line, which the smallest-vertex cut would leave with a flat
+/// triangle; they are fanned from a centre node instead, so no tet is flat.
+#[test]
+fn a_polyhedron_quad_with_three_points_on_a_line_makes_no_flat_tet() {
+    let points: Vec<glam::DVec3> = [
+        [0.0, 0.0, 0.0],
+        [1.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0],
+        [0.0, 0.0, 1.0],
+        [0.5, 0.0, 0.0],
+    ]
+    .map(glam::DVec3::from)
+    .to_vec();
+    let stream = vec![4, 4, 0, 4, 1, 2, 4, 0, 3, 1, 4, 3, 0, 2, 3, 3, 1, 2, 3];
+    let linear = |p: glam::DVec3| p.x - 3.0 * p.y + 2.0 * p.z;
+    let values: Vec<f64> = points.iter().map(|&p| linear(p)).collect();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("tet.vtk");
+    std::fs::write(&path, legacy_vtk(&points, &[(42, stream)], "u", &values)).unwrap();
+    let m = FieldMesh::load(&path, &"u".parse().unwrap()).unwrap();
+    m.mesh.validate().unwrap();
+    assert_eq!(m.mesh.stats().degenerate, 0);
+    assert!((m.mesh.quality().total_volume - 1.0 / 6.0).abs() < 1e-15);
+    // 5 points, the cell's centre and the two quads'.
+    assert_eq!(m.mesh.nodes().len(), 8);
+    let index = meshhaze::accel::MeshIndex::build(&m.mesh);
+    let p = glam::DVec3::new(0.2, 0.1, 0.3);
+    let t = index.locate(&m.mesh, p).unwrap();
+    assert!((m.field.interpolate(&m.mesh, t, p).unwrap() - linear(p)).abs() < 1e-14);
+}
+
+/// The polyhedra's VTU files (both layouts) with their piece repeated, moved by +2 in x:
+/// the second piece's face streams take its own points (indices shifted by the first
+/// piece's, counts not), so the two boxes hold volume 4, each has its own surface (pieces
+/// are not welded in a `.vtu`), and the linear field is exact in both.
+#[test]
+fn polyhedra_in_a_second_vtu_piece_take_that_pieces_points() {
+    let linear = |p: glam::DVec3| 2.0 * p.x - p.y + 0.5 * p.z + 1.0;
+    for name in ["mixed_vtk97.vtu", "mixed_meshio.vtu"] {
+        let text = std::fs::read_to_string(data_dir().join("polyhedra").join(name)).unwrap();
+        let start = text.find("<Piece").unwrap();
+        let end = text.find("</Piece>").unwrap() + "</Piece>".len();
+        let mut moved = text[start..end].to_string();
+        // The numbers of the DataArray `array`, each replaced by f(index, value).
+        let rewrite = |piece: &mut String, array: &str, f: &dyn Fn(usize, f64) -> f64| {
+            let at = piece.find(&format!("Name=\"{array}\"")).unwrap();
+            let open = at + piece[at..].find('>').unwrap() + 1;
+            let close = open + piece[open..].find('<').unwrap();
+            let numbers: Vec<String> = piece[open..close]
+                .split_whitespace()
+                .enumerate()
+                .map(|(i, v)| format!("{:?}", f(i, v.parse().unwrap())))
+                .collect();
+            piece.replace_range(open..close, &format!("\n{}\n", numbers.join(" ")));
+        };
+        rewrite(&mut moved, "Points", &|i, x| {
+            if i % 3 == 0 { x + 2.0 } else { x }
+        });
+        rewrite(&mut moved, "u", &|_, u| u + 4.0);
+        let two = format!("{}{moved}{}", &text[..end], &text[end..]);
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join(name);
+        std::fs::write(&path, two).unwrap();
+        let m =
+            FieldMesh::load(&path, &"u".parse().unwrap()).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let mesh = &m.mesh;
+        mesh.validate().unwrap();
+        assert_eq!(m.cell_counts.get(&42), Some(&12), "{name}");
+        assert!((mesh.quality().total_volume - 4.0).abs() < 1e-12, "{name}");
+        let area: f64 = boundary_triangles(mesh)
+            .iter()
+            .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
+            .sum();
+        assert!((area - 20.0).abs() < 1e-12, "{name}: boundary area {area}");
+        let index = meshhaze::accel::MeshIndex::build(mesh);
+        let mut rng = StdRng::seed_from_u64(44);
+        for _ in 0..2_000 {
+            let p = glam::DVec3::new(4.0, 1.0, 1.0)
+                * glam::DVec3::new(rng.random(), rng.random(), rng.random());
+            let t = index.locate(mesh, p).expect("inside one of the boxes");
+            let value = m.field.interpolate(mesh, t, p).unwrap();
+            assert!((value - linear(p)).abs() < 1e-12, "{name} {p}: {value}");
+        }
+    }
 }

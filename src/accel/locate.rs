@@ -225,7 +225,8 @@ impl TetLocator {
         self.locate_near(mesh, p, None)
     }
 
-    /// [`TetLocator::locate`], the walk starting at tet `near` where one is given (the tet
+    /// [`TetLocator::locate`], the walk starting at tet `near` (a tet of this mesh) where one
+    /// is given (the tet
     /// of a point close to p: the previous voxel of a row, the previous point along a
     /// curve), else at the seed of p's grid cell; a walk from `near` that fails starts again
     /// from the seed. Queries closer to each other than the seed grid's cells (a grid's
@@ -249,6 +250,7 @@ impl TetLocator {
         loop {
             let mut busy = false;
             for lane in &mut lanes {
+                let mut refilled = false;
                 while lane.is_none() && next < points.len() {
                     let (query, p) = (next, points[next]);
                     next += 1;
@@ -262,12 +264,17 @@ impl TetLocator {
                                 step: 0,
                                 nodes_asked: false,
                             });
+                            refilled = true;
                         }
                         None => found[query] = self.locate_in_bvh(mesh, p),
                     }
                 }
                 let Some(walk) = lane else { continue };
                 busy = true;
+                // The record just asked for is not here yet: let the other walks go first.
+                if refilled {
+                    continue;
+                }
                 if !walk.nodes_asked {
                     mesh.prefetch_nodes(walk.tet);
                     walk.nodes_asked = true;

@@ -142,7 +142,7 @@ impl Shape {
             Shape::QuadraticTetra => "quadratic tetra (10-node)",
             Shape::QuadraticHexahedron => "quadratic hexahedra (20-node serendipity)",
             Shape::QuadraticWedge => "quadratic wedges (15-node)",
-            Shape::QuadraticPyramid => "quadratic pyramids (13-node, VTK's collapsed serendipity)",
+            Shape::QuadraticPyramid => "quadratic pyramids (13-node, vtkQuadraticPyramid's)",
         }
     }
 
@@ -160,9 +160,10 @@ impl Shape {
 
     /// For the serendipity cells, whose functions change sign: an upper bound of the maximum
     /// over the cell of sum_k |N_k| (5 at the hexahedron's centre, exactly; 11/3 at the
-    /// wedge's (1/3, 1/3, 1/2), rounded up; 7/2 at the pyramid's (1/2, 1/2, 1/4), exactly; a
-    /// unit test checks all on a 61-point grid per axis). None where the functions are
-    /// nonnegative or a tighter bound is used.
+    /// wedge's (1/3, 1/3, 1/2), rounded up; 7/2 at the pyramid's (1/2, 1/2, 1/4), exactly,
+    /// though a pyramid, whose map is never affine, is always judged by
+    /// [`Shape::lebesgue_extended`]; a unit test checks all on a 61-point grid per axis).
+    /// None where the functions are nonnegative or a tighter bound is used.
     pub fn lebesgue(self) -> Option<f64> {
         match self {
             Shape::QuadraticHexahedron => Some(5.0),
@@ -820,14 +821,29 @@ mod tests {
                 assert!((n[k] - expected[k]).abs() < 1e-14, "{r:?} N{k} = {}", n[k]);
             }
         }
-        // VTK's parametric coordinates, but for the apex, which the collapsed cube puts
-        // anywhere on r_z = 1 (VTK lists (0, 0, 1)).
-        for (k, expected) in [
-            (5, [0.5, 0.0, 0.0]),
-            (8, [0.0, 0.5, 0.0]),
-            (11, [1.0, 1.0, 0.5]),
-        ] {
-            assert_eq!(Shape::QuadraticPyramid.reference(k), DVec3::from(expected));
+        // VTK's parametric coordinates (vtkQuadraticPyramid's table), but for the apex,
+        // which the collapsed cube puts anywhere on r_z = 1 (VTK lists (0, 0, 1)).
+        let vtk: [[f64; 3]; 13] = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.5, 0.5, 1.0],
+            [0.5, 0.0, 0.0],
+            [1.0, 0.5, 0.0],
+            [0.5, 1.0, 0.0],
+            [0.0, 0.5, 0.0],
+            [0.0, 0.0, 0.5],
+            [1.0, 0.0, 0.5],
+            [1.0, 1.0, 0.5],
+            [0.0, 1.0, 0.5],
+        ];
+        for (k, &expected) in vtk.iter().enumerate() {
+            assert_eq!(
+                Shape::QuadraticPyramid.reference(k),
+                DVec3::from(expected),
+                "{k}"
+            );
         }
         let apex = Shape::QuadraticPyramid
             .functions(DVec3::new(0.0, 0.0, 1.0))

@@ -41,11 +41,15 @@ pub fn resample(
         .into_par_iter()
         .map(|k| {
             let mut slice = Vec::with_capacity(n[0] * n[1]);
-            // Each walk starts at the tet of the point before (in this slice only, so that
-            // the answers do not depend on the threads).
-            let mut near = None;
+            // Each walk starts at the tet of the point before it in its row, or above it for
+            // a row's first (in this slice only, so that the answers do not depend on the
+            // threads).
+            let (mut near, mut row_start) = (None, None);
             for j in 0..n[1] {
                 for i in 0..n[0] {
+                    if i == 0 {
+                        near = row_start;
+                    }
                     // The last point of an axis is the bound itself, not origin + (n-1) h.
                     let at = |c: usize, count: usize, axis: usize| {
                         if c + 1 == count {
@@ -57,6 +61,9 @@ pub fn resample(
                     let p = glam::DVec3::new(at(i, n[0], 0), at(j, n[1], 1), at(k, n[2], 2));
                     let tet = index.locate_near(mesh, p, near);
                     near = tet.or(near);
+                    if i == 0 {
+                        row_start = near;
+                    }
                     let value = tet
                         .and_then(|t| field.interpolate(mesh, t, p))
                         .unwrap_or(f64::NAN);

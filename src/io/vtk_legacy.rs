@@ -10,8 +10,9 @@
 //! width; in binary files the width (8 or 4 bytes) is inferred from what follows the block.
 //! Cells of dimension 0–2 are skipped and counted; hexahedra, voxels, wedges, pyramids,
 //! their quadratic forms and polyhedra (whose record is their face stream) are split
-//! ([`crate::mesh::split`]); other volume cells are refused with their types and counts. POLYDATA files are read for their points and point
-//! data (scattered samples); their VERTICES, LINES, POLYGONS and strips are counted.
+//! ([`crate::mesh::split`]); other volume cells are refused with their types and counts.
+//! POLYDATA files are read for their points and point data (scattered samples); their
+//! VERTICES, LINES, POLYGONS and strips are counted.
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -549,8 +550,8 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
 /// The tets of a cell list (n + 1 offsets into the connectivity, a VTK type per cell; a
 /// polyhedron's connectivity is its face stream): tetra kept, the cells of
 /// [`crate::mesh::split`] split, cells of dimension 0 to 2 skipped and counted, other volume
-/// cells refused with their types and counts. `node_place(c, k)` locates the k-th node of cell c, `types_place` the
-/// cell types, for errors.
+/// cells refused with their types and counts. `node_place(c, k)` locates the k-th node of
+/// cell c, `types_place` the cell types, for errors.
 pub(super) fn collect_tets(
     path: &Path,
     data: &mut MeshData,
@@ -660,7 +661,13 @@ pub(super) fn collect_tets(
                 })
             };
             let before = data.tets.len();
-            split::split_polyhedron(&faces, centre, &mut face_centre, &mut data.tets);
+            split::split_polyhedron(
+                &faces,
+                centre,
+                &data.nodes,
+                &mut face_centre,
+                &mut data.tets,
+            );
             let added = data.tets.len() - before;
             data.tet_cells.extend(std::iter::repeat_n(c as u32, added));
             data.tet_parents

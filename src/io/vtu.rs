@@ -170,10 +170,16 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
         let faces = if cell_types.contains(&(split::POLYHEDRON as u64)) {
             let shape = (n_points, n_cells, base);
             let faces = if has("faces") {
-                let (streams, at, width) = read_integers("faces", None, false)?;
-                let (ends, ends_at, _) = read_integers("faceoffsets", Some(n_cells), true)?;
-                let faces = (streams, Place::Byte(at), width);
-                PieceFaces::old_layout(path, p, shape, faces, (&ends, Place::Byte(ends_at)))?
+                let (streams, at, width) = integers("faces", None)?;
+                let (ends, ends_at, ends_width) =
+                    read_integers("faceoffsets", Some(n_cells), true)?;
+                PieceFaces::old_layout(
+                    path,
+                    p,
+                    shape,
+                    (streams, Place::Byte(at), width),
+                    (ends, Place::Byte(ends_at), ends_width),
+                )?
             } else if has("face_connectivity") {
                 let array = |name: &str| -> Result<(Vec<u64>, Place, usize)> {
                     let (list, at, width) = integers(name, None)?;
@@ -367,13 +373,9 @@ impl PieceFaces {
         path: &Path,
         p: usize,
         (n_points, n_cells, base): (usize, usize, u64),
-        (faces, faces_at, width): (Vec<i64>, Place, usize),
-        (ends, ends_at): (&[i64], Place),
+        (faces, faces_at, width): (Vec<u64>, Place, usize),
+        (ends, ends_at, ends_width): (Vec<i64>, Place, usize),
     ) -> Result<PieceFaces> {
-        let byte = |place: Place, i: usize| match place {
-            Place::Byte(at) => at + i * width,
-            _ => 0,
-        };
         let mut out = PieceFaces {
             streams: Vec::with_capacity(faces.len()),
             cells: Vec::with_capacity(n_cells),
@@ -388,44 +390,41 @@ impl PieceFaces {
             if end < start || end > faces.len() {
                 return Err(Error::parse(
                     path,
-                    ends_at,
+                    entry_place(ends_at, ends_width, c),
                     format!(
                         "Piece {p}: faceoffsets entry {c} is {end}, outside {start}..={}",
                         faces.len()
                     ),
                 ));
             }
-            let first = out.streams.len();
-            let stream = &faces[start..end];
-            // Shift the point indices, not the counts: entry 0 is the number of faces, and
-            // each face's point count comes after the previous face's points.
-            let mut next_count = 1;
-            for (i, &v) in stream.iter().enumerate() {
-                let v = v as u64;
-                let is_count = i == 0 || i == next_count;
-                if i == next_count {
-                    next_count = (i + 1).saturating_add(v as usize);
-                }
-                if is_count {
-                    out.streams.push(v);
-                    continue;
-                }
-                if v >= n_points as u64 {
-                    return Err(Error::parse(
+            let cell_faces =
+                split::polyhedron_faces(&faces[start..end], n_points).map_err(|(k, what)| {
+                    Error::parse(
                         path,
-                        Place::Byte(byte(faces_at, start + i)),
-                        format!(
-                            "Piece {p}: cell {c}'s faces reference point {v} but the piece has {n_points} points"
-                        ),
-                    ));
-                }
-                out.streams.push(v + base);
-            }
-            out.cells
-                .push(((first, out.streams.len()), (byte(faces_at, start), width)));
+                        entry_place(faces_at, width, start + k),
+                        format!("Piece {p}: cell {c} (a polyhedron): {what}"),
+                    )
+                })?;
+            let at = match entry_place(faces_at, width, start) {
+                Place::Byte(at) => at,
+                _ => 0,
+            };
+            out.push(&cell_faces, base, (at, width));
             start = end;
         }
         Ok(out)
+    }
+
+    /// A cell's face stream from its `faces`, the point indices shifted by `base`; `place`
+    /// where it was read.
+    fn push(&mut self, faces: &[&[u64]], base: u64, place: (usize, usize)) {
+        let first = self.streams.len();
+        self.streams.push(faces.len() as u64);
+        for face in faces {
+            self.streams.push(face.len() as u64);
+            self.streams.extend(face.iter().map(|&n| n + base));
+        }
+        self.cells.push(((first, self.streams.len()), place));
     }
 
     /// VTK 9.4's layout: `face_connectivity` with `face_offsets` (each face's end), and
@@ -436,10 +435,8 @@ impl PieceFaces {
         (n_points, n_cells, base): (usize, usize, u64),
         [points, face_ends, to_faces, cell_ends]: [(Vec<u64>, Place, usize); 4],
     ) -> Result<PieceFaces> {
-        let byte = |(_, place, width): &(Vec<u64>, Place, usize), i: usize| match place {
-            Place::Byte(at) => Place::Byte(at + i * width),
-            other => *other,
-        };
+        let byte =
+            |(_, place, width): &(Vec<u64>, Place, usize), i: usize| entry_place(*place, *width, i);
         let ends_within = |name: &str, array: &(Vec<u64>, Place, usize), limit: usize| {
             let mut previous = 0;
             for (i, &end) in array.0.iter().enumerate() {
@@ -498,10 +495,7 @@ impl PieceFaces {
         for &end in &cell_ends.0 {
             let (a, end) = (start, end as usize);
             start = end;
-            let first = out.streams.len();
-            if end > a {
-                out.streams.push((end - a) as u64);
-            }
+            let mut cell_faces = Vec::with_capacity(end - a);
             for i in a..end {
                 let f = to_faces.0[i] as usize;
                 if f >= n_faces {
@@ -523,15 +517,26 @@ impl PieceFaces {
                         ),
                     ));
                 }
-                out.streams.push(face(f).len() as u64);
-                out.streams.extend(face(f).iter().map(|&n| n + base));
+                cell_faces.push(face(f));
+            }
+            if cell_faces.is_empty() {
+                out.cells.push(((0, 0), (0, 0)));
+                continue;
             }
             let at = match byte(&to_faces, a) {
                 Place::Byte(at) => at,
                 _ => 0,
             };
-            out.cells.push(((first, out.streams.len()), (at, 0)));
+            out.push(&cell_faces, base, (at, 0));
         }
         Ok(out)
+    }
+}
+
+/// The place of entry i of an array read at `place` with entries of `width` bytes.
+fn entry_place(place: Place, width: usize, i: usize) -> Place {
+    match place {
+        Place::Byte(at) => Place::Byte(at + i * width),
+        other => other,
     }
 }

@@ -12,24 +12,29 @@
 //!   values for a linear one, -1/4 of the corners' plus 1/4 of the mid-edge nodes' for a
 //!   20-node one);
 //! - polyhedron (faces given): a node added at the mean of its vertices, and one at the mean
-//!   of each face's vertices where the face has 5 or more (shared by the two cells on it);
-//!   each takes the mean of those vertices' values. Triangles are joined to the cell's node
-//!   as they are, quads cut as above, larger faces fanned from their own node (so that
-//!   collinear vertices, where a neighbour's edge was split, make no flat tet). The value
+//!   of each face's vertices where the face has 5 or more, or is a quad with three points on
+//!   a line (shared by the two cells on it); each takes the mean of those vertices' values.
+//!   Triangles are joined to the cell's node as they are, other quads cut as above, the rest
+//!   fanned from their own node (so that collinear vertices, where a neighbour's edge was
+//!   split, make no flat tet). The value
 //!   inside is linear per tet, not VTK's mean value coordinates: exact for a linear field,
 //!   the split shows for others. The cell is taken as star-shaped about its node, as CFD
 //!   cells are;
 //! - quadratic tetra (10 nodes): the tet of its corners; a quadratic hexahedron (20 nodes),
-//!   wedge (15 nodes) or pyramid (13 nodes): split as the linear cell of its corners. Their mid-edge nodes carry
-//!   their functions, not their geometry: a curved one is walked straight.
+//!   wedge (15 nodes) or pyramid (13 nodes): split as the linear cell of its corners. Their
+//!   mid-edge nodes carry their functions, not their geometry: a curved one is walked
+//!   straight.
 //!
 //! The split serves the walk and the point location. The value inside each tet is that of
 //! the cell it came from ([`parent_cell`], [`crate::field::parent`]), not linear per tet, so
 //! a quadratic cell needs no more tets than its corners make, and its faces meet a
 //! neighbour's, linear or quadratic, corner to corner.
 
+use glam::DVec3;
+
 use crate::field::parent::MAX_NODES;
 use crate::field::{ParentCell, Shape};
+use crate::geometry::orient2d;
 
 /// VTK cell types this module splits.
 pub const HEXAHEDRON: u8 = 12;
@@ -135,20 +140,20 @@ pub fn split(cell_type: u8, v: &[u32], centre: u32, out: &mut Vec<[u32; 4]>) {
 /// faces (a closed surface, so that its tets leave no gap). The error gives the stream entry
 /// where it shows.
 pub fn polyhedron_faces(stream: &[u64], points: usize) -> Result<Vec<&[u64]>, (usize, String)> {
-    let count = |k: usize, what: &str| {
+    let count = |k: usize, what: &dyn Fn() -> String| {
         stream
             .get(k)
             .map(|&n| n as usize)
-            .ok_or_else(|| (k, format!("the face stream ends before {what}")))
+            .ok_or_else(|| (k, format!("the face stream ends before {}", what())))
     };
-    let n_faces = count(0, "the number of faces")?;
+    let n_faces = count(0, &|| "the number of faces".into())?;
     if n_faces < 4 {
         return Err((0, format!("{n_faces} faces (a polyhedron has at least 4)")));
     }
     let mut faces = Vec::new();
     let mut k = 1;
     for f in 0..n_faces {
-        let n = count(k, &format!("face {f}'s point count"))?;
+        let n = count(k, &|| format!("face {f}'s point count"))?;
         if n < 3 || n > stream.len() - k - 1 {
             return Err((
                 k,
@@ -159,16 +164,17 @@ pub fn polyhedron_faces(stream: &[u64], points: usize) -> Result<Vec<&[u64]>, (u
             ));
         }
         let face = &stream[k + 1..k + 1 + n];
-        for (i, v) in face.iter().enumerate() {
-            if *v >= points as u64 {
-                return Err((
-                    k + 1 + i,
-                    format!("face {f} references point {v} but the file has {points} points"),
-                ));
-            }
-            if face[..i].contains(v) {
-                return Err((k + 1 + i, format!("face {f} lists point {v} twice")));
-            }
+        if let Some(i) = face.iter().position(|&v| v >= points as u64) {
+            return Err((
+                k + 1 + i,
+                format!(
+                    "face {f} references point {} but the file has {points} points",
+                    face[i]
+                ),
+            ));
+        }
+        if let Some(i) = first_repeat(face) {
+            return Err((k + 1 + i, format!("face {f} lists point {} twice", face[i])));
         }
         faces.push(face);
         k += 1 + n;
@@ -207,22 +213,52 @@ pub fn polyhedron_faces(stream: &[u64], points: usize) -> Result<Vec<&[u64]>, (u
     Ok(faces)
 }
 
-/// The tets of a polyhedron with `faces` (node indices, as [`polyhedron_faces`] checked
-/// them) around the node `centre`: a triangle joined to it, a quad cut through its smallest
-/// vertex ([`quad`]), a larger face fanned from its own node `face_centre(face)`; so a face
-/// shared with another cell is cut alike from both sides.
+/// The position of the first point of `face` that an earlier one repeats: by pairs on a
+/// small face, through a sorted copy on a large one (a file's face may be long).
+fn first_repeat(face: &[u64]) -> Option<usize> {
+    if face.len() <= 16 {
+        return (1..face.len()).find(|&i| face[..i].contains(&face[i]));
+    }
+    let mut sorted: Vec<(u64, usize)> = face.iter().copied().zip(0..).collect();
+    sorted.sort_unstable();
+    sorted
+        .windows(2)
+        .filter(|w| w[0].0 == w[1].0)
+        .map(|w| w[1].1)
+        .min()
+}
+
+/// Whether a, b and c lie on one line: exactly, by their projections on the three
+/// coordinate planes (so whatever their order).
+fn collinear(a: DVec3, b: DVec3, c: DVec3) -> bool {
+    let flat = |i: usize, j: usize| orient2d([a[i], a[j]], [b[i], b[j]], [c[i], c[j]]) == 0.0;
+    flat(0, 1) && flat(1, 2) && flat(2, 0)
+}
+
+/// The tets of a polyhedron with `faces` (indices of `nodes`, as [`polyhedron_faces`]
+/// checked them) around the node `centre`: a triangle joined to it, a quad cut through its
+/// smallest vertex ([`quad`]), a larger face, or a quad whose cut would leave a flat
+/// triangle (three of its points on a line), fanned from its own node `face_centre(face)`.
+/// Each choice depends on the face alone, so a face shared with another cell is cut alike
+/// from both sides.
 pub fn split_polyhedron(
     faces: &[&[u64]],
     centre: u32,
+    nodes: &[DVec3],
     face_centre: &mut dyn FnMut(&[u64]) -> u32,
     out: &mut Vec<[u32; 4]>,
 ) {
+    let flat =
+        |[a, b, c]: [u32; 3]| collinear(nodes[a as usize], nodes[b as usize], nodes[c as usize]);
     for &face in faces {
         let at = |i: usize| face[i % face.len()] as u32;
-        match face.len() {
-            3 => out.push([at(0), at(1), at(2), centre]),
-            4 => out.extend(pyramid([at(0), at(1), at(2), at(3)], centre)),
-            n => {
+        let halves = (face.len() == 4).then(|| quad([at(0), at(1), at(2), at(3)]));
+        match (face.len(), halves) {
+            (3, _) => out.push([at(0), at(1), at(2), centre]),
+            (4, Some(halves)) if !halves.into_iter().any(flat) => {
+                out.extend(halves.map(|[a, b, c]| [a, b, c, centre]))
+            }
+            (n, _) => {
                 let middle = face_centre(face);
                 out.extend((0..n).map(|i| [at(i), at(i + 1), middle, centre]));
             }
