@@ -1602,28 +1602,7 @@ fn gmsh_serendipity_cells_are_put_in_vtk_order() {
     ] {
         let m = FieldMesh::load(&dir.join(name), &"u".parse().unwrap())
             .unwrap_or_else(|e| panic!("{name}: {e}"));
-        m.mesh.validate().unwrap();
-        assert!(
-            (m.mesh.quality().total_volume - 0.96).abs() < 1e-12,
-            "{name}"
-        );
-        assert_eq!(
-            m.parents.as_ref().unwrap().cells.get(&shape),
-            Some(&count),
-            "{name}"
-        );
-        let nodes = m.mesh.nodes();
-        for cell in m.field.parents().unwrap().cells() {
-            let (first, edges) = cell.shape.mid_edges().unwrap();
-            for (k, &(i, j)) in edges.iter().enumerate() {
-                let [a, b, c] = [i, j, first + k].map(|l| nodes[cell.nodes[l] as usize]);
-                assert!(
-                    c.distance(0.5 * (a + b)) < 1e-12,
-                    "{name}: node {}",
-                    first + k
-                );
-            }
-        }
+        assert_quadratic_box(&m, name, shape, count);
         let index = meshhaze::accel::MeshIndex::build(&m.mesh);
         let mut rng = StdRng::seed_from_u64(26);
         for _ in 0..5_000 {
@@ -1643,6 +1622,34 @@ fn gmsh_serendipity_cells_are_put_in_vtk_order() {
         sorted_parent_cells(&loaded[0]),
         sorted_parent_cells(&loaded[1])
     );
+}
+
+/// A loaded mesh of the box [0, 1] x [0, 1.2] x [0, 0.8] (tests/data/quadratic) holds
+/// `count` quadratic cells of `shape`, fills the box, and has each mid-edge node, in VTK's
+/// order, at the midpoint of the edge that order gives it.
+fn assert_quadratic_box(m: &FieldMesh, name: &str, shape: Shape, count: usize) {
+    m.mesh.validate().unwrap();
+    assert!(
+        (m.mesh.quality().total_volume - 0.96).abs() < 1e-12,
+        "{name}"
+    );
+    assert_eq!(
+        m.parents.as_ref().unwrap().cells.get(&shape),
+        Some(&count),
+        "{name}"
+    );
+    let nodes = m.mesh.nodes();
+    for cell in m.field.parents().unwrap().cells() {
+        let (first, edges) = cell.shape.mid_edges().unwrap();
+        for (k, &(i, j)) in edges.iter().enumerate() {
+            let [a, b, c] = [i, j, first + k].map(|l| nodes[cell.nodes[l] as usize]);
+            assert!(
+                c.distance(0.5 * (a + b)) < 1e-12,
+                "{name}: node {}",
+                first + k
+            );
+        }
+    }
 }
 
 /// Distorted hexahedra, wedges and pyramids (the jittered mixed mesh) reproduce a linear
@@ -1678,6 +1685,14 @@ fn distorted_hexahedra_wedges_and_pyramids_reproduce_a_linear_field_at_any_point
     }
     std::fs::write(&path, mixed_cell_mesh_vtk(wavy)).unwrap();
     assert_each_cell_keeps_its_function(&path, "lin", 21);
+}
+
+/// The area of a mesh's boundary: a box's own surface when its cells meet without a crack.
+fn boundary_area(mesh: &TetMesh) -> f64 {
+    boundary_triangles(mesh)
+        .iter()
+        .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
+        .sum()
 }
 
 /// The faces of a mesh's tets that no other tet shares, as sorted node triples.
@@ -2183,10 +2198,7 @@ fn polyhedra_load_alike_from_every_vtk_layout() {
         let quality = mesh.quality();
         assert!((quality.total_volume - 2.0).abs() < 1e-12, "{name}");
         assert_eq!(mesh.stats().degenerate, 0, "{name}: no flat tet");
-        let area: f64 = boundary_triangles(mesh)
-            .iter()
-            .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
-            .sum();
+        let area = boundary_area(mesh);
         assert!((area - 10.0).abs() < 1e-12, "{name}: boundary area {area}");
         let index = meshhaze::accel::MeshIndex::build(mesh);
         let mut rng = StdRng::seed_from_u64(42);
@@ -2352,29 +2364,7 @@ fn quadratic_pyramids_give_vtks_values_from_gmsh_and_vtu() {
     for name in ["pyramid13.msh", "pyramid13.vtu"] {
         let m = FieldMesh::load(&dir.join(name), &"u".parse().unwrap())
             .unwrap_or_else(|e| panic!("{name}: {e}"));
-        m.mesh.validate().unwrap();
-        assert!(
-            (m.mesh.quality().total_volume - 0.96).abs() < 1e-12,
-            "{name}"
-        );
-        let report = m.parents.as_ref().unwrap();
-        assert_eq!(
-            report.cells.get(&Shape::QuadraticPyramid),
-            Some(&48),
-            "{name}"
-        );
-        let nodes = m.mesh.nodes();
-        for cell in m.field.parents().unwrap().cells() {
-            let (first, edges) = cell.shape.mid_edges().unwrap();
-            for (k, &(i, j)) in edges.iter().enumerate() {
-                let [a, b, c] = [i, j, first + k].map(|l| nodes[cell.nodes[l] as usize]);
-                assert!(
-                    c.distance(0.5 * (a + b)) < 1e-12,
-                    "{name}: node {}",
-                    first + k
-                );
-            }
-        }
+        assert_quadratic_box(&m, name, Shape::QuadraticPyramid, 48);
         let index = meshhaze::accel::MeshIndex::build(&m.mesh);
         for (p, &expected) in points.chunks_exact(3).zip(&values) {
             let p = glam::DVec3::from_slice(p);
@@ -2499,10 +2489,7 @@ fn load_two_cubes(points: &[glam::DVec3], cells: &[(u8, Vec<usize>)]) -> FieldMe
     let mesh = &m.mesh;
     mesh.validate().unwrap();
     assert!((mesh.quality().total_volume - 2.0).abs() < 1e-14);
-    let area: f64 = boundary_triangles(mesh)
-        .iter()
-        .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
-        .sum();
+    let area = boundary_area(mesh);
     assert!(
         (area - 10.0).abs() < 1e-12,
         "no crack: boundary area {area}"
@@ -2589,10 +2576,7 @@ fn polyhedra_in_a_second_vtu_piece_take_that_pieces_points() {
         mesh.validate().unwrap();
         assert_eq!(m.cell_counts.get(&42), Some(&12), "{name}");
         assert!((mesh.quality().total_volume - 4.0).abs() < 1e-12, "{name}");
-        let area: f64 = boundary_triangles(mesh)
-            .iter()
-            .map(|[a, b, c]| 0.5 * (*b - *a).cross(*c - *a).length())
-            .sum();
+        let area = boundary_area(mesh);
         assert!((area - 20.0).abs() < 1e-12, "{name}: boundary area {area}");
         let index = meshhaze::accel::MeshIndex::build(mesh);
         let mut rng = StdRng::seed_from_u64(44);

@@ -98,24 +98,35 @@ fn locate_all_returns_every_tet_around_a_vertex() {
     assert_eq!(found.len(), 24);
 }
 
+/// Two jittered lattices, one whole at the origin and one with a hole near 1e6, each with its
+/// index and its bounds grown by 0.1 (for points just outside).
+fn lattices(seed: u64) -> Vec<(TetMesh, MeshIndex, meshhaze::geometry::Bounds)> {
+    [(DVec3::ZERO, false), (DVec3::new(1e6, -1e6, 1e6), true)]
+        .into_iter()
+        .map(|(offset, hole)| {
+            let mut lattice = Lattice::new(6, 1.0 / 8.0).jitter(0.15, seed).offset(offset);
+            if hole {
+                lattice = lattice.hole();
+            }
+            let mesh = lattice.mesh();
+            let index = MeshIndex::build(&mesh);
+            let b = mesh.bounds();
+            let grown = meshhaze::geometry::Bounds {
+                min: b.min - 0.1,
+                max: b.max + 0.1,
+            };
+            (mesh, index, grown)
+        })
+        .collect()
+}
+
 /// A walk from a hint ends where a located one does: from the previous point's tet (nearby
 /// queries), from a tet far away, and for points outside or in a hole (a walk from the hint
 /// that cannot reach p starts again from the seed), far from the origin too.
 #[test]
 fn location_from_a_hint_agrees_with_brute_force() {
-    for (offset, hole) in [(DVec3::ZERO, false), (DVec3::new(1e6, -1e6, 1e6), true)] {
-        let mut lattice = Lattice::new(6, 1.0 / 8.0).jitter(0.15, 19).offset(offset);
-        if hole {
-            lattice = lattice.hole();
-        }
-        let mesh = lattice.mesh();
-        let index = MeshIndex::build(&mesh);
+    for (mesh, index, grown) in lattices(19) {
         let mut rng = StdRng::seed_from_u64(4);
-        let b = mesh.bounds();
-        let grown = meshhaze::geometry::Bounds {
-            min: b.min - 0.1,
-            max: b.max + 0.1,
-        };
         let mut previous = None;
         for i in 0..4000 {
             let p = random_point_in(&mut rng, &grown);
@@ -139,19 +150,8 @@ fn location_from_a_hint_agrees_with_brute_force() {
 /// mesh's vertices, edges and faces.
 #[test]
 fn interleaved_location_finds_what_single_queries_find() {
-    for (offset, hole) in [(DVec3::ZERO, false), (DVec3::new(1e6, -1e6, 1e6), true)] {
-        let mut lattice = Lattice::new(6, 1.0 / 8.0).jitter(0.15, 23).offset(offset);
-        if hole {
-            lattice = lattice.hole();
-        }
-        let mesh = lattice.mesh();
-        let index = MeshIndex::build(&mesh);
+    for (mesh, index, grown) in lattices(23) {
         let mut rng = StdRng::seed_from_u64(5);
-        let b = mesh.bounds();
-        let grown = meshhaze::geometry::Bounds {
-            min: b.min - 0.1,
-            max: b.max + 0.1,
-        };
         let mut points: Vec<DVec3> = (0..3000)
             .map(|_| random_point_in(&mut rng, &grown))
             .collect();
