@@ -47,45 +47,52 @@ const LANES: usize = 8;
 enum WalkStep {
     /// t is non-degenerate and contains p.
     Found,
-    /// p lies beyond a face of t (or t is flat): the tet across it.
-    Next(u32),
+    /// p lies beyond a face of t (or t is flat): the tet across it, and the face of that tet
+    /// p is known to lie strictly inside of (None after a flat tet).
+    Next(u32, Option<u8>),
     /// That face is on the boundary.
     Stopped,
 }
 
 /// Step `step` of a visibility walk towards p, in tet t: through the first face (from a
 /// start that rotates with the step) that p lies strictly beyond, by the exact orientation
-/// of p against it.
+/// of p against it. `entry`, the face the walk came in through, is not tested again: p lay
+/// strictly beyond it from the other side, so (the predicate being exact) strictly inside
+/// from this one.
 #[inline]
-fn walk_step(mesh: &TetMesh, t: u32, p: DVec3, step: usize) -> WalkStep {
+fn walk_step(mesh: &TetMesh, t: u32, p: DVec3, step: usize, entry: Option<u8>) -> WalkStep {
     let v = mesh.tet_points(t);
-    let beyond = (0..4).map(|k| (k + step) & 3).find(|&f| {
-        let mut w = v;
-        w[f] = p;
-        orient3d(w[0], w[1], w[2], w[3]) < 0.0
-    });
-    let face = match beyond {
+    let beyond = (0..4)
+        .map(|k| (k + step) & 3)
+        .filter(|&f| entry != Some(f as u8))
+        .find(|&f| {
+            let mut w = v;
+            w[f] = p;
+            orient3d(w[0], w[1], w[2], w[3]) < 0.0
+        });
+    let (face, crossed) = match beyond {
         None if mesh.degenerate_tets().binary_search(&t).is_err() => return WalkStep::Found,
         // A flat tet "contains" points off its plane: step through it.
-        None => step & 3,
-        Some(face) => face,
+        None => (step & 3, false),
+        Some(face) => (face, true),
     };
     match mesh.neighbour(crate::mesh::FaceRef {
         tet: t,
         face: face as u8,
     }) {
-        Some(next) => WalkStep::Next(next.tet),
+        Some(next) => WalkStep::Next(next.tet, crossed.then_some(next.face)),
         None => WalkStep::Stopped,
     }
 }
 
-/// One walk of [`TetLocator::locate_many`]: its query, the tet it is in, its step there, and
-/// whether that tet's nodes were asked of memory yet.
+/// One walk of [`TetLocator::locate_many`]: its query, the tet it is in and the face it came
+/// in through, its step there, and whether that tet's nodes were asked of memory yet.
 #[derive(Clone, Copy)]
 struct Lane {
     query: usize,
     p: DVec3,
     tet: u32,
+    entry: Option<u8>,
     step: usize,
     nodes_asked: bool,
 }
@@ -195,11 +202,11 @@ impl TetLocator {
     /// The walk from tet `start` to a non-degenerate tet containing p, or None (the
     /// boundary reached, or too many steps).
     fn walk_from(&self, mesh: &TetMesh, start: u32, p: DVec3) -> Option<u32> {
-        let mut t = start;
+        let (mut t, mut entry) = (start, None);
         for step in 0..MAX_WALK {
-            match walk_step(mesh, t, p, step) {
+            match walk_step(mesh, t, p, step, entry) {
                 WalkStep::Found => return Some(t),
-                WalkStep::Next(next) => t = next,
+                WalkStep::Next(next, face) => (t, entry) = (next, face),
                 WalkStep::Stopped => return None,
             }
         }
@@ -261,6 +268,7 @@ impl TetLocator {
                                 query,
                                 p,
                                 tet,
+                                entry: None,
                                 step: 0,
                                 nodes_asked: false,
                             });
@@ -280,14 +288,15 @@ impl TetLocator {
                     walk.nodes_asked = true;
                     continue;
                 }
-                match walk_step(mesh, walk.tet, walk.p, walk.step) {
+                match walk_step(mesh, walk.tet, walk.p, walk.step, walk.entry) {
                     WalkStep::Found => {
                         found[walk.query] = Some(walk.tet);
                         *lane = None;
                     }
-                    WalkStep::Next(tet) if walk.step + 1 < MAX_WALK => {
+                    WalkStep::Next(tet, entry) if walk.step + 1 < MAX_WALK => {
                         mesh.prefetch_tet(tet);
                         walk.tet = tet;
+                        walk.entry = entry;
                         walk.step += 1;
                         walk.nodes_asked = false;
                     }
