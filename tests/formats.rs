@@ -1573,15 +1573,8 @@ fn quadratic_hexahedra_and_wedges_keep_their_serendipity_functions() {
         report.estimated, hexahedra,
         "only the 20-node hexahedra (quartic on lines)"
     );
-    let index = meshhaze::accel::MeshIndex::build(mesh);
-    let mut rng = StdRng::seed_from_u64(24);
     let size = glam::DVec3::new(1.2, 1.1, 1.3);
-    for _ in 0..20_000 {
-        let p = size * glam::DVec3::new(rng.random(), rng.random(), rng.random());
-        let t = index.locate(mesh, p).expect("inside the box");
-        let rendered = loaded.field.interpolate(mesh, t, p).unwrap();
-        assert!((rendered - quadratic(p)).abs() < 1e-11, "{p}: {rendered}");
-    }
+    assert_exact_in_box(&loaded, size, quadratic, 1e-11, (20_000, 24));
     std::fs::write(&path, quadratic_cell_grid_vtk(wavy)).unwrap();
     assert_each_cell_keeps_its_function(&path, "u", 25);
 }
@@ -1603,18 +1596,8 @@ fn gmsh_serendipity_cells_are_put_in_vtk_order() {
         let m = FieldMesh::load(&dir.join(name), &"u".parse().unwrap())
             .unwrap_or_else(|e| panic!("{name}: {e}"));
         assert_quadratic_box(&m, name, shape, count);
-        let index = meshhaze::accel::MeshIndex::build(&m.mesh);
-        let mut rng = StdRng::seed_from_u64(26);
-        for _ in 0..5_000 {
-            let p = glam::DVec3::new(1.0, 1.2, 0.8)
-                * glam::DVec3::new(rng.random(), rng.random(), rng.random());
-            let t = index.locate(&m.mesh, p).expect("inside");
-            let rendered = m.field.interpolate(&m.mesh, t, p).unwrap();
-            assert!(
-                (rendered - quadratic(p)).abs() < 1e-11,
-                "{name} {p}: {rendered}"
-            );
-        }
+        let size = glam::DVec3::new(1.0, 1.2, 0.8);
+        assert_exact_in_box(&m, size, quadratic, 1e-11, (5_000, 26));
         loaded.push(m);
     }
     assert_eq!(loaded[0].mesh.nodes(), loaded[1].mesh.nodes());
@@ -1670,21 +1653,33 @@ fn distorted_hexahedra_wedges_and_pyramids_reproduce_a_linear_field_at_any_point
         );
     }
     assert!(report.estimated >= report.cells[&Shape::Pyramid]);
-    let mesh = &loaded.mesh;
-    let index = meshhaze::accel::MeshIndex::build(mesh);
-    let mut rng = StdRng::seed_from_u64(17);
-    for _ in 0..20_000 {
-        let p = glam::DVec3::new(rng.random(), rng.random(), rng.random());
-        let t = index.locate(mesh, p).expect("inside the box");
-        let rendered = loaded.field.interpolate(mesh, t, p).unwrap();
-        assert!(
-            (rendered - linear(p)).abs() < 1e-9,
-            "{p}: {rendered} vs {}",
-            linear(p)
-        );
-    }
+    assert_exact_in_box(&loaded, glam::DVec3::ONE, linear, 1e-9, (20_000, 17));
     std::fs::write(&path, mixed_cell_mesh_vtk(wavy)).unwrap();
     assert_each_cell_keeps_its_function(&path, "lin", 21);
+}
+
+/// At `count` random points of the box [0, size] (drawn from `seed`), each inside a tet of
+/// `m`, the loaded field is `exact` to within `tolerance`.
+fn assert_exact_in_box(
+    m: &FieldMesh,
+    size: glam::DVec3,
+    exact: impl Fn(glam::DVec3) -> f64,
+    tolerance: f64,
+    (count, seed): (usize, u64),
+) {
+    let index = meshhaze::accel::MeshIndex::build(&m.mesh);
+    let mut rng = StdRng::seed_from_u64(seed);
+    for _ in 0..count {
+        let p = size * glam::DVec3::new(rng.random(), rng.random(), rng.random());
+        let t = index.locate(&m.mesh, p).expect("inside the box");
+        let value = m.field.interpolate(&m.mesh, t, p).unwrap();
+        assert!(
+            (value - exact(p)).abs() < tolerance,
+            "{} {p}: {value} vs {}",
+            m.path.display(),
+            exact(p)
+        );
+    }
 }
 
 /// The area of a mesh's boundary: a box's own surface when its cells meet without a crack.
@@ -1966,14 +1961,8 @@ fn pvtu_pieces_keep_their_hexahedra_functions() {
     assert_each_cell_keeps_its_function(&listing, "tri", 18);
     // Independently of the reader: a trilinear field is exact at any point of both.
     let exact = FieldMesh::load(&listing, &"exact".parse().unwrap()).unwrap();
-    let index = meshhaze::accel::MeshIndex::build(&exact.mesh);
-    let mut rng = StdRng::seed_from_u64(23);
-    for _ in 0..2_000 {
-        let p = glam::DVec3::new(2.0 * rng.random::<f64>(), rng.random(), rng.random());
-        let t = index.locate(&exact.mesh, p).expect("inside");
-        let rendered = exact.field.interpolate(&exact.mesh, t, p).unwrap();
-        assert!((rendered - trilinear(p)).abs() < 1e-12, "{p}: {rendered}");
-    }
+    let size = glam::DVec3::new(2.0, 1.0, 1.0);
+    assert_exact_in_box(&exact, size, trilinear, 1e-12, (2_000, 23));
 }
 
 /// Welding joins equal nodes of different pieces only: a crack inside one piece (two tets
@@ -2200,15 +2189,13 @@ fn polyhedra_load_alike_from_every_vtk_layout() {
         assert_eq!(mesh.stats().degenerate, 0, "{name}: no flat tet");
         let area = boundary_area(mesh);
         assert!((area - 10.0).abs() < 1e-12, "{name}: boundary area {area}");
-        let index = meshhaze::accel::MeshIndex::build(mesh);
-        let mut rng = StdRng::seed_from_u64(42);
-        for _ in 0..2_000 {
-            let p = glam::DVec3::new(2.0, 1.0, 1.0)
-                * glam::DVec3::new(rng.random(), rng.random(), rng.random());
-            let t = index.locate(mesh, p).expect("inside the box");
-            let value = m.field.interpolate(mesh, t, p).unwrap();
-            assert!((value - linear(p)).abs() < 1e-12, "{name} {p}: {value}");
-        }
+        assert_exact_in_box(
+            &m,
+            glam::DVec3::new(2.0, 1.0, 1.0),
+            linear,
+            1e-12,
+            (2_000, 42),
+        );
         // Piecewise constant cell data: each tet carries its cell's index.
         let options = LoadOptions {
             cell_data: CellData::Constant,
@@ -2494,15 +2481,13 @@ fn load_two_cubes(points: &[glam::DVec3], cells: &[(u8, Vec<usize>)]) -> FieldMe
         (area - 10.0).abs() < 1e-12,
         "no crack: boundary area {area}"
     );
-    let index = meshhaze::accel::MeshIndex::build(mesh);
-    let mut rng = StdRng::seed_from_u64(43);
-    for _ in 0..1_000 {
-        let p = glam::DVec3::new(2.0, 1.0, 1.0)
-            * glam::DVec3::new(rng.random(), rng.random(), rng.random());
-        let t = index.locate(mesh, p).expect("inside");
-        let value = m.field.interpolate(mesh, t, p).unwrap();
-        assert!((value - linear(p)).abs() < 1e-12, "{p}: {value}");
-    }
+    assert_exact_in_box(
+        &m,
+        glam::DVec3::new(2.0, 1.0, 1.0),
+        linear,
+        1e-12,
+        (1_000, 43),
+    );
     m
 }
 
@@ -2578,14 +2563,12 @@ fn polyhedra_in_a_second_vtu_piece_take_that_pieces_points() {
         assert!((mesh.quality().total_volume - 4.0).abs() < 1e-12, "{name}");
         let area = boundary_area(mesh);
         assert!((area - 20.0).abs() < 1e-12, "{name}: boundary area {area}");
-        let index = meshhaze::accel::MeshIndex::build(mesh);
-        let mut rng = StdRng::seed_from_u64(44);
-        for _ in 0..2_000 {
-            let p = glam::DVec3::new(4.0, 1.0, 1.0)
-                * glam::DVec3::new(rng.random(), rng.random(), rng.random());
-            let t = index.locate(mesh, p).expect("inside one of the boxes");
-            let value = m.field.interpolate(mesh, t, p).unwrap();
-            assert!((value - linear(p)).abs() < 1e-12, "{name} {p}: {value}");
-        }
+        assert_exact_in_box(
+            &m,
+            glam::DVec3::new(4.0, 1.0, 1.0),
+            linear,
+            1e-12,
+            (2_000, 44),
+        );
     }
 }

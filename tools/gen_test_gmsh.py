@@ -37,6 +37,8 @@ import sys
 import tempfile
 import traceback
 
+from gmsh_files import write_with_views
+
 import numpy as np
 
 BOX = (1.0, 2.0, 1.0)
@@ -124,14 +126,8 @@ def build_and_write(out):
 
         for name, version, binary in FILES:
             path = os.path.join(out, name)
-            gmsh.option.setNumber("Mesh.MshFileVersion", version)
-            gmsh.option.setNumber("Mesh.Binary", binary)
-            gmsh.write(path)                       # $MeshFormat, ..., $Elements
-            # Views appended to the same file, without a second copy of the mesh.
-            gmsh.option.setNumber("PostProcessing.SaveMesh", 0)
-            for v in (v_lin, v_vec, v_cid):
-                gmsh.view.write(v, path, append=True)
-            gmsh.option.setNumber("PostProcessing.SaveMesh", 1)
+            # $MeshFormat, ..., $Elements, then the views, without a second copy of the mesh.
+            write_with_views(gmsh, path, (v_lin, v_vec, v_cid), version, binary)
     finally:
         gmsh.finalize()
 

@@ -75,6 +75,8 @@ from fractions import Fraction
 
 import numpy as np
 
+from gmsh_files import write_with_views
+
 BOX = ("1", "1.2", "0.8")  # decimal strings: node coordinates are rounded once from them
 N = 2  # cuboids per axis
 SEED = 20261216
@@ -216,12 +218,7 @@ def write_msh(path, points, cells, tags):
         view = gmsh.view.add("u")
         gmsh.view.addModelData(view, 0, "pyramid13", "NodeData", tags.tolist(),
                                field(points).reshape(-1, 1).tolist(), 0.0, 1)
-        gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
-        gmsh.option.setNumber("Mesh.Binary", 0)
-        gmsh.option.setNumber("Mesh.SaveAll", 0)
-        gmsh.write(path)
-        gmsh.option.setNumber("PostProcessing.SaveMesh", 0)
-        gmsh.view.write(view, path, append=True)
+        write_with_views(gmsh, path, (view,))
     finally:
         gmsh.finalize()
 

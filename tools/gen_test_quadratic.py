@@ -30,6 +30,8 @@ import sys
 
 import numpy as np
 
+from gmsh_files import write_with_views
+
 BOX = (1.0, 1.2, 0.8)
 MESH_SIZE = 0.45
 SEED = 20261215
@@ -71,13 +73,7 @@ def mesh_box(path):
                                quad_field(points).reshape(-1, 1), 0.0, 1)
         gmsh.view.addModelData(view_lin, 0, "box2", "NodeData", tags,
                                lin_field(points).reshape(-1, 1), 0.0, 1)
-        gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
-        gmsh.option.setNumber("Mesh.Binary", 0)
-        gmsh.write(path)
-        # Views only, not the mesh again (gmsh's default repeats the mesh sections).
-        gmsh.option.setNumber("PostProcessing.SaveMesh", 0)
-        for view in (view_quad, view_lin):
-            gmsh.view.write(view, path, append=True)
+        write_with_views(gmsh, path, (view_quad, view_lin))
     finally:
         gmsh.finalize()
 

@@ -24,6 +24,8 @@ import os
 
 import numpy as np
 
+from gmsh_files import write_with_views
+
 
 def field(p):
     x, y, z = p[:, 0], p[:, 1], p[:, 2]
@@ -61,12 +63,7 @@ def mesh(kind, path):
         view = gmsh.view.add("u")
         gmsh.view.addModelData(view, 0, kind, "NodeData", tags,
                                field(coords.reshape(-1, 3)).reshape(-1, 1), 0.0, 1)
-        gmsh.option.setNumber("Mesh.MshFileVersion", 4.1)
-        gmsh.option.setNumber("Mesh.Binary", 0)
-        gmsh.option.setNumber("Mesh.SaveAll", 0)
-        gmsh.write(path)
-        gmsh.option.setNumber("PostProcessing.SaveMesh", 0)
-        gmsh.view.write(view, path, append=True)
+        write_with_views(gmsh, path, (view,))
         types, elements, _ = gmsh.model.mesh.getElements(3)
         print(f"{path}: gmsh element types {list(types)}, {sum(len(e) for e in elements)} cells")
     finally:

@@ -713,28 +713,35 @@ mod tests {
         let (lo, hi) = (-REFERENCE_SLACK, 1.0 + REFERENCE_SLACK);
         for shape in SHAPES {
             let bound = shape.lebesgue_extended();
-            let steps = 60;
-            let mut worst: f64 = 0.0;
-            for i in 0..=steps {
-                for j in 0..=steps {
-                    for k in 0..=steps {
-                        let r = DVec3::splat(lo)
-                            + DVec3::new(i as f64, j as f64, k as f64) / steps as f64 * (hi - lo);
-                        if shape.holds(r) {
-                            let (n, _) = shape.functions(r);
-                            worst =
-                                worst.max(n[..shape.node_count()].iter().map(|x| x.abs()).sum());
-                        }
-                    }
-                }
-            }
+            let worst = largest_lebesgue(shape, (lo, hi), |r| shape.holds(r));
             assert!(worst <= bound && worst > 0.99 * bound, "{shape:?}: {worst}");
         }
     }
 
+    /// The largest sum_k |N_k| of `shape` on a 61-point grid per axis over [lo, hi]^3, at
+    /// the points `inside` keeps.
+    fn largest_lebesgue(shape: Shape, (lo, hi): (f64, f64), inside: impl Fn(DVec3) -> bool) -> f64 {
+        let steps = 60;
+        let mut worst: f64 = 0.0;
+        for i in 0..=steps {
+            for j in 0..=steps {
+                for k in 0..=steps {
+                    let r = DVec3::splat(lo)
+                        + DVec3::new(i as f64, j as f64, k as f64) / steps as f64 * (hi - lo);
+                    if inside(r) {
+                        let (n, _) = shape.functions(r);
+                        worst = worst.max(n[..shape.node_count()].iter().map(|x| x.abs()).sum());
+                    }
+                }
+            }
+        }
+        worst
+    }
+
     /// The reference coordinates are VTK's parametric coordinates, node for node
-    /// (vtkQuadraticHexahedron's and vtkQuadraticWedge's tables): so, with the Kronecker
-    /// property, the node orders are VTK's.
+    /// (vtkQuadraticHexahedron's, vtkQuadraticWedge's and vtkQuadraticPyramid's tables, but
+    /// for the pyramid's apex, which the collapsed cube puts anywhere on r_z = 1: VTK lists
+    /// (0, 0, 1)): so, with the Kronecker property, the node orders are VTK's.
     #[test]
     fn quadratic_reference_nodes_are_vtks() {
         let hexahedron: [[f64; 3]; 20] = [
@@ -776,15 +783,29 @@ mod tests {
             [1.0, 0.0, 0.5],
             [0.0, 1.0, 0.5],
         ];
-        for (k, &p) in hexahedron.iter().enumerate() {
-            assert_eq!(
-                Shape::QuadraticHexahedron.reference(k),
-                DVec3::from(p),
-                "{k}"
-            );
-        }
-        for (k, &p) in wedge.iter().enumerate() {
-            assert_eq!(Shape::QuadraticWedge.reference(k), DVec3::from(p), "{k}");
+        let pyramid: [[f64; 3]; 13] = [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.5, 0.5, 1.0],
+            [0.5, 0.0, 0.0],
+            [1.0, 0.5, 0.0],
+            [0.5, 1.0, 0.0],
+            [0.0, 0.5, 0.0],
+            [0.0, 0.0, 0.5],
+            [1.0, 0.0, 0.5],
+            [1.0, 1.0, 0.5],
+            [0.0, 1.0, 0.5],
+        ];
+        for (shape, table) in [
+            (Shape::QuadraticHexahedron, &hexahedron[..]),
+            (Shape::QuadraticWedge, &wedge[..]),
+            (Shape::QuadraticPyramid, &pyramid[..]),
+        ] {
+            for (k, &p) in table.iter().enumerate() {
+                assert_eq!(shape.reference(k), DVec3::from(p), "{shape:?} {k}");
+            }
         }
     }
 
@@ -820,30 +841,6 @@ mod tests {
             for k in 0..13 {
                 assert!((n[k] - expected[k]).abs() < 1e-14, "{r:?} N{k} = {}", n[k]);
             }
-        }
-        // VTK's parametric coordinates (vtkQuadraticPyramid's table), but for the apex,
-        // which the collapsed cube puts anywhere on r_z = 1 (VTK lists (0, 0, 1)).
-        let vtk: [[f64; 3]; 13] = [
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [1.0, 1.0, 0.0],
-            [0.0, 1.0, 0.0],
-            [0.5, 0.5, 1.0],
-            [0.5, 0.0, 0.0],
-            [1.0, 0.5, 0.0],
-            [0.5, 1.0, 0.0],
-            [0.0, 0.5, 0.0],
-            [0.0, 0.0, 0.5],
-            [1.0, 0.0, 0.5],
-            [1.0, 1.0, 0.5],
-            [0.0, 1.0, 0.5],
-        ];
-        for (k, &expected) in vtk.iter().enumerate() {
-            assert_eq!(
-                Shape::QuadraticPyramid.reference(k),
-                DVec3::from(expected),
-                "{k}"
-            );
         }
         let apex = Shape::QuadraticPyramid
             .functions(DVec3::new(0.0, 0.0, 1.0))
@@ -934,20 +931,9 @@ mod tests {
             Shape::QuadraticPyramid,
         ] {
             let bound = shape.lebesgue().unwrap();
-            let steps = 60;
-            let mut worst: f64 = 0.0;
-            for i in 0..=steps {
-                for j in 0..=steps {
-                    for k in 0..=steps {
-                        let r = DVec3::new(i as f64, j as f64, k as f64) / steps as f64;
-                        if shape == Shape::QuadraticWedge && r.x + r.y > 1.0 {
-                            continue;
-                        }
-                        let (n, _) = shape.functions(r);
-                        worst = worst.max(n[..shape.node_count()].iter().map(|x| x.abs()).sum());
-                    }
-                }
-            }
+            let worst = largest_lebesgue(shape, (0.0, 1.0), |r| {
+                shape != Shape::QuadraticWedge || r.x + r.y <= 1.0
+            });
             assert!(worst <= bound && worst > 0.95 * bound, "{shape:?}: {worst}");
         }
     }
