@@ -44,6 +44,20 @@ impl Side {
     }
 }
 
+/// A mesh node as a line's predicates see it: its index (which orders the edge), its
+/// position, and p - o, rounded as the predicate rounds it, so each node's difference is
+/// computed once per line however many edges it is on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct LinePoint {
+    pub node: u32,
+    pub position: DVec3,
+    pub relative: DVec3,
+}
+
+/// The error bound of orient3d's first stage, (7 + 56 eps) eps times the permanent, with
+/// eps = 2^-53 (Shewchuk 1997, the `robust` crate's O3DERRBOUND_A).
+const ORIENT3D_ERROR_BOUND: f64 = (7.0 + 56.0 * f64::EPSILON / 2.0) * f64::EPSILON / 2.0;
+
 /// A ray's supporting line, with the point q = o + d that fixes it for the predicates.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Line {
@@ -65,25 +79,72 @@ impl Line {
         }
     }
 
+    /// A node as the predicates of this line see it (see [`LinePoint`]).
+    #[inline(always)]
+    pub fn point(&self, node: u32, position: DVec3) -> LinePoint {
+        LinePoint {
+            node,
+            position,
+            relative: position - self.origin,
+        }
+    }
+
     /// The side of the directed edge between nodes `from` and `to` at positions `a`, `b`.
     #[inline]
     pub fn side(&self, from: u32, a: DVec3, to: u32, b: DVec3) -> Side {
-        if from > to {
-            return self.side(to, b, from, a).reversed();
+        self.side_of(&self.point(from, a), &self.point(to, b))
+    }
+
+    /// The side of the directed edge from `from` to `to`.
+    #[inline(always)]
+    pub fn side_of(&self, from: &LinePoint, to: &LinePoint) -> Side {
+        if from.node > to.node {
+            self.canonical_side(to, from).reversed()
+        } else {
+            self.canonical_side(from, to)
         }
-        let value = line_edge_side(self.origin, self.q, a, b);
+    }
+
+    /// The side of the edge a -> b, a the node of lower index (or the same node).
+    #[inline(always)]
+    fn canonical_side(&self, a: &LinePoint, b: &LinePoint) -> Side {
+        let value = self.plucker(a, b);
         let sign = if value > 0.0 {
             1
         } else if value < 0.0 {
             -1
         } else {
-            let w = (a - b).cross(self.d_exact);
+            let w = (a.position - b.position).cross(self.d_exact);
             [w.x, w.y, w.z]
                 .into_iter()
                 .find(|&c| c != 0.0)
                 .map_or(0, |c| if c > 0.0 { 1 } else { -1 })
         };
         Side { sign, value }
+    }
+
+    /// P(a -> b) = det[a - o; b - o; q - o] with the exact sign: the first, filtered stage
+    /// of Shewchuk's orient3d(a, b, q, o) on the differences the points carry, the same
+    /// operations in the same order, so the same bits; where the filter cannot decide the
+    /// sign, the whole adaptive predicate ([`line_edge_side`]).
+    #[inline(always)]
+    fn plucker(&self, a: &LinePoint, b: &LinePoint) -> f64 {
+        let (ad, bd, cd) = (a.relative, b.relative, self.d_exact);
+        let bdxcdy = bd.x * cd.y;
+        let cdxbdy = cd.x * bd.y;
+        let cdxady = cd.x * ad.y;
+        let adxcdy = ad.x * cd.y;
+        let adxbdy = ad.x * bd.y;
+        let bdxady = bd.x * ad.y;
+        let det = ad.z * (bdxcdy - cdxbdy) + bd.z * (cdxady - adxcdy) + cd.z * (adxbdy - bdxady);
+        let permanent = (bdxcdy.abs() + cdxbdy.abs()) * ad.z.abs()
+            + (cdxady.abs() + adxcdy.abs()) * bd.z.abs()
+            + (adxbdy.abs() + bdxady.abs()) * cd.z.abs();
+        if det.abs() > ORIENT3D_ERROR_BOUND * permanent {
+            det
+        } else {
+            line_edge_side(self.origin, self.q, a.position, b.position)
+        }
     }
 
     /// The parameter t of the point sum w_i p_i / sum w_i on the line (weights of a crossing),
@@ -139,7 +200,57 @@ pub(crate) fn crossing(sides: [Side; 3]) -> Option<(i8, [f64; 3])> {
 
 #[cfg(test)]
 mod tests {
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
     use super::*;
+
+    /// The filtered stage on cached differences returns robust::orient3d's bits, for
+    /// general, nearly coplanar (the filter fails), tied and far-away (1e6) inputs.
+    #[test]
+    fn the_cached_plucker_side_is_orient3d_bit_for_bit() {
+        let mut rng = StdRng::seed_from_u64(11);
+        let mut filter_failed = 0;
+        for case in 0..40_000 {
+            let shift = if case % 2 == 0 {
+                DVec3::ZERO
+            } else {
+                DVec3::splat(1e6)
+            };
+            let mut random =
+                || shift + DVec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - DVec3::ONE;
+            let (o, d, a) = (random(), random() - shift, random());
+            // b on (or a rounding away from) the plane of the line and a, every fourth case.
+            let b = if case % 4 < 2 {
+                random()
+            } else {
+                a + (a - o) * 0.37 + d * 1.3
+            };
+            let line = Line::new(o, d);
+            let (pa, pb) = (line.point(1, a), line.point(2, b));
+            let expected = line_edge_side(o, line.q, a, b);
+            assert_eq!(
+                line.plucker(&pa, &pb).to_bits(),
+                expected.to_bits(),
+                "{o} {d} {a} {b}"
+            );
+            let side = line.side_of(&pb, &pa);
+            assert_eq!(side.value.to_bits(), (-expected).to_bits());
+            let first_stage = {
+                let (ad, bd, cd) = (pa.relative, pb.relative, line.d_exact);
+                let permanent = (bd.x * cd.y).abs() + (cd.x * bd.y).abs();
+                let permanent = permanent * ad.z.abs()
+                    + ((cd.x * ad.y).abs() + (ad.x * cd.y).abs()) * bd.z.abs()
+                    + ((ad.x * bd.y).abs() + (bd.x * ad.y).abs()) * cd.z.abs();
+                expected.abs() > ORIENT3D_ERROR_BOUND * permanent
+            };
+            filter_failed += usize::from(!first_stage);
+        }
+        assert!(
+            filter_failed > 1_000,
+            "only {filter_failed} cases reached the exact stage"
+        );
+    }
 
     #[test]
     fn the_side_of_an_edge_is_antisymmetric_also_for_ties() {

@@ -24,7 +24,7 @@ use glam::DVec3;
 
 use super::MeshIndex;
 use super::boundary::Entry;
-use super::line::{Line, Side, crossing, crossing_sign};
+use super::line::{Line, LinePoint, Side, crossing, crossing_sign};
 use crate::mesh::{FACE_VERTICES, FaceRef, TetMesh};
 
 /// A ray o + t d, t in units of |d| (d need not be normalised).
@@ -75,7 +75,7 @@ fn lerp_value(t0: f64, v0: f64, t1: f64, v1: f64, t: f64) -> f64 {
 const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
 
 /// The walk's view of the tet it is in: four slots, each holding one corner (its node,
-/// position, projection (p - o) . d on the ray and field value), the line's sides of the
+/// position and p - o, projection (p - o) . d on the ray and field value), the line's sides of the
 /// directed edges between slots, and which slot holds each local corner of the tet.
 ///
 /// A tet entered through a face shares three corners, and the three edges between them, with
@@ -85,8 +85,7 @@ const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 
 /// computing them again.
 #[derive(Debug, Clone, Copy)]
 struct TetView {
-    node: [u32; 4],
-    position: [DVec3; 4],
+    corner: [LinePoint; 4],
     projection: [f64; 4],
     value: [f64; 4],
     /// `side[a][b]`: the side of the edge from the corner in slot a to the one in slot b.
@@ -97,8 +96,11 @@ struct TetView {
 
 impl TetView {
     const EMPTY: TetView = TetView {
-        node: [u32::MAX; 4],
-        position: [DVec3::ZERO; 4],
+        corner: [LinePoint {
+            node: u32::MAX,
+            position: DVec3::ZERO,
+            relative: DVec3::ZERO,
+        }; 4],
         projection: [0.0; 4],
         value: [0.0; 4],
         side: [[Side {
@@ -262,7 +264,7 @@ impl Walk<'_> {
         let mut taken = [false; 4];
         let mut found = [false; 4];
         for (k, &node) in nodes.iter().enumerate() {
-            if let Some(s) = (0..4).find(|&s| !taken[s] && view.node[s] == node) {
+            if let Some(s) = (0..4).find(|&s| !taken[s] && view.corner[s].node == node) {
                 view.slot[k] = s;
                 taken[s] = true;
                 found[k] = true;
@@ -278,21 +280,15 @@ impl Walk<'_> {
             fresh[s] = true;
             view.slot[k] = s;
             let node = nodes[k];
-            let position = mesh.nodes()[node as usize];
-            view.node[s] = node;
-            view.position[s] = position;
-            view.projection[s] = (position - self.line.origin).dot(self.line.direction);
+            let corner = self.line.point(node, mesh.nodes()[node as usize]);
+            view.corner[s] = corner;
+            view.projection[s] = corner.relative.dot(self.line.direction);
             view.value[s] = self.walker.values[node as usize];
         }
         for (i, j) in EDGES {
             let (a, b) = (view.slot[i], view.slot[j]);
             if fresh[a] || fresh[b] {
-                let side = self.line.side(
-                    view.node[a],
-                    view.position[a],
-                    view.node[b],
-                    view.position[b],
-                );
+                let side = self.line.side_of(&view.corner[a], &view.corner[b]);
                 view.side[a][b] = side;
                 view.side[b][a] = side.reversed();
             }
@@ -527,7 +523,7 @@ mod tests {
                     let (a, b) = (&carried.view, &fresh.view);
                     for i in 0..4 {
                         let (sa, sb) = (a.slot[i], b.slot[i]);
-                        assert_eq!(a.node[sa], b.node[sb]);
+                        assert_eq!(a.corner[sa], b.corner[sb]);
                         assert_eq!(a.projection[sa].to_bits(), b.projection[sb].to_bits());
                         assert_eq!(a.value[sa].to_bits(), b.value[sb].to_bits());
                         for j in (0..4).filter(|&j| j != i) {
