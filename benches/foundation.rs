@@ -122,10 +122,6 @@ fn foundation(c: &mut Criterion) {
     );
 }
 
-/// The allocator of the meshhaze binary, so the figures are the product's.
-#[global_allocator]
-static ALLOCATOR: meshhaze::huge_pages::HugePageAllocator = meshhaze::huge_pages::HugePageAllocator;
-
 criterion_group! {
     name = benches;
     // No HTML plots: plotters is built with embedded fonts only (ab_glyph), and criterion's

@@ -99,10 +99,6 @@ fn passes(c: &mut Criterion) {
     group.finish();
 }
 
-/// The allocator of the meshhaze binary, so the figures are the product's.
-#[global_allocator]
-static ALLOCATOR: meshhaze::huge_pages::HugePageAllocator = meshhaze::huge_pages::HugePageAllocator;
-
 criterion_group! {
     name = benches;
     // No HTML plots: plotters is built with embedded fonts only (ab_glyph), and criterion's

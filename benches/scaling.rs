@@ -78,10 +78,6 @@ fn scaling(c: &mut Criterion) {
     }
 }
 
-/// The allocator of the meshhaze binary, so the figures are the product's.
-#[global_allocator]
-static ALLOCATOR: meshhaze::huge_pages::HugePageAllocator = meshhaze::huge_pages::HugePageAllocator;
-
 criterion_group! {
     name = benches;
     config = Criterion::default().without_plots();

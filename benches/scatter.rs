@@ -73,10 +73,6 @@ fn slab(c: &mut Criterion) {
     group.finish();
 }
 
-/// The allocator of the meshhaze binary, so the figures are the product's.
-#[global_allocator]
-static ALLOCATOR: meshhaze::huge_pages::HugePageAllocator = meshhaze::huge_pages::HugePageAllocator;
-
 criterion_group! {
     name = benches;
     config = Criterion::default().without_plots();

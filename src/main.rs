@@ -13,7 +13,6 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use meshhaze::accel::MeshIndex;
 use meshhaze::field::{Outside, Scale, Transfer};
-use meshhaze::huge_pages::HugePageAllocator;
 use meshhaze::io::image::{Exposure, write_image};
 use meshhaze::io::{
     ArraySpec, Association, FieldFile, FieldMesh, GridFile, read_surfaces, vtk_legacy,
@@ -1380,11 +1379,6 @@ fn compare(args: &CompareArgs) -> anyhow::Result<()> {
     );
     Ok(())
 }
-
-/// Large blocks (mesh records, nodes, BVHs) on transparent huge pages: see
-/// [`meshhaze::huge_pages`].
-#[global_allocator]
-static ALLOCATOR: HugePageAllocator = HugePageAllocator;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();

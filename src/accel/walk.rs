@@ -295,6 +295,47 @@ impl Walk<'_> {
         }
     }
 
+    /// Makes `self.view` the view of tet t entered through its face `entry_face` from the
+    /// tet viewed before: the face's three corners are found in their slots, and only the
+    /// corner opposite it is loaded, into the fourth slot, with its three edges' sides. The
+    /// same view as [`Walk::look_at`] gives, found without its searches; where the face's
+    /// corners are not in three distinct slots (the view was of another tet, or the tet
+    /// repeats a node) it is [`Walk::look_at`].
+    #[inline(always)]
+    fn look_across(&mut self, t: u32, entry_face: u8) {
+        let mesh = self.walker.mesh;
+        let nodes = mesh.tet(t);
+        let view = &mut self.view;
+        let slot_of = |node: u32| {
+            let held = view.corner.map(|c| c.node == node);
+            usize::from(held[1]) + 2 * usize::from(held[2]) + 3 * usize::from(held[3])
+        };
+        let face = FACE_VERTICES[entry_face as usize];
+        let shared = face.map(|k| slot_of(nodes[k]));
+        let found = (0..3).all(|i| view.corner[shared[i]].node == nodes[face[i]]);
+        if !found || shared[0] == shared[1] || shared[1] == shared[2] || shared[0] == shared[2] {
+            self.look_at(t);
+            return;
+        }
+        // The slots are 0..4, so the free one is what the three shared ones leave of 0+1+2+3.
+        let free = 6 - shared[0] - shared[1] - shared[2];
+        for i in 0..3 {
+            view.slot[face[i]] = shared[i];
+        }
+        let e = entry_face as usize;
+        view.slot[e] = free;
+        let node = nodes[e];
+        let corner = self.line.point(node, mesh.nodes()[node as usize]);
+        view.corner[free] = corner;
+        view.projection[free] = corner.relative.dot(self.line.direction);
+        view.value[free] = self.walker.values[node as usize];
+        for s in shared {
+            let side = self.line.side_of(&view.corner[free], &view.corner[s]);
+            view.side[free][s] = side;
+            view.side[s][free] = side.reversed();
+        }
+    }
+
     /// Entry and exit of the line through a positive tet, if it crosses it.
     fn tet_crossing(&mut self, t: u32) -> Option<TetCrossing> {
         self.look_at(t);
@@ -398,7 +439,7 @@ impl Iterator for Walk<'_> {
                         continue;
                     }
                     self.walker.mesh.prefetch_neighbours(tet, entry_face);
-                    self.look_at(tet);
+                    self.look_across(tet, entry_face);
                     let view = &self.view;
                     // The parity is the opposite of the sign of the face we came in by.
                     let parity = match view.sign(entry_face) {
@@ -490,8 +531,9 @@ mod tests {
         TetMesh::new(nodes, tets).unwrap()
     }
 
-    /// The view of tet `to` reached from the view of `from`, and computed from nothing, agree
-    /// bit for bit on every corner and every directed edge side.
+    /// The view of tet `to` reached from the view of `from` (searched, and across the shared
+    /// face), and computed from nothing, agree bit for bit on every corner and every directed
+    /// edge side.
     #[test]
     fn a_view_carried_over_from_a_neighbour_equals_one_computed_afresh() {
         let mesh = kuhn_cube();
@@ -518,17 +560,24 @@ mod tests {
                     let mut carried = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
                     carried.look_at(from);
                     carried.look_at(next.tet);
+                    let mut across = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
+                    across.look_at(from);
+                    across.look_across(next.tet, next.face);
                     let mut fresh = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
                     fresh.look_at(next.tet);
-                    let (a, b) = (&carried.view, &fresh.view);
-                    for i in 0..4 {
-                        let (sa, sb) = (a.slot[i], b.slot[i]);
-                        assert_eq!(a.corner[sa], b.corner[sb]);
-                        assert_eq!(a.projection[sa].to_bits(), b.projection[sb].to_bits());
-                        assert_eq!(a.value[sa].to_bits(), b.value[sb].to_bits());
-                        for j in (0..4).filter(|&j| j != i) {
-                            let (x, y) = (a.side[sa][a.slot[j]], b.side[sb][b.slot[j]]);
-                            assert_eq!((x.sign, x.value.to_bits()), (y.sign, y.value.to_bits()));
+                    for (a, b) in [(&carried.view, &fresh.view), (&across.view, &fresh.view)] {
+                        for i in 0..4 {
+                            let (sa, sb) = (a.slot[i], b.slot[i]);
+                            assert_eq!(a.corner[sa], b.corner[sb]);
+                            assert_eq!(a.projection[sa].to_bits(), b.projection[sb].to_bits());
+                            assert_eq!(a.value[sa].to_bits(), b.value[sb].to_bits());
+                            for j in (0..4).filter(|&j| j != i) {
+                                let (x, y) = (a.side[sa][a.slot[j]], b.side[sb][b.slot[j]]);
+                                assert_eq!(
+                                    (x.sign, x.value.to_bits()),
+                                    (y.sign, y.value.to_bits())
+                                );
+                            }
                         }
                     }
                     pairs += 1;

@@ -21,6 +21,7 @@ use glam::DVec3;
 
 use crate::error::{Error, Result};
 use crate::geometry::{Bounds, orient3d};
+use crate::huge_pages;
 
 /// Local vertex indices of face `f` (opposite vertex `f`), counter-clockwise seen from
 /// outside a positive tet.
@@ -146,11 +147,11 @@ impl TetMesh {
         stats.boundary_faces = adjacency.boundary.len();
         stats.non_manifold_faces = adjacency.non_manifold_faces;
         let bounds = Bounds::from_points(&nodes);
-        let cells = tets
-            .into_iter()
-            .zip(adjacency.neighbours)
-            .map(|(nodes, links)| TetCell { nodes, links })
-            .collect();
+        let cells = huge_pages::collect(
+            tets.into_iter()
+                .zip(adjacency.neighbours)
+                .map(|(nodes, links)| TetCell { nodes, links }),
+        );
         Ok(TetMesh {
             nodes,
             cells,

@@ -5,6 +5,7 @@
 use glam::DVec3;
 
 use crate::hilbert::hilbert_order;
+use crate::huge_pages;
 
 /// New orders of nodes and tets: `nodes[new] = old`, `tets[new] = old`.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -35,7 +36,8 @@ impl Renumbering {
         rank
     }
 
-    /// Nodes, tets (their node indices renumbered) and per-node values in the new orders.
+    /// Nodes, tets (their node indices renumbered) and per-node values in the new orders
+    /// (nodes and values on huge pages: see [`huge_pages`]).
     pub fn apply(
         &self,
         nodes: &[DVec3],
@@ -44,12 +46,12 @@ impl Renumbering {
     ) -> (Vec<DVec3>, Vec<[u32; 4]>, Vec<f64>) {
         let rank = self.node_ranks();
         (
-            self.nodes.iter().map(|&i| nodes[i as usize]).collect(),
+            huge_pages::collect(self.nodes.iter().map(|&i| nodes[i as usize])),
             self.tets
                 .iter()
                 .map(|&t| tets[t as usize].map(|n| rank[n as usize]))
                 .collect(),
-            self.nodes.iter().map(|&i| values[i as usize]).collect(),
+            huge_pages::collect(self.nodes.iter().map(|&i| values[i as usize])),
         )
     }
 }
