@@ -5,7 +5,7 @@
 use glam::DVec3;
 
 use super::node_shadows::NodeShadows;
-use super::optical_grid::OpticalGrid;
+use super::optical_grid::{CentreFrame, OpticalGrid};
 use crate::optics::bins::DirectionBins;
 
 #[derive(Debug, Clone)]
@@ -58,37 +58,80 @@ impl Illumination {
         }
     }
 
-    /// Ls at p leaving along unit w_out: trilinear over the centres of cells that hold
-    /// medium (weights renormalised over them, so the edge of the haze is not darkened by
-    /// empty neighbours), bilinear between bin centres in direction.
-    pub fn radiance(&self, p: DVec3, w_out: DVec3) -> f64 {
-        let nb = self.bins.count();
-        let directions = self.bins.interpolation(w_out);
-        let mut total = 0.0;
-        let mut weight = 0.0;
-        for (cell, w) in self.grid.trilinear(p) {
-            if w == 0.0 || self.sigma_s_volume[cell] <= 0.0 {
-                continue;
-            }
-            let base = cell * nb;
-            let l: f64 = if nb == 1 {
-                f64::from(self.radiance[base])
-            } else {
-                directions
-                    .iter()
-                    .map(|&(n, wd)| wd * f64::from(self.radiance[base + n]))
-                    .sum()
-            };
-            total += w * l;
-            weight += w;
+    /// Ls leaving along unit w_out, at the points of one camera ray (see [`RayRadiance`]).
+    pub fn along(&self, w_out: DVec3) -> RayRadiance<'_> {
+        RayRadiance {
+            store: self,
+            directions: self.bins.interpolation(w_out),
+            around: None,
         }
-        if weight > 0.0 { total / weight } else { 0.0 }
     }
 
     pub fn memory_bytes(&self) -> usize {
         self.power.capacity() * 8
             + self.sigma_s_volume.capacity() * 8
             + self.radiance.capacity() * 4
+    }
+}
+
+/// Ls at the points of one camera ray, leaving along its direction: trilinear over the
+/// centres of cells that hold medium (weights renormalised over them, so the edge of the
+/// haze is not darkened by empty neighbours), bilinear between bin centres in direction.
+///
+/// The direction's bin weights are found once per ray, and the eight cells around the last
+/// point, with their radiance in that direction, are kept while the ray stays between the
+/// same cell centres (over many tets, the cells being coarse): the sums are the same
+/// operations in the same order as when everything is found at every point.
+pub struct RayRadiance<'a> {
+    store: &'a Illumination,
+    directions: [(usize, f64); 4],
+    /// The lower cells of the last frame, and each corner's radiance (None: no medium).
+    around: Option<([usize; 3], [Option<f64>; 8])>,
+}
+
+impl RayRadiance<'_> {
+    /// Ls at p (W / (m^2 sr)).
+    pub fn at(&mut self, p: DVec3) -> f64 {
+        let frame = self.store.grid.centre_frame(p);
+        let corners = match self.around {
+            Some((lo, corners)) if lo == frame.lo => corners,
+            _ => {
+                let corners = self.corner_radiance(&frame);
+                self.around = Some((frame.lo, corners));
+                corners
+            }
+        };
+        let mut total = 0.0;
+        let mut weight = 0.0;
+        for (k, l) in corners.iter().enumerate() {
+            let w = frame.weight(k);
+            if let Some(l) = l.filter(|_| w != 0.0) {
+                total += w * l;
+                weight += w;
+            }
+        }
+        if weight > 0.0 { total / weight } else { 0.0 }
+    }
+
+    /// The radiance toward the ray's direction of the eight cells around `frame`, None for
+    /// cells without medium.
+    fn corner_radiance(&self, frame: &CentreFrame) -> [Option<f64>; 8] {
+        let store = self.store;
+        let nb = store.bins.count();
+        store.grid.frame_cells(frame).map(|cell| {
+            if store.sigma_s_volume[cell] <= 0.0 {
+                return None;
+            }
+            let base = cell * nb;
+            Some(if nb == 1 {
+                f64::from(store.radiance[base])
+            } else {
+                self.directions
+                    .iter()
+                    .map(|&(n, wd)| wd * f64::from(store.radiance[base + n]))
+                    .sum()
+            })
+        })
     }
 }
 
@@ -326,4 +369,79 @@ fn read_shadows(
         ));
     }
     Ok((count > 0).then(|| NodeShadows::from_depths(depths)))
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
+    use super::*;
+    use crate::geometry::Bounds;
+
+    /// Along rays through a 5 x 4 x 3 store with empty cells and 4 x 6 bins, the radiance
+    /// with the cells around the last point kept equals, bit for bit, the radiance found
+    /// afresh at each point; and it is the trilinear mean over the cells with medium.
+    #[test]
+    fn a_ray_keeping_its_corner_cells_gathers_what_each_point_gathers_afresh() {
+        let mut rng = StdRng::seed_from_u64(5);
+        let bounds = Bounds {
+            min: DVec3::new(-1.0, 0.0, 2.0),
+            max: DVec3::new(1.5, 2.0, 3.5),
+        };
+        let grid = OpticalGrid::new(bounds, [5, 4, 3]);
+        let bins = DirectionBins {
+            n_theta: 4,
+            n_phi: 6,
+        };
+        let (cells, nb) = (grid.count(), bins.count());
+        let power: Vec<f64> = (0..cells * nb).map(|_| rng.random::<f64>()).collect();
+        let sigma_s_volume: Vec<f64> = (0..cells)
+            .map(|j| {
+                if j % 7 == 3 {
+                    0.0
+                } else {
+                    0.5 + rng.random::<f64>()
+                }
+            })
+            .collect();
+        let identity: Vec<f64> = (0..nb * nb)
+            .map(|i| f64::from(u8::from(i / nb == i % nb)))
+            .collect();
+        let store = Illumination::new(grid, bins, power, sigma_s_volume, &identity);
+        let mut reused = 0;
+        for _ in 0..50 {
+            let origin = DVec3::new(-2.0, rng.random::<f64>() * 2.0, 2.0 + rng.random::<f64>());
+            let w =
+                DVec3::new(1.0, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5).normalize();
+            let mut along = store.along(w);
+            for step in 0..400 {
+                let p = origin + w * (step as f64 * 0.01);
+                let kept = along.around.map(|(lo, _)| lo);
+                let value = along.at(p);
+                reused += usize::from(kept == Some(store.grid.centre_frame(p).lo));
+                assert_eq!(value.to_bits(), store.along(w).at(p).to_bits(), "{p}");
+                // The trilinear mean over the cells with medium, from the definition.
+                let frame = store.grid.centre_frame(p);
+                let (mut total, mut weight) = (0.0, 0.0);
+                for (k, cell) in store.grid.frame_cells(&frame).into_iter().enumerate() {
+                    if store.sigma_s_volume[cell] > 0.0 {
+                        let l: f64 = bins
+                            .interpolation(w)
+                            .iter()
+                            .map(|&(n, wd)| wd * f64::from(store.radiance[cell * nb + n]))
+                            .sum();
+                        total += frame.weight(k) * l;
+                        weight += frame.weight(k);
+                    }
+                }
+                let expected = if weight > 0.0 { total / weight } else { 0.0 };
+                assert!((value - expected).abs() <= 1e-12 * expected.abs(), "{p}");
+            }
+        }
+        assert!(
+            reused > 10_000,
+            "the corner cells were kept only {reused} times"
+        );
+    }
 }

@@ -8,6 +8,32 @@ use crate::accel::Ray;
 use crate::geometry::Bounds;
 use crate::optics::medium::Medium;
 
+/// Where a point lies between the centres of the cells of an [`OpticalGrid`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CentreFrame {
+    /// The cells below and above along each axis (equal at the grid's edges).
+    pub lo: [usize; 3],
+    pub hi: [usize; 3],
+    /// The fraction of the way from the lower centre to the upper one.
+    pub f: [f64; 3],
+}
+
+impl CentreFrame {
+    /// The trilinear weight of corner k (see [`OpticalGrid::frame_cells`]):
+    ///   w_k = prod over a of (f_a if bit a of k is set, else 1 - f_a).
+    #[inline]
+    pub fn weight(&self, k: usize) -> f64 {
+        let pick = |a: usize| {
+            if k >> a & 1 == 1 {
+                self.f[a]
+            } else {
+                1.0 - self.f[a]
+            }
+        };
+        pick(0) * pick(1) * pick(2)
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OpticalGrid {
     pub min: [f64; 3],
@@ -67,9 +93,10 @@ impl OpticalGrid {
         Some(index[0] + self.dims[0] * (index[1] + self.dims[1] * index[2]))
     }
 
-    /// Trilinear weights over cell centres at p: up to eight (cell, weight), clamped at the
-    /// grid's edges.
-    pub fn trilinear(&self, p: DVec3) -> [(usize, f64); 8] {
+    /// Where p lies between cell centres: the lower and upper cells along each axis and
+    /// the fractions between them, clamped at the grid's edges.
+    #[inline]
+    pub fn centre_frame(&self, p: DVec3) -> CentreFrame {
         let rel = (p - DVec3::from(self.min)) / self.cell_size() - DVec3::splat(0.5);
         let mut lo = [0usize; 3];
         let mut hi = [0usize; 3];
@@ -80,16 +107,22 @@ impl OpticalGrid {
             hi[a] = (lo[a] + 1).min(self.dims[a] - 1);
             f[a] = r - lo[a] as f64;
         }
+        CentreFrame { lo, hi, f }
+    }
+
+    /// The eight cells around a frame (corner k takes the upper cell along axis a where bit
+    /// a of k is set).
+    #[inline]
+    pub fn frame_cells(&self, frame: &CentreFrame) -> [usize; 8] {
         std::array::from_fn(|k| {
             let pick = |a: usize| {
                 if k >> a & 1 == 1 {
-                    (hi[a], f[a])
+                    frame.hi[a]
                 } else {
-                    (lo[a], 1.0 - f[a])
+                    frame.lo[a]
                 }
             };
-            let ((i, wx), (j, wy), (l, wz)) = (pick(0), pick(1), pick(2));
-            (i + self.dims[0] * (j + self.dims[1] * l), wx * wy * wz)
+            pick(0) + self.dims[0] * (pick(1) + self.dims[1] * pick(2))
         })
     }
 

@@ -119,6 +119,7 @@ pub fn radiance(
     let albedo = coefficients.albedo();
     let speed = ray.direction.length();
     let toward_eye = -ray.direction / speed;
+    let mut stored = gather.store.map(|store| store.along(toward_eye));
     let mut l = 0.0;
     let mut t = 1.0;
     if sigma_t > 0.0 {
@@ -130,9 +131,9 @@ pub fn radiance(
                     continue;
                 }
                 let attenuation = (-tau).exp();
-                let ls = gather.store.map_or(0.0, |store| {
+                let ls = stored.as_mut().map_or(0.0, |stored| {
                     let mid = s.t_in + 0.5 * (piece.s0 + piece.s1) * (s.t_out - s.t_in);
-                    store.radiance(ray.at(mid), toward_eye)
+                    stored.at(ray.at(mid))
                 });
                 let ld = gather.direct.map_or(0.0, |(shadows, phase)| {
                     // ln 2 - ln(1 + exp(-tau)): half the piece's interception probability.
