@@ -6,19 +6,16 @@
 //! TLB); 2 MiB pages cover them with 16 entries. A vector of at least [`THRESHOLD`] bytes is
 //! advised (`madvise(MADV_HUGEPAGE)`) as soon as it is allocated, before it is filled, so the
 //! kernel backs it with huge pages as the filling faults them in; the allocator may hand out
-//! memory touched before, so once filled it is also collapsed (`MADV_COLLAPSE`). Only these long-lived
-//! arrays are advised: for every large block (a global allocator doing the same) the file
-//! buffers and the BVH builders' temporaries also became huge pages, and loading 1M tets
-//! took 0.3–0.6 s longer. Where transparent huge pages are off the advice changes nothing;
-//! on other systems these are plain vectors.
+//! memory touched before, so once filled it is also collapsed (`MADV_COLLAPSE`, Linux 6.1).
+//! Only these long-lived arrays are advised: for every large block (a global allocator doing
+//! the same) the file buffers and the BVH builders' temporaries also became huge pages, and
+//! loading 1M tets took 0.3–0.6 s longer. Nothing is advised where transparent huge pages
+//! are off (`never`: `MADV_COLLAPSE` would ignore that setting) or missing, nor on other
+//! systems: there these are plain vectors.
 
 /// Vectors at least this large are advised (smaller ones could not hold a whole huge page
 /// once aligned, or would waste most of one).
 pub const THRESHOLD: usize = 4 << 20;
-
-/// The size of an x86-64 / aarch64 transparent huge page.
-#[cfg(target_os = "linux")]
-const HUGE_PAGE: usize = 2 << 20;
 
 /// The items of `items` in a vector advised to live on huge pages (see the module doc).
 pub fn collect<T>(items: impl ExactSizeIterator<Item = T>) -> Vec<T> {
@@ -35,18 +32,22 @@ pub fn collect<T>(items: impl ExactSizeIterator<Item = T>) -> Vec<T> {
 enum Advice {
     /// Back the pages faulted from now on by huge pages (`MADV_HUGEPAGE`: a fresh block).
     FutureFaults,
-    /// Put the pages already faulted in on huge pages now (`MADV_COLLAPSE`, Linux 6.1: a
-    /// block the allocator reused, whose pages were touched before).
+    /// Put the pages already faulted in on huge pages now (`MADV_COLLAPSE`: a block the
+    /// allocator reused, whose pages were touched before).
     CollapseNow,
 }
 
 /// Gives `advice` for the whole huge pages inside [block, block + size), if the block is at
-/// least [`THRESHOLD`] bytes (a hint: a refusal, e.g. by an older kernel, changes nothing).
+/// least [`THRESHOLD`] bytes and the system has transparent huge pages switched on (a hint:
+/// a refusal, e.g. by an older kernel, changes nothing).
 fn advise(block: *mut u8, size: usize, advice: Advice) {
     #[cfg(target_os = "linux")]
     if size >= THRESHOLD {
-        let start = (block as usize).next_multiple_of(HUGE_PAGE);
-        let end = (block as usize + size) / HUGE_PAGE * HUGE_PAGE;
+        let Some(huge_page) = huge_page_size() else {
+            return;
+        };
+        let start = (block as usize).next_multiple_of(huge_page);
+        let end = (block as usize + size) / huge_page * huge_page;
         let code = match advice {
             Advice::FutureFaults => libc::MADV_HUGEPAGE,
             Advice::CollapseNow => MADV_COLLAPSE,
@@ -62,6 +63,25 @@ fn advise(block: *mut u8, size: usize, advice: Advice) {
     }
     #[cfg(not(target_os = "linux"))]
     let _ = (block, size, advice);
+}
+
+/// The size of a transparent huge page (`hpage_pmd_size`: 2 MiB on x86-64, more on some
+/// aarch64 kernels), or None where they are missing or switched off (`never`).
+#[cfg(target_os = "linux")]
+fn huge_page_size() -> Option<usize> {
+    static SIZE: std::sync::OnceLock<Option<usize>> = std::sync::OnceLock::new();
+    *SIZE.get_or_init(|| {
+        let sysfs = std::path::Path::new("/sys/kernel/mm/transparent_hugepage");
+        let enabled = std::fs::read_to_string(sysfs.join("enabled")).ok()?;
+        if enabled.contains("[never]") {
+            return None;
+        }
+        let size = std::fs::read_to_string(sysfs.join("hpage_pmd_size")).ok()?;
+        size.trim()
+            .parse::<usize>()
+            .ok()
+            .filter(|s| s.is_power_of_two())
+    })
 }
 
 /// `MADV_COLLAPSE` of linux/mman.h (the libc crate has it for glibc targets only).

@@ -35,7 +35,7 @@ pub mod field;
 pub mod geometry;
 pub mod hash;
 pub mod hilbert;
-pub mod huge_pages;
+pub(crate) mod huge_pages;
 pub mod io;
 pub mod light;
 pub mod mesh;

@@ -210,7 +210,7 @@ mod tests {
     #[test]
     fn the_cached_plucker_side_is_orient3d_bit_for_bit() {
         let mut rng = StdRng::seed_from_u64(11);
-        let mut filter_failed = 0;
+        let (mut filter_failed, mut ties) = (0, 0);
         for case in 0..40_000 {
             let shift = if case % 2 == 0 {
                 DVec3::ZERO
@@ -219,12 +219,17 @@ mod tests {
             };
             let mut random =
                 || shift + DVec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - DVec3::ONE;
-            let (o, d, a) = (random(), random() - shift, random());
-            // b on (or a rounding away from) the plane of the line and a, every fourth case.
-            let b = if case % 4 < 2 {
-                random()
-            } else {
-                a + (a - o) * 0.37 + d * 1.3
+            let (mut o, mut d, mut a) = (random(), random() - shift, random());
+            // b on (or a rounding away from) the plane of the line and a in half the cases;
+            // in every eighth, small integers put it exactly on that plane (a tie).
+            let b = match case % 8 {
+                0..4 => random(),
+                4..7 => a + (a - o) * 0.37 + d * 1.3,
+                _ => {
+                    let integer = |p: DVec3| (p * 8.0).round();
+                    (o, d, a) = (integer(o), integer(d), integer(a));
+                    a + (a - o) * 2.0 - d * 3.0
+                }
             };
             let line = Line::new(o, d);
             let (pa, pb) = (line.point(1, a), line.point(2, b));
@@ -245,11 +250,13 @@ mod tests {
                 expected.abs() > ORIENT3D_ERROR_BOUND * permanent
             };
             filter_failed += usize::from(!first_stage);
+            ties += usize::from(expected == 0.0);
         }
         assert!(
             filter_failed > 1_000,
             "only {filter_failed} cases reached the exact stage"
         );
+        assert!(ties > 2_000, "only {ties} exact ties");
     }
 
     #[test]

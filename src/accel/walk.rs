@@ -75,8 +75,8 @@ fn lerp_value(t0: f64, v0: f64, t1: f64, v1: f64, t: f64) -> f64 {
 const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
 
 /// The walk's view of the tet it is in: four slots, each holding one corner (its node,
-/// position and p - o, projection (p - o) . d on the ray and field value), the line's sides of the
-/// directed edges between slots, and which slot holds each local corner of the tet.
+/// position and p - o, projection (p - o) . d on the ray and field value), the line's sides
+/// of the directed edges between slots, and which slot holds each local corner of the tet.
 ///
 /// A tet entered through a face shares three corners, and the three edges between them, with
 /// the tet before: those slots are kept, and only the slot of the corner left behind is
@@ -297,22 +297,29 @@ impl Walk<'_> {
 
     /// Makes `self.view` the view of tet t entered through its face `entry_face` from the
     /// tet viewed before: the face's three corners are found in their slots, and only the
-    /// corner opposite it is loaded, into the fourth slot, with its three edges' sides. The
-    /// same view as [`Walk::look_at`] gives, found without its searches; where the face's
-    /// corners are not in three distinct slots (the view was of another tet, or the tet
-    /// repeats a node) it is [`Walk::look_at`].
+    /// corner opposite it is loaded, into the fourth slot, with its three edges' sides. Each
+    /// corner's data and each edge's sides are those [`Walk::look_at`] gives (slots holding
+    /// the same node may be swapped), found without its searches. Where the face's corners
+    /// are not each found in a slot, three distinct slots (the view was of another tet, or
+    /// holds a repeated node twice), it is [`Walk::look_at`].
     #[inline(always)]
     fn look_across(&mut self, t: u32, entry_face: u8) {
         let mesh = self.walker.mesh;
         let nodes = mesh.tet(t);
         let view = &mut self.view;
-        let slot_of = |node: u32| {
+        // The slot holding `node` if exactly one does (one comparison per slot, no search);
+        // 4 or more, or a slot that does not hold it, when none or several do.
+        let slot_holding = |node: u32| {
             let held = view.corner.map(|c| c.node == node);
             usize::from(held[1]) + 2 * usize::from(held[2]) + 3 * usize::from(held[3])
         };
         let face = FACE_VERTICES[entry_face as usize];
-        let shared = face.map(|k| slot_of(nodes[k]));
-        let found = (0..3).all(|i| view.corner[shared[i]].node == nodes[face[i]]);
+        let shared = face.map(|k| slot_holding(nodes[k]));
+        let found = (0..3).all(|i| {
+            view.corner
+                .get(shared[i])
+                .is_some_and(|c| c.node == nodes[face[i]])
+        });
         if !found || shared[0] == shared[1] || shared[1] == shared[2] || shared[0] == shared[2] {
             self.look_at(t);
             return;
@@ -529,6 +536,45 @@ mod tests {
             .map(|&[a, b, _]| [0, a, a + b, 7])
             .collect::<Vec<[u32; 4]>>();
         TetMesh::new(nodes, tets).unwrap()
+    }
+
+    /// A view holding one node in two slots (a tet repeating a node) makes the step across
+    /// a face fall back to the search, and the view is still the one computed afresh.
+    #[test]
+    fn a_view_with_a_repeated_node_steps_across_a_face_as_from_nothing() {
+        let nodes = vec![
+            DVec3::ZERO,
+            DVec3::X,
+            DVec3::Y,
+            DVec3::Z,
+            DVec3::new(0.3, 0.3, 0.3),
+        ];
+        // Tet 0 repeats node 1 (corners 1 and 3); tet 1 is positive and has node 1 on its
+        // face 1 (corners 0, 3, 2).
+        let mesh = TetMesh::new(nodes, vec![[4, 1, 2, 1], [0, 1, 2, 3]]).unwrap();
+        let values = vec![0.5, 1.0, -2.0, 3.0, 0.25];
+        let index = MeshIndex::build(&mesh);
+        let walker = TetWalker::new(&mesh, &values, &index);
+        let ray = Ray::new(DVec3::new(-1.0, 0.2, 0.3), DVec3::new(1.0, 0.05, 0.02));
+        for face in 0..4 {
+            let mut across = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
+            across.look_at(0);
+            let held: Vec<u32> = across.view.corner.iter().map(|c| c.node).collect();
+            assert_eq!(held.iter().filter(|&&n| n == 1).count(), 2, "{held:?}");
+            across.look_across(1, face);
+            let mut fresh = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
+            fresh.look_at(1);
+            let (a, b) = (&across.view, &fresh.view);
+            for i in 0..4 {
+                let (sa, sb) = (a.slot[i], b.slot[i]);
+                assert_eq!(a.corner[sa], b.corner[sb]);
+                assert_eq!(a.value[sa].to_bits(), b.value[sb].to_bits());
+                for j in (0..4).filter(|&j| j != i) {
+                    let (x, y) = (a.side[sa][a.slot[j]], b.side[sb][b.slot[j]]);
+                    assert_eq!((x.sign, x.value.to_bits()), (y.sign, y.value.to_bits()));
+                }
+            }
+        }
     }
 
     /// The view of tet `to` reached from the view of `from` (searched, and across the shared

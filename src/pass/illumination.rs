@@ -379,9 +379,10 @@ mod tests {
     use super::*;
     use crate::geometry::Bounds;
 
-    /// Along rays through a 5 x 4 x 3 store with empty cells and 4 x 6 bins, the radiance
-    /// with the cells around the last point kept equals, bit for bit, the radiance found
-    /// afresh at each point; and it is the trilinear mean over the cells with medium.
+    /// Along rays through a 5 x 4 x 3 store with empty cells, with 4 x 6 bins and with one,
+    /// the radiance with the cells around the last point kept equals, bit for bit, the
+    /// per-point gathering it replaced (every cell and direction weight found at each point,
+    /// as before 2026-12-16), and the kept cells serve most points.
     #[test]
     fn a_ray_keeping_its_corner_cells_gathers_what_each_point_gathers_afresh() {
         let mut rng = StdRng::seed_from_u64(5);
@@ -390,58 +391,89 @@ mod tests {
             max: DVec3::new(1.5, 2.0, 3.5),
         };
         let grid = OpticalGrid::new(bounds, [5, 4, 3]);
-        let bins = DirectionBins {
-            n_theta: 4,
-            n_phi: 6,
-        };
-        let (cells, nb) = (grid.count(), bins.count());
-        let power: Vec<f64> = (0..cells * nb).map(|_| rng.random::<f64>()).collect();
-        let sigma_s_volume: Vec<f64> = (0..cells)
-            .map(|j| {
-                if j % 7 == 3 {
-                    0.0
-                } else {
-                    0.5 + rng.random::<f64>()
-                }
-            })
-            .collect();
-        let identity: Vec<f64> = (0..nb * nb)
-            .map(|i| f64::from(u8::from(i / nb == i % nb)))
-            .collect();
-        let store = Illumination::new(grid, bins, power, sigma_s_volume, &identity);
-        let mut reused = 0;
-        for _ in 0..50 {
-            let origin = DVec3::new(-2.0, rng.random::<f64>() * 2.0, 2.0 + rng.random::<f64>());
-            let w =
-                DVec3::new(1.0, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5).normalize();
-            let mut along = store.along(w);
-            for step in 0..400 {
-                let p = origin + w * (step as f64 * 0.01);
-                let kept = along.around.map(|(lo, _)| lo);
-                let value = along.at(p);
-                reused += usize::from(kept == Some(store.grid.centre_frame(p).lo));
-                assert_eq!(value.to_bits(), store.along(w).at(p).to_bits(), "{p}");
-                // The trilinear mean over the cells with medium, from the definition.
-                let frame = store.grid.centre_frame(p);
-                let (mut total, mut weight) = (0.0, 0.0);
-                for (k, cell) in store.grid.frame_cells(&frame).into_iter().enumerate() {
-                    if store.sigma_s_volume[cell] > 0.0 {
-                        let l: f64 = bins
-                            .interpolation(w)
-                            .iter()
-                            .map(|&(n, wd)| wd * f64::from(store.radiance[cell * nb + n]))
-                            .sum();
-                        total += frame.weight(k) * l;
-                        weight += frame.weight(k);
+        for bins in [
+            DirectionBins {
+                n_theta: 4,
+                n_phi: 6,
+            },
+            DirectionBins::ONE,
+        ] {
+            let (cells, nb) = (grid.count(), bins.count());
+            let power: Vec<f64> = (0..cells * nb).map(|_| rng.random::<f64>()).collect();
+            let sigma_s_volume: Vec<f64> = (0..cells)
+                .map(|j| {
+                    if j % 7 == 3 {
+                        0.0
+                    } else {
+                        0.5 + rng.random::<f64>()
                     }
+                })
+                .collect();
+            let identity: Vec<f64> = (0..nb * nb)
+                .map(|i| f64::from(u8::from(i / nb == i % nb)))
+                .collect();
+            let store = Illumination::new(grid, bins, power, sigma_s_volume, &identity);
+            let mut reused = 0;
+            for _ in 0..50 {
+                let origin = DVec3::new(-2.0, rng.random::<f64>() * 2.0, 2.0 + rng.random::<f64>());
+                let w = DVec3::new(1.0, rng.random::<f64>() - 0.5, rng.random::<f64>() - 0.5)
+                    .normalize();
+                let mut along = store.along(w);
+                for step in 0..400 {
+                    let p = origin + w * (step as f64 * 0.01);
+                    let kept = along.around.map(|(lo, _)| lo);
+                    let value = along.at(p);
+                    reused += usize::from(kept == Some(store.grid.centre_frame(p).lo));
+                    assert_eq!(value.to_bits(), per_point(&store, p, w).to_bits(), "{p}");
                 }
-                let expected = if weight > 0.0 { total / weight } else { 0.0 };
-                assert!((value - expected).abs() <= 1e-12 * expected.abs(), "{p}");
             }
+            assert!(
+                reused > 10_000,
+                "the corner cells were kept only {reused} times"
+            );
         }
-        assert!(
-            reused > 10_000,
-            "the corner cells were kept only {reused} times"
-        );
+    }
+
+    /// The gathering at one point as it was before the per-ray cache: trilinear weights
+    /// over the cell centres, cells without medium or weight skipped, bilinear in direction.
+    fn per_point(store: &Illumination, p: DVec3, w_out: DVec3) -> f64 {
+        let nb = store.bins.count();
+        let directions = store.bins.interpolation(w_out);
+        let rel = (p - DVec3::from(store.grid.min)) / store.grid.cell_size() - DVec3::splat(0.5);
+        let dims = store.grid.dims;
+        let (mut lo, mut hi, mut f) = ([0usize; 3], [0usize; 3], [0.0; 3]);
+        for a in 0..3 {
+            let r = rel[a].clamp(0.0, (dims[a] - 1) as f64);
+            lo[a] = r.floor() as usize;
+            hi[a] = (lo[a] + 1).min(dims[a] - 1);
+            f[a] = r - lo[a] as f64;
+        }
+        let (mut total, mut weight) = (0.0, 0.0);
+        for k in 0..8 {
+            let pick = |a: usize| {
+                if k >> a & 1 == 1 {
+                    (hi[a], f[a])
+                } else {
+                    (lo[a], 1.0 - f[a])
+                }
+            };
+            let ((i, wx), (j, wy), (l, wz)) = (pick(0), pick(1), pick(2));
+            let (cell, w) = (i + dims[0] * (j + dims[1] * l), wx * wy * wz);
+            if w == 0.0 || store.sigma_s_volume[cell] <= 0.0 {
+                continue;
+            }
+            let base = cell * nb;
+            let l: f64 = if nb == 1 {
+                f64::from(store.radiance[base])
+            } else {
+                directions
+                    .iter()
+                    .map(|&(n, wd)| wd * f64::from(store.radiance[base + n]))
+                    .sum()
+            };
+            total += w * l;
+            weight += w;
+        }
+        if weight > 0.0 { total / weight } else { 0.0 }
     }
 }

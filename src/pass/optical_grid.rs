@@ -11,8 +11,9 @@ use crate::optics::medium::Medium;
 /// Where a point lies between the centres of the cells of an [`OpticalGrid`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CentreFrame {
-    /// The cells below and above along each axis (equal at the grid's edges).
+    /// The cells below along each axis.
     pub lo: [usize; 3],
+    /// The cells above along each axis (equal to `lo` at the grid's upper edges).
     pub hi: [usize; 3],
     /// The fraction of the way from the lower centre to the upper one.
     pub f: [f64; 3],
