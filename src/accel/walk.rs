@@ -110,6 +110,24 @@ impl TetView {
         slot: [0, 1, 2, 3],
     };
 
+    /// Puts `node` in slot s: its position and p - o, its projection on the line and its
+    /// value.
+    #[inline(always)]
+    fn load(&mut self, s: usize, node: u32, line: &Line, mesh: &TetMesh, values: &[f64]) {
+        let corner = line.point(node, mesh.nodes()[node as usize]);
+        self.corner[s] = corner;
+        self.projection[s] = corner.relative.dot(line.direction);
+        self.value[s] = values[node as usize];
+    }
+
+    /// Computes the line's side of the edge between slots a and b, kept in both directions.
+    #[inline(always)]
+    fn find_side(&mut self, a: usize, b: usize, line: &Line) {
+        let side = line.side_of(&self.corner[a], &self.corner[b]);
+        self.side[a][b] = side;
+        self.side[b][a] = side.reversed();
+    }
+
     /// The sides of face f's directed edges a -> b, b -> c, c -> a.
     #[inline(always)]
     fn face_sides(&self, f: u8) -> [Side; 3] {
@@ -279,18 +297,12 @@ impl Walk<'_> {
             taken[s] = true;
             fresh[s] = true;
             view.slot[k] = s;
-            let node = nodes[k];
-            let corner = self.line.point(node, mesh.nodes()[node as usize]);
-            view.corner[s] = corner;
-            view.projection[s] = corner.relative.dot(self.line.direction);
-            view.value[s] = self.walker.values[node as usize];
+            view.load(s, nodes[k], &self.line, mesh, self.walker.values);
         }
         for (i, j) in EDGES {
             let (a, b) = (view.slot[i], view.slot[j]);
             if fresh[a] || fresh[b] {
-                let side = self.line.side_of(&view.corner[a], &view.corner[b]);
-                view.side[a][b] = side;
-                view.side[b][a] = side.reversed();
+                view.find_side(a, b, &self.line);
             }
         }
     }
@@ -331,15 +343,9 @@ impl Walk<'_> {
         }
         let e = entry_face as usize;
         view.slot[e] = free;
-        let node = nodes[e];
-        let corner = self.line.point(node, mesh.nodes()[node as usize]);
-        view.corner[free] = corner;
-        view.projection[free] = corner.relative.dot(self.line.direction);
-        view.value[free] = self.walker.values[node as usize];
+        view.load(free, nodes[e], &self.line, mesh, self.walker.values);
         for s in shared {
-            let side = self.line.side_of(&view.corner[free], &view.corner[s]);
-            view.side[free][s] = side;
-            view.side[s][free] = side.reversed();
+            view.find_side(free, s, &self.line);
         }
     }
 
