@@ -535,8 +535,7 @@ fn no_prefix_or_corruption_of_a_file_panics() {
 #[test]
 fn vtu_files_written_by_meshio_and_vtk_load_the_same_mesh() {
     let dir = data_dir().join("vtu");
-    let expected: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("expected.json")).unwrap()).unwrap();
+    let expected = common::read_json(dir.join("expected.json"));
     let points = floats(&expected["points"]);
     let tets: Vec<[u32; 4]> = common::json_tets(&expected["tets"])
         .into_iter()
@@ -631,9 +630,7 @@ fn gmsh_dir() -> std::path::PathBuf {
 /// a node view and an element view: the same nodes, tets and values as gmsh itself reads.
 #[test]
 fn gmsh_files_load_with_their_views_in_every_version_and_encoding() {
-    let expected: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(gmsh_dir().join("expected.json")).unwrap())
-            .unwrap();
+    let expected = common::read_json(gmsh_dir().join("expected.json"));
     for name in [
         "box_41_ascii.msh",
         "box_41_binary.msh",
@@ -913,8 +910,7 @@ fn vtu_more() -> std::path::PathBuf {
 }
 
 fn vtu_more_expected() -> serde_json::Value {
-    serde_json::from_str(&std::fs::read_to_string(vtu_more().join("expected.json")).unwrap())
-        .unwrap()
+    common::read_json(vtu_more().join("expected.json"))
 }
 
 /// VTK 9.7.2's LZ4 (raw blocks) and LZMA (xz streams) compressors, appended and inline,
@@ -2147,10 +2143,7 @@ fn quadratic_cells_touching_a_nan_mid_edge_node_are_skipped_whole() {
 fn polyhedra_load_alike_from_every_vtk_layout() {
     use meshhaze::io::{CellData, FieldFile, LoadOptions};
     let dir = data_dir().join("polyhedra");
-    let expected: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(dir.join("polyhedra_expected.json")).unwrap(),
-    )
-    .unwrap();
+    let expected = common::read_json(dir.join("polyhedra_expected.json"));
     let linear = |p: glam::DVec3| 2.0 * p.x - p.y + 0.5 * p.z + 1.0;
     let mut meshes = Vec::new();
     for name in [
@@ -2340,10 +2333,7 @@ fn broken_polyhedra_are_named_by_cell_and_problem() {
 #[test]
 fn quadratic_pyramids_give_vtks_values_from_gmsh_and_vtu() {
     let dir = data_dir().join("quadratic");
-    let samples: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(dir.join("pyramid13_vtk_samples.json")).unwrap(),
-    )
-    .unwrap();
+    let samples = common::read_json(dir.join("pyramid13_vtk_samples.json"));
     let points = floats(&samples["points"]);
     let values = floats(&samples["values"]);
     assert_eq!(values.len(), 192);

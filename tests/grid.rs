@@ -413,8 +413,7 @@ fn a_linear_field_on_a_grid_renders_pure_absorption_exactly_like_the_mesh() {
 #[test]
 fn grids_written_by_vtk_load_with_every_array_in_every_encoding() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/grids");
-    let expected: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("expected.json")).unwrap()).unwrap();
+    let expected = common::read_json(dir.join("expected.json"));
     let list = |key: &str| -> Vec<f64> {
         expected[key]
             .as_array()

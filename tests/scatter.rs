@@ -129,7 +129,7 @@ fn oracle(name: &str) -> serde_json::Value {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join("tests/data/delaunay")
         .join(format!("{name}.json"));
-    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+    common::read_json(path)
 }
 
 /// Point sets in general position have one Delaunay tetrahedralisation: meshhaze's must be

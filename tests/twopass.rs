@@ -288,14 +288,10 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
 /// plus the first collisions, a (1 - exp(-b)) per m^2 in closed form.
 #[test]
 fn total_absorption_of_a_wide_slab_matches_adding_doubling() {
-    let table: serde_json::Value = serde_json::from_str(
-        &std::fs::read_to_string(concat!(
-            env!("CARGO_MANIFEST_DIR"),
-            "/tests/data/slab_adding_doubling.json"
-        ))
-        .unwrap(),
-    )
-    .unwrap();
+    let table = common::read_json(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/slab_adding_doubling.json"
+    ));
     let mut lattice_mesh = Lattice::new(12, 1.0 / 12.0).jitter(0.15, 9).build();
     for p in &mut lattice_mesh.0 {
         *p = DVec3::new(12.0 * p.x - 6.0, 12.0 * p.y - 6.0, p.z);

@@ -143,6 +143,14 @@ pub fn field_on(mesh: TetMesh, value: impl Fn(DVec3) -> f64) -> meshhaze::io::Fi
     }
 }
 
+/// A test-data oracle: the JSON document in the file at `path`.
+pub fn read_json(path: impl AsRef<std::path::Path>) -> serde_json::Value {
+    let path = path.as_ref();
+    let text = std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
 /// The numbers of a JSON array, nested rows flattened (test-data oracles).
 pub fn json_floats(v: &serde_json::Value) -> Vec<f64> {
     v.as_array()
