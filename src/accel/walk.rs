@@ -25,7 +25,7 @@ use glam::DVec3;
 use super::MeshIndex;
 use super::boundary::Entry;
 use super::line::{Line, LinePoint, Side, crossing, crossing_sign};
-use crate::mesh::{FACE_VERTICES, FaceRef, TetMesh};
+use crate::mesh::{FACE_VERTICES, FaceRef, TetMesh, prefetch};
 
 /// A ray o + t d, t in units of |d| (d need not be normalised).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -487,13 +487,19 @@ impl Iterator for Walk<'_> {
                         }
                     } else {
                         self.state = match self.walker.mesh.neighbour(exit) {
-                            Some(next) => State::Inside {
-                                tet: next.tet,
-                                entry_face: next.face,
-                                parity,
-                                t: t_out,
-                                v: v_out,
-                            },
+                            Some(next) => {
+                                // The next tet's new corner, fetched while the caller
+                                // works on this segment (its record was asked for above).
+                                let node = self.walker.mesh.prefetch_node_across(next);
+                                prefetch(&self.walker.values[node as usize]);
+                                State::Inside {
+                                    tet: next.tet,
+                                    entry_face: next.face,
+                                    parity,
+                                    t: t_out,
+                                    v: v_out,
+                                }
+                            }
                             None => State::Outside { t: t_out },
                         };
                         Segment {

@@ -33,7 +33,7 @@ pub const MAX_TETS: usize = (u32::MAX >> 2) as usize;
 
 /// A hint that `value` will be read soon (a no-op where the target has no prefetch).
 #[inline(always)]
-fn prefetch<T>(value: &T) {
+pub(crate) fn prefetch<T>(value: &T) {
     // SAFETY: a prefetch is a hint: it never faults, reads nothing into the program and
     // writes nothing; the pointer comes from a live reference and SSE is part of x86_64.
     #[cfg(target_arch = "x86_64")]
@@ -212,6 +212,15 @@ impl TetMesh {
     #[inline(always)]
     pub fn prefetch_tet(&self, t: u32) {
         prefetch(&self.cells[t as usize]);
+    }
+
+    /// Asks the memory system for the position of the node of `face.tet` opposite `face`
+    /// (the one node a walk entering across the face has not seen), and returns that node.
+    #[inline(always)]
+    pub fn prefetch_node_across(&self, face: FaceRef) -> u32 {
+        let node = self.cells[face.tet as usize].nodes[face.face as usize];
+        prefetch(&self.nodes[node as usize]);
+        node
     }
 
     /// Asks the memory system for the positions of tet t's nodes.

@@ -85,19 +85,21 @@ impl Illumination {
 pub struct RayRadiance<'a> {
     store: &'a Illumination,
     directions: [(usize, f64); 4],
-    /// The lower cells of the last frame, and each corner's radiance (None: no medium).
-    around: Option<([usize; 3], [Option<f64>; 8])>,
+    /// The index of the last frame's lower cell, and each corner's radiance (None: no
+    /// medium).
+    around: Option<(usize, [Option<f64>; 8])>,
 }
 
 impl RayRadiance<'_> {
     /// Ls at p (W / (m^2 sr)).
     pub fn at(&mut self, p: DVec3) -> f64 {
         let frame = self.store.grid.centre_frame(p);
+        let lower = self.store.grid.index(frame.lo);
         let corners = match self.around {
-            Some((lo, corners)) if lo == frame.lo => corners,
+            Some((key, corners)) if key == lower => corners,
             _ => {
                 let corners = self.corner_radiance(&frame);
-                self.around = Some((frame.lo, corners));
+                self.around = Some((lower, corners));
                 corners
             }
         };
@@ -423,7 +425,8 @@ mod tests {
                     let p = origin + w * (step as f64 * 0.01);
                     let kept = along.around.map(|(lo, _)| lo);
                     let value = along.at(p);
-                    reused += usize::from(kept == Some(store.grid.centre_frame(p).lo));
+                    reused +=
+                        usize::from(kept == Some(store.grid.index(store.grid.centre_frame(p).lo)));
                     assert_eq!(value.to_bits(), per_point(&store, p, w).to_bits(), "{p}");
                 }
             }

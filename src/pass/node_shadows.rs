@@ -103,17 +103,106 @@ impl NodeShadows {
         self.lights.is_empty()
     }
 
+    /// The direct in-scattering seen along one camera ray toward unit `toward_eye`: a sun's
+    /// phase value and irradiance, p(-w_l . w_eye) E_l, do not change along the ray, so they
+    /// are found once here (for the first [`KEPT_LIGHTS`] lights) instead of at every point.
+    pub fn along(&self, phase: Phase, toward_eye: DVec3) -> RayShadows<'_> {
+        let mut kept = [Kept::Lamp; KEPT_LIGHTS];
+        for (k, (light, _)) in kept.iter_mut().zip(&self.lights) {
+            if let Light::Sun { .. } = light {
+                *k = match Incidence::of(light, DVec3::ZERO) {
+                    Some(incidence) if incidence.irradiance > 0.0 => Kept::Sun(
+                        phase.value(-incidence.toward.dot(toward_eye)) * incidence.irradiance,
+                    ),
+                    _ => Kept::Dark,
+                };
+            }
+        }
+        RayShadows {
+            shadows: self,
+            phase,
+            toward_eye,
+            kept,
+        }
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        self.lights.iter().map(|(_, d)| d.capacity() * 4).sum()
+    }
+}
+
+/// Lights whose constant part a camera ray keeps; further lights are evaluated at every point.
+const KEPT_LIGHTS: usize = 8;
+
+/// What [`NodeShadows::along`] keeps of a light for one camera ray.
+#[derive(Debug, Clone, Copy)]
+enum Kept {
+    /// p(-w_l . w_eye) E_l of a sun.
+    Sun(f64),
+    /// A sun that delivers nothing.
+    Dark,
+    /// A lamp (its direction and irradiance change along the ray), or a light past
+    /// [`KEPT_LIGHTS`].
+    Lamp,
+}
+
+/// The direct in-scattering along one camera ray (see [`NodeShadows::along`]).
+pub struct RayShadows<'a> {
+    shadows: &'a NodeShadows,
+    phase: Phase,
+    toward_eye: DVec3,
+    kept: [Kept; KEPT_LIGHTS],
+}
+
+impl RayShadows<'_> {
     /// sum_l p(-w_l . w_eye) E_l(x) exp(-tau_l(x)) at x in the cell whose node weights are
-    /// `weights`, seen along unit `toward_eye` (W / m^2 / sr per unit sigma_s path).
-    pub fn in_scattered(
-        &self,
+    /// `weights` (W / m^2 / sr per unit sigma_s path).
+    pub fn at(&self, weights: &NodeWeights, x: DVec3) -> f64 {
+        let mut total = 0.0;
+        for (l, (light, depth)) in self.shadows.lights.iter().enumerate() {
+            let factor = match self.kept.get(l).copied().unwrap_or(Kept::Lamp) {
+                Kept::Sun(factor) => factor,
+                Kept::Dark => continue,
+                Kept::Lamp => {
+                    let Some(incidence) = Incidence::of(light, x) else {
+                        continue;
+                    };
+                    if incidence.irradiance <= 0.0 {
+                        continue;
+                    }
+                    self.phase.value(-incidence.toward.dot(self.toward_eye)) * incidence.irradiance
+                }
+            };
+            let blocked = weights.iter().any(|(n, _)| depth[n as usize].is_infinite());
+            let transmittance = if blocked {
+                weights
+                    .iter()
+                    .map(|(n, w)| w * (-f64::from(depth[n as usize])).exp())
+                    .sum()
+            } else {
+                (-weights.interpolate(depth)).exp()
+            };
+            total += factor * transmittance;
+        }
+        total
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::light::Spot;
+
+    /// The per-point definition that [`RayShadows::at`] keeps part of per ray.
+    fn in_scattered(
+        shadows: &NodeShadows,
         phase: &Phase,
         weights: &NodeWeights,
         x: DVec3,
         toward_eye: DVec3,
     ) -> f64 {
         let mut total = 0.0;
-        for (light, depth) in &self.lights {
+        for (light, depth) in &shadows.lights {
             let Some(incidence) = Incidence::of(light, x) else {
                 continue;
             };
@@ -136,7 +225,72 @@ impl NodeShadows {
         total
     }
 
-    pub fn memory_bytes(&self) -> usize {
-        self.lights.iter().map(|(_, d)| d.capacity() * 4).sum()
+    /// Ten lights (past the eight a ray keeps): suns, a dark sun, lamps and a spot, some of
+    /// them blocked at a node; every point along many rays gives the definition's bits.
+    #[test]
+    fn a_ray_keeps_the_suns_constant_part_bit_for_bit() {
+        let nodes = 6;
+        let lights: Vec<(Light, Vec<f32>)> = (0..10)
+            .map(|l| {
+                let light = match l % 4 {
+                    0 | 3 => Light::Sun {
+                        direction: [0.3 - 0.1 * l as f64, -1.0, 0.2 * l as f64],
+                        irradiance: if l == 3 { 0.0 } else { 1.5 + l as f64 },
+                    },
+                    1 => Light::Lamp {
+                        position: [0.5, 2.0 + l as f64, -0.5],
+                        intensity: 4.0,
+                        spot: None,
+                    },
+                    _ => Light::Lamp {
+                        position: [-1.0, 0.5, 3.0],
+                        intensity: 9.0,
+                        spot: Some(Spot {
+                            axis: [0.2, 0.1, -1.0],
+                            angle: 50.0,
+                            exponent: 3.0,
+                        }),
+                    },
+                };
+                let depth = (0..nodes)
+                    .map(|n| {
+                        if (n + l) % 7 == 0 {
+                            f32::INFINITY
+                        } else {
+                            0.1 * (n * l) as f32
+                        }
+                    })
+                    .collect();
+                (light, depth)
+            })
+            .collect();
+        let shadows = NodeShadows::from_depths(lights);
+        let phase = Phase::haze();
+        let mut compared = 0;
+        for r in 0..40 {
+            let a = f64::from(r) * 0.7;
+            let toward_eye = DVec3::new(a.cos(), (0.3 * a).sin(), a.sin()).normalize();
+            let along = shadows.along(phase, toward_eye);
+            for i in 0..25 {
+                let x = DVec3::new(
+                    0.1 * f64::from(i),
+                    0.02 * f64::from(r),
+                    -0.05 * f64::from(i),
+                );
+                let mut weights = NodeWeights {
+                    count: 4,
+                    ..Default::default()
+                };
+                for k in 0..4 {
+                    weights.nodes[k] = ((r as usize + i as usize + k) % nodes) as u32;
+                    weights.weights[k] = [0.1, 0.2, 0.3, 0.4][(k + i as usize) % 4];
+                }
+                let expected = in_scattered(&shadows, &phase, &weights, x, toward_eye);
+                assert_eq!(along.at(&weights, x).to_bits(), expected.to_bits());
+                assert!(expected > 0.0);
+                compared += 1;
+            }
+        }
+        assert_eq!(compared, 1000);
     }
 }

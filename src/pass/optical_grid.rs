@@ -91,7 +91,13 @@ impl OpticalGrid {
             }
             index[a] = (r as usize).min(self.dims[a] - 1);
         }
-        Some(index[0] + self.dims[0] * (index[1] + self.dims[1] * index[2]))
+        Some(self.index(index))
+    }
+
+    /// The index of the cell with integer coordinates `cell` (x fastest).
+    #[inline]
+    pub fn index(&self, cell: [usize; 3]) -> usize {
+        cell[0] + self.dims[0] * (cell[1] + self.dims[1] * cell[2])
     }
 
     /// Where p lies between cell centres: the lower and upper cells along each axis and
@@ -104,7 +110,7 @@ impl OpticalGrid {
         let mut f = [0.0; 3];
         for a in 0..3 {
             let r = rel[a].clamp(0.0, (self.dims[a] - 1) as f64);
-            lo[a] = r.floor() as usize;
+            lo[a] = r as usize; // r >= 0: truncation is the floor (and no libm call)
             hi[a] = (lo[a] + 1).min(self.dims[a] - 1);
             f[a] = r - lo[a] as f64;
         }
@@ -116,14 +122,13 @@ impl OpticalGrid {
     #[inline]
     pub fn frame_cells(&self, frame: &CentreFrame) -> [usize; 8] {
         std::array::from_fn(|k| {
-            let pick = |a: usize| {
+            self.index(std::array::from_fn(|a| {
                 if k >> a & 1 == 1 {
                     frame.hi[a]
                 } else {
                     frame.lo[a]
                 }
-            };
-            pick(0) + self.dims[0] * (pick(1) + self.dims[1] * pick(2))
+            }))
         })
     }
 

@@ -120,6 +120,9 @@ pub fn radiance(
     let speed = ray.direction.length();
     let toward_eye = -ray.direction / speed;
     let mut stored = gather.store.map(|store| store.along(toward_eye));
+    let direct = gather
+        .direct
+        .map(|(shadows, phase)| shadows.along(phase, toward_eye));
     let mut l = 0.0;
     let mut t = 1.0;
     if sigma_t > 0.0 {
@@ -130,20 +133,23 @@ pub fn radiance(
                 if tau <= 0.0 {
                     continue;
                 }
-                let attenuation = (-tau).exp();
+                // 1 - exp(-tau) without cancellation for thin pieces, and exp(-tau) from it
+                // (one exponential per piece; where they differ, exp(-tau) < 1e-9 stops the ray).
+                let interacting = -(-tau).exp_m1();
+                let attenuation = 1.0 - interacting;
                 let ls = stored.as_mut().map_or(0.0, |stored| {
                     let mid = s.t_in + 0.5 * (piece.s0 + piece.s1) * (s.t_out - s.t_in);
                     stored.at(ray.at(mid))
                 });
-                let ld = gather.direct.map_or(0.0, |(shadows, phase)| {
-                    // ln 2 - ln(1 + exp(-tau)): half the piece's interception probability.
-                    let median = std::f64::consts::LN_2 - attenuation.ln_1p();
+                let ld = direct.as_ref().map_or(0.0, |direct| {
+                    // ln 2 - ln(1 + exp(-tau)) = -ln(1 - (1 - exp(-tau)) / 2): half the
+                    // piece's interception probability, without cancellation for thin pieces.
+                    let median = -(-0.5 * interacting).ln_1p();
                     let fraction = piece.invert(&transfer, median / (sigma_t * length));
                     let x = ray.at(s.t_in + fraction * (s.t_out - s.t_in));
-                    shadows.in_scattered(&phase, &medium.node_weights(s.tet, x), x, toward_eye)
+                    direct.at(&medium.node_weights(s.tet, x), x)
                 });
-                // 1 - exp(-tau) without cancellation for thin pieces.
-                l += t * albedo * -(-tau).exp_m1() * (ls + ld);
+                l += t * albedo * interacting * (ls + ld);
                 t *= attenuation;
                 if t < T_CUTOFF {
                     t = 0.0;
