@@ -25,7 +25,7 @@ use glam::DVec3;
 use super::MeshIndex;
 use super::boundary::Entry;
 use super::line::{Line, LinePoint, Side, crossing, crossing_sign};
-use crate::mesh::{FACE_VERTICES, FaceRef, TetMesh, prefetch};
+use crate::mesh::{FACE_VERTICES, FaceRef, TetMesh};
 
 /// A ray o + t d, t in units of |d| (d need not be normalised).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -451,7 +451,9 @@ impl Iterator for Walk<'_> {
                         self.state = State::Done;
                         continue;
                     }
-                    self.walker.mesh.prefetch_neighbours(tet, entry_face);
+                    self.walker
+                        .mesh
+                        .prefetch_neighbours(tet, entry_face, self.walker.values);
                     self.look_across(tet, entry_face);
                     let view = &self.view;
                     // The parity is the opposite of the sign of the face we came in by.
@@ -487,19 +489,13 @@ impl Iterator for Walk<'_> {
                         }
                     } else {
                         self.state = match self.walker.mesh.neighbour(exit) {
-                            Some(next) => {
-                                // The next tet's new corner, fetched while the caller
-                                // works on this segment (its record was asked for above).
-                                let node = self.walker.mesh.prefetch_node_across(next);
-                                prefetch(&self.walker.values[node as usize]);
-                                State::Inside {
-                                    tet: next.tet,
-                                    entry_face: next.face,
-                                    parity,
-                                    t: t_out,
-                                    v: v_out,
-                                }
-                            }
+                            Some(next) => State::Inside {
+                                tet: next.tet,
+                                entry_face: next.face,
+                                parity,
+                                t: t_out,
+                                v: v_out,
+                            },
                             None => State::Outside { t: t_out },
                         };
                         Segment {

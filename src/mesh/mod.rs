@@ -33,7 +33,7 @@ pub const MAX_TETS: usize = (u32::MAX >> 2) as usize;
 
 /// A hint that `value` will be read soon (a no-op where the target has no prefetch).
 #[inline(always)]
-pub(crate) fn prefetch<T>(value: &T) {
+fn prefetch<T>(value: &T) {
     // SAFETY: a prefetch is a hint: it never faults, reads nothing into the program and
     // writes nothing; the pointer comes from a live reference and SSE is part of x86_64.
     #[cfg(target_arch = "x86_64")]
@@ -73,13 +73,18 @@ impl FaceLink {
     }
 }
 
-/// One tet as the walk reads it: its nodes and its face links side by side, 32 bytes
-/// aligned to 32, so that a step into a tet touches one cache line.
+/// One tet as the walk reads it: its nodes, its face links and, across each face, the
+/// neighbour's node off that face (the one at the neighbour's local index of the face; it
+/// may lie on the face in a degenerate neighbour; u32::MAX on the boundary), side by side
+/// in 48 bytes (one or two cache lines, both asked for at once). The node across lets a step
+/// ask for the next tet's one new corner together with its record, before either has
+/// arrived, instead of after the record (two misses in a row).
 #[derive(Debug, Clone, Copy)]
-#[repr(C, align(32))]
+#[repr(C, align(16))]
 struct TetCell {
     nodes: [u32; 4],
     links: [FaceLink; 4],
+    across: [u32; 4],
 }
 
 /// What loading did to the input cells.
@@ -147,11 +152,19 @@ impl TetMesh {
         stats.boundary_faces = adjacency.boundary.len();
         stats.non_manifold_faces = adjacency.non_manifold_faces;
         let bounds = Bounds::from_points(&nodes);
-        let cells = huge_pages::collect(
-            tets.into_iter()
-                .zip(adjacency.neighbours)
-                .map(|(nodes, links)| TetCell { nodes, links }),
-        );
+        let across = |links: &[FaceLink; 4]| {
+            links.map(|link| {
+                link.get()
+                    .map_or(u32::MAX, |n| tets[n.tet as usize][n.face as usize])
+            })
+        };
+        let cells = huge_pages::collect(tets.iter().zip(&adjacency.neighbours).map(
+            |(&nodes, links)| TetCell {
+                nodes,
+                links: *links,
+                across: across(links),
+            },
+        ));
         Ok(TetMesh {
             nodes,
             cells,
@@ -194,33 +207,33 @@ impl TetMesh {
         FACE_VERTICES[face.face as usize].map(|i| tet[i])
     }
 
-    /// Asks the memory system for the records of tet t's face neighbours other than the
-    /// one across `except`, which a walk through t will need next.
+    /// Asks the memory system for what a walk through tet t needs next, across each face
+    /// but `except`: the neighbour's record, and the position and the entry of `values` of
+    /// its node off the shared face.
     #[inline(always)]
-    pub fn prefetch_neighbours(&self, t: u32, except: u8) {
-        let links = self.cells[t as usize].links;
-        for (f, link) in links.iter().enumerate() {
+    pub fn prefetch_neighbours(&self, t: u32, except: u8, values: &[f64]) {
+        let cell = &self.cells[t as usize];
+        for f in 0..4 {
             if f as u8 != except {
-                if let Some(next) = link.get() {
-                    prefetch(&self.cells[next.tet as usize]);
+                if let Some(next) = cell.links[f].get() {
+                    self.prefetch_tet(next.tet);
+                    let node = cell.across[f] as usize;
+                    prefetch(&self.nodes[node]);
+                    if let Some(value) = values.get(node) {
+                        prefetch(value);
+                    }
                 }
             }
         }
     }
 
-    /// Asks the memory system for tet t's record (nodes and face links).
+    /// Asks the memory system for tet t's record (nodes, face links, nodes across): its
+    /// first and its last field, which may lie on two cache lines.
     #[inline(always)]
     pub fn prefetch_tet(&self, t: u32) {
-        prefetch(&self.cells[t as usize]);
-    }
-
-    /// Asks the memory system for the position of the node of `face.tet` opposite `face`
-    /// (the one node a walk entering across the face has not seen), and returns that node.
-    #[inline(always)]
-    pub fn prefetch_node_across(&self, face: FaceRef) -> u32 {
-        let node = self.cells[face.tet as usize].nodes[face.face as usize];
-        prefetch(&self.nodes[node as usize]);
-        node
+        let cell = &self.cells[t as usize];
+        prefetch(cell);
+        prefetch(&cell.across[3]);
     }
 
     /// Asks the memory system for the positions of tet t's nodes.
@@ -289,8 +302,10 @@ impl TetMesh {
     /// Checks every invariant the walk and the point location rely on:
     /// node indices in range, positive or zero orientation (zero only for the listed
     /// degenerate tets), symmetric face links between tets that share exactly that face
-    /// with opposite orientation, the boundary list equal to the faces without
-    /// neighbour, and bounds that contain every node.
+    /// with opposite orientation, the node across each face the neighbour's node off it
+    /// (none on the boundary),
+    /// the boundary list equal to the faces without neighbour, and bounds that contain every
+    /// node.
     pub fn validate(&self) -> Result<()> {
         let fail = |message: String| Err(Error::InvalidMesh(message));
         let mut degenerate = self.degenerate.iter().peekable();
@@ -311,11 +326,23 @@ impl TetMesh {
             for f in 0..4u8 {
                 let here = FaceRef { tet: t, face: f };
                 let Some(there) = self.neighbour(here) else {
+                    if self.cells[t as usize].across[f as usize] != u32::MAX {
+                        return fail(format!(
+                            "tet {t} face {f} is on the boundary but names a node across"
+                        ));
+                    }
                     boundary.push(here);
                     continue;
                 };
                 if self.neighbour(there) != Some(here) {
                     return fail(format!("the link of tet {t} face {f} is not symmetric"));
+                }
+                let off_face = self.tet(there.tet)[there.face as usize];
+                if self.cells[t as usize].across[f as usize] != off_face {
+                    return fail(format!(
+                        "tet {t} face {f}: the node across is not node {off_face} of tet {} (its node off face {})",
+                        there.tet, there.face
+                    ));
                 }
                 let mut a = self.face_nodes(here);
                 let b = self.face_nodes(there);
@@ -428,5 +455,41 @@ mod tests {
         let mut mesh = two_tets(false);
         mesh.cells[1].links = [FaceLink::NONE; 4];
         assert!(mesh.validate().is_err());
+    }
+
+    /// Each face's node across is the neighbour's node off the shared face (what a step
+    /// asks for ahead of entering the neighbour), and validate checks it.
+    #[test]
+    fn the_node_across_each_face_is_the_neighbours_new_corner() {
+        let mut mesh = two_tets(false);
+        let mut linked = 0;
+        for t in 0..2u32 {
+            for f in 0..4u8 {
+                let Some(there) = mesh.neighbour(FaceRef { tet: t, face: f }) else {
+                    assert_eq!(mesh.cells[t as usize].across[f as usize], u32::MAX);
+                    continue;
+                };
+                let across = mesh.cells[t as usize].across[f as usize];
+                assert!(!mesh.tet(t).contains(&across), "tet {t} face {f}");
+                assert!(mesh.tet(there.tet).contains(&across));
+                linked += 1;
+            }
+        }
+        assert_eq!(linked, 2);
+        mesh.validate().unwrap();
+        let face = (0..4)
+            .find(|&f| mesh.cells[0].links[f].get().is_some())
+            .unwrap();
+        let kept = mesh.cells[0].across[face];
+        mesh.cells[0].across[face] = mesh.tet(0)[face];
+        let message = mesh.validate().unwrap_err().to_string();
+        assert!(message.contains("the node across"), "{message}");
+        mesh.cells[0].across[face] = kept;
+        let boundary = (0..4)
+            .find(|&f| mesh.cells[0].links[f].get().is_none())
+            .unwrap();
+        mesh.cells[0].across[boundary] = 4;
+        let message = mesh.validate().unwrap_err().to_string();
+        assert!(message.contains("on the boundary"), "{message}");
     }
 }

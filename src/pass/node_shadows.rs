@@ -107,14 +107,15 @@ impl NodeShadows {
     /// phase value and irradiance, p(-w_l . w_eye) E_l, do not change along the ray, so they
     /// are found once here (for the first [`KEPT_LIGHTS`] lights) instead of at every point.
     pub fn along(&self, phase: Phase, toward_eye: DVec3) -> RayShadows<'_> {
-        let mut kept = [Kept::Lamp; KEPT_LIGHTS];
+        let mut kept = [Kept::PerPoint; KEPT_LIGHTS];
         for (k, (light, _)) in kept.iter_mut().zip(&self.lights) {
             if let Light::Sun { .. } = light {
                 *k = match Incidence::of(light, DVec3::ZERO) {
-                    Some(incidence) if incidence.irradiance > 0.0 => Kept::Sun(
+                    Some(incidence) if incidence.irradiance <= 0.0 => Kept::Dark,
+                    Some(incidence) => Kept::Sun(
                         phase.value(-incidence.toward.dot(toward_eye)) * incidence.irradiance,
                     ),
-                    _ => Kept::Dark,
+                    None => Kept::Dark,
                 };
             }
         }
@@ -142,8 +143,8 @@ enum Kept {
     /// A sun that delivers nothing.
     Dark,
     /// A lamp (its direction and irradiance change along the ray), or a light past
-    /// [`KEPT_LIGHTS`].
-    Lamp,
+    /// [`KEPT_LIGHTS`]: evaluated at every point.
+    PerPoint,
 }
 
 /// The direct in-scattering along one camera ray (see [`NodeShadows::along`]).
@@ -160,10 +161,10 @@ impl RayShadows<'_> {
     pub fn at(&self, weights: &NodeWeights, x: DVec3) -> f64 {
         let mut total = 0.0;
         for (l, (light, depth)) in self.shadows.lights.iter().enumerate() {
-            let factor = match self.kept.get(l).copied().unwrap_or(Kept::Lamp) {
+            let factor = match self.kept.get(l).copied().unwrap_or(Kept::PerPoint) {
                 Kept::Sun(factor) => factor,
                 Kept::Dark => continue,
-                Kept::Lamp => {
+                Kept::PerPoint => {
                     let Some(incidence) = Incidence::of(light, x) else {
                         continue;
                     };

@@ -174,7 +174,7 @@ impl OpticalGrid {
         let mut integrals = vec![0.0; self.count()];
         for (column, sums) in columns.iter().enumerate() {
             for (iz, &s) in sums.iter().enumerate() {
-                integrals[column + nx * ny * iz] = s;
+                integrals[self.index([column % nx, column / nx, iz])] = s;
             }
         }
         (integrals, k * k * nx * ny)

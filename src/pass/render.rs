@@ -133,18 +133,16 @@ pub fn radiance(
                 if tau <= 0.0 {
                     continue;
                 }
-                // 1 - exp(-tau) without cancellation for thin pieces, and exp(-tau) from it
-                // (one exponential per piece; where they differ, exp(-tau) < 1e-9 stops the ray).
-                let interacting = -(-tau).exp_m1();
-                let attenuation = 1.0 - interacting;
+                let PieceOptics {
+                    interacting,
+                    attenuation,
+                    median,
+                } = PieceOptics::of(tau);
                 let ls = stored.as_mut().map_or(0.0, |stored| {
                     let mid = s.t_in + 0.5 * (piece.s0 + piece.s1) * (s.t_out - s.t_in);
                     stored.at(ray.at(mid))
                 });
                 let ld = direct.as_ref().map_or(0.0, |direct| {
-                    // ln 2 - ln(1 + exp(-tau)) = -ln(1 - (1 - exp(-tau)) / 2): half the
-                    // piece's interception probability, without cancellation for thin pieces.
-                    let median = -(-0.5 * interacting).ln_1p();
                     let fraction = piece.invert(&transfer, median / (sigma_t * length));
                     let x = ray.at(s.t_in + fraction * (s.t_out - s.t_in));
                     direct.at(&medium.node_weights(s.tet, x), x)
@@ -165,6 +163,32 @@ pub fn radiance(
     match (hit, shading) {
         (Some(hit), Some(shading)) => l + t * shading.radiance(medium, &hit, &ray),
         _ => l + t * background,
+    }
+}
+
+/// What a piece of optical depth tau > 0 does to a camera ray, from one exponential.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct PieceOptics {
+    /// 1 - exp(-tau), by exp_m1: no cancellation for thin pieces.
+    interacting: f64,
+    /// exp(-tau), as 1 minus the above: within 2^-54 of it, so within 6e-8 relative where
+    /// exp(-tau) >= T_CUTOFF (below that the ray stops either way).
+    attenuation: f64,
+    /// The optical depth from the piece's start to its median collision point, where half
+    /// of the interception probability lies before: ln 2 - ln(1 + exp(-tau)), computed as
+    /// -ln(1 - (1 - exp(-tau)) / 2), without cancellation for thin pieces (tau / 2 to first
+    /// order).
+    median: f64,
+}
+
+impl PieceOptics {
+    fn of(tau: f64) -> PieceOptics {
+        let interacting = -(-tau).exp_m1();
+        PieceOptics {
+            interacting,
+            attenuation: 1.0 - interacting,
+            median: -(-0.5 * interacting).ln_1p(),
+        }
     }
 }
 
@@ -241,4 +265,53 @@ pub fn render_pixels(
         seconds: start.elapsed().as_secs_f64(),
     };
     (image, stats)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The one-exponential terms against exp and the median's definition, from tau = 1e-300
+    /// (where ln 2 - ln(1 + exp(-tau)) cancels to 0) to an opaque piece.
+    #[test]
+    fn a_piece_s_terms_come_from_one_exponential() {
+        let mut tau = 1e-300;
+        while tau < 60.0 {
+            let p = PieceOptics::of(tau);
+            assert_eq!(p.interacting, -(-tau).exp_m1());
+            let exact = (-tau).exp();
+            assert!((p.attenuation - exact).abs() <= f64::EPSILON / 2.0, "{tau}");
+            if exact >= T_CUTOFF {
+                assert!((p.attenuation - exact).abs() <= 6e-8 * exact, "{tau}");
+            }
+            // Half the interception probability lies before the median depth:
+            // 1 - exp(-median) = (1 - exp(-tau)) / 2.
+            let half = -(-p.median).exp_m1();
+            assert!(
+                (half - 0.5 * p.interacting).abs() <= 4.0 * f64::EPSILON * half,
+                "{tau}: {half} vs {}",
+                0.5 * p.interacting
+            );
+            assert!(
+                p.median > 0.0 && p.median < tau,
+                "{tau}: median {}",
+                p.median
+            );
+            if tau < 1e-8 {
+                assert!(
+                    (p.median / tau - 0.5).abs() < 1e-8,
+                    "{tau}: {}",
+                    p.median / tau
+                );
+            }
+            tau *= 1.7;
+        }
+        let opaque = PieceOptics::of(f64::INFINITY);
+        assert_eq!(
+            (opaque.interacting, opaque.attenuation),
+            (1.0, 0.0),
+            "an opaque piece"
+        );
+        assert!((opaque.median - std::f64::consts::LN_2).abs() < 1e-15);
+    }
 }
