@@ -5,7 +5,7 @@
 use glam::DVec3;
 
 use super::node_shadows::NodeShadows;
-use super::optical_grid::{CentreFrame, OpticalGrid};
+use super::optical_grid::{CentreFrame, CentreFrames, OpticalGrid};
 use crate::optics::bins::DirectionBins;
 
 #[derive(Debug, Clone)]
@@ -63,6 +63,7 @@ impl Illumination {
         RayRadiance {
             store: self,
             directions: self.bins.interpolation(w_out),
+            frames: self.grid.centre_frames(),
             around: None,
         }
     }
@@ -85,6 +86,8 @@ impl Illumination {
 pub struct RayRadiance<'a> {
     store: &'a Illumination,
     directions: [(usize, f64); 4],
+    /// The grid's placement, read once per ray.
+    frames: CentreFrames,
     /// The index of the last frame's lower cell, and each corner's radiance (None: no
     /// medium).
     around: Option<(usize, [Option<f64>; 8])>,
@@ -93,7 +96,7 @@ pub struct RayRadiance<'a> {
 impl RayRadiance<'_> {
     /// Ls at p (W / (m^2 sr)).
     pub fn at(&mut self, p: DVec3) -> f64 {
-        let frame = self.store.grid.centre_frame(p);
+        let frame = self.frames.at(p);
         let lower = self.store.grid.index(frame.lo);
         let corners = match self.around {
             Some((key, corners)) if key == lower => corners,

@@ -35,6 +35,39 @@ impl CentreFrame {
     }
 }
 
+/// The grid's placement as [`CentreFrames::at`] reads it (from [`OpticalGrid::centre_frames`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CentreFrames {
+    min: DVec3,
+    cell_size: DVec3,
+    /// The last cell's index along each axis, as a float.
+    last: [f64; 3],
+    dims: [usize; 3],
+}
+
+impl CentreFrames {
+    /// Where p lies between cell centres: the lower and upper cells along each axis and
+    /// the fractions between them, r - floor(r) with r = (p - min) / h - 1/2 clamped to
+    /// [0, n - 1] (so at the grid's edges the frame holds on to the outer centres).
+    #[inline]
+    pub fn at(&self, p: DVec3) -> CentreFrame {
+        let rel = (p - self.min) / self.cell_size - DVec3::splat(0.5);
+        let mut lo = [0usize; 3];
+        let mut hi = [0usize; 3];
+        let mut f = [0.0; 3];
+        for a in 0..3 {
+            let r = rel[a].clamp(0.0, self.last[a]);
+            // r >= 0 (or NaN, which gives 0 either way): truncation is the floor (no libm
+            // call), through u32 (the grid has far fewer cells) for a fast conversion.
+            let below = r as u32;
+            lo[a] = below as usize;
+            hi[a] = (lo[a] + 1).min(self.dims[a] - 1);
+            f[a] = r - f64::from(below);
+        }
+        CentreFrame { lo, hi, f }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OpticalGrid {
     pub min: [f64; 3],
@@ -100,21 +133,19 @@ impl OpticalGrid {
         cell[0] + self.dims[0] * (cell[1] + self.dims[1] * cell[2])
     }
 
-    /// Where p lies between cell centres: the lower and upper cells along each axis and
-    /// the fractions between them, clamped at the grid's edges.
-    #[inline]
+    /// Where p lies between cell centres (see [`CentreFrames::at`]).
     pub fn centre_frame(&self, p: DVec3) -> CentreFrame {
-        let rel = (p - DVec3::from(self.min)) / self.cell_size() - DVec3::splat(0.5);
-        let mut lo = [0usize; 3];
-        let mut hi = [0usize; 3];
-        let mut f = [0.0; 3];
-        for a in 0..3 {
-            let r = rel[a].clamp(0.0, (self.dims[a] - 1) as f64);
-            lo[a] = r as usize; // r >= 0: truncation is the floor (and no libm call)
-            hi[a] = (lo[a] + 1).min(self.dims[a] - 1);
-            f[a] = r - lo[a] as f64;
+        self.centre_frames().at(p)
+    }
+
+    /// What [`CentreFrames::at`] needs, computed once for many points.
+    pub fn centre_frames(&self) -> CentreFrames {
+        CentreFrames {
+            min: DVec3::from(self.min),
+            cell_size: self.cell_size(),
+            last: self.dims.map(|d| (d - 1) as f64),
+            dims: self.dims,
         }
-        CentreFrame { lo, hi, f }
     }
 
     /// The eight cells around a frame (corner k takes the upper cell along axis a where bit
