@@ -174,18 +174,23 @@ impl RayShadows<'_> {
                     self.phase.value(-incidence.toward.dot(self.toward_eye)) * incidence.irradiance
                 }
             };
-            let blocked = weights.iter().any(|(n, _)| depth[n as usize].is_infinite());
-            let transmittance = if blocked {
-                weights
-                    .iter()
-                    .map(|(n, w)| w * (-f64::from(depth[n as usize])).exp())
-                    .sum()
-            } else {
-                (-weights.interpolate(depth)).exp()
-            };
-            total += factor * transmittance;
+            total += factor * transmittance(weights, depth);
         }
         total
+    }
+}
+
+/// The transmittance to a light at a point with node weights w_i, from the nodes' optical
+/// depths tau_i: exp(-sum w_i tau_i), or sum w_i exp(-tau_i) where a node is blocked
+/// (tau_i infinite), which keeps the edge of a surface's shadow one cell wide.
+fn transmittance(weights: &NodeWeights, depth: &[f32]) -> f64 {
+    if weights.iter().any(|(n, _)| depth[n as usize].is_infinite()) {
+        weights
+            .iter()
+            .map(|(n, w)| w * (-f64::from(depth[n as usize])).exp())
+            .sum()
+    } else {
+        (-weights.interpolate(depth)).exp()
     }
 }
 
@@ -210,18 +215,9 @@ mod tests {
             if incidence.irradiance <= 0.0 {
                 continue;
             }
-            let blocked = weights.iter().any(|(n, _)| depth[n as usize].is_infinite());
-            let transmittance = if blocked {
-                weights
-                    .iter()
-                    .map(|(n, w)| w * (-f64::from(depth[n as usize])).exp())
-                    .sum()
-            } else {
-                (-weights.interpolate(depth)).exp()
-            };
             total += phase.value(-incidence.toward.dot(toward_eye))
                 * incidence.irradiance
-                * transmittance;
+                * transmittance(weights, depth);
         }
         total
     }
