@@ -303,9 +303,8 @@ impl TetMesh {
     /// node indices in range, positive or zero orientation (zero only for the listed
     /// degenerate tets), symmetric face links between tets that share exactly that face
     /// with opposite orientation, the node across each face the neighbour's node off it
-    /// (none on the boundary),
-    /// the boundary list equal to the faces without neighbour, and bounds that contain every
-    /// node.
+    /// (none on the boundary), the boundary list equal to the faces without neighbour, and
+    /// bounds that contain every node.
     pub fn validate(&self) -> Result<()> {
         let fail = |message: String| Err(Error::InvalidMesh(message));
         let mut degenerate = self.degenerate.iter().peekable();

@@ -110,13 +110,9 @@ impl NodeShadows {
         let mut kept = [Kept::PerPoint; KEPT_LIGHTS];
         for (k, (light, _)) in kept.iter_mut().zip(&self.lights) {
             if let Light::Sun { .. } = light {
-                *k = match Incidence::of(light, DVec3::ZERO) {
-                    Some(incidence) if incidence.irradiance <= 0.0 => Kept::Dark,
-                    Some(incidence) => Kept::Sun(
-                        phase.value(-incidence.toward.dot(toward_eye)) * incidence.irradiance,
-                    ),
-                    None => Kept::Dark,
-                };
+                // A sun looks the same from every point.
+                *k =
+                    seen_from(light, DVec3::ZERO, &phase, toward_eye).map_or(Kept::Dark, Kept::Sun);
             }
         }
         RayShadows {
@@ -164,20 +160,25 @@ impl RayShadows<'_> {
             let factor = match self.kept.get(l).copied().unwrap_or(Kept::PerPoint) {
                 Kept::Sun(factor) => factor,
                 Kept::Dark => continue,
-                Kept::PerPoint => {
-                    let Some(incidence) = Incidence::of(light, x) else {
-                        continue;
-                    };
-                    if incidence.irradiance <= 0.0 {
-                        continue;
-                    }
-                    self.phase.value(-incidence.toward.dot(self.toward_eye)) * incidence.irradiance
-                }
+                Kept::PerPoint => match seen_from(light, x, &self.phase, self.toward_eye) {
+                    Some(factor) => factor,
+                    None => continue,
+                },
             };
             total += factor * transmittance(weights, depth);
         }
         total
     }
+}
+
+/// p(-w_l . w_eye) E_l of a light seen from x along unit `toward_eye`, before the medium;
+/// None where it sends nothing (a sky, a lamp at x itself, no irradiance).
+fn seen_from(light: &Light, x: DVec3, phase: &Phase, toward_eye: DVec3) -> Option<f64> {
+    let incidence = Incidence::of(light, x)?;
+    if incidence.irradiance <= 0.0 {
+        return None;
+    }
+    Some(phase.value(-incidence.toward.dot(toward_eye)) * incidence.irradiance)
 }
 
 /// The transmittance to a light at a point with node weights w_i, from the nodes' optical

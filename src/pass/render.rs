@@ -133,22 +133,19 @@ pub fn radiance(
                 if tau <= 0.0 {
                     continue;
                 }
-                let PieceOptics {
-                    interacting,
-                    attenuation,
-                    median,
-                } = PieceOptics::of(tau);
+                let optics = PieceOptics::of(tau);
                 let ls = stored.as_mut().map_or(0.0, |stored| {
                     let mid = s.t_in + 0.5 * (piece.s0 + piece.s1) * (s.t_out - s.t_in);
                     stored.at(ray.at(mid))
                 });
                 let ld = direct.as_ref().map_or(0.0, |direct| {
+                    let median = optics.median();
                     let fraction = piece.invert(&transfer, median / (sigma_t * length));
                     let x = ray.at(s.t_in + fraction * (s.t_out - s.t_in));
                     direct.at(&medium.node_weights(s.tet, x), x)
                 });
-                l += t * albedo * interacting * (ls + ld);
-                t *= attenuation;
+                l += t * albedo * optics.interacting * (ls + ld);
+                t *= optics.attenuation;
                 if t < T_CUTOFF {
                     t = 0.0;
                     return ControlFlow::Break(());
@@ -174,11 +171,6 @@ struct PieceOptics {
     /// exp(-tau), as 1 minus the above: within 2^-54 of it, so within 6e-8 relative where
     /// exp(-tau) >= T_CUTOFF (below that the ray stops either way).
     attenuation: f64,
-    /// The optical depth from the piece's start to its median collision point, where half
-    /// of the interception probability lies before: ln 2 - ln(1 + exp(-tau)), computed as
-    /// -ln(1 - (1 - exp(-tau)) / 2), without cancellation for thin pieces (tau / 2 to first
-    /// order).
-    median: f64,
 }
 
 impl PieceOptics {
@@ -187,8 +179,15 @@ impl PieceOptics {
         PieceOptics {
             interacting,
             attenuation: 1.0 - interacting,
-            median: -(-0.5 * interacting).ln_1p(),
         }
+    }
+
+    /// The optical depth from the piece's start to its median collision point, where half
+    /// of the interception probability lies before: ln 2 - ln(1 + exp(-tau)), computed as
+    /// -ln(1 - (1 - exp(-tau)) / 2), without cancellation for thin pieces (tau / 2 to first
+    /// order). Only the direct light needs it, so it is not computed with the rest.
+    fn median(&self) -> f64 {
+        -(-0.5 * self.interacting).ln_1p()
     }
 }
 
@@ -286,22 +285,22 @@ mod tests {
             }
             // Half the interception probability lies before the median depth:
             // 1 - exp(-median) = (1 - exp(-tau)) / 2.
-            let half = -(-p.median).exp_m1();
+            let half = -(-p.median()).exp_m1();
             assert!(
                 (half - 0.5 * p.interacting).abs() <= 4.0 * f64::EPSILON * half,
                 "{tau}: {half} vs {}",
                 0.5 * p.interacting
             );
             assert!(
-                p.median > 0.0 && p.median < tau,
+                p.median() > 0.0 && p.median() < tau,
                 "{tau}: median {}",
-                p.median
+                p.median()
             );
             if tau < 1e-8 {
                 assert!(
-                    (p.median / tau - 0.5).abs() < 1e-8,
+                    (p.median() / tau - 0.5).abs() < 1e-8,
                     "{tau}: {}",
-                    p.median / tau
+                    p.median() / tau
                 );
             }
             tau *= 1.7;
@@ -312,6 +311,6 @@ mod tests {
             (1.0, 0.0),
             "an opaque piece"
         );
-        assert!((opaque.median - std::f64::consts::LN_2).abs() < 1e-15);
+        assert!((opaque.median() - std::f64::consts::LN_2).abs() < 1e-15);
     }
 }
