@@ -40,6 +40,7 @@ fn passes(c: &mut Criterion) {
         bins: scene.bins,
         photons: scene.rays,
         seed: 1,
+        estimator: scene.estimator,
         surfaces: None,
         surface_offset: 0.0,
     };

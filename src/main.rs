@@ -108,6 +108,10 @@ struct RenderArgs {
     /// Photons of pass 1 (default 500000).
     #[arg(long)]
     rays: Option<u64>,
+    /// How pass 1 scores scattered power: track-length (default: every part of a flight
+    /// scores its integral of sigma_s) or collision (each scattering scores its power).
+    #[arg(long)]
+    estimator: Option<String>,
     /// Camera position X,Y,Z (default: framed on the field's bounds).
     #[arg(long, allow_hyphen_values = true)]
     camera_position: Option<String>,
@@ -352,6 +356,10 @@ struct ConvergeArgs {
     /// Direction bins as NTHETAxNPHI (default: the scene's).
     #[arg(long, value_delimiter = ',')]
     sweep_bins: Vec<String>,
+    /// Pass 1's estimators of the two-pass points, track-length and/or collision (default:
+    /// the scene's).
+    #[arg(long, value_delimiter = ',')]
+    sweep_estimator: Vec<String>,
     /// Paths per pixel of the path-tracer points.
     #[arg(long, value_delimiter = ',', default_values_t = [1u32, 4, 16, 64])]
     sweep_spp: Vec<u32>,
@@ -647,6 +655,7 @@ impl RenderArgs {
             optical,
             bins,
             rays: self.rays,
+            estimator: self.estimator.clone(),
             camera_position: vector(&self.camera_position, "--camera-position")?,
             focal_point: vector(&self.focal_point, "--focal-point")?,
             view_up: vector(&self.view_up, "--view-up")?,
@@ -977,8 +986,14 @@ fn converge(args: &ConvergeArgs) -> anyhow::Result<()> {
             Ok([a.trim().parse()?, b.trim().parse()?])
         })
         .collect::<anyhow::Result<Vec<[usize; 2]>>>()?;
+    let estimators = args
+        .sweep_estimator
+        .iter()
+        .map(|text| text.parse())
+        .collect::<meshhaze::Result<Vec<_>>>()?;
     let sweep = converge::Sweep {
         rays: args.sweep_rays.clone(),
+        estimators,
         optical: args.sweep_optical.clone(),
         bins,
         spp: args.sweep_spp.clone(),

@@ -20,6 +20,7 @@ use crate::optics::medium::Coefficients;
 use crate::optics::phase::Phase;
 use crate::pass::optical_grid::OpticalGrid;
 use crate::pass::render::RenderSettings;
+use crate::pass::tally::Estimator;
 use crate::scatter::{Arrangement, Interpolation, ScatterOptions};
 
 /// The partial scene: a TOML file or the flags of one run.
@@ -47,6 +48,8 @@ pub struct SceneSpec {
     pub optical: Option<[usize; 3]>,
     pub bins: Option<[usize; 2]>,
     pub rays: Option<u64>,
+    /// How pass 1 scores scattered power: "track-length" (default) or "collision".
+    pub estimator: Option<String>,
     pub camera_position: Option<[f64; 3]>,
     pub focal_point: Option<[f64; 3]>,
     pub view_up: Option<[f64; 3]>,
@@ -114,6 +117,7 @@ impl SceneSpec {
             optical,
             bins,
             rays,
+            estimator,
             camera_position,
             focal_point,
             view_up,
@@ -178,6 +182,7 @@ pub struct Scene {
     pub grid: OpticalGrid,
     pub bins: DirectionBins,
     pub rays: u64,
+    pub estimator: Estimator,
     pub camera: Camera,
     pub render: RenderSettings,
     /// None: automatic.
@@ -385,6 +390,10 @@ impl Scene {
         };
 
         let rays = *spec.rays.get_or_insert(500_000);
+        let estimator: Estimator = spec
+            .estimator
+            .get_or_insert_with(|| "track-length".into())
+            .parse()?;
         let grid = match spec.optical {
             Some(dims) => OpticalGrid::new(field_bounds, dims),
             None => OpticalGrid::for_field(field_bounds, loaded.cell_count(), rays),
@@ -443,6 +452,7 @@ impl Scene {
             grid,
             bins,
             rays,
+            estimator,
             camera,
             render,
             seed,

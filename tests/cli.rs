@@ -350,6 +350,8 @@ fn converge_writes_the_table_the_csv_and_both_plots() {
         "2,4",
         "--sweep-bins",
         "2x4",
+        "--sweep-estimator",
+        "collision,track-length",
         "--sweep-spp",
         "1,4",
     ]);
@@ -358,19 +360,20 @@ fn converge_writes_the_table_the_csv_and_both_plots() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next(),
-        Some("method,rays,optical,bins,spp,seconds,rmse,rel_rmse,max_abs")
+        Some("method,estimator,rays,optical,bins,spp,seconds,rmse,rel_rmse,max_abs")
     );
     let rows: Vec<&str> = lines.collect();
-    assert_eq!(rows.len(), 2 * 2 + 2, "{csv}");
+    assert_eq!(rows.len(), 2 * 2 * 2 + 2, "{csv}");
+    for estimator in ["collision", "track-length"] {
+        let row = format!("twopass,{estimator},2000,2x2x2,2x4,");
+        assert_eq!(
+            rows.iter().filter(|r| r.starts_with(&row)).count(),
+            1,
+            "{csv}"
+        );
+    }
     assert_eq!(
-        rows.iter()
-            .filter(|r| r.starts_with("twopass,2000,2x2x2,2x4,"))
-            .count(),
-        1,
-        "{csv}"
-    );
-    assert_eq!(
-        rows.iter().filter(|r| r.starts_with("pathtrace,")).count(),
+        rows.iter().filter(|r| r.starts_with("pathtrace,,")).count(),
         2,
         "{csv}"
     );
@@ -389,7 +392,7 @@ fn converge_writes_the_table_the_csv_and_both_plots() {
     }
     let table = text(&out.stdout);
     assert!(
-        table.contains("| twopass | 8000 | 4x4x4 | 2x4 |"),
+        table.contains("| twopass | track-length | 8000 | 4x4x4 | 2x4 |"),
         "{table}"
     );
     // The reference came in two halves, so its noise is known, and every family has a row
@@ -399,8 +402,8 @@ fn converge_writes_the_table_the_csv_and_both_plots() {
         "{table}"
     );
     for family in [
-        "| twopass, optical 2x2x2, bins 2x4 |",
-        "| twopass, optical 4x4x4, bins 2x4 |",
+        "| twopass, collision, optical 2x2x2, bins 2x4 |",
+        "| twopass, track-length, optical 4x4x4, bins 2x4 |",
         "| pathtrace |",
     ] {
         assert!(table.contains(family), "{family}: {table}");

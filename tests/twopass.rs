@@ -383,3 +383,108 @@ fn node_optical_depths_to_a_sun_are_exact_on_the_boundary_too() {
         );
     }
 }
+
+/// The track-length and the collision estimators of pass 1 estimate the same scattered power
+/// per optical voxel (a sun, a sky and a lamp inside the haze, a forward phase function): the
+/// per-cell means of 16 independent runs of each agree within their standard errors (sum of
+/// squared z-scores against the chi-square bound), and the track length's variance is far
+/// smaller.
+#[test]
+fn both_estimators_of_pass_1_agree_and_the_track_length_has_less_variance() {
+    use meshhaze::optics::medium::TetMedium;
+    use meshhaze::pass::energize::Energize;
+    use meshhaze::pass::tally::Estimator;
+
+    let lattice = Lattice::new(5, 0.2).jitter(0.15, 11);
+    let linear = Linear {
+        a: DVec3::new(1.0, 0.5, -0.5),
+        b: 0.3,
+        origin: DVec3::ZERO,
+    };
+    let loaded = lattice.field(|p| linear.value(p));
+    let index = MeshIndex::build(&loaded.mesh);
+    let spec = SceneSpec {
+        sigma: Some(3.0),
+        kappa: Some(1.0),
+        phase: Some("hg:0.5".into()),
+        lights: Some(vec![
+            Light::Sun {
+                direction: [0.3, 0.2, -1.0],
+                irradiance: 1.0,
+            },
+            Light::Sky { radiance: 0.3 },
+            Light::Lamp {
+                position: [0.5, 0.4, 0.5],
+                intensity: 0.2,
+                spot: None,
+            },
+        ]),
+        optical: Some([3, 3, 3]),
+        bins: Some([2, 4]),
+        ..Default::default()
+    };
+    let scene = Scene::resolve(spec, &loaded, None).unwrap();
+    let medium = TetMedium::new(&loaded.mesh, &loaded.field, &index, scene.transfer);
+    let cells = scene.grid.count();
+    let runs = 16;
+    let per_cell = |estimator: Estimator| -> Vec<Vec<f64>> {
+        (0..runs)
+            .map(|run| {
+                let pass = Energize {
+                    medium: &medium,
+                    coefficients: scene.coefficients,
+                    phase: scene.phase,
+                    lights: &scene.lights,
+                    sphere: scene.sphere,
+                    grid: scene.grid,
+                    bins: scene.bins,
+                    photons: 20_000,
+                    seed: 1000 + run,
+                    estimator,
+                    surfaces: None,
+                    surface_offset: 0.0,
+                };
+                let (deposits, _) = pass.run(&|_| {});
+                let nb = scene.bins.count();
+                (0..cells)
+                    .map(|j| deposits.power[j * nb..(j + 1) * nb].iter().sum())
+                    .collect()
+            })
+            .collect()
+    };
+    let moments = |samples: &[Vec<f64>], j: usize| {
+        let n = samples.len() as f64;
+        let mean = samples.iter().map(|s| s[j]).sum::<f64>() / n;
+        let var = samples.iter().map(|s| (s[j] - mean).powi(2)).sum::<f64>() / (n - 1.0);
+        (mean, var / n)
+    };
+    let collision = per_cell(Estimator::Collision);
+    let track = per_cell(Estimator::TrackLength);
+    let (mut chi2, mut dof) = (0.0, 0);
+    let (mut var_collision, mut var_track) = (0.0, 0.0);
+    for j in 0..cells {
+        let (mc, vc) = moments(&collision, j);
+        let (mt, vt) = moments(&track, j);
+        assert!(
+            mt > 0.0,
+            "cell {j} holds haze and light: track length scored nothing"
+        );
+        chi2 += (mc - mt).powi(2) / (vc + vt);
+        dof += 1;
+        var_collision += vc;
+        var_track += vt;
+    }
+    // Each z-score is Welch's t with about 15 to 30 degrees of freedom (E t^2 <= 1.16): the
+    // bound is the mean of the sum plus 6 of its standard deviations.
+    let bound = 1.16 * dof as f64 + 6.0 * (2.0 * 1.5 * dof as f64).sqrt();
+    assert!(
+        chi2 < bound,
+        "the estimators disagree: sum of z^2 {chi2:.1} over {dof} cells (bound {bound:.1})"
+    );
+    let ratio = var_track / var_collision;
+    assert!(
+        ratio < 0.6,
+        "the track length should have far less variance: {ratio:.3} of the collision's"
+    );
+    println!("sum z^2 {chi2:.1} over {dof} cells; variance ratio {ratio:.3}");
+}

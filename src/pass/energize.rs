@@ -7,17 +7,18 @@
 //! flight, -ln(1 - u (1 - exp(-tau))), among the segments that walk recorded. Since pass 2
 //! computes single scattering itself, a photon that crossed unscattered carried nothing to
 //! store; forced, every photon from a sun or lamp counts. Each part of every photon's power
-//! ends in exactly one tally, so the energy balance is exact to rounding. A scattering in
-//! cell j arriving along w_in deposits its power, P[j][bin(w_in)] += w (the collision
-//! estimator), and the new direction is sampled from the phase function. Light straight from
-//! a sun or lamp (a photon's first collision before any bounce) is not deposited: pass 2
-//! computes that single scattering itself (see [`super::node_shadows`]), as it computes their
-//! direct light on surfaces; the sky's light is deposited from the first collision on, since
-//! pass 2 has no shadow ray for it.
+//! ends in exactly one tally, so the energy balance is exact to rounding. The power scattered
+//! in cell j by light arriving along w_in, P[j][bin(w_in)], is scored by the track length of
+//! the flights through the cell (default) or by their collisions in it ([`super::tally`]);
+//! at a collision the new direction is sampled from the phase function. Light straight from
+//! a sun or lamp (a photon's first flight, before any scattering or bounce) scores nothing:
+//! pass 2 computes that single scattering itself (see [`super::node_shadows`]), as it
+//! computes their direct light on surfaces; the sky's light scores from its first flight on,
+//! since pass 2 has no shadow ray for it.
 //!
 //! Determinism: photons are processed in chunks with one random stream per chunk (seeded by
-//! seed and chunk index); chunk results are merged in chunk order, so the result is the same
-//! for any number of threads.
+//! seed and chunk index); chunk results are merged in chunk order (a batch of chunks at a
+//! time), so the result is the same for any number of threads.
 
 use std::time::Instant;
 
@@ -25,8 +26,9 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
-use super::flight::{collide_in, record_flight, sample_collision};
+use super::flight::{collide_in, record_flight, sample_collision_along};
 use super::optical_grid::OpticalGrid;
+use super::tally::{Estimator, FlightTrack, Tally};
 use crate::accel::Ray;
 use crate::light::{Light, SceneSphere, direction_around};
 use crate::optics::bins::DirectionBins;
@@ -76,6 +78,7 @@ pub struct Energize<'a> {
     pub bins: DirectionBins,
     pub photons: u64,
     pub seed: u64,
+    pub estimator: Estimator,
     /// Surfaces and their irradiance store, if the scene has any.
     pub surfaces: Option<(&'a Surfaces, &'a SurfaceStore)>,
     /// How far a reflected photon starts off its surface (m).
@@ -91,6 +94,7 @@ pub struct Deposits {
 }
 
 struct ChunkResult {
+    /// P's entries (cell * bins + bin) and the power scored into each.
     deposits: Vec<(u32, f64)>,
     surface_deposits: Vec<(u32, f64)>,
     energy: EnergyBalance,
@@ -128,30 +132,35 @@ impl Energize<'_> {
         }
         let weight = total / self.photons as f64;
         let chunks = self.photons.div_ceil(CHUNK);
-        let results: Vec<ChunkResult> = (0..chunks)
-            .into_par_iter()
-            .map(|chunk| {
-                let count = CHUNK.min(self.photons - chunk * CHUNK);
-                let result = self.chunk(chunk, count, weight, &light_power, total);
-                progress(count);
-                result
-            })
-            .collect();
+        // Chunks run in parallel a batch at a time and are merged in chunk order, so what
+        // waits to be merged is bounded by the batch, not by the photons.
+        let batch = (8 * rayon::current_num_threads() as u64).max(64);
         let mut path_length = 0.0;
         let mut surface = Vec::new();
-        for result in &results {
-            surface.extend_from_slice(&result.surface_deposits);
-            for &(index, w) in &result.deposits {
-                power[index as usize] += w;
+        for first in (0..chunks).step_by(batch as usize) {
+            let results: Vec<ChunkResult> = (first..chunks.min(first + batch))
+                .into_par_iter()
+                .map(|chunk| {
+                    let count = CHUNK.min(self.photons - chunk * CHUNK);
+                    let result = self.chunk(chunk, count, weight, &light_power, total);
+                    progress(count);
+                    result
+                })
+                .collect();
+            for result in &results {
+                surface.extend_from_slice(&result.surface_deposits);
+                for &(index, w) in &result.deposits {
+                    power[index as usize] += w;
+                }
+                let (e, r) = (&mut stats.energy, &result.energy);
+                e.emitted += r.emitted;
+                e.absorbed_medium += r.absorbed_medium;
+                e.absorbed_surfaces += r.absorbed_surfaces;
+                e.escaped += r.escaped;
+                e.truncated += r.truncated;
+                stats.interceptions += result.interceptions;
+                path_length += result.path_length;
             }
-            let (e, r) = (&mut stats.energy, &result.energy);
-            e.emitted += r.emitted;
-            e.absorbed_medium += r.absorbed_medium;
-            e.absorbed_surfaces += r.absorbed_surfaces;
-            e.escaped += r.escaped;
-            e.truncated += r.truncated;
-            stats.interceptions += result.interceptions;
-            path_length += result.path_length;
         }
         stats.photons = self.photons;
         stats.mean_path_length = path_length / self.photons as f64;
@@ -168,6 +177,7 @@ impl Energize<'_> {
         total: f64,
     ) -> ChunkResult {
         let mut rng = stream_rng(self.seed, chunk);
+        let mut tally = Tally::default();
         let mut result = ChunkResult {
             deposits: Vec::new(),
             surface_deposits: Vec::new(),
@@ -180,6 +190,7 @@ impl Energize<'_> {
         let transfer = *self.medium.transfer();
         let mut segments = Vec::new();
         let nb = self.bins.count();
+        let tracks = self.estimator == Estimator::TrackLength;
         for _ in 0..count {
             // Choose a light in proportion to its power.
             let mut pick = rng.random::<f64>() * total;
@@ -213,6 +224,11 @@ impl Energize<'_> {
                 let mut bounced = false;
                 loop {
                     let ray = Ray::new(origin, direction);
+                    // Light straight from a sun or lamp scatters into what pass 2 computes
+                    // itself: its flight scores nothing.
+                    let direct = scatterings == 0 && !bounced && !is_sky;
+                    let bin = self.bins.bin(direction);
+                    let mut track = FlightTrack::new(&self.grid, &transfer, ray, bin, nb);
                     // The surface ahead, if any, ends the flight through the medium.
                     let surface_hit = self
                         .surfaces
@@ -230,6 +246,9 @@ impl Energize<'_> {
                         let depth =
                             record_flight(self.medium, sigma_t, ray, t_surface, &mut segments);
                         let interacting = -(-depth).exp_m1();
+                        if tracks && !direct {
+                            track.expect(&segments, w * albedo, sigma_t, &mut tally);
+                        }
                         if interacting > 0.0 {
                             let crossing = w * (1.0 - interacting);
                             if surface_hit.is_some() {
@@ -250,7 +269,20 @@ impl Energize<'_> {
                         }
                     } else if sigma_t > 0.0 {
                         let target = -(1.0 - u).ln();
-                        sample_collision(self.medium, sigma_t, ray, (0.0, t_surface), hint, target)
+                        let scale = w * self.coefficients.sigma;
+                        sample_collision_along(
+                            self.medium,
+                            sigma_t,
+                            ray,
+                            (0.0, t_surface),
+                            hint,
+                            target,
+                            &mut |s| {
+                                if tracks && !direct {
+                                    track.score(s, scale, &mut tally);
+                                }
+                            },
+                        )
                     } else {
                         (None, 0.0, 0.0)
                     };
@@ -294,11 +326,11 @@ impl Energize<'_> {
                         break;
                     }
                     let position = ray.at(collision.t);
-                    let direct = scatterings == 0 && !bounced && !is_sky;
-                    if let Some(cell) = self.grid.cell_of(position).filter(|_| !direct) {
-                        result
-                            .deposits
-                            .push(((cell * nb + self.bins.bin(direction)) as u32, w));
+                    if !tracks
+                        && !direct
+                        && let Some(cell) = self.grid.cell_of(position)
+                    {
+                        tally.add(cell * nb + bin, w);
                     }
                     result.interceptions += 1;
                     scatterings += 1;
@@ -317,6 +349,7 @@ impl Energize<'_> {
                 }
             }
         }
+        result.deposits = tally.into_sums();
         result
     }
 }

@@ -28,17 +28,38 @@ pub fn sample_collision(
     medium: &dyn Medium,
     sigma_t: f64,
     ray: Ray,
+    span: (f64, f64),
+    hint: Option<u32>,
+    target: f64,
+) -> (Option<Collision>, f64, f64) {
+    sample_collision_along(medium, sigma_t, ray, span, hint, target, &mut |_| {})
+}
+
+/// [`sample_collision`], handing each segment the flight travelled to `travelled`, the last
+/// one cut at the collision (for the track-length estimator).
+pub fn sample_collision_along(
+    medium: &dyn Medium,
+    sigma_t: f64,
+    ray: Ray,
     (t_min, t_max): (f64, f64),
     hint: Option<u32>,
     target: f64,
+    travelled: &mut dyn FnMut(&Segment),
 ) -> (Option<Collision>, f64, f64) {
     let transfer = *medium.transfer();
     let speed = ray.direction.length();
     let mut flight = Flight::default();
     medium.walk(ray, t_min, t_max, hint, &mut |s| {
         if flight.advance(s, &transfer, sigma_t, speed, target) {
+            let t = flight.found.map_or(s.t_out, |c| c.t);
+            travelled(&Segment {
+                t_out: t,
+                v_out: s.value_at(t),
+                ..*s
+            });
             ControlFlow::Break(())
         } else {
+            travelled(s);
             ControlFlow::Continue(())
         }
     });

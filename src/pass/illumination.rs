@@ -153,6 +153,9 @@ pub struct IlluminationHeader {
     pub grid: OpticalGrid,
     pub bins: DirectionBins,
     pub rays: u64,
+    /// Pass 1's estimator (`--estimator`; files from before it was chosen lack it).
+    #[serde(default)]
+    pub estimator: String,
     pub seed: u64,
 }
 

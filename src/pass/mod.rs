@@ -9,4 +9,5 @@ pub mod node_shadows;
 pub mod optical_grid;
 pub mod pathtrace;
 pub mod render;
+pub mod tally;
 pub mod twopass;

@@ -68,6 +68,131 @@ impl CentreFrames {
     }
 }
 
+/// A plane that a ray crosses less than this (in cell sizes) before the end of a stretch
+/// that [`CellWalk::parts`] is given is rounding: the stretch ends in the cell before it.
+pub const ROUNDING_CELLS: f64 = 1e-9;
+
+/// The optical cells along one ray, in order: a 3D DDA over the grid's planes, advanced
+/// stretch by stretch (the segments of a flight's walk). The ray parameter of the next plane
+/// along each axis is t_a = t_0 + (plane - r_a(t_0)) / (dr_a/dt), r = (p - min) / h in cells;
+/// beyond the grid's last plane along an axis the walk stays in the outer cell. Planes are
+/// found once per ray, so consecutive stretches agree on which side of a plane they are.
+#[derive(Debug, Clone)]
+pub struct CellWalk {
+    dims: [usize; 3],
+    /// The current cell's integer coordinates.
+    cell: [usize; 3],
+    /// t of the next plane along each axis (infinite: none).
+    next: [f64; 3],
+    /// t between planes along each axis.
+    spacing: [f64; 3],
+    /// The direction of travel along each axis in cells.
+    up: [bool; 3],
+    /// [`ROUNDING_CELLS`] in t.
+    rounding: f64,
+}
+
+impl CellWalk {
+    /// Starts at the point of `ray` at t0, in the cell that holds it (clamped into the grid).
+    pub fn new(grid: &OpticalGrid, ray: &Ray, t0: f64) -> CellWalk {
+        let size = grid.cell_size();
+        let r = (ray.at(t0) - DVec3::from(grid.min)) / size;
+        let rate = ray.direction / size;
+        let mut walk = CellWalk {
+            dims: grid.dims,
+            cell: [0; 3],
+            next: [f64::INFINITY; 3],
+            spacing: [f64::INFINITY; 3],
+            up: [true; 3],
+            rounding: ROUNDING_CELLS / rate.length(),
+        };
+        for a in 0..3 {
+            let last = grid.dims[a] - 1;
+            let cell = (r[a].max(0.0) as usize).min(last);
+            walk.cell[a] = cell;
+            let d = rate[a];
+            if d > 0.0 && cell < last {
+                walk.next[a] = t0 + ((cell + 1) as f64 - r[a]) / d;
+                walk.spacing[a] = 1.0 / d;
+            } else if d < 0.0 && cell > 0 {
+                // From a point on the cell's lower plane the plane is crossed at once.
+                walk.next[a] = t0 + (cell as f64 - r[a]) / d;
+                walk.spacing[a] = -1.0 / d;
+                walk.up[a] = false;
+            }
+        }
+        walk
+    }
+
+    /// Calls `visit(cell, t0, t1)` for each part of the stretch [t_in, t_out] of the ray in
+    /// one cell, in order (t_in at or after the end of the last stretch; planes crossed in
+    /// between, over empty space, are passed). Planes within rounding ([`ROUNDING_CELLS`])
+    /// of the stretch's ends count as beyond them: where a flight ends on a surface that lies
+    /// on a plane, the stretches that rounding puts past the plane score before it.
+    pub fn parts(
+        &mut self,
+        grid: &OpticalGrid,
+        t_in: f64,
+        t_out: f64,
+        mut visit: impl FnMut(usize, f64, f64),
+    ) {
+        if t_in.is_nan() || t_out.is_nan() {
+            return;
+        }
+        loop {
+            let a = self.nearest();
+            if self.next[a] >= t_in - self.rounding {
+                break;
+            }
+            self.cross(a);
+        }
+        let mut from = t_in;
+        loop {
+            let a = self.nearest();
+            let plane = self.next[a];
+            if plane >= t_out - self.rounding {
+                visit(grid.index(self.cell), from, t_out);
+                return;
+            }
+            if plane > from {
+                visit(grid.index(self.cell), from, plane);
+                from = plane;
+            }
+            self.cross(a);
+        }
+    }
+
+    fn nearest(&self) -> usize {
+        let n = &self.next;
+        if n[0] <= n[1] && n[0] <= n[2] {
+            0
+        } else if n[1] <= n[2] {
+            1
+        } else {
+            2
+        }
+    }
+
+    /// Steps into the next cell along axis a.
+    fn cross(&mut self, a: usize) {
+        if self.up[a] {
+            self.cell[a] += 1;
+            self.next[a] = if self.cell[a] + 1 < self.dims[a] {
+                self.next[a] + self.spacing[a]
+            } else {
+                f64::INFINITY
+            };
+        } else {
+            self.cell[a] = self.cell[a].saturating_sub(1);
+            self.next[a] = if self.cell[a] > 0 {
+                self.next[a] + self.spacing[a]
+            } else {
+                f64::INFINITY
+            };
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OpticalGrid {
     pub min: [f64; 3],

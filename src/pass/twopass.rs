@@ -55,6 +55,7 @@ pub fn illumination_header(medium: &dyn Medium, scene: &Scene) -> IlluminationHe
         grid: scene.grid,
         bins: scene.bins,
         rays: scene.rays,
+        estimator: scene.spec.estimator.clone().unwrap_or_default(),
         seed: scene.seed,
     }
 }
@@ -351,6 +352,7 @@ fn energize(
         bins: scene.bins,
         photons: scene.rays,
         seed: scene.seed,
+        estimator: scene.estimator,
         surfaces: surfaces.as_ref().map(|(s, store)| (*s, &**store)),
         surface_offset: scene.surface_offset(),
     };

@@ -19,6 +19,7 @@ use crate::accel::MeshIndex;
 use crate::error::{Error, Result};
 use crate::io::FieldMesh;
 use crate::io::write_atomically;
+use crate::pass::tally::Estimator;
 use crate::pass::twopass::{self, Progress};
 use crate::scene::{Scene, SceneSpec};
 use crate::surface::Surfaces;
@@ -27,6 +28,8 @@ use crate::surface::Surfaces;
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ConvergePoint {
     pub method: &'static str,
+    /// Pass 1's estimator ("" for the path tracer).
+    pub estimator: &'static str,
     pub rays: u64,
     pub optical: [usize; 3],
     pub bins: [usize; 2],
@@ -41,6 +44,8 @@ pub struct ConvergePoint {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Sweep {
     pub rays: Vec<u64>,
+    /// Pass 1's estimators; empty: the scene's.
+    pub estimators: Vec<Estimator>,
     /// Optical cells along every axis; empty: the scene's.
     pub optical: Vec<usize>,
     /// Direction bins; empty: the scene's.
@@ -170,35 +175,46 @@ pub fn sweep(
     } else {
         sweep.bins.clone()
     };
-    let mut points = Vec::new();
-    for &cells in &optical {
-        for &b in &bins {
-            for &rays in &sweep.rays {
-                let spec = SceneSpec {
-                    method: Some("twopass".into()),
-                    rays: Some(rays),
-                    optical: Some(cells),
-                    bins: Some(b),
-                    ..spec.clone()
-                };
-                let scene = Scene::resolve(spec, loaded, bounds)?;
-                let start = Instant::now();
-                let result = twopass::run(loaded, index, &scene, None, surfaces, progress);
-                let seconds = start.elapsed().as_secs_f64();
-                let (rmse, rel_rmse, max_abs) = error_metrics(&result.image.pixels, reference);
-                points.push(ConvergePoint {
-                    method: "twopass",
-                    rays,
-                    optical: cells,
-                    bins: b,
-                    spp: scene.render.spp,
-                    seconds,
-                    rmse,
-                    rel_rmse,
-                    max_abs,
-                });
+    let estimators = if sweep.estimators.is_empty() {
+        vec![base.estimator]
+    } else {
+        sweep.estimators.clone()
+    };
+    let mut settings = Vec::new();
+    for &estimator in &estimators {
+        for &cells in &optical {
+            for &b in &bins {
+                settings.extend(sweep.rays.iter().map(|&rays| (estimator, cells, b, rays)));
             }
         }
+    }
+    let mut points = Vec::new();
+    for (estimator, cells, b, rays) in settings {
+        let spec = SceneSpec {
+            method: Some("twopass".into()),
+            rays: Some(rays),
+            estimator: Some(estimator.name().into()),
+            optical: Some(cells),
+            bins: Some(b),
+            ..spec.clone()
+        };
+        let scene = Scene::resolve(spec, loaded, bounds)?;
+        let start = Instant::now();
+        let result = twopass::run(loaded, index, &scene, None, surfaces, progress);
+        let seconds = start.elapsed().as_secs_f64();
+        let (rmse, rel_rmse, max_abs) = error_metrics(&result.image.pixels, reference);
+        points.push(ConvergePoint {
+            method: "twopass",
+            estimator: estimator.name(),
+            rays,
+            optical: cells,
+            bins: b,
+            spp: scene.render.spp,
+            seconds,
+            rmse,
+            rel_rmse,
+            max_abs,
+        });
     }
     for &spp in &sweep.spp {
         let spec = SceneSpec {
@@ -213,6 +229,7 @@ pub fn sweep(
         let (rmse, rel_rmse, max_abs) = error_metrics(&result.image.pixels, reference);
         points.push(ConvergePoint {
             method: "pathtrace",
+            estimator: "",
             rays: 0,
             optical: [0; 3],
             bins: [0; 2],
@@ -230,8 +247,8 @@ pub fn sweep(
 fn family(p: &ConvergePoint) -> String {
     match p.method {
         "twopass" => format!(
-            "twopass, optical {}x{}x{}, bins {}x{}",
-            p.optical[0], p.optical[1], p.optical[2], p.bins[0], p.bins[1]
+            "twopass, {}, optical {}x{}x{}, bins {}x{}",
+            p.estimator, p.optical[0], p.optical[1], p.optical[2], p.bins[0], p.bins[1]
         ),
         _ => "pathtrace".to_string(),
     }
@@ -296,7 +313,8 @@ pub const TARGETS: [f64; 3] = [0.10, 0.03, 0.01];
 /// Writes converge.csv, converge.md, converge.png and converge.svg into `dir`.
 pub fn write_outputs(dir: &Path, points: &[ConvergePoint], reference: &Reference) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let mut csv = String::from("method,rays,optical,bins,spp,seconds,rmse,rel_rmse,max_abs\n");
+    let mut csv =
+        String::from("method,estimator,rays,optical,bins,spp,seconds,rmse,rel_rmse,max_abs\n");
     let mut md = if reference.noise_variance > 0.0 {
         format!(
             "Reference noise: {:.2} % relative RMSE (two independent halves), subtracted from every error below.\n\n",
@@ -319,20 +337,21 @@ pub fn write_outputs(dir: &Path, points: &[ConvergePoint], reference: &Reference
         let _ = writeln!(md, "| {name} | {a} | {b} | {c} |");
     }
     md.push_str(
-        "\n| method | rays | optical | bins | spp | seconds | rmse | rel. rmse | max abs |\n|---|---:|---|---|---:|---:|---:|---:|---:|\n",
+        "\n| method | estimator | rays | optical | bins | spp | seconds | rmse | rel. rmse | max abs |\n|---|---|---:|---|---|---:|---:|---:|---:|---:|\n",
     );
     for p in points {
         let optical = format!("{}x{}x{}", p.optical[0], p.optical[1], p.optical[2]);
         let bins = format!("{}x{}", p.bins[0], p.bins[1]);
         let _ = writeln!(
             csv,
-            "{},{},{optical},{bins},{},{:.6},{:.6e},{:.6e},{:.6e}",
-            p.method, p.rays, p.spp, p.seconds, p.rmse, p.rel_rmse, p.max_abs
+            "{},{},{},{optical},{bins},{},{:.6},{:.6e},{:.6e},{:.6e}",
+            p.method, p.estimator, p.rays, p.spp, p.seconds, p.rmse, p.rel_rmse, p.max_abs
         );
         let _ = writeln!(
             md,
-            "| {} | {} | {optical} | {bins} | {} | {:.2} | {:.3e} | {:.2} % | {:.3e} |",
+            "| {} | {} | {} | {optical} | {bins} | {} | {:.2} | {:.3e} | {:.2} % | {:.3e} |",
             p.method,
+            p.estimator,
             p.rays,
             p.spp,
             p.seconds,
