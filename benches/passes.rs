@@ -31,18 +31,8 @@ fn passes(c: &mut Criterion) {
     let occupied_index = MeshIndex::build(&occupied);
     let medium = TetMedium::new(&occupied, &field, &occupied_index, scene.transfer);
     let pass1 = Energize {
-        medium: &medium,
-        coefficients: scene.coefficients,
-        phase: scene.phase,
-        lights: &scene.lights,
-        sphere: scene.sphere,
-        grid: scene.grid,
-        bins: scene.bins,
-        photons: scene.rays,
         seed: 1,
-        estimator: scene.estimator,
-        surfaces: None,
-        surface_offset: 0.0,
+        ..Energize::for_scene(&medium, &scene)
     };
     let (deposits, stats) = pass1.run(&|_| {});
     let power = deposits.power;

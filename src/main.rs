@@ -360,6 +360,10 @@ struct ConvergeArgs {
     /// the scene's).
     #[arg(long, value_delimiter = ',')]
     sweep_estimator: Vec<String>,
+    /// Render every two-pass point twice (seeds s and s + 1) to split its error into noise
+    /// and bias; the reach table then says where the bias stops a family.
+    #[arg(long)]
+    split_noise: bool,
     /// Paths per pixel of the path-tracer points.
     #[arg(long, value_delimiter = ',', default_values_t = [1u32, 4, 16, 64])]
     sweep_spp: Vec<u32>,
@@ -994,6 +998,7 @@ fn converge(args: &ConvergeArgs) -> anyhow::Result<()> {
     let sweep = converge::Sweep {
         rays: args.sweep_rays.clone(),
         estimators,
+        split_noise: args.split_noise,
         optical: args.sweep_optical.clone(),
         bins,
         spp: args.sweep_spp.clone(),

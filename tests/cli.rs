@@ -352,6 +352,7 @@ fn converge_writes_the_table_the_csv_and_both_plots() {
         "2x4",
         "--sweep-estimator",
         "collision,track-length",
+        "--split-noise",
         "--sweep-spp",
         "1,4",
     ]);
@@ -360,7 +361,9 @@ fn converge_writes_the_table_the_csv_and_both_plots() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next(),
-        Some("method,estimator,rays,optical,bins,spp,seconds,rmse,rel_rmse,max_abs")
+        Some(
+            "method,estimator,rays,optical,bins,spp,seconds,rmse,rel_rmse,max_abs,rel_noise,rel_bias"
+        )
     );
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 2 * 2 * 2 + 2, "{csv}");
@@ -371,6 +374,22 @@ fn converge_writes_the_table_the_csv_and_both_plots() {
             1,
             "{csv}"
         );
+    }
+    // Two-pass points carry their noise and bias, finite and not both 0; path-traced ones
+    // leave the columns empty.
+    for row in &rows {
+        let fields: Vec<&str> = row.split(',').collect();
+        let split: Vec<f64> = fields[10..].iter().filter_map(|f| f.parse().ok()).collect();
+        if row.starts_with("twopass,") {
+            assert!(
+                split.len() == 2
+                    && split.iter().all(|v| v.is_finite())
+                    && split[0] + split[1] > 0.0,
+                "{row}"
+            );
+        } else {
+            assert!(split.is_empty(), "{row}");
+        }
     }
     assert_eq!(
         rows.iter().filter(|r| r.starts_with("pathtrace,,")).count(),

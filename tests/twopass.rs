@@ -13,6 +13,13 @@ use meshhaze::pass::render::Gather;
 use meshhaze::pass::twopass::{self, Silent, balance_residual};
 use meshhaze::scene::{Scene, SceneSpec};
 
+/// The linear field of the lattice tests, v = x + y / 2 - z / 2 + 0.3.
+const TILTED: Linear = Linear {
+    a: DVec3::new(1.0, 0.5, -0.5),
+    b: 0.3,
+    origin: DVec3::ZERO,
+};
+
 fn camera_spec(spec: SceneSpec, size: usize) -> SceneSpec {
     SceneSpec {
         camera_position: Some([0.5, -2.5, 0.6]),
@@ -81,12 +88,7 @@ fn pure_absorption_of_a_linear_field_is_exact_per_pixel() {
 #[test]
 fn the_white_furnace_makes_the_medium_vanish() {
     let lattice = Lattice::new(5, 0.2).jitter(0.15, 8);
-    let linear = Linear {
-        a: DVec3::new(1.0, 0.5, -0.5),
-        b: 0.3,
-        origin: DVec3::ZERO,
-    };
-    let loaded = lattice.field(|p| linear.value(p));
+    let loaded = lattice.field(|p| TILTED.value(p));
     let index = MeshIndex::build(&loaded.mesh);
     for phase in ["isotropic", "hg:0.7"] {
         let spec = camera_spec(
@@ -150,12 +152,7 @@ fn a_thin_box_under_a_sun_matches_single_scattering() {
 #[test]
 fn the_error_falls_as_one_over_the_square_root_of_the_photons() {
     let lattice = Lattice::new(4, 0.25).jitter(0.15, 4);
-    let linear = Linear {
-        a: DVec3::new(1.0, 0.5, -0.5),
-        b: 0.3,
-        origin: DVec3::ZERO,
-    };
-    let loaded = lattice.field(|p| linear.value(p));
+    let loaded = lattice.field(|p| TILTED.value(p));
     let index = MeshIndex::build(&loaded.mesh);
     let render = |rays: u64, seed: u64| {
         let spec = camera_spec(
@@ -385,23 +382,21 @@ fn node_optical_depths_to_a_sun_are_exact_on_the_boundary_too() {
 }
 
 /// The track-length and the collision estimators of pass 1 estimate the same scattered power
-/// per optical voxel (a sun, a sky and a lamp inside the haze, a forward phase function): the
-/// per-cell means of 16 independent runs of each agree within their standard errors (sum of
-/// squared z-scores against the chi-square bound), and the track length's variance is far
-/// smaller.
+/// per optical voxel (a sun, a sky and a lamp inside the haze, a forward phase function, and
+/// a grey plane across the haze that cuts flights, splits forced ones and reflects photons):
+/// the per-cell means of 16 runs of each, all 32 with seeds of their own, agree within their
+/// standard errors (sum of squared z-scores against the chi-square bound, and no cell beyond
+/// 5.5), and the track length's variance is far smaller.
 #[test]
 fn both_estimators_of_pass_1_agree_and_the_track_length_has_less_variance() {
     use meshhaze::optics::medium::TetMedium;
     use meshhaze::pass::energize::Energize;
     use meshhaze::pass::tally::Estimator;
+    use meshhaze::surface::store::SurfaceStore;
+    use meshhaze::surface::{Material, SurfaceMeshes, Surfaces, Triangle};
 
     let lattice = Lattice::new(5, 0.2).jitter(0.15, 11);
-    let linear = Linear {
-        a: DVec3::new(1.0, 0.5, -0.5),
-        b: 0.3,
-        origin: DVec3::ZERO,
-    };
-    let loaded = lattice.field(|p| linear.value(p));
+    let loaded = lattice.field(|p| TILTED.value(p));
     let index = MeshIndex::build(&loaded.mesh);
     let spec = SceneSpec {
         sigma: Some(3.0),
@@ -425,24 +420,37 @@ fn both_estimators_of_pass_1_agree_and_the_track_length_has_less_variance() {
     };
     let scene = Scene::resolve(spec, &loaded, None).unwrap();
     let medium = TetMedium::new(&loaded.mesh, &loaded.field, &index, scene.transfer);
+    // The plane z = 0.45, off the optical cells' planes (1/3, 2/3), reflectance 0.5.
+    let corner = |x: f64, y: f64| DVec3::new(x, y, 0.45);
+    let triangle = |vertices| Triangle {
+        vertices,
+        uv: None,
+        material: 0,
+    };
+    let plane = Surfaces::new(SurfaceMeshes {
+        triangles: vec![
+            triangle([corner(-1.0, -1.0), corner(2.0, -1.0), corner(2.0, 2.0)]),
+            triangle([corner(-1.0, -1.0), corner(2.0, 2.0), corner(-1.0, 2.0)]),
+        ],
+        materials: vec![Material {
+            reflectance: 0.5,
+            texture: None,
+        }],
+        ..Default::default()
+    });
+    let store = SurfaceStore::new(&plane, 0.25);
     let cells = scene.grid.count();
     let runs = 16;
-    let per_cell = |estimator: Estimator| -> Vec<Vec<f64>> {
+    let per_cell = |estimator: Estimator, first_seed: u64| -> Vec<Vec<f64>> {
         (0..runs)
             .map(|run| {
                 let pass = Energize {
-                    medium: &medium,
-                    coefficients: scene.coefficients,
-                    phase: scene.phase,
-                    lights: &scene.lights,
-                    sphere: scene.sphere,
-                    grid: scene.grid,
-                    bins: scene.bins,
                     photons: 20_000,
-                    seed: 1000 + run,
+                    seed: first_seed + run,
                     estimator,
-                    surfaces: None,
-                    surface_offset: 0.0,
+                    surfaces: Some((&plane, &store)),
+                    surface_offset: 1e-9,
+                    ..Energize::for_scene(&medium, &scene)
                 };
                 let (deposits, _) = pass.run(&|_| {});
                 let nb = scene.bins.count();
@@ -458,9 +466,9 @@ fn both_estimators_of_pass_1_agree_and_the_track_length_has_less_variance() {
         let var = samples.iter().map(|s| (s[j] - mean).powi(2)).sum::<f64>() / (n - 1.0);
         (mean, var / n)
     };
-    let collision = per_cell(Estimator::Collision);
-    let track = per_cell(Estimator::TrackLength);
-    let (mut chi2, mut dof) = (0.0, 0);
+    let collision = per_cell(Estimator::Collision, 1000);
+    let track = per_cell(Estimator::TrackLength, 2000);
+    let (mut chi2, mut dof, mut worst) = (0.0, 0, 0f64);
     let (mut var_collision, mut var_track) = (0.0, 0.0);
     for j in 0..cells {
         let (mc, vc) = moments(&collision, j);
@@ -469,7 +477,9 @@ fn both_estimators_of_pass_1_agree_and_the_track_length_has_less_variance() {
             mt > 0.0,
             "cell {j} holds haze and light: track length scored nothing"
         );
-        chi2 += (mc - mt).powi(2) / (vc + vt);
+        let z2 = (mc - mt).powi(2) / (vc + vt);
+        chi2 += z2;
+        worst = worst.max(z2.sqrt());
         dof += 1;
         var_collision += vc;
         var_track += vt;
@@ -478,13 +488,14 @@ fn both_estimators_of_pass_1_agree_and_the_track_length_has_less_variance() {
     // bound is the mean of the sum plus 6 of its standard deviations.
     let bound = 1.16 * dof as f64 + 6.0 * (2.0 * 1.5 * dof as f64).sqrt();
     assert!(
-        chi2 < bound,
-        "the estimators disagree: sum of z^2 {chi2:.1} over {dof} cells (bound {bound:.1})"
+        chi2 < bound && worst < 5.5,
+        "the estimators disagree: sum of z^2 {chi2:.1} over {dof} cells (bound {bound:.1}), \
+         worst |z| {worst:.2}"
     );
     let ratio = var_track / var_collision;
     assert!(
         ratio < 0.6,
         "the track length should have far less variance: {ratio:.3} of the collision's"
     );
-    println!("sum z^2 {chi2:.1} over {dof} cells; variance ratio {ratio:.3}");
+    println!("sum z^2 {chi2:.1} over {dof} cells, worst |z| {worst:.2}; variance ratio {ratio:.3}");
 }

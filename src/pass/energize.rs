@@ -7,7 +7,8 @@
 //! flight, -ln(1 - u (1 - exp(-tau))), among the segments that walk recorded. Since pass 2
 //! computes single scattering itself, a photon that crossed unscattered carried nothing to
 //! store; forced, every photon from a sun or lamp counts. Each part of every photon's power
-//! ends in exactly one tally, so the energy balance is exact to rounding. The power scattered
+//! ends in exactly one account (absorbed, escaped, truncated), so the energy balance is exact
+//! to rounding. The power scattered
 //! in cell j by light arriving along w_in, P[j][bin(w_in)], is scored by the track length of
 //! the flights through the cell (default) or by their collisions in it ([`super::tally`]);
 //! at a collision the new direction is sampled from the phase function. Light straight from
@@ -34,10 +35,11 @@ use crate::light::{Light, SceneSphere, direction_around};
 use crate::optics::bins::DirectionBins;
 use crate::optics::medium::{Coefficients, Medium};
 use crate::optics::phase::Phase;
+use crate::scene::Scene;
 use crate::surface::Surfaces;
 use crate::surface::store::SurfaceStore;
 
-/// Photons per random stream and per merge step.
+/// Photons per random stream (a chunk; chunks are merged in order, a batch at a time).
 const CHUNK: u64 = 2048;
 
 /// Scatterings after which a path is cut (counted as `truncated`): bounds the time of
@@ -110,7 +112,26 @@ pub fn stream_rng(seed: u64, stream: u64) -> StdRng {
     StdRng::seed_from_u64(z ^ (z >> 31))
 }
 
-impl Energize<'_> {
+impl<'a> Energize<'a> {
+    /// Pass 1 of `scene` through `medium` as the scene sets it: its photons, seed and
+    /// estimator, its lights aimed at the scene's sphere, no surfaces.
+    pub fn for_scene(medium: &'a dyn Medium, scene: &'a Scene) -> Energize<'a> {
+        Energize {
+            medium,
+            coefficients: scene.coefficients,
+            phase: scene.phase,
+            lights: &scene.lights,
+            sphere: scene.sphere,
+            grid: scene.grid,
+            bins: scene.bins,
+            photons: scene.rays,
+            seed: scene.seed,
+            estimator: scene.estimator,
+            surfaces: None,
+            surface_offset: scene.surface_offset(),
+        }
+    }
+
     /// Runs pass 1: the deposits and the statistics.
     pub fn run(&self, progress: &(dyn Fn(u64) + Sync)) -> (Deposits, EnergizeStats) {
         let start = Instant::now();
@@ -227,6 +248,7 @@ impl Energize<'_> {
                     // Light straight from a sun or lamp scatters into what pass 2 computes
                     // itself: its flight scores nothing.
                     let direct = scatterings == 0 && !bounced && !is_sky;
+                    let (scores_track, scores_collision) = (tracks && !direct, !tracks && !direct);
                     let bin = self.bins.bin(direction);
                     let mut track = FlightTrack::new(&self.grid, &transfer, ray, bin, nb);
                     // The surface ahead, if any, ends the flight through the medium.
@@ -246,7 +268,7 @@ impl Energize<'_> {
                         let depth =
                             record_flight(self.medium, sigma_t, ray, t_surface, &mut segments);
                         let interacting = -(-depth).exp_m1();
-                        if tracks && !direct {
+                        if scores_track {
                             track.expect(&segments, w * albedo, sigma_t, &mut tally);
                         }
                         if interacting > 0.0 {
@@ -278,7 +300,7 @@ impl Energize<'_> {
                             hint,
                             target,
                             &mut |s| {
-                                if tracks && !direct {
+                                if scores_track {
                                     track.score(s, scale, &mut tally);
                                 }
                             },
@@ -326,10 +348,7 @@ impl Energize<'_> {
                         break;
                     }
                     let position = ray.at(collision.t);
-                    if !tracks
-                        && !direct
-                        && let Some(cell) = self.grid.cell_of(position)
-                    {
+                    if scores_collision && let Some(cell) = self.grid.cell_of(position) {
                         tally.add(cell * nb + bin, w);
                     }
                     result.interceptions += 1;

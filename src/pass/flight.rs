@@ -35,7 +35,7 @@ pub fn sample_collision(
     sample_collision_along(medium, sigma_t, ray, span, hint, target, &mut |_| {})
 }
 
-/// [`sample_collision`], handing each segment the flight travelled to `travelled`, the last
+/// [`sample_collision`], handing each segment the flight went through to `visit`, the last
 /// one cut at the collision (for the track-length estimator).
 pub fn sample_collision_along(
     medium: &dyn Medium,
@@ -44,7 +44,7 @@ pub fn sample_collision_along(
     (t_min, t_max): (f64, f64),
     hint: Option<u32>,
     target: f64,
-    travelled: &mut dyn FnMut(&Segment),
+    visit: &mut dyn FnMut(&Segment),
 ) -> (Option<Collision>, f64, f64) {
     let transfer = *medium.transfer();
     let speed = ray.direction.length();
@@ -52,14 +52,14 @@ pub fn sample_collision_along(
     medium.walk(ray, t_min, t_max, hint, &mut |s| {
         if flight.advance(s, &transfer, sigma_t, speed, target) {
             let t = flight.found.map_or(s.t_out, |c| c.t);
-            travelled(&Segment {
+            visit(&Segment {
                 t_out: t,
                 v_out: s.value_at(t),
                 ..*s
             });
             ControlFlow::Break(())
         } else {
-            travelled(s);
+            visit(s);
             ControlFlow::Continue(())
         }
     });

@@ -126,9 +126,11 @@ impl CellWalk {
 
     /// Calls `visit(cell, t0, t1)` for each part of the stretch [t_in, t_out] of the ray in
     /// one cell, in order (t_in at or after the end of the last stretch; planes crossed in
-    /// between, over empty space, are passed). Planes within rounding ([`ROUNDING_CELLS`])
-    /// of the stretch's ends count as beyond them: where a flight ends on a surface that lies
-    /// on a plane, the stretches that rounding puts past the plane score before it.
+    /// between, over empty space, are passed). A plane within rounding ([`ROUNDING_CELLS`])
+    /// before either end of the stretch counts as after it: where a flight ends on a surface
+    /// that lies on a plane, the stretches that rounding puts past the plane score before it.
+    /// (The tolerance is in cells: at coordinates so large that adjacent floats lie more than
+    /// 1e-9 cells apart it no longer covers rounding.)
     pub fn parts(
         &mut self,
         grid: &OpticalGrid,
@@ -139,9 +141,10 @@ impl CellWalk {
         if t_in.is_nan() || t_out.is_nan() {
             return;
         }
+        // Every comparison is false for NaN (a grid of zero extent): no plane is crossed then.
         loop {
             let a = self.nearest();
-            if self.next[a] >= t_in - self.rounding {
+            if !self.next[a].is_finite() || self.next[a] >= t_in - self.rounding {
                 break;
             }
             self.cross(a);
@@ -150,7 +153,7 @@ impl CellWalk {
         loop {
             let a = self.nearest();
             let plane = self.next[a];
-            if plane >= t_out - self.rounding {
+            if !plane.is_finite() || plane >= t_out - self.rounding {
                 visit(grid.index(self.cell), from, t_out);
                 return;
             }

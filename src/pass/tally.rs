@@ -84,8 +84,8 @@ impl Tally {
     }
 }
 
-/// The track-length scores of one flight: its ray, the optical cells along it, its
-/// direction bin and the factor that turns an integral of rho (m) into scattered power.
+/// The track-length scores of one flight: its ray, the optical cells along it and its
+/// direction bin; each score is `scale` (passed in) times an integral of rho (m).
 pub struct FlightTrack<'a> {
     grid: &'a OpticalGrid,
     transfer: &'a Transfer,
@@ -93,7 +93,7 @@ pub struct FlightTrack<'a> {
     speed: f64,
     /// The cells along the ray, from the first segment's start on.
     cells: Option<CellWalk>,
-    /// The bin's first entry in P: cell * bins + bin is cell * bins + this.
+    /// The flight's direction bin: its entry of P in cell j is j * bins + bin.
     bin: usize,
     bins: usize,
 }

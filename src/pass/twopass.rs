@@ -55,7 +55,7 @@ pub fn illumination_header(medium: &dyn Medium, scene: &Scene) -> IlluminationHe
         grid: scene.grid,
         bins: scene.bins,
         rays: scene.rays,
-        estimator: scene.spec.estimator.clone().unwrap_or_default(),
+        estimator: scene.estimator.name().into(),
         seed: scene.seed,
     }
 }
@@ -343,18 +343,9 @@ fn energize(
 
     progress.start("pass 1: photons", scene.rays);
     let pass = Energize {
-        medium,
-        coefficients: scene.coefficients,
-        phase: scene.phase,
-        lights: &scene.lights,
         sphere,
-        grid: scene.grid,
-        bins: scene.bins,
-        photons: scene.rays,
-        seed: scene.seed,
-        estimator: scene.estimator,
         surfaces: surfaces.as_ref().map(|(s, store)| (*s, &**store)),
-        surface_offset: scene.surface_offset(),
+        ..Energize::for_scene(medium, scene)
     };
     let (deposits, stats): (Deposits, EnergizeStats) = pass.run(&|n| progress.advance(n));
     let power = deposits.power;

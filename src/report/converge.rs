@@ -19,6 +19,7 @@ use crate::accel::MeshIndex;
 use crate::error::{Error, Result};
 use crate::io::FieldMesh;
 use crate::io::write_atomically;
+use crate::pass::render::RenderSettings;
 use crate::pass::tally::Estimator;
 use crate::pass::twopass::{self, Progress};
 use crate::scene::{Scene, SceneSpec};
@@ -38,6 +39,39 @@ pub struct ConvergePoint {
     pub rmse: f64,
     pub rel_rmse: f64,
     pub max_abs: f64,
+    /// The error split into noise and bias (two-pass points of a sweep with `split_noise`).
+    pub split: Option<NoiseSplit>,
+}
+
+/// A setting's relative error split into its noise and its bias, from two renders x and y
+/// that differ only in their seed:
+///   noise^2 = mean (x - y)^2 / 2,   bias^2 = max(0, (e_x^2 + e_y^2) / 2 - noise^2),
+/// each e^2 the render's squared error against the reference (its noise subtracted), all
+/// relative to the reference's mean. The bias is what no number of photons removes.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct NoiseSplit {
+    pub noise: f64,
+    pub bias: f64,
+}
+
+impl NoiseSplit {
+    pub fn of(x: &[f32], y: &[f32], reference: &Reference) -> NoiseSplit {
+        let n = x.len().max(1) as f64;
+        let mean = reference.pixels.iter().map(|&r| f64::from(r)).sum::<f64>() / n;
+        let noise2 = x
+            .iter()
+            .zip(y)
+            .map(|(&a, &b)| (f64::from(a) - f64::from(b)).powi(2))
+            .sum::<f64>()
+            / (2.0 * n);
+        let (ex, _, _) = error_metrics(x, reference);
+        let (ey, _, _) = error_metrics(y, reference);
+        let bias2 = (0.5 * (ex * ex + ey * ey) - noise2).max(0.0);
+        NoiseSplit {
+            noise: noise2.sqrt() / mean,
+            bias: bias2.sqrt() / mean,
+        }
+    }
 }
 
 /// What to sweep.
@@ -51,6 +85,9 @@ pub struct Sweep {
     /// Direction bins; empty: the scene's.
     pub bins: Vec<[usize; 2]>,
     pub spp: Vec<u32>,
+    /// Render every two-pass point a second time with the next seed, to split its error into
+    /// noise and bias ([`NoiseSplit`]).
+    pub split_noise: bool,
 }
 
 /// A converged reference image and the variance of its own noise.
@@ -203,6 +240,25 @@ pub fn sweep(
         let result = twopass::run(loaded, index, &scene, None, surfaces, progress);
         let seconds = start.elapsed().as_secs_f64();
         let (rmse, rel_rmse, max_abs) = error_metrics(&result.image.pixels, reference);
+        let split = if sweep.split_noise {
+            let seed = scene.seed.wrapping_add(1);
+            let again = Scene {
+                seed,
+                render: RenderSettings {
+                    seed,
+                    ..scene.render
+                },
+                ..scene.clone()
+            };
+            let second = twopass::run(loaded, index, &again, None, surfaces, progress);
+            Some(NoiseSplit::of(
+                &result.image.pixels,
+                &second.image.pixels,
+                reference,
+            ))
+        } else {
+            None
+        };
         points.push(ConvergePoint {
             method: "twopass",
             estimator: estimator.name(),
@@ -214,6 +270,7 @@ pub fn sweep(
             rmse,
             rel_rmse,
             max_abs,
+            split,
         });
     }
     for &spp in &sweep.spp {
@@ -238,6 +295,7 @@ pub fn sweep(
             rmse,
             rel_rmse,
             max_abs,
+            split: None,
         });
     }
     Ok(points)
@@ -265,13 +323,19 @@ pub enum Reach {
     Extrapolated(f64),
     /// Not reached and no longer falling like noise: the lowest error measured (a floor).
     Floor(f64),
+    /// Not reached, and the bias measured at the family's longest point is at or above the
+    /// target: no time reaches it.
+    Bias(f64),
 }
 
 /// Slope below which a family counts as noise-limited (error ~ t^-0.5 in pure noise).
 const NOISE_SLOPE: f64 = -0.35;
 
-/// When `family` ((seconds, rel_rmse), any order) reaches `target`.
-pub fn reach(family: &[(f64, f64)], target: f64) -> Reach {
+/// When `family` ((seconds, rel_rmse), any order) reaches `target`. Where it is not reached
+/// and the longest point's error was split into noise and bias (`last_split`), the bias
+/// decides: at or above the target, [`Reach::Bias`]; below it, the time at which the noise,
+/// falling as 1/sqrt(t), leaves room for it: t_last noise^2 / (target^2 - bias^2).
+pub fn reach(family: &[(f64, f64)], target: f64, last_split: Option<NoiseSplit>) -> Reach {
     let mut points: Vec<(f64, f64)> = family
         .iter()
         .copied()
@@ -279,6 +343,15 @@ pub fn reach(family: &[(f64, f64)], target: f64) -> Reach {
         .collect();
     points.sort_by(|a, b| a.0.total_cmp(&b.0));
     let Some(hit) = points.iter().position(|&(_, e)| e <= target) else {
+        if let (Some(split), Some(&(t_last, _))) = (last_split, points.last()) {
+            return if split.bias >= target {
+                Reach::Bias(split.bias)
+            } else {
+                Reach::Extrapolated(
+                    t_last * split.noise.powi(2) / (target.powi(2) - split.bias.powi(2)),
+                )
+            };
+        }
         let lowest = points.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
         return match points.as_slice() {
             [.., (t0, e0), (t1, e1)]
@@ -303,6 +376,7 @@ impl std::fmt::Display for Reach {
             Reach::Reached(t) => write!(f, "{t:.3} s"),
             Reach::Extrapolated(t) => write!(f, "about {t:.0} s (extrapolated)"),
             Reach::Floor(e) => write!(f, "floor {:.2} %", 100.0 * e),
+            Reach::Bias(e) => write!(f, "never: bias {:.2} %", 100.0 * e),
         }
     }
 }
@@ -313,8 +387,9 @@ pub const TARGETS: [f64; 3] = [0.10, 0.03, 0.01];
 /// Writes converge.csv, converge.md, converge.png and converge.svg into `dir`.
 pub fn write_outputs(dir: &Path, points: &[ConvergePoint], reference: &Reference) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    let mut csv =
-        String::from("method,estimator,rays,optical,bins,spp,seconds,rmse,rel_rmse,max_abs\n");
+    let mut csv = String::from(
+        "method,estimator,rays,optical,bins,spp,seconds,rmse,rel_rmse,max_abs,rel_noise,rel_bias\n",
+    );
     let mut md = if reference.noise_variance > 0.0 {
         format!(
             "Reference noise: {:.2} % relative RMSE (two independent halves), subtracted from every error below.\n\n",
@@ -328,28 +403,38 @@ pub fn write_outputs(dir: &Path, points: &[ConvergePoint], reference: &Reference
     families.sort();
     families.dedup();
     for name in &families {
-        let curve: Vec<(f64, f64)> = points
+        let members: Vec<&ConvergePoint> = points.iter().filter(|p| &family(p) == name).collect();
+        let curve: Vec<(f64, f64)> = members.iter().map(|p| (p.seconds, p.rel_rmse)).collect();
+        let last_split = members
             .iter()
-            .filter(|p| &family(p) == name)
-            .map(|p| (p.seconds, p.rel_rmse))
-            .collect();
-        let [a, b, c] = TARGETS.map(|target| reach(&curve, target));
+            .max_by(|a, b| a.seconds.total_cmp(&b.seconds))
+            .and_then(|p| p.split);
+        let [a, b, c] = TARGETS.map(|target| reach(&curve, target, last_split));
         let _ = writeln!(md, "| {name} | {a} | {b} | {c} |");
     }
     md.push_str(
-        "\n| method | estimator | rays | optical | bins | spp | seconds | rmse | rel. rmse | max abs |\n|---|---|---:|---|---|---:|---:|---:|---:|---:|\n",
+        "\n| method | estimator | rays | optical | bins | spp | seconds | rmse | rel. rmse | max abs | rel. noise | rel. bias |\n|---|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for p in points {
         let optical = format!("{}x{}x{}", p.optical[0], p.optical[1], p.optical[2]);
         let bins = format!("{}x{}", p.bins[0], p.bins[1]);
+        let (noise_csv, bias_csv, noise_md, bias_md) = match p.split {
+            Some(split) => (
+                format!("{:.6e}", split.noise),
+                format!("{:.6e}", split.bias),
+                format!("{:.2} %", 100.0 * split.noise),
+                format!("{:.2} %", 100.0 * split.bias),
+            ),
+            None => Default::default(),
+        };
         let _ = writeln!(
             csv,
-            "{},{},{},{optical},{bins},{},{:.6},{:.6e},{:.6e},{:.6e}",
+            "{},{},{},{optical},{bins},{},{:.6},{:.6e},{:.6e},{:.6e},{noise_csv},{bias_csv}",
             p.method, p.estimator, p.rays, p.spp, p.seconds, p.rmse, p.rel_rmse, p.max_abs
         );
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {optical} | {bins} | {} | {:.2} | {:.3e} | {:.2} % | {:.3e} |",
+            "| {} | {} | {} | {optical} | {bins} | {} | {:.2} | {:.3e} | {:.2} % | {:.3e} | {noise_md} | {bias_md} |",
             p.method,
             p.estimator,
             p.rays,
@@ -492,18 +577,41 @@ mod tests {
             .iter()
             .map(|&t: &f64| (t, 0.2 / t.sqrt()))
             .collect();
-        let Reach::Reached(t10) = reach(&noise, 0.10) else {
+        let Reach::Reached(t10) = reach(&noise, 0.10, None) else {
             panic!("10 % is reached")
         };
         assert!((t10 - 4.0).abs() < 1e-9, "{t10}");
-        let Reach::Extrapolated(t1) = reach(&noise, 0.01) else {
+        let Reach::Extrapolated(t1) = reach(&noise, 0.01, None) else {
             panic!("1 % is extrapolated")
         };
         assert!((t1 - 400.0).abs() < 1e-6, "{t1}");
         // A bias floor at 5 %: not falling any more.
         let floor = [(1.0, 0.2), (4.0, 0.06), (16.0, 0.051), (64.0, 0.05)];
-        assert_eq!(reach(&floor, 0.03), Reach::Floor(0.05));
+        assert_eq!(reach(&floor, 0.03, None), Reach::Floor(0.05));
         // Reached at the first point.
-        assert_eq!(reach(&floor, 0.5), Reach::Reached(1.0));
+        assert_eq!(reach(&floor, 0.5, None), Reach::Reached(1.0));
+        // With the last point split: a bias of 4 % and a noise of 3 % (5 % in all at t = 64).
+        let split = NoiseSplit {
+            noise: 0.03,
+            bias: 0.04,
+        };
+        assert_eq!(reach(&floor, 0.03, Some(split)), Reach::Bias(0.04));
+        let Reach::Extrapolated(t) = reach(&floor, 0.045, Some(split)) else {
+            panic!("4.5 % is above the bias")
+        };
+        // noise^2 = 0.045^2 - 0.04^2 = 4.25e-4 at t = 64 * 9e-4 / 4.25e-4.
+        assert!((t - 64.0 * 9e-4 / 4.25e-4).abs() < 1e-9, "{t}");
+    }
+
+    /// Two renders off the truth by a bias of 0.1 and a noise of +-0.2 (independent between
+    /// them): the split gives back 0.2 and 0.1, relative to the reference's mean of 1.
+    #[test]
+    fn an_error_splits_into_noise_and_bias() {
+        let reference = Reference::single(vec![1.0f32; 4]);
+        let x = [1.3f32, 0.9, 1.3, 0.9];
+        let y = [1.3f32, 1.3, 0.9, 0.9];
+        let split = NoiseSplit::of(&x, &y, &reference);
+        assert!((split.noise - 0.2).abs() < 1e-6, "{split:?}");
+        assert!((split.bias - 0.1).abs() < 1e-6, "{split:?}");
     }
 }
