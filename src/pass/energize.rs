@@ -248,9 +248,12 @@ impl<'a> Energize<'a> {
                     // Light straight from a sun or lamp scatters into what pass 2 computes
                     // itself: its flight scores nothing.
                     let direct = scatterings == 0 && !bounced && !is_sky;
-                    let (scores_track, scores_collision) = (tracks && !direct, !tracks && !direct);
-                    let bin = self.bins.bin(direction);
-                    let mut track = FlightTrack::new(&self.grid, &transfer, ray, bin, nb);
+                    let scores_collision = !tracks && !direct;
+                    // Only a flight that scores its track needs one.
+                    let mut track = (tracks && !direct).then(|| {
+                        let bin = self.bins.bin(direction);
+                        FlightTrack::new(&self.grid, &transfer, ray, bin, nb)
+                    });
                     // The surface ahead, if any, ends the flight through the medium.
                     let surface_hit = self
                         .surfaces
@@ -268,7 +271,7 @@ impl<'a> Energize<'a> {
                         let depth =
                             record_flight(self.medium, sigma_t, ray, t_surface, &mut segments);
                         let interacting = -(-depth).exp_m1();
-                        if scores_track {
+                        if let Some(track) = track.as_mut() {
                             track.expect(&segments, w * albedo, sigma_t, &mut tally);
                         }
                         if interacting > 0.0 {
@@ -300,7 +303,7 @@ impl<'a> Energize<'a> {
                             hint,
                             target,
                             &mut |s| {
-                                if scores_track {
+                                if let Some(track) = track.as_mut() {
                                     track.score(s, scale, &mut tally);
                                 }
                             },
@@ -349,7 +352,7 @@ impl<'a> Energize<'a> {
                     }
                     let position = ray.at(collision.t);
                     if scores_collision && let Some(cell) = self.grid.cell_of(position) {
-                        tally.add(cell * nb + bin, w);
+                        tally.add(cell * nb + self.bins.bin(direction), w);
                     }
                     result.interceptions += 1;
                     scatterings += 1;

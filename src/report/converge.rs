@@ -56,14 +56,8 @@ pub struct NoiseSplit {
 
 impl NoiseSplit {
     pub fn of(x: &[f32], y: &[f32], reference: &Reference) -> NoiseSplit {
-        let n = x.len().max(1) as f64;
-        let mean = reference.pixels.iter().map(|&r| f64::from(r)).sum::<f64>() / n;
-        let noise2 = x
-            .iter()
-            .zip(y)
-            .map(|(&a, &b)| (f64::from(a) - f64::from(b)).powi(2))
-            .sum::<f64>()
-            / (2.0 * n);
+        let mean = reference.mean();
+        let noise2 = mean_squared_difference(x, y) / 2.0;
         let (ex, _, _) = error_metrics(x, reference);
         let (ey, _, _) = error_metrics(y, reference);
         let bias2 = (0.5 * (ex * ex + ey * ey) - noise2).max(0.0);
@@ -114,23 +108,20 @@ impl Reference {
 
     /// The mean of two independent renders of equal effort, with their noise variance.
     pub fn from_halves(a: &[f32], b: &[f32]) -> Reference {
-        let n = a.len().max(1) as f64;
-        let noise_variance = a
-            .iter()
-            .zip(b)
-            .map(|(&x, &y)| (f64::from(x) - f64::from(y)).powi(2) / 4.0)
-            .sum::<f64>()
-            / n;
         Reference {
             pixels: a.iter().zip(b).map(|(&x, &y)| 0.5 * (x + y)).collect(),
-            noise_variance,
+            noise_variance: mean_squared_difference(a, b) / 4.0,
         }
+    }
+
+    /// The mean of the reference's pixels (what relative errors are relative to).
+    pub fn mean(&self) -> f64 {
+        self.pixels.iter().map(|&r| f64::from(r)).sum::<f64>() / self.pixels.len().max(1) as f64
     }
 
     /// The reference's own noise as a relative RMSE.
     pub fn relative_noise(&self) -> f64 {
-        let mean = self.pixels.iter().map(|&r| f64::from(r)).sum::<f64>()
-            / self.pixels.len().max(1) as f64;
+        let mean = self.mean();
         if mean > 0.0 {
             self.noise_variance.sqrt() / mean
         } else {
@@ -143,7 +134,7 @@ impl Reference {
 /// reference's noise variance subtracted from the mean squared difference (never below 0).
 pub fn error_metrics(image: &[f32], reference: &Reference) -> (f64, f64, f64) {
     let n = image.len().max(1) as f64;
-    let mean = reference.pixels.iter().map(|&r| f64::from(r)).sum::<f64>() / n;
+    let mean = reference.mean();
     let mut sum = 0.0;
     let mut max_abs: f64 = 0.0;
     for (&a, &b) in image.iter().zip(&reference.pixels) {
@@ -161,6 +152,15 @@ pub fn error_metrics(image: &[f32], reference: &Reference) -> (f64, f64, f64) {
         },
         max_abs,
     )
+}
+
+/// mean (a - b)^2 over the pixels of two images of the same size.
+fn mean_squared_difference(a: &[f32], b: &[f32]) -> f64 {
+    a.iter()
+        .zip(b)
+        .map(|(&x, &y)| (f64::from(x) - f64::from(y)).powi(2))
+        .sum::<f64>()
+        / a.len().max(1) as f64
 }
 
 /// Reads the first channel of an EXR image as a reference.
