@@ -97,29 +97,34 @@ impl Line {
 
     /// The side of the directed edge from `from` to `to`.
     #[inline(always)]
+    ///
+    /// Which of the two is the lower node is as likely one way as the other along a walk, so
+    /// the order is chosen by selection and the result negated by a factor +-1, not by a
+    /// branch the processor would mispredict half the time.
     pub fn side_of(&self, from: &LinePoint, to: &LinePoint) -> Side {
-        if from.node > to.node {
-            self.canonical_side(to, from).reversed()
-        } else {
-            self.canonical_side(from, to)
+        let swapped = from.node > to.node;
+        let (a, b) = if swapped { (to, from) } else { (from, to) };
+        let side = self.canonical_side(a, b);
+        let factor = 1 - 2 * i8::from(swapped);
+        Side {
+            sign: factor * side.sign,
+            value: f64::from(factor) * side.value,
         }
     }
 
-    /// The side of the edge a -> b, a the node of lower index (or the same node).
+    /// The side of the edge a -> b, a the node of lower index (or the same node). The sign
+    /// of a non-zero P is taken without branching on it; only a tie (P = 0, rare) branches.
     #[inline(always)]
     fn canonical_side(&self, a: &LinePoint, b: &LinePoint) -> Side {
         let value = self.plucker(a, b);
-        let sign = if value > 0.0 {
-            1
-        } else if value < 0.0 {
-            -1
-        } else {
+        let mut sign = i8::from(value > 0.0) - i8::from(value < 0.0);
+        if sign == 0 {
             let w = (a.position - b.position).cross(self.d_exact);
-            [w.x, w.y, w.z]
+            sign = [w.x, w.y, w.z]
                 .into_iter()
                 .find(|&c| c != 0.0)
-                .map_or(0, |c| if c > 0.0 { 1 } else { -1 })
-        };
+                .map_or(0, |c| if c > 0.0 { 1 } else { -1 });
+        }
         Side { sign, value }
     }
 
@@ -164,11 +169,7 @@ impl Line {
 #[inline]
 pub(crate) fn crossing_sign(sides: [Side; 3]) -> i8 {
     let sign = sides[0].sign;
-    if sides[1].sign == sign && sides[2].sign == sign {
-        sign
-    } else {
-        0
-    }
+    sign * i8::from((sides[1].sign == sign) & (sides[2].sign == sign))
 }
 
 /// How L crosses a triangle whose three directed edge sides are given in its vertex order

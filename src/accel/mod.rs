@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 pub use boundary::BoundaryIndex;
 pub use locate::TetLocator;
-pub use walk::{Ray, Segment, TetWalker, Walk};
+pub use walk::{Ray, Segment, SegmentCorners, TetWalker, Walk};
 
 use crate::mesh::TetMesh;
 

@@ -53,12 +53,42 @@ pub struct Segment {
     pub t_out: f64,
     pub v_in: f64,
     pub v_out: f64,
+    /// The barycentric weights of the points of the segment, where the walk through the
+    /// tets gave them (None for segments made otherwise: voxels, pieces of a parent cell).
+    pub corners: Option<SegmentCorners>,
 }
 
 impl Segment {
     /// The value at parameter t (linear along the segment).
     pub fn value_at(&self, t: f64) -> f64 {
         lerp_value(self.t_in, self.v_in, self.t_out, self.v_out, t)
+    }
+}
+
+/// The barycentric weights of the line's points in a tet, from the two face crossings that
+/// bound its passage: at t[0] (where it enters) and t[1] (where it leaves) the weights of
+/// the tet's corners `nodes` are `weights[0]` and `weights[1]`, and between them they are
+/// linear in t, as the point is. They come from the sides that place the crossings, so
+/// they cost the walk no solve; a segment cut short (at t_max, or by a caller) keeps them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SegmentCorners {
+    pub nodes: [u32; 4],
+    pub t: [f64; 2],
+    pub weights: [[f64; 4]; 2],
+}
+
+impl SegmentCorners {
+    /// The weights at parameter t (clamped to the passage):
+    ///   w(t) = w0 + s (w1 - w0),  s = (t - t0) / (t1 - t0).
+    pub fn weights_at(&self, t: f64) -> [f64; 4] {
+        let [t0, t1] = self.t;
+        let [w0, w1] = self.weights;
+        if t1 > t0 {
+            let s = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
+            std::array::from_fn(|k| w0[k] + s * (w1[k] - w0[k]))
+        } else {
+            w0
+        }
     }
 }
 
@@ -141,18 +171,42 @@ impl TetView {
         crossing_sign(self.face_sides(f))
     }
 
-    /// The parameter and the field value of the crossing point of face f, which the line
-    /// crosses: the crossing's barycentric weights w applied to the face's corners,
-    ///   t = sum w_i (p_i - o) . d / (sum w_i |d|^2),   v = sum w_i v_i.
+    /// The crossing point of face f, which the line crosses: the crossing's barycentric
+    /// weights w applied to the face's corners,
+    ///   t = sum w_i (p_i - o) . d / (sum w_i |d|^2),   v = sum w_i v_i,
+    /// and w by slot (0 on the slot off the face).
     #[inline(always)]
-    fn crossing_point(&self, f: u8, length_squared: f64) -> (f64, f64) {
+    fn crossing_point(&self, f: u8, length_squared: f64) -> FacePoint {
         let w = crossing(self.face_sides(f)).map_or([1.0, 0.0, 0.0], |(_, w)| w);
         let slots = FACE_VERTICES[f as usize].map(|k| self.slot[k]);
         let total: f64 = w.iter().sum();
         let along: f64 = (0..3).map(|i| w[i] * self.projection[slots[i]]).sum();
         let value: f64 = (0..3).map(|i| w[i] * self.value[slots[i]]).sum();
-        (along / (total * length_squared), value)
+        let mut weights = [0.0; 4];
+        for i in 0..3 {
+            weights[slots[i]] = w[i];
+        }
+        FacePoint {
+            t: along / (total * length_squared),
+            v: value,
+            weights,
+        }
     }
+
+    /// The nodes in the slots.
+    #[inline(always)]
+    fn nodes(&self) -> [u32; 4] {
+        self.corner.map(|c| c.node)
+    }
+}
+
+/// Where the line crosses a face of the viewed tet: its parameter, the field value, and the
+/// barycentric weights by slot.
+#[derive(Debug, Clone, Copy)]
+struct FacePoint {
+    t: f64,
+    v: f64,
+    weights: [f64; 4],
 }
 
 /// Where the line passes through a tet: the face it enters by and the face it leaves by.
@@ -240,6 +294,10 @@ enum State {
         parity: i8,
         t: f64,
         v: f64,
+        /// The barycentric weights at t by slot, carried from the tet before (whose exit
+        /// face's corners keep their slots); None where the walk starts or enters, and the
+        /// entry face's crossing gives them.
+        weights: Option<[f64; 4]>,
     },
     Outside {
         t: f64,
@@ -313,9 +371,10 @@ impl Walk<'_> {
     /// corner's data and each edge's sides are those [`Walk::look_at`] gives (slots holding
     /// the same node may be swapped), found without its searches. Where the face's corners
     /// are not each found in a slot, three distinct slots (the view was of another tet, or
-    /// holds a repeated node twice), it is [`Walk::look_at`].
+    /// holds a repeated node twice), it is [`Walk::look_at`]. Returns whether the face's
+    /// corners kept their slots, so that anything given by slot at the face still holds.
     #[inline(always)]
-    fn look_across(&mut self, t: u32, entry_face: u8) {
+    fn look_across(&mut self, t: u32, entry_face: u8) -> bool {
         let mesh = self.walker.mesh;
         let nodes = mesh.tet(t);
         let view = &mut self.view;
@@ -334,7 +393,7 @@ impl Walk<'_> {
         });
         if !found || shared[0] == shared[1] || shared[1] == shared[2] || shared[0] == shared[2] {
             self.look_at(t);
-            return;
+            return false;
         }
         // The slots are 0..4, so the free one is what the three shared ones leave of 0+1+2+3.
         let free = 6 - shared[0] - shared[1] - shared[2];
@@ -347,6 +406,7 @@ impl Walk<'_> {
         for s in shared {
             view.find_side(free, s, &self.line);
         }
+        true
     }
 
     /// Entry and exit of the line through a positive tet, if it crosses it.
@@ -355,14 +415,14 @@ impl Walk<'_> {
         let view = &self.view;
         let entry_face = (0..4u8).find(|&f| view.sign(f) == -1)?;
         let exit_face = (0..4u8).find(|&f| view.sign(f) == 1)?;
-        let (t_in, v_in) = view.crossing_point(entry_face, self.length_squared);
-        let (t_out, v_out) = view.crossing_point(exit_face, self.length_squared);
+        let entry = view.crossing_point(entry_face, self.length_squared);
+        let exit = view.crossing_point(exit_face, self.length_squared);
         Some(TetCrossing {
             entry_face,
-            t_in,
-            v_in,
-            t_out,
-            v_out,
+            t_in: entry.t,
+            v_in: entry.v,
+            t_out: exit.t,
+            v_out: exit.v,
         })
     }
 
@@ -404,6 +464,7 @@ impl Walk<'_> {
             parity: 1,
             t,
             v: lerp_value(c.t_in, c.v_in, c.t_out, c.v_out, t),
+            weights: None,
         }
     }
 
@@ -415,6 +476,7 @@ impl Walk<'_> {
             parity: entry.parity,
             t: entry.t.max(t_floor),
             v: self.walker.face_value(entry.face, entry.weights),
+            weights: None,
         }
     }
 }
@@ -422,6 +484,7 @@ impl Walk<'_> {
 impl Iterator for Walk<'_> {
     type Item = Segment;
 
+    #[inline(always)]
     fn next(&mut self) -> Option<Segment> {
         loop {
             match self.state {
@@ -444,6 +507,7 @@ impl Iterator for Walk<'_> {
                     parity,
                     t,
                     v,
+                    weights,
                 } => {
                     self.steps += 1;
                     if self.steps > self.step_limit {
@@ -454,14 +518,20 @@ impl Iterator for Walk<'_> {
                     self.walker
                         .mesh
                         .prefetch_neighbours(tet, entry_face, self.walker.values);
-                    self.look_across(tet, entry_face);
+                    let kept_slots = self.look_across(tet, entry_face);
                     let view = &self.view;
                     // The parity is the opposite of the sign of the face we came in by.
                     let parity = match view.sign(entry_face) {
                         0 => parity,
                         sign => -sign,
                     };
-                    let exit_face = (0..4u8).find(|&f| f != entry_face && view.sign(f) == parity);
+                    // The first face other than the entry crossed with the parity: every
+                    // face's test is made and the first chosen from the bits, since which
+                    // face it is cannot be predicted (a search would mispredict its exit).
+                    let exits = (0..4u8).fold(0u8, |bits, f| {
+                        bits | u8::from((f != entry_face) & (view.sign(f) == parity)) << f
+                    });
+                    let exit_face = (exits != 0).then(|| exits.trailing_zeros() as u8);
                     let Some(exit_face) = exit_face else {
                         self.recoveries += 1;
                         self.state = self.start(t, None);
@@ -476,8 +546,20 @@ impl Iterator for Walk<'_> {
                         tet,
                         face: exit_face,
                     };
-                    let (t_out, v_out) = view.crossing_point(exit_face, self.length_squared);
-                    let t_out = t_out.max(t);
+                    let leaving = view.crossing_point(exit_face, self.length_squared);
+                    let (t_out, v_out) = (leaving.t.max(t), leaving.v);
+                    let entering = match weights {
+                        Some(weights) if kept_slots => (t, weights),
+                        _ => {
+                            let face = view.crossing_point(entry_face, self.length_squared);
+                            (face.t, face.weights)
+                        }
+                    };
+                    let corners = Some(SegmentCorners {
+                        nodes: view.nodes(),
+                        t: [entering.0, t_out],
+                        weights: [entering.1, leaving.weights],
+                    });
                     let segment = if t_out >= self.t_max {
                         self.state = State::Done;
                         Segment {
@@ -486,6 +568,7 @@ impl Iterator for Walk<'_> {
                             t_out: self.t_max,
                             v_in: v,
                             v_out: lerp_value(t, v, t_out, v_out, self.t_max),
+                            corners,
                         }
                     } else {
                         self.state = match self.walker.mesh.neighbour(exit) {
@@ -495,6 +578,7 @@ impl Iterator for Walk<'_> {
                                 parity,
                                 t: t_out,
                                 v: v_out,
+                                weights: Some(leaving.weights),
                             },
                             None => State::Outside { t: t_out },
                         };
@@ -504,6 +588,7 @@ impl Iterator for Walk<'_> {
                             t_out,
                             v_in: v,
                             v_out,
+                            corners,
                         }
                     };
                     if segment.t_out > segment.t_in {
@@ -547,7 +632,8 @@ mod tests {
     }
 
     /// A view holding one node in two slots (a tet repeating a node) makes the step across
-    /// a face fall back to the search, and the view is still the one computed afresh.
+    /// a face fall back to the search, and says so (weights by slot carried over the face
+    /// would not hold), and the view is still the one computed afresh.
     #[test]
     fn a_view_with_a_repeated_node_steps_across_a_face_as_from_nothing() {
         let nodes = vec![
@@ -569,7 +655,7 @@ mod tests {
             across.look_at(0);
             let held: Vec<u32> = across.view.corner.iter().map(|c| c.node).collect();
             assert_eq!(held.iter().filter(|&&n| n == 1).count(), 2, "{held:?}");
-            across.look_across(1, face);
+            assert!(!across.look_across(1, face), "face {face}");
             let mut fresh = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
             fresh.look_at(1);
             let (a, b) = (&across.view, &fresh.view);
@@ -587,7 +673,7 @@ mod tests {
 
     /// The view of tet `to` reached from the view of `from` (searched, and across the shared
     /// face), and computed from nothing, agree bit for bit on every corner and every directed
-    /// edge side.
+    /// edge side; the step across keeps the shared face's corners in their slots.
     #[test]
     fn a_view_carried_over_from_a_neighbour_equals_one_computed_afresh() {
         let mesh = kuhn_cube();
@@ -616,7 +702,13 @@ mod tests {
                     carried.look_at(next.tet);
                     let mut across = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
                     across.look_at(from);
-                    across.look_across(next.tet, next.face);
+                    let before = across.view.corner.map(|c| c.node);
+                    assert!(across.look_across(next.tet, next.face));
+                    for k in FACE_VERTICES[next.face as usize] {
+                        let node = mesh.tet(next.tet)[k];
+                        let slot = across.view.slot[k];
+                        assert_eq!(before[slot], node, "the face's corner moved");
+                    }
                     let mut fresh = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
                     fresh.look_at(next.tet);
                     for (a, b) in [(&carried.view, &fresh.view), (&across.view, &fresh.view)] {

@@ -80,6 +80,7 @@ impl Transfer {
         max < lo || (lo < hi && max <= lo) || (self.above == Outside::Cut && min > hi)
     }
 
+    #[inline]
     fn above_density(&self) -> f64 {
         match self.above {
             Outside::Clamp => 1.0,
@@ -109,6 +110,7 @@ impl Transfer {
 
     /// The pieces of a segment along which v goes linearly from v0 to v1, split where v
     /// crosses the window's ends: on each, rho is constant or the transfer of a linear v.
+    #[inline]
     pub fn pieces(&self, v0: f64, v1: f64) -> impl Iterator<Item = DensityPiece> + '_ {
         let (s_a, s_b) = if v0 == v1 {
             (1.0, 1.0)
@@ -151,6 +153,7 @@ impl Transfer {
     }
 
     /// Mean of rho over v linear from va to vb, both in the window.
+    #[inline]
     fn mean_inside(&self, va: f64, vb: f64) -> f64 {
         match self.scale {
             Scale::Linear => 0.5 * (self.inside(va) + self.inside(vb)),
@@ -182,6 +185,7 @@ enum PieceKind {
 
 impl DensityPiece {
     /// Mean of rho over the piece.
+    #[inline]
     pub fn mean_density(&self, transfer: &Transfer) -> f64 {
         match self.kind {
             PieceKind::Constant(rho) => rho,
@@ -194,6 +198,7 @@ impl DensityPiece {
     /// Constant rho: s0 + x / rho. Linear rho from ra to rb over the length D = s1 - s0:
     /// ra u + (rb - ra) u^2 / (2 D) = x, solved as u = 2x / (ra + sqrt(ra^2 + 2 (rb - ra) x / D))
     /// (no cancellation). Log scale: bisection on the exact integral (60 halvings).
+    #[inline]
     pub fn invert(&self, transfer: &Transfer, x: f64) -> f64 {
         let length = self.s1 - self.s0;
         if x <= 0.0 {

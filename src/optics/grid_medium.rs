@@ -227,6 +227,7 @@ impl Medium for GridMedium<'_> {
                     t_out: t1,
                     v_in: v,
                     v_out: v,
+                    corners: None,
                 });
             }
             let f = [0.0, 1.0, 2.0, 3.0].map(|i| value(t0 + i / 3.0 * (t1 - t0)));

@@ -99,6 +99,24 @@ impl NodeWeights {
             .sum()
     }
 
+    /// The weights at parameter t of `segment`, the point x = ray(t) on it: from the corner
+    /// weights the walk found at the tet's faces where it gave them (linear in t, no solve),
+    /// else [`Medium::node_weights`] of the segment's cell at x.
+    pub fn on_segment(medium: &dyn Medium, segment: &Segment, t: f64, x: DVec3) -> NodeWeights {
+        match &segment.corners {
+            Some(corners) => {
+                let mut out = NodeWeights {
+                    count: 4,
+                    ..Default::default()
+                };
+                out.nodes[..4].copy_from_slice(&corners.nodes);
+                out.weights[..4].copy_from_slice(&corners.weights_at(t));
+                out
+            }
+            None => medium.node_weights(segment.tet, x),
+        }
+    }
+
     /// The pairs.
     pub fn iter(&self) -> impl Iterator<Item = (u32, f64)> + '_ {
         (0..self.count).map(|i| (self.nodes[i], self.weights[i]))

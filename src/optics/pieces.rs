@@ -74,6 +74,7 @@ pub fn visit_cubic_pieces(
                 t_out,
                 v_in,
                 v_out,
+                corners: None,
             })?;
         }
         if grid <= cut {

@@ -95,6 +95,7 @@ pub struct RayRadiance<'a> {
 
 impl RayRadiance<'_> {
     /// Ls at p (W / (m^2 sr)).
+    #[inline]
     pub fn at(&mut self, p: DVec3) -> f64 {
         let frame = self.frames.at(p);
         let lower = self.store.grid.index(frame.lo);

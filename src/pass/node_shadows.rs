@@ -154,6 +154,7 @@ pub struct RayShadows<'a> {
 impl RayShadows<'_> {
     /// sum_l p(-w_l . w_eye) E_l(x) exp(-tau_l(x)) at x in the cell whose node weights are
     /// `weights` (W / m^2 / sr per unit sigma_s path).
+    #[inline]
     pub fn at(&self, weights: &NodeWeights, x: DVec3) -> f64 {
         let mut total = 0.0;
         for (l, (light, depth)) in self.shadows.lights.iter().enumerate() {

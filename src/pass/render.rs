@@ -20,7 +20,7 @@ use super::illumination::Illumination;
 use super::node_shadows::NodeShadows;
 use crate::accel::Ray;
 use crate::camera::Camera;
-use crate::optics::medium::{Coefficients, Medium};
+use crate::optics::medium::{Coefficients, Medium, NodeWeights};
 use crate::optics::phase::Phase;
 use crate::surface::store::SurfaceStore;
 use crate::surface::{SurfaceHit, Surfaces};
@@ -141,8 +141,9 @@ pub fn radiance(
                 let ld = direct.as_ref().map_or(0.0, |direct| {
                     let median = optics.median();
                     let fraction = piece.invert(&transfer, median / (sigma_t * length));
-                    let x = ray.at(s.t_in + fraction * (s.t_out - s.t_in));
-                    direct.at(&medium.node_weights(s.tet, x), x)
+                    let t_median = s.t_in + fraction * (s.t_out - s.t_in);
+                    let x = ray.at(t_median);
+                    direct.at(&NodeWeights::on_segment(medium, s, t_median, x), x)
                 });
                 l += t * albedo * optics.interacting * (ls + ld);
                 t *= optics.attenuation;

@@ -290,6 +290,7 @@ mod tests {
             t_out: 3.0,
             v_in: 0.0,
             v_out: 1.0,
+            corners: None,
         };
         let mut track = FlightTrack::new(&grid, &transfer, ray, 2, 4);
         let mut deposits = Tally::default();

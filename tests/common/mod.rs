@@ -295,8 +295,37 @@ pub fn walk_checked(
             s.t_out > s.t_in && s.t_in >= t_min && s.t_out <= t_max,
             "{s:?}"
         );
+        check_corners(mesh, s, &ray);
     }
     segments
+}
+
+/// A segment's corner weights are its tet's barycentric coordinates along it: at its ends
+/// and middle they are non-negative, sum to 1 and place the point on the ray (to rounding
+/// of the mesh's size and of coordinates far from the origin).
+fn check_corners(mesh: &TetMesh, s: &Segment, ray: &Ray) {
+    let corners = s.corners.expect("a walk through tets gives corner weights");
+    let mut nodes = corners.nodes;
+    let mut tet = mesh.tet(s.tet);
+    nodes.sort_unstable();
+    tet.sort_unstable();
+    assert_eq!(nodes, tet, "{s:?}");
+    let base = mesh.nodes()[corners.nodes[0] as usize];
+    let scale = mesh.bounds().diagonal().length();
+    for t in [s.t_in, 0.5 * (s.t_in + s.t_out), s.t_out] {
+        let w = corners.weights_at(t);
+        assert!(w.iter().all(|&x| x >= 0.0), "{s:?} at {t}: {w:?}");
+        assert!((w.iter().sum::<f64>() - 1.0).abs() <= 1e-12, "{s:?}: {w:?}");
+        let placed: DVec3 = (0..4)
+            .map(|k| w[k] * (mesh.nodes()[corners.nodes[k] as usize] - base))
+            .sum();
+        let on_ray = ray.at(t) - base;
+        let rounding = 1e-12 * (ray.origin.abs().max_element() + (t * ray.direction).length());
+        assert!(
+            (placed - on_ray).length() <= 1e-9 * scale + rounding,
+            "{s:?} at {t}: weights place {placed}, the ray is at {on_ray}"
+        );
+    }
 }
 
 /// Brute force: the interval of t where the ray is inside tet t (clipping by its four face
