@@ -96,11 +96,11 @@ impl Line {
     }
 
     /// The side of the directed edge from `from` to `to`.
-    #[inline(always)]
     ///
     /// Which of the two is the lower node is as likely one way as the other along a walk, so
     /// the order is chosen by selection and the result negated by a factor +-1, not by a
     /// branch the processor would mispredict half the time.
+    #[inline(always)]
     pub fn side_of(&self, from: &LinePoint, to: &LinePoint) -> Side {
         let swapped = from.node > to.node;
         let (a, b) = if swapped { (to, from) } else { (from, to) };

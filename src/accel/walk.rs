@@ -80,6 +80,7 @@ pub struct SegmentCorners {
 impl SegmentCorners {
     /// The weights at parameter t (clamped to the passage):
     ///   w(t) = w0 + s (w1 - w0),  s = (t - t0) / (t1 - t0).
+    #[inline]
     pub fn weights_at(&self, t: f64) -> [f64; 4] {
         let [t0, t1] = self.t;
         let [w0, w1] = self.weights;
@@ -294,10 +295,11 @@ enum State {
         parity: i8,
         t: f64,
         v: f64,
-        /// The barycentric weights at t by slot, carried from the tet before (whose exit
-        /// face's corners keep their slots); None where the walk starts or enters, and the
-        /// entry face's crossing gives them.
-        weights: Option<[f64; 4]>,
+        /// The crossing of the face entered by, as the tet before found it (its exit face,
+        /// whose corners keep their slots): parameter and barycentric weights by slot. None
+        /// where the walk starts or enters from outside; the entry face's crossing in this
+        /// tet's view gives them then.
+        entry: Option<FacePoint>,
     },
     Outside {
         t: f64,
@@ -379,10 +381,16 @@ impl Walk<'_> {
         let nodes = mesh.tet(t);
         let view = &mut self.view;
         // The slot holding `node` if exactly one does (one comparison per slot, no search);
-        // 4 or more, or a slot that does not hold it, when none or several do.
+        // 4 when none or several do (slot 0 included: weights carried by slot must not go
+        // to the other copy of a repeated node).
         let slot_holding = |node: u32| {
             let held = view.corner.map(|c| c.node == node);
-            usize::from(held[1]) + 2 * usize::from(held[2]) + 3 * usize::from(held[3])
+            let count = held.iter().filter(|&&h| h).count();
+            if count == 1 {
+                usize::from(held[1]) + 2 * usize::from(held[2]) + 3 * usize::from(held[3])
+            } else {
+                4
+            }
         };
         let face = FACE_VERTICES[entry_face as usize];
         let shared = face.map(|k| slot_holding(nodes[k]));
@@ -464,7 +472,7 @@ impl Walk<'_> {
             parity: 1,
             t,
             v: lerp_value(c.t_in, c.v_in, c.t_out, c.v_out, t),
-            weights: None,
+            entry: None,
         }
     }
 
@@ -476,7 +484,7 @@ impl Walk<'_> {
             parity: entry.parity,
             t: entry.t.max(t_floor),
             v: self.walker.face_value(entry.face, entry.weights),
-            weights: None,
+            entry: None,
         }
     }
 }
@@ -507,7 +515,7 @@ impl Iterator for Walk<'_> {
                     parity,
                     t,
                     v,
-                    weights,
+                    entry,
                 } => {
                     self.steps += 1;
                     if self.steps > self.step_limit {
@@ -548,17 +556,14 @@ impl Iterator for Walk<'_> {
                     };
                     let leaving = view.crossing_point(exit_face, self.length_squared);
                     let (t_out, v_out) = (leaving.t.max(t), leaving.v);
-                    let entering = match weights {
-                        Some(weights) if kept_slots => (t, weights),
-                        _ => {
-                            let face = view.crossing_point(entry_face, self.length_squared);
-                            (face.t, face.weights)
-                        }
+                    let entering = match entry {
+                        Some(entry) if kept_slots => entry,
+                        _ => view.crossing_point(entry_face, self.length_squared),
                     };
                     let corners = Some(SegmentCorners {
                         nodes: view.nodes(),
-                        t: [entering.0, t_out],
-                        weights: [entering.1, leaving.weights],
+                        t: [entering.t, leaving.t],
+                        weights: [entering.weights, leaving.weights],
                     });
                     let segment = if t_out >= self.t_max {
                         self.state = State::Done;
@@ -578,7 +583,7 @@ impl Iterator for Walk<'_> {
                                 parity,
                                 t: t_out,
                                 v: v_out,
-                                weights: Some(leaving.weights),
+                                entry: Some(leaving),
                             },
                             None => State::Outside { t: t_out },
                         };
@@ -633,7 +638,9 @@ mod tests {
 
     /// A view holding one node in two slots (a tet repeating a node) makes the step across
     /// a face fall back to the search, and says so (weights by slot carried over the face
-    /// would not hold), and the view is still the one computed afresh.
+    /// would not hold), and the view is still the one computed afresh. The repeated node
+    /// sits in slots 1 and 3, then in slots 0 and 3 (where a sum of slot numbers alone would
+    /// take slot 3 for the only one), and tet 1 shares the face (1, 2, 4) with tet 0.
     #[test]
     fn a_view_with_a_repeated_node_steps_across_a_face_as_from_nothing() {
         let nodes = vec![
@@ -643,29 +650,29 @@ mod tests {
             DVec3::Z,
             DVec3::new(0.3, 0.3, 0.3),
         ];
-        // Tet 0 repeats node 1 (corners 1 and 3); tet 1 is positive and has node 1 on its
-        // face 1 (corners 0, 3, 2).
-        let mesh = TetMesh::new(nodes, vec![[4, 1, 2, 1], [0, 1, 2, 3]]).unwrap();
-        let values = vec![0.5, 1.0, -2.0, 3.0, 0.25];
-        let index = MeshIndex::build(&mesh);
-        let walker = TetWalker::new(&mesh, &values, &index);
-        let ray = Ray::new(DVec3::new(-1.0, 0.2, 0.3), DVec3::new(1.0, 0.05, 0.02));
-        for face in 0..4 {
-            let mut across = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
-            across.look_at(0);
-            let held: Vec<u32> = across.view.corner.iter().map(|c| c.node).collect();
-            assert_eq!(held.iter().filter(|&&n| n == 1).count(), 2, "{held:?}");
-            assert!(!across.look_across(1, face), "face {face}");
-            let mut fresh = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
-            fresh.look_at(1);
-            let (a, b) = (&across.view, &fresh.view);
-            for i in 0..4 {
-                let (sa, sb) = (a.slot[i], b.slot[i]);
-                assert_eq!(a.corner[sa], b.corner[sb]);
-                assert_eq!(a.value[sa].to_bits(), b.value[sb].to_bits());
-                for j in (0..4).filter(|&j| j != i) {
-                    let (x, y) = (a.side[sa][a.slot[j]], b.side[sb][b.slot[j]]);
-                    assert_eq!((x.sign, x.value.to_bits()), (y.sign, y.value.to_bits()));
+        for repeating in [[4, 1, 2, 1], [1, 4, 2, 1]] {
+            let mesh = TetMesh::new(nodes.clone(), vec![repeating, [2, 1, 4, 0]]).unwrap();
+            let values = vec![0.5, 1.0, -2.0, 3.0, 0.25];
+            let index = MeshIndex::build(&mesh);
+            let walker = TetWalker::new(&mesh, &values, &index);
+            let ray = Ray::new(DVec3::new(-1.0, 0.2, 0.3), DVec3::new(1.0, 0.05, 0.02));
+            for face in 0..4 {
+                let mut across = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
+                across.look_at(0);
+                let held: Vec<u32> = across.view.corner.iter().map(|c| c.node).collect();
+                assert_eq!(held.iter().filter(|&&n| n == 1).count(), 2, "{held:?}");
+                assert!(!across.look_across(1, face), "{repeating:?} face {face}");
+                let mut fresh = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
+                fresh.look_at(1);
+                let (a, b) = (&across.view, &fresh.view);
+                for i in 0..4 {
+                    let (sa, sb) = (a.slot[i], b.slot[i]);
+                    assert_eq!(a.corner[sa], b.corner[sb]);
+                    assert_eq!(a.value[sa].to_bits(), b.value[sb].to_bits());
+                    for j in (0..4).filter(|&j| j != i) {
+                        let (x, y) = (a.side[sa][a.slot[j]], b.side[sb][b.slot[j]]);
+                        assert_eq!((x.sign, x.value.to_bits()), (y.sign, y.value.to_bits()));
+                    }
                 }
             }
         }

@@ -102,6 +102,7 @@ impl NodeWeights {
     /// The weights at parameter t of `segment`, the point x = ray(t) on it: from the corner
     /// weights the walk found at the tet's faces where it gave them (linear in t, no solve),
     /// else [`Medium::node_weights`] of the segment's cell at x.
+    #[inline]
     pub fn on_segment(medium: &dyn Medium, segment: &Segment, t: f64, x: DVec3) -> NodeWeights {
         match &segment.corners {
             Some(corners) => {
