@@ -381,16 +381,11 @@ impl Walk<'_> {
         let nodes = mesh.tet(t);
         let view = &mut self.view;
         // The slot holding `node` if exactly one does (one comparison per slot, no search);
-        // 4 when none or several do (slot 0 included: weights carried by slot must not go
-        // to the other copy of a repeated node).
+        // 4 or more, or a slot that does not hold it, when none or several do, except for a
+        // node held in slot 0 and one other, which gives the other (see below).
         let slot_holding = |node: u32| {
             let held = view.corner.map(|c| c.node == node);
-            let count = held.iter().filter(|&&h| h).count();
-            if count == 1 {
-                usize::from(held[1]) + 2 * usize::from(held[2]) + 3 * usize::from(held[3])
-            } else {
-                4
-            }
+            usize::from(held[1]) + 2 * usize::from(held[2]) + 3 * usize::from(held[3])
         };
         let face = FACE_VERTICES[entry_face as usize];
         let shared = face.map(|k| slot_holding(nodes[k]));
@@ -405,6 +400,12 @@ impl Walk<'_> {
         }
         // The slots are 0..4, so the free one is what the three shared ones leave of 0+1+2+3.
         let free = 6 - shared[0] - shared[1] - shared[2];
+        // A face node also held in slot 0 was found in its other slot and leaves slot 0
+        // free: the view holds it twice, and weights by slot would go to the wrong copy.
+        if face.iter().any(|&k| nodes[k] == view.corner[free].node) {
+            self.look_at(t);
+            return false;
+        }
         for i in 0..3 {
             view.slot[face[i]] = shared[i];
         }
