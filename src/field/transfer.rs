@@ -89,6 +89,7 @@ impl Transfer {
     }
 
     /// rho(v) for a value inside the window (lo <= v <= hi, lo < hi).
+    #[inline]
     fn inside(&self, v: f64) -> f64 {
         let rho = match self.scale {
             Scale::Linear => (v - self.lo) / (self.hi - self.lo),
@@ -110,10 +111,15 @@ impl Transfer {
 
     /// The pieces of a segment along which v goes linearly from v0 to v1, split where v
     /// crosses the window's ends: on each, rho is constant or the transfer of a linear v.
+    /// A segment with both ends in the window crosses neither end: it is one piece, found
+    /// without the two divisions that place the crossings (which would give 0 and 1).
     #[inline]
     pub fn pieces(&self, v0: f64, v1: f64) -> impl Iterator<Item = DensityPiece> + '_ {
+        let in_window = |v: f64| self.lo <= v && v <= self.hi;
         let (s_a, s_b) = if v0 == v1 {
             (1.0, 1.0)
+        } else if in_window(v0) && in_window(v1) {
+            (0.0, 1.0)
         } else {
             let s_of = |v: f64| ((v - v0) / (v1 - v0)).clamp(0.0, 1.0);
             let (a, b) = (s_of(self.lo), s_of(self.hi));
