@@ -392,7 +392,7 @@ impl Scene {
         let rays = *spec.rays.get_or_insert(500_000);
         let estimator: Estimator = spec
             .estimator
-            .get_or_insert_with(|| "track-length".into())
+            .get_or_insert_with(|| Estimator::default().name().into())
             .parse()?;
         let grid = match spec.optical {
             Some(dims) => OpticalGrid::new(field_bounds, dims),

@@ -92,6 +92,18 @@ pub struct NodeWeights {
 }
 
 impl NodeWeights {
+    /// A tet's four corners with their weights.
+    #[inline]
+    pub fn of_tet(nodes: [u32; 4], weights: [f64; 4]) -> NodeWeights {
+        let mut out = NodeWeights {
+            count: 4,
+            ..Default::default()
+        };
+        out.nodes[..4].copy_from_slice(&nodes);
+        out.weights[..4].copy_from_slice(&weights);
+        out
+    }
+
     /// sum w_i a[node_i].
     pub fn interpolate(&self, attribute: &[f32]) -> f64 {
         (0..self.count)
@@ -105,15 +117,7 @@ impl NodeWeights {
     #[inline]
     pub fn on_segment(medium: &dyn Medium, segment: &Segment, t: f64, x: DVec3) -> NodeWeights {
         match &segment.corners {
-            Some(corners) => {
-                let mut out = NodeWeights {
-                    count: 4,
-                    ..Default::default()
-                };
-                out.nodes[..4].copy_from_slice(&corners.nodes);
-                out.weights[..4].copy_from_slice(&corners.weights_at(t));
-                out
-            }
+            Some(corners) => NodeWeights::of_tet(corners.nodes, corners.weights_at(t)),
             None => medium.node_weights(segment.tet, x),
         }
     }
@@ -396,12 +400,6 @@ impl Medium for TetMedium<'_> {
                 [0.25; 4]
             }
         });
-        let mut out = NodeWeights {
-            count: 4,
-            ..Default::default()
-        };
-        out.nodes[..4].copy_from_slice(&tet);
-        out.weights[..4].copy_from_slice(&weights);
-        out
+        NodeWeights::of_tet(tet, weights)
     }
 }
