@@ -26,6 +26,33 @@ pub fn orient3d(a: DVec3, b: DVec3, c: DVec3, d: DVec3) -> f64 {
     robust::orient3d(coord(b), coord(c), coord(d), coord(a))
 }
 
+/// The error bound of orient3d's first stage, (7 + 56 eps) eps times the permanent, with
+/// eps = 2^-53 (Shewchuk 1997, the `robust` crate's O3DERRBOUND_A).
+pub(crate) const ORIENT3D_ERROR_BOUND: f64 = (7.0 + 56.0 * f64::EPSILON / 2.0) * f64::EPSILON / 2.0;
+
+/// The first, filtered stage of Shewchuk's orient3d(a, b, c, d) on the differences
+/// ad = a - d, bd = b - d, cd = c - d as the predicate rounds them:
+///   det[ad; bd; cd] = ad.z (bd.x cd.y - cd.x bd.y) + bd.z (cd.x ad.y - ad.x cd.y)
+///                     + cd.z (ad.x bd.y - bd.x ad.y),
+/// Some(det) where |det| exceeds the error bound times the permanent (its sign is then
+/// exact), None where only the adaptive stages can decide. The same operations in the same
+/// order as the `robust` crate's, so the same bits; inlined, so callers that keep the
+/// differences (a ray's line, a query point) compute each once.
+#[inline(always)]
+pub(crate) fn orient3d_filtered(ad: DVec3, bd: DVec3, cd: DVec3) -> Option<f64> {
+    let bdxcdy = bd.x * cd.y;
+    let cdxbdy = cd.x * bd.y;
+    let cdxady = cd.x * ad.y;
+    let adxcdy = ad.x * cd.y;
+    let adxbdy = ad.x * bd.y;
+    let bdxady = bd.x * ad.y;
+    let det = ad.z * (bdxcdy - cdxbdy) + bd.z * (cdxady - adxcdy) + cd.z * (adxbdy - bdxady);
+    let permanent = (bdxcdy.abs() + cdxbdy.abs()) * ad.z.abs()
+        + (cdxady.abs() + adxcdy.abs()) * bd.z.abs()
+        + (adxbdy.abs() + bdxady.abs()) * cd.z.abs();
+    (det.abs() > ORIENT3D_ERROR_BOUND * permanent).then_some(det)
+}
+
 /// The in-sphere determinant of the positive tet (a, b, c, d) (see [`orient3d`]) and the
 /// point e, with the exact sign: positive when e lies strictly inside the sphere through
 /// a, b, c, d, zero on it, negative outside (Shewchuk's `insphere`, whose own orientation

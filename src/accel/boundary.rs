@@ -15,6 +15,17 @@ use super::line::{Line, crossing};
 use crate::geometry::Bounds;
 use crate::mesh::{FaceRef, TetMesh};
 
+/// The boundary BVH's build: leaves of at most 2 faces, and a traversal step counted as one
+/// face test where obvhs's `fast_build` counts three (two leaves are merged when
+/// A_parent (n - c) <= A_left n_left + A_right n_right, c that cost): a face's exact test
+/// (up to three Plücker sides) costs more than the fast build assumes, so fewer leaves are
+/// merged and a ray tests fewer faces for a few more boxes.
+const BOUNDARY_BVH: BvhBuildParams = BvhBuildParams {
+    max_prims_per_leaf: 2,
+    collapse_traversal_cost: 1.0,
+    ..BvhBuildParams::fast_build()
+};
+
 /// A boundary face through which a line enters the mesh.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Entry {
@@ -29,28 +40,46 @@ pub(crate) struct Entry {
 
 pub struct BoundaryIndex {
     bvh: Bvh2,
-    faces: Vec<FaceRef>,
-    /// Faces of degenerate tets: entered in either direction.
-    either_way: Vec<bool>,
+    /// The faces in the BVH's leaf order (primitive k of a leaf is face k), so a leaf's
+    /// faces, with their nodes, lie together in memory.
+    faces: Vec<BoundaryFace>,
     frame: Frame,
     bounds: Bounds,
+}
+
+/// A boundary face as the entry test reads it: its nodes at hand, not behind its tet's
+/// record.
+#[derive(Debug, Clone, Copy)]
+struct BoundaryFace {
+    face: FaceRef,
+    nodes: [u32; 3],
+    /// A face of a degenerate tet: entered in either direction.
+    either_way: bool,
 }
 
 impl BoundaryIndex {
     pub fn build(mesh: &TetMesh) -> BoundaryIndex {
         let frame = Frame::new(mesh.bounds());
-        let faces = mesh.boundary_faces().to_vec();
-        let degenerate = mesh.degenerate_tets();
-        let either_way = faces
-            .iter()
-            .map(|f| degenerate.binary_search(&f.tet).is_ok())
-            .collect();
-        let aabbs: Vec<_> = faces
+        let boundary = mesh.boundary_faces();
+        let aabbs: Vec<_> = boundary
             .iter()
             .map(|&f| frame.aabb(&mesh.face_nodes(f).map(|n| mesh.nodes()[n as usize])))
             .collect();
         let mut build_time = Duration::ZERO;
-        let bvh = build_bvh2(&aabbs, BvhBuildParams::fast_build(), &mut build_time);
+        let bvh = build_bvh2(&aabbs, BOUNDARY_BVH, &mut build_time);
+        let degenerate = mesh.degenerate_tets();
+        let faces = bvh
+            .primitive_indices
+            .iter()
+            .map(|&i| {
+                let face = boundary[i as usize];
+                BoundaryFace {
+                    face,
+                    nodes: mesh.face_nodes(face),
+                    either_way: degenerate.binary_search(&face.tet).is_ok(),
+                }
+            })
+            .collect();
         let bounds = mesh.bounds();
         let margin = 1e-6 * bounds.diagonal().max_element().max(0.0);
         let bounds = Bounds {
@@ -60,27 +89,31 @@ impl BoundaryIndex {
         BoundaryIndex {
             bvh,
             faces,
-            either_way,
             frame,
             bounds,
         }
     }
 
-    /// The exact crossing of `line` with boundary face i, if the line enters there.
-    fn entry(&self, mesh: &TetMesh, line: &Line, i: usize) -> Option<Entry> {
-        let face = self.faces[i];
-        let ids = mesh.face_nodes(face);
-        let p = ids.map(|n| mesh.nodes()[n as usize]);
-        let (sign, weights) = crossing([
-            line.side(ids[0], p[0], ids[1], p[1]),
-            line.side(ids[1], p[1], ids[2], p[2]),
-            line.side(ids[2], p[2], ids[0], p[0]),
-        ])?;
-        if sign > 0 && !self.either_way[i] {
-            return None; // leaving through this face, not entering
+    /// The exact crossing of `line` with the face in leaf slot k, if the line enters there.
+    /// The sides are found one at a time: a crossing needs all three of one sign, and an
+    /// entry (but through a degenerate tet's face) a negative one, so most faces a ray's
+    /// boxes hold are refused after the first or second.
+    #[inline]
+    fn entry(&self, mesh: &TetMesh, line: &Line, k: usize) -> Option<Entry> {
+        let face = &self.faces[k];
+        let p = face.nodes.map(|n| mesh.nodes()[n as usize]);
+        let [a, b, c] = [0, 1, 2].map(|i| line.point(face.nodes[i], p[i]));
+        let first = line.side_of(&a, &b);
+        if first.sign == 0 || (first.sign > 0 && !face.either_way) {
+            return None; // no crossing, or leaving through this face, not entering
         }
+        let second = line.side_of(&b, &c);
+        if second.sign != first.sign {
+            return None;
+        }
+        let (sign, weights) = crossing([first, second, line.side_of(&c, &a)])?;
         Some(Entry {
-            face,
+            face: face.face,
             parity: -sign,
             t: line.param_of(weights, p),
             weights,
@@ -88,9 +121,10 @@ impl BoundaryIndex {
     }
 
     /// The first boundary face with t in [t_floor - tolerance, t_max] where `line` enters
-    /// the mesh, skipping the faces in `exclude` (just entered: the loop guard of faces that
-    /// coincide). The small tolerance lets a ray re-enter through a face that coincides with
-    /// the one it left by (duplicated nodes) although rounding puts it a few ulps behind.
+    /// the mesh (of several at the same t, the lowest [`FaceRef`]), skipping the faces in
+    /// `exclude` (just entered: the loop guard of faces that coincide). The small tolerance
+    /// lets a ray re-enter through a face that coincides with the one it left by (duplicated
+    /// nodes) although rounding puts it a few ulps behind.
     pub(crate) fn first_entry(
         &self,
         mesh: &TetMesh,
@@ -119,12 +153,14 @@ impl BoundaryIndex {
         let mut best: Option<Entry> = None;
         let mut hit = RayHit::none();
         self.bvh.ray_traverse(ray, &mut hit, |_, prim| {
-            let i = self.bvh.primitive_indices[prim] as usize;
-            let Some(entry) = self.entry(mesh, line, i) else {
+            let Some(entry) = self.entry(mesh, line, prim) else {
                 return f32::INFINITY;
             };
             let in_range = entry.t >= t_floor - tolerance && entry.t <= t_max;
-            let better = best.is_none_or(|b| entry.t < b.t);
+            // The nearest; of entries at one t (coinciding faces, a flat tet's two sides),
+            // the lowest face, so the answer does not depend on the tree's visiting order.
+            let better =
+                best.is_none_or(|b| entry.t < b.t || (entry.t == b.t && entry.face < b.face));
             if !in_range || !better || exclude.contains(&Some(entry.face)) {
                 return f32::INFINITY;
             }
@@ -138,7 +174,6 @@ impl BoundaryIndex {
     pub fn memory_bytes(&self) -> usize {
         self.bvh.nodes.capacity() * std::mem::size_of::<obvhs::bvh2::node::Bvh2Node>()
             + self.bvh.primitive_indices.capacity() * 4
-            + self.faces.capacity() * std::mem::size_of::<FaceRef>()
-            + self.either_way.capacity()
+            + self.faces.capacity() * std::mem::size_of::<BoundaryFace>()
     }
 }

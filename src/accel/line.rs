@@ -24,7 +24,7 @@
 
 use glam::DVec3;
 
-use crate::geometry::line_edge_side;
+use crate::geometry::{line_edge_side, orient3d_filtered};
 
 /// The side of one directed edge: its exact sign after tie-breaking, and the f64 value of P
 /// (zero for ties) that serves as an unnormalised barycentric weight.
@@ -53,10 +53,6 @@ pub(crate) struct LinePoint {
     pub position: DVec3,
     pub relative: DVec3,
 }
-
-/// The error bound of orient3d's first stage, (7 + 56 eps) eps times the permanent, with
-/// eps = 2^-53 (Shewchuk 1997, the `robust` crate's O3DERRBOUND_A).
-const ORIENT3D_ERROR_BOUND: f64 = (7.0 + 56.0 * f64::EPSILON / 2.0) * f64::EPSILON / 2.0;
 
 /// A ray's supporting line, with the point q = o + d that fixes it for the predicates.
 #[derive(Debug, Clone, Copy)]
@@ -90,7 +86,7 @@ impl Line {
     }
 
     /// The side of the directed edge between nodes `from` and `to` at positions `a`, `b`.
-    #[inline]
+    #[cfg(test)]
     pub fn side(&self, from: u32, a: DVec3, to: u32, b: DVec3) -> Side {
         self.side_of(&self.point(from, a), &self.point(to, b))
     }
@@ -129,27 +125,13 @@ impl Line {
     }
 
     /// P(a -> b) = det[a - o; b - o; q - o] with the exact sign: the first, filtered stage
-    /// of Shewchuk's orient3d(a, b, q, o) on the differences the points carry, the same
-    /// operations in the same order, so the same bits; where the filter cannot decide the
-    /// sign, the whole adaptive predicate ([`line_edge_side`]).
+    /// of Shewchuk's orient3d(a, b, q, o) on the differences the points carry
+    /// ([`orient3d_filtered`]: the same bits); where the filter cannot decide the sign, the
+    /// whole adaptive predicate ([`line_edge_side`]).
     #[inline(always)]
     fn plucker(&self, a: &LinePoint, b: &LinePoint) -> f64 {
-        let (ad, bd, cd) = (a.relative, b.relative, self.d_exact);
-        let bdxcdy = bd.x * cd.y;
-        let cdxbdy = cd.x * bd.y;
-        let cdxady = cd.x * ad.y;
-        let adxcdy = ad.x * cd.y;
-        let adxbdy = ad.x * bd.y;
-        let bdxady = bd.x * ad.y;
-        let det = ad.z * (bdxcdy - cdxbdy) + bd.z * (cdxady - adxcdy) + cd.z * (adxbdy - bdxady);
-        let permanent = (bdxcdy.abs() + cdxbdy.abs()) * ad.z.abs()
-            + (cdxady.abs() + adxcdy.abs()) * bd.z.abs()
-            + (adxbdy.abs() + bdxady.abs()) * cd.z.abs();
-        if det.abs() > ORIENT3D_ERROR_BOUND * permanent {
-            det
-        } else {
-            line_edge_side(self.origin, self.q, a.position, b.position)
-        }
+        orient3d_filtered(a.relative, b.relative, self.d_exact)
+            .unwrap_or_else(|| line_edge_side(self.origin, self.q, a.position, b.position))
     }
 
     /// The parameter t of the point sum w_i p_i / sum w_i on the line (weights of a crossing),
@@ -205,6 +187,7 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     use super::*;
+    use crate::geometry::ORIENT3D_ERROR_BOUND;
 
     /// The filtered stage on cached differences returns robust::orient3d's bits, for
     /// general, nearly coplanar (the filter fails), tied and far-away (1e6) inputs.

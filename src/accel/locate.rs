@@ -25,7 +25,7 @@ use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::builder::build_bvh2;
 
 use super::frame::Frame;
-use crate::geometry::orient3d;
+use crate::geometry::{orient3d, orient3d_filtered};
 use crate::mesh::TetMesh;
 
 /// Exact inclusive containment of p in tet t.
@@ -54,22 +54,34 @@ enum WalkStep {
     Stopped,
 }
 
+/// The corners (i, j, k) of each face's orientation against a point: replacing corner f of
+/// a tet (v0, v1, v2, v3) by p gives the orientation
+///   orient3d(.., p, ..) = orient3d(p, v_i, v_j, v_k) = det[v_i - p; v_j - p; v_k - p]
+/// (p moved to the front by transpositions, each one's sign taken back by swapping two of
+/// the others), so the four orientations of one step share the differences v - p.
+const FACE_CORNERS: [[usize; 3]; 4] = [[1, 2, 3], [2, 0, 3], [0, 1, 3], [1, 0, 2]];
+
+/// Whether p lies strictly beyond face f of the tet with corners v, d = v - p: the
+/// orientation with p in place of corner f is negative, by the exact sign (the filtered
+/// stage on d, the adaptive predicate where it cannot decide).
+#[inline(always)]
+fn beyond_face(v: &[DVec3; 4], d: &[DVec3; 4], p: DVec3, f: usize) -> bool {
+    let [i, j, k] = FACE_CORNERS[f];
+    orient3d_filtered(d[i], d[j], d[k]).unwrap_or_else(|| orient3d(p, v[i], v[j], v[k])) < 0.0
+}
+
 /// Step `step` of a visibility walk towards p, in tet t: through the first face (from a
-/// start that rotates with the step) that p lies strictly beyond, by the exact orientation
-/// of p against it. `entry`, the face the walk came in through, is not tested again: p lay
-/// strictly beyond it from the other side, so (the predicate being exact) strictly inside
-/// from this one.
+/// start that rotates with the step) that p lies strictly beyond ([`beyond_face`]).
+/// `entry`, the face the walk came in through, is not tested again: p lay strictly beyond
+/// it from the other side, so (the predicate being exact) strictly inside from this one.
 #[inline]
 fn walk_step(mesh: &TetMesh, t: u32, p: DVec3, step: usize, entry: Option<u8>) -> WalkStep {
     let v = mesh.tet_points(t);
+    let d = v.map(|q| q - p);
     let beyond = (0..4)
         .map(|k| (k + step) & 3)
         .filter(|&f| entry != Some(f as u8))
-        .find(|&f| {
-            let mut w = v;
-            w[f] = p;
-            orient3d(w[0], w[1], w[2], w[3]) < 0.0
-        });
+        .find(|&f| beyond_face(&v, &d, p, f));
     let (face, crossed) = match beyond {
         None if mesh.degenerate_tets().binary_search(&t).is_err() => return WalkStep::Found,
         // A flat tet "contains" points off its plane: step through it.
@@ -342,5 +354,56 @@ impl TetLocator {
             + self.bvh.primitive_indices.capacity() * 4
             + self.tets.capacity() * 4
             + self.seeds.memory_bytes()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
+    use super::*;
+
+    /// Each face's orientation from the shared differences has the sign of the orientation
+    /// with p put in the face's corner, for the four faces of 20,000 tets: p in general
+    /// position, rounded onto a face's plane or an edge's line (the filter cannot decide),
+    /// at a corner (exact zeros), with 1e6 offsets in half of the cases.
+    #[test]
+    fn a_face_s_orientation_from_shared_differences_is_the_exact_one() {
+        let mut rng = StdRng::seed_from_u64(5);
+        let (mut zeros, mut negatives, mut filter_failed) = (0, 0, 0);
+        for case in 0..20_000 {
+            let shift = if case % 2 == 0 {
+                DVec3::ZERO
+            } else {
+                DVec3::splat(1e6)
+            };
+            let mut random =
+                || shift + DVec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - DVec3::ONE;
+            let v = [random(), random(), random(), random()];
+            let p = match case % 5 {
+                0 | 1 => random(),
+                2 => v[0] + (v[1] - v[0]) * 0.3 + (v[2] - v[0]) * 0.45,
+                3 => v[1] + (v[3] - v[1]) * 0.5,
+                _ => v[case % 4],
+            };
+            let d = v.map(|q| q - p);
+            for f in 0..4 {
+                let mut w = v;
+                w[f] = p;
+                let exact = orient3d(w[0], w[1], w[2], w[3]);
+                zeros += usize::from(exact == 0.0);
+                negatives += usize::from(exact < 0.0);
+                let [i, j, k] = FACE_CORNERS[f];
+                filter_failed += usize::from(orient3d_filtered(d[i], d[j], d[k]).is_none());
+                assert_eq!(beyond_face(&v, &d, p, f), exact < 0.0, "{v:?} {p} face {f}");
+            }
+        }
+        assert!(zeros > 10_000, "only {zeros} exact zeros");
+        assert!(negatives > 10_000, "only {negatives} negative orientations");
+        assert!(
+            filter_failed > zeros + 1_000,
+            "only {filter_failed} cases reached the adaptive stage ({zeros} exact zeros)"
+        );
     }
 }

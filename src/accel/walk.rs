@@ -530,16 +530,17 @@ impl Iterator for Walk<'_> {
                     let kept_slots = self.look_across(tet, entry_face);
                     let view = &self.view;
                     // The parity is the opposite of the sign of the face we came in by.
-                    let parity = match view.sign(entry_face) {
+                    let signs = [view.sign(0), view.sign(1), view.sign(2), view.sign(3)];
+                    let parity = match signs[entry_face as usize] {
                         0 => parity,
                         sign => -sign,
                     };
                     // The first face other than the entry crossed with the parity: every
                     // face's test is made and the first chosen from the bits, since which
                     // face it is cannot be predicted (a search would mispredict its exit).
-                    let exits = (0..4u8).fold(0u8, |bits, f| {
-                        bits | u8::from((f != entry_face) & (view.sign(f) == parity)) << f
-                    });
+                    let exit_bit =
+                        |f: u8| u8::from((f != entry_face) & (signs[f as usize] == parity)) << f;
+                    let exits = exit_bit(0) | exit_bit(1) | exit_bit(2) | exit_bit(3);
                     let exit_face = (exits != 0).then(|| exits.trailing_zeros() as u8);
                     let Some(exit_face) = exit_face else {
                         self.recoveries += 1;

@@ -104,13 +104,6 @@ impl NodeWeights {
         out
     }
 
-    /// sum w_i a[node_i].
-    pub fn interpolate(&self, attribute: &[f32]) -> f64 {
-        (0..self.count)
-            .map(|i| self.weights[i] * f64::from(attribute[self.nodes[i] as usize]))
-            .sum()
-    }
-
     /// The weights at parameter t of `segment`, the point x = ray(t) on it: from the corner
     /// weights the walk found at the tet's faces where it gave them (linear in t, no solve),
     /// else [`Medium::node_weights`] of the segment's cell at x.

@@ -64,7 +64,8 @@ impl Illumination {
             store: self,
             directions: self.bins.interpolation(w_out),
             frames: self.grid.centre_frames(),
-            around: None,
+            kept: usize::MAX,
+            corners: CornerRadiance::default(),
         }
     }
 
@@ -81,16 +82,28 @@ impl Illumination {
 ///
 /// The direction's bin weights are found once per ray, and the eight cells around the last
 /// point, with their radiance in that direction, are kept while the ray stays between the
-/// same cell centres (over many tets, the cells being coarse): the sums are the same
-/// operations in the same order as when everything is found at every point.
+/// same cell centres (over many tets, the cells being coarse). The sums run over all eight
+/// cells ([`CornerRadiance`]): the terms that gathering at every point skips add exactly 0,
+/// so the result has the same bits.
 pub struct RayRadiance<'a> {
     store: &'a Illumination,
     directions: [(usize, f64); 4],
     /// The grid's placement, read once per ray.
     frames: CentreFrames,
-    /// The index of the last frame's lower cell, and each corner's radiance (None: no
-    /// medium).
-    around: Option<(usize, [Option<f64>; 8])>,
+    /// The index of the kept frame's lower cell (`usize::MAX`: none yet).
+    kept: usize,
+    corners: CornerRadiance,
+}
+
+/// The eight cells of a frame as the trilinear sum reads them: each one's radiance toward
+/// the ray (0 without medium), and 1 where it holds medium, 0 where not, so that
+///   Ls = sum_k w_k L_k / sum_k w_k m_k
+/// runs over all eight without a branch; the terms of empty cells add exactly 0, so the
+/// sums are those over the cells with medium.
+#[derive(Debug, Clone, Copy, Default)]
+struct CornerRadiance {
+    radiance: [f64; 8],
+    medium: [f64; 8],
 }
 
 impl RayRadiance<'_> {
@@ -99,45 +112,41 @@ impl RayRadiance<'_> {
     pub fn at(&mut self, p: DVec3) -> f64 {
         let frame = self.frames.at(p);
         let lower = self.store.grid.index(frame.lo);
-        let corners = match self.around {
-            Some((key, corners)) if key == lower => corners,
-            _ => {
-                let corners = self.corner_radiance(&frame);
-                self.around = Some((lower, corners));
-                corners
-            }
-        };
+        if lower != self.kept {
+            self.corners = self.corner_radiance(&frame);
+            self.kept = lower;
+        }
         let mut total = 0.0;
         let mut weight = 0.0;
-        for (k, l) in corners.iter().enumerate() {
+        for k in 0..8 {
             let w = frame.weight(k);
-            if let Some(l) = l.filter(|_| w != 0.0) {
-                total += w * l;
-                weight += w;
-            }
+            total += w * self.corners.radiance[k];
+            weight += w * self.corners.medium[k];
         }
         if weight > 0.0 { total / weight } else { 0.0 }
     }
 
-    /// The radiance toward the ray's direction of the eight cells around `frame`, None for
-    /// cells without medium.
-    fn corner_radiance(&self, frame: &CentreFrame) -> [Option<f64>; 8] {
+    /// The radiance toward the ray's direction of the eight cells around `frame`.
+    fn corner_radiance(&self, frame: &CentreFrame) -> CornerRadiance {
         let store = self.store;
         let nb = store.bins.count();
-        store.grid.frame_cells(frame).map(|cell| {
+        let mut corners = CornerRadiance::default();
+        for (k, cell) in store.grid.frame_cells(frame).into_iter().enumerate() {
             if store.sigma_s_volume[cell] <= 0.0 {
-                return None;
+                continue;
             }
             let base = cell * nb;
-            Some(if nb == 1 {
+            corners.medium[k] = 1.0;
+            corners.radiance[k] = if nb == 1 {
                 f64::from(store.radiance[base])
             } else {
                 self.directions
                     .iter()
                     .map(|&(n, wd)| wd * f64::from(store.radiance[base + n]))
                     .sum()
-            })
-        })
+            };
+        }
+        corners
     }
 }
 
@@ -430,10 +439,9 @@ mod tests {
                 let mut along = store.along(w);
                 for step in 0..400 {
                     let p = origin + w * (step as f64 * 0.01);
-                    let kept = along.around.map(|(lo, _)| lo);
+                    let kept = along.kept;
                     let value = along.at(p);
-                    reused +=
-                        usize::from(kept == Some(store.grid.index(store.grid.centre_frame(p).lo)));
+                    reused += usize::from(kept == store.grid.index(store.grid.centre_frame(p).lo));
                     assert_eq!(value.to_bits(), per_point(&store, p, w).to_bits(), "{p}");
                 }
             }

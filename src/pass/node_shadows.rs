@@ -184,15 +184,24 @@ fn seen_from(light: &Light, x: DVec3, phase: &Phase, toward_eye: DVec3) -> Optio
 
 /// The transmittance to a light at a point with node weights w_i, from the nodes' optical
 /// depths tau_i: exp(-sum w_i tau_i), or sum w_i exp(-tau_i) where a node is blocked
-/// (tau_i infinite), which keeps the edge of a surface's shadow one cell wide.
+/// (tau_i infinite), which keeps the edge of a surface's shadow one cell wide. The depths
+/// are read once for the sum and the test of blocking.
+#[inline]
 fn transmittance(weights: &NodeWeights, depth: &[f32]) -> f64 {
-    if weights.iter().any(|(n, _)| depth[n as usize].is_infinite()) {
+    let mut sum = 0.0;
+    let mut blocked = false;
+    for (n, w) in weights.iter() {
+        let tau = depth[n as usize];
+        blocked |= tau.is_infinite();
+        sum += w * f64::from(tau);
+    }
+    if blocked {
         weights
             .iter()
             .map(|(n, w)| w * (-f64::from(depth[n as usize])).exp())
             .sum()
     } else {
-        (-weights.interpolate(depth)).exp()
+        (-sum).exp()
     }
 }
 
