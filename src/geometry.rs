@@ -143,6 +143,25 @@ impl Bounds {
     }
 }
 
+/// Points for the predicates' unit tests.
+#[cfg(test)]
+pub(crate) mod test_points {
+    use glam::DVec3;
+    use rand::Rng;
+    use rand::rngs::StdRng;
+
+    /// A point uniform in the cube [-1, 1]^3, for odd cases moved by (1e6, 1e6, 1e6) (far
+    /// from the origin, where the differences round).
+    pub fn of_case(rng: &mut StdRng, case: usize) -> DVec3 {
+        let shift = if case % 2 == 0 {
+            DVec3::ZERO
+        } else {
+            DVec3::splat(1e6)
+        };
+        shift + DVec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - DVec3::ONE
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -183,11 +183,12 @@ pub(crate) fn crossing(sides: [Side; 3]) -> Option<(i8, [f64; 3])> {
 
 #[cfg(test)]
 mod tests {
+    use rand::SeedableRng;
     use rand::rngs::StdRng;
-    use rand::{Rng, SeedableRng};
 
     use super::*;
     use crate::geometry::ORIENT3D_ERROR_BOUND;
+    use crate::geometry::test_points::of_case;
 
     /// The filtered stage on cached differences returns robust::orient3d's bits, for
     /// general, nearly coplanar (the filter fails), tied and far-away (1e6) inputs.
@@ -201,8 +202,7 @@ mod tests {
             } else {
                 DVec3::splat(1e6)
             };
-            let mut random =
-                || shift + DVec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - DVec3::ONE;
+            let mut random = || of_case(&mut rng, case);
             let (mut o, mut d, mut a) = (random(), random() - shift, random());
             // b on (or a rounding away from) the plane of the line and a in half the cases;
             // in every eighth, small integers put it exactly on that plane (a tie).

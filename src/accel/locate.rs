@@ -359,10 +359,11 @@ impl TetLocator {
 
 #[cfg(test)]
 mod tests {
+    use rand::SeedableRng;
     use rand::rngs::StdRng;
-    use rand::{Rng, SeedableRng};
 
     use super::*;
+    use crate::geometry::test_points::of_case;
 
     /// Each face's orientation from the shared differences has the sign of the orientation
     /// with p put in the face's corner, for the four faces of 20,000 tets: p in general
@@ -373,13 +374,7 @@ mod tests {
         let mut rng = StdRng::seed_from_u64(5);
         let (mut zeros, mut negatives, mut filter_failed) = (0, 0, 0);
         for case in 0..20_000 {
-            let shift = if case % 2 == 0 {
-                DVec3::ZERO
-            } else {
-                DVec3::splat(1e6)
-            };
-            let mut random =
-                || shift + DVec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - DVec3::ONE;
+            let mut random = || of_case(&mut rng, case);
             let v = [random(), random(), random(), random()];
             let p = match case % 5 {
                 0 | 1 => random(),
