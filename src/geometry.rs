@@ -150,15 +150,19 @@ pub(crate) mod test_points {
     use rand::Rng;
     use rand::rngs::StdRng;
 
-    /// A point uniform in the cube [-1, 1]^3, for odd cases moved by (1e6, 1e6, 1e6) (far
-    /// from the origin, where the differences round).
-    pub fn of_case(rng: &mut StdRng, case: usize) -> DVec3 {
-        let shift = if case % 2 == 0 {
+    /// Where the points of a case lie: around the origin for even cases, moved by
+    /// (1e6, 1e6, 1e6) for odd ones (far from the origin, where the differences round).
+    pub fn shift(case: usize) -> DVec3 {
+        if case % 2 == 0 {
             DVec3::ZERO
         } else {
             DVec3::splat(1e6)
-        };
-        shift + DVec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - DVec3::ONE
+        }
+    }
+
+    /// A point uniform in the cube [-1, 1]^3 moved by the case's [`shift`].
+    pub fn of_case(rng: &mut StdRng, case: usize) -> DVec3 {
+        shift(case) + DVec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - DVec3::ONE
     }
 }
 

@@ -101,8 +101,7 @@ impl BoundaryIndex {
     #[inline]
     fn entry(&self, mesh: &TetMesh, line: &Line, k: usize) -> Option<Entry> {
         let face = &self.faces[k];
-        let p = face.nodes.map(|n| mesh.nodes()[n as usize]);
-        let [a, b, c] = [0, 1, 2].map(|i| line.point(face.nodes[i], p[i]));
+        let [a, b, c] = face.nodes.map(|n| line.point(n, mesh.nodes()[n as usize]));
         let first = line.side_of(&a, &b);
         if first.sign == 0 || (first.sign > 0 && !face.either_way) {
             return None; // no crossing, or leaving through this face, not entering
@@ -115,7 +114,7 @@ impl BoundaryIndex {
         Some(Entry {
             face: face.face,
             parity: -sign,
-            t: line.param_of(weights, p),
+            t: line.param_of(weights, [&a, &b, &c]),
             weights,
         })
     }

@@ -135,12 +135,12 @@ impl Line {
     }
 
     /// The parameter t of the point sum w_i p_i / sum w_i on the line (weights of a crossing),
-    /// computed in coordinates relative to the origin so that far-away meshes keep precision.
+    /// computed from the points' p - o so that far-away meshes keep precision.
     #[inline]
-    pub fn param_of(&self, weights: [f64; 3], points: [DVec3; 3]) -> f64 {
+    pub fn param_of(&self, weights: [f64; 3], points: [&LinePoint; 3]) -> f64 {
         let total: f64 = weights.iter().sum();
         let along: f64 = (0..3)
-            .map(|i| weights[i] * (points[i] - self.origin).dot(self.direction))
+            .map(|i| weights[i] * points[i].relative.dot(self.direction))
             .sum();
         along / (total * self.direction.length_squared())
     }
@@ -188,7 +188,7 @@ mod tests {
 
     use super::*;
     use crate::geometry::ORIENT3D_ERROR_BOUND;
-    use crate::geometry::test_points::of_case;
+    use crate::geometry::test_points::{of_case, shift};
 
     /// The filtered stage on cached differences returns robust::orient3d's bits, for
     /// general, nearly coplanar (the filter fails), tied and far-away (1e6) inputs.
@@ -197,13 +197,8 @@ mod tests {
         let mut rng = StdRng::seed_from_u64(11);
         let (mut filter_failed, mut ties) = (0, 0);
         for case in 0..40_000 {
-            let shift = if case % 2 == 0 {
-                DVec3::ZERO
-            } else {
-                DVec3::splat(1e6)
-            };
             let mut random = || of_case(&mut rng, case);
-            let (mut o, mut d, mut a) = (random(), random() - shift, random());
+            let (mut o, mut d, mut a) = (random(), random() - shift(case), random());
             // b on (or a rounding away from) the plane of the line and a in half the cases;
             // in every eighth, small integers put it exactly on that plane (a tie).
             let b = match case % 8 {

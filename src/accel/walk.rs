@@ -84,22 +84,20 @@ impl SegmentCorners {
     pub fn weights_at(&self, t: f64) -> [f64; 4] {
         let [t0, t1] = self.t;
         let [w0, w1] = self.weights;
-        if t1 > t0 {
-            let s = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
-            std::array::from_fn(|k| w0[k] + s * (w1[k] - w0[k]))
-        } else {
-            w0
-        }
+        fraction_along(t0, t1, t)
+            .map_or(w0, |s| std::array::from_fn(|k| w0[k] + s * (w1[k] - w0[k])))
     }
 }
 
+/// How far t lies from t0 toward t1, clamped to [0, 1]: s = (t - t0) / (t1 - t0); None for
+/// an empty passage (t1 <= t0), where everything takes its value at t0.
+#[inline]
+fn fraction_along(t0: f64, t1: f64, t: f64) -> Option<f64> {
+    (t1 > t0).then(|| ((t - t0) / (t1 - t0)).clamp(0.0, 1.0))
+}
+
 fn lerp_value(t0: f64, v0: f64, t1: f64, v1: f64, t: f64) -> f64 {
-    if t1 > t0 {
-        let s = ((t - t0) / (t1 - t0)).clamp(0.0, 1.0);
-        v0 + s * (v1 - v0)
-    } else {
-        v0
-    }
+    fraction_along(t0, t1, t).map_or(v0, |s| v0 + s * (v1 - v0))
 }
 
 /// Local vertex pairs of the six edges of a tet.
