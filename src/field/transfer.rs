@@ -34,6 +34,11 @@ pub struct Transfer {
     hi: f64,
     scale: Scale,
     above: Outside,
+    /// ln lo and ln(hi / lo) of a log window (0 for a linear one), found once: the compiler
+    /// may evaluate a pure call ahead of the branch that needs it, so computing them in
+    /// [`Transfer::mean_inside`] cost two logarithms per segment on every scale.
+    ln_lo: f64,
+    ln_ratio: f64,
 }
 
 impl Transfer {
@@ -50,11 +55,17 @@ impl Transfer {
         if scale == Scale::Log && lo <= 0.0 {
             return bad("must lie above 0 for a log scale (lo > 0)");
         }
+        let (ln_lo, ln_ratio) = match scale {
+            Scale::Linear => (0.0, 0.0),
+            Scale::Log => (lo.ln(), (hi / lo).ln()),
+        };
         Ok(Transfer {
             lo,
             hi,
             scale,
             above,
+            ln_lo,
+            ln_ratio,
         })
     }
 
@@ -93,9 +104,15 @@ impl Transfer {
     fn inside(&self, v: f64) -> f64 {
         let rho = match self.scale {
             Scale::Linear => (v - self.lo) / (self.hi - self.lo),
-            Scale::Log => (v / self.lo).ln() / (self.hi / self.lo).ln(),
+            Scale::Log => (v / self.lo).ln() / self.ln_ratio,
         };
         rho.clamp(0.0, 1.0)
+    }
+
+    /// Whether lo <= v <= hi.
+    #[inline]
+    fn in_window(&self, v: f64) -> bool {
+        self.lo <= v && v <= self.hi
     }
 
     /// The relative density of value v.
@@ -115,10 +132,9 @@ impl Transfer {
     /// without the two divisions that place the crossings (which would give 0 and 1).
     #[inline]
     pub fn pieces(&self, v0: f64, v1: f64) -> impl Iterator<Item = DensityPiece> + '_ {
-        let in_window = |v: f64| self.lo <= v && v <= self.hi;
         let (s_a, s_b) = if v0 == v1 {
             (1.0, 1.0)
-        } else if in_window(v0) && in_window(v1) {
+        } else if self.in_window(v0) && self.in_window(v1) {
             (0.0, 1.0)
         } else {
             let s_of = |v: f64| ((v - v0) / (v1 - v0)).clamp(0.0, 1.0);
@@ -153,6 +169,10 @@ impl Transfer {
         if v0 == v1 {
             return self.density(v0);
         }
+        if self.in_window(v0) && self.in_window(v1) {
+            // The one piece `pieces` gives, without its iterator: v from v0 to v(1).
+            return self.mean_inside(v0, (v0 + (v1 - v0)).clamp(self.lo, self.hi));
+        }
         self.pieces(v0, v1)
             .map(|p| (p.s1 - p.s0) * p.mean_density(self))
             .sum()
@@ -165,7 +185,7 @@ impl Transfer {
             Scale::Linear => 0.5 * (self.inside(va) + self.inside(vb)),
             Scale::Log => {
                 let mean_ln = mean_ln_linear(va, vb);
-                ((mean_ln - self.lo.ln()) / (self.hi / self.lo).ln()).clamp(0.0, 1.0)
+                ((mean_ln - self.ln_lo) / self.ln_ratio).clamp(0.0, 1.0)
             }
         }
     }
@@ -355,6 +375,43 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The mean density of a segment is the sum over its pieces, bit for bit, also where it
+    /// takes the shortcut of a segment inside the window, on both scales and both outsides.
+    #[test]
+    fn the_mean_density_is_its_pieces_sum_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+        let (mut inside, mut across) = (0, 0);
+        for t in [
+            Transfer::new(1.0, 3.0, Scale::Linear, Outside::Clamp).unwrap(),
+            Transfer::new(1.0, 3.0, Scale::Linear, Outside::Cut).unwrap(),
+            Transfer::new(0.5, 30.0, Scale::Log, Outside::Clamp).unwrap(),
+        ] {
+            let (lo, hi) = t.window();
+            for _ in 0..20_000 {
+                let mut value = || match rng.random_range(0..4) {
+                    0 => lo,
+                    1 => hi,
+                    2 => rng.random_range(lo..hi),
+                    _ => rng.random_range(0.0..2.0 * hi),
+                };
+                let (v0, v1) = (value(), value());
+                let sum: f64 = t
+                    .pieces(v0, v1)
+                    .map(|p| (p.s1 - p.s0) * p.mean_density(&t))
+                    .sum();
+                assert_eq!(t.mean_density(v0, v1).to_bits(), sum.to_bits(), "{v0} {v1}");
+                let in_window = |v: f64| (lo..=hi).contains(&v);
+                if v0 != v1 && in_window(v0) && in_window(v1) {
+                    inside += 1;
+                } else {
+                    across += 1;
+                }
+            }
+        }
+        assert!(inside > 10_000 && across > 10_000, "{inside} {across}");
     }
 
     #[test]

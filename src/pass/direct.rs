@@ -71,11 +71,13 @@ impl DirectLight<'_> {
     }
 
     /// Calls `visit(w, E T)` for every sun and lamp seen from `start` for which `wanted(w)`
-    /// holds (checked before any shadow ray is traced).
+    /// holds (checked before any shadow ray is traced). `cell`: a cell of the medium known to
+    /// hold `start` (a collision's), so the shadow rays need not locate it.
     pub fn for_each(
         &self,
         medium: &dyn Medium,
         start: DVec3,
+        cell: Option<u32>,
         wanted: impl Fn(DVec3) -> bool,
         mut visit: impl FnMut(DVec3, f64),
     ) {
@@ -95,8 +97,8 @@ impl DirectLight<'_> {
                     medium,
                     self.sigma_t,
                     shadow,
-                    0.0,
-                    incidence.distance,
+                    (0.0, incidence.distance),
+                    cell,
                     T_CUTOFF,
                 )
             } else {

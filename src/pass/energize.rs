@@ -268,8 +268,14 @@ impl<'a> Energize<'a> {
                         // Forced first collision: what crosses unscattered escapes (or reaches
                         // the surface ahead, as a branch of its own) by weight, the rest collides
                         // somewhere along the flight (one walk records it).
-                        let depth =
-                            record_flight(self.medium, sigma_t, ray, t_surface, &mut segments);
+                        let depth = record_flight(
+                            self.medium,
+                            sigma_t,
+                            ray,
+                            t_surface,
+                            None,
+                            &mut segments,
+                        );
                         let interacting = -(-depth).exp_m1();
                         if let Some(track) = track.as_mut() {
                             track.expect(&segments, w * albedo, sigma_t, &mut tally);

@@ -67,19 +67,21 @@ pub fn sample_collision_along(
 }
 
 /// The segments of a whole flight up to t_max, and its optical depth; [`collide_in`] then
-/// samples a collision in them without walking again.
+/// samples a collision in them without walking again. `hint`: a cell known to hold the ray's
+/// origin.
 pub fn record_flight(
     medium: &dyn Medium,
     sigma_t: f64,
     ray: Ray,
     t_max: f64,
+    hint: Option<u32>,
     segments: &mut Vec<Segment>,
 ) -> f64 {
     let transfer = *medium.transfer();
     let speed = ray.direction.length();
     segments.clear();
     let mut tau = 0.0;
-    medium.walk(ray, 0.0, t_max, None, &mut |s| {
+    medium.walk(ray, 0.0, t_max, hint, &mut |s| {
         tau += sigma_t * (s.t_out - s.t_in) * speed * transfer.mean_density(s.v_in, s.v_out);
         segments.push(*s);
         ControlFlow::Continue(())
@@ -142,17 +144,18 @@ impl Flight {
 }
 
 /// exp(-tau) of the segment [t_min, t_max] of `ray` (exact: rho is linear on every walked
-/// segment), 0 once it falls below `cutoff` (the walk stops there).
+/// segment), 0 once it falls below `cutoff` (the walk stops there). `hint`: a cell known to
+/// hold the point at t_min.
 pub fn transmittance(
     medium: &dyn Medium,
     sigma_t: f64,
     ray: Ray,
-    t_min: f64,
-    t_max: f64,
+    span: (f64, f64),
+    hint: Option<u32>,
     cutoff: f64,
 ) -> f64 {
     let limit = -cutoff.ln();
-    let tau = optical_depth(medium, sigma_t, ray, (t_min, t_max), None, limit);
+    let tau = optical_depth(medium, sigma_t, ray, span, hint, limit);
     if tau > limit { 0.0 } else { (-tau).exp() }
 }
 

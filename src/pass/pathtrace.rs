@@ -17,19 +17,27 @@
 //! (suns and lamps are delta lights: only next-event estimation reaches them). The camera
 //! segment uses the render-pass absorption like pass 2; later segments the physical one.
 
+use std::cell::RefCell;
+
 use rand::Rng;
 use rand::rngs::StdRng;
 
 use super::direct::DirectLight;
 use super::energize::MAX_SCATTERINGS;
-use super::flight::{sample_collision, transmittance};
+use super::flight::{collide_in, record_flight, sample_collision, transmittance};
 use super::render::{Image, RenderSettings, RenderStats, render_pixels};
-use crate::accel::Ray;
+use crate::accel::{Ray, Segment};
 use crate::camera::Camera;
 use crate::light::direction_around;
 use crate::optics::medium::{Coefficients, Medium};
 use crate::optics::phase::Phase;
 use crate::surface::Surfaces;
+
+thread_local! {
+    /// The segments of the open flight a thread's path is on, kept between paths so that
+    /// recording them allocates nothing once grown.
+    static OPEN_FLIGHT: RefCell<Vec<Segment>> = const { RefCell::new(Vec::new()) };
+}
 
 pub struct PathTracer<'a> {
     pub medium: &'a dyn Medium,
@@ -67,23 +75,27 @@ impl PathTracer<'_> {
             let collision = if sigma > 0.0 && hit.is_none() {
                 // An open segment: add the light that passes through it, exp(-tau_s) of it,
                 // and force the collision into the medium with weight 1 - exp(-tau_s)
-                // (forced collisions: every path scatters in thin haze).
-                let open = (0.0, f64::INFINITY);
-                let (_, _, tau_total) =
-                    sample_collision(self.medium, sigma, ray, open, hint, f64::INFINITY);
-                l += beta * (-(1.0 + kappa / sigma) * tau_total).exp() * environment;
-                let scattered = -(-tau_total).exp_m1();
-                if scattered <= 0.0 {
+                // (forced collisions: every path scatters in thin haze). One walk records
+                // the segment; the collision is sampled in the record.
+                let forced = OPEN_FLIGHT.with_borrow_mut(|segments| {
+                    let tau_total =
+                        record_flight(self.medium, sigma, ray, f64::INFINITY, hint, segments);
+                    l += beta * (-(1.0 + kappa / sigma) * tau_total).exp() * environment;
+                    let scattered = -(-tau_total).exp_m1();
+                    if scattered <= 0.0 {
+                        return None;
+                    }
+                    let target = -(-rng.random::<f64>() * scattered).ln_1p();
+                    let transfer = self.medium.transfer();
+                    let (collision, _, tau_s) = collide_in(segments, transfer, sigma, ray, target);
+                    // None where rounding put the target past the medium's end.
+                    collision.map(|c| (c, scattered, tau_s))
+                });
+                let Some((collision, scattered, tau_s)) = forced else {
                     return l;
-                }
-                let target = -(-rng.random::<f64>() * scattered).ln_1p();
-                let (collision, _, tau_s) =
-                    sample_collision(self.medium, sigma, ray, open, hint, target);
-                if collision.is_none() {
-                    return l; // rounding put the target past the medium's end
-                }
+                };
                 beta *= scattered * (-kappa / sigma * tau_s).exp();
-                collision
+                Some(collision)
             } else if sigma > 0.0 {
                 let target = -(1.0 - rng.random::<f64>()).ln();
                 let (collision, _, tau_s) =
@@ -92,7 +104,7 @@ impl PathTracer<'_> {
                 collision
             } else {
                 if kappa > 0.0 {
-                    beta *= transmittance(self.medium, kappa, ray, 0.0, t_surface, 0.0);
+                    beta *= transmittance(self.medium, kappa, ray, (0.0, t_surface), hint, 0.0);
                 }
                 None
             };
@@ -107,6 +119,7 @@ impl PathTracer<'_> {
                 self.direct.for_each(
                     self.medium,
                     x,
+                    Some(c.cell),
                     |_| true,
                     |w, e| l += beta * self.phase.value(w.dot(d)) * e,
                 );
@@ -129,6 +142,7 @@ impl PathTracer<'_> {
                 self.direct.for_each(
                     self.medium,
                     p,
+                    None,
                     |w| n.dot(w) > 0.0,
                     |w, e| l += beta * r / std::f64::consts::PI * n.dot(w) * e,
                 );

@@ -70,6 +70,7 @@ impl SurfaceShading<'_> {
         self.direct.for_each(
             medium,
             p + n * self.offset,
+            None,
             |w| n.dot(w) > 0.0,
             |w, e| total += n.dot(w) * e,
         );
