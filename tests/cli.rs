@@ -566,3 +566,75 @@ fn cell_data_constant_is_said_and_renders_with_empty_cells_skipped() {
     assert!(left_out.contains("empty tets"), "{left_out}");
     assert_energy_balance(&json);
 }
+
+/// scenes/benchmark.toml is BENCHMARK.md's scene (the one issue 9's peer figures were
+/// measured on) as meshhaze reads it, and renders with its floor receiving light.
+#[test]
+fn the_benchmark_scene_is_the_one_of_benchmark_md() {
+    let out = meshhaze(&["--scene", "scenes/benchmark.toml", "--print-scene"]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let scene: toml::Value = toml::from_str(&text(&out.stdout)).unwrap();
+    let number = |key: &str| scene[key].as_float().unwrap();
+    let vector = |value: &toml::Value| -> Vec<f64> {
+        value
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_float().unwrap())
+            .collect()
+    };
+    assert_eq!(vector(&scene["range"]), [0.0, 60.0]);
+    assert_eq!(scene["above"].as_str(), Some("clamp"));
+    assert_eq!(scene["log"].as_bool(), Some(false));
+    assert_eq!((number("sigma"), number("kappa")), (8.0, 2.0));
+    assert_eq!(number("kappa_render"), 2.0);
+    assert_eq!(scene["phase"].as_str(), Some("hg:0.6"));
+    assert_eq!(vector(&scene["camera_position"]), [0.0, -4.5, 1.2]);
+    assert_eq!(vector(&scene["focal_point"]), [0.0, 0.0, -0.2]);
+    assert_eq!(vector(&scene["view_up"]), [0.0, 0.0, 1.0]);
+    assert_eq!(number("view_angle"), 35.0);
+    assert_eq!(number("background"), 0.0);
+    let size: Vec<i64> = scene["size"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_integer().unwrap())
+        .collect();
+    assert_eq!(size, [512, 512]);
+    let lights = scene["lights"].as_array().unwrap();
+    assert_eq!(lights.len(), 1);
+    assert_eq!(lights[0]["kind"].as_str(), Some("sun"));
+    assert_eq!(vector(&lights[0]["direction"]), [-0.4, -0.3, -1.0]);
+    assert_eq!(lights[0]["irradiance"].as_float(), Some(1.0));
+    let surfaces = scene["surfaces"].as_array().unwrap();
+    assert_eq!(surfaces[0].as_str(), Some("meshes/floor.obj"));
+
+    let dir = tempfile::tempdir().unwrap();
+    let report = dir.path().join("benchmark.json");
+    let out = meshhaze(&[
+        "--scene",
+        "scenes/benchmark.toml",
+        "--size",
+        "24x24",
+        "--rays",
+        "20000",
+        "-q",
+        "--report",
+        report.to_str().unwrap(),
+        "-o",
+        dir.path().join("benchmark.exr").to_str().unwrap(),
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let report: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
+    assert_energy_balance(&report);
+    let energy = &report["energy"];
+    assert!(
+        energy["absorbed_surfaces"].as_f64().unwrap() > 0.0,
+        "{energy}"
+    );
+    assert!(
+        energy["absorbed_medium"].as_f64().unwrap() > 0.0,
+        "{energy}"
+    );
+}

@@ -3,7 +3,15 @@
 //! Each triangle is cut into k(k+1)/2 cells on a k x k grid in its barycentric coordinates,
 //! with k = ceil(sqrt(area) / cell size), so the resolution follows each surface's area:
 //! a cell is a square of the grid (area 2A/k^2) or, along the long edge, half of one (A/k^2).
-//! Irradiance E = deposited power / cell area (W/m^2); Lambertian radiance R E / pi.
+//! A cell's irradiance is its deposited power over its area (W/m^2). A hit does not take its
+//! cell's value (the cells would show as facets wherever the stored light has a gradient) but
+//! the interpolation of the grid's corners: corner v takes the irradiance of the cells that
+//! contain it,
+//!   E_v = sum_c P_c / sum_c A_c,
+//! and a point is bilinear in its cell's four corners in the grid coordinates (b1 k, b2 k)
+//! (linear in the three of a half cell). The result is continuous on each triangle, exact for
+//! a constant irradiance and, away from the triangle's edges, for a linear one (the cells
+//! around such a corner lie symmetric about it); Lambertian radiance R E / pi.
 
 use super::{SurfaceHit, Surfaces};
 
@@ -49,10 +57,14 @@ impl SurfaceStore {
         while i + j > k - 1 {
             if i > j { i -= 1 } else { j -= 1 }
         }
+        (self.cell(t, i, j), i, j, k)
+    }
+
+    /// The index of cell (i, j) of triangle t (i + j <= k - 1).
+    fn cell(&self, t: usize, i: u32, j: u32) -> usize {
         // Rows hold k, k - 1, ... cells: row i starts at i k - i (i - 1) / 2.
-        let row_start = i * k - i * i.saturating_sub(1) / 2;
-        let index = self.first[t] + row_start + j;
-        (index as usize, i, j, k)
+        let row_start = i * self.k[t] - i * i.saturating_sub(1) / 2;
+        (self.first[t] + row_start + j) as usize
     }
 
     /// The index of a hit's cell on a side (0: the front, where the normal points; 1: back).
@@ -67,24 +79,200 @@ impl SurfaceStore {
         }
     }
 
-    /// Stored irradiance (W/m^2) at a hit on a side.
+    /// Stored irradiance (W/m^2) at a hit on a side, interpolated between the corners of its
+    /// cell (see the module doc).
     pub fn irradiance(&self, surfaces: &Surfaces, hit: &SurfaceHit, side: usize) -> f64 {
-        let (cell, i, j, k) = self.locate(hit);
-        let area = surfaces.triangle(hit.triangle).area();
-        let k2 = f64::from(k) * f64::from(k);
-        let cell_area = if i + j + 1 == k {
-            area / k2
+        let (_, i, j, k) = self.locate(hit);
+        let t = hit.triangle as usize;
+        let square_area = 2.0 * surfaces.triangle(hit.triangle).area() / f64::from(k).powi(2);
+        let corner = |a: u32, b: u32| self.corner_irradiance(t, (a, b), side, square_area);
+        let k = f64::from(k);
+        let u = (hit.b1 * k - f64::from(i)).clamp(0.0, 1.0);
+        let w = (hit.b2 * k - f64::from(j)).clamp(0.0, 1.0);
+        if f64::from(i + j + 1) == k {
+            // A half cell along the long edge: corners (i, j), (i + 1, j), (i, j + 1).
+            let excess = (u + w - 1.0).max(0.0);
+            let (u, w) = (u - 0.5 * excess, w - 0.5 * excess);
+            (1.0 - u - w) * corner(i, j) + u * corner(i + 1, j) + w * corner(i, j + 1)
         } else {
-            2.0 * area / k2
-        };
-        if cell_area > 0.0 {
-            self.power[2 * cell + side] / cell_area
-        } else {
-            0.0
+            let low = (1.0 - u) * corner(i, j) + u * corner(i + 1, j);
+            let high = (1.0 - u) * corner(i, j + 1) + u * corner(i + 1, j + 1);
+            (1.0 - w) * low + w * high
         }
+    }
+
+    /// E_v = sum P_c / sum A_c over the cells of triangle t that contain corner (a, b) of its
+    /// grid (a + b <= k): those of rows a - 1 and a and columns b - 1 and b, but the half
+    /// cell (a - 1, b - 1), whose corners are (a - 1, b - 1), (a, b - 1) and (a - 1, b).
+    fn corner_irradiance(&self, t: usize, (a, b): (u32, u32), side: usize, square: f64) -> f64 {
+        let k = self.k[t];
+        let (mut power, mut area) = (0.0, 0.0);
+        for i in a.saturating_sub(1)..=a.min(k - 1) {
+            for j in b.saturating_sub(1)..=b.min(k - 1) {
+                let half = i + j == k - 1;
+                if i + j > k - 1 || (half && (i + 1, j + 1) == (a, b)) {
+                    continue;
+                }
+                power += self.power[2 * self.cell(t, i, j) + side];
+                area += if half { 0.5 * square } else { square };
+            }
+        }
+        if area > 0.0 { power / area } else { 0.0 }
     }
 
     pub fn memory_bytes(&self) -> usize {
         self.power.capacity() * 8 + self.k.capacity() * 4 + self.first.capacity() * 4
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec3;
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
+    use super::*;
+    use crate::surface::{Material, SurfaceMeshes, Triangle};
+
+    /// A floor of two triangles, 6 m by 4 m at z = -1, with cells about 0.2 m wide.
+    fn floor() -> (Surfaces, SurfaceStore) {
+        let corner = |x: f64, y: f64| DVec3::new(x, y, -1.0);
+        let triangle = |vertices| Triangle {
+            vertices,
+            uv: None,
+            material: 0,
+        };
+        let surfaces = Surfaces::new(SurfaceMeshes {
+            triangles: vec![
+                triangle([corner(-3.0, -2.0), corner(3.0, -2.0), corner(3.0, 2.0)]),
+                triangle([corner(-3.0, -2.0), corner(3.0, 2.0), corner(-3.0, 2.0)]),
+            ],
+            materials: vec![Material {
+                reflectance: 0.8,
+                texture: None,
+            }],
+            ..Default::default()
+        });
+        let store = SurfaceStore::new(&surfaces, 0.2);
+        (surfaces, store)
+    }
+
+    /// Deposits the power of irradiance `e` on every cell of both sides: e at the cell's
+    /// centroid times its area (exact for a linear e).
+    fn deposit_field(surfaces: &Surfaces, store: &mut SurfaceStore, e: impl Fn(DVec3) -> f64) {
+        for t in 0..store.k.len() {
+            let tri = surfaces.triangle(t as u32);
+            let k = store.k[t];
+            let square = 2.0 * tri.area() / f64::from(k).powi(2);
+            let at = |b1: f64, b2: f64| {
+                let [v0, v1, v2] = tri.vertices;
+                (1.0 - b1 - b2) * v0 + b1 * v1 + b2 * v2
+            };
+            for i in 0..k {
+                for j in 0..k - i {
+                    let half = i + j == k - 1;
+                    let offset = if half { 1.0 / 3.0 } else { 0.5 };
+                    let k = f64::from(k);
+                    let centroid = at((f64::from(i) + offset) / k, (f64::from(j) + offset) / k);
+                    let area = if half { 0.5 * square } else { square };
+                    let cell = store.cell(t, i, j);
+                    for side in 0..2 {
+                        store.power[2 * cell + side] = e(centroid) * area;
+                    }
+                }
+            }
+        }
+    }
+
+    fn random_hit(rng: &mut StdRng, triangle: u32) -> SurfaceHit {
+        let (mut b1, mut b2) = (rng.random::<f64>(), rng.random::<f64>());
+        if b1 + b2 > 1.0 {
+            (b1, b2) = (1.0 - b1, 1.0 - b2);
+        }
+        SurfaceHit {
+            t: 1.0,
+            triangle,
+            b1,
+            b2,
+        }
+    }
+
+    fn point(surfaces: &Surfaces, hit: &SurfaceHit) -> DVec3 {
+        let [v0, v1, v2] = surfaces.triangle(hit.triangle).vertices;
+        (1.0 - hit.b1 - hit.b2) * v0 + hit.b1 * v1 + hit.b2 * v2
+    }
+
+    /// A constant irradiance comes back everywhere, edges and half cells included; a linear
+    /// one exactly wherever the cell's four corners lie off the triangle's edges (where the
+    /// cells' values alone are off by the gradient times up to half a cell).
+    #[test]
+    fn the_interpolated_irradiance_is_exact_for_constant_and_linear_light() {
+        let (surfaces, mut store) = floor();
+        let mut rng = StdRng::seed_from_u64(3);
+        deposit_field(&surfaces, &mut store, |_| 2.5);
+        for n in 0..20_000 {
+            let hit = random_hit(&mut rng, n % 2);
+            for side in 0..2 {
+                let e = store.irradiance(&surfaces, &hit, side);
+                assert!((e - 2.5).abs() < 1e-12, "{hit:?}: {e}");
+            }
+        }
+        let linear = |p: DVec3| 3.0 + 0.5 * p.x - 0.25 * p.y;
+        deposit_field(&surfaces, &mut store, linear);
+        let mut interior = 0;
+        for n in 0..20_000 {
+            let hit = random_hit(&mut rng, n % 2);
+            let (_, i, j, k) = store.locate(&hit);
+            if i == 0 || j == 0 || i + j + 4 > k {
+                continue;
+            }
+            interior += 1;
+            let e = store.irradiance(&surfaces, &hit, 1);
+            let want = linear(point(&surfaces, &hit));
+            assert!((e - want).abs() < 1e-12 * want, "{hit:?}: {e} vs {want}");
+        }
+        assert!(interior > 10_000, "only {interior} hits off the edges");
+    }
+
+    /// Noisy deposits still give an irradiance without jumps: on both sides of every line
+    /// between cells of the grid (squares and the half cells along the long edge) the values
+    /// meet.
+    #[test]
+    fn the_interpolated_irradiance_is_continuous_across_cells() {
+        let (surfaces, mut store) = floor();
+        let mut rng = StdRng::seed_from_u64(4);
+        for p in store.power.iter_mut() {
+            *p = rng.random::<f64>();
+        }
+        let k = f64::from(store.k[0]);
+        let gap = 1e-9;
+        let (mut jumps_before, mut checked) = (0, 0);
+        for _ in 0..20_000 {
+            // A point on a grid line b1 = m / k, then one a hair to each side of it.
+            let m = f64::from(rng.random_range(1..store.k[0]));
+            let b2 = rng.random::<f64>() * (1.0 - m / k);
+            let hit = |b1: f64| SurfaceHit {
+                t: 1.0,
+                triangle: 0,
+                b1,
+                b2,
+            };
+            let (below, above) = (hit(m / k - gap), hit(m / k + gap));
+            if above.b1 + above.b2 > 1.0 {
+                continue;
+            }
+            checked += 1;
+            let (e0, e1) = (
+                store.irradiance(&surfaces, &below, 0),
+                store.irradiance(&surfaces, &above, 0),
+            );
+            assert!((e0 - e1).abs() < 1e-6, "{below:?} {above:?}: {e0} vs {e1}");
+            let cell_value = |hit: &SurfaceHit| store.power[2 * store.locate(hit).0];
+            jumps_before += usize::from(cell_value(&below) != cell_value(&above));
+        }
+        assert!(
+            checked > 10_000 && jumps_before > checked / 2,
+            "{checked} {jumps_before}"
+        );
     }
 }
