@@ -606,7 +606,10 @@ fn the_benchmark_scene_is_the_one_of_benchmark_md() {
     assert_eq!(lights[0]["kind"].as_str(), Some("sun"));
     assert_eq!(vector(&lights[0]["direction"]), [-0.4, -0.3, -1.0]);
     assert_eq!(lights[0]["irradiance"].as_float(), Some(1.0));
+    assert_eq!(scene["field"].as_str(), Some("meshes/dipole.vtk"));
+    assert_eq!(scene["array"].as_str(), Some("E_magnitude"));
     let surfaces = scene["surfaces"].as_array().unwrap();
+    assert_eq!(surfaces.len(), 1);
     assert_eq!(surfaces[0].as_str(), Some("meshes/floor.obj"));
 
     let dir = tempfile::tempdir().unwrap();

@@ -377,41 +377,42 @@ mod tests {
         }
     }
 
-    /// The mean density of a segment is the sum over its pieces, bit for bit, also where it
-    /// takes the shortcut of a segment inside the window, on both scales and both outsides.
+    /// The shortcut for a segment with both (distinct) ends in the window gives the sum over
+    /// its pieces bit for bit, on linear and log windows (the README sample's 2..60 among
+    /// them), ends on the window's edges included. (Other segments take that sum itself; a
+    /// constant one takes rho(v), which on a log window may differ from the piece's mean in
+    /// the last bit.)
     #[test]
-    fn the_mean_density_is_its_pieces_sum_bit_for_bit() {
+    fn the_mean_density_inside_the_window_is_its_pieces_sum_bit_for_bit() {
         use rand::{Rng, SeedableRng};
         let mut rng = rand::rngs::StdRng::seed_from_u64(5);
-        let (mut inside, mut across) = (0, 0);
+        let mut inside = 0;
         for t in [
             Transfer::new(1.0, 3.0, Scale::Linear, Outside::Clamp).unwrap(),
-            Transfer::new(1.0, 3.0, Scale::Linear, Outside::Cut).unwrap(),
+            Transfer::new(2.0, 60.0, Scale::Linear, Outside::Cut).unwrap(),
             Transfer::new(0.5, 30.0, Scale::Log, Outside::Clamp).unwrap(),
+            Transfer::new(2.0, 60.0, Scale::Log, Outside::Cut).unwrap(),
         ] {
             let (lo, hi) = t.window();
             for _ in 0..20_000 {
                 let mut value = || match rng.random_range(0..4) {
                     0 => lo,
                     1 => hi,
-                    2 => rng.random_range(lo..hi),
-                    _ => rng.random_range(0.0..2.0 * hi),
+                    _ => rng.random_range(lo..hi),
                 };
                 let (v0, v1) = (value(), value());
+                if v0 == v1 {
+                    continue;
+                }
+                inside += 1;
                 let sum: f64 = t
                     .pieces(v0, v1)
                     .map(|p| (p.s1 - p.s0) * p.mean_density(&t))
                     .sum();
                 assert_eq!(t.mean_density(v0, v1).to_bits(), sum.to_bits(), "{v0} {v1}");
-                let in_window = |v: f64| (lo..=hi).contains(&v);
-                if v0 != v1 && in_window(v0) && in_window(v1) {
-                    inside += 1;
-                } else {
-                    across += 1;
-                }
             }
         }
-        assert!(inside > 10_000 && across > 10_000, "{inside} {across}");
+        assert!(inside > 65_000, "{inside}");
     }
 
     #[test]

@@ -10,8 +10,9 @@
 //!   E_v = sum_c P_c / sum_c A_c,
 //! and a point is bilinear in its cell's four corners in the grid coordinates (b1 k, b2 k)
 //! (linear in the three of a half cell). The result is continuous on each triangle, exact for
-//! a constant irradiance and, away from the triangle's edges, for a linear one (the cells
-//! around such a corner lie symmetric about it); Lambertian radiance R E / pi.
+//! a constant irradiance and, in a cell whose corners are each surrounded by four squares
+//! (off the two short edges and at least one square from the half cells), for a linear one
+//! (the cells around such a corner lie symmetric about it); Lambertian radiance R E / pi.
 
 use super::{SurfaceHit, Surfaces};
 
@@ -86,10 +87,11 @@ impl SurfaceStore {
         let t = hit.triangle as usize;
         let square_area = 2.0 * surfaces.triangle(hit.triangle).area() / f64::from(k).powi(2);
         let corner = |a: u32, b: u32| self.corner_irradiance(t, (a, b), side, square_area);
+        let half = i + j + 1 == k;
         let k = f64::from(k);
         let u = (hit.b1 * k - f64::from(i)).clamp(0.0, 1.0);
         let w = (hit.b2 * k - f64::from(j)).clamp(0.0, 1.0);
-        if f64::from(i + j + 1) == k {
+        if half {
             // A half cell along the long edge: corners (i, j), (i + 1, j), (i, j + 1).
             let excess = (u + w - 1.0).max(0.0);
             let (u, w) = (u - 0.5 * excess, w - 0.5 * excess);
@@ -102,19 +104,20 @@ impl SurfaceStore {
     }
 
     /// E_v = sum P_c / sum A_c over the cells of triangle t that contain corner (a, b) of its
-    /// grid (a + b <= k): those of rows a - 1 and a and columns b - 1 and b, but the half
-    /// cell (a - 1, b - 1), whose corners are (a - 1, b - 1), (a, b - 1) and (a - 1, b).
+    /// grid (a + b <= k): the cells (i, j) of rows a - 1 and a and columns b - 1 and b that
+    /// exist (i + j <= k - 1). Each contains the corner: a half cell (i + j = k - 1) misses
+    /// only its corner (i + 1, j + 1), where a + b would be k + 1.
     fn corner_irradiance(&self, t: usize, (a, b): (u32, u32), side: usize, square: f64) -> f64 {
         let k = self.k[t];
+        debug_assert!(a + b <= k, "corner ({a}, {b}) off a grid of {k}");
         let (mut power, mut area) = (0.0, 0.0);
         for i in a.saturating_sub(1)..=a.min(k - 1) {
             for j in b.saturating_sub(1)..=b.min(k - 1) {
-                let half = i + j == k - 1;
-                if i + j > k - 1 || (half && (i + 1, j + 1) == (a, b)) {
+                if i + j > k - 1 {
                     continue;
                 }
                 power += self.power[2 * self.cell(t, i, j) + side];
-                area += if half { 0.5 * square } else { square };
+                area += if i + j == k - 1 { 0.5 * square } else { square };
             }
         }
         if area > 0.0 { power / area } else { 0.0 }
@@ -203,8 +206,8 @@ mod tests {
     }
 
     /// A constant irradiance comes back everywhere, edges and half cells included; a linear
-    /// one exactly wherever the cell's four corners lie off the triangle's edges (where the
-    /// cells' values alone are off by the gradient times up to half a cell).
+    /// one exactly in every cell whose four corners are each surrounded by four squares (where
+    /// the cells' values alone are off by the gradient times up to half a cell).
     #[test]
     fn the_interpolated_irradiance_is_exact_for_constant_and_linear_light() {
         let (surfaces, mut store) = floor();
@@ -234,9 +237,9 @@ mod tests {
         assert!(interior > 10_000, "only {interior} hits off the edges");
     }
 
-    /// Noisy deposits still give an irradiance without jumps: on both sides of every line
-    /// between cells of the grid (squares and the half cells along the long edge) the values
-    /// meet.
+    /// Noisy deposits still give an irradiance without jumps: on both sides of the grid's
+    /// lines b1 = m / k and b2 = m / k, on both triangles and both sides, through squares and
+    /// the half cells along the long edge, the values meet (the cells alone jump there).
     #[test]
     fn the_interpolated_irradiance_is_continuous_across_cells() {
         let (surfaces, mut store) = floor();
@@ -244,34 +247,46 @@ mod tests {
         for p in store.power.iter_mut() {
             *p = rng.random::<f64>();
         }
-        let k = f64::from(store.k[0]);
-        let gap = 1e-9;
-        let (mut jumps_before, mut checked) = (0, 0);
-        for _ in 0..20_000 {
-            // A point on a grid line b1 = m / k, then one a hair to each side of it.
-            let m = f64::from(rng.random_range(1..store.k[0]));
-            let b2 = rng.random::<f64>() * (1.0 - m / k);
-            let hit = |b1: f64| SurfaceHit {
-                t: 1.0,
-                triangle: 0,
-                b1,
-                b2,
+        let gap = 1e-12;
+        let (mut jumps_before, mut checked, mut largest) = (0, 0, 0f64);
+        for n in 0..40_000 {
+            let (triangle, side, across_b1) = (n % 2, (n / 2 % 2) as usize, n / 4 % 2 == 0);
+            let k = f64::from(store.k[triangle as usize]);
+            // A point on a grid line (b1 or b2 = m / k), then one a hair to each side of it.
+            let m = f64::from(rng.random_range(1..store.k[triangle as usize]));
+            let along = rng.random::<f64>() * (1.0 - m / k);
+            let hit = |offset: f64| {
+                let (b1, b2) = if across_b1 {
+                    (m / k + offset, along)
+                } else {
+                    (along, m / k + offset)
+                };
+                SurfaceHit {
+                    t: 1.0,
+                    triangle,
+                    b1,
+                    b2,
+                }
             };
-            let (below, above) = (hit(m / k - gap), hit(m / k + gap));
+            let (below, above) = (hit(-gap), hit(gap));
             if above.b1 + above.b2 > 1.0 {
                 continue;
             }
             checked += 1;
             let (e0, e1) = (
-                store.irradiance(&surfaces, &below, 0),
-                store.irradiance(&surfaces, &above, 0),
+                store.irradiance(&surfaces, &below, side),
+                store.irradiance(&surfaces, &above, side),
             );
-            assert!((e0 - e1).abs() < 1e-6, "{below:?} {above:?}: {e0} vs {e1}");
-            let cell_value = |hit: &SurfaceHit| store.power[2 * store.locate(hit).0];
+            largest = largest.max((e0 - e1).abs() / e0.max(e1));
+            let cell_value = |hit: &SurfaceHit| store.power[2 * store.locate(hit).0 + side];
             jumps_before += usize::from(cell_value(&below) != cell_value(&above));
         }
         assert!(
-            checked > 10_000 && jumps_before > checked / 2,
+            largest < 1e-8,
+            "a jump of {largest} (relative) across a grid line"
+        );
+        assert!(
+            checked > 20_000 && jumps_before > checked / 2,
             "{checked} {jumps_before}"
         );
     }
