@@ -167,16 +167,16 @@ mod tests {
             let tri = surfaces.triangle(t as u32);
             let k = store.k[t];
             let square = 2.0 * tri.area() / f64::from(k).powi(2);
-            let at = |b1: f64, b2: f64| {
-                let [v0, v1, v2] = tri.vertices;
-                (1.0 - b1 - b2) * v0 + b1 * v1 + b2 * v2
-            };
             for i in 0..k {
                 for j in 0..k - i {
                     let half = i + j == k - 1;
                     let offset = if half { 1.0 / 3.0 } else { 0.5 };
                     let k = f64::from(k);
-                    let centroid = at((f64::from(i) + offset) / k, (f64::from(j) + offset) / k);
+                    let centroid = point(
+                        tri,
+                        (f64::from(i) + offset) / k,
+                        (f64::from(j) + offset) / k,
+                    );
                     let area = if half { 0.5 * square } else { square };
                     let cell = store.cell(t, i, j);
                     for side in 0..2 {
@@ -200,9 +200,10 @@ mod tests {
         }
     }
 
-    fn point(surfaces: &Surfaces, hit: &SurfaceHit) -> DVec3 {
-        let [v0, v1, v2] = surfaces.triangle(hit.triangle).vertices;
-        (1.0 - hit.b1 - hit.b2) * v0 + hit.b1 * v1 + hit.b2 * v2
+    /// The point with barycentric coordinates (b1, b2) on a triangle (as a hit's).
+    fn point(triangle: &Triangle, b1: f64, b2: f64) -> DVec3 {
+        let [v0, v1, v2] = triangle.vertices;
+        (1.0 - b1 - b2) * v0 + b1 * v1 + b2 * v2
     }
 
     /// A constant irradiance comes back everywhere, edges and half cells included; a linear
@@ -231,7 +232,7 @@ mod tests {
             }
             interior += 1;
             let e = store.irradiance(&surfaces, &hit, 1);
-            let want = linear(point(&surfaces, &hit));
+            let want = linear(point(surfaces.triangle(hit.triangle), hit.b1, hit.b2));
             assert!((e - want).abs() < 1e-12 * want, "{hit:?}: {e} vs {want}");
         }
         assert!(interior > 10_000, "only {interior} hits off the edges");
