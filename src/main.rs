@@ -151,10 +151,12 @@ struct RenderArgs {
     /// Write a JSON report of the run.
     #[arg(long)]
     report: Option<PathBuf>,
-    /// Save the pass-1 result (versioned, checksummed, with the mesh fingerprint).
+    /// Save the pass-1 result, the surfaces' store included (versioned, checksummed, with the
+    /// fingerprints of mesh and surfaces).
     #[arg(long)]
     save_illumination: Option<PathBuf>,
-    /// Skip pass 1 and use a saved illumination (refused if made for another mesh or medium).
+    /// Skip pass 1 and use a saved illumination (refused if made for another mesh, medium or
+    /// surfaces; the camera may differ).
     #[arg(long)]
     illumination: Option<PathBuf>,
     /// For a voxel-grid field (.vti, STRUCTURED_POINTS): nearest or trilinear (default).
@@ -782,11 +784,6 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         surfaces,
         load_time,
     } = load_inputs(args)?;
-    if surfaces.is_some() && (args.save_illumination.is_some() || args.illumination.is_some()) {
-        anyhow::bail!(
-            "saved illumination does not hold the surfaces' irradiance store yet: render scenes with surfaces in one run"
-        );
-    }
     let source: &dyn FieldSource = match &loaded {
         FieldFile::Mesh(m) => m,
         FieldFile::Grid(g) => g,
@@ -820,19 +817,26 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         ),
     };
     let index_time = t.elapsed().as_secs_f64();
-    let header = match (&loaded, &index, &grid_medium) {
-        (FieldFile::Mesh(m), Some(index), _) => twopass::illumination_header(
-            &TetMedium::new(&m.mesh, &m.field, index, scene.transfer),
-            &scene,
-        ),
-        (_, _, Some(medium)) => twopass::illumination_header(medium, &scene),
-        _ => unreachable!("a mesh has an index, a grid a medium"),
-    };
-    let saved = match &args.illumination {
-        Some(path) => Some(Illumination::load(path, &header, &scene.phase)?),
-        None => None,
-    };
     let surfaces = surfaces.as_ref();
+    // Only a run that reads or writes an illumination needs its header (the fingerprints).
+    let header =
+        (args.illumination.is_some() || args.save_illumination.is_some()).then(|| {
+            match (&loaded, &index, &grid_medium) {
+                (FieldFile::Mesh(m), Some(index), _) => twopass::illumination_header(
+                    &TetMedium::new(&m.mesh, &m.field, index, scene.transfer),
+                    &scene,
+                    surfaces,
+                ),
+                (_, _, Some(medium)) => twopass::illumination_header(medium, &scene, surfaces),
+                _ => unreachable!("a mesh has an index, a grid a medium"),
+            }
+        });
+    let t = Instant::now();
+    let saved = match (&args.illumination, &header) {
+        (Some(path), Some(header)) => Some(Illumination::load(path, header, &scene.phase)?),
+        _ => None,
+    };
+    let illumination_read = t.elapsed().as_secs_f64();
     let mut result = match (&loaded, &index, &grid_medium, scene.method) {
         (FieldFile::Mesh(m), Some(index), _, Method::TwoPass) => {
             twopass::run(m, index, &scene, saved, surfaces, &bars)
@@ -859,8 +863,21 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         }
         _ => unreachable!("a mesh has an index, a grid a medium"),
     };
-    if let (Some(path), Some(illumination)) = (&args.save_illumination, &result.illumination) {
-        illumination.save(path, &header)?;
+    match (&args.save_illumination, &result.illumination, &header) {
+        (Some(path), Some(illumination), Some(header)) => illumination.save(path, header)?,
+        (Some(path), None, _) => eprintln!(
+            "meshhaze: warning: {} not written: this scene ran no pass 1 ({})",
+            path.display(),
+            result
+                .report
+                .left_out
+                .iter()
+                .filter(|why| why.starts_with("pass 1"))
+                .cloned()
+                .collect::<Vec<_>>()
+                .join("; ")
+        ),
+        _ => {}
     }
     let exposure = match scene.exposure {
         Some(ev) => Exposure::Ev(ev),
@@ -870,6 +887,7 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     let report = &mut result.report;
     report.timings.load = load_time;
     report.timings.index = index_time;
+    report.timings.illumination_read = illumination_read;
     report.memory.index = index.as_ref().map_or(0, MeshIndex::memory_bytes);
     report.memory.peak_resident = peak_memory_bytes();
     report.exposure_ev = ev;

@@ -203,20 +203,6 @@ fn rendering_needs_an_output_and_renders_a_floor() {
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
     assert_eq!(json["surfaces"]["triangles"], 2);
     assert!(json["energy"]["absorbed_surfaces"].as_f64().unwrap() > 0.0);
-    let out = meshhaze(&[
-        "meshes/dipole.vtk",
-        "meshes/floor.obj",
-        "-o",
-        "x.png",
-        "--illumination",
-        "y.illum",
-    ]);
-    assert_eq!(out.status.code(), Some(1));
-    assert!(
-        text(&out.stderr).contains("does not hold the surfaces"),
-        "{}",
-        text(&out.stderr)
-    );
     let out = meshhaze(&["meshes/dipole.vtk", "--print-scene", "--sun=0,0,-1,2"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let scene = text(&out.stdout);
@@ -326,6 +312,117 @@ fn a_saved_illumination_gives_the_same_image_and_is_refused_for_another_medium()
         text(&out.stderr).contains("checksum mismatch"),
         "{}",
         text(&out.stderr)
+    );
+}
+
+/// A scene with a floor: pass 1's store on the surfaces is saved with the illumination, so a
+/// new view renders from the file alone, and the very same view gives the very same bytes
+/// (an image of many EXR blocks). Other surfaces, or none, are refused, saying so; a scene
+/// with no pass 1 writes no file and says why.
+#[test]
+fn a_saved_illumination_keeps_the_light_on_the_surfaces() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let base = [
+        "meshes/dipole.vtk",
+        "--array",
+        "E_magnitude",
+        "--range",
+        "2,60",
+        "--rays",
+        "20000",
+        "--size",
+        "160x120",
+        "-q",
+    ];
+    let run = |extra: &[&str]| {
+        let mut args: Vec<&str> = base.to_vec();
+        args.extend_from_slice(extra);
+        meshhaze(&args)
+    };
+    let (fresh, illum, reused) = (path("fresh.exr"), path("floor.illum"), path("reused.exr"));
+    let out = run(&[
+        "meshes/floor.obj",
+        "-o",
+        &fresh,
+        "--save-illumination",
+        &illum,
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let report = path("r.json");
+    let out = run(&[
+        "meshes/floor.obj",
+        "-o",
+        &reused,
+        "--illumination",
+        &illum,
+        "--report",
+        &report,
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_eq!(
+        std::fs::read(&fresh).unwrap(),
+        std::fs::read(&reused).unwrap()
+    );
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    let left_out = json["left_out"].to_string();
+    for expected in [
+        "pass 1: illumination read from a file",
+        "surfaces' irradiance store: read with the illumination",
+    ] {
+        assert!(
+            left_out.contains(expected),
+            "{expected:?} not in {left_out}"
+        );
+    }
+    assert_eq!(json["pass1"], serde_json::Value::Null);
+    assert!(json["timings"]["illumination_read"].as_f64().unwrap() > 0.0);
+    // A new view from the file is the one a whole run at that view gives: the floor gets
+    // pass 1's light from the file.
+    let view = ["--camera-position", "3,-3,1.5", "meshes/floor.obj"];
+    let (from_file, whole) = (path("view.exr"), path("view_whole.exr"));
+    let out = run(&[&view[..], &["-o", &from_file, "--illumination", &illum]].concat());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let out = run(&[&view[..], &["-o", &whole]].concat());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert_eq!(
+        std::fs::read(&from_file).unwrap(),
+        std::fs::read(&whole).unwrap()
+    );
+    assert_ne!(
+        std::fs::read(&from_file).unwrap(),
+        std::fs::read(&fresh).unwrap(),
+        "the view did not change"
+    );
+    // Other surfaces (another reflectance), or none: refused, saying what differs.
+    for extra in [
+        &["meshes/floor.obj", "--reflectance", "0.5"][..],
+        &["--sun", "0.8,0.15,-0.55,1"][..],
+    ] {
+        let mut args = extra.to_vec();
+        args.extend_from_slice(&["-o", "x.exr", "--illumination", &illum]);
+        let out = run(&args);
+        assert_eq!(out.status.code(), Some(1), "{extra:?}");
+        let stderr = text(&out.stderr);
+        assert!(stderr.contains("surfaces: "), "{extra:?}: {stderr}");
+    }
+    // No light, no pass 1: no file, and a warning that says why.
+    let none = path("none.illum");
+    let out = run(&[
+        "meshes/floor.obj",
+        "--sun",
+        "0,0,-1,0",
+        "-o",
+        &path("dark.exr"),
+        "--save-illumination",
+        &none,
+    ]);
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    assert!(!Path::new(&none).exists());
+    let stderr = text(&out.stderr);
+    assert!(
+        stderr.contains("not written") && stderr.contains("pass 1: no light power"),
+        "{stderr}"
     );
 }
 

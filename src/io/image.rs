@@ -90,8 +90,11 @@ pub fn write_image(path: &Path, image: &Image, exposure: Exposure) -> Result<Opt
                 (v, v, v)
             });
             let mut buffer = std::io::Cursor::new(Vec::new());
+            // One thread compresses the blocks, so they are written in order: the same image
+            // gives the same bytes (parallel compression writes them as they finish).
             ExrImage::from_channels((image.width, image.height), channels)
                 .write()
+                .non_parallel()
                 .to_buffered(&mut buffer)
                 .map_err(|e| Error::io(path, std::io::Error::other(e)))?;
             write_atomically(path, |out| out.write_all(buffer.get_ref()))?;
@@ -142,5 +145,55 @@ mod tests {
         )
         .unwrap();
         assert_eq!(back.layer_data.channel_data.pixels, image.pixels);
+    }
+
+    /// An image of many blocks is written with its blocks in order, so the file's bytes are
+    /// a function of the image: the offset table that follows the header (attributes
+    /// name\0 type\0 size value, ended by an empty name) increases.
+    #[test]
+    fn an_exr_of_many_blocks_is_written_in_block_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let (width, height) = (300, 200);
+        let image = Image {
+            width,
+            height,
+            pixels: (0..width * height)
+                .map(|i| (i % 97) as f32 * 0.01)
+                .collect(),
+        };
+        let path = dir.path().join("many.exr");
+        write_image(&path, &image, Exposure::Auto).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let mut at = 8;
+        let mut chunks = None;
+        loop {
+            let name_end = at + bytes[at..].iter().position(|&b| b == 0).unwrap();
+            if name_end == at {
+                at += 1;
+                break;
+            }
+            let name = std::str::from_utf8(&bytes[at..name_end]).unwrap();
+            let type_end =
+                name_end + 1 + bytes[name_end + 1..].iter().position(|&b| b == 0).unwrap();
+            let size = i32::from_le_bytes(bytes[type_end + 1..type_end + 5].try_into().unwrap());
+            let value = type_end + 5;
+            if name == "chunkCount" {
+                chunks = Some(i32::from_le_bytes(
+                    bytes[value..value + 4].try_into().unwrap(),
+                ));
+            }
+            at = value + size as usize;
+        }
+        let chunks = chunks.expect("a chunkCount attribute") as usize;
+        assert!(chunks >= 12, "only {chunks} blocks");
+        let offsets: Vec<u64> = (0..chunks)
+            .map(|i| u64::from_le_bytes(bytes[at + 8 * i..at + 8 * i + 8].try_into().unwrap()))
+            .collect();
+        assert!(
+            offsets.windows(2).all(|w| w[0] < w[1]),
+            "blocks out of order: {offsets:?}"
+        );
+        write_image(&dir.path().join("again.exr"), &image, Exposure::Auto).unwrap();
+        assert_eq!(std::fs::read(dir.path().join("again.exr")).unwrap(), bytes);
     }
 }

@@ -3,6 +3,7 @@
 //!   Ls[j][n] = sum_m Phi[m][n] P[j][m] / S_j      (W / (m^2 sr) per unit sigma_s path).
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use super::node_shadows::NodeShadows;
 use super::optical_grid::{CentreFrame, CentreFrames, OpticalGrid};
@@ -21,10 +22,19 @@ pub struct Illumination {
     /// The optical depths from the nodes to the suns and lamps that pass 2 used (saved with
     /// the illumination: they depend only on what its header fixes).
     pub shadows: Option<NodeShadows>,
+    /// The power pass 1 left on the surfaces, per store cell and side
+    /// ([`crate::surface::store::SurfaceStore::power`]), kept with the illumination for the
+    /// same reason.
+    pub surface_power: Option<Vec<f64>>,
 }
 
 impl Illumination {
     /// The store from pass 1's deposits, converted to radiance with the phase matrix.
+    ///
+    /// Cell by cell in parallel (each cell's radiance depends on its own deposits only), and
+    /// in each cell row by row of Phi: the sums over m run in the same order for every n, so
+    /// the loop over n vectorises and reads Phi in memory order; bins that received nothing
+    /// add nothing (each term Phi[m][n] P[m] >= +0, so skipping a zero one changes no bit).
     pub fn new(
         grid: OpticalGrid,
         bins: DirectionBins,
@@ -34,20 +44,28 @@ impl Illumination {
     ) -> Illumination {
         let nb = bins.count();
         let mut radiance = vec![0f32; power.len()];
-        for j in 0..grid.count() {
-            let s = sigma_s_volume[j];
-            if s <= 0.0 {
-                continue;
-            }
-            let p = &power[j * nb..(j + 1) * nb];
-            if p.iter().all(|&x| x == 0.0) {
-                continue;
-            }
-            for n in 0..nb {
-                let sum: f64 = (0..nb).map(|m| phase_matrix[m * nb + n] * p[m]).sum();
-                radiance[j * nb + n] = (sum / s) as f32;
-            }
-        }
+        radiance
+            .par_chunks_mut(nb)
+            .zip(power.par_chunks(nb).zip(&sigma_s_volume))
+            .for_each_init(
+                || vec![0.0; nb],
+                |sums, (out, (p, &s))| {
+                    if s <= 0.0 || p.iter().all(|&x| x == 0.0) {
+                        return;
+                    }
+                    sums.fill(0.0);
+                    for (row, &pm) in phase_matrix.chunks_exact(nb).zip(p) {
+                        if pm != 0.0 {
+                            for (sum, &phi) in sums.iter_mut().zip(row) {
+                                *sum += phi * pm;
+                            }
+                        }
+                    }
+                    for (out, &sum) in out.iter_mut().zip(sums.iter()) {
+                        *out = (sum / s) as f32;
+                    }
+                },
+            );
         Illumination {
             grid,
             bins,
@@ -55,6 +73,7 @@ impl Illumination {
             sigma_s_volume,
             radiance,
             shadows: None,
+            surface_power: None,
         }
     }
 
@@ -167,6 +186,13 @@ pub struct IlluminationHeader {
     #[serde(default)]
     pub estimator: String,
     pub seed: u64,
+    /// Fingerprint of the surfaces ([`crate::surface::SurfaceMeshes::fingerprint`]), empty
+    /// for a scene without them (and in files from before surfaces were saved).
+    #[serde(default)]
+    pub surfaces: String,
+    /// Cells of the surfaces' irradiance store.
+    #[serde(default)]
+    pub surface_cells: u64,
 }
 
 impl IlluminationHeader {
@@ -206,6 +232,14 @@ impl IlluminationHeader {
             format!("{:?}", self.bins),
             format!("{:?}", other.bins),
         );
+        let surfaces = |h: &IlluminationHeader| {
+            if h.surfaces.is_empty() {
+                "none".to_string()
+            } else {
+                format!("{} ({} store cells)", h.surfaces, h.surface_cells)
+            }
+        };
+        check("surfaces", surfaces(self), surfaces(other));
         out
     }
 }
@@ -213,12 +247,15 @@ impl IlluminationHeader {
 const MAGIC: &[u8; 16] = b"MESHHAZE-ILLUM\0\0";
 /// 2: P holds only light that has scattered or bounced before (pass 2 computes the direct
 /// single scattering from suns and lamps), and the node shadows follow S_j.
-const VERSION: u32 = 2;
+/// 3: the surfaces' store follows the node shadows (version 2 files, which have none, are
+/// still read).
+const VERSION: u32 = 3;
 
 impl Illumination {
     /// Writes the pass-1 result: magic, version, a JSON header, P and S_j as little-endian
     /// f64, the node shadows (u32 count of lights, then per light a u64 count and the optical
-    /// depths as f32), and an FNV-1a checksum of all that precedes it; atomically.
+    /// depths as f32), the surfaces' store (u64 count, 0 without surfaces, then the power per
+    /// cell and side as f64), and an FNV-1a checksum of all that precedes it; atomically.
     pub fn save(&self, path: &std::path::Path, header: &IlluminationHeader) -> crate::Result<()> {
         let json = serde_json::to_vec(header).expect("headers serialise");
         let mut bytes = Vec::with_capacity(
@@ -243,6 +280,11 @@ impl Illumination {
                 bytes.extend_from_slice(&v.to_le_bytes());
             }
         }
+        let surface_power = self.surface_power.as_deref().unwrap_or_default();
+        bytes.extend_from_slice(&(surface_power.len() as u64).to_le_bytes());
+        for v in surface_power {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
         let checksum = crate::hash::Fnv1a::default().bytes(&bytes).finish();
         bytes.extend_from_slice(&checksum.to_le_bytes());
         crate::io::write_atomically(path, |out| out.write_all(&bytes))
@@ -262,7 +304,7 @@ impl Illumination {
             return Err(bad(0, "not a meshhaze illumination file".into()));
         }
         let version = u32::from_le_bytes(bytes[16..20].try_into().unwrap());
-        if version != VERSION {
+        if version != VERSION && version != 2 {
             return Err(bad(
                 16,
                 format!(
@@ -323,22 +365,32 @@ impl Illumination {
                 format!("value {i} is negative or not finite"),
             ));
         }
-        let shadows = read_shadows(&body[header_end + store_bytes..], &header.lights)
-            .map_err(|(at, m)| bad(header_end + store_bytes + at, m))?;
+        let shadows_at = header_end + store_bytes;
+        let (shadows, shadows_len) = read_shadows(&body[shadows_at..], &header.lights)
+            .map_err(|(at, m)| bad(shadows_at + at, m))?;
+        let surfaces_at = shadows_at + shadows_len;
+        let expected_surface_values = if version == 2 {
+            None
+        } else {
+            Some(header.surface_cells.saturating_mul(2))
+        };
+        let surface_power = read_surface_power(&body[surfaces_at..], expected_surface_values)
+            .map_err(|(at, m)| bad(surfaces_at + at, m))?;
         let matrix = header.bins.phase_matrix(phase, 3);
         let mut illumination =
             Illumination::new(header.grid, header.bins, power, sigma_s_volume, &matrix);
         illumination.shadows = shadows;
+        illumination.surface_power = surface_power;
         Ok(illumination)
     }
 }
 
-/// The node shadows after S_j: (offset in `bytes`, message) on error. None when the file
-/// holds none (the scene had no sun or lamp, or sigma was 0).
+/// The node shadows after S_j, and the bytes they take: (offset in `bytes`, message) on
+/// error. None when the file holds none (the scene had no sun or lamp, or sigma was 0).
 fn read_shadows(
     bytes: &[u8],
     lights: &[crate::light::Light],
-) -> std::result::Result<Option<NodeShadows>, (usize, String)> {
+) -> std::result::Result<(Option<NodeShadows>, usize), (usize, String)> {
     let count = bytes
         .get(..4)
         .map(|b| u32::from_le_bytes(b.try_into().unwrap()) as usize)
@@ -380,13 +432,57 @@ fn read_shadows(
         depths.push((*light, values));
         at = end;
     }
-    if at != bytes.len() {
+    Ok(((count > 0).then(|| NodeShadows::from_depths(depths)), at))
+}
+
+/// The surfaces' store, the last thing before the checksum: `expected` values (2 per store
+/// cell of the header; 0 for a scene without surfaces), None for a version-2 file, which
+/// ends with the node shadows. (offset in `bytes`, message) on error.
+fn read_surface_power(
+    bytes: &[u8],
+    expected: Option<u64>,
+) -> std::result::Result<Option<Vec<f64>>, (usize, String)> {
+    let Some(expected) = expected else {
+        return match bytes.len() {
+            0 => Ok(None),
+            n => Err((0, format!("{n} bytes after the node shadows"))),
+        };
+    };
+    let count = bytes
+        .get(..8)
+        .map(|b| u64::from_le_bytes(b.try_into().unwrap()))
+        .ok_or((0, "the surfaces' store count is missing".to_string()))?;
+    if count != expected {
         return Err((
-            at,
-            format!("{} bytes after the node shadows", bytes.len() - at),
+            0,
+            format!(
+                "{count} values in the surfaces' store, the header's {} store cells need {expected}",
+                expected / 2
+            ),
         ));
     }
-    Ok((count > 0).then(|| NodeShadows::from_depths(depths)))
+    let values = &bytes[8..];
+    if values.len() as u64 != count.saturating_mul(8) {
+        return Err((
+            8,
+            format!(
+                "the surfaces' store takes {} bytes, {count} values need {}",
+                values.len(),
+                count.saturating_mul(8)
+            ),
+        ));
+    }
+    let power: Vec<f64> = values
+        .chunks_exact(8)
+        .map(|c| f64::from_le_bytes(c.try_into().unwrap()))
+        .collect();
+    if let Some(i) = power.iter().position(|v| !v.is_finite() || *v < 0.0) {
+        return Err((
+            8 + 8 * i,
+            format!("surface value {i} is negative or not finite"),
+        ));
+    }
+    Ok((count > 0).then_some(power))
 }
 
 #[cfg(test)]
@@ -450,6 +546,95 @@ mod tests {
                 "the corner cells were kept only {reused} times"
             );
         }
+    }
+
+    /// A file keeps the surfaces' store bit for bit; a version-2 file (no store section) is
+    /// still read; a store of the wrong length, even with a valid checksum, is refused at
+    /// its byte offset.
+    #[test]
+    fn a_saved_illumination_keeps_the_surfaces_store_and_reads_version_2() {
+        use crate::optics::phase::{Lobe, Phase};
+        let dir = tempfile::tempdir().unwrap();
+        let grid = OpticalGrid::new(
+            Bounds {
+                min: DVec3::ZERO,
+                max: DVec3::ONE,
+            },
+            [2, 2, 2],
+        );
+        let bins = DirectionBins::ONE;
+        let phase = Phase::lobe(Lobe::Isotropic);
+        let matrix = bins.phase_matrix(&phase, 3);
+        let illumination = |surface_power: Option<Vec<f64>>| {
+            let mut i = Illumination::new(grid, bins, vec![1.5; 8], vec![0.25; 8], &matrix);
+            i.surface_power = surface_power;
+            i
+        };
+        let header = |surfaces: &str, surface_cells: u64| IlluminationHeader {
+            meshhaze_version: "test".into(),
+            medium: "0123456789abcdef".into(),
+            sigma: 1.0,
+            kappa: 0.5,
+            phase: "isotropic".into(),
+            lights: Vec::new(),
+            grid,
+            bins,
+            rays: 100,
+            estimator: "track-length".into(),
+            seed: 1,
+            surfaces: surfaces.into(),
+            surface_cells,
+        };
+        let store = vec![0.0, 1.0 / 3.0, 2.5e-300, 7.0, 0.125, 1e12];
+        let path = dir.path().join("floor.illum");
+        let with_floor = header("feedfacecafebeef", 3);
+        illumination(Some(store.clone()))
+            .save(&path, &with_floor)
+            .unwrap();
+        let back = Illumination::load(&path, &with_floor, &phase).unwrap();
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(back.surface_power.as_deref().unwrap()), bits(&store));
+        let refused = Illumination::load(&path, &header("", 0), &phase)
+            .err()
+            .unwrap();
+        assert!(
+            refused
+                .to_string()
+                .contains("surfaces: feedfacecafebeef (3 store cells) (file) vs none"),
+            "{refused}"
+        );
+
+        // The same without surfaces, rewritten as version 2: no store count before the
+        // checksum.
+        let without = header("", 0);
+        illumination(None).save(&path, &without).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let reseal = |mut body: Vec<u8>| {
+            let checksum = crate::hash::Fnv1a::default().bytes(&body).finish();
+            body.extend_from_slice(&checksum.to_le_bytes());
+            body
+        };
+        let mut version_2 = bytes[..bytes.len() - 16].to_vec();
+        version_2[16..20].copy_from_slice(&2u32.to_le_bytes());
+        std::fs::write(&path, reseal(version_2)).unwrap();
+        let back = Illumination::load(&path, &without, &phase).unwrap();
+        assert_eq!((back.power, back.surface_power), (vec![1.5; 8], None));
+
+        // A store count that the header's cells do not need, with a valid checksum.
+        let mut wrong = bytes[..bytes.len() - 16].to_vec();
+        let count_at = wrong.len();
+        wrong.extend_from_slice(&2u64.to_le_bytes());
+        wrong.extend_from_slice(&[0; 16]);
+        std::fs::write(&path, reseal(wrong)).unwrap();
+        let refused = Illumination::load(&path, &without, &phase)
+            .err()
+            .unwrap()
+            .to_string();
+        assert!(
+            refused.contains(&format!("byte {count_at}"))
+                && refused.contains("2 values in the surfaces' store"),
+            "{refused}"
+        );
     }
 
     /// The gathering at one point as it was before the per-ray cache: trilinear weights

@@ -43,8 +43,12 @@ pub struct TwoPassResult {
     pub report: RunReport,
 }
 
-/// What a saved illumination for this scene and field must match.
-pub fn illumination_header(medium: &dyn Medium, scene: &Scene) -> IlluminationHeader {
+/// What a saved illumination for this scene, field and surfaces must match.
+pub fn illumination_header(
+    medium: &dyn Medium,
+    scene: &Scene,
+    surfaces: Option<&Surfaces>,
+) -> IlluminationHeader {
     IlluminationHeader {
         meshhaze_version: env!("CARGO_PKG_VERSION").into(),
         medium: format!("{:016x}", medium.fingerprint()),
@@ -57,7 +61,14 @@ pub fn illumination_header(medium: &dyn Medium, scene: &Scene) -> IlluminationHe
         rays: scene.rays,
         estimator: scene.estimator.name().into(),
         seed: scene.seed,
+        surfaces: surfaces.map_or_else(String::new, |s| format!("{:016x}", s.meshes.fingerprint())),
+        surface_cells: surfaces.map_or(0, |s| surface_store(s, scene).cells() as u64),
     }
+}
+
+/// The empty irradiance store on the surfaces, its cells as fine as the optical grid's.
+fn surface_store(surfaces: &Surfaces, scene: &Scene) -> SurfaceStore {
+    SurfaceStore::new(surfaces, scene.grid.cell_size().min_element())
 }
 
 /// The medium both methods walk, and the run's report begun: over the sub-mesh of non-empty
@@ -190,7 +201,7 @@ pub fn run_medium(
 ) -> TwoPassResult {
     let offset = scene.surface_offset();
     let mut store = surfaces.map(|s| {
-        let store = SurfaceStore::new(s, scene.grid.cell_size().min_element());
+        let store = surface_store(s, scene);
         report.surfaces = Some(SurfaceReport {
             triangles: s.meshes.triangles.len(),
             parts: s
@@ -214,11 +225,21 @@ pub fn run_medium(
     }
     let light_power: f64 = scene.lights.iter().map(|l| l.power(sphere)).sum();
 
-    let mut illumination = if saved.is_some() {
+    let mut illumination = if let Some(mut saved) = saved {
         report
             .left_out
             .push("pass 1: illumination read from a file".into());
-        saved
+        if let Some(power) = saved.surface_power.take() {
+            // The file's header matched these surfaces and their store's cells.
+            store = store.map(|s| {
+                s.with_power(power)
+                    .expect("a saved store matching the header has this store's cells")
+            });
+            report
+                .left_out
+                .push("surfaces' irradiance store: read with the illumination".into());
+        }
+        Some(saved)
     } else if scene.coefficients.sigma == 0.0 && surfaces.is_none() {
         report
             .left_out
@@ -315,6 +336,7 @@ pub fn run_medium(
     // Kept with the illumination, so a saved pass 1 carries them.
     if let Some(illumination) = illumination.as_mut() {
         illumination.shadows = shadows;
+        illumination.surface_power = store.map(|s| s.power().to_vec());
     }
     report.timings.total = start.elapsed().as_secs_f64();
     TwoPassResult {

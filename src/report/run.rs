@@ -19,6 +19,8 @@ pub struct Timings {
     pub density_integrals: f64,
     pub pass1: f64,
     pub radiance_conversion: f64,
+    /// A saved illumination read, checked and converted to radiance (`--illumination`).
+    pub illumination_read: f64,
     pub pass2: f64,
     pub total: f64,
 }

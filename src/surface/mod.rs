@@ -114,6 +114,44 @@ impl SurfaceMeshes {
         self.parts.extend(other.parts);
     }
 
+    /// FNV-1a over everything pass 1 sees of the surfaces: each triangle's vertices, texture
+    /// coordinates and material, each material's reflectance and texture, each texture's
+    /// size and texels (the parts' names are left out: they change no light).
+    pub fn fingerprint(&self) -> u64 {
+        let mut hash = crate::hash::Fnv1a::default();
+        hash.u64(self.triangles.len() as u64);
+        for t in &self.triangles {
+            for v in t.vertices {
+                hash.f64(v.x).f64(v.y).f64(v.z);
+            }
+            match t.uv {
+                Some(uv) => {
+                    hash.u64(1);
+                    for c in uv {
+                        hash.f64(c.x).f64(c.y);
+                    }
+                }
+                None => {
+                    hash.u64(0);
+                }
+            }
+            hash.u64(u64::from(t.material));
+        }
+        hash.u64(self.materials.len() as u64);
+        for m in &self.materials {
+            hash.f64(m.reflectance)
+                .u64(m.texture.map_or(u64::MAX, |i| i as u64));
+        }
+        hash.u64(self.textures.len() as u64);
+        for t in &self.textures {
+            hash.u64(t.width as u64).u64(t.height as u64);
+            for &texel in &t.texels {
+                hash.bytes(&texel.to_le_bytes());
+            }
+        }
+        hash.finish()
+    }
+
     /// Every material's reflectance replaced (`--reflectance`), textures dropped.
     pub fn override_reflectance(&mut self, reflectance: f64) {
         for m in &mut self.materials {

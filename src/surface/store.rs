@@ -49,6 +49,18 @@ impl SurfaceStore {
         self.power.len() / 2
     }
 
+    /// The power per cell and side (W), [2 * cell + side]: what pass 1 deposited, and what
+    /// a saved illumination keeps.
+    pub fn power(&self) -> &[f64] {
+        &self.power
+    }
+
+    /// The store of the same surfaces and cell size with the power a saved illumination
+    /// kept ([`SurfaceStore::power`]); None if its length is not this store's.
+    pub fn with_power(self, power: Vec<f64>) -> Option<SurfaceStore> {
+        (power.len() == self.power.len()).then_some(SurfaceStore { power, ..self })
+    }
+
     /// The cell of a hit, with its row i and column j on the triangle's grid.
     fn locate(&self, hit: &SurfaceHit) -> (usize, u32, u32, u32) {
         let t = hit.triangle as usize;
