@@ -806,7 +806,7 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
     }
     let t = Instant::now();
     let (index, grid_medium) = match &loaded {
-        FieldFile::Mesh(m) => (Some(MeshIndex::build(&m.mesh)), None),
+        FieldFile::Mesh(m) => (Some(MeshIndex::build_deferred(&m.mesh)), None),
         FieldFile::Grid(g) => (
             None,
             Some(GridMedium::new(
@@ -941,7 +941,7 @@ fn converge(args: &ConvergeArgs) -> anyhow::Result<()> {
             "converge studies a tet mesh; a voxel grid is compared with `meshhaze compare`"
         );
     };
-    let index = MeshIndex::build(&loaded.mesh);
+    let index = MeshIndex::build_deferred(&loaded.mesh);
     let bars = Bars {
         quiet: args.scene.quiet,
         bar: Mutex::new(None),
@@ -1387,7 +1387,7 @@ fn compare(args: &CompareArgs) -> anyhow::Result<()> {
     let FieldFile::Mesh(loaded) = loaded else {
         anyhow::bail!("compare renders a tet mesh against grid versions of it; give a mesh");
     };
-    let index = MeshIndex::build(&loaded.mesh);
+    let index = MeshIndex::build_deferred(&loaded.mesh);
     let scene = Scene::resolve(spec, &loaded, surfaces.as_ref().map(Surfaces::bounds))?;
     if scene.method != Method::TwoPass {
         anyhow::bail!("compare uses the two-pass method");

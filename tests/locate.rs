@@ -163,3 +163,58 @@ fn interleaved_location_finds_what_single_queries_find() {
         }
     }
 }
+
+/// A deferred index (the tet BVH left for the first query that needs it) finds what the
+/// eager one finds. A point outside the bounds of the nodes that tets use is refused
+/// without the BVH, even inside the bounds of all nodes (a sub-mesh keeps its mesh's
+/// nodes); a point in the hole, where the walk meets the boundary, builds it; so do many
+/// threads asking at once, each getting the eager answer.
+#[test]
+fn a_deferred_bvh_is_built_by_the_first_query_that_needs_it() {
+    use rayon::prelude::*;
+    let (mut nodes, tets) = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 5).hole().build();
+    nodes.push(DVec3::splat(3.0)); // a node no tet uses
+    let mesh = TetMesh::new(nodes, tets).unwrap();
+    let eager = MeshIndex::build(&mesh);
+    assert!(eager.locator.bvh_built());
+    let deferred = MeshIndex::build_deferred(&mesh);
+    assert!(!deferred.locator.bvh_built());
+    assert!(deferred.memory_bytes() < eager.memory_bytes());
+    for p in [
+        DVec3::splat(2.0),
+        DVec3::new(0.5, 0.5, 1.5),
+        DVec3::splat(-0.01),
+    ] {
+        assert_eq!(deferred.locate(&mesh, p), None, "{p}");
+    }
+    assert!(
+        !deferred.locator.bvh_built(),
+        "refusals outside needed the BVH"
+    );
+    // The hole is the middle cube's tets of the lattice: its centre is inside the bounds.
+    let hole = DVec3::splat(0.5);
+    assert_eq!(eager.locate(&mesh, hole), None);
+    assert_eq!(deferred.locate(&mesh, hole), None);
+    assert!(
+        deferred.locator.bvh_built(),
+        "the walk met the hole's boundary"
+    );
+    assert_eq!(deferred.memory_bytes(), eager.memory_bytes());
+
+    let mut rng = StdRng::seed_from_u64(8);
+    let grown = meshhaze::geometry::Bounds {
+        min: DVec3::splat(-0.1),
+        max: DVec3::splat(1.1),
+    };
+    let points: Vec<DVec3> = (0..20_000)
+        .map(|_| random_point_in(&mut rng, &grown))
+        .collect();
+    let concurrent = MeshIndex::build_deferred(&mesh);
+    let found: Vec<Option<u32>> = points
+        .par_iter()
+        .map(|&p| concurrent.locate(&mesh, p))
+        .collect();
+    let expected: Vec<Option<u32>> = points.iter().map(|&p| eager.locate(&mesh, p)).collect();
+    assert_eq!(found, expected);
+    assert!(found.iter().any(Option::is_none) && found.iter().any(Option::is_some));
+}

@@ -8,7 +8,9 @@
 //!   a non-convex mesh in between), an empty grid cell or [`MAX_WALK`] steps hands p to the
 //!   BVH (obvhs BVH2, PLOC, over the tets' padded boxes), whose answer is exact too. Either
 //!   way the tet returned contains p; which of several tets sharing a face is returned may
-//!   differ between the two.
+//!   differ between the two. The BVH may be built on the first query that needs it
+//!   ([`TetLocator::build_deferred`]): renders whose rays all start outside the mesh or in a
+//!   known tet never do, and a point outside the mesh's bounds needs no BVH to be refused.
 //! - A caller whose queries come close together (a grid's voxels along a row) may start the
 //!   walk at the previous answer instead ([`TetLocator::locate_near`]).
 //!
@@ -17,6 +19,7 @@
 //! inclusive, so a point on a face, edge or vertex inside the mesh is always found (in one
 //! of the tets that share it). Degenerate tets are left out: they hold no volume.
 
+use std::sync::OnceLock;
 use std::time::Duration;
 
 use glam::DVec3;
@@ -25,7 +28,7 @@ use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::builder::build_bvh2;
 
 use super::frame::Frame;
-use crate::geometry::{orient3d, orient3d_filtered};
+use crate::geometry::{Bounds, orient3d, orient3d_filtered};
 use crate::mesh::TetMesh;
 
 /// Exact inclusive containment of p in tet t.
@@ -111,11 +114,39 @@ struct Lane {
 
 /// A grid of seed tets (jump) and a BVH over the non-degenerate tets of a mesh.
 pub struct TetLocator {
+    /// Built at once or by the first query that needs it, from the mesh the queries give.
+    bvh: OnceLock<TetBvh>,
+    frame: Frame,
+    /// The bounds of the nodes that tets use (a sub-mesh keeps all the nodes of its mesh):
+    /// no tet holds a point outside them.
+    bounds: Bounds,
+    seeds: SeedGrid,
+}
+
+/// The BVH over a mesh's non-degenerate tets (obvhs BVH2, PLOC, over their padded boxes).
+struct TetBvh {
     bvh: Bvh2,
     /// Tet of each BVH primitive.
     tets: Vec<u32>,
-    frame: Frame,
-    seeds: SeedGrid,
+}
+
+impl TetBvh {
+    /// Single-threaded (obvhs without its `parallel` feature, no rayon here): a rayon worker
+    /// may build it inside `OnceLock::get_or_init`, where a nested parallel job could steal
+    /// work that waits on the same lock.
+    fn build(mesh: &TetMesh, frame: &Frame) -> TetBvh {
+        let degenerate = mesh.degenerate_tets();
+        let tets: Vec<u32> = (0..mesh.tet_count() as u32)
+            .filter(|t| degenerate.binary_search(t).is_err())
+            .collect();
+        let aabbs: Vec<_> = tets
+            .iter()
+            .map(|&t| frame.aabb(&mesh.tet_points(t)))
+            .collect();
+        let mut build_time = Duration::ZERO;
+        let bvh = build_bvh2(&aabbs, BvhBuildParams::fast_build(), &mut build_time);
+        TetBvh { bvh, tets }
+    }
 }
 
 /// A uniform grid over the mesh's bounds with, per cell, a tet whose centroid lies in it
@@ -190,25 +221,31 @@ impl SeedGrid {
 }
 
 impl TetLocator {
+    /// The seed grid and the BVH, both built now.
     pub fn build(mesh: &TetMesh) -> TetLocator {
-        let frame = Frame::new(mesh.bounds());
-        let degenerate = mesh.degenerate_tets();
-        let tets: Vec<u32> = (0..mesh.tet_count() as u32)
-            .filter(|t| degenerate.binary_search(t).is_err())
-            .collect();
-        let aabbs: Vec<_> = tets
-            .iter()
-            .map(|&t| frame.aabb(&mesh.tet_points(t)))
-            .collect();
-        let mut build_time = Duration::ZERO;
-        let bvh = build_bvh2(&aabbs, BvhBuildParams::fast_build(), &mut build_time);
-        let seeds = SeedGrid::build(mesh);
+        let locator = TetLocator::build_deferred(mesh);
+        locator.tet_bvh(mesh);
+        locator
+    }
+
+    /// The seed grid now, the BVH on the first query that needs it (a point inside the
+    /// mesh's bounds that no walk placed). Every query must then pass this same mesh.
+    pub fn build_deferred(mesh: &TetMesh) -> TetLocator {
         TetLocator {
-            bvh,
-            tets,
-            frame,
-            seeds,
+            bvh: OnceLock::new(),
+            frame: Frame::new(mesh.bounds()),
+            bounds: Bounds::from_points(mesh.tets().flatten().map(|n| &mesh.nodes()[n as usize])),
+            seeds: SeedGrid::build(mesh),
         }
+    }
+
+    /// Whether the BVH has been built (a deferred one may never be).
+    pub fn bvh_built(&self) -> bool {
+        self.bvh.get().is_some()
+    }
+
+    fn tet_bvh(&self, mesh: &TetMesh) -> &TetBvh {
+        self.bvh.get_or_init(|| TetBvh::build(mesh, &self.frame))
     }
 
     /// The walk from tet `start` to a non-degenerate tet containing p, or None (the
@@ -225,16 +262,21 @@ impl TetLocator {
         None
     }
 
-    /// Calls `visit` with every tet whose box contains p until it returns false.
-    fn candidates(&self, p: DVec3, mut visit: impl FnMut(u32) -> bool) {
-        if self.tets.is_empty() {
+    /// Calls `visit` with every tet whose box contains p until it returns false; none for a
+    /// p outside the nodes' bounds (no tet can hold it), without the BVH.
+    fn candidates(&self, mesh: &TetMesh, p: DVec3, mut visit: impl FnMut(u32) -> bool) {
+        if !self.bounds.contains(p) {
             return;
         }
-        self.bvh.point_traverse(self.frame.local(p), |bvh, node| {
+        let TetBvh { bvh, tets } = self.tet_bvh(mesh);
+        if tets.is_empty() {
+            return;
+        }
+        bvh.point_traverse(self.frame.local(p), |bvh, node| {
             let node = &bvh.nodes[node as usize];
             (node.first_index..node.first_index + node.prim_count).all(|i| {
                 let prim = bvh.primitive_indices[i as usize];
-                visit(self.tets[prim as usize])
+                visit(tets[prim as usize])
             })
         });
     }
@@ -327,7 +369,7 @@ impl TetLocator {
     /// A tet containing p found by the BVH (exact, inclusive), None outside the mesh.
     fn locate_in_bvh(&self, mesh: &TetMesh, p: DVec3) -> Option<u32> {
         let mut found = None;
-        self.candidates(p, |t| {
+        self.candidates(mesh, p, |t| {
             if tet_contains(mesh, t, p) {
                 found = Some(t);
                 false
@@ -341,7 +383,7 @@ impl TetLocator {
     /// Every tet that contains p (several when p is on a shared face, edge or vertex).
     pub fn locate_all(&self, mesh: &TetMesh, p: DVec3, out: &mut Vec<u32>) {
         out.clear();
-        self.candidates(p, |t| {
+        self.candidates(mesh, p, |t| {
             if tet_contains(mesh, t, p) {
                 out.push(t);
             }
@@ -349,11 +391,14 @@ impl TetLocator {
         });
     }
 
+    /// Bytes of the seed grid and of the BVH if built.
     pub fn memory_bytes(&self) -> usize {
-        self.bvh.nodes.capacity() * std::mem::size_of::<obvhs::bvh2::node::Bvh2Node>()
-            + self.bvh.primitive_indices.capacity() * 4
-            + self.tets.capacity() * 4
-            + self.seeds.memory_bytes()
+        let bvh = self.bvh.get().map_or(0, |TetBvh { bvh, tets }| {
+            bvh.nodes.capacity() * std::mem::size_of::<obvhs::bvh2::node::Bvh2Node>()
+                + bvh.primitive_indices.capacity() * 4
+                + tets.capacity() * 4
+        });
+        bvh + self.seeds.memory_bytes()
     }
 }
 

@@ -24,9 +24,21 @@ pub struct MeshIndex {
 }
 
 impl MeshIndex {
+    /// Both BVHs and the seed grid, built now.
     pub fn build(mesh: &TetMesh) -> MeshIndex {
+        MeshIndex::build_with(mesh, TetLocator::build)
+    }
+
+    /// The boundary BVH and the seed grid now, the tet BVH when a point location first needs
+    /// it ([`TetLocator::build_deferred`]): a render whose rays start outside the mesh or in
+    /// known tets never builds it. `build_time` is then that of the rest.
+    pub fn build_deferred(mesh: &TetMesh) -> MeshIndex {
+        MeshIndex::build_with(mesh, TetLocator::build_deferred)
+    }
+
+    fn build_with(mesh: &TetMesh, locator: fn(&TetMesh) -> TetLocator) -> MeshIndex {
         let start = Instant::now();
-        let locator = TetLocator::build(mesh);
+        let locator = locator(mesh);
         let boundary = BoundaryIndex::build(mesh);
         MeshIndex {
             locator,

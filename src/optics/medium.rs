@@ -297,6 +297,11 @@ impl TetMedium<'_> {
     pub fn mesh(&self) -> &TetMesh {
         self.walker.mesh
     }
+
+    /// The index the walks use.
+    pub fn index(&self) -> &MeshIndex {
+        self.walker.index
+    }
 }
 
 impl Medium for TetMedium<'_> {

@@ -85,7 +85,7 @@ fn walked_medium<'a>(
     let start = Instant::now();
     *storage =
         occupied_submesh(&loaded.mesh, &loaded.field, &scene.transfer).map(|(mesh, field)| {
-            let index = MeshIndex::build(&mesh);
+            let index = MeshIndex::build_deferred(&mesh);
             (mesh, index, field)
         });
     let stored: &'a Option<(TetMesh, MeshIndex, NodalField)> = storage;
@@ -116,7 +116,23 @@ pub fn run_pathtrace(
     let start = Instant::now();
     let mut skip = None;
     let (medium, report) = walked_medium(loaded, index, scene, &mut skip);
-    pathtrace_medium(&medium, scene, surfaces, progress, report, start)
+    let mut result = pathtrace_medium(&medium, scene, surfaces, progress, report, start);
+    note_index(loaded, &medium, &mut result.report);
+    result
+}
+
+/// What the walked mesh's index came to: the sub-mesh's memory with its tet BVH if a point
+/// location built it, and a note where none did (see [`MeshIndex::build_deferred`]).
+fn note_index(loaded: &FieldMesh, medium: &TetMedium, report: &mut RunReport) {
+    let (mesh, index) = (medium.mesh(), medium.index());
+    if !std::ptr::eq(mesh, &loaded.mesh) {
+        report.memory.empty_space_skipping = mesh.memory_bytes() + index.memory_bytes();
+    }
+    if !index.locator.bvh_built() {
+        report.left_out.push(
+            "tet BVH: not built (every walk started outside the mesh or in a known tet)".into(),
+        );
+    }
 }
 
 /// The path tracer through any medium; `report` and `start` carry what came before.
@@ -181,9 +197,11 @@ pub fn run(
     } else {
         scene.sphere
     };
-    run_medium(
+    let mut result = run_medium(
         &medium, scene, sphere, saved, surfaces, progress, report, start,
-    )
+    );
+    note_index(loaded, &medium, &mut result.report);
+    result
 }
 
 /// The two passes through any medium, with photons aimed at `sphere`; `report` and `start`
