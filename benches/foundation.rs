@@ -13,6 +13,7 @@ use std::time::Duration;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use glam::DVec3;
 use meshhaze::accel::{MeshIndex, TetWalker};
+use meshhaze::camera::Camera;
 use meshhaze::io::{ArraySpec, FieldMesh, vtk_legacy};
 use meshhaze::mesh::TetMesh;
 use rand::SeedableRng;
@@ -111,14 +112,39 @@ fn foundation(c: &mut Criterion) {
     });
     group.finish();
 
+    // The rays pass 2 walks: BENCHMARK.md's camera, 256x256 pixel centres in row order, so
+    // that one ray's tets are in cache for the next (the rays above are scattered).
+    let camera = Camera {
+        position: [0.0, -4.5, 1.2],
+        focal_point: [0.0, 0.0, -0.2],
+        view_up: [0.0, 0.0, 1.0],
+        view_angle: 35.0,
+        width: 256,
+        height: 256,
+    };
+    let camera_rays: Vec<_> = (0..camera.height)
+        .flat_map(|y| (0..camera.width).map(move |x| (x, y)))
+        .map(|(x, y)| camera.ray(x as f64 + 0.5, y as f64 + 0.5))
+        .collect();
+    let camera_crossings = common::tet_crossings(&walker, &camera_rays);
+    let mut group = c.benchmark_group("camera_rows_1m_tets");
+    group.sample_size(10);
+    group.throughput(Throughput::Elements(camera_crossings));
+    group.bench_function("walk_tet_crossings", |b| {
+        b.iter(|| common::walk_all(&walker, &camera_rays))
+    });
+    group.finish();
+
     let per_tet = |bytes: usize| bytes as f64 / n_tets as f64;
     println!(
-        "memory per tet: mesh + adjacency {:.1} B, BVHs {:.1} B, field {:.1} B; {} crossings for {} rays",
+        "memory per tet: mesh + adjacency {:.1} B, BVHs {:.1} B, field {:.1} B; {} crossings for {} rays, {} for {} camera rays",
         per_tet(mesh.memory_bytes()),
         per_tet(index.memory_bytes()),
         per_tet(values.len() * 8),
         crossings,
-        rays.len()
+        rays.len(),
+        camera_crossings,
+        camera_rays.len()
     );
 }
 

@@ -381,12 +381,18 @@ impl Walk<'_> {
         // The slot holding `node` if exactly one does (one comparison per slot, no search);
         // 4 or more, or a slot that does not hold it, when none or several do, except for a
         // node held in slot 0 and one other, which gives the other (see below).
+        // (Written out, not as array maps: LLVM left `map` out of line here, a call per step.)
         let slot_holding = |node: u32| {
-            let held = view.corner.map(|c| c.node == node);
-            usize::from(held[1]) + 2 * usize::from(held[2]) + 3 * usize::from(held[3])
+            usize::from(view.corner[1].node == node)
+                + 2 * usize::from(view.corner[2].node == node)
+                + 3 * usize::from(view.corner[3].node == node)
         };
         let face = FACE_VERTICES[entry_face as usize];
-        let shared = face.map(|k| slot_holding(nodes[k]));
+        let shared = [
+            slot_holding(nodes[face[0]]),
+            slot_holding(nodes[face[1]]),
+            slot_holding(nodes[face[2]]),
+        ];
         let found = (0..3).all(|i| {
             view.corner
                 .get(shared[i])
