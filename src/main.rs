@@ -831,12 +831,14 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
                 _ => unreachable!("a mesh has an index, a grid a medium"),
             }
         });
-    let t = Instant::now();
-    let saved = match (&args.illumination, &header) {
-        (Some(path), Some(header)) => Some(Illumination::load(path, header, &scene.phase)?),
-        _ => None,
+    let (saved, illumination_read) = match (&args.illumination, &header) {
+        (Some(path), Some(header)) => {
+            let t = Instant::now();
+            let saved = Illumination::load(path, header, &scene.phase)?;
+            (Some(saved), t.elapsed().as_secs_f64())
+        }
+        _ => (None, 0.0),
     };
-    let illumination_read = t.elapsed().as_secs_f64();
     let mut result = match (&loaded, &index, &grid_medium, scene.method) {
         (FieldFile::Mesh(m), Some(index), _, Method::TwoPass) => {
             twopass::run(m, index, &scene, saved, surfaces, &bars)
@@ -868,14 +870,7 @@ fn render(args: &RenderArgs) -> anyhow::Result<()> {
         (Some(path), None, _) => eprintln!(
             "meshhaze: warning: {} not written: this scene ran no pass 1 ({})",
             path.display(),
-            result
-                .report
-                .left_out
-                .iter()
-                .filter(|why| why.starts_with("pass 1"))
-                .cloned()
-                .collect::<Vec<_>>()
-                .join("; ")
+            result.pass1_skipped.unwrap_or("none was needed")
         ),
         _ => {}
     }
@@ -941,7 +936,7 @@ fn converge(args: &ConvergeArgs) -> anyhow::Result<()> {
             "converge studies a tet mesh; a voxel grid is compared with `meshhaze compare`"
         );
     };
-    let index = MeshIndex::build_deferred(&loaded.mesh);
+    let index = MeshIndex::build(&loaded.mesh);
     let bars = Bars {
         quiet: args.scene.quiet,
         bar: Mutex::new(None),
@@ -1387,7 +1382,7 @@ fn compare(args: &CompareArgs) -> anyhow::Result<()> {
     let FieldFile::Mesh(loaded) = loaded else {
         anyhow::bail!("compare renders a tet mesh against grid versions of it; give a mesh");
     };
-    let index = MeshIndex::build_deferred(&loaded.mesh);
+    let index = MeshIndex::build(&loaded.mesh);
     let scene = Scene::resolve(spec, &loaded, surfaces.as_ref().map(Surfaces::bounds))?;
     if scene.method != Method::TwoPass {
         anyhow::bail!("compare uses the two-pass method");

@@ -423,7 +423,7 @@ fn a_saved_illumination_keeps_the_light_on_the_surfaces() {
     assert!(!Path::new(&none).exists());
     let stderr = text(&out.stderr);
     assert!(
-        stderr.contains("not written") && stderr.contains("pass 1: no light power"),
+        stderr.contains("not written: this scene ran no pass 1 (no light power"),
         "{stderr}"
     );
 }

@@ -191,7 +191,7 @@ fn a_deferred_bvh_is_built_by_the_first_query_that_needs_it() {
         !deferred.locator.bvh_built(),
         "refusals outside needed the BVH"
     );
-    // The hole is the middle cube's tets of the lattice: its centre is inside the bounds.
+    // The hole is the lattice's middle 2 x 2 x 2 cubes: its centre is inside the bounds.
     let hole = DVec3::splat(0.5);
     assert_eq!(eager.locate(&mesh, hole), None);
     assert_eq!(deferred.locate(&mesh, hole), None);

@@ -9,8 +9,9 @@
 //!   BVH (obvhs BVH2, PLOC, over the tets' padded boxes), whose answer is exact too. Either
 //!   way the tet returned contains p; which of several tets sharing a face is returned may
 //!   differ between the two. The BVH may be built on the first query that needs it
-//!   ([`TetLocator::build_deferred`]): renders whose rays all start outside the mesh or in a
-//!   known tet never do, and a point outside the mesh's bounds needs no BVH to be refused.
+//!   ([`TetLocator::build_deferred`]): a point outside the bounds of the nodes that tets use
+//!   is refused without it, so renders whose walks all start outside those bounds or in a
+//!   known tet never build it.
 //! - A caller whose queries come close together (a grid's voxels along a row) may start the
 //!   walk at the previous answer instead ([`TetLocator::locate_near`]).
 //!
@@ -20,7 +21,7 @@
 //! of the tets that share it). Degenerate tets are left out: they hold no volume.
 
 use std::sync::OnceLock;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use glam::DVec3;
 use obvhs::BvhBuildParams;
@@ -121,6 +122,8 @@ pub struct TetLocator {
     /// no tet holds a point outside them.
     bounds: Bounds,
     seeds: SeedGrid,
+    /// The mesh's tets and nodes, to check that queries pass the mesh it was built for.
+    counts: (usize, usize),
 }
 
 /// The BVH over a mesh's non-degenerate tets (obvhs BVH2, PLOC, over their padded boxes).
@@ -128,6 +131,7 @@ struct TetBvh {
     bvh: Bvh2,
     /// Tet of each BVH primitive.
     tets: Vec<u32>,
+    build_time: Duration,
 }
 
 impl TetBvh {
@@ -135,6 +139,7 @@ impl TetBvh {
     /// may build it inside `OnceLock::get_or_init`, where a nested parallel job could steal
     /// work that waits on the same lock.
     fn build(mesh: &TetMesh, frame: &Frame) -> TetBvh {
+        let start = Instant::now();
         let degenerate = mesh.degenerate_tets();
         let tets: Vec<u32> = (0..mesh.tet_count() as u32)
             .filter(|t| degenerate.binary_search(t).is_err())
@@ -145,7 +150,11 @@ impl TetBvh {
             .collect();
         let mut build_time = Duration::ZERO;
         let bvh = build_bvh2(&aabbs, BvhBuildParams::fast_build(), &mut build_time);
-        TetBvh { bvh, tets }
+        TetBvh {
+            bvh,
+            tets,
+            build_time: start.elapsed(),
+        }
     }
 }
 
@@ -236,6 +245,7 @@ impl TetLocator {
             frame: Frame::new(mesh.bounds()),
             bounds: Bounds::from_points(mesh.tets().flatten().map(|n| &mesh.nodes()[n as usize])),
             seeds: SeedGrid::build(mesh),
+            counts: (mesh.tet_count(), mesh.nodes().len()),
         }
     }
 
@@ -244,7 +254,17 @@ impl TetLocator {
         self.bvh.get().is_some()
     }
 
+    /// How long the BVH took to build, if it has been.
+    pub fn bvh_build_time(&self) -> Option<Duration> {
+        self.bvh.get().map(|b| b.build_time)
+    }
+
     fn tet_bvh(&self, mesh: &TetMesh) -> &TetBvh {
+        debug_assert_eq!(
+            (mesh.tet_count(), mesh.nodes().len()),
+            self.counts,
+            "a query on another mesh than the locator's"
+        );
         self.bvh.get_or_init(|| TetBvh::build(mesh, &self.frame))
     }
 
@@ -268,7 +288,7 @@ impl TetLocator {
         if !self.bounds.contains(p) {
             return;
         }
-        let TetBvh { bvh, tets } = self.tet_bvh(mesh);
+        let TetBvh { bvh, tets, .. } = self.tet_bvh(mesh);
         if tets.is_empty() {
             return;
         }
@@ -393,7 +413,7 @@ impl TetLocator {
 
     /// Bytes of the seed grid and of the BVH if built.
     pub fn memory_bytes(&self) -> usize {
-        let bvh = self.bvh.get().map_or(0, |TetBvh { bvh, tets }| {
+        let bvh = self.bvh.get().map_or(0, |TetBvh { bvh, tets, .. }| {
             bvh.nodes.capacity() * std::mem::size_of::<obvhs::bvh2::node::Bvh2Node>()
                 + bvh.primitive_indices.capacity() * 4
                 + tets.capacity() * 4

@@ -30,8 +30,9 @@ impl MeshIndex {
     }
 
     /// The boundary BVH and the seed grid now, the tet BVH when a point location first needs
-    /// it ([`TetLocator::build_deferred`]): a render whose rays start outside the mesh or in
-    /// known tets never builds it. `build_time` is then that of the rest.
+    /// it ([`TetLocator::build_deferred`]): a render whose walks all start outside the bounds
+    /// of the nodes that tets use, or in known tets, never builds it. `build_time` is then
+    /// that of the rest (the tet BVH's: [`TetLocator::bvh_build_time`]).
     pub fn build_deferred(mesh: &TetMesh) -> MeshIndex {
         MeshIndex::build_with(mesh, TetLocator::build_deferred)
     }

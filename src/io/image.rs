@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-use exr::prelude::{Image as ExrImage, SpecificChannels, Vec2, WritableImage};
+use exr::prelude::{Encoding, Image as ExrImage, LineOrder, SpecificChannels, Vec2, WritableImage};
 
 use super::write_atomically;
 use crate::error::{Error, Result};
@@ -90,11 +90,15 @@ pub fn write_image(path: &Path, image: &Image, exposure: Exposure) -> Result<Opt
                 (v, v, v)
             });
             let mut buffer = std::io::Cursor::new(Vec::new());
-            // One thread compresses the blocks, so they are written in order: the same image
-            // gives the same bytes (parallel compression writes them as they finish).
-            ExrImage::from_channels((image.width, image.height), channels)
+            // Blocks in increasing order (exr sorts what its threads compress): the same image
+            // gives the same bytes. With the default unspecified order they were written as
+            // the threads finished them.
+            let encoding = Encoding {
+                line_order: LineOrder::Increasing,
+                ..Encoding::FAST_LOSSLESS
+            };
+            ExrImage::from_encoded_channels((image.width, image.height), encoding, channels)
                 .write()
-                .non_parallel()
                 .to_buffered(&mut buffer)
                 .map_err(|e| Error::io(path, std::io::Error::other(e)))?;
             write_atomically(path, |out| out.write_all(buffer.get_ref()))?;
@@ -148,8 +152,9 @@ mod tests {
     }
 
     /// An image of many blocks is written with its blocks in order, so the file's bytes are
-    /// a function of the image: the offset table that follows the header (attributes
-    /// name\0 type\0 size value, ended by an empty name) increases.
+    /// a function of the image: the header says increasing order (lineOrder 0) and the
+    /// offset table that follows it (attributes name\0 type\0 size value, ended by an empty
+    /// name) increases.
     #[test]
     fn an_exr_of_many_blocks_is_written_in_block_order() {
         let dir = tempfile::tempdir().unwrap();
@@ -165,7 +170,7 @@ mod tests {
         write_image(&path, &image, Exposure::Auto).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         let mut at = 8;
-        let mut chunks = None;
+        let (mut chunks, mut line_order) = (None, None);
         loop {
             let name_end = at + bytes[at..].iter().position(|&b| b == 0).unwrap();
             if name_end == at {
@@ -182,8 +187,12 @@ mod tests {
                     bytes[value..value + 4].try_into().unwrap(),
                 ));
             }
+            if name == "lineOrder" {
+                line_order = Some(bytes[value]);
+            }
             at = value + size as usize;
         }
+        assert_eq!(line_order, Some(0), "not INCREASING_Y");
         let chunks = chunks.expect("a chunkCount attribute") as usize;
         assert!(chunks >= 12, "only {chunks} blocks");
         let offsets: Vec<u64> = (0..chunks)

@@ -5,6 +5,7 @@
 use std::f64::consts::PI;
 
 use glam::DVec3;
+use rayon::prelude::*;
 
 use super::phase::Phase;
 
@@ -96,24 +97,24 @@ impl DirectionBins {
                     .collect()
             })
             .collect();
+        // Rows in parallel: each is computed and scaled on its own, so the bits do not
+        // depend on the threads.
         let mut matrix = vec![0.0; n * n];
-        for m in 0..n {
-            for k in 0..n {
+        matrix.par_chunks_mut(n).enumerate().for_each(|(m, row)| {
+            for (k, entry) in row.iter_mut().enumerate() {
                 let mut sum = 0.0;
                 for a in &points[m] {
                     for b in &points[k] {
                         sum += phase.value(a.dot(*b));
                     }
                 }
-                matrix[m * n + k] = sum / (q * q * q * q) as f64;
+                *entry = sum / (q * q * q * q) as f64;
             }
-            let row: f64 = matrix[m * n..(m + 1) * n].iter().sum::<f64>() * self.solid_angle();
-            if row > 0.0 {
-                matrix[m * n..(m + 1) * n]
-                    .iter_mut()
-                    .for_each(|v| *v /= row);
+            let total: f64 = row.iter().sum::<f64>() * self.solid_angle();
+            if total > 0.0 {
+                row.iter_mut().for_each(|v| *v /= total);
             }
-        }
+        });
         matrix
     }
 

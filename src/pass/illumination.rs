@@ -23,8 +23,8 @@ pub struct Illumination {
     /// the illumination: they depend only on what its header fixes).
     pub shadows: Option<NodeShadows>,
     /// The power pass 1 left on the surfaces, per store cell and side
-    /// ([`crate::surface::store::SurfaceStore::power`]), kept with the illumination for the
-    /// same reason.
+    /// ([`crate::surface::store::SurfaceStore::into_power`]), kept with the illumination for
+    /// the same reason.
     pub surface_power: Option<Vec<f64>>,
 }
 
@@ -233,7 +233,7 @@ impl IlluminationHeader {
             format!("{:?}", other.bins),
         );
         let surfaces = |h: &IlluminationHeader| {
-            if h.surfaces.is_empty() {
+            if h.surfaces.is_empty() && h.surface_cells == 0 {
                 "none".to_string()
             } else {
                 format!("{} ({} store cells)", h.surfaces, h.surface_cells)
@@ -308,7 +308,7 @@ impl Illumination {
             return Err(bad(
                 16,
                 format!(
-                    "illumination format version {version}; this meshhaze reads version {VERSION}"
+                    "illumination format version {version}; this meshhaze reads versions 2 and {VERSION}"
                 ),
             ));
         }
@@ -548,9 +548,10 @@ mod tests {
         }
     }
 
-    /// A file keeps the surfaces' store bit for bit; a version-2 file (no store section) is
-    /// still read; a store of the wrong length, even with a valid checksum, is refused at
-    /// its byte offset.
+    /// A file keeps the surfaces' store bit for bit; a version-2 file (a header without the
+    /// surfaces' entries, no store section) is still read; a store count the header does not
+    /// need, a store cut short and a negative value are refused at their byte offsets, even
+    /// with a valid checksum.
     #[test]
     fn a_saved_illumination_keeps_the_surfaces_store_and_reads_version_2() {
         use crate::optics::phase::{Lobe, Phase};
@@ -604,18 +605,49 @@ mod tests {
             "{refused}"
         );
 
-        // The same without surfaces, rewritten as version 2: no store count before the
-        // checksum.
-        let without = header("", 0);
-        illumination(None).save(&path, &without).unwrap();
-        let bytes = std::fs::read(&path).unwrap();
         let reseal = |mut body: Vec<u8>| {
             let checksum = crate::hash::Fnv1a::default().bytes(&body).finish();
             body.extend_from_slice(&checksum.to_le_bytes());
             body
         };
-        let mut version_2 = bytes[..bytes.len() - 16].to_vec();
-        version_2[16..20].copy_from_slice(&2u32.to_le_bytes());
+        let refused_at = |body: Vec<u8>, at: usize, says: &str| {
+            std::fs::write(&path, reseal(body)).unwrap();
+            let message = Illumination::load(&path, &with_floor, &phase)
+                .err()
+                .unwrap()
+                .to_string();
+            assert!(
+                message.contains(&format!("byte {at}")) && message.contains(says),
+                "{message}"
+            );
+        };
+        let bytes = std::fs::read(&path).unwrap();
+        let store_at = bytes.len() - 8 - 8 * store.len();
+        refused_at(
+            bytes[..bytes.len() - 16].to_vec(),
+            store_at,
+            "the surfaces' store takes 40 bytes, 6 values need 48",
+        );
+        let mut negative = bytes[..bytes.len() - 8].to_vec();
+        negative[store_at + 8 * 3..store_at + 8 * 4].copy_from_slice(&(-1.0f64).to_le_bytes());
+        refused_at(negative, store_at + 8 * 3, "surface value 3 is negative");
+
+        // The same without surfaces as version 2 wrote it: a header without the surfaces'
+        // entries, and no store count before the checksum.
+        let without = header("", 0);
+        illumination(None).save(&path, &without).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let header_len = u32::from_le_bytes(bytes[20..24].try_into().unwrap()) as usize;
+        let mut json: serde_json::Value =
+            serde_json::from_slice(&bytes[24..24 + header_len]).unwrap();
+        let entries = json.as_object_mut().unwrap();
+        assert!(entries.remove("surfaces").is_some() && entries.remove("surface_cells").is_some());
+        let json = serde_json::to_vec(&json).unwrap();
+        let mut version_2 = bytes[..16].to_vec();
+        version_2.extend_from_slice(&2u32.to_le_bytes());
+        version_2.extend_from_slice(&(json.len() as u32).to_le_bytes());
+        version_2.extend_from_slice(&json);
+        version_2.extend_from_slice(&bytes[24 + header_len..bytes.len() - 16]);
         std::fs::write(&path, reseal(version_2)).unwrap();
         let back = Illumination::load(&path, &without, &phase).unwrap();
         assert_eq!((back.power, back.surface_power), (vec![1.5; 8], None));
@@ -635,6 +667,66 @@ mod tests {
                 && refused.contains("2 values in the surfaces' store"),
             "{refused}"
         );
+    }
+
+    /// The conversion, row by row of Phi with empty bins skipped, gives the radiance (f32) of
+    /// the sum over m for each n that it replaced, bit for bit, on a Henyey-Greenstein matrix of 6 x 12 bins,
+    /// deposits with zero (and -0.0) bins, empty cells and cells without medium.
+    #[test]
+    fn the_radiance_conversion_has_the_bits_of_the_sum_over_incoming_bins() {
+        use crate::optics::phase::{Lobe, Phase};
+        let mut rng = StdRng::seed_from_u64(12);
+        let grid = OpticalGrid::new(
+            Bounds {
+                min: DVec3::ZERO,
+                max: DVec3::ONE,
+            },
+            [4, 3, 5],
+        );
+        let bins = DirectionBins {
+            n_theta: 6,
+            n_phi: 12,
+        };
+        let (cells, nb) = (grid.count(), bins.count());
+        let matrix = bins.phase_matrix(&Phase::lobe(Lobe::HenyeyGreenstein(0.7)), 3);
+        let power: Vec<f64> = (0..cells * nb)
+            .map(|i| match (i / nb % 5, rng.random_range(0..4)) {
+                (0, _) => 0.0,
+                (_, 0) => 0.0,
+                (_, 1) => -0.0,
+                _ => rng.random::<f64>() * 10f64.powi(rng.random_range(-6..3)),
+            })
+            .collect();
+        let sigma_s_volume: Vec<f64> = (0..cells)
+            .map(|j| {
+                if j % 7 == 2 {
+                    0.0
+                } else {
+                    0.1 + rng.random::<f64>()
+                }
+            })
+            .collect();
+        let store = Illumination::new(grid, bins, power.clone(), sigma_s_volume.clone(), &matrix);
+        let mut converted = 0;
+        for j in 0..cells {
+            let p = &power[j * nb..(j + 1) * nb];
+            let empty = sigma_s_volume[j] <= 0.0 || p.iter().all(|&x| x == 0.0);
+            for n in 0..nb {
+                let expected = if empty {
+                    0.0
+                } else {
+                    let sum: f64 = (0..nb).map(|m| matrix[m * nb + n] * p[m]).sum();
+                    (sum / sigma_s_volume[j]) as f32
+                };
+                assert_eq!(
+                    store.radiance[j * nb + n].to_bits(),
+                    expected.to_bits(),
+                    "{j} {n}"
+                );
+            }
+            converted += usize::from(!empty);
+        }
+        assert!(converted > cells / 2, "only {converted} cells converted");
     }
 
     /// The gathering at one point as it was before the per-ray cache: trilinear weights

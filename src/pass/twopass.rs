@@ -41,6 +41,8 @@ pub struct TwoPassResult {
     pub image: Image,
     pub illumination: Option<Illumination>,
     pub report: RunReport,
+    /// Why no pass 1 ran, where none did and no illumination was given.
+    pub pass1_skipped: Option<&'static str>,
 }
 
 /// What a saved illumination for this scene, field and surfaces must match.
@@ -62,13 +64,15 @@ pub fn illumination_header(
         estimator: scene.estimator.name().into(),
         seed: scene.seed,
         surfaces: surfaces.map_or_else(String::new, |s| format!("{:016x}", s.meshes.fingerprint())),
-        surface_cells: surfaces.map_or(0, |s| surface_store(s, scene).cells() as u64),
+        surface_cells: surfaces.map_or(0, |s| {
+            SurfaceStore::cell_count(s, store_cell_size(scene)) as u64
+        }),
     }
 }
 
-/// The empty irradiance store on the surfaces, its cells as fine as the optical grid's.
-fn surface_store(surfaces: &Surfaces, scene: &Scene) -> SurfaceStore {
-    SurfaceStore::new(surfaces, scene.grid.cell_size().min_element())
+/// The size of the surfaces' store cells: the optical grid's finest.
+fn store_cell_size(scene: &Scene) -> f64 {
+    scene.grid.cell_size().min_element()
 }
 
 /// The medium both methods walk, and the run's report begun: over the sub-mesh of non-empty
@@ -121,13 +125,18 @@ pub fn run_pathtrace(
     result
 }
 
-/// What the walked mesh's index came to: the sub-mesh's memory with its tet BVH if a point
-/// location built it, and a note where none did (see [`MeshIndex::build_deferred`]).
+/// What the walked mesh's index came to: the tet BVH's build time and, for a sub-mesh, its
+/// memory, where a point location built it, and a note where none did (see
+/// [`MeshIndex::build_deferred`]).
 fn note_index(loaded: &FieldMesh, medium: &TetMedium, report: &mut RunReport) {
     let (mesh, index) = (medium.mesh(), medium.index());
     if !std::ptr::eq(mesh, &loaded.mesh) {
         report.memory.empty_space_skipping = mesh.memory_bytes() + index.memory_bytes();
     }
+    report.timings.tet_bvh = index
+        .locator
+        .bvh_build_time()
+        .map_or(0.0, |t| t.as_secs_f64());
     if !index.locator.bvh_built() {
         report.left_out.push(
             "tet BVH: not built (every walk started outside the mesh or in a known tet)".into(),
@@ -175,6 +184,7 @@ pub fn pathtrace_medium(
         image,
         illumination: None,
         report,
+        pass1_skipped: Some("the path tracer has no pass 1"),
     }
 }
 
@@ -219,7 +229,7 @@ pub fn run_medium(
 ) -> TwoPassResult {
     let offset = scene.surface_offset();
     let mut store = surfaces.map(|s| {
-        let store = surface_store(s, scene);
+        let store = SurfaceStore::new(s, store_cell_size(scene));
         report.surfaces = Some(SurfaceReport {
             triangles: s.meshes.triangles.len(),
             parts: s
@@ -243,30 +253,43 @@ pub fn run_medium(
     }
     let light_power: f64 = scene.lights.iter().map(|l| l.power(sphere)).sum();
 
+    let pass1_skipped = if saved.is_some() {
+        None
+    } else if scene.coefficients.sigma == 0.0 && surfaces.is_none() {
+        Some("sigma = 0 and no surfaces, nothing scatters")
+    } else if light_power == 0.0 || scene.rays == 0 {
+        Some("no light power (or --rays 0)")
+    } else {
+        None
+    };
+    if let Some(why) = pass1_skipped {
+        report.left_out.push(format!("pass 1: {why}"));
+    }
     let mut illumination = if let Some(mut saved) = saved {
         report
             .left_out
             .push("pass 1: illumination read from a file".into());
         if let Some(power) = saved.surface_power.take() {
-            // The file's header matched these surfaces and their store's cells.
-            store = store.map(|s| {
-                s.with_power(power)
-                    .expect("a saved store matching the header has this store's cells")
+            // A file whose header matched these surfaces has their store's cells.
+            let values = power.len();
+            store = store.map(|empty| match empty.with_power(power) {
+                Ok(saved) => {
+                    report
+                        .left_out
+                        .push("surfaces' irradiance store: read with the illumination".into());
+                    saved
+                }
+                Err(empty) => {
+                    report.left_out.push(format!(
+                        "surfaces' irradiance store: the illumination's {values} values do not fit {} cells; left empty",
+                        empty.cells()
+                    ));
+                    empty
+                }
             });
-            report
-                .left_out
-                .push("surfaces' irradiance store: read with the illumination".into());
         }
         Some(saved)
-    } else if scene.coefficients.sigma == 0.0 && surfaces.is_none() {
-        report
-            .left_out
-            .push("pass 1: sigma = 0 and no surfaces, nothing scatters".into());
-        None
-    } else if light_power == 0.0 || scene.rays == 0 {
-        report
-            .left_out
-            .push("pass 1: no light power (or --rays 0)".into());
+    } else if pass1_skipped.is_some() {
         None
     } else {
         Some(energize(
@@ -354,13 +377,14 @@ pub fn run_medium(
     // Kept with the illumination, so a saved pass 1 carries them.
     if let Some(illumination) = illumination.as_mut() {
         illumination.shadows = shadows;
-        illumination.surface_power = store.map(|s| s.power().to_vec());
+        illumination.surface_power = store.map(SurfaceStore::into_power);
     }
     report.timings.total = start.elapsed().as_secs_f64();
     TwoPassResult {
         image,
         illumination,
         report,
+        pass1_skipped,
     }
 }
 

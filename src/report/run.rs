@@ -21,6 +21,9 @@ pub struct Timings {
     pub radiance_conversion: f64,
     /// A saved illumination read, checked and converted to radiance (`--illumination`).
     pub illumination_read: f64,
+    /// The tet BVH of the walked mesh, built by the first point location that needed it, in
+    /// the stage that did (0 if none did).
+    pub tet_bvh: f64,
     pub pass2: f64,
     pub total: f64,
 }

@@ -32,7 +32,7 @@ impl SurfaceStore {
         let mut first = Vec::with_capacity(k.capacity());
         let mut cells = 0u32;
         for tri in &surfaces.meshes.triangles {
-            let n = ((tri.area().sqrt() / cell_size).ceil() as u32).clamp(1, 1024);
+            let n = subdivision(tri, cell_size);
             k.push(n);
             first.push(cells);
             cells += n * (n + 1) / 2;
@@ -49,16 +49,33 @@ impl SurfaceStore {
         self.power.len() / 2
     }
 
-    /// The power per cell and side (W), [2 * cell + side]: what pass 1 deposited, and what
-    /// a saved illumination keeps.
-    pub fn power(&self) -> &[f64] {
-        &self.power
+    /// The cells [`SurfaceStore::new`] would make, without making them.
+    pub fn cell_count(surfaces: &Surfaces, cell_size: f64) -> usize {
+        surfaces
+            .meshes
+            .triangles
+            .iter()
+            .map(|tri| {
+                let k = subdivision(tri, cell_size) as usize;
+                k * (k + 1) / 2
+            })
+            .sum()
+    }
+
+    /// The power per cell and side (W), [2 * cell + side], taken out of the store: what
+    /// pass 1 deposited, and what a saved illumination keeps.
+    pub fn into_power(self) -> Vec<f64> {
+        self.power
     }
 
     /// The store of the same surfaces and cell size with the power a saved illumination
-    /// kept ([`SurfaceStore::power`]); None if its length is not this store's.
-    pub fn with_power(self, power: Vec<f64>) -> Option<SurfaceStore> {
-        (power.len() == self.power.len()).then_some(SurfaceStore { power, ..self })
+    /// kept ([`SurfaceStore::into_power`]); the store unchanged if the power does not fit it.
+    pub fn with_power(self, power: Vec<f64>) -> Result<SurfaceStore, SurfaceStore> {
+        if power.len() == self.power.len() {
+            Ok(SurfaceStore { power, ..self })
+        } else {
+            Err(self)
+        }
     }
 
     /// The cell of a hit, with its row i and column j on the triangle's grid.
@@ -138,6 +155,11 @@ impl SurfaceStore {
     pub fn memory_bytes(&self) -> usize {
         self.power.capacity() * 8 + self.k.capacity() * 4 + self.first.capacity() * 4
     }
+}
+
+/// k of a triangle's k x k grid: ceil(sqrt(area) / cell size), 1 to 1024.
+fn subdivision(tri: &super::Triangle, cell_size: f64) -> u32 {
+    ((tri.area().sqrt() / cell_size).ceil() as u32).clamp(1, 1024)
 }
 
 #[cfg(test)]
