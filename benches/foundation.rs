@@ -19,28 +19,12 @@ use meshhaze::mesh::TetMesh;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
-/// |E| of the softened dipole of BENCHMARK.md.
-fn dipole(p: DVec3) -> f64 {
-    let charges = [
-        (1.0, DVec3::new(0.0, 0.0, 0.35)),
-        (-1.0, DVec3::new(0.0, 0.0, -0.35)),
-    ];
-    let e: DVec3 = charges
-        .iter()
-        .map(|&(q, c)| {
-            let r = p - c;
-            q * r / (r.length_squared() + 0.08 * 0.08).powf(1.5)
-        })
-        .sum();
-    e.length()
-}
-
 fn bench_mesh() -> (Vec<DVec3>, Vec<[u32; 4]>, Vec<f64>) {
     let lattice = common::Lattice::new(55, 2.0 / 55.0)
         .jitter(0.15, 1)
         .offset(DVec3::splat(-1.0));
     let (nodes, tets) = lattice.build();
-    let values = nodes.iter().map(|&p| dipole(p)).collect();
+    let values = nodes.iter().map(|&p| common::dipole(p)).collect();
     (nodes, tets, values)
 }
 

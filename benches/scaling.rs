@@ -1,8 +1,12 @@
-//! How the foundation stages grow with the mesh: orientation + adjacency, BVH build, point
-//! location and the walk on jittered Kuhn lattices of about 10k, 100k, 1M and 10M tets (the
-//! benchmark field's box, generated here, never committed). Throughputs are per tet for
-//! the builds, per query and per tet crossing for the queries: a build that grows as
-//! n log n shows a slowly falling throughput, a query that grows as log n a nearly flat one.
+//! How the stages grow with the mesh: orientation + adjacency, BVH build, point location,
+//! the walk, and the two passes on jittered Kuhn lattices of about 10k, 100k, 1M and 10M tets
+//! (the benchmark field's box, generated here, never committed). Throughputs are per tet for
+//! the builds, per query and per tet crossing for the queries, per photon for pass 1 and per
+//! camera ray for pass 2: a build that grows as n log n shows a slowly falling throughput, a
+//! query that grows as log n a nearly flat one. The passes run BENCHMARK.md's scene without
+//! its floor (the dipole's |E| at the nodes, rho = clamp(v / 60, 0, 1), sigma 8, kappa 2,
+//! Henyey-Greenstein 0.6, its sun and camera): pass 1 with 20,000 photons, pass 2 at 128x128
+//! from that pass 1 and the node shadows (built once, outside the measurement).
 //! Run: `cargo bench --bench scaling` (several minutes; the 10M lattice needs ~3 GB).
 
 #[path = "../tests/common/mod.rs"]
@@ -14,7 +18,16 @@ use std::time::Duration;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use glam::DVec3;
 use meshhaze::accel::{MeshIndex, TetWalker};
+use meshhaze::io::FieldMesh;
+use meshhaze::light::Light;
 use meshhaze::mesh::TetMesh;
+use meshhaze::optics::medium::TetMedium;
+use meshhaze::pass::direct::DirectLight;
+use meshhaze::pass::energize::Energize;
+use meshhaze::pass::illumination::Illumination;
+use meshhaze::pass::node_shadows::NodeShadows;
+use meshhaze::pass::render::{Gather, render};
+use meshhaze::scene::{Scene, SceneSpec};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
@@ -75,7 +88,89 @@ fn scaling(c: &mut Criterion) {
             mesh.memory_bytes() as f64 / n as f64,
             index.memory_bytes() as f64 / n as f64
         );
+        drop(index);
+        passes(c, common::field_on(mesh, common::dipole), n);
     }
+}
+
+/// Pass 1 and pass 2 of BENCHMARK.md's scene (without its floor) on a field of n tets.
+fn passes(c: &mut Criterion, loaded: FieldMesh, n: usize) {
+    let spec = SceneSpec {
+        range: Some([0.0, 60.0]),
+        sigma: Some(8.0),
+        kappa: Some(2.0),
+        kappa_render: Some(2.0),
+        phase: Some("hg:0.6".into()),
+        lights: Some(vec![Light::Sun {
+            direction: [-0.4, -0.3, -1.0],
+            irradiance: 1.0,
+        }]),
+        rays: Some(20_000),
+        camera_position: Some([0.0, -4.5, 1.2]),
+        focal_point: Some([0.0, 0.0, -0.2]),
+        view_up: Some([0.0, 0.0, 1.0]),
+        view_angle: Some(35.0),
+        size: Some([128, 128]),
+        ..Default::default()
+    };
+    let scene = Scene::resolve(spec, &loaded, None).unwrap();
+    let index = MeshIndex::build(&loaded.mesh);
+    let medium = TetMedium::new(&loaded.mesh, &loaded.field, &index, scene.transfer);
+    let pass1 = Energize {
+        seed: 1,
+        ..Energize::for_scene(&medium, &scene)
+    };
+    let mut group = c.benchmark_group("scaling_passes");
+    group
+        .sample_size(10)
+        .measurement_time(Duration::from_secs(8));
+    group.throughput(Throughput::Elements(scene.rays));
+    group.bench_function(BenchmarkId::new("pass1_photons", n), |b| {
+        b.iter(|| pass1.run(&|_| {}))
+    });
+    let (deposits, stats) = pass1.run(&|_| {});
+    let (integrals, _) = scene.grid.density_integrals(&medium);
+    let sigma_s = integrals
+        .iter()
+        .map(|i| scene.coefficients.sigma * i)
+        .collect();
+    let matrix = scene.bins.phase_matrix(&scene.phase, 3);
+    let illumination = Illumination::new(scene.grid, scene.bins, deposits.power, sigma_s, &matrix);
+    let shadows = NodeShadows::build(
+        &medium,
+        &DirectLight {
+            lights: &scene.lights,
+            surfaces: None,
+            sigma_t: scene.coefficients.sigma_t(),
+        },
+    );
+    group.throughput(Throughput::Elements(
+        (scene.camera.width * scene.camera.height) as u64,
+    ));
+    group.bench_function(BenchmarkId::new("pass2_camera_rays", n), |b| {
+        b.iter(|| {
+            render(
+                &medium,
+                scene.render_coefficients,
+                Gather {
+                    store: Some(&illumination),
+                    direct: Some((&shadows, scene.phase)),
+                },
+                None,
+                &scene.camera,
+                &scene.render,
+                &|_| {},
+            )
+        })
+    });
+    group.finish();
+    println!(
+        "{n} tets: pass 1 {} interceptions of {} photons ({:.0} interceptions/s), {} node shadow rays",
+        stats.interceptions,
+        stats.photons,
+        stats.interceptions as f64 / stats.seconds,
+        shadows.shadow_rays
+    );
 }
 
 criterion_group! {

@@ -123,6 +123,22 @@ impl Lattice {
     }
 }
 
+/// |E| of the softened dipole of BENCHMARK.md.
+pub fn dipole(p: DVec3) -> f64 {
+    let charges = [
+        (1.0, DVec3::new(0.0, 0.0, 0.35)),
+        (-1.0, DVec3::new(0.0, 0.0, -0.35)),
+    ];
+    let e: DVec3 = charges
+        .iter()
+        .map(|&(q, c)| {
+            let r = p - c;
+            q * r / (r.length_squared() + 0.08 * 0.08).powf(1.5)
+        })
+        .sum();
+    e.length()
+}
+
 /// A mesh with node values `value(p)`, as a loaded field.
 pub fn field_on(mesh: TetMesh, value: impl Fn(DVec3) -> f64) -> meshhaze::io::FieldMesh {
     let values = mesh.nodes().iter().map(|&p| value(p)).collect();
