@@ -30,7 +30,7 @@ use obvhs::bvh2::builder::build_bvh2;
 
 use super::frame::Frame;
 use crate::geometry::{Bounds, orient3d, orient3d_filtered};
-use crate::mesh::TetMesh;
+use crate::mesh::{FaceRef, TetMesh};
 
 /// Exact inclusive containment of p in tet t.
 pub fn tet_contains(mesh: &TetMesh, t: u32, p: DVec3) -> bool {
@@ -51,9 +51,9 @@ const LANES: usize = 8;
 enum WalkStep {
     /// t is non-degenerate and contains p.
     Found,
-    /// p lies beyond a face of t (or t is flat): the tet across it, and the face of that tet
-    /// p is known to lie strictly inside of (None after a flat tet).
-    Next(u32, Option<u8>),
+    /// p lies beyond a face of t (or t is flat): the tet across it, the face of that tet p
+    /// is known to lie strictly inside of (None after a flat tet), and the face of t.
+    Next(u32, Option<u8>, u8),
     /// That face is on the boundary.
     Stopped,
 }
@@ -92,11 +92,11 @@ fn walk_step(mesh: &TetMesh, t: u32, p: DVec3, step: usize, entry: Option<u8>) -
         None => (step & 3, false),
         Some(face) => (face, true),
     };
-    match mesh.neighbour(crate::mesh::FaceRef {
+    match mesh.neighbour(FaceRef {
         tet: t,
         face: face as u8,
     }) {
-        Some(next) => WalkStep::Next(next.tet, crossed.then_some(next.face)),
+        Some(next) => WalkStep::Next(next.tet, crossed.then_some(next.face), face as u8),
         None => WalkStep::Stopped,
     }
 }
@@ -275,7 +275,14 @@ impl TetLocator {
         for step in 0..MAX_WALK {
             match walk_step(mesh, t, p, step, entry) {
                 WalkStep::Found => return Some(t),
-                WalkStep::Next(next, face) => (t, entry) = (next, face),
+                WalkStep::Next(next, face, through) => {
+                    // The next tet's new node is asked for before its record arrives.
+                    mesh.prefetch_across(FaceRef {
+                        tet: t,
+                        face: through,
+                    });
+                    (t, entry) = (next, face);
+                }
                 WalkStep::Stopped => return None,
             }
         }
@@ -322,7 +329,8 @@ impl TetLocator {
 
     /// A tet containing each of `points`, the same that [`TetLocator::locate`] finds (the
     /// same walks from the same seeds), with [`LANES`] walks interleaved: each step of one
-    /// asks memory for the next tet's record, then for its nodes, and lets the others work
+    /// asks memory for the next tet's record and for the one node it does not share with
+    /// the tet before (a walk's seed: its record, then its nodes), and lets the others work
     /// meanwhile, so the cache misses of scattered queries overlap instead of adding up.
     pub fn locate_many(&self, mesh: &TetMesh, points: &[DVec3]) -> Vec<Option<u32>> {
         let mut found = vec![None; points.len()];
@@ -367,12 +375,19 @@ impl TetLocator {
                         found[walk.query] = Some(walk.tet);
                         *lane = None;
                     }
-                    WalkStep::Next(tet, entry) if walk.step + 1 < MAX_WALK => {
+                    WalkStep::Next(tet, entry, through) if walk.step + 1 < MAX_WALK => {
+                        // The next tet's nodes are the crossed face's, just read, and the
+                        // node across it, which this tet's record names: both its record
+                        // and that node are asked for now, so its step can come next round.
                         mesh.prefetch_tet(tet);
+                        mesh.prefetch_across(FaceRef {
+                            tet: walk.tet,
+                            face: through,
+                        });
                         walk.tet = tet;
                         walk.entry = entry;
                         walk.step += 1;
-                        walk.nodes_asked = false;
+                        walk.nodes_asked = true;
                     }
                     _ => {
                         found[walk.query] = self.locate_in_bvh(mesh, walk.p);

@@ -236,6 +236,17 @@ impl TetMesh {
         prefetch(&cell.across[3]);
     }
 
+    /// Asks the memory system for the position of the node across `face` (the one node of
+    /// the tet beyond it that the face's own tet lacks), read from the face's tet's record:
+    /// a step through the face can ask for it with the next tet's record, not after it.
+    #[inline(always)]
+    pub fn prefetch_across(&self, face: FaceRef) {
+        let node = self.cells[face.tet as usize].across[face.face as usize];
+        if let Some(position) = self.nodes.get(node as usize) {
+            prefetch(position);
+        }
+    }
+
     /// Asks the memory system for the positions of tet t's nodes.
     #[inline(always)]
     pub fn prefetch_nodes(&self, t: u32) {
