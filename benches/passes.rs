@@ -3,6 +3,9 @@
 //! pass 1 with 100,000 photons, the shadow rays from the nodes, pass 2 at 512x512 with one ray
 //! per pixel. Run: `cargo bench --bench passes`.
 
+#[path = "../tests/common/mod.rs"]
+mod common;
+
 use std::path::Path;
 use std::time::Duration;
 
@@ -14,7 +17,6 @@ use meshhaze::pass::direct::DirectLight;
 use meshhaze::pass::energize::Energize;
 use meshhaze::pass::illumination::Illumination;
 use meshhaze::pass::node_shadows::NodeShadows;
-use meshhaze::pass::render::{Gather, render};
 use meshhaze::scene::{Scene, SceneSpec};
 
 fn passes(c: &mut Criterion) {
@@ -72,20 +74,7 @@ fn passes(c: &mut Criterion) {
         (scene.camera.width * scene.camera.height) as u64,
     ));
     group.bench_function("pass2_512x512", |b| {
-        b.iter(|| {
-            render(
-                &medium,
-                scene.render_coefficients,
-                Gather {
-                    store: Some(&illumination),
-                    direct: Some((&shadows, scene.phase)),
-                },
-                None,
-                &scene.camera,
-                &scene.render,
-                &|_| {},
-            )
-        })
+        b.iter(|| common::render_from(&medium, &scene, &illumination, &shadows))
     });
     group.finish();
 }

@@ -26,7 +26,6 @@ use meshhaze::pass::direct::DirectLight;
 use meshhaze::pass::energize::Energize;
 use meshhaze::pass::illumination::Illumination;
 use meshhaze::pass::node_shadows::NodeShadows;
-use meshhaze::pass::render::{Gather, render};
 use meshhaze::scene::{Scene, SceneSpec};
 use rand::SeedableRng;
 use rand::rngs::StdRng;
@@ -148,20 +147,7 @@ fn passes(c: &mut Criterion, loaded: FieldMesh, n: usize) {
         (scene.camera.width * scene.camera.height) as u64,
     ));
     group.bench_function(BenchmarkId::new("pass2_camera_rays", n), |b| {
-        b.iter(|| {
-            render(
-                &medium,
-                scene.render_coefficients,
-                Gather {
-                    store: Some(&illumination),
-                    direct: Some((&shadows, scene.phase)),
-                },
-                None,
-                &scene.camera,
-                &scene.render,
-                &|_| {},
-            )
-        })
+        b.iter(|| common::render_from(&medium, &scene, &illumination, &shadows))
     });
     group.finish();
     println!(

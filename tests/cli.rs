@@ -234,11 +234,7 @@ fn a_saved_illumination_gives_the_same_image_and_is_refused_for_another_medium()
         "40x30",
         "-q",
     ];
-    let run = |extra: &[&str]| {
-        let mut args: Vec<&str> = base.to_vec();
-        args.extend_from_slice(extra);
-        meshhaze(&args)
-    };
+    let run = |extra: &[&str]| meshhaze(&[&base[..], extra].concat());
     let (fresh, illum, reused) = (path("fresh.exr"), path("pass1.illum"), path("reused.exr"));
     let out = run(&["-o", &fresh, "--save-illumination", &illum]);
     assert!(out.status.success(), "{}", text(&out.stderr));
@@ -335,11 +331,7 @@ fn a_saved_illumination_keeps_the_light_on_the_surfaces() {
         "160x120",
         "-q",
     ];
-    let run = |extra: &[&str]| {
-        let mut args: Vec<&str> = base.to_vec();
-        args.extend_from_slice(extra);
-        meshhaze(&args)
-    };
+    let run = |extra: &[&str]| meshhaze(&[&base[..], extra].concat());
     let (fresh, illum, reused) = (path("fresh.exr"), path("floor.illum"), path("reused.exr"));
     let out = run(&[
         "meshes/floor.obj",

@@ -451,3 +451,27 @@ pub fn thin_box_expected(
         })
         .collect()
 }
+
+/// Pass 2 of `scene` through `medium`, without surfaces, gathering a pass 1's `illumination`
+/// and the direct light through `shadows` (the benches' render).
+pub fn render_from(
+    medium: &dyn meshhaze::optics::medium::Medium,
+    scene: &meshhaze::scene::Scene,
+    illumination: &meshhaze::pass::illumination::Illumination,
+    shadows: &meshhaze::pass::node_shadows::NodeShadows,
+) -> meshhaze::pass::render::Image {
+    use meshhaze::pass::render::{Gather, render};
+    render(
+        medium,
+        scene.render_coefficients,
+        Gather {
+            store: Some(illumination),
+            direct: Some((shadows, scene.phase)),
+        },
+        None,
+        &scene.camera,
+        &scene.render,
+        &|_| {},
+    )
+    .0
+}
