@@ -361,7 +361,8 @@ fn a_saved_illumination_keeps_the_light_on_the_surfaces() {
     for expected in [
         "pass 1: illumination read from a file",
         "surfaces' irradiance store: read with the illumination",
-        // Camera, sun and floor lie outside the mesh: no point location needed its BVH.
+        // Camera, sun and floor lie outside the bounds of the mesh's nodes: no point
+        // location needed the tet BVH.
         "tet BVH: not built",
     ] {
         assert!(

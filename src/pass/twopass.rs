@@ -139,7 +139,7 @@ fn note_index(loaded: &FieldMesh, medium: &TetMedium, report: &mut RunReport) {
         .map_or(0.0, |t| t.as_secs_f64());
     if !index.locator.bvh_built() {
         report.left_out.push(
-            "tet BVH: not built (every walk started outside the mesh or in a known tet)".into(),
+            "tet BVH: not built (every walk started outside the bounds of the nodes tets use, or in a known tet)".into(),
         );
     }
 }
