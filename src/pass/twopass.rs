@@ -100,7 +100,7 @@ fn walked_medium<'a>(
                 loaded.mesh.tet_count() - mesh.tet_count(),
                 loaded.mesh.tet_count()
             ));
-            report.memory.empty_space_skipping = mesh.memory_bytes() + own.memory_bytes();
+            // Its memory is reported by `note_index` after the run, with its tet BVH if built.
             (mesh, own, field)
         }
         None => (&loaded.mesh, index, &loaded.field),
