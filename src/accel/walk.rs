@@ -157,10 +157,17 @@ impl TetView {
         self.side[b][a] = side.reversed();
     }
 
+    /// The slots of face f's corners. Faces and slots are below 4: the masks change no
+    /// index, and spare the bounds checks of the hottest lookups of the walk.
+    #[inline(always)]
+    fn face_slots(&self, f: u8) -> [usize; 3] {
+        FACE_VERTICES[usize::from(f & 3)].map(|k| self.slot[k] & 3)
+    }
+
     /// The sides of face f's directed edges a -> b, b -> c, c -> a.
     #[inline(always)]
     fn face_sides(&self, f: u8) -> [Side; 3] {
-        let [a, b, c] = FACE_VERTICES[f as usize].map(|k| self.slot[k]);
+        let [a, b, c] = self.face_slots(f);
         [self.side[a][b], self.side[b][c], self.side[c][a]]
     }
 
@@ -177,14 +184,22 @@ impl TetView {
     #[inline(always)]
     fn crossing_point(&self, f: u8, length_squared: f64) -> FacePoint {
         let w = crossing(self.face_sides(f)).map_or([1.0, 0.0, 0.0], |(_, w)| w);
-        let slots = FACE_VERTICES[f as usize].map(|k| self.slot[k]);
+        let slots = self.face_slots(f);
         let total: f64 = w.iter().sum();
         let along: f64 = (0..3).map(|i| w[i] * self.projection[slots[i]]).sum();
         let value: f64 = (0..3).map(|i| w[i] * self.value[slots[i]]).sum();
-        let mut weights = [0.0; 4];
-        for i in 0..3 {
-            weights[slots[i]] = w[i];
-        }
+        // Each slot's weight chosen by comparisons, not stored at slots[i]: three scattered
+        // stores read back at once as the array cannot be forwarded, and stalled the walk.
+        let pick = |s: usize| {
+            let mut chosen = 0.0;
+            for i in 0..3 {
+                if slots[i] == s {
+                    chosen = w[i];
+                }
+            }
+            chosen
+        };
+        let weights = [pick(0), pick(1), pick(2), pick(3)];
         FacePoint {
             t: along / (total * length_squared),
             v: value,

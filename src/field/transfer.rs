@@ -11,6 +11,8 @@
 //! in v, or ln of a linear function, and [`Transfer::mean_density`] integrates every case in
 //! closed form: optical depths are exact for both scales.
 
+use std::ops::ControlFlow;
+
 /// How density is mapped inside the window.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Scale {
@@ -154,13 +156,48 @@ impl Transfer {
                 } else {
                     // Clamp the ends onto the window so rounding at a breakpoint cannot
                     // leave it.
-                    PieceKind::Inside {
-                        va: v_at(s0).clamp(self.lo, self.hi),
-                        vb: v_at(s1).clamp(self.lo, self.hi),
-                    }
+                    self.inside_kind(
+                        v_at(s0).clamp(self.lo, self.hi),
+                        v_at(s1).clamp(self.lo, self.hi),
+                    )
                 };
                 DensityPiece { s0, s1, kind }
             })
+    }
+
+    /// Calls `visit` with each piece of the segment ([`Transfer::pieces`]) in order, until
+    /// it breaks. A segment with both ends in a proper window (lo < hi), the usual case
+    /// inside the haze, is its one piece, made directly (the same piece `pieces` gives,
+    /// without its three candidates; a step window's one value is a step, not a ramp).
+    #[inline]
+    pub fn for_each_piece(
+        &self,
+        v0: f64,
+        v1: f64,
+        mut visit: impl FnMut(DensityPiece) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        if self.lo < self.hi && self.in_window(v0) && self.in_window(v1) {
+            // v(1) = v0 + 1 (v1 - v0), clamped, as `pieces` computes it.
+            return visit(DensityPiece {
+                s0: 0.0,
+                s1: 1.0,
+                kind: self.inside_kind(v0, (v0 + (v1 - v0)).clamp(self.lo, self.hi)),
+            });
+        }
+        self.pieces(v0, v1).try_for_each(visit)
+    }
+
+    /// The form of rho along a piece inside the window where v goes from va to vb: on the
+    /// linear scale by its end densities (found once for the piece's mean and inversion).
+    #[inline]
+    fn inside_kind(&self, va: f64, vb: f64) -> PieceKind {
+        match self.scale {
+            Scale::Linear => PieceKind::Linear {
+                ra: self.inside(va),
+                rb: self.inside(vb),
+            },
+            Scale::Log => PieceKind::Log { va, vb },
+        }
     }
 
     /// The exact mean of rho(v(s)) over s in [0, 1] for v(s) = v0 + s (v1 - v0), so that the
@@ -202,8 +239,13 @@ pub struct DensityPiece {
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum PieceKind {
     Constant(f64),
-    /// Inside the window, v linear from va to vb.
-    Inside {
+    /// Inside a linear window: rho linear from ra to rb.
+    Linear {
+        ra: f64,
+        rb: f64,
+    },
+    /// Inside a log window, v linear from va to vb.
+    Log {
         va: f64,
         vb: f64,
     },
@@ -215,7 +257,8 @@ impl DensityPiece {
     pub fn mean_density(&self, transfer: &Transfer) -> f64 {
         match self.kind {
             PieceKind::Constant(rho) => rho,
-            PieceKind::Inside { va, vb } => transfer.mean_inside(va, vb),
+            PieceKind::Linear { ra, rb } => 0.5 * (ra + rb),
+            PieceKind::Log { va, vb } => transfer.mean_inside(va, vb),
         }
     }
 
@@ -233,8 +276,7 @@ impl DensityPiece {
         let u = match self.kind {
             PieceKind::Constant(rho) if rho > 0.0 => x / rho,
             PieceKind::Constant(_) => length,
-            PieceKind::Inside { va, vb } if transfer.scale == Scale::Linear => {
-                let (ra, rb) = (transfer.inside(va), transfer.inside(vb));
+            PieceKind::Linear { ra, rb } => {
                 let root = (ra * ra + 2.0 * (rb - ra) * x / length).max(0.0).sqrt();
                 if ra + root > 0.0 {
                     2.0 * x / (ra + root)
@@ -242,7 +284,7 @@ impl DensityPiece {
                     length
                 }
             }
-            PieceKind::Inside { va, vb } => {
+            PieceKind::Log { va, vb } => {
                 let v_at = |u: f64| va + (vb - va) * u / length;
                 let (mut lo, mut hi) = (0.0, length);
                 for _ in 0..60 {
@@ -413,6 +455,64 @@ mod tests {
             }
         }
         assert!(inside > 65_000, "{inside}");
+    }
+
+    /// Visiting the pieces gives `pieces`' pieces bit for bit, in order, on every kind of
+    /// window (a step among them) and for ends below, inside, on and above it, NaN included;
+    /// a visitor that breaks sees no piece after.
+    #[test]
+    fn visiting_the_pieces_gives_the_pieces_bit_for_bit() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(9);
+        let bits = |p: &DensityPiece| {
+            let kind = match p.kind {
+                PieceKind::Constant(rho) => (0, rho.to_bits(), 0),
+                PieceKind::Linear { ra, rb } => (1, ra.to_bits(), rb.to_bits()),
+                PieceKind::Log { va, vb } => (2, va.to_bits(), vb.to_bits()),
+            };
+            (p.s0.to_bits(), p.s1.to_bits(), kind)
+        };
+        let (mut shortcut, mut split) = (0, 0);
+        for t in [
+            Transfer::new(1.0, 3.0, Scale::Linear, Outside::Clamp).unwrap(),
+            Transfer::new(2.0, 60.0, Scale::Linear, Outside::Cut).unwrap(),
+            Transfer::new(0.5, 30.0, Scale::Log, Outside::Clamp).unwrap(),
+            Transfer::new(2.0, 2.0, Scale::Linear, Outside::Cut).unwrap(),
+        ] {
+            let (lo, hi) = t.window();
+            for _ in 0..20_000 {
+                let mut value = || match rng.random_range(0..8) {
+                    0 => lo,
+                    1 => hi,
+                    2 => f64::NAN,
+                    3 => lo - rng.random::<f64>(),
+                    4 => hi + rng.random::<f64>(),
+                    _ => lo + (hi - lo) * rng.random::<f64>(),
+                };
+                let (v0, v1) = (value(), value());
+                let expected: Vec<_> = t.pieces(v0, v1).map(|p| bits(&p)).collect();
+                let mut visited = Vec::new();
+                let flow = t.for_each_piece(v0, v1, |p| {
+                    visited.push(bits(&p));
+                    ControlFlow::Continue(())
+                });
+                assert!(flow.is_continue());
+                assert_eq!(visited, expected, "{v0} {v1}");
+                if lo < hi && t.in_window(v0) && t.in_window(v1) {
+                    shortcut += 1;
+                } else if expected.len() > 1 {
+                    split += 1;
+                }
+                let mut seen = 0;
+                let flow = t.for_each_piece(v0, v1, |_| {
+                    seen += 1;
+                    ControlFlow::Break(())
+                });
+                assert_eq!(flow.is_break(), !expected.is_empty());
+                assert_eq!(seen, usize::from(!expected.is_empty()));
+            }
+        }
+        assert!(shortcut > 10_000 && split > 10_000, "{shortcut} {split}");
     }
 
     #[test]

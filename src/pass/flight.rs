@@ -126,7 +126,7 @@ impl Flight {
         target: f64,
     ) -> bool {
         let length = (s.t_out - s.t_in) * speed;
-        for piece in transfer.pieces(s.v_in, s.v_out) {
+        let reached = transfer.for_each_piece(s.v_in, s.v_out, |piece| {
             let piece_tau = sigma_t * length * (piece.s1 - piece.s0) * piece.mean_density(transfer);
             if self.tau + piece_tau >= target && piece_tau > 0.0 {
                 let fraction = piece.invert(transfer, (target - self.tau) / (sigma_t * length));
@@ -134,9 +134,13 @@ impl Flight {
                 self.travelled += (t - s.t_in) * speed;
                 self.found = Some(Collision { t, cell: s.tet });
                 self.tau = target;
-                return true;
+                return ControlFlow::Break(());
             }
             self.tau += piece_tau;
+            ControlFlow::Continue(())
+        });
+        if reached.is_break() {
+            return true;
         }
         self.travelled += length;
         false

@@ -101,9 +101,9 @@ impl Illumination {
 ///
 /// The direction's bin weights are found once per ray, and the eight cells around the last
 /// point, with their radiance in that direction, are kept while the ray stays between the
-/// same cell centres (over many tets, the cells being coarse). The sums run over all eight
-/// cells ([`CornerRadiance`]): the terms that gathering at every point skips add exactly 0,
-/// so the result has the same bits.
+/// same cell centres (over many tets, the cells being coarse). Both sums run over all eight
+/// cells ([`CornerRadiance`]) as nested blends ([`CentreFrame::interpolate`]); where all
+/// eight hold medium the weights sum to 1 and only the radiance is interpolated.
 pub struct RayRadiance<'a> {
     store: &'a Illumination,
     directions: [(usize, f64); 4],
@@ -117,12 +117,14 @@ pub struct RayRadiance<'a> {
 /// The eight cells of a frame as the trilinear sum reads them: each one's radiance toward
 /// the ray (0 without medium), and 1 where it holds medium, 0 where not, so that
 ///   Ls = sum_k w_k L_k / sum_k w_k m_k
-/// runs over all eight without a branch; the terms of empty cells add exactly 0, so the
-/// sums are those over the cells with medium.
+/// runs over all eight without a branch; the terms of empty cells are 0, so the sums are
+/// those over the cells with medium.
 #[derive(Debug, Clone, Copy, Default)]
 struct CornerRadiance {
     radiance: [f64; 8],
     medium: [f64; 8],
+    /// Every cell holds medium: the weights' sum is 1 and needs no division.
+    all_medium: bool,
 }
 
 impl RayRadiance<'_> {
@@ -135,13 +137,11 @@ impl RayRadiance<'_> {
             self.corners = self.corner_radiance(&frame);
             self.kept = lower;
         }
-        let mut total = 0.0;
-        let mut weight = 0.0;
-        for k in 0..8 {
-            let w = frame.weight(k);
-            total += w * self.corners.radiance[k];
-            weight += w * self.corners.medium[k];
+        let total = frame.interpolate(&self.corners.radiance);
+        if self.corners.all_medium {
+            return total;
         }
+        let weight = frame.interpolate(&self.corners.medium);
         if weight > 0.0 { total / weight } else { 0.0 }
     }
 
@@ -149,9 +149,13 @@ impl RayRadiance<'_> {
     fn corner_radiance(&self, frame: &CentreFrame) -> CornerRadiance {
         let store = self.store;
         let nb = store.bins.count();
-        let mut corners = CornerRadiance::default();
+        let mut corners = CornerRadiance {
+            all_medium: true,
+            ..CornerRadiance::default()
+        };
         for (k, cell) in store.grid.frame_cells(frame).into_iter().enumerate() {
             if store.sigma_s_volume[cell] <= 0.0 {
+                corners.all_medium = false;
                 continue;
             }
             let base = cell * nb;
@@ -494,9 +498,10 @@ mod tests {
     use crate::geometry::Bounds;
 
     /// Along rays through a 5 x 4 x 3 store with empty cells, with 4 x 6 bins and with one,
-    /// the radiance with the cells around the last point kept equals, bit for bit, the
-    /// per-point gathering it replaced (every cell and direction weight found at each point,
-    /// as before 2026-12-16), and the kept cells serve most points.
+    /// the radiance with the cells around the last point kept and interpolated by nested
+    /// blends equals, to rounding (1e-13 relative), the per-point gathering it replaced
+    /// (every cell's product weight and every direction weight found at each point, as
+    /// before 2026-12-16), and the kept cells serve most points.
     #[test]
     fn a_ray_keeping_its_corner_cells_gathers_what_each_point_gathers_afresh() {
         let mut rng = StdRng::seed_from_u64(5);
@@ -538,7 +543,11 @@ mod tests {
                     let kept = along.kept;
                     let value = along.at(p);
                     reused += usize::from(kept == store.grid.index(store.grid.centre_frame(p).lo));
-                    assert_eq!(value.to_bits(), per_point(&store, p, w).to_bits(), "{p}");
+                    let expected = per_point(&store, p, w);
+                    assert!(
+                        (value - expected).abs() <= 1e-13 * expected.abs(),
+                        "{p}: {value} against {expected}"
+                    );
                 }
             }
             assert!(

@@ -20,18 +20,20 @@ pub struct CentreFrame {
 }
 
 impl CentreFrame {
-    /// The trilinear weight of corner k (see [`OpticalGrid::frame_cells`]):
-    ///   w_k = prod over a of (f_a if bit a of k is set, else 1 - f_a).
+    /// The trilinear interpolation of the values at the frame's eight corners (corner k
+    /// takes the upper cell along axis a where bit a of k is set, as
+    /// [`OpticalGrid::frame_cells`] lists them):
+    ///   sum_k w_k v_k,  w_k = prod over a of (f_a if bit a of k is set, else 1 - f_a),
+    /// as seven nested blends a (1 - f) + b f (along x, then y, then z), which give that sum
+    /// up to rounding: each term keeps its weight, so a large value with a small weight
+    /// adds only its own rounding (the form a + f (b - a) would add that of the large value).
     #[inline]
-    pub fn weight(&self, k: usize) -> f64 {
-        let pick = |a: usize| {
-            if k >> a & 1 == 1 {
-                self.f[a]
-            } else {
-                1.0 - self.f[a]
-            }
-        };
-        pick(0) * pick(1) * pick(2)
+    pub fn interpolate(&self, v: &[f64; 8]) -> f64 {
+        let [fx, fy, fz] = self.f;
+        let blend = |a: f64, b: f64, f: f64| a * (1.0 - f) + b * f;
+        let x: [f64; 4] = std::array::from_fn(|i| blend(v[2 * i], v[2 * i + 1], fx));
+        let y = [blend(x[0], x[1], fy), blend(x[2], x[3], fy)];
+        blend(y[0], y[1], fz)
     }
 }
 

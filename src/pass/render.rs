@@ -129,10 +129,10 @@ pub fn radiance(
     if sigma_t > 0.0 {
         medium.walk(ray, 0.0, t_end, None, &mut |s| {
             let length = (s.t_out - s.t_in) * speed;
-            for piece in transfer.pieces(s.v_in, s.v_out) {
+            transfer.for_each_piece(s.v_in, s.v_out, |piece| {
                 let tau = sigma_t * length * (piece.s1 - piece.s0) * piece.mean_density(&transfer);
                 if tau <= 0.0 {
-                    continue;
+                    return ControlFlow::Continue(());
                 }
                 let optics = PieceOptics::of(tau);
                 let ls = stored.as_mut().map_or(0.0, |stored| {
@@ -152,8 +152,8 @@ pub fn radiance(
                     t = 0.0;
                     return ControlFlow::Break(());
                 }
-            }
-            ControlFlow::Continue(())
+                ControlFlow::Continue(())
+            })
         });
     }
     if t == 0.0 {
