@@ -188,18 +188,10 @@ impl TetView {
         let total: f64 = w.iter().sum();
         let along: f64 = (0..3).map(|i| w[i] * self.projection[slots[i]]).sum();
         let value: f64 = (0..3).map(|i| w[i] * self.value[slots[i]]).sum();
-        // Each slot's weight chosen by comparisons, not stored at slots[i]: three scattered
-        // stores read back at once as the array cannot be forwarded, and stalled the walk.
-        let pick = |s: usize| {
-            let mut chosen = 0.0;
-            for i in 0..3 {
-                if slots[i] == s {
-                    chosen = w[i];
-                }
-            }
-            chosen
-        };
-        let weights = [pick(0), pick(1), pick(2), pick(3)];
+        let mut weights = [0.0; 4];
+        for i in 0..3 {
+            weights[slots[i]] = w[i];
+        }
         FacePoint {
             t: along / (total * length_squared),
             v: value,
