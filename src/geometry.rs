@@ -53,6 +53,39 @@ pub(crate) fn orient3d_filtered(ad: DVec3, bd: DVec3, cd: DVec3) -> Option<f64> 
     (det.abs() > ORIENT3D_ERROR_BOUND * permanent).then_some(det)
 }
 
+/// [`orient3d_filtered`] with a semi-static filter first: where |det| exceeds `bound`, an
+/// upper bound of the first stage's error bound for every input the caller passes (see
+/// [`orient3d_static_bound`]), the sign is decided without the permanent; else the filtered
+/// stage decides as before. Same result (and bits) as [`orient3d_filtered`] for inputs
+/// within the bound's box.
+#[inline(always)]
+pub(crate) fn orient3d_semi_static(ad: DVec3, bd: DVec3, cd: DVec3, bound: f64) -> Option<f64> {
+    let det = ad.z * (bd.x * cd.y - cd.x * bd.y)
+        + bd.z * (cd.x * ad.y - ad.x * cd.y)
+        + cd.z * (ad.x * bd.y - bd.x * ad.y);
+    if det.abs() > bound {
+        Some(det)
+    } else {
+        orient3d_filtered(ad, bd, cd)
+    }
+}
+
+/// A bound of the first stage's error bound, ORIENT3D_ERROR_BOUND times the computed
+/// permanent, for every det[ad; bd; cd] with |ad|, |bd| <= m componentwise and cd fixed:
+/// each of the permanent's three terms is at most 2 m^2 times a component of |cd| (the
+/// first two (|cd.x| + |cd.y|) m^2 each, the last 2 m^2 |cd.z|), so
+///   permanent <= 2 m^2 (|cd.x| + |cd.y| + |cd.z|),
+/// inflated by (1 + 64 eps) for the rounding of the computed permanent (at most a few ulps)
+/// and of this product. Infinite or NaN inputs give a bound no det exceeds.
+pub(crate) fn orient3d_static_bound(m: f64, cd: DVec3) -> f64 {
+    let bound = ORIENT3D_ERROR_BOUND * 2.0 * m * m * (cd.x.abs() + cd.y.abs() + cd.z.abs());
+    if bound.is_finite() {
+        bound * (1.0 + 64.0 * f64::EPSILON)
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// The in-sphere determinant of the positive tet (a, b, c, d) (see [`orient3d`]) and the
 /// point e, with the exact sign: positive when e lies strictly inside the sphere through
 /// a, b, c, d, zero on it, negative outside (Shewchuk's `insphere`, whose own orientation

@@ -24,7 +24,7 @@
 
 use glam::DVec3;
 
-use crate::geometry::{line_edge_side, orient3d_filtered};
+use crate::geometry::{Bounds, line_edge_side, orient3d_semi_static, orient3d_static_bound};
 
 /// The side of one directed edge: its exact sign after tie-breaking, and the f64 value of P
 /// (zero for ties) that serves as an unnormalised barycentric weight.
@@ -62,16 +62,30 @@ pub(crate) struct Line {
     q: DVec3,
     /// q - o as rounded: the direction the predicates actually see.
     d_exact: DVec3,
+    /// The semi-static filter of every side of an edge between points in `bounds` (see
+    /// [`Line::new`]).
+    static_bound: f64,
 }
 
 impl Line {
-    pub fn new(origin: DVec3, direction: DVec3) -> Line {
+    /// The line through `origin` along `direction`, for the sides of edges whose points lie
+    /// in `bounds` (a mesh's nodes): every p - o of such a point, rounded, is at most m
+    /// componentwise, m the largest |corner - o| of the box (rounding is monotone), so
+    /// [`orient3d_static_bound`] of m and d bounds the filter of every side, and a side
+    /// whose |P| exceeds it skips the permanent (same sign and bits).
+    pub fn new(origin: DVec3, direction: DVec3, bounds: &Bounds) -> Line {
         let q = origin + direction;
+        let d_exact = q - origin;
+        let m = (bounds.min - origin)
+            .abs()
+            .max((bounds.max - origin).abs())
+            .max_element();
         Line {
             origin,
             direction,
             q,
-            d_exact: q - origin,
+            d_exact,
+            static_bound: orient3d_static_bound(m, d_exact),
         }
     }
 
@@ -125,12 +139,12 @@ impl Line {
     }
 
     /// P(a -> b) = det[a - o; b - o; q - o] with the exact sign: the first, filtered stage
-    /// of Shewchuk's orient3d(a, b, q, o) on the differences the points carry
-    /// ([`orient3d_filtered`]: the same bits); where the filter cannot decide the sign, the
-    /// whole adaptive predicate ([`line_edge_side`]).
+    /// of Shewchuk's orient3d(a, b, q, o) on the differences the points carry, behind the
+    /// line's semi-static filter ([`orient3d_semi_static`]: the same bits); where neither
+    /// filter can decide the sign, the whole adaptive predicate ([`line_edge_side`]).
     #[inline(always)]
     fn plucker(&self, a: &LinePoint, b: &LinePoint) -> f64 {
-        orient3d_filtered(a.relative, b.relative, self.d_exact)
+        orient3d_semi_static(a.relative, b.relative, self.d_exact, self.static_bound)
             .unwrap_or_else(|| line_edge_side(self.origin, self.q, a.position, b.position))
     }
 
@@ -183,19 +197,21 @@ pub(crate) fn crossing(sides: [Side; 3]) -> Option<(i8, [f64; 3])> {
 
 #[cfg(test)]
 mod tests {
-    use rand::SeedableRng;
     use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
 
     use super::*;
     use crate::geometry::ORIENT3D_ERROR_BOUND;
     use crate::geometry::test_points::{of_case, shift};
 
-    /// The filtered stage on cached differences returns robust::orient3d's bits, for
-    /// general, nearly coplanar (the filter fails), tied and far-away (1e6) inputs.
+    /// The filtered stage on cached differences, behind the line's semi-static filter,
+    /// returns robust::orient3d's bits, for general, nearly coplanar (the filters fail),
+    /// tied and far-away (1e6) inputs; the semi-static bound is never below the first
+    /// stage's, and decides most general cases alone.
     #[test]
     fn the_cached_plucker_side_is_orient3d_bit_for_bit() {
         let mut rng = StdRng::seed_from_u64(11);
-        let (mut filter_failed, mut ties) = (0, 0);
+        let (mut filter_failed, mut ties, mut static_decided) = (0, 0, 0);
         for case in 0..40_000 {
             let mut random = || of_case(&mut rng, case);
             let (mut o, mut d, mut a) = (random(), random() - shift(case), random());
@@ -210,7 +226,8 @@ mod tests {
                     a + (a - o) * 2.0 - d * 3.0
                 }
             };
-            let line = Line::new(o, d);
+            let bounds = Bounds::from_points(&[a, b]);
+            let line = Line::new(o, d, &bounds);
             let (pa, pb) = (line.point(1, a), line.point(2, b));
             let expected = line_edge_side(o, line.q, a, b);
             assert_eq!(
@@ -226,23 +243,90 @@ mod tests {
                 let permanent = permanent * ad.z.abs()
                     + ((cd.x * ad.y).abs() + (ad.x * cd.y).abs()) * bd.z.abs()
                     + ((ad.x * bd.y).abs() + (bd.x * ad.y).abs()) * cd.z.abs();
+                assert!(
+                    ORIENT3D_ERROR_BOUND * permanent <= line.static_bound,
+                    "{o} {d} {a} {b}: the semi-static bound is below the first stage's"
+                );
                 expected.abs() > ORIENT3D_ERROR_BOUND * permanent
             };
             filter_failed += usize::from(!first_stage);
             ties += usize::from(expected == 0.0);
+            static_decided += usize::from(case % 8 < 4 && expected.abs() > line.static_bound);
         }
         assert!(
             filter_failed > 1_000,
             "only {filter_failed} cases reached the exact stage"
         );
         assert!(ties > 2_000, "only {ties} exact ties");
+        assert!(
+            static_decided > 18_000,
+            "the semi-static filter decided only {static_decided} of 20,000 general cases"
+        );
+    }
+
+    /// For points anywhere in a box (unit, shifted to 1e6, stretched to 1e3 by 1e-3) and
+    /// lines from inside and far outside it with short, long and skewed directions, the
+    /// first stage's error bound of every side (its permanent as the filter computes it)
+    /// stays at or below the line's semi-static bound: a side the semi-static filter
+    /// decides, the first stage would have decided the same way.
+    #[test]
+    fn the_semi_static_bound_dominates_the_first_stage_bound_in_its_box() {
+        let mut rng = StdRng::seed_from_u64(23);
+        let boxes = [
+            Bounds {
+                min: DVec3::ZERO,
+                max: DVec3::ONE,
+            },
+            Bounds {
+                min: DVec3::splat(1e6),
+                max: DVec3::splat(1e6 + 1.0),
+            },
+            Bounds {
+                min: DVec3::new(-1e3, -1e-3, 0.0),
+                max: DVec3::new(1e3, 1e-3, 5.0),
+            },
+        ];
+        let mut closest = 0.0f64;
+        for bounds in boxes {
+            let size = bounds.diagonal();
+            let inside = |rng: &mut StdRng| {
+                bounds.min + size * DVec3::new(rng.random(), rng.random(), rng.random())
+            };
+            for case in 0..20_000 {
+                let o = match case % 3 {
+                    0 => inside(&mut rng),
+                    1 => bounds.min - size * 3.0,
+                    _ => bounds.max + DVec3::new(1e4, -2.0, 7.0),
+                };
+                let d = DVec3::new(rng.random(), rng.random(), rng.random()) - 0.5;
+                let d = d * [1e-6, 1.0, 1e5][case / 3 % 3];
+                let line = Line::new(o, d, &bounds);
+                let (a, b) = (
+                    line.point(0, inside(&mut rng)),
+                    line.point(1, inside(&mut rng)),
+                );
+                let (ad, bd, cd) = (a.relative, b.relative, line.d_exact);
+                let permanent = ((bd.x * cd.y).abs() + (cd.x * bd.y).abs()) * ad.z.abs()
+                    + ((cd.x * ad.y).abs() + (ad.x * cd.y).abs()) * bd.z.abs()
+                    + ((ad.x * bd.y).abs() + (bd.x * ad.y).abs()) * cd.z.abs();
+                let first_stage = ORIENT3D_ERROR_BOUND * permanent;
+                assert!(first_stage <= line.static_bound, "{o} {d} {bounds:?}");
+                closest = closest.max(first_stage / line.static_bound);
+            }
+        }
+        // The bound is not loose by orders of magnitude either (it would filter nothing).
+        assert!(closest > 0.05, "{closest}");
     }
 
     #[test]
     fn the_side_of_an_edge_is_antisymmetric_also_for_ties() {
-        let line = Line::new(DVec3::new(0.0, 0.0, -1.0), DVec3::Z);
         // The line passes exactly through node a = origin-ish: a tie broken by SoS.
         let (a, b) = (DVec3::ZERO, DVec3::X);
+        let line = Line::new(
+            DVec3::new(0.0, 0.0, -1.0),
+            DVec3::Z,
+            &Bounds::from_points(&[a, b]),
+        );
         let forward = line.side(3, a, 7, b);
         let backward = line.side(7, b, 3, a);
         assert_eq!(forward.value, 0.0);
@@ -252,7 +336,8 @@ mod tests {
 
     #[test]
     fn edges_parallel_to_the_line_have_no_side() {
-        let line = Line::new(DVec3::ZERO, DVec3::Z);
+        let bounds = Bounds::from_points(&[DVec3::Z, 2.0 * DVec3::Z, DVec3::new(1.0, 0.0, 2.0)]);
+        let line = Line::new(DVec3::ZERO, DVec3::Z, &bounds);
         let s = line.side(0, DVec3::new(0.0, 0.0, 1.0), 1, DVec3::new(0.0, 0.0, 2.0));
         assert_eq!(s.sign, 0);
         let off = line.side(0, DVec3::new(1.0, 0.0, 1.0), 1, DVec3::new(1.0, 0.0, 2.0));
@@ -263,7 +348,11 @@ mod tests {
     fn a_line_through_a_shared_edge_crosses_exactly_one_of_the_two_triangles() {
         // Two triangles in z = 0 sharing edge (0,0,0)-(1,1,0), both counter-clockwise from +z.
         let p = [DVec3::ZERO, DVec3::X, DVec3::new(1.0, 1.0, 0.0), DVec3::Y];
-        let line = Line::new(DVec3::new(0.5, 0.5, -1.0), DVec3::Z);
+        let line = Line::new(
+            DVec3::new(0.5, 0.5, -1.0),
+            DVec3::Z,
+            &Bounds::from_points(&p),
+        );
         let tri = |i: usize, j: usize, k: usize| {
             let ids = [i as u32, j as u32, k as u32];
             crossing([

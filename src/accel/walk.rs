@@ -264,7 +264,7 @@ impl<'a> TetWalker<'a> {
     /// As [`TetWalker::walk`], with a tet that is known to contain the point at t_min (a
     /// scattering event inside the medium): no point location is needed when it is right.
     pub fn walk_from(&self, tet: Option<u32>, ray: Ray, t_min: f64, t_max: f64) -> Walk<'a> {
-        let line = Line::new(ray.origin, ray.direction);
+        let line = Line::new(ray.origin, ray.direction, &self.mesh.bounds());
         let mut walk = Walk {
             walker: *self,
             line,
