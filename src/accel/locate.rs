@@ -1,7 +1,8 @@
 //! Point location: jump and walk, with a BVH behind it.
 //!
 //! - Jump: a uniform grid over the mesh's bounds, about one cell per four tets, holds in each
-//!   cell a tet whose centroid lies in it.
+//!   cell the tet whose centroid lies in it nearest its centre (a cell without a centroid:
+//!   the seed of the nearest cell of its row that has one).
 //! - Walk: from that tet towards p, through a face that p lies strictly beyond (exact
 //!   orientation of p against the face), trying the faces from a rotating start; it stops
 //!   at a non-degenerate tet containing p. A walk that reaches the boundary (p outside, or
@@ -29,7 +30,7 @@ use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::builder::build_bvh2;
 
 use super::frame::Frame;
-use crate::geometry::{Bounds, orient3d, orient3d_filtered};
+use crate::geometry::{Bounds, orient3d, orient3d_semi_static, orient3d_static_bound};
 use crate::mesh::{FaceRef, TetMesh};
 
 /// Exact inclusive containment of p in tet t.
@@ -65,13 +66,38 @@ enum WalkStep {
 /// the others), so the four orientations of one step share the differences v - p.
 const FACE_CORNERS: [[usize; 3]; 4] = [[1, 2, 3], [2, 0, 3], [0, 1, 3], [1, 0, 2]];
 
+/// A point to locate, with the semi-static bound of its orientations against nodes in a
+/// box: every v - p of a node v in it is at most m componentwise (m the largest
+/// |corner - p|), so [`orient3d_static_bound`] of m and (m, m, m) (a permanent of at most
+/// 6 m^3) bounds the first stage's error bound of each of them.
+#[derive(Debug, Clone, Copy)]
+struct Query {
+    p: DVec3,
+    static_bound: f64,
+}
+
+impl Query {
+    fn new(p: DVec3, nodes: &Bounds) -> Query {
+        let m = (nodes.min - p)
+            .abs()
+            .max((nodes.max - p).abs())
+            .max_element();
+        Query {
+            p,
+            static_bound: orient3d_static_bound(m, DVec3::splat(m)),
+        }
+    }
+}
+
 /// Whether p lies strictly beyond face f of the tet with corners v, d = v - p: the
-/// orientation with p in place of corner f is negative, by the exact sign (the filtered
-/// stage on d, the adaptive predicate where it cannot decide).
+/// orientation with p in place of corner f is negative, by the exact sign (the semi-static
+/// filter, then the filtered stage on d, the adaptive predicate where neither decides).
 #[inline(always)]
-fn beyond_face(v: &[DVec3; 4], d: &[DVec3; 4], p: DVec3, f: usize) -> bool {
+fn beyond_face(v: &[DVec3; 4], d: &[DVec3; 4], q: &Query, f: usize) -> bool {
     let [i, j, k] = FACE_CORNERS[f];
-    orient3d_filtered(d[i], d[j], d[k]).unwrap_or_else(|| orient3d(p, v[i], v[j], v[k])) < 0.0
+    orient3d_semi_static(d[i], d[j], d[k], q.static_bound)
+        .unwrap_or_else(|| orient3d(q.p, v[i], v[j], v[k]))
+        < 0.0
 }
 
 /// Step `step` of a visibility walk towards p, in tet t: through the first face (from a
@@ -79,13 +105,13 @@ fn beyond_face(v: &[DVec3; 4], d: &[DVec3; 4], p: DVec3, f: usize) -> bool {
 /// `entry`, the face the walk came in through, is not tested again: p lay strictly beyond
 /// it from the other side, so (the predicate being exact) strictly inside from this one.
 #[inline]
-fn walk_step(mesh: &TetMesh, t: u32, p: DVec3, step: usize, entry: Option<u8>) -> WalkStep {
+fn walk_step(mesh: &TetMesh, t: u32, q: &Query, step: usize, entry: Option<u8>) -> WalkStep {
     let v = mesh.tet_points(t);
-    let d = v.map(|q| q - p);
+    let d = v.map(|corner| corner - q.p);
     let beyond = (0..4)
         .map(|k| (k + step) & 3)
         .filter(|&f| entry != Some(f as u8))
-        .find(|&f| beyond_face(&v, &d, p, f));
+        .find(|&f| beyond_face(&v, &d, q, f));
     let (face, crossed) = match beyond {
         None if mesh.degenerate_tets().binary_search(&t).is_err() => return WalkStep::Found,
         // A flat tet "contains" points off its plane: step through it.
@@ -101,12 +127,13 @@ fn walk_step(mesh: &TetMesh, t: u32, p: DVec3, step: usize, entry: Option<u8>) -
     }
 }
 
-/// One walk of [`TetLocator::locate_many`]: its query, the tet it is in and the face it came
-/// in through, its step there, and whether that tet's nodes were asked of memory yet.
+/// One walk of [`TetLocator::locate_many`]: the index of its point and the point, the tet it
+/// is in and the face it came in through, its step there, and whether that tet's nodes were
+/// asked of memory yet.
 #[derive(Clone, Copy)]
 struct Lane {
-    query: usize,
-    p: DVec3,
+    index: usize,
+    query: Query,
     tet: u32,
     entry: Option<u8>,
     step: usize,
@@ -158,8 +185,10 @@ impl TetBvh {
     }
 }
 
-/// A uniform grid over the mesh's bounds with, per cell, a tet whose centroid lies in it
-/// (`u32::MAX` for none).
+/// A uniform grid over the mesh's bounds with, per cell, the tet whose centroid lies in it
+/// nearest its centre (the first in tet order of equally near ones); a cell that holds no
+/// centroid takes the seed of the nearest cell along its row that does (`u32::MAX` where
+/// none in the row does). A query's walk starts at its cell's seed.
 struct SeedGrid {
     min: DVec3,
     /// Cells per unit length along each axis.
@@ -190,18 +219,56 @@ impl SeedGrid {
             tets: vec![u32::MAX; dims[0] * dims[1] * dims[2]],
         };
         let degenerate = mesh.degenerate_tets();
+        // Squared distance of each cell's seed's centroid from the cell's centre, in cells.
+        let mut nearest = vec![f64::INFINITY; grid.tets.len()];
         for t in 0..mesh.tet_count() as u32 {
             if degenerate.binary_search(&t).is_ok() {
                 continue;
             }
             let centroid = 0.25 * mesh.tet_points(t).iter().sum::<DVec3>();
-            if let Some(cell) = grid.cell(centroid)
-                && grid.tets[cell] == u32::MAX
-            {
-                grid.tets[cell] = t;
+            if let Some(cell) = grid.cell(centroid) {
+                let q = (centroid - grid.min) * grid.scale;
+                let off_centre = (q - q.floor() - DVec3::splat(0.5)).length_squared();
+                if off_centre < nearest[cell] {
+                    nearest[cell] = off_centre;
+                    grid.tets[cell] = t;
+                }
             }
         }
+        grid.fill_rows();
         grid
+    }
+
+    /// Gives each cell without a seed the seed of the nearest cell of its row (along x)
+    /// that has one, the lower one of two equally near.
+    fn fill_rows(&mut self) {
+        let nx = self.dims[0];
+        for row in self.tets.chunks_exact_mut(nx) {
+            // Distance (in cells) to the nearest seeded cell below each cell, and its seed.
+            let mut below = vec![(usize::MAX, u32::MAX); nx];
+            let mut last = None;
+            for x in 0..nx {
+                if row[x] != u32::MAX {
+                    last = Some((x, row[x]));
+                }
+                if let Some((at, seed)) = last {
+                    below[x] = (x - at, seed);
+                }
+            }
+            let mut next = None;
+            for x in (0..nx).rev() {
+                if row[x] != u32::MAX {
+                    next = Some((x, row[x]));
+                    continue;
+                }
+                let above = next.map_or((usize::MAX, u32::MAX), |(at, seed)| (at - x, seed));
+                row[x] = if below[x].0 <= above.0 {
+                    below[x].1
+                } else {
+                    above.1
+                };
+            }
+        }
     }
 
     /// The cell holding p, if p is in the bounds.
@@ -271,9 +338,10 @@ impl TetLocator {
     /// The walk from tet `start` to a non-degenerate tet containing p, or None (the
     /// boundary reached, or too many steps).
     fn walk_from(&self, mesh: &TetMesh, start: u32, p: DVec3) -> Option<u32> {
+        let query = Query::new(p, &self.bounds);
         let (mut t, mut entry) = (start, None);
         for step in 0..MAX_WALK {
-            match walk_step(mesh, t, p, step, entry) {
+            match walk_step(mesh, t, &query, step, entry) {
                 WalkStep::Found => return Some(t),
                 WalkStep::Next(next, face, through) => {
                     // The next tet's new node is asked for before its record arrives.
@@ -341,14 +409,14 @@ impl TetLocator {
             for lane in &mut lanes {
                 let mut refilled = false;
                 while lane.is_none() && next < points.len() {
-                    let (query, p) = (next, points[next]);
+                    let (index, p) = (next, points[next]);
                     next += 1;
                     match self.seeds.seed(p) {
                         Some(tet) => {
                             mesh.prefetch_tet(tet);
                             *lane = Some(Lane {
-                                query,
-                                p,
+                                index,
+                                query: Query::new(p, &self.bounds),
                                 tet,
                                 entry: None,
                                 step: 0,
@@ -356,7 +424,7 @@ impl TetLocator {
                             });
                             refilled = true;
                         }
-                        None => found[query] = self.locate_in_bvh(mesh, p),
+                        None => found[index] = self.locate_in_bvh(mesh, p),
                     }
                 }
                 let Some(walk) = lane else { continue };
@@ -370,9 +438,9 @@ impl TetLocator {
                     walk.nodes_asked = true;
                     continue;
                 }
-                match walk_step(mesh, walk.tet, walk.p, walk.step, walk.entry) {
+                match walk_step(mesh, walk.tet, &walk.query, walk.step, walk.entry) {
                     WalkStep::Found => {
-                        found[walk.query] = Some(walk.tet);
+                        found[walk.index] = Some(walk.tet);
                         *lane = None;
                     }
                     WalkStep::Next(tet, entry, through) if walk.step + 1 < MAX_WALK => {
@@ -390,7 +458,7 @@ impl TetLocator {
                         walk.nodes_asked = true;
                     }
                     _ => {
-                        found[walk.query] = self.locate_in_bvh(mesh, walk.p);
+                        found[walk.index] = self.locate_in_bvh(mesh, walk.query.p);
                         *lane = None;
                     }
                 }
@@ -439,20 +507,22 @@ impl TetLocator {
 
 #[cfg(test)]
 mod tests {
-    use rand::SeedableRng;
     use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
 
     use super::*;
     use crate::geometry::test_points::of_case;
+    use crate::geometry::{ORIENT3D_ERROR_BOUND, orient3d_filtered};
 
     /// Each face's orientation from the shared differences has the sign of the orientation
     /// with p put in the face's corner, for the four faces of 20,000 tets: p in general
-    /// position, rounded onto a face's plane or an edge's line (the filter cannot decide),
-    /// at a corner (exact zeros), with 1e6 offsets in half of the cases.
+    /// position, rounded onto a face's plane or an edge's line (the filters cannot decide),
+    /// at a corner (exact zeros), with 1e6 offsets in half of the cases; the semi-static
+    /// bound of p against the tet's box is never below the first stage's.
     #[test]
     fn a_face_s_orientation_from_shared_differences_is_the_exact_one() {
         let mut rng = StdRng::seed_from_u64(5);
-        let (mut zeros, mut negatives, mut filter_failed) = (0, 0, 0);
+        let (mut zeros, mut negatives, mut filter_failed, mut static_decided) = (0, 0, 0, 0);
         for case in 0..20_000 {
             let mut random = || of_case(&mut rng, case);
             let v = [random(), random(), random(), random()];
@@ -463,6 +533,7 @@ mod tests {
                 _ => v[case % 4],
             };
             let d = v.map(|q| q - p);
+            let query = Query::new(p, &Bounds::from_points(&v));
             for f in 0..4 {
                 let mut w = v;
                 w[f] = p;
@@ -471,7 +542,20 @@ mod tests {
                 negatives += usize::from(exact < 0.0);
                 let [i, j, k] = FACE_CORNERS[f];
                 filter_failed += usize::from(orient3d_filtered(d[i], d[j], d[k]).is_none());
-                assert_eq!(beyond_face(&v, &d, p, f), exact < 0.0, "{v:?} {p} face {f}");
+                assert_eq!(
+                    beyond_face(&v, &d, &query, f),
+                    exact < 0.0,
+                    "{v:?} {p} face {f}"
+                );
+                let (a, b, c) = (d[i], d[j], d[k]);
+                let permanent = ((b.x * c.y).abs() + (c.x * b.y).abs()) * a.z.abs()
+                    + ((c.x * a.y).abs() + (a.x * c.y).abs()) * b.z.abs()
+                    + ((a.x * b.y).abs() + (b.x * a.y).abs()) * c.z.abs();
+                assert!(
+                    ORIENT3D_ERROR_BOUND * permanent <= query.static_bound,
+                    "{v:?} {p} face {f}: the semi-static bound is below the first stage's"
+                );
+                static_decided += usize::from(exact.abs() > query.static_bound);
             }
         }
         assert!(zeros > 10_000, "only {zeros} exact zeros");
@@ -479,6 +563,90 @@ mod tests {
         assert!(
             filter_failed > zeros + 1_000,
             "only {filter_failed} cases reached the adaptive stage ({zeros} exact zeros)"
+        );
+        // The general cases (two in five) are mostly decided by the semi-static filter.
+        assert!(
+            static_decided > 25_000,
+            "only {static_decided} decided semi-statically"
+        );
+    }
+
+    /// On a jittered lattice of 6^3 cubes of 6 tets each, with cubes left out at the start
+    /// and inside of rows,
+    /// every cell's seed is the tet whose centroid lies in it nearest its centre (the first
+    /// of equally near ones), and every cell without a centroid has the seed of the nearest
+    /// such cell of its row (the lower one of two equally near), by brute force.
+    #[test]
+    fn each_cell_seeds_the_tet_nearest_its_centre_and_empty_cells_borrow_along_the_row() {
+        let mut rng = StdRng::seed_from_u64(3);
+        let n = 6;
+        let id = |x: usize, y: usize, z: usize| (x + (n + 1) * (y + (n + 1) * z)) as u32;
+        let mut nodes = Vec::new();
+        for z in 0..=n {
+            for y in 0..=n {
+                for x in 0..=n {
+                    let jitter = DVec3::new(rng.random(), rng.random(), rng.random()) - 0.5;
+                    nodes.push(DVec3::new(x as f64, y as f64, z as f64) + 0.2 * jitter);
+                }
+            }
+        }
+        let mut tets = Vec::new();
+        for (x, y, z) in
+            (0..n).flat_map(|z| (0..n).flat_map(move |y| (0..n).map(move |x| (x, y, z))))
+        {
+            // Cubes left out, so that cells hold no centroid: at the start of rows (only
+            // cells above them have a seed) and inside them.
+            if (x < 2 && y < 3) || (x == 4 && z > 2) {
+                continue;
+            }
+            let corner = |dx, dy, dz| id(x + dx, y + dy, z + dz);
+            let steps = [(1, 0, 0), (0, 1, 0), (0, 0, 1)];
+            for (a, b) in [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)] {
+                let (sa, sb) = (steps[a], steps[b]);
+                let ab = (sa.0 + sb.0, sa.1 + sb.1, sa.2 + sb.2);
+                tets.push([
+                    corner(0, 0, 0),
+                    corner(sa.0, sa.1, sa.2),
+                    corner(ab.0, ab.1, ab.2),
+                    corner(1, 1, 1),
+                ]);
+            }
+        }
+        let mesh = TetMesh::new(nodes, tets).unwrap();
+        let grid = SeedGrid::build(&mesh);
+        let cells = grid.tets.len();
+        let mut best: Vec<Option<(f64, u32)>> = vec![None; cells];
+        for t in 0..mesh.tet_count() as u32 {
+            let centroid = 0.25 * mesh.tet_points(t).iter().sum::<DVec3>();
+            let cell = grid.cell(centroid).unwrap();
+            let q = (centroid - grid.min) * grid.scale;
+            let off = (q - q.floor() - DVec3::splat(0.5)).length_squared();
+            if best[cell].is_none_or(|(d, _)| off < d) {
+                best[cell] = Some((off, t));
+            }
+        }
+        let nx = grid.dims[0];
+        let (mut borrowed, mut own) = (0, 0);
+        for cell in 0..cells {
+            let expected = match best[cell] {
+                Some((_, t)) => {
+                    own += 1;
+                    t
+                }
+                None => {
+                    borrowed += 1;
+                    let (row, x) = (cell / nx * nx, cell % nx);
+                    (0..nx)
+                        .filter_map(|k| best[row + k].map(|(_, t)| (x.abs_diff(k), k, t)))
+                        .min()
+                        .map_or(u32::MAX, |(_, _, t)| t)
+                }
+            };
+            assert_eq!(grid.tets[cell], expected, "cell {cell}");
+        }
+        assert!(
+            own > 200 && borrowed > 20,
+            "{own} seeded, {borrowed} borrowed"
         );
     }
 }
