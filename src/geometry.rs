@@ -193,6 +193,15 @@ pub(crate) mod test_points {
         }
     }
 
+    /// The error bound of orient3d's first stage on the differences ad, bd, cd: the constant
+    /// times the permanent, computed as the filter computes it.
+    pub fn first_stage_bound(ad: DVec3, bd: DVec3, cd: DVec3) -> f64 {
+        let permanent = ((bd.x * cd.y).abs() + (cd.x * bd.y).abs()) * ad.z.abs()
+            + ((cd.x * ad.y).abs() + (ad.x * cd.y).abs()) * bd.z.abs()
+            + ((ad.x * bd.y).abs() + (bd.x * ad.y).abs()) * cd.z.abs();
+        super::ORIENT3D_ERROR_BOUND * permanent
+    }
+
     /// A point uniform in the cube [-1, 1]^3 moved by the case's [`shift`].
     pub fn of_case(rng: &mut StdRng, case: usize) -> DVec3 {
         shift(case) + DVec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - DVec3::ONE

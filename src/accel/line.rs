@@ -201,8 +201,7 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     use super::*;
-    use crate::geometry::ORIENT3D_ERROR_BOUND;
-    use crate::geometry::test_points::{of_case, shift};
+    use crate::geometry::test_points::{first_stage_bound, of_case, shift};
 
     /// The filtered stage on cached differences, behind the line's semi-static filter,
     /// returns robust::orient3d's bits, for general, nearly coplanar (the filters fail),
@@ -237,18 +236,12 @@ mod tests {
             );
             let side = line.side_of(&pb, &pa);
             assert_eq!(side.value.to_bits(), (-expected).to_bits());
-            let first_stage = {
-                let (ad, bd, cd) = (pa.relative, pb.relative, line.d_exact);
-                let permanent = (bd.x * cd.y).abs() + (cd.x * bd.y).abs();
-                let permanent = permanent * ad.z.abs()
-                    + ((cd.x * ad.y).abs() + (ad.x * cd.y).abs()) * bd.z.abs()
-                    + ((ad.x * bd.y).abs() + (bd.x * ad.y).abs()) * cd.z.abs();
-                assert!(
-                    ORIENT3D_ERROR_BOUND * permanent <= line.static_bound,
-                    "{o} {d} {a} {b}: the semi-static bound is below the first stage's"
-                );
-                expected.abs() > ORIENT3D_ERROR_BOUND * permanent
-            };
+            let bound = first_stage_bound(pa.relative, pb.relative, line.d_exact);
+            assert!(
+                bound <= line.static_bound,
+                "{o} {d} {a} {b}: the semi-static bound is below the first stage's"
+            );
+            let first_stage = expected.abs() > bound;
             filter_failed += usize::from(!first_stage);
             ties += usize::from(expected == 0.0);
             static_decided += usize::from(case % 8 < 4 && expected.abs() > line.static_bound);
@@ -305,11 +298,7 @@ mod tests {
                     line.point(0, inside(&mut rng)),
                     line.point(1, inside(&mut rng)),
                 );
-                let (ad, bd, cd) = (a.relative, b.relative, line.d_exact);
-                let permanent = ((bd.x * cd.y).abs() + (cd.x * bd.y).abs()) * ad.z.abs()
-                    + ((cd.x * ad.y).abs() + (ad.x * cd.y).abs()) * bd.z.abs()
-                    + ((ad.x * bd.y).abs() + (bd.x * ad.y).abs()) * cd.z.abs();
-                let first_stage = ORIENT3D_ERROR_BOUND * permanent;
+                let first_stage = first_stage_bound(a.relative, b.relative, line.d_exact);
                 assert!(first_stage <= line.static_bound, "{o} {d} {bounds:?}");
                 closest = closest.max(first_stage / line.static_bound);
             }

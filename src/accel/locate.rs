@@ -511,8 +511,8 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     use super::*;
-    use crate::geometry::test_points::of_case;
-    use crate::geometry::{ORIENT3D_ERROR_BOUND, orient3d_filtered};
+    use crate::geometry::orient3d_filtered;
+    use crate::geometry::test_points::{first_stage_bound, of_case};
 
     /// Each face's orientation from the shared differences has the sign of the orientation
     /// with p put in the face's corner, for the four faces of 20,000 tets: p in general
@@ -547,12 +547,8 @@ mod tests {
                     exact < 0.0,
                     "{v:?} {p} face {f}"
                 );
-                let (a, b, c) = (d[i], d[j], d[k]);
-                let permanent = ((b.x * c.y).abs() + (c.x * b.y).abs()) * a.z.abs()
-                    + ((c.x * a.y).abs() + (a.x * c.y).abs()) * b.z.abs()
-                    + ((a.x * b.y).abs() + (b.x * a.y).abs()) * c.z.abs();
                 assert!(
-                    ORIENT3D_ERROR_BOUND * permanent <= query.static_bound,
+                    first_stage_bound(d[i], d[j], d[k]) <= query.static_bound,
                     "{v:?} {p} face {f}: the semi-static bound is below the first stage's"
                 );
                 static_decided += usize::from(exact.abs() > query.static_bound);
@@ -572,10 +568,10 @@ mod tests {
     }
 
     /// On a jittered lattice of 6^3 cubes of 6 tets each, with cubes left out at the start
-    /// and inside of rows,
-    /// every cell's seed is the tet whose centroid lies in it nearest its centre (the first
-    /// of equally near ones), and every cell without a centroid has the seed of the nearest
-    /// such cell of its row (the lower one of two equally near), by brute force.
+    /// and inside of rows, every cell's seed is the tet whose centroid lies in it nearest
+    /// its centre (the first of equally near ones), and every cell without a centroid has
+    /// the seed of the nearest such cell of its row (the lower one of two equally near), by
+    /// brute force.
     #[test]
     fn each_cell_seeds_the_tet_nearest_its_centre_and_empty_cells_borrow_along_the_row() {
         let mut rng = StdRng::seed_from_u64(3);
