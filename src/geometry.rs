@@ -57,7 +57,8 @@ pub(crate) fn orient3d_filtered(ad: DVec3, bd: DVec3, cd: DVec3) -> Option<f64> 
 /// upper bound of the first stage's error bound for every input the caller passes (see
 /// [`orient3d_static_bound`]), the sign is decided without the permanent; else the filtered
 /// stage decides as before. Same result (and bits) as [`orient3d_filtered`] for inputs
-/// within the bound's box.
+/// within the bound's box (and a bound of [`orient3d_static_bound`], which is infinite where
+/// the permanent could overflow or its error bound fall below the normal range).
 #[inline(always)]
 pub(crate) fn orient3d_semi_static(ad: DVec3, bd: DVec3, cd: DVec3, bound: f64) -> Option<f64> {
     let det = ad.z * (bd.x * cd.y - cd.x * bd.y)
@@ -76,10 +77,13 @@ pub(crate) fn orient3d_semi_static(ad: DVec3, bd: DVec3, cd: DVec3, bound: f64) 
 /// first two (|cd.x| + |cd.y|) m^2 each, the last 2 m^2 |cd.z|), so
 ///   permanent <= 2 m^2 (|cd.x| + |cd.y| + |cd.z|),
 /// inflated by (1 + 64 eps) for the rounding of the computed permanent (at most a few ulps)
-/// and of this product. Infinite or NaN inputs give a bound no det exceeds.
+/// and of this product. That reasoning needs the permanent finite and its error bound a
+/// normal number (no overflow, no subnormal rounding); outside that range, and for infinite
+/// or NaN inputs, the bound is infinite: no det exceeds it, and the first stage decides.
 pub(crate) fn orient3d_static_bound(m: f64, cd: DVec3) -> f64 {
-    let bound = ORIENT3D_ERROR_BOUND * 2.0 * m * m * (cd.x.abs() + cd.y.abs() + cd.z.abs());
-    if bound.is_finite() {
+    let permanent = 2.0 * m * m * (cd.x.abs() + cd.y.abs() + cd.z.abs());
+    let bound = ORIENT3D_ERROR_BOUND * permanent;
+    if permanent.is_finite() && bound >= f64::MIN_POSITIVE {
         bound * (1.0 + 64.0 * f64::EPSILON)
     } else {
         f64::INFINITY
@@ -211,6 +215,21 @@ pub(crate) mod test_points {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The semi-static bound is finite only where its reasoning holds: a permanent that
+    /// could overflow (m = 1e103, 6 m^3 = 6e309) or an error bound below the normal range
+    /// (m = 1e-100) give an infinite bound, so the first stage decides there; in range it
+    /// is the error bound of the largest permanent, slightly inflated.
+    #[test]
+    fn the_semi_static_bound_is_infinite_outside_the_normal_range() {
+        let bound = |m: f64| orient3d_static_bound(m, DVec3::splat(m));
+        assert_eq!(bound(1e103), f64::INFINITY);
+        assert_eq!(bound(1e-100), f64::INFINITY);
+        assert_eq!(bound(f64::NAN), f64::INFINITY);
+        let one = bound(1.0);
+        assert!((6.0 * ORIENT3D_ERROR_BOUND..=6.0 * ORIENT3D_ERROR_BOUND * 1.001).contains(&one));
+        assert!(bound(1e100).is_finite() && bound(1e-90).is_finite());
+    }
 
     #[test]
     fn orient3d_is_positive_for_the_right_handed_unit_tet() {

@@ -177,11 +177,13 @@ impl Transfer {
         mut visit: impl FnMut(DensityPiece) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
         if self.lo < self.hi && self.in_window(v0) && self.in_window(v1) {
-            // v(1) = v0 + 1 (v1 - v0), clamped, as `pieces` computes it.
+            // v(s) = v0 + s (v1 - v0) at s = 0 and 1, clamped, as `pieces` computes them (at
+            // s = 0 that is not v0 itself for v0 = -0.0).
+            let v_at = |s: f64| (v0 + s * (v1 - v0)).clamp(self.lo, self.hi);
             return visit(DensityPiece {
                 s0: 0.0,
                 s1: 1.0,
-                kind: self.inside_kind(v0, (v0 + (v1 - v0)).clamp(self.lo, self.hi)),
+                kind: self.inside_kind(v_at(0.0), v_at(1.0)),
             });
         }
         self.pieces(v0, v1).try_for_each(visit)
@@ -458,8 +460,8 @@ mod tests {
     }
 
     /// Visiting the pieces gives `pieces`' pieces bit for bit, in order, on every kind of
-    /// window (a step among them) and for ends below, inside, on and above it, NaN included;
-    /// a visitor that breaks sees no piece after.
+    /// window (a step, and one from lo = 0, among them) and for ends below, inside, on and
+    /// above it, NaN and -0.0 included; a visitor that breaks sees no piece after.
     #[test]
     fn visiting_the_pieces_gives_the_pieces_bit_for_bit() {
         use rand::{Rng, SeedableRng};
@@ -476,15 +478,18 @@ mod tests {
         for t in [
             Transfer::new(1.0, 3.0, Scale::Linear, Outside::Clamp).unwrap(),
             Transfer::new(2.0, 60.0, Scale::Linear, Outside::Cut).unwrap(),
+            Transfer::new(0.0, 1.0, Scale::Linear, Outside::Clamp).unwrap(),
             Transfer::new(0.5, 30.0, Scale::Log, Outside::Clamp).unwrap(),
             Transfer::new(2.0, 2.0, Scale::Linear, Outside::Cut).unwrap(),
         ] {
             let (lo, hi) = t.window();
             for _ in 0..20_000 {
-                let mut value = || match rng.random_range(0..8) {
+                let mut value = || match rng.random_range(0..9) {
                     0 => lo,
                     1 => hi,
                     2 => f64::NAN,
+                    // -0.0 on the window's edge where lo = 0, below it elsewhere.
+                    8 => -0.0,
                     3 => lo - rng.random::<f64>(),
                     4 => hi + rng.random::<f64>(),
                     _ => lo + (hi - lo) * rng.random::<f64>(),

@@ -114,11 +114,11 @@ pub struct RayRadiance<'a> {
     corners: CornerRadiance,
 }
 
-/// The eight cells of a frame as the trilinear sum reads them: each one's radiance toward
-/// the ray (0 without medium), and 1 where it holds medium, 0 where not, so that
+/// The eight cells of a frame as the trilinear interpolation reads them: each one's radiance
+/// toward the ray (0 without medium), and 1 where it holds medium, 0 where not, so that
 ///   Ls = sum_k w_k L_k / sum_k w_k m_k
-/// runs over all eight without a branch; the terms of empty cells are 0, so the sums are
-/// those over the cells with medium.
+/// interpolates over all eight (the terms of empty cells are 0, so the sums are those over
+/// the cells with medium); where all eight hold medium the denominator is 1 and is skipped.
 #[derive(Debug, Clone, Copy, Default)]
 struct CornerRadiance {
     radiance: [f64; 8],
