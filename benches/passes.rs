@@ -13,9 +13,7 @@ use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use meshhaze::accel::MeshIndex;
 use meshhaze::io::FieldMesh;
 use meshhaze::optics::medium::{TetMedium, occupied_submesh};
-use meshhaze::pass::direct::DirectLight;
 use meshhaze::pass::energize::Energize;
-use meshhaze::pass::illumination::Illumination;
 use meshhaze::pass::node_shadows::NodeShadows;
 use meshhaze::scene::{Scene, SceneSpec};
 
@@ -53,18 +51,8 @@ fn passes(c: &mut Criterion) {
     group.throughput(Throughput::Elements(scene.rays));
     group.bench_function("pass1_100k_photons", |b| b.iter(|| pass1.run(&|_| {})));
 
-    let (integrals, _) = scene.grid.density_integrals(&medium);
-    let sigma_s: Vec<f64> = integrals
-        .iter()
-        .map(|i| scene.coefficients.sigma * i)
-        .collect();
-    let matrix = scene.bins.phase_matrix(&scene.phase, 3);
-    let illumination = Illumination::new(scene.grid, scene.bins, power, sigma_s, &matrix);
-    let direct = DirectLight {
-        lights: &scene.lights,
-        surfaces: None,
-        sigma_t: scene.coefficients.sigma_t(),
-    };
+    let illumination = common::illumination_from(&medium, &scene, power);
+    let direct = common::direct_light(&scene);
     let shadows = NodeShadows::build(&medium, &direct);
     group.throughput(Throughput::Elements(shadows.shadow_rays));
     group.bench_function("node_shadows", |b| {

@@ -22,9 +22,7 @@ use meshhaze::io::FieldMesh;
 use meshhaze::light::Light;
 use meshhaze::mesh::TetMesh;
 use meshhaze::optics::medium::TetMedium;
-use meshhaze::pass::direct::DirectLight;
 use meshhaze::pass::energize::Energize;
-use meshhaze::pass::illumination::Illumination;
 use meshhaze::pass::node_shadows::NodeShadows;
 use meshhaze::scene::{Scene, SceneSpec};
 use rand::SeedableRng;
@@ -128,21 +126,8 @@ fn passes(c: &mut Criterion, loaded: FieldMesh, n: usize) {
         b.iter(|| pass1.run(&|_| {}))
     });
     let (deposits, stats) = pass1.run(&|_| {});
-    let (integrals, _) = scene.grid.density_integrals(&medium);
-    let sigma_s = integrals
-        .iter()
-        .map(|i| scene.coefficients.sigma * i)
-        .collect();
-    let matrix = scene.bins.phase_matrix(&scene.phase, 3);
-    let illumination = Illumination::new(scene.grid, scene.bins, deposits.power, sigma_s, &matrix);
-    let shadows = NodeShadows::build(
-        &medium,
-        &DirectLight {
-            lights: &scene.lights,
-            surfaces: None,
-            sigma_t: scene.coefficients.sigma_t(),
-        },
-    );
+    let illumination = common::illumination_from(&medium, &scene, deposits.power);
+    let shadows = NodeShadows::build(&medium, &common::direct_light(&scene));
     group.throughput(Throughput::Elements(
         (scene.camera.width * scene.camera.height) as u64,
     ));

@@ -243,9 +243,11 @@ impl SeedGrid {
     /// that has one, the lower one of two equally near.
     fn fill_rows(&mut self) {
         let nx = self.dims[0];
+        // Distance (in cells) to the nearest seeded cell below each cell of a row, and its
+        // seed.
+        let mut below = vec![(usize::MAX, u32::MAX); nx];
         for row in self.tets.chunks_exact_mut(nx) {
-            // Distance (in cells) to the nearest seeded cell below each cell, and its seed.
-            let mut below = vec![(usize::MAX, u32::MAX); nx];
+            below.fill((usize::MAX, u32::MAX));
             let mut last = None;
             for x in 0..nx {
                 if row[x] != u32::MAX {
@@ -337,11 +339,10 @@ impl TetLocator {
 
     /// The walk from tet `start` to a non-degenerate tet containing p, or None (the
     /// boundary reached, or too many steps).
-    fn walk_from(&self, mesh: &TetMesh, start: u32, p: DVec3) -> Option<u32> {
-        let query = Query::new(p, &self.bounds);
+    fn walk_from(&self, mesh: &TetMesh, start: u32, query: &Query) -> Option<u32> {
         let (mut t, mut entry) = (start, None);
         for step in 0..MAX_WALK {
-            match walk_step(mesh, t, &query, step, entry) {
+            match walk_step(mesh, t, query, step, entry) {
                 WalkStep::Found => return Some(t),
                 WalkStep::Next(next, face, through) => {
                     // The next tet's new node is asked for before its record arrives.
@@ -389,9 +390,10 @@ impl TetLocator {
     /// voxels along a row) then take a step or two each, in tets the cache holds; scattered
     /// ones do better from the seed.
     pub fn locate_near(&self, mesh: &TetMesh, p: DVec3, near: Option<u32>) -> Option<u32> {
+        let query = Query::new(p, &self.bounds);
         let walked = near
-            .and_then(|t| self.walk_from(mesh, t, p))
-            .or_else(|| self.walk_from(mesh, self.seeds.seed(p)?, p));
+            .and_then(|t| self.walk_from(mesh, t, &query))
+            .or_else(|| self.walk_from(mesh, self.seeds.seed(p)?, &query));
         walked.or_else(|| self.locate_in_bvh(mesh, p))
     }
 

@@ -452,6 +452,32 @@ pub fn thin_box_expected(
         .collect()
 }
 
+/// Pass 1's deposited `power` converted to the store pass 2 gathers, as a run converts it:
+/// S_j = sigma times the density integral of each optical voxel, Ls = Phi P / S_j.
+pub fn illumination_from(
+    medium: &dyn meshhaze::optics::medium::Medium,
+    scene: &meshhaze::scene::Scene,
+    power: Vec<f64>,
+) -> meshhaze::pass::illumination::Illumination {
+    let (integrals, _) = scene.grid.density_integrals(medium);
+    let sigma_s = integrals
+        .iter()
+        .map(|i| scene.coefficients.sigma * i)
+        .collect();
+    let matrix = scene.bins.phase_matrix(&scene.phase, 3);
+    meshhaze::pass::illumination::Illumination::new(scene.grid, scene.bins, power, sigma_s, &matrix)
+}
+
+/// What the node shadows of `scene`'s suns and lamps need: its lights, no surfaces, its
+/// extinction.
+pub fn direct_light(scene: &meshhaze::scene::Scene) -> meshhaze::pass::direct::DirectLight<'_> {
+    meshhaze::pass::direct::DirectLight {
+        lights: &scene.lights,
+        surfaces: None,
+        sigma_t: scene.coefficients.sigma_t(),
+    }
+}
+
 /// Pass 2 of `scene` through `medium`, without surfaces, gathering a pass 1's `illumination`
 /// and the direct light through `shadows` (the benches' render).
 pub fn render_from(
