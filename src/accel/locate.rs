@@ -1,6 +1,6 @@
 //! Point location: jump and walk, with a BVH behind it.
 //!
-//! - Jump: a uniform grid over the mesh's bounds, about one cell per four tets, holds in each
+//! - Jump: a uniform grid over the mesh's bounds, about one cell per two tets, holds in each
 //!   cell the tet whose centroid lies in it nearest its centre (a cell without a centroid:
 //!   the seed of the nearest cell of its row that has one).
 //! - Walk: from that tet towards p, through a face that p lies strictly beyond (exact
@@ -31,7 +31,7 @@ use obvhs::bvh2::builder::build_bvh2;
 
 use super::frame::Frame;
 use crate::geometry::{Bounds, orient3d, orient3d_semi_static, orient3d_static_bound};
-use crate::mesh::{FaceRef, TetMesh};
+use crate::mesh::{FaceRef, TetMesh, prefetch};
 
 /// Exact inclusive containment of p in tet t.
 pub fn tet_contains(mesh: &TetMesh, t: u32, p: DVec3) -> bool {
@@ -47,6 +47,11 @@ pub const MAX_WALK: usize = 48;
 
 /// Queries [`TetLocator::locate_many`] walks at once.
 const LANES: usize = 8;
+
+/// How many queries ahead of the one it starts [`TetLocator::locate_many`] asks memory for
+/// a query's seed: the seed grid is larger than the caches, and its entry must arrive
+/// before the walk can ask for the seed tet's record.
+const SEED_LOOKAHEAD: usize = 2 * LANES;
 
 /// What one step of a walk towards p found in tet t.
 enum WalkStep {
@@ -201,8 +206,8 @@ impl SeedGrid {
     fn build(mesh: &TetMesh) -> SeedGrid {
         let bounds = mesh.bounds();
         let extent = bounds.diagonal().max(DVec3::splat(f64::MIN_POSITIVE));
-        // About one cell per four tets, the cells as cubic as the box allows.
-        let cells = (mesh.tet_count() / 4).clamp(1, 1 << 24) as f64;
+        // About one cell per two tets, the cells as cubic as the box allows.
+        let cells = (mesh.tet_count() / 2).clamp(1, 1 << 24) as f64;
         let h = (extent.x * extent.y * extent.z / cells)
             .cbrt()
             .max(f64::MIN_POSITIVE);
@@ -285,6 +290,14 @@ impl SeedGrid {
             index = index * self.dims[k] + (q[k] as usize).min(self.dims[k] - 1);
         }
         Some(index)
+    }
+
+    /// Asks the memory system for the seed of p's cell.
+    #[inline(always)]
+    fn prefetch_seed(&self, p: DVec3) {
+        if let Some(cell) = self.cell(p) {
+            prefetch(&self.tets[cell]);
+        }
     }
 
     fn seed(&self, p: DVec3) -> Option<u32> {
@@ -405,6 +418,10 @@ impl TetLocator {
     pub fn locate_many(&self, mesh: &TetMesh, points: &[DVec3]) -> Vec<Option<u32>> {
         let mut found = vec![None; points.len()];
         let mut lanes: [Option<Lane>; LANES] = [None; LANES];
+        for &p in points.iter().take(SEED_LOOKAHEAD) {
+            self.seeds.prefetch_seed(p);
+        }
+
         let mut next = 0;
         loop {
             let mut busy = false;
@@ -413,6 +430,9 @@ impl TetLocator {
                 while lane.is_none() && next < points.len() {
                     let (index, p) = (next, points[next]);
                     next += 1;
+                    if let Some(&ahead) = points.get(index + SEED_LOOKAHEAD) {
+                        self.seeds.prefetch_seed(ahead);
+                    }
                     match self.seeds.seed(p) {
                         Some(tet) => {
                             mesh.prefetch_tet(tet);

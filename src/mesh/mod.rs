@@ -33,7 +33,7 @@ pub const MAX_TETS: usize = (u32::MAX >> 2) as usize;
 
 /// A hint that `value` will be read soon (a no-op where the target has no prefetch).
 #[inline(always)]
-fn prefetch<T>(value: &T) {
+pub(crate) fn prefetch<T>(value: &T) {
     // SAFETY: a prefetch is a hint: it never faults, reads nothing into the program and
     // writes nothing; the pointer comes from a live reference and SSE is part of x86_64.
     #[cfg(target_arch = "x86_64")]
