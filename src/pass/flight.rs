@@ -68,7 +68,8 @@ pub fn sample_collision_along(
 
 /// The segments of a whole flight up to t_max, and its optical depth; [`collide_in`] then
 /// samples a collision in them without walking again. `hint`: a cell known to hold the ray's
-/// origin.
+/// origin. The segments keep no corner weights: a flight needs only their parameters,
+/// values and cells, and a record without them is a third of the size to copy.
 pub fn record_flight(
     medium: &dyn Medium,
     sigma_t: f64,
@@ -83,7 +84,10 @@ pub fn record_flight(
     let mut tau = 0.0;
     medium.walk(ray, 0.0, t_max, hint, &mut |s| {
         tau += sigma_t * (s.t_out - s.t_in) * speed * transfer.mean_density(s.v_in, s.v_out);
-        segments.push(*s);
+        segments.push(Segment {
+            corners: None,
+            ..*s
+        });
         ControlFlow::Continue(())
     });
     tau
