@@ -414,7 +414,8 @@ impl TetLocator {
     /// same walks from the same seeds), with [`LANES`] walks interleaved: each step of one
     /// asks memory for the next tet's record and for the one node it does not share with
     /// the tet before (a walk's seed: its record, then its nodes), and lets the others work
-    /// meanwhile, so the cache misses of scattered queries overlap instead of adding up.
+    /// meanwhile, so the cache misses of scattered queries overlap instead of adding up. Each
+    /// query's seed-grid entry is asked for [`SEED_LOOKAHEAD`] queries before its walk starts.
     pub fn locate_many(&self, mesh: &TetMesh, points: &[DVec3]) -> Vec<Option<u32>> {
         let mut found = vec![None; points.len()];
         let mut lanes: [Option<Lane>; LANES] = [None; LANES];

@@ -69,7 +69,7 @@ pub fn sample_collision_along(
 /// The segments of a whole flight up to t_max, and its optical depth; [`collide_in`] then
 /// samples a collision in them without walking again. `hint`: a cell known to hold the ray's
 /// origin. The segments keep no corner weights: a flight needs only their parameters,
-/// values and cells, and a record without them is a third of the size to copy.
+/// values and cells, and the copy into the record then writes a third of the bytes.
 pub fn record_flight(
     medium: &dyn Medium,
     sigma_t: f64,
