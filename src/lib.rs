@@ -29,6 +29,7 @@
 //! ```
 
 pub mod accel;
+pub(crate) mod cache;
 pub mod camera;
 pub mod error;
 pub mod field;

@@ -30,8 +30,9 @@ use obvhs::bvh2::Bvh2;
 use obvhs::bvh2::builder::build_bvh2;
 
 use super::frame::Frame;
+use crate::cache::prefetch;
 use crate::geometry::{Bounds, orient3d, orient3d_semi_static, orient3d_static_bound};
-use crate::mesh::{FaceRef, TetMesh, prefetch};
+use crate::mesh::{FaceRef, TetMesh};
 
 /// Exact inclusive containment of p in tet t.
 pub fn tet_contains(mesh: &TetMesh, t: u32, p: DVec3) -> bool {
@@ -422,7 +423,6 @@ impl TetLocator {
         for &p in points.iter().take(SEED_LOOKAHEAD) {
             self.seeds.prefetch_seed(p);
         }
-
         let mut next = 0;
         loop {
             let mut busy = false;

@@ -19,6 +19,7 @@ pub use quality::QualityStats;
 
 use glam::DVec3;
 
+use crate::cache::prefetch;
 use crate::error::{Error, Result};
 use crate::geometry::{Bounds, orient3d};
 use crate::huge_pages;
@@ -30,21 +31,6 @@ pub const FACE_VERTICES: [[usize; 3]; 4] = [[1, 2, 3], [0, 3, 2], [0, 1, 3], [0,
 /// The largest number of tets a mesh may have: a face link packs `tet << 2 | face` into 32
 /// bits, with `u32::MAX` meaning "no neighbour".
 pub const MAX_TETS: usize = (u32::MAX >> 2) as usize;
-
-/// A hint that `value` will be read soon (a no-op where the target has no prefetch).
-#[inline(always)]
-pub(crate) fn prefetch<T>(value: &T) {
-    // SAFETY: a prefetch is a hint: it never faults, reads nothing into the program and
-    // writes nothing; the pointer comes from a live reference and SSE is part of x86_64.
-    #[cfg(target_arch = "x86_64")]
-    unsafe {
-        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(
-            (value as *const T).cast::<i8>(),
-        );
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = value;
-}
 
 /// One face of one tet.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
