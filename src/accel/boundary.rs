@@ -11,7 +11,7 @@ use obvhs::bvh2::builder::build_bvh2;
 use obvhs::ray::{Ray as BvhRay, RayHit};
 
 use super::frame::Frame;
-use super::line::{Line, crossing};
+use super::line::{Line, Side, crossing};
 use crate::geometry::Bounds;
 use crate::mesh::{FaceRef, TetMesh};
 
@@ -30,9 +30,10 @@ const BOUNDARY_BVH: BvhBuildParams = BvhBuildParams {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Entry {
     pub face: FaceRef,
-    /// +1 when the line crosses the face against its outward normal (the usual case); -1
-    /// for a face of a degenerate tet crossed the other way (its orientation is arbitrary).
-    pub parity: i8,
+    /// The line's sides of the face's edges a -> b, b -> c, c -> a (its nodes as listed):
+    /// all -1 against its outward normal (the usual case), all +1 for a face of a degenerate
+    /// tet crossed the other way (its orientation is arbitrary).
+    pub sides: [Side; 3],
     pub t: f64,
     /// Barycentric weights of the crossing point on the face's three nodes.
     pub weights: [f64; 3],
@@ -110,10 +111,11 @@ impl BoundaryIndex {
         if second.sign != first.sign {
             return None;
         }
-        let (sign, weights) = crossing([first, second, line.side_of(&c, &a)])?;
+        let sides = [first, second, line.side_of(&c, &a)];
+        let (_, weights) = crossing(sides)?;
         Some(Entry {
             face: face.face,
-            parity: -sign,
+            sides,
             t: line.param_of(weights, [&a, &b, &c]),
             weights,
         })

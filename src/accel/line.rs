@@ -8,9 +8,11 @@
 //! travels against it (L enters). The crossing point has barycentric weights
 //!   (w_a, w_b, w_c) proportional to (P(b -> c), P(c -> a), P(a -> b)).
 //!
-//! Each edge's side is computed once per line for the edge's canonical direction (lower node
-//! index first) with the exact predicate, and negated for the other direction. Two tets that
-//! share a face therefore see bit-identical sides for it: a ray can never slip between them.
+//! An edge's side is exactly antisymmetric: where the floating-point filters decide its
+//! sign, the determinant they compute for b -> a is bit for bit the negation of the one for
+//! a -> b; where they cannot, the exact predicate is evaluated for the edge's canonical
+//! direction (lower node index first) and negated for the other. Two tets that share a face
+//! therefore see bit-identical sides for it: a ray can never slip between them.
 //!
 //! Ties (L meets an edge's line exactly: rays through vertices, along edges, in faces) are
 //! broken by simulation of simplicity: L is translated by the infinitesimal
@@ -107,26 +109,40 @@ impl Line {
 
     /// The side of the directed edge from `from` to `to`.
     ///
-    /// Which of the two is the lower node is as likely one way as the other along a walk, so
-    /// the order is chosen by selection and the result negated by a factor +-1, not by a
-    /// branch the processor would mispredict half the time.
+    /// Where the filters decide, P is computed for the edge as directed: the first stage's
+    /// determinant is exactly antisymmetric in the edge's two points (swapping them swaps its
+    /// first two terms and negates each of its products' differences, all exactly), and so
+    /// are the filters' bounds, so this is bit for bit the negated side of the canonical
+    /// direction and needs no ordering of the nodes. Only the exact predicate, for the rare
+    /// sides the filters cannot decide, is evaluated for the canonical direction
+    /// ([`Line::exact_side`]).
     #[inline(always)]
     pub fn side_of(&self, from: &LinePoint, to: &LinePoint) -> Side {
-        let swapped = from.node > to.node;
-        let (a, b) = if swapped { (to, from) } else { (from, to) };
-        let side = self.canonical_side(a, b);
-        let factor = 1 - 2 * i8::from(swapped);
-        Side {
-            sign: factor * side.sign,
-            value: f64::from(factor) * side.value,
+        match orient3d_semi_static(from.relative, to.relative, self.d_exact, self.static_bound) {
+            Some(value) => Side {
+                sign: i8::from(value > 0.0) - i8::from(value < 0.0),
+                value,
+            },
+            None => self.exact_side(from, to),
         }
     }
 
-    /// The side of the edge a -> b, a the node of lower index (or the same node). The sign
-    /// of a non-zero P is taken without branching on it; only a tie (P = 0, rare) branches.
-    #[inline(always)]
+    /// [`Line::side_of`] where the filters cannot decide: the adaptive predicate for the
+    /// edge's canonical direction (lower node first), negated for the other.
+    #[cold]
+    #[inline(never)]
+    fn exact_side(&self, from: &LinePoint, to: &LinePoint) -> Side {
+        if from.node > to.node {
+            self.canonical_side(to, from).reversed()
+        } else {
+            self.canonical_side(from, to)
+        }
+    }
+
+    /// The side of the edge a -> b, a the node of lower index (or the same node), by the
+    /// exact predicate; a tie (P = 0) takes its sign from the perturbation.
     fn canonical_side(&self, a: &LinePoint, b: &LinePoint) -> Side {
-        let value = self.plucker(a, b);
+        let value = line_edge_side(self.origin, self.q, a.position, b.position);
         let mut sign = i8::from(value > 0.0) - i8::from(value < 0.0);
         if sign == 0 {
             let w = (a.position - b.position).cross(self.d_exact);
@@ -136,16 +152,6 @@ impl Line {
                 .map_or(0, |c| if c > 0.0 { 1 } else { -1 });
         }
         Side { sign, value }
-    }
-
-    /// P(a -> b) = det[a - o; b - o; q - o] with the exact sign: the first, filtered stage
-    /// of Shewchuk's orient3d(a, b, q, o) on the differences the points carry, behind the
-    /// line's semi-static filter ([`orient3d_semi_static`]: the same bits); where neither
-    /// filter can decide the sign, the whole adaptive predicate ([`line_edge_side`]).
-    #[inline(always)]
-    fn plucker(&self, a: &LinePoint, b: &LinePoint) -> f64 {
-        orient3d_semi_static(a.relative, b.relative, self.d_exact, self.static_bound)
-            .unwrap_or_else(|| line_edge_side(self.origin, self.q, a.position, b.position))
     }
 
     /// The parameter t of the point sum w_i p_i / sum w_i on the line (weights of a crossing),
@@ -174,25 +180,29 @@ pub(crate) fn crossing_sign(sides: [Side; 3]) -> i8 {
 #[inline]
 pub(crate) fn crossing(sides: [Side; 3]) -> Option<(i8, [f64; 3])> {
     let sign = crossing_sign(sides);
-    if sign == 0 {
-        return None;
-    }
+    (sign != 0).then(|| (sign, crossing_weights(sign, sides.map(|s| s.value))))
+}
+
+/// The barycentric weights of (a, b, c) where L crosses the triangle with sign `sign`, from
+/// the values P(a -> b), P(b -> c), P(c -> a) of its sides:
+///   (w_a, w_b, w_c) = (P(b -> c), P(c -> a), P(a -> b)) sign / sum,
+/// ties (and rounding of the wrong sign) contributing weight 0.
+#[inline(always)]
+pub(crate) fn crossing_weights(sign: i8, sides: [f64; 3]) -> [f64; 3] {
     let s = f64::from(sign);
-    // w_a ~ P(b -> c), w_b ~ P(c -> a), w_c ~ P(a -> b); ties contribute weight 0.
     let raw = [
-        (s * sides[1].value).max(0.0),
-        (s * sides[2].value).max(0.0),
-        (s * sides[0].value).max(0.0),
+        (s * sides[1]).max(0.0),
+        (s * sides[2]).max(0.0),
+        (s * sides[0]).max(0.0),
     ];
     let total: f64 = raw.iter().sum();
-    let weights = if total > 0.0 && total.is_finite() {
+    if total > 0.0 && total.is_finite() {
         raw.map(|w| w / total)
     } else {
         // Every side tied: L meets the triangle in a vertex on all three edge lines only
         // through the perturbation; any point of it serves (the crossing has no extent).
         [1.0, 0.0, 0.0]
-    };
-    Some((sign, weights))
+    }
 }
 
 #[cfg(test)]
@@ -230,13 +240,26 @@ mod tests {
             let (pa, pb) = (line.point(1, a), line.point(2, b));
             let expected = line_edge_side(o, line.q, a, b);
             assert_eq!(
-                line.plucker(&pa, &pb).to_bits(),
+                line.side_of(&pa, &pb).value.to_bits(),
                 expected.to_bits(),
                 "{o} {d} {a} {b}"
             );
             let side = line.side_of(&pb, &pa);
             assert_eq!(side.value.to_bits(), (-expected).to_bits());
+            // Numbered the other way, the edge a -> b is not canonical: where a filter
+            // decides, P is computed as directed, bit for bit the same; else the exact
+            // predicate runs for b -> a and is negated, with the same sign.
             let bound = first_stage_bound(pa.relative, pb.relative, line.d_exact);
+            let (qa, qb) = (line.point(2, a), line.point(1, b));
+            let against_numbering = line.side_of(&qa, &qb);
+            assert_eq!(
+                against_numbering.sign,
+                side.sign.wrapping_neg(),
+                "{o} {d} {a} {b}"
+            );
+            if expected.abs() > bound {
+                assert_eq!(against_numbering.value.to_bits(), expected.to_bits());
+            }
             assert!(
                 bound <= line.static_bound,
                 "{o} {d} {a} {b}: the semi-static bound is below the first stage's"

@@ -1,10 +1,11 @@
 //! The ray walk: the ordered segments of a ray through the tets of a mesh, by stepping from
 //! tet to tet through face neighbours.
 //!
-//! In each tet the line's side of the six edges ([`super::line`]) tells which face it leaves
-//! through (the one face whose three directed edges all have the tet's parity) and where: the
-//! sides are the barycentric weights of the exit point, which give its parameter t and the
-//! field value there. The neighbour across that face starts with exactly that t and value, so
+//! The walk carries the face it entered the current tet by (its gate, with the line's sides
+//! of the face's three edges). The line's sides of the three edges from the tet's fourth
+//! corner to the gate's corners ([`super::line`]) tell which face it leaves through and
+//! where: the sides are the barycentric weights of the exit point, which give its parameter
+//! t and the field value there. The neighbour across that face starts with exactly that t and value, so
 //! segments are contiguous and the value along each is linear: the integral of any transfer
 //! of it is exact per segment.
 //!
@@ -16,15 +17,15 @@
 //! it in a point) are walked but not reported.
 //!
 //! Degenerate (flat) tets keep their place in the adjacency. Their vertex order is
-//! arbitrary, so the parity of each tet — whether the line leaves through faces it crosses
-//! along or against their listed normal — is taken from the face it entered by; positive
-//! tets always have parity +1.
+//! arbitrary, but the rule that finds the exit face uses no orientation of the tet, only the
+//! sense in which the line crossed the gate (see [`Gate::exit`]), so they need nothing of
+//! their own.
 
 use glam::DVec3;
 
 use super::MeshIndex;
 use super::boundary::Entry;
-use super::line::{Line, LinePoint, Side, crossing, crossing_sign};
+use super::line::{Line, LinePoint, Side, crossing_sign, crossing_weights};
 use crate::mesh::{FACE_VERTICES, FaceRef, TetMesh};
 
 /// A ray o + t d, t in units of |d| (d need not be normalised).
@@ -103,126 +104,199 @@ fn lerp_value(t0: f64, v0: f64, t1: f64, v1: f64, t: f64) -> f64 {
 /// Local vertex pairs of the six edges of a tet.
 const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)];
 
-/// The walk's view of the tet it is in: four slots, each holding one corner (its node,
-/// position and p - o, projection (p - o) . d on the ray and field value), the line's sides
-/// of the directed edges between slots, and which slot holds each local corner of the tet.
-///
-/// A tet entered through a face shares three corners, and the three edges between them, with
-/// the tet before: those slots are kept, and only the slot of the corner left behind is
-/// refilled, so each step loads one new node and evaluates three predicates. Sides are pure
-/// functions of an edge (see [`super::line`]), so keeping them gives the same bits as
-/// computing them again.
+/// The corner after corner i of a face, cyclically: edge i of a face runs from corner i to
+/// corner `NEXT[i]`.
+const NEXT: [usize; 3] = [1, 2, 0];
+
+/// A mesh node as the walk sees it: as the line's predicates see it, its projection
+/// (p - o) . d on the ray and its field value.
 #[derive(Debug, Clone, Copy)]
-struct TetView {
-    corner: [LinePoint; 4],
-    projection: [f64; 4],
-    value: [f64; 4],
-    /// `side[a][b]`: the side of the edge from the corner in slot a to the one in slot b.
-    side: [[Side; 4]; 4],
-    /// `slot[k]`: the slot of the tet's local corner k.
-    slot: [usize; 4],
+struct Corner {
+    point: LinePoint,
+    projection: f64,
+    value: f64,
 }
 
-impl TetView {
-    const EMPTY: TetView = TetView {
-        corner: [LinePoint {
-            node: u32::MAX,
-            position: DVec3::ZERO,
-            relative: DVec3::ZERO,
-        }; 4],
-        projection: [0.0; 4],
-        value: [0.0; 4],
-        side: [[Side {
-            sign: 0,
-            value: 0.0,
-        }; 4]; 4],
-        slot: [0, 1, 2, 3],
-    };
-
-    /// Puts `node` in slot s: its position and p - o, its projection on the line and its
-    /// value.
+impl Corner {
     #[inline(always)]
-    fn load(&mut self, s: usize, node: u32, line: &Line, mesh: &TetMesh, values: &[f64]) {
-        let corner = line.point(node, mesh.nodes()[node as usize]);
-        self.corner[s] = corner;
-        self.projection[s] = corner.relative.dot(line.direction);
-        self.value[s] = values[node as usize];
-    }
-
-    /// Computes the line's side of the edge between slots a and b, kept in both directions.
-    #[inline(always)]
-    fn find_side(&mut self, a: usize, b: usize, line: &Line) {
-        let side = line.side_of(&self.corner[a], &self.corner[b]);
-        self.side[a][b] = side;
-        self.side[b][a] = side.reversed();
-    }
-
-    /// The slots of face f's corners. Faces and slots are below 4: the masks change no
-    /// index, and spare the bounds checks of the hottest lookups of the walk.
-    #[inline(always)]
-    fn face_slots(&self, f: u8) -> [usize; 3] {
-        FACE_VERTICES[usize::from(f & 3)].map(|k| self.slot[k] & 3)
-    }
-
-    /// The sides of face f's directed edges a -> b, b -> c, c -> a.
-    #[inline(always)]
-    fn face_sides(&self, f: u8) -> [Side; 3] {
-        let [a, b, c] = self.face_slots(f);
-        [self.side[a][b], self.side[b][c], self.side[c][a]]
-    }
-
-    /// The common sign of face f's three sides, 0 if the line does not cross it.
-    #[inline(always)]
-    fn sign(&self, f: u8) -> i8 {
-        crossing_sign(self.face_sides(f))
-    }
-
-    /// The crossing point of face f, which the line crosses: the crossing's barycentric
-    /// weights w applied to the face's corners,
-    ///   t = sum w_i (p_i - o) . d / (sum w_i |d|^2),   v = sum w_i v_i,
-    /// and w by slot (0 on the slot off the face).
-    #[inline(always)]
-    fn crossing_point(&self, f: u8, length_squared: f64) -> FacePoint {
-        let w = crossing(self.face_sides(f)).map_or([1.0, 0.0, 0.0], |(_, w)| w);
-        let slots = self.face_slots(f);
-        let total: f64 = w.iter().sum();
-        let along: f64 = (0..3).map(|i| w[i] * self.projection[slots[i]]).sum();
-        let value: f64 = (0..3).map(|i| w[i] * self.value[slots[i]]).sum();
-        let mut weights = [0.0; 4];
-        for i in 0..3 {
-            weights[slots[i]] = w[i];
+    fn new(line: &Line, node: u32, position: DVec3, value: f64) -> Corner {
+        let point = line.point(node, position);
+        Corner {
+            point,
+            projection: point.relative.dot(line.direction),
+            value,
         }
+    }
+}
+
+/// Where the line crosses a face: its parameter, the field value and the barycentric
+/// weights of the face's three corners.
+#[derive(Debug, Clone, Copy)]
+struct FacePoint {
+    t: f64,
+    v: f64,
+    weights: [f64; 3],
+}
+
+impl FacePoint {
+    /// The point of weights w on the face (P0, P1, P2):
+    ///   t = sum w_i (p_i - o) . d / (sum w_i |d|^2),   v = sum w_i v_i.
+    #[inline(always)]
+    fn on(corners: &[Corner; 3], weights: [f64; 3], length_squared: f64) -> FacePoint {
+        let total: f64 = weights.iter().sum();
+        let along: f64 = (0..3).map(|i| weights[i] * corners[i].projection).sum();
+        let value: f64 = (0..3).map(|i| weights[i] * corners[i].value).sum();
         FacePoint {
             t: along / (total * length_squared),
             v: value,
             weights,
         }
     }
+}
 
-    /// The nodes in the slots.
+/// The face through which the walk entered the tet it is in: its corners P0, P1, P2 in an
+/// order in which the line's sides of the three edges P_i -> P_{i+1} have one sign, the
+/// `sense` of the crossing (+1 when the line crosses along the normal that (P0, P1, P2)
+/// define by the right-hand rule); the values of those sides; and the crossing point.
+///
+/// This is all a step needs: the tet's fourth corner and its three edges to the gate's
+/// corners give the face it leaves by ([`Gate::exit`]), which is the next tet's gate. Each
+/// step therefore loads one node and evaluates three predicates, and the sides of the
+/// shared face are carried over, bit for bit what computing them again would give (sides
+/// are pure functions of an edge, see [`super::line`]).
+#[derive(Debug, Clone, Copy)]
+struct Gate {
+    corners: [Corner; 3],
+    /// `sides[i]`: P(P_i -> P_{i+1}); its sign (after tie-breaking) is `sense`, also where
+    /// the value is 0.
+    sides: [f64; 3],
+    sense: i8,
+    crossing: FacePoint,
+}
+
+/// How the line leaves the tet: through the face (A, P_i, P_{i+1}) of the apex A and the
+/// gate's corners i and i + 1, with the sides P(A -> P_j) of the apex's three edges.
+#[derive(Debug, Clone, Copy)]
+struct Exit {
+    i: usize,
+    apex_sides: [Side; 3],
+}
+
+impl Gate {
+    const NONE: Gate = Gate {
+        corners: [Corner {
+            point: LinePoint {
+                node: u32::MAX,
+                position: DVec3::ZERO,
+                relative: DVec3::ZERO,
+            },
+            projection: 0.0,
+            value: 0.0,
+        }; 3],
+        sides: [0.0; 3],
+        sense: 0,
+        crossing: FacePoint {
+            t: 0.0,
+            v: 0.0,
+            weights: [1.0, 0.0, 0.0],
+        },
+    };
+
+    /// The gate of a face with corners (P0, P1, P2) and the line's sides of P0 -> P1,
+    /// P1 -> P2, P2 -> P0, if the line crosses it (the three signs agree and are not 0).
     #[inline(always)]
-    fn nodes(&self) -> [u32; 4] {
-        self.corner.map(|c| c.node)
+    fn new(corners: [Corner; 3], sides: [Side; 3], length_squared: f64) -> Option<Gate> {
+        let sense = crossing_sign(sides);
+        (sense != 0).then(|| {
+            let sides = sides.map(|s| s.value);
+            Gate {
+                corners,
+                sides,
+                sense,
+                crossing: FacePoint::on(&corners, crossing_weights(sense, sides), length_squared),
+            }
+        })
+    }
+
+    /// The face through which the line leaves a tet entered by this gate, whose fourth
+    /// corner (the apex) is A: the face (A, P_i, P_{i+1}) for the i with
+    ///   sign P(A -> P_i) = sense  and  sign P(A -> P_{i+1}) = -sense.
+    /// The boundary of the tet (P0, P1, P2, A), oriented as the gate is, is the gate and the
+    /// faces (P_{i+1}, P_i, A). A line crosses a closed oriented surface as often along as
+    /// against its orientation, and a line crosses two faces of a tet (of a flat one too),
+    /// so it leaves by the face it crosses with -sense: the one whose sides
+    /// -P(P_i -> P_{i+1}), -P(A -> P_i) and P(A -> P_{i+1}) all have sign -sense, the first
+    /// of which holds for every i. No orientation of the tet enters the rule, so flat tets
+    /// need no parity. With exact signs exactly one i qualifies; None if none does (an
+    /// inexact tie-break, or a mesh whose face links are wrong).
+    #[inline(always)]
+    fn exit(&self, apex: &Corner, line: &Line) -> Option<Exit> {
+        // (Written out, not as an array map or a closure: LLVM left those out of line here,
+        // a call a side.)
+        let apex_sides = [
+            line.side_of(&apex.point, &self.corners[0].point),
+            line.side_of(&apex.point, &self.corners[1].point),
+            line.side_of(&apex.point, &self.corners[2].point),
+        ];
+        let along = |i: usize| apex_sides[i].sign == self.sense;
+        let against = |i: usize| apex_sides[i].sign == -self.sense;
+        // Each i is tested and the first chosen from the bits: which face the line leaves by
+        // cannot be predicted, so a search would mispredict its exit.
+        let exits = u8::from(along(0) & against(1))
+            | u8::from(along(1) & against(2)) << 1
+            | u8::from(along(2) & against(0)) << 2;
+        (exits != 0).then(|| Exit {
+            i: exits.trailing_zeros() as usize,
+            apex_sides,
+        })
+    }
+
+    /// Makes this gate the next tet's: the face (A, P_i, P_{i+1}) the line leaves by (see
+    /// [`Gate::exit`]). The apex takes the place of the corner left behind, k = i + 2, which
+    /// keeps the face's cyclic order (P_i, P_{i+1}, A); the sides of its two new edges,
+    /// P(P_{i+1} -> A) = -P(A -> P_{i+1}) and P(A -> P_i), take theirs, and P(P_i -> P_{i+1})
+    /// stays. All three have sign `sense`. Returns k.
+    #[inline(always)]
+    fn pass(&mut self, apex: Corner, exit: &Exit, length_squared: f64) -> usize {
+        let (i, j) = (exit.i, NEXT[exit.i]);
+        let k = NEXT[j];
+        self.corners[k] = apex;
+        self.sides[j] = -exit.apex_sides[j].value;
+        self.sides[k] = exit.apex_sides[i].value;
+        self.crossing = FacePoint::on(
+            &self.corners,
+            crossing_weights(self.sense, self.sides),
+            length_squared,
+        );
+        k
     }
 }
 
-/// Where the line crosses a face of the viewed tet: its parameter, the field value, and the
-/// barycentric weights by slot.
-#[derive(Debug, Clone, Copy)]
-struct FacePoint {
-    t: f64,
-    v: f64,
-    weights: [f64; 4],
+/// The local face of a tet (corners `nodes`) entered by `entry_face` that is opposite its
+/// corner `node`, one of the entry face's: the corner holding it other than the apex (a tet
+/// that repeats the node holds it also as the apex, in the entry face's slot). None if no
+/// other corner holds it (face links that do not match the tets).
+#[inline(always)]
+fn face_opposite(nodes: [u32; 4], entry_face: u8, node: u32) -> Option<u8> {
+    let held = (0..4).fold(0u8, |bits, k| bits | u8::from(nodes[k] == node) << k)
+        & !(1 << (entry_face & 3));
+    (held != 0).then(|| held.trailing_zeros() as u8)
 }
 
-/// Where the line passes through a tet: the face it enters by and the face it leaves by.
+/// Where the line passes through a positive tet: the face it enters by, as a gate, and
+/// where it leaves.
 #[derive(Debug, Clone, Copy)]
 struct TetCrossing {
     entry_face: u8,
-    t_in: f64,
-    v_in: f64,
+    gate: Gate,
     t_out: f64,
     v_out: f64,
+}
+
+impl TetCrossing {
+    fn t_in(&self) -> f64 {
+        self.gate.crossing.t
+    }
 }
 
 /// Everything a walk needs: the mesh, the node values and the mesh's index; for a field
@@ -275,36 +349,24 @@ impl<'a> TetWalker<'a> {
             step_limit: 4 * self.mesh.tet_count() + 64,
             recoveries: 0,
             length_squared: ray.direction.length_squared(),
-            view: TetView::EMPTY,
+            gate: Gate::NONE,
         };
         if t_min <= t_max {
             walk.state = walk.start(t_min, tet);
         }
         walk
     }
-
-    /// The value at the crossing with weights w on face f of tet t.
-    fn face_value(&self, face: FaceRef, weights: [f64; 3]) -> f64 {
-        let nodes = self.mesh.face_nodes(face);
-        (0..3)
-            .map(|i| weights[i] * self.values[nodes[i] as usize])
-            .sum()
-    }
 }
 
 #[derive(Debug, Clone, Copy)]
 enum State {
+    /// In tet `tet`, entered through its face `entry_face` (the walk's gate), at t with
+    /// value v.
     Inside {
         tet: u32,
         entry_face: u8,
-        parity: i8,
         t: f64,
         v: f64,
-        /// The crossing of the face entered by, as the tet before found it (its exit face,
-        /// whose corners keep their slots): parameter and barycentric weights by slot. None
-        /// where the walk starts or enters from outside; the entry face's crossing in this
-        /// tet's view gives them then.
-        entry: Option<FacePoint>,
     },
     Outside {
         t: f64,
@@ -325,8 +387,8 @@ pub struct Walk<'a> {
     recoveries: usize,
     /// |d|^2 of the ray's direction.
     length_squared: f64,
-    /// The last tet looked at.
-    view: TetView,
+    /// The face the walk entered its tet by, while it is inside.
+    gate: Gate,
 }
 
 impl Walk<'_> {
@@ -336,113 +398,47 @@ impl Walk<'_> {
         self.recoveries
     }
 
-    /// Makes `self.view` the view of tet t: the corners t shares with the tet viewed before
-    /// keep their slots and edge sides, the others are loaded into the free slots and their
-    /// edges' sides computed (see [`super::line`]).
     #[inline(always)]
-    fn look_at(&mut self, t: u32) {
-        let mesh = self.walker.mesh;
-        let nodes = mesh.tet(t);
-        let view = &mut self.view;
-        let mut taken = [false; 4];
-        let mut found = [false; 4];
-        for (k, &node) in nodes.iter().enumerate() {
-            if let Some(s) = (0..4).find(|&s| !taken[s] && view.corner[s].node == node) {
-                view.slot[k] = s;
-                taken[s] = true;
-                found[k] = true;
-            }
-        }
-        let mut fresh = [false; 4];
-        for k in 0..4 {
-            if found[k] {
-                continue;
-            }
-            let s = taken.iter().position(|&used| !used).unwrap_or(0);
-            taken[s] = true;
-            fresh[s] = true;
-            view.slot[k] = s;
-            view.load(s, nodes[k], &self.line, mesh, self.walker.values);
-        }
-        for (i, j) in EDGES {
-            let (a, b) = (view.slot[i], view.slot[j]);
-            if fresh[a] || fresh[b] {
-                view.find_side(a, b, &self.line);
-            }
-        }
+    fn corner(&self, node: u32) -> Corner {
+        let i = node as usize;
+        Corner::new(
+            &self.line,
+            node,
+            self.walker.mesh.nodes()[i],
+            self.walker.values[i],
+        )
     }
 
-    /// Makes `self.view` the view of tet t entered through its face `entry_face` from the
-    /// tet viewed before: the face's three corners are found in their slots, and only the
-    /// corner opposite it is loaded, into the fourth slot, with its three edges' sides. Each
-    /// corner's data and each edge's sides are those [`Walk::look_at`] gives (slots holding
-    /// the same node may be swapped), found without its searches. Where the face's corners
-    /// are not each found in a slot, three distinct slots (the view was of another tet, or
-    /// holds a repeated node twice), it is [`Walk::look_at`]. Returns whether the face's
-    /// corners kept their slots, so that anything given by slot at the face still holds.
-    #[inline(always)]
-    fn look_across(&mut self, t: u32, entry_face: u8) -> bool {
-        let mesh = self.walker.mesh;
-        let nodes = mesh.tet(t);
-        let view = &mut self.view;
-        // The slot holding `node` if exactly one does (one comparison per slot, no search);
-        // 4 or more, or a slot that does not hold it, when none or several do, except for a
-        // node held in slot 0 and one other, which gives the other (see below).
-        // (Written out, not as array maps: LLVM left `map` out of line here, a call per step.)
-        let slot_holding = |node: u32| {
-            usize::from(view.corner[1].node == node)
-                + 2 * usize::from(view.corner[2].node == node)
-                + 3 * usize::from(view.corner[3].node == node)
+    /// Entry and exit of the line through a positive tet, if it crosses it: the faces of
+    /// sign -1 and +1 (the first of each), from the sides of its six edges.
+    fn tet_crossing(&self, t: u32) -> Option<TetCrossing> {
+        let corners = self.walker.mesh.tet(t).map(|node| self.corner(node));
+        let mut sides = [[None; 4]; 4];
+        for (a, b) in EDGES {
+            let side = self.line.side_of(&corners[a].point, &corners[b].point);
+            sides[a][b] = Some(side);
+            sides[b][a] = Some(side.reversed());
+        }
+        let face = |f: u8| {
+            let [a, b, c] = FACE_VERTICES[f as usize];
+            let side = |x: usize, y: usize| sides[x][y].expect("an edge of the tet");
+            (
+                [corners[a], corners[b], corners[c]],
+                [side(a, b), side(b, c), side(c, a)],
+            )
         };
-        let face = FACE_VERTICES[entry_face as usize];
-        let shared = [
-            slot_holding(nodes[face[0]]),
-            slot_holding(nodes[face[1]]),
-            slot_holding(nodes[face[2]]),
-        ];
-        let found = (0..3).all(|i| {
-            view.corner
-                .get(shared[i])
-                .is_some_and(|c| c.node == nodes[face[i]])
-        });
-        if !found || shared[0] == shared[1] || shared[1] == shared[2] || shared[0] == shared[2] {
-            self.look_at(t);
-            return false;
-        }
-        // The slots are 0..4, so the free one is what the three shared ones leave of 0+1+2+3.
-        let free = 6 - shared[0] - shared[1] - shared[2];
-        // A face node also held in slot 0 was found in its other slot and leaves slot 0
-        // free: the view holds it twice, and weights by slot would go to the wrong copy.
-        if face.iter().any(|&k| nodes[k] == view.corner[free].node) {
-            self.look_at(t);
-            return false;
-        }
-        for i in 0..3 {
-            view.slot[face[i]] = shared[i];
-        }
-        let e = entry_face as usize;
-        view.slot[e] = free;
-        view.load(free, nodes[e], &self.line, mesh, self.walker.values);
-        for s in shared {
-            view.find_side(free, s, &self.line);
-        }
-        true
-    }
-
-    /// Entry and exit of the line through a positive tet, if it crosses it.
-    fn tet_crossing(&mut self, t: u32) -> Option<TetCrossing> {
-        self.look_at(t);
-        let view = &self.view;
-        let entry_face = (0..4u8).find(|&f| view.sign(f) == -1)?;
-        let exit_face = (0..4u8).find(|&f| view.sign(f) == 1)?;
-        let entry = view.crossing_point(entry_face, self.length_squared);
-        let exit = view.crossing_point(exit_face, self.length_squared);
+        let sign = |f: u8| crossing_sign(face(f).1);
+        let entry_face = (0..4u8).find(|&f| sign(f) == -1)?;
+        let exit_face = (0..4u8).find(|&f| sign(f) == 1)?;
+        let (entry_corners, entry_sides) = face(entry_face);
+        let gate = Gate::new(entry_corners, entry_sides, self.length_squared)?;
+        let (exit_corners, exit_sides) = face(exit_face);
+        let exit = Gate::new(exit_corners, exit_sides, self.length_squared)?;
         Some(TetCrossing {
             entry_face,
-            t_in: entry.t,
-            v_in: entry.v,
-            t_out: exit.t,
-            v_out: exit.v,
+            gate,
+            t_out: exit.crossing.t,
+            v_out: exit.crossing.v,
         })
     }
 
@@ -456,7 +452,7 @@ impl Walk<'_> {
         let scale = self.walker.mesh.bounds().diagonal().length() / self.line.direction.length();
         let tolerance = 1e-9 * (t_min.abs() + scale);
         let qualifies =
-            |c: &TetCrossing| c.t_in <= t_min + tolerance && c.t_out >= t_min - tolerance;
+            |c: &TetCrossing| c.t_in() <= t_min + tolerance && c.t_out >= t_min - tolerance;
         if let Some(t) = hint {
             if let Some(c) = self.tet_crossing(t).filter(qualifies) {
                 return self.inside_at(t, c, t_min);
@@ -477,26 +473,46 @@ impl Walk<'_> {
         }
     }
 
-    fn inside_at(&self, tet: u32, c: TetCrossing, t: f64) -> State {
+    fn inside_at(&mut self, tet: u32, c: TetCrossing, t: f64) -> State {
+        self.gate = c.gate;
         State::Inside {
             tet,
             entry_face: c.entry_face,
-            parity: 1,
             t,
-            v: lerp_value(c.t_in, c.v_in, c.t_out, c.v_out, t),
-            entry: None,
+            v: lerp_value(c.t_in(), c.gate.crossing.v, c.t_out, c.v_out, t),
         }
     }
 
+    /// Inside the tet of a boundary face the line enters by, at t no earlier than t_floor.
     fn enter(&mut self, entry: Entry, t_floor: f64) -> State {
         self.recent_entries = [Some(entry.face), self.recent_entries[0]];
+        let corners = self
+            .walker
+            .mesh
+            .face_nodes(entry.face)
+            .map(|node| self.corner(node));
+        let Some(gate) = Gate::new(corners, entry.sides, self.length_squared) else {
+            // The boundary's test found these sides crossing: not reached.
+            return State::Outside { t: t_floor };
+        };
+        self.gate = gate;
         State::Inside {
             tet: entry.face.tet,
             entry_face: entry.face.face,
-            parity: entry.parity,
             t: entry.t.max(t_floor),
-            v: self.walker.face_value(entry.face, entry.weights),
-            entry: None,
+            v: gate.crossing.v,
+        }
+    }
+
+    /// After a step that found no way on: located again at t, or outside if the location
+    /// gives the same tet back.
+    fn recover(&mut self, tet: u32, t: f64) {
+        self.recoveries += 1;
+        self.state = self.start(t, None);
+        if let State::Inside { tet: again, .. } = self.state {
+            if again == tet {
+                self.state = State::Outside { t };
+            }
         }
     }
 }
@@ -524,10 +540,8 @@ impl Iterator for Walk<'_> {
                 State::Inside {
                     tet,
                     entry_face,
-                    parity,
                     t,
                     v,
-                    entry,
                 } => {
                     self.steps += 1;
                     if self.steps > self.step_limit {
@@ -535,48 +549,40 @@ impl Iterator for Walk<'_> {
                         self.state = State::Done;
                         continue;
                     }
-                    self.walker
-                        .mesh
-                        .prefetch_neighbours(tet, entry_face, self.walker.values);
-                    let kept_slots = self.look_across(tet, entry_face);
-                    let view = &self.view;
-                    // The parity is the opposite of the sign of the face we came in by.
-                    let signs = [view.sign(0), view.sign(1), view.sign(2), view.sign(3)];
-                    let parity = match signs[entry_face as usize] {
-                        0 => parity,
-                        sign => -sign,
-                    };
-                    // The first face other than the entry crossed with the parity: every
-                    // face's test is made and the first chosen from the bits, since which
-                    // face it is cannot be predicted (a search would mispredict its exit).
-                    let exit_bit =
-                        |f: u8| u8::from((f != entry_face) & (signs[f as usize] == parity)) << f;
-                    let exits = exit_bit(0) | exit_bit(1) | exit_bit(2) | exit_bit(3);
-                    let exit_face = (exits != 0).then(|| exits.trailing_zeros() as u8);
-                    let Some(exit_face) = exit_face else {
-                        self.recoveries += 1;
-                        self.state = self.start(t, None);
-                        if let State::Inside { tet: again, .. } = self.state {
-                            if again == tet {
-                                self.state = State::Outside { t };
-                            }
-                        }
+                    let mesh = self.walker.mesh;
+                    mesh.prefetch_neighbours(tet, entry_face, self.walker.values);
+                    let nodes = mesh.tet(tet);
+                    let apex = self.corner(nodes[usize::from(entry_face & 3)]);
+                    let Some(exit) = self.gate.exit(&apex, &self.line) else {
+                        self.recover(tet, t);
                         continue;
                     };
-                    let exit = FaceRef {
-                        tet,
-                        face: exit_face,
+                    let left_behind = self.gate.corners[NEXT[NEXT[exit.i]]].point.node;
+                    let Some(face) = face_opposite(nodes, entry_face, left_behind) else {
+                        self.recover(tet, t);
+                        continue;
                     };
-                    let leaving = view.crossing_point(exit_face, self.length_squared);
+                    let exit_face = FaceRef { tet, face };
+                    let entering = self.gate.crossing;
+                    let k = self.gate.pass(apex, &exit, self.length_squared);
+                    let leaving = self.gate.crossing;
                     let (t_out, v_out) = (leaving.t.max(t), leaving.v);
-                    let entering = match entry {
-                        Some(entry) if kept_slots => entry,
-                        _ => view.crossing_point(entry_face, self.length_squared),
-                    };
+                    // The tet's corners as the gate now holds them, and the one left behind:
+                    // the entry point has weight 0 on the apex (now in slot k), the exit
+                    // point on the corner left behind.
+                    let mut entry_weights = [
+                        entering.weights[0],
+                        entering.weights[1],
+                        entering.weights[2],
+                        entering.weights[k],
+                    ];
+                    entry_weights[k] = 0.0;
+                    let [a, b, c] = self.gate.corners.map(|corner| corner.point.node);
+                    let [wa, wb, wc] = leaving.weights;
                     let corners = Some(SegmentCorners {
-                        nodes: view.nodes(),
+                        nodes: [a, b, c, left_behind],
                         t: [entering.t, leaving.t],
-                        weights: [entering.weights, leaving.weights],
+                        weights: [entry_weights, [wa, wb, wc, 0.0]],
                     });
                     let segment = if t_out >= self.t_max {
                         self.state = State::Done;
@@ -589,14 +595,12 @@ impl Iterator for Walk<'_> {
                             corners,
                         }
                     } else {
-                        self.state = match self.walker.mesh.neighbour(exit) {
+                        self.state = match mesh.neighbour(exit_face) {
                             Some(next) => State::Inside {
                                 tet: next.tet,
                                 entry_face: next.face,
-                                parity,
                                 t: t_out,
                                 v: v_out,
-                                entry: Some(leaving),
                             },
                             None => State::Outside { t: t_out },
                         };
@@ -627,129 +631,128 @@ impl Iterator for Walk<'_> {
 
 #[cfg(test)]
 mod tests {
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
+
     use super::*;
+    use crate::geometry::Bounds;
 
-    /// The unit cube cut into the six Kuhn tets around its diagonal from (0,0,0) to (1,1,1).
-    fn kuhn_cube() -> TetMesh {
-        let nodes: Vec<DVec3> = (0..8)
-            .map(|i| DVec3::new((i & 1) as f64, (i >> 1 & 1) as f64, (i >> 2 & 1) as f64))
-            .collect();
-        let axes = [
-            [1, 2, 4],
-            [1, 4, 2],
-            [2, 1, 4],
-            [2, 4, 1],
-            [4, 1, 2],
-            [4, 2, 1],
-        ];
-        let tets = axes
-            .iter()
-            .map(|&[a, b, _]| [0, a, a + b, 7])
-            .collect::<Vec<[u32; 4]>>();
-        TetMesh::new(nodes, tets).unwrap()
+    /// The line's sides of the face (a, b, c), in that order: a -> b, b -> c, c -> a.
+    fn sides_of(line: &Line, [a, b, c]: [&Corner; 3]) -> [Side; 3] {
+        [
+            line.side_of(&a.point, &b.point),
+            line.side_of(&b.point, &c.point),
+            line.side_of(&c.point, &a.point),
+        ]
     }
 
-    /// A view holding one node in two slots (a tet repeating a node) makes the step across
-    /// a face fall back to the search, and says so (weights by slot carried over the face
-    /// would not hold), and the view is still the one computed afresh. The repeated node
-    /// sits in slots 1 and 3, then in slots 0 and 3 (where a sum of slot numbers alone would
-    /// take slot 3 for the only one), and tet 1 shares the face (1, 2, 4) with tet 0.
-    #[test]
-    fn a_view_with_a_repeated_node_steps_across_a_face_as_from_nothing() {
-        let nodes = vec![
-            DVec3::ZERO,
-            DVec3::X,
-            DVec3::Y,
-            DVec3::Z,
-            DVec3::new(0.3, 0.3, 0.3),
-        ];
-        for repeating in [[4, 1, 2, 1], [1, 4, 2, 1]] {
-            let mesh = TetMesh::new(nodes.clone(), vec![repeating, [2, 1, 4, 0]]).unwrap();
-            let values = vec![0.5, 1.0, -2.0, 3.0, 0.25];
-            let index = MeshIndex::build(&mesh);
-            let walker = TetWalker::new(&mesh, &values, &index);
-            let ray = Ray::new(DVec3::new(-1.0, 0.2, 0.3), DVec3::new(1.0, 0.05, 0.02));
-            for face in 0..4 {
-                let mut across = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
-                across.look_at(0);
-                let held: Vec<u32> = across.view.corner.iter().map(|c| c.node).collect();
-                assert_eq!(held.iter().filter(|&&n| n == 1).count(), 2, "{held:?}");
-                assert!(!across.look_across(1, face), "{repeating:?} face {face}");
-                let mut fresh = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
-                fresh.look_at(1);
-                let (a, b) = (&across.view, &fresh.view);
-                for i in 0..4 {
-                    let (sa, sb) = (a.slot[i], b.slot[i]);
-                    assert_eq!(a.corner[sa], b.corner[sb]);
-                    assert_eq!(a.value[sa].to_bits(), b.value[sb].to_bits());
-                    for j in (0..4).filter(|&j| j != i) {
-                        let (x, y) = (a.side[sa][a.slot[j]], b.side[sb][b.slot[j]]);
-                        assert_eq!((x.sign, x.value.to_bits()), (y.sign, y.value.to_bits()));
-                    }
-                }
-            }
-        }
+    /// Tets of every kind a walk meets: positive, flat with the fourth corner inside and
+    /// outside the others' triangle (exactly coplanar: integer coordinates), and repeating a
+    /// node; corners as nodes 0..4 (a repeated node keeps its index).
+    fn tets() -> Vec<([u32; 4], [DVec3; 4])> {
+        let p = |x: f64, y: f64, z: f64| DVec3::new(x, y, z);
+        vec![
+            (
+                [0, 1, 2, 3],
+                [p(0., 0., 0.), p(1., 0., 0.), p(0., 1., 0.), p(0., 0., 1.)],
+            ),
+            (
+                [3, 0, 2, 1],
+                [
+                    p(0.2, 0.1, 3.),
+                    p(4., 0.3, 0.),
+                    p(0., 4., 1.),
+                    p(1., 1., 5.),
+                ],
+            ),
+            (
+                [0, 1, 2, 3],
+                [p(0., 0., 0.), p(4., 0., 0.), p(0., 4., 0.), p(1., 1., 0.)],
+            ),
+            (
+                [0, 1, 2, 3],
+                [p(0., 0., 0.), p(4., 0., 0.), p(0., 4., 0.), p(5., 5., 0.)],
+            ),
+            (
+                [0, 1, 2, 1],
+                [p(0., 0., 0.), p(1., 0., 0.), p(0., 1., 0.), p(1., 0., 0.)],
+            ),
+            (
+                [2, 0, 2, 1],
+                [p(0., 1., 0.), p(0., 0., 0.), p(0., 1., 0.), p(1., 0., 3.)],
+            ),
+        ]
     }
 
-    /// The view of tet `to` reached from the view of `from` (searched, and across the shared
-    /// face), and computed from nothing, agree bit for bit on every corner and every directed
-    /// edge side; the step across keeps the shared face's corners in their slots.
+    /// Entered by any face it crosses, with the gate in the face's listed order, a tet is left
+    /// by the face the signs of all four listed faces give (the one face but the entry whose
+    /// sign is the entry's negated), for lines in general position and through corners and
+    /// edges (exact ties, broken by the perturbation); and the gate passed on equals, bit for
+    /// bit, the gate made afresh of that face in the order it holds it.
     #[test]
-    fn a_view_carried_over_from_a_neighbour_equals_one_computed_afresh() {
-        let mesh = kuhn_cube();
-        let values: Vec<f64> = mesh
-            .nodes()
-            .iter()
-            .map(|p| p.x - 2.0 * p.y + 0.5 * p.z)
-            .collect();
-        let index = MeshIndex::build(&mesh);
-        let walker = TetWalker::new(&mesh, &values, &index);
-        let rays = [
-            Ray::new(DVec3::new(-1.0, 0.3, 0.6), DVec3::new(1.0, 0.1, -0.2)),
-            // Through the shared diagonal and through a vertex: ties broken by perturbation.
-            Ray::new(DVec3::new(-0.5, -0.5, -0.5), DVec3::ONE),
-            Ray::new(DVec3::new(-1.0, 0.0, 0.0), DVec3::new(1.0, 0.5, 0.25)),
-        ];
-        let mut pairs = 0;
-        for ray in rays {
-            for from in 0..mesh.tet_count() as u32 {
-                for face in 0..4 {
-                    let Some(next) = mesh.neighbour(FaceRef { tet: from, face }) else {
+    fn the_gate_rule_leaves_by_the_face_that_all_four_faces_signs_give() {
+        let mut rng = StdRng::seed_from_u64(11);
+        let mut checked = 0;
+        for (nodes, points) in tets() {
+            let bounds = Bounds::from_points(&points);
+            for case in 0..4000 {
+                let w: [f64; 4] = std::array::from_fn(|_| rng.random_range(0.0..1.0));
+                let total: f64 = w.iter().sum();
+                let inside: DVec3 = (0..4).map(|k| w[k] / total * points[k]).sum();
+                // A quarter of the lines through a corner, a quarter through an edge's middle.
+                let through = match case % 4 {
+                    0 => points[case / 4 % 4],
+                    1 => 0.5 * (points[case / 4 % 4] + points[(case / 4 + 1) % 4]),
+                    _ => inside,
+                };
+                let direction = DVec3::new(
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                    rng.random_range(-1.0..1.0),
+                );
+                let origin = through - 10.0 * direction;
+                let line = Line::new(origin, direction, &bounds);
+                let corners: [Corner; 4] =
+                    std::array::from_fn(|k| Corner::new(&line, nodes[k], points[k], k as f64));
+                let listed = |f: usize| {
+                    let [a, b, c] = FACE_VERTICES[f].map(|k| &corners[k]);
+                    sides_of(&line, [a, b, c])
+                };
+                for f in 0..4 {
+                    let Some(gate) =
+                        Gate::new(FACE_VERTICES[f].map(|k| corners[k]), listed(f), 1.0)
+                    else {
                         continue;
                     };
-                    let mut carried = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
-                    carried.look_at(from);
-                    carried.look_at(next.tet);
-                    let mut across = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
-                    across.look_at(from);
-                    let before = across.view.corner.map(|c| c.node);
-                    assert!(across.look_across(next.tet, next.face));
-                    for k in FACE_VERTICES[next.face as usize] {
-                        let node = mesh.tet(next.tet)[k];
-                        let slot = across.view.slot[k];
-                        assert_eq!(before[slot], node, "the face's corner moved");
-                    }
-                    let mut fresh = walker.walk(ray, f64::INFINITY, f64::NEG_INFINITY);
-                    fresh.look_at(next.tet);
-                    for (a, b) in [(&carried.view, &fresh.view), (&across.view, &fresh.view)] {
-                        for i in 0..4 {
-                            let (sa, sb) = (a.slot[i], b.slot[i]);
-                            assert_eq!(a.corner[sa], b.corner[sb]);
-                            assert_eq!(a.projection[sa].to_bits(), b.projection[sb].to_bits());
-                            assert_eq!(a.value[sa].to_bits(), b.value[sb].to_bits());
-                            for j in (0..4).filter(|&j| j != i) {
-                                let (x, y) = (a.side[sa][a.slot[j]], b.side[sb][b.slot[j]]);
-                                assert_eq!(
-                                    (x.sign, x.value.to_bits()),
-                                    (y.sign, y.value.to_bits())
-                                );
-                            }
-                        }
-                    }
-                    pairs += 1;
+                    let expected: Vec<usize> = (0..4)
+                        .filter(|&g| g != f && crossing_sign(listed(g)) == -gate.sense)
+                        .collect();
+                    assert_eq!(expected.len(), 1, "{nodes:?} face {f}: {expected:?}");
+                    let exit = gate.exit(&corners[f], &line).expect("an exit");
+                    let left_behind = gate.corners[NEXT[NEXT[exit.i]]].point.node;
+                    let face = face_opposite(nodes, f as u8, left_behind);
+                    assert_eq!(face, Some(expected[0] as u8), "{nodes:?} entered by {f}");
+
+                    let mut passed = gate;
+                    assert_eq!(passed.pass(corners[f], &exit, 1.0), NEXT[NEXT[exit.i]]);
+                    let held = passed.corners;
+                    let fresh =
+                        Gate::new(held, sides_of(&line, [&held[0], &held[1], &held[2]]), 1.0)
+                            .expect("the face left by is crossed");
+                    assert_eq!(fresh.sense, gate.sense);
+                    let bits = |g: &Gate| {
+                        (
+                            g.sides.map(f64::to_bits),
+                            g.corners.map(|c| c.point.node),
+                            [g.crossing.t, g.crossing.v].map(f64::to_bits),
+                            g.crossing.weights.map(f64::to_bits),
+                        )
+                    };
+                    assert_eq!(bits(&passed), bits(&fresh));
+                    checked += 1;
                 }
             }
         }
-        assert_eq!(pairs, 3 * 12, "6 tets with 2 inner faces each, per ray");
+        assert!(checked > 20_000, "{checked} entries checked");
     }
 }
