@@ -35,8 +35,6 @@ pub(crate) struct Entry {
     /// tet crossed the other way (its orientation is arbitrary).
     pub sides: [Side; 3],
     pub t: f64,
-    /// Barycentric weights of the crossing point on the face's three nodes.
-    pub weights: [f64; 3],
 }
 
 pub struct BoundaryIndex {
@@ -117,7 +115,6 @@ impl BoundaryIndex {
             face: face.face,
             sides,
             t: line.param_of(weights, [&a, &b, &c]),
-            weights,
         })
     }
 

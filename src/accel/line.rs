@@ -107,7 +107,8 @@ impl Line {
         self.side_of(&self.point(from, a), &self.point(to, b))
     }
 
-    /// The side of the directed edge from `from` to `to`.
+    /// The side of the directed edge from `from` to `to`:
+    ///   P(from -> to) = det[from - o; to - o; q - o], its sign exact.
     ///
     /// Where the filters decide, P is computed for the edge as directed: the first stage's
     /// determinant is exactly antisymmetric in the edge's two points (swapping them swaps its
@@ -211,6 +212,7 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     use super::*;
+    use crate::geometry::orient3d_semi_static;
     use crate::geometry::test_points::{first_stage_bound, of_case, shift};
 
     /// The filtered stage on cached differences, behind the line's semi-static filter,
@@ -257,7 +259,10 @@ mod tests {
                 side.sign.wrapping_neg(),
                 "{o} {d} {a} {b}"
             );
-            if expected.abs() > bound {
+            let filters_decide =
+                orient3d_semi_static(pa.relative, pb.relative, line.d_exact, line.static_bound)
+                    .is_some();
+            if filters_decide {
                 assert_eq!(against_numbering.value.to_bits(), expected.to_bits());
             }
             assert!(

@@ -3,11 +3,11 @@
 //!
 //! The walk carries the face it entered the current tet by (its gate, with the line's sides
 //! of the face's three edges). The line's sides of the three edges from the tet's fourth
-//! corner to the gate's corners ([`super::line`]) tell which face it leaves through and
-//! where: the sides are the barycentric weights of the exit point, which give its parameter
-//! t and the field value there. The neighbour across that face starts with exactly that t and value, so
-//! segments are contiguous and the value along each is linear: the integral of any transfer
-//! of it is exact per segment.
+//! corner to the gate's corners ([`super::line`]) tell which face it leaves through; that
+//! face's three sides (two of them new, one the gate's) are the barycentric weights of the
+//! exit point, which give its parameter t and the field value there. The neighbour across
+//! that face starts with exactly that t and value, so segments are contiguous and the value
+//! along each is linear: the integral of any transfer of it is exact per segment.
 //!
 //! Where the ray leaves the mesh through a boundary face it looks, through the boundary BVH,
 //! for the next face where it enters again (non-convex meshes, holes). A walk can also start
@@ -257,7 +257,7 @@ impl Gate {
     /// P(P_{i+1} -> A) = -P(A -> P_{i+1}) and P(A -> P_i), take theirs, and P(P_i -> P_{i+1})
     /// stays. All three have sign `sense`. Returns k.
     #[inline(always)]
-    fn pass(&mut self, apex: Corner, exit: &Exit, length_squared: f64) -> usize {
+    fn advance(&mut self, apex: Corner, exit: &Exit, length_squared: f64) -> usize {
         let (i, j) = (exit.i, NEXT[exit.i]);
         let k = NEXT[j];
         self.corners[k] = apex;
@@ -413,18 +413,22 @@ impl Walk<'_> {
     /// sign -1 and +1 (the first of each), from the sides of its six edges.
     fn tet_crossing(&self, t: u32) -> Option<TetCrossing> {
         let corners = self.walker.mesh.tet(t).map(|node| self.corner(node));
-        let mut sides = [[None; 4]; 4];
+        let tie = Side {
+            sign: 0,
+            value: 0.0,
+        };
+        // sides[a][b]: the side of the edge from corner a to corner b (the diagonal unused).
+        let mut sides = [[tie; 4]; 4];
         for (a, b) in EDGES {
             let side = self.line.side_of(&corners[a].point, &corners[b].point);
-            sides[a][b] = Some(side);
-            sides[b][a] = Some(side.reversed());
+            sides[a][b] = side;
+            sides[b][a] = side.reversed();
         }
         let face = |f: u8| {
             let [a, b, c] = FACE_VERTICES[f as usize];
-            let side = |x: usize, y: usize| sides[x][y].expect("an edge of the tet");
             (
                 [corners[a], corners[b], corners[c]],
-                [side(a, b), side(b, c), side(c, a)],
+                [sides[a][b], sides[b][c], sides[c][a]],
             )
         };
         let sign = |f: u8| crossing_sign(face(f).1);
@@ -552,6 +556,19 @@ impl Iterator for Walk<'_> {
                     let mesh = self.walker.mesh;
                     mesh.prefetch_neighbours(tet, entry_face, self.walker.values);
                     let nodes = mesh.tet(tet);
+                    debug_assert!(
+                        {
+                            let mut face = mesh.face_nodes(FaceRef {
+                                tet,
+                                face: entry_face,
+                            });
+                            let mut gate = self.gate.corners.map(|c| c.point.node);
+                            face.sort_unstable();
+                            gate.sort_unstable();
+                            face == gate
+                        },
+                        "the gate is not tet {tet}'s face {entry_face}"
+                    );
                     let apex = self.corner(nodes[usize::from(entry_face & 3)]);
                     let Some(exit) = self.gate.exit(&apex, &self.line) else {
                         self.recover(tet, t);
@@ -564,7 +581,7 @@ impl Iterator for Walk<'_> {
                     };
                     let exit_face = FaceRef { tet, face };
                     let entering = self.gate.crossing;
-                    let k = self.gate.pass(apex, &exit, self.length_squared);
+                    let k = self.gate.advance(apex, &exit, self.length_squared);
                     let leaving = self.gate.crossing;
                     let (t_out, v_out) = (leaving.t.max(t), leaving.v);
                     // The tet's corners as the gate now holds them, and the one left behind:
@@ -734,7 +751,8 @@ mod tests {
                     assert_eq!(face, Some(expected[0] as u8), "{nodes:?} entered by {f}");
 
                     let mut passed = gate;
-                    assert_eq!(passed.pass(corners[f], &exit, 1.0), NEXT[NEXT[exit.i]]);
+                    let k = passed.advance(corners[f], &exit, 1.0);
+                    assert_eq!(passed.corners[k].point.node, nodes[f], "the apex's slot");
                     let held = passed.corners;
                     let fresh =
                         Gate::new(held, sides_of(&line, [&held[0], &held[1], &held[2]]), 1.0)
