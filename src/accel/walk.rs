@@ -175,7 +175,9 @@ struct Gate {
 }
 
 /// How the line leaves the tet: through the face (A, P_i, P_{i+1}) of the apex A and the
-/// gate's corners i and i + 1, with the sides P(A -> P_j) of the apex's three edges.
+/// gate's corners i and i + 1, with the sides P(A -> P_j) of the apex's edges. Those of
+/// that face's two edges, j = i and i + 1, are always given; the third is a placeholder tie
+/// where the rule did not need it.
 #[derive(Debug, Clone, Copy)]
 struct Exit {
     i: usize,
@@ -229,25 +231,51 @@ impl Gate {
     /// of which holds for every i. No orientation of the tet enters the rule, so flat tets
     /// need no parity. With exact signs exactly one i qualifies; None if none does (an
     /// inexact tie-break, or a mesh whose face links are wrong).
+    ///
+    /// The sides are computed as the rule asks for them, two or three of the three (on
+    /// average 7/3 where the exit faces are equally likely): with a = sign P(A -> P_0),
+    /// a = sense leaves i = 0 (if P(A -> P_1) has -sense) or i = 1; any other a leaves
+    /// i = 2 (if P(A -> P_2) has sense) or i = 1. The answer is the first i of the three
+    /// tests made in full, whatever the signs.
     #[inline(always)]
     fn exit(&self, apex: &Corner, line: &Line) -> Option<Exit> {
-        // (Written out, not as an array map or a closure: LLVM left those out of line here,
-        // a call a side.)
-        let apex_sides = [
-            line.side_of(&apex.point, &self.corners[0].point),
-            line.side_of(&apex.point, &self.corners[1].point),
-            line.side_of(&apex.point, &self.corners[2].point),
-        ];
-        let along = |i: usize| apex_sides[i].sign == self.sense;
-        let against = |i: usize| apex_sides[i].sign == -self.sense;
-        // Each i is tested and the first chosen from the bits: which face the line leaves by
-        // cannot be predicted, so a search would mispredict its exit.
-        let exits = u8::from(along(0) & against(1))
-            | u8::from(along(1) & against(2)) << 1
-            | u8::from(along(2) & against(0)) << 2;
-        (exits != 0).then(|| Exit {
-            i: exits.trailing_zeros() as usize,
-            apex_sides,
+        let s = self.sense;
+        let tie = Side {
+            sign: 0,
+            value: 0.0,
+        };
+        let a0 = line.side_of(&apex.point, &self.corners[0].point);
+        if a0.sign == s {
+            let a1 = line.side_of(&apex.point, &self.corners[1].point);
+            if a1.sign == -s {
+                return Some(Exit {
+                    i: 0,
+                    apex_sides: [a0, a1, tie],
+                });
+            }
+            if a1.sign != s {
+                return None;
+            }
+            let a2 = line.side_of(&apex.point, &self.corners[2].point);
+            return (a2.sign == -s).then_some(Exit {
+                i: 1,
+                apex_sides: [tie, a1, a2],
+            });
+        }
+        let a2 = line.side_of(&apex.point, &self.corners[2].point);
+        if a0.sign == -s && a2.sign == s {
+            return Some(Exit {
+                i: 2,
+                apex_sides: [a0, tie, a2],
+            });
+        }
+        if a2.sign != -s {
+            return None;
+        }
+        let a1 = line.side_of(&apex.point, &self.corners[1].point);
+        (a1.sign == s).then_some(Exit {
+            i: 1,
+            apex_sides: [tie, a1, a2],
         })
     }
 
