@@ -161,7 +161,7 @@ impl FacePoint {
 ///
 /// This is all a step needs: the tet's fourth corner and its three edges to the gate's
 /// corners give the face it leaves by ([`Gate::exit`]), which is the next tet's gate. Each
-/// step therefore loads one node and evaluates three predicates, and the sides of the
+/// step therefore loads one node and evaluates two or three predicates, and the sides of the
 /// shared face are carried over, bit for bit what computing them again would give (sides
 /// are pure functions of an edge, see [`super::line`]).
 #[derive(Debug, Clone, Copy)]
@@ -233,10 +233,12 @@ impl Gate {
     /// inexact tie-break, or a mesh whose face links are wrong).
     ///
     /// The sides are computed as the rule asks for them, two or three of the three (on
-    /// average 7/3 where the exit faces are equally likely): with a = sign P(A -> P_0),
-    /// a = sense leaves i = 0 (if P(A -> P_1) has -sense) or i = 1; any other a leaves
-    /// i = 2 (if P(A -> P_2) has sense) or i = 1. The answer is the first i of the three
-    /// tests made in full, whatever the signs.
+    /// average 7/3 where the exit faces are equally likely). With a = sign P(A -> P_0):
+    /// a = sense leaves i = 0 (P(A -> P_1) with -sense) or i = 1 (P(A -> P_1) with sense
+    /// and P(A -> P_2) with -sense); a = -sense with P(A -> P_2) of sense is i = 2; else
+    /// only i = 1 remains (P(A -> P_2) with -sense and P(A -> P_1) with sense). Signs that
+    /// fit none give None. The answer is the first i of the three tests made in full,
+    /// whatever the signs.
     #[inline(always)]
     fn exit(&self, apex: &Corner, line: &Line) -> Option<Exit> {
         let s = self.sense;
