@@ -241,43 +241,8 @@ impl Gate {
     /// whatever the signs.
     #[inline(always)]
     fn exit(&self, apex: &Corner, line: &Line) -> Option<Exit> {
-        let s = self.sense;
-        let tie = Side {
-            sign: 0,
-            value: 0.0,
-        };
-        let a0 = line.side_of(&apex.point, &self.corners[0].point);
-        if a0.sign == s {
-            let a1 = line.side_of(&apex.point, &self.corners[1].point);
-            if a1.sign == -s {
-                return Some(Exit {
-                    i: 0,
-                    apex_sides: [a0, a1, tie],
-                });
-            }
-            if a1.sign != s {
-                return None;
-            }
-            let a2 = line.side_of(&apex.point, &self.corners[2].point);
-            return (a2.sign == -s).then_some(Exit {
-                i: 1,
-                apex_sides: [tie, a1, a2],
-            });
-        }
-        let a2 = line.side_of(&apex.point, &self.corners[2].point);
-        if a0.sign == -s && a2.sign == s {
-            return Some(Exit {
-                i: 2,
-                apex_sides: [a0, tie, a2],
-            });
-        }
-        if a2.sign != -s {
-            return None;
-        }
-        let a1 = line.side_of(&apex.point, &self.corners[1].point);
-        (a1.sign == s).then_some(Exit {
-            i: 1,
-            apex_sides: [tie, a1, a2],
+        exit_by_sides(self.sense, |j| {
+            line.side_of(&apex.point, &self.corners[j].point)
         })
     }
 
@@ -300,6 +265,50 @@ impl Gate {
         );
         k
     }
+}
+
+/// The rule of [`Gate::exit`] for a gate crossed with `sense`, on the sides P(A -> P_j) that
+/// `side(j)` gives: each asked for at most once, and only where the rule needs it.
+#[inline(always)]
+fn exit_by_sides(sense: i8, mut side: impl FnMut(usize) -> Side) -> Option<Exit> {
+    let s = sense;
+    let tie = Side {
+        sign: 0,
+        value: 0.0,
+    };
+    let a0 = side(0);
+    if a0.sign == s {
+        let a1 = side(1);
+        if a1.sign == -s {
+            return Some(Exit {
+                i: 0,
+                apex_sides: [a0, a1, tie],
+            });
+        }
+        if a1.sign != s {
+            return None;
+        }
+        let a2 = side(2);
+        return (a2.sign == -s).then_some(Exit {
+            i: 1,
+            apex_sides: [tie, a1, a2],
+        });
+    }
+    let a2 = side(2);
+    if a0.sign == -s && a2.sign == s {
+        return Some(Exit {
+            i: 2,
+            apex_sides: [a0, tie, a2],
+        });
+    }
+    if a2.sign != -s {
+        return None;
+    }
+    let a1 = side(1);
+    (a1.sign == s).then_some(Exit {
+        i: 1,
+        apex_sides: [tie, a1, a2],
+    })
 }
 
 /// The local face of a tet (corners `nodes`) entered by `entry_face` that is opposite its
@@ -691,6 +700,46 @@ mod tests {
             line.side_of(&b.point, &c.point),
             line.side_of(&c.point, &a.point),
         ]
+    }
+
+    /// For every sense and every signs of the apex's three sides (-1, 0, +1, consistent with
+    /// a line or not), the step's rule asks for each side at most once and answers as the
+    /// three tests made in full, the first match taken; where it answers, the two sides of
+    /// the face left by are the ones given.
+    #[test]
+    fn the_exit_rule_on_demand_answers_as_all_three_tests_for_any_signs() {
+        let mut answered = 0;
+        for sense in [-1i8, 1] {
+            for code in 0..27 {
+                let signs: [i8; 3] = [code % 3, code / 3 % 3, code / 9].map(|d| d as i8 - 1);
+                let given = signs.map(|sign| Side {
+                    sign,
+                    value: f64::from(sign) * 0.75,
+                });
+                let expected = (0..3).find(|&i| signs[i] == sense && signs[NEXT[i]] == -sense);
+                let mut asked = [0; 3];
+                let exit = exit_by_sides(sense, |j| {
+                    asked[j] += 1;
+                    given[j]
+                });
+                assert!(asked.iter().all(|&n| n <= 1), "{signs:?}: asked {asked:?}");
+                assert_eq!(
+                    exit.map(|e| e.i),
+                    expected,
+                    "sense {sense}, signs {signs:?}"
+                );
+                if let Some(exit) = exit {
+                    for j in [exit.i, NEXT[exit.i]] {
+                        assert_eq!(exit.apex_sides[j], given[j], "{signs:?}");
+                    }
+                    assert!(asked.iter().sum::<i32>() >= 2);
+                    answered += 1;
+                }
+            }
+        }
+        // Of the 27 sign triples, 9 fit a face for each sense: each face fixes two signs and
+        // leaves the third free, and no triple fits two faces.
+        assert_eq!(answered, 2 * 9, "answered {answered}");
     }
 
     /// Tets of every kind a walk meets: positive, flat with the fourth corner inside and
