@@ -37,6 +37,12 @@ pub(crate) struct Side {
 }
 
 impl Side {
+    /// The side of an edge the line meets (a placeholder where no edge is meant).
+    pub const TIE: Side = Side {
+        sign: 0,
+        value: 0.0,
+    };
+
     #[inline]
     pub fn reversed(self) -> Side {
         Side {

@@ -272,10 +272,7 @@ impl Gate {
 #[inline(always)]
 fn exit_by_sides(sense: i8, mut side: impl FnMut(usize) -> Side) -> Option<Exit> {
     let s = sense;
-    let tie = Side {
-        sign: 0,
-        value: 0.0,
-    };
+    let tie = Side::TIE;
     let a0 = side(0);
     if a0.sign == s {
         let a1 = side(1);
@@ -452,36 +449,33 @@ impl Walk<'_> {
     /// sign -1 and +1 (the first of each), from the sides of its six edges.
     fn tet_crossing(&self, t: u32) -> Option<TetCrossing> {
         let corners = self.walker.mesh.tet(t).map(|node| self.corner(node));
-        let tie = Side {
-            sign: 0,
-            value: 0.0,
-        };
         // sides[a][b]: the side of the edge from corner a to corner b (the diagonal unused).
-        let mut sides = [[tie; 4]; 4];
+        let mut sides = [[Side::TIE; 4]; 4];
         for (a, b) in EDGES {
             let side = self.line.side_of(&corners[a].point, &corners[b].point);
             sides[a][b] = side;
             sides[b][a] = side.reversed();
         }
-        let face = |f: u8| {
+        let face_sides = |f: u8| {
             let [a, b, c] = FACE_VERTICES[f as usize];
-            (
-                [corners[a], corners[b], corners[c]],
-                [sides[a][b], sides[b][c], sides[c][a]],
-            )
+            [sides[a][b], sides[b][c], sides[c][a]]
         };
-        let sign = |f: u8| crossing_sign(face(f).1);
+        let face_corners = |f: u8| FACE_VERTICES[f as usize].map(|k| corners[k]);
+        let sign = |f: u8| crossing_sign(face_sides(f));
         let entry_face = (0..4u8).find(|&f| sign(f) == -1)?;
         let exit_face = (0..4u8).find(|&f| sign(f) == 1)?;
-        let (entry_corners, entry_sides) = face(entry_face);
-        let gate = Gate::new(entry_corners, entry_sides, self.length_squared)?;
-        let (exit_corners, exit_sides) = face(exit_face);
-        let exit = Gate::new(exit_corners, exit_sides, self.length_squared)?;
+        let gate = Gate::new(
+            face_corners(entry_face),
+            face_sides(entry_face),
+            self.length_squared,
+        )?;
+        let exit_weights = crossing_weights(1, face_sides(exit_face).map(|s| s.value));
+        let exit = FacePoint::on(&face_corners(exit_face), exit_weights, self.length_squared);
         Some(TetCrossing {
             entry_face,
             gate,
-            t_out: exit.crossing.t,
-            v_out: exit.crossing.v,
+            t_out: exit.t,
+            v_out: exit.v,
         })
     }
 
