@@ -1,7 +1,8 @@
-//! Optics of the medium: phase functions, direction bins on the sphere, the medium's
+//! Optics of the medium: what an optical depth does to light, phase functions, direction bins on the sphere, the medium's
 //! coefficients and the medium interface the passes walk through.
 
 pub mod bins;
+pub mod depth;
 pub mod grid_medium;
 pub mod medium;
 pub mod phase;

@@ -33,6 +33,7 @@ use super::tally::{Estimator, FlightTrack, Tally};
 use crate::accel::Ray;
 use crate::light::{Light, SceneSphere, direction_around};
 use crate::optics::bins::DirectionBins;
+use crate::optics::depth::interception;
 use crate::optics::medium::{Coefficients, Medium};
 use crate::optics::phase::Phase;
 use crate::scene::Scene;
@@ -276,7 +277,7 @@ impl<'a> Energize<'a> {
                             None,
                             &mut segments,
                         );
-                        let interacting = -(-depth).exp_m1();
+                        let interacting = interception(depth);
                         if let Some(track) = track.as_mut() {
                             track.expect(&segments, w * albedo, sigma_t, &mut tally);
                         }

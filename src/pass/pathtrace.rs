@@ -29,6 +29,7 @@ use super::render::{Image, RenderSettings, RenderStats, render_pixels};
 use crate::accel::{Ray, Segment};
 use crate::camera::Camera;
 use crate::light::direction_around;
+use crate::optics::depth::interception;
 use crate::optics::medium::{Coefficients, Medium};
 use crate::optics::phase::Phase;
 use crate::surface::Surfaces;
@@ -81,7 +82,7 @@ impl PathTracer<'_> {
                     let tau_total =
                         record_flight(self.medium, sigma, ray, f64::INFINITY, hint, segments);
                     l += beta * (-(1.0 + kappa / sigma) * tau_total).exp() * environment;
-                    let scattered = -(-tau_total).exp_m1();
+                    let scattered = interception(tau_total);
                     if scattered <= 0.0 {
                         return None;
                     }

@@ -20,6 +20,7 @@ use super::illumination::Illumination;
 use super::node_shadows::NodeShadows;
 use crate::accel::Ray;
 use crate::camera::Camera;
+use crate::optics::depth::{interception, median_depth};
 use crate::optics::medium::{Coefficients, Medium, NodeWeights};
 use crate::optics::phase::Phase;
 use crate::surface::store::SurfaceStore;
@@ -165,10 +166,12 @@ pub fn radiance(
     }
 }
 
-/// What a piece of optical depth tau > 0 does to a camera ray, from one exponential.
+/// What a piece of optical depth tau > 0 does to a camera ray, from one interception
+/// probability ([`interception`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct PieceOptics {
-    /// 1 - exp(-tau), by exp_m1: no cancellation for thin pieces.
+    tau: f64,
+    /// 1 - exp(-tau), without cancellation for thin pieces.
     interacting: f64,
     /// exp(-tau), as 1 minus the above: within 2^-54 of it, so within 6e-8 relative where
     /// exp(-tau) >= T_CUTOFF (below that the ray stops either way).
@@ -177,19 +180,19 @@ struct PieceOptics {
 
 impl PieceOptics {
     fn of(tau: f64) -> PieceOptics {
-        let interacting = -(-tau).exp_m1();
+        let interacting = interception(tau);
         PieceOptics {
+            tau,
             interacting,
             attenuation: 1.0 - interacting,
         }
     }
 
     /// The optical depth from the piece's start to its median collision point, where half
-    /// of the interception probability lies before: ln 2 - ln(1 + exp(-tau)), computed as
-    /// -ln(1 - (1 - exp(-tau)) / 2), without cancellation for thin pieces (tau / 2 to first
-    /// order). Only the direct light needs it, so it is not computed with the rest.
+    /// of the interception probability lies before ([`median_depth`]). Only the direct light
+    /// needs it, so it is not computed with the rest.
     fn median(&self) -> f64 {
-        -(-0.5 * self.interacting).ln_1p()
+        median_depth(self.tau, self.interacting)
     }
 }
 
@@ -272,38 +275,19 @@ pub fn render_pixels(
 mod tests {
     use super::*;
 
-    /// The one-exponential terms against exp and the median's definition, from tau = 1e-300
-    /// (where ln 2 - ln(1 + exp(-tau)) cancels to 0) to an opaque piece.
+    /// The attenuation, 1 minus the interception probability, against exp, from tau = 1e-300
+    /// to an opaque piece (the interception probability and the median depth have their own
+    /// tests in [`crate::optics::depth`]).
     #[test]
-    fn a_piece_s_terms_come_from_one_exponential() {
+    fn a_piece_s_attenuation_is_one_minus_its_interception() {
         let mut tau = 1e-300;
         while tau < 60.0 {
             let p = PieceOptics::of(tau);
-            assert_eq!(p.interacting, -(-tau).exp_m1());
+            assert_eq!(p.interacting, interception(tau));
             let exact = (-tau).exp();
             assert!((p.attenuation - exact).abs() <= f64::EPSILON / 2.0, "{tau}");
             if exact >= T_CUTOFF {
                 assert!((p.attenuation - exact).abs() <= 6e-8 * exact, "{tau}");
-            }
-            // Half the interception probability lies before the median depth:
-            // 1 - exp(-median) = (1 - exp(-tau)) / 2.
-            let half = -(-p.median()).exp_m1();
-            assert!(
-                (half - 0.5 * p.interacting).abs() <= 4.0 * f64::EPSILON * half,
-                "{tau}: {half} vs {}",
-                0.5 * p.interacting
-            );
-            assert!(
-                p.median() > 0.0 && p.median() < tau,
-                "{tau}: median {}",
-                p.median()
-            );
-            if tau < 1e-8 {
-                assert!(
-                    (p.median() / tau - 0.5).abs() < 1e-8,
-                    "{tau}: {}",
-                    p.median() / tau
-                );
             }
             tau *= 1.7;
         }

@@ -20,6 +20,7 @@ use super::optical_grid::{CellWalk, OpticalGrid};
 use crate::accel::{Ray, Segment};
 use crate::error::{Error, Result};
 use crate::field::Transfer;
+use crate::optics::depth::interception;
 
 /// Which estimator pass 1 scores P with (`--estimator`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -148,7 +149,7 @@ impl<'a> FlightTrack<'a> {
         let mut transmittance = 1.0;
         for s in segments {
             self.parts(s, |entry, rho_length| {
-                let interacting = -(-sigma_t * rho_length).exp_m1();
+                let interacting = interception(sigma_t * rho_length);
                 tally.add(entry, scale * transmittance * interacting);
                 transmittance *= 1.0 - interacting;
             });
