@@ -155,6 +155,77 @@ fn optical_depth_through_the_transfer_is_exact_per_segment() {
     }
 }
 
+/// The tet medium sums a ray's optical depth and records a flight straight from its walker,
+/// without a visitor per segment: the bits of the sum over the segments its walk visits, and
+/// those segments, for three transfers, rays from outside and from inside (with the tet that
+/// holds the start, or none), clipped spans and limits the walk stops at.
+#[test]
+fn the_tet_medium_s_optical_depth_and_flights_have_the_bits_of_its_walk() {
+    use meshhaze::field::{Outside, Scale, Transfer};
+    use meshhaze::optics::medium::{
+        Medium, TetMedium, optical_depth_by_walk, record_flight_by_walk,
+    };
+    let mesh = Lattice::new(7, 0.25).jitter(0.15, 8).mesh();
+    let index = MeshIndex::build(&mesh);
+    let linear = Linear {
+        a: DVec3::new(-2.0, 3.0, 1.5),
+        b: 10.0,
+        origin: mesh.bounds().center(),
+    };
+    let field = linear.field(&mesh);
+    let b = mesh.bounds();
+    let mut rng = StdRng::seed_from_u64(31);
+    let (mut compared, mut stopped, mut recorded) = (0, 0, 0);
+    for (scale, outside) in [
+        (Scale::Linear, Outside::Clamp),
+        (Scale::Linear, Outside::Cut),
+        (Scale::Log, Outside::Clamp),
+    ] {
+        let transfer = Transfer::new(8.0, 12.0, scale, outside).unwrap();
+        let medium = TetMedium::new(&mesh, &field, &index, transfer);
+        for i in 0..400 {
+            let target = random_point_in(&mut rng, &b);
+            let (origin, hint) = if i % 2 == 0 {
+                (b.center() + 3.0 * random_unit(&mut rng), None)
+            } else {
+                let start = random_point_in(&mut rng, &b);
+                (start, index.locator.locate(&mesh, start))
+            };
+            let ray = Ray::new(origin, target - origin);
+            let span = match i % 3 {
+                0 => (0.0, f64::INFINITY),
+                1 => (0.0, 0.7),
+                _ => (0.2, 1.3),
+            };
+            let sigma_t = 2.5;
+            let whole = optical_depth_by_walk(&medium, sigma_t, ray, span, hint, f64::INFINITY);
+            for limit in [f64::INFINITY, 0.5 * whole] {
+                let direct = medium.optical_depth(sigma_t, ray, span, hint, limit);
+                let by_walk = optical_depth_by_walk(&medium, sigma_t, ray, span, hint, limit);
+                assert_eq!(
+                    direct.to_bits(),
+                    by_walk.to_bits(),
+                    "ray {i} {scale:?} {outside:?} limit {limit}: {direct} vs {by_walk}"
+                );
+                compared += 1;
+                stopped += usize::from(limit < whole && direct < whole);
+            }
+            // A flight starts at the ray's origin: from 0 to the span's end.
+            let (mut direct, mut by_walk) = (vec![], vec![]);
+            let tau_direct = medium.record_flight(sigma_t, ray, span.1, hint, &mut direct);
+            let tau_by_walk =
+                record_flight_by_walk(&medium, sigma_t, ray, span.1, hint, &mut by_walk);
+            assert_eq!(tau_direct.to_bits(), tau_by_walk.to_bits(), "ray {i}");
+            assert_eq!(direct, by_walk, "ray {i}");
+            assert!(direct.iter().all(|s| s.corners.is_none()));
+            recorded += direct.len();
+        }
+    }
+    assert_eq!(compared, 2400);
+    assert!(stopped > 500, "only {stopped} walks stopped at their limit");
+    assert!(recorded > 10_000, "only {recorded} segments recorded");
+}
+
 #[test]
 fn rays_starting_inside_and_clipped_t_ranges_are_exact() {
     let mesh = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 3).mesh();

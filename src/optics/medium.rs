@@ -52,6 +52,40 @@ pub trait Medium: Sync {
         visit: &mut dyn FnMut(&Segment) -> ControlFlow<()>,
     );
 
+    /// tau = sigma_t int rho ds over the segment [t_min, t_max] of `ray`, exactly (rho is
+    /// linear on every walked segment); the walk stops once tau exceeds `limit` (the value
+    /// returned is then only known to exceed it). `hint`: a cell known to hold the point at
+    /// t_min. By default [`optical_depth_by_walk`]; a medium may give the same bits without a
+    /// call per segment.
+    fn optical_depth(
+        &self,
+        sigma_t: f64,
+        ray: Ray,
+        span: (f64, f64),
+        hint: Option<u32>,
+        limit: f64,
+    ) -> f64 {
+        optical_depth_by_walk(self, sigma_t, ray, span, hint, limit)
+    }
+
+    /// The segments of a whole flight, `ray` within [0, t_max], into `segments` (cleared
+    /// first), and its optical depth; the passes then sample a collision in them without
+    /// walking again (`pass::flight::collide_in`). The segments keep no corner weights: a
+    /// flight needs only their parameters, values and cells, and the copy into the record
+    /// then writes a third of the bytes. `hint`: a cell known to hold the ray's origin. By
+    /// default [`record_flight_by_walk`]; a medium may give the same without a call per
+    /// segment.
+    fn record_flight(
+        &self,
+        sigma_t: f64,
+        ray: Ray,
+        t_max: f64,
+        hint: Option<u32>,
+        segments: &mut Vec<Segment>,
+    ) -> f64 {
+        record_flight_by_walk(self, sigma_t, ray, t_max, hint, segments)
+    }
+
     /// Identifies geometry, values and transfer (saved illumination must match it).
     fn fingerprint(&self) -> u64;
 
@@ -63,6 +97,64 @@ pub trait Medium: Sync {
     /// at the nodes interpolates to sum w_i a_i (barycentric in a tet, as the value is in a
     /// tet that has no parent cell; attributes stay barycentric in a parent's tets too).
     fn node_weights(&self, cell: u32, p: DVec3) -> NodeWeights;
+}
+
+/// The optical depth of one walked segment of a ray whose direction has length `speed`:
+///   sigma_t (t_out - t_in) |d| mean_density(v_in, v_out),
+/// exact since v is linear along it. Every sum of a ray's depth adds these in the walk's
+/// order, so the sums agree bit for bit however the segments reach them.
+#[inline]
+fn segment_depth(s: &Segment, sigma_t: f64, speed: f64, transfer: &Transfer) -> f64 {
+    sigma_t * (s.t_out - s.t_in) * speed * transfer.mean_density(s.v_in, s.v_out)
+}
+
+/// [`Medium::optical_depth`] as the sum over the segments [`Medium::walk`] visits of their
+/// depths, sigma_t (t_out - t_in) |d| mean_density(v_in, v_out).
+pub fn optical_depth_by_walk<M: Medium + ?Sized>(
+    medium: &M,
+    sigma_t: f64,
+    ray: Ray,
+    (t_min, t_max): (f64, f64),
+    hint: Option<u32>,
+    limit: f64,
+) -> f64 {
+    let transfer = *medium.transfer();
+    let speed = ray.direction.length();
+    let mut tau = 0.0;
+    medium.walk(ray, t_min, t_max, hint, &mut |s| {
+        tau += segment_depth(s, sigma_t, speed, &transfer);
+        if tau > limit {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    });
+    tau
+}
+
+/// [`Medium::record_flight`] from the segments [`Medium::walk`] visits, each pushed without
+/// its corners, with tau summed as in [`optical_depth_by_walk`].
+pub fn record_flight_by_walk<M: Medium + ?Sized>(
+    medium: &M,
+    sigma_t: f64,
+    ray: Ray,
+    t_max: f64,
+    hint: Option<u32>,
+    segments: &mut Vec<Segment>,
+) -> f64 {
+    let transfer = *medium.transfer();
+    let speed = ray.direction.length();
+    segments.clear();
+    let mut tau = 0.0;
+    medium.walk(ray, 0.0, t_max, hint, &mut |s| {
+        tau += segment_depth(s, sigma_t, speed, &transfer);
+        segments.push(Segment {
+            corners: None,
+            ..*s
+        });
+        ControlFlow::Continue(())
+    });
+    tau
 }
 
 /// A node, and one cell that uses it.
@@ -307,6 +399,54 @@ impl TetMedium<'_> {
 impl Medium for TetMedium<'_> {
     fn bounds(&self) -> Bounds {
         self.walker.mesh.bounds()
+    }
+
+    /// Without parent cells, the walker's segments summed as they come instead of through a
+    /// visitor called per segment (node shadows' rays are nearly all walk): the same terms in
+    /// the same order as [`optical_depth_by_walk`], so the same bits.
+    fn optical_depth(
+        &self,
+        sigma_t: f64,
+        ray: Ray,
+        (t_min, t_max): (f64, f64),
+        hint: Option<u32>,
+        limit: f64,
+    ) -> f64 {
+        if self.parents.is_some() {
+            return optical_depth_by_walk(self, sigma_t, ray, (t_min, t_max), hint, limit);
+        }
+        let speed = ray.direction.length();
+        let mut tau = 0.0;
+        for s in self.walker.walk_from(hint, ray, t_min, t_max) {
+            tau += segment_depth(&s, sigma_t, speed, &self.transfer);
+            if tau > limit {
+                break;
+            }
+        }
+        tau
+    }
+
+    /// Without parent cells, the walker's segments pushed as they come, as the optical depth
+    /// sums them: the same segments and the same bits as [`record_flight_by_walk`].
+    fn record_flight(
+        &self,
+        sigma_t: f64,
+        ray: Ray,
+        t_max: f64,
+        hint: Option<u32>,
+        segments: &mut Vec<Segment>,
+    ) -> f64 {
+        if self.parents.is_some() {
+            return record_flight_by_walk(self, sigma_t, ray, t_max, hint, segments);
+        }
+        let speed = ray.direction.length();
+        segments.clear();
+        let mut tau = 0.0;
+        for s in self.walker.walk_from(hint, ray, 0.0, t_max) {
+            tau += segment_depth(&s, sigma_t, speed, &self.transfer);
+            segments.push(Segment { corners: None, ..s });
+        }
+        tau
     }
 
     fn transfer(&self) -> &Transfer {

@@ -27,7 +27,7 @@ use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
 
-use super::flight::{collide_in, record_flight, sample_collision_along};
+use super::flight::{collide_in, sample_collision_along};
 use super::optical_grid::OpticalGrid;
 use super::tally::{Estimator, FlightTrack, Tally};
 use crate::accel::Ray;
@@ -269,14 +269,9 @@ impl<'a> Energize<'a> {
                         // Forced first collision: what crosses unscattered escapes (or reaches
                         // the surface ahead, as a branch of its own) by weight, the rest collides
                         // somewhere along the flight (one walk records it).
-                        let depth = record_flight(
-                            self.medium,
-                            sigma_t,
-                            ray,
-                            t_surface,
-                            None,
-                            &mut segments,
-                        );
+                        let depth =
+                            self.medium
+                                .record_flight(sigma_t, ray, t_surface, None, &mut segments);
                         let interacting = interception(depth);
                         if let Some(track) = track.as_mut() {
                             track.expect(&segments, w * albedo, sigma_t, &mut tally);

@@ -66,34 +66,7 @@ pub fn sample_collision_along(
     (flight.found, flight.travelled, flight.tau)
 }
 
-/// The segments of a whole flight up to t_max, and its optical depth; [`collide_in`] then
-/// samples a collision in them without walking again. `hint`: a cell known to hold the ray's
-/// origin. The segments keep no corner weights: a flight needs only their parameters,
-/// values and cells, and the copy into the record then writes a third of the bytes.
-pub fn record_flight(
-    medium: &dyn Medium,
-    sigma_t: f64,
-    ray: Ray,
-    t_max: f64,
-    hint: Option<u32>,
-    segments: &mut Vec<Segment>,
-) -> f64 {
-    let transfer = *medium.transfer();
-    let speed = ray.direction.length();
-    segments.clear();
-    let mut tau = 0.0;
-    medium.walk(ray, 0.0, t_max, hint, &mut |s| {
-        tau += sigma_t * (s.t_out - s.t_in) * speed * transfer.mean_density(s.v_in, s.v_out);
-        segments.push(Segment {
-            corners: None,
-            ..*s
-        });
-        ControlFlow::Continue(())
-    });
-    tau
-}
-
-/// [`sample_collision`] over recorded segments.
+/// [`sample_collision`] over the segments [`Medium::record_flight`] recorded.
 pub fn collide_in(
     segments: &[Segment],
     transfer: &Transfer,
@@ -163,31 +136,6 @@ pub fn transmittance(
     cutoff: f64,
 ) -> f64 {
     let limit = -cutoff.ln();
-    let tau = optical_depth(medium, sigma_t, ray, span, hint, limit);
+    let tau = medium.optical_depth(sigma_t, ray, span, hint, limit);
     if tau > limit { 0.0 } else { (-tau).exp() }
-}
-
-/// tau = sigma_t int rho ds over the segment [t_min, t_max] of `ray`, exactly; the walk stops
-/// once tau exceeds `limit` (the value returned is then only known to exceed it). `hint`: a
-/// cell known to hold the point at t_min.
-pub fn optical_depth(
-    medium: &dyn Medium,
-    sigma_t: f64,
-    ray: Ray,
-    (t_min, t_max): (f64, f64),
-    hint: Option<u32>,
-    limit: f64,
-) -> f64 {
-    let transfer = *medium.transfer();
-    let speed = ray.direction.length();
-    let mut tau = 0.0;
-    medium.walk(ray, t_min, t_max, hint, &mut |s| {
-        tau += sigma_t * (s.t_out - s.t_in) * speed * transfer.mean_density(s.v_in, s.v_out);
-        if tau > limit {
-            ControlFlow::Break(())
-        } else {
-            ControlFlow::Continue(())
-        }
-    });
-    tau
 }

@@ -18,7 +18,6 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::direct::{DirectLight, Incidence};
-use super::flight::optical_depth;
 use crate::accel::Ray;
 use crate::light::Light;
 use crate::optics::medium::{Medium, NodeWeights};
@@ -61,8 +60,7 @@ impl NodeShadows {
                         return 0.0;
                     }
                     let shadow = Ray::new(start, incidence.toward);
-                    let tau = optical_depth(
-                        medium,
+                    let tau = medium.optical_depth(
                         direct.sigma_t,
                         shadow,
                         (0.0, incidence.distance),

@@ -24,7 +24,7 @@ use rand::rngs::StdRng;
 
 use super::direct::DirectLight;
 use super::energize::MAX_SCATTERINGS;
-use super::flight::{collide_in, record_flight, sample_collision, transmittance};
+use super::flight::{collide_in, sample_collision, transmittance};
 use super::render::{Image, RenderSettings, RenderStats, render_pixels};
 use crate::accel::{Ray, Segment};
 use crate::camera::Camera;
@@ -80,7 +80,8 @@ impl PathTracer<'_> {
                 // the segment; the collision is sampled in the record.
                 let forced = OPEN_FLIGHT.with_borrow_mut(|segments| {
                     let tau_total =
-                        record_flight(self.medium, sigma, ray, f64::INFINITY, hint, segments);
+                        self.medium
+                            .record_flight(sigma, ray, f64::INFINITY, hint, segments);
                     l += beta * (-(1.0 + kappa / sigma) * tau_total).exp() * environment;
                     let scattered = interception(tau_total);
                     if scattered <= 0.0 {
