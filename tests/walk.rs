@@ -157,11 +157,12 @@ fn optical_depth_through_the_transfer_is_exact_per_segment() {
 
 /// The tet medium sums a ray's optical depth and records a flight straight from its walker,
 /// without a visitor per segment: the bits of the sum over the segments its walk visits, and
-/// those segments, for three transfers, rays from outside and from inside (with the tet that
-/// holds the start, or none), clipped spans and limits the walk stops at.
+/// those segments, for a linear field and one constant per tet, three transfers, rays from
+/// outside and from inside (with the tet that holds the walk's first point, or none),
+/// clipped spans and limits the walk stops at.
 #[test]
 fn the_tet_medium_s_optical_depth_and_flights_have_the_bits_of_its_walk() {
-    use meshhaze::field::{Outside, Scale, Transfer};
+    use meshhaze::field::{NodalField, Outside, Scale, Transfer};
     use meshhaze::optics::medium::{
         Medium, TetMedium, optical_depth_by_walk, record_flight_by_walk,
     };
@@ -173,23 +174,36 @@ fn the_tet_medium_s_optical_depth_and_flights_have_the_bits_of_its_walk() {
         origin: mesh.bounds().center(),
     };
     let field = linear.field(&mesh);
+    let per_tet = (0..mesh.tet_count() as u32)
+        .map(|t| {
+            mesh.tet(t)
+                .iter()
+                .map(|&n| field.values()[n as usize])
+                .sum::<f64>()
+                / 4.0
+        })
+        .collect();
+    let constant = NodalField::constant_per_tet("constant", field.values().to_vec(), per_tet);
     let b = mesh.bounds();
     let mut rng = StdRng::seed_from_u64(31);
     let (mut compared, mut stopped, mut recorded) = (0, 0, 0);
-    for (scale, outside) in [
-        (Scale::Linear, Outside::Clamp),
-        (Scale::Linear, Outside::Cut),
-        (Scale::Log, Outside::Clamp),
-    ] {
+    for (field, (scale, outside)) in [&field, &constant].into_iter().flat_map(|f| {
+        [
+            (Scale::Linear, Outside::Clamp),
+            (Scale::Linear, Outside::Cut),
+            (Scale::Log, Outside::Clamp),
+        ]
+        .map(|transfer| (f, transfer))
+    }) {
         let transfer = Transfer::new(8.0, 12.0, scale, outside).unwrap();
-        let medium = TetMedium::new(&mesh, &field, &index, transfer);
+        let medium = TetMedium::new(&mesh, field, &index, transfer);
         for i in 0..400 {
             let target = random_point_in(&mut rng, &b);
-            let (origin, hint) = if i % 2 == 0 {
-                (b.center() + 3.0 * random_unit(&mut rng), None)
+            let inside = i % 2 == 1;
+            let origin = if inside {
+                random_point_in(&mut rng, &b)
             } else {
-                let start = random_point_in(&mut rng, &b);
-                (start, index.locator.locate(&mesh, start))
+                b.center() + 3.0 * random_unit(&mut rng)
             };
             let ray = Ray::new(origin, target - origin);
             let span = match i % 3 {
@@ -197,6 +211,13 @@ fn the_tet_medium_s_optical_depth_and_flights_have_the_bits_of_its_walk() {
                 1 => (0.0, 0.7),
                 _ => (0.2, 1.3),
             };
+            // The tet that holds the walk's first point, for walks that start inside.
+            let hint_at = |t: f64| {
+                inside
+                    .then(|| index.locator.locate(&mesh, ray.at(t)))
+                    .flatten()
+            };
+            let (hint, flight_hint) = (hint_at(span.0), hint_at(0.0));
             let sigma_t = 2.5;
             let whole = optical_depth_by_walk(&medium, sigma_t, ray, span, hint, f64::INFINITY);
             for limit in [f64::INFINITY, 0.5 * whole] {
@@ -212,18 +233,21 @@ fn the_tet_medium_s_optical_depth_and_flights_have_the_bits_of_its_walk() {
             }
             // A flight starts at the ray's origin: from 0 to the span's end.
             let (mut direct, mut by_walk) = (vec![], vec![]);
-            let tau_direct = medium.record_flight(sigma_t, ray, span.1, hint, &mut direct);
+            let tau_direct = medium.record_flight(sigma_t, ray, span.1, flight_hint, &mut direct);
             let tau_by_walk =
-                record_flight_by_walk(&medium, sigma_t, ray, span.1, hint, &mut by_walk);
+                record_flight_by_walk(&medium, sigma_t, ray, span.1, flight_hint, &mut by_walk);
             assert_eq!(tau_direct.to_bits(), tau_by_walk.to_bits(), "ray {i}");
             assert_eq!(direct, by_walk, "ray {i}");
             assert!(direct.iter().all(|s| s.corners.is_none()));
             recorded += direct.len();
         }
     }
-    assert_eq!(compared, 2400);
-    assert!(stopped > 500, "only {stopped} walks stopped at their limit");
-    assert!(recorded > 10_000, "only {recorded} segments recorded");
+    assert_eq!(compared, 4800);
+    assert!(
+        stopped > 1000,
+        "only {stopped} walks stopped at their limit"
+    );
+    assert!(recorded > 20_000, "only {recorded} segments recorded");
 }
 
 #[test]

@@ -10,16 +10,17 @@
 //! 0.05). Below [`THIN`] they are therefore their Taylor polynomials, which cost a few
 //! multiplications where libm's `expm1` and `log1p` cost a call each; from [`THIN`] on they
 //! are those calls. The polynomials are cut where the first term left out is below 2^-57 of
-//! the sum, so they agree with libm to its own rounding (unit test).
+//! the sum, so they agree with libm to within 1 ulp (unit test).
 
 /// The depth below which [`interception`] and [`median_depth`] use their polynomials.
 pub const THIN: f64 = 1.0 / 16.0;
 
 /// Pi(tau) = 1 - exp(-tau) for tau >= 0, exact to rounding: below [`THIN`] the Taylor
 /// polynomial sum_{k=1..9} (-1)^(k+1) tau^k / k! by Horner's rule (the first term left out,
-/// tau^10 / 10!, is below 4e-18 of the sum there), above it -expm1(-tau).
+/// tau^10 / 10!, is below 4.2e-18 of the sum there), above it -expm1(-tau).
 #[inline]
 pub fn interception(tau: f64) -> f64 {
+    debug_assert!(tau >= 0.0 || tau.is_nan(), "a negative optical depth {tau}");
     if tau < THIN {
         // Horner's rule, innermost term first: c_k = (-1)^(k+1) / k!.
         const C: [f64; 9] = [
@@ -46,10 +47,11 @@ pub fn interception(tau: f64) -> f64 {
 /// The median depth tau_m of a piece of depth tau >= 0, whose interception probability is
 /// `pi` = [`interception`]`(tau)`: 1 - exp(-tau_m) = pi / 2. Below [`THIN`], with x = tau / 2,
 ///   tau_m = x - ln cosh x = x - x^2/2 + x^4/12 - x^6/45 + 17 x^8/2520 - 31 x^10/14175
-/// (the first term left out, 691 x^12 / 155925, is below 2e-19 of the sum there); above it
+/// (the first term left out, 691 x^12 / 935550, is below 3e-20 of the sum there); above it
 /// -ln(1 - pi / 2) by log1p.
 #[inline]
 pub fn median_depth(tau: f64, pi: f64) -> f64 {
+    debug_assert!(tau >= 0.0 || tau.is_nan(), "a negative optical depth {tau}");
     if tau < THIN {
         let x = 0.5 * tau;
         let y = x * x;
@@ -73,15 +75,17 @@ mod tests {
         geometric.chain(about_thin)
     }
 
-    /// |a - b| in units of the spacing of doubles at b.
+    /// |a - b| in units of the spacing of doubles at b (normal, non-zero): 2^e EPSILON for
+    /// 2^e <= |b| < 2^(e+1).
     fn ulps(a: f64, b: f64) -> f64 {
-        (a - b).abs() / (b.abs() * f64::EPSILON)
+        let binade = f64::from_bits(b.abs().to_bits() & 0x7ff0_0000_0000_0000);
+        (a - b).abs() / (binade * f64::EPSILON)
     }
 
-    /// Both polynomials agree with libm to within its rounding (at most 0.99 ulps apart here),
-    /// from 1e-300 to THIN and on both sides of it. A wrong coefficient fails this, and so does
-    /// Pi without its last term (3.1 ulps at THIN); the median's last term is worth only half
-    /// an ulp there (1.08 ulps without it), below what libm's rounding lets a test see.
+    /// Both polynomials agree with libm to within its rounding, from 1e-300 to THIN and on
+    /// both sides of it: here at most 1 ulp apart, where 1.5 is allowed. A wrong coefficient
+    /// fails this, and so does either polynomial without its last term (Pi then 6 ulps off
+    /// at THIN, the median depth 2).
     #[test]
     fn the_thin_polynomials_agree_with_libm() {
         let (mut worst_pi, mut worst_median) = (0.0_f64, 0.0_f64);
