@@ -218,7 +218,6 @@ mod tests {
     use rand::{Rng, SeedableRng};
 
     use super::*;
-    use crate::geometry::orient3d_semi_static;
     use crate::geometry::test_points::{first_stage_bound, of_case, shift};
 
     /// The filtered stage on cached differences, behind the line's semi-static filter,

@@ -176,8 +176,8 @@ struct Gate {
 
 /// How the line leaves the tet: through the face (A, P_i, P_{i+1}) of the apex A and the
 /// gate's corners i and i + 1, with the sides P(A -> P_j) of the apex's edges. Those of
-/// that face's two edges, j = i and i + 1, are always given; the third is a placeholder tie
-/// where the rule did not need it.
+/// that face's two edges, j = i and i + 1, are always given; the third is always
+/// [`Side::TIE`], also where the rule computed it on the way.
 #[derive(Debug, Clone, Copy)]
 struct Exit {
     i: usize,
@@ -529,7 +529,8 @@ impl Walk<'_> {
             .face_nodes(entry.face)
             .map(|node| self.corner(node));
         let Some(gate) = Gate::new(corners, entry.sides, self.length_squared) else {
-            // The boundary's test found these sides crossing: not reached.
+            // Not reached: the boundary's test found these sides crossing. Were it reached,
+            // the walk would look for the next entry from t_floor.
             return State::Outside { t: t_floor };
         };
         self.gate = gate;

@@ -108,6 +108,47 @@ fn segment_depth(s: &Segment, sigma_t: f64, speed: f64, transfer: &Transfer) -> 
     sigma_t * (s.t_out - s.t_in) * speed * transfer.mean_density(s.v_in, s.v_out)
 }
 
+/// The visitor that adds each segment's [`segment_depth`] to `tau`, in the walk's order,
+/// and stops the walk once tau exceeds `limit`.
+fn summing_depth<'a>(
+    sigma_t: f64,
+    ray: &Ray,
+    transfer: &'a Transfer,
+    limit: f64,
+    tau: &'a mut f64,
+) -> impl FnMut(&Segment) -> ControlFlow<()> + 'a {
+    let speed = ray.direction.length();
+    move |s| {
+        *tau += segment_depth(s, sigma_t, speed, transfer);
+        if *tau > limit {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
+        }
+    }
+}
+
+/// The visitor that records a flight into `segments` (cleared first): each segment without
+/// its corners, its depth added to `tau` as [`summing_depth`] does.
+fn recording_flight<'a>(
+    sigma_t: f64,
+    ray: &Ray,
+    transfer: &'a Transfer,
+    tau: &'a mut f64,
+    segments: &'a mut Vec<Segment>,
+) -> impl FnMut(&Segment) -> ControlFlow<()> + 'a {
+    let speed = ray.direction.length();
+    segments.clear();
+    move |s| {
+        *tau += segment_depth(s, sigma_t, speed, transfer);
+        segments.push(Segment {
+            corners: None,
+            ..*s
+        });
+        ControlFlow::Continue(())
+    }
+}
+
 /// [`Medium::optical_depth`] as the sum over the segments [`Medium::walk`] visits of their
 /// depths, sigma_t (t_out - t_in) |d| mean_density(v_in, v_out).
 pub fn optical_depth_by_walk<M: Medium + ?Sized>(
@@ -119,16 +160,14 @@ pub fn optical_depth_by_walk<M: Medium + ?Sized>(
     limit: f64,
 ) -> f64 {
     let transfer = *medium.transfer();
-    let speed = ray.direction.length();
     let mut tau = 0.0;
-    medium.walk(ray, t_min, t_max, hint, &mut |s| {
-        tau += segment_depth(s, sigma_t, speed, &transfer);
-        if tau > limit {
-            ControlFlow::Break(())
-        } else {
-            ControlFlow::Continue(())
-        }
-    });
+    medium.walk(
+        ray,
+        t_min,
+        t_max,
+        hint,
+        &mut summing_depth(sigma_t, &ray, &transfer, limit, &mut tau),
+    );
     tau
 }
 
@@ -143,17 +182,14 @@ pub fn record_flight_by_walk<M: Medium + ?Sized>(
     segments: &mut Vec<Segment>,
 ) -> f64 {
     let transfer = *medium.transfer();
-    let speed = ray.direction.length();
-    segments.clear();
     let mut tau = 0.0;
-    medium.walk(ray, 0.0, t_max, hint, &mut |s| {
-        tau += segment_depth(s, sigma_t, speed, &transfer);
-        segments.push(Segment {
-            corners: None,
-            ..*s
-        });
-        ControlFlow::Continue(())
-    });
+    medium.walk(
+        ray,
+        0.0,
+        t_max,
+        hint,
+        &mut recording_flight(sigma_t, &ray, &transfer, &mut tau, segments),
+    );
     tau
 }
 
@@ -385,81 +421,17 @@ impl TetMedium<'_> {
         pieces::visit_cubic_pieces(t0, cells, f, self.tolerance, visit)
     }
 
-    /// The mesh this medium walks.
-    pub fn mesh(&self) -> &TetMesh {
-        self.walker.mesh
-    }
-
-    /// The index the walks use.
-    pub fn index(&self) -> &MeshIndex {
-        self.walker.index
-    }
-}
-
-impl Medium for TetMedium<'_> {
-    fn bounds(&self) -> Bounds {
-        self.walker.mesh.bounds()
-    }
-
-    /// Without parent cells, the walker's segments summed as they come instead of through a
-    /// visitor called per segment (node shadows' rays are nearly all walk): the same terms in
-    /// the same order as [`optical_depth_by_walk`], so the same bits.
-    fn optical_depth(
-        &self,
-        sigma_t: f64,
-        ray: Ray,
-        (t_min, t_max): (f64, f64),
-        hint: Option<u32>,
-        limit: f64,
-    ) -> f64 {
-        if self.parents.is_some() {
-            return optical_depth_by_walk(self, sigma_t, ray, (t_min, t_max), hint, limit);
-        }
-        let speed = ray.direction.length();
-        let mut tau = 0.0;
-        for s in self.walker.walk_from(hint, ray, t_min, t_max) {
-            tau += segment_depth(&s, sigma_t, speed, &self.transfer);
-            if tau > limit {
-                break;
-            }
-        }
-        tau
-    }
-
-    /// Without parent cells, the walker's segments pushed as they come, as the optical depth
-    /// sums them: the same segments and the same bits as [`record_flight_by_walk`].
-    fn record_flight(
-        &self,
-        sigma_t: f64,
-        ray: Ray,
-        t_max: f64,
-        hint: Option<u32>,
-        segments: &mut Vec<Segment>,
-    ) -> f64 {
-        if self.parents.is_some() {
-            return record_flight_by_walk(self, sigma_t, ray, t_max, hint, segments);
-        }
-        let speed = ray.direction.length();
-        segments.clear();
-        let mut tau = 0.0;
-        for s in self.walker.walk_from(hint, ray, 0.0, t_max) {
-            tau += segment_depth(&s, sigma_t, speed, &self.transfer);
-            segments.push(Segment { corners: None, ..s });
-        }
-        tau
-    }
-
-    fn transfer(&self) -> &Transfer {
-        &self.transfer
-    }
-
-    fn walk(
+    /// [`Medium::walk`] with a visitor of any type: the walker's segments, or where tets
+    /// have a parent cell the pieces of the parent's spans. The other walks of this medium
+    /// (its optical depth, a flight's record) give their own visitors, which are inlined
+    /// here instead of called once per segment.
+    fn visit_segments(
         &self,
         ray: Ray,
         t_min: f64,
         t_max: f64,
         hint: Option<u32>,
-        visit: &mut dyn FnMut(&Segment) -> ControlFlow<()>,
+        mut visit: impl FnMut(&Segment) -> ControlFlow<()>,
     ) {
         let Some(parents) = self.parents else {
             for segment in self.walker.walk_from(hint, ray, t_min, t_max) {
@@ -482,7 +454,7 @@ impl Medium for TetMedium<'_> {
                 && parent == span.parent
                 && span.count < SPAN_CELLS
                 && segment.t_in == span.cells[span.count - 1].1;
-            if !joins && span.count > 0 && self.visit_span(&span, ray, visit).is_break() {
+            if !joins && span.count > 0 && self.visit_span(&span, ray, &mut visit).is_break() {
                 return;
             }
             if parent.is_none() {
@@ -499,8 +471,72 @@ impl Medium for TetMedium<'_> {
             span.count += 1;
         }
         if span.count > 0 {
-            let _ = self.visit_span(&span, ray, visit);
+            let _ = self.visit_span(&span, ray, &mut visit);
         }
+    }
+
+    /// The mesh this medium walks.
+    pub fn mesh(&self) -> &TetMesh {
+        self.walker.mesh
+    }
+
+    /// The index the walks use.
+    pub fn index(&self) -> &MeshIndex {
+        self.walker.index
+    }
+}
+
+impl Medium for TetMedium<'_> {
+    fn bounds(&self) -> Bounds {
+        self.walker.mesh.bounds()
+    }
+
+    /// The walk's segments summed by a visitor known at compile time
+    /// (`visit_segments`), not called through `walk`'s `dyn` once per segment
+    /// (node shadows' rays are nearly all walk): the same segments and terms in the same
+    /// order as [`optical_depth_by_walk`], so the same bits.
+    fn optical_depth(
+        &self,
+        sigma_t: f64,
+        ray: Ray,
+        (t_min, t_max): (f64, f64),
+        hint: Option<u32>,
+        limit: f64,
+    ) -> f64 {
+        let mut tau = 0.0;
+        let visit = summing_depth(sigma_t, &ray, &self.transfer, limit, &mut tau);
+        self.visit_segments(ray, t_min, t_max, hint, visit);
+        tau
+    }
+
+    /// As the optical depth: the same segments and bits as [`record_flight_by_walk`].
+    fn record_flight(
+        &self,
+        sigma_t: f64,
+        ray: Ray,
+        t_max: f64,
+        hint: Option<u32>,
+        segments: &mut Vec<Segment>,
+    ) -> f64 {
+        let mut tau = 0.0;
+        let visit = recording_flight(sigma_t, &ray, &self.transfer, &mut tau, segments);
+        self.visit_segments(ray, 0.0, t_max, hint, visit);
+        tau
+    }
+
+    fn transfer(&self) -> &Transfer {
+        &self.transfer
+    }
+
+    fn walk(
+        &self,
+        ray: Ray,
+        t_min: f64,
+        t_max: f64,
+        hint: Option<u32>,
+        visit: &mut dyn FnMut(&Segment) -> ControlFlow<()>,
+    ) {
+        self.visit_segments(ray, t_min, t_max, hint, visit);
     }
 
     fn fingerprint(&self) -> u64 {

@@ -1,5 +1,6 @@
-//! Optics of the medium: what an optical depth does to light, phase functions, direction bins on the sphere, the medium's
-//! coefficients and the medium interface the passes walk through.
+//! Optics of the medium: what an optical depth does to light, phase functions, direction
+//! bins on the sphere, the medium's coefficients and the medium interface the passes walk
+//! through.
 
 pub mod bins;
 pub mod depth;
