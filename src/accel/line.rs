@@ -193,7 +193,9 @@ pub(crate) fn crossing(sides: [Side; 3]) -> Option<(i8, [f64; 3])> {
 /// The barycentric weights of (a, b, c) where L crosses the triangle with sign `sign`, from
 /// the values P(a -> b), P(b -> c), P(c -> a) of its sides:
 ///   (w_a, w_b, w_c) = (P(b -> c), P(c -> a), P(a -> b)) sign / sum,
-/// ties (and rounding of the wrong sign) contributing weight 0.
+/// ties (and rounding of the wrong sign) contributing weight 0. The three share one
+/// division, 1 / sum (they sum to 1 within a few ulps); a subnormal sum, whose reciprocal
+/// would overflow, divides each.
 #[inline(always)]
 pub(crate) fn crossing_weights(sign: i8, sides: [f64; 3]) -> [f64; 3] {
     let s = f64::from(sign);
@@ -203,7 +205,10 @@ pub(crate) fn crossing_weights(sign: i8, sides: [f64; 3]) -> [f64; 3] {
         (s * sides[0]).max(0.0),
     ];
     let total: f64 = raw.iter().sum();
-    if total > 0.0 && total.is_finite() {
+    if (f64::MIN_POSITIVE..f64::INFINITY).contains(&total) {
+        let reciprocal = total.recip();
+        raw.map(|w| w * reciprocal)
+    } else if total > 0.0 && total.is_finite() {
         raw.map(|w| w / total)
     } else {
         // Every side tied: L meets the triangle in a vertex on all three edge lines only

@@ -139,18 +139,43 @@ struct FacePoint {
 }
 
 impl FacePoint {
-    /// The point of weights w on the face (P0, P1, P2):
-    ///   t = sum w_i (p_i - o) . d / (sum w_i |d|^2),   v = sum w_i v_i.
+    /// Where the line crosses, with sign `sense`, the face of corners P0, P1, P2 whose
+    /// projections (p_i - o) . d and values are given, from the sides P(P0 -> P1),
+    /// P(P1 -> P2), P(P2 -> P0): the weights w of [`crossing_weights`] (summing to 1) and
+    ///   t = sum w_i (p_i - o) . d / |d|^2,   v = sum w_i v_i.
     #[inline(always)]
-    fn on(corners: &[Corner; 3], weights: [f64; 3], length_squared: f64) -> FacePoint {
-        let total: f64 = weights.iter().sum();
-        let along: f64 = (0..3).map(|i| weights[i] * corners[i].projection).sum();
-        let value: f64 = (0..3).map(|i| weights[i] * corners[i].value).sum();
+    fn crossed(
+        projections: [f64; 3],
+        values: [f64; 3],
+        sense: i8,
+        sides: [f64; 3],
+        inverse_length_squared: f64,
+    ) -> FacePoint {
+        let weights = crossing_weights(sense, sides);
+        let along: f64 = (0..3).map(|i| weights[i] * projections[i]).sum();
+        let value: f64 = (0..3).map(|i| weights[i] * values[i]).sum();
         FacePoint {
-            t: along / (total * length_squared),
+            t: along * inverse_length_squared,
             v: value,
             weights,
         }
+    }
+
+    /// [`FacePoint::crossed`] for the face of `corners`.
+    #[inline(always)]
+    fn of_face(
+        corners: &[Corner; 3],
+        sense: i8,
+        sides: [f64; 3],
+        inverse_length_squared: f64,
+    ) -> FacePoint {
+        FacePoint::crossed(
+            corners.map(|c| c.projection),
+            corners.map(|c| c.value),
+            sense,
+            sides,
+            inverse_length_squared,
+        )
     }
 }
 
@@ -175,13 +200,12 @@ struct Gate {
 }
 
 /// How the line leaves the tet: through the face (A, P_i, P_{i+1}) of the apex A and the
-/// gate's corners i and i + 1, with the sides P(A -> P_j) of the apex's edges. Those of
-/// that face's two edges, j = i and i + 1, are always given; the third is always
-/// [`Side::TIE`], also where the rule computed it on the way.
+/// gate's corners i and i + 1, with the sides of that face's two edges from the apex,
+/// P(A -> P_i) and P(A -> P_{i+1}).
 #[derive(Debug, Clone, Copy)]
 struct Exit {
     i: usize,
-    apex_sides: [Side; 3],
+    apex_sides: [Side; 2],
 }
 
 impl Gate {
@@ -207,7 +231,7 @@ impl Gate {
     /// The gate of a face with corners (P0, P1, P2) and the line's sides of P0 -> P1,
     /// P1 -> P2, P2 -> P0, if the line crosses it (the three signs agree and are not 0).
     #[inline(always)]
-    fn new(corners: [Corner; 3], sides: [Side; 3], length_squared: f64) -> Option<Gate> {
+    fn new(corners: [Corner; 3], sides: [Side; 3], inverse_length_squared: f64) -> Option<Gate> {
         let sense = crossing_sign(sides);
         (sense != 0).then(|| {
             let sides = sides.map(|s| s.value);
@@ -215,7 +239,7 @@ impl Gate {
                 corners,
                 sides,
                 sense,
-                crossing: FacePoint::on(&corners, crossing_weights(sense, sides), length_squared),
+                crossing: FacePoint::of_face(&corners, sense, sides, inverse_length_squared),
             }
         })
     }
@@ -251,18 +275,35 @@ impl Gate {
     /// keeps the face's cyclic order (P_i, P_{i+1}, A); the sides of its two new edges,
     /// P(P_{i+1} -> A) = -P(A -> P_{i+1}) and P(A -> P_i), take theirs, and P(P_i -> P_{i+1})
     /// stays. All three have sign `sense`. Returns k.
+    ///
+    /// The new face's sides, projections and values are chosen slot by slot, as values, and
+    /// the crossing is computed from them before they are stored: written at the variable
+    /// slots and read back as a whole, they would wait for the stores (a load that spans
+    /// two stores is not forwarded).
     #[inline(always)]
-    fn advance(&mut self, apex: Corner, exit: &Exit, length_squared: f64) -> usize {
+    fn advance(&mut self, apex: Corner, exit: &Exit, inverse_length_squared: f64) -> usize {
         let (i, j) = (exit.i, NEXT[exit.i]);
         let k = NEXT[j];
-        self.corners[k] = apex;
-        self.sides[j] = -exit.apex_sides[j].value;
-        self.sides[k] = exit.apex_sides[i].value;
-        self.crossing = FacePoint::on(
-            &self.corners,
-            crossing_weights(self.sense, self.sides),
-            length_squared,
+        let [to_i, to_j] = exit.apex_sides.map(|side| side.value);
+        let (old_sides, old_corners) = (self.sides, &self.corners);
+        let sides: [f64; 3] = std::array::from_fn(|m| match m {
+            _ if m == j => -to_j,
+            _ if m == k => to_i,
+            _ => old_sides[m],
+        });
+        let of_slot = |m: usize| if m == k { &apex } else { &old_corners[m] };
+        let projections: [f64; 3] = std::array::from_fn(|m| of_slot(m).projection);
+        let values: [f64; 3] = std::array::from_fn(|m| of_slot(m).value);
+        self.crossing = FacePoint::crossed(
+            projections,
+            values,
+            self.sense,
+            sides,
+            inverse_length_squared,
         );
+        debug_assert_eq!(i, NEXT[k]);
+        self.sides = sides;
+        self.corners[k] = apex;
         k
     }
 }
@@ -272,14 +313,13 @@ impl Gate {
 #[inline(always)]
 fn exit_by_sides(sense: i8, mut side: impl FnMut(usize) -> Side) -> Option<Exit> {
     let s = sense;
-    let tie = Side::TIE;
     let a0 = side(0);
     if a0.sign == s {
         let a1 = side(1);
         if a1.sign == -s {
             return Some(Exit {
                 i: 0,
-                apex_sides: [a0, a1, tie],
+                apex_sides: [a0, a1],
             });
         }
         if a1.sign != s {
@@ -288,14 +328,14 @@ fn exit_by_sides(sense: i8, mut side: impl FnMut(usize) -> Side) -> Option<Exit>
         let a2 = side(2);
         return (a2.sign == -s).then_some(Exit {
             i: 1,
-            apex_sides: [tie, a1, a2],
+            apex_sides: [a1, a2],
         });
     }
     let a2 = side(2);
     if a0.sign == -s && a2.sign == s {
         return Some(Exit {
             i: 2,
-            apex_sides: [a0, tie, a2],
+            apex_sides: [a2, a0],
         });
     }
     if a2.sign != -s {
@@ -304,7 +344,7 @@ fn exit_by_sides(sense: i8, mut side: impl FnMut(usize) -> Side) -> Option<Exit>
     let a1 = side(1);
     (a1.sign == s).then_some(Exit {
         i: 1,
-        apex_sides: [tie, a1, a2],
+        apex_sides: [a1, a2],
     })
 }
 
@@ -384,7 +424,7 @@ impl<'a> TetWalker<'a> {
             steps: 0,
             step_limit: 4 * self.mesh.tet_count() + 64,
             recoveries: 0,
-            length_squared: ray.direction.length_squared(),
+            inverse_length_squared: ray.direction.length_squared().recip(),
             gate: Gate::NONE,
         };
         if t_min <= t_max {
@@ -421,8 +461,8 @@ pub struct Walk<'a> {
     steps: usize,
     step_limit: usize,
     recoveries: usize,
-    /// |d|^2 of the ray's direction.
-    length_squared: f64,
+    /// 1 / |d|^2 of the ray's direction.
+    inverse_length_squared: f64,
     /// The face the walk entered its tet by, while it is inside.
     gate: Gate,
 }
@@ -467,10 +507,15 @@ impl Walk<'_> {
         let gate = Gate::new(
             face_corners(entry_face),
             face_sides(entry_face),
-            self.length_squared,
+            self.inverse_length_squared,
         )?;
-        let exit_weights = crossing_weights(1, face_sides(exit_face).map(|s| s.value));
-        let exit = FacePoint::on(&face_corners(exit_face), exit_weights, self.length_squared);
+        let exit_sides = face_sides(exit_face).map(|s| s.value);
+        let exit = FacePoint::of_face(
+            &face_corners(exit_face),
+            1,
+            exit_sides,
+            self.inverse_length_squared,
+        );
         Some(TetCrossing {
             entry_face,
             gate,
@@ -528,7 +573,7 @@ impl Walk<'_> {
             .mesh
             .face_nodes(entry.face)
             .map(|node| self.corner(node));
-        let Some(gate) = Gate::new(corners, entry.sides, self.length_squared) else {
+        let Some(gate) = Gate::new(corners, entry.sides, self.inverse_length_squared) else {
             // Not reached: the boundary's test found these sides crossing. Were it reached,
             // the walk would look for the next entry from t_floor.
             return State::Outside { t: t_floor };
@@ -615,7 +660,7 @@ impl Iterator for Walk<'_> {
                     };
                     let exit_face = FaceRef { tet, face };
                     let entering = self.gate.crossing;
-                    let k = self.gate.advance(apex, &exit, self.length_squared);
+                    let k = self.gate.advance(apex, &exit, self.inverse_length_squared);
                     let leaving = self.gate.crossing;
                     let (t_out, v_out) = (leaving.t.max(t), leaving.v);
                     // The tet's corners as the gate now holds them, and the one left behind:
@@ -724,9 +769,11 @@ mod tests {
                     "sense {sense}, signs {signs:?}"
                 );
                 if let Some(exit) = exit {
-                    for j in [exit.i, NEXT[exit.i]] {
-                        assert_eq!(exit.apex_sides[j], given[j], "{signs:?}");
-                    }
+                    assert_eq!(
+                        exit.apex_sides,
+                        [given[exit.i], given[NEXT[exit.i]]],
+                        "{signs:?}"
+                    );
                     assert!(asked.iter().sum::<i32>() >= 2);
                     answered += 1;
                 }
