@@ -184,14 +184,16 @@ fn the_error_falls_as_one_over_the_square_root_of_the_photons() {
             .sqrt()
     };
     // The RMSE of a 16 x 16 image over 4^3 cells scatters from seed to seed: average the
-    // mean squared error over three seeds per photon count.
+    // mean squared error over twelve seeds per photon count (with three, flying a chunk's
+    // photons in Hilbert order gave ratios of 2.88 and 1.48 by chance; with twelve, every
+    // order tried gave 1.78 to 2.30).
     let errors: Vec<f64> = [10_000, 40_000, 160_000]
         .iter()
         .map(|&rays| {
-            let mse = (1..=3)
+            let mse = (1..=12)
                 .map(|seed| rmse(&render(rays, rays + seed)).powi(2))
                 .sum::<f64>()
-                / 3.0;
+                / 12.0;
             mse.sqrt()
         })
         .collect();

@@ -20,9 +20,14 @@
 //! Determinism: photons are processed in chunks with one random stream per chunk (seeded by
 //! seed and chunk index); chunk results are merged in chunk order (a batch of chunks at a
 //! time), so the result is the same for any number of threads.
+//!
+//! Order: a chunk first emits all its photons, then flies them in the Hilbert order of the
+//! points one scene radius along their rays (across a sun's beam, around a lamp), so that
+//! one photon's walk finds in the caches the tets the one before it walked through.
 
 use std::time::Instant;
 
+use glam::DVec3;
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 use rayon::prelude::*;
@@ -31,6 +36,7 @@ use super::flight::{collide_in, sample_collision_along};
 use super::optical_grid::OpticalGrid;
 use super::tally::{Estimator, FlightTrack, Tally};
 use crate::accel::Ray;
+use crate::hilbert::hilbert_order;
 use crate::light::{Light, SceneSphere, direction_around};
 use crate::optics::bins::DirectionBins;
 use crate::optics::depth::interception;
@@ -41,7 +47,7 @@ use crate::surface::Surfaces;
 use crate::surface::store::SurfaceStore;
 
 /// Photons per random stream (a chunk; chunks are merged in order, a batch at a time).
-const CHUNK: u64 = 2048;
+const CHUNK: u64 = 16384;
 
 /// Scatterings after which a path is cut (counted as `truncated`): bounds the time of
 /// albedo-1 media of huge optical thickness.
@@ -213,19 +219,37 @@ impl<'a> Energize<'a> {
         let mut segments = Vec::new();
         let nb = self.bins.count();
         let tracks = self.estimator == Estimator::TrackLength;
-        for _ in 0..count {
-            // Choose a light in proportion to its power.
-            let mut pick = rng.random::<f64>() * total;
-            let light = self
-                .lights
-                .iter()
-                .zip(light_power)
-                .find(|(_, p)| {
-                    pick -= **p;
-                    pick < 0.0
-                })
-                .map_or(&self.lights[self.lights.len() - 1], |(l, _)| l);
-            let (origin, direction) = light.sample_emission(self.sphere, &mut rng);
+        let emissions: Vec<Emission> = (0..count)
+            .map(|_| {
+                // Choose a light in proportion to its power.
+                let mut pick = rng.random::<f64>() * total;
+                let light = self
+                    .lights
+                    .iter()
+                    .zip(light_power)
+                    .find(|(_, p)| {
+                        pick -= **p;
+                        pick < 0.0
+                    })
+                    .map_or(&self.lights[self.lights.len() - 1], |(l, _)| l);
+                let (origin, direction) = light.sample_emission(self.sphere, &mut rng);
+                Emission {
+                    light,
+                    origin,
+                    direction,
+                }
+            })
+            .collect();
+        let ahead: Vec<DVec3> = emissions
+            .iter()
+            .map(|e| e.origin + e.direction * self.sphere.radius)
+            .collect();
+        for index in hilbert_order(&ahead) {
+            let Emission {
+                light,
+                origin,
+                direction,
+            } = emissions[index as usize];
             result.energy.emitted += weight;
             let is_sky = matches!(light, Light::Sky { .. });
             let mut branches = vec![Branch {
@@ -378,10 +402,18 @@ impl<'a> Energize<'a> {
     }
 }
 
+/// A photon as its light emitted it.
+#[derive(Clone, Copy)]
+struct Emission<'a> {
+    light: &'a Light,
+    origin: DVec3,
+    direction: DVec3,
+}
+
 /// A photon, or the part of one that a forced first collision split off.
 struct Branch {
-    origin: glam::DVec3,
-    direction: glam::DVec3,
+    origin: DVec3,
+    direction: DVec3,
     w: f64,
     /// Crosses to the surface ahead without colliding (its power is the part of the photon
     /// that would have).
