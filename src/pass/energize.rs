@@ -160,9 +160,9 @@ impl<'a> Energize<'a> {
         }
         let weight = total / self.photons as f64;
         let chunks = self.photons.div_ceil(CHUNK);
-        // Chunks run in parallel a batch at a time and are merged in chunk order, so what
-        // waits to be merged is bounded by the batch, not by the photons.
-        let batch = (8 * rayon::current_num_threads() as u64).max(64);
+        // Chunks run in parallel a batch at a time (eight a thread) and are merged in chunk
+        // order, so what waits to be merged is bounded by the batch, not by the photons.
+        let batch = 8 * rayon::current_num_threads() as u64;
         let mut path_length = 0.0;
         let mut surface = Vec::new();
         for first in (0..chunks).step_by(batch as usize) {
