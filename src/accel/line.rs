@@ -70,6 +70,10 @@ pub(crate) struct Line {
     q: DVec3,
     /// q - o as rounded: the direction the predicates actually see.
     d_exact: DVec3,
+    /// |d|^2, and 1 / |d|^2 where that is a normal number (0 where it is not): see
+    /// [`Line::param`].
+    length_squared: f64,
+    inverse_length_squared: f64,
     /// The semi-static filter of every side of an edge between points in `bounds` (see
     /// [`Line::new`]).
     static_bound: f64,
@@ -88,11 +92,15 @@ impl Line {
             .abs()
             .max((bounds.max - origin).abs())
             .max_element();
+        let length_squared = direction.length_squared();
+        let inverse = length_squared.recip();
         Line {
             origin,
             direction,
             q,
             d_exact,
+            length_squared,
+            inverse_length_squared: if inverse.is_normal() { inverse } else { 0.0 },
             static_bound: orient3d_static_bound(m, d_exact),
         }
     }
@@ -161,15 +169,28 @@ impl Line {
         Side { sign, value }
     }
 
-    /// The parameter t of the point sum w_i p_i / sum w_i on the line (weights of a crossing),
-    /// computed from the points' p - o so that far-away meshes keep precision.
+    /// The parameter t of the point of weights w (those of a crossing, summing to 1) on
+    /// the line, from the points' p - o so that far-away meshes keep precision:
+    ///   t = sum w_i (p_i - o) . d / |d|^2
+    /// (the walk's crossings sum the same terms in the same order: the same bits).
     #[inline]
     pub fn param_of(&self, weights: [f64; 3], points: [&LinePoint; 3]) -> f64 {
-        let total: f64 = weights.iter().sum();
         let along: f64 = (0..3)
             .map(|i| weights[i] * points[i].relative.dot(self.direction))
             .sum();
-        along / (total * self.direction.length_squared())
+        self.param(along)
+    }
+
+    /// The parameter of the point whose projection (p - o) . d is `along`: along / |d|^2,
+    /// as a product with 1 / |d|^2, found once per line, where that is a normal number,
+    /// else (|d| below about 1e-154 or above 1e154) by the division.
+    #[inline(always)]
+    pub fn param(&self, along: f64) -> f64 {
+        if self.inverse_length_squared != 0.0 {
+            along * self.inverse_length_squared
+        } else {
+            along / self.length_squared
+        }
     }
 }
 
@@ -194,8 +215,8 @@ pub(crate) fn crossing(sides: [Side; 3]) -> Option<(i8, [f64; 3])> {
 /// the values P(a -> b), P(b -> c), P(c -> a) of its sides:
 ///   (w_a, w_b, w_c) = (P(b -> c), P(c -> a), P(a -> b)) sign / sum,
 /// ties (and rounding of the wrong sign) contributing weight 0. The three share one
-/// division, 1 / sum (they sum to 1 within a few ulps); a subnormal sum, whose reciprocal
-/// would overflow, divides each.
+/// division, 1 / sum (they sum to 1 within a few ulps); a subnormal sum (whose reciprocal
+/// may overflow) divides each.
 #[inline(always)]
 pub(crate) fn crossing_weights(sign: i8, sides: [f64; 3]) -> [f64; 3] {
     let s = f64::from(sign);

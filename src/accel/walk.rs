@@ -149,13 +149,13 @@ impl FacePoint {
         values: [f64; 3],
         sense: i8,
         sides: [f64; 3],
-        inverse_length_squared: f64,
+        line: &Line,
     ) -> FacePoint {
         let weights = crossing_weights(sense, sides);
         let along: f64 = (0..3).map(|i| weights[i] * projections[i]).sum();
         let value: f64 = (0..3).map(|i| weights[i] * values[i]).sum();
         FacePoint {
-            t: along * inverse_length_squared,
+            t: line.param(along),
             v: value,
             weights,
         }
@@ -163,18 +163,13 @@ impl FacePoint {
 
     /// [`FacePoint::crossed`] for the face of `corners`.
     #[inline(always)]
-    fn of_face(
-        corners: &[Corner; 3],
-        sense: i8,
-        sides: [f64; 3],
-        inverse_length_squared: f64,
-    ) -> FacePoint {
+    fn of_face(corners: &[Corner; 3], sense: i8, sides: [f64; 3], line: &Line) -> FacePoint {
         FacePoint::crossed(
             corners.map(|c| c.projection),
             corners.map(|c| c.value),
             sense,
             sides,
-            inverse_length_squared,
+            line,
         )
     }
 }
@@ -231,7 +226,7 @@ impl Gate {
     /// The gate of a face with corners (P0, P1, P2) and the line's sides of P0 -> P1,
     /// P1 -> P2, P2 -> P0, if the line crosses it (the three signs agree and are not 0).
     #[inline(always)]
-    fn new(corners: [Corner; 3], sides: [Side; 3], inverse_length_squared: f64) -> Option<Gate> {
+    fn new(corners: [Corner; 3], sides: [Side; 3], line: &Line) -> Option<Gate> {
         let sense = crossing_sign(sides);
         (sense != 0).then(|| {
             let sides = sides.map(|s| s.value);
@@ -239,7 +234,7 @@ impl Gate {
                 corners,
                 sides,
                 sense,
-                crossing: FacePoint::of_face(&corners, sense, sides, inverse_length_squared),
+                crossing: FacePoint::of_face(&corners, sense, sides, line),
             }
         })
     }
@@ -281,27 +276,24 @@ impl Gate {
     /// slots and read back as a whole, they would wait for the stores (a load that spans
     /// two stores is not forwarded).
     #[inline(always)]
-    fn advance(&mut self, apex: Corner, exit: &Exit, inverse_length_squared: f64) -> usize {
-        let (i, j) = (exit.i, NEXT[exit.i]);
+    fn advance(&mut self, apex: Corner, exit: &Exit, line: &Line) -> usize {
+        let j = NEXT[exit.i];
         let k = NEXT[j];
         let [to_i, to_j] = exit.apex_sides.map(|side| side.value);
         let (old_sides, old_corners) = (self.sides, &self.corners);
-        let sides: [f64; 3] = std::array::from_fn(|m| match m {
-            _ if m == j => -to_j,
-            _ if m == k => to_i,
-            _ => old_sides[m],
+        let sides: [f64; 3] = std::array::from_fn(|m| {
+            if m == j {
+                -to_j
+            } else if m == k {
+                to_i
+            } else {
+                old_sides[m]
+            }
         });
         let of_slot = |m: usize| if m == k { &apex } else { &old_corners[m] };
         let projections: [f64; 3] = std::array::from_fn(|m| of_slot(m).projection);
         let values: [f64; 3] = std::array::from_fn(|m| of_slot(m).value);
-        self.crossing = FacePoint::crossed(
-            projections,
-            values,
-            self.sense,
-            sides,
-            inverse_length_squared,
-        );
-        debug_assert_eq!(i, NEXT[k]);
+        self.crossing = FacePoint::crossed(projections, values, self.sense, sides, line);
         self.sides = sides;
         self.corners[k] = apex;
         k
@@ -424,7 +416,6 @@ impl<'a> TetWalker<'a> {
             steps: 0,
             step_limit: 4 * self.mesh.tet_count() + 64,
             recoveries: 0,
-            inverse_length_squared: ray.direction.length_squared().recip(),
             gate: Gate::NONE,
         };
         if t_min <= t_max {
@@ -461,8 +452,6 @@ pub struct Walk<'a> {
     steps: usize,
     step_limit: usize,
     recoveries: usize,
-    /// 1 / |d|^2 of the ray's direction.
-    inverse_length_squared: f64,
     /// The face the walk entered its tet by, while it is inside.
     gate: Gate,
 }
@@ -504,18 +493,9 @@ impl Walk<'_> {
         let sign = |f: u8| crossing_sign(face_sides(f));
         let entry_face = (0..4u8).find(|&f| sign(f) == -1)?;
         let exit_face = (0..4u8).find(|&f| sign(f) == 1)?;
-        let gate = Gate::new(
-            face_corners(entry_face),
-            face_sides(entry_face),
-            self.inverse_length_squared,
-        )?;
+        let gate = Gate::new(face_corners(entry_face), face_sides(entry_face), &self.line)?;
         let exit_sides = face_sides(exit_face).map(|s| s.value);
-        let exit = FacePoint::of_face(
-            &face_corners(exit_face),
-            1,
-            exit_sides,
-            self.inverse_length_squared,
-        );
+        let exit = FacePoint::of_face(&face_corners(exit_face), 1, exit_sides, &self.line);
         Some(TetCrossing {
             entry_face,
             gate,
@@ -573,7 +553,7 @@ impl Walk<'_> {
             .mesh
             .face_nodes(entry.face)
             .map(|node| self.corner(node));
-        let Some(gate) = Gate::new(corners, entry.sides, self.inverse_length_squared) else {
+        let Some(gate) = Gate::new(corners, entry.sides, &self.line) else {
             // Not reached: the boundary's test found these sides crossing. Were it reached,
             // the walk would look for the next entry from t_floor.
             return State::Outside { t: t_floor };
@@ -660,7 +640,7 @@ impl Iterator for Walk<'_> {
                     };
                     let exit_face = FaceRef { tet, face };
                     let entering = self.gate.crossing;
-                    let k = self.gate.advance(apex, &exit, self.inverse_length_squared);
+                    let k = self.gate.advance(apex, &exit, &self.line);
                     let leaving = self.gate.crossing;
                     let (t_out, v_out) = (leaving.t.max(t), leaving.v);
                     // The tet's corners as the gate now holds them, and the one left behind:
@@ -858,7 +838,7 @@ mod tests {
                 };
                 for f in 0..4 {
                     let Some(gate) =
-                        Gate::new(FACE_VERTICES[f].map(|k| corners[k]), listed(f), 1.0)
+                        Gate::new(FACE_VERTICES[f].map(|k| corners[k]), listed(f), &line)
                     else {
                         continue;
                     };
@@ -872,11 +852,11 @@ mod tests {
                     assert_eq!(face, Some(expected[0] as u8), "{nodes:?} entered by {f}");
 
                     let mut passed = gate;
-                    let k = passed.advance(corners[f], &exit, 1.0);
+                    let k = passed.advance(corners[f], &exit, &line);
                     assert_eq!(passed.corners[k].point.node, nodes[f], "the apex's slot");
                     let held = passed.corners;
                     let fresh =
-                        Gate::new(held, sides_of(&line, [&held[0], &held[1], &held[2]]), 1.0)
+                        Gate::new(held, sides_of(&line, [&held[0], &held[1], &held[2]]), &line)
                             .expect("the face left by is crossed");
                     assert_eq!(fresh.sense, gate.sense);
                     let bits = |g: &Gate| {
