@@ -14,6 +14,13 @@ pub const KEY_BITS: u32 = 3 * BITS;
 /// The Hilbert key of each point: its position along the curve over the points' bounding
 /// cube, quantised to 2^19 per axis (non-finite points get key 0).
 pub fn hilbert_keys(points: &[DVec3]) -> Vec<u64> {
+    let key = key_in_bounding_cube(points);
+    points.par_iter().map(key).collect()
+}
+
+/// The key of a point along the curve over the bounding cube of `points` (see
+/// [`hilbert_keys`]).
+fn key_in_bounding_cube(points: &[DVec3]) -> impl Fn(&DVec3) -> u64 + Sync {
     let bounds = Bounds::from_points(points.iter().filter(|p| p.is_finite()));
     let extent = bounds.diagonal().max_element();
     let scale = if extent > 0.0 {
@@ -21,16 +28,13 @@ pub fn hilbert_keys(points: &[DVec3]) -> Vec<u64> {
     } else {
         0.0
     };
-    points
-        .par_iter()
-        .map(|p| {
-            if p.is_finite() {
-                hilbert_index(((*p - bounds.min) * scale).as_uvec3().to_array())
-            } else {
-                0
-            }
-        })
-        .collect()
+    move |p: &DVec3| {
+        if p.is_finite() {
+            hilbert_index(((*p - bounds.min) * scale).as_uvec3().to_array())
+        } else {
+            0
+        }
+    }
 }
 
 /// The indices sorted by `keys`, ties in index order.
@@ -44,6 +48,19 @@ pub fn order_by(keys: &[u64]) -> Vec<u32> {
 /// (ties in index order): neighbours in space become neighbours in memory.
 pub fn hilbert_order(points: &[DVec3]) -> Vec<u32> {
     order_by(&hilbert_keys(points))
+}
+
+/// [`hilbert_order`] on the calling thread alone, for a task that already runs beside
+/// others (a parallel job of its own would let this thread take up another task meanwhile).
+pub fn hilbert_order_serial(points: &[DVec3]) -> Vec<u32> {
+    let key = key_in_bounding_cube(points);
+    let mut keyed: Vec<(u64, u32)> = points
+        .iter()
+        .zip(0u32..)
+        .map(|(p, i)| (key(p), i))
+        .collect();
+    keyed.sort_unstable();
+    keyed.into_iter().map(|(_, i)| i).collect()
 }
 
 /// The position of lattice point `x` (each coordinate below 2^BITS) along the 3D Hilbert
@@ -126,5 +143,25 @@ mod tests {
         let mut order = hilbert_order(&points);
         order.sort_unstable();
         assert_eq!(order, (0..1000).collect::<Vec<u32>>());
+    }
+
+    /// The order on one thread is the parallel one, ties (repeated points, non-finite ones
+    /// at key 0) in index order included.
+    #[test]
+    fn the_serial_order_is_the_parallel_one() {
+        let mut points: Vec<DVec3> = (0..3000)
+            .map(|i| {
+                let i = f64::from(i % 2000);
+                DVec3::new((i * 0.37).sin(), (i * 0.11).cos() * 3.0, i * 1e-3)
+            })
+            .collect();
+        points[17] = DVec3::new(f64::NAN, 0.0, 0.0);
+        points[2500] = DVec3::splat(f64::INFINITY);
+        let serial = hilbert_order_serial(&points);
+        assert_eq!(serial, hilbert_order(&points));
+        assert_eq!(
+            serial[0], 17,
+            "a non-finite point takes key 0, the first index first"
+        );
     }
 }

@@ -36,7 +36,7 @@ use super::flight::{collide_in, sample_collision_along};
 use super::optical_grid::OpticalGrid;
 use super::tally::{Estimator, FlightTrack, Tally};
 use crate::accel::Ray;
-use crate::hilbert::hilbert_order;
+use crate::hilbert::hilbert_order_serial;
 use crate::light::{Light, SceneSphere, direction_around};
 use crate::optics::bins::DirectionBins;
 use crate::optics::depth::interception;
@@ -46,8 +46,14 @@ use crate::scene::Scene;
 use crate::surface::Surfaces;
 use crate::surface::store::SurfaceStore;
 
-/// Photons per random stream (a chunk; chunks are merged in order, a batch at a time).
-const CHUNK: u64 = 16384;
+/// Photons per random stream (a chunk; chunks are merged in order, a batch at a time): a 32nd
+/// of the photons, from 2,048 to 16,384. Flown in Hilbert order, the photons of a large chunk
+/// lie close enough across the beam to find each other's tets in the caches, and where there
+/// are 65,536 photons or more there are at least 32 chunks for the threads to share. The
+/// size depends on the photon count only, never on the threads.
+fn chunk_size(photons: u64) -> u64 {
+    (photons / 32).clamp(2048, 16_384)
+}
 
 /// Scatterings after which a path is cut (counted as `truncated`): bounds the time of
 /// albedo-1 media of huge optical thickness.
@@ -159,7 +165,8 @@ impl<'a> Energize<'a> {
             );
         }
         let weight = total / self.photons as f64;
-        let chunks = self.photons.div_ceil(CHUNK);
+        let chunk_photons = chunk_size(self.photons);
+        let chunks = self.photons.div_ceil(chunk_photons);
         // Chunks run in parallel a batch at a time (eight a thread) and are merged in chunk
         // order, so what waits to be merged is bounded by the batch, not by the photons.
         let batch = 8 * rayon::current_num_threads() as u64;
@@ -169,7 +176,7 @@ impl<'a> Energize<'a> {
             let results: Vec<ChunkResult> = (first..chunks.min(first + batch))
                 .into_par_iter()
                 .map(|chunk| {
-                    let count = CHUNK.min(self.photons - chunk * CHUNK);
+                    let count = chunk_photons.min(self.photons - chunk * chunk_photons);
                     let result = self.chunk(chunk, count, weight, &light_power, total);
                     progress(count);
                     result
@@ -244,7 +251,7 @@ impl<'a> Energize<'a> {
             .iter()
             .map(|e| e.origin + e.direction * self.sphere.radius)
             .collect();
-        for index in hilbert_order(&ahead) {
+        for index in hilbert_order_serial(&ahead) {
             let Emission {
                 light,
                 origin,
