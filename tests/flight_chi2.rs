@@ -27,8 +27,8 @@ const SAMPLES: usize = 100_000;
 /// The field's transfer window.
 const WINDOW: (f64, f64) = (1.0, 3.0);
 
-/// The field: v = a . (x - c) + 2 over the unit cube, from 0.5 to 3.5, so that the window
-/// [1, 3] leaves parts of every ray below it and above it.
+/// The field: v = a . (x - c) + 2 over the unit cube, from 0.5 to 3.5, around the window
+/// [1, 3].
 fn field() -> Linear {
     Linear {
         a: DVec3::new(1.5, -1.0, 0.5),
@@ -82,6 +82,9 @@ fn exact_depth(linear: &Linear, clamp: bool, sigma_t: f64, ray: &Ray, ta: f64, t
             (value - lo) / (hi - lo)
         }
     };
+    // Within the window rho is (v - lo) / (hi - lo) also at a part's ends, where v crosses
+    // lo or hi (rounding may put v a hair outside).
+    let inside = |value: f64| ((value - lo) / (hi - lo)).clamp(0.0, 1.0);
     let integral: f64 = cuts
         .windows(2)
         .map(|w| {
@@ -91,7 +94,7 @@ fn exact_depth(linear: &Linear, clamp: bool, sigma_t: f64, ray: &Ray, ta: f64, t
             let mean = if middle == 0.0 || middle == 1.0 {
                 middle
             } else {
-                0.5 * (rho(v(p)) + rho(v(q)))
+                0.5 * (inside(v(p)) + inside(v(q)))
             };
             (q - p) * mean
         })
@@ -163,8 +166,8 @@ fn p_value(
             Some(collision.map_or(span.1, |c| c.t))
         } else {
             let target = -(1.0 - u).ln() * depth_error;
-            let span = (0.0, f64::INFINITY);
-            let (collision, _, _) = sample_collision(medium, sigma_t, ray, span, hint, target);
+            let whole = (0.0, f64::INFINITY);
+            let (collision, _, _) = sample_collision(medium, sigma_t, ray, whole, hint, target);
             collision.map(|c| c.t)
         }
     });
@@ -176,10 +179,11 @@ fn p_value(
     chi_square_p(&observed, &expected)
 }
 
-/// Rays from outside the cube and from inside it (their walks start at a located tet).
+/// Rays from outside the cube and from inside it (their walks start at a located tet); the
+/// first and the last pass values below the window and above it, the second above it.
 fn rays() -> [Ray; 3] {
     [
-        Ray::new(DVec3::new(-0.5, 0.2, 0.3), DVec3::new(1.0, 0.35, 0.25)),
+        Ray::new(DVec3::new(-0.5, 1.3, -0.1), DVec3::new(1.0, -0.8, 0.6)),
         Ray::new(DVec3::new(0.3, 0.7, 0.4), DVec3::new(0.6, -0.5, 0.45)),
         Ray::new(DVec3::new(0.85, 0.15, 0.9), DVec3::new(-0.7, 0.6, -0.8)),
     ]
@@ -226,8 +230,10 @@ fn a_sampler_off_by_five_percent_in_depth_fails_the_test() {
     let transfer = Transfer::new(WINDOW.0, WINDOW.1, Scale::Linear, Outside::Clamp).unwrap();
     let medium = TetMedium::new(&mesh, &field, &index, transfer);
     let ray = rays()[0];
-    for forced in [false, true] {
-        let p = p_value(&medium, None, (true, 12.0, forced), ray, 1.05, 7);
-        assert!(p < 1e-6, "forced {forced}: p = {p}");
+    for sigma_t in [1.5, 12.0] {
+        for forced in [false, true] {
+            let p = p_value(&medium, None, (true, sigma_t, forced), ray, 1.05, 7);
+            assert!(p < 1e-6, "sigma_t {sigma_t}, forced {forced}: p = {p}");
+        }
     }
 }

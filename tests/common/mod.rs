@@ -571,7 +571,8 @@ pub fn gamma_q(a: f64, x: f64) -> f64 {
 
 /// The p-value of observed counts against expected ones (cells expecting fewer than 5
 /// pooled into one): Q((dof - 1) / 2, chi^2 / 2); 0 for counts where nothing is expected.
-/// Prints the cells when p < 1e-6.
+/// Prints the cells when p < 0.01, so that every test at that level or below shows them
+/// when it fails.
 pub fn chi_square_p(observed: &[f64], expected: &[f64]) -> f64 {
     let (mut chi2, mut dof) = (0.0, 0usize);
     let (mut pooled_obs, mut pooled_exp) = (0.0, 0.0);
@@ -590,8 +591,9 @@ pub fn chi_square_p(observed: &[f64], expected: &[f64]) -> f64 {
     } else if pooled_obs > 0.0 && pooled_exp == 0.0 {
         return 0.0; // samples where the pdf is zero
     }
+    assert!(dof >= 2, "{dof} cells after pooling: nothing to test");
     let p = gamma_q((dof - 1) as f64 / 2.0, chi2 / 2.0);
-    if p < 1e-6 {
+    if p < 0.01 {
         eprintln!("chi2 {chi2:.1}, dof {dof}\nobserved {observed:?}\nexpected {expected:?}");
     }
     p
