@@ -172,7 +172,7 @@ impl Line {
     /// The parameter t of the point of weights w (those of a crossing, summing to 1) on
     /// the line, from the points' p - o so that far-away meshes keep precision:
     ///   t = sum w_i (p_i - o) . d / |d|^2
-    /// (the walk's crossings sum the same terms in the same order: the same bits).
+    /// (the boundary's entries, which the walk then starts at its gate's own crossing).
     #[inline]
     pub fn param_of(&self, weights: [f64; 3], points: [&LinePoint; 3]) -> f64 {
         let along: f64 = (0..3)

@@ -559,10 +559,12 @@ impl Walk<'_> {
             return State::Outside { t: t_floor };
         };
         self.gate = gate;
+        // The segment starts where its gate is crossed, with that crossing's value (the
+        // entry's t, which chose the face, is the same point).
         State::Inside {
             tet: entry.face.tet,
             entry_face: entry.face.face,
-            t: entry.t.max(t_floor),
+            t: gate.crossing.t.max(t_floor),
             v: gate.crossing.v,
         }
     }

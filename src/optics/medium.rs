@@ -129,7 +129,7 @@ fn summing_depth<'a>(
 }
 
 /// The visitor that records a flight into `segments` (cleared first): each segment without
-/// its corners, its depth added to `tau` as [`summing_depth`] does.
+/// its corners, its depth added to `tau` by [`summing_depth`] (with no limit).
 fn recording_flight<'a>(
     sigma_t: f64,
     ray: &Ray,
@@ -137,15 +137,14 @@ fn recording_flight<'a>(
     tau: &'a mut f64,
     segments: &'a mut Vec<Segment>,
 ) -> impl FnMut(&Segment) -> ControlFlow<()> + 'a {
-    let speed = ray.direction.length();
     segments.clear();
+    let mut sum = summing_depth(sigma_t, ray, transfer, f64::INFINITY, tau);
     move |s| {
-        *tau += segment_depth(s, sigma_t, speed, transfer);
         segments.push(Segment {
             corners: None,
             ..*s
         });
-        ControlFlow::Continue(())
+        sum(s)
     }
 }
 
