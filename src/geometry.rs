@@ -16,6 +16,54 @@ fn coord(p: DVec3) -> Coord3D<f64> {
     }
 }
 
+/// 2^e, exact, for an exponent whose power is a normal number (|e| <= 1022).
+#[inline]
+pub(crate) fn power_of_two(e: i32) -> f64 {
+    debug_assert!((-1022..=1023).contains(&e));
+    f64::from_bits(((e + 1023) as u64) << 52)
+}
+
+/// floor(log2 |x|), exactly, for finite non-zero x (subnormal ones included): the exponent
+/// field of x's bits.
+fn binary_exponent(x: f64) -> i32 {
+    let field = |x: f64| ((x.to_bits() >> 52) & 0x7ff) as i32;
+    if field(x) == 0 {
+        // Subnormal: 2^64 x is normal and exact.
+        field(x * power_of_two(64)) - 1023 - 64
+    } else {
+        field(x) - 1023
+    }
+}
+
+/// The exponent e of the power of two 2^e that brings a vector of largest component `size`
+/// to within a factor 2 of `target`, as long as both are finite and non-zero (else 0), and
+/// 0 where they are within 2^`slack` of each other already. Scaling by 2^e is exact, so
+/// quantities of the scaled vector convert back without rounding.
+pub(crate) fn rescaling_exponent(size: f64, target: f64, slack: i32) -> i32 {
+    let usable = |x: f64| x.is_finite() && x != 0.0;
+    if !usable(size) || !usable(target) {
+        return 0;
+    }
+    let e = binary_exponent(target) - binary_exponent(size);
+    if e.abs() <= slack {
+        0
+    } else {
+        e.clamp(-1022, 1022)
+    }
+}
+
+/// |v| without the overflow or underflow of squaring its components: a vector whose largest
+/// component is outside [2^-500, 2^500] is scaled into that range by a power of two first
+/// (exact), so |v| is right for every finite v; inside it this is `v.length()`, bit for bit.
+pub fn length_of(v: DVec3) -> f64 {
+    let e = rescaling_exponent(v.abs().max_element(), 1.0, 500);
+    if e == 0 {
+        v.length()
+    } else {
+        (v * power_of_two(e)).length() * power_of_two(-e)
+    }
+}
+
 /// Six times the signed volume of the tetrahedron (a, b, c, d):
 ///   V6 = (b - a) . ((c - a) x (d - a)),
 /// with the exact sign (the magnitude is a close f64 approximation). Positive when
@@ -117,6 +165,83 @@ pub fn line_edge_side(o: DVec3, q: DVec3, u: DVec3, v: DVec3) -> f64 {
     robust::orient3d(coord(u), coord(v), coord(q), coord(o))
 }
 
+/// The sign of the first non-zero component (x, then y, then z) of (a - b) x (q - o), exact:
+/// the first-order term of the Plücker side of a -> b when the line through o and q is
+/// translated by (eps, eps^2, eps^3), which breaks that side's tie where it is exactly 0
+/// (see `accel::line`). 0 only where a - b is exactly parallel to q - o. Each component
+///   (a_j - b_j)(q_k - o_k) - (a_k - b_k)(q_j - o_j)
+/// is summed exactly from the differences' two-term expansions and the error-free products
+/// of their parts (exact while no product underflows or overflows).
+pub fn translated_side_sign(o: DVec3, q: DVec3, a: DVec3, b: DVec3) -> i8 {
+    let edge = |j: usize| two_sum(a[j], -b[j]);
+    let line = |j: usize| two_sum(q[j], -o[j]);
+    [(1, 2), (2, 0), (0, 1)]
+        .into_iter()
+        .map(|(j, k)| {
+            let mut terms = [0.0; 16];
+            let pairs = [(edge(j), line(k), 1.0), (edge(k), line(j), -1.0)];
+            for (n, ((e1, e0), (l1, l0), sign)) in pairs.into_iter().enumerate() {
+                for (m, (x, y)) in [(e1, l1), (e1, l0), (e0, l1), (e0, l0)]
+                    .into_iter()
+                    .enumerate()
+                {
+                    let (p, error) = two_product(x, y);
+                    terms[8 * n + 2 * m] = sign * p;
+                    terms[8 * n + 2 * m + 1] = sign * error;
+                }
+            }
+            exact_sum_sign(&terms)
+        })
+        .find(|&sign| sign != 0)
+        .unwrap_or(0)
+}
+
+/// a + b = s + e exactly, s the rounded sum (Knuth's two-sum).
+#[inline]
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let s = a + b;
+    let b_virtual = s - a;
+    let a_virtual = s - b_virtual;
+    (s, (a - a_virtual) + (b - b_virtual))
+}
+
+/// a b = p + e exactly, p the rounded product (by a fused multiply-add).
+#[inline]
+fn two_product(a: f64, b: f64) -> (f64, f64) {
+    let p = a * b;
+    (p, a.mul_add(b, -p))
+}
+
+/// The sign of the exact sum of `terms`: they are added one by one into a non-overlapping
+/// expansion (Shewchuk's grow-expansion, zeros dropped), whose largest component has the
+/// sum's sign.
+fn exact_sum_sign(terms: &[f64; 16]) -> i8 {
+    let mut expansion = [0.0; 16];
+    let mut len = 0;
+    for &term in terms {
+        let mut carry = term;
+        let mut kept = 0;
+        for i in 0..len {
+            let (sum, error) = two_sum(carry, expansion[i]);
+            carry = sum;
+            if error != 0.0 {
+                expansion[kept] = error;
+                kept += 1;
+            }
+        }
+        if carry != 0.0 {
+            expansion[kept] = carry;
+            kept += 1;
+        }
+        len = kept;
+    }
+    match len {
+        0 => 0,
+        _ if expansion[len - 1] > 0.0 => 1,
+        _ => -1,
+    }
+}
+
 /// An axis-aligned box in f64.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Bounds {
@@ -215,6 +340,8 @@ pub(crate) mod test_points {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use rand::rngs::StdRng;
+    use rand::{Rng, SeedableRng};
 
     /// The semi-static bound is finite only where its reasoning holds: a permanent that
     /// could overflow (m = 1e103, 6 m^3 = 6e309) or an error bound below the normal range
@@ -229,6 +356,37 @@ mod tests {
         let one = bound(1.0);
         assert!((6.0 * ORIENT3D_ERROR_BOUND..=6.0 * ORIENT3D_ERROR_BOUND * 1.001).contains(&one));
         assert!(bound(1e100).is_finite() && bound(1e-90).is_finite());
+    }
+
+    /// Where the rounded cross product of the edge and the line's direction vanishes but the
+    /// exact one does not (a lattice edge one ulp off the direction of a line through lattice
+    /// nodes), the tie-break takes the exact sign; exactly parallel, it gives 0; in general
+    /// position it agrees with the rounded cross product.
+    #[test]
+    fn the_translated_side_is_exact_where_the_rounded_cross_product_vanishes() {
+        let o = DVec3::new(-0.3333333333333334, -0.5, 0.0);
+        let q = DVec3::new(1.0, 0.8333333333333333, 0.0);
+        let a = DVec3::new(0.5, 0.3333333333333333, 0.0);
+        let b = DVec3::new(0.3333333333333333, 0.16666666666666666, 0.0);
+        assert_eq!((a - b).cross(q - o), DVec3::ZERO);
+        // Exactly, (a - b) x (q - o) = (0, 0, 9.25e-18).
+        assert_eq!(translated_side_sign(o, q, a, b), 1);
+        assert_eq!(translated_side_sign(o, q, b, a), -1);
+        let (a, b) = (DVec3::ONE, DVec3::new(1.5, 2.0, 2.5));
+        assert_eq!(translated_side_sign(DVec3::ZERO, DVec3::new(1.0, 2.0, 3.0), a, b), 0);
+        let mut rng = StdRng::seed_from_u64(3);
+        for _ in 0..10_000 {
+            let mut point = || DVec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0;
+            let (o, q, a, b) = (point(), point(), point(), point());
+            // The first component decides, and it is far from 0 but for a few cases.
+            let x = (a - b).cross(q - o).x;
+            if x.abs() > 1e-12 {
+                assert_eq!(
+                    translated_side_sign(o, q, a, b),
+                    if x > 0.0 { 1 } else { -1 }
+                );
+            }
+        }
     }
 
     #[test]

@@ -33,7 +33,7 @@ fn check_against_box(
 ) {
     let field = linear.field(mesh);
     let segments = walk_checked(mesh, &field, index, ray, t_min, t_max);
-    let speed = ray.direction.length();
+    let speed = ray.speed();
     let walked: f64 = segments.iter().map(|s| s.t_out - s.t_in).sum::<f64>() * speed;
     let scale = mesh.bounds().diagonal().length();
     // A ray lying exactly in the plane of a boundary face touches the mesh in a set of zero
@@ -384,6 +384,122 @@ fn the_same_results_far_from_the_origin() {
     }
 }
 
+/// A walk does not depend on the length of the ray's direction. Scaled by a power of two
+/// from 2^-996 to 2^900 (where o + d rounds to o, |d|^2 underflows or overflows; beyond
+/// 2^900 the parameters of crossings near a ray's origin turn subnormal), every
+/// ray crosses the same tets with the same values, at parameters scaled by the inverse, and
+/// the medium's optical depth along it is the same, all bit for bit; scaled by a power of
+/// ten from 1e-300 to 1e300 (d rounds), the rays in general position do the same to
+/// rounding. Through a mesh with a hole (left and entered again) at the origin and at 1e6,
+/// from outside and inside, and through vertices and along edges of a regular lattice.
+#[test]
+fn the_walk_does_not_depend_on_the_length_of_the_direction() {
+    use meshhaze::accel::Segment;
+    use meshhaze::field::{Outside, Scale, Transfer};
+    use meshhaze::optics::medium::{Medium, TetMedium};
+    let exact = [-996, -515, -266, -66, 66, 266, 531, 900].map(|e| (2f64.powi(e), true));
+    let rounded = [1e-300, 1e-155, 1e-80, 1e-20, 1e20, 1e80, 1e160, 1e300].map(|s| (s, false));
+    let offset = DVec3::new(1e6, -1e6, 1e6);
+    let lattices = [
+        Lattice::new(9, 1.0 / 9.0).jitter(0.15, 21).hole(),
+        Lattice::new(9, 1.0 / 9.0)
+            .jitter(0.15, 21)
+            .hole()
+            .offset(offset),
+        Lattice::new(6, 1.0 / 6.0),
+    ];
+    let mut rng = StdRng::seed_from_u64(41);
+    let (mut bit_identical, mut close) = (0, 0);
+    for lattice in lattices {
+        let mesh = lattice.mesh();
+        let index = MeshIndex::build(&mesh);
+        let field = linear_for(&mesh).field(&mesh);
+        let (lo, hi) = field.range();
+        let transfer = Transfer::new(lo, hi, Scale::Linear, Outside::Clamp).unwrap();
+        let medium = TetMedium::new(&mesh, &field, &index, transfer);
+        let depth =
+            |ray: Ray| medium.optical_depth(2.0, ray, (0.0, f64::INFINITY), None, f64::INFINITY);
+        let b = mesh.bounds();
+        let size = b.diagonal().length();
+        let general = (0..100).flat_map(|_| {
+            let target = random_point_in(&mut rng, &b);
+            let outside = b.center() + 2.0 * size * random_unit(&mut rng);
+            let inside = random_point_in(&mut rng, &b);
+            [
+                Ray::new(outside, target - outside),
+                Ray::new(inside, random_unit(&mut rng)),
+            ]
+        });
+        let mut rays: Vec<(Ray, bool)> = general.map(|ray| (ray, false)).collect();
+        if lattice.jitter == 0.0 {
+            let degenerate = degenerate_rays(&mesh, &mut rng);
+            rays.extend(degenerate.into_iter().step_by(7).map(|ray| (ray, true)));
+        }
+        for (ray, degenerate) in rays {
+            let unit = walk_checked(&mesh, &field, &index, ray, 0.0, f64::INFINITY);
+            let unit_depth = depth(ray);
+            let chord: f64 = unit.iter().map(|s| s.t_out - s.t_in).sum();
+            for (scale, exact) in exact.into_iter().chain(rounded) {
+                if degenerate && !exact {
+                    // Rounded, d no longer passes through the vertices it aimed at.
+                    continue;
+                }
+                let scaled = Ray::new(ray.origin, ray.direction * scale);
+                let segments = walk_checked(&mesh, &field, &index, scaled, 0.0, f64::INFINITY);
+                let tets = |s: &[Segment]| s.iter().map(|s| s.tet).collect::<Vec<_>>();
+                assert_eq!(tets(&segments), tets(&unit), "{ray:?} scaled by {scale:e}");
+                let scaled_depth = depth(scaled);
+                if exact {
+                    let bits = |s: &Segment, scale: f64| {
+                        [s.t_in * scale, s.t_out * scale, s.v_in, s.v_out].map(f64::to_bits)
+                    };
+                    assert!(
+                        segments
+                            .iter()
+                            .zip(&unit)
+                            .all(|(s, u)| bits(s, scale) == bits(u, 1.0)),
+                        "{ray:?} scaled by {scale:e}: other bits {:?}",
+                        segments
+                            .iter()
+                            .zip(&unit)
+                            .find(|(s, u)| bits(s, scale) != bits(u, 1.0))
+                    );
+                    assert_eq!(
+                        scaled_depth.to_bits(),
+                        unit_depth.to_bits(),
+                        "{ray:?} scaled by {scale:e}"
+                    );
+                    bit_identical += usize::from(!segments.is_empty());
+                    continue;
+                }
+                for (s, u) in segments.iter().zip(&unit) {
+                    for (t, expected) in [(s.t_in, u.t_in), (s.t_out, u.t_out)] {
+                        assert!(
+                            (t * scale - expected).abs() <= 1e-9 * (chord + expected.abs()),
+                            "{ray:?} scaled by {scale:e}: t {t} against {expected}"
+                        );
+                    }
+                    for (v, expected) in [(s.v_in, u.v_in), (s.v_out, u.v_out)] {
+                        assert!(
+                            (v - expected).abs() <= 1e-9 * (hi - lo),
+                            "{ray:?} scaled by {scale:e}: value {v} against {expected}"
+                        );
+                    }
+                }
+                assert!(
+                    (scaled_depth - unit_depth).abs() <= 1e-9 * unit_depth,
+                    "{ray:?} scaled by {scale:e}: optical depth {scaled_depth} against {unit_depth}"
+                );
+                close += usize::from(!segments.is_empty());
+            }
+        }
+    }
+    assert!(
+        bit_identical > 1_500 && close > 1_500,
+        "only {bit_identical} and {close} scaled rays crossed the meshes"
+    );
+}
+
 #[test]
 fn a_walk_from_a_known_tet_equals_a_located_walk_and_survives_a_wrong_hint() {
     use meshhaze::accel::TetWalker;
@@ -583,5 +699,29 @@ fn a_field_constant_per_tet_is_integrated_exactly_across_its_jumps() {
             integral += (s.t_out - s.t_in) * s.v_in;
         }
         assert!((integral - 2.0).abs() < 1e-12, "{integral}");
+    }
+}
+
+/// A ray in a boundary plane of a regular lattice along the diagonals of its squares, whose
+/// direction is one ulp off them: the rounded cross product of a diagonal edge and the
+/// direction vanishes though the exact one does not, so a tie-break taken from the rounded
+/// one said "parallel" and the walk found no exit (it recovered 1,748 times).
+#[test]
+fn a_ray_one_ulp_off_the_lattice_diagonals_in_a_boundary_plane_walks_through() {
+    let mesh = Lattice::new(6, 1.0 / 6.0).mesh();
+    let index = MeshIndex::build(&mesh);
+    let linear = linear_for(&mesh);
+    let origin = DVec3::new(-0.3333333333333334, -0.5, 0.0);
+    for direction in [
+        DVec3::new(1.3333333333333335, 1.3333333333333333, 0.0),
+        DVec3::new(0.16666666666666669, 0.16666666666666666, 0.0),
+    ] {
+        let ray = Ray::new(origin, direction);
+        check_against_box(&mesh, &index, &linear, ray, 0.0, f64::INFINITY);
+        let field = linear.field(&mesh);
+        let walked = walk_checked(&mesh, &field, &index, ray, 0.0, f64::INFINITY);
+        // (check_against_box lets a walk in a boundary plane be empty: the tie-break may put
+        // such a ray outside. This one it puts inside.)
+        assert!(!walked.is_empty(), "{ray:?}");
     }
 }

@@ -140,11 +140,11 @@ impl BoundaryIndex {
             return None;
         }
         let tolerance = 1e-12 * (t_floor.abs() + (box_out - box_in).abs());
-        let speed = line.direction.length();
+        let speed = line.speed();
         let start = line.origin + t_start * line.direction;
         let ray = BvhRay::new(
             self.frame.local(start),
-            (line.direction / speed).as_vec3().into(),
+            line.unit_direction().as_vec3().into(),
             0.0,
             (((t_end - t_start) * speed) * (1.0 + 1e-6)) as f32 + 1e-30,
         );

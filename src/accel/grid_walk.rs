@@ -168,7 +168,7 @@ mod tests {
         let mut length = 0.0;
         grid.walk(ray, 0.0, f64::INFINITY, &mut |c, a, b| {
             cells.push(c);
-            length += (b - a) * ray.direction.length();
+            length += (b - a) * ray.speed();
             ControlFlow::Continue(())
         });
         (cells, length)

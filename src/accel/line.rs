@@ -1,7 +1,7 @@
 //! Which side of each mesh edge a ray's line passes: the one predicate behind the ray walk
 //! and the boundary entry test.
 //!
-//! The line L through o and q = o + d crosses triangle (a, b, c) exactly when the Plücker
+//! The line L through o and q = o + 2^e d (see [`Line`]) crosses triangle (a, b, c) exactly when the Plücker
 //! sides P(a -> b), P(b -> c), P(c -> a) (see [`line_edge_side`]) all have one sign:
 //! positive when L travels along the normal that (a, b, c) define by the right-hand rule
 //! (for a face listed counter-clockwise from outside: L leaves the tet), negative when it
@@ -18,7 +18,9 @@
 //! broken by simulation of simplicity: L is translated by the infinitesimal
 //! delta = (eps, eps^2, eps^3), which changes the side of edge (a, b) to
 //!   P + delta . ((a - b) x d),
-//! so a zero P takes the sign of the first non-zero component x, y, z of (a - b) x d. That
+//! so a zero P takes the sign of the first non-zero component x, y, z of (a - b) x d, with
+//! d = q - o, evaluated exactly ([`translated_side_sign`]: rounded, an edge one ulp off the
+//! line's direction could look parallel to it, and the walk then found no exit). That
 //! vector vanishes only for edges parallel to d, which the translated line never crosses (it
 //! is parallel to them); such an edge keeps side 0 and no face containing it is ever crossed.
 //! Because the translated line is a real line, every tet it enters it leaves through exactly
@@ -26,7 +28,10 @@
 
 use glam::DVec3;
 
-use crate::geometry::{Bounds, line_edge_side, orient3d_semi_static, orient3d_static_bound};
+use crate::geometry::{
+    Bounds, length_of, line_edge_side, orient3d_semi_static, orient3d_static_bound, power_of_two,
+    rescaling_exponent, translated_side_sign,
+};
 
 /// The side of one directed edge: its exact sign after tie-breaking, and the f64 value of P
 /// (zero for ties) that serves as an unnormalised barycentric weight.
@@ -62,17 +67,30 @@ pub(crate) struct LinePoint {
     pub relative: DVec3,
 }
 
-/// A ray's supporting line, with the point q = o + d that fixes it for the predicates.
+/// A ray's supporting line, with the point q that fixes it for the predicates.
+///
+/// q is o + 2^e d, the direction scaled by the power of two that brings its largest
+/// component to within a factor 2 of the size of the coordinates the line meets (the
+/// larger of |o| and the box's reach from o). The line is then the same, bit for bit, for
+/// d and for d scaled by any power of two, and neither a short direction (where o + d
+/// would round to o, or keep few of d's bits) nor a long one (whose squares overflow)
+/// loses it. Every parameter the line gives is in the ray's own units (o + t d): scaling
+/// by 2^e is exact.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Line {
     pub origin: DVec3,
+    /// The ray's direction d (parameters are in its units).
     pub direction: DVec3,
+    /// 2^e d: the direction the line's projections and q use.
+    axis: DVec3,
+    /// 2^e.
+    axis_scale: f64,
     q: DVec3,
     /// q - o as rounded: the direction the predicates actually see.
     d_exact: DVec3,
-    /// |d|^2, and 1 / |d|^2 where that is a normal number (0 where it is not): see
-    /// [`Line::param`].
-    length_squared: f64,
+    /// |2^e d|^2, and 2^e / |2^e d|^2 where that is a normal number (0 where it is not):
+    /// see [`Line::param`].
+    axis_length_squared: f64,
     inverse_length_squared: f64,
     /// The semi-static filter of every side of an edge between points in `bounds` (see
     /// [`Line::new`]).
@@ -83,26 +101,45 @@ impl Line {
     /// The line through `origin` along `direction`, for the sides of edges whose points lie
     /// in `bounds` (a mesh's nodes): every p - o of such a point, rounded, is at most m
     /// componentwise, m the largest |corner - o| of the box (rounding is monotone), so
-    /// [`orient3d_static_bound`] of m and d bounds the filter of every side, and a side
+    /// [`orient3d_static_bound`] of m and q - o bounds the filter of every side, and a side
     /// whose |P| exceeds it skips the permanent (same sign and bits).
     pub fn new(origin: DVec3, direction: DVec3, bounds: &Bounds) -> Line {
-        let q = origin + direction;
-        let d_exact = q - origin;
         let m = (bounds.min - origin)
             .abs()
             .max((bounds.max - origin).abs())
             .max_element();
-        let length_squared = direction.length_squared();
-        let inverse = length_squared.recip();
+        let coordinates = origin.abs().max_element().max(m);
+        let axis_scale = power_of_two(rescaling_exponent(
+            direction.abs().max_element(),
+            coordinates,
+            0,
+        ));
+        let axis = direction * axis_scale;
+        let q = origin + axis;
+        let d_exact = q - origin;
+        let axis_length_squared = axis.length_squared();
+        let inverse = axis_length_squared.recip() * axis_scale;
         Line {
             origin,
             direction,
+            axis,
+            axis_scale,
             q,
             d_exact,
-            length_squared,
+            axis_length_squared,
             inverse_length_squared: if inverse.is_normal() { inverse } else { 0.0 },
             static_bound: orient3d_static_bound(m, d_exact),
         }
+    }
+
+    /// |d|, the length the ray travels per unit of its parameter.
+    pub fn speed(&self) -> f64 {
+        length_of(self.axis) / self.axis_scale
+    }
+
+    /// d / |d|.
+    pub fn unit_direction(&self) -> DVec3 {
+        self.axis / length_of(self.axis)
     }
 
     /// A node as the predicates of this line see it (see [`LinePoint`]).
@@ -160,13 +197,15 @@ impl Line {
         let value = line_edge_side(self.origin, self.q, a.position, b.position);
         let mut sign = i8::from(value > 0.0) - i8::from(value < 0.0);
         if sign == 0 {
-            let w = (a.position - b.position).cross(self.d_exact);
-            sign = [w.x, w.y, w.z]
-                .into_iter()
-                .find(|&c| c != 0.0)
-                .map_or(0, |c| if c > 0.0 { 1 } else { -1 });
+            sign = translated_side_sign(self.origin, self.q, a.position, b.position);
         }
         Side { sign, value }
+    }
+
+    /// A point's projection on the line's axis, (p - o) . 2^e d.
+    #[inline(always)]
+    pub fn projection(&self, point: &LinePoint) -> f64 {
+        point.relative.dot(self.axis)
     }
 
     /// The parameter t of the point of weights w (those of a crossing, summing to 1) on
@@ -176,20 +215,21 @@ impl Line {
     #[inline]
     pub fn param_of(&self, weights: [f64; 3], points: [&LinePoint; 3]) -> f64 {
         let along: f64 = (0..3)
-            .map(|i| weights[i] * points[i].relative.dot(self.direction))
+            .map(|i| weights[i] * self.projection(points[i]))
             .sum();
         self.param(along)
     }
 
-    /// The parameter of the point whose projection (p - o) . d is `along`: along / |d|^2,
-    /// as a product with 1 / |d|^2, found once per line, where that is a normal number,
-    /// else (|d| below about 1e-154 or above 1e154) by the division.
+    /// The parameter of the point whose [`Line::projection`] is `along`:
+    ///   t = along 2^e / |2^e d|^2 (= (p - o) . d / |d|^2),
+    /// as a product with 2^e / |2^e d|^2, found once per line, where that is a normal
+    /// number, else by the division (then scaled by 2^e, exactly).
     #[inline(always)]
     pub fn param(&self, along: f64) -> f64 {
         if self.inverse_length_squared != 0.0 {
             along * self.inverse_length_squared
         } else {
-            along / self.length_squared
+            along / self.axis_length_squared * self.axis_scale
         }
     }
 }

@@ -26,6 +26,7 @@ use glam::DVec3;
 use super::MeshIndex;
 use super::boundary::Entry;
 use super::line::{Line, LinePoint, Side, crossing_sign, crossing_weights};
+use crate::geometry::length_of;
 use crate::mesh::{FACE_VERTICES, FaceRef, TetMesh};
 
 /// A ray o + t d, t in units of |d| (d need not be normalised).
@@ -42,6 +43,12 @@ impl Ray {
 
     pub fn at(&self, t: f64) -> DVec3 {
         self.origin + t * self.direction
+    }
+
+    /// |d|, the length travelled per unit of t ([`length_of`]: no overflow or underflow
+    /// for any finite d).
+    pub fn speed(&self) -> f64 {
+        length_of(self.direction)
     }
 }
 
@@ -123,7 +130,7 @@ impl Corner {
         let point = line.point(node, position);
         Corner {
             point,
-            projection: point.relative.dot(line.direction),
+            projection: line.projection(&point),
             value,
         }
     }
@@ -511,7 +518,7 @@ impl Walk<'_> {
             return State::Outside { t: t_min };
         }
         let p = self.line.origin + t_min * self.line.direction;
-        let scale = self.walker.mesh.bounds().diagonal().length() / self.line.direction.length();
+        let scale = self.walker.mesh.bounds().diagonal().length() / self.line.speed();
         let tolerance = 1e-9 * (t_min.abs() + scale);
         let qualifies =
             |c: &TetCrossing| c.t_in() <= t_min + tolerance && c.t_out >= t_min - tolerance;

@@ -117,7 +117,7 @@ fn summing_depth<'a>(
     limit: f64,
     tau: &'a mut f64,
 ) -> impl FnMut(&Segment) -> ControlFlow<()> + 'a {
-    let speed = ray.direction.length();
+    let speed = ray.speed();
     move |s| {
         *tau += segment_depth(s, sigma_t, speed, transfer);
         if *tau > limit {

@@ -47,7 +47,7 @@ pub fn sample_collision_along(
     visit: &mut dyn FnMut(&Segment),
 ) -> (Option<Collision>, f64, f64) {
     let transfer = *medium.transfer();
-    let speed = ray.direction.length();
+    let speed = ray.speed();
     let mut flight = Flight::default();
     medium.walk(ray, t_min, t_max, hint, &mut |s| {
         if flight.advance(s, &transfer, sigma_t, speed, target) {
@@ -74,7 +74,7 @@ pub fn collide_in(
     ray: Ray,
     target: f64,
 ) -> (Option<Collision>, f64, f64) {
-    let speed = ray.direction.length();
+    let speed = ray.speed();
     let mut flight = Flight::default();
     for s in segments {
         if flight.advance(s, transfer, sigma_t, speed, target) {

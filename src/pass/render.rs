@@ -119,7 +119,7 @@ pub fn radiance(
     let transfer = *medium.transfer();
     let sigma_t = coefficients.sigma_t();
     let albedo = coefficients.albedo();
-    let speed = ray.direction.length();
+    let speed = ray.speed();
     let toward_eye = -ray.direction / speed;
     let mut stored = gather.store.map(|store| store.along(toward_eye));
     let direct = gather

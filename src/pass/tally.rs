@@ -111,7 +111,7 @@ impl<'a> FlightTrack<'a> {
             grid,
             transfer,
             ray,
-            speed: ray.direction.length(),
+            speed: ray.speed(),
             cells: None,
             bin,
             bins,

@@ -270,7 +270,7 @@ impl Surfaces {
         if start > end {
             return None;
         }
-        let speed = ray.direction.length();
+        let speed = ray.speed();
         let origin = ray.origin + start * ray.direction;
         let bvh_ray = BvhRay::new(
             self.frame.local(origin),
