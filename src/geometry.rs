@@ -16,7 +16,7 @@ fn coord(p: DVec3) -> Coord3D<f64> {
     }
 }
 
-/// 2^e, exact, for an exponent whose power is a normal number (|e| <= 1022).
+/// 2^e, exact, for an exponent whose power is a normal number (-1022 <= e <= 1023).
 #[inline]
 pub(crate) fn power_of_two(e: i32) -> f64 {
     debug_assert!((-1022..=1023).contains(&e));
@@ -36,8 +36,9 @@ fn binary_exponent(x: f64) -> i32 {
 }
 
 /// The exponent e of the power of two 2^e that brings a vector of largest component `size`
-/// to within a factor 2 of `target`, as long as both are finite and non-zero (else 0), and
-/// 0 where they are within 2^`slack` of each other already. Scaling by 2^e is exact, so
+/// into the binade of `target` (2^e size and target have the same binary exponent), as long
+/// as both are finite and non-zero (else 0); 0 where their exponents differ by at most
+/// `slack` already; clamped to |e| <= 1022. Scaling by 2^e is exact, so
 /// quantities of the scaled vector convert back without rounding.
 pub(crate) fn rescaling_exponent(size: f64, target: f64, slack: i32) -> i32 {
     let usable = |x: f64| x.is_finite() && x != 0.0;
@@ -53,8 +54,9 @@ pub(crate) fn rescaling_exponent(size: f64, target: f64, slack: i32) -> i32 {
 }
 
 /// |v| without the overflow or underflow of squaring its components: a vector whose largest
-/// component is outside [2^-500, 2^500] is scaled into that range by a power of two first
-/// (exact), so |v| is right for every finite v; inside it this is `v.length()`, bit for bit.
+/// component's binary exponent is outside [-500, 500] is scaled into [1, 2) by a power of
+/// two first (exact while its components stay normal), so |v| is right for every finite v;
+/// inside it this is `v.length()`, bit for bit.
 pub fn length_of(v: DVec3) -> f64 {
     let e = rescaling_exponent(v.abs().max_element(), 1.0, 500);
     if e == 0 {
@@ -173,13 +175,13 @@ pub fn line_edge_side(o: DVec3, q: DVec3, u: DVec3, v: DVec3) -> f64 {
 /// is summed exactly from the differences' two-term expansions and the error-free products
 /// of their parts (exact while no product underflows or overflows).
 pub fn translated_side_sign(o: DVec3, q: DVec3, a: DVec3, b: DVec3) -> i8 {
-    let edge = |j: usize| two_sum(a[j], -b[j]);
-    let line = |j: usize| two_sum(q[j], -o[j]);
+    let edge: [(f64, f64); 3] = std::array::from_fn(|j| two_sum(a[j], -b[j]));
+    let line: [(f64, f64); 3] = std::array::from_fn(|j| two_sum(q[j], -o[j]));
     [(1, 2), (2, 0), (0, 1)]
         .into_iter()
         .map(|(j, k)| {
             let mut terms = [0.0; 16];
-            let pairs = [(edge(j), line(k), 1.0), (edge(k), line(j), -1.0)];
+            let pairs = [(edge[j], line[k], 1.0), (edge[k], line[j], -1.0)];
             for (n, ((e1, e0), (l1, l0), sign)) in pairs.into_iter().enumerate() {
                 for (m, (x, y)) in [(e1, l1), (e1, l0), (e0, l1), (e0, l0)]
                     .into_iter()
@@ -214,8 +216,11 @@ fn two_product(a: f64, b: f64) -> (f64, f64) {
 
 /// The sign of the exact sum of `terms`: they are added one by one into a non-overlapping
 /// expansion (Shewchuk's grow-expansion, zeros dropped), whose largest component has the
-/// sum's sign.
+/// sum's sign. 0 where a term is not finite (an overflow: no sign can be told).
 fn exact_sum_sign(terms: &[f64; 16]) -> i8 {
+    if !terms.iter().all(|t| t.is_finite()) {
+        return 0;
+    }
     let mut expansion = [0.0; 16];
     let mut len = 0;
     for &term in terms {
@@ -234,6 +239,9 @@ fn exact_sum_sign(terms: &[f64; 16]) -> i8 {
             kept += 1;
         }
         len = kept;
+    }
+    if !expansion[..len].iter().all(|c| c.is_finite()) {
+        return 0;
     }
     match len {
         0 => 0,
@@ -373,7 +381,10 @@ mod tests {
         assert_eq!(translated_side_sign(o, q, a, b), 1);
         assert_eq!(translated_side_sign(o, q, b, a), -1);
         let (a, b) = (DVec3::ONE, DVec3::new(1.5, 2.0, 2.5));
-        assert_eq!(translated_side_sign(DVec3::ZERO, DVec3::new(1.0, 2.0, 3.0), a, b), 0);
+        assert_eq!(
+            translated_side_sign(DVec3::ZERO, DVec3::new(1.0, 2.0, 3.0), a, b),
+            0
+        );
         let mut rng = StdRng::seed_from_u64(3);
         for _ in 0..10_000 {
             let mut point = || DVec3::new(rng.random(), rng.random(), rng.random()) * 2.0 - 1.0;
@@ -387,6 +398,64 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// [`translated_side_sign`] against exact integer arithmetic (i128) on nearly parallel
+    /// edges: integer coordinates up to 2^60, so their differences round in f64 and the low
+    /// parts of the two-term differences matter; the line's direction a rounded multiple of
+    /// the edge plus a few units; a third of the cases with the x component exactly 0 (edge
+    /// and line with no y), a third with x and y exactly 0 (no z), so each of the three
+    /// components decides in many cases.
+    #[test]
+    fn the_translated_side_agrees_with_exact_integer_arithmetic() {
+        let mut rng = StdRng::seed_from_u64(5);
+        let exact = |v: DVec3| [v.x as i128, v.y as i128, v.z as i128];
+        let mut decided_by = [0usize; 4];
+        for case in 0..30_000 {
+            let mut int = |bits: u32| rng.random_range(-(1i64 << bits)..(1i64 << bits)) as f64;
+            let (o, b) = (
+                DVec3::new(int(60), int(60), int(60)),
+                DVec3::new(int(60), int(60), int(60)),
+            );
+            let mut edge = DVec3::new(int(58), int(58), int(58));
+            let lambda = int(20) / f64::from(1u32 << 19);
+            let mut nudge = DVec3::new(int(3), int(3), int(3));
+            // No y (x component 0) or no z (x and y components 0) in edge and line.
+            let flat = [None, Some(1), Some(2)][case % 3];
+            if let Some(axis) = flat {
+                edge[axis] = 0.0;
+                nudge[axis] = 0.0;
+            }
+            let a = b + edge;
+            let q = o + ((a - b) * lambda).round() + nudge;
+            let (e, l) = (
+                {
+                    let (a, b) = (exact(a), exact(b));
+                    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+                },
+                {
+                    let (q, o) = (exact(q), exact(o));
+                    [q[0] - o[0], q[1] - o[1], q[2] - o[2]]
+                },
+            );
+            let w = [
+                e[1] * l[2] - e[2] * l[1],
+                e[2] * l[0] - e[0] * l[2],
+                e[0] * l[1] - e[1] * l[0],
+            ];
+            let first = w.iter().position(|&c| c != 0);
+            decided_by[first.unwrap_or(3)] += 1;
+            let expected = first.map_or(0, |i| w[i].signum() as i8);
+            assert_eq!(
+                translated_side_sign(o, q, a, b),
+                expected,
+                "case {case}: {o} {q} {a} {b}"
+            );
+        }
+        assert!(
+            decided_by[..3].iter().all(|&n| n > 3_000),
+            "decided by x, y, z, none: {decided_by:?}"
+        );
     }
 
     #[test]

@@ -712,6 +712,7 @@ fn a_ray_one_ulp_off_the_lattice_diagonals_in_a_boundary_plane_walks_through() {
     let index = MeshIndex::build(&mesh);
     let linear = linear_for(&mesh);
     let origin = DVec3::new(-0.3333333333333334, -0.5, 0.0);
+    // The second is the first over 8: the line rescales both to the same q.
     for direction in [
         DVec3::new(1.3333333333333335, 1.3333333333333333, 0.0),
         DVec3::new(0.16666666666666669, 0.16666666666666666, 0.0),

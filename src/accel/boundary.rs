@@ -144,7 +144,7 @@ impl BoundaryIndex {
         let start = line.origin + t_start * line.direction;
         let ray = BvhRay::new(
             self.frame.local(start),
-            line.unit_direction().as_vec3().into(),
+            (line.direction / speed).as_vec3().into(),
             0.0,
             (((t_end - t_start) * speed) * (1.0 + 1e-6)) as f32 + 1e-30,
         );

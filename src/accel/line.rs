@@ -1,8 +1,9 @@
 //! Which side of each mesh edge a ray's line passes: the one predicate behind the ray walk
 //! and the boundary entry test.
 //!
-//! The line L through o and q = o + 2^e d (see [`Line`]) crosses triangle (a, b, c) exactly when the Plücker
-//! sides P(a -> b), P(b -> c), P(c -> a) (see [`line_edge_side`]) all have one sign:
+//! The line L through o and q (q - o a power of two times the ray's direction, see [`Line`])
+//! crosses triangle (a, b, c) exactly when the Plücker sides P(a -> b), P(b -> c), P(c -> a)
+//! (see [`line_edge_side`]) all have one sign:
 //! positive when L travels along the normal that (a, b, c) define by the right-hand rule
 //! (for a face listed counter-clockwise from outside: L leaves the tet), negative when it
 //! travels against it (L enters). The crossing point has barycentric weights
@@ -17,11 +18,11 @@
 //! Ties (L meets an edge's line exactly: rays through vertices, along edges, in faces) are
 //! broken by simulation of simplicity: L is translated by the infinitesimal
 //! delta = (eps, eps^2, eps^3), which changes the side of edge (a, b) to
-//!   P + delta . ((a - b) x d),
-//! so a zero P takes the sign of the first non-zero component x, y, z of (a - b) x d, with
-//! d = q - o, evaluated exactly ([`translated_side_sign`]: rounded, an edge one ulp off the
-//! line's direction could look parallel to it, and the walk then found no exit). That
-//! vector vanishes only for edges parallel to d, which the translated line never crosses (it
+//!   P + delta . ((a - b) x (q - o)),
+//! so a zero P takes the sign of the first non-zero component x, y, z of (a - b) x (q - o),
+//! evaluated exactly ([`translated_side_sign`]: rounded, an edge one ulp off the line's
+//! direction could look parallel to it, and the walk then found no exit). That vector
+//! vanishes only for edges parallel to the line, which the translated line never crosses (it
 //! is parallel to them); such an edge keeps side 0 and no face containing it is ever crossed.
 //! Because the translated line is a real line, every tet it enters it leaves through exactly
 //! one other face, so the walk is consistent with a line, never loops and never skips a tet.
@@ -74,8 +75,11 @@ pub(crate) struct LinePoint {
 /// larger of |o| and the box's reach from o). The line is then the same, bit for bit, for
 /// d and for d scaled by any power of two, and neither a short direction (where o + d
 /// would round to o, or keep few of d's bits) nor a long one (whose squares overflow)
-/// loses it. Every parameter the line gives is in the ray's own units (o + t d): scaling
-/// by 2^e is exact.
+/// loses it. Every parameter the line gives is in the ray's own units (o + t d), converted
+/// without rounding as long as the components of 2^e d and the parameters stay normal
+/// numbers. The price is that the sides scale as m^2 times the coordinates' size instead of
+/// m^2 |d|: the predicates stay in range for coordinates up to about 1e100 (products of
+/// three coordinate differences).
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct Line {
     pub origin: DVec3,
@@ -86,12 +90,13 @@ pub(crate) struct Line {
     /// 2^e.
     axis_scale: f64,
     q: DVec3,
-    /// q - o as rounded: the direction the predicates actually see.
-    d_exact: DVec3,
+    /// q - o as rounded: the direction the predicates' floating-point filters see (their
+    /// bounds cover that rounding; the exact stages take o and q themselves).
+    q_minus_o: DVec3,
     /// |2^e d|^2, and 2^e / |2^e d|^2 where that is a normal number (0 where it is not):
     /// see [`Line::param`].
     axis_length_squared: f64,
-    inverse_length_squared: f64,
+    param_factor: f64,
     /// The semi-static filter of every side of an edge between points in `bounds` (see
     /// [`Line::new`]).
     static_bound: f64,
@@ -116,30 +121,29 @@ impl Line {
         ));
         let axis = direction * axis_scale;
         let q = origin + axis;
-        let d_exact = q - origin;
+        let q_minus_o = q - origin;
         let axis_length_squared = axis.length_squared();
-        let inverse = axis_length_squared.recip() * axis_scale;
+        let param_factor = axis_scale / axis_length_squared;
         Line {
             origin,
             direction,
             axis,
             axis_scale,
             q,
-            d_exact,
+            q_minus_o,
             axis_length_squared,
-            inverse_length_squared: if inverse.is_normal() { inverse } else { 0.0 },
-            static_bound: orient3d_static_bound(m, d_exact),
+            param_factor: if param_factor.is_normal() {
+                param_factor
+            } else {
+                0.0
+            },
+            static_bound: orient3d_static_bound(m, q_minus_o),
         }
     }
 
     /// |d|, the length the ray travels per unit of its parameter.
     pub fn speed(&self) -> f64 {
-        length_of(self.axis) / self.axis_scale
-    }
-
-    /// d / |d|.
-    pub fn unit_direction(&self) -> DVec3 {
-        self.axis / length_of(self.axis)
+        length_of(self.direction)
     }
 
     /// A node as the predicates of this line see it (see [`LinePoint`]).
@@ -170,7 +174,12 @@ impl Line {
     /// ([`Line::exact_side`]).
     #[inline(always)]
     pub fn side_of(&self, from: &LinePoint, to: &LinePoint) -> Side {
-        match orient3d_semi_static(from.relative, to.relative, self.d_exact, self.static_bound) {
+        match orient3d_semi_static(
+            from.relative,
+            to.relative,
+            self.q_minus_o,
+            self.static_bound,
+        ) {
             Some(value) => Side {
                 sign: i8::from(value > 0.0) - i8::from(value < 0.0),
                 value,
@@ -223,11 +232,13 @@ impl Line {
     /// The parameter of the point whose [`Line::projection`] is `along`:
     ///   t = along 2^e / |2^e d|^2 (= (p - o) . d / |d|^2),
     /// as a product with 2^e / |2^e d|^2, found once per line, where that is a normal
-    /// number, else by the division (then scaled by 2^e, exactly).
+    /// number, else by the division (then scaled by 2^e). Since |2^e d| is within a factor
+    /// 2 of the coordinates' size, the division is only taken for coordinates beyond about
+    /// 2^+-510, where the predicates are out of range already.
     #[inline(always)]
     pub fn param(&self, along: f64) -> f64 {
-        if self.inverse_length_squared != 0.0 {
-            along * self.inverse_length_squared
+        if self.param_factor != 0.0 {
+            along * self.param_factor
         } else {
             along / self.axis_length_squared * self.axis_scale
         }
@@ -322,7 +333,7 @@ mod tests {
             // Numbered the other way, the edge a -> b is not canonical: where a filter
             // decides, P is computed as directed, bit for bit the same; else the exact
             // predicate runs for b -> a and is negated, with the same sign.
-            let bound = first_stage_bound(pa.relative, pb.relative, line.d_exact);
+            let bound = first_stage_bound(pa.relative, pb.relative, line.q_minus_o);
             let (qa, qb) = (line.point(2, a), line.point(1, b));
             let against_numbering = line.side_of(&qa, &qb);
             assert_eq!(
@@ -331,7 +342,7 @@ mod tests {
                 "{o} {d} {a} {b}"
             );
             let filters_decide =
-                orient3d_semi_static(pa.relative, pb.relative, line.d_exact, line.static_bound)
+                orient3d_semi_static(pa.relative, pb.relative, line.q_minus_o, line.static_bound)
                     .is_some();
             if filters_decide {
                 assert_eq!(against_numbering.value.to_bits(), expected.to_bits());
@@ -357,7 +368,8 @@ mod tests {
     }
 
     /// For points anywhere in a box (unit, shifted to 1e6, stretched to 1e3 by 1e-3) and
-    /// lines from inside and far outside it with short, long and skewed directions, the
+    /// lines from inside and far outside it with skewed directions of any length (which
+    /// the line rescales to the coordinates' size; their lengths now only vary q), the
     /// first stage's error bound of every side (its permanent as the filter computes it)
     /// stays at or below the line's semi-static bound: a side the semi-static filter
     /// decides, the first stage would have decided the same way.
@@ -397,7 +409,7 @@ mod tests {
                     line.point(0, inside(&mut rng)),
                     line.point(1, inside(&mut rng)),
                 );
-                let first_stage = first_stage_bound(a.relative, b.relative, line.d_exact);
+                let first_stage = first_stage_bound(a.relative, b.relative, line.q_minus_o);
                 assert!(first_stage <= line.static_bound, "{o} {d} {bounds:?}");
                 closest = closest.max(first_stage / line.static_bound);
             }

@@ -116,7 +116,7 @@ const EDGES: [(usize, usize); 6] = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 
 const NEXT: [usize; 3] = [1, 2, 0];
 
 /// A mesh node as the walk sees it: as the line's predicates see it, its projection
-/// (p - o) . d on the ray and its field value.
+/// [`Line::projection`] ((p - o) . 2^e d) on the ray and its field value.
 #[derive(Debug, Clone, Copy)]
 struct Corner {
     point: LinePoint,
@@ -147,9 +147,9 @@ struct FacePoint {
 
 impl FacePoint {
     /// Where the line crosses, with sign `sense`, the face of corners P0, P1, P2 whose
-    /// projections (p_i - o) . d and values are given, from the sides P(P0 -> P1),
+    /// projections [`Line::projection`] and values are given, from the sides P(P0 -> P1),
     /// P(P1 -> P2), P(P2 -> P0): the weights w of [`crossing_weights`] (summing to 1) and
-    ///   t = sum w_i (p_i - o) . d / |d|^2,   v = sum w_i v_i.
+    ///   t = sum w_i (p_i - o) . d / |d|^2 ([`Line::param`]),   v = sum w_i v_i.
     #[inline(always)]
     fn crossed(
         projections: [f64; 3],
@@ -255,8 +255,8 @@ impl Gate {
     /// so it leaves by the face it crosses with -sense: the one whose sides
     /// -P(P_i -> P_{i+1}), -P(A -> P_i) and P(A -> P_{i+1}) all have sign -sense, the first
     /// of which holds for every i. No orientation of the tet enters the rule, so flat tets
-    /// need no parity. With exact signs exactly one i qualifies; None if none does (an
-    /// inexact tie-break, or a mesh whose face links are wrong).
+    /// need no parity. With exact signs exactly one i qualifies; None if none does (a mesh
+    /// whose face links are wrong, or predicates out of their range).
     ///
     /// The sides are computed as the rule asks for them, two or three of the three (on
     /// average 7/3 where the exit faces are equally likely). With a = sign P(A -> P_0):
