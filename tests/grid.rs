@@ -121,6 +121,65 @@ fn trilinear_walks_a_linear_field_exactly_also_along_planes_and_through_points()
     }
 }
 
+/// The grid walk does not depend on the length of the ray's direction, as the tet walk
+/// does not (tests/walk.rs): scaled by a power of two from 2^-996 to 2^900, the same rays
+/// (along grid lines and planes, through grid points, generic) give the same segments at
+/// parameters scaled by the inverse and the same optical depth, bit for bit; scaled by a
+/// power of ten from 1e-300 to 1e300, the same depth to 1e-12, trilinear and nearest.
+#[test]
+fn the_grid_walk_does_not_depend_on_the_length_of_the_direction() {
+    let f = linear();
+    let grid = grid_of(5, DVec3::ZERO, |p| f.value(p));
+    let rays = [
+        Ray::new(DVec3::new(-1.0, 0.25, 0.5), DVec3::X),
+        Ray::new(DVec3::new(0.3, -1.0, 0.0), DVec3::Y),
+        Ray::new(DVec3::splat(-0.5), DVec3::ONE),
+        Ray::new(DVec3::new(0.75, 0.75, 0.25), DVec3::new(-1.0, -1.0, 0.0)),
+        Ray::new(DVec3::new(-0.2, 0.1, 0.3), DVec3::new(1.0, 0.37, 0.21)),
+        Ray::new(DVec3::new(0.4, 0.6, 0.5), DVec3::new(-0.3, 0.8, -0.52)),
+    ];
+    let exact = [-996, -515, -66, 66, 515, 900].map(|e| 2f64.powi(e));
+    let rounded = [1e-300, 1e-155, 1e-20, 1e20, 1e160, 1e300];
+    for interpolation in [GridInterpolation::Trilinear, GridInterpolation::Nearest] {
+        let medium = GridMedium::new(&grid, interpolation, wide_transfer()).unwrap();
+        let depth =
+            |ray: Ray| medium.optical_depth(1.5, ray, (0.0, f64::INFINITY), None, f64::INFINITY);
+        for ray in rays {
+            let unit = segments(&medium, ray);
+            let unit_depth = depth(ray);
+            assert!(unit_depth > 0.0, "{ray:?} misses the grid");
+            for scale in exact {
+                let scaled = Ray::new(ray.origin, ray.direction * scale);
+                let bits = |s: &Segment, scale: f64| {
+                    [s.t_in * scale, s.t_out * scale, s.v_in, s.v_out].map(f64::to_bits)
+                };
+                let walked = segments(&medium, scaled);
+                assert_eq!(walked.len(), unit.len(), "{ray:?} scaled by {scale:e}");
+                assert!(
+                    walked
+                        .iter()
+                        .zip(&unit)
+                        .all(|(s, u)| bits(s, scale) == bits(u, 1.0)),
+                    "{ray:?} scaled by {scale:e}: other segments"
+                );
+                assert_eq!(
+                    depth(scaled).to_bits(),
+                    unit_depth.to_bits(),
+                    "{ray:?} {scale:e}"
+                );
+            }
+            for scale in rounded {
+                let scaled = Ray::new(ray.origin, ray.direction * scale);
+                let scaled_depth = depth(scaled);
+                assert!(
+                    (scaled_depth - unit_depth).abs() <= 1e-12 * unit_depth,
+                    "{ray:?} scaled by {scale:e}: optical depth {scaled_depth} against {unit_depth}"
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn the_grid_walk_survives_coordinates_near_a_million_with_millimetre_cells() {
     let f = linear();
