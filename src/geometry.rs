@@ -216,11 +216,10 @@ fn two_product(a: f64, b: f64) -> (f64, f64) {
 
 /// The sign of the exact sum of `terms`: they are added one by one into a non-overlapping
 /// expansion (Shewchuk's grow-expansion, zeros dropped), whose largest component has the
-/// sum's sign. 0 where a term is not finite (an overflow: no sign can be told).
+/// sum's sign. 0 where a component is not finite: a term or a partial sum overflowed (a
+/// non-finite term leaves an infinity or NaN among the components, which are never
+/// dropped), and no sign can be told.
 fn exact_sum_sign(terms: &[f64; 16]) -> i8 {
-    if !terms.iter().all(|t| t.is_finite()) {
-        return 0;
-    }
     let mut expansion = [0.0; 16];
     let mut len = 0;
     for &term in terms {
@@ -380,6 +379,12 @@ mod tests {
         // Exactly, (a - b) x (q - o) = (0, 0, 9.25e-18).
         assert_eq!(translated_side_sign(o, q, a, b), 1);
         assert_eq!(translated_side_sign(o, q, b, a), -1);
+        // A product that overflows tells no sign.
+        let huge = DVec3::new(0.0, 1e300, 0.0);
+        assert_eq!(
+            translated_side_sign(DVec3::ZERO, DVec3::new(1e300, 0.0, 0.0), huge, DVec3::ZERO),
+            0
+        );
         let (a, b) = (DVec3::ONE, DVec3::new(1.5, 2.0, 2.5));
         assert_eq!(
             translated_side_sign(DVec3::ZERO, DVec3::new(1.0, 2.0, 3.0), a, b),

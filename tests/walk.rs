@@ -453,17 +453,13 @@ fn the_walk_does_not_depend_on_the_length_of_the_direction() {
                     let bits = |s: &Segment, scale: f64| {
                         [s.t_in * scale, s.t_out * scale, s.v_in, s.v_out].map(f64::to_bits)
                     };
-                    assert!(
-                        segments
-                            .iter()
-                            .zip(&unit)
-                            .all(|(s, u)| bits(s, scale) == bits(u, 1.0)),
-                        "{ray:?} scaled by {scale:e}: other bits {:?}",
-                        segments
-                            .iter()
-                            .zip(&unit)
-                            .find(|(s, u)| bits(s, scale) != bits(u, 1.0))
-                    );
+                    for (s, u) in segments.iter().zip(&unit) {
+                        assert_eq!(
+                            bits(s, scale),
+                            bits(u, 1.0),
+                            "{ray:?} scaled by {scale:e}: {s:?} against {u:?}"
+                        );
+                    }
                     assert_eq!(
                         scaled_depth.to_bits(),
                         unit_depth.to_bits(),
