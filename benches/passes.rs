@@ -32,7 +32,7 @@ fn passes(c: &mut Criterion) {
     let medium = TetMedium::new(&occupied, &field, &occupied_index, scene.transfer);
     let pass1 = Energize {
         seed: 1,
-        ..Energize::for_scene(&medium, &scene)
+        ..scene.pass1(&medium)
     };
     let (deposits, stats) = pass1.run(&|_| {});
     let power = deposits.power;

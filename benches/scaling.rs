@@ -97,7 +97,7 @@ fn passes(c: &mut Criterion, loaded: FieldMesh, n: usize) {
         sigma: Some(8.0),
         kappa: Some(2.0),
         kappa_render: Some(2.0),
-        phase: Some("hg:0.6".into()),
+        phase: Some("hg:0.6".parse().unwrap()),
         lights: Some(vec![Light::Sun {
             direction: [-0.4, -0.3, -1.0],
             irradiance: 1.0,
@@ -115,7 +115,7 @@ fn passes(c: &mut Criterion, loaded: FieldMesh, n: usize) {
     let medium = TetMedium::new(&loaded.mesh, &loaded.field, &index, scene.transfer);
     let pass1 = Energize {
         seed: 1,
-        ..Energize::for_scene(&medium, &scene)
+        ..scene.pass1(&medium)
     };
     let mut group = c.benchmark_group("scaling_passes");
     group

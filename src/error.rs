@@ -2,8 +2,8 @@
 //!
 //! Every error that comes from user input names the file, the place in it (line or byte
 //! offset, and the record where there is one) and what was expected, so that a user can open
-//! the file and see the problem. The binary maps all of them to exit code 1 (usage errors
-//! from clap exit with 2).
+//! the file and see the problem. [`Error::class`] sorts them into usage, bad input and I/O
+//! failures, which the binary gives distinct exit codes.
 
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -57,8 +57,29 @@ pub enum Error {
     Usage(String),
 }
 
+/// What kind of failure an error is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ErrorClass {
+    /// An option that does not fit the data, or a request the library cannot make sense of.
+    Usage,
+    /// A file that is malformed, or holds what meshhaze does not handle.
+    BadInput,
+    /// A file that could not be opened, read or written.
+    Io,
+}
+
 impl Error {
-    pub(crate) fn io(path: &Path, source: std::io::Error) -> Self {
+    pub fn class(&self) -> ErrorClass {
+        match self {
+            Error::Io { .. } => ErrorClass::Io,
+            Error::Parse { .. } | Error::Unsupported { .. } | Error::InvalidMesh(_) => {
+                ErrorClass::BadInput
+            }
+            Error::Usage(_) => ErrorClass::Usage,
+        }
+    }
+
+    pub fn io(path: &Path, source: std::io::Error) -> Self {
         Error::Io {
             path: path.to_path_buf(),
             source,

@@ -37,14 +37,17 @@ pub mod geometry;
 pub mod hash;
 pub mod hilbert;
 pub(crate) mod huge_pages;
+pub mod image;
 pub mod io;
 pub mod light;
 pub mod mesh;
 pub mod optics;
 pub mod pass;
+pub mod renderer;
 pub mod report;
 pub mod scatter;
 pub mod scene;
+pub mod study;
 pub mod surface;
 
-pub use error::{Error, Place, Result};
+pub use error::{Error, ErrorClass, Place, Result};

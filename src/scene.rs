@@ -16,8 +16,9 @@ use crate::io::{FieldMesh, GridFile};
 use crate::light::{Light, SceneSphere};
 use crate::optics::bins::DirectionBins;
 use crate::optics::grid_medium::GridInterpolation;
-use crate::optics::medium::Coefficients;
+use crate::optics::medium::{Coefficients, Medium};
 use crate::optics::phase::Phase;
+use crate::pass::energize::Energize;
 use crate::pass::optical_grid::OpticalGrid;
 use crate::pass::render::RenderSettings;
 use crate::pass::tally::Estimator;
@@ -28,7 +29,7 @@ use crate::scatter::{Arrangement, Interpolation, ScatterOptions};
 #[serde(default, deny_unknown_fields)]
 pub struct SceneSpec {
     /// "twopass" (default) or "pathtrace" (the reference).
-    pub method: Option<String>,
+    pub method: Option<Method>,
     pub field: Option<PathBuf>,
     /// Solid surfaces (OBJ, glTF).
     pub surfaces: Option<Vec<PathBuf>>,
@@ -38,18 +39,18 @@ pub struct SceneSpec {
     pub range: Option<[f64; 2]>,
     pub log: Option<bool>,
     /// "clamp" or "cut".
-    pub above: Option<String>,
+    pub above: Option<Outside>,
     pub sigma: Option<f64>,
     pub kappa: Option<f64>,
     pub kappa_render: Option<f64>,
     /// isotropic | haze | rayleigh | hg:G | schlick:K | schlick2:R,K,K2
-    pub phase: Option<String>,
+    pub phase: Option<PhaseSpec>,
     pub lights: Option<Vec<Light>>,
     pub optical: Option<[usize; 3]>,
     pub bins: Option<[usize; 2]>,
     pub rays: Option<u64>,
     /// How pass 1 scores scattered power: "track-length" (default) or "collision".
-    pub estimator: Option<String>,
+    pub estimator: Option<Estimator>,
     pub camera_position: Option<[f64; 3]>,
     pub focal_point: Option<[f64; 3]>,
     pub view_up: Option<[f64; 3]>,
@@ -60,7 +61,7 @@ pub struct SceneSpec {
     pub exposure: Option<f64>,
     pub seed: Option<u64>,
     /// For a voxel-grid field: "nearest" or "trilinear" (default).
-    pub grid_interpolation: Option<String>,
+    pub grid_interpolation: Option<GridInterpolation>,
     /// For scattered samples: how they become cells.
     pub samples: Option<Arrangement>,
     /// For scattered samples on layers: how a layer's value is carried onto the common
@@ -152,18 +153,90 @@ impl SceneSpec {
         }
     }
 
+    /// The value-to-density map: the window (default: the field's range), its scale and
+    /// what lies above it, each filled in where the spec leaves it open.
+    pub fn fill_transfer(&mut self, field: &dyn FieldSource) -> Result<Transfer> {
+        let (lo, hi) = field.range();
+        let [lo, hi] = *self.range.get_or_insert([lo, hi]);
+        let scale = if *self.log.get_or_insert(false) {
+            Scale::Log
+        } else {
+            Scale::Linear
+        };
+        let above = *self.above.get_or_insert(Outside::Clamp);
+        Transfer::new(lo, hi, scale, above)
+    }
+
     pub fn to_toml(&self) -> String {
         toml::to_string_pretty(self).expect("a scene always serialises")
     }
 }
 
-/// How the image is computed.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// How the image is computed; in scene files "twopass" or "pathtrace".
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Method {
+    #[default]
     /// The two-pass method over optical voxels.
     TwoPass,
     /// The unbiased reference path tracer.
     PathTrace,
+}
+
+impl std::str::FromStr for Method {
+    type Err = Error;
+    fn from_str(text: &str) -> Result<Method> {
+        match text {
+            "twopass" => Ok(Method::TwoPass),
+            "pathtrace" => Ok(Method::PathTrace),
+            other => Err(Error::Usage(format!(
+                "method '{other}': use twopass or pathtrace"
+            ))),
+        }
+    }
+}
+
+/// A phase function as the user wrote it (`haze`, `hg:0.6`, `schlick2:0.9,0.8,-0.4`, ...):
+/// checked when read, and written back as the same text (a saved illumination's header
+/// names it so).
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "String", into = "String")]
+pub struct PhaseSpec {
+    text: String,
+    phase: Phase,
+}
+
+impl PhaseSpec {
+    pub fn phase(&self) -> Phase {
+        self.phase
+    }
+
+    pub fn text(&self) -> &str {
+        &self.text
+    }
+}
+
+impl std::str::FromStr for PhaseSpec {
+    type Err = Error;
+    fn from_str(text: &str) -> Result<PhaseSpec> {
+        Ok(PhaseSpec {
+            text: text.to_string(),
+            phase: text.parse()?,
+        })
+    }
+}
+
+impl TryFrom<String> for PhaseSpec {
+    type Error = Error;
+    fn try_from(text: String) -> Result<PhaseSpec> {
+        text.parse()
+    }
+}
+
+impl From<PhaseSpec> for String {
+    fn from(spec: PhaseSpec) -> String {
+        spec.text
+    }
 }
 
 /// A scene with every choice made and typed.
@@ -207,7 +280,6 @@ pub trait FieldSource {
     fn range(&self) -> (f64, f64);
     /// Cells of the medium (tets, voxels), for the default optical resolution.
     fn cell_count(&self) -> usize;
-    fn summary(&self) -> crate::report::FieldSummary;
     /// Bytes the field's values take.
     fn memory_bytes(&self) -> usize;
 }
@@ -231,18 +303,6 @@ impl FieldSource for FieldMesh {
 
     fn cell_count(&self) -> usize {
         self.mesh.tet_count()
-    }
-
-    fn summary(&self) -> crate::report::FieldSummary {
-        let (lo, hi) = self.field.range();
-        crate::report::FieldSummary {
-            path: self.path.display().to_string(),
-            array: self.field.name.clone(),
-            nodes: self.mesh.nodes().len(),
-            cells: self.mesh.tet_count(),
-            kind: "tetrahedra".into(),
-            range: [lo, hi],
-        }
     }
 }
 
@@ -270,22 +330,6 @@ impl FieldSource for GridFile {
             .map(|&n| n.saturating_sub(1).max(1))
             .product()
     }
-
-    fn summary(&self) -> crate::report::FieldSummary {
-        let (lo, hi) = self.grid.range();
-        let [nx, ny, nz] = self.grid.dims;
-        crate::report::FieldSummary {
-            path: self.path.display().to_string(),
-            array: self.grid.name.clone(),
-            nodes: self.grid.values().len(),
-            cells: self.cell_count(),
-            kind: format!(
-                "grid of {nx}x{ny}x{nz} points, values at {:?}",
-                self.grid.sampling
-            ),
-            range: [lo, hi],
-        }
-    }
 }
 
 /// The default sun when there are surfaces: from the left and a little in front, 33 degrees
@@ -302,15 +346,7 @@ impl Scene {
         surfaces: Option<Bounds>,
     ) -> Result<Scene> {
         let mut spec = spec;
-        let method = match spec.method.get_or_insert_with(|| "twopass".into()).as_str() {
-            "twopass" => Method::TwoPass,
-            "pathtrace" => Method::PathTrace,
-            other => {
-                return Err(Error::Usage(format!(
-                    "method '{other}': use twopass or pathtrace"
-                )));
-            }
-        };
+        let method = *spec.method.get_or_insert_default();
         let field_bounds = loaded.bounds();
         // Lights and the default camera cover the field and the surfaces.
         let bounds = match surfaces {
@@ -327,19 +363,7 @@ impl Scene {
         }
         let extent = field_bounds.diagonal().max_element().max(f64::MIN_POSITIVE);
 
-        let (lo, hi) = loaded.range();
-        let [lo, hi] = *spec.range.get_or_insert([lo, hi]);
-        let scale = if *spec.log.get_or_insert(false) {
-            Scale::Log
-        } else {
-            Scale::Linear
-        };
-        let above = match spec.above.get_or_insert_with(|| "clamp".into()).as_str() {
-            "clamp" => Outside::Clamp,
-            "cut" => Outside::Cut,
-            other => return Err(Error::Usage(format!("above = '{other}': use clamp or cut"))),
-        };
-        let transfer = Transfer::new(lo, hi, scale, above)?;
+        let transfer = spec.fill_transfer(loaded)?;
 
         // Default coefficients: optical depth 2 across the longest extent at the mean node
         // (or tet, or voxel) density, albedo 0.8.
@@ -365,7 +389,10 @@ impl Scene {
                 )));
             }
         }
-        let phase: Phase = spec.phase.get_or_insert_with(|| "haze".into()).parse()?;
+        let phase = spec
+            .phase
+            .get_or_insert_with(|| "haze".parse().expect("a known phase function"))
+            .phase();
 
         let lights = spec
             .lights
@@ -390,10 +417,7 @@ impl Scene {
         };
 
         let rays = *spec.rays.get_or_insert(500_000);
-        let estimator: Estimator = spec
-            .estimator
-            .get_or_insert_with(|| Estimator::default().name().into())
-            .parse()?;
+        let estimator = *spec.estimator.get_or_insert_default();
         let grid = match spec.optical {
             Some(dims) => OpticalGrid::new(field_bounds, dims),
             None => OpticalGrid::for_field(field_bounds, loaded.cell_count(), rays),
@@ -431,10 +455,9 @@ impl Scene {
             background: *spec.background.get_or_insert(sky),
             seed,
         };
-        let grid_interpolation = match spec.grid_interpolation.as_deref() {
-            Some(text) => text.parse()?,
-            None => GridInterpolation::Trilinear,
-        };
+        let grid_interpolation = spec
+            .grid_interpolation
+            .unwrap_or(GridInterpolation::Trilinear);
         Ok(Scene {
             method,
             grid_interpolation,
@@ -464,6 +487,39 @@ impl Scene {
     /// How far rays leaving a surface start off it (m): 1e-7 of the scene's radius.
     pub fn surface_offset(&self) -> f64 {
         1e-7 * self.sphere.radius
+    }
+
+    /// The same scene with its seeds (pass 1's and the pixels') moved on by `k`: other random
+    /// numbers, to measure the Monte-Carlo noise.
+    pub fn reseeded(&self, k: u64) -> Scene {
+        let seed = self.seed.wrapping_add(k);
+        Scene {
+            seed,
+            render: RenderSettings {
+                seed: self.render.seed.wrapping_add(k),
+                ..self.render
+            },
+            ..self.clone()
+        }
+    }
+
+    /// Pass 1 through `medium` as this scene sets it: its coefficients, phase function,
+    /// photons, seed and estimator, its lights aimed at the scene's sphere, no surfaces.
+    pub fn pass1<'a>(&'a self, medium: &'a dyn Medium) -> Energize<'a> {
+        Energize {
+            medium,
+            coefficients: self.coefficients,
+            phase: self.phase,
+            lights: &self.lights,
+            sphere: self.sphere,
+            grid: self.grid,
+            bins: self.bins,
+            photons: self.rays,
+            seed: self.seed,
+            estimator: self.estimator,
+            surfaces: None,
+            surface_offset: self.surface_offset(),
+        }
     }
 }
 

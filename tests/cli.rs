@@ -86,7 +86,11 @@ fn a_chosen_array_and_window_are_used() {
 #[test]
 fn errors_exit_non_zero_and_name_the_problem() {
     let out = meshhaze(&["info", "meshes/dipole.vtk", "--array", "pressure"]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "an option that does not fit the data"
+    );
     let stderr = text(&out.stderr);
     assert!(
         stderr.contains("no array 'pressure'") && stderr.contains("'E' (point, 3 components)"),
@@ -94,7 +98,7 @@ fn errors_exit_non_zero_and_name_the_problem() {
     );
 
     let out = meshhaze(&["info", "tests/data/does_not_exist.vtk"]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(4), "a file that cannot be read");
     assert!(
         text(&out.stderr).contains("tests/data/does_not_exist.vtk: No such file"),
         "{}",
@@ -102,7 +106,7 @@ fn errors_exit_non_zero_and_name_the_problem() {
     );
 
     let out = meshhaze(&["info", "meshes/dipole.vtk", "--log", "--range", "-1,5"]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2));
     assert!(
         text(&out.stderr).contains("must lie above 0 for a log scale"),
         "{}",
@@ -118,7 +122,7 @@ fn errors_exit_non_zero_and_name_the_problem() {
         std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("meshes/dipole.vtk")).unwrap();
     std::fs::write(&truncated, &bytes[..bytes.len() / 3]).unwrap();
     let out = meshhaze(&["info", truncated.to_str().unwrap()]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(3), "a malformed file");
     let stderr = text(&out.stderr);
     assert!(
         stderr.contains("cut.vtk: byte ") && stderr.contains("remain in the file"),
@@ -126,7 +130,7 @@ fn errors_exit_non_zero_and_name_the_problem() {
     );
 
     let out = meshhaze(&["info", "meshes/floor.obj"]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(3), "not a field file");
     assert!(
         text(&out.stderr).contains("unknown file type"),
         "{}",
@@ -170,10 +174,79 @@ fn the_image_is_the_same_bit_for_bit_with_one_and_two_threads() {
     assert_eq!(images[0], images[1]);
 }
 
+/// Every output is checked before any work: a missing folder or an unknown extension is
+/// refused before the field is even read (here it does not exist, and that is not what the
+/// error says).
+#[test]
+fn outputs_are_checked_before_the_work_starts() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("no/such/folder");
+    let cases: [(Vec<String>, i32, &str); 5] = [
+        (
+            vec!["-o".into(), missing.join("a.png").display().to_string()],
+            4,
+            "no folder",
+        ),
+        (
+            vec!["-o".into(), "a.jpg".into()],
+            2,
+            "written as .png or .exr",
+        ),
+        (
+            vec![
+                "-o".into(),
+                "a.png".into(),
+                "--report".into(),
+                missing.join("r.json").display().to_string(),
+            ],
+            4,
+            "the report",
+        ),
+        (
+            vec![
+                "-o".into(),
+                "a.png".into(),
+                "--save-illumination".into(),
+                dir.path().display().to_string(),
+            ],
+            2,
+            "names a folder",
+        ),
+        (
+            vec![
+                "resample".into(),
+                "--grid".into(),
+                "8".into(),
+                "-o".into(),
+                "a.nrrd".into(),
+            ],
+            2,
+            "written as .vti or .vol",
+        ),
+    ];
+    for (args, code, says) in cases {
+        let mut all = vec!["tests/data/does_not_exist.vtk".to_string()];
+        if args[0] == "resample" {
+            all.insert(0, "resample".into());
+            all.extend(args[1..].iter().cloned());
+        } else {
+            all.extend(args.iter().cloned());
+        }
+        let all: Vec<&str> = all.iter().map(String::as_str).collect();
+        let out = meshhaze(&all);
+        let stderr = text(&out.stderr);
+        assert_eq!(out.status.code(), Some(code), "{all:?}: {stderr}");
+        assert!(
+            stderr.contains(says) && !stderr.contains("does_not_exist"),
+            "{all:?}: {stderr}"
+        );
+    }
+}
+
 #[test]
 fn rendering_needs_an_output_and_renders_a_floor() {
     let out = meshhaze(&["meshes/dipole.vtk"]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(2));
     assert!(
         text(&out.stderr).contains("no output"),
         "{}",
@@ -278,7 +351,11 @@ fn a_saved_illumination_gives_the_same_image_and_is_refused_for_another_medium()
         "--sigma",
         "3",
     ]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(
+        out.status.code(),
+        Some(2),
+        "a file that does not fit the flags"
+    );
     assert!(
         text(&out.stderr).contains("was made for another mesh or medium: sigma:"),
         "{}",
@@ -303,7 +380,7 @@ fn a_saved_illumination_gives_the_same_image_and_is_refused_for_another_medium()
     bytes[middle] ^= 0xff;
     std::fs::write(&illum, &bytes).unwrap();
     let out = run(&["-o", &path("x.exr"), "--illumination", &illum]);
-    assert_eq!(out.status.code(), Some(1));
+    assert_eq!(out.status.code(), Some(3), "a damaged file");
     assert!(
         text(&out.stderr).contains("checksum mismatch"),
         "{}",
@@ -397,7 +474,7 @@ fn a_saved_illumination_keeps_the_light_on_the_surfaces() {
         let mut args = extra.to_vec();
         args.extend_from_slice(&["-o", "x.exr", "--illumination", &illum]);
         let out = run(&args);
-        assert_eq!(out.status.code(), Some(1), "{extra:?}");
+        assert_eq!(out.status.code(), Some(2), "{extra:?}");
         let stderr = text(&out.stderr);
         assert!(stderr.contains("surfaces: "), "{extra:?}: {stderr}");
     }

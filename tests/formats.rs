@@ -1532,10 +1532,10 @@ fn quadratic_cell_grid_vtk(f: impl Fn(glam::DVec3) -> f64) -> String {
                     all
                 };
                 if (i + j) % 2 == 0 {
-                    let edges = meshhaze::field::parent::QUADRATIC_HEXAHEDRON_EDGES;
+                    let edges = meshhaze::mesh::cell::QUADRATIC_HEXAHEDRON_EDGES;
                     cells.push((25, with_mids(h.to_vec(), &edges, &mut points, &mut mid)));
                 } else {
-                    let edges = meshhaze::field::parent::QUADRATIC_WEDGE_EDGES;
+                    let edges = meshhaze::mesh::cell::QUADRATIC_WEDGE_EDGES;
                     for w in [[0, 1, 2, 4, 5, 6], [0, 2, 3, 4, 6, 7]] {
                         let v = w.iter().map(|&c| h[c]).collect();
                         cells.push((26, with_mids(v, &edges, &mut points, &mut mid)));

@@ -12,11 +12,11 @@ use meshhaze::accel::{MeshIndex, Ray, Segment};
 use meshhaze::field::grid::{Sampling, VoxelGrid};
 use meshhaze::field::resample::resample;
 use meshhaze::field::{Outside, Scale, Transfer};
+use meshhaze::image::metrics::image_error;
 use meshhaze::io::{GridFile, LoadTimes};
 use meshhaze::optics::grid_medium::{GridInterpolation, GridMedium};
 use meshhaze::optics::medium::Medium;
-use meshhaze::pass::twopass::{self, Silent};
-use meshhaze::report::RunReport;
+use meshhaze::renderer::{Field, Renderer, Silent};
 use meshhaze::scene::{Scene, SceneSpec};
 
 fn linear() -> Linear {
@@ -367,7 +367,7 @@ fn render_grid_version(
     index: &MeshIndex,
     scene: &Scene,
     n: [usize; 3],
-) -> meshhaze::pass::render::Image {
+) -> meshhaze::image::Image {
     let grid = resample(
         &loaded.mesh,
         &loaded.field,
@@ -383,18 +383,16 @@ fn render_grid_version(
         arrays: Vec::new(),
         times: LoadTimes::default(),
     };
-    let medium = GridMedium::new(&file.grid, GridInterpolation::Trilinear, scene.transfer).unwrap();
-    twopass::run_medium(
-        &medium,
-        scene,
-        scene.sphere,
-        None,
-        None,
-        &Silent,
-        RunReport::new(&file, scene),
-        std::time::Instant::now(),
-    )
-    .image
+    let scene = Scene {
+        grid_interpolation: GridInterpolation::Trilinear,
+        ..scene.clone()
+    };
+    let mut renderer = Renderer::new(Field::grid(file), None, scene).unwrap();
+    renderer.illuminate(&Silent);
+    renderer
+        .render(&renderer.default_view(), &Silent)
+        .unwrap()
+        .image
 }
 
 /// A field that is not linear: the grid versions differ from the mesh, less as N grows.
@@ -418,12 +416,11 @@ fn the_mesh_versus_grid_difference_falls_as_the_grid_grows() {
             ..Default::default()
         };
         let scene = Scene::resolve(spec, &loaded, None).unwrap();
-        let mesh = twopass::run(&loaded, &index, &scene, None, None, &Silent).image;
+        let mesh = common::two_pass(&loaded, &scene, None).image;
         let mut errors = Vec::new();
         for n in [5, 9, 17, 33] {
             let image = render_grid_version(&loaded, &index, &scene, [n; 3]);
-            let (rmse, _, _) = meshhaze::report::compare::image_error(&image.pixels, &mesh.pixels);
-            errors.push(rmse);
+            errors.push(image_error(&image.pixels, &mesh.pixels, 0.0).rmse);
         }
         eprintln!("sigma {sigma}: RMSE of grids 5, 9, 17, 33 against the mesh: {errors:?}");
         let factor = if sigma == 0.0 { 0.5 } else { 0.9 };
@@ -455,7 +452,7 @@ fn a_linear_field_on_a_grid_renders_pure_absorption_exactly_like_the_mesh() {
         ..Default::default()
     };
     let scene = Scene::resolve(spec, &loaded, None).unwrap();
-    let mesh = twopass::run(&loaded, &index, &scene, None, None, &Silent).image;
+    let mesh = common::two_pass(&loaded, &scene, None).image;
     let image = render_grid_version(&loaded, &index, &scene, [4, 5, 3]);
     let mut seen = 0;
     for (i, (a, b)) in image.pixels.iter().zip(&mesh.pixels).enumerate() {

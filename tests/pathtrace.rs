@@ -4,10 +4,8 @@ mod common;
 
 use common::{Lattice, Linear};
 use glam::DVec3;
-use meshhaze::accel::MeshIndex;
 use meshhaze::io::FieldMesh;
 use meshhaze::light::Light;
-use meshhaze::pass::twopass::{self, Silent};
 use meshhaze::scene::{Scene, SceneSpec};
 
 fn view(spec: SceneSpec, size: usize) -> SceneSpec {
@@ -22,17 +20,16 @@ fn view(spec: SceneSpec, size: usize) -> SceneSpec {
 }
 
 fn path_traced(loaded: &FieldMesh, spec: SceneSpec) -> (Scene, Vec<f32>) {
-    let index = MeshIndex::build(&loaded.mesh);
     let scene = Scene::resolve(
         SceneSpec {
-            method: Some("pathtrace".into()),
+            method: Some(meshhaze::scene::Method::PathTrace),
             ..spec
         },
         loaded,
         None,
     )
     .unwrap();
-    let result = twopass::run_pathtrace(loaded, &index, &scene, None, &Silent);
+    let result = common::path_trace(loaded, &scene, None);
     (scene, result.image.pixels)
 }
 
@@ -75,7 +72,7 @@ fn pure_absorption_is_exact_and_the_furnace_returns_exactly_one() {
         let spec = SceneSpec {
             sigma: Some(6.0),
             kappa: Some(0.0),
-            phase: Some(phase.into()),
+            phase: Some(phase.parse().unwrap()),
             lights: Some(vec![Light::Sky { radiance: 1.0 }]),
             spp: Some(16),
             ..Default::default()
@@ -130,12 +127,11 @@ fn blocks(image: &[f32]) -> Vec<f64> {
 fn the_two_pass_method_converges_toward_the_path_tracer() {
     let lattice = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 4);
     let loaded = lattice.field(|p| (1.0 - 1.6 * (p - DVec3::splat(0.5)).length()).max(0.0));
-    let index = MeshIndex::build(&loaded.mesh);
     let base = SceneSpec {
         range: Some([0.0, 1.0]),
         sigma: Some(3.0),
         kappa: Some(0.75),
-        phase: Some("hg:0.4".into()),
+        phase: Some("hg:0.4".parse().unwrap()),
         lights: Some(vec![Light::Sun {
             direction: [0.4, 0.6, -1.0],
             irradiance: 1.0,
@@ -166,11 +162,7 @@ fn the_two_pass_method_converges_toward_the_path_tracer() {
             24,
         );
         let scene = Scene::resolve(spec, &loaded, None).unwrap();
-        let image = blocks(
-            &twopass::run(&loaded, &index, &scene, None, None, &Silent)
-                .image
-                .pixels,
-        );
+        let image = blocks(&common::two_pass(&loaded, &scene, None).image.pixels);
         let rmse = (image
             .iter()
             .zip(&reference)

@@ -10,7 +10,7 @@ use std::f64::consts::PI;
 
 use common::{chi_square_p, gamma_q};
 use glam::DVec3;
-use meshhaze::light::direction_around;
+use meshhaze::optics::directions::direction_around;
 use meshhaze::optics::phase::{Lobe, Phase};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};

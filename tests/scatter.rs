@@ -6,11 +6,9 @@ mod common;
 
 use common::Linear;
 use glam::DVec3;
-use meshhaze::accel::MeshIndex;
 use meshhaze::geometry::{insphere, orient3d};
 use meshhaze::io::{ArraySpec, FieldFile, FieldMesh, read_mesh_data};
 use meshhaze::mesh::{FaceRef, TetMesh};
-use meshhaze::pass::twopass::{self, Silent};
 use meshhaze::scatter::delaunay::{DelaunayError, tetrahedralize};
 use meshhaze::scatter::{self, Arrangement, Interpolation, ScatterOptions};
 use meshhaze::scene::{Scene, SceneSpec};
@@ -472,7 +470,6 @@ fn layered_samples_render_pure_absorption_exactly() {
     let loaded = common::field_on(TetMesh::new(field.nodes, field.tets).unwrap(), |p| {
         linear.value(p)
     });
-    let index = MeshIndex::build(&loaded.mesh);
     let kappa = 3.0;
     let size = 32;
     let spec = SceneSpec {
@@ -487,7 +484,7 @@ fn layered_samples_render_pure_absorption_exactly() {
         ..Default::default()
     };
     let scene = Scene::resolve(spec, &loaded, None).unwrap();
-    let image = twopass::run(&loaded, &index, &scene, None, None, &Silent).image;
+    let image = common::two_pass(&loaded, &scene, None).image;
     let bounds = loaded.mesh.bounds();
     let mut attenuated = 0;
     for y in 0..size {

@@ -5,30 +5,27 @@ mod common;
 
 use common::Lattice;
 use glam::DVec3;
-use meshhaze::accel::MeshIndex;
 use meshhaze::io::FieldMesh;
 use meshhaze::light::Light;
-use meshhaze::pass::twopass::{self, Silent, balance_residual};
 use meshhaze::scene::{Scene, SceneSpec};
 
 /// Renders with both methods; checks finiteness and the energy balance; returns the images.
 fn both(loaded: &FieldMesh, spec: SceneSpec) -> (Vec<f32>, Vec<f32>) {
-    let index = MeshIndex::build(&loaded.mesh);
     let spec = SceneSpec {
         size: spec.size.or(Some([12, 12])),
         rays: spec.rays.or(Some(5_000)),
         ..spec
     };
     let scene = Scene::resolve(spec.clone(), loaded, None).unwrap();
-    let two = twopass::run(loaded, &index, &scene, None, None, &Silent);
+    let two = common::two_pass(loaded, &scene, None);
     let e = two.report.energy;
     for v in [e.emitted, e.absorbed_medium, e.escaped, e.truncated] {
         assert!(v.is_finite() && v >= 0.0, "{e:?}");
     }
-    assert!(balance_residual(&e) < 1e-9, "{e:?}");
+    assert!(e.relative_residual() < 1e-9, "{e:?}");
     let pt_scene = Scene::resolve(
         SceneSpec {
-            method: Some("pathtrace".into()),
+            method: Some(meshhaze::scene::Method::PathTrace),
             spp: Some(2),
             ..spec
         },
@@ -36,7 +33,7 @@ fn both(loaded: &FieldMesh, spec: SceneSpec) -> (Vec<f32>, Vec<f32>) {
         None,
     )
     .unwrap();
-    let pt = twopass::run_pathtrace(loaded, &index, &pt_scene, None, &Silent);
+    let pt = common::path_trace(loaded, &pt_scene, None);
     for (name, image) in [
         ("two-pass", &two.image.pixels),
         ("path tracer", &pt.image.pixels),
@@ -160,7 +157,7 @@ fn delta_phase_functions_pass_light_straight_on() {
                 range: Some([0.0, 1.0]),
                 sigma: Some(2.0),
                 kappa: Some(0.5),
-                phase: Some(phase.into()),
+                phase: Some(phase.parse().unwrap()),
                 ..Default::default()
             },
         );

@@ -3,12 +3,12 @@
 
 mod common;
 
+use std::sync::Arc;
+
 use common::{Lattice, Linear};
 use glam::DVec3;
-use meshhaze::accel::MeshIndex;
 use meshhaze::io::{FieldMesh, read_surfaces};
 use meshhaze::light::Light;
-use meshhaze::pass::twopass::{self, Silent, balance_residual};
 use meshhaze::scene::{Scene, SceneSpec};
 use meshhaze::surface::Surfaces;
 
@@ -70,21 +70,18 @@ fn look_down(spec: SceneSpec) -> SceneSpec {
     }
 }
 
-fn render(
-    loaded: &FieldMesh,
-    surfaces: &Surfaces,
-    spec: SceneSpec,
-) -> (Scene, twopass::TwoPassResult) {
-    let index = MeshIndex::build(&loaded.mesh);
+fn render(loaded: &FieldMesh, surfaces: &Arc<Surfaces>, spec: SceneSpec) -> (Scene, common::Run) {
     let scene = Scene::resolve(look_down(spec), loaded, Some(surfaces.bounds())).unwrap();
-    let result = twopass::run(loaded, &index, &scene, None, Some(surfaces), &Silent);
+    let result = common::two_pass(loaded, &scene, Some(Arc::clone(surfaces)));
     (scene, result)
 }
 
 #[test]
 fn the_unshaded_floor_has_radiance_r_over_pi_e_cos_theta_and_the_haze_shadow_is_exact() {
     let dir = tempfile::tempdir().unwrap();
-    let surfaces = Surfaces::new(read_surfaces(&[floor_obj(dir.path())]).unwrap());
+    let surfaces = Arc::new(Surfaces::new(
+        read_surfaces(&[floor_obj(dir.path())]).unwrap(),
+    ));
     let linear = Linear {
         a: DVec3::new(1.0, 2.0, 0.5),
         b: 0.2,
@@ -160,8 +157,12 @@ fn the_unshaded_floor_has_radiance_r_over_pi_e_cos_theta_and_the_haze_shadow_is_
 #[test]
 fn the_same_floor_from_obj_and_from_gltf_renders_the_same_image() {
     let dir = tempfile::tempdir().unwrap();
-    let obj = Surfaces::new(read_surfaces(&[floor_obj(dir.path())]).unwrap());
-    let gltf = Surfaces::new(read_surfaces(&[floor_gltf(dir.path())]).unwrap());
+    let obj = Arc::new(Surfaces::new(
+        read_surfaces(&[floor_obj(dir.path())]).unwrap(),
+    ));
+    let gltf = Arc::new(Surfaces::new(
+        read_surfaces(&[floor_gltf(dir.path())]).unwrap(),
+    ));
     assert_eq!(gltf.meshes.triangles.len(), 2);
     assert!(
         (gltf.bounds().min - obj.bounds().min).length() < 1e-6,
@@ -221,7 +222,7 @@ fn energy_balances_with_surfaces_and_nothing_passes_through_a_surface_in_the_haz
         }],
         ..Default::default()
     };
-    let surfaces = Surfaces::new(plane);
+    let surfaces = Arc::new(Surfaces::new(plane));
     let loaded = field_mesh(|_| 1.0);
     let (scene, result) = render(
         &loaded,
@@ -230,7 +231,7 @@ fn energy_balances_with_surfaces_and_nothing_passes_through_a_surface_in_the_haz
             range: Some([0.0, 1.0]),
             sigma: Some(1.5),
             kappa: Some(0.5),
-            phase: Some("isotropic".into()),
+            phase: Some("isotropic".parse().unwrap()),
             lights: Some(vec![Light::Lamp {
                 position: [0.5, 0.5, 0.9],
                 intensity: 1.0,
@@ -242,10 +243,10 @@ fn energy_balances_with_surfaces_and_nothing_passes_through_a_surface_in_the_haz
         },
     );
     let e = result.report.energy;
-    assert!(balance_residual(&e) < 1e-9, "{e:?}");
+    assert!(e.relative_residual() < 1e-9, "{e:?}");
     assert!(e.absorbed_surfaces > 0.1 * e.emitted, "{e:?}");
     // No scattering below the plane: the two lower layers of cells hold no power.
-    let illumination = result.illumination.unwrap();
+    let illumination = result.illumination().unwrap();
     let per_layer = 4 * scene.bins.count();
     let below: f64 = illumination.power[..2 * per_layer].iter().sum();
     let above: f64 = illumination.power[2 * per_layer..].iter().sum();
@@ -258,7 +259,7 @@ fn a_white_floor_under_a_uniform_sky_has_the_sky_radiance() {
     let dir = tempfile::tempdir().unwrap();
     let mut meshes = read_surfaces(&[floor_obj(dir.path())]).unwrap();
     meshes.override_reflectance(1.0);
-    let surfaces = Surfaces::new(meshes);
+    let surfaces = Arc::new(Surfaces::new(meshes));
     let loaded = field_mesh(|_| 0.0);
     let (scene, result) = render(
         &loaded,

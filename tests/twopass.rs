@@ -6,11 +6,11 @@ mod common;
 use common::{Lattice, Linear};
 use glam::DVec3;
 use meshhaze::accel::MeshIndex;
+use meshhaze::field::Outside;
 use meshhaze::light::Light;
 use meshhaze::pass::direct::DirectLight;
 use meshhaze::pass::node_shadows::NodeShadows;
 use meshhaze::pass::render::Gather;
-use meshhaze::pass::twopass::{self, Silent, balance_residual};
 use meshhaze::scene::{Scene, SceneSpec};
 
 /// The linear field of the lattice tests, v = x + y / 2 - z / 2 + 0.3.
@@ -40,7 +40,6 @@ fn pure_absorption_of_a_linear_field_is_exact_per_pixel() {
         origin: DVec3::ZERO,
     };
     let loaded = lattice.field(|p| linear.value(p));
-    let index = MeshIndex::build(&loaded.mesh);
     let kappa = 3.0;
     let spec = camera_spec(
         SceneSpec {
@@ -53,7 +52,7 @@ fn pure_absorption_of_a_linear_field_is_exact_per_pixel() {
         40,
     );
     let scene = Scene::resolve(spec, &loaded, None).unwrap();
-    let result = twopass::run(&loaded, &index, &scene, None, None, &Silent);
+    let result = common::two_pass(&loaded, &scene, None);
     assert!(
         result
             .report
@@ -89,13 +88,12 @@ fn pure_absorption_of_a_linear_field_is_exact_per_pixel() {
 fn the_white_furnace_makes_the_medium_vanish() {
     let lattice = Lattice::new(5, 0.2).jitter(0.15, 8);
     let loaded = lattice.field(|p| TILTED.value(p));
-    let index = MeshIndex::build(&loaded.mesh);
     for phase in ["isotropic", "hg:0.7"] {
         let spec = camera_spec(
             SceneSpec {
                 sigma: Some(4.0),
                 kappa: Some(0.0),
-                phase: Some(phase.into()),
+                phase: Some(phase.parse().unwrap()),
                 lights: Some(vec![Light::Sky { radiance: 1.0 }]),
                 optical: Some([3, 3, 3]),
                 rays: Some(300_000),
@@ -105,10 +103,10 @@ fn the_white_furnace_makes_the_medium_vanish() {
         );
         let scene = Scene::resolve(spec, &loaded, None).unwrap();
         assert_eq!(scene.render.background, 1.0, "escaping rays see the sky");
-        let result = twopass::run(&loaded, &index, &scene, None, None, &Silent);
+        let result = common::two_pass(&loaded, &scene, None);
         let energy = result.report.energy;
         assert_eq!(energy.absorbed_medium, 0.0, "kappa = 0 absorbs nothing");
-        assert!(balance_residual(&energy) < 1e-9);
+        assert!(energy.relative_residual() < 1e-9);
         let pixels = &result.image.pixels;
         let mean = pixels.iter().map(|&p| f64::from(p)).sum::<f64>() / pixels.len() as f64;
         let worst = pixels
@@ -127,7 +125,6 @@ fn the_white_furnace_makes_the_medium_vanish() {
 #[test]
 fn a_thin_box_under_a_sun_matches_single_scattering() {
     let loaded = Lattice::new(4, 0.25).jitter(0.15, 2).field(|_| 1.0);
-    let index = MeshIndex::build(&loaded.mesh);
     for rays in [0, 200_000] {
         let spec = SceneSpec {
             optical: Some([1, 1, 8]),
@@ -135,7 +132,7 @@ fn a_thin_box_under_a_sun_matches_single_scattering() {
             ..common::thin_box_spec()
         };
         let scene = Scene::resolve(spec, &loaded, None).unwrap();
-        let result = twopass::run(&loaded, &index, &scene, None, None, &Silent);
+        let result = common::two_pass(&loaded, &scene, None);
         for (y, z, expected) in common::thin_box_expected(&scene.camera, &loaded.mesh.bounds()) {
             let excess = f64::from(result.image.pixels[y]) / expected - 1.0;
             // The closed form takes the ray as level; the rays tilt by up to 0.002 rad, which
@@ -153,13 +150,12 @@ fn a_thin_box_under_a_sun_matches_single_scattering() {
 fn the_error_falls_as_one_over_the_square_root_of_the_photons() {
     let lattice = Lattice::new(4, 0.25).jitter(0.15, 4);
     let loaded = lattice.field(|p| TILTED.value(p));
-    let index = MeshIndex::build(&loaded.mesh);
     let render = |rays: u64, seed: u64| {
         let spec = camera_spec(
             SceneSpec {
                 sigma: Some(2.0),
                 kappa: Some(0.5),
-                phase: Some("hg:0.5".into()),
+                phase: Some("hg:0.5".parse().unwrap()),
                 optical: Some([4, 4, 4]),
                 bins: Some([4, 8]),
                 rays: Some(rays),
@@ -169,9 +165,7 @@ fn the_error_falls_as_one_over_the_square_root_of_the_photons() {
             16,
         );
         let scene = Scene::resolve(spec, &loaded, None).unwrap();
-        twopass::run(&loaded, &index, &scene, None, None, &Silent)
-            .image
-            .pixels
+        common::two_pass(&loaded, &scene, None).image.pixels
     };
     let reference = render(2_560_000, 99);
     let rmse = |image: &[f32]| {
@@ -214,11 +208,11 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
     let lattice = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 6);
     let loaded = lattice.field(|p| (p - DVec3::splat(0.5)).length());
     let index = MeshIndex::build(&loaded.mesh);
-    for above in ["clamp", "cut"] {
+    for above in [Outside::Clamp, Outside::Cut] {
         let spec = camera_spec(
             SceneSpec {
                 range: Some([0.0, 0.3]),
-                above: Some(above.into()),
+                above: Some(above),
                 sigma: Some(3.0),
                 kappa: Some(1.0),
                 rays: Some(20_000),
@@ -228,7 +222,7 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
             20,
         );
         let scene = Scene::resolve(spec, &loaded, None).unwrap();
-        let skipped = twopass::run(&loaded, &index, &scene, None, None, &Silent);
+        let skipped = common::two_pass(&loaded, &scene, None);
         let note = skipped
             .report
             .left_out
@@ -258,7 +252,7 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
                 &full,
                 scene.render_coefficients,
                 Gather {
-                    store: skipped.illumination.as_ref(),
+                    store: skipped.illumination(),
                     direct: Some((&shadows, scene.phase)),
                 },
                 None,
@@ -267,10 +261,10 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
             );
             assert!(
                 (f64::from(pixel) - direct).abs() <= 1e-6 * direct.abs().max(1e-3),
-                "{above}: pixel {i}: {pixel} vs {direct}"
+                "{above:?}: pixel {i}: {pixel} vs {direct}"
             );
         }
-        if above == "cut" {
+        if above == Outside::Cut {
             assert!(
                 note.is_some_and(|n| n.contains("have density 0 everywhere")),
                 "the cut window leaves tets empty"
@@ -297,7 +291,6 @@ fn total_absorption_of_a_wide_slab_matches_adding_doubling() {
     }
     let mesh = meshhaze::mesh::TetMesh::new(lattice_mesh.0, lattice_mesh.1).unwrap();
     let loaded = common::field_on(mesh, |_| 1.0);
-    let index = MeshIndex::build(&loaded.mesh);
     let mut compared = 0;
     for case in table["cases"].as_array().unwrap() {
         let (a, b, g) = (
@@ -315,7 +308,7 @@ fn total_absorption_of_a_wide_slab_matches_adding_doubling() {
             range: Some([0.0, 1.0]),
             sigma: Some(a * b),
             kappa: Some((1.0 - a) * b),
-            phase: Some(format!("hg:{g}")),
+            phase: Some(format!("hg:{g}").parse().unwrap()),
             lights: Some(vec![Light::Sun {
                 direction: [0.0, 0.0, -1.0],
                 irradiance: 1.0,
@@ -327,8 +320,8 @@ fn total_absorption_of_a_wide_slab_matches_adding_doubling() {
             ..Default::default()
         };
         let scene = Scene::resolve(spec, &loaded, None).unwrap();
-        let result = twopass::run(&loaded, &index, &scene, None, None, &Silent);
-        let power = &result.illumination.expect("pass 1 ran").power;
+        let result = common::two_pass(&loaded, &scene, None);
+        let power = &result.illumination().expect("pass 1 ran").power;
         let central: f64 = [5usize, 6]
             .iter()
             .flat_map(|&i| [5usize, 6].map(move |j| power[i + 12 * j]))
@@ -403,7 +396,7 @@ fn both_estimators_of_pass_1_agree_and_the_track_length_has_less_variance() {
     let spec = SceneSpec {
         sigma: Some(3.0),
         kappa: Some(1.0),
-        phase: Some("hg:0.5".into()),
+        phase: Some("hg:0.5".parse().unwrap()),
         lights: Some(vec![
             Light::Sun {
                 direction: [0.3, 0.2, -1.0],
@@ -452,7 +445,7 @@ fn both_estimators_of_pass_1_agree_and_the_track_length_has_less_variance() {
                     estimator,
                     surfaces: Some((&plane, &store)),
                     surface_offset: 1e-9,
-                    ..Energize::for_scene(&medium, &scene)
+                    ..scene.pass1(&medium)
                 };
                 let (deposits, _) = pass.run(&|_| {});
                 let nb = scene.bins.count();

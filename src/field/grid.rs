@@ -93,25 +93,29 @@ impl VoxelGrid {
         })
     }
 
+    /// Where the grid's samples lie, without its values.
+    pub fn lattice(&self) -> Lattice {
+        Lattice {
+            dims: self.dims,
+            origin: self.origin,
+            spacing: self.spacing,
+            sampling: self.sampling,
+        }
+    }
+
     /// Samples along each axis.
     pub fn samples(&self) -> [usize; 3] {
-        sample_dims(self.dims, self.sampling)
+        self.lattice().samples()
     }
 
     /// Position of sample (i, j, k): a lattice point, or a cell centre.
-    pub fn sample_position(&self, [i, j, k]: [usize; 3]) -> DVec3 {
-        let shift = match self.sampling {
-            Sampling::Points => 0.0,
-            Sampling::Cells => 0.5,
-        };
-        self.origin
-            + self.spacing * DVec3::new(i as f64 + shift, j as f64 + shift, k as f64 + shift)
+    pub fn sample_position(&self, ijk: [usize; 3]) -> DVec3 {
+        self.lattice().sample_position(ijk)
     }
 
     /// Index of sample (i, j, k) in [`VoxelGrid::values`].
-    pub fn sample_index(&self, [i, j, k]: [usize; 3]) -> usize {
-        let [nx, ny, _] = self.samples();
-        i + nx * (j + ny * k)
+    pub fn sample_index(&self, ijk: [usize; 3]) -> usize {
+        self.lattice().sample_index(ijk)
     }
 
     pub fn values(&self) -> &[f64] {
@@ -139,6 +143,40 @@ impl VoxelGrid {
 
     pub fn memory_bytes(&self) -> usize {
         self.values.capacity() * 8
+    }
+}
+
+/// A grid's geometry: `dims` lattice points from `origin` with `spacing`, and where its
+/// samples sit on them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Lattice {
+    pub dims: [usize; 3],
+    pub origin: DVec3,
+    pub spacing: DVec3,
+    pub sampling: Sampling,
+}
+
+impl Lattice {
+    /// Samples along each axis: dims for point data, dims - 1 for cell data.
+    pub fn samples(&self) -> [usize; 3] {
+        sample_dims(self.dims, self.sampling)
+    }
+
+    /// Position of sample (i, j, k): origin + spacing (i, j, k), shifted by half a cell for
+    /// cell data.
+    pub fn sample_position(&self, [i, j, k]: [usize; 3]) -> DVec3 {
+        let shift = match self.sampling {
+            Sampling::Points => 0.0,
+            Sampling::Cells => 0.5,
+        };
+        self.origin
+            + self.spacing * DVec3::new(i as f64 + shift, j as f64 + shift, k as f64 + shift)
+    }
+
+    /// Index of sample (i, j, k) in the values, x fastest: i + nx (j + ny k).
+    pub fn sample_index(&self, [i, j, k]: [usize; 3]) -> usize {
+        let [nx, ny, _] = self.samples();
+        i + nx * (j + ny * k)
     }
 }
 

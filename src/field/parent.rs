@@ -44,7 +44,11 @@
 use glam::{DMat3, DVec3};
 
 use crate::mesh::TetMesh;
-use crate::mesh::split::QUADRATIC_TETRA_EDGES;
+pub use crate::mesh::cell::MAX_NODES;
+use crate::mesh::cell::{
+    CellKind, QUADRATIC_HEXAHEDRON_EDGES, QUADRATIC_PYRAMID_EDGES, QUADRATIC_TETRA_EDGES,
+    QUADRATIC_WEDGE_EDGES, VOXEL_AS_HEXAHEDRON,
+};
 
 /// The kinds of parent cell, by their shape functions.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
@@ -58,47 +62,6 @@ pub enum Shape {
     QuadraticPyramid,
 }
 
-/// The mid-edge nodes of VTK's quadratic hexahedron (nodes 8..19) and wedge (6..14), by the
-/// corners of their edges.
-pub const QUADRATIC_HEXAHEDRON_EDGES: [(usize, usize); 12] = [
-    (0, 1),
-    (1, 2),
-    (2, 3),
-    (3, 0),
-    (4, 5),
-    (5, 6),
-    (6, 7),
-    (7, 4),
-    (0, 4),
-    (1, 5),
-    (2, 6),
-    (3, 7),
-];
-pub const QUADRATIC_WEDGE_EDGES: [(usize, usize); 9] = [
-    (0, 1),
-    (1, 2),
-    (2, 0),
-    (3, 4),
-    (4, 5),
-    (5, 3),
-    (0, 3),
-    (1, 4),
-    (2, 5),
-];
-
-/// The mid-edge nodes of VTK's quadratic pyramid (nodes 5..12): the base's ring, then the
-/// edges to the apex.
-pub const QUADRATIC_PYRAMID_EDGES: [(usize, usize); 8] = [
-    (0, 1),
-    (1, 2),
-    (2, 3),
-    (3, 0),
-    (0, 4),
-    (1, 4),
-    (2, 4),
-    (3, 4),
-];
-
 /// The reference corners of a VTK hexahedron, r in {0, 1}^3: the bottom quad, then the top.
 const HEXAHEDRON_CORNERS: [[usize; 3]; 8] = [
     [0, 0, 0],
@@ -111,9 +74,6 @@ const HEXAHEDRON_CORNERS: [[usize; 3]; 8] = [
     [0, 1, 1],
 ];
 
-/// The most nodes a parent cell has.
-pub const MAX_NODES: usize = 20;
-
 /// How far (in reference coordinates) a point may lie outside its cell's reference shape
 /// and still take the cell's function.
 pub const REFERENCE_SLACK: f64 = 0.25;
@@ -123,15 +83,9 @@ const NEWTON_STEPS: usize = 12;
 
 impl Shape {
     pub fn node_count(self) -> usize {
-        match self {
-            Shape::Hexahedron => 8,
-            Shape::Wedge => 6,
-            Shape::Pyramid => 5,
-            Shape::QuadraticTetra => 10,
-            Shape::QuadraticHexahedron => 20,
-            Shape::QuadraticWedge => 15,
-            Shape::QuadraticPyramid => 13,
-        }
+        self.kind()
+            .node_count()
+            .expect("a shape's kind has a node count")
     }
 
     pub fn name(self) -> &'static str {
@@ -149,11 +103,33 @@ impl Shape {
     /// For quadratic shapes, the mid-edge nodes: the first one's local index, and the corners
     /// of each one's edge.
     pub fn mid_edges(self) -> Option<(usize, &'static [(usize, usize)])> {
+        self.kind().mid_edges()
+    }
+
+    /// The cell kind of this shape (a voxel's is the hexahedron's).
+    pub fn kind(self) -> CellKind {
         match self {
-            Shape::QuadraticTetra => Some((4, &QUADRATIC_TETRA_EDGES)),
-            Shape::QuadraticHexahedron => Some((8, &QUADRATIC_HEXAHEDRON_EDGES)),
-            Shape::QuadraticWedge => Some((6, &QUADRATIC_WEDGE_EDGES)),
-            Shape::QuadraticPyramid => Some((5, &QUADRATIC_PYRAMID_EDGES)),
+            Shape::Hexahedron => CellKind::Hexahedron,
+            Shape::Wedge => CellKind::Wedge,
+            Shape::Pyramid => CellKind::Pyramid,
+            Shape::QuadraticTetra => CellKind::QuadraticTetra,
+            Shape::QuadraticHexahedron => CellKind::QuadraticHexahedron,
+            Shape::QuadraticWedge => CellKind::QuadraticWedge,
+            Shape::QuadraticPyramid => CellKind::QuadraticPyramid,
+        }
+    }
+
+    /// The shape whose functions a cell of `kind` carries (None for the tetra, linear by
+    /// itself, and for kinds the split does not take).
+    pub fn of_kind(kind: CellKind) -> Option<Shape> {
+        match kind {
+            CellKind::Hexahedron | CellKind::Voxel => Some(Shape::Hexahedron),
+            CellKind::Wedge => Some(Shape::Wedge),
+            CellKind::Pyramid => Some(Shape::Pyramid),
+            CellKind::QuadraticTetra => Some(Shape::QuadraticTetra),
+            CellKind::QuadraticHexahedron => Some(Shape::QuadraticHexahedron),
+            CellKind::QuadraticWedge => Some(Shape::QuadraticWedge),
+            CellKind::QuadraticPyramid => Some(Shape::QuadraticPyramid),
             _ => None,
         }
     }
@@ -459,6 +435,18 @@ pub struct ParentCell {
 }
 
 impl ParentCell {
+    /// The parent cell of a cell of `kind` with nodes `v` (VTK order; a voxel's put in
+    /// hexahedron order); None for a kind without a function of its own.
+    pub fn of_cell(kind: CellKind, v: [u32; MAX_NODES]) -> Option<ParentCell> {
+        let shape = Shape::of_kind(kind)?;
+        let nodes = if kind == CellKind::Voxel {
+            std::array::from_fn(|k| VOXEL_AS_HEXAHEDRON.get(k).map_or(0, |&i| v[i]))
+        } else {
+            v
+        };
+        Some(ParentCell { shape, nodes })
+    }
+
     pub fn nodes(&self) -> &[u32] {
         &self.nodes[..self.shape.node_count()]
     }

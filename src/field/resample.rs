@@ -111,3 +111,22 @@ pub fn sample_points(
         })
         .collect()
 }
+
+/// The field at `points` (the nodes of another mesh, say), `outside` where no tet holds a
+/// point; with the count of those. `progress(points)` as [`sample_points`] calls it.
+pub fn onto_points(
+    mesh: &TetMesh,
+    field: &NodalField,
+    index: &MeshIndex,
+    points: &[glam::DVec3],
+    outside: f64,
+    progress: &(dyn Fn(u64) + Sync),
+) -> (Vec<f64>, usize) {
+    let mut values = sample_points(mesh, field, index, points, progress);
+    let mut missing = 0;
+    for v in values.iter_mut().filter(|v| v.is_nan()) {
+        *v = outside;
+        missing += 1;
+    }
+    (values, missing)
+}

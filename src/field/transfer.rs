@@ -20,8 +20,9 @@ pub enum Scale {
     Log,
 }
 
-/// What values above the window become.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// What values above the window become; in scene files "clamp" or "cut".
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Outside {
     /// Above hi: rho = 1.
     Clamp,

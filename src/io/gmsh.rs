@@ -20,11 +20,11 @@ use std::path::Path;
 
 use glam::DVec3;
 
+use super::cells::collect_tets;
 use super::scanner::Scanner;
-use super::vtk_legacy::collect_tets;
 use super::{Association, DataArray, MeshData, read_file};
 use crate::error::{Error, Place, Result};
-use crate::mesh::split;
+use crate::mesh::cell::CellKind;
 
 /// For a Gmsh element type: its number of nodes and the VTK cell type it corresponds to.
 fn element_kind(gmsh_type: i64) -> Option<(usize, u8)> {
@@ -448,11 +448,14 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
     // Gmsh numbers the mid-edge nodes of quadratic cells its own way: put them in VTK's
     // order (a 10-node tet's last two are swapped).
     for (c, &cell_type) in elements.types.iter().enumerate() {
-        let order: &[usize] = match u8::try_from(cell_type) {
-            Ok(split::QUADRATIC_TETRA) => &GMSH_TETRA10_AS_VTK,
-            Ok(split::QUADRATIC_HEXAHEDRON) => &GMSH_HEXAHEDRON20_AS_VTK,
-            Ok(split::QUADRATIC_WEDGE) => &GMSH_WEDGE15_AS_VTK,
-            Ok(split::QUADRATIC_PYRAMID) => &GMSH_PYRAMID13_AS_VTK,
+        let Ok(code) = u8::try_from(cell_type) else {
+            continue;
+        };
+        let order: &[usize] = match CellKind::from_vtk(code) {
+            CellKind::QuadraticTetra => &GMSH_TETRA10_AS_VTK,
+            CellKind::QuadraticHexahedron => &GMSH_HEXAHEDRON20_AS_VTK,
+            CellKind::QuadraticWedge => &GMSH_WEDGE15_AS_VTK,
+            CellKind::QuadraticPyramid => &GMSH_PYRAMID13_AS_VTK,
             _ => continue,
         };
         let first = elements.offsets[c] as usize;

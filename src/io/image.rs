@@ -7,7 +7,7 @@ use exr::prelude::{Encoding, Image as ExrImage, LineOrder, SpecificChannels, Vec
 
 use super::write_atomically;
 use crate::error::{Error, Result};
-use crate::pass::render::Image;
+use crate::image::Image;
 
 /// How radiance maps to display values in a PNG.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -49,6 +49,25 @@ pub fn srgb(linear: f64) -> f64 {
 }
 
 /// Writes the image by the file's extension; returns the EV used (PNG) or None (EXR).
+/// Writes 8-bit sRGB pixels (r, g, b row by row from the top left) as a PNG marked sRGB,
+/// atomically.
+pub fn write_png(path: &Path, rgb: &[u8], width: usize, height: usize) -> Result<()> {
+    let mut encoded = Vec::new();
+    {
+        let mut encoder = png::Encoder::new(&mut encoded, width as u32, height as u32);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+        let mut writer = encoder
+            .write_header()
+            .map_err(|e| Error::io(path, std::io::Error::other(e)))?;
+        writer
+            .write_image_data(rgb)
+            .map_err(|e| Error::io(path, std::io::Error::other(e)))?;
+    }
+    write_atomically(path, |out| out.write_all(&encoded))
+}
+
 pub fn write_image(path: &Path, image: &Image, exposure: Exposure) -> Result<Option<f64>> {
     let extension = path
         .extension()
@@ -66,21 +85,7 @@ pub fn write_image(path: &Path, image: &Image, exposure: Exposure) -> Result<Opt
                 let byte = (srgb(f64::from(v) * scale) * 255.0).round() as u8;
                 rgb.extend_from_slice(&[byte; 3]);
             }
-            let mut encoded = Vec::new();
-            {
-                let mut encoder =
-                    png::Encoder::new(&mut encoded, image.width as u32, image.height as u32);
-                encoder.set_color(png::ColorType::Rgb);
-                encoder.set_depth(png::BitDepth::Eight);
-                encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-                let mut writer = encoder
-                    .write_header()
-                    .map_err(|e| Error::io(path, std::io::Error::other(e)))?;
-                writer
-                    .write_image_data(&rgb)
-                    .map_err(|e| Error::io(path, std::io::Error::other(e)))?;
-            }
-            write_atomically(path, |out| out.write_all(&encoded))?;
+            write_png(path, &rgb, image.width, image.height)?;
             Ok(Some(ev))
         }
         Some("exr") => {

@@ -3,10 +3,12 @@
 //! Nodes without volume cells (a table of samples, POLYDATA, a `.node` file alone, a mesh of
 //! vertex cells) are scattered samples: the mesh is built from them by [`crate::scatter`].
 
+mod cells;
 pub mod collection;
 pub mod gltf;
 pub mod gmsh;
 pub mod image;
+mod load_report;
 pub mod nrrd;
 pub mod obj;
 pub mod samples;
@@ -33,6 +35,7 @@ use crate::mesh::TetMesh;
 use crate::mesh::renumber::Renumbering;
 use crate::scatter::{self, ScatterOptions, ScatterReport};
 pub use collection::TimeChoice;
+pub use load_report::{DefaultArray, FieldOrigin, LoadReport, TimeStep, parent_note};
 
 /// Which data an array is attached to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -906,4 +909,80 @@ pub fn write_atomically(
         let _ = std::fs::remove_file(&temp);
     }
     result.map_err(|e| Error::io(path, e))
+}
+
+/// The lower-case extension of a path, if any.
+fn extension_of(path: &Path) -> Option<String> {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+}
+
+/// Checks an output path before any work is done: its extension is one of `extensions`
+/// (any, if empty), and the folder it goes into exists. `what` names the output in the
+/// error ("the image", "the report").
+pub fn check_output(path: &Path, extensions: &[&str], what: &str) -> Result<()> {
+    if !extensions.is_empty()
+        && !extension_of(path).is_some_and(|e| extensions.contains(&e.as_str()))
+    {
+        return Err(Error::Usage(format!(
+            "{}: {what} is written as {}",
+            path.display(),
+            extensions
+                .iter()
+                .map(|e| format!(".{e}"))
+                .collect::<Vec<_>>()
+                .join(" or ")
+        )));
+    }
+    if path.is_dir() {
+        return Err(Error::Usage(format!(
+            "{}: {what} names a folder, not a file",
+            path.display()
+        )));
+    }
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        return Err(Error::io(
+            path,
+            std::io::Error::new(
+                std::io::ErrorKind::NotFound,
+                format!("no folder {} to write {what} into", dir.display()),
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Writes tets and point arrays as `.vtu` (VTK XML) or legacy `.vtk`, by the extension.
+pub fn write_mesh(
+    path: &Path,
+    nodes: &[DVec3],
+    tets: &[[u32; 4]],
+    arrays: &[(&str, &[f64])],
+) -> Result<()> {
+    match extension_of(path).as_deref() {
+        Some("vtu") => vtu::write(path, nodes, tets, arrays),
+        Some("vtk") => vtk_legacy::write(path, nodes, tets, arrays),
+        _ => Err(Error::Usage(format!(
+            "{}: write .vtu (VTK XML) or .vtk (legacy VTK)",
+            path.display()
+        ))),
+    }
+}
+
+/// Writes a grid as `.vti` (VTK ImageData, the values) or `.vol` (Mitsuba 3's grid, the
+/// density through `transfer`), by the extension.
+pub fn write_grid(path: &Path, grid: &VoxelGrid, transfer: &crate::field::Transfer) -> Result<()> {
+    match extension_of(path).as_deref() {
+        Some("vti") => vti::write(path, grid),
+        Some("vol") => vol::write(path, grid, transfer),
+        _ => Err(Error::Usage(format!(
+            "{}: write .vti (VTK ImageData, the values) or .vol (Mitsuba 3, the density)",
+            path.display()
+        ))),
+    }
 }

@@ -19,11 +19,10 @@ use glam::DVec3;
 use super::scanner::Scanner;
 use super::{Association, DataArray, MeshData, read_file};
 use crate::error::Result;
+use crate::field::ParentCell;
 use crate::field::parent::{MAX_NODES, NO_PARENT};
+use crate::mesh::cell::{CellKind, QUADRATIC_TETRA_EDGES};
 use crate::mesh::split;
-
-/// VTK's tetra.
-const TETRA: u8 = 10;
 
 /// The `.node` and `.ele` paths for a path naming either (or their common stem).
 pub fn paths(path: &Path) -> (PathBuf, PathBuf) {
@@ -214,19 +213,20 @@ pub fn parse(node_path: &Path, node_bytes: &[u8], ele: Option<(&Path, &[u8])>) -
         } else {
             let cell = in_vtk_order(cell, &nodes)
                 .map_err(|problem| s.error_at(at, format!("tetrahedron {index}: {problem}")))?;
-            split::split(split::QUADRATIC_TETRA, &cell, 0, &mut data.tets);
+            split::split(CellKind::QuadraticTetra, &cell, 0, &mut data.tets);
             data.tet_parents
                 .resize(data.tets.len(), data.parents.len() as u32);
             data.parents
-                .push(split::parent_cell(split::QUADRATIC_TETRA, cell));
+                .extend(ParentCell::of_cell(CellKind::QuadraticTetra, cell));
         }
         data.tet_cells.resize(data.tets.len(), i as u32);
     }
     let cell_type = if per_tet == 4 {
-        TETRA
+        CellKind::Tetra
     } else {
-        split::QUADRATIC_TETRA
-    };
+        CellKind::QuadraticTetra
+    }
+    .vtk_code();
     data.cell_counts.insert(cell_type, n_tets);
     if per_tet == 10 {
         data.split_cells.insert(cell_type, n_tets);
@@ -251,11 +251,11 @@ fn in_vtk_order(cell: [u32; 10], nodes: &[DVec3]) -> std::result::Result<[u32; M
         let off = |&(i, j): &(usize, usize)| p.distance(0.5 * (at(i) + at(j)));
         let edge = (0..6)
             .min_by(|&a, &b| {
-                let edges = &split::QUADRATIC_TETRA_EDGES;
+                let edges = &QUADRATIC_TETRA_EDGES;
                 off(&edges[a]).total_cmp(&off(&edges[b]))
             })
             .filter(|&e| {
-                let (i, j) = split::QUADRATIC_TETRA_EDGES[e];
+                let (i, j) = QUADRATIC_TETRA_EDGES[e];
                 let rounding = 1e-9 * p.abs().max_element();
                 off(&(i, j)) <= 1e-3 * at(i).distance(at(j)) + rounding
             })

@@ -12,10 +12,11 @@ use std::path::Path;
 
 use glam::DVec3;
 
-use super::vtk_legacy::collect_tets;
+use super::cells::collect_tets;
 use super::vtk_xml::{Section, parse_document};
 use super::{Association, DataArray, MeshData, read_file};
 use crate::error::{Error, Place, Result};
+use crate::mesh::cell::CellKind;
 use crate::mesh::split;
 
 pub fn read(path: &Path) -> Result<MeshData> {
@@ -167,7 +168,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
                 ),
             ));
         }
-        let faces = if cell_types.contains(&(split::POLYHEDRON as u64)) {
+        let faces = if cell_types.contains(&u64::from(CellKind::Polyhedron.vtk_code())) {
             let shape = (n_points, n_cells, base);
             let faces = if has("faces") {
                 let (streams, at, width) = integers("faces", None)?;
@@ -214,7 +215,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
             // A polyhedron's connectivity becomes its face stream, as in legacy files.
             match faces
                 .as_ref()
-                .filter(|_| cell_types[c] == split::POLYHEDRON as u64)
+                .filter(|_| cell_types[c] == u64::from(CellKind::Polyhedron.vtk_code()))
             {
                 Some(faces) => {
                     let (stream, place) = faces.stream(c).ok_or_else(|| {

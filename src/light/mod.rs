@@ -16,6 +16,10 @@ use std::f64::consts::PI;
 use glam::DVec3;
 use rand::Rng;
 
+use crate::optics::directions::{
+    direction_around, orthonormal_basis, sample_cosine, sample_sphere,
+};
+
 /// A sphere that contains everything lit: the field (and, later, the surfaces).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SceneSphere {
@@ -62,24 +66,6 @@ pub fn sky_radiance(lights: &[Light]) -> f64 {
             }
         })
         .sum()
-}
-
-/// Builds an orthonormal basis (t, b) perpendicular to unit n (Duff et al. 2017).
-pub fn orthonormal_basis(n: DVec3) -> (DVec3, DVec3) {
-    let sign = 1f64.copysign(n.z);
-    let a = -1.0 / (sign + n.z);
-    let b = n.x * n.y * a;
-    (
-        DVec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x),
-        DVec3::new(b, sign + n.y * n.y * a, -n.y),
-    )
-}
-
-/// The unit direction with cosine mu to axis n and azimuth phi around it.
-pub fn direction_around(n: DVec3, mu: f64, phi: f64) -> DVec3 {
-    let (t, b) = orthonormal_basis(n);
-    let r = (1.0 - mu * mu).max(0.0).sqrt();
-    (t * (r * phi.cos()) + b * (r * phi.sin()) + n * mu).normalize()
 }
 
 impl Light {
@@ -144,11 +130,7 @@ impl Light {
             Light::Lamp { position, spot, .. } => {
                 let origin = DVec3::from(position);
                 let direction = match spot {
-                    None => direction_around(
-                        DVec3::Z,
-                        2.0 * rng.random::<f64>() - 1.0,
-                        2.0 * PI * rng.random::<f64>(),
-                    ),
+                    None => sample_sphere(rng),
                     Some(spot) => {
                         // pdf of mu proportional to mu^n on [cos c, 1]: invert the CDF.
                         let n1 = spot.exponent + 1.0;
@@ -165,18 +147,10 @@ impl Light {
                 (origin, direction)
             }
             Light::Sky { .. } => {
-                let outward = direction_around(
-                    DVec3::Z,
-                    2.0 * rng.random::<f64>() - 1.0,
-                    2.0 * PI * rng.random::<f64>(),
-                );
+                let outward = sample_sphere(rng);
                 let origin = sphere.center + outward * sphere.radius;
                 // Cosine-weighted about the inward normal.
-                let mu = rng.random::<f64>().sqrt();
-                (
-                    origin,
-                    direction_around(-outward, mu, 2.0 * PI * rng.random::<f64>()),
-                )
+                (origin, sample_cosine(-outward, rng))
             }
         }
     }

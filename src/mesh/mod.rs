@@ -11,6 +11,7 @@
 //!   them with zero length), are counted, and are excluded from point location.
 
 mod adjacency;
+pub mod cell;
 mod quality;
 pub mod renumber;
 pub mod split;

@@ -26,43 +26,14 @@
 //!   straight.
 //!
 //! The split serves the walk and the point location. The value inside each tet is that of
-//! the cell it came from ([`parent_cell`], [`crate::field::parent`]), not linear per tet, so
+//! the cell it came from ([`crate::field::ParentCell::of_cell`]), not linear per tet, so
 //! a quadratic cell needs no more tets than its corners make, and its faces meet a
 //! neighbour's, linear or quadratic, corner to corner.
 
 use glam::DVec3;
 
-use crate::field::parent::MAX_NODES;
-use crate::field::{ParentCell, Shape};
+use super::cell::{CellKind, VOXEL_AS_HEXAHEDRON};
 use crate::geometry::orient2d;
-
-/// VTK cell types this module splits.
-pub const HEXAHEDRON: u8 = 12;
-pub const VOXEL: u8 = 11;
-pub const WEDGE: u8 = 13;
-pub const PYRAMID: u8 = 14;
-pub const QUADRATIC_TETRA: u8 = 24;
-pub const QUADRATIC_HEXAHEDRON: u8 = 25;
-pub const QUADRATIC_WEDGE: u8 = 26;
-pub const QUADRATIC_PYRAMID: u8 = 27;
-pub const POLYHEDRON: u8 = 42;
-
-/// A voxel's nodes (x fastest, then y, then z) in hexahedron order (cyclic around each face).
-const VOXEL_AS_HEXAHEDRON: [usize; 8] = [0, 1, 3, 2, 4, 5, 7, 6];
-
-/// The number of nodes of a splittable VTK cell type.
-pub fn node_count(cell_type: u8) -> Option<usize> {
-    match cell_type {
-        HEXAHEDRON | VOXEL => Some(8),
-        WEDGE => Some(6),
-        PYRAMID => Some(5),
-        QUADRATIC_TETRA => Some(10),
-        QUADRATIC_HEXAHEDRON => Some(20),
-        QUADRATIC_WEDGE => Some(15),
-        QUADRATIC_PYRAMID => Some(13),
-        _ => None,
-    }
-}
 
 /// The two triangles of quad (a, b, c, d) (in cyclic order), cut through its smallest
 /// vertex.
@@ -80,29 +51,16 @@ fn pyramid(base: [u32; 4], apex: u32) -> [[u32; 4]; 2] {
     quad(base).map(|[a, b, c]| [a, b, c, apex])
 }
 
-/// The number of tets [`split`] makes of a cell of a splittable type.
-pub fn tets_per_cell(cell_type: u8) -> usize {
-    match cell_type {
-        PYRAMID | QUADRATIC_PYRAMID => 2,
-        WEDGE | QUADRATIC_WEDGE => 3,
-        QUADRATIC_TETRA => 1,
-        HEXAHEDRON | VOXEL | QUADRATIC_HEXAHEDRON => 12,
-        _ => unreachable!("only splittable types are split"),
-    }
-}
-
-/// The mid-edge node of each edge of a VTK quadratic tetra, by its local index: nodes 4..9
-/// sit on edges (0,1), (1,2), (0,2), (0,3), (1,3), (2,3).
-pub const QUADRATIC_TETRA_EDGES: [(usize, usize); 6] =
-    [(0, 1), (1, 2), (0, 2), (0, 3), (1, 3), (2, 3)];
-
-/// The tets of a cell of `cell_type` with nodes `v` (VTK order); `centre` is the index of the
-/// node added at a hexahedron's centroid. Orientation is left to the mesh.
-pub fn split(cell_type: u8, v: &[u32], centre: u32, out: &mut Vec<[u32; 4]>) {
-    match cell_type {
-        QUADRATIC_TETRA => out.push([v[0], v[1], v[2], v[3]]),
-        PYRAMID | QUADRATIC_PYRAMID => out.extend(pyramid([v[0], v[1], v[2], v[3]], v[4])),
-        WEDGE | QUADRATIC_WEDGE => {
+/// The tets of a cell of `kind` with nodes `v` (VTK order), [`CellKind::tets_per_split`] of
+/// them; `centre` is the index of the node added at a hexahedron's centroid. Orientation is
+/// left to the mesh. A kind the split does not take ([`CellKind::is_split`]) adds nothing.
+pub fn split(kind: CellKind, v: &[u32], centre: u32, out: &mut Vec<[u32; 4]>) {
+    match kind {
+        CellKind::QuadraticTetra => out.push([v[0], v[1], v[2], v[3]]),
+        CellKind::Pyramid | CellKind::QuadraticPyramid => {
+            out.extend(pyramid([v[0], v[1], v[2], v[3]], v[4]))
+        }
+        CellKind::Wedge | CellKind::QuadraticWedge => {
             let k = (0..6).min_by_key(|&i| v[i]).expect("six nodes");
             // Relabel so that the smallest vertex is a0: rotate, and swap the two
             // triangles if it is on the top one.
@@ -113,8 +71,8 @@ pub fn split(cell_type: u8, v: &[u32], centre: u32, out: &mut Vec<[u32; 4]>) {
             out.push([a[0], b[0], b[1], b[2]]);
             out.extend(pyramid([a[1], a[2], b[2], b[1]], a[0]));
         }
-        HEXAHEDRON | VOXEL | QUADRATIC_HEXAHEDRON => {
-            let h: [u32; 8] = if cell_type == VOXEL {
+        CellKind::Hexahedron | CellKind::Voxel | CellKind::QuadraticHexahedron => {
+            let h: [u32; 8] = if kind == CellKind::Voxel {
                 VOXEL_AS_HEXAHEDRON.map(|k| v[k])
             } else {
                 std::array::from_fn(|k| v[k])
@@ -130,7 +88,10 @@ pub fn split(cell_type: u8, v: &[u32], centre: u32, out: &mut Vec<[u32; 4]>) {
                 out.extend(pyramid(face.map(|i| h[i]), centre));
             }
         }
-        _ => unreachable!("only splittable types are split"),
+        CellKind::Tetra
+        | CellKind::Polyhedron
+        | CellKind::LowerDimensional(_)
+        | CellKind::Unsupported(_) => {}
     }
 }
 
@@ -264,25 +225,4 @@ pub fn split_polyhedron(
             }
         }
     }
-}
-
-/// The parent cell of a splittable cell of `cell_type` with nodes `v` (VTK order; a voxel's
-/// put in hexahedron order).
-pub fn parent_cell(cell_type: u8, v: [u32; MAX_NODES]) -> ParentCell {
-    let shape = match cell_type {
-        HEXAHEDRON | VOXEL => Shape::Hexahedron,
-        WEDGE => Shape::Wedge,
-        PYRAMID => Shape::Pyramid,
-        QUADRATIC_TETRA => Shape::QuadraticTetra,
-        QUADRATIC_HEXAHEDRON => Shape::QuadraticHexahedron,
-        QUADRATIC_WEDGE => Shape::QuadraticWedge,
-        QUADRATIC_PYRAMID => Shape::QuadraticPyramid,
-        _ => unreachable!("only splittable types have parents"),
-    };
-    let nodes = if cell_type == VOXEL {
-        std::array::from_fn(|k| VOXEL_AS_HEXAHEDRON.get(k).map_or(0, |&i| v[i]))
-    } else {
-        v
-    };
-    ParentCell { shape, nodes }
 }

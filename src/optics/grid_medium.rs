@@ -21,12 +21,13 @@ use crate::accel::grid_walk::{AxisPlanes, RectilinearGrid};
 use crate::accel::{Ray, Segment};
 use crate::error::{Error, Result};
 use crate::field::Transfer;
-use crate::field::grid::VoxelGrid;
+use crate::field::grid::{Lattice, VoxelGrid};
 use crate::geometry::Bounds;
 use crate::hash::Fnv1a;
 
-/// How values are read between samples.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+/// How values are read between samples; in scene files "nearest" or "trilinear".
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum GridInterpolation {
     Nearest,
     Trilinear,
@@ -45,8 +46,8 @@ impl std::str::FromStr for GridInterpolation {
     }
 }
 
-pub struct GridMedium<'a> {
-    grid: &'a VoxelGrid,
+pub struct GridMedium {
+    grid: Lattice,
     interpolation: GridInterpolation,
     cells: RectilinearGrid,
     /// Per axis and cell: the samples at its two ends (equal for nearest and for border
@@ -63,13 +64,13 @@ pub struct GridMedium<'a> {
     fingerprint: u64,
 }
 
-impl<'a> GridMedium<'a> {
+impl GridMedium {
     /// Refuses a grid with fewer than two lattice points along an axis (it has no volume).
     pub fn new(
-        grid: &'a VoxelGrid,
+        grid: &VoxelGrid,
         interpolation: GridInterpolation,
         transfer: Transfer,
-    ) -> Result<GridMedium<'a>> {
+    ) -> Result<GridMedium> {
         if grid.dims.iter().any(|&n| n < 2) {
             return Err(Error::InvalidMesh(format!(
                 "grid dimensions {:?}: a grid to render needs two points per axis",
@@ -146,7 +147,7 @@ impl<'a> GridMedium<'a> {
             .as_bytes(),
         );
         Ok(GridMedium {
-            grid,
+            grid: grid.lattice(),
             interpolation,
             cells: RectilinearGrid { axes: [x, y, z] },
             ends: ends.try_into().expect("three axes"),
@@ -199,7 +200,7 @@ impl<'a> GridMedium<'a> {
     }
 }
 
-impl Medium for GridMedium<'_> {
+impl Medium for GridMedium {
     fn bounds(&self) -> Bounds {
         self.cells.bounds()
     }

@@ -4,6 +4,7 @@
 
 pub mod bins;
 pub mod depth;
+pub mod directions;
 pub mod grid_medium;
 pub mod medium;
 pub mod phase;

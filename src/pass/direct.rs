@@ -7,7 +7,7 @@
 use glam::DVec3;
 
 use super::flight::transmittance;
-use super::render::T_CUTOFF;
+use super::limits::T_CUTOFF;
 use crate::accel::Ray;
 use crate::light::Light;
 use crate::optics::medium::Medium;

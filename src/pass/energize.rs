@@ -28,21 +28,22 @@
 use std::time::Instant;
 
 use glam::DVec3;
-use rand::rngs::StdRng;
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rayon::prelude::*;
 
 use super::flight::{collide_in, sample_collision_along};
+use super::limits::MAX_SCATTERINGS;
 use super::optical_grid::OpticalGrid;
+use super::streams::stream_rng;
 use super::tally::{Estimator, FlightTrack, Tally};
 use crate::accel::Ray;
 use crate::hilbert::hilbert_order_serial;
-use crate::light::{Light, SceneSphere, direction_around};
+use crate::light::{Light, SceneSphere};
 use crate::optics::bins::DirectionBins;
 use crate::optics::depth::interception;
+use crate::optics::directions::{direction_around, sample_cosine};
 use crate::optics::medium::{Coefficients, Medium};
 use crate::optics::phase::Phase;
-use crate::scene::Scene;
 use crate::surface::Surfaces;
 use crate::surface::store::SurfaceStore;
 
@@ -55,10 +56,6 @@ fn chunk_size(photons: u64) -> u64 {
     (photons / 32).clamp(2048, 16_384)
 }
 
-/// Scatterings after which a path is cut (counted as `truncated`): bounds the time of
-/// albedo-1 media of huge optical thickness.
-pub const MAX_SCATTERINGS: u32 = 100_000;
-
 /// Where the emitted power went (W). emitted = absorbed_medium + absorbed_surfaces + escaped
 /// + truncated, to rounding.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
@@ -68,6 +65,19 @@ pub struct EnergyBalance {
     pub absorbed_surfaces: f64,
     pub escaped: f64,
     pub truncated: f64,
+}
+
+impl EnergyBalance {
+    /// |emitted - (absorbed_medium + absorbed_surfaces + escaped + truncated)| / emitted,
+    /// 0 where nothing was emitted.
+    pub fn relative_residual(&self) -> f64 {
+        let out = self.absorbed_medium + self.absorbed_surfaces + self.escaped + self.truncated;
+        if self.emitted > 0.0 {
+            (self.emitted - out).abs() / self.emitted
+        } else {
+            0.0
+        }
+    }
 }
 
 #[derive(Debug, Clone, Default, serde::Serialize)]
@@ -117,34 +127,7 @@ struct ChunkResult {
     path_length: f64,
 }
 
-/// A random stream for (seed, stream index), decorrelated by SplitMix64 finalisation.
-pub fn stream_rng(seed: u64, stream: u64) -> StdRng {
-    let mut z = seed ^ stream.wrapping_mul(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    StdRng::seed_from_u64(z ^ (z >> 31))
-}
-
 impl<'a> Energize<'a> {
-    /// Pass 1 of `scene` through `medium` as the scene sets it: its photons, seed and
-    /// estimator, its lights aimed at the scene's sphere, no surfaces.
-    pub fn for_scene(medium: &'a dyn Medium, scene: &'a Scene) -> Energize<'a> {
-        Energize {
-            medium,
-            coefficients: scene.coefficients,
-            phase: scene.phase,
-            lights: &scene.lights,
-            sphere: scene.sphere,
-            grid: scene.grid,
-            bins: scene.bins,
-            photons: scene.rays,
-            seed: scene.seed,
-            estimator: scene.estimator,
-            surfaces: None,
-            surface_offset: scene.surface_offset(),
-        }
-    }
-
     /// Runs pass 1: the deposits and the statistics.
     pub fn run(&self, progress: &(dyn Fn(u64) + Sync)) -> (Deposits, EnergizeStats) {
         let start = Instant::now();
@@ -369,12 +352,7 @@ impl<'a> Energize<'a> {
                             break;
                         }
                         bounced = true;
-                        let mu = rng.random::<f64>().sqrt(); // cosine-weighted about the normal
-                        direction = direction_around(
-                            normal,
-                            mu,
-                            2.0 * std::f64::consts::PI * rng.random::<f64>(),
-                        );
+                        direction = sample_cosine(normal, &mut rng);
                         origin = ray.at(hit.t) + normal * self.surface_offset;
                         hint = None;
                         continue;

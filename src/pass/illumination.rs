@@ -19,12 +19,15 @@ pub struct Illumination {
     pub sigma_s_volume: Vec<f64>,
     /// Ls[j * bins + n] (W / (m^2 sr)).
     radiance: Vec<f32>,
-    /// The optical depths from the nodes to the suns and lamps that pass 2 used (saved with
-    /// the illumination: they depend only on what its header fixes).
+}
+
+/// An illumination file's contents: the optical voxels' store, and what pass 2 took from
+/// the same pass 1 and saves beside it because it depends only on what the header fixes: the
+/// optical depths from the nodes to the suns and lamps, and the power pass 1 left on the
+/// surfaces per store cell and side ([`crate::surface::store::SurfaceStore::power`]).
+pub struct SavedIllumination {
+    pub illumination: Illumination,
     pub shadows: Option<NodeShadows>,
-    /// The power pass 1 left on the surfaces, per store cell and side
-    /// ([`crate::surface::store::SurfaceStore::into_power`]), kept with the illumination for
-    /// the same reason.
     pub surface_power: Option<Vec<f64>>,
 }
 
@@ -72,8 +75,6 @@ impl Illumination {
             power,
             sigma_s_volume,
             radiance,
-            shadows: None,
-            surface_power: None,
         }
     }
 
@@ -260,7 +261,13 @@ impl Illumination {
     /// f64, the node shadows (u32 count of lights, then per light a u64 count and the optical
     /// depths as f32), the surfaces' store (u64 count, 0 without surfaces, then the power per
     /// cell and side as f64), and an FNV-1a checksum of all that precedes it; atomically.
-    pub fn save(&self, path: &std::path::Path, header: &IlluminationHeader) -> crate::Result<()> {
+    pub fn save(
+        &self,
+        path: &std::path::Path,
+        header: &IlluminationHeader,
+        shadows: Option<&NodeShadows>,
+        surface_power: &[f64],
+    ) -> crate::Result<()> {
         let json = serde_json::to_vec(header).expect("headers serialise");
         let mut bytes = Vec::with_capacity(
             32 + json.len() + 8 * (self.power.len() + self.sigma_s_volume.len()),
@@ -272,8 +279,7 @@ impl Illumination {
         for v in self.power.iter().chain(&self.sigma_s_volume) {
             bytes.extend_from_slice(&v.to_le_bytes());
         }
-        let depths: Vec<&[f32]> = self
-            .shadows
+        let depths: Vec<&[f32]> = shadows
             .iter()
             .flat_map(|s| s.optical_depths().map(|(_, d)| d))
             .collect();
@@ -284,7 +290,6 @@ impl Illumination {
                 bytes.extend_from_slice(&v.to_le_bytes());
             }
         }
-        let surface_power = self.surface_power.as_deref().unwrap_or_default();
         bytes.extend_from_slice(&(surface_power.len() as u64).to_le_bytes());
         for v in surface_power {
             bytes.extend_from_slice(&v.to_le_bytes());
@@ -300,7 +305,7 @@ impl Illumination {
         path: &std::path::Path,
         expected: &IlluminationHeader,
         phase: &crate::optics::phase::Phase,
-    ) -> crate::Result<Illumination> {
+    ) -> crate::Result<SavedIllumination> {
         use crate::error::{Error, Place};
         let bytes = crate::io::read_file(path)?;
         let bad = |at: usize, message: String| Error::parse(path, Place::Byte(at), message);
@@ -381,11 +386,17 @@ impl Illumination {
         let surface_power = read_surface_power(&body[surfaces_at..], expected_surface_values)
             .map_err(|(at, m)| bad(surfaces_at + at, m))?;
         let matrix = header.bins.phase_matrix(phase, 3);
-        let mut illumination =
-            Illumination::new(header.grid, header.bins, power, sigma_s_volume, &matrix);
-        illumination.shadows = shadows;
-        illumination.surface_power = surface_power;
-        Ok(illumination)
+        Ok(SavedIllumination {
+            illumination: Illumination::new(
+                header.grid,
+                header.bins,
+                power,
+                sigma_s_volume,
+                &matrix,
+            ),
+            shadows,
+            surface_power,
+        })
     }
 }
 
@@ -575,11 +586,7 @@ mod tests {
         let bins = DirectionBins::ONE;
         let phase = Phase::lobe(Lobe::Isotropic);
         let matrix = bins.phase_matrix(&phase, 3);
-        let illumination = |surface_power: Option<Vec<f64>>| {
-            let mut i = Illumination::new(grid, bins, vec![1.5; 8], vec![0.25; 8], &matrix);
-            i.surface_power = surface_power;
-            i
-        };
+        let illumination = Illumination::new(grid, bins, vec![1.5; 8], vec![0.25; 8], &matrix);
         let header = |surfaces: &str, surface_cells: u64| IlluminationHeader {
             meshhaze_version: "test".into(),
             medium: "0123456789abcdef".into(),
@@ -598,9 +605,7 @@ mod tests {
         let store = vec![0.0, 1.0 / 3.0, 2.5e-300, 7.0, 0.125, 1e12];
         let path = dir.path().join("floor.illum");
         let with_floor = header("feedfacecafebeef", 3);
-        illumination(Some(store.clone()))
-            .save(&path, &with_floor)
-            .unwrap();
+        illumination.save(&path, &with_floor, None, &store).unwrap();
         let back = Illumination::load(&path, &with_floor, &phase).unwrap();
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         assert_eq!(bits(back.surface_power.as_deref().unwrap()), bits(&store));
@@ -644,7 +649,7 @@ mod tests {
         // The same without surfaces as version 2 wrote it: a header without the surfaces'
         // entries, and no store count before the checksum.
         let without = header("", 0);
-        illumination(None).save(&path, &without).unwrap();
+        illumination.save(&path, &without, None, &[]).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         let header_len = u32::from_le_bytes(bytes[20..24].try_into().unwrap()) as usize;
         let mut json: serde_json::Value =
@@ -659,7 +664,10 @@ mod tests {
         version_2.extend_from_slice(&bytes[24 + header_len..bytes.len() - 16]);
         std::fs::write(&path, reseal(version_2)).unwrap();
         let back = Illumination::load(&path, &without, &phase).unwrap();
-        assert_eq!((back.power, back.surface_power), (vec![1.5; 8], None));
+        assert_eq!(
+            (back.illumination.power, back.surface_power),
+            (vec![1.5; 8], None)
+        );
 
         // A store count that the header's cells do not need, with a valid checksum.
         let mut wrong = bytes[..bytes.len() - 16].to_vec();

@@ -23,13 +23,14 @@ use rand::Rng;
 use rand::rngs::StdRng;
 
 use super::direct::DirectLight;
-use super::energize::MAX_SCATTERINGS;
 use super::flight::{collide_in, sample_collision, transmittance};
-use super::render::{Image, RenderSettings, RenderStats, render_pixels};
+use super::limits::MAX_SCATTERINGS;
+use super::render::{RenderSettings, RenderStats, render_pixels};
 use crate::accel::{Ray, Segment};
 use crate::camera::Camera;
-use crate::light::direction_around;
+use crate::image::Image;
 use crate::optics::depth::interception;
+use crate::optics::directions::{direction_around, sample_cosine};
 use crate::optics::medium::{Coefficients, Medium};
 use crate::optics::phase::Phase;
 use crate::surface::Surfaces;
@@ -151,11 +152,7 @@ impl PathTracer<'_> {
                 if rng.random::<f64>() >= r {
                     return l;
                 }
-                d = direction_around(
-                    n,
-                    rng.random::<f64>().sqrt(),
-                    2.0 * std::f64::consts::PI * rng.random::<f64>(),
-                );
+                d = sample_cosine(n, rng);
                 origin = p;
                 hint = None;
                 continue;

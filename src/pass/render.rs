@@ -15,11 +15,13 @@ use rayon::prelude::*;
 use glam::DVec3;
 
 use super::direct::DirectLight;
-use super::energize::stream_rng;
 use super::illumination::Illumination;
+use super::limits::T_CUTOFF;
 use super::node_shadows::NodeShadows;
+use super::streams::stream_rng;
 use crate::accel::Ray;
 use crate::camera::Camera;
+use crate::image::Image;
 use crate::optics::depth::{interception, median_depth};
 use crate::optics::medium::{Coefficients, Medium, NodeWeights};
 use crate::optics::phase::Phase;
@@ -28,23 +30,12 @@ use crate::surface::{SurfaceHit, Surfaces};
 use rand::Rng;
 use rand::rngs::StdRng;
 
-/// Transmittance below which a camera ray stops.
-pub const T_CUTOFF: f64 = 1e-9;
-
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RenderSettings {
     pub spp: u32,
     /// Radiance seen by rays that leave everything (W / (m^2 sr)).
     pub background: f64,
     pub seed: u64,
-}
-
-/// A single-channel radiance image, row-major from the top-left pixel.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Image {
-    pub width: usize,
-    pub height: usize,
-    pub pixels: Vec<f32>,
 }
 
 #[derive(Debug, Clone, Default, serde::Serialize)]

@@ -22,8 +22,10 @@ use crate::error::{Error, Result};
 use crate::field::Transfer;
 use crate::optics::depth::interception;
 
-/// Which estimator pass 1 scores P with (`--estimator`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+/// Which estimator pass 1 scores P with (`--estimator`; in scene files "track-length" or
+/// "collision").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
 pub enum Estimator {
     Collision,
     #[default]

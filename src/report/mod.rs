@@ -1,13 +1,9 @@
 //! Run statistics: what a run did and what it held.
 
-pub mod compare;
-pub mod converge;
+pub mod info;
 mod run;
 
 pub use run::{FieldSummary, Memory, Optical, RunReport, SurfaceReport, Timings};
-
-/// The font of plots and image captions (DejaVu Sans, embedded).
-pub(crate) static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
 /// The peak resident memory of this process in bytes (VmHWM on Linux), if the platform
 /// tells it.

@@ -4,7 +4,7 @@
 
 use std::path::Path;
 
-use crate::io::write_atomically;
+use crate::io::{FieldMesh, GridFile, write_atomically};
 use crate::pass::energize::{EnergizeStats, EnergyBalance};
 use crate::pass::render::RenderStats;
 use crate::scene::{FieldSource, Scene, SceneSpec};
@@ -54,6 +54,36 @@ pub struct FieldSummary {
     pub range: [f64; 2],
 }
 
+impl FieldSummary {
+    pub fn of_mesh(loaded: &FieldMesh) -> FieldSummary {
+        let (lo, hi) = loaded.field.range();
+        FieldSummary {
+            path: loaded.path.display().to_string(),
+            array: loaded.field.name.clone(),
+            nodes: loaded.mesh.nodes().len(),
+            cells: loaded.mesh.tet_count(),
+            kind: "tetrahedra".into(),
+            range: [lo, hi],
+        }
+    }
+
+    pub fn of_grid(file: &GridFile) -> FieldSummary {
+        let (lo, hi) = file.grid.range();
+        let [nx, ny, nz] = file.grid.dims;
+        FieldSummary {
+            path: file.path.display().to_string(),
+            array: file.grid.name.clone(),
+            nodes: file.grid.values().len(),
+            cells: file.cell_count(),
+            kind: format!(
+                "grid of {nx}x{ny}x{nz} points, values at {:?}",
+                file.grid.sampling
+            ),
+            range: [lo, hi],
+        }
+    }
+}
+
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct Optical {
     pub cells: [usize; 3],
@@ -92,18 +122,19 @@ pub struct RunReport {
 }
 
 impl RunReport {
-    pub fn new(loaded: &dyn FieldSource, scene: &Scene) -> RunReport {
+    /// The report of a run on `field` (of `field_bytes`) with `scene`, before any stage.
+    pub fn new(field: FieldSummary, field_bytes: usize, scene: &Scene) -> RunReport {
         RunReport {
             meshhaze_version: env!("CARGO_PKG_VERSION").into(),
             scene: scene.spec.clone(),
-            field: loaded.summary(),
+            field,
             optical: Optical {
                 cells: scene.grid.dims,
                 bins: [scene.bins.n_theta, scene.bins.n_phi],
                 density_lines: 0,
             },
             memory: Memory {
-                field: loaded.memory_bytes(),
+                field: field_bytes,
                 ..Default::default()
             },
             ..Default::default()

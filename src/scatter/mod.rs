@@ -111,6 +111,39 @@ pub struct ScatterReport {
     pub seconds: f64,
 }
 
+impl std::fmt::Display for ScatterReport {
+    /// How the samples became the mesh, in four lines.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        writeln!(
+            f,
+            "samples: {} points, {} duplicates merged (their values averaged)",
+            self.samples, self.duplicates
+        )?;
+        writeln!(f, "  arranged as {:?}: {}", self.arrangement, self.reason)?;
+        match self.arrangement {
+            Arrangement::Layers => writeln!(
+                f,
+                "  {} horizontal layers, each triangulated and interpolated onto a common triangulation ({} of its nodes outside a layer's hull: prisms there left out)",
+                self.layers, self.undefined_layer_nodes
+            )?,
+            Arrangement::Slab => writeln!(
+                f,
+                "  one plane: a slab {:.6e} thick (--slab-thickness)",
+                self.slab_thickness
+            )?,
+            _ => writeln!(
+                f,
+                "  3D Delaunay tetrahedralisation; linear in each tet, 0 outside the hull"
+            )?,
+        }
+        write!(
+            f,
+            "  {} nodes, {} tets, volume {:.6e}, built in {:.3} s",
+            self.nodes, self.tets, self.hull_volume, self.seconds
+        )
+    }
+}
+
 /// A tetrahedral field built from samples.
 #[derive(Debug, Clone)]
 pub struct ScatterField {

@@ -62,10 +62,10 @@ impl SurfaceStore {
             .sum()
     }
 
-    /// The power per cell and side (W), [2 * cell + side], taken out of the store: what
-    /// pass 1 deposited, and what a saved illumination keeps.
-    pub fn into_power(self) -> Vec<f64> {
-        self.power
+    /// The power per cell and side (W), [2 * cell + side]: what pass 1 deposited, and what a
+    /// saved illumination keeps.
+    pub fn power(&self) -> &[f64] {
+        &self.power
     }
 
     /// The store of the same surfaces and cell size with the power a saved illumination

@@ -412,7 +412,7 @@ pub fn thin_box_spec() -> meshhaze::scene::SceneSpec {
         range: Some([0.0, 1.0]),
         sigma: Some(THIN_BOX.0),
         kappa: Some(THIN_BOX.1),
-        phase: Some("isotropic".into()),
+        phase: Some("isotropic".parse().unwrap()),
         lights: Some(vec![meshhaze::light::Light::Sun {
             direction: [0.0, 0.0, -1.0],
             irradiance: 1.0,
@@ -485,7 +485,7 @@ pub fn render_from(
     scene: &meshhaze::scene::Scene,
     illumination: &meshhaze::pass::illumination::Illumination,
     shadows: &meshhaze::pass::node_shadows::NodeShadows,
-) -> meshhaze::pass::render::Image {
+) -> meshhaze::image::Image {
     use meshhaze::pass::render::{Gather, render};
     render(
         medium,
@@ -597,4 +597,58 @@ pub fn chi_square_p(observed: &[f64], expected: &[f64]) -> f64 {
         eprintln!("chi2 {chi2:.1}, dof {dof}\nobserved {observed:?}\nexpected {expected:?}");
     }
     p
+}
+
+/// A render of a mesh field as the binary makes it, and the renderer that made it.
+pub struct Run {
+    pub image: meshhaze::image::Image,
+    pub report: meshhaze::report::RunReport,
+    pub renderer: meshhaze::renderer::Renderer,
+}
+
+impl Run {
+    /// Pass 1's store, where one ran.
+    pub fn illumination(&self) -> Option<&meshhaze::pass::illumination::Illumination> {
+        self.renderer.illumination()
+    }
+}
+
+/// The two-pass method on `loaded` (copied) with `scene`: prepared, illuminated, rendered
+/// from the scene's view.
+pub fn two_pass(
+    loaded: &meshhaze::io::FieldMesh,
+    scene: &meshhaze::scene::Scene,
+    surfaces: Option<std::sync::Arc<meshhaze::surface::Surfaces>>,
+) -> Run {
+    use meshhaze::renderer::{Field, Renderer, Silent};
+    let mut renderer = Renderer::new(Field::mesh(loaded.clone()), surfaces, scene.clone())
+        .expect("a scene resolved for this field");
+    renderer.illuminate(&Silent);
+    let rendered = renderer
+        .render(&renderer.default_view(), &Silent)
+        .expect("the scene's view");
+    Run {
+        image: rendered.image,
+        report: rendered.report,
+        renderer,
+    }
+}
+
+/// The reference path tracer on `loaded` (copied) with `scene`.
+pub fn path_trace(
+    loaded: &meshhaze::io::FieldMesh,
+    scene: &meshhaze::scene::Scene,
+    surfaces: Option<std::sync::Arc<meshhaze::surface::Surfaces>>,
+) -> Run {
+    use meshhaze::renderer::{Field, Renderer, Silent};
+    let renderer = Renderer::new(Field::mesh(loaded.clone()), surfaces, scene.clone())
+        .expect("a scene resolved for this field");
+    let traced = renderer
+        .path_trace(&renderer.default_view(), &Silent)
+        .expect("the scene's view");
+    Run {
+        image: traced.image,
+        report: traced.report,
+        renderer,
+    }
 }

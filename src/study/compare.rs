@@ -14,15 +14,15 @@ use std::time::Instant;
 
 use plotters::prelude::*;
 
-use crate::accel::MeshIndex;
+use std::sync::Arc;
+
 use crate::error::{Error, Result};
 use crate::field::resample::resample;
-use crate::io::image::{auto_exposure, srgb};
-use crate::io::{FieldMesh, GridFile, LoadTimes, write_atomically};
-use crate::optics::grid_medium::{GridInterpolation, GridMedium};
-use crate::pass::render::Image;
-use crate::pass::twopass::{self, Progress};
-use crate::report::RunReport;
+use crate::image::Image;
+use crate::image::metrics::image_error;
+use crate::io::image::{auto_exposure, srgb, write_png};
+use crate::io::{GridFile, LoadTimes, write_atomically};
+use crate::renderer::{Field, IndexedMesh, Progress, Rendered, Renderer};
 use crate::scene::Scene;
 use crate::surface::Surfaces;
 
@@ -50,69 +50,46 @@ pub struct Comparison {
     pub grids: Vec<(usize, Image)>,
 }
 
-/// (rmse, rel_rmse, psnr) of `image` against `reference`.
-pub fn image_error(image: &[f32], reference: &[f32]) -> (f64, f64, f64) {
-    let n = reference.len().max(1) as f64;
-    let mean = reference.iter().map(|&v| f64::from(v)).sum::<f64>() / n;
-    let peak = reference.iter().copied().fold(0f32, f32::max);
-    let mse = image
-        .iter()
-        .zip(reference)
-        .map(|(&a, &b)| (f64::from(a) - f64::from(b)).powi(2))
-        .sum::<f64>()
-        / n;
-    let rmse = mse.sqrt();
-    let rel = if mean > 0.0 { rmse / mean } else { 0.0 };
-    let psnr = if rmse > 0.0 && peak > 0.0 {
-        20.0 * (f64::from(peak) / rmse).log10()
-    } else {
-        f64::INFINITY
-    };
-    (rmse, rel, psnr)
-}
-
-/// Renders the mesh and a grid of n^3 points for each n in `sizes`.
+/// Renders the mesh and a grid of n^3 points for each n in `sizes`, all with `scene` (its
+/// grid interpolation for the grids).
 pub fn compare(
-    loaded: &FieldMesh,
-    index: &MeshIndex,
+    mesh: &Arc<IndexedMesh>,
     scene: &Scene,
-    surfaces: Option<&Surfaces>,
+    surfaces: Option<&Arc<Surfaces>>,
     sizes: &[usize],
-    interpolation: GridInterpolation,
     progress: &dyn Progress,
 ) -> Result<Comparison> {
-    let mesh = twopass::run(loaded, index, scene, None, surfaces, progress);
+    let render = |field: Field, scene: &Scene| -> Result<Rendered> {
+        let mut renderer = Renderer::new(field, surfaces.cloned(), scene.clone())?;
+        renderer.illuminate(progress);
+        renderer.render(&renderer.default_view(), progress)
+    };
+    let (loaded, index) = (&mesh.loaded, &mesh.index);
+    let first = render(Field::Mesh(Arc::clone(mesh)), scene)?;
     let mut rows = vec![CompareRow {
         field: "mesh".into(),
         field_bytes: loaded.mesh.memory_bytes()
             + index.memory_bytes()
             + loaded.field.memory_bytes(),
         resample_seconds: 0.0,
-        pass1_seconds: mesh.report.timings.pass1,
-        shadows_seconds: mesh.report.timings.node_shadows,
-        pass2_seconds: mesh.report.timings.pass2,
+        pass1_seconds: first.report.timings.pass1,
+        shadows_seconds: first.report.timings.node_shadows,
+        pass2_seconds: first.report.timings.pass2,
         rmse: 0.0,
         rel_rmse: 0.0,
         psnr: f64::INFINITY,
     }];
     // The same mesh with other random numbers: the Monte-Carlo noise that every grid row
     // carries too (differences at this level are not the grid's).
-    let reseeded = Scene {
-        seed: scene.seed.wrapping_add(1),
-        render: crate::pass::render::RenderSettings {
-            seed: scene.render.seed.wrapping_add(1),
-            ..scene.render
-        },
-        ..scene.clone()
-    };
     if scene.rays > 0 {
-        let again = twopass::run(loaded, index, &reseeded, None, surfaces, progress);
-        let (rmse, rel_rmse, psnr) = image_error(&again.image.pixels, &mesh.image.pixels);
+        let reseeded = scene.reseeded(1);
+        let again = render(Field::Mesh(Arc::clone(mesh)), &reseeded)?;
+        let e = image_error(&again.image.pixels, &first.image.pixels, 0.0);
         rows.push(CompareRow {
             field: "mesh, seed + 1 (noise)".into(),
-            rmse,
-            rel_rmse,
-            psnr,
+            rmse: e.rmse,
+            rel_rmse: e.rel_rmse,
+            psnr: e.psnr,
             ..rows[0].clone()
         });
     }
@@ -130,48 +107,38 @@ pub fn compare(
         )?;
         progress.finish();
         let resample_seconds = start.elapsed().as_secs_f64();
+        let field_bytes = grid.memory_bytes();
         let file = GridFile {
             path: loaded.path.clone(),
             grid,
             arrays: Vec::new(),
             times: LoadTimes::default(),
         };
-        let medium = GridMedium::new(&file.grid, interpolation, scene.transfer)?;
-        let report = RunReport::new(&file, scene);
-        let result = twopass::run_medium(
-            &medium,
-            scene,
-            scene.sphere,
-            None,
-            surfaces,
-            progress,
-            report,
-            Instant::now(),
-        );
-        let (rmse, rel_rmse, psnr) = image_error(&result.image.pixels, &mesh.image.pixels);
+        let result = render(Field::grid(file), scene)?;
+        let e = image_error(&result.image.pixels, &first.image.pixels, 0.0);
         rows.push(CompareRow {
             field: format!("{n}x{n}x{n}"),
-            field_bytes: file.grid.memory_bytes(),
+            field_bytes,
             resample_seconds,
             pass1_seconds: result.report.timings.pass1,
             shadows_seconds: result.report.timings.node_shadows,
             pass2_seconds: result.report.timings.pass2,
-            rmse,
-            rel_rmse,
-            psnr,
+            rmse: e.rmse,
+            rel_rmse: e.rel_rmse,
+            psnr: e.psnr,
         });
         grids.push((n, result.image));
     }
     Ok(Comparison {
-        mesh: mesh.image,
+        mesh: first.image,
         rows,
         grids,
     })
 }
 
 /// Writes compare.md, compare.csv, difference_N.png per grid and sheet.png into `dir`;
-/// `command` is quoted in compare.md.
-pub fn write_outputs(dir: &Path, comparison: &Comparison, command: &str) -> Result<()> {
+/// `command` is quoted in compare.md, whose text is returned.
+pub fn write_outputs(dir: &Path, comparison: &Comparison, command: &str) -> Result<String> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let mut csv = String::from(
         "field,field_bytes,resample_seconds,pass1_seconds,shadows_seconds,pass2_seconds,rmse,rel_rmse,psnr_db\n",
@@ -276,7 +243,8 @@ pub fn write_outputs(dir: &Path, comparison: &Comparison, command: &str) -> Resu
         area.present()
             .map_err(|e| Error::io(dir, std::io::Error::other(e.to_string())))?;
     }
-    write_png(&dir.join("sheet.png"), &rgb, sheet_w, sheet_h)
+    write_png(&dir.join("sheet.png"), &rgb, sheet_w, sheet_h)?;
+    Ok(md)
 }
 
 /// The 99.5th percentile of |grid - mesh| (a few outliers do not wash out the map).
@@ -371,29 +339,12 @@ fn paint_scale_bar(
         .map_err(|e| Error::io(Path::new("scale bar"), std::io::Error::other(e.to_string())))
 }
 
-fn write_png(path: &Path, rgb: &[u8], w: usize, h: usize) -> Result<()> {
-    write_atomically(path, |out| {
-        let mut encoder = png::Encoder::new(out, w as u32, h as u32);
-        encoder.set_color(png::ColorType::Rgb);
-        encoder.set_depth(png::BitDepth::Eight);
-        let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
-        writer
-            .write_image_data(rgb)
-            .map_err(std::io::Error::other)?;
-        writer.finish().map_err(std::io::Error::other)
-    })
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn errors_of_a_known_difference() {
-        let (rmse, rel, psnr) = image_error(&[1.0, 3.0], &[1.0, 1.0]);
-        assert!((rmse - 2f64.sqrt()).abs() < 1e-12);
-        assert!((rel - 2f64.sqrt()).abs() < 1e-12);
-        assert!((psnr - 20.0 * (1.0 / 2f64.sqrt()).log10()).abs() < 1e-12);
+    fn the_difference_colours_run_from_white_to_red() {
         assert_eq!(diverging(0.0), [255; 3]);
         assert_eq!(diverging(1.0), [179, 5, 38]);
     }

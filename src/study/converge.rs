@@ -15,14 +15,16 @@ use std::time::Instant;
 
 use plotters::prelude::*;
 
-use crate::accel::MeshIndex;
+use std::sync::Arc;
+
 use crate::error::{Error, Result};
-use crate::io::FieldMesh;
+use crate::image::Image;
+use crate::image::metrics::{self, ImageError, mean_squared_difference};
+use crate::io::image::{Exposure, write_image, write_png};
 use crate::io::write_atomically;
-use crate::pass::render::RenderSettings;
 use crate::pass::tally::Estimator;
-use crate::pass::twopass::{self, Progress};
-use crate::scene::{Scene, SceneSpec};
+use crate::renderer::{Field, Progress, Renderer};
+use crate::scene::{Method, Scene, SceneSpec};
 use crate::surface::Surfaces;
 
 /// One timed render and its error.
@@ -58,8 +60,8 @@ impl NoiseSplit {
     pub fn of(x: &[f32], y: &[f32], reference: &Reference) -> NoiseSplit {
         let mean = reference.mean();
         let noise2 = mean_squared_difference(x, y) / 2.0;
-        let (ex, _, _) = error_metrics(x, reference);
-        let (ey, _, _) = error_metrics(y, reference);
+        let ex = reference.error(x).rmse;
+        let ey = reference.error(y).rmse;
         let bias2 = (0.5 * (ex * ex + ey * ey) - noise2).max(0.0);
         NoiseSplit {
             noise: noise2.sqrt() / mean,
@@ -90,7 +92,7 @@ pub struct Sweep {
 /// and its noise variance, averaged over pixels, is mean (a - b)^2 / 4 (for independent,
 /// identically distributed a and b, E (a - b)^2 = 2 var a and var r = var a / 2). An image x
 /// rendered independently of both has E (x - r)^2 = E (x - truth)^2 + var r, so
-/// [`error_metrics`] subtracts var r. A single image has an unknown noise, taken as 0.
+/// [`Reference::error`] subtracts var r. A single image has an unknown noise, taken as 0.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Reference {
     pub pixels: Vec<f32>,
@@ -116,7 +118,13 @@ impl Reference {
 
     /// The mean of the reference's pixels (what relative errors are relative to).
     pub fn mean(&self) -> f64 {
-        self.pixels.iter().map(|&r| f64::from(r)).sum::<f64>() / self.pixels.len().max(1) as f64
+        metrics::mean(&self.pixels)
+    }
+
+    /// The error of an image against this reference, its noise subtracted
+    /// ([`metrics::image_error`]).
+    pub fn error(&self, image: &[f32]) -> ImageError {
+        metrics::image_error(image, &self.pixels, self.noise_variance)
     }
 
     /// The reference's own noise as a relative RMSE.
@@ -128,39 +136,6 @@ impl Reference {
             0.0
         }
     }
-}
-
-/// (rmse, rel_rmse, max_abs) of an image against a reference of the same size, the
-/// reference's noise variance subtracted from the mean squared difference (never below 0).
-pub fn error_metrics(image: &[f32], reference: &Reference) -> (f64, f64, f64) {
-    let n = image.len().max(1) as f64;
-    let mean = reference.mean();
-    let mut sum = 0.0;
-    let mut max_abs: f64 = 0.0;
-    for (&a, &b) in image.iter().zip(&reference.pixels) {
-        let d = f64::from(a) - f64::from(b);
-        sum += d * d;
-        max_abs = max_abs.max(d.abs());
-    }
-    let rmse = (sum / n - reference.noise_variance).max(0.0).sqrt();
-    (
-        rmse,
-        if mean > 0.0 {
-            rmse / mean
-        } else {
-            f64::INFINITY
-        },
-        max_abs,
-    )
-}
-
-/// mean (a - b)^2 over the pixels of two images of the same size.
-fn mean_squared_difference(a: &[f32], b: &[f32]) -> f64 {
-    a.iter()
-        .zip(b)
-        .map(|(&x, &y)| (f64::from(x) - f64::from(y)).powi(2))
-        .sum::<f64>()
-        / a.len().max(1) as f64
 }
 
 /// Reads the first channel of an EXR image as a reference.
@@ -190,18 +165,72 @@ pub fn read_reference(path: &Path, width: usize, height: usize) -> Result<Vec<f3
     Ok(image.layer_data.channel_data.pixels.1)
 }
 
+/// A path-traced reference: two independent halves (seeds s ^ 0x5eed and s ^ 0x5eee) of
+/// `spp` paths per pixel each, written as reference_a.exr and reference_b.exr, and their mean
+/// as reference.exr, into `dir`.
+pub struct PathTracedReference {
+    pub reference: Reference,
+    pub spp: u32,
+    /// Each half's seconds.
+    pub seconds: [f64; 2],
+}
+
+impl PathTracedReference {
+    pub fn render(
+        field: &Field,
+        surfaces: Option<&Arc<Surfaces>>,
+        spec: &SceneSpec,
+        spp: u32,
+        dir: &Path,
+        progress: &dyn Progress,
+    ) -> Result<PathTracedReference> {
+        let bounds = surfaces.map(|s| s.bounds());
+        let base = Scene::resolve(spec.clone(), field, bounds)?;
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        let mut halves = Vec::new();
+        let mut seconds = [0.0; 2];
+        for (half, name) in ["reference_a.exr", "reference_b.exr"].iter().enumerate() {
+            let scene = Scene::resolve(
+                SceneSpec {
+                    method: Some(Method::PathTrace),
+                    spp: Some(spp),
+                    seed: Some(base.seed ^ (0x5eed + half as u64)),
+                    ..spec.clone()
+                },
+                field,
+                bounds,
+            )?;
+            let renderer = Renderer::new(field.clone(), surfaces.cloned(), scene)?;
+            let result = renderer.path_trace(&renderer.default_view(), progress)?;
+            write_image(&dir.join(name), &result.image, Exposure::Auto)?;
+            seconds[half] = result.report.pass2.seconds;
+            halves.push(result.image);
+        }
+        let reference = Reference::from_halves(&halves[0].pixels, &halves[1].pixels);
+        let mean = Image {
+            pixels: reference.pixels.clone(),
+            ..halves[0].clone()
+        };
+        write_image(&dir.join("reference.exr"), &mean, Exposure::Auto)?;
+        Ok(PathTracedReference {
+            reference,
+            spp,
+            seconds,
+        })
+    }
+}
+
 /// Renders every point of the sweep and measures it against `reference`.
 pub fn sweep(
-    loaded: &FieldMesh,
-    index: &MeshIndex,
+    field: &Field,
+    surfaces: Option<&Arc<Surfaces>>,
     spec: &SceneSpec,
-    surfaces: Option<&Surfaces>,
     sweep: &Sweep,
     reference: &Reference,
     progress: &dyn Progress,
 ) -> Result<Vec<ConvergePoint>> {
-    let bounds = surfaces.map(Surfaces::bounds);
-    let base = Scene::resolve(spec.clone(), loaded, bounds)?;
+    let bounds = surfaces.map(|s| s.bounds());
+    let base = Scene::resolve(spec.clone(), field, bounds)?;
     let optical: Vec<[usize; 3]> = if sweep.optical.is_empty() {
         vec![base.grid.dims]
     } else {
@@ -225,37 +254,31 @@ pub fn sweep(
             }
         }
     }
+    // One two-pass render from the start: the medium prepared, pass 1, pass 2.
+    let two_pass = |scene: Scene| -> Result<Image> {
+        let mut renderer = Renderer::new(field.clone(), surfaces.cloned(), scene)?;
+        renderer.illuminate(progress);
+        Ok(renderer.render(&renderer.default_view(), progress)?.image)
+    };
     let mut points = Vec::new();
     for (estimator, cells, b, rays) in settings {
         let spec = SceneSpec {
-            method: Some("twopass".into()),
+            method: Some(Method::TwoPass),
             rays: Some(rays),
-            estimator: Some(estimator.name().into()),
+            estimator: Some(estimator),
             optical: Some(cells),
             bins: Some(b),
             ..spec.clone()
         };
-        let scene = Scene::resolve(spec, loaded, bounds)?;
+        let scene = Scene::resolve(spec, field, bounds)?;
+        let spp = scene.render.spp;
         let start = Instant::now();
-        let result = twopass::run(loaded, index, &scene, None, surfaces, progress);
+        let image = two_pass(scene.clone())?;
         let seconds = start.elapsed().as_secs_f64();
-        let (rmse, rel_rmse, max_abs) = error_metrics(&result.image.pixels, reference);
+        let e = reference.error(&image.pixels);
         let split = if sweep.split_noise {
-            let seed = scene.seed.wrapping_add(1);
-            let again = Scene {
-                seed,
-                render: RenderSettings {
-                    seed,
-                    ..scene.render
-                },
-                ..scene.clone()
-            };
-            let second = twopass::run(loaded, index, &again, None, surfaces, progress);
-            Some(NoiseSplit::of(
-                &result.image.pixels,
-                &second.image.pixels,
-                reference,
-            ))
+            let second = two_pass(scene.reseeded(1))?;
+            Some(NoiseSplit::of(&image.pixels, &second.pixels, reference))
         } else {
             None
         };
@@ -265,25 +288,28 @@ pub fn sweep(
             rays,
             optical: cells,
             bins: b,
-            spp: scene.render.spp,
+            spp,
             seconds,
-            rmse,
-            rel_rmse,
-            max_abs,
+            rmse: e.rmse,
+            rel_rmse: e.rel_rmse,
+            max_abs: e.max_abs,
             split,
         });
     }
     for &spp in &sweep.spp {
         let spec = SceneSpec {
-            method: Some("pathtrace".into()),
+            method: Some(Method::PathTrace),
             spp: Some(spp),
             ..spec.clone()
         };
-        let scene = Scene::resolve(spec, loaded, bounds)?;
+        let scene = Scene::resolve(spec, field, bounds)?;
         let start = Instant::now();
-        let result = twopass::run_pathtrace(loaded, index, &scene, surfaces, progress);
+        let renderer = Renderer::new(field.clone(), surfaces.cloned(), scene)?;
+        let image = renderer
+            .path_trace(&renderer.default_view(), progress)?
+            .image;
         let seconds = start.elapsed().as_secs_f64();
-        let (rmse, rel_rmse, max_abs) = error_metrics(&result.image.pixels, reference);
+        let e = reference.error(&image.pixels);
         points.push(ConvergePoint {
             method: "pathtrace",
             estimator: "",
@@ -292,9 +318,9 @@ pub fn sweep(
             bins: [0; 2],
             spp,
             seconds,
-            rmse,
-            rel_rmse,
-            max_abs,
+            rmse: e.rmse,
+            rel_rmse: e.rel_rmse,
+            max_abs: e.max_abs,
             split: None,
         });
     }
@@ -384,8 +410,13 @@ impl std::fmt::Display for Reach {
 /// Targets of the reach table.
 pub const TARGETS: [f64; 3] = [0.10, 0.03, 0.01];
 
-/// Writes converge.csv, converge.md, converge.png and converge.svg into `dir`.
-pub fn write_outputs(dir: &Path, points: &[ConvergePoint], reference: &Reference) -> Result<()> {
+/// Writes converge.csv, converge.md, converge.png and converge.svg into `dir`, each
+/// atomically; the text of converge.md.
+pub fn write_outputs(
+    dir: &Path,
+    points: &[ConvergePoint],
+    reference: &Reference,
+) -> Result<String> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let mut csv = String::from(
         "method,estimator,rays,optical,bins,spp,seconds,rmse,rel_rmse,max_abs,rel_noise,rel_bias\n",
@@ -449,20 +480,28 @@ pub fn write_outputs(dir: &Path, points: &[ConvergePoint], reference: &Reference
         out.write_all(csv.as_bytes())
     })?;
     write_atomically(&dir.join("converge.md"), |out| out.write_all(md.as_bytes()))?;
-    let svg = dir.join("converge.svg");
+    let svg_path = dir.join("converge.svg");
+    let mut svg = String::new();
     plot(
-        SVGBackend::new(&svg, (800, 560)).into_drawing_area(),
+        SVGBackend::with_string(&mut svg, PLOT_SIZE).into_drawing_area(),
         points,
     )
-    .map_err(|e| Error::io(&svg, std::io::Error::other(e)))?;
-    let png = dir.join("converge.png");
+    .map_err(|e| Error::io(&svg_path, std::io::Error::other(e)))?;
+    write_atomically(&svg_path, |out| out.write_all(svg.as_bytes()))?;
+    let png_path = dir.join("converge.png");
+    let (w, h) = (PLOT_SIZE.0 as usize, PLOT_SIZE.1 as usize);
+    let mut rgb = vec![0u8; w * h * 3];
     plot(
-        BitMapBackend::new(&png, (800, 560)).into_drawing_area(),
+        BitMapBackend::with_buffer(&mut rgb, PLOT_SIZE).into_drawing_area(),
         points,
     )
-    .map_err(|e| Error::io(&png, std::io::Error::other(e)))?;
-    Ok(())
+    .map_err(|e| Error::io(&png_path, std::io::Error::other(e)))?;
+    write_png(&png_path, &rgb, w, h)?;
+    Ok(md)
 }
+
+/// The plot's size in pixels.
+const PLOT_SIZE: (u32, u32) = (800, 560);
 
 fn plot<B: DrawingBackend>(
     area: DrawingArea<B, plotters::coord::Shift>,
@@ -547,7 +586,12 @@ mod tests {
     fn metrics_of_a_known_difference() {
         let reference = Reference::single(vec![1.0f32, 1.0, 1.0, 1.0]);
         let image = [1.0f32, 1.0, 1.0, 3.0];
-        let (rmse, rel, max) = error_metrics(&image, &reference);
+        let ImageError {
+            rmse,
+            rel_rmse: rel,
+            max_abs: max,
+            ..
+        } = reference.error(&image);
         assert!(
             (rmse - 1.0).abs() < 1e-12 && (rel - 1.0).abs() < 1e-12 && (max - 2.0).abs() < 1e-12
         );
@@ -563,10 +607,10 @@ mod tests {
         assert_eq!(reference.pixels, vec![1.0, 1.0, 1.2, 0.8]);
         assert!((reference.noise_variance - 0.02).abs() < 1e-7);
         // An image equal to the truth differs from r by var 0.02 on average: its error is 0.
-        let (rmse, _, _) = error_metrics(&[1.0; 4], &reference);
+        let rmse = reference.error(&[1.0; 4]).rmse;
         assert!(rmse < 1e-3, "{rmse}");
         // An image off by 0.3 everywhere: mean (x - r)^2 = 0.09 + 0.02, minus 0.02.
-        let (rmse, _, _) = error_metrics(&[1.3; 4], &reference);
+        let rmse = reference.error(&[1.3; 4]).rmse;
         assert!((rmse - 0.3).abs() < 1e-3, "{rmse}");
     }
 

@@ -1,0 +1,526 @@
+//! The command line's words: clap's definitions of every command and flag, and how the
+//! rendering flags become a partial scene ([`RenderArgs::spec`]), the typed configuration
+//! the library takes. Nothing here renders.
+
+use std::path::PathBuf;
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+
+use meshhaze::Error;
+use meshhaze::field::Outside;
+use meshhaze::io::{ArraySpec, CellData, LoadOptions, NanPolicy, TimeChoice};
+use meshhaze::light::{Light, Spot};
+use meshhaze::optics::grid_medium::GridInterpolation;
+use meshhaze::pass::tally::Estimator;
+use meshhaze::scatter::{Arrangement, Interpolation, ScatterOptions};
+use meshhaze::scene::{Method, PhaseSpec, SceneSpec};
+use meshhaze::surface::luminance;
+
+#[derive(Parser)]
+#[command(
+    name = "meshhaze",
+    version,
+    about = "Scalar fields on tetrahedral meshes as physically lit haze",
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Option<Command>,
+    #[command(flatten)]
+    pub render: RenderArgs,
+}
+
+/// `meshhaze FIELD [SURFACE...] -o out.png`: the two-pass haze render.
+#[derive(Args)]
+pub struct RenderArgs {
+    /// The field: a mesh (.vtk, .vtu, TetGen .node/.ele), a voxel grid (.vti, .nrrd, .nhdr,
+    /// STRUCTURED_POINTS .vtk) or scattered samples (.csv, .tsv, .txt, .xyz, POLYDATA .vtk,
+    /// .node alone); may also come from --scene.
+    pub field: Option<PathBuf>,
+    /// Solid surfaces: OBJ (.obj) or glTF (.gltf, .glb) files; a floor receives the haze's shadow.
+    pub surfaces: Vec<PathBuf>,
+    /// Diffuse reflectance R or R,G,B (its luminance) replacing the surfaces' materials.
+    #[arg(long)]
+    pub reflectance: Option<String>,
+    /// twopass (default: the two-pass method) or pathtrace (the unbiased reference).
+    #[arg(long, value_parser = typed::<Method>)]
+    pub method: Option<Method>,
+    /// The image: .png (exposed, sRGB) or .exr (linear radiance).
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// The array: NAME, NAME:K or NAME:magnitude, then @point or @cell where both exist;
+    /// a cell array is averaged to the nodes by volume or, with --cell-data constant, kept
+    /// per cell (default: the first point array).
+    #[arg(long)]
+    pub array: Option<String>,
+    /// The value window LO,HI mapped to density 0..1 (default: the data range).
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
+    pub range: Option<(f64, f64)>,
+    /// Map the window logarithmically.
+    #[arg(long)]
+    pub log: bool,
+    /// What values above the window become (default clamp).
+    #[arg(long, value_enum)]
+    pub above: Option<OutsideArg>,
+    /// Scattering coefficient at density 1 (1/m). Default: scaled to the field.
+    #[arg(long)]
+    pub sigma: Option<f64>,
+    /// Absorption coefficient at density 1 (1/m). Default: scaled to the field.
+    #[arg(long)]
+    pub kappa: Option<f64>,
+    /// Absorption used in pass 2 only (one illumination, several looks).
+    #[arg(long)]
+    pub kappa_render: Option<f64>,
+    /// isotropic | haze | rayleigh | hg:G | schlick:K | schlick2:R,K,K2 (default haze).
+    #[arg(long, allow_hyphen_values = true, value_parser = typed::<PhaseSpec>)]
+    pub phase: Option<PhaseSpec>,
+    /// A sun: direction of travel DX,DY,DZ and irradiance E in W/m^2 (default 1). Repeatable.
+    #[arg(long, allow_hyphen_values = true)]
+    pub sun: Vec<String>,
+    /// A lamp: X,Y,Z,I (W/sr), optionally a spot AX,AY,AZ,ANGLE,EXP. Repeatable.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lamp: Vec<String>,
+    /// A uniform sky of radiance L (W/(m^2 sr)) from all directions. Repeatable.
+    #[arg(long)]
+    pub sky: Vec<f64>,
+    /// Optical voxels: N along every axis, or NX,NY,NZ (default: about cbrt(min(cells/8, rays/40)) along the longest).
+    #[arg(long)]
+    pub optical: Option<String>,
+    /// Direction bins NTHETA,NPHI (default from the phase function: 1 for isotropic).
+    #[arg(long)]
+    pub bins: Option<String>,
+    /// Photons of pass 1 (default 500000).
+    #[arg(long)]
+    pub rays: Option<u64>,
+    /// How pass 1 scores scattered power: track-length (default: every part of a flight
+    /// scores its integral of sigma_s) or collision (each scattering scores its power).
+    #[arg(long, value_parser = typed::<Estimator>)]
+    pub estimator: Option<Estimator>,
+    /// Camera position X,Y,Z (default: framed on the field's bounds).
+    #[arg(long, allow_hyphen_values = true)]
+    pub camera_position: Option<String>,
+    /// The point the camera looks at, X,Y,Z (default: the centre of the bounds).
+    #[arg(long, allow_hyphen_values = true)]
+    pub focal_point: Option<String>,
+    /// The camera's up direction X,Y,Z (default +z).
+    #[arg(long, allow_hyphen_values = true)]
+    pub view_up: Option<String>,
+    /// Vertical view angle in degrees (default 30).
+    #[arg(long)]
+    pub view_angle: Option<f64>,
+    /// Image size WxH (default 512x512).
+    #[arg(long)]
+    pub size: Option<String>,
+    /// Samples per pixel: 1 = the pixel centre, more = stratified jitter.
+    #[arg(long)]
+    pub spp: Option<u32>,
+    /// Radiance seen by rays that escape (default: the sky's, else 0). Lights nothing.
+    #[arg(long)]
+    pub background: Option<f64>,
+    /// PNG exposure in EV (default: automatic from the 99.5th percentile, printed).
+    #[arg(long, allow_hyphen_values = true)]
+    pub exposure: Option<f64>,
+    /// Seed of every random stream (default 1).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Worker threads (default: all cores). The image does not depend on it.
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// A scene file (TOML) with any of these settings; flags override it.
+    #[arg(long)]
+    pub scene: Option<PathBuf>,
+    /// Print the effective scene (TOML) to stdout; without -o, print only.
+    #[arg(long)]
+    pub print_scene: bool,
+    /// Write a JSON report of the run.
+    #[arg(long)]
+    pub report: Option<PathBuf>,
+    /// Save the pass-1 result, the surfaces' store included (versioned, checksummed, with the
+    /// fingerprints of mesh and surfaces).
+    #[arg(long)]
+    pub save_illumination: Option<PathBuf>,
+    /// Skip pass 1 and use a saved illumination (refused if made for another mesh, medium or
+    /// surfaces; the camera may differ).
+    #[arg(long)]
+    pub illumination: Option<PathBuf>,
+    /// For a voxel-grid field (.vti, STRUCTURED_POINTS): nearest or trilinear (default).
+    #[arg(long, value_parser = typed::<GridInterpolation>)]
+    pub grid_interpolation: Option<GridInterpolation>,
+    #[command(flatten)]
+    pub input: InputArgs,
+    /// No progress bars.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+#[derive(Subcommand)]
+pub enum Command {
+    /// Describe a field file: nodes, cells by type, arrays, bounds, mesh quality, memory, load time.
+    Info(InfoArgs),
+    /// Error against run time: a converged reference, then sweeps of the two-pass method
+    /// (rays x optical resolution x bins) and of the path tracer (spp), into --out-dir.
+    Converge(Box<ConvergeArgs>),
+    /// Sample a field on a regular grid of N points per axis over its bounds: .vti (the
+    /// values, VTK ImageData) or .vol (the density, Mitsuba 3's grid format); or, with
+    /// --onto MESH, at another mesh's nodes (.vtu).
+    Resample(ResampleArgs),
+    /// Build the mesh of scattered samples (3D Delaunay, layers or slab, as in rendering)
+    /// and write it with the field at its nodes (.vtu or legacy .vtk).
+    Tetrahedralize(TetrahedralizeArgs),
+    /// Render the mesh and grid versions of its field (same scene and seed) and compare:
+    /// compare.md, compare.csv, difference images and a side-by-side sheet in --out-dir.
+    Compare(Box<CompareArgs>),
+}
+
+#[derive(Args)]
+pub struct ResampleArgs {
+    #[command(flatten)]
+    pub field: FieldArgs,
+    /// Points per axis: N, or NX,NY,NZ.
+    #[arg(long, required_unless_present = "onto", conflicts_with = "onto")]
+    pub grid: Option<String>,
+    /// Interpolate the field at this mesh's nodes instead (.vtk, .vtu, .node/.ele).
+    #[arg(long)]
+    pub onto: Option<PathBuf>,
+    /// With --onto: the value of nodes outside the field's mesh (default 0; NaN allowed).
+    #[arg(long, default_value_t = 0.0, allow_hyphen_values = true)]
+    pub outside: f64,
+    /// The output: .vti or .vol for --grid, .vtu or .vtk for --onto.
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// No progress bar.
+    #[arg(short, long)]
+    pub quiet: bool,
+}
+
+#[derive(Args)]
+pub struct TetrahedralizeArgs {
+    #[command(flatten)]
+    pub field: FieldArgs,
+    /// The mesh file: .vtu or legacy .vtk.
+    #[arg(short, long)]
+    pub output: PathBuf,
+}
+
+#[derive(Args)]
+pub struct CompareArgs {
+    #[command(flatten)]
+    pub scene: RenderArgs,
+    /// Grid points per axis of each grid version.
+    #[arg(long, value_delimiter = ',', default_values_t = [32usize, 64, 128])]
+    pub grid: Vec<usize>,
+    /// Where compare.md, compare.csv, difference_N.png and sheet.png go.
+    #[arg(long)]
+    pub out_dir: PathBuf,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum OutsideArg {
+    /// Values above the window have density 1.
+    Clamp,
+    /// Values above the window have density 0 (show only a part of the field).
+    Cut,
+}
+
+/// The field and how its values become density.
+#[derive(Args)]
+pub struct FieldArgs {
+    /// The field: a mesh (.vtk, .vtu, TetGen .node/.ele), a voxel grid (.vti, .nrrd, .nhdr,
+    /// STRUCTURED_POINTS .vtk) or scattered samples (.csv, .tsv, .txt, .xyz, POLYDATA .vtk,
+    /// .node alone).
+    pub field: PathBuf,
+    /// The array to render: NAME, NAME:K (component K) or NAME:magnitude, then @point or
+    /// @cell where both exist; for TetGen the attribute index; cell arrays are averaged to
+    /// the nodes by volume. Default: the first point array, else the first cell array
+    /// (vectors as their magnitude).
+    #[arg(long)]
+    pub array: Option<ArraySpec>,
+    /// The value window LO,HI mapped linearly to density 0..1 (default: the data range).
+    #[arg(long, value_parser = parse_range, allow_hyphen_values = true)]
+    pub range: Option<(f64, f64)>,
+    /// Map the window logarithmically: rho = ln(v/lo) / ln(hi/lo).
+    #[arg(long)]
+    pub log: bool,
+    /// What values above the window become.
+    #[arg(long, value_enum, default_value = "clamp")]
+    pub above: OutsideArg,
+    #[command(flatten)]
+    pub input: InputArgs,
+}
+
+/// How a file becomes a field: non-finite values, and how scattered samples (a table,
+/// POLYDATA, a `.node` file alone, vertex cells) become cells.
+#[derive(Args)]
+pub struct InputArgs {
+    /// NaN or infinite values of a mesh's field: refuse (default, naming the first),
+    /// zero, or skip-cells (leave out the tets that touch one).
+    #[arg(long, value_enum)]
+    pub nan: Option<NanPolicy>,
+    /// A cell array as the field: nodal (default: averaged to the nodes weighted by
+    /// volume, then linear in each tet) or constant (each cell's own value, exact).
+    #[arg(long, value_enum)]
+    pub cell_data: Option<CellData>,
+    /// For a .pvd collection: the time step at this time (default: the first).
+    #[arg(long, conflicts_with = "step", allow_hyphen_values = true)]
+    pub time: Option<f64>,
+    /// For a .pvd collection: the N-th time step, from 0, in increasing time.
+    #[arg(long)]
+    pub step: Option<usize>,
+    /// Scattered samples: auto (layers if on a few horizontal planes, a slab if on one
+    /// plane, else volume), volume (3D Delaunay), layers or slab.
+    #[arg(long, value_enum)]
+    pub samples: Option<Arrangement>,
+    /// Scattered samples on layers: natural (Sibson, default) or barycentric interpolation
+    /// of each layer onto the common triangulation.
+    #[arg(long, value_enum)]
+    pub interpolation: Option<Interpolation>,
+    /// Scattered samples on one plane: the slab's thickness (default 1/20 of their extent).
+    #[arg(long)]
+    pub slab_thickness: Option<f64>,
+}
+
+impl OutsideArg {
+    pub fn outside(self) -> Outside {
+        match self {
+            OutsideArg::Clamp => Outside::Clamp,
+            OutsideArg::Cut => Outside::Cut,
+        }
+    }
+}
+
+impl InputArgs {
+    pub fn options(&self) -> LoadOptions {
+        LoadOptions {
+            scatter: ScatterOptions {
+                arrangement: self.samples.unwrap_or_default(),
+                interpolation: self.interpolation.unwrap_or_default(),
+                slab_thickness: self.slab_thickness,
+            },
+            nan: self.nan.unwrap_or_default(),
+            cell_data: self.cell_data.unwrap_or_default(),
+            time: TimeChoice::from_flags(self.time, self.step),
+        }
+    }
+}
+
+#[derive(Args)]
+pub struct ConvergeArgs {
+    #[command(flatten)]
+    pub scene: RenderArgs,
+    /// Where converge.csv, converge.md, converge.png, converge.svg (and reference.exr) go.
+    #[arg(long)]
+    pub out_dir: PathBuf,
+    /// A converged reference image (.exr), or two independent ones A.exr,B.exr whose
+    /// difference measures the reference's own noise (subtracted from every error); default:
+    /// path-traced in two halves of --reference-spp / 2 each.
+    #[arg(long, value_delimiter = ',', num_args = 1..=2)]
+    pub reference: Vec<PathBuf>,
+    /// Paths per pixel of the path-traced reference (both halves together).
+    #[arg(long, default_value_t = 256)]
+    pub reference_spp: u32,
+    /// Photons of the two-pass points.
+    #[arg(long, value_delimiter = ',', default_values_t = [20_000u64, 80_000, 320_000, 1_280_000])]
+    pub sweep_rays: Vec<u64>,
+    /// Optical cells along every axis (default: the scene's).
+    #[arg(long, value_delimiter = ',')]
+    pub sweep_optical: Vec<usize>,
+    /// Direction bins as NTHETAxNPHI (default: the scene's).
+    #[arg(long, value_delimiter = ',', value_parser = parse_bins)]
+    pub sweep_bins: Vec<[usize; 2]>,
+    /// Pass 1's estimators of the two-pass points, track-length and/or collision (default:
+    /// the scene's).
+    #[arg(long, value_delimiter = ',', value_parser = typed::<Estimator>)]
+    pub sweep_estimator: Vec<Estimator>,
+    /// Render every two-pass point twice (seeds s and s + 1) to split its error into noise
+    /// and bias; the reach table then says where the bias stops a family.
+    #[arg(long)]
+    pub split_noise: bool,
+    /// Paths per pixel of the path-tracer points.
+    #[arg(long, value_delimiter = ',', default_values_t = [1u32, 4, 16, 64])]
+    pub sweep_spp: Vec<u32>,
+}
+
+#[derive(Args)]
+pub struct InfoArgs {
+    #[command(flatten)]
+    pub field: FieldArgs,
+}
+
+/// NTHETAxNPHI.
+fn parse_bins(text: &str) -> Result<[usize; 2], String> {
+    let bad = || format!("'{text}': expected NTHETAxNPHI");
+    let (a, b) = text.split_once(['x', 'X']).ok_or_else(bad)?;
+    Ok([
+        a.trim().parse().map_err(|_| bad())?,
+        b.trim().parse().map_err(|_| bad())?,
+    ])
+}
+
+/// LO,HI.
+fn parse_range(text: &str) -> Result<(f64, f64), String> {
+    let (lo, hi) = text
+        .split_once(',')
+        .ok_or_else(|| format!("'{text}' is not LO,HI"))?;
+    let number = |s: &str| {
+        s.trim()
+            .parse::<f64>()
+            .map_err(|_| format!("'{s}' is not a number"))
+    };
+    Ok((number(lo)?, number(hi)?))
+}
+
+pub fn numbers(text: &str, what: &str, counts: &[usize]) -> meshhaze::Result<Vec<f64>> {
+    let values: Vec<f64> = text
+        .split(',')
+        .map(|x| x.trim().parse::<f64>())
+        .collect::<Result<_, _>>()
+        .map_err(|_| usage(format!("{what} '{text}': expected comma-separated numbers")))?;
+    if !counts.contains(&values.len()) {
+        return Err(usage(format!(
+            "{what} '{text}': expected {} numbers",
+            counts
+                .iter()
+                .map(|c| c.to_string())
+                .collect::<Vec<_>>()
+                .join(" or ")
+        )));
+    }
+    Ok(values)
+}
+
+pub fn usage(message: impl Into<String>) -> Error {
+    Error::Usage(message.into())
+}
+
+fn vector(text: &Option<String>, what: &str) -> meshhaze::Result<Option<[f64; 3]>> {
+    text.as_deref()
+        .map(|t| numbers(t, what, &[3]).map(|v| [v[0], v[1], v[2]]))
+        .transpose()
+}
+
+/// A flag's value through the library's own parser (its message on failure).
+fn typed<T: std::str::FromStr<Err = Error>>(text: &str) -> Result<T, String> {
+    text.parse().map_err(|e: Error| e.to_string())
+}
+
+impl RenderArgs {
+    /// The flags as a partial scene (what they leave open stays None).
+    pub fn spec(&self) -> meshhaze::Result<SceneSpec> {
+        let mut lights = Vec::new();
+        for sun in &self.sun {
+            let v = numbers(sun, "--sun", &[3, 4])?;
+            lights.push(Light::Sun {
+                direction: [v[0], v[1], v[2]],
+                irradiance: v.get(3).copied().unwrap_or(1.0),
+            });
+        }
+        for lamp in &self.lamp {
+            let v = numbers(lamp, "--lamp", &[4, 9])?;
+            let spot = (v.len() == 9).then(|| Spot {
+                axis: [v[4], v[5], v[6]],
+                angle: v[7],
+                exponent: v[8],
+            });
+            lights.push(Light::Lamp {
+                position: [v[0], v[1], v[2]],
+                intensity: v[3],
+                spot,
+            });
+        }
+        lights.extend(self.sky.iter().map(|&radiance| Light::Sky { radiance }));
+        let optical = match self.optical.as_deref() {
+            None => None,
+            Some(text) => {
+                let v = numbers(text, "--optical", &[1, 3])?;
+                if v.iter().any(|&x| x < 1.0 || x.fract() != 0.0) {
+                    return Err(usage(format!(
+                        "--optical '{text}': cell counts are whole numbers >= 1"
+                    )));
+                }
+                Some(if v.len() == 1 {
+                    [v[0] as usize; 3]
+                } else {
+                    [v[0] as usize, v[1] as usize, v[2] as usize]
+                })
+            }
+        };
+        let bins = self
+            .bins
+            .as_deref()
+            .map(|t| numbers(t, "--bins", &[2]).map(|v| [v[0] as usize, v[1] as usize]))
+            .transpose()?;
+        let size = match self.size.as_deref() {
+            None => None,
+            Some(text) => {
+                let bad = || usage(format!("--size '{text}': expected WxH"));
+                let (w, h) = text.split_once(['x', 'X']).ok_or_else(bad)?;
+                Some([
+                    w.trim().parse().map_err(|_| bad())?,
+                    h.trim().parse().map_err(|_| bad())?,
+                ])
+            }
+        };
+        let reflectance = self
+            .reflectance
+            .as_deref()
+            .map(|t| {
+                numbers(t, "--reflectance", &[1, 3]).map(|v| {
+                    if v.len() == 3 {
+                        luminance([v[0], v[1], v[2]])
+                    } else {
+                        v[0]
+                    }
+                })
+            })
+            .transpose()?;
+        Ok(SceneSpec {
+            method: self.method,
+            field: self.field.clone(),
+            surfaces: (!self.surfaces.is_empty()).then(|| self.surfaces.clone()),
+            reflectance,
+            array: self.array.clone(),
+            range: self.range.map(|(lo, hi)| [lo, hi]),
+            log: self.log.then_some(true),
+            above: self.above.map(OutsideArg::outside),
+            sigma: self.sigma,
+            kappa: self.kappa,
+            kappa_render: self.kappa_render,
+            phase: self.phase.clone(),
+            lights: (!lights.is_empty()).then_some(lights),
+            optical,
+            bins,
+            rays: self.rays,
+            estimator: self.estimator,
+            camera_position: vector(&self.camera_position, "--camera-position")?,
+            focal_point: vector(&self.focal_point, "--focal-point")?,
+            view_up: vector(&self.view_up, "--view-up")?,
+            view_angle: self.view_angle,
+            size,
+            spp: self.spp,
+            background: self.background,
+            exposure: self.exposure,
+            seed: self.seed,
+            grid_interpolation: self.grid_interpolation,
+            samples: self.input.samples,
+            sample_interpolation: self.input.interpolation,
+            slab_thickness: self.input.slab_thickness,
+            nan: self.input.nan,
+            cell_data: self.input.cell_data,
+            time: self.input.time,
+            step: self.input.step,
+        })
+    }
+}
+
+impl FieldArgs {
+    /// The density window these flags set, as a partial scene.
+    pub fn window(&self) -> SceneSpec {
+        SceneSpec {
+            range: self.range.map(|(lo, hi)| [lo, hi]),
+            log: Some(self.log),
+            above: Some(self.above.outside()),
+            ..SceneSpec::default()
+        }
+    }
+}

@@ -1,0 +1,755 @@
+//! The renderer: one prepared scene (a field loaded and indexed once, its surfaces, lights
+//! and medium), illuminated once by pass 1 or from a saved illumination, then rendered from
+//! any number of views by pass 2 alone, or by the reference path tracer. The command line,
+//! the viewer and the Python package all drive this type; it assembles the run report from
+//! the statistics the passes return.
+//!
+//! ```
+//! use std::sync::Arc;
+//! use meshhaze::io::{ArraySpec, LoadOptions};
+//! use meshhaze::renderer::{Field, Renderer, Silent};
+//! use meshhaze::scene::{Scene, SceneSpec};
+//!
+//! let path = std::path::Path::new("tests/data/tiny_field_scalars_lut.vtk");
+//! let (field, _) = Field::load(path, &ArraySpec::default(), &LoadOptions::default())?;
+//! let spec = SceneSpec { rays: Some(2_000), size: Some([16, 12]), ..SceneSpec::default() };
+//! let scene = Scene::resolve(spec, &field, None)?;
+//! let mut renderer = Renderer::new(field, None, scene)?;
+//! renderer.illuminate(&Silent);
+//! let front = renderer.render(&renderer.default_view(), &Silent)?;
+//! let mut side = renderer.default_view();
+//! side.camera.position = [3.0, 0.5, 0.5];
+//! let other = renderer.render(&side, &Silent)?;
+//! assert_eq!((front.image.width, other.image.height), (16, 12));
+//! # Ok::<(), meshhaze::Error>(())
+//! ```
+
+mod field;
+
+use std::path::Path;
+use std::sync::Arc;
+use std::time::Instant;
+
+pub use field::{Field, IndexedMesh};
+
+use crate::accel::MeshIndex;
+use crate::camera::Camera;
+use crate::error::{Error, Result};
+use crate::field::NodalField;
+use crate::image::Image;
+use crate::io::image::{Exposure, write_image};
+use crate::light::SceneSphere;
+use crate::mesh::TetMesh;
+use crate::optics::grid_medium::GridMedium;
+use crate::optics::medium::{Coefficients, Medium, TetMedium, occupied_submesh};
+use crate::pass::direct::DirectLight;
+use crate::pass::illumination::{Illumination, IlluminationHeader, SavedIllumination};
+use crate::pass::node_shadows::NodeShadows;
+use crate::pass::pathtrace::PathTracer;
+use crate::pass::render::{Gather, RenderSettings, SurfaceShading, render};
+use crate::report::{RunReport, SurfaceReport, peak_memory_bytes};
+use crate::scene::FieldSource;
+use crate::scene::Scene;
+use crate::surface::Surfaces;
+use crate::surface::store::SurfaceStore;
+
+/// Progress of long stages, implemented by the caller: bars on a terminal, a viewer's
+/// status line, a Python callback. `advance` is called from worker threads.
+pub trait Progress: Sync {
+    fn start(&self, stage: &str, total: u64);
+    fn advance(&self, n: u64);
+    fn finish(&self);
+}
+
+/// No progress display.
+pub struct Silent;
+
+impl Progress for Silent {
+    fn start(&self, _: &str, _: u64) {}
+    fn advance(&self, _: u64) {}
+    fn finish(&self) {}
+}
+
+/// How one image is looked at: what pass 2 (or the path tracer) may change without a new
+/// pass 1.
+#[derive(Debug, Clone, PartialEq)]
+pub struct View {
+    /// The camera, with the image size.
+    pub camera: Camera,
+    /// Samples per pixel (1: the pixel centre; more: stratified jitter).
+    pub spp: u32,
+    /// The seed of the pixels' random streams.
+    pub seed: u64,
+    /// Radiance of rays that leave everything (W / (m^2 sr)).
+    pub background: f64,
+    /// Absorption at density 1 along camera rays (1/m); pass 1's is the scene's.
+    pub kappa_render: f64,
+    /// PNG exposure in EV; None: automatic.
+    pub exposure: Option<f64>,
+}
+
+impl View {
+    /// The view a scene describes.
+    pub fn of(scene: &Scene) -> View {
+        View {
+            camera: scene.camera,
+            spp: scene.render.spp,
+            seed: scene.render.seed,
+            background: scene.render.background,
+            kappa_render: scene.render_coefficients.kappa,
+            exposure: scene.exposure,
+        }
+    }
+
+    fn validate(&self) -> Result<()> {
+        self.camera.validate()?;
+        if !(self.kappa_render >= 0.0 && self.kappa_render.is_finite()) {
+            return Err(Error::Usage(format!(
+                "kappa-render = {}: coefficients are finite and >= 0 (1/m)",
+                self.kappa_render
+            )));
+        }
+        if !self.background.is_finite() {
+            return Err(Error::Usage(format!(
+                "background = {}: a finite radiance",
+                self.background
+            )));
+        }
+        Ok(())
+    }
+
+    fn settings(&self) -> RenderSettings {
+        RenderSettings {
+            spp: self.spp.max(1),
+            background: self.background,
+            seed: self.seed,
+        }
+    }
+}
+
+/// An image of the two-pass method, with the report of the run that made it.
+pub struct Rendered {
+    pub image: Image,
+    pub report: RunReport,
+    exposure: Option<f64>,
+}
+
+/// An image of the reference path tracer, with its report (no pass 1, no optical voxels).
+pub struct PathTraced {
+    pub image: Image,
+    pub report: RunReport,
+    exposure: Option<f64>,
+}
+
+/// Writes an image by its extension (`.png` exposed, `.exr` linear) and notes the exposure
+/// used in the report; the exposure in EV for a PNG.
+fn write_reported(
+    image: &Image,
+    report: &mut RunReport,
+    exposure: Option<f64>,
+    path: &Path,
+) -> Result<Option<f64>> {
+    let exposure = exposure.map_or(Exposure::Auto, Exposure::Ev);
+    let ev = write_image(path, image, exposure)?;
+    report.exposure_ev = ev;
+    Ok(ev)
+}
+
+impl Rendered {
+    /// Writes the image (see [`crate::io::image::write_image`]); the EV used for a PNG.
+    pub fn write(&mut self, path: &Path) -> Result<Option<f64>> {
+        write_reported(&self.image, &mut self.report, self.exposure, path)
+    }
+}
+
+impl PathTraced {
+    /// Writes the image (see [`crate::io::image::write_image`]); the EV used for a PNG.
+    pub fn write(&mut self, path: &Path) -> Result<Option<f64>> {
+        write_reported(&self.image, &mut self.report, self.exposure, path)
+    }
+}
+
+/// The mesh the walks go through when some tets are empty: the non-empty ones, with their
+/// own index and the field as they see it.
+struct Occupied {
+    mesh: TetMesh,
+    index: MeshIndex,
+    field: NodalField,
+}
+
+/// The medium's data, owned; the medium itself is a view built on it for each stage.
+enum Walked {
+    /// A tet mesh, walked whole (None) or through its non-empty tets.
+    Mesh {
+        mesh: Arc<IndexedMesh>,
+        occupied: Option<Box<Occupied>>,
+    },
+    Grid(Box<GridMedium>),
+}
+
+/// What one illumination leaves for every view.
+struct Lit {
+    /// The optical voxels' store; None where no pass 1 ran.
+    store: Option<Illumination>,
+    /// Optical depths from the nodes to the suns and lamps (direct single scattering).
+    shadows: Option<NodeShadows>,
+    /// The surfaces' irradiance store, filled by pass 1 or read with the illumination.
+    surface_store: Option<SurfaceStore>,
+    /// Why no pass 1 ran, where none did and none was read.
+    skipped: Option<&'static str>,
+    /// The report so far: preparation and illumination.
+    report: RunReport,
+    seconds: f64,
+}
+
+/// One prepared scene: load once, illuminate once, render many views.
+pub struct Renderer {
+    field: Field,
+    surfaces: Option<Arc<Surfaces>>,
+    scene: Scene,
+    walked: Walked,
+    /// Where photons aim: the scene's sphere, or the sphere around the non-empty tets.
+    sphere: SceneSphere,
+    /// The fingerprint of the whole field's medium (mesh, values, transfer), which a saved
+    /// illumination must match.
+    fingerprint: u64,
+    /// The report of the preparation (field, medium, surfaces).
+    prepared: RunReport,
+    prepare_seconds: f64,
+    lit: Option<Lit>,
+}
+
+impl Renderer {
+    /// Prepares `scene` (resolved for `field` and the surfaces' bounds): the medium over the
+    /// non-empty tets where some are empty, the surfaces' store.
+    pub fn new(field: Field, surfaces: Option<Arc<Surfaces>>, scene: Scene) -> Result<Renderer> {
+        let start = Instant::now();
+        let mut report = RunReport::new(field.summary(), field.memory_bytes(), &scene);
+        report.timings.load = field.load_seconds();
+        report.timings.index = field.index_seconds();
+        report.memory.index = field.index_bytes();
+        let (walked, sphere, fingerprint) = match &field {
+            Field::Mesh(mesh) => {
+                report.memory.mesh = mesh.loaded.mesh.memory_bytes();
+                let fingerprint = TetMedium::new(
+                    &mesh.loaded.mesh,
+                    &mesh.loaded.field,
+                    &mesh.index,
+                    scene.transfer,
+                )
+                .fingerprint();
+                let t = Instant::now();
+                let occupied =
+                    occupied_submesh(&mesh.loaded.mesh, &mesh.loaded.field, &scene.transfer).map(
+                        |(mesh, field)| {
+                            let index = MeshIndex::build_deferred(&mesh);
+                            Box::new(Occupied { mesh, index, field })
+                        },
+                    );
+                let mut sphere = scene.sphere;
+                if let Some(o) = &occupied {
+                    let all = mesh.loaded.mesh.tet_count();
+                    report.left_out.push(format!(
+                        "empty tets: {} of {all} have density 0 everywhere; rays jump over them",
+                        all - o.mesh.tet_count(),
+                    ));
+                    // Without surfaces only the non-empty tets can scatter: aim the photons
+                    // at them.
+                    if surfaces.is_none() {
+                        sphere = occupied_sphere(&o.mesh).unwrap_or(scene.sphere);
+                    }
+                }
+                report.timings.empty_space_skipping = t.elapsed().as_secs_f64();
+                let walked = Walked::Mesh {
+                    mesh: Arc::clone(mesh),
+                    occupied,
+                };
+                (walked, sphere, fingerprint)
+            }
+            Field::Grid(file) => {
+                let medium = GridMedium::new(&file.grid, scene.grid_interpolation, scene.transfer)?;
+                let fingerprint = medium.fingerprint();
+                (Walked::Grid(Box::new(medium)), scene.sphere, fingerprint)
+            }
+        };
+        if let Some(s) = &surfaces {
+            let cells = SurfaceStore::cell_count(s, store_cell_size(&scene));
+            report.surfaces = Some(SurfaceReport {
+                triangles: s.meshes.triangles.len(),
+                parts: s
+                    .meshes
+                    .parts
+                    .iter()
+                    .map(|p| format!("{} ({} triangles, {:.4} m^2)", p.name, p.triangles, p.area))
+                    .collect(),
+                bvh_build_seconds: s.build_time.as_secs_f64(),
+                store_cells: cells,
+                store_cell_size: store_cell_size(&scene),
+            });
+        }
+        Ok(Renderer {
+            field,
+            surfaces,
+            scene,
+            walked,
+            sphere,
+            fingerprint,
+            prepared: report,
+            prepare_seconds: start.elapsed().as_secs_f64(),
+            lit: None,
+        })
+    }
+
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    pub fn field(&self) -> &Field {
+        &self.field
+    }
+
+    /// The view the scene describes.
+    pub fn default_view(&self) -> View {
+        View::of(&self.scene)
+    }
+
+    /// Whether [`Renderer::illuminate`] or [`Renderer::use_illumination`] has run.
+    pub fn is_illuminated(&self) -> bool {
+        self.lit.is_some()
+    }
+
+    /// The optical voxels' store pass 1 filled (or a saved illumination gave), once
+    /// illuminated; None where no pass 1 ran.
+    pub fn illumination(&self) -> Option<&Illumination> {
+        self.lit.as_ref().and_then(|l| l.store.as_ref())
+    }
+
+    /// Why no pass 1 ran (nothing scatters, no light), once illuminated.
+    pub fn pass1_skipped(&self) -> Option<&'static str> {
+        self.lit.as_ref().and_then(|l| l.skipped)
+    }
+
+    /// Runs `f` with the medium the passes walk.
+    fn with_medium<R>(&self, f: impl FnOnce(&dyn Medium) -> R) -> R {
+        match &self.walked {
+            Walked::Mesh {
+                occupied: Some(o), ..
+            } => f(&TetMedium::new(
+                &o.mesh,
+                &o.field,
+                &o.index,
+                self.scene.transfer,
+            )),
+            Walked::Mesh {
+                mesh,
+                occupied: None,
+            } => f(&TetMedium::new(
+                &mesh.loaded.mesh,
+                &mesh.loaded.field,
+                &mesh.index,
+                self.scene.transfer,
+            )),
+            Walked::Grid(medium) => f(&**medium),
+        }
+    }
+
+    /// What a saved illumination for this scene, field and surfaces must match: the
+    /// medium's fingerprint (mesh, values, transfer), coefficients, phase function, lights,
+    /// optical grid, bins, photons, estimator, seed and surfaces.
+    pub fn illumination_header(&self) -> IlluminationHeader {
+        let scene = &self.scene;
+        let surfaces = self.surfaces.as_deref();
+        IlluminationHeader {
+            meshhaze_version: env!("CARGO_PKG_VERSION").into(),
+            medium: format!("{:016x}", self.fingerprint),
+            sigma: scene.coefficients.sigma,
+            kappa: scene.coefficients.kappa,
+            phase: scene
+                .spec
+                .phase
+                .as_ref()
+                .map_or_else(String::new, |p| p.text().to_string()),
+            lights: scene.lights.clone(),
+            grid: scene.grid,
+            bins: scene.bins,
+            rays: scene.rays,
+            estimator: scene.estimator.name().into(),
+            seed: scene.seed,
+            surfaces: surfaces
+                .map_or_else(String::new, |s| format!("{:016x}", s.meshes.fingerprint())),
+            surface_cells: surfaces.map_or(0, |s| {
+                SurfaceStore::cell_count(s, store_cell_size(scene)) as u64
+            }),
+        }
+    }
+
+    /// Pass 1 (unless nothing scatters or no light shines), then the node shadows: what every
+    /// view's pass 2 gathers. Replaces any earlier illumination.
+    pub fn illuminate(&mut self, progress: &dyn Progress) {
+        let start = Instant::now();
+        let mut report = self.prepared.clone();
+        let scene = &self.scene;
+        if self.sphere != scene.sphere {
+            report.left_out.push(format!(
+                "photons outside the haze: lights aim at the sphere around the non-empty tets (radius {:.4} m instead of {:.4} m)",
+                self.sphere.radius, scene.sphere.radius
+            ));
+        }
+        let light_power: f64 = scene.lights.iter().map(|l| l.power(self.sphere)).sum();
+        let skipped = if scene.coefficients.sigma == 0.0 && self.surfaces.is_none() {
+            Some("sigma = 0 and no surfaces, nothing scatters")
+        } else if light_power == 0.0 || scene.rays == 0 {
+            Some("no light power (or --rays 0)")
+        } else {
+            None
+        };
+        let mut surface_store = self.new_surface_store();
+        let store = match skipped {
+            Some(why) => {
+                report.left_out.push(format!("pass 1: {why}"));
+                None
+            }
+            None => Some(self.with_medium(|medium| {
+                energize(
+                    medium,
+                    scene,
+                    self.sphere,
+                    self.surfaces.as_deref().zip(surface_store.as_mut()),
+                    progress,
+                    &mut report,
+                )
+            })),
+        };
+        self.finish_illumination(store, None, surface_store, skipped, report, start);
+    }
+
+    /// Takes the illumination saved at `path` instead of running pass 1, after checking that
+    /// it was made for this field, medium, lights, pass-1 settings and surfaces.
+    pub fn use_illumination(&mut self, path: &Path) -> Result<()> {
+        let start = Instant::now();
+        let header = self.illumination_header();
+        let SavedIllumination {
+            illumination,
+            shadows,
+            surface_power,
+        } = Illumination::load(path, &header, &self.scene.phase)?;
+        let mut report = self.prepared.clone();
+        report.timings.illumination_read = start.elapsed().as_secs_f64();
+        report
+            .left_out
+            .push("pass 1: illumination read from a file".into());
+        let mut surface_store = self.new_surface_store();
+        if let Some(power) = surface_power {
+            // A file whose header matched these surfaces has their store's cells.
+            let values = power.len();
+            surface_store = surface_store.map(|empty| match empty.with_power(power) {
+                Ok(saved) => {
+                    report
+                        .left_out
+                        .push("surfaces' irradiance store: read with the illumination".into());
+                    saved
+                }
+                Err(empty) => {
+                    report.left_out.push(format!(
+                        "surfaces' irradiance store: the illumination's {values} values do not fit {} cells; left empty",
+                        empty.cells()
+                    ));
+                    empty
+                }
+            });
+        }
+        self.finish_illumination(
+            Some(illumination),
+            shadows,
+            surface_store,
+            None,
+            report,
+            start,
+        );
+        Ok(())
+    }
+
+    /// Saves the illumination (the optical voxels' store, the node shadows and the
+    /// surfaces' store) for later runs; refused where no pass 1 ran.
+    pub fn save_illumination(&self, path: &Path) -> Result<()> {
+        let lit = self.lit.as_ref().ok_or_else(not_illuminated)?;
+        let Some(store) = &lit.store else {
+            return Err(Error::Usage(format!(
+                "{} not written: this scene ran no pass 1 ({})",
+                path.display(),
+                lit.skipped.unwrap_or("none was needed")
+            )));
+        };
+        let surface_power = lit.surface_store.as_ref().map_or(&[][..], |s| s.power());
+        store.save(
+            path,
+            &self.illumination_header(),
+            lit.shadows.as_ref(),
+            surface_power,
+        )
+    }
+
+    fn new_surface_store(&self) -> Option<SurfaceStore> {
+        let size = store_cell_size(&self.scene);
+        self.surfaces.as_deref().map(|s| SurfaceStore::new(s, size))
+    }
+
+    /// The node shadows (read ones where they fit the medium, else traced) and the notes
+    /// every illumination ends with.
+    fn finish_illumination(
+        &mut self,
+        store: Option<Illumination>,
+        saved_shadows: Option<NodeShadows>,
+        surface_store: Option<SurfaceStore>,
+        skipped: Option<&'static str>,
+        mut report: RunReport,
+        start: Instant,
+    ) {
+        let scene = &self.scene;
+        if scene.bins.count() == 1 {
+            report
+                .left_out
+                .push("direction bins: one bin (isotropic phase function)".into());
+        }
+        let nodes = self.with_medium(|m| m.node_sites().len());
+        let saved_shadows =
+            saved_shadows.filter(|s| s.optical_depths().all(|(_, d)| d.len() == nodes));
+        let shadows = if scene.coefficients.sigma == 0.0 {
+            None
+        } else if let Some(shadows) = saved_shadows {
+            report
+                .left_out
+                .push("node shadows: read with the illumination".into());
+            report.memory.node_shadows = shadows.memory_bytes();
+            Some(shadows)
+        } else {
+            let t = Instant::now();
+            let shadows = self.with_medium(|medium| {
+                NodeShadows::build(medium, &self.direct_light(self.surfaces.as_deref()))
+            });
+            report.timings.node_shadows = t.elapsed().as_secs_f64();
+            report.memory.node_shadows = shadows.memory_bytes();
+            report.shadow_rays = shadows.shadow_rays;
+            (!shadows.is_empty()).then_some(shadows)
+        };
+        if shadows.is_none() {
+            report
+                .left_out
+                .push("direct single scattering: no sun or lamp, or sigma = 0".into());
+        }
+        report.memory.illumination = store.as_ref().map_or(0, Illumination::memory_bytes);
+        if let Some(s) = (self.surfaces.as_deref()).zip(surface_store.as_ref()) {
+            report.memory.surfaces = s.0.memory_bytes() + s.1.memory_bytes();
+        }
+        self.lit = Some(Lit {
+            store,
+            shadows,
+            surface_store,
+            skipped,
+            report,
+            seconds: start.elapsed().as_secs_f64(),
+        });
+    }
+
+    /// Shadow rays toward the suns and lamps with pass 1's extinction, blocked by
+    /// `surfaces`.
+    fn direct_light<'a>(&'a self, surfaces: Option<&'a Surfaces>) -> DirectLight<'a> {
+        DirectLight {
+            lights: &self.scene.lights,
+            surfaces,
+            sigma_t: self.scene.coefficients.sigma_t(),
+        }
+    }
+
+    /// Pass 2 from the illumination: refused before [`Renderer::illuminate`] or
+    /// [`Renderer::use_illumination`].
+    pub fn render(&self, view: &View, progress: &dyn Progress) -> Result<Rendered> {
+        view.validate()?;
+        let lit = self.lit.as_ref().ok_or_else(not_illuminated)?;
+        let mut report = lit.report.clone();
+        self.note_view(&mut report, view);
+        let coefficients = Coefficients {
+            sigma: self.scene.coefficients.sigma,
+            kappa: view.kappa_render,
+        };
+        let shading = self.surfaces.as_deref().map(|surfaces| SurfaceShading {
+            surfaces,
+            store: lit.surface_store.as_ref(),
+            direct: self.direct_light(Some(surfaces)),
+            offset: self.scene.surface_offset(),
+        });
+        let gather = Gather {
+            store: lit.store.as_ref(),
+            direct: lit.shadows.as_ref().map(|s| (s, self.scene.phase)),
+        };
+        let pixels = (view.camera.width * view.camera.height) as u64;
+        progress.start("pass 2: render", pixels);
+        let (image, stats) = self.with_medium(|medium| {
+            render(
+                medium,
+                coefficients,
+                gather,
+                shading.as_ref(),
+                &view.camera,
+                &view.settings(),
+                &|n| progress.advance(n),
+            )
+        });
+        progress.finish();
+        report.timings.pass2 = stats.seconds;
+        report.pass2 = stats;
+        self.finish_report(&mut report, lit.seconds);
+        Ok(Rendered {
+            image,
+            report,
+            exposure: view.exposure,
+        })
+    }
+
+    /// The reference path tracer on the same scene (it needs no illumination).
+    pub fn path_trace(&self, view: &View, progress: &dyn Progress) -> Result<PathTraced> {
+        view.validate()?;
+        let mut report = self.prepared.clone();
+        self.note_view(&mut report, view);
+        if let Some(s) = self.surfaces.as_deref() {
+            report.memory.surfaces = s.memory_bytes();
+        }
+        report
+            .left_out
+            .push("pass 1 and the optical voxels: the path tracer needs neither".into());
+        let scene = &self.scene;
+        let pixels = (view.camera.width * view.camera.height) as u64;
+        progress.start("path tracing", pixels);
+        let (image, stats) = self.with_medium(|medium| {
+            let tracer = PathTracer {
+                medium,
+                coefficients: scene.coefficients,
+                render_coefficients: Coefficients {
+                    sigma: scene.coefficients.sigma,
+                    kappa: view.kappa_render,
+                },
+                phase: scene.phase,
+                direct: self.direct_light(self.surfaces.as_deref()),
+                surfaces: self.surfaces.as_deref(),
+                sky: crate::light::sky_radiance(&scene.lights),
+                offset: scene.surface_offset(),
+            };
+            tracer.render(&view.camera, &view.settings(), &|n| progress.advance(n))
+        });
+        progress.finish();
+        report.timings.pass2 = stats.seconds;
+        report.pass2 = stats;
+        self.finish_report(&mut report, 0.0);
+        Ok(PathTraced {
+            image,
+            report,
+            exposure: view.exposure,
+        })
+    }
+
+    /// The view's own entries in the report's scene.
+    fn note_view(&self, report: &mut RunReport, view: &View) {
+        let spec = &mut report.scene;
+        spec.camera_position = Some(view.camera.position);
+        spec.focal_point = Some(view.camera.focal_point);
+        spec.view_up = Some(view.camera.view_up);
+        spec.view_angle = Some(view.camera.view_angle);
+        spec.size = Some([view.camera.width, view.camera.height]);
+        spec.spp = Some(view.spp);
+        spec.background = Some(view.background);
+        spec.kappa_render = Some(view.kappa_render);
+        spec.exposure = view.exposure;
+    }
+
+    /// What a run's report ends with: the tet BVH (built, if at all, by the first point
+    /// location that needed it), the sub-mesh's memory, peak memory and the total time.
+    fn finish_report(&self, report: &mut RunReport, illumination_seconds: f64) {
+        if let Walked::Mesh { mesh, occupied } = &self.walked {
+            let index = occupied.as_ref().map_or(&mesh.index, |o| &o.index);
+            if let Some(o) = occupied {
+                report.memory.empty_space_skipping = o.mesh.memory_bytes() + o.index.memory_bytes();
+            }
+            report.timings.tet_bvh = index
+                .locator
+                .bvh_build_time()
+                .map_or(0.0, |t| t.as_secs_f64());
+            if !index.locator.bvh_built() {
+                report.left_out.push(
+                    "tet BVH: not built (every walk started outside the bounds of the nodes tets use, or in a known tet)".into(),
+                );
+            }
+        }
+        report.memory.peak_resident = peak_memory_bytes();
+        report.timings.total = report.timings.load
+            + report.timings.index
+            + self.prepare_seconds
+            + illumination_seconds
+            + report.timings.pass2;
+    }
+}
+
+fn not_illuminated() -> Error {
+    Error::Usage("no illumination: call illuminate or use_illumination before render".into())
+}
+
+/// The size of the surfaces' store cells: the optical grid's finest.
+fn store_cell_size(scene: &Scene) -> f64 {
+    scene.grid.cell_size().min_element()
+}
+
+/// Pass 1 into the optical voxels' store (and the surfaces' store), noting its statistics.
+fn energize(
+    medium: &dyn Medium,
+    scene: &Scene,
+    sphere: SceneSphere,
+    surfaces: Option<(&Surfaces, &mut SurfaceStore)>,
+    progress: &dyn Progress,
+    report: &mut RunReport,
+) -> Illumination {
+    let t = Instant::now();
+    let (integrals, lines) = scene.grid.density_integrals(medium);
+    let sigma_s_volume: Vec<f64> = integrals
+        .iter()
+        .map(|i| scene.coefficients.sigma * i)
+        .collect();
+    report.timings.density_integrals = t.elapsed().as_secs_f64();
+    report.optical.density_lines = lines;
+
+    progress.start("pass 1: photons", scene.rays);
+    let pass = crate::pass::energize::Energize {
+        sphere,
+        surfaces: surfaces.as_ref().map(|(s, store)| (*s, &**store)),
+        ..scene.pass1(medium)
+    };
+    let (deposits, stats) = pass.run(&|n| progress.advance(n));
+    if let Some((_, store)) = surfaces {
+        store.deposit(deposits.surface);
+    }
+    progress.finish();
+    report.timings.pass1 = stats.seconds;
+    report.energy = stats.energy;
+    report.pass1 = Some(stats);
+
+    let t = Instant::now();
+    let matrix = scene.bins.phase_matrix(&scene.phase, 3);
+    let illumination = Illumination::new(
+        scene.grid,
+        scene.bins,
+        deposits.power,
+        sigma_s_volume,
+        &matrix,
+    );
+    report.timings.radiance_conversion = t.elapsed().as_secs_f64();
+    illumination
+}
+
+/// The bounding sphere of the nodes of a mesh's tets, or None for a mesh without tets.
+fn occupied_sphere(mesh: &TetMesh) -> Option<SceneSphere> {
+    let bounds = crate::geometry::Bounds::from_points(
+        mesh.tets().flatten().map(|n| &mesh.nodes()[n as usize]),
+    );
+    (!bounds.is_empty()).then(|| SceneSphere {
+        center: bounds.center(),
+        radius: 0.5 * bounds.diagonal().length() * (1.0 + 1e-9) + f64::MIN_POSITIVE,
+    })
+}

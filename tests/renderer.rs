@@ -1,0 +1,232 @@
+//! The renderer's public entry points: one illumination serves many views exactly as separate
+//! runs would render them, a saved illumination is refused for another field, medium or
+//! surfaces through the API, and the path tracer needs no illumination.
+
+mod common;
+
+use std::sync::Arc;
+
+use common::Lattice;
+use glam::DVec3;
+use meshhaze::io::{ArraySpec, LoadOptions, read_surfaces};
+use meshhaze::renderer::{Field, Renderer, Silent, View};
+use meshhaze::scene::{Scene, SceneSpec};
+use meshhaze::surface::Surfaces;
+use meshhaze::{Error, ErrorClass};
+
+fn spec() -> SceneSpec {
+    SceneSpec {
+        sigma: Some(3.0),
+        kappa: Some(1.0),
+        rays: Some(30_000),
+        size: Some([24, 20]),
+        ..SceneSpec::default()
+    }
+}
+
+fn ball_field() -> Field {
+    let loaded = Lattice::new(5, 0.2)
+        .jitter(0.15, 2)
+        .field(|p| (1.0 - 1.8 * (p - DVec3::splat(0.5)).length()).max(0.0));
+    Field::mesh(loaded)
+}
+
+fn renderer(field: &Field, spec: SceneSpec) -> Renderer {
+    let scene = Scene::resolve(spec, field, None).unwrap();
+    Renderer::new(field.clone(), None, scene).unwrap()
+}
+
+fn bits(pixels: &[f32]) -> Vec<u32> {
+    pixels.iter().map(|p| p.to_bits()).collect()
+}
+
+/// Two views from one illumination equal two separate runs (each its own load, pass 1 and
+/// pass 2), bit for bit; the second view differs from the first.
+#[test]
+fn two_views_from_one_illumination_equal_two_separate_runs() {
+    let field = ball_field();
+    let mut shared = renderer(&field, spec());
+    shared.illuminate(&Silent);
+    let front = shared.default_view();
+    let side = View {
+        camera: meshhaze::camera::Camera {
+            position: [2.5, 0.3, 0.8],
+            ..front.camera
+        },
+        kappa_render: 0.25,
+        spp: 4,
+        ..front.clone()
+    };
+    let from_shared = [&front, &side].map(|view| shared.render(view, &Silent).unwrap().image);
+
+    let side_spec = SceneSpec {
+        camera_position: Some([2.5, 0.3, 0.8]),
+        kappa_render: Some(0.25),
+        spp: Some(4),
+        ..spec()
+    };
+    for (spec, shared_image) in [(spec(), &from_shared[0]), (side_spec, &from_shared[1])] {
+        // A field loaded anew, as a second run of the binary would.
+        let mut alone = renderer(&ball_field(), spec);
+        alone.illuminate(&Silent);
+        let image = alone.render(&alone.default_view(), &Silent).unwrap().image;
+        assert_eq!(bits(&image.pixels), bits(&shared_image.pixels));
+    }
+    assert_ne!(bits(&from_shared[0].pixels), bits(&from_shared[1].pixels));
+    assert!(
+        from_shared[0].pixels.iter().any(|&p| p > 0.0),
+        "the haze is lit"
+    );
+}
+
+/// Rendering before any illumination is refused as a usage error, and a view with a bad
+/// camera or absorption is refused whatever the state.
+#[test]
+fn a_render_needs_an_illumination_and_a_valid_view() {
+    let field = ball_field();
+    let mut renderer = renderer(&field, spec());
+    let view = renderer.default_view();
+    let error = renderer.render(&view, &Silent).err().unwrap();
+    assert_eq!(error.class(), ErrorClass::Usage, "{error}");
+    renderer.illuminate(&Silent);
+    assert!(renderer.is_illuminated());
+    let bad = View {
+        kappa_render: -1.0,
+        ..view.clone()
+    };
+    assert!(renderer.render(&bad, &Silent).is_err());
+    let flat = View {
+        camera: meshhaze::camera::Camera {
+            width: 0,
+            ..view.camera
+        },
+        ..view
+    };
+    assert!(renderer.render(&flat, &Silent).is_err());
+}
+
+/// A saved illumination renders the same image as the run that saved it, and is refused,
+/// saying what differs, for another mesh, another medium and other surfaces.
+#[test]
+fn a_saved_illumination_is_checked_against_the_scene_through_the_api() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("lit.illum");
+    let field = ball_field();
+    let mut first = renderer(&field, spec());
+    first.illuminate(&Silent);
+    first.save_illumination(&path).unwrap();
+    let image = first.render(&first.default_view(), &Silent).unwrap().image;
+
+    let mut again = renderer(&field, spec());
+    again.use_illumination(&path).unwrap();
+    let read = again.render(&again.default_view(), &Silent).unwrap().image;
+    assert_eq!(bits(&read.pixels), bits(&image.pixels));
+
+    let refused = |mut renderer: Renderer, says: &str| {
+        let error: Error = renderer.use_illumination(&path).err().unwrap();
+        assert!(error.to_string().contains(says), "{error}");
+        assert_eq!(error.class(), ErrorClass::Usage);
+        assert!(!renderer.is_illuminated());
+    };
+    let other_mesh = Field::mesh(
+        Lattice::new(5, 0.2)
+            .jitter(0.15, 3)
+            .field(|p| (1.0 - 1.8 * (p - DVec3::splat(0.5)).length()).max(0.0)),
+    );
+    refused(renderer(&other_mesh, spec()), "mesh, values and transfer");
+    refused(
+        renderer(
+            &field,
+            SceneSpec {
+                sigma: Some(2.0),
+                ..spec()
+            },
+        ),
+        "sigma",
+    );
+    let surfaces = Arc::new(Surfaces::new(
+        read_surfaces(&[std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("meshes/floor.obj")])
+            .unwrap(),
+    ));
+    let scene = Scene::resolve(spec(), &field, Some(surfaces.bounds())).unwrap();
+    refused(
+        Renderer::new(field.clone(), Some(surfaces), scene).unwrap(),
+        "surfaces",
+    );
+    // A file that is not an illumination: bad input.
+    std::fs::write(&path, b"not an illumination").unwrap();
+    let error = again.use_illumination(&path).err().unwrap();
+    assert_eq!(error.class(), ErrorClass::BadInput, "{error}");
+}
+
+/// Where nothing scatters no pass 1 runs: the renderer says why, refuses to save, and still
+/// renders (pure absorption).
+#[test]
+fn without_scattering_no_pass_1_runs_and_none_is_saved() {
+    let dir = tempfile::tempdir().unwrap();
+    let field = ball_field();
+    let mut renderer = renderer(
+        &field,
+        SceneSpec {
+            sigma: Some(0.0),
+            background: Some(1.0),
+            ..spec()
+        },
+    );
+    renderer.illuminate(&Silent);
+    assert!(renderer.pass1_skipped().is_some());
+    assert!(renderer.illumination().is_none());
+    let error = renderer
+        .save_illumination(&dir.path().join("x.illum"))
+        .err()
+        .unwrap();
+    assert!(error.to_string().contains("no pass 1"), "{error}");
+    let image = renderer
+        .render(&renderer.default_view(), &Silent)
+        .unwrap()
+        .image;
+    assert!(image.pixels.iter().all(|&p| p <= 1.0) && image.pixels.iter().any(|&p| p < 0.9));
+}
+
+/// The path tracer is a method of the same renderer: no illumination needed, its own report
+/// (no pass 1), and the same image for the same scene rendered twice.
+#[test]
+fn the_path_tracer_runs_without_an_illumination() {
+    let field = ball_field();
+    let renderer = renderer(
+        &field,
+        SceneSpec {
+            spp: Some(2),
+            ..spec()
+        },
+    );
+    let view = renderer.default_view();
+    let a = renderer.path_trace(&view, &Silent).unwrap();
+    let b = renderer.path_trace(&view, &Silent).unwrap();
+    assert_eq!(bits(&a.image.pixels), bits(&b.image.pixels));
+    assert!(a.report.pass1.is_none());
+    assert_eq!(a.report.pass2.camera_rays, 24 * 20 * 2);
+    assert!(
+        a.report
+            .left_out
+            .iter()
+            .any(|l| l.contains("the path tracer needs neither"))
+    );
+}
+
+/// `Field::load` reads a file and says what it decided; the renderer reports the field.
+#[test]
+fn a_field_loads_from_a_file_with_its_load_report() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("meshes/dipole.vtk");
+    let (field, report) =
+        Field::load(&path, &ArraySpec::default(), &LoadOptions::default()).unwrap();
+    assert_eq!(report.array, "E:magnitude");
+    assert!(
+        report
+            .to_string()
+            .contains("rendering 'E:magnitude' (the first point array"),
+        "{report}"
+    );
+    assert!(field.as_mesh().is_some());
+    assert_eq!(field.summary().cells, 67_607);
+}
