@@ -21,6 +21,7 @@ use meshhaze::scene::{Method, Scene};
 use meshhaze::{Error, ErrorClass, Result};
 
 fn render(args: &RenderArgs) -> Result<()> {
+    let start = std::time::Instant::now();
     if args.output.is_none() && !args.print_scene {
         return Err(usage(
             "no output: give -o IMAGE.png or IMAGE.exr (or --print-scene)",
@@ -57,7 +58,8 @@ fn render(args: &RenderArgs) -> Result<()> {
     let bars = Bars::new(args.quiet);
     let mut renderer = Renderer::new(inputs.field, inputs.surfaces, scene)?;
     let view = renderer.default_view();
-    let (ev, report) = if method == Method::PathTrace {
+    view.validate()?;
+    let (ev, mut report) = if method == Method::PathTrace {
         let mut traced = renderer.path_trace(&view, &bars)?;
         (traced.write(output)?, traced.report)
     } else {
@@ -108,6 +110,9 @@ fn render(args: &RenderArgs) -> Result<()> {
         None => note(format!("wrote {} (linear radiance)", output.display())),
     }
     if let Some(path) = &args.report {
+        // The whole run, from reading the flags to the image written.
+        report.timings.total = start.elapsed().as_secs_f64();
+        report.memory.peak_resident = meshhaze::report::peak_memory_bytes();
         report.write(path)?;
     }
     Ok(())

@@ -557,3 +557,67 @@ impl Light {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A scene file with every named choice as `--print-scene` wrote them before they were
+    /// typed reads into the enums and writes back the same text; an unknown name is refused
+    /// at its line.
+    #[test]
+    fn scene_files_keep_their_strings_and_refuse_unknown_names() {
+        let text = "method = \"pathtrace\"\nabove = \"cut\"\nphase = \"schlick2:0.9,0.8,-0.4\"\nestimator = \"collision\"\ngrid_interpolation = \"nearest\"\n";
+        let spec: SceneSpec = toml::from_str(text).unwrap();
+        assert_eq!(spec.method, Some(Method::PathTrace));
+        assert_eq!(spec.above, Some(Outside::Cut));
+        assert_eq!(spec.estimator, Some(Estimator::Collision));
+        assert_eq!(spec.grid_interpolation, Some(GridInterpolation::Nearest));
+        assert_eq!(
+            spec.phase.as_ref().map(PhaseSpec::text),
+            Some("schlick2:0.9,0.8,-0.4")
+        );
+        assert_eq!(spec.phase.unwrap().phase(), Phase::haze());
+        let again: SceneSpec = toml::from_str(text).unwrap();
+        let written = again.to_toml();
+        for line in text.lines() {
+            assert!(written.contains(line), "{line} in {written}");
+        }
+        // Each name reads the same through the flags' parser (FromStr) and scene files (serde).
+        #[derive(serde::Serialize, serde::Deserialize)]
+        struct Names {
+            method: Method,
+            estimator: Estimator,
+            grid_interpolation: GridInterpolation,
+        }
+        for (method, estimator, interpolation) in [
+            ("twopass", "track-length", "trilinear"),
+            ("pathtrace", "collision", "nearest"),
+        ] {
+            let text = format!(
+                "method = \"{method}\"\nestimator = \"{estimator}\"\ngrid_interpolation = \"{interpolation}\"\n"
+            );
+            let names: Names = toml::from_str(&text).unwrap();
+            assert_eq!(names.method, method.parse::<Method>().unwrap());
+            assert_eq!(names.estimator, estimator.parse::<Estimator>().unwrap());
+            assert_eq!(names.estimator.name(), estimator);
+            assert_eq!(
+                names.grid_interpolation,
+                interpolation.parse::<GridInterpolation>().unwrap()
+            );
+            assert_eq!(toml::to_string(&names).unwrap(), text);
+        }
+        for (text, what) in [
+            ("method = \"twopass\"\nabove = \"wrap\"\n", "clamp"),
+            ("phase = \"hg:2\"\n", "phase 'hg:2'"),
+            ("estimator = \"tracklength\"\n", "track-length"),
+        ] {
+            let dir = tempfile::tempdir().unwrap();
+            let path = dir.path().join("s.toml");
+            std::fs::write(&path, text).unwrap();
+            let error = SceneSpec::read(&path).unwrap_err().to_string();
+            assert!(error.contains(what), "{text}: {error}");
+            assert!(error.contains("s.toml: line "), "{error}");
+        }
+    }
+}

@@ -10,7 +10,9 @@ use std::f64::consts::PI;
 
 use common::{chi_square_p, gamma_q};
 use glam::DVec3;
-use meshhaze::optics::directions::direction_around;
+use meshhaze::optics::directions::{
+    SPHERE_PDF, cosine_pdf, direction_around, sample_cosine, sample_sphere,
+};
 use meshhaze::optics::phase::{Lobe, Phase};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -29,9 +31,31 @@ fn chi_square_p_value(phase: &Phase, w_in: DVec3, samples: usize, seed: u64) -> 
     )
 }
 
-/// p-value of directions with cosines from `sample_mu` against the density `pdf(mu)`.
+/// p-value of directions with cosines from `sample_mu` (the azimuth uniform) against the
+/// density `pdf(mu)`.
 fn chi_square(
     sample_mu: impl Fn(&mut StdRng) -> f64,
+    pdf: impl Fn(f64) -> f64,
+    w_in: DVec3,
+    samples: usize,
+    seed: u64,
+) -> f64 {
+    chi_square_directions(
+        |rng| {
+            let mu = sample_mu(rng);
+            direction_around(w_in, mu, 2.0 * PI * rng.random::<f64>())
+        },
+        pdf,
+        w_in,
+        samples,
+        seed,
+    )
+}
+
+/// p-value of the directions `sample` draws against a density per steradian that depends on
+/// the cosine to `w_in` alone, `pdf(mu)`, binned in (mu, phi) around `w_in`.
+fn chi_square_directions(
+    sample: impl Fn(&mut StdRng) -> DVec3,
     pdf: impl Fn(f64) -> f64,
     w_in: DVec3,
     samples: usize,
@@ -48,8 +72,7 @@ fn chi_square(
     let mut observed = vec![0f64; N_PHI * N_MU];
     let mut rng = StdRng::seed_from_u64(seed);
     for _ in 0..samples {
-        let mu = sample_mu(&mut rng);
-        let w = direction_around(w_in, mu, 2.0 * PI * rng.random::<f64>());
+        let w = sample(&mut rng);
         let m = w.dot(w_in).clamp(-1.0, 1.0);
         let phi = w.dot(e2).atan2(w.dot(e1)).rem_euclid(2.0 * PI);
         let i = (((m + 1.0) / 2.0 * N_MU as f64) as usize).min(N_MU - 1);
@@ -142,4 +165,35 @@ fn a_slightly_wrong_sampler_fails_the_test() {
         3,
     );
     assert!(p < 1e-6, "p = {p}");
+}
+
+/// The direction samplers beside the phase functions against their own pdfs: cosine-weighted
+/// about a tilted normal (a surface's bounce, the sky's inward rays) and uniform on the
+/// sphere (a lamp without a spot, the sky's outer points); and each against the other's pdf,
+/// which must fail.
+#[test]
+fn the_cosine_and_sphere_samplers_pass_a_chi_square_test_against_their_pdfs() {
+    let n = DVec3::new(-0.2, 0.7, 0.4).normalize();
+    let cosine = |mu: f64| cosine_pdf(n, direction_around(n, mu, 0.3));
+    let uniform = |_: f64| SPHERE_PDF;
+    let threshold = 1.0 - 0.99f64.powf(0.5);
+    let p = chi_square_directions(|rng| sample_cosine(n, rng), cosine, n, 1_000_000, 7);
+    assert!(p > threshold, "cosine: p = {p:.3e}");
+    let p = chi_square_directions(sample_sphere, uniform, n, 1_000_000, 8);
+    assert!(p > threshold, "sphere: p = {p:.3e}");
+    // Negative controls.
+    let p = chi_square_directions(|rng| sample_cosine(n, rng), uniform, n, 100_000, 9);
+    assert!(p < 1e-6, "cosine samples against the sphere's pdf: p = {p}");
+    let p = chi_square_directions(sample_sphere, cosine, n, 100_000, 10);
+    assert!(p < 1e-6, "sphere samples against the cosine pdf: p = {p}");
+    // The pdfs integrate to 1 over the sphere.
+    let steps = 100_000;
+    let total: f64 = (0..steps)
+        .map(|k| {
+            let mu = -1.0 + (k as f64 + 0.5) * 2.0 / steps as f64;
+            2.0 * PI * cosine(mu) * 2.0 / steps as f64
+        })
+        .sum();
+    assert!((total - 1.0).abs() < 1e-9, "{total}");
+    assert!((4.0 * PI * SPHERE_PDF - 1.0).abs() < 1e-15);
 }

@@ -8,8 +8,7 @@ use std::time::Instant;
 use meshhaze::Result;
 use meshhaze::field::resample;
 use meshhaze::io::{
-    Association, FieldFile, FieldMesh, LoadReport, check_output, read_mesh_data, write_grid,
-    write_mesh,
+    FieldFile, FieldMesh, LoadReport, check_output, read_mesh_data, write_grid, write_mesh,
 };
 use meshhaze::renderer::Progress;
 use meshhaze::report::info::FieldInfo;
@@ -24,15 +23,8 @@ use super::progress::Bars;
 fn load_field(args: &FieldArgs) -> Result<FieldFile> {
     let spec = args.array.clone().unwrap_or_default();
     let options = args.input.options();
-    let start = Instant::now();
     let file = FieldFile::load(&args.field, &spec, &options)?;
-    note(LoadReport::of(
-        &args.field,
-        &file,
-        &spec,
-        &options,
-        start.elapsed(),
-    ));
+    note(LoadReport::of(&args.field, &file, &spec, &options));
     Ok(file)
 }
 
@@ -105,13 +97,7 @@ fn resample_onto(args: &ResampleArgs, onto: &Path) -> Result<()> {
     );
     progress.finish();
     // The target's own scalar point arrays go along; the new array is last.
-    let mut arrays: Vec<(&str, &[f64])> = target
-        .arrays
-        .iter()
-        .filter(|a| a.association == Association::Point && a.components == 1)
-        .filter(|a| a.name != loaded.field.name)
-        .map(|a| (a.name.as_str(), a.values.as_slice()))
-        .collect();
+    let mut arrays = target.scalar_point_arrays_except(&loaded.field.name);
     arrays.push((&loaded.field.name, &values));
     write_mesh(&args.output, nodes, &target.tets, &arrays)?;
     note(format!(

@@ -1,5 +1,5 @@
 //! The error of an image against a reference of the same size, the one definition that the
-//! convergence study, the mesh-versus-grid comparison and the tests share:
+//! convergence study and the mesh-versus-grid comparison share:
 //!   rmse     = sqrt(max(0, mean (image - reference)^2 - noise_variance)),
 //!   rel_rmse = rmse / mean(reference),
 //!   max_abs  = max |image - reference|,

@@ -101,7 +101,10 @@ pub(super) fn collect_tets(
             data.tet_cells.extend(std::iter::repeat_n(c as u32, added));
             let parent = u32::try_from(data.parents.len())
                 .map_err(|_| Error::unsupported(path, "more than 2^32 split cells"))?;
-            data.parents.extend(ParentCell::of_cell(kind, nodes));
+            data.parents.push(
+                ParentCell::of_cell(kind, nodes)
+                    .expect("a kind the split takes has a function of its own"),
+            );
             data.tet_parents.extend(std::iter::repeat_n(parent, added));
             *data.split_cells.entry(cell_type).or_default() += 1;
         } else if kind == CellKind::Polyhedron {

@@ -57,6 +57,27 @@ fn base_dir(path: &Path) -> &Path {
 
 /// Reads a `.pvtu`: its pieces, merged.
 pub fn read_pvtu(path: &Path) -> Result<MeshData> {
+    read_pvtu_within(path, &mut Vec::new())
+}
+
+/// Listings (`.pvtu` inside `.pvtu`, or inside a `.pvd`) nest at most this deep.
+const MAX_NESTING: usize = 8;
+
+/// A path as the listings being read are compared: canonical where it exists.
+fn identity(path: &Path) -> PathBuf {
+    path.canonicalize().unwrap_or_else(|_| path.to_path_buf())
+}
+
+/// Reads a `.pvtu` while the listings `open` (outermost first) are being read: a piece that
+/// is one of them, or nesting deeper than [`MAX_NESTING`], is refused at the piece.
+fn read_pvtu_within(path: &Path, open: &mut Vec<PathBuf>) -> Result<MeshData> {
+    open.push(identity(path));
+    let result = read_listed_pieces(path, open);
+    open.pop();
+    result
+}
+
+fn read_listed_pieces(path: &Path, open: &mut Vec<PathBuf>) -> Result<MeshData> {
     let bytes = read_file(path)?;
     let document = parse_document(path, &bytes)?;
     if document.file_type != "PUnstructuredGrid" {
@@ -73,12 +94,53 @@ pub fn read_pvtu(path: &Path) -> Result<MeshData> {
         let source = piece.get("Source").ok_or_else(|| {
             Error::parse(path, Place::Byte(piece.at), "a Piece without a Source file")
         })?;
-        sources.push(base_dir(path).join(source));
+        let source = base_dir(path).join(source);
+        check_not_open(path, Place::Byte(piece.at), &source, open)?;
+        sources.push(source);
     }
     if sources.is_empty() {
         return Err(Error::parse(path, Place::File, "no Piece"));
     }
-    merge(path, &sources)
+    merge(path, &sources, open)
+}
+
+/// Refuses a part of `listing` (at `place`) that is a listing being read already, or one
+/// that would nest deeper than [`MAX_NESTING`].
+fn check_not_open(listing: &Path, place: Place, part: &Path, open: &[PathBuf]) -> Result<()> {
+    let chain = |last: &Path| {
+        open.iter()
+            .map(|p| p.display().to_string())
+            .chain([last.display().to_string()])
+            .collect::<Vec<_>>()
+            .join(" -> ")
+    };
+    let id = identity(part);
+    if open.contains(&id) {
+        return Err(Error::parse(
+            listing,
+            place,
+            format!(
+                "{} is a listing already being read, a cycle: {}",
+                part.display(),
+                chain(&id)
+            ),
+        ));
+    }
+    let is_listing = part
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("pvtu"));
+    if is_listing && open.len() >= MAX_NESTING {
+        return Err(Error::parse(
+            listing,
+            place,
+            format!(
+                "{}: listings nest more than {MAX_NESTING} deep: {}",
+                part.display(),
+                chain(&id)
+            ),
+        ));
+    }
+    Ok(())
 }
 
 /// The distinct times of a `.pvd`, increasing, each with the files of its parts.
@@ -154,17 +216,22 @@ pub fn read_pvd(path: &Path, choice: TimeChoice) -> Result<(MeshData, usize, f64
             ));
         }
     }
-    Ok((merge(path, files)?, index, *time))
+    let mut open = vec![identity(path)];
+    for file in files {
+        check_not_open(path, Place::File, file, &open)?;
+    }
+    Ok((merge(path, files, &mut open)?, index, *time))
 }
 
-/// A part's file read as `.vtu` (or `.pvtu`), without the cells VTK marks as ghosts
+/// A part's file read as `.vtu` (or `.pvtu`, while the listings `open` are read), without
+/// the cells VTK marks as ghosts
 /// (`vtkGhostType` bit 1: a duplicate of a cell another piece owns).
-fn read_part(file: &Path) -> Result<MeshData> {
+fn read_part(file: &Path, open: &mut Vec<PathBuf>) -> Result<MeshData> {
     let is_pvtu = file
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("pvtu"));
     let mut part = if is_pvtu {
-        read_pvtu(file)?
+        read_pvtu_within(file, open)?
     } else {
         vtu::read(file)?
     };
@@ -180,11 +247,14 @@ fn read_part(file: &Path) -> Result<MeshData> {
     Ok(part)
 }
 
-/// The files merged into one mesh, nodes of different parts with equal coordinates welded
+/// The files merged into one mesh (read while the listings `open` are), nodes of different parts with equal coordinates welded
 /// (equal nodes within one part stay apart: they may be a crack on purpose). One file is
 /// read as it is.
-fn merge(listing: &Path, files: &[PathBuf]) -> Result<MeshData> {
-    let parts: Vec<MeshData> = files.iter().map(|f| read_part(f)).collect::<Result<_>>()?;
+fn merge(listing: &Path, files: &[PathBuf], open: &mut Vec<PathBuf>) -> Result<MeshData> {
+    let parts: Vec<MeshData> = files
+        .iter()
+        .map(|f| read_part(f, open))
+        .collect::<Result<_>>()?;
     if parts.len() == 1 {
         return Ok(parts.into_iter().next().expect("one part"));
     }

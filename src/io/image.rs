@@ -48,7 +48,6 @@ pub fn srgb(linear: f64) -> f64 {
     }
 }
 
-/// Writes the image by the file's extension; returns the EV used (PNG) or None (EXR).
 /// Writes 8-bit sRGB pixels (r, g, b row by row from the top left) as a PNG marked sRGB,
 /// atomically.
 pub fn write_png(path: &Path, rgb: &[u8], width: usize, height: usize) -> Result<()> {
@@ -68,12 +67,9 @@ pub fn write_png(path: &Path, rgb: &[u8], width: usize, height: usize) -> Result
     write_atomically(path, |out| out.write_all(&encoded))
 }
 
+/// Writes the image by the file's extension; returns the EV used (PNG) or None (EXR).
 pub fn write_image(path: &Path, image: &Image, exposure: Exposure) -> Result<Option<f64>> {
-    let extension = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    match extension.as_deref() {
+    match super::extension_of(path).as_deref() {
         Some("png") => {
             let ev = match exposure {
                 Exposure::Auto => auto_exposure(image),

@@ -5,7 +5,6 @@
 
 use std::fmt;
 use std::path::{Path, PathBuf};
-use std::time::Duration;
 
 use super::collection::timesteps;
 use super::{
@@ -65,18 +64,15 @@ pub struct LoadReport {
     pub non_finite: Option<NonFinite>,
     /// How scattered samples became cells.
     pub scatter: Option<ScatterReport>,
-    /// Reading and building the field.
-    pub seconds: Duration,
 }
 
 impl LoadReport {
-    /// The report of `file`, read from `path` with `array` and `options` in `seconds`.
+    /// The report of `file`, read from `path` with `array` and `options`.
     pub fn of(
         path: &Path,
         file: &FieldFile,
         array: &ArraySpec,
         options: &LoadOptions,
-        seconds: Duration,
     ) -> LoadReport {
         let (name, default_array, origin) = match file {
             FieldFile::Mesh(m) => {
@@ -113,7 +109,6 @@ impl LoadReport {
             parents: mesh.and_then(|m| m.parents.clone()),
             non_finite: mesh.map(|m| m.non_finite).filter(|n| n.values > 0),
             scatter: mesh.and_then(|m| m.scatter.as_deref().cloned()),
-            seconds,
         }
     }
 
@@ -162,7 +157,7 @@ pub fn parent_note(p: &ParentReport) -> String {
 }
 
 impl fmt::Display for LoadReport {
-    /// One line per decision, each without a trailing newline between them.
+    /// One line per decision, separated by newlines (none after the last).
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let mut lines: Vec<String> = Vec::new();
         if let Some(step) = &self.time_step {

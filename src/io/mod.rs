@@ -111,6 +111,17 @@ pub struct MeshData {
 }
 
 impl MeshData {
+    /// The point arrays of one component other than `except`, as a writer takes them: what a
+    /// mesh carries along when a field is resampled onto it.
+    pub fn scalar_point_arrays_except<'a>(&'a self, except: &str) -> Vec<(&'a str, &'a [f64])> {
+        self.arrays
+            .iter()
+            .filter(|a| a.association == Association::Point && a.components == 1)
+            .filter(|a| a.name != except)
+            .map(|a| (a.name.as_str(), a.values.as_slice()))
+            .collect()
+    }
+
     /// Keeps the tets (and their cell indices and parents) for which
     /// `keep(tet, cell, parent)` holds (parent: an index into `parents`, or [`NO_PARENT`]).
     pub fn retain_tets(&mut self, mut keep: impl FnMut(&[u32; 4], u32, u32) -> bool) {
@@ -912,7 +923,7 @@ pub fn write_atomically(
 }
 
 /// The lower-case extension of a path, if any.
-fn extension_of(path: &Path) -> Option<String> {
+pub(crate) fn extension_of(path: &Path) -> Option<String> {
     path.extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase)

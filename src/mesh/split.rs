@@ -53,8 +53,9 @@ fn pyramid(base: [u32; 4], apex: u32) -> [[u32; 4]; 2] {
 
 /// The tets of a cell of `kind` with nodes `v` (VTK order), [`CellKind::tets_per_split`] of
 /// them; `centre` is the index of the node added at a hexahedron's centroid. Orientation is
-/// left to the mesh. A kind the split does not take ([`CellKind::is_split`]) adds nothing.
+/// left to the mesh. Only kinds the split takes ([`CellKind::is_split`]) are given.
 pub fn split(kind: CellKind, v: &[u32], centre: u32, out: &mut Vec<[u32; 4]>) {
+    debug_assert!(kind.is_split(), "{kind:?} is not split");
     match kind {
         CellKind::QuadraticTetra => out.push([v[0], v[1], v[2], v[3]]),
         CellKind::Pyramid | CellKind::QuadraticPyramid => {

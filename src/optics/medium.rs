@@ -299,16 +299,35 @@ pub struct TetMedium<'a> {
     transfer: Transfer,
     /// The error allowed in the value along pieces of a parent cell's function.
     tolerance: f64,
-    fingerprint: u64,
+    /// The field (for its fingerprint, computed when asked for).
+    field: &'a NodalField,
 }
 
 impl<'a> TetMedium<'a> {
+    /// The medium of `field` on `mesh` through `transfer` (cheap: it refers to them).
     pub fn new(
         mesh: &'a TetMesh,
         field: &'a NodalField,
         index: &'a MeshIndex,
         transfer: Transfer,
     ) -> TetMedium<'a> {
+        let walker = TetWalker::new(mesh, field.values(), index);
+        TetMedium {
+            walker: match field.cell_values() {
+                Some(per_tet) => walker.constant_per_tet(per_tet),
+                None => walker,
+            },
+            parents: field.parents(),
+            tolerance: pieces::tolerance(transfer.window(), field.range()),
+            transfer,
+            field,
+        }
+    }
+
+    /// FNV-1a over the nodes' coordinates, the tets' nodes, the values (per node, and per
+    /// tet where constant), the parent cells (shape and nodes) and the transfer's window,
+    /// scale and rule above it.
+    pub fn fingerprint_of(mesh: &TetMesh, field: &NodalField, transfer: &Transfer) -> u64 {
         let mut hash = Fnv1a::default();
         for p in mesh.nodes() {
             hash.f64(p.x).f64(p.y).f64(p.z);
@@ -343,17 +362,7 @@ impl<'a> TetMedium<'a> {
         hash.f64(lo)
             .f64(hi)
             .bytes(format!("{:?}{:?}", transfer.scale(), transfer.above()).as_bytes());
-        let walker = TetWalker::new(mesh, field.values(), index);
-        TetMedium {
-            walker: match field.cell_values() {
-                Some(per_tet) => walker.constant_per_tet(per_tet),
-                None => walker,
-            },
-            parents: field.parents(),
-            tolerance: pieces::tolerance(transfer.window(), field.range()),
-            transfer,
-            fingerprint: hash.finish(),
-        }
+        hash.finish()
     }
 }
 
@@ -539,7 +548,7 @@ impl Medium for TetMedium<'_> {
     }
 
     fn fingerprint(&self) -> u64 {
-        self.fingerprint
+        TetMedium::fingerprint_of(self.walker.mesh, self.field, &self.transfer)
     }
 
     fn node_sites(&self) -> Vec<Option<NodeSite>> {

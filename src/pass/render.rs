@@ -41,6 +41,8 @@ pub struct RenderSettings {
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct RenderStats {
     pub camera_rays: u64,
+    /// The seed of the pixels' random streams.
+    pub seed: u64,
     pub seconds: f64,
 }
 
@@ -257,6 +259,7 @@ pub fn render_pixels(
     };
     let stats = RenderStats {
         camera_rays: (w * h) as u64 * u64::from(spp),
+        seed: settings.seed,
         seconds: start.elapsed().as_secs_f64(),
     };
     (image, stats)

@@ -4,7 +4,6 @@
 
 use std::path::Path;
 use std::sync::Arc;
-use std::time::Instant;
 
 use crate::accel::MeshIndex;
 use crate::error::Result;
@@ -34,9 +33,8 @@ impl Field {
         array: &ArraySpec,
         options: &LoadOptions,
     ) -> Result<(Field, LoadReport)> {
-        let start = Instant::now();
         let file = FieldFile::load(path, array, options)?;
-        let report = LoadReport::of(path, &file, array, options, start.elapsed());
+        let report = LoadReport::of(path, &file, array, options);
         Ok((Field::from(file), report))
     }
 

@@ -1,11 +1,11 @@
 //! The renderer: one prepared scene (a field loaded and indexed once, its surfaces, lights
 //! and medium), illuminated once by pass 1 or from a saved illumination, then rendered from
-//! any number of views by pass 2 alone, or by the reference path tracer. The command line,
-//! the viewer and the Python package all drive this type; it assembles the run report from
-//! the statistics the passes return.
+//! any number of views by pass 2 alone, or by the reference path tracer. Every program that
+//! renders (the command line first) drives this type; it assembles the run report from the
+//! statistics the passes return.
 //!
 //! ```
-//! use std::sync::Arc;
+//! use std::sync::{Arc, OnceLock};
 //! use meshhaze::io::{ArraySpec, LoadOptions};
 //! use meshhaze::renderer::{Field, Renderer, Silent};
 //! use meshhaze::scene::{Scene, SceneSpec};
@@ -27,7 +27,7 @@
 mod field;
 
 use std::path::Path;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 use std::time::Instant;
 
 pub use field::{Field, IndexedMesh};
@@ -53,8 +53,8 @@ use crate::scene::Scene;
 use crate::surface::Surfaces;
 use crate::surface::store::SurfaceStore;
 
-/// Progress of long stages, implemented by the caller: bars on a terminal, a viewer's
-/// status line, a Python callback. `advance` is called from worker threads.
+/// Progress of long stages, implemented by the caller (the command line draws bars on
+/// stderr). `advance` is called from worker threads.
 pub trait Progress: Sync {
     fn start(&self, stage: &str, total: u64);
     fn advance(&self, n: u64);
@@ -101,8 +101,15 @@ impl View {
         }
     }
 
-    fn validate(&self) -> Result<()> {
+    /// Checks the view before any work: the camera, at least one sample per pixel, a finite
+    /// absorption >= 0 and a finite background.
+    pub fn validate(&self) -> Result<()> {
         self.camera.validate()?;
+        if self.spp == 0 {
+            return Err(Error::Usage(
+                "spp = 0: at least one sample per pixel".into(),
+            ));
+        }
         if !(self.kappa_render >= 0.0 && self.kappa_render.is_finite()) {
             return Err(Error::Usage(format!(
                 "kappa-render = {}: coefficients are finite and >= 0 (1/m)",
@@ -120,7 +127,7 @@ impl View {
 
     fn settings(&self) -> RenderSettings {
         RenderSettings {
-            spp: self.spp.max(1),
+            spp: self.spp,
             background: self.background,
             seed: self.seed,
         }
@@ -178,7 +185,7 @@ struct Occupied {
 }
 
 /// The medium's data, owned; the medium itself is a view built on it for each stage.
-enum Walked {
+enum MediumData {
     /// A tet mesh, walked whole (None) or through its non-empty tets.
     Mesh {
         mesh: Arc<IndexedMesh>,
@@ -188,9 +195,9 @@ enum Walked {
 }
 
 /// What one illumination leaves for every view.
-struct Lit {
+struct Illuminated {
     /// The optical voxels' store; None where no pass 1 ran.
-    store: Option<Illumination>,
+    voxels: Option<Illumination>,
     /// Optical depths from the nodes to the suns and lamps (direct single scattering).
     shadows: Option<NodeShadows>,
     /// The surfaces' irradiance store, filled by pass 1 or read with the illumination.
@@ -199,7 +206,7 @@ struct Lit {
     skipped: Option<&'static str>,
     /// The report so far: preparation and illumination.
     report: RunReport,
-    seconds: f64,
+    illumination_seconds: f64,
 }
 
 /// One prepared scene: load once, illuminate once, render many views.
@@ -207,37 +214,29 @@ pub struct Renderer {
     field: Field,
     surfaces: Option<Arc<Surfaces>>,
     scene: Scene,
-    walked: Walked,
+    medium: MediumData,
     /// Where photons aim: the scene's sphere, or the sphere around the non-empty tets.
     sphere: SceneSphere,
     /// The fingerprint of the whole field's medium (mesh, values, transfer), which a saved
-    /// illumination must match.
-    fingerprint: u64,
+    /// illumination must match; computed when a header first needs it.
+    fingerprint: OnceLock<u64>,
     /// The report of the preparation (field, medium, surfaces).
     prepared: RunReport,
     prepare_seconds: f64,
-    lit: Option<Lit>,
+    illuminated: Option<Illuminated>,
 }
 
 impl Renderer {
-    /// Prepares `scene` (resolved for `field` and the surfaces' bounds): the medium over the
-    /// non-empty tets where some are empty, the surfaces' store.
+    /// Prepares `scene` (resolved for `field` and the surfaces' bounds): the medium, over the
+    /// sub-mesh of non-empty tets where some are empty.
     pub fn new(field: Field, surfaces: Option<Arc<Surfaces>>, scene: Scene) -> Result<Renderer> {
         let start = Instant::now();
         let mut report = RunReport::new(field.summary(), field.memory_bytes(), &scene);
         report.timings.load = field.load_seconds();
-        report.timings.index = field.index_seconds();
         report.memory.index = field.index_bytes();
-        let (walked, sphere, fingerprint) = match &field {
+        let (medium, sphere, index_seconds) = match &field {
             Field::Mesh(mesh) => {
                 report.memory.mesh = mesh.loaded.mesh.memory_bytes();
-                let fingerprint = TetMedium::new(
-                    &mesh.loaded.mesh,
-                    &mesh.loaded.field,
-                    &mesh.index,
-                    scene.transfer,
-                )
-                .fingerprint();
                 let t = Instant::now();
                 let occupied =
                     occupied_submesh(&mesh.loaded.mesh, &mesh.loaded.field, &scene.transfer).map(
@@ -260,43 +259,30 @@ impl Renderer {
                     }
                 }
                 report.timings.empty_space_skipping = t.elapsed().as_secs_f64();
-                let walked = Walked::Mesh {
+                let medium = MediumData::Mesh {
                     mesh: Arc::clone(mesh),
                     occupied,
                 };
-                (walked, sphere, fingerprint)
+                (medium, sphere, field.index_seconds())
             }
             Field::Grid(file) => {
+                let t = Instant::now();
                 let medium = GridMedium::new(&file.grid, scene.grid_interpolation, scene.transfer)?;
-                let fingerprint = medium.fingerprint();
-                (Walked::Grid(Box::new(medium)), scene.sphere, fingerprint)
+                let seconds = t.elapsed().as_secs_f64();
+                (MediumData::Grid(Box::new(medium)), scene.sphere, seconds)
             }
         };
-        if let Some(s) = &surfaces {
-            let cells = SurfaceStore::cell_count(s, store_cell_size(&scene));
-            report.surfaces = Some(SurfaceReport {
-                triangles: s.meshes.triangles.len(),
-                parts: s
-                    .meshes
-                    .parts
-                    .iter()
-                    .map(|p| format!("{} ({} triangles, {:.4} m^2)", p.name, p.triangles, p.area))
-                    .collect(),
-                bvh_build_seconds: s.build_time.as_secs_f64(),
-                store_cells: cells,
-                store_cell_size: store_cell_size(&scene),
-            });
-        }
+        report.timings.index = index_seconds;
         Ok(Renderer {
             field,
             surfaces,
             scene,
-            walked,
+            medium,
             sphere,
-            fingerprint,
+            fingerprint: OnceLock::new(),
             prepared: report,
             prepare_seconds: start.elapsed().as_secs_f64(),
-            lit: None,
+            illuminated: None,
         })
     }
 
@@ -315,24 +301,24 @@ impl Renderer {
 
     /// Whether [`Renderer::illuminate`] or [`Renderer::use_illumination`] has run.
     pub fn is_illuminated(&self) -> bool {
-        self.lit.is_some()
+        self.illuminated.is_some()
     }
 
     /// The optical voxels' store pass 1 filled (or a saved illumination gave), once
     /// illuminated; None where no pass 1 ran.
     pub fn illumination(&self) -> Option<&Illumination> {
-        self.lit.as_ref().and_then(|l| l.store.as_ref())
+        self.illuminated.as_ref().and_then(|l| l.voxels.as_ref())
     }
 
     /// Why no pass 1 ran (nothing scatters, no light), once illuminated.
     pub fn pass1_skipped(&self) -> Option<&'static str> {
-        self.lit.as_ref().and_then(|l| l.skipped)
+        self.illuminated.as_ref().and_then(|l| l.skipped)
     }
 
-    /// Runs `f` with the medium the passes walk.
+    /// Runs `f` with the medium the passes walk (a cheap view over the renderer's data).
     fn with_medium<R>(&self, f: impl FnOnce(&dyn Medium) -> R) -> R {
-        match &self.walked {
-            Walked::Mesh {
+        match &self.medium {
+            MediumData::Mesh {
                 occupied: Some(o), ..
             } => f(&TetMedium::new(
                 &o.mesh,
@@ -340,7 +326,7 @@ impl Renderer {
                 &o.index,
                 self.scene.transfer,
             )),
-            Walked::Mesh {
+            MediumData::Mesh {
                 mesh,
                 occupied: None,
             } => f(&TetMedium::new(
@@ -349,8 +335,18 @@ impl Renderer {
                 &mesh.index,
                 self.scene.transfer,
             )),
-            Walked::Grid(medium) => f(&**medium),
+            MediumData::Grid(medium) => f(&**medium),
         }
+    }
+
+    /// The fingerprint of the whole field's medium, computed once.
+    fn fingerprint(&self) -> u64 {
+        *self.fingerprint.get_or_init(|| match &self.field {
+            Field::Mesh(m) => {
+                TetMedium::fingerprint_of(&m.loaded.mesh, &m.loaded.field, &self.scene.transfer)
+            }
+            Field::Grid(_) => self.with_medium(|medium| medium.fingerprint()),
+        })
     }
 
     /// What a saved illumination for this scene, field and surfaces must match: the
@@ -361,7 +357,7 @@ impl Renderer {
         let surfaces = self.surfaces.as_deref();
         IlluminationHeader {
             meshhaze_version: env!("CARGO_PKG_VERSION").into(),
-            medium: format!("{:016x}", self.fingerprint),
+            medium: format!("{:016x}", self.fingerprint()),
             sigma: scene.coefficients.sigma,
             kappa: scene.coefficients.kappa,
             phase: scene
@@ -387,14 +383,8 @@ impl Renderer {
     /// view's pass 2 gathers. Replaces any earlier illumination.
     pub fn illuminate(&mut self, progress: &dyn Progress) {
         let start = Instant::now();
-        let mut report = self.prepared.clone();
+        let mut report = self.illumination_report();
         let scene = &self.scene;
-        if self.sphere != scene.sphere {
-            report.left_out.push(format!(
-                "photons outside the haze: lights aim at the sphere around the non-empty tets (radius {:.4} m instead of {:.4} m)",
-                self.sphere.radius, scene.sphere.radius
-            ));
-        }
         let light_power: f64 = scene.lights.iter().map(|l| l.power(self.sphere)).sum();
         let skipped = if scene.coefficients.sigma == 0.0 && self.surfaces.is_none() {
             Some("sigma = 0 and no surfaces, nothing scatters")
@@ -404,13 +394,13 @@ impl Renderer {
             None
         };
         let mut surface_store = self.new_surface_store();
-        let store = match skipped {
+        let voxels = match skipped {
             Some(why) => {
                 report.left_out.push(format!("pass 1: {why}"));
                 None
             }
             None => Some(self.with_medium(|medium| {
-                energize(
+                run_pass1(
                     medium,
                     scene,
                     self.sphere,
@@ -420,7 +410,7 @@ impl Renderer {
                 )
             })),
         };
-        self.finish_illumination(store, None, surface_store, skipped, report, start);
+        self.finish_illumination(voxels, None, surface_store, skipped, report, start);
     }
 
     /// Takes the illumination saved at `path` instead of running pass 1, after checking that
@@ -433,7 +423,7 @@ impl Renderer {
             shadows,
             surface_power,
         } = Illumination::load(path, &header, &self.scene.phase)?;
-        let mut report = self.prepared.clone();
+        let mut report = self.illumination_report();
         report.timings.illumination_read = start.elapsed().as_secs_f64();
         report
             .left_out
@@ -472,8 +462,8 @@ impl Renderer {
     /// Saves the illumination (the optical voxels' store, the node shadows and the
     /// surfaces' store) for later runs; refused where no pass 1 ran.
     pub fn save_illumination(&self, path: &Path) -> Result<()> {
-        let lit = self.lit.as_ref().ok_or_else(not_illuminated)?;
-        let Some(store) = &lit.store else {
+        let lit = self.illuminated.as_ref().ok_or_else(not_illuminated)?;
+        let Some(voxels) = &lit.voxels else {
             return Err(Error::Usage(format!(
                 "{} not written: this scene ran no pass 1 ({})",
                 path.display(),
@@ -481,12 +471,40 @@ impl Renderer {
             )));
         };
         let surface_power = lit.surface_store.as_ref().map_or(&[][..], |s| s.power());
-        store.save(
+        voxels.save(
             path,
             &self.illumination_header(),
             lit.shadows.as_ref(),
             surface_power,
         )
+    }
+
+    /// The report an illumination starts from: the preparation's, the surfaces and their
+    /// store's cells, and where the photons aim.
+    fn illumination_report(&self) -> RunReport {
+        let mut report = self.prepared.clone();
+        let scene = &self.scene;
+        if let Some(s) = &self.surfaces {
+            report.surfaces = Some(SurfaceReport {
+                triangles: s.meshes.triangles.len(),
+                parts: s
+                    .meshes
+                    .parts
+                    .iter()
+                    .map(|p| format!("{} ({} triangles, {:.4} m^2)", p.name, p.triangles, p.area))
+                    .collect(),
+                bvh_build_seconds: s.build_time.as_secs_f64(),
+                store_cells: SurfaceStore::cell_count(s, store_cell_size(scene)),
+                store_cell_size: store_cell_size(scene),
+            });
+        }
+        if self.sphere != scene.sphere {
+            report.left_out.push(format!(
+                "photons outside the haze: lights aim at the sphere around the non-empty tets (radius {:.4} m instead of {:.4} m)",
+                self.sphere.radius, scene.sphere.radius
+            ));
+        }
+        report
     }
 
     fn new_surface_store(&self) -> Option<SurfaceStore> {
@@ -498,7 +516,7 @@ impl Renderer {
     /// every illumination ends with.
     fn finish_illumination(
         &mut self,
-        store: Option<Illumination>,
+        voxels: Option<Illumination>,
         saved_shadows: Option<NodeShadows>,
         surface_store: Option<SurfaceStore>,
         skipped: Option<&'static str>,
@@ -537,17 +555,17 @@ impl Renderer {
                 .left_out
                 .push("direct single scattering: no sun or lamp, or sigma = 0".into());
         }
-        report.memory.illumination = store.as_ref().map_or(0, Illumination::memory_bytes);
+        report.memory.illumination = voxels.as_ref().map_or(0, Illumination::memory_bytes);
         if let Some(s) = (self.surfaces.as_deref()).zip(surface_store.as_ref()) {
             report.memory.surfaces = s.0.memory_bytes() + s.1.memory_bytes();
         }
-        self.lit = Some(Lit {
-            store,
+        self.illuminated = Some(Illuminated {
+            voxels,
             shadows,
             surface_store,
             skipped,
             report,
-            seconds: start.elapsed().as_secs_f64(),
+            illumination_seconds: start.elapsed().as_secs_f64(),
         });
     }
 
@@ -565,7 +583,7 @@ impl Renderer {
     /// [`Renderer::use_illumination`].
     pub fn render(&self, view: &View, progress: &dyn Progress) -> Result<Rendered> {
         view.validate()?;
-        let lit = self.lit.as_ref().ok_or_else(not_illuminated)?;
+        let lit = self.illuminated.as_ref().ok_or_else(not_illuminated)?;
         let mut report = lit.report.clone();
         self.note_view(&mut report, view);
         let coefficients = Coefficients {
@@ -579,7 +597,7 @@ impl Renderer {
             offset: self.scene.surface_offset(),
         });
         let gather = Gather {
-            store: lit.store.as_ref(),
+            store: lit.voxels.as_ref(),
             direct: lit.shadows.as_ref().map(|s| (s, self.scene.phase)),
         };
         let pixels = (view.camera.width * view.camera.height) as u64;
@@ -598,7 +616,7 @@ impl Renderer {
         progress.finish();
         report.timings.pass2 = stats.seconds;
         report.pass2 = stats;
-        self.finish_report(&mut report, lit.seconds);
+        self.finish_report(&mut report, lit.illumination_seconds);
         Ok(Rendered {
             image,
             report,
@@ -611,9 +629,6 @@ impl Renderer {
         view.validate()?;
         let mut report = self.prepared.clone();
         self.note_view(&mut report, view);
-        if let Some(s) = self.surfaces.as_deref() {
-            report.memory.surfaces = s.memory_bytes();
-        }
         report
             .left_out
             .push("pass 1 and the optical voxels: the path tracer needs neither".into());
@@ -664,7 +679,7 @@ impl Renderer {
     /// What a run's report ends with: the tet BVH (built, if at all, by the first point
     /// location that needed it), the sub-mesh's memory, peak memory and the total time.
     fn finish_report(&self, report: &mut RunReport, illumination_seconds: f64) {
-        if let Walked::Mesh { mesh, occupied } = &self.walked {
+        if let MediumData::Mesh { mesh, occupied } = &self.medium {
             let index = occupied.as_ref().map_or(&mesh.index, |o| &o.index);
             if let Some(o) = occupied {
                 report.memory.empty_space_skipping = o.mesh.memory_bytes() + o.index.memory_bytes();
@@ -698,7 +713,7 @@ fn store_cell_size(scene: &Scene) -> f64 {
 }
 
 /// Pass 1 into the optical voxels' store (and the surfaces' store), noting its statistics.
-fn energize(
+fn run_pass1(
     medium: &dyn Medium,
     scene: &Scene,
     sphere: SceneSphere,

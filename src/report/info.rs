@@ -14,40 +14,49 @@ use crate::optics::medium::is_empty_tet;
 
 use super::{format_bytes, peak_memory_bytes};
 
-/// A field file described; both BVHs are built to measure them.
-pub struct FieldInfo<'a> {
-    file: &'a FieldFile,
-    transfer: Transfer,
-    /// For a mesh: its index and the time it took.
-    index: Option<(MeshIndex, Duration)>,
+/// A field file described, with the density window `transfer`; a mesh's BVHs are built
+/// whole to measure them.
+pub enum FieldInfo<'a> {
+    Mesh {
+        loaded: &'a FieldMesh,
+        transfer: Transfer,
+        index: Box<MeshIndex>,
+        index_time: Duration,
+    },
+    Grid {
+        file: &'a GridFile,
+        transfer: Transfer,
+    },
 }
 
 impl<'a> FieldInfo<'a> {
     pub fn new(file: &'a FieldFile, transfer: Transfer) -> FieldInfo<'a> {
-        let index = match file {
-            FieldFile::Mesh(m) => {
+        match file {
+            FieldFile::Mesh(loaded) => {
                 let start = Instant::now();
-                let index = MeshIndex::build(&m.mesh);
-                Some((index, start.elapsed()))
+                let index = Box::new(MeshIndex::build(&loaded.mesh));
+                FieldInfo::Mesh {
+                    loaded,
+                    transfer,
+                    index,
+                    index_time: start.elapsed(),
+                }
             }
-            FieldFile::Grid(_) => None,
-        };
-        FieldInfo {
-            file,
-            transfer,
-            index,
+            FieldFile::Grid(file) => FieldInfo::Grid { file, transfer },
         }
     }
 }
 
 impl fmt::Display for FieldInfo<'_> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        match (self.file, &self.index) {
-            (FieldFile::Mesh(m), Some((index, time))) => {
-                mesh_info(f, m, &self.transfer, index, *time)
-            }
-            (FieldFile::Grid(g), _) => grid_info(f, g, &self.transfer),
-            (FieldFile::Mesh(_), None) => Err(fmt::Error),
+        match self {
+            FieldInfo::Mesh {
+                loaded,
+                transfer,
+                index,
+                index_time,
+            } => mesh_info(f, loaded, transfer, index, *index_time),
+            FieldInfo::Grid { file, transfer } => grid_info(f, file, transfer),
         }
     }
 }

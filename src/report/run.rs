@@ -25,6 +25,9 @@ pub struct Timings {
     /// the stage that did (0 if none did).
     pub tet_bvh: f64,
     pub pass2: f64,
+    /// The run from start to end: the library's report sums load, index, preparation,
+    /// illumination and pass 2; the command line's is the wall-clock time from reading its
+    /// flags to the image written.
     pub total: f64,
 }
 

@@ -152,7 +152,10 @@ pub fn read_reference(path: &Path, width: usize, height: usize) -> Result<Vec<f3
             pixels[position.y() * *w + position.x()] = r
         },
     )
-    .map_err(|e| Error::parse(path, crate::Place::File, e.to_string()))?;
+    .map_err(|e| match e {
+        exr::error::Error::Io(e) => Error::io(path, e),
+        other => Error::parse(path, crate::Place::File, other.to_string()),
+    })?;
     let size = image.layer_data.size;
     if (size.width(), size.height()) != (width, height) {
         return Err(Error::Usage(format!(

@@ -69,7 +69,7 @@ impl SurfaceStore {
     }
 
     /// The store of the same surfaces and cell size with the power a saved illumination
-    /// kept ([`SurfaceStore::into_power`]); the store unchanged if the power does not fit it.
+    /// kept ([`SurfaceStore::power`]); the store unchanged if the power does not fit it.
     pub fn with_power(self, power: Vec<f64>) -> Result<SurfaceStore, SurfaceStore> {
         if power.len() == self.power.len() {
             Ok(SurfaceStore { power, ..self })
