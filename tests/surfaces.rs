@@ -298,7 +298,7 @@ fn bad_surface_files_name_the_file_and_the_element() {
     std::fs::write(&obj, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 9\n").unwrap();
     let message = read_surfaces(&[obj]).unwrap_err().to_string();
     assert!(
-        message.contains("bad.obj: line 5") && message.contains("face vertex '9'"),
+        message.contains("bad.obj: line 5") && message.contains("face vertex index 9: 3 declared"),
         "{message}"
     );
     let gltf = dir.path().join("nobuffer.gltf");

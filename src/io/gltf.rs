@@ -46,7 +46,97 @@ fn texture(image: &gltf::image::Data) -> Option<Texture> {
     })
 }
 
+/// Refuses an accessor with no elements, a stride shorter than its element, elements that do
+/// not all lie in its buffer view, or a view that runs past its buffer, before anything is
+/// read from it (the gltf crate's reader assumes all of that): the last element ends at
+/// offset + (count - 1) * stride + size within the view, the view at its offset + length
+/// within the buffer. Sparse accessors are not read.
+fn check_accessor(
+    path: &Path,
+    element: &str,
+    accessor: &gltf::Accessor,
+    buffers: &[gltf::buffer::Data],
+) -> Result<()> {
+    let bad = |what: String| {
+        Error::unsupported(
+            path,
+            format!("{element}: accessor {}: {what}", accessor.index()),
+        )
+    };
+    if accessor.sparse().is_some() {
+        return Err(bad("a sparse accessor; meshhaze reads plain ones".into()));
+    }
+    let Some(view) = accessor.view() else {
+        return Err(bad("no buffer view".into()));
+    };
+    let size = accessor.size();
+    let stride = view.stride().unwrap_or(size);
+    let count = accessor.count();
+    if count == 0 {
+        return Err(bad("no elements".into()));
+    }
+    if stride < size {
+        return Err(bad(format!(
+            "a stride of {stride} bytes for elements of {size}"
+        )));
+    }
+    let end = (count - 1)
+        .checked_mul(stride)
+        .and_then(|b| b.checked_add(accessor.offset()))
+        .and_then(|b| b.checked_add(size));
+    if end.is_none_or(|end| end > view.length()) {
+        return Err(bad(format!(
+            "{count} elements of {size} bytes (stride {stride}) from byte {} run past its buffer view of {} bytes",
+            accessor.offset(),
+            view.length()
+        )));
+    }
+    let buffer = buffers.get(view.buffer().index()).map_or(0, |b| b.0.len());
+    if view
+        .offset()
+        .checked_add(view.length())
+        .is_none_or(|end| end > buffer)
+    {
+        return Err(bad(format!(
+            "buffer view {} (bytes {} to {}) runs past its buffer of {buffer} bytes",
+            view.index(),
+            view.offset(),
+            view.offset().saturating_add(view.length())
+        )));
+    }
+    Ok(())
+}
+
+/// Refuses what gltf's own validation would index past its end (a primitive's POSITION
+/// naming an accessor the file does not have), before that validation runs.
+fn check_before_validation(path: &Path) -> Result<()> {
+    let bytes = crate::io::read_file(path)?;
+    let Ok(gltf) = gltf::Gltf::from_slice_without_validation(&bytes) else {
+        return Ok(()); // gltf::import says what is wrong
+    };
+    let root = gltf.document.as_json();
+    for (m, mesh) in root.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let position = gltf::json::validation::Checked::Valid(gltf::Semantic::Positions);
+            if let Some(index) = primitive.attributes.get(&position)
+                && index.value() >= root.accessors.len()
+            {
+                return Err(Error::unsupported(
+                    path,
+                    format!(
+                        "mesh {m} primitive {p}: POSITION names accessor {} but the file has {}",
+                        index.value(),
+                        root.accessors.len()
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
+}
+
 pub fn read(path: &Path) -> Result<SurfaceMeshes> {
+    check_before_validation(path)?;
     let (document, buffers, images) =
         gltf::import(path).map_err(|e| Error::parse(path, crate::Place::File, e.to_string()))?;
     let mut out = SurfaceMeshes::default();
@@ -78,7 +168,20 @@ pub fn read(path: &Path) -> Result<SurfaceMeshes> {
         .or_else(|| document.scenes().next())
         .ok_or_else(|| Error::unsupported(path, "the file has no scene"))?;
     let mut stack: Vec<(gltf::Node, DMat4)> = scene.nodes().map(|n| (n, DMat4::IDENTITY)).collect();
+    // glTF's nodes form strict trees: a node reached twice (a cycle, a node that is its own
+    // child, or one shared by two parents) is refused, so no graph walks forever or blows up.
+    let mut reached = vec![false; document.nodes().len()];
     while let Some((node, parent)) = stack.pop() {
+        if std::mem::replace(&mut reached[node.index()], true) {
+            return Err(Error::unsupported(
+                path,
+                format!(
+                    "node {} ('{}') is reached twice in the scene's hierarchy: glTF's nodes form trees (each node has at most one parent, and none is its own ancestor)",
+                    node.index(),
+                    node.name().unwrap_or("")
+                ),
+            ));
+        }
         let local = DMat4::from_cols_array_2d(&node.transform().matrix().map(|c| c.map(f64::from)));
         let world = parent * local;
         stack.extend(node.children().map(|c| (c, world)));
@@ -97,6 +200,41 @@ pub fn read(path: &Path) -> Result<SurfaceMeshes> {
                         primitive.mode()
                     ),
                 ));
+            }
+            use gltf::accessor::{DataType, Dimensions};
+            let accessors = [
+                (
+                    primitive.get(&gltf::Semantic::Positions),
+                    "POSITION",
+                    Dimensions::Vec3,
+                    &[DataType::F32][..],
+                ),
+                (
+                    primitive.get(&gltf::Semantic::TexCoords(0)),
+                    "TEXCOORD_0",
+                    Dimensions::Vec2,
+                    &[DataType::F32, DataType::U8, DataType::U16][..],
+                ),
+                (
+                    primitive.indices(),
+                    "indices",
+                    Dimensions::Scalar,
+                    &[DataType::U8, DataType::U16, DataType::U32][..],
+                ),
+            ];
+            for (accessor, what, dimensions, types) in &accessors {
+                let Some(accessor) = accessor else { continue };
+                if accessor.dimensions() != *dimensions || !types.contains(&accessor.data_type()) {
+                    return Err(Error::unsupported(
+                        path,
+                        format!(
+                            "{element}: {what} is {:?} of {:?}; glTF's {what} is {dimensions:?} of one of {types:?}",
+                            accessor.dimensions(),
+                            accessor.data_type()
+                        ),
+                    ));
+                }
+                check_accessor(path, &element, accessor, &buffers)?;
             }
             let reader = primitive.reader(|b| buffers.get(b.index()).map(|d| &d.0[..]));
             let positions: Vec<DVec3> = reader

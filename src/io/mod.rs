@@ -346,7 +346,18 @@ impl FieldFile {
     pub fn load(path: &Path, spec: &ArraySpec, options: &LoadOptions) -> Result<FieldFile> {
         let start = Instant::now();
         let data = read_mesh_data_at(path, options.time)?;
-        let read = start.elapsed();
+        FieldFile::from_data(path, data, spec, options, start.elapsed())
+    }
+
+    /// What a reader found made into a field: a grid, or the mesh (renumbered, oriented, with
+    /// adjacency) and its chosen array; `read` is the time reading took.
+    pub fn from_data(
+        path: &Path,
+        data: MeshData,
+        spec: &ArraySpec,
+        options: &LoadOptions,
+        read: Duration,
+    ) -> Result<FieldFile> {
         if data.lattice.is_some() {
             GridFile::from_data(path, data, spec, read).map(FieldFile::Grid)
         } else {

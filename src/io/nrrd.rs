@@ -6,7 +6,7 @@
 //! the header; `LIST` and subsets are refused), `byte skip`, `line skip`. Axes must be the
 //! coordinate axes.
 
-use std::io::Read;
+use std::io::{BufRead, Read};
 use std::path::Path;
 
 use glam::DVec3;
@@ -56,6 +56,9 @@ fn vector(text: &str) -> Option<[f64; 3]> {
         .collect::<Option<_>>()?;
     v.try_into().ok()
 }
+
+/// The longest line `line skip` passes over.
+const MAX_SKIPPED_LINE: usize = 1 << 20;
 
 /// Parses a NRRD header and its data (`path` names it in errors, and locates a detached
 /// data file).
@@ -181,7 +184,17 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
         })
     };
     let (byte_skip, line_skip) = (skip("byte skip")?, skip("line skip")?);
-    let (data, data_path): (Vec<u8>, std::path::PathBuf) =
+    let count = samples
+        .iter()
+        .try_fold(1usize, |a, &n| a.checked_mul(n))
+        .ok_or_else(|| Error::parse(path, Place::File, "sizes overflow"))?;
+    let needed = count
+        .checked_mul(scalar.width())
+        .and_then(|n| n.checked_add(byte_skip))
+        .ok_or_else(|| Error::parse(path, Place::File, "sizes overflow"))?;
+    // The data, read only as far as the header needs: a detached file may be larger, or
+    // endless, and gzip data may inflate further than the values need.
+    let (source, data_path): (Box<dyn Read>, std::path::PathBuf) =
         match get("data file").or_else(|| get("datafile")) {
             Some((line, _, file)) => {
                 if file.starts_with("LIST") || file.split_whitespace().count() > 1 {
@@ -191,32 +204,46 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
                     ));
                 }
                 let data_path = path.parent().unwrap_or(Path::new(".")).join(file.trim());
-                (read_file(&data_path)?, data_path)
+                let file = std::fs::File::open(&data_path).map_err(|e| Error::io(&data_path, e))?;
+                (Box::new(file), data_path)
             }
-            None => (bytes[at.min(bytes.len())..].to_vec(), path.to_path_buf()),
+            None => (
+                Box::new(std::io::Cursor::new(&bytes[at.min(bytes.len())..])),
+                path.to_path_buf(),
+            ),
         };
+    let mut source = std::io::BufReader::new(source);
+    let io_error = |e: std::io::Error| Error::io(&data_path, e);
     let mut start = 0;
     for _ in 0..line_skip {
-        start += data[start..]
-            .iter()
-            .position(|&b| b == b'\n')
-            .map(|i| i + 1)
-            .ok_or_else(|| {
-                Error::parse(
-                    &data_path,
-                    Place::Byte(start),
-                    "fewer lines than 'line skip'",
-                )
-            })?;
+        let mut line = Vec::new();
+        (&mut source)
+            .take(MAX_SKIPPED_LINE as u64 + 1)
+            .read_until(b'\n', &mut line)
+            .map_err(io_error)?;
+        if line.last() != Some(&b'\n') {
+            let why = if line.len() > MAX_SKIPPED_LINE {
+                format!("a line to skip is longer than {MAX_SKIPPED_LINE} bytes")
+            } else {
+                "fewer lines than 'line skip'".to_string()
+            };
+            return Err(Error::parse(&data_path, Place::Byte(start), why));
+        }
+        start += line.len();
     }
-    let payload: Vec<u8> = match encoding {
-        "raw" => data[start.min(data.len())..].to_vec(),
+    let mut payload = Vec::new();
+    match encoding {
+        "raw" => {
+            (&mut source)
+                .take(needed as u64)
+                .read_to_end(&mut payload)
+                .map_err(io_error)?;
+        }
         "gzip" | "gz" => {
-            let mut out = Vec::new();
-            flate2::read::MultiGzDecoder::new(&data[start.min(data.len())..])
-                .read_to_end(&mut out)
+            flate2::read::MultiGzDecoder::new(source)
+                .take(needed as u64)
+                .read_to_end(&mut payload)
                 .map_err(|e| Error::parse(&data_path, Place::Byte(start), format!("gzip: {e}")))?;
-            out
         }
         other => {
             return Err(Error::unsupported(
@@ -224,15 +251,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
                 format!("encoding '{other}': meshhaze reads raw and gzip NRRD data"),
             ));
         }
-    };
-    let count = samples
-        .iter()
-        .try_fold(1usize, |a, &n| a.checked_mul(n))
-        .ok_or_else(|| Error::parse(path, Place::File, "sizes overflow"))?;
-    let needed = count
-        .checked_mul(scalar.width())
-        .and_then(|n| n.checked_add(byte_skip))
-        .ok_or_else(|| Error::parse(path, Place::File, "sizes overflow"))?;
+    }
     if payload.len() < needed {
         return Err(Error::parse(
             &data_path,

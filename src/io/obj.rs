@@ -19,6 +19,7 @@ pub fn read(path: &Path) -> Result<SurfaceMeshes> {
         single_index: false,
         ..Default::default()
     };
+    check_faces(path)?;
     let (models, materials) = tobj::load_obj(path, &options).map_err(|e| locate_error(path, e))?;
     let materials = materials.unwrap_or_default();
     let mut out = SurfaceMeshes::default();
@@ -72,6 +73,76 @@ pub fn read(path: &Path) -> Result<SurfaceMeshes> {
         ));
     }
     Ok(out)
+}
+
+/// Checks every face before tobj reads it: at least three vertices (tobj drops a shorter
+/// face without a word; a file cut short in its last face ends so), and each vertex's
+/// position, texture and normal index a whole number naming one of the file's, counting
+/// from 1 (or, negative, back from the last one declared before it), as OBJ says (tobj's
+/// arithmetic on a huge index overflows). The error names the line.
+fn check_faces(path: &Path) -> Result<()> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    fn tokens_of(line: &[u8]) -> impl Iterator<Item = &[u8]> {
+        line.split(|b| b.is_ascii_whitespace())
+            .filter(|t| !t.is_empty())
+            .take_while(|t| !t.starts_with(b"#"))
+    }
+    let lines = || bytes.split(|&b| b == b'\n');
+    let mut totals = [0i64; 3];
+    for line in lines() {
+        match tokens_of(line).next() {
+            Some(b"v") => totals[0] += 1,
+            Some(b"vt") => totals[1] += 1,
+            Some(b"vn") => totals[2] += 1,
+            _ => {}
+        }
+    }
+    let mut so_far = [0i64; 3];
+    for (i, line) in lines().enumerate() {
+        let bad = |message: String| Error::parse(path, Place::Line(i + 1), message);
+        let mut tokens = tokens_of(line);
+        match tokens.next() {
+            Some(b"v") => so_far[0] += 1,
+            Some(b"vt") => so_far[1] += 1,
+            Some(b"vn") => so_far[2] += 1,
+            Some(b"f") => {
+                let mut vertices = 0;
+                for vertex in tokens {
+                    vertices += 1;
+                    for (k, (part, what)) in vertex
+                        .split(|&b| b == b'/')
+                        .zip(["vertex", "texture coordinate", "normal"])
+                        .enumerate()
+                    {
+                        if part.is_empty() && what != "vertex" {
+                            continue;
+                        }
+                        let text = String::from_utf8_lossy(part);
+                        let index: i64 = text.parse().map_err(|_| {
+                            bad(format!("face {what} index '{text}' is not a whole number"))
+                        })?;
+                        let (limit, whose) = if index < 0 {
+                            (so_far[k], "before it")
+                        } else {
+                            (totals[k], "in the file")
+                        };
+                        if index == 0 || index.unsigned_abs() > limit.unsigned_abs() {
+                            return Err(bad(format!(
+                                "face {what} index {index}: {limit} declared {whose}"
+                            )));
+                        }
+                    }
+                }
+                if vertices < 3 {
+                    return Err(bad(format!(
+                        "a face of {vertices} vertices (a face has at least 3; is the file cut short?)"
+                    )));
+                }
+            }
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// The first line of an OBJ file that shows tobj's error, if one can be found.

@@ -121,6 +121,16 @@ impl<'a> Scanner<'a> {
         Ok((text, start))
     }
 
+    /// The next token as a name: any bytes, those that are not UTF-8 shown as U+FFFD (as
+    /// ParaView reads names in whatever encoding a writer used).
+    pub fn expect_name(&mut self, what: &str) -> Result<(String, usize)> {
+        let at = self.pos;
+        let (bytes, start) = self
+            .token()
+            .ok_or_else(|| self.error_at(at, format!("unexpected end of file: expected {what}")))?;
+        Ok((String::from_utf8_lossy(bytes).into_owned(), start))
+    }
+
     /// The next token parsed as a count or index.
     pub fn expect_usize(&mut self, what: &str) -> Result<usize> {
         let (text, at) = self.expect_token(what)?;

@@ -87,13 +87,21 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
     let mut dims = [0usize; 3];
     for k in 0..3 {
         let (a, b) = (whole[2 * k], whole[2 * k + 1]);
-        if a.fract() != 0.0 || b.fract() != 0.0 || b < a {
+        if !(a.is_finite() && b.is_finite()) || a.fract() != 0.0 || b.fract() != 0.0 || b < a {
             return Err(bad(
                 at,
                 format!("WholeExtent {whole:?}: axis {k} is not an integer range"),
             ));
         }
-        dims[k] = (b - a) as usize + 1;
+        // At most 2^32 points along an axis (the product is checked below).
+        let span = b - a;
+        if span >= 4_294_967_296.0 {
+            return Err(bad(
+                at,
+                format!("WholeExtent {whole:?}: axis {k} spans {span} cells: too many points"),
+            ));
+        }
+        dims[k] = span as usize + 1;
     }
     let lattice = Lattice {
         dims,

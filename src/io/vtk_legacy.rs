@@ -110,11 +110,16 @@ struct Block {
 }
 
 impl Block {
-    /// The file offset of value i.
+    /// The file offset of value i; for an i past the block's end (an error about what is
+    /// missing there) the offset of its last value, or its start if it has none.
     fn offset(&self, i: usize) -> usize {
         match &self.token_offsets {
-            Some(offsets) => offsets[i],
-            None => self.start + i * self.width,
+            Some(offsets) => offsets
+                .get(i)
+                .or(offsets.last())
+                .copied()
+                .unwrap_or(self.start),
+            None => self.start.saturating_add(i.saturating_mul(self.width)),
         }
     }
 }
@@ -167,6 +172,33 @@ impl<'a> Reader<'a> {
             token_offsets: Some(offsets),
             width: 0,
         })
+    }
+
+    /// Passes over `count` values of type `ty` without keeping them (arrays meshhaze does
+    /// not use), so that what they would take decoded is never allocated.
+    fn skip_values(&mut self, count: usize, ty: DataType, what: &str) -> Result<()> {
+        if !self.binary {
+            self.s.check_room(count, 0, what)?;
+            for i in 0..count {
+                self.s
+                    .expect_token(&format!("{what}: value {i} of {count}"))?;
+            }
+            return Ok(());
+        }
+        self.s.start_binary_block();
+        let bytes = match ty {
+            DataType::Bit => count.div_ceil(8),
+            DataType::IntOfUnknownWidth { signed } => {
+                let width = self.infer_width(count, signed, what)?.width();
+                self.s.check_room(count, width, what)?;
+                count * width
+            }
+            ty => {
+                self.s.check_room(count, ty.width(), what)?;
+                count * ty.width()
+            }
+        };
+        self.s.bytes(bytes, what).map(|_| ())
     }
 
     fn binary_values(&mut self, count: usize, ty: DataType, what: &str) -> Result<Block> {
@@ -290,7 +322,7 @@ fn parse_ascii_number(text: &str) -> Option<f64> {
 }
 
 /// Names in legacy VTK cannot hold spaces; writers encode them as %20.
-fn decode_name(name: &str) -> String {
+fn decode_name(name: String) -> String {
     name.replace("%20", " ")
 }
 
@@ -440,7 +472,27 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
                 } else {
                     Association::Cell
                 };
-                let n = r.s.expect_usize("the number of tuples")?;
+                let (n, n_at) = (r.s.expect_usize("the number of tuples")?, r.s.pos());
+                // One tuple per point or cell, where the file has said how many: a larger
+                // count must not make its arrays (BIT ones 64 times their bytes) allocate.
+                let expected = match association {
+                    Association::Point if !data.nodes.is_empty() => Some(data.nodes.len()),
+                    Association::Cell => cells.as_ref().map(|c| c.offsets.len() - 1),
+                    Association::Point => None,
+                };
+                if let Some(expected) = expected.filter(|&e| e != n) {
+                    return Err(r.error(
+                        n_at,
+                        format!(
+                            "{keyword} {n}: the file has {expected} {}",
+                            if association == Association::Point {
+                                "points"
+                            } else {
+                                "cells"
+                            }
+                        ),
+                    ));
+                }
                 read_attributes(&mut r, association, n, &mut data.arrays)?;
             }
             other if other.parse::<f64>().is_ok() => {
@@ -634,7 +686,7 @@ fn read_attributes(
         let (_, at) = r.s.token().expect("peeked");
         match keyword.as_str() {
             "SCALARS" => {
-                let (name, _) = r.s.expect_token("an array name")?;
+                let (name, _) = r.s.expect_name("an array name")?;
                 let name = decode_name(name);
                 let ty = r.data_type()?;
                 // An optional component count ends the line; a LOOKUP_TABLE line may follow.
@@ -664,7 +716,7 @@ fn read_attributes(
                 push_array(r, arrays, name, association, components, n, ty)?;
             }
             "VECTORS" | "NORMALS" | "TENSORS" | "TENSORS6" | "GLOBAL_IDS" | "PEDIGREE_IDS" => {
-                let (name, _) = r.s.expect_token("an array name")?;
+                let (name, _) = r.s.expect_name("an array name")?;
                 let name = decode_name(name);
                 let ty = r.data_type()?;
                 let components = match keyword.as_str() {
@@ -676,7 +728,7 @@ fn read_attributes(
                 push_array(r, arrays, name, association, components, n, ty)?;
             }
             "TEXTURE_COORDINATES" => {
-                let (name, _) = r.s.expect_token("an array name")?;
+                let (name, _) = r.s.expect_name("an array name")?;
                 let name = decode_name(name);
                 let dim = r.s.expect_usize("the texture dimension")?;
                 if !(1..=3).contains(&dim) {
@@ -689,7 +741,7 @@ fn read_attributes(
                 push_array(r, arrays, name, association, dim, n, ty)?;
             }
             "COLOR_SCALARS" => {
-                let (name, _) = r.s.expect_token("an array name")?;
+                let (name, _) = r.s.expect_name("an array name")?;
                 let name = decode_name(name);
                 let k = r.s.expect_usize("the number of colour components")?;
                 let ty = if r.binary {
@@ -760,10 +812,10 @@ fn read_field_arrays(
     association: Association,
     mut target: Option<(usize, &mut Vec<DataArray>)>,
 ) -> Result<()> {
-    r.s.expect_token("a field name")?;
+    r.s.expect_name("a field name")?;
     let k = r.s.expect_usize("the number of field arrays")?;
     for _ in 0..k {
-        let (name, at) = r.s.expect_token("a field array name")?;
+        let (name, at) = r.s.expect_name("a field array name")?;
         if name.eq_ignore_ascii_case("NULL_ARRAY") {
             continue;
         }
@@ -777,15 +829,15 @@ fn read_field_arrays(
         match &mut target {
             Some((n, arrays)) => {
                 if tuples != *n {
-                    // Not one value per point or cell: read past it.
-                    r.values(count, ty, &format!("field array '{name}'"))?;
+                    // Not one value per point or cell: passed over.
+                    r.skip_values(count, ty, &format!("field array '{name}'"))?;
                     r.skip_metadata_if_present();
                 } else {
                     push_array(r, arrays, name, association, components.max(1), tuples, ty)?;
                 }
             }
             None => {
-                r.values(count, ty, &format!("field array '{name}'"))?;
+                r.skip_values(count, ty, &format!("field array '{name}'"))?;
                 r.skip_metadata_if_present();
             }
         }

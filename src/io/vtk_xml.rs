@@ -171,8 +171,16 @@ impl Compressor {
         let failed = |name: &str, e: String| format!("{name} block {i}: {e}");
         match self {
             Compressor::Zlib => {
+                // Deflate expands at most 1032-fold: a larger announced size is a damaged
+                // header, not a reason to inflate that much.
+                if want > 1032 * block.len() + 64 {
+                    return Err(failed(
+                        "zlib",
+                        format!("{} bytes cannot inflate to {want}", block.len()),
+                    ));
+                }
                 flate2::read::ZlibDecoder::new(block)
-                    .take(want as u64 + 1)
+                    .take((want as u64).saturating_add(1))
                     .read_to_end(out)
                     .map_err(|e| failed("zlib", e.to_string()))?;
             }
@@ -711,17 +719,21 @@ fn inflate_blocks(
 /// decoded (appended data holds every array's blocks one after the other).
 fn decode_base64_block(text: &[u8], encoding: Encoding) -> std::result::Result<Vec<u8>, String> {
     let decode = |t: &[u8]| BASE64.decode(t).map_err(|e| format!("base64: {e}"));
-    let chars = |bytes: usize| bytes.div_ceil(3) * 4;
+    // The base64 characters of `bytes` bytes; None where that count overflows (a length
+    // from the file no text can hold).
+    let chars = |bytes: usize| bytes.div_ceil(3).checked_mul(4);
+    let past_end = || "the block runs past the end of the data".to_string();
     let prefix = |bytes: usize| {
-        text.get(..chars(bytes))
-            .ok_or_else(|| "the block runs past the end of the data".to_string())
+        chars(bytes)
+            .and_then(|n| text.get(..n))
+            .ok_or_else(past_end)
     };
     // The first header word tells the header's length (the block count if compressed).
     let first = decode(prefix(encoding.header)?)?;
     let header_len = encoding
         .header_len(&first)
         .ok_or("the block header overflows")?;
-    let header_chars = chars(header_len);
+    let header_chars = chars(header_len).ok_or_else(past_end)?;
     let separate = header_len % 3 == 0 || prefix(header_len)?.ends_with(b"=");
     let header = decode(prefix(header_len)?)?;
     let header = header
@@ -730,23 +742,22 @@ fn decode_base64_block(text: &[u8], encoding: Encoding) -> std::result::Result<V
     let data_len = if encoding.compressor.is_some() {
         let blocks = (header_len / encoding.header).saturating_sub(3);
         (0..blocks)
-            .map(|i| encoding.word(header, 3 + i) as usize)
-            .try_fold(0usize, |a, n| a.checked_add(n))
+            .map(|i| usize::try_from(encoding.word(header, 3 + i)).ok())
+            .try_fold(0usize, |a, n| a.checked_add(n?))
             .ok_or("block sizes overflow")?
     } else {
-        encoding.word(header, 0) as usize
+        usize::try_from(encoding.word(header, 0)).map_err(|_| "the block length overflows")?
     };
+    let fewer = || format!("the header announces {data_len} bytes, fewer remain");
     let body = if separate {
-        let end = header_chars
-            .checked_add(chars(data_len))
+        let end = chars(data_len)
+            .and_then(|n| header_chars.checked_add(n))
             .filter(|&e| e <= text.len())
-            .ok_or_else(|| format!("the header announces {data_len} bytes, fewer remain"))?;
+            .ok_or_else(fewer)?;
         decode(&text[header_chars..end])?
     } else {
-        let all = decode(
-            prefix(header_len + data_len)
-                .map_err(|_| format!("the header announces {data_len} bytes, fewer remain"))?,
-        )?;
+        let total = header_len.checked_add(data_len).ok_or_else(fewer)?;
+        let all = decode(prefix(total).map_err(|_| fewer())?)?;
         all[header_len..].to_vec()
     };
     let Some(compressor) = encoding.compressor else {

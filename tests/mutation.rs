@@ -1,0 +1,388 @@
+//! A deterministic mutation test of every reader: each reader test file (tests/data, the
+//! shipped floor, and a table and a glTF made here) is mutated by a seeded mutator (bit flips,
+//! truncations, duplicated and dropped lines, huge numbers in place of numbers, swapped
+//! tokens, inserted bytes, and two of them at once) and read through the whole load (reader,
+//! mesh building, field selection, scattered samples to tets). No input may panic; each must
+//! end within its time (a watchdog) and its memory (a counting allocator): at most
+//! 64 MiB + 64 times its size above what the process held when it began.
+//!
+//! `cargo test --test mutation` runs a short pass (5,000 inputs); the full pass (100,000
+//! inputs, about two minutes on two cores) is `cargo test --release --test mutation --
+//! --ignored`, as .ci/run runs it. MESHHAZE_MUTATIONS sets another count. An input that fails
+//! is written to target/mutation-failures/ with its file and seed, to become a named
+//! regression test.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
+use std::time::{Duration, Instant};
+
+use meshhaze::io::{ArraySpec, FieldFile, LoadOptions, read_surfaces};
+use rand::rngs::StdRng;
+use rand::seq::SliceRandom;
+use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
+
+/// Bytes allocated on each thread and their peak since the thread's input began (freeing on
+/// another thread than allocated only lowers the count).
+struct Counting;
+
+thread_local! {
+    static HELD: Cell<isize> = const { Cell::new(0) };
+    static PEAK: Cell<isize> = const { Cell::new(0) };
+}
+
+/// No single allocation above this is granted (a hard fence; the per-input limit is far
+/// below it and is what the test checks).
+const FENCE: usize = 4 << 30;
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        if layout.size() > FENCE {
+            return std::ptr::null_mut();
+        }
+        let _ = HELD.try_with(|h| {
+            let held = h.get() + layout.size() as isize;
+            h.set(held);
+            let _ = PEAK.try_with(|p| p.set(p.get().max(held)));
+        });
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        let _ = HELD.try_with(|h| h.set(h.get() - layout.size() as isize));
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        if new_size > FENCE {
+            return std::ptr::null_mut();
+        }
+        let _ = HELD.try_with(|h| {
+            let held = h.get() + new_size as isize - layout.size() as isize;
+            h.set(held);
+            let _ = PEAK.try_with(|p| p.set(p.get().max(held)));
+        });
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static ALLOCATOR: Counting = Counting;
+
+/// A reader's seed file and how its mutants are read.
+struct Seed {
+    /// Where it came from, for failure reports.
+    label: String,
+    /// Where a mutant is written, "mutant" in its name replaced by the worker's (its
+    /// extension chooses the reader; its folder holds what it refers to).
+    path: PathBuf,
+    bytes: Vec<u8>,
+    /// For TetGen: the other file of the pair, copied beside each mutant.
+    partner: Option<PathBuf>,
+    surface: bool,
+}
+
+fn data_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data")
+}
+
+/// Every reader's seed files, copied with their neighbours into `work` (so that listings,
+/// detached data and TetGen pairs find what they name).
+fn seeds(work: &Path) -> Vec<Seed> {
+    let readable = [
+        "vtk", "vtu", "pvtu", "pvd", "vti", "nrrd", "nhdr", "msh", "node", "ele",
+    ];
+    let mut files = Vec::new();
+    let mut dirs = vec![data_dir()];
+    while let Some(dir) = dirs.pop() {
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.is_dir() {
+                dirs.push(path);
+            } else {
+                files.push(path);
+            }
+        }
+    }
+    files.sort();
+    let mut seeds = Vec::new();
+    for file in files {
+        let relative = file.strip_prefix(data_dir()).unwrap();
+        let copy = work.join(relative);
+        std::fs::create_dir_all(copy.parent().unwrap()).unwrap();
+        std::fs::copy(&file, &copy).unwrap();
+        let extension = file.extension().and_then(|e| e.to_str()).unwrap_or("");
+        if !readable.contains(&extension) {
+            continue;
+        }
+        let partner = match extension {
+            "node" => Some(copy.with_extension("ele")),
+            "ele" => Some(copy.with_extension("node")),
+            _ => None,
+        };
+        seeds.push(Seed {
+            label: relative.display().to_string(),
+            path: copy.with_file_name(format!("mutant.{extension}")),
+            bytes: std::fs::read(&file).unwrap(),
+            partner,
+            surface: false,
+        });
+    }
+    let floor = Path::new(env!("CARGO_MANIFEST_DIR")).join("meshes/floor.obj");
+    seeds.push(Seed {
+        label: "meshes/floor.obj".into(),
+        path: work.join("mutant.obj"),
+        bytes: std::fs::read(floor).unwrap(),
+        partner: None,
+        surface: true,
+    });
+    seeds.push(Seed {
+        label: "a glTF triangle".into(),
+        path: work.join("mutant.gltf"),
+        bytes: GLTF.as_bytes().to_vec(),
+        partner: None,
+        surface: true,
+    });
+    let mut table = String::from("x,y,z,T,flag\n");
+    let mut rng = StdRng::seed_from_u64(3);
+    for _ in 0..200 {
+        let (x, y, z): (f64, f64, f64) = (rng.random(), rng.random(), rng.random());
+        table.push_str(&format!("{x},{y},{z},{},{}\n", x + y, u8::from(z > 0.5)));
+    }
+    seeds.push(Seed {
+        label: "a table of 200 samples".into(),
+        path: work.join("mutant.csv"),
+        bytes: table.into_bytes(),
+        partner: None,
+        surface: false,
+    });
+    seeds
+}
+
+/// A triangle, two nodes deep, with an embedded buffer.
+const GLTF: &str = r#"{"asset":{"version":"2.0"},"scene":0,"scenes":[{"nodes":[0]}],"nodes":[{"children":[1],"translation":[0,0,1]},{"mesh":0,"scale":[2,2,2]}],"meshes":[{"primitives":[{"attributes":{"POSITION":0},"indices":1,"material":0}]}],"materials":[{"pbrMetallicRoughness":{"baseColorFactor":[0.5,0.6,0.7,1]}}],"accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]},{"bufferView":1,"componentType":5123,"count":3,"type":"SCALAR"}],"bufferViews":[{"buffer":0,"byteLength":36},{"buffer":0,"byteOffset":36,"byteLength":6}],"buffers":[{"byteLength":42,"uri":"data:application/octet-stream;base64,AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAABAAIA"}]}"#;
+
+/// Numbers put in place of a number: the ends of the integer types, beyond them, negative
+/// counts, floats where integers go and the other way round.
+const HUGE: [&str; 10] = [
+    "4294967295",
+    "4294967296",
+    "18446744073709551615",
+    "18446744073709551616",
+    "9223372036854775807",
+    "-9223372036854775808",
+    "-1",
+    "1e308",
+    "nan",
+    "0",
+];
+
+/// One seeded mutation of `bytes`.
+fn mutate(bytes: &[u8], rng: &mut StdRng) -> Vec<u8> {
+    let mut out = bytes.to_vec();
+    let rounds = if rng.random_bool(0.2) { 2 } else { 1 };
+    for _ in 0..rounds {
+        if out.is_empty() {
+            out.push(b'0');
+        }
+        match rng.random_range(0..7) {
+            0 => {
+                for _ in 0..rng.random_range(1..=8) {
+                    let i = rng.random_range(0..out.len());
+                    out[i] ^= 1 << rng.random_range(0..8);
+                }
+            }
+            1 => {
+                let at = rng.random_range(0..out.len());
+                out.truncate(at);
+            }
+            2 | 3 => {
+                let lines: Vec<&[u8]> = out.split_inclusive(|&b| b == b'\n').collect();
+                let k = rng.random_range(0..lines.len());
+                let mut next = Vec::with_capacity(out.len() + lines[k].len());
+                for (i, line) in lines.iter().enumerate() {
+                    let duplicate = rng.random_bool(0.5);
+                    match (i == k, duplicate) {
+                        (true, true) => {
+                            next.extend_from_slice(line);
+                            next.extend_from_slice(line);
+                        }
+                        (true, false) => {}
+                        _ => next.extend_from_slice(line),
+                    }
+                }
+                out = next;
+            }
+            4 => {
+                // A number in the text replaced by a huge or odd one.
+                let starts: Vec<usize> = (0..out.len())
+                    .filter(|&i| {
+                        out[i].is_ascii_digit() && (i == 0 || !out[i - 1].is_ascii_alphanumeric())
+                    })
+                    .collect();
+                if let Some(&at) = starts.get(rng.random_range(0..starts.len().max(1))) {
+                    let end = (at..out.len())
+                        .find(|&i| !out[i].is_ascii_digit())
+                        .unwrap_or(out.len());
+                    let with = HUGE[rng.random_range(0..HUGE.len())].as_bytes();
+                    out.splice(at..end, with.iter().copied());
+                }
+            }
+            5 => {
+                let mut tokens: Vec<&[u8]> =
+                    out.split_inclusive(|b| b.is_ascii_whitespace()).collect();
+                if tokens.len() > 1 {
+                    let a = rng.random_range(0..tokens.len());
+                    let b = rng.random_range(0..tokens.len());
+                    tokens.swap(a, b);
+                    if rng.random_bool(0.1) {
+                        tokens.shuffle(rng);
+                    }
+                }
+                out = tokens.concat();
+            }
+            _ => {
+                let at = rng.random_range(0..=out.len());
+                let n = rng.random_range(1..=16);
+                let junk: Vec<u8> = (0..n).map(|_| rng.random()).collect();
+                out.splice(at..at, junk);
+            }
+        }
+    }
+    out
+}
+
+/// Reads a mutant through the whole load: a field file (reader, mesh, field, samples to
+/// tets) or surfaces.
+fn read(path: &Path, surface: bool) {
+    if surface {
+        let _ = read_surfaces(&[path.to_path_buf()]);
+    } else {
+        let _ = FieldFile::load(path, &ArraySpec::default(), &LoadOptions::default());
+    }
+}
+
+/// How long one input may take (a debug build on a loaded machine included).
+const TIME_LIMIT: Duration = Duration::from_secs(5);
+
+fn run(inputs: usize) {
+    let work = tempfile::tempdir().unwrap();
+    let seeds = seeds(work.path());
+    assert!(seeds.len() >= 40, "{} seed files", seeds.len());
+    let per_seed = inputs.div_ceil(seeds.len());
+    let failures: Mutex<Vec<String>> = Mutex::new(Vec::new());
+    let done = AtomicUsize::new(0);
+    // The watchdog: the start (ms since `origin`, 0 = idle) of every worker's input.
+    let origin = Instant::now();
+    let starts: Vec<AtomicU64> = (0..64).map(|_| AtomicU64::new(0)).collect();
+    let finished = std::sync::atomic::AtomicBool::new(false);
+    std::thread::scope(|scope| {
+        scope.spawn(|| {
+            while !finished.load(Ordering::Relaxed) {
+                std::thread::sleep(Duration::from_millis(200));
+                let now = origin.elapsed().as_millis() as u64;
+                for (worker, start) in starts.iter().enumerate() {
+                    let s = start.load(Ordering::Relaxed);
+                    if s != 0 && now.saturating_sub(s) > TIME_LIMIT.as_millis() as u64 {
+                        eprintln!(
+                            "mutation test: worker {worker}'s input takes over {TIME_LIMIT:?}; its file and seed are in target/mutation-failures/current-{worker}"
+                        );
+                        std::process::abort();
+                    }
+                }
+            }
+        });
+        (0..seeds.len() * per_seed).into_par_iter().for_each(|n| {
+            let (s, k) = (n / per_seed, n % per_seed);
+            let seed = &seeds[s];
+            let worker = rayon::current_thread_index().unwrap_or(0) % starts.len();
+            let mut rng = StdRng::seed_from_u64((s as u64) << 32 | k as u64);
+            let mutant = mutate(&seed.bytes, &mut rng);
+            // One mutant file per worker, beside what it refers to.
+            let name = seed
+                .path
+                .file_name()
+                .unwrap()
+                .to_string_lossy()
+                .replace("mutant", &format!("mutant{worker}"));
+            let path = seed.path.with_file_name(name);
+            if let Some(partner) = &seed.partner {
+                let extension = partner.extension().unwrap();
+                std::fs::copy(partner, path.with_extension(extension)).unwrap();
+            }
+            std::fs::write(&path, &mutant).unwrap();
+            let label = format!("{} mutation {k} (seed ({s} << 32) | {k})", seed.label);
+            let _ = std::fs::create_dir_all(failure_dir());
+            let _ = std::fs::write(failure_dir().join(format!("current-{worker}")), &label);
+            let held = HELD.with(Cell::get);
+            PEAK.with(|p| p.set(held));
+            starts[worker].store(
+                origin.elapsed().as_millis().max(1) as u64,
+                Ordering::Relaxed,
+            );
+            let outcome = std::panic::catch_unwind(|| read(&path, seed.surface));
+            starts[worker].store(0, Ordering::Relaxed);
+            let peak = (PEAK.with(Cell::get) - held).max(0) as usize;
+            let limit = (64 << 20) + 64 * mutant.len();
+            let problem = match outcome {
+                Err(_) => Some("panicked".to_string()),
+                Ok(()) if peak > limit => Some(format!("took {peak} bytes (limit {limit})")),
+                Ok(()) => None,
+            };
+            if let Some(problem) = problem {
+                let keep = failure_dir().join(format!(
+                    "{}-{k}.{}",
+                    seed.label.replace(['/', ' '], "_"),
+                    path.extension().unwrap().to_string_lossy()
+                ));
+                let _ = std::fs::write(&keep, &mutant);
+                failures
+                    .lock()
+                    .unwrap()
+                    .push(format!("{label}: {problem} ({})", keep.display()));
+            }
+            done.fetch_add(1, Ordering::Relaxed);
+        });
+        finished.store(true, Ordering::Relaxed);
+    });
+    let failures = failures.into_inner().unwrap();
+    let count = done.load(Ordering::Relaxed);
+    eprintln!(
+        "mutation test: {count} inputs from {} seed files in {:.1} s, {} failures",
+        seeds.len(),
+        origin.elapsed().as_secs_f64(),
+        failures.len()
+    );
+    assert!(count >= inputs, "{count} inputs run");
+    assert!(
+        failures.is_empty(),
+        "{} failures:\n{}",
+        failures.len(),
+        failures.join("\n")
+    );
+}
+
+fn failure_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("target/mutation-failures")
+}
+
+fn count(default: usize) -> usize {
+    std::env::var("MESHHAZE_MUTATIONS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+#[test]
+fn every_reader_survives_mutated_inputs() {
+    run(count(5_000));
+}
+
+#[test]
+#[ignore = "the full pass, about two minutes: .ci/run runs it"]
+fn every_reader_survives_100000_mutated_inputs() {
+    run(count(100_000));
+}
