@@ -736,6 +736,34 @@ fn cell_data_constant_is_said_and_renders_with_empty_cells_skipped() {
     assert_energy_balance(&json);
 }
 
+/// BENCHMARK.md's scene in the one place this test keeps it: rho = clamp(v / 60, 0, 1),
+/// sigma 8 and kappa 2 per metre, Henyey-Greenstein 0.6, the floor, one sun of 1 W/m^2 along
+/// (-0.4, -0.3, -1), the pinhole camera at (0, -4.5, 1.2) looking at (0, 0, -0.2) with 35
+/// degrees, 512 x 512, background 0.
+const BENCHMARK_MD: &str = r#"
+field = "meshes/dipole.vtk"
+surfaces = ["meshes/floor.obj"]
+array = "E_magnitude"
+range = [0.0, 60.0]
+log = false
+above = "clamp"
+sigma = 8.0
+kappa = 2.0
+kappa_render = 2.0
+phase = "hg:0.6"
+camera_position = [0.0, -4.5, 1.2]
+focal_point = [0.0, 0.0, -0.2]
+view_up = [0.0, 0.0, 1.0]
+view_angle = 35.0
+size = [512, 512]
+background = 0.0
+
+[[lights]]
+kind = "sun"
+direction = [-0.4, -0.3, -1.0]
+irradiance = 1.0
+"#;
+
 /// scenes/benchmark.toml is BENCHMARK.md's scene (the one issue 9's peer figures were
 /// measured on) as meshhaze reads it, and renders with its floor receiving light.
 #[test]
@@ -743,43 +771,10 @@ fn the_benchmark_scene_is_the_one_of_benchmark_md() {
     let out = meshhaze(&["--scene", "scenes/benchmark.toml", "--print-scene"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let scene: toml::Value = toml::from_str(&text(&out.stdout)).unwrap();
-    let number = |key: &str| scene[key].as_float().unwrap();
-    let vector = |value: &toml::Value| -> Vec<f64> {
-        value
-            .as_array()
-            .unwrap()
-            .iter()
-            .map(|x| x.as_float().unwrap())
-            .collect()
-    };
-    assert_eq!(vector(&scene["range"]), [0.0, 60.0]);
-    assert_eq!(scene["above"].as_str(), Some("clamp"));
-    assert_eq!(scene["log"].as_bool(), Some(false));
-    assert_eq!((number("sigma"), number("kappa")), (8.0, 2.0));
-    assert_eq!(number("kappa_render"), 2.0);
-    assert_eq!(scene["phase"].as_str(), Some("hg:0.6"));
-    assert_eq!(vector(&scene["camera_position"]), [0.0, -4.5, 1.2]);
-    assert_eq!(vector(&scene["focal_point"]), [0.0, 0.0, -0.2]);
-    assert_eq!(vector(&scene["view_up"]), [0.0, 0.0, 1.0]);
-    assert_eq!(number("view_angle"), 35.0);
-    assert_eq!(number("background"), 0.0);
-    let size: Vec<i64> = scene["size"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|x| x.as_integer().unwrap())
-        .collect();
-    assert_eq!(size, [512, 512]);
-    let lights = scene["lights"].as_array().unwrap();
-    assert_eq!(lights.len(), 1);
-    assert_eq!(lights[0]["kind"].as_str(), Some("sun"));
-    assert_eq!(vector(&lights[0]["direction"]), [-0.4, -0.3, -1.0]);
-    assert_eq!(lights[0]["irradiance"].as_float(), Some(1.0));
-    assert_eq!(scene["field"].as_str(), Some("meshes/dipole.vtk"));
-    assert_eq!(scene["array"].as_str(), Some("E_magnitude"));
-    let surfaces = scene["surfaces"].as_array().unwrap();
-    assert_eq!(surfaces.len(), 1);
-    assert_eq!(surfaces[0].as_str(), Some("meshes/floor.obj"));
+    let expected: toml::Value = toml::from_str(BENCHMARK_MD).unwrap();
+    for (key, value) in expected.as_table().unwrap() {
+        assert_eq!(&scene[key.as_str()], value, "{key}");
+    }
 
     let dir = tempfile::tempdir().unwrap();
     let report = dir.path().join("benchmark.json");

@@ -14,7 +14,7 @@ use glam::DVec3;
 use meshhaze::accel::{MeshIndex, Ray};
 use meshhaze::field::{Outside, Scale, Transfer};
 use meshhaze::optics::medium::{Medium, TetMedium};
-use meshhaze::pass::flight::{collide_in, sample_collision};
+use meshhaze::pass::flight::{collide_in, forced_depth, sample_collision};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -157,21 +157,29 @@ fn p_value(
     let mut segments = Vec::new();
     let tau = medium.record_flight(sigma_t, ray, f64::INFINITY, hint, &mut segments);
     let interacting = -(-tau).exp_m1();
-    let collisions = (0..SAMPLES).map(|_| {
-        let u = rng.random::<f64>();
-        if forced {
-            let target = -(-u * interacting).ln_1p() * depth_error;
-            let (collision, _, _) = collide_in(&segments, medium.transfer(), sigma_t, ray, target);
-            // None only where rounding puts the target past the end: the last bin.
-            Some(collision.map_or(span.1, |c| c.t))
-        } else {
-            let target = -(1.0 - u).ln() * depth_error;
-            let whole = (0.0, f64::INFINITY);
-            let (collision, _, _) = sample_collision(medium, sigma_t, ray, whole, hint, target);
-            collision.map(|c| c.t)
-        }
-    });
-    let observed = histogram(collisions, span);
+    let mut forced_misses = 0;
+    let collisions: Vec<Option<f64>> = (0..SAMPLES)
+        .map(|_| {
+            let u = rng.random::<f64>();
+            if forced {
+                // The production code's forced depth, scaled by the error under test.
+                let target = forced_depth(u, interacting) * depth_error;
+                let (collision, _, _) =
+                    collide_in(&segments, medium.transfer(), sigma_t, ray, target);
+                // A forced collision that misses is counted in a cell of its own: it must not
+                // happen (its expected count is 0).
+                forced_misses += usize::from(collision.is_none() && depth_error == 1.0);
+                collision.map(|c| c.t)
+            } else {
+                let target = -(1.0 - u).ln() * depth_error;
+                let whole = (0.0, f64::INFINITY);
+                let (collision, _, _) = sample_collision(medium, sigma_t, ray, whole, hint, target);
+                collision.map(|c| c.t)
+            }
+        })
+        .collect();
+    assert_eq!(forced_misses, 0, "forced collisions that missed the flight");
+    let observed = histogram(collisions.into_iter(), span);
     let expected: Vec<f64> = expected(&linear, clamp, sigma_t, &ray, span, forced)
         .iter()
         .map(|p| p * SAMPLES as f64)

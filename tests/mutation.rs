@@ -386,3 +386,66 @@ fn every_reader_survives_mutated_inputs() {
 fn every_reader_survives_100000_mutated_inputs() {
     run(count(100_000));
 }
+
+/// Peak bytes held on this thread while `f` runs, above what it held before.
+fn peak_during<R>(f: impl FnOnce() -> R) -> (R, usize) {
+    let held = HELD.with(Cell::get);
+    PEAK.with(|p| p.set(held));
+    let result = f();
+    (result, (PEAK.with(Cell::get) - held).max(0) as usize)
+}
+
+/// The counting allocator sees what a reader holds (the memory limit above would notice a
+/// reader that allocated too much): reading a grid of 2 MB of values takes at least that.
+#[test]
+fn the_counting_allocator_sees_what_a_reader_holds() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut nrrd =
+        b"NRRD0004\ntype: double\ndimension: 3\nsizes: 64 64 64\nencoding: raw\n\n".to_vec();
+    nrrd.extend(std::iter::repeat_n(0u8, 8 * 64 * 64 * 64));
+    let path = dir.path().join("grid.nrrd");
+    std::fs::write(&path, nrrd).unwrap();
+    let (result, peak) =
+        peak_during(|| FieldFile::load(&path, &ArraySpec::default(), &LoadOptions::default()));
+    assert!(result.is_ok());
+    assert!(peak >= 2 << 20, "{peak} bytes");
+}
+
+/// A Gmsh file of 64,000 nodes and 4,000 views without entries (before: a dense array per
+/// view, about 2 GiB) reads within a few times what its nodes and elements need; one view
+/// with entries among them is kept, under its name.
+#[test]
+fn a_gmsh_file_of_many_empty_views_takes_little_memory() {
+    use std::fmt::Write as _;
+    let n = 40; // 40^3 = 64,000 nodes
+    let mut text = String::from("$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n");
+    let _ = writeln!(text, "{}", n * n * n);
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let _ = writeln!(text, "{} {i} {j} {k}", 1 + i + n * (j + n * k));
+            }
+        }
+    }
+    text.push_str("$EndNodes\n$Elements\n1\n1 4 2 0 1 1 2 41 1601\n$EndElements\n");
+    for v in 0..4000 {
+        let _ = write!(
+            text,
+            "$NodeData\n1\n\"empty{v}\"\n1\n0.0\n3\n0\n1\n0\n$EndNodeData\n"
+        );
+    }
+    text.push_str("$NodeData\n1\n\"T\"\n1\n0.0\n3\n0\n1\n2\n1 5.0\n2 6.0\n$EndNodeData\n");
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("views.msh");
+    std::fs::write(&path, &text).unwrap();
+    let (data, peak) = peak_during(|| meshhaze::io::read_mesh_data(&path));
+    let data = data.unwrap();
+    assert_eq!(data.arrays.len(), 1);
+    assert_eq!(data.arrays[0].name, "T");
+    assert_eq!(&data.arrays[0].values[..2], &[5.0, 6.0]);
+    assert!(
+        peak < 8 * text.len() + (16 << 20),
+        "{peak} bytes for a file of {} bytes",
+        text.len()
+    );
+}

@@ -197,3 +197,65 @@ fn the_cosine_and_sphere_samplers_pass_a_chi_square_test_against_their_pdfs() {
     assert!((total - 1.0).abs() < 1e-9, "{total}");
     assert!((4.0 * PI * SPHERE_PDF - 1.0).abs() < 1e-15);
 }
+
+/// A negative control for every family the renderer uses: each sampler against the pdf of a
+/// slightly different function of its family must fail (p < 1e-6), so the test above would
+/// notice such an error in any of them.
+#[test]
+fn a_slightly_wrong_sampler_of_every_family_fails_the_test() {
+    let cases: [(Phase, Phase); 3] = [
+        (
+            Phase::lobe(Lobe::Schlick(0.8)),
+            Phase::lobe(Lobe::Schlick(0.78)),
+        ),
+        (
+            Phase::lobe(Lobe::Schlick(-0.5)),
+            Phase::lobe(Lobe::Schlick(-0.47)),
+        ),
+        (
+            Phase::schlick_mixture(0.9, 0.8, -0.4).unwrap(),
+            Phase::schlick_mixture(0.86, 0.8, -0.4).unwrap(),
+        ),
+    ];
+    for (k, (sampled, claimed)) in cases.iter().enumerate() {
+        let p = chi_square(
+            |rng| sampled.sample_mu(rng.random(), rng.random()),
+            |mu| claimed.value(mu),
+            DVec3::new(0.2, 0.9, -0.3).normalize(),
+            1_000_000,
+            40 + k as u64,
+        );
+        assert!(p < 1e-6, "{sampled:?} against {claimed:?}: p = {p}");
+    }
+}
+
+/// A delta lobe (|g| or |k| at 1 - 1e-6 or beyond) passes light straight on (or back):
+/// every sample is exactly mu = 1 (or -1), in a mixture with the other lobe's share; a lobe
+/// just short of the limit is not a delta (its samples spread).
+#[test]
+fn delta_lobes_sample_straight_on_or_back_and_nearly_deltas_do_not() {
+    let mut rng = StdRng::seed_from_u64(12);
+    for (lobe, mu) in [
+        (Lobe::HenyeyGreenstein(1.0), 1.0),
+        (Lobe::Schlick(-1.0), -1.0),
+        (Lobe::Schlick(0.999_999_5), 1.0),
+    ] {
+        assert!(
+            (0..10_000).all(|_| lobe.sample_mu(rng.random()) == mu),
+            "{lobe:?}"
+        );
+    }
+    let near = Lobe::Schlick(0.999);
+    assert!(
+        (0..1_000).any(|_| near.sample_mu(rng.random()) < 0.999),
+        "{near:?}"
+    );
+    // A mixture of a forward delta (share 0.3) and isotropic: 30 % of samples at mu = 1.
+    let mixture = Phase::schlick_mixture(0.3, 1.0, 0.0).unwrap();
+    let n = 200_000;
+    let straight = (0..n)
+        .filter(|_| mixture.sample_mu(rng.random(), rng.random()) == 1.0)
+        .count() as f64
+        / n as f64;
+    assert!((straight - 0.3).abs() < 0.005, "{straight}");
+}

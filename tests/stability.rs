@@ -23,6 +23,9 @@ fn both(loaded: &FieldMesh, spec: SceneSpec) -> (Vec<f32>, Vec<f32>) {
         assert!(v.is_finite() && v >= 0.0, "{e:?}");
     }
     assert!(e.relative_residual() < 1e-9, "{e:?}");
+    if two.report.pass1.is_some() {
+        assert!(e.emitted > 0.0, "pass 1 emitted nothing: {e:?}");
+    }
     let pt_scene = Scene::resolve(
         SceneSpec {
             method: Some(meshhaze::scene::Method::PathTrace),
@@ -50,25 +53,90 @@ fn unit_box() -> Lattice {
     Lattice::new(4, 0.25).jitter(0.15, 3)
 }
 
+/// An opaque box (pure absorption up to 1e12 per metre, so nothing scatters) over the
+/// floor, a sun at 45 degrees: its silhouette is exactly black against a background of 1,
+/// the floor in its shadow exactly black (no direct sun reaches it, nothing else lights it),
+/// and the floor beside the shadow exactly R / pi E cos 45 degrees, for both methods.
 #[test]
-fn optically_thick_media_end_and_block_the_background() {
+fn an_opaque_box_has_a_black_silhouette_and_casts_a_black_shadow() {
+    use std::f64::consts::{FRAC_1_SQRT_2, PI};
     let loaded = unit_box().field(|_| 1.0);
-    for sigma_t in [1e3, 1e8, 1e12] {
+    let floor = std::sync::Arc::new(meshhaze::surface::Surfaces::new(
+        meshhaze::io::read_surfaces(&[
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("meshes/floor.obj")
+        ])
+        .unwrap(),
+    ));
+    let (w, h) = (40, 40);
+    for kappa in [1e3, 1e8, 1e12] {
         let spec = SceneSpec {
             range: Some([0.0, 1.0]),
-            sigma: Some(0.5 * sigma_t),
-            kappa: Some(0.5 * sigma_t),
+            sigma: Some(0.0),
+            kappa: Some(kappa),
             background: Some(1.0),
+            lights: Some(vec![Light::Sun {
+                direction: [1.0, 0.0, -1.0],
+                irradiance: 1.0,
+            }]),
+            rays: Some(2_000),
+            camera_position: Some([2.0, -4.0, 3.0]),
+            focal_point: Some([1.2, 0.5, -0.6]),
+            view_angle: Some(60.0),
+            size: Some([w, h]),
             ..Default::default()
         };
-        let (two, pt) = both(&loaded, spec);
-        // The box covers the image centre: no background gets through.
-        let centre = 6 * 12 + 6;
+        let scene = Scene::resolve(spec.clone(), &loaded, Some(floor.bounds())).unwrap();
+        let pt_scene = Scene::resolve(
+            SceneSpec {
+                method: Some(meshhaze::scene::Method::PathTrace),
+                ..spec
+            },
+            &loaded,
+            Some(floor.bounds()),
+        )
+        .unwrap();
+        let images = [
+            common::two_pass(&loaded, &scene, Some(floor.clone())).image,
+            common::path_trace(&loaded, &pt_scene, Some(floor.clone())).image,
+        ];
+        let lit = 0.8 / PI * FRAC_1_SQRT_2;
+        let (mut silhouette, mut shadow, mut beside) = (0, 0, 0);
+        for y in 0..h {
+            for x in 0..w {
+                let ray = scene.camera.ray(x as f64 + 0.5, y as f64 + 0.5);
+                let box_hit = slab_hit(ray.origin, ray.direction, DVec3::ZERO, DVec3::ONE);
+                let t = (-1.2 - ray.origin.z) / ray.direction.z;
+                let p = ray.at(t);
+                let on_floor = t > 0.0 && p.x.abs() < 3.0 && p.y.abs() < 3.0;
+                // Where a shadow ray from the floor toward the sun, (-1, 0, 1), meets the box.
+                let shaded = slab_hit(p, DVec3::new(-1.0, 0.0, 1.0), DVec3::ZERO, DVec3::ONE);
+                let margin = |v: f64, lo: f64, hi: f64| v > lo + 0.05 && v < hi - 0.05;
+                for (method, image) in ["two-pass", "path tracer"].iter().zip(&images) {
+                    let v = f64::from(image.pixels[y * w + x]);
+                    if box_hit.is_some_and(|(a, b)| b - a > 0.05) {
+                        assert_eq!(
+                            v, 0.0,
+                            "{method}, kappa {kappa}: silhouette pixel ({x}, {y})"
+                        );
+                        silhouette += 1;
+                    } else if box_hit.is_none() && on_floor {
+                        if shaded.is_some_and(|(a, b)| b - a > 0.05) && margin(p.y, 0.0, 1.0) {
+                            assert_eq!(v, 0.0, "{method}, kappa {kappa}: shadow pixel ({x}, {y})");
+                            shadow += 1;
+                        } else if shaded.is_none() && margin(p.x, 1.2, 3.0) && p.y > 1.1 {
+                            assert!(
+                                (v - lit).abs() < 1e-6 * lit,
+                                "{method}, kappa {kappa}: lit floor ({x}, {y}) {v} vs {lit}"
+                            );
+                            beside += 1;
+                        }
+                    }
+                }
+            }
+        }
         assert!(
-            two[centre] < 1.0 && pt[centre] < 1.0,
-            "sigma_t {sigma_t}: {} {}",
-            two[centre],
-            pt[centre]
+            silhouette > 50 && shadow > 20 && beside > 20,
+            "{silhouette} {shadow} {beside} pixels checked"
         );
     }
     // Albedo 1 in a thick medium: long but bounded paths, energy conserved exactly.
@@ -82,12 +150,29 @@ fn optically_thick_media_end_and_block_the_background() {
     both(&loaded, spec);
 }
 
+/// Where the line o + t d is inside the box [lo, hi] (t of entry and exit, t >= 0), if it is.
+fn slab_hit(o: DVec3, d: DVec3, lo: DVec3, hi: DVec3) -> Option<(f64, f64)> {
+    let (mut a, mut b) = (0.0f64, f64::INFINITY);
+    for k in 0..3 {
+        if d[k] == 0.0 {
+            if o[k] < lo[k] || o[k] > hi[k] {
+                return None;
+            }
+            continue;
+        }
+        let (t0, t1) = ((lo[k] - o[k]) / d[k], (hi[k] - o[k]) / d[k]);
+        a = a.max(t0.min(t1));
+        b = b.min(t0.max(t1));
+    }
+    (a < b).then(|| (a * d.length(), b * d.length()))
+}
+
 #[test]
 fn nearly_empty_and_extreme_coefficients_stay_finite() {
     let lattice = unit_box();
     // Densities down to 1e-30, a field zero almost everywhere, sigma and kappa of 0 and 1e12.
     let tiny = lattice.field(|p| 1e-30 * (1.0 + p.x));
-    both(
+    let (two, pt) = both(
         &tiny,
         SceneSpec {
             range: Some([0.0, 1.0]),
@@ -97,6 +182,9 @@ fn nearly_empty_and_extreme_coefficients_stay_finite() {
             ..Default::default()
         },
     );
+    // Density 1e-30: exactly the background in every pixel (what it adds is below f32's
+    // resolution of 1).
+    assert!(two.iter().chain(&pt).all(|&p| p == 1.0), "{two:?} {pt:?}");
     let spike = lattice.field(|p| {
         if (p - DVec3::splat(0.5)).length() < 0.1 {
             1.0
@@ -112,15 +200,20 @@ fn nearly_empty_and_extreme_coefficients_stay_finite() {
         },
     );
     for (sigma, kappa) in [(0.0, 0.0), (0.0, 1e12), (1e12, 0.0), (1e12, 1e12)] {
-        both(
+        let (two, pt) = both(
             &spike,
             SceneSpec {
                 range: Some([0.0, 1.0]),
                 sigma: Some(sigma),
                 kappa: Some(kappa),
+                background: Some(0.5),
                 ..Default::default()
             },
         );
+        if sigma == 0.0 && kappa == 0.0 {
+            // No medium at all: exactly the background.
+            assert!(two.iter().chain(&pt).all(|&p| p == 0.5), "{two:?} {pt:?}");
+        }
     }
     // A window with lo = hi, and a log window.
     both(

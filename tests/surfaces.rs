@@ -244,6 +244,7 @@ fn energy_balances_with_surfaces_and_nothing_passes_through_a_surface_in_the_haz
     );
     let e = result.report.energy;
     assert!(e.relative_residual() < 1e-9, "{e:?}");
+    assert!(e.emitted > 0.0, "nothing was emitted");
     assert!(e.absorbed_surfaces > 0.1 * e.emitted, "{e:?}");
     // No scattering below the plane: the two lower layers of cells hold no power.
     let illumination = result.illumination().unwrap();

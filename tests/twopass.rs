@@ -107,6 +107,7 @@ fn the_white_furnace_makes_the_medium_vanish() {
         let energy = result.report.energy;
         assert_eq!(energy.absorbed_medium, 0.0, "kappa = 0 absorbs nothing");
         assert!(energy.relative_residual() < 1e-9);
+        assert!(energy.emitted > 0.0, "nothing was emitted");
         let pixels = &result.image.pixels;
         let mean = pixels.iter().map(|&p| f64::from(p)).sum::<f64>() / pixels.len() as f64;
         let worst = pixels

@@ -673,14 +673,16 @@ fn push_element(
     Ok(())
 }
 
-/// A `$NodeData` or `$ElementData` block.
+/// A `$NodeData` or `$ElementData` block, its entries flat.
 struct View {
     name: String,
     association: Association,
     step: i64,
     components: usize,
-    /// (entity tag, where, values).
-    entries: Vec<(i64, usize, Vec<f64>)>,
+    /// Per entry: the entity's tag and where the entry is in the file.
+    entries: Vec<(i64, usize)>,
+    /// `components` values per entry.
+    values: Vec<f64>,
 }
 
 fn read_view(r: &mut Reader, section: &str) -> Result<View> {
@@ -750,13 +752,12 @@ fn read_view(r: &mut Reader, section: &str) -> Result<View> {
         section,
     )?;
     let mut entries = Vec::with_capacity(entities);
+    let mut values = Vec::with_capacity(entities * components);
     for _ in 0..entities {
-        let (tag, at) = r.int("an entity tag")?;
-        let mut values = Vec::with_capacity(components);
+        entries.push(r.int("an entity tag")?);
         for _ in 0..components {
             values.push(r.double("a value")?.0);
         }
-        entries.push((tag, at, values));
     }
     Ok(View {
         name,
@@ -764,10 +765,14 @@ fn read_view(r: &mut Reader, section: &str) -> Result<View> {
         step,
         components,
         entries,
+        values,
     })
 }
 
-/// Arrays from the views, entities by tag; a repeated name gets `#STEP`.
+/// Arrays from the views, entities by tag; a repeated name gets `#STEP`. The partitions of
+/// one view (same name, step, association and components) are one array, found in one pass;
+/// a view without entries carries no values and makes no array (so a file of many empty
+/// views allocates nothing for them).
 fn views_to_arrays(
     r: &Reader,
     views: Vec<(View, usize)>,
@@ -775,20 +780,32 @@ fn views_to_arrays(
     elements: &HashMap<i64, usize>,
     (node_count, element_count): (usize, usize),
 ) -> Vec<DataArray> {
-    // Partitions of one view (same name, step and association) are one array.
     let mut merged: Vec<(View, usize)> = Vec::new();
+    let mut index_of: HashMap<(String, i64, bool, usize), usize> = HashMap::new();
     for (view, at) in views {
-        match merged.iter_mut().find(|(m, _)| {
-            m.name == view.name
-                && m.step == view.step
-                && m.association == view.association
-                && m.components == view.components
-        }) {
-            Some((m, _)) => m.entries.extend(view.entries),
-            None => merged.push((view, at)),
+        if view.entries.is_empty() {
+            continue;
+        }
+        let key = (
+            view.name.clone(),
+            view.step,
+            view.association == Association::Point,
+            view.components,
+        );
+        match index_of.get(&key) {
+            Some(&i) => {
+                let m = &mut merged[i].0;
+                m.entries.extend(view.entries);
+                m.values.extend(view.values);
+            }
+            None => {
+                index_of.insert(key, merged.len());
+                merged.push((view, at));
+            }
         }
     }
     let mut arrays: Vec<DataArray> = Vec::new();
+    let mut named: std::collections::HashSet<(String, Association)> = Default::default();
     for (view, at) in merged {
         let (size, index): (usize, Box<dyn Fn(i64) -> Option<usize>>) = match view.association {
             Association::Point => (node_count, Box::new(|t| nodes.index(t).map(|i| i as usize))),
@@ -797,11 +814,11 @@ fn views_to_arrays(
         let c = view.components;
         let mut values = vec![f64::NAN; size * c];
         let mut first_non_finite = None;
-        for (tag, place, v) in &view.entries {
-            if let Some(i) = index(*tag) {
+        for (&(tag, place), v) in view.entries.iter().zip(view.values.chunks_exact(c)) {
+            if let Some(i) = index(tag) {
                 values[i * c..(i + 1) * c].copy_from_slice(v);
                 if v.iter().any(|x| !x.is_finite()) && first_non_finite.is_none() {
-                    first_non_finite = Some((i * c, r.s.place(*place)));
+                    first_non_finite = Some((i * c, r.s.place(place)));
                 }
             }
         }
@@ -810,13 +827,11 @@ fn views_to_arrays(
                 first_non_finite = Some((i, r.s.place(at)));
             }
         }
-        let name = if arrays
-            .iter()
-            .any(|a| a.name == view.name && a.association == view.association)
-        {
-            format!("{}#{}", view.name, view.step)
-        } else {
+        let first_of_its_name = named.insert((view.name.clone(), view.association));
+        let name = if first_of_its_name {
             view.name
+        } else {
+            format!("{}#{}", view.name, view.step)
         };
         arrays.push(DataArray {
             name,

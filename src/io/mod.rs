@@ -38,7 +38,7 @@ pub use collection::TimeChoice;
 pub use load_report::{DefaultArray, FieldOrigin, LoadReport, TimeStep, parent_note};
 
 /// Which data an array is attached to.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Association {
     Point,
     Cell,

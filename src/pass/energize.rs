@@ -31,7 +31,7 @@ use glam::DVec3;
 use rand::Rng;
 use rayon::prelude::*;
 
-use super::flight::{collide_in, sample_collision_along};
+use super::flight::{collide_in, forced_depth, sample_collision_along};
 use super::limits::MAX_SCATTERINGS;
 use super::optical_grid::OpticalGrid;
 use super::streams::stream_rng;
@@ -303,7 +303,7 @@ impl<'a> Energize<'a> {
                                 result.energy.escaped += crossing;
                             }
                             w *= interacting;
-                            let target = -(-u * interacting).ln_1p();
+                            let target = forced_depth(u, interacting);
                             collide_in(&segments, &transfer, sigma_t, ray, target)
                         } else {
                             (None, 0.0, 0.0)

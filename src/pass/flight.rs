@@ -13,6 +13,13 @@ use crate::accel::{Ray, Segment};
 use crate::field::Transfer;
 use crate::optics::medium::Medium;
 
+/// The optical depth of a collision forced within a flight whose interception probability
+/// is `interacting` = 1 - exp(-tau), for a uniform u in [0, 1): -ln(1 - u interacting), whose
+/// density on [0, tau] is exp(-t) / interacting (the collision given that one happens).
+pub fn forced_depth(u: f64, interacting: f64) -> f64 {
+    -(-u * interacting).ln_1p()
+}
+
 /// Where a flight ended.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Collision {

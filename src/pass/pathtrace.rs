@@ -23,7 +23,7 @@ use rand::Rng;
 use rand::rngs::StdRng;
 
 use super::direct::DirectLight;
-use super::flight::{collide_in, sample_collision, transmittance};
+use super::flight::{collide_in, forced_depth, sample_collision, transmittance};
 use super::limits::MAX_SCATTERINGS;
 use super::render::{RenderSettings, RenderStats, render_pixels};
 use crate::accel::{Ray, Segment};
@@ -88,7 +88,7 @@ impl PathTracer<'_> {
                     if scattered <= 0.0 {
                         return None;
                     }
-                    let target = -(-rng.random::<f64>() * scattered).ln_1p();
+                    let target = forced_depth(rng.random(), scattered);
                     let transfer = self.medium.transfer();
                     let (collision, _, tau_s) = collide_in(segments, transfer, sigma, ray, target);
                     // None where rounding put the target past the medium's end.

@@ -332,4 +332,35 @@ mod tests {
         }
         assert_eq!(deposits.into_sums(), vec![(3, 0.75), (5, 7.0)]);
     }
+
+    /// Sums whose value depends on the order of their terms come out as the deposits were
+    /// made, whatever lies between them: (1e16 + 1) - 1e16 is 0 in f64, while any other
+    /// order of the same terms gives 1 or 2.
+    #[test]
+    fn deposits_into_one_entry_are_summed_in_the_order_they_were_made() {
+        let mut deposits = Tally::default();
+        for (entry, w) in [
+            (9, 1e16),
+            (2, 1.0),
+            (9, 1.0),
+            (2, 1e16),
+            (7, 3.0),
+            (9, -1e16),
+            (2, -1e16),
+            (9, 1.0),
+        ] {
+            deposits.add(entry, w);
+        }
+        let in_order_9 = ((1e16f64 + 1.0) + -1e16) + 1.0;
+        let in_order_2 = (1.0f64 + 1e16) + -1e16;
+        assert_eq!(
+            (in_order_9, in_order_2),
+            (1.0, 0.0),
+            "the terms' order matters"
+        );
+        assert_eq!(
+            deposits.into_sums(),
+            vec![(2, in_order_2), (7, 3.0), (9, in_order_9)]
+        );
+    }
 }
