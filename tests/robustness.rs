@@ -415,3 +415,53 @@ fn obj_indices_near_the_integer_limits_and_empty_gltf_accessors_are_refused() {
     let error = read_surfaces(&[path]).err().unwrap().to_string();
     assert!(error.contains("POSITION is Scalar of F32"), "{error}");
 }
+
+/// Found by fuzzing (the samples target, 40,759 runs in): scattered samples with a
+/// non-finite value under `--nan skip-cells` reached the field with it (a failed debug
+/// assertion; in release, an infinite value handed to the tetrahedralisation). The sample is
+/// left out; under `--nan zero` it is 0.
+#[test]
+fn samples_with_a_non_finite_value_are_left_out_or_zeroed() {
+    use meshhaze::io::NanPolicy;
+    let dir = tempfile::tempdir().unwrap();
+    let mut table = String::from("x,y,z,T\n");
+    for (i, p) in [
+        [0, 0, 0],
+        [1, 0, 0],
+        [0, 1, 0],
+        [0, 0, 1],
+        [1, 1, 1],
+        [1, 1, 0],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let value = if i == 4 {
+            "inf".to_string()
+        } else {
+            i.to_string()
+        };
+        table.push_str(&format!("{},{},{},{value}\n", p[0], p[1], p[2]));
+    }
+    let path = write(dir.path(), "inf.csv", table);
+    for (nan, nodes) in [(NanPolicy::SkipCells, 5), (NanPolicy::Zero, 6)] {
+        let options = LoadOptions {
+            nan,
+            ..LoadOptions::default()
+        };
+        let FieldFile::Mesh(m) = FieldFile::load(&path, &ArraySpec::default(), &options).unwrap()
+        else {
+            panic!("a mesh")
+        };
+        assert_eq!(m.mesh.nodes().len(), nodes, "{nan:?}");
+        assert!(m.field.values().iter().all(|v| v.is_finite()), "{nan:?}");
+    }
+    let refused = FieldFile::load(&path, &ArraySpec::default(), &LoadOptions::default());
+    assert!(
+        refused
+            .err()
+            .unwrap()
+            .to_string()
+            .contains("non-finite value (inf)")
+    );
+}

@@ -468,17 +468,6 @@ impl FieldMesh {
         let (mut field, source, non_finite) =
             select_field(path, &mut data, spec, options.nan, options.cell_data)?;
         let report = if data.tets.is_empty() {
-            if options.nan == NanPolicy::SkipCells {
-                // Samples without a value are left out before the cells are built.
-                let kept: Vec<usize> = (0..data.nodes.len())
-                    .filter(|&i| field.values()[i].is_finite())
-                    .collect();
-                data.nodes = kept.iter().map(|&i| data.nodes[i]).collect();
-                field = NodalField::new(
-                    field.name.clone(),
-                    kept.iter().map(|&i| field.values()[i]).collect(),
-                );
-            }
             let built =
                 scatter::build(&data.nodes, field.values(), &options.scatter).map_err(|e| {
                     Error::unsupported(
@@ -682,7 +671,15 @@ pub fn select_field(
                     *v = 0.0;
                 }
             }
-            NanPolicy::SkipCells if data.tets.is_empty() => {}
+            NanPolicy::SkipCells if data.tets.is_empty() => {
+                // Scattered samples without a value are left out before their cells are
+                // built (the field holds finite values only).
+                let kept: Vec<usize> = (0..values.len())
+                    .filter(|&i| values[i].is_finite())
+                    .collect();
+                data.nodes = kept.iter().map(|&i| data.nodes[i]).collect();
+                values = kept.iter().map(|&i| values[i]).collect();
+            }
             NanPolicy::SkipCells => {
                 let array_name = array.name.clone();
                 let before = data.tets.len();
@@ -709,8 +706,7 @@ pub fn select_field(
             }
         }
     }
-    // Values no tet uses (now) take no part: 0 rather than NaN in the field. Samples keep
-    // theirs, for the caller to leave out under skip-cells.
+    // Values no tet uses (now) take no part: 0 rather than NaN in the field.
     if !data.tets.is_empty() {
         for v in values.iter_mut().filter(|v| !v.is_finite()) {
             *v = 0.0;

@@ -529,9 +529,11 @@ impl Renderer {
                 .left_out
                 .push("direction bins: one bin (isotropic phase function)".into());
         }
-        let nodes = self.with_medium(|m| m.node_sites().len());
-        let saved_shadows =
-            saved_shadows.filter(|s| s.optical_depths().all(|(_, d)| d.len() == nodes));
+        // Saved shadows are used where they have a depth for every node of the medium.
+        let saved_shadows = saved_shadows.filter(|s| {
+            let nodes = self.with_medium(|m| m.node_sites().len());
+            s.optical_depths().all(|(_, d)| d.len() == nodes)
+        });
         let shadows = if scene.coefficients.sigma == 0.0 {
             None
         } else if let Some(shadows) = saved_shadows {
