@@ -449,3 +449,38 @@ fn a_gmsh_file_of_many_empty_views_takes_little_memory() {
         text.len()
     );
 }
+
+/// A Gmsh file whose views each hold one entry over 64,000 nodes (4,000 of them: about 2 GiB
+/// as dense arrays) is refused before they are allocated, saying why; within a few times what
+/// its mesh needs.
+#[test]
+fn a_gmsh_file_of_many_sparse_views_is_refused_before_allocating_them() {
+    use std::fmt::Write as _;
+    let n = 40;
+    let mut text = String::from("$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n");
+    let _ = writeln!(text, "{}", n * n * n);
+    for k in 0..n {
+        for j in 0..n {
+            for i in 0..n {
+                let _ = writeln!(text, "{} {i} {j} {k}", 1 + i + n * (j + n * k));
+            }
+        }
+    }
+    text.push_str("$EndNodes\n$Elements\n1\n1 4 2 0 1 1 2 41 1601\n$EndElements\n");
+    for v in 0..4000 {
+        let _ = write!(
+            text,
+            "$NodeData\n1\n\"one{v}\"\n1\n0.0\n3\n0\n1\n1\n1 1.0\n$EndNodeData\n"
+        );
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("sparse.msh");
+    std::fs::write(&path, &text).unwrap();
+    let (data, peak) = peak_during(|| meshhaze::io::read_mesh_data(&path));
+    let error = data.err().unwrap().to_string();
+    assert!(
+        error.contains("sparse.msh") && error.contains("4000 views would take"),
+        "{error}"
+    );
+    assert!(peak < 8 * text.len() + (16 << 20), "{peak} bytes");
+}

@@ -444,7 +444,7 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
         HashMap::new()
     };
     let counts = (data.nodes.len(), elements.tags.len());
-    data.arrays = views_to_arrays(&r, views, &nodes, &element_index, counts);
+    data.arrays = views_to_arrays(&r, views, &nodes, &element_index, counts, bytes.len())?;
     // Gmsh numbers the mid-edge nodes of quadratic cells its own way: put them in VTK's
     // order (a 10-node tet's last two are swapped).
     for (c, &cell_type) in elements.types.iter().enumerate() {
@@ -779,7 +779,8 @@ fn views_to_arrays(
     nodes: &NodeTable,
     elements: &HashMap<i64, usize>,
     (node_count, element_count): (usize, usize),
-) -> Vec<DataArray> {
+    file_bytes: usize,
+) -> Result<Vec<DataArray>> {
     let mut merged: Vec<(View, usize)> = Vec::new();
     let mut index_of: HashMap<(String, i64, bool, usize), usize> = HashMap::new();
     for (view, at) in views {
@@ -803,6 +804,28 @@ fn views_to_arrays(
                 merged.push((view, at));
             }
         }
+    }
+    // Each view becomes a dense array of its entity count; views that leave most entities
+    // out would take more than any file of their entries needs: refused, not allocated.
+    let dense_bytes = merged
+        .iter()
+        .map(|(v, _)| {
+            let size = match v.association {
+                Association::Point => node_count,
+                Association::Cell => element_count,
+            };
+            size.saturating_mul(v.components).saturating_mul(8)
+        })
+        .fold(0usize, usize::saturating_add);
+    let budget = file_bytes.saturating_mul(64).saturating_add(64 << 20);
+    if dense_bytes > budget {
+        return Err(Error::unsupported(
+            r.s.path(),
+            format!(
+                "{} views would take {dense_bytes} bytes as arrays over every node or element, more than 64 times the file's {file_bytes} bytes: their entries cover few of the mesh's nodes and elements",
+                merged.len()
+            ),
+        ));
     }
     let mut arrays: Vec<DataArray> = Vec::new();
     let mut named: std::collections::HashSet<(String, Association)> = Default::default();
@@ -841,5 +864,5 @@ fn views_to_arrays(
             first_non_finite,
         });
     }
-    arrays
+    Ok(arrays)
 }

@@ -32,6 +32,11 @@ impl<'a> Scanner<'a> {
         self.pos
     }
 
+    /// The file this scanner reads, for errors.
+    pub fn path(&self) -> &'a Path {
+        self.path
+    }
+
     pub fn remaining(&self) -> usize {
         self.data.len() - self.pos
     }
