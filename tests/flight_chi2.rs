@@ -240,8 +240,15 @@ fn a_sampler_off_by_five_percent_in_depth_fails_the_test() {
     let ray = rays()[0];
     for sigma_t in [1.5, 12.0] {
         for forced in [false, true] {
-            let p = p_value(&medium, None, (true, sigma_t, forced), ray, 1.05, 7);
-            assert!(p < 1e-6, "sigma_t {sigma_t}, forced {forced}: p = {p}");
+            // 5 % long (a forced flight then misses too) and 5 % short (it never misses:
+            // only the shape of the distribution can tell).
+            for error in [1.05, 0.95] {
+                let p = p_value(&medium, None, (true, sigma_t, forced), ray, error, 7);
+                assert!(
+                    p < 1e-6,
+                    "sigma_t {sigma_t}, forced {forced}, x{error}: p = {p}"
+                );
+            }
         }
     }
 }

@@ -4,11 +4,13 @@
 //! tokens, inserted bytes, and two of them at once) and read through the whole load (reader,
 //! mesh building, field selection, scattered samples to tets). No input may panic; each must
 //! end within its time (a watchdog) and its memory (a counting allocator): at most
-//! 64 MiB + 64 times its size above what the process held when it began.
+//! 64 MiB + 64 times its size above what its thread held when it began. Each input runs on a
+//! rayon pool of one thread of its own, so all that its load allocates is counted on that
+//! thread and no other input runs inside it.
 //!
 //! `cargo test --test mutation` runs a short pass (5,000 inputs); the full pass (100,000
-//! inputs, about two minutes on two cores) is `cargo test --release --test mutation --
-//! --ignored`, as .ci/run runs it. MESHHAZE_MUTATIONS sets another count. An input that fails
+//! inputs, under a minute on two cores) is `cargo test --test mutation -- --ignored`, as
+//! .ci/run runs it (the test profile, with overflow checks; `--release` would turn them off). MESHHAZE_MUTATIONS sets another count. An input that fails
 //! is written to target/mutation-failures/ with its file and seed, to become a named
 //! regression test.
 
@@ -23,7 +25,6 @@ use meshhaze::io::{ArraySpec, FieldFile, LoadOptions, read_surfaces};
 use rand::rngs::StdRng;
 use rand::seq::SliceRandom;
 use rand::{Rng, SeedableRng};
-use rayon::prelude::*;
 
 /// Bytes allocated on each thread and their peak since the thread's input began (freeing on
 /// another thread than allocated only lowers the count).
@@ -295,56 +296,76 @@ fn run(inputs: usize) {
                 }
             }
         });
-        (0..seeds.len() * per_seed).into_par_iter().for_each(|n| {
-            let (s, k) = (n / per_seed, n % per_seed);
-            let seed = &seeds[s];
-            let worker = rayon::current_thread_index().unwrap_or(0) % starts.len();
-            let mut rng = StdRng::seed_from_u64((s as u64) << 32 | k as u64);
-            let mutant = mutate(&seed.bytes, &mut rng);
-            // One mutant file per worker, beside what it refers to.
-            let name = seed
-                .path
-                .file_name()
-                .unwrap()
-                .to_string_lossy()
-                .replace("mutant", &format!("mutant{worker}"));
-            let path = seed.path.with_file_name(name);
-            if let Some(partner) = &seed.partner {
-                let extension = partner.extension().unwrap();
-                std::fs::copy(partner, path.with_extension(extension)).unwrap();
-            }
-            std::fs::write(&path, &mutant).unwrap();
-            let label = format!("{} mutation {k} (seed ({s} << 32) | {k})", seed.label);
-            let _ = std::fs::create_dir_all(failure_dir());
-            let _ = std::fs::write(failure_dir().join(format!("current-{worker}")), &label);
-            let held = HELD.with(Cell::get);
-            PEAK.with(|p| p.set(held));
-            starts[worker].store(
-                origin.elapsed().as_millis().max(1) as u64,
-                Ordering::Relaxed,
-            );
-            let outcome = std::panic::catch_unwind(|| read(&path, seed.surface));
-            starts[worker].store(0, Ordering::Relaxed);
-            let peak = (PEAK.with(Cell::get) - held).max(0) as usize;
-            let limit = (64 << 20) + 64 * mutant.len();
-            let problem = match outcome {
-                Err(_) => Some("panicked".to_string()),
-                Ok(()) if peak > limit => Some(format!("took {peak} bytes (limit {limit})")),
-                Ok(()) => None,
-            };
-            if let Some(problem) = problem {
-                let keep = failure_dir().join(format!(
-                    "{}-{k}.{}",
-                    seed.label.replace(['/', ' '], "_"),
-                    path.extension().unwrap().to_string_lossy()
-                ));
-                let _ = std::fs::write(&keep, &mutant);
-                failures
-                    .lock()
+        let total = seeds.len() * per_seed;
+        let workers = std::thread::available_parallelism()
+            .map_or(2, |n| n.get())
+            .min(starts.len());
+        let next = AtomicUsize::new(0);
+        let run_worker = |worker: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(1)
+                .build()
+                .unwrap();
+            loop {
+                let n = next.fetch_add(1, Ordering::Relaxed);
+                if n >= total {
+                    break;
+                }
+                let (s, k) = (n / per_seed, n % per_seed);
+                let seed = &seeds[s];
+                let mut rng = StdRng::seed_from_u64((s as u64) << 32 | k as u64);
+                let mutant = mutate(&seed.bytes, &mut rng);
+                // One mutant file per worker, beside what it refers to.
+                let name = seed
+                    .path
+                    .file_name()
                     .unwrap()
-                    .push(format!("{label}: {problem} ({})", keep.display()));
+                    .to_string_lossy()
+                    .replace("mutant", &format!("mutant{worker}"));
+                let path = seed.path.with_file_name(name);
+                if let Some(partner) = &seed.partner {
+                    let extension = partner.extension().unwrap();
+                    std::fs::copy(partner, path.with_extension(extension)).unwrap();
+                }
+                std::fs::write(&path, &mutant).unwrap();
+                let label = format!("{} mutation {k} (seed ({s} << 32) | {k})", seed.label);
+                let _ = std::fs::create_dir_all(failure_dir());
+                let _ = std::fs::write(failure_dir().join(format!("current-{worker}")), &label);
+                starts[worker].store(
+                    origin.elapsed().as_millis().max(1) as u64,
+                    Ordering::Relaxed,
+                );
+                // On the input's own one-thread pool: all its load allocates is counted there.
+                let (outcome, peak) = pool.install(|| {
+                    peak_during(|| std::panic::catch_unwind(|| read(&path, seed.surface)))
+                });
+                starts[worker].store(0, Ordering::Relaxed);
+                let limit = (64 << 20) + 64 * mutant.len();
+                let problem = match outcome {
+                    Err(_) => Some("panicked".to_string()),
+                    Ok(()) if peak > limit => Some(format!("took {peak} bytes (limit {limit})")),
+                    Ok(()) => None,
+                };
+                if let Some(problem) = problem {
+                    let keep = failure_dir().join(format!(
+                        "{}-{k}.{}",
+                        seed.label.replace(['/', ' '], "_"),
+                        path.extension().unwrap().to_string_lossy()
+                    ));
+                    let _ = std::fs::write(&keep, &mutant);
+                    failures
+                        .lock()
+                        .unwrap()
+                        .push(format!("{label}: {problem} ({})", keep.display()));
+                }
+                done.fetch_add(1, Ordering::Relaxed);
             }
-            done.fetch_add(1, Ordering::Relaxed);
+        };
+        std::thread::scope(|workers_scope| {
+            for worker in 0..workers {
+                let run_worker = &run_worker;
+                workers_scope.spawn(move || run_worker(worker));
+            }
         });
         finished.store(true, Ordering::Relaxed);
     });

@@ -84,13 +84,32 @@ fn pvtu_listings_that_list_themselves_or_each_other_are_refused() {
     assert!(error.contains("nest more than 8 deep"), "{error}");
     let shallow = read_mesh_data(&dir.path().join("chain5.pvtu")).unwrap();
     assert_eq!(shallow.tets.len(), 1);
+    // Listings that name the same listing again and again: 20^4 parts, refused past 4,096.
+    write(dir.path(), "fan3.pvtu", pvtu(&["piece.vtu"; 20]));
+    for level in [2, 1, 0] {
+        let child = format!("fan{}.pvtu", level + 1);
+        write(
+            dir.path(),
+            &format!("fan{level}.pvtu"),
+            pvtu(&[child.as_str(); 20]),
+        );
+    }
+    let error = mesh_error(&dir.path().join("fan0.pvtu")).to_string();
+    assert!(
+        error.contains("more than 4096 parts in one load"),
+        "{error}"
+    );
     // A .pvd whose step lists the .pvd itself.
     let pvd = write(
         dir.path(),
         "loop.pvd",
         "<?xml version=\"1.0\"?>\n<VTKFile type=\"Collection\"><Collection><DataSet timestep=\"0\" file=\"loop.pvd\"/></Collection></VTKFile>\n",
     );
-    assert!(read_mesh_data(&pvd).is_err());
+    let error = mesh_error(&pvd).to_string();
+    assert!(
+        error.contains("loop.pvd") && error.contains(".vtu and .pvtu files only"),
+        "{error}"
+    );
 }
 
 /// A legacy cell of 0 points, in the classic layout (ASCII 4.2) and in the 5.1 layout:
@@ -272,25 +291,50 @@ fn nrrd_data_is_read_only_as_far_as_the_header_needs() {
         panic!("a grid")
     };
     assert_eq!(grid.grid.values().len(), 64);
+    // A detached data file that is not a regular file (an endless device), or one shorter
+    // than the header needs: refused before anything is read.
     if Path::new("/dev/zero").exists() {
         let path = write(
             dir.path(),
             "endless.nhdr",
             header("encoding: raw\ndata file: /dev/zero"),
         );
-        let file = FieldFile::load(&path, &ArraySpec::default(), &LoadOptions::default());
-        assert!(file.is_ok(), "{:?}", file.err());
-        let path = write(
-            dir.path(),
-            "skip.nhdr",
-            header("encoding: raw\nline skip: 1\ndata file: /dev/zero"),
-        );
         let error = FieldFile::load(&path, &ArraySpec::default(), &LoadOptions::default())
             .err()
             .unwrap()
             .to_string();
-        assert!(error.contains("longer than 1048576 bytes"), "{error}");
+        assert!(
+            error.contains("/dev/zero (line 6) is not a regular file"),
+            "{error}"
+        );
     }
+    write(dir.path(), "short.raw", [0u8; 10]);
+    let path = write(
+        dir.path(),
+        "short.nhdr",
+        header("encoding: raw\ndata file: short.raw"),
+    );
+    let error = FieldFile::load(&path, &ArraySpec::default(), &LoadOptions::default())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        error.contains("need 64 bytes after 0 skipped, the file has 10"),
+        "{error}"
+    );
+    // Gzip data a thousandth the size of what the header needs: it cannot inflate to it.
+    let mut tiny = header("encoding: gzip\n")
+        .replace("4 4 4", "4000 4000 4000")
+        .into_bytes();
+    tiny.extend_from_slice(&[
+        0x1f, 0x8b, 8, 0, 0, 0, 0, 0, 0, 3, 3, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    ]);
+    let path = write(dir.path(), "tiny.nrrd", tiny);
+    let error = FieldFile::load(&path, &ArraySpec::default(), &LoadOptions::default())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(error.contains("cannot inflate to that"), "{error}");
 }
 
 /// Array names that are not UTF-8 are read, shown with U+FFFD, and `--array` takes that
@@ -464,4 +508,61 @@ fn samples_with_a_non_finite_value_are_left_out_or_zeroed() {
             .to_string()
             .contains("non-finite value (inf)")
     );
+}
+
+/// From a review: glTF buffers named by a percent-encoding that is not UTF-8 (the gltf
+/// crate unwraps its decoding) or by a file that is no regular file of at most the buffer's
+/// length (an endless device) are refused before the crate reads them; OBJ line elements
+/// (`l`, which tobj reads like faces) are checked like faces; texture and normal indices in
+/// a file that declares none are left to tobj, which ignores them.
+#[test]
+fn gltf_uris_and_obj_lines_are_checked_before_the_crates_read_them() {
+    let dir = tempfile::tempdir().unwrap();
+    let gltf = |uri: &str| {
+        format!(
+            r#"{{"asset":{{"version":"2.0"}},"scene":0,"scenes":[{{"nodes":[0]}}],"nodes":[{{"mesh":0}}],"meshes":[{{"primitives":[{{"attributes":{{"POSITION":0}}}}]}}],"accessors":[{{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3","min":[0,0,0],"max":[1,1,0]}}],"bufferViews":[{{"buffer":0,"byteLength":36}}],"buffers":[{{"byteLength":36,"uri":"{uri}"}}]}}"#
+        )
+    };
+    for (name, uri, says) in [
+        (
+            "percent.gltf",
+            "%ff.bin",
+            "its percent-encoding is not UTF-8",
+        ),
+        (
+            "device.gltf",
+            "/dev/zero",
+            "is not a regular file of at most",
+        ),
+    ] {
+        if uri.starts_with("/dev") && !Path::new(uri).exists() {
+            continue;
+        }
+        let path = write(dir.path(), name, gltf(uri));
+        let error = read_surfaces(&[path]).err().unwrap().to_string();
+        assert!(
+            error.contains(name) && error.contains(says),
+            "{name}: {error}"
+        );
+    }
+    write(dir.path(), "tri.bin", [0u8; 36]);
+    let path = write(dir.path(), "file.gltf", gltf("tri.bin"));
+    assert_eq!(read_surfaces(&[path]).unwrap().triangles.len(), 1);
+
+    let path = write(
+        dir.path(),
+        "line.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nl 1/9223372036854775807 2/1\nf 1 2 3\n",
+    );
+    let error = read_surfaces(&[path]).err().unwrap().to_string();
+    assert!(
+        error.contains("line.obj: line 5: line texture coordinate index 9223372036854775807"),
+        "{error}"
+    );
+    let path = write(
+        dir.path(),
+        "novt.obj",
+        "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1/1 2/1/1 3/1/1\n",
+    );
+    assert_eq!(read_surfaces(&[path]).unwrap().triangles.len(), 1);
 }

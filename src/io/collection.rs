@@ -57,8 +57,19 @@ fn base_dir(path: &Path) -> &Path {
 
 /// Reads a `.pvtu`: its pieces, merged.
 pub fn read_pvtu(path: &Path) -> Result<MeshData> {
-    read_pvtu_within(path, &mut Vec::new())
+    read_pvtu_within(path, &mut Listings::default())
 }
+
+/// The listings being read, outermost first, and the parts read so far in this load.
+#[derive(Default)]
+struct Listings {
+    chain: Vec<PathBuf>,
+    parts: usize,
+}
+
+/// The most parts one load reads (listings that name listings that name the same parts
+/// again and again would otherwise read them without end).
+const MAX_PARTS: usize = 4096;
 
 /// Listings (`.pvtu` inside `.pvtu`, or inside a `.pvd`) nest at most this deep.
 const MAX_NESTING: usize = 8;
@@ -70,14 +81,14 @@ fn identity(path: &Path) -> PathBuf {
 
 /// Reads a `.pvtu` while the listings `open` (outermost first) are being read: a piece that
 /// is one of them, or nesting deeper than [`MAX_NESTING`], is refused at the piece.
-fn read_pvtu_within(path: &Path, open: &mut Vec<PathBuf>) -> Result<MeshData> {
-    open.push(identity(path));
+fn read_pvtu_within(path: &Path, open: &mut Listings) -> Result<MeshData> {
+    open.chain.push(identity(path));
     let result = read_listed_pieces(path, open);
-    open.pop();
+    open.chain.pop();
     result
 }
 
-fn read_listed_pieces(path: &Path, open: &mut Vec<PathBuf>) -> Result<MeshData> {
+fn read_listed_pieces(path: &Path, open: &mut Listings) -> Result<MeshData> {
     let bytes = read_file(path)?;
     let document = parse_document(path, &bytes)?;
     if document.file_type != "PUnstructuredGrid" {
@@ -95,7 +106,7 @@ fn read_listed_pieces(path: &Path, open: &mut Vec<PathBuf>) -> Result<MeshData> 
             Error::parse(path, Place::Byte(piece.at), "a Piece without a Source file")
         })?;
         let source = base_dir(path).join(source);
-        check_not_open(path, Place::Byte(piece.at), &source, open)?;
+        check_not_open(path, Place::Byte(piece.at), &source, &open.chain)?;
         sources.push(source);
     }
     if sources.is_empty() {
@@ -216,9 +227,12 @@ pub fn read_pvd(path: &Path, choice: TimeChoice) -> Result<(MeshData, usize, f64
             ));
         }
     }
-    let mut open = vec![identity(path)];
+    let mut open = Listings {
+        chain: vec![identity(path)],
+        parts: 0,
+    };
     for file in files {
-        check_not_open(path, Place::File, file, &open)?;
+        check_not_open(path, Place::File, file, &open.chain)?;
     }
     Ok((merge(path, files, &mut open)?, index, *time))
 }
@@ -226,7 +240,21 @@ pub fn read_pvd(path: &Path, choice: TimeChoice) -> Result<(MeshData, usize, f64
 /// A part's file read as `.vtu` (or `.pvtu`, while the listings `open` are read), without
 /// the cells VTK marks as ghosts
 /// (`vtkGhostType` bit 1: a duplicate of a cell another piece owns).
-fn read_part(file: &Path, open: &mut Vec<PathBuf>) -> Result<MeshData> {
+fn read_part(file: &Path, open: &mut Listings) -> Result<MeshData> {
+    open.parts += 1;
+    if open.parts > MAX_PARTS {
+        return Err(Error::unsupported(
+            file,
+            format!(
+                "more than {MAX_PARTS} parts in one load, through: {}",
+                open.chain
+                    .iter()
+                    .map(|p| p.display().to_string())
+                    .collect::<Vec<_>>()
+                    .join(" -> ")
+            ),
+        ));
+    }
     let is_pvtu = file
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("pvtu"));
@@ -250,7 +278,7 @@ fn read_part(file: &Path, open: &mut Vec<PathBuf>) -> Result<MeshData> {
 /// The files merged into one mesh (read while the listings `open` are), nodes of different parts with equal coordinates welded
 /// (equal nodes within one part stay apart: they may be a crack on purpose). One file is
 /// read as it is.
-fn merge(listing: &Path, files: &[PathBuf], open: &mut Vec<PathBuf>) -> Result<MeshData> {
+fn merge(listing: &Path, files: &[PathBuf], open: &mut Listings) -> Result<MeshData> {
     let parts: Vec<MeshData> = files
         .iter()
         .map(|f| read_part(f, open))

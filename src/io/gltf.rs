@@ -107,6 +107,27 @@ fn check_accessor(
     Ok(())
 }
 
+/// The largest external image read (a texture of 8192 x 8192 RGBA is 256 MiB decoded).
+const MAX_IMAGE_BYTES: u64 = 256 << 20;
+
+/// `text` with its %XX escapes decoded, if that gives UTF-8.
+fn percent_decoded(text: &str) -> Option<String> {
+    let bytes = text.as_bytes();
+    let mut out = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = std::str::from_utf8(bytes.get(i + 1..i + 3)?).ok()?;
+            out.push(u8::from_str_radix(hex, 16).ok()?);
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    String::from_utf8(out).ok()
+}
+
 /// Refuses what gltf's own validation would index past its end (a primitive's POSITION
 /// naming an accessor the file does not have), before that validation runs.
 fn check_before_validation(path: &Path) -> Result<()> {
@@ -115,6 +136,39 @@ fn check_before_validation(path: &Path) -> Result<()> {
         return Ok(()); // gltf::import says what is wrong
     };
     let root = gltf.document.as_json();
+    // External buffers and images: their names percent-decode to UTF-8 (gltf's import
+    // unwraps that), and each is a regular file no larger than it may be, so that nothing is
+    // read without end.
+    let dir = path.parent().unwrap_or(Path::new("."));
+    let buffers = root
+        .buffers
+        .iter()
+        .map(|b| (b.uri.as_deref(), Some(b.byte_length.0), "buffer"));
+    let images = root
+        .images
+        .iter()
+        .map(|i| (i.uri.as_deref(), None, "image"));
+    for (uri, length, what) in buffers.chain(images) {
+        let Some(uri) = uri.filter(|u| !u.starts_with("data:")) else {
+            continue;
+        };
+        let bad = |message: String| Error::unsupported(path, format!("{what} '{uri}': {message}"));
+        let relative = uri.strip_prefix("file://").unwrap_or(uri);
+        let name = percent_decoded(relative)
+            .ok_or_else(|| bad("its percent-encoding is not UTF-8".into()))?;
+        let file = dir.join(name);
+        let meta = std::fs::metadata(&file).map_err(|e| {
+            let message = format!("{what} '{uri}' ({}): {e}", file.display());
+            Error::io(path, std::io::Error::new(e.kind(), message))
+        })?;
+        let limit = length.map_or(MAX_IMAGE_BYTES, |l| l.saturating_add(1 << 20));
+        if !meta.is_file() || meta.len() > limit {
+            return Err(bad(format!(
+                "{} is not a regular file of at most {limit} bytes",
+                file.display()
+            )));
+        }
+    }
     for (m, mesh) in root.meshes.iter().enumerate() {
         for (p, primitive) in mesh.primitives.iter().enumerate() {
             let position = gltf::json::validation::Checked::Valid(gltf::Semantic::Positions);

@@ -772,7 +772,8 @@ fn read_view(r: &mut Reader, section: &str) -> Result<View> {
 /// Arrays from the views, entities by tag; a repeated name gets `#STEP`. The partitions of
 /// one view (same name, step, association and components) are one array, found in one pass;
 /// a view without entries carries no values and makes no array (so a file of many empty
-/// views allocates nothing for them).
+/// views allocates nothing for them), though it still takes its name (a later step of it is
+/// `NAME#STEP` as before).
 fn views_to_arrays(
     r: &Reader,
     views: Vec<(View, usize)>,
@@ -784,9 +785,6 @@ fn views_to_arrays(
     let mut merged: Vec<(View, usize)> = Vec::new();
     let mut index_of: HashMap<(String, i64, bool, usize), usize> = HashMap::new();
     for (view, at) in views {
-        if view.entries.is_empty() {
-            continue;
-        }
         let key = (
             view.name.clone(),
             view.step,
@@ -809,6 +807,7 @@ fn views_to_arrays(
     // out would take more than any file of their entries needs: refused, not allocated.
     let dense_bytes = merged
         .iter()
+        .filter(|(v, _)| !v.entries.is_empty())
         .map(|(v, _)| {
             let size = match v.association {
                 Association::Point => node_count,
@@ -830,6 +829,10 @@ fn views_to_arrays(
     let mut arrays: Vec<DataArray> = Vec::new();
     let mut named: std::collections::HashSet<(String, Association)> = Default::default();
     for (view, at) in merged {
+        if view.entries.is_empty() {
+            named.insert((view.name, view.association));
+            continue;
+        }
         let (size, index): (usize, Box<dyn Fn(i64) -> Option<usize>>) = match view.association {
             Association::Point => (node_count, Box::new(|t| nodes.index(t).map(|i| i as usize))),
             Association::Cell => (element_count, Box::new(|t| elements.get(&t).copied())),

@@ -194,24 +194,48 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
         .ok_or_else(|| Error::parse(path, Place::File, "sizes overflow"))?;
     // The data, read only as far as the header needs: a detached file may be larger, or
     // endless, and gzip data may inflate further than the values need.
-    let (source, data_path): (Box<dyn Read>, std::path::PathBuf) =
-        match get("data file").or_else(|| get("datafile")) {
-            Some((line, _, file)) => {
-                if file.starts_with("LIST") || file.split_whitespace().count() > 1 {
-                    return Err(Error::unsupported(
-                        path,
-                        format!("data file '{file}' (line {line}): one data file only"),
-                    ));
-                }
-                let data_path = path.parent().unwrap_or(Path::new(".")).join(file.trim());
-                let file = std::fs::File::open(&data_path).map_err(|e| Error::io(&data_path, e))?;
-                (Box::new(file), data_path)
+    let (source, data_path): (Box<dyn Read>, std::path::PathBuf) = match get("data file")
+        .or_else(|| get("datafile"))
+    {
+        Some((line, _, file)) => {
+            if file.starts_with("LIST") || file.split_whitespace().count() > 1 {
+                return Err(Error::unsupported(
+                    path,
+                    format!("data file '{file}' (line {line}): one data file only"),
+                ));
             }
-            None => (
-                Box::new(std::io::Cursor::new(&bytes[at.min(bytes.len())..])),
-                path.to_path_buf(),
-            ),
-        };
+            let data_path = path.parent().unwrap_or(Path::new(".")).join(file.trim());
+            let file = std::fs::File::open(&data_path).map_err(|e| Error::io(&data_path, e))?;
+            // A regular file (not a device or a pipe), so that its length bounds what
+            // is read whatever the header says.
+            let meta = file.metadata().map_err(|e| Error::io(&data_path, e))?;
+            if !meta.is_file() {
+                return Err(Error::unsupported(
+                    path,
+                    format!(
+                        "data file {} (line {line}) is not a regular file",
+                        data_path.display()
+                    ),
+                ));
+            }
+            if encoding == "raw" && meta.len() < needed as u64 {
+                return Err(Error::parse(
+                    &data_path,
+                    Place::File,
+                    format!(
+                        "{count} values of {type_name} need {} bytes after {byte_skip} skipped, the file has {}",
+                        needed - byte_skip,
+                        meta.len()
+                    ),
+                ));
+            }
+            (Box::new(file), data_path)
+        }
+        None => (
+            Box::new(std::io::Cursor::new(&bytes[at.min(bytes.len())..])),
+            path.to_path_buf(),
+        ),
+    };
     let mut source = std::io::BufReader::new(source);
     let io_error = |e: std::io::Error| Error::io(&data_path, e);
     let mut start = 0;
@@ -240,6 +264,21 @@ pub fn parse(path: &Path, bytes: &[u8]) -> Result<MeshData> {
                 .map_err(io_error)?;
         }
         "gzip" | "gz" => {
+            // The values must be the compressed data's to make: deflate expands at most
+            // 1032-fold.
+            let compressed = match get("data file").or_else(|| get("datafile")) {
+                Some(_) => std::fs::metadata(&data_path).map_or(u64::MAX, |m| m.len()),
+                None => bytes.len().saturating_sub(at) as u64,
+            };
+            if needed as u64 > compressed.saturating_mul(1032).saturating_add(1 << 16) {
+                return Err(Error::parse(
+                    &data_path,
+                    Place::File,
+                    format!(
+                        "{count} values of {type_name} need {needed} bytes; {compressed} bytes of gzip data cannot inflate to that"
+                    ),
+                ));
+            }
             flate2::read::MultiGzDecoder::new(source)
                 .take(needed as u64)
                 .read_to_end(&mut payload)

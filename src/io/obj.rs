@@ -75,9 +75,10 @@ pub fn read(path: &Path) -> Result<SurfaceMeshes> {
     Ok(out)
 }
 
-/// Checks every face before tobj reads it: at least three vertices (tobj drops a shorter
-/// face without a word; a file cut short in its last face ends so), and each vertex's
-/// position, texture and normal index a whole number naming one of the file's, counting
+/// Checks every face and line element before tobj reads it: at least three vertices for a
+/// face (two for a line; tobj would make a degenerate triangle of a face cut short, as a file
+/// cut short in its last face ends), and each vertex's position index, and its texture and
+/// normal index where the file has any, a whole number naming one of the file's, counting
 /// from 1 (or, negative, back from the last one declared before it), as OBJ says (tobj's
 /// arithmetic on a huge index overflows). The error names the line.
 fn check_faces(path: &Path) -> Result<()> {
@@ -105,7 +106,9 @@ fn check_faces(path: &Path) -> Result<()> {
             Some(b"v") => so_far[0] += 1,
             Some(b"vt") => so_far[1] += 1,
             Some(b"vn") => so_far[2] += 1,
-            Some(b"f") => {
+            Some(keyword @ (b"f" | b"l")) => {
+                let least = if keyword == b"f" { 3 } else { 2 };
+                let element = if keyword == b"f" { "face" } else { "line" };
                 let mut vertices = 0;
                 for vertex in tokens {
                     vertices += 1;
@@ -114,12 +117,15 @@ fn check_faces(path: &Path) -> Result<()> {
                         .zip(["vertex", "texture coordinate", "normal"])
                         .enumerate()
                     {
-                        if part.is_empty() && what != "vertex" {
+                        // tobj ignores texture and normal indices where the file has none.
+                        if (part.is_empty() || totals[k] == 0) && what != "vertex" {
                             continue;
                         }
                         let text = String::from_utf8_lossy(part);
                         let index: i64 = text.parse().map_err(|_| {
-                            bad(format!("face {what} index '{text}' is not a whole number"))
+                            bad(format!(
+                                "{element} {what} index '{text}' is not a whole number"
+                            ))
                         })?;
                         let (limit, whose) = if index < 0 {
                             (so_far[k], "before it")
@@ -128,14 +134,14 @@ fn check_faces(path: &Path) -> Result<()> {
                         };
                         if index == 0 || index.unsigned_abs() > limit.unsigned_abs() {
                             return Err(bad(format!(
-                                "face {what} index {index}: {limit} declared {whose}"
+                                "{element} {what} index {index}: {limit} declared {whose}"
                             )));
                         }
                     }
                 }
-                if vertices < 3 {
+                if vertices < least {
                     return Err(bad(format!(
-                        "a face of {vertices} vertices (a face has at least 3; is the file cut short?)"
+                        "a {element} of {vertices} vertices (a {element} has at least {least}; is the file cut short?)"
                     )));
                 }
             }

@@ -111,15 +111,16 @@ struct Block {
 
 impl Block {
     /// The file offset of value i; for an i past the block's end (an error about what is
-    /// missing there) the offset of its last value, or its start if it has none.
+    /// missing there) that of its last value, or its start if it has none.
     fn offset(&self, i: usize) -> usize {
+        let last = self.values.len().saturating_sub(1);
         match &self.token_offsets {
             Some(offsets) => offsets
                 .get(i)
                 .or(offsets.last())
                 .copied()
                 .unwrap_or(self.start),
-            None => self.start.saturating_add(i.saturating_mul(self.width)),
+            None => self.start + i.min(last) * self.width,
         }
     }
 }
@@ -180,8 +181,15 @@ impl<'a> Reader<'a> {
         if !self.binary {
             self.s.check_room(count, 0, what)?;
             for i in 0..count {
-                self.s
+                let (text, at) = self
+                    .s
                     .expect_token(&format!("{what}: value {i} of {count}"))?;
+                if parse_ascii_number(text).is_none() {
+                    return Err(self.error(
+                        at,
+                        format!("{what}: value {i} of {count} is '{text}', not a number"),
+                    ));
+                }
             }
             return Ok(());
         }
@@ -753,7 +761,7 @@ fn read_attributes(
             }
             "LOOKUP_TABLE" => {
                 // A table definition: `LOOKUP_TABLE name size`, size RGBA entries.
-                r.s.expect_token("a lookup table name")?;
+                r.s.expect_name("a lookup table name")?;
                 let size = r.s.expect_usize("the lookup table size")?;
                 let count = size
                     .checked_mul(4)
@@ -763,7 +771,7 @@ fn read_attributes(
                 } else {
                     DataType::F32
                 };
-                r.values(count, ty, "LOOKUP_TABLE")?;
+                r.skip_values(count, ty, "LOOKUP_TABLE")?;
             }
             "FIELD" => read_field_arrays(r, association, Some((n, arrays)))?,
             "METADATA" => {
