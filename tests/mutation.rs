@@ -432,11 +432,9 @@ fn the_counting_allocator_sees_what_a_reader_holds() {
     assert!(peak >= 2 << 20, "{peak} bytes");
 }
 
-/// A Gmsh file of 64,000 nodes and 4,000 views without entries (before: a dense array per
-/// view, about 2 GiB) reads within a few times what its nodes and elements need; one view
-/// with entries among them is kept, under its name.
-#[test]
-fn a_gmsh_file_of_many_empty_views_takes_little_memory() {
+/// A Gmsh 2.2 file of a 40^3 lattice of nodes (64,000), one tet, and 4,000 views, view v
+/// being `view(v)`.
+fn gmsh_lattice_with_views(view: impl Fn(usize) -> String) -> String {
     use std::fmt::Write as _;
     let n = 40; // 40^3 = 64,000 nodes
     let mut text = String::from("$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n");
@@ -450,11 +448,19 @@ fn a_gmsh_file_of_many_empty_views_takes_little_memory() {
     }
     text.push_str("$EndNodes\n$Elements\n1\n1 4 2 0 1 1 2 41 1601\n$EndElements\n");
     for v in 0..4000 {
-        let _ = write!(
-            text,
-            "$NodeData\n1\n\"empty{v}\"\n1\n0.0\n3\n0\n1\n0\n$EndNodeData\n"
-        );
+        text.push_str(&view(v));
     }
+    text
+}
+
+/// A Gmsh file of 64,000 nodes and 4,000 views without entries (before: a dense array per
+/// view, about 2 GiB) reads within a few times what its nodes and elements need; one view
+/// with entries among them is kept, under its name.
+#[test]
+fn a_gmsh_file_of_many_empty_views_takes_little_memory() {
+    let mut text = gmsh_lattice_with_views(|v| {
+        format!("$NodeData\n1\n\"empty{v}\"\n1\n0.0\n3\n0\n1\n0\n$EndNodeData\n")
+    });
     text.push_str("$NodeData\n1\n\"T\"\n1\n0.0\n3\n0\n1\n2\n1 5.0\n2 6.0\n$EndNodeData\n");
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("views.msh");
@@ -476,24 +482,9 @@ fn a_gmsh_file_of_many_empty_views_takes_little_memory() {
 /// its mesh needs.
 #[test]
 fn a_gmsh_file_of_many_sparse_views_is_refused_before_allocating_them() {
-    use std::fmt::Write as _;
-    let n = 40;
-    let mut text = String::from("$MeshFormat\n2.2 0 8\n$EndMeshFormat\n$Nodes\n");
-    let _ = writeln!(text, "{}", n * n * n);
-    for k in 0..n {
-        for j in 0..n {
-            for i in 0..n {
-                let _ = writeln!(text, "{} {i} {j} {k}", 1 + i + n * (j + n * k));
-            }
-        }
-    }
-    text.push_str("$EndNodes\n$Elements\n1\n1 4 2 0 1 1 2 41 1601\n$EndElements\n");
-    for v in 0..4000 {
-        let _ = write!(
-            text,
-            "$NodeData\n1\n\"one{v}\"\n1\n0.0\n3\n0\n1\n1\n1 1.0\n$EndNodeData\n"
-        );
-    }
+    let text = gmsh_lattice_with_views(|v| {
+        format!("$NodeData\n1\n\"one{v}\"\n1\n0.0\n3\n0\n1\n1\n1 1.0\n$EndNodeData\n")
+    });
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("sparse.msh");
     std::fs::write(&path, &text).unwrap();

@@ -5,7 +5,9 @@
 
 use std::path::Path;
 
-use meshhaze::io::{ArraySpec, CellData, FieldMesh, LoadOptions, MeshData, NanPolicy};
+use std::time::Duration;
+
+use meshhaze::io::{ArraySpec, CellData, FieldFile, LoadOptions, MeshData, NanPolicy};
 
 pub fn build(path: &Path, data: meshhaze::Result<MeshData>) {
     let Ok(data) = data else {
@@ -18,7 +20,13 @@ pub fn build(path: &Path, data: meshhaze::Result<MeshData>) {
                 cell_data,
                 ..LoadOptions::default()
             };
-            let _ = FieldMesh::build(path, data.clone(), &ArraySpec::default(), &options);
+            let _ = FieldFile::from_data(
+                path,
+                data.clone(),
+                &ArraySpec::default(),
+                &options,
+                Duration::ZERO,
+            );
         }
     }
 }

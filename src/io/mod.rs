@@ -440,17 +440,6 @@ impl FieldMesh {
         FieldMesh::from_data(path, data, spec, &LoadOptions::default(), start.elapsed())
     }
 
-    /// Builds the field and its mesh from data a reader returned for `path` (the loading
-    /// stages after reading: field, cells from samples, renumbering, adjacency).
-    pub fn build(
-        path: &Path,
-        data: MeshData,
-        spec: &ArraySpec,
-        options: &LoadOptions,
-    ) -> Result<FieldMesh> {
-        FieldMesh::from_data(path, data, spec, options, Duration::ZERO)
-    }
-
     fn from_data(
         path: &Path,
         mut data: MeshData,
@@ -536,11 +525,7 @@ pub fn read_mesh_data(path: &Path) -> Result<MeshData> {
 
 /// Reads any supported mesh file by its extension, a `.pvd` at the chosen time step.
 pub fn read_mesh_data_at(path: &Path, time: TimeChoice) -> Result<MeshData> {
-    let extension = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(str::to_ascii_lowercase);
-    match extension.as_deref() {
+    match extension_of(path).as_deref() {
         Some("pvtu") => collection::read_pvtu(path),
         Some("pvd") => collection::read_pvd(path, time).map(|(data, _, _)| data),
         Some("vtk") => vtk_legacy::read(path),
@@ -561,11 +546,7 @@ pub fn read_mesh_data_at(path: &Path, time: TimeChoice) -> Result<MeshData> {
 pub fn read_surfaces(paths: &[PathBuf]) -> Result<crate::surface::SurfaceMeshes> {
     let mut all = crate::surface::SurfaceMeshes::default();
     for path in paths {
-        let extension = path
-            .extension()
-            .and_then(|e| e.to_str())
-            .map(str::to_ascii_lowercase);
-        let meshes = match extension.as_deref() {
+        let meshes = match extension_of(path).as_deref() {
             Some("obj") => obj::read(path)?,
             Some("gltf" | "glb") => gltf::read(path)?,
             _ => {

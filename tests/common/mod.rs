@@ -613,6 +613,17 @@ impl Run {
     }
 }
 
+/// A renderer of `loaded` (copied) with `scene`.
+fn renderer_of(
+    loaded: &meshhaze::io::FieldMesh,
+    scene: &meshhaze::scene::Scene,
+    surfaces: Option<std::sync::Arc<meshhaze::surface::Surfaces>>,
+) -> meshhaze::renderer::Renderer {
+    use meshhaze::renderer::{Field, Renderer};
+    Renderer::new(Field::mesh(loaded.clone()), surfaces, scene.clone())
+        .expect("a scene resolved for this field")
+}
+
 /// The two-pass method on `loaded` (copied) with `scene`: prepared, illuminated, rendered
 /// from the scene's view.
 pub fn two_pass(
@@ -620,9 +631,8 @@ pub fn two_pass(
     scene: &meshhaze::scene::Scene,
     surfaces: Option<std::sync::Arc<meshhaze::surface::Surfaces>>,
 ) -> Run {
-    use meshhaze::renderer::{Field, Renderer, Silent};
-    let mut renderer = Renderer::new(Field::mesh(loaded.clone()), surfaces, scene.clone())
-        .expect("a scene resolved for this field");
+    use meshhaze::renderer::Silent;
+    let mut renderer = renderer_of(loaded, scene, surfaces);
     renderer.illuminate(&Silent);
     let rendered = renderer
         .render(&renderer.default_view(), &Silent)
@@ -640,9 +650,8 @@ pub fn path_trace(
     scene: &meshhaze::scene::Scene,
     surfaces: Option<std::sync::Arc<meshhaze::surface::Surfaces>>,
 ) -> Run {
-    use meshhaze::renderer::{Field, Renderer, Silent};
-    let renderer = Renderer::new(Field::mesh(loaded.clone()), surfaces, scene.clone())
-        .expect("a scene resolved for this field");
+    use meshhaze::renderer::Silent;
+    let renderer = renderer_of(loaded, scene, surfaces);
     let traced = renderer
         .path_trace(&renderer.default_view(), &Silent)
         .expect("the scene's view");
