@@ -29,7 +29,7 @@ fn passes(c: &mut Criterion) {
     // As a run does: walk only the tets that hold haze.
     let (occupied, field) = occupied_submesh(&loaded.mesh, &loaded.field, &scene.transfer).unwrap();
     let occupied_index = MeshIndex::build(&occupied);
-    let medium = TetMedium::new(&occupied, &field, &occupied_index, scene.transfer);
+    let medium = TetMedium::new(&occupied, &field, &occupied_index, scene.transfer.clone());
     let pass1 = Energize {
         seed: 1,
         ..scene.pass1(&medium)

@@ -101,6 +101,7 @@ fn passes(c: &mut Criterion, loaded: FieldMesh, n: usize) {
         lights: Some(vec![Light::Sun {
             direction: [-0.4, -0.3, -1.0],
             irradiance: 1.0,
+            color: meshhaze::colour::Rgb::WHITE,
         }]),
         rays: Some(20_000),
         camera_position: Some([0.0, -4.5, 1.2]),
@@ -112,7 +113,7 @@ fn passes(c: &mut Criterion, loaded: FieldMesh, n: usize) {
     };
     let scene = Scene::resolve(spec, &loaded, None).unwrap();
     let index = MeshIndex::build(&loaded.mesh);
-    let medium = TetMedium::new(&loaded.mesh, &loaded.field, &index, scene.transfer);
+    let medium = TetMedium::new(&loaded.mesh, &loaded.field, &index, scene.transfer.clone());
     let pass1 = Energize {
         seed: 1,
         ..scene.pass1(&medium)

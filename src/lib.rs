@@ -31,6 +31,7 @@
 pub mod accel;
 pub(crate) mod cache;
 pub mod camera;
+pub mod colour;
 pub mod error;
 pub mod field;
 pub mod geometry;

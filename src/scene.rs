@@ -8,8 +8,10 @@ use std::path::PathBuf;
 use glam::DVec3;
 
 use crate::camera::Camera;
+use crate::colour::map::{ColourMap, ColourTable};
+use crate::colour::{GreyOrColour, Rgb};
 use crate::error::{Error, Result};
-use crate::field::{Outside, Scale, Transfer};
+use crate::field::{Band, Outside, Scale, Tint, Transfer};
 use crate::geometry::Bounds;
 use crate::io::{CellData, LoadOptions, NanPolicy, TimeChoice};
 use crate::io::{FieldMesh, GridFile};
@@ -33,13 +35,18 @@ pub struct SceneSpec {
     pub field: Option<PathBuf>,
     /// Solid surfaces (OBJ, glTF).
     pub surfaces: Option<Vec<PathBuf>>,
-    /// Diffuse reflectance replacing the surfaces' materials (grey value).
-    pub reflectance: Option<f64>,
+    /// Diffuse reflectance replacing the surfaces' materials: a number or [r, g, b] (linear).
+    pub reflectance: Option<GreyOrColour>,
     pub array: Option<String>,
     pub range: Option<[f64; 2]>,
     pub log: Option<bool>,
     /// "clamp" or "cut".
     pub above: Option<Outside>,
+    /// The medium's scattering colour by value: a built-in map's name, a ParaView preset
+    /// file, or one colour ("#RRGGBB" or "R:G:B").
+    pub colormap: Option<String>,
+    /// Only values inside these intervals are haze, each scattering its colour if it has one.
+    pub bands: Option<Vec<BandSpec>>,
     pub sigma: Option<f64>,
     pub kappa: Option<f64>,
     pub kappa_render: Option<f64>,
@@ -57,7 +64,8 @@ pub struct SceneSpec {
     pub view_angle: Option<f64>,
     pub size: Option<[usize; 2]>,
     pub spp: Option<u32>,
-    pub background: Option<f64>,
+    /// A number or [r, g, b] (linear).
+    pub background: Option<GreyOrColour>,
     pub exposure: Option<f64>,
     pub seed: Option<u64>,
     /// For a voxel-grid field: "nearest" or "trilinear" (default).
@@ -110,6 +118,8 @@ impl SceneSpec {
             range,
             log,
             above,
+            colormap,
+            bands,
             sigma,
             kappa,
             kappa_render,
@@ -164,12 +174,78 @@ impl SceneSpec {
             Scale::Linear
         };
         let above = *self.above.get_or_insert(Outside::Clamp);
-        Transfer::new(lo, hi, scale, above)
+        let bands: Vec<Band> = self
+            .bands
+            .iter()
+            .flatten()
+            .map(|b| Band {
+                lo: b.range[0],
+                hi: b.range[1],
+                colour: b.color,
+            })
+            .collect();
+        let tint = match self.colormap.as_deref() {
+            None => Tint::White,
+            Some(spec) => Tint::Map(std::sync::Arc::new(ColourTable::of(&colour_map(spec)?))),
+        };
+        Ok(Transfer::new(lo, hi, scale, above)?
+            .with_bands(&bands)?
+            .with_tint(tint))
+    }
+
+    /// What the scene's colour options choose, for reports and illumination headers:
+    /// "white", or the colour map and the bands.
+    pub fn colour_note(&self) -> String {
+        let mut parts = Vec::new();
+        if let Some(map) = &self.colormap {
+            parts.push(format!("colour map {map}"));
+        }
+        for b in self.bands.iter().flatten() {
+            parts.push(match b.color {
+                Some(c) => format!("band [{}, {}] {:?}", b.range[0], b.range[1], c.0),
+                None => format!("band [{}, {}]", b.range[0], b.range[1]),
+            });
+        }
+        if parts.is_empty() {
+            "white".into()
+        } else {
+            parts.join("; ")
+        }
     }
 
     pub fn to_toml(&self) -> String {
         toml::to_string_pretty(self).expect("a scene always serialises")
     }
+}
+
+/// A band as scene files write it: `range = [lo, hi]`, optionally `color = [r, g, b]`
+/// (linear; without it, the colour map's colour, or white).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BandSpec {
+    pub range: [f64; 2],
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub color: Option<Rgb>,
+}
+
+/// The colour map `spec` names: one colour (`#RRGGBB`, `R:G:B`), a built-in map (ParaView's
+/// name or a short one, any case), or a ParaView preset file (its first map).
+pub fn colour_map(spec: &str) -> Result<ColourMap> {
+    if Rgb::looks_like_colour(spec) && !std::path::Path::new(spec).is_file() {
+        return ColourMap::constant(Rgb::parse(spec)?);
+    }
+    if let Some(map) = crate::io::preset::built_in(spec) {
+        return Ok(map);
+    }
+    let path = std::path::Path::new(spec);
+    if path.is_file() {
+        let maps = crate::io::preset::read(path)?;
+        return Ok(maps.into_iter().next().expect("a preset file holds a map"));
+    }
+    Err(Error::Usage(format!(
+        "colour map '{spec}': not a colour (#RRGGBB, R:G:B), a built-in map ({}) or a preset file",
+        crate::io::preset::built_in_names().join(", ")
+    )))
 }
 
 /// How the image is computed; in scene files "twopass" or "pathtrace".
@@ -357,9 +433,7 @@ impl Scene {
             _ => field_bounds,
         };
         if let Some(r) = spec.reflectance {
-            if !(0.0..=1.0).contains(&r) {
-                return Err(Error::Usage(format!("reflectance {r}: it lies in [0, 1]")));
-            }
+            r.rgb().check_range("reflectance", 1.0)?;
         }
         let extent = field_bounds.diagonal().max_element().max(f64::MIN_POSITIVE);
 
@@ -405,6 +479,7 @@ impl Scene {
                 vec![Light::Sun {
                     direction,
                     irradiance: 1.0,
+                    color: Rgb::WHITE,
                 }]
             })
             .clone();
@@ -452,7 +527,11 @@ impl Scene {
         let render = RenderSettings {
             spp: (*spec.spp.get_or_insert(1)).max(1),
             // Escaping camera rays see the sky, if there is one.
-            background: *spec.background.get_or_insert(sky),
+            background: spec
+                .background
+                .get_or_insert(GreyOrColour::of(sky))
+                .rgb()
+                .check_range("background", f64::INFINITY)?,
             seed,
         };
         let grid_interpolation = spec
@@ -484,6 +563,20 @@ impl Scene {
 }
 
 impl Scene {
+    /// Whether any colour option is set: a colour map or a band's colour, a light's colour,
+    /// a reflectance in colour. Then pass 1's store keeps three channels (a white map's too:
+    /// it goes through the colour path and gives the grey values in each).
+    pub fn is_chromatic(&self) -> bool {
+        self.transfer.is_coloured()
+            || self.lights.iter().any(|l| l.colour() != Rgb::WHITE)
+            || matches!(self.spec.reflectance, Some(GreyOrColour::Colour(_)))
+    }
+
+    /// The store's channels: 3 in colour, else 1.
+    pub fn channels(&self) -> usize {
+        if self.is_chromatic() { 3 } else { 1 }
+    }
+
     /// How far rays leaving a surface start off it (m): 1e-7 of the scene's radius.
     pub fn surface_offset(&self) -> f64 {
         1e-7 * self.sphere.radius
@@ -517,6 +610,7 @@ impl Scene {
             photons: self.rays,
             seed: self.seed,
             estimator: self.estimator,
+            channels: self.channels(),
             surfaces: None,
             surface_offset: self.surface_offset(),
         }
@@ -532,6 +626,7 @@ impl Light {
             Light::Sun {
                 direction: d,
                 irradiance,
+                ..
             } => (
                 direction(d) && power(irradiance),
                 "a sun needs a non-zero direction and a finite irradiance >= 0",
@@ -540,6 +635,7 @@ impl Light {
                 position,
                 intensity,
                 spot,
+                ..
             } => (
                 DVec3::from(position).is_finite()
                     && power(intensity)
@@ -548,8 +644,10 @@ impl Light {
                     }),
                 "a lamp needs a finite position and intensity >= 0; a spot a non-zero axis, a cone angle in (0, 180] and an exponent >= 0",
             ),
-            Light::Sky { radiance } => (power(radiance), "a sky needs a finite radiance >= 0"),
+            Light::Sky { radiance, .. } => (power(radiance), "a sky needs a finite radiance >= 0"),
         };
+        self.colour()
+            .check_range(&format!("light {self:?}: its colour"), f64::INFINITY)?;
         if valid {
             Ok(())
         } else {

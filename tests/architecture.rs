@@ -14,38 +14,40 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("cache", &[]),
     ("huge_pages", &[]),
     ("hilbert", &["geometry"]),
+    ("colour", &["error"]),
     (
         "mesh",
         &["geometry", "hilbert", "cache", "huge_pages", "error"],
     ),
     ("accel", &["mesh", "geometry", "cache"]),
-    ("field", &["mesh", "accel", "geometry", "error"]),
+    ("field", &["colour", "mesh", "accel", "geometry", "error"]),
     ("scatter", &["mesh", "geometry", "hilbert"]),
-    ("surface", &["accel", "geometry", "hash"]),
+    ("surface", &["colour", "accel", "geometry", "hash"]),
     (
         "optics",
         &["accel", "field", "mesh", "geometry", "hash", "error"],
     ),
-    ("light", &["optics"]),
+    ("light", &["colour", "optics"]),
     ("camera", &["accel", "geometry"]),
     ("image", &[]),
     (
         "io",
         &[
-            "field", "mesh", "scatter", "surface", "image", "optics", "geometry", "error",
+            "colour", "field", "mesh", "scatter", "surface", "image", "optics", "geometry", "error",
         ],
     ),
     (
         "pass",
         &[
-            "optics", "light", "camera", "surface", "image", "io", "accel", "field", "geometry",
-            "hash", "hilbert", "error",
+            "colour", "optics", "light", "camera", "surface", "image", "io", "accel", "field",
+            "geometry", "hash", "hilbert", "error",
         ],
     ),
     (
         "scene",
         &[
-            "pass", "optics", "light", "camera", "io", "field", "scatter", "geometry", "error",
+            "colour", "pass", "optics", "light", "camera", "io", "field", "scatter", "geometry",
+            "error",
         ],
     ),
     (
@@ -57,14 +59,15 @@ const ALLOWED: &[(&str, &[&str])] = &[
     (
         "renderer",
         &[
-            "report", "scene", "pass", "optics", "light", "camera", "surface", "image", "io",
-            "accel", "field", "mesh", "geometry", "error",
+            "colour", "report", "scene", "pass", "optics", "light", "camera", "surface", "image",
+            "io", "accel", "field", "mesh", "geometry", "error",
         ],
     ),
     (
         "study",
         &[
-            "renderer", "report", "scene", "pass", "io", "image", "field", "surface", "error",
+            "colour", "renderer", "report", "scene", "pass", "io", "image", "field", "surface",
+            "error",
         ],
     ),
 ];

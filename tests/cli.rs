@@ -11,19 +11,26 @@ fn meshhaze(args: &[&str]) -> Output {
         .expect("the binary runs")
 }
 
-/// A run's report balances its energy: what was emitted was absorbed, escaped or truncated,
-/// to 1e-6.
+/// Channel `c` of a report's energy entry `name` ([R, G, B]).
+fn energy_channel(report: &serde_json::Value, name: &str, c: usize) -> f64 {
+    let entry = &report["energy"][name];
+    assert_eq!(entry.as_array().map(Vec::len), Some(3), "{name}: {entry}");
+    entry[c].as_f64().unwrap()
+}
+
+/// A run's report balances its energy in each channel: what was emitted was absorbed,
+/// escaped or truncated, to 1e-6.
 fn assert_energy_balance(report: &serde_json::Value) {
-    let energy = &report["energy"];
-    let emitted = energy["emitted"].as_f64().unwrap();
-    let out_sum = energy["absorbed_medium"].as_f64().unwrap()
-        + energy["absorbed_surfaces"].as_f64().unwrap()
-        + energy["escaped"].as_f64().unwrap()
-        + energy["truncated"].as_f64().unwrap();
-    assert!(
-        emitted > 0.0 && ((emitted - out_sum) / emitted).abs() < 1e-6,
-        "{energy}"
-    );
+    for c in 0..3 {
+        let e = |name: &str| energy_channel(report, name, c);
+        let emitted = e("emitted");
+        let out_sum = e("absorbed_medium") + e("absorbed_surfaces") + e("escaped") + e("truncated");
+        assert!(
+            emitted > 0.0 && ((emitted - out_sum) / emitted).abs() < 1e-6,
+            "channel {c}: {}",
+            report["energy"]
+        );
+    }
 }
 
 fn text(bytes: &[u8]) -> String {
@@ -275,7 +282,7 @@ fn rendering_needs_an_output_and_renders_a_floor() {
     assert!(out.status.success(), "{}", text(&out.stderr));
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
     assert_eq!(json["surfaces"]["triangles"], 2);
-    assert!(json["energy"]["absorbed_surfaces"].as_f64().unwrap() > 0.0);
+    assert!(energy_channel(&json, "absorbed_surfaces", 0) > 0.0);
     let out = meshhaze(&["meshes/dipole.vtk", "--print-scene", "--sun=0,0,-1,2"]);
     assert!(out.status.success(), "{}", text(&out.stderr));
     let scene = text(&out.stdout);
@@ -795,13 +802,8 @@ fn the_benchmark_scene_is_the_one_of_benchmark_md() {
     let report: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(&report).unwrap()).unwrap();
     assert_energy_balance(&report);
-    let energy = &report["energy"];
-    assert!(
-        energy["absorbed_surfaces"].as_f64().unwrap() > 0.0,
-        "{energy}"
-    );
-    assert!(
-        energy["absorbed_medium"].as_f64().unwrap() > 0.0,
-        "{energy}"
-    );
+    for c in 0..3 {
+        assert!(energy_channel(&report, "absorbed_surfaces", c) > 0.0);
+        assert!(energy_channel(&report, "absorbed_medium", c) > 0.0);
+    }
 }

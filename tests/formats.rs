@@ -1356,7 +1356,7 @@ fn assert_rays_follow(
     let (lo, hi) = loaded.field.range();
     let transfer = Transfer::new(lo, hi, Scale::Linear, Outside::Clamp).unwrap();
     let tolerance = meshhaze::optics::pieces::tolerance((lo, hi), (lo, hi));
-    let medium = TetMedium::new(mesh, &loaded.field, &index, transfer);
+    let medium = TetMedium::new(mesh, &loaded.field, &index, transfer.clone());
     let linear = TetMedium::new(mesh, split_only, &index, transfer);
     let walked = |medium: &TetMedium, ray: Ray| {
         let mut integral = 0.0;

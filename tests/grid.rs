@@ -411,7 +411,7 @@ fn the_mesh_versus_grid_difference_falls_as_the_grid_grows() {
             sigma: Some(sigma),
             kappa: Some(1.0),
             rays: Some(0),
-            background: Some(background),
+            background: Some(meshhaze::colour::GreyOrColour::Grey(background)),
             size: Some([32, 32]),
             ..Default::default()
         };
@@ -445,7 +445,7 @@ fn a_linear_field_on_a_grid_renders_pure_absorption_exactly_like_the_mesh() {
         range: Some([0.2, 1.2]),
         sigma: Some(0.0),
         kappa: Some(3.0),
-        background: Some(1.0),
+        background: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
         size: Some([24, 24]),
         camera_position: Some([0.5, -2.5, 0.6]),
         focal_point: Some([0.5, 0.5, 0.45]),

@@ -30,7 +30,7 @@ fn path_traced(loaded: &FieldMesh, spec: SceneSpec) -> (Scene, Vec<f32>) {
     )
     .unwrap();
     let result = common::path_trace(loaded, &scene, None);
-    (scene, result.image.pixels)
+    (scene, common::grey(&result.image))
 }
 
 #[test]
@@ -50,7 +50,7 @@ fn pure_absorption_is_exact_and_the_furnace_returns_exactly_one() {
                 range: Some([0.2, 1.2]),
                 sigma: Some(0.0),
                 kappa: Some(kappa),
-                background: Some(1.0),
+                background: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
                 ..Default::default()
             },
             24,
@@ -73,7 +73,10 @@ fn pure_absorption_is_exact_and_the_furnace_returns_exactly_one() {
             sigma: Some(6.0),
             kappa: Some(0.0),
             phase: Some(phase.parse().unwrap()),
-            lights: Some(vec![Light::Sky { radiance: 1.0 }]),
+            lights: Some(vec![Light::Sky {
+                radiance: 1.0,
+                color: meshhaze::colour::Rgb::WHITE,
+            }]),
             spp: Some(16),
             ..Default::default()
         };
@@ -135,6 +138,7 @@ fn the_two_pass_method_converges_toward_the_path_tracer() {
         lights: Some(vec![Light::Sun {
             direction: [0.4, 0.6, -1.0],
             irradiance: 1.0,
+            color: meshhaze::colour::Rgb::WHITE,
         }]),
         ..Default::default()
     };
@@ -162,7 +166,9 @@ fn the_two_pass_method_converges_toward_the_path_tracer() {
             24,
         );
         let scene = Scene::resolve(spec, &loaded, None).unwrap();
-        let image = blocks(&common::two_pass(&loaded, &scene, None).image.pixels);
+        let image = blocks(&common::grey(
+            &common::two_pass(&loaded, &scene, None).image,
+        ));
         let rmse = (image
             .iter()
             .zip(&reference)

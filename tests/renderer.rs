@@ -169,7 +169,7 @@ fn without_scattering_no_pass_1_runs_and_none_is_saved() {
         &field,
         SceneSpec {
             sigma: Some(0.0),
-            background: Some(1.0),
+            background: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
             ..spec()
         },
     );

@@ -476,7 +476,7 @@ fn layered_samples_render_pure_absorption_exactly() {
         range: Some([0.2, 1.2]),
         sigma: Some(0.0),
         kappa: Some(kappa),
-        background: Some(1.0),
+        background: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
         size: Some([size, size]),
         camera_position: Some([0.5, -2.5, 0.6]),
         focal_point: Some([0.5, 0.5, 0.45]),
@@ -496,7 +496,7 @@ fn layered_samples_render_pure_absorption_exactly() {
                 }
                 None => 1.0,
             };
-            let got = f64::from(image.pixels[y * size + x]);
+            let got = f64::from(image.pixel(x, y)[0]);
             assert!(
                 (got - expected).abs() < 1e-4,
                 "pixel ({x}, {y}): {got} vs {expected}"

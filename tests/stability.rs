@@ -20,11 +20,11 @@ fn both(loaded: &FieldMesh, spec: SceneSpec) -> (Vec<f32>, Vec<f32>) {
     let two = common::two_pass(loaded, &scene, None);
     let e = two.report.energy;
     for v in [e.emitted, e.absorbed_medium, e.escaped, e.truncated] {
-        assert!(v.is_finite() && v >= 0.0, "{e:?}");
+        assert!(v.is_finite() && v.min() >= 0.0, "{e:?}");
     }
     assert!(e.relative_residual() < 1e-9, "{e:?}");
     if two.report.pass1.is_some() {
-        assert!(e.emitted > 0.0, "pass 1 emitted nothing: {e:?}");
+        assert!(e.emitted.min() > 0.0, "pass 1 emitted nothing: {e:?}");
     }
     let pt_scene = Scene::resolve(
         SceneSpec {
@@ -38,15 +38,15 @@ fn both(loaded: &FieldMesh, spec: SceneSpec) -> (Vec<f32>, Vec<f32>) {
     .unwrap();
     let pt = common::path_trace(loaded, &pt_scene, None);
     for (name, image) in [
-        ("two-pass", &two.image.pixels),
-        ("path tracer", &pt.image.pixels),
+        ("two-pass", &common::grey(&two.image)),
+        ("path tracer", &common::grey(&pt.image)),
     ] {
         assert!(
             image.iter().all(|p| p.is_finite() && *p >= 0.0),
             "{name}: {image:?}"
         );
     }
-    (two.image.pixels, pt.image.pixels)
+    (common::grey(&two.image), common::grey(&pt.image))
 }
 
 fn unit_box() -> Lattice {
@@ -73,10 +73,11 @@ fn an_opaque_box_has_a_black_silhouette_and_casts_a_black_shadow() {
             range: Some([0.0, 1.0]),
             sigma: Some(0.0),
             kappa: Some(kappa),
-            background: Some(1.0),
+            background: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
             lights: Some(vec![Light::Sun {
                 direction: [1.0, 0.0, -1.0],
                 irradiance: 1.0,
+                color: meshhaze::colour::Rgb::WHITE,
             }]),
             rays: Some(2_000),
             camera_position: Some([2.0, -4.0, 3.0]),
@@ -112,7 +113,7 @@ fn an_opaque_box_has_a_black_silhouette_and_casts_a_black_shadow() {
                 let shaded = slab_hit(p, DVec3::new(-1.0, 0.0, 1.0), DVec3::ZERO, DVec3::ONE);
                 let margin = |v: f64, lo: f64, hi: f64| v > lo + 0.05 && v < hi - 0.05;
                 for (method, image) in ["two-pass", "path tracer"].iter().zip(&images) {
-                    let v = f64::from(image.pixels[y * w + x]);
+                    let v = f64::from(image.pixel(x, y)[0]);
                     if box_hit.is_some_and(|(a, b)| b - a > 0.05) {
                         assert_eq!(
                             v, 0.0,
@@ -178,7 +179,7 @@ fn nearly_empty_and_extreme_coefficients_stay_finite() {
             range: Some([0.0, 1.0]),
             sigma: Some(1.0),
             kappa: Some(1.0),
-            background: Some(1.0),
+            background: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
             ..Default::default()
         },
     );
@@ -206,7 +207,7 @@ fn nearly_empty_and_extreme_coefficients_stay_finite() {
                 range: Some([0.0, 1.0]),
                 sigma: Some(sigma),
                 kappa: Some(kappa),
-                background: Some(0.5),
+                background: Some(meshhaze::colour::GreyOrColour::Grey(0.5)),
                 ..Default::default()
             },
         );
@@ -269,6 +270,7 @@ fn cameras_and_lamps_inside_the_mesh_and_lights_that_miss() {
             position: [0.3, 0.6, 0.4],
             intensity: 1.0,
             spot: None,
+            color: meshhaze::colour::Rgb::WHITE,
         }]),
         ..Default::default()
     };
@@ -288,6 +290,7 @@ fn cameras_and_lamps_inside_the_mesh_and_lights_that_miss() {
                 angle: 10.0,
                 exponent: 1.0,
             }),
+            color: meshhaze::colour::Rgb::WHITE,
         }]),
         ..Default::default()
     };
@@ -305,7 +308,7 @@ fn coordinates_near_a_million_with_millimetre_cells() {
         range: Some([0.0, 4.0]),
         sigma: Some(2000.0),
         kappa: Some(500.0),
-        background: Some(1.0),
+        background: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
         ..Default::default()
     };
     let (two, pt) = both(&loaded, spec);

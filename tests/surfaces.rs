@@ -101,6 +101,7 @@ fn the_unshaded_floor_has_radiance_r_over_pi_e_cos_theta_and_the_haze_shadow_is_
             lights: Some(vec![Light::Sun {
                 direction: sun.to_array(),
                 irradiance: 2.0,
+                color: meshhaze::colour::Rgb::WHITE,
             }]),
             rays: Some(0), // no pass 1: only the shadow-ray term, no noise
             ..Default::default()
@@ -139,7 +140,7 @@ fn the_unshaded_floor_has_radiance_r_over_pi_e_cos_theta_and_the_haze_shadow_is_
                 continue; // the box is in front: in-scattering adds to it (not a closed form)
             }
             let expected = 0.6 / std::f64::consts::PI * 2.0 * cos * shadow;
-            let got = f64::from(result.image.pixels[y * 32 + x]);
+            let got = f64::from(result.image.pixel(x, y)[0]);
             assert!(
                 (got - expected).abs() <= 1e-6 * expected.max(1e-3),
                 "pixel ({x}, {y}) at {p}: {got} vs {expected}"
@@ -217,7 +218,7 @@ fn energy_balances_with_surfaces_and_nothing_passes_through_a_surface_in_the_haz
             },
         ],
         materials: vec![meshhaze::surface::Material {
-            reflectance: 0.0,
+            reflectance: meshhaze::colour::Rgb::grey(0.0),
             texture: None,
         }],
         ..Default::default()
@@ -236,6 +237,7 @@ fn energy_balances_with_surfaces_and_nothing_passes_through_a_surface_in_the_haz
                 position: [0.5, 0.5, 0.9],
                 intensity: 1.0,
                 spot: None,
+                color: meshhaze::colour::Rgb::WHITE,
             }]),
             optical: Some([2, 2, 4]),
             rays: Some(100_000),
@@ -244,8 +246,8 @@ fn energy_balances_with_surfaces_and_nothing_passes_through_a_surface_in_the_haz
     );
     let e = result.report.energy;
     assert!(e.relative_residual() < 1e-9, "{e:?}");
-    assert!(e.emitted > 0.0, "nothing was emitted");
-    assert!(e.absorbed_surfaces > 0.1 * e.emitted, "{e:?}");
+    assert!(e.emitted.min() > 0.0, "nothing was emitted");
+    assert!(e.absorbed_surfaces.0[0] > 0.1 * e.emitted.0[0], "{e:?}");
     // No scattering below the plane: the two lower layers of cells hold no power.
     let illumination = result.illumination().unwrap();
     let per_layer = 4 * scene.bins.count();
@@ -259,7 +261,7 @@ fn energy_balances_with_surfaces_and_nothing_passes_through_a_surface_in_the_haz
 fn a_white_floor_under_a_uniform_sky_has_the_sky_radiance() {
     let dir = tempfile::tempdir().unwrap();
     let mut meshes = read_surfaces(&[floor_obj(dir.path())]).unwrap();
-    meshes.override_reflectance(1.0);
+    meshes.override_reflectance(meshhaze::colour::Rgb::WHITE);
     let surfaces = Arc::new(Surfaces::new(meshes));
     let loaded = field_mesh(|_| 0.0);
     let (scene, result) = render(
@@ -269,7 +271,10 @@ fn a_white_floor_under_a_uniform_sky_has_the_sky_radiance() {
             sigma: Some(0.0),
             kappa: Some(0.0),
             range: Some([0.5, 1.0]),
-            lights: Some(vec![Light::Sky { radiance: 1.0 }]),
+            lights: Some(vec![Light::Sky {
+                radiance: 1.0,
+                color: meshhaze::colour::Rgb::WHITE,
+            }]),
             optical: Some([1, 1, 1]),
             rays: Some(400_000),
             ..Default::default()
@@ -282,7 +287,7 @@ fn a_white_floor_under_a_uniform_sky_has_the_sky_radiance() {
             let t = (-0.5 - ray.origin.z) / ray.direction.z;
             let p = ray.at(t);
             if t > 0.0 && p.x > -1.5 && p.x < 2.5 && p.y > -1.5 && p.y < 2.5 {
-                values.push(f64::from(result.image.pixels[y * 32 + x]));
+                values.push(f64::from(result.image.pixel(x, y)[0]));
             }
         }
     }

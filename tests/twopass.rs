@@ -46,7 +46,7 @@ fn pure_absorption_of_a_linear_field_is_exact_per_pixel() {
             range: Some([0.2, 1.2]),
             sigma: Some(0.0),
             kappa: Some(kappa),
-            background: Some(1.0),
+            background: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
             ..Default::default()
         },
         40,
@@ -71,7 +71,7 @@ fn pure_absorption_of_a_linear_field_is_exact_per_pixel() {
                 }
                 None => 1.0,
             };
-            let got = f64::from(result.image.pixels[y * 40 + x]);
+            let got = f64::from(result.image.pixel(x, y)[0]);
             assert!(
                 (got - expected).abs() < 1e-4,
                 "pixel ({x}, {y}): {got} vs {expected}"
@@ -94,7 +94,10 @@ fn the_white_furnace_makes_the_medium_vanish() {
                 sigma: Some(4.0),
                 kappa: Some(0.0),
                 phase: Some(phase.parse().unwrap()),
-                lights: Some(vec![Light::Sky { radiance: 1.0 }]),
+                lights: Some(vec![Light::Sky {
+                    radiance: 1.0,
+                    color: meshhaze::colour::Rgb::WHITE,
+                }]),
                 optical: Some([3, 3, 3]),
                 rays: Some(300_000),
                 ..Default::default()
@@ -102,13 +105,21 @@ fn the_white_furnace_makes_the_medium_vanish() {
             24,
         );
         let scene = Scene::resolve(spec, &loaded, None).unwrap();
-        assert_eq!(scene.render.background, 1.0, "escaping rays see the sky");
+        assert_eq!(
+            scene.render.background,
+            meshhaze::colour::Rgb::WHITE,
+            "escaping rays see the sky"
+        );
         let result = common::two_pass(&loaded, &scene, None);
         let energy = result.report.energy;
-        assert_eq!(energy.absorbed_medium, 0.0, "kappa = 0 absorbs nothing");
+        assert_eq!(
+            energy.absorbed_medium,
+            meshhaze::colour::Rgb::BLACK,
+            "kappa = 0 absorbs nothing"
+        );
         assert!(energy.relative_residual() < 1e-9);
-        assert!(energy.emitted > 0.0, "nothing was emitted");
-        let pixels = &result.image.pixels;
+        assert!(energy.emitted.min() > 0.0, "nothing was emitted");
+        let pixels = &common::grey(&result.image);
         let mean = pixels.iter().map(|&p| f64::from(p)).sum::<f64>() / pixels.len() as f64;
         let worst = pixels
             .iter()
@@ -135,7 +146,7 @@ fn a_thin_box_under_a_sun_matches_single_scattering() {
         let scene = Scene::resolve(spec, &loaded, None).unwrap();
         let result = common::two_pass(&loaded, &scene, None);
         for (y, z, expected) in common::thin_box_expected(&scene.camera, &loaded.mesh.bounds()) {
-            let excess = f64::from(result.image.pixels[y]) / expected - 1.0;
+            let excess = f64::from(result.image.pixel(0, y)[0]) / expected - 1.0;
             // The closed form takes the ray as level; the rays tilt by up to 0.002 rad, which
             // changes the depth to the sun along them by up to 2e-4.
             let allowed = if rays == 0 { -5e-4..5e-4 } else { 0.0..0.03 };
@@ -166,7 +177,7 @@ fn the_error_falls_as_one_over_the_square_root_of_the_photons() {
             16,
         );
         let scene = Scene::resolve(spec, &loaded, None).unwrap();
-        common::two_pass(&loaded, &scene, None).image.pixels
+        common::grey(&common::two_pass(&loaded, &scene, None).image)
     };
     let reference = render(2_560_000, 99);
     let rmse = |image: &[f32]| {
@@ -217,7 +228,7 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
                 sigma: Some(3.0),
                 kappa: Some(1.0),
                 rays: Some(20_000),
-                background: Some(0.5),
+                background: Some(meshhaze::colour::GreyOrColour::Grey(0.5)),
                 ..Default::default()
             },
             20,
@@ -235,7 +246,7 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
             &loaded.mesh,
             &loaded.field,
             &index,
-            scene.transfer,
+            scene.transfer.clone(),
         );
         let shadows = NodeShadows::build(
             &full,
@@ -245,7 +256,7 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
                 sigma_t: scene.coefficients.sigma_t(),
             },
         );
-        for (i, &pixel) in skipped.image.pixels.iter().enumerate().step_by(7) {
+        for (i, &pixel) in common::grey(&skipped.image).iter().enumerate().step_by(7) {
             let ray = scene
                 .camera
                 .ray((i % 20) as f64 + 0.5, (i / 20) as f64 + 0.5);
@@ -260,6 +271,8 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
                 scene.render.background,
                 ray,
             );
+            assert!(direct.is_grey(), "{direct:?}");
+            let direct = direct.0[0];
             assert!(
                 (f64::from(pixel) - direct).abs() <= 1e-6 * direct.abs().max(1e-3),
                 "{above:?}: pixel {i}: {pixel} vs {direct}"
@@ -313,6 +326,7 @@ fn total_absorption_of_a_wide_slab_matches_adding_doubling() {
             lights: Some(vec![Light::Sun {
                 direction: [0.0, 0.0, -1.0],
                 irradiance: 1.0,
+                color: meshhaze::colour::Rgb::WHITE,
             }]),
             optical: Some([12, 12, 1]),
             bins: Some([1, 1]),
@@ -355,7 +369,7 @@ fn node_optical_depths_to_a_sun_are_exact_on_the_boundary_too() {
         &loaded.mesh,
         &loaded.field,
         &index,
-        scene.transfer,
+        scene.transfer.clone(),
     );
     let sigma_t = scene.coefficients.sigma_t();
     let shadows = NodeShadows::build(
@@ -402,12 +416,17 @@ fn both_estimators_of_pass_1_agree_and_the_track_length_has_less_variance() {
             Light::Sun {
                 direction: [0.3, 0.2, -1.0],
                 irradiance: 1.0,
+                color: meshhaze::colour::Rgb::WHITE,
             },
-            Light::Sky { radiance: 0.3 },
+            Light::Sky {
+                radiance: 0.3,
+                color: meshhaze::colour::Rgb::WHITE,
+            },
             Light::Lamp {
                 position: [0.5, 0.4, 0.5],
                 intensity: 0.2,
                 spot: None,
+                color: meshhaze::colour::Rgb::WHITE,
             },
         ]),
         optical: Some([3, 3, 3]),
@@ -415,7 +434,7 @@ fn both_estimators_of_pass_1_agree_and_the_track_length_has_less_variance() {
         ..Default::default()
     };
     let scene = Scene::resolve(spec, &loaded, None).unwrap();
-    let medium = TetMedium::new(&loaded.mesh, &loaded.field, &index, scene.transfer);
+    let medium = TetMedium::new(&loaded.mesh, &loaded.field, &index, scene.transfer.clone());
     // The plane z = 0.45, off the optical cells' planes (1/3, 2/3), reflectance 0.5.
     let corner = |x: f64, y: f64| DVec3::new(x, y, 0.45);
     let triangle = |vertices| Triangle {
@@ -429,7 +448,7 @@ fn both_estimators_of_pass_1_agree_and_the_track_length_has_less_variance() {
             triangle([corner(-1.0, -1.0), corner(2.0, 2.0), corner(-1.0, 2.0)]),
         ],
         materials: vec![Material {
-            reflectance: 0.5,
+            reflectance: meshhaze::colour::Rgb::grey(0.5),
             texture: None,
         }],
         ..Default::default()

@@ -7,14 +7,15 @@ use std::path::PathBuf;
 use clap::{Args, Parser, Subcommand, ValueEnum};
 
 use meshhaze::Error;
+use meshhaze::colour::{GreyOrColour, Rgb};
 use meshhaze::field::Outside;
 use meshhaze::io::{ArraySpec, CellData, LoadOptions, NanPolicy, TimeChoice};
 use meshhaze::light::{Light, Spot};
 use meshhaze::optics::grid_medium::GridInterpolation;
 use meshhaze::pass::tally::Estimator;
 use meshhaze::scatter::{Arrangement, Interpolation, ScatterOptions};
+use meshhaze::scene::BandSpec;
 use meshhaze::scene::{Method, PhaseSpec, SceneSpec};
-use meshhaze::surface::luminance;
 
 #[derive(Parser)]
 #[command(
@@ -40,7 +41,8 @@ pub struct RenderArgs {
     pub field: Option<PathBuf>,
     /// Solid surfaces: OBJ (.obj) or glTF (.gltf, .glb) files; a floor receives the haze's shadow.
     pub surfaces: Vec<PathBuf>,
-    /// Diffuse reflectance R or R,G,B (its luminance) replacing the surfaces' materials.
+    /// Diffuse reflectance replacing the surfaces' materials: R (grey), R,G,B or R:G:B (linear),
+    /// or #RRGGBB (sRGB).
     #[arg(long)]
     pub reflectance: Option<String>,
     /// twopass (default: the two-pass method) or pathtrace (the unbiased reference).
@@ -63,6 +65,15 @@ pub struct RenderArgs {
     /// What values above the window become (default clamp).
     #[arg(long, value_enum)]
     pub above: Option<OutsideArg>,
+    /// The haze's scattering colour by value: a built-in map (cool-to-warm, viridis, inferno,
+    /// plasma, black-body, jet, rainbow, grayscale, or ParaView's names), a ParaView preset
+    /// file (.json), or one colour (#RRGGBB or R:G:B). Read over the --range window.
+    #[arg(long)]
+    pub colormap: Option<String>,
+    /// Only values in [LO, HI] are haze, scattering COLOR (#RRGGBB or R:G:B; default: the
+    /// colour map's colour). Repeatable; a value in several bands takes the first one's colour.
+    #[arg(long, allow_hyphen_values = true)]
+    pub band: Vec<String>,
     /// Scattering coefficient at density 1 (1/m). Default: scaled to the field.
     #[arg(long)]
     pub sigma: Option<f64>,
@@ -75,15 +86,18 @@ pub struct RenderArgs {
     /// isotropic | haze | rayleigh | hg:G | schlick:K | schlick2:R,K,K2 (default haze).
     #[arg(long, allow_hyphen_values = true, value_parser = typed::<PhaseSpec>)]
     pub phase: Option<PhaseSpec>,
-    /// A sun: direction of travel DX,DY,DZ and irradiance E in W/m^2 (default 1). Repeatable.
+    /// A sun: direction of travel DX,DY,DZ, irradiance E in W/m^2 (default 1) and a colour
+    /// (#RRGGBB or R:G:B, default white). Repeatable.
     #[arg(long, allow_hyphen_values = true)]
     pub sun: Vec<String>,
-    /// A lamp: X,Y,Z,I (W/sr), optionally a spot AX,AY,AZ,ANGLE,EXP. Repeatable.
+    /// A lamp: X,Y,Z,I (W/sr), optionally a spot AX,AY,AZ,ANGLE,EXP, optionally a colour.
+    /// Repeatable.
     #[arg(long, allow_hyphen_values = true)]
     pub lamp: Vec<String>,
-    /// A uniform sky of radiance L (W/(m^2 sr)) from all directions. Repeatable.
+    /// A uniform sky of radiance L (W/(m^2 sr)) from all directions, optionally L,COLOR.
+    /// Repeatable.
     #[arg(long)]
-    pub sky: Vec<f64>,
+    pub sky: Vec<String>,
     /// Optical voxels: N along every axis, or NX,NY,NZ (default: about cbrt(min(cells/8, rays/40)) along the longest).
     #[arg(long)]
     pub optical: Option<String>,
@@ -115,9 +129,10 @@ pub struct RenderArgs {
     /// Samples per pixel: 1 = the pixel centre, more = stratified jitter.
     #[arg(long)]
     pub spp: Option<u32>,
-    /// Radiance seen by rays that escape (default: the sky's, else 0). Lights nothing.
+    /// Radiance seen by rays that escape: L or a colour (#RRGGBB, R:G:B; default: the sky's,
+    /// else 0). Lights nothing.
     #[arg(long)]
-    pub background: Option<f64>,
+    pub background: Option<String>,
     /// PNG exposure in EV (default: automatic from the 99.5th percentile, printed).
     #[arg(long, allow_hyphen_values = true)]
     pub exposure: Option<f64>,
@@ -389,6 +404,32 @@ pub fn numbers(text: &str, what: &str, counts: &[usize]) -> meshhaze::Result<Vec
     Ok(values)
 }
 
+/// Comma-separated numbers (one of `counts` of them), then optionally a colour (an item that
+/// starts with `#` or holds `:`): the numbers and the colour, None without one.
+fn numbers_and_optional_colour(
+    text: &str,
+    what: &str,
+    counts: &[usize],
+) -> meshhaze::Result<(Vec<f64>, Option<Rgb>)> {
+    match text.rsplit_once(',') {
+        Some((head, last)) if Rgb::looks_like_colour(last.trim()) => {
+            let colour =
+                Rgb::parse(last.trim()).map_err(|e| usage(format!("{what} '{text}': {e}")))?;
+            Ok((numbers(head, what, counts)?, Some(colour)))
+        }
+        _ => Ok((numbers(text, what, counts)?, None)),
+    }
+}
+
+/// A light's numbers and its colour (white where none is given).
+fn numbers_and_colour(
+    text: &str,
+    what: &str,
+    counts: &[usize],
+) -> meshhaze::Result<(Vec<f64>, Rgb)> {
+    numbers_and_optional_colour(text, what, counts).map(|(v, c)| (v, c.unwrap_or(Rgb::WHITE)))
+}
+
 pub fn usage(message: impl Into<String>) -> Error {
     Error::Usage(message.into())
 }
@@ -409,14 +450,15 @@ impl RenderArgs {
     pub fn spec(&self) -> meshhaze::Result<SceneSpec> {
         let mut lights = Vec::new();
         for sun in &self.sun {
-            let v = numbers(sun, "--sun", &[3, 4])?;
+            let (v, color) = numbers_and_colour(sun, "--sun", &[3, 4])?;
             lights.push(Light::Sun {
                 direction: [v[0], v[1], v[2]],
                 irradiance: v.get(3).copied().unwrap_or(1.0),
+                color,
             });
         }
         for lamp in &self.lamp {
-            let v = numbers(lamp, "--lamp", &[4, 9])?;
+            let (v, color) = numbers_and_colour(lamp, "--lamp", &[4, 9])?;
             let spot = (v.len() == 9).then(|| Spot {
                 axis: [v[4], v[5], v[6]],
                 angle: v[7],
@@ -426,9 +468,32 @@ impl RenderArgs {
                 position: [v[0], v[1], v[2]],
                 intensity: v[3],
                 spot,
+                color,
             });
         }
-        lights.extend(self.sky.iter().map(|&radiance| Light::Sky { radiance }));
+        for sky in &self.sky {
+            let (v, color) = numbers_and_colour(sky, "--sky", &[1])?;
+            lights.push(Light::Sky {
+                radiance: v[0],
+                color,
+            });
+        }
+        let bands = self
+            .band
+            .iter()
+            .map(|text| {
+                let (v, color) = numbers_and_optional_colour(text, "--band", &[2])?;
+                Ok(BandSpec {
+                    range: [v[0], v[1]],
+                    color,
+                })
+            })
+            .collect::<meshhaze::Result<Vec<_>>>()?;
+        let background = self
+            .background
+            .as_deref()
+            .map(GreyOrColour::parse)
+            .transpose()?;
         let optical = match self.optical.as_deref() {
             None => None,
             Some(text) => {
@@ -465,11 +530,14 @@ impl RenderArgs {
             .reflectance
             .as_deref()
             .map(|t| {
+                if Rgb::looks_like_colour(t) {
+                    return Rgb::parse(t).map(GreyOrColour::Colour);
+                }
                 numbers(t, "--reflectance", &[1, 3]).map(|v| {
                     if v.len() == 3 {
-                        luminance([v[0], v[1], v[2]])
+                        GreyOrColour::of(Rgb([v[0], v[1], v[2]]))
                     } else {
-                        v[0]
+                        GreyOrColour::Grey(v[0])
                     }
                 })
             })
@@ -483,6 +551,8 @@ impl RenderArgs {
             range: self.range.map(|(lo, hi)| [lo, hi]),
             log: self.log.then_some(true),
             above: self.above.map(OutsideArg::outside),
+            colormap: self.colormap.clone(),
+            bands: (!bands.is_empty()).then_some(bands),
             sigma: self.sigma,
             kappa: self.kappa,
             kappa_render: self.kappa_render,
@@ -498,7 +568,7 @@ impl RenderArgs {
             view_angle: self.view_angle,
             size,
             spp: self.spp,
-            background: self.background,
+            background,
             exposure: self.exposure,
             seed: self.seed,
             grid_interpolation: self.grid_interpolation,

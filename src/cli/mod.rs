@@ -58,7 +58,7 @@ pub fn load_inputs(args: &RenderArgs) -> Result<Inputs> {
         Some(paths) if !paths.is_empty() => {
             let mut meshes = read_surfaces(paths)?;
             if let Some(r) = spec.reflectance {
-                meshes.override_reflectance(r);
+                meshes.override_reflectance(r.rgb());
             }
             Some(Arc::new(Surfaces::new(meshes)))
         }

@@ -8,7 +8,7 @@ pub mod resample;
 mod transfer;
 
 pub use parent::{ParentCell, ParentCells, Shape};
-pub use transfer::{DensityPiece, Outside, Scale, Transfer};
+pub use transfer::{Band, DensityPiece, MAX_BANDS, Outside, Pieces, Scale, Tint, Transfer};
 
 use glam::DVec3;
 

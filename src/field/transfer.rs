@@ -10,8 +10,50 @@
 //! linear, so the segment is split where v crosses lo and hi; on each piece rho is 0, 1, linear
 //! in v, or ln of a linear function, and [`Transfer::mean_density`] integrates every case in
 //! closed form: optical depths are exact for both scales.
+//!
+//! **Bands** (the paper's intervals of values, `--band`): where any are given, only values
+//! inside one of the closed intervals [b_lo, b_hi] are haze (rho as above), every other value
+//! has rho = 0; a segment is split where v crosses a band's ends too, so band edges are exact.
+//!
+//! **Colour**: a value also chooses the medium's scattering colour C(v) in [0, 1]^3
+//! (sigma_s,c = sigma rho C_c): the colour of the first band listed that holds v, if it has
+//! one, else the colour map at the value's coordinate in the window,
+//!   u = (v - lo) / (hi - lo) (linear) or ln(v / lo) / ln(hi / lo) (log), clamped to [0, 1],
+//! else white. Colour never changes extinction, only what part of it scatters.
 
 use std::ops::ControlFlow;
+use std::sync::Arc;
+
+use crate::colour::Rgb;
+use crate::colour::map::ColourTable;
+
+/// The most bands a transfer takes.
+pub const MAX_BANDS: usize = 8;
+
+/// An interval of values that is haze, and the colour it scatters (None: the colour map's).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Band {
+    pub lo: f64,
+    pub hi: f64,
+    pub colour: Option<Rgb>,
+}
+
+impl Band {
+    #[inline]
+    fn holds(&self, v: f64) -> bool {
+        self.lo <= v && v <= self.hi
+    }
+}
+
+/// The colour a value scatters outside every coloured band.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub enum Tint {
+    /// White: the grey medium.
+    #[default]
+    White,
+    /// A colour map, read at the value's coordinate in the window.
+    Map(Arc<ColourTable>),
+}
 
 /// How density is mapped inside the window.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -30,8 +72,8 @@ pub enum Outside {
     Cut,
 }
 
-/// A value-to-density map (see the module doc).
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// A value-to-density-and-colour map (see the module doc).
+#[derive(Debug, Clone, PartialEq)]
 pub struct Transfer {
     lo: f64,
     hi: f64,
@@ -42,6 +84,10 @@ pub struct Transfer {
     /// [`Transfer::mean_inside`] cost two logarithms per segment on every scale.
     ln_lo: f64,
     ln_ratio: f64,
+    /// The bands, the first `band_count` of `bands` (none: every value in the window is haze).
+    bands: [Band; MAX_BANDS],
+    band_count: usize,
+    tint: Tint,
 }
 
 impl Transfer {
@@ -69,7 +115,96 @@ impl Transfer {
             above,
             ln_lo,
             ln_ratio,
+            bands: [Band {
+                lo: 0.0,
+                hi: 0.0,
+                colour: None,
+            }; MAX_BANDS],
+            band_count: 0,
+            tint: Tint::White,
         })
+    }
+
+    /// The same transfer with only the values inside `bands` as haze. Errors for more than
+    /// [`MAX_BANDS`], an end that is not finite, lo > hi, or a colour outside [0, 1].
+    pub fn with_bands(mut self, bands: &[Band]) -> crate::Result<Transfer> {
+        if bands.len() > MAX_BANDS {
+            return Err(crate::Error::Usage(format!(
+                "{} bands: meshhaze takes at most {MAX_BANDS}",
+                bands.len()
+            )));
+        }
+        for (i, b) in bands.iter().enumerate() {
+            if !(b.lo.is_finite() && b.hi.is_finite()) || b.lo > b.hi {
+                return Err(crate::Error::Usage(format!(
+                    "band {} [{}, {}]: its ends must be finite with lo <= hi",
+                    i + 1,
+                    b.lo,
+                    b.hi
+                )));
+            }
+            if let Some(c) = b.colour {
+                c.check_range(&format!("band {}'s colour", i + 1), 1.0)?;
+            }
+            self.bands[i] = *b;
+        }
+        self.band_count = bands.len();
+        Ok(self)
+    }
+
+    /// The same transfer scattering the colours of `tint`.
+    pub fn with_tint(mut self, tint: Tint) -> Transfer {
+        self.tint = tint;
+        self
+    }
+
+    pub fn bands(&self) -> &[Band] {
+        &self.bands[..self.band_count]
+    }
+
+    pub fn tint(&self) -> &Tint {
+        &self.tint
+    }
+
+    /// Whether some value scatters a colour other than white (a band's colour or a map).
+    pub fn is_coloured(&self) -> bool {
+        self.tint != Tint::White || self.bands().iter().any(|b| b.colour.is_some())
+    }
+
+    /// Whether v lies in a band (always, without bands).
+    #[inline]
+    fn in_bands(&self, v: f64) -> bool {
+        self.band_count == 0 || self.bands().iter().any(|b| b.holds(v))
+    }
+
+    /// The value's coordinate in the window, u in [0, 1] (see the module doc).
+    #[inline]
+    pub fn coordinate(&self, v: f64) -> f64 {
+        if v < self.lo {
+            0.0
+        } else if v >= self.hi || self.lo == self.hi {
+            1.0
+        } else {
+            self.inside(v)
+        }
+    }
+
+    /// The scattering colour C(v) (see the module doc).
+    #[inline]
+    pub fn colour(&self, v: f64) -> Rgb {
+        if self.band_count > 0
+            && let Some(c) = self
+                .bands()
+                .iter()
+                .find(|b| b.holds(v))
+                .and_then(|b| b.colour)
+        {
+            return c;
+        }
+        match &self.tint {
+            Tint::White => Rgb::WHITE,
+            Tint::Map(table) => table.at(self.coordinate(v)),
+        }
     }
 
     pub fn window(&self) -> (f64, f64) {
@@ -91,7 +226,15 @@ impl Transfer {
         let max = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
         let min = values.iter().copied().fold(f64::INFINITY, f64::min);
         let (lo, hi) = (self.lo, self.hi);
-        max < lo || (lo < hi && max <= lo) || (self.above == Outside::Cut && min > hi)
+        let outside_bands = self.band_count > 0
+            && !self.bands().iter().any(|b| {
+                let (a, z) = (b.lo.max(min), b.hi.min(max));
+                a < z || (min == max && b.holds(min))
+            });
+        outside_bands
+            || max < lo
+            || (lo < hi && max <= lo)
+            || (self.above == Outside::Cut && min > hi)
     }
 
     #[inline]
@@ -120,7 +263,7 @@ impl Transfer {
 
     /// The relative density of value v.
     pub fn density(&self, v: f64) -> f64 {
-        if v < self.lo {
+        if v < self.lo || !self.in_bands(v) {
             0.0
         } else if v > self.hi || self.lo == self.hi {
             self.above_density()
@@ -130,40 +273,73 @@ impl Transfer {
     }
 
     /// The pieces of a segment along which v goes linearly from v0 to v1, split where v
-    /// crosses the window's ends: on each, rho is constant or the transfer of a linear v.
-    /// A segment with both ends in the window crosses neither end: it is one piece, found
-    /// without the two divisions that place the crossings (which would give 0 and 1).
+    /// crosses the window's ends (and the bands' ends, where there are bands): on each, rho is
+    /// constant or the transfer of a linear v. A segment with both ends in the window (and
+    /// no bands) crosses neither end: it is one piece, found without the two divisions that
+    /// place the crossings (which would give 0 and 1).
     #[inline]
-    pub fn pieces(&self, v0: f64, v1: f64) -> impl Iterator<Item = DensityPiece> + '_ {
-        let (s_a, s_b) = if v0 == v1 {
-            (1.0, 1.0)
-        } else if self.in_window(v0) && self.in_window(v1) {
-            (0.0, 1.0)
-        } else {
-            let s_of = |v: f64| ((v - v0) / (v1 - v0)).clamp(0.0, 1.0);
-            let (a, b) = (s_of(self.lo), s_of(self.hi));
-            (a.min(b), a.max(b))
-        };
+    pub fn pieces(&self, v0: f64, v1: f64) -> Pieces {
+        let mut out = Pieces::default();
         let v_at = move |s: f64| v0 + s * (v1 - v0);
-        [(0.0, s_a), (s_a, s_b), (s_b, 1.0)]
-            .into_iter()
-            .filter(|(sa, sb)| sb > sa)
-            .map(move |(s0, s1)| {
-                let mid = v_at(0.5 * (s0 + s1));
-                let kind = if mid < self.lo {
-                    PieceKind::Constant(0.0)
-                } else if mid > self.hi || self.lo == self.hi {
-                    PieceKind::Constant(self.above_density())
-                } else {
-                    // Clamp the ends onto the window so rounding at a breakpoint cannot
-                    // leave it.
-                    self.inside_kind(
-                        v_at(s0).clamp(self.lo, self.hi),
-                        v_at(s1).clamp(self.lo, self.hi),
-                    )
-                };
-                DensityPiece { s0, s1, kind }
-            })
+        let push = |s0: f64, s1: f64, out: &mut Pieces| {
+            if s1 <= s0 {
+                return;
+            }
+            let mid = v_at(0.5 * (s0 + s1));
+            let kind = if mid < self.lo || !self.in_bands(mid) {
+                PieceKind::Constant(0.0)
+            } else if mid > self.hi || self.lo == self.hi {
+                PieceKind::Constant(self.above_density())
+            } else {
+                // Clamp the ends onto the window so rounding at a breakpoint cannot
+                // leave it.
+                self.inside_kind(
+                    v_at(s0).clamp(self.lo, self.hi),
+                    v_at(s1).clamp(self.lo, self.hi),
+                )
+            };
+            out.items[out.len] = DensityPiece { s0, s1, kind };
+            out.len += 1;
+        };
+        if self.band_count == 0 {
+            let (s_a, s_b) = if v0 == v1 {
+                (1.0, 1.0)
+            } else if self.in_window(v0) && self.in_window(v1) {
+                (0.0, 1.0)
+            } else {
+                let s_of = |v: f64| ((v - v0) / (v1 - v0)).clamp(0.0, 1.0);
+                let (a, b) = (s_of(self.lo), s_of(self.hi));
+                (a.min(b), a.max(b))
+            };
+            for (s0, s1) in [(0.0, s_a), (s_a, s_b), (s_b, 1.0)] {
+                push(s0, s1, &mut out);
+            }
+            return out;
+        }
+        // With bands: every end (the window's and the bands') that v crosses inside the
+        // segment is a breakpoint.
+        let mut cuts = [0.0f64; 2 + 2 * MAX_BANDS];
+        let mut count = 0;
+        if v0 != v1 {
+            let ends = [self.lo, self.hi]
+                .into_iter()
+                .chain(self.bands().iter().flat_map(|b| [b.lo, b.hi]));
+            for end in ends {
+                let s = (end - v0) / (v1 - v0);
+                if s > 0.0 && s < 1.0 {
+                    cuts[count] = s;
+                    count += 1;
+                }
+            }
+        }
+        let cuts = &mut cuts[..count];
+        cuts.sort_by(f64::total_cmp);
+        let mut s0 = 0.0;
+        for &s in cuts.iter().chain(std::iter::once(&1.0)) {
+            push(s0, s, &mut out);
+            s0 = s0.max(s);
+        }
+        out
     }
 
     /// Calls `visit` with each piece of the segment ([`Transfer::pieces`]) in order, until
@@ -177,7 +353,7 @@ impl Transfer {
         v1: f64,
         mut visit: impl FnMut(DensityPiece) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
-        if self.lo < self.hi && self.in_window(v0) && self.in_window(v1) {
+        if self.band_count == 0 && self.lo < self.hi && self.in_window(v0) && self.in_window(v1) {
             // v(s) = v0 + s (v1 - v0) at s = 0 and 1, clamped, as `pieces` computes them (at
             // s = 0 that is not v0 itself for v0 = -0.0).
             let v_at = |s: f64| (v0 + s * (v1 - v0)).clamp(self.lo, self.hi);
@@ -209,7 +385,7 @@ impl Transfer {
         if v0 == v1 {
             return self.density(v0);
         }
-        if self.in_window(v0) && self.in_window(v1) {
+        if self.band_count == 0 && self.in_window(v0) && self.in_window(v1) {
             // The one piece `pieces` gives, without its iterator: v from v0 to v(1).
             return self.mean_inside(v0, (v0 + (v1 - v0)).clamp(self.lo, self.hi));
         }
@@ -228,6 +404,40 @@ impl Transfer {
                 ((mean_ln - self.ln_lo) / self.ln_ratio).clamp(0.0, 1.0)
             }
         }
+    }
+}
+
+/// The pieces of one segment ([`Transfer::pieces`]), in order: at most one more than the
+/// window's and the bands' ends.
+#[derive(Debug, Clone, Copy)]
+pub struct Pieces {
+    items: [DensityPiece; 3 + 2 * MAX_BANDS],
+    len: usize,
+    next: usize,
+}
+
+impl Default for Pieces {
+    fn default() -> Pieces {
+        Pieces {
+            items: [DensityPiece {
+                s0: 0.0,
+                s1: 0.0,
+                kind: PieceKind::Constant(0.0),
+            }; 3 + 2 * MAX_BANDS],
+            len: 0,
+            next: 0,
+        }
+    }
+}
+
+impl Iterator for Pieces {
+    type Item = DensityPiece;
+    #[inline]
+    fn next(&mut self) -> Option<DensityPiece> {
+        (self.next < self.len).then(|| {
+            self.next += 1;
+            self.items[self.next - 1]
+        })
     }
 }
 

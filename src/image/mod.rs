@@ -1,13 +1,32 @@
-//! The image a render makes (one linear radiance channel, W/(m^2 sr) per pixel) and how two
-//! images are measured against each other ([`metrics`]). Writing and reading image files is
-//! [`crate::io::image`]'s.
+//! The image a render makes (linear radiance in three channels, R, G, B, W/(m^2 sr) per
+//! pixel) and how two images are measured against each other ([`metrics`]). Writing and
+//! reading image files is [`crate::io::image`]'s.
 
 pub mod metrics;
 
-/// A single-channel radiance image, row-major from the top-left pixel.
+/// A radiance image, row-major from the top-left pixel, each pixel's channels R, G, B in turn
+/// (`pixels` holds 3 width height values); the metrics run over every channel of every pixel.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Image {
     pub width: usize,
     pub height: usize,
     pub pixels: Vec<f32>,
+}
+
+impl Image {
+    /// Values per pixel.
+    pub const CHANNELS: usize = 3;
+
+    /// The channels of pixel (x, y).
+    pub fn pixel(&self, x: usize, y: usize) -> [f32; 3] {
+        let at = Self::CHANNELS * (y * self.width + x);
+        [self.pixels[at], self.pixels[at + 1], self.pixels[at + 2]]
+    }
+
+    /// Each pixel's channels, in pixel order.
+    pub fn rgb(&self) -> impl Iterator<Item = [f32; 3]> + '_ {
+        self.pixels
+            .chunks_exact(Self::CHANNELS)
+            .map(|c| [c[0], c[1], c[2]])
+    }
 }

@@ -1,22 +1,15 @@
 //! glTF 2.0 surfaces (`.gltf` with external or embedded buffers, `.glb`) through the gltf
 //! crate: every node of the default scene (or the first) with its full transform hierarchy,
 //! every triangle primitive, `baseColorFactor` and the base-colour texture (sampled at the hit
-//! point, as luminance of the sRGB-decoded colour).
+//! point, sRGB-decoded to linear RGB).
 
 use std::path::Path;
 
 use glam::{DMat4, DVec2, DVec3};
 
+use crate::colour::{Rgb, srgb_to_linear};
 use crate::error::{Error, Result};
-use crate::surface::{Material, SurfaceMeshes, SurfacePart, Texture, Triangle, luminance};
-
-fn srgb_to_linear(c: f64) -> f64 {
-    if c <= 0.040_45 {
-        c / 12.92
-    } else {
-        ((c + 0.055) / 1.055).powf(2.4)
-    }
-}
+use crate::surface::{Material, SurfaceMeshes, SurfacePart, Texture, Triangle};
 
 fn texture(image: &gltf::image::Data) -> Option<Texture> {
     use gltf::image::Format::*;
@@ -36,7 +29,7 @@ fn texture(image: &gltf::image::Data) -> Option<Texture> {
             } else {
                 [c[0]; 3]
             };
-            luminance(rgb.map(|v| srgb_to_linear(f64::from(v) / 255.0))) as f32
+            rgb.map(|v| srgb_to_linear(f64::from(v) / 255.0) as f32)
         })
         .collect();
     Some(Texture {
@@ -208,13 +201,13 @@ pub fn read(path: &Path) -> Result<SurfaceMeshes> {
             .base_color_texture()
             .and_then(|info| texture_of_image[info.texture().source().index()]);
         out.materials.push(Material {
-            reflectance: luminance([r, g, b]),
+            reflectance: Rgb([r, g, b]),
             texture,
         });
     }
     let default_material = out.materials.len() as u32;
     out.materials.push(Material {
-        reflectance: 1.0,
+        reflectance: Rgb::WHITE,
         texture: None,
     }); // glTF's default: white
     let scene = document

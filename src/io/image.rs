@@ -1,5 +1,5 @@
 //! Images out: `.exr` = linear float32 RGB radiance (W / (m^2 sr)); `.png` = exposure, then
-//! sRGB encoding, 8 bit. Both written atomically. Haze here is grey, so R = G = B.
+//! sRGB encoding, 8 bit a channel. Both written atomically.
 
 use std::path::Path;
 
@@ -18,12 +18,12 @@ pub enum Exposure {
     Ev(f64),
 }
 
-/// The exposure value (EV) that `Exposure::Auto` picks for an image.
+/// The exposure value (EV) that `Exposure::Auto` picks for an image: the 99.5th percentile
+/// of the pixels' largest channel maps to 0.9.
 pub fn auto_exposure(image: &Image) -> f64 {
     let mut values: Vec<f32> = image
-        .pixels
-        .iter()
-        .copied()
+        .rgb()
+        .map(|[r, g, b]| r.max(g).max(b))
         .filter(|v| v.is_finite())
         .collect();
     if values.is_empty() {
@@ -38,15 +38,7 @@ pub fn auto_exposure(image: &Image) -> f64 {
     }
 }
 
-/// sRGB encoding of a linear value in [0, 1].
-pub fn srgb(linear: f64) -> f64 {
-    let c = linear.clamp(0.0, 1.0);
-    if c <= 0.003_130_8 {
-        12.92 * c
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
-    }
-}
+use crate::colour::linear_to_srgb;
 
 /// Writes 8-bit sRGB pixels (r, g, b row by row from the top left) as a PNG marked sRGB,
 /// atomically.
@@ -76,19 +68,19 @@ pub fn write_image(path: &Path, image: &Image, exposure: Exposure) -> Result<Opt
                 Exposure::Ev(ev) => ev,
             };
             let scale = 2f64.powf(ev);
-            let mut rgb = Vec::with_capacity(image.pixels.len() * 3);
-            for &v in &image.pixels {
-                let byte = (srgb(f64::from(v) * scale) * 255.0).round() as u8;
-                rgb.extend_from_slice(&[byte; 3]);
-            }
+            let rgb: Vec<u8> = image
+                .pixels
+                .iter()
+                .map(|&v| (linear_to_srgb(f64::from(v) * scale) * 255.0).round() as u8)
+                .collect();
             write_png(path, &rgb, image.width, image.height)?;
             Ok(Some(ev))
         }
         Some("exr") => {
             let (w, pixels) = (image.width, &image.pixels);
             let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
-                let v = pixels[y * w + x];
-                (v, v, v)
+                let at = Image::CHANNELS * (y * w + x);
+                (pixels[at], pixels[at + 1], pixels[at + 2])
             });
             let mut buffer = std::io::Cursor::new(Vec::new());
             // Blocks in increasing order (exr sorts what its threads compress): the same image
@@ -118,9 +110,9 @@ mod tests {
 
     #[test]
     fn srgb_matches_the_standard_at_its_knots() {
-        assert_eq!(srgb(0.0), 0.0);
-        assert!((srgb(1.0) - 1.0).abs() < 1e-12);
-        assert!((srgb(0.18) - 0.4613).abs() < 1e-3);
+        assert_eq!(linear_to_srgb(0.0), 0.0);
+        assert!((linear_to_srgb(1.0) - 1.0).abs() < 1e-12);
+        assert!((linear_to_srgb(0.18) - 0.4613).abs() < 1e-3);
     }
 
     #[test]
@@ -129,7 +121,10 @@ mod tests {
         let image = Image {
             width: 3,
             height: 2,
-            pixels: vec![0.0, 0.25, 0.5, 1.0, 2.0, 4.0],
+            pixels: vec![
+                0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 0.5, 0.0, 1.0, 0.125, 0.25, 0.0, 3.0, 0.0, 0.0, 0.0,
+                1.0, 0.0,
+            ],
         };
         let ev = write_image(&dir.path().join("a.png"), &image, Exposure::Ev(-2.0)).unwrap();
         assert_eq!(ev, Some(-2.0));
@@ -139,13 +134,21 @@ mod tests {
         let mut reader = decoder.read_info().unwrap();
         let mut buf = vec![0; reader.output_buffer_size().unwrap()];
         reader.next_frame(&mut buf).unwrap();
-        assert_eq!(buf[3 * 3], (srgb(0.25) * 255.0).round() as u8); // pixel 3: 1.0 * 2^-2
+        // Every channel of every pixel: radiance v times 2^-2, sRGB-encoded.
+        let expected: Vec<u8> = image
+            .pixels
+            .iter()
+            .map(|&v| (linear_to_srgb(f64::from(v) * 0.25) * 255.0).round() as u8)
+            .collect();
+        assert_eq!(buf, expected);
+        assert_eq!(buf[3], (linear_to_srgb(0.25) * 255.0).round() as u8); // pixel 1's red: 1.0 * 2^-2
         write_image(&dir.path().join("a.exr"), &image, Exposure::Auto).unwrap();
         let back = exr::prelude::read_first_rgba_layer_from_file(
             dir.path().join("a.exr"),
-            |resolution, _| vec![0f32; resolution.width() * resolution.height()],
-            |pixels, position, (r, _g, _b, _a): (f32, f32, f32, f32)| {
-                pixels[position.y() * 3 + position.x()] = r
+            |resolution, _| vec![0f32; 3 * resolution.width() * resolution.height()],
+            |pixels, position, (r, g, b, _a): (f32, f32, f32, f32)| {
+                let at = 3 * (position.y() * 3 + position.x());
+                pixels[at..at + 3].copy_from_slice(&[r, g, b]);
             },
         )
         .unwrap();
@@ -163,7 +166,7 @@ mod tests {
         let image = Image {
             width,
             height,
-            pixels: (0..width * height)
+            pixels: (0..3 * width * height)
                 .map(|i| (i % 97) as f32 * 0.01)
                 .collect(),
         };

@@ -11,6 +11,7 @@ pub mod image;
 mod load_report;
 pub mod nrrd;
 pub mod obj;
+pub mod preset;
 pub mod samples;
 mod scanner;
 pub mod tetgen;

@@ -1,5 +1,5 @@
 //! Wavefront OBJ surfaces through tobj: polygons triangulated, every object and group, `Kd` of
-//! the materials as diffuse reflectance (its luminance). tobj's errors do not say where; on an
+//! the materials as diffuse reflectance (linear RGB). tobj's errors do not say where; on an
 //! error the file is scanned for the first line that shows it (a face index out of range, a
 //! vertex that does not parse), so the message names the line.
 
@@ -7,8 +7,9 @@ use std::path::Path;
 
 use glam::DVec3;
 
+use crate::colour::Rgb;
 use crate::error::{Error, Place, Result};
-use crate::surface::{Material, SurfaceMeshes, SurfacePart, Triangle, luminance};
+use crate::surface::{Material, SurfaceMeshes, SurfacePart, Triangle};
 
 /// Reflectance of faces without a material (the benchmark floor's 0.8).
 pub const DEFAULT_REFLECTANCE: f64 = 0.8;
@@ -24,7 +25,7 @@ pub fn read(path: &Path) -> Result<SurfaceMeshes> {
     let materials = materials.unwrap_or_default();
     let mut out = SurfaceMeshes::default();
     out.materials.push(Material {
-        reflectance: DEFAULT_REFLECTANCE,
+        reflectance: Rgb::grey(DEFAULT_REFLECTANCE),
         texture: None,
     });
     for m in &materials {
@@ -32,7 +33,7 @@ pub fn read(path: &Path) -> Result<SurfaceMeshes> {
             .diffuse
             .map_or([DEFAULT_REFLECTANCE; 3], |d| d.map(f64::from));
         out.materials.push(Material {
-            reflectance: luminance(kd),
+            reflectance: Rgb(kd),
             texture: None,
         });
     }

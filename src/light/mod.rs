@@ -10,12 +10,17 @@
 //! - Sky: uniform radiance L from every direction. Photons start on the bounding sphere with
 //!   cosine-weighted inward directions: power L pi 4 pi R^2 (what a uniform environment sends
 //!   into the sphere).
+//!
+//! Every light has a colour C (linear RGB, white by default) that scales its power per
+//! channel: a sun of irradiance E and colour C delivers E C_c in channel c. Photons are
+//! emitted in proportion to the grey power (E, I or L without the colour) and carry C.
 
 use std::f64::consts::PI;
 
 use glam::DVec3;
 use rand::Rng;
 
+use crate::colour::Rgb;
 use crate::optics::directions::{
     direction_around, orthonormal_basis, sample_cosine, sample_sphere,
 };
@@ -43,33 +48,68 @@ pub enum Light {
     Sun {
         direction: [f64; 3],
         irradiance: f64,
+        /// The light's colour (scene files: `color`; white when absent, and not written).
+        #[serde(default = "white", skip_serializing_if = "is_white")]
+        color: Rgb,
     },
     Lamp {
         position: [f64; 3],
         intensity: f64,
         spot: Option<Spot>,
+        #[serde(default = "white", skip_serializing_if = "is_white")]
+        color: Rgb,
     },
     Sky {
         radiance: f64,
+        #[serde(default = "white", skip_serializing_if = "is_white")]
+        color: Rgb,
     },
 }
 
-/// The total radiance of the skies among `lights` (what an escaping ray sees of them).
-pub fn sky_radiance(lights: &[Light]) -> f64 {
+fn white() -> Rgb {
+    Rgb::WHITE
+}
+
+fn is_white(c: &Rgb) -> bool {
+    *c == Rgb::WHITE
+}
+
+/// The total radiance of the skies among `lights` (what an escaping ray sees of them), per
+/// channel: sum of L C.
+pub fn sky_radiance(lights: &[Light]) -> Rgb {
     lights
         .iter()
         .map(|l| {
-            if let Light::Sky { radiance } = l {
-                *radiance
+            if let Light::Sky { radiance, color } = l {
+                *radiance * *color
             } else {
-                0.0
+                Rgb::BLACK
             }
         })
-        .sum()
+        .fold(Rgb::BLACK, |a, b| a + b)
 }
 
 impl Light {
-    /// Emitted power (W) into the scene sphere.
+    /// The light's colour.
+    pub fn colour(&self) -> Rgb {
+        match *self {
+            Light::Sun { color, .. } | Light::Lamp { color, .. } | Light::Sky { color, .. } => {
+                color
+            }
+        }
+    }
+
+    /// The same light in colour `color`.
+    pub fn with_colour(mut self, colour: Rgb) -> Light {
+        match &mut self {
+            Light::Sun { color, .. } | Light::Lamp { color, .. } | Light::Sky { color, .. } => {
+                *color = colour
+            }
+        }
+        self
+    }
+
+    /// Emitted grey power (W) into the scene sphere: channel c emits this times C_c.
     pub fn power(&self, sphere: SceneSphere) -> f64 {
         match *self {
             Light::Sun { irradiance, .. } => irradiance * PI * sphere.radius * sphere.radius,
@@ -86,7 +126,7 @@ impl Light {
                 let c = spot.angle.to_radians().cos();
                 2.0 * PI * intensity * (1.0 - c.powf(spot.exponent + 1.0)) / (spot.exponent + 1.0)
             }
-            Light::Sky { radiance } => radiance * PI * 4.0 * PI * sphere.radius * sphere.radius,
+            Light::Sky { radiance, .. } => radiance * PI * 4.0 * PI * sphere.radius * sphere.radius,
         }
     }
 
@@ -190,6 +230,7 @@ mod tests {
             position: [0.0; 3],
             intensity: 2.0,
             spot: Some(spot),
+            color: Rgb::WHITE,
         };
         let sphere = SceneSphere {
             center: DVec3::ZERO,
@@ -222,7 +263,11 @@ mod tests {
         let n = 100_000;
         let mut mean_cos = 0.0;
         for _ in 0..n {
-            let (o, d) = Light::Sky { radiance: 1.0 }.sample_emission(sphere, &mut rng);
+            let (o, d) = Light::Sky {
+                radiance: 1.0,
+                color: Rgb::WHITE,
+            }
+            .sample_emission(sphere, &mut rng);
             assert!(((o - sphere.center).length() - 2.0).abs() < 1e-9);
             let inward = (sphere.center - o).normalize();
             mean_cos += d.dot(inward) / n as f64;

@@ -158,7 +158,7 @@ pub fn optical_depth_by_walk<M: Medium + ?Sized>(
     hint: Option<u32>,
     limit: f64,
 ) -> f64 {
-    let transfer = *medium.transfer();
+    let transfer = medium.transfer();
     let mut tau = 0.0;
     medium.walk(
         ray,
@@ -180,7 +180,7 @@ pub fn record_flight_by_walk<M: Medium + ?Sized>(
     hint: Option<u32>,
     segments: &mut Vec<Segment>,
 ) -> f64 {
-    let transfer = *medium.transfer();
+    let transfer = medium.transfer();
     let mut tau = 0.0;
     medium.walk(
         ray,

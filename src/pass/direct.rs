@@ -2,13 +2,15 @@
 //! pass 1, or as the radiance an escaping path sees). For each light: the unit direction w
 //! toward it, and the irradiance it delivers on a plane facing it, E for a sun and
 //! I(-w) / r^2 for a lamp, times the exact transmittance of the shadow ray through the
-//! medium; zero when a surface blocks it.
+//! medium; zero when a surface blocks it. A coloured light delivers that times its colour C
+//! per channel.
 
 use glam::DVec3;
 
 use super::flight::transmittance;
 use super::limits::T_CUTOFF;
 use crate::accel::Ray;
+use crate::colour::Rgb;
 use crate::light::Light;
 use crate::optics::medium::Medium;
 use crate::surface::Surfaces;
@@ -38,6 +40,7 @@ impl Incidence {
             Light::Sun {
                 direction,
                 irradiance,
+                ..
             } => Some(Incidence {
                 toward: -DVec3::from(direction).normalize(),
                 distance: f64::INFINITY,
@@ -70,7 +73,7 @@ impl DirectLight<'_> {
         })
     }
 
-    /// Calls `visit(w, E T)` for every sun and lamp seen from `start` for which `wanted(w)`
+    /// Calls `visit(w, E T C)` for every sun and lamp seen from `start` for which `wanted(w)`
     /// holds (checked before any shadow ray is traced). `cell`: a cell of the medium known to
     /// hold `start` (a collision's), so the shadow rays need not locate it.
     pub fn for_each(
@@ -79,7 +82,7 @@ impl DirectLight<'_> {
         start: DVec3,
         cell: Option<u32>,
         wanted: impl Fn(DVec3) -> bool,
-        mut visit: impl FnMut(DVec3, f64),
+        mut visit: impl FnMut(DVec3, Rgb),
     ) {
         for light in self.lights {
             let Some(incidence) = Incidence::of(light, start) else {
@@ -105,7 +108,10 @@ impl DirectLight<'_> {
                 1.0
             };
             if t > 0.0 {
-                visit(incidence.toward, incidence.irradiance * t);
+                visit(
+                    incidence.toward,
+                    (incidence.irradiance * t) * light.colour(),
+                );
             }
         }
     }

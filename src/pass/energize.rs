@@ -24,6 +24,13 @@
 //! Order: a chunk first emits all its photons, then flies them in the Hilbert order of the
 //! points one scene radius along their rays (across a sun's beam, around a lamp), so that
 //! one photon's walk finds in the caches the tets the one before it walked through.
+//!
+//! Colour: a photon's power w is per channel, w = (total grey power / photons) C_light.
+//! Paths are sampled grey (the extinction is grey, the roulette at a collision keeps it with
+//! the grey albedo, at a surface with the largest channel of its reflectance R); a scattering
+//! then keeps C(v) of the power in each channel (the rest, w (1 - C), is absorbed), a
+//! surviving reflection R / max R. Every channel's balance is exact to rounding, and a white
+//! scene's weights are its grey ones bit for bit (multiplying by 1, x / x = 1).
 
 use std::time::Instant;
 
@@ -37,6 +44,7 @@ use super::optical_grid::OpticalGrid;
 use super::streams::stream_rng;
 use super::tally::{Estimator, FlightTrack, Tally};
 use crate::accel::Ray;
+use crate::colour::Rgb;
 use crate::hilbert::hilbert_order_serial;
 use crate::light::{Light, SceneSphere};
 use crate::optics::bins::DirectionBins;
@@ -56,27 +64,31 @@ fn chunk_size(photons: u64) -> u64 {
     (photons / 32).clamp(2048, 16_384)
 }
 
-/// Where the emitted power went (W). emitted = absorbed_medium + absorbed_surfaces + escaped
-/// + truncated, to rounding.
+/// Where the emitted power went (W per channel, R, G, B). In each channel emitted =
+/// absorbed_medium + absorbed_surfaces + escaped + truncated, to rounding.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct EnergyBalance {
-    pub emitted: f64,
-    pub absorbed_medium: f64,
-    pub absorbed_surfaces: f64,
-    pub escaped: f64,
-    pub truncated: f64,
+    pub emitted: Rgb,
+    pub absorbed_medium: Rgb,
+    pub absorbed_surfaces: Rgb,
+    pub escaped: Rgb,
+    pub truncated: Rgb,
 }
 
 impl EnergyBalance {
-    /// |emitted - (absorbed_medium + absorbed_surfaces + escaped + truncated)| / emitted,
-    /// 0 where nothing was emitted.
+    /// The largest over the channels of |emitted - (absorbed_medium + absorbed_surfaces +
+    /// escaped + truncated)| / emitted (a channel that emitted nothing counts 0).
     pub fn relative_residual(&self) -> f64 {
         let out = self.absorbed_medium + self.absorbed_surfaces + self.escaped + self.truncated;
-        if self.emitted > 0.0 {
-            (self.emitted - out).abs() / self.emitted
-        } else {
-            0.0
-        }
+        (self.emitted - out).map(f64::abs).ratio(self.emitted).max()
+    }
+
+    fn add(&mut self, r: &EnergyBalance) {
+        self.emitted += r.emitted;
+        self.absorbed_medium += r.absorbed_medium;
+        self.absorbed_surfaces += r.absorbed_surfaces;
+        self.escaped += r.escaped;
+        self.truncated += r.truncated;
     }
 }
 
@@ -88,7 +100,7 @@ pub struct EnergizeStats {
     pub mean_path_length: f64,
     pub seconds: f64,
     pub energy: EnergyBalance,
-    /// Power per light (W), in the order given.
+    /// Grey power per light (W, before its colour), in the order given.
     pub light_power: Vec<f64>,
 }
 
@@ -104,6 +116,8 @@ pub struct Energize<'a> {
     pub photons: u64,
     pub seed: u64,
     pub estimator: Estimator,
+    /// Channels the store keeps: 1 (grey scenes; channel R is kept) or 3.
+    pub channels: usize,
     /// Surfaces and their irradiance store, if the scene has any.
     pub surfaces: Option<(&'a Surfaces, &'a SurfaceStore)>,
     /// How far a reflected photon starts off its surface (m).
@@ -112,16 +126,16 @@ pub struct Energize<'a> {
 
 /// What pass 1 deposited.
 pub struct Deposits {
-    /// P (cells x bins), W.
+    /// P (cells x bins x channels), W: entry (cell * bins + bin) * channels + channel.
     pub power: Vec<f64>,
     /// (surface store index, W) in a fixed order.
-    pub surface: Vec<(u32, f64)>,
+    pub surface: Vec<(u32, Rgb)>,
 }
 
 struct ChunkResult {
     /// P's entries (cell * bins + bin) and the power scored into each.
-    deposits: Vec<(u32, f64)>,
-    surface_deposits: Vec<(u32, f64)>,
+    deposits: Vec<(u32, Rgb)>,
+    surface_deposits: Vec<(u32, Rgb)>,
     energy: EnergyBalance,
     interceptions: u64,
     path_length: f64,
@@ -133,7 +147,8 @@ impl<'a> Energize<'a> {
         let start = Instant::now();
         let light_power: Vec<f64> = self.lights.iter().map(|l| l.power(self.sphere)).collect();
         let total: f64 = light_power.iter().sum();
-        let mut power = vec![0.0; self.grid.count() * self.bins.count()];
+        let channels = self.channels;
+        let mut power = vec![0.0; self.grid.count() * self.bins.count() * channels];
         let mut stats = EnergizeStats {
             light_power: light_power.clone(),
             ..Default::default()
@@ -168,14 +183,12 @@ impl<'a> Energize<'a> {
             for result in &results {
                 surface.extend_from_slice(&result.surface_deposits);
                 for &(index, w) in &result.deposits {
-                    power[index as usize] += w;
+                    let at = index as usize * channels;
+                    for (p, w) in power[at..at + channels].iter_mut().zip(w.0) {
+                        *p += w;
+                    }
                 }
-                let (e, r) = (&mut stats.energy, &result.energy);
-                e.emitted += r.emitted;
-                e.absorbed_medium += r.absorbed_medium;
-                e.absorbed_surfaces += r.absorbed_surfaces;
-                e.escaped += r.escaped;
-                e.truncated += r.truncated;
+                stats.energy.add(&result.energy);
                 stats.interceptions += result.interceptions;
                 path_length += result.path_length;
             }
@@ -205,7 +218,7 @@ impl<'a> Energize<'a> {
         };
         let sigma_t = self.coefficients.sigma_t();
         let albedo = self.coefficients.albedo();
-        let transfer = *self.medium.transfer();
+        let transfer = self.medium.transfer();
         let mut segments = Vec::new();
         let nb = self.bins.count();
         let tracks = self.estimator == Estimator::TrackLength;
@@ -240,12 +253,13 @@ impl<'a> Energize<'a> {
                 origin,
                 direction,
             } = emissions[index as usize];
-            result.energy.emitted += weight;
+            let w = weight * light.colour();
+            result.energy.emitted += w;
             let is_sky = matches!(light, Light::Sky { .. });
             let mut branches = vec![Branch {
                 origin,
                 direction,
-                w: weight,
+                w,
                 straight_to_surface: false,
             }];
             while let Some(branch) = branches.pop() {
@@ -347,10 +361,15 @@ impl<'a> Energize<'a> {
                                 .surface_deposits
                                 .push((store.index(&hit, side) as u32, w));
                         }
-                        if rng.random::<f64>() >= surfaces.reflectance(&hit) {
+                        let reflectance = surfaces.reflectance(&hit);
+                        let survival = reflectance.max();
+                        if rng.random::<f64>() >= survival {
                             result.energy.absorbed_surfaces += w;
                             break;
                         }
+                        let kept = w * (reflectance / survival);
+                        result.energy.absorbed_surfaces += w - kept;
+                        w = kept;
                         bounced = true;
                         direction = sample_cosine(normal, &mut rng);
                         origin = ray.at(hit.t) + normal * self.surface_offset;
@@ -361,6 +380,9 @@ impl<'a> Energize<'a> {
                         result.energy.absorbed_medium += w;
                         break;
                     }
+                    let scattered = w * transfer.colour(collision.value);
+                    result.energy.absorbed_medium += w - scattered;
+                    w = scattered;
                     let position = ray.at(collision.t);
                     if scores_collision && let Some(cell) = self.grid.cell_of(position) {
                         tally.add(cell * nb + self.bins.bin(direction), w);
@@ -399,7 +421,7 @@ struct Emission<'a> {
 struct Branch {
     origin: DVec3,
     direction: DVec3,
-    w: f64,
+    w: Rgb,
     /// Crosses to the surface ahead without colliding (its power is the part of the photon
     /// that would have).
     straight_to_surface: bool,

@@ -25,6 +25,8 @@ pub fn forced_depth(u: f64, interacting: f64) -> f64 {
 pub struct Collision {
     pub t: f64,
     pub cell: u32,
+    /// The field's value there (it chooses the scattering colour).
+    pub value: f64,
 }
 
 /// Walks from t_min until the optical depth (with extinction `sigma_t` at rho = 1) reaches
@@ -53,7 +55,7 @@ pub fn sample_collision_along(
     target: f64,
     visit: &mut dyn FnMut(&Segment),
 ) -> (Option<Collision>, f64, f64) {
-    let transfer = *medium.transfer();
+    let transfer = medium.transfer();
     let speed = ray.speed();
     let mut flight = Flight::default();
     medium.walk(ray, t_min, t_max, hint, &mut |s| {
@@ -116,7 +118,11 @@ impl Flight {
                 let fraction = piece.invert(transfer, (target - self.tau) / (sigma_t * length));
                 let t = s.t_in + fraction * (s.t_out - s.t_in);
                 self.travelled += (t - s.t_in) * speed;
-                self.found = Some(Collision { t, cell: s.tet });
+                self.found = Some(Collision {
+                    t,
+                    cell: s.tet,
+                    value: s.value_at(t),
+                });
                 self.tau = target;
                 return ControlFlow::Break(());
             }

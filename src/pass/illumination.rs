@@ -1,9 +1,16 @@
 //! The optical-voxel store where the two passes meet (DESIGN.md §3): scattered power by
 //! incoming-direction bin, S_j, and the in-scattered radiance by outgoing bin,
 //!   Ls[j][n] = sum_m Phi[m][n] P[j][m] / S_j      (W / (m^2 sr) per unit sigma_s path).
+//!
+//! In colour every entry is per channel c: P_c is the power scattered in channel c and
+//! S_j,c = int over C_j of sigma rho C_c dV, so that Ls_c times the local sigma rho C_c(x)
+//! is the in-scattered radiance. A grey scene keeps one channel (the memory of today's grey
+//! store); any colour option keeps three, which a white one fills with the grey values.
 
 use glam::DVec3;
 use rayon::prelude::*;
+
+use crate::colour::Rgb;
 
 use super::node_shadows::NodeShadows;
 use super::optical_grid::{CentreFrame, CentreFrames, OpticalGrid};
@@ -13,11 +20,14 @@ use crate::optics::bins::DirectionBins;
 pub struct Illumination {
     pub grid: OpticalGrid,
     pub bins: DirectionBins,
-    /// P[j * bins + m]: power scattered in cell j by light arriving along bin m (W).
+    /// Channels per entry: 1 (grey) or 3 (R, G, B).
+    pub channels: usize,
+    /// P[(j * bins + m) * channels + c]: power scattered in cell j by light arriving along
+    /// bin m (W).
     pub power: Vec<f64>,
-    /// S_j = int over C_j of sigma_s dV (m^2).
+    /// S[j * channels + c] = int over C_j of sigma_s,c dV (m^2).
     pub sigma_s_volume: Vec<f64>,
-    /// Ls[j * bins + n] (W / (m^2 sr)).
+    /// Ls[(j * bins + n) * channels + c] (W / (m^2 sr)).
     radiance: Vec<f32>,
 }
 
@@ -28,7 +38,7 @@ pub struct Illumination {
 pub struct SavedIllumination {
     pub illumination: Illumination,
     pub shadows: Option<NodeShadows>,
-    pub surface_power: Option<Vec<f64>>,
+    pub surface_power: Option<Vec<Rgb>>,
 }
 
 impl Illumination {
@@ -41,37 +51,43 @@ impl Illumination {
     pub fn new(
         grid: OpticalGrid,
         bins: DirectionBins,
+        channels: usize,
         power: Vec<f64>,
         sigma_s_volume: Vec<f64>,
         phase_matrix: &[f64],
     ) -> Illumination {
         let nb = bins.count();
+        let ch = channels;
         let mut radiance = vec![0f32; power.len()];
         radiance
-            .par_chunks_mut(nb)
-            .zip(power.par_chunks(nb).zip(&sigma_s_volume))
+            .par_chunks_mut(nb * ch)
+            .zip(power.par_chunks(nb * ch).zip(sigma_s_volume.par_chunks(ch)))
             .for_each_init(
                 || vec![0.0; nb],
-                |sums, (out, (p, &s))| {
-                    if s <= 0.0 || p.iter().all(|&x| x == 0.0) {
-                        return;
-                    }
-                    sums.fill(0.0);
-                    for (row, &pm) in phase_matrix.chunks_exact(nb).zip(p) {
-                        if pm != 0.0 {
-                            for (sum, &phi) in sums.iter_mut().zip(row) {
-                                *sum += phi * pm;
+                |sums, (out, (p, s))| {
+                    for (c, &s) in s.iter().enumerate() {
+                        let p = p.iter().skip(c).step_by(ch);
+                        if s <= 0.0 || p.clone().all(|&x| x == 0.0) {
+                            continue;
+                        }
+                        sums.fill(0.0);
+                        for (row, &pm) in phase_matrix.chunks_exact(nb).zip(p) {
+                            if pm != 0.0 {
+                                for (sum, &phi) in sums.iter_mut().zip(row) {
+                                    *sum += phi * pm;
+                                }
                             }
                         }
-                    }
-                    for (out, &sum) in out.iter_mut().zip(sums.iter()) {
-                        *out = (sum / s) as f32;
+                        for (out, &sum) in out.iter_mut().skip(c).step_by(ch).zip(sums.iter()) {
+                            *out = (sum / s) as f32;
+                        }
                     }
                 },
             );
         Illumination {
             grid,
             bins,
+            channels,
             power,
             sigma_s_volume,
             radiance,
@@ -122,16 +138,16 @@ pub struct RayRadiance<'a> {
 /// the cells with medium); where all eight hold medium the denominator is 1 and is skipped.
 #[derive(Debug, Clone, Copy, Default)]
 struct CornerRadiance {
-    radiance: [f64; 8],
+    radiance: [Rgb; 8],
     medium: [f64; 8],
     /// Every cell holds medium: the weights' sum is 1 and needs no division.
     all_medium: bool,
 }
 
 impl RayRadiance<'_> {
-    /// Ls at p (W / (m^2 sr)).
+    /// Ls at p (W / (m^2 sr)), per channel (a grey store's one channel in all three).
     #[inline]
-    pub fn at(&mut self, p: DVec3) -> f64 {
+    pub fn at(&mut self, p: DVec3) -> Rgb {
         let frame = self.frames.at(p);
         let lower = self.store.grid.index(frame.lo);
         if lower != self.kept {
@@ -143,31 +159,43 @@ impl RayRadiance<'_> {
             return total;
         }
         let weight = frame.interpolate(&self.corners.medium);
-        if weight > 0.0 { total / weight } else { 0.0 }
+        if weight > 0.0 {
+            total / weight
+        } else {
+            Rgb::BLACK
+        }
     }
 
     /// The radiance toward the ray's direction of the eight cells around `frame`.
     fn corner_radiance(&self, frame: &CentreFrame) -> CornerRadiance {
         let store = self.store;
-        let nb = store.bins.count();
+        let (nb, ch) = (store.bins.count(), store.channels);
         let mut corners = CornerRadiance {
             all_medium: true,
             ..CornerRadiance::default()
         };
         for (k, cell) in store.grid.frame_cells(frame).into_iter().enumerate() {
-            if store.sigma_s_volume[cell] <= 0.0 {
+            let volumes = &store.sigma_s_volume[cell * ch..(cell + 1) * ch];
+            if volumes.iter().all(|&s| s <= 0.0) {
                 corners.all_medium = false;
                 continue;
             }
-            let base = cell * nb;
             corners.medium[k] = 1.0;
+            let radiance_of = |n: usize| {
+                let at = (cell * nb + n) * ch;
+                if ch == 1 {
+                    Rgb::grey(f64::from(store.radiance[at]))
+                } else {
+                    Rgb(std::array::from_fn(|c| f64::from(store.radiance[at + c])))
+                }
+            };
             corners.radiance[k] = if nb == 1 {
-                f64::from(store.radiance[base])
+                radiance_of(0)
             } else {
                 self.directions
                     .iter()
-                    .map(|&(n, wd)| wd * f64::from(store.radiance[base + n]))
-                    .sum()
+                    .map(|&(n, wd)| wd * radiance_of(n))
+                    .fold(Rgb::BLACK, |a, b| a + b)
             };
         }
         corners
@@ -198,6 +226,10 @@ pub struct IlluminationHeader {
     /// Cells of the surfaces' irradiance store.
     #[serde(default)]
     pub surface_cells: u64,
+    /// Channels of the store: 1 (a grey scene) or 3.
+    pub channels: usize,
+    /// The medium's scattering colour as the scene chose it (colour map, bands; "white").
+    pub colour: String,
 }
 
 impl IlluminationHeader {
@@ -245,6 +277,12 @@ impl IlluminationHeader {
             }
         };
         check("surfaces", surfaces(self), surfaces(other));
+        check("colour", self.colour.clone(), other.colour.clone());
+        check(
+            "channels",
+            self.channels.to_string(),
+            other.channels.to_string(),
+        );
         out
     }
 }
@@ -252,21 +290,24 @@ impl IlluminationHeader {
 const MAGIC: &[u8; 16] = b"MESHHAZE-ILLUM\0\0";
 /// 2: P holds only light that has scattered or bounced before (pass 2 computes the direct
 /// single scattering from suns and lamps), and the node shadows follow S_j.
-/// 3: the surfaces' store follows the node shadows (version 2 files, which have none, are
-/// still read).
-const VERSION: u32 = 3;
+/// 3: the surfaces' store follows the node shadows.
+/// 4: colour: the header names the channels (1 or 3) and the scattering colour, P and S_j
+/// hold that many values per entry, the surfaces' store three (R, G, B). Older files are
+/// refused, saying so: pass 1 must run again.
+const VERSION: u32 = 4;
 
 impl Illumination {
     /// Writes the pass-1 result: magic, version, a JSON header, P and S_j as little-endian
-    /// f64, the node shadows (u32 count of lights, then per light a u64 count and the optical
-    /// depths as f32), the surfaces' store (u64 count, 0 without surfaces, then the power per
-    /// cell and side as f64), and an FNV-1a checksum of all that precedes it; atomically.
+    /// f64 (`channels` values per entry), the node shadows (u32 count of lights, then per
+    /// light a u64 count and the optical depths as f32), the surfaces' store (u64 count of
+    /// entries, 0 without surfaces, then the power per cell and side as three f64, R, G, B),
+    /// and an FNV-1a checksum of all that precedes it; atomically.
     pub fn save(
         &self,
         path: &std::path::Path,
         header: &IlluminationHeader,
         shadows: Option<&NodeShadows>,
-        surface_power: &[f64],
+        surface_power: &[Rgb],
     ) -> crate::Result<()> {
         let json = serde_json::to_vec(header).expect("headers serialise");
         let mut bytes = Vec::with_capacity(
@@ -291,7 +332,7 @@ impl Illumination {
             }
         }
         bytes.extend_from_slice(&(surface_power.len() as u64).to_le_bytes());
-        for v in surface_power {
+        for v in surface_power.iter().flat_map(|c| c.0) {
             bytes.extend_from_slice(&v.to_le_bytes());
         }
         let checksum = crate::hash::Fnv1a::default().bytes(&bytes).finish();
@@ -313,11 +354,16 @@ impl Illumination {
             return Err(bad(0, "not a meshhaze illumination file".into()));
         }
         let version = u32::from_le_bytes(bytes[16..20].try_into().unwrap());
-        if version != VERSION && version != 2 {
+        if version != VERSION {
+            let why = if version < VERSION {
+                "made by an older meshhaze (before colour): run pass 1 again"
+            } else {
+                "made by a newer meshhaze"
+            };
             return Err(bad(
                 16,
                 format!(
-                    "illumination format version {version}; this meshhaze reads versions 2 and {VERSION}"
+                    "illumination format version {version}, {why}; this meshhaze reads version {VERSION}"
                 ),
             ));
         }
@@ -345,16 +391,16 @@ impl Illumination {
                 differences.join("; ")
             )));
         }
-        let (cells, bins) = (header.grid.count(), header.bins.count());
-        let store_bytes = 8 * (cells * bins + cells);
+        let (cells, bins, channels) = (header.grid.count(), header.bins.count(), header.channels);
+        let store_bytes = 8 * channels * (cells * bins + cells);
         let values = body
             .get(header_end..header_end + store_bytes)
             .ok_or_else(|| {
                 bad(
                     header_end,
                     format!(
-                        "expected {} values for {cells} cells x {bins} bins, found {} bytes",
-                        cells * bins + cells,
+                        "expected {} values for {cells} cells x {bins} bins x {channels} channels, found {} bytes",
+                        channels * (cells * bins + cells),
                         body.len() - header_end
                     ),
                 )
@@ -362,7 +408,7 @@ impl Illumination {
         let mut numbers = values
             .chunks_exact(8)
             .map(|c| f64::from_le_bytes(c.try_into().unwrap()));
-        let power: Vec<f64> = numbers.by_ref().take(cells * bins).collect();
+        let power: Vec<f64> = numbers.by_ref().take(cells * bins * channels).collect();
         let sigma_s_volume: Vec<f64> = numbers.collect();
         if let Some(i) = power
             .iter()
@@ -378,18 +424,15 @@ impl Illumination {
         let (shadows, shadows_len) = read_shadows(&body[shadows_at..], &header.lights)
             .map_err(|(at, m)| bad(shadows_at + at, m))?;
         let surfaces_at = shadows_at + shadows_len;
-        let expected_surface_values = if version == 2 {
-            None
-        } else {
-            Some(header.surface_cells.saturating_mul(2))
-        };
-        let surface_power = read_surface_power(&body[surfaces_at..], expected_surface_values)
-            .map_err(|(at, m)| bad(surfaces_at + at, m))?;
+        let surface_power =
+            read_surface_power(&body[surfaces_at..], header.surface_cells.saturating_mul(2))
+                .map_err(|(at, m)| bad(surfaces_at + at, m))?;
         let matrix = header.bins.phase_matrix(phase, 3);
         Ok(SavedIllumination {
             illumination: Illumination::new(
                 header.grid,
                 header.bins,
+                channels,
                 power,
                 sigma_s_volume,
                 &matrix,
@@ -450,19 +493,13 @@ fn read_shadows(
     Ok(((count > 0).then(|| NodeShadows::from_depths(depths)), at))
 }
 
-/// The surfaces' store, the last thing before the checksum: `expected` values (2 per store
-/// cell of the header; 0 for a scene without surfaces), None for a version-2 file, which
-/// ends with the node shadows. (offset in `bytes`, message) on error.
+/// The surfaces' store, the last thing before the checksum: `expected` entries of three
+/// values (2 per store cell of the header; 0 for a scene without surfaces). (offset in
+/// `bytes`, message) on error.
 fn read_surface_power(
     bytes: &[u8],
-    expected: Option<u64>,
-) -> std::result::Result<Option<Vec<f64>>, (usize, String)> {
-    let Some(expected) = expected else {
-        return match bytes.len() {
-            0 => Ok(None),
-            n => Err((0, format!("{n} bytes after the node shadows"))),
-        };
-    };
+    expected: u64,
+) -> std::result::Result<Option<Vec<Rgb>>, (usize, String)> {
     let count = bytes
         .get(..8)
         .map(|b| u64::from_le_bytes(b.try_into().unwrap()))
@@ -471,19 +508,19 @@ fn read_surface_power(
         return Err((
             0,
             format!(
-                "{count} values in the surfaces' store, the header's {} store cells need {expected}",
+                "{count} entries in the surfaces' store, the header's {} store cells need {expected}",
                 expected / 2
             ),
         ));
     }
     let values = &bytes[8..];
-    if values.len() as u64 != count.saturating_mul(8) {
+    if values.len() as u64 != count.saturating_mul(24) {
         return Err((
             8,
             format!(
-                "the surfaces' store takes {} bytes, {count} values need {}",
+                "the surfaces' store takes {} bytes, {count} entries of R, G, B need {}",
                 values.len(),
-                count.saturating_mul(8)
+                count.saturating_mul(24)
             ),
         ));
     }
@@ -497,6 +534,10 @@ fn read_surface_power(
             format!("surface value {i} is negative or not finite"),
         ));
     }
+    let power = power
+        .chunks_exact(3)
+        .map(|c| Rgb([c[0], c[1], c[2]]))
+        .collect();
     Ok((count > 0).then_some(power))
 }
 
@@ -542,7 +583,7 @@ mod tests {
             let identity: Vec<f64> = (0..nb * nb)
                 .map(|i| f64::from(u8::from(i / nb == i % nb)))
                 .collect();
-            let store = Illumination::new(grid, bins, power, sigma_s_volume, &identity);
+            let store = Illumination::new(grid, bins, 1, power, sigma_s_volume, &identity);
             let mut reused = 0;
             for _ in 0..50 {
                 let origin = DVec3::new(-2.0, rng.random::<f64>() * 2.0, 2.0 + rng.random::<f64>());
@@ -553,6 +594,8 @@ mod tests {
                     let p = origin + w * (step as f64 * 0.01);
                     let kept = along.kept;
                     let value = along.at(p);
+                    assert!(value.is_grey(), "a grey store gives grey radiance");
+                    let value = value.0[0];
                     reused += usize::from(kept == store.grid.index(store.grid.centre_frame(p).lo));
                     let expected = per_point(&store, p, w);
                     assert!(
@@ -568,12 +611,11 @@ mod tests {
         }
     }
 
-    /// A file keeps the surfaces' store bit for bit; a version-2 file (a header without the
-    /// surfaces' entries, no store section) is still read; a store count the header does not
-    /// need, a store cut short and a negative value are refused at their byte offsets, even
-    /// with a valid checksum.
+    /// A file keeps the surfaces' store bit for bit; a file of an older version is refused
+    /// saying so; a store count the header does not need, a store cut short and a negative
+    /// value are refused at their byte offsets, even with a valid checksum.
     #[test]
-    fn a_saved_illumination_keeps_the_surfaces_store_and_reads_version_2() {
+    fn a_saved_illumination_keeps_the_surfaces_store_and_refuses_older_versions() {
         use crate::optics::phase::{Lobe, Phase};
         let dir = tempfile::tempdir().unwrap();
         let grid = OpticalGrid::new(
@@ -586,7 +628,7 @@ mod tests {
         let bins = DirectionBins::ONE;
         let phase = Phase::lobe(Lobe::Isotropic);
         let matrix = bins.phase_matrix(&phase, 3);
-        let illumination = Illumination::new(grid, bins, vec![1.5; 8], vec![0.25; 8], &matrix);
+        let illumination = Illumination::new(grid, bins, 1, vec![1.5; 8], vec![0.25; 8], &matrix);
         let header = |surfaces: &str, surface_cells: u64| IlluminationHeader {
             meshhaze_version: "test".into(),
             medium: "0123456789abcdef".into(),
@@ -601,13 +643,22 @@ mod tests {
             seed: 1,
             surfaces: surfaces.into(),
             surface_cells,
+            channels: 1,
+            colour: "white".into(),
         };
-        let store = vec![0.0, 1.0 / 3.0, 2.5e-300, 7.0, 0.125, 1e12];
+        let store = vec![
+            Rgb([0.0, 1.0 / 3.0, 2.5e-300]),
+            Rgb([7.0, 0.125, 1e12]),
+            Rgb([1.0, 2.0, 3.0]),
+            Rgb::grey(0.5),
+            Rgb::BLACK,
+            Rgb([1e-7, 0.0, 4.0]),
+        ];
         let path = dir.path().join("floor.illum");
         let with_floor = header("feedfacecafebeef", 3);
         illumination.save(&path, &with_floor, None, &store).unwrap();
         let back = Illumination::load(&path, &with_floor, &phase).unwrap();
-        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        let bits = |v: &[Rgb]| v.iter().map(|x| x.0.map(f64::to_bits)).collect::<Vec<_>>();
         assert_eq!(bits(back.surface_power.as_deref().unwrap()), bits(&store));
         let refused = Illumination::load(&path, &header("", 0), &phase)
             .err()
@@ -636,33 +687,28 @@ mod tests {
             );
         };
         let bytes = std::fs::read(&path).unwrap();
-        let store_at = bytes.len() - 8 - 8 * store.len();
+        let store_at = bytes.len() - 8 - 24 * store.len();
         refused_at(
             bytes[..bytes.len() - 16].to_vec(),
             store_at,
-            "the surfaces' store takes 40 bytes, 6 values need 48",
+            "the surfaces' store takes 136 bytes, 6 entries of R, G, B need 144",
         );
         let mut negative = bytes[..bytes.len() - 8].to_vec();
-        negative[store_at + 8 * 3..store_at + 8 * 4].copy_from_slice(&(-1.0f64).to_le_bytes());
-        refused_at(negative, store_at + 8 * 3, "surface value 3 is negative");
+        negative[store_at + 8 * 4..store_at + 8 * 5].copy_from_slice(&(-1.0f64).to_le_bytes());
+        refused_at(negative, store_at + 8 * 4, "surface value 4 is negative");
 
-        // The same without surfaces as version 2 wrote it: a header without the surfaces'
-        // entries, and no store count before the checksum.
+        // A version-3 file (before colour) is refused, saying what to do.
+        let mut older = bytes[..bytes.len() - 8].to_vec();
+        older[16..20].copy_from_slice(&3u32.to_le_bytes());
+        refused_at(
+            older,
+            16,
+            "version 3, made by an older meshhaze (before colour): run pass 1 again",
+        );
+
         let without = header("", 0);
         illumination.save(&path, &without, None, &[]).unwrap();
         let bytes = std::fs::read(&path).unwrap();
-        let header_len = u32::from_le_bytes(bytes[20..24].try_into().unwrap()) as usize;
-        let mut json: serde_json::Value =
-            serde_json::from_slice(&bytes[24..24 + header_len]).unwrap();
-        let entries = json.as_object_mut().unwrap();
-        assert!(entries.remove("surfaces").is_some() && entries.remove("surface_cells").is_some());
-        let json = serde_json::to_vec(&json).unwrap();
-        let mut version_2 = bytes[..16].to_vec();
-        version_2.extend_from_slice(&2u32.to_le_bytes());
-        version_2.extend_from_slice(&(json.len() as u32).to_le_bytes());
-        version_2.extend_from_slice(&json);
-        version_2.extend_from_slice(&bytes[24 + header_len..bytes.len() - 16]);
-        std::fs::write(&path, reseal(version_2)).unwrap();
         let back = Illumination::load(&path, &without, &phase).unwrap();
         assert_eq!(
             (back.illumination.power, back.surface_power),
@@ -681,7 +727,7 @@ mod tests {
             .to_string();
         assert!(
             refused.contains(&format!("byte {count_at}"))
-                && refused.contains("2 values in the surfaces' store"),
+                && refused.contains("2 entries in the surfaces' store"),
             "{refused}"
         );
     }
@@ -723,7 +769,52 @@ mod tests {
                 }
             })
             .collect();
-        let store = Illumination::new(grid, bins, power.clone(), sigma_s_volume.clone(), &matrix);
+        let store = Illumination::new(
+            grid,
+            bins,
+            1,
+            power.clone(),
+            sigma_s_volume.clone(),
+            &matrix,
+        );
+        // Three channels, channel c holding the same deposits scaled by c + 1 (and a channel
+        // of empty volume where c = 2 and j is odd): each channel converts as a store of its
+        // own, bit for bit.
+        let scaled = |c: usize| -> (Vec<f64>, Vec<f64>) {
+            let volume = |j: usize| {
+                if c == 2 && j % 2 == 1 {
+                    0.0
+                } else {
+                    sigma_s_volume[j] * (c + 1) as f64
+                }
+            };
+            (
+                power.iter().map(|p| p * (c + 1) as f64).collect(),
+                (0..cells).map(volume).collect(),
+            )
+        };
+        let mut interleaved = (vec![0.0; 3 * power.len()], vec![0.0; 3 * cells]);
+        for c in 0..3 {
+            let (p, s) = scaled(c);
+            for (i, v) in p.iter().enumerate() {
+                interleaved.0[3 * i + c] = *v;
+            }
+            for (j, v) in s.iter().enumerate() {
+                interleaved.1[3 * j + c] = *v;
+            }
+        }
+        let rgb = Illumination::new(grid, bins, 3, interleaved.0, interleaved.1, &matrix);
+        for c in 0..3 {
+            let (p, s) = scaled(c);
+            let alone = Illumination::new(grid, bins, 1, p, s, &matrix);
+            for (i, v) in alone.radiance.iter().enumerate() {
+                assert_eq!(
+                    rgb.radiance[3 * i + c].to_bits(),
+                    v.to_bits(),
+                    "channel {c}, entry {i}"
+                );
+            }
+        }
         let mut converted = 0;
         for j in 0..cells {
             let p = &power[j * nb..(j + 1) * nb];

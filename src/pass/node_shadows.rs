@@ -15,6 +15,8 @@
 //! The interpolation error is second order in the cell size times the curvature of tau_l.
 
 use glam::DVec3;
+
+use crate::colour::Rgb;
 use rayon::prelude::*;
 
 use super::direct::{DirectLight, Incidence};
@@ -150,11 +152,11 @@ pub struct RayShadows<'a> {
 }
 
 impl RayShadows<'_> {
-    /// sum_l p(-w_l . w_eye) E_l(x) exp(-tau_l(x)) at x in the cell whose node weights are
-    /// `weights` (W / m^2 / sr per unit sigma_s path).
+    /// sum_l p(-w_l . w_eye) E_l(x) exp(-tau_l(x)) C_l at x in the cell whose node weights
+    /// are `weights` (W / m^2 / sr per unit sigma_s path), C_l the light's colour.
     #[inline]
-    pub fn at(&self, weights: &NodeWeights, x: DVec3) -> f64 {
-        let mut total = 0.0;
+    pub fn at(&self, weights: &NodeWeights, x: DVec3) -> Rgb {
+        let mut total = Rgb::BLACK;
         for (l, (light, depth)) in self.shadows.lights.iter().enumerate() {
             let factor = match self.kept.get(l).copied().unwrap_or(Kept::PerPoint) {
                 Kept::Sun(factor) => factor,
@@ -164,7 +166,7 @@ impl RayShadows<'_> {
                     None => continue,
                 },
             };
-            total += factor * transmittance(weights, depth);
+            total += (factor * transmittance(weights, depth)) * light.colour();
         }
         total
     }
@@ -215,8 +217,8 @@ mod tests {
         weights: &NodeWeights,
         x: DVec3,
         toward_eye: DVec3,
-    ) -> f64 {
-        let mut total = 0.0;
+    ) -> Rgb {
+        let mut total = Rgb::BLACK;
         for (light, depth) in &shadows.lights {
             let Some(incidence) = Incidence::of(light, x) else {
                 continue;
@@ -224,9 +226,10 @@ mod tests {
             if incidence.irradiance <= 0.0 {
                 continue;
             }
-            total += phase.value(-incidence.toward.dot(toward_eye))
+            total += (phase.value(-incidence.toward.dot(toward_eye))
                 * incidence.irradiance
-                * transmittance(weights, depth);
+                * transmittance(weights, depth))
+                * light.colour();
         }
         total
     }
@@ -238,15 +241,23 @@ mod tests {
         let nodes = 6;
         let lights: Vec<(Light, Vec<f32>)> = (0..10)
             .map(|l| {
+                // Coloured lights, and white ones.
+                let color = if l < 5 {
+                    Rgb([1.0, 0.1 * l as f64, 0.5])
+                } else {
+                    Rgb::WHITE
+                };
                 let light = match l % 4 {
                     0 | 3 => Light::Sun {
                         direction: [0.3 - 0.1 * l as f64, -1.0, 0.2 * l as f64],
                         irradiance: if l == 3 { 0.0 } else { 1.5 + l as f64 },
+                        color,
                     },
                     1 => Light::Lamp {
                         position: [0.5, 2.0 + l as f64, -0.5],
                         intensity: 4.0,
                         spot: None,
+                        color,
                     },
                     _ => Light::Lamp {
                         position: [-1.0, 0.5, 3.0],
@@ -256,6 +267,7 @@ mod tests {
                             angle: 50.0,
                             exponent: 3.0,
                         }),
+                        color,
                     },
                 };
                 let depth = (0..nodes)
@@ -292,8 +304,9 @@ mod tests {
                     weights.weights[k] = [0.1, 0.2, 0.3, 0.4][(k + i as usize) % 4];
                 }
                 let expected = in_scattered(&shadows, &phase, &weights, x, toward_eye);
-                assert_eq!(along.at(&weights, x).to_bits(), expected.to_bits());
-                assert!(expected > 0.0);
+                let bits = |c: Rgb| c.0.map(f64::to_bits);
+                assert_eq!(bits(along.at(&weights, x)), bits(expected));
+                assert!(expected.min() > 0.0);
                 compared += 1;
             }
         }

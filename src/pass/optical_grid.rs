@@ -28,10 +28,13 @@ impl CentreFrame {
     /// up to rounding: each term keeps its weight, so a large value with a small weight
     /// adds only its own rounding (the form a + f (b - a) would add that of the large value).
     #[inline]
-    pub fn interpolate(&self, v: &[f64; 8]) -> f64 {
+    pub fn interpolate<T>(&self, v: &[T; 8]) -> T
+    where
+        T: Copy + std::ops::Add<Output = T> + std::ops::Mul<f64, Output = T>,
+    {
         let [fx, fy, fz] = self.f;
-        let blend = |a: f64, b: f64, f: f64| a * (1.0 - f) + b * f;
-        let x: [f64; 4] = std::array::from_fn(|i| blend(v[2 * i], v[2 * i + 1], fx));
+        let blend = |a: T, b: T, f: f64| a * (1.0 - f) + b * f;
+        let x: [T; 4] = std::array::from_fn(|i| blend(v[2 * i], v[2 * i + 1], fx));
         let y = [blend(x[0], x[1], fy), blend(x[2], x[3], fy)];
         blend(y[0], y[1], fz)
     }
@@ -296,18 +299,20 @@ impl OpticalGrid {
     /// S_j / sigma = int over C_j of rho dV for every cell (m^3), by exact line integrals of
     /// rho along z (the value is linear on every walked segment; segments are cut at cell
     /// boundaries) on a k x k grid of lines per cell column, midpoint rule across them. The
-    /// error is O((h/k)^2) in x and y only, and zero for density constant in x and y.
-    pub fn density_integrals(&self, medium: &dyn Medium) -> (Vec<f64>, usize) {
+    /// error is O((h/k)^2) in x and y only, and zero for density constant in x and y. With
+    /// three channels, int over C_j of rho C_c dV for each channel c in turn (cell * 3 + c),
+    /// C taken at each part's middle value.
+    pub fn density_integrals(&self, medium: &dyn Medium, channels: usize) -> (Vec<f64>, usize) {
         let [nx, ny, nz] = self.dims;
         let k = ((40_000.0 / (nx * ny) as f64).sqrt().ceil() as usize).clamp(2, 16);
         let size = self.cell_size();
         let (min, max) = (DVec3::from(self.min), DVec3::from(self.max));
-        let transfer = *medium.transfer();
+        let transfer = medium.transfer();
         let columns: Vec<Vec<f64>> = (0..nx * ny)
             .into_par_iter()
             .map(|column| {
                 let (ix, iy) = (column % nx, column / nx);
-                let mut sums = vec![0.0; nz];
+                let mut sums = vec![0.0; nz * channels];
                 for sub in 0..k * k {
                     let x = min.x + size.x * (ix as f64 + ((sub % k) as f64 + 0.5) / k as f64);
                     let y = min.y + size.y * (iy as f64 + ((sub / k) as f64 + 0.5) / k as f64);
@@ -321,7 +326,17 @@ impl OpticalGrid {
                             let next = (((cell + 1) as f64) * size.z).min(end);
                             let next = if next <= t { end } else { next };
                             let (va, vb) = (s.value_at(t), s.value_at(next));
-                            sums[cell] += (next - t) * transfer.mean_density(va, vb);
+                            let integral = (next - t) * transfer.mean_density(va, vb);
+                            if channels == 1 {
+                                sums[cell] += integral;
+                            } else {
+                                let colour = transfer.colour(0.5 * (va + vb));
+                                for (c, sum) in
+                                    sums[cell * channels..][..channels].iter_mut().enumerate()
+                                {
+                                    *sum += integral * colour.0[c];
+                                }
+                            }
                             t = next;
                         }
                         std::ops::ControlFlow::Continue(())
@@ -332,10 +347,11 @@ impl OpticalGrid {
                 sums
             })
             .collect();
-        let mut integrals = vec![0.0; self.count()];
+        let mut integrals = vec![0.0; self.count() * channels];
         for (column, sums) in columns.iter().enumerate() {
-            for (iz, &s) in sums.iter().enumerate() {
-                integrals[self.index([column % nx, column / nx, iz])] = s;
+            for (iz, s) in sums.chunks_exact(channels).enumerate() {
+                let at = self.index([column % nx, column / nx, iz]) * channels;
+                integrals[at..at + channels].copy_from_slice(s);
             }
         }
         (integrals, k * k * nx * ny)

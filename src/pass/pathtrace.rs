@@ -16,6 +16,12 @@
 //! A path that leaves everything sees the background if it is the camera ray, else the sky
 //! (suns and lamps are delta lights: only next-event estimation reaches them). The camera
 //! segment uses the render-pass absorption like pass 2; later segments the physical one.
+//!
+//! Colour: the throughput beta is per channel. Free flights and the roulette at a surface use
+//! the grey extinction and the largest channel of the reflectance R, so paths are the same in
+//! every channel; a scattering multiplies beta by the medium's colour C(v) at the collision,
+//! a surviving reflection by R / max R, and the roulette of low throughput looks at beta's
+//! largest channel (a white scene keeps its grey bits: x / x = 1 exactly).
 
 use std::cell::RefCell;
 
@@ -28,6 +34,7 @@ use super::limits::MAX_SCATTERINGS;
 use super::render::{RenderSettings, RenderStats, render_pixels};
 use crate::accel::{Ray, Segment};
 use crate::camera::Camera;
+use crate::colour::Rgb;
 use crate::image::Image;
 use crate::optics::depth::interception;
 use crate::optics::directions::{direction_around, sample_cosine};
@@ -50,16 +57,16 @@ pub struct PathTracer<'a> {
     pub direct: DirectLight<'a>,
     pub surfaces: Option<&'a Surfaces>,
     /// Radiance escaping secondary paths see (the sky's).
-    pub sky: f64,
+    pub sky: Rgb,
     /// How far paths leave a surface (m).
     pub offset: f64,
 }
 
 impl PathTracer<'_> {
     /// One path's estimate of the radiance arriving along `ray` (its origin is the eye).
-    pub fn radiance(&self, ray: Ray, background: f64, rng: &mut StdRng) -> f64 {
-        let mut l = 0.0;
-        let mut beta = 1.0;
+    pub fn radiance(&self, ray: Ray, background: Rgb, rng: &mut StdRng) -> Rgb {
+        let mut l = Rgb::BLACK;
+        let mut beta = Rgb::WHITE;
         let (mut origin, mut d) = (ray.origin, ray.direction.normalize());
         let mut hint = None;
         for depth in 0..=MAX_SCATTERINGS {
@@ -83,7 +90,7 @@ impl PathTracer<'_> {
                     let tau_total =
                         self.medium
                             .record_flight(sigma, ray, f64::INFINITY, hint, segments);
-                    l += beta * (-(1.0 + kappa / sigma) * tau_total).exp() * environment;
+                    l += (beta * (-(1.0 + kappa / sigma) * tau_total).exp()) * environment;
                     let scattered = interception(tau_total);
                     if scattered <= 0.0 {
                         return None;
@@ -111,11 +118,12 @@ impl PathTracer<'_> {
                 }
                 None
             };
-            if beta < 0.05 {
-                if rng.random::<f64>() * 0.05 >= beta {
+            let largest = beta.max();
+            if largest < 0.05 {
+                if rng.random::<f64>() * 0.05 >= largest {
                     return l;
                 }
-                beta = 0.05;
+                beta = (beta / largest) * 0.05;
             }
             if let Some(c) = collision {
                 let x = ray.at(c.t);
@@ -124,8 +132,9 @@ impl PathTracer<'_> {
                     x,
                     Some(c.cell),
                     |_| true,
-                    |w, e| l += beta * self.phase.value(w.dot(d)) * e,
+                    |w, e| l += (beta * self.phase.value(w.dot(d))) * e,
                 );
+                beta *= self.medium.transfer().colour(c.value);
                 // Light arrives along w_in with p(w_in . (-d)); the path continues along -w_in.
                 let mu = self.phase.sample_mu(rng.random(), rng.random());
                 d = -direction_around(-d, mu, 2.0 * std::f64::consts::PI * rng.random::<f64>());
@@ -147,11 +156,13 @@ impl PathTracer<'_> {
                     p,
                     None,
                     |w| n.dot(w) > 0.0,
-                    |w, e| l += beta * r / std::f64::consts::PI * n.dot(w) * e,
+                    |w, e| l += ((beta * r) / std::f64::consts::PI * n.dot(w)) * e,
                 );
-                if rng.random::<f64>() >= r {
+                let survival = r.max();
+                if rng.random::<f64>() >= survival {
                     return l;
                 }
+                beta *= r / survival;
                 d = sample_cosine(n, rng);
                 origin = p;
                 hint = None;

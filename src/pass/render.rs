@@ -1,7 +1,9 @@
 //! Pass 2, rendering (DESIGN.md §3): camera rays walk the medium; for each piece of each
 //! segment with optical depth tau, starting at transmittance T,
-//!   L += T * albedo * (1 - exp(-tau)) * (Ls(x, -d) + Ld(x', -d)),   T *= exp(-tau),
-//! which is exact when Ls is constant on the piece (Ls is taken at the piece's midpoint x);
+//!   L_c += T * albedo * (1 - exp(-tau)) * C_c(v) * (Ls_c(x, -d) + Ld_c(x', -d)),   T *= exp(-tau),
+//! per channel c, with C(v) the scattering colour of the value at the piece's midpoint x
+//! (exact for a constant colour and for bands, whose edges end pieces), which is exact when
+//! Ls is constant on the piece (Ls is taken at the piece's midpoint x);
 //! Ld is the direct single scattering from suns and lamps at the piece's median collision
 //! point x' ([`NodeShadows`]); on leaving, L += T * background. The render may use its own absorption (kappa_render).
 //! A ray stops once T < 1e-9 (what it would still add is below 1e-9 of the background or of
@@ -21,6 +23,7 @@ use super::node_shadows::NodeShadows;
 use super::streams::stream_rng;
 use crate::accel::Ray;
 use crate::camera::Camera;
+use crate::colour::Rgb;
 use crate::image::Image;
 use crate::optics::depth::{interception, median_depth};
 use crate::optics::medium::{Coefficients, Medium, NodeWeights};
@@ -34,7 +37,7 @@ use rand::rngs::StdRng;
 pub struct RenderSettings {
     pub spp: u32,
     /// Radiance seen by rays that leave everything (W / (m^2 sr)).
-    pub background: f64,
+    pub background: Rgb,
     pub seed: u64,
 }
 
@@ -59,8 +62,8 @@ pub struct SurfaceShading<'a> {
 impl SurfaceShading<'_> {
     /// Irradiance from the suns and lamps at p with unit normal n (facing the viewer):
     /// sum of cos(theta) E T over the lights (see [`DirectLight`]).
-    pub fn direct_irradiance(&self, medium: &dyn Medium, p: DVec3, n: DVec3) -> f64 {
-        let mut total = 0.0;
+    pub fn direct_irradiance(&self, medium: &dyn Medium, p: DVec3, n: DVec3) -> Rgb {
+        let mut total = Rgb::BLACK;
         self.direct.for_each(
             medium,
             p + n * self.offset,
@@ -72,7 +75,7 @@ impl SurfaceShading<'_> {
     }
 
     /// The radiance leaving the surface hit toward the ray's origin.
-    pub fn radiance(&self, medium: &dyn Medium, hit: &SurfaceHit, ray: &Ray) -> f64 {
+    pub fn radiance(&self, medium: &dyn Medium, hit: &SurfaceHit, ray: &Ray) -> Rgb {
         let geometric = self.surfaces.triangle(hit.triangle).normal();
         let (n, side) = if geometric.dot(ray.direction) < 0.0 {
             (geometric, 0)
@@ -82,8 +85,8 @@ impl SurfaceShading<'_> {
         let p = ray.at(hit.t);
         let stored = self
             .store
-            .map_or(0.0, |s| s.irradiance(self.surfaces, hit, side));
-        self.surfaces.reflectance(hit) / std::f64::consts::PI
+            .map_or(Rgb::BLACK, |s| s.irradiance(self.surfaces, hit, side));
+        (self.surfaces.reflectance(hit) / std::f64::consts::PI)
             * (self.direct_irradiance(medium, p, n) + stored)
     }
 }
@@ -104,12 +107,12 @@ pub fn radiance(
     coefficients: Coefficients,
     gather: Gather,
     shading: Option<&SurfaceShading>,
-    background: f64,
+    background: Rgb,
     ray: Ray,
-) -> f64 {
+) -> Rgb {
     let hit = shading.and_then(|s| s.surfaces.intersect(&ray, 0.0, f64::INFINITY));
     let t_end = hit.map_or(f64::INFINITY, |h| h.t);
-    let transfer = *medium.transfer();
+    let transfer = medium.transfer();
     let sigma_t = coefficients.sigma_t();
     let albedo = coefficients.albedo();
     let speed = ray.speed();
@@ -118,7 +121,7 @@ pub fn radiance(
     let direct = gather
         .direct
         .map(|(shadows, phase)| shadows.along(phase, toward_eye));
-    let mut l = 0.0;
+    let mut l = Rgb::BLACK;
     let mut t = 1.0;
     if sigma_t > 0.0 {
         medium.walk(ray, 0.0, t_end, None, &mut |s| {
@@ -129,18 +132,20 @@ pub fn radiance(
                     return ControlFlow::Continue(());
                 }
                 let optics = PieceOptics::of(tau);
-                let ls = stored.as_mut().map_or(0.0, |stored| {
-                    let mid = s.t_in + 0.5 * (piece.s0 + piece.s1) * (s.t_out - s.t_in);
+                let s_mid = 0.5 * (piece.s0 + piece.s1);
+                let ls = stored.as_mut().map_or(Rgb::BLACK, |stored| {
+                    let mid = s.t_in + s_mid * (s.t_out - s.t_in);
                     stored.at(ray.at(mid))
                 });
-                let ld = direct.as_ref().map_or(0.0, |direct| {
+                let ld = direct.as_ref().map_or(Rgb::BLACK, |direct| {
                     let median = optics.median();
                     let fraction = piece.invert(&transfer, median / (sigma_t * length));
                     let t_median = s.t_in + fraction * (s.t_out - s.t_in);
                     let x = ray.at(t_median);
                     direct.at(&NodeWeights::on_segment(medium, s, t_median, x), x)
                 });
-                l += t * albedo * optics.interacting * (ls + ld);
+                let colour = transfer.colour(s.v_in + s_mid * (s.v_out - s.v_in));
+                l += ((t * albedo * optics.interacting) * colour) * (ls + ld);
                 t *= optics.attenuation;
                 if t < T_CUTOFF {
                     t = 0.0;
@@ -220,7 +225,7 @@ pub fn render_pixels(
     settings: &RenderSettings,
     salt: u64,
     progress: &(dyn Fn(u64) + Sync),
-    estimate: impl Fn(Ray, &mut StdRng) -> f64 + Sync,
+    estimate: impl Fn(Ray, &mut StdRng) -> Rgb + Sync,
 ) -> (Image, RenderStats) {
     let start = Instant::now();
     let (w, h) = (camera.width, camera.height);
@@ -230,9 +235,9 @@ pub fn render_pixels(
         .into_par_iter()
         .map(|y| {
             let row = (0..w)
-                .map(|x| {
+                .flat_map(|x| {
                     let mut rng = stream_rng(settings.seed ^ salt, (y * w + x) as u64);
-                    let mut sum = 0.0;
+                    let mut sum = Rgb::BLACK;
                     for s in 0..spp {
                         let (jx, jy) = if spp == 1 {
                             (0.5, 0.5)
@@ -245,7 +250,7 @@ pub fn render_pixels(
                         };
                         sum += estimate(camera.ray(x as f64 + jx, y as f64 + jy), &mut rng);
                     }
-                    (sum / f64::from(spp)) as f32
+                    (sum / f64::from(spp)).0.map(|c| c as f32)
                 })
                 .collect();
             progress(w as u64);

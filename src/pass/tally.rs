@@ -15,9 +15,14 @@
 //! In thin haze a flight crosses many cells and collides in few, so the track length scores
 //! every cell it crosses where the collision estimator scores one or none: far less variance
 //! for the same walk.
+//!
+//! In colour, w and the scores are per channel, and sigma_s carries the medium's colour:
+//! a part of a flight scores w sigma C(v) int rho ds, C taken at the part's middle value
+//! (exact for a constant colour and for bands, whose edges end segments' pieces).
 
 use super::optical_grid::{CellWalk, OpticalGrid};
 use crate::accel::{Ray, Segment};
+use crate::colour::Rgb;
 use crate::error::{Error, Result};
 use crate::field::Transfer;
 use crate::optics::depth::interception;
@@ -60,11 +65,11 @@ impl std::str::FromStr for Estimator {
 /// spot.
 #[derive(Debug, Default)]
 pub struct Tally {
-    entries: Vec<(u32, f64)>,
+    entries: Vec<(u32, Rgb)>,
 }
 
 impl Tally {
-    pub fn add(&mut self, entry: usize, w: f64) {
+    pub fn add(&mut self, entry: usize, w: Rgb) {
         let entry = entry as u32;
         match self.entries.last_mut() {
             Some((last, sum)) if *last == entry => *sum += w,
@@ -74,9 +79,9 @@ impl Tally {
 
     /// The deposits summed per entry, by entry (the order within an entry kept, so the sums
     /// do not depend on anything but the chunk's photons).
-    pub fn into_sums(mut self) -> Vec<(u32, f64)> {
+    pub fn into_sums(mut self) -> Vec<(u32, Rgb)> {
         self.entries.sort_by_key(|&(entry, _)| entry);
-        let mut sums: Vec<(u32, f64)> = Vec::new();
+        let mut sums: Vec<(u32, Rgb)> = Vec::new();
         for (entry, w) in self.entries {
             match sums.last_mut() {
                 Some((last, sum)) if *last == entry => *sum += w,
@@ -120,10 +125,10 @@ impl<'a> FlightTrack<'a> {
         }
     }
 
-    /// Calls `part(entry, int rho ds)` for each part of segment `s` in one optical voxel (m:
-    /// the exact integral of rho over the part, the value being linear along it). Segments
-    /// come in the order of the walk.
-    fn parts(&mut self, s: &Segment, mut part: impl FnMut(usize, f64)) {
+    /// Calls `part(entry, int rho ds, C)` for each part of segment `s` in one optical voxel
+    /// (m: the exact integral of rho over the part, the value being linear along it; C the
+    /// scattering colour at the part's middle value). Segments come in the order of the walk.
+    fn parts(&mut self, s: &Segment, mut part: impl FnMut(usize, f64, Rgb)) {
         let (grid, transfer, speed) = (self.grid, self.transfer, self.speed);
         let (bin, bins) = (self.bin, self.bins);
         let ray = self.ray;
@@ -131,28 +136,35 @@ impl<'a> FlightTrack<'a> {
             .cells
             .get_or_insert_with(|| CellWalk::new(grid, &ray, s.t_in));
         cells.parts(grid, s.t_in, s.t_out, |cell, t0, t1| {
-            let rho = transfer.mean_density(s.value_at(t0), s.value_at(t1));
+            let (v0, v1) = (s.value_at(t0), s.value_at(t1));
+            let rho = transfer.mean_density(v0, v1);
             let rho_length = (t1 - t0) * speed * rho;
             if rho_length > 0.0 {
-                part(cell * bins + bin, rho_length);
+                part(
+                    cell * bins + bin,
+                    rho_length,
+                    transfer.colour(0.5 * (v0 + v1)),
+                );
             }
         });
     }
 
-    /// The track-length score of segment `s` (cut where the flight ended): w sigma_s int rho ds
+    /// The track-length score of segment `s` (cut where the flight ended): w sigma C int rho ds
     /// for each part, `scale` = w sigma (sigma the scattering coefficient at rho = 1).
-    pub fn score(&mut self, s: &Segment, scale: f64, tally: &mut Tally) {
-        self.parts(s, |entry, rho_length| tally.add(entry, scale * rho_length));
+    pub fn score(&mut self, s: &Segment, scale: Rgb, tally: &mut Tally) {
+        self.parts(s, |entry, rho_length, colour| {
+            tally.add(entry, (scale * rho_length) * colour)
+        });
     }
 
     /// The expected score of a whole flight walked to its end: for each part [a, b],
-    /// w albedo T(a) (1 - exp(-tau_ab)), with tau = sigma_t int rho ds; `scale` = w albedo.
-    pub fn expect(&mut self, segments: &[Segment], scale: f64, sigma_t: f64, tally: &mut Tally) {
+    /// w albedo C T(a) (1 - exp(-tau_ab)), with tau = sigma_t int rho ds; `scale` = w albedo.
+    pub fn expect(&mut self, segments: &[Segment], scale: Rgb, sigma_t: f64, tally: &mut Tally) {
         let mut transmittance = 1.0;
         for s in segments {
-            self.parts(s, |entry, rho_length| {
+            self.parts(s, |entry, rho_length, colour| {
                 let interacting = interception(sigma_t * rho_length);
-                tally.add(entry, scale * transmittance * interacting);
+                tally.add(entry, ((scale * transmittance) * interacting) * colour);
                 transmittance *= 1.0 - interacting;
             });
         }
@@ -297,7 +309,7 @@ mod tests {
         };
         let mut track = FlightTrack::new(&grid, &transfer, ray, 2, 4);
         let mut deposits = Tally::default();
-        track.score(&segment, 2.0, &mut deposits);
+        track.score(&segment, Rgb::grey(2.0), &mut deposits);
         let sums = deposits.into_sums();
         let column = grid.cell_of(ray.at(0.5)).unwrap();
         let layer = grid.dims[0] * grid.dims[1];
@@ -313,13 +325,16 @@ mod tests {
         assert_eq!(sums.len(), 3);
         for (got, want) in sums.iter().zip(&expected) {
             assert_eq!(got.0, want.0);
-            assert!((got.1 - want.1).abs() < 1e-14, "{got:?} against {want:?}");
+            assert!(
+                got.1.is_grey() && (got.1.0[0] - want.1).abs() < 1e-14,
+                "{got:?} against {want:?}"
+            );
         }
         let mut deposits = Tally::default();
         let sigma_t = 1.5;
         let mut track = FlightTrack::new(&grid, &transfer, ray, 2, 4);
-        track.expect(&[segment], 0.8, sigma_t, &mut deposits);
-        let total: f64 = deposits.into_sums().iter().map(|d| d.1).sum();
+        track.expect(&[segment], Rgb::grey(0.8), sigma_t, &mut deposits);
+        let total: f64 = deposits.into_sums().iter().map(|d| d.1.0[0]).sum();
         let tau = sigma_t * 1.5; // int of z / 3 over [0, 3]
         assert!((total - 0.8 * -(-tau).exp_m1()).abs() < 1e-14, "{total}");
     }
@@ -328,9 +343,12 @@ mod tests {
     fn deposits_are_summed_per_entry_in_a_fixed_order() {
         let mut deposits = Tally::default();
         for (entry, w) in [(5, 1.0), (5, 2.0), (3, 0.5), (5, 4.0), (3, 0.25)] {
-            deposits.add(entry, w);
+            deposits.add(entry, Rgb([w, 2.0 * w, 0.0]));
         }
-        assert_eq!(deposits.into_sums(), vec![(3, 0.75), (5, 7.0)]);
+        assert_eq!(
+            deposits.into_sums(),
+            vec![(3, Rgb([0.75, 1.5, 0.0])), (5, Rgb([7.0, 14.0, 0.0]))]
+        );
     }
 
     /// Sums whose value depends on the order of their terms come out as the deposits were
@@ -349,7 +367,7 @@ mod tests {
             (2, -1e16),
             (9, 1.0),
         ] {
-            deposits.add(entry, w);
+            deposits.add(entry, Rgb::grey(w));
         }
         let in_order_9 = ((1e16f64 + 1.0) + -1e16) + 1.0;
         let in_order_2 = (1.0f64 + 1e16) + -1e16;
@@ -360,7 +378,11 @@ mod tests {
         );
         assert_eq!(
             deposits.into_sums(),
-            vec![(2, in_order_2), (7, 3.0), (9, in_order_9)]
+            vec![
+                (2, Rgb::grey(in_order_2)),
+                (7, Rgb::grey(3.0)),
+                (9, Rgb::grey(in_order_9))
+            ]
         );
     }
 }

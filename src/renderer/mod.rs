@@ -34,6 +34,7 @@ pub use field::{Field, IndexedMesh};
 
 use crate::accel::MeshIndex;
 use crate::camera::Camera;
+use crate::colour::Rgb;
 use crate::error::{Error, Result};
 use crate::field::NodalField;
 use crate::image::Image;
@@ -81,7 +82,7 @@ pub struct View {
     /// The seed of the pixels' random streams.
     pub seed: u64,
     /// Radiance of rays that leave everything (W / (m^2 sr)).
-    pub background: f64,
+    pub background: Rgb,
     /// Absorption at density 1 along camera rays (1/m); pass 1's is the scene's.
     pub kappa_render: f64,
     /// PNG exposure in EV; None: automatic.
@@ -116,12 +117,7 @@ impl View {
                 self.kappa_render
             )));
         }
-        if !self.background.is_finite() {
-            return Err(Error::Usage(format!(
-                "background = {}: a finite radiance",
-                self.background
-            )));
-        }
+        self.background.check_range("background", f64::INFINITY)?;
         Ok(())
     }
 
@@ -224,6 +220,8 @@ pub struct Renderer {
     prepared: RunReport,
     prepare_seconds: f64,
     illuminated: Option<Illuminated>,
+    /// Channels of pass 1's store: 3 where the scene or the surfaces have colour, else 1.
+    channels: usize,
 }
 
 impl Renderer {
@@ -267,13 +265,21 @@ impl Renderer {
             }
             Field::Grid(file) => {
                 let t = Instant::now();
-                let medium = GridMedium::new(&file.grid, scene.grid_interpolation, scene.transfer)?;
+                let medium =
+                    GridMedium::new(&file.grid, scene.grid_interpolation, scene.transfer.clone())?;
                 let seconds = t.elapsed().as_secs_f64();
                 (MediumData::Grid(Box::new(medium)), scene.sphere, seconds)
             }
         };
         report.timings.index = index_seconds;
+        let chromatic_surfaces = surfaces.as_ref().is_some_and(|s| s.meshes.is_chromatic());
+        let channels = if chromatic_surfaces {
+            3
+        } else {
+            scene.channels()
+        };
         Ok(Renderer {
+            channels,
             field,
             surfaces,
             scene,
@@ -324,7 +330,7 @@ impl Renderer {
                 &o.mesh,
                 &o.field,
                 &o.index,
-                self.scene.transfer,
+                self.scene.transfer.clone(),
             )),
             MediumData::Mesh {
                 mesh,
@@ -333,7 +339,7 @@ impl Renderer {
                 &mesh.loaded.mesh,
                 &mesh.loaded.field,
                 &mesh.index,
-                self.scene.transfer,
+                self.scene.transfer.clone(),
             )),
             MediumData::Grid(medium) => f(&**medium),
         }
@@ -370,6 +376,8 @@ impl Renderer {
             bins: scene.bins,
             rays: scene.rays,
             estimator: scene.estimator.name().into(),
+            channels: self.channels,
+            colour: scene.spec.colour_note(),
             seed: scene.seed,
             surfaces: surfaces
                 .map_or_else(String::new, |s| format!("{:016x}", s.meshes.fingerprint())),
@@ -403,6 +411,7 @@ impl Renderer {
                 run_pass1(
                     medium,
                     scene,
+                    self.channels,
                     self.sphere,
                     self.surfaces.as_deref().zip(surface_store.as_mut()),
                     progress,
@@ -673,7 +682,7 @@ impl Renderer {
         spec.view_angle = Some(view.camera.view_angle);
         spec.size = Some([view.camera.width, view.camera.height]);
         spec.spp = Some(view.spp);
-        spec.background = Some(view.background);
+        spec.background = Some(crate::colour::GreyOrColour::of(view.background));
         spec.kappa_render = Some(view.kappa_render);
         spec.exposure = view.exposure;
     }
@@ -718,13 +727,14 @@ fn store_cell_size(scene: &Scene) -> f64 {
 fn run_pass1(
     medium: &dyn Medium,
     scene: &Scene,
+    channels: usize,
     sphere: SceneSphere,
     surfaces: Option<(&Surfaces, &mut SurfaceStore)>,
     progress: &dyn Progress,
     report: &mut RunReport,
 ) -> Illumination {
     let t = Instant::now();
-    let (integrals, lines) = scene.grid.density_integrals(medium);
+    let (integrals, lines) = scene.grid.density_integrals(medium, channels);
     let sigma_s_volume: Vec<f64> = integrals
         .iter()
         .map(|i| scene.coefficients.sigma * i)
@@ -735,6 +745,7 @@ fn run_pass1(
     progress.start("pass 1: photons", scene.rays);
     let pass = crate::pass::energize::Energize {
         sphere,
+        channels,
         surfaces: surfaces.as_ref().map(|(s, store)| (*s, &**store)),
         ..scene.pass1(medium)
     };
@@ -752,6 +763,7 @@ fn run_pass1(
     let illumination = Illumination::new(
         scene.grid,
         scene.bins,
+        channels,
         deposits.power,
         sigma_s_volume,
         &matrix,

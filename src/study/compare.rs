@@ -16,11 +16,12 @@ use plotters::prelude::*;
 
 use std::sync::Arc;
 
+use crate::colour::linear_to_srgb;
 use crate::error::{Error, Result};
 use crate::field::resample::resample;
 use crate::image::Image;
 use crate::image::metrics::image_error;
-use crate::io::image::{auto_exposure, srgb, write_png};
+use crate::io::image::{auto_exposure, write_png};
 use crate::io::{GridFile, LoadTimes, write_atomically};
 use crate::renderer::{Field, IndexedMesh, Progress, Rendered, Renderer};
 use crate::scene::Scene;
@@ -284,8 +285,10 @@ fn paint_render(rgb: &mut [u8], stride: usize, (x0, y0): (usize, usize), image: 
     let gain = 2f64.powf(ev);
     for y in 0..image.height {
         for x in 0..image.width {
-            let v = (255.0 * srgb(f64::from(image.pixels[y * image.width + x]) * gain)).round();
-            put(rgb, stride, x0 + x, y0 + y, [v as u8; 3]);
+            let c = image
+                .pixel(x, y)
+                .map(|v| (255.0 * linear_to_srgb(f64::from(v) * gain)).round() as u8);
+            put(rgb, stride, x0 + x, y0 + y, c);
         }
     }
 }
@@ -300,8 +303,11 @@ fn paint_difference(
 ) {
     for y in 0..mesh.height {
         for x in 0..mesh.width {
-            let i = y * mesh.width + x;
-            let d = f64::from(grid.pixels[i]) - f64::from(mesh.pixels[i]);
+            let (g, m) = (grid.pixel(x, y), mesh.pixel(x, y));
+            // The difference of the pixels' means over the channels (their luminance would
+            // hide a channel that differs).
+            let mean = |c: [f32; 3]| c.iter().map(|&v| f64::from(v)).sum::<f64>() / 3.0;
+            let d = mean(g) - mean(m);
             let t = if scale > 0.0 { d / scale } else { 0.0 };
             put(rgb, stride, x0 + x, y0 + y, diverging(t));
         }

@@ -138,18 +138,19 @@ impl Reference {
     }
 }
 
-/// Reads the first channel of an EXR image as a reference.
+/// Reads an EXR image's R, G, B as a reference (pixels as [`crate::image::Image`] holds them).
 pub fn read_reference(path: &Path, width: usize, height: usize) -> Result<Vec<f32>> {
     let image = exr::prelude::read_first_rgba_layer_from_file(
         path,
         |resolution, _| {
             (
                 resolution.width(),
-                vec![0f32; resolution.width() * resolution.height()],
+                vec![0f32; 3 * resolution.width() * resolution.height()],
             )
         },
-        |(w, pixels), position, (r, _g, _b, _a): (f32, f32, f32, f32)| {
-            pixels[position.y() * *w + position.x()] = r
+        |(w, pixels), position, (r, g, b, _a): (f32, f32, f32, f32)| {
+            let at = 3 * (position.y() * *w + position.x());
+            pixels[at..at + 3].copy_from_slice(&[r, g, b]);
         },
     )
     .map_err(|e| match e {

@@ -19,24 +19,20 @@ use obvhs::ray::{Ray as BvhRay, RayHit};
 
 use crate::accel::Ray;
 use crate::accel::frame::Frame;
+use crate::colour::Rgb;
 use crate::geometry::Bounds;
 
-/// Rec. 709 luminance of a linear RGB colour.
-pub fn luminance(rgb: [f64; 3]) -> f64 {
-    0.2126 * rgb[0] + 0.7152 * rgb[1] + 0.0722 * rgb[2]
-}
-
-/// A texture as linear luminance, row 0 at the top (v = 0 in glTF).
+/// A texture in linear RGB, row 0 at the top (v = 0 in glTF).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Texture {
     pub width: usize,
     pub height: usize,
-    pub texels: Vec<f32>,
+    pub texels: Vec<[f32; 3]>,
 }
 
 impl Texture {
     /// Bilinear lookup with wrapping (glTF's default sampler: repeat).
-    pub fn sample(&self, uv: DVec2) -> f64 {
+    pub fn sample(&self, uv: DVec2) -> Rgb {
         let x = uv.x * self.width as f64 - 0.5;
         let y = uv.y * self.height as f64 - 0.5;
         let (x0, y0) = (x.floor(), y.floor());
@@ -44,17 +40,17 @@ impl Texture {
         let at = |i: f64, j: f64| {
             let i = i.rem_euclid(self.width as f64) as usize % self.width;
             let j = j.rem_euclid(self.height as f64) as usize % self.height;
-            f64::from(self.texels[j * self.width + i])
+            Rgb(self.texels[j * self.width + i].map(f64::from))
         };
         (1.0 - fy) * ((1.0 - fx) * at(x0, y0) + fx * at(x0 + 1.0, y0))
             + fy * ((1.0 - fx) * at(x0, y0 + 1.0) + fx * at(x0 + 1.0, y0 + 1.0))
     }
 }
 
-/// Diffuse reflectance: a factor, times a texture where there is one.
+/// Diffuse reflectance per channel: a factor, times a texture where there is one.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Material {
-    pub reflectance: f64,
+    pub reflectance: Rgb,
     pub texture: Option<usize>,
 }
 
@@ -139,21 +135,33 @@ impl SurfaceMeshes {
         }
         hash.u64(self.materials.len() as u64);
         for m in &self.materials {
-            hash.f64(m.reflectance)
+            let [r, g, b] = m.reflectance.0;
+            hash.f64(r)
+                .f64(g)
+                .f64(b)
                 .u64(m.texture.map_or(u64::MAX, |i| i as u64));
         }
         hash.u64(self.textures.len() as u64);
         for t in &self.textures {
             hash.u64(t.width as u64).u64(t.height as u64);
-            for &texel in &t.texels {
+            for texel in t.texels.iter().flatten() {
                 hash.bytes(&texel.to_le_bytes());
             }
         }
         hash.finish()
     }
 
+    /// Whether some material or texture reflects the channels differently.
+    pub fn is_chromatic(&self) -> bool {
+        self.materials.iter().any(|m| !m.reflectance.is_grey())
+            || self
+                .textures
+                .iter()
+                .any(|t| t.texels.iter().any(|c| c[0] != c[1] || c[1] != c[2]))
+    }
+
     /// Every material's reflectance replaced (`--reflectance`), textures dropped.
-    pub fn override_reflectance(&mut self, reflectance: f64) {
+    pub fn override_reflectance(&mut self, reflectance: Rgb) {
         for m in &mut self.materials {
             *m = Material {
                 reflectance,
@@ -304,8 +312,9 @@ impl Surfaces {
         best
     }
 
-    /// The reflectance at a hit (the material's factor times its texture there).
-    pub fn reflectance(&self, hit: &SurfaceHit) -> f64 {
+    /// The reflectance at a hit per channel (the material's factor times its texture there),
+    /// each channel clamped to [0, 1].
+    pub fn reflectance(&self, hit: &SurfaceHit) -> Rgb {
         let tri = self.triangle(hit.triangle);
         let material = self.meshes.materials[tri.material as usize];
         let texture = match (material.texture, tri.uv) {
@@ -313,9 +322,9 @@ impl Surfaces {
                 let b0 = 1.0 - hit.b1 - hit.b2;
                 self.meshes.textures[t].sample(uv[0] * b0 + uv[1] * hit.b1 + uv[2] * hit.b2)
             }
-            _ => 1.0,
+            _ => Rgb::WHITE,
         };
-        (material.reflectance * texture).clamp(0.0, 1.0)
+        (material.reflectance * texture).map(|r| r.clamp(0.0, 1.0))
     }
 
     pub fn memory_bytes(&self) -> usize {
@@ -326,7 +335,7 @@ impl Surfaces {
                 .meshes
                 .textures
                 .iter()
-                .map(|t| t.texels.capacity() * 4)
+                .map(|t| t.texels.capacity() * 12)
                 .sum::<usize>()
     }
 }
@@ -367,16 +376,15 @@ mod tests {
         let t = Texture {
             width: 2,
             height: 1,
-            texels: vec![0.0, 1.0],
+            texels: vec![[0.0, 1.0, 0.5], [1.0, 0.0, 0.5]],
         };
-        assert!((t.sample(DVec2::new(0.25, 0.5)) - 0.0).abs() < 1e-12); // texel 0's centre
-        assert!((t.sample(DVec2::new(0.75, 0.5)) - 1.0).abs() < 1e-12); // texel 1's centre
-        assert!((t.sample(DVec2::new(0.5, 0.5)) - 0.5).abs() < 1e-12);
-        assert!(
-            (t.sample(DVec2::new(1.0, 0.5)) - 0.5).abs() < 1e-12,
-            "wraps to texel 0"
-        );
-        assert!((t.sample(DVec2::new(1.25, 7.5)) - 0.0).abs() < 1e-12);
+        let at = |u: f64, v: f64| t.sample(DVec2::new(u, v));
+        let near = |a: Rgb, b: [f64; 3]| (a - Rgb(b)).map(f64::abs).max() < 1e-12;
+        assert!(near(at(0.25, 0.5), [0.0, 1.0, 0.5])); // texel 0's centre
+        assert!(near(at(0.75, 0.5), [1.0, 0.0, 0.5])); // texel 1's centre
+        assert!(near(at(0.5, 0.5), [0.5, 0.5, 0.5]));
+        assert!(near(at(1.0, 0.5), [0.5, 0.5, 0.5]), "wraps to texel 0");
+        assert!(near(at(1.25, 7.5), [0.0, 1.0, 0.5]));
     }
 
     #[test]

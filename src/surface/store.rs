@@ -15,14 +15,15 @@
 //! (the cells around such a corner lie symmetric about it); Lambertian radiance R E / pi.
 
 use super::{SurfaceHit, Surfaces};
+use crate::colour::Rgb;
 
 #[derive(Debug, Clone)]
 pub struct SurfaceStore {
     /// Per triangle: subdivision k and the index of its first cell.
     k: Vec<u32>,
     first: Vec<u32>,
-    /// Power per cell and side: [2 * cell + side] (W).
-    power: Vec<f64>,
+    /// Power per cell and side: [2 * cell + side] (W per channel).
+    power: Vec<Rgb>,
     pub cell_size: f64,
 }
 
@@ -40,7 +41,7 @@ impl SurfaceStore {
         SurfaceStore {
             k,
             first,
-            power: vec![0.0; 2 * cells as usize],
+            power: vec![Rgb::BLACK; 2 * cells as usize],
             cell_size,
         }
     }
@@ -64,13 +65,13 @@ impl SurfaceStore {
 
     /// The power per cell and side (W), [2 * cell + side]: what pass 1 deposited, and what a
     /// saved illumination keeps.
-    pub fn power(&self) -> &[f64] {
+    pub fn power(&self) -> &[Rgb] {
         &self.power
     }
 
     /// The store of the same surfaces and cell size with the power a saved illumination
     /// kept ([`SurfaceStore::power`]); the store unchanged if the power does not fit it.
-    pub fn with_power(self, power: Vec<f64>) -> Result<SurfaceStore, SurfaceStore> {
+    pub fn with_power(self, power: Vec<Rgb>) -> Result<SurfaceStore, SurfaceStore> {
         if power.len() == self.power.len() {
             Ok(SurfaceStore { power, ..self })
         } else {
@@ -103,7 +104,7 @@ impl SurfaceStore {
     }
 
     /// Adds pass-1 deposits (index from [`SurfaceStore::index`], power in W).
-    pub fn deposit(&mut self, deposits: impl IntoIterator<Item = (u32, f64)>) {
+    pub fn deposit(&mut self, deposits: impl IntoIterator<Item = (u32, Rgb)>) {
         for (index, w) in deposits {
             self.power[index as usize] += w;
         }
@@ -111,7 +112,7 @@ impl SurfaceStore {
 
     /// Stored irradiance (W/m^2) at a hit on a side, interpolated between the corners of its
     /// cell (see the module doc).
-    pub fn irradiance(&self, surfaces: &Surfaces, hit: &SurfaceHit, side: usize) -> f64 {
+    pub fn irradiance(&self, surfaces: &Surfaces, hit: &SurfaceHit, side: usize) -> Rgb {
         let (_, i, j, k) = self.locate(hit);
         let t = hit.triangle as usize;
         let square_area = 2.0 * surfaces.triangle(hit.triangle).area() / f64::from(k).powi(2);
@@ -136,10 +137,10 @@ impl SurfaceStore {
     /// grid (a + b <= k): the cells (i, j) of rows a - 1 and a and columns b - 1 and b that
     /// exist (i + j <= k - 1). Each contains the corner: a half cell (i + j = k - 1) misses
     /// only its corner (i + 1, j + 1), where a + b would be k + 1.
-    fn corner_irradiance(&self, t: usize, (a, b): (u32, u32), side: usize, square: f64) -> f64 {
+    fn corner_irradiance(&self, t: usize, (a, b): (u32, u32), side: usize, square: f64) -> Rgb {
         let k = self.k[t];
         debug_assert!(a + b <= k, "corner ({a}, {b}) off a grid of {k}");
-        let (mut power, mut area) = (0.0, 0.0);
+        let (mut power, mut area) = (Rgb::BLACK, 0.0);
         for i in a.saturating_sub(1)..=a.min(k - 1) {
             for j in b.saturating_sub(1)..=b.min(k - 1) {
                 if i + j > k - 1 {
@@ -149,11 +150,11 @@ impl SurfaceStore {
                 area += if i + j == k - 1 { 0.5 * square } else { square };
             }
         }
-        if area > 0.0 { power / area } else { 0.0 }
+        if area > 0.0 { power / area } else { Rgb::BLACK }
     }
 
     pub fn memory_bytes(&self) -> usize {
-        self.power.capacity() * 8 + self.k.capacity() * 4 + self.first.capacity() * 4
+        self.power.capacity() * 24 + self.k.capacity() * 4 + self.first.capacity() * 4
     }
 }
 
@@ -185,7 +186,7 @@ mod tests {
                 triangle([corner(-3.0, -2.0), corner(3.0, 2.0), corner(-3.0, 2.0)]),
             ],
             materials: vec![Material {
-                reflectance: 0.8,
+                reflectance: Rgb::grey(0.8),
                 texture: None,
             }],
             ..Default::default()
@@ -195,7 +196,8 @@ mod tests {
     }
 
     /// Deposits the power of irradiance `e` on every cell of both sides: e at the cell's
-    /// centroid times its area (exact for a linear e).
+    /// centroid times its area (exact for a linear e), in channel R, twice that in G and 0 in
+    /// B (the channels are interpolated alike).
     fn deposit_field(surfaces: &Surfaces, store: &mut SurfaceStore, e: impl Fn(DVec3) -> f64) {
         for t in 0..store.k.len() {
             let tri = surfaces.triangle(t as u32);
@@ -214,7 +216,8 @@ mod tests {
                     let area = if half { 0.5 * square } else { square };
                     let cell = store.cell(t, i, j);
                     for side in 0..2 {
-                        store.power[2 * cell + side] = e(centroid) * area;
+                        let p = e(centroid) * area;
+                        store.power[2 * cell + side] = Rgb([p, 2.0 * p, 0.0]);
                     }
                 }
             }
@@ -251,8 +254,9 @@ mod tests {
         for n in 0..20_000 {
             let hit = random_hit(&mut rng, n % 2);
             for side in 0..2 {
-                let e = store.irradiance(&surfaces, &hit, side);
+                let [e, e2, e3] = store.irradiance(&surfaces, &hit, side).0;
                 assert!((e - 2.5).abs() < 1e-12, "{hit:?}: {e}");
+                assert!((e2 - 5.0).abs() < 1e-12 && e3 == 0.0, "{hit:?}: {e2} {e3}");
             }
         }
         let linear = |p: DVec3| 3.0 + 0.5 * p.x - 0.25 * p.y;
@@ -265,7 +269,7 @@ mod tests {
                 continue;
             }
             interior += 1;
-            let e = store.irradiance(&surfaces, &hit, 1);
+            let e = store.irradiance(&surfaces, &hit, 1).0[0];
             let want = linear(point(surfaces.triangle(hit.triangle), hit.b1, hit.b2));
             assert!((e - want).abs() < 1e-12 * want, "{hit:?}: {e} vs {want}");
         }
@@ -280,7 +284,7 @@ mod tests {
         let (surfaces, mut store) = floor();
         let mut rng = StdRng::seed_from_u64(4);
         for p in store.power.iter_mut() {
-            *p = rng.random::<f64>();
+            *p = Rgb::grey(rng.random::<f64>());
         }
         let gap = 1e-12;
         let (mut jumps_before, mut checked, mut largest) = (0, 0, 0f64);
@@ -309,8 +313,8 @@ mod tests {
             }
             checked += 1;
             let (e0, e1) = (
-                store.irradiance(&surfaces, &below, side),
-                store.irradiance(&surfaces, &above, side),
+                store.irradiance(&surfaces, &below, side).0[0],
+                store.irradiance(&surfaces, &above, side).0[0],
             );
             largest = largest.max((e0 - e1).abs() / e0.max(e1));
             let cell_value = |hit: &SurfaceHit| store.power[2 * store.locate(hit).0 + side];

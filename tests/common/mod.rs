@@ -416,6 +416,7 @@ pub fn thin_box_spec() -> meshhaze::scene::SceneSpec {
         lights: Some(vec![meshhaze::light::Light::Sun {
             direction: [0.0, 0.0, -1.0],
             irradiance: 1.0,
+            color: meshhaze::colour::Rgb::WHITE,
         }]),
         camera_position: Some([0.5, -200.0, 0.5]),
         focal_point: Some([0.5, 0.5, 0.5]),
@@ -459,13 +460,16 @@ pub fn illumination_from(
     scene: &meshhaze::scene::Scene,
     power: Vec<f64>,
 ) -> meshhaze::pass::illumination::Illumination {
-    let (integrals, _) = scene.grid.density_integrals(medium);
+    let channels = scene.channels();
+    let (integrals, _) = scene.grid.density_integrals(medium, channels);
     let sigma_s = integrals
         .iter()
         .map(|i| scene.coefficients.sigma * i)
         .collect();
     let matrix = scene.bins.phase_matrix(&scene.phase, 3);
-    meshhaze::pass::illumination::Illumination::new(scene.grid, scene.bins, power, sigma_s, &matrix)
+    meshhaze::pass::illumination::Illumination::new(
+        scene.grid, scene.bins, channels, power, sigma_s, &matrix,
+    )
 }
 
 /// What the node shadows of `scene`'s suns and lamps need: its lights, no surfaces, its
@@ -660,4 +664,17 @@ pub fn path_trace(
         report: traced.report,
         renderer,
     }
+}
+
+/// The one value per pixel of a grey image (its R channel), after checking that every pixel's
+/// three channels are the same: a scene without colour renders grey.
+pub fn grey(image: &meshhaze::image::Image) -> Vec<f32> {
+    image
+        .rgb()
+        .enumerate()
+        .map(|(i, [r, g, b])| {
+            assert!(r == g && g == b, "pixel {i} is not grey: {r} {g} {b}");
+            r
+        })
+        .collect()
 }
