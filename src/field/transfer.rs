@@ -189,9 +189,18 @@ impl Transfer {
         }
     }
 
-    /// The scattering colour C(v) (see the module doc).
-    #[inline]
+    /// The scattering colour C(v) (see the module doc): white at once for a grey transfer.
+    #[inline(always)]
     pub fn colour(&self, v: f64) -> Rgb {
+        if self.band_count == 0 && matches!(self.tint, Tint::White) {
+            return Rgb::WHITE;
+        }
+        self.coloured(v)
+    }
+
+    /// [`Transfer::colour`] where there are bands or a colour map (out of line).
+    #[inline(never)]
+    fn coloured(&self, v: f64) -> Rgb {
         if self.band_count > 0
             && let Some(c) = self
                 .bands()
@@ -279,45 +288,24 @@ impl Transfer {
     /// place the crossings (which would give 0 and 1).
     #[inline]
     pub fn pieces(&self, v0: f64, v1: f64) -> Pieces {
-        let mut out = Pieces::default();
-        let v_at = move |s: f64| v0 + s * (v1 - v0);
-        let push = |s0: f64, s1: f64, out: &mut Pieces| {
-            if s1 <= s0 {
-                return;
-            }
-            let mid = v_at(0.5 * (s0 + s1));
-            let kind = if mid < self.lo || !self.in_bands(mid) {
-                PieceKind::Constant(0.0)
-            } else if mid > self.hi || self.lo == self.hi {
-                PieceKind::Constant(self.above_density())
-            } else {
-                // Clamp the ends onto the window so rounding at a breakpoint cannot
-                // leave it.
-                self.inside_kind(
-                    v_at(s0).clamp(self.lo, self.hi),
-                    v_at(s1).clamp(self.lo, self.hi),
-                )
-            };
-            out.items[out.len] = DensityPiece { s0, s1, kind };
-            out.len += 1;
-        };
         if self.band_count == 0 {
-            let (s_a, s_b) = if v0 == v1 {
-                (1.0, 1.0)
-            } else if self.in_window(v0) && self.in_window(v1) {
-                (0.0, 1.0)
-            } else {
-                let s_of = |v: f64| ((v - v0) / (v1 - v0)).clamp(0.0, 1.0);
-                let (a, b) = (s_of(self.lo), s_of(self.hi));
-                (a.min(b), a.max(b))
-            };
-            for (s0, s1) in [(0.0, s_a), (s_a, s_b), (s_b, 1.0)] {
-                push(s0, s1, &mut out);
+            let mut out = Few::<3>::new();
+            for (s0, s1) in self.window_parts(v0, v1) {
+                if s1 > s0 {
+                    out.push(self.piece(v0, v1, s0, s1));
+                }
             }
-            return out;
+            return Pieces::Window(out);
         }
-        // With bands: every end (the window's and the bands') that v crosses inside the
-        // segment is a breakpoint.
+        self.banded_pieces(v0, v1)
+    }
+
+    /// [`Transfer::pieces`] with bands: every end (the window's and the bands') that v
+    /// crosses inside the segment is a breakpoint. Kept out of line, so that the grey
+    /// transfer's callers stay small.
+    #[inline(never)]
+    fn banded_pieces(&self, v0: f64, v1: f64) -> Pieces {
+        let mut out = Few::<{ 3 + 2 * MAX_BANDS }>::new();
         let mut cuts = [0.0f64; 2 + 2 * MAX_BANDS];
         let mut count = 0;
         if v0 != v1 {
@@ -336,10 +324,48 @@ impl Transfer {
         cuts.sort_by(f64::total_cmp);
         let mut s0 = 0.0;
         for &s in cuts.iter().chain(std::iter::once(&1.0)) {
-            push(s0, s, &mut out);
+            if s > s0 {
+                out.push(self.piece(v0, v1, s0, s));
+            }
             s0 = s0.max(s);
         }
-        out
+        Pieces::Banded(out)
+    }
+
+    /// The three candidate parts [0, a], [a, b], [b, 1] of a segment cut where v crosses the
+    /// window's ends (empty ones have b <= a).
+    #[inline(always)]
+    fn window_parts(&self, v0: f64, v1: f64) -> [(f64, f64); 3] {
+        let (s_a, s_b) = if v0 == v1 {
+            (1.0, 1.0)
+        } else if self.in_window(v0) && self.in_window(v1) {
+            (0.0, 1.0)
+        } else {
+            let s_of = |v: f64| ((v - v0) / (v1 - v0)).clamp(0.0, 1.0);
+            let (a, b) = (s_of(self.lo), s_of(self.hi));
+            (a.min(b), a.max(b))
+        };
+        [(0.0, s_a), (s_a, s_b), (s_b, 1.0)]
+    }
+
+    /// The piece [s0, s1] of a segment from v0 to v1 that crosses no end: its form of rho,
+    /// from the value at its middle.
+    #[inline(always)]
+    fn piece(&self, v0: f64, v1: f64, s0: f64, s1: f64) -> DensityPiece {
+        let v_at = |s: f64| v0 + s * (v1 - v0);
+        let mid = v_at(0.5 * (s0 + s1));
+        let kind = if mid < self.lo || !self.in_bands(mid) {
+            PieceKind::Constant(0.0)
+        } else if mid > self.hi || self.lo == self.hi {
+            PieceKind::Constant(self.above_density())
+        } else {
+            // Clamp the ends onto the window so rounding at a breakpoint cannot leave it.
+            self.inside_kind(
+                v_at(s0).clamp(self.lo, self.hi),
+                v_at(s1).clamp(self.lo, self.hi),
+            )
+        };
+        DensityPiece { s0, s1, kind }
     }
 
     /// Calls `visit` with each piece of the segment ([`Transfer::pieces`]) in order, until
@@ -389,7 +415,24 @@ impl Transfer {
             // The one piece `pieces` gives, without its iterator: v from v0 to v(1).
             return self.mean_inside(v0, (v0 + (v1 - v0)).clamp(self.lo, self.hi));
         }
-        self.pieces(v0, v1)
+        if self.band_count == 0 {
+            return self
+                .window_parts(v0, v1)
+                .into_iter()
+                .filter(|(s0, s1)| s1 > s0)
+                .map(|(s0, s1)| {
+                    let p = self.piece(v0, v1, s0, s1);
+                    (p.s1 - p.s0) * p.mean_density(self)
+                })
+                .sum();
+        }
+        self.banded_mean_density(v0, v1)
+    }
+
+    /// [`Transfer::mean_density`] with bands: the sum over the pieces (out of line).
+    #[inline(never)]
+    fn banded_mean_density(&self, v0: f64, v1: f64) -> f64 {
+        self.banded_pieces(v0, v1)
             .map(|p| (p.s1 - p.s0) * p.mean_density(self))
             .sum()
     }
@@ -407,30 +450,56 @@ impl Transfer {
     }
 }
 
-/// The pieces of one segment ([`Transfer::pieces`]), in order: at most one more than the
-/// window's and the bands' ends.
+/// The pieces of one segment ([`Transfer::pieces`]), in order: at most three without bands,
+/// one more than the window's and the bands' ends with them (only the list used is filled).
 #[derive(Debug, Clone, Copy)]
-pub struct Pieces {
-    items: [DensityPiece; 3 + 2 * MAX_BANDS],
+pub enum Pieces {
+    Window(Few<3>),
+    Banded(Few<{ 3 + 2 * MAX_BANDS }>),
+}
+
+impl Iterator for Pieces {
+    type Item = DensityPiece;
+    #[inline]
+    fn next(&mut self) -> Option<DensityPiece> {
+        match self {
+            Pieces::Window(few) => few.next(),
+            Pieces::Banded(few) => few.next(),
+        }
+    }
+}
+
+/// Up to N pieces, handed out in order.
+#[derive(Debug, Clone, Copy)]
+pub struct Few<const N: usize> {
+    items: [DensityPiece; N],
     len: usize,
     next: usize,
 }
 
-impl Default for Pieces {
-    fn default() -> Pieces {
-        Pieces {
+impl<const N: usize> Few<N> {
+    fn new() -> Few<N> {
+        Few {
             items: [DensityPiece {
                 s0: 0.0,
                 s1: 0.0,
                 kind: PieceKind::Constant(0.0),
-            }; 3 + 2 * MAX_BANDS],
+            }; N],
             len: 0,
             next: 0,
         }
     }
 }
 
-impl Iterator for Pieces {
+impl<const N: usize> Few<N> {
+    #[inline]
+    fn push(&mut self, piece: DensityPiece) {
+        self.items[self.len] = piece;
+        self.len += 1;
+    }
+}
+
+impl<const N: usize> Iterator for Few<N> {
     type Item = DensityPiece;
     #[inline]
     fn next(&mut self) -> Option<DensityPiece> {
