@@ -11,9 +11,10 @@
 //!   (ParaView turns VTK's HSVWrap off);
 //! - `Lab`: linearly in CIE L*a*b* (D65 white, VTK's reference white (0.9505, 1, 1.089));
 //! - `Diverging`: Moreland's diverging interpolation in Msh space ("Diverging Color Maps for
-//!   Scientific Visualization", 2009): two saturated ends more than 60 degrees of hue apart
-//!   meet at an unsaturated white of M = max(M_1, M_2, 88), and the hue of an unsaturated end
-//!   is turned toward the saturated one;
+//!   Scientific Visualization", 2009) with VTK's constants: two saturated ends (s > 0.05)
+//!   more than 0.33 pi of hue apart meet at an unsaturated white of M = max(M_1, M_2, 88),
+//!   and the hue of an unsaturated end is spun by s sqrt(M_u^2 - M^2) / (M sin s) away
+//!   from the saturated one's (toward it in purple hues, below -0.3 pi);
 //! - `Step`: the colour of the point below.
 //!
 //! Outside [x_0, x_n] the end colours hold (ParaView's default of clamping).
@@ -114,6 +115,11 @@ impl ColourMap {
         })
     }
 
+    /// The first and last control points' x, as the map was given.
+    pub fn range(&self) -> (f64, f64) {
+        (self.points[0].0, self.points[self.points.len() - 1].0)
+    }
+
     /// The control points rescaled to [0, 1].
     pub fn points(&self) -> impl Iterator<Item = (f64, [f64; 3])> + '_ {
         let (x0, x1) = (self.points[0].0, self.points[self.points.len() - 1].0);
@@ -172,7 +178,7 @@ fn interpolate(space: ColourSpace, a: [f64; 3], b: [f64; 3], s: f64) -> [f64; 3]
 fn diverging(a: [f64; 3], b: [f64; 3], mut s: f64) -> [f64; 3] {
     use std::f64::consts::PI;
     let (mut m1, mut m2) = (rgb_to_msh(a), rgb_to_msh(b));
-    if m1[1] > 0.05 && m2[1] > 0.05 && angle_between(m1[2], m2[2]) > PI / 3.0 {
+    if m1[1] > 0.05 && m2[1] > 0.05 && angle_between(m1[2], m2[2]) > 0.33 * PI {
         let middle = m1[0].max(m2[0]).max(88.0);
         if s < 0.5 {
             m2 = [middle, 0.0, 0.0];
@@ -209,7 +215,7 @@ fn adjust_hue(msh: [f64; 3], unsaturated_m: f64) -> f64 {
     }
     let spin =
         msh[1] * (unsaturated_m * unsaturated_m - msh[0] * msh[0]).sqrt() / (msh[0] * msh[1].sin());
-    if msh[2] > -PI / 3.0 {
+    if msh[2] > -0.3 * PI {
         msh[2] + spin
     } else {
         msh[2] - spin

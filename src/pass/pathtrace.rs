@@ -127,6 +127,9 @@ impl PathTracer<'_> {
             }
             if let Some(c) = collision {
                 let x = ray.at(c.t);
+                // The scattering keeps C(v) of each channel, the light from the suns and
+                // lamps included.
+                beta *= self.medium.transfer().colour(c.value);
                 self.direct.for_each(
                     self.medium,
                     x,
@@ -134,7 +137,6 @@ impl PathTracer<'_> {
                     |_| true,
                     |w, e| l += (beta * self.phase.value(w.dot(d))) * e,
                 );
-                beta *= self.medium.transfer().colour(c.value);
                 // Light arrives along w_in with p(w_in . (-d)); the path continues along -w_in.
                 let mu = self.phase.sample_mu(rng.random(), rng.random());
                 d = -direction_around(-d, mu, 2.0 * std::f64::consts::PI * rng.random::<f64>());
