@@ -807,3 +807,134 @@ fn the_benchmark_scene_is_the_one_of_benchmark_md() {
         assert!(energy_channel(&report, "absorbed_medium", c) > 0.0);
     }
 }
+
+/// The colour flags: a colour map, bands (one without a colour), coloured lights, a coloured
+/// background and reflectance print as a scene that `--scene` reads back to the same scene;
+/// the PNG of a colour render holds colours; bad colours, unknown maps and broken preset
+/// files are refused before any work, naming what is wrong.
+#[test]
+fn colour_flags_print_a_scene_that_reads_back_and_render_in_colour() {
+    let dir = tempfile::tempdir().unwrap();
+    let flags = [
+        "meshes/dipole.vtk",
+        "meshes/floor.obj",
+        "--array",
+        "E_magnitude",
+        "--range",
+        "2,60",
+        "--colormap",
+        "viridis",
+        "--band",
+        "2,10,#ff0000",
+        "--band",
+        "-1,0.5",
+        "--band=20,60,0:0.5:1",
+        "--sun=0.3,0.2,-1,2,#ff8000",
+        "--lamp=0,0,1,0.5,0.2:0.4:1",
+        "--sky=0.05,0.5:0.7:1",
+        "--background=#202030",
+        "--reflectance=#cccccc",
+    ];
+    let out = meshhaze(&[&flags[..], &["--print-scene"]].concat());
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let scene = text(&out.stdout);
+    let parsed: toml::Value = toml::from_str(&scene).unwrap();
+    assert_eq!(parsed["colormap"].as_str(), Some("viridis"));
+    let bands = parsed["bands"].as_array().unwrap();
+    let numbers = |v: &toml::Value| -> Vec<f64> {
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_float().unwrap())
+            .collect()
+    };
+    assert_eq!(bands.len(), 3);
+    assert_eq!(numbers(&bands[0]["range"]), [2.0, 10.0]);
+    assert_eq!(numbers(&bands[0]["color"]), [1.0, 0.0, 0.0]);
+    assert_eq!(numbers(&bands[1]["range"]), [-1.0, 0.5]);
+    assert!(bands[1].get("color").is_none());
+    assert_eq!(numbers(&bands[2]["color"]), [0.0, 0.5, 1.0]);
+    let lights = parsed["lights"].as_array().unwrap();
+    assert_eq!(lights.len(), 3);
+    assert_eq!(numbers(&lights[1]["color"]), [0.2, 0.4, 1.0]);
+    let path = dir.path().join("scene.toml");
+    std::fs::write(&path, &scene).unwrap();
+    let again = meshhaze(&["--scene", path.to_str().unwrap(), "--print-scene"]);
+    assert!(again.status.success(), "{}", text(&again.stderr));
+    assert_eq!(text(&again.stdout), scene);
+
+    let png = dir.path().join("colour.png");
+    let report = dir.path().join("colour.json");
+    let out = meshhaze(
+        &[
+            &flags[..],
+            &[
+                "--rays",
+                "20000",
+                "--size",
+                "48x48",
+                "-q",
+                "-o",
+                png.to_str().unwrap(),
+                "--report",
+                report.to_str().unwrap(),
+            ],
+        ]
+        .concat(),
+    );
+    assert!(out.status.success(), "{}", text(&out.stderr));
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(&png).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+    reader.next_frame(&mut buf).unwrap();
+    let coloured = buf
+        .chunks_exact(3)
+        .filter(|p| p[0] != p[1] || p[1] != p[2])
+        .count();
+    assert!(coloured > 48 * 48 / 2, "{coloured} coloured pixels");
+    let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
+    assert_energy_balance(&json);
+    assert_ne!(
+        energy_channel(&json, "emitted", 0),
+        energy_channel(&json, "emitted", 2)
+    );
+
+    let broken = dir.path().join("broken.json");
+    std::fs::write(&broken, "[{\"Name\": \"b\",\n \"RGBPoints\": [0, 1, 1]}]").unwrap();
+    // Exit 2 for a bad flag, 3 for a bad preset file.
+    for (bad, says, code) in [
+        (vec!["--band", "1,2,#zz0000"], "six hexadecimal digits", 2),
+        (vec!["--band", "1"], "expected 2 numbers", 2),
+        (vec!["--band", "3,1"], "lo <= hi", 2),
+        (vec!["--sun=0,0,-1,1,1:2"], "R:G:B", 2),
+        (vec!["--colormap", "no-such-map"], "Cool to Warm", 2),
+        (
+            vec!["--colormap", broken.to_str().unwrap()],
+            "holds 3 numbers",
+            3,
+        ),
+        (vec!["--colormap", "2:0:0"], "in [0, 1]", 2),
+        (vec!["--background", "#12"], "six hexadecimal digits", 2),
+    ] {
+        let output = dir.path().join("never.png");
+        let out = meshhaze(
+            &[
+                &["meshes/dipole.vtk", "-q", "-o", output.to_str().unwrap()][..],
+                &bad[..],
+            ]
+            .concat(),
+        );
+        assert_eq!(
+            out.status.code(),
+            Some(code),
+            "{bad:?}: {}",
+            text(&out.stderr)
+        );
+        assert!(
+            text(&out.stderr).contains(says),
+            "{bad:?}: {}",
+            text(&out.stderr)
+        );
+        assert!(!output.exists());
+    }
+}
