@@ -40,6 +40,7 @@ pub mod hilbert;
 pub(crate) mod huge_pages;
 pub mod image;
 pub mod io;
+pub mod legend;
 pub mod light;
 pub mod mesh;
 pub mod optics;

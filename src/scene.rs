@@ -67,6 +67,8 @@ pub struct SceneSpec {
     /// A number or [r, g, b] (linear).
     pub background: Option<GreyOrColour>,
     pub exposure: Option<f64>,
+    /// Draw the legend (colour bar, ticks, the array's name, bands) into a PNG.
+    pub legend: Option<bool>,
     pub seed: Option<u64>,
     /// For a voxel-grid field: "nearest" or "trilinear" (default).
     pub grid_interpolation: Option<GridInterpolation>,
@@ -137,6 +139,7 @@ impl SceneSpec {
             spp,
             background,
             exposure,
+            legend,
             seed,
             grid_interpolation,
             samples,

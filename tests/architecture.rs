@@ -30,10 +30,12 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("light", &["colour", "optics"]),
     ("camera", &["accel", "geometry"]),
     ("image", &[]),
+    ("legend", &["colour", "field", "error"]),
     (
         "io",
         &[
-            "colour", "field", "mesh", "scatter", "surface", "image", "optics", "geometry", "error",
+            "legend", "colour", "field", "mesh", "scatter", "surface", "image", "optics",
+            "geometry", "error",
         ],
     ),
     (
@@ -59,15 +61,15 @@ const ALLOWED: &[(&str, &[&str])] = &[
     (
         "renderer",
         &[
-            "colour", "report", "scene", "pass", "optics", "light", "camera", "surface", "image",
-            "io", "accel", "field", "mesh", "geometry", "error",
+            "legend", "colour", "report", "scene", "pass", "optics", "light", "camera", "surface",
+            "image", "io", "accel", "field", "mesh", "geometry", "error",
         ],
     ),
     (
         "study",
         &[
-            "colour", "renderer", "report", "scene", "pass", "io", "image", "field", "surface",
-            "error",
+            "legend", "colour", "renderer", "report", "scene", "pass", "io", "image", "field",
+            "surface", "error",
         ],
     ),
 ];

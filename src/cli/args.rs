@@ -136,6 +136,10 @@ pub struct RenderArgs {
     /// PNG exposure in EV (default: automatic from the 99.5th percentile, printed).
     #[arg(long, allow_hyphen_values = true)]
     pub exposure: Option<f64>,
+    /// Draw the legend into the PNG: the colour bar over the --range window with ticks, the
+    /// array's name and the bands, as ParaView's scalar bar.
+    #[arg(long)]
+    pub legend: bool,
     /// Seed of every random stream (default 1).
     #[arg(long)]
     pub seed: Option<u64>,
@@ -570,6 +574,7 @@ impl RenderArgs {
             spp: self.spp,
             background,
             exposure: self.exposure,
+            legend: self.legend.then_some(true),
             seed: self.seed,
             grid_interpolation: self.grid_interpolation,
             samples: self.input.samples,

@@ -8,6 +8,7 @@ use exr::prelude::{Encoding, Image as ExrImage, LineOrder, SpecificChannels, Vec
 use super::write_atomically;
 use crate::error::{Error, Result};
 use crate::image::Image;
+use crate::legend::Legend;
 
 /// How radiance maps to display values in a PNG.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -59,8 +60,14 @@ pub fn write_png(path: &Path, rgb: &[u8], width: usize, height: usize) -> Result
     write_atomically(path, |out| out.write_all(&encoded))
 }
 
-/// Writes the image by the file's extension; returns the EV used (PNG) or None (EXR).
-pub fn write_image(path: &Path, image: &Image, exposure: Exposure) -> Result<Option<f64>> {
+/// Writes the image by the file's extension; returns the EV used (PNG) or None (EXR). A
+/// legend, if any, is drawn on a PNG's exposed pixels (an EXR keeps the radiance alone).
+pub fn write_image(
+    path: &Path,
+    image: &Image,
+    exposure: Exposure,
+    legend: Option<&Legend>,
+) -> Result<Option<f64>> {
     match super::extension_of(path).as_deref() {
         Some("png") => {
             let ev = match exposure {
@@ -68,11 +75,14 @@ pub fn write_image(path: &Path, image: &Image, exposure: Exposure) -> Result<Opt
                 Exposure::Ev(ev) => ev,
             };
             let scale = 2f64.powf(ev);
-            let rgb: Vec<u8> = image
+            let mut rgb: Vec<u8> = image
                 .pixels
                 .iter()
                 .map(|&v| (linear_to_srgb(f64::from(v) * scale) * 255.0).round() as u8)
                 .collect();
+            if let Some(legend) = legend {
+                legend.draw(&mut rgb, image.width, image.height)?;
+            }
             write_png(path, &rgb, image.width, image.height)?;
             Ok(Some(ev))
         }
@@ -126,7 +136,7 @@ mod tests {
                 1.0, 0.0,
             ],
         };
-        let ev = write_image(&dir.path().join("a.png"), &image, Exposure::Ev(-2.0)).unwrap();
+        let ev = write_image(&dir.path().join("a.png"), &image, Exposure::Ev(-2.0), None).unwrap();
         assert_eq!(ev, Some(-2.0));
         let decoder = png::Decoder::new(std::io::BufReader::new(
             std::fs::File::open(dir.path().join("a.png")).unwrap(),
@@ -142,7 +152,7 @@ mod tests {
             .collect();
         assert_eq!(buf, expected);
         assert_eq!(buf[3], (linear_to_srgb(0.25) * 255.0).round() as u8); // pixel 1's red: 1.0 * 2^-2
-        write_image(&dir.path().join("a.exr"), &image, Exposure::Auto).unwrap();
+        write_image(&dir.path().join("a.exr"), &image, Exposure::Auto, None).unwrap();
         let back = exr::prelude::read_first_rgba_layer_from_file(
             dir.path().join("a.exr"),
             |resolution, _| vec![0f32; 3 * resolution.width() * resolution.height()],
@@ -171,7 +181,7 @@ mod tests {
                 .collect(),
         };
         let path = dir.path().join("many.exr");
-        write_image(&path, &image, Exposure::Auto).unwrap();
+        write_image(&path, &image, Exposure::Auto, None).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         let mut at = 8;
         let (mut chunks, mut line_order) = (None, None);
@@ -206,7 +216,7 @@ mod tests {
             offsets.windows(2).all(|w| w[0] < w[1]),
             "blocks out of order: {offsets:?}"
         );
-        write_image(&dir.path().join("again.exr"), &image, Exposure::Auto).unwrap();
+        write_image(&dir.path().join("again.exr"), &image, Exposure::Auto, None).unwrap();
         assert_eq!(std::fs::read(dir.path().join("again.exr")).unwrap(), bytes);
     }
 }

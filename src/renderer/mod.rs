@@ -39,6 +39,7 @@ use crate::error::{Error, Result};
 use crate::field::NodalField;
 use crate::image::Image;
 use crate::io::image::{Exposure, write_image};
+use crate::legend::Legend;
 use crate::light::SceneSphere;
 use crate::mesh::TetMesh;
 use crate::optics::grid_medium::GridMedium;
@@ -87,6 +88,8 @@ pub struct View {
     pub kappa_render: f64,
     /// PNG exposure in EV; None: automatic.
     pub exposure: Option<f64>,
+    /// Draw the legend (the colour bar over the window) into a PNG.
+    pub legend: bool,
 }
 
 impl View {
@@ -99,6 +102,7 @@ impl View {
             background: scene.render.background,
             kappa_render: scene.render_coefficients.kappa,
             exposure: scene.exposure,
+            legend: scene.spec.legend.unwrap_or(false),
         }
     }
 
@@ -135,6 +139,7 @@ pub struct Rendered {
     pub image: Image,
     pub report: RunReport,
     exposure: Option<f64>,
+    legend: Option<Legend>,
 }
 
 /// An image of the reference path tracer, with its report (no pass 1, no optical voxels).
@@ -142,6 +147,7 @@ pub struct PathTraced {
     pub image: Image,
     pub report: RunReport,
     exposure: Option<f64>,
+    legend: Option<Legend>,
 }
 
 /// Writes an image by its extension (`.png` exposed, `.exr` linear) and notes the exposure
@@ -150,10 +156,11 @@ fn write_reported(
     image: &Image,
     report: &mut RunReport,
     exposure: Option<f64>,
+    legend: Option<&Legend>,
     path: &Path,
 ) -> Result<Option<f64>> {
     let exposure = exposure.map_or(Exposure::Auto, Exposure::Ev);
-    let ev = write_image(path, image, exposure)?;
+    let ev = write_image(path, image, exposure, legend)?;
     report.exposure_ev = ev;
     Ok(ev)
 }
@@ -161,14 +168,26 @@ fn write_reported(
 impl Rendered {
     /// Writes the image (see [`crate::io::image::write_image`]); the EV used for a PNG.
     pub fn write(&mut self, path: &Path) -> Result<Option<f64>> {
-        write_reported(&self.image, &mut self.report, self.exposure, path)
+        write_reported(
+            &self.image,
+            &mut self.report,
+            self.exposure,
+            self.legend.as_ref(),
+            path,
+        )
     }
 }
 
 impl PathTraced {
     /// Writes the image (see [`crate::io::image::write_image`]); the EV used for a PNG.
     pub fn write(&mut self, path: &Path) -> Result<Option<f64>> {
-        write_reported(&self.image, &mut self.report, self.exposure, path)
+        write_reported(
+            &self.image,
+            &mut self.report,
+            self.exposure,
+            self.legend.as_ref(),
+            path,
+        )
     }
 }
 
@@ -632,6 +651,7 @@ impl Renderer {
             image,
             report,
             exposure: view.exposure,
+            legend: self.legend(view),
         })
     }
 
@@ -670,6 +690,15 @@ impl Renderer {
             image,
             report,
             exposure: view.exposure,
+            legend: self.legend(view),
+        })
+    }
+
+    /// The legend a view asks for: the array's name over the scene's transfer.
+    fn legend(&self, view: &View) -> Option<Legend> {
+        view.legend.then(|| Legend {
+            title: self.field.summary().array,
+            transfer: self.scene.transfer.clone(),
         })
     }
 
@@ -685,6 +714,7 @@ impl Renderer {
         spec.background = Some(crate::colour::GreyOrColour::of(view.background));
         spec.kappa_render = Some(view.kappa_render);
         spec.exposure = view.exposure;
+        spec.legend = view.legend.then_some(true);
     }
 
     /// What a run's report ends with: the tet BVH (built, if at all, by the first point

@@ -206,7 +206,7 @@ impl PathTracedReference {
             )?;
             let renderer = Renderer::new(field.clone(), surfaces.cloned(), scene)?;
             let result = renderer.path_trace(&renderer.default_view(), progress)?;
-            write_image(&dir.join(name), &result.image, Exposure::Auto)?;
+            write_image(&dir.join(name), &result.image, Exposure::Auto, None)?;
             seconds[half] = result.report.pass2.seconds;
             halves.push(result.image);
         }
@@ -215,7 +215,7 @@ impl PathTracedReference {
             pixels: reference.pixels.clone(),
             ..halves[0].clone()
         };
-        write_image(&dir.join("reference.exr"), &mean, Exposure::Auto)?;
+        write_image(&dir.join("reference.exr"), &mean, Exposure::Auto, None)?;
         Ok(PathTracedReference {
             reference,
             spp,

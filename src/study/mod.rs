@@ -6,4 +6,4 @@ pub mod compare;
 pub mod converge;
 
 /// The font of plots and image captions (DejaVu Sans, embedded).
-static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+use crate::legend::FONT;
