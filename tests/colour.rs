@@ -317,12 +317,11 @@ fn band_edges_are_exact_under_pure_absorption() {
                 }
             };
             let got = result.image.pixel(x, y);
-            for c in 0..3 {
-                let want = expected * background.0[c];
+            for (c, (&got, &light)) in got.iter().zip(&background.0).enumerate() {
+                let want = expected * light;
                 assert!(
-                    (f64::from(got[c]) - want).abs() < 1e-4,
-                    "pixel ({x}, {y}) channel {c}: {} vs {want}",
-                    got[c]
+                    (f64::from(got) - want).abs() < 1e-4,
+                    "pixel ({x}, {y}) channel {c}: {got} vs {want}"
                 );
             }
         }

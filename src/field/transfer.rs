@@ -453,6 +453,10 @@ impl Transfer {
 /// The pieces of one segment ([`Transfer::pieces`]), in order: at most three without bands,
 /// one more than the window's and the bands' ends with them (only the list used is filled).
 #[derive(Debug, Clone, Copy)]
+#[expect(
+    clippy::large_enum_variant,
+    reason = "returned by value on the stack: only the variant made is written, and boxing would allocate per segment"
+)]
 pub enum Pieces {
     Window(Few<3>),
     Banded(Few<{ 3 + 2 * MAX_BANDS }>),

@@ -165,7 +165,7 @@ pub fn optical_depth_by_walk<M: Medium + ?Sized>(
         t_min,
         t_max,
         hint,
-        &mut summing_depth(sigma_t, &ray, &transfer, limit, &mut tau),
+        &mut summing_depth(sigma_t, &ray, transfer, limit, &mut tau),
     );
     tau
 }
@@ -187,7 +187,7 @@ pub fn record_flight_by_walk<M: Medium + ?Sized>(
         0.0,
         t_max,
         hint,
-        &mut recording_flight(sigma_t, &ray, &transfer, &mut tau, segments),
+        &mut recording_flight(sigma_t, &ray, transfer, &mut tau, segments),
     );
     tau
 }

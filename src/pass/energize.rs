@@ -281,7 +281,7 @@ impl<'a> Energize<'a> {
                     // Only a flight that scores its track needs one.
                     let mut track = (tracks && !direct).then(|| {
                         let bin = self.bins.bin(direction);
-                        FlightTrack::new(&self.grid, &transfer, ray, bin, nb)
+                        FlightTrack::new(&self.grid, transfer, ray, bin, nb)
                     });
                     // The surface ahead, if any, ends the flight through the medium.
                     let surface_hit = self
@@ -318,7 +318,7 @@ impl<'a> Energize<'a> {
                             }
                             w *= interacting;
                             let target = forced_depth(u, interacting);
-                            collide_in(&segments, &transfer, sigma_t, ray, target)
+                            collide_in(&segments, transfer, sigma_t, ray, target)
                         } else {
                             (None, 0.0, 0.0)
                         }

@@ -59,7 +59,7 @@ pub fn sample_collision_along(
     let speed = ray.speed();
     let mut flight = Flight::default();
     medium.walk(ray, t_min, t_max, hint, &mut |s| {
-        if flight.advance(s, &transfer, sigma_t, speed, target) {
+        if flight.advance(s, transfer, sigma_t, speed, target) {
             let t = flight.found.map_or(s.t_out, |c| c.t);
             visit(&Segment {
                 t_out: t,

@@ -127,7 +127,7 @@ pub fn radiance(
         medium.walk(ray, 0.0, t_end, None, &mut |s| {
             let length = (s.t_out - s.t_in) * speed;
             transfer.for_each_piece(s.v_in, s.v_out, |piece| {
-                let tau = sigma_t * length * (piece.s1 - piece.s0) * piece.mean_density(&transfer);
+                let tau = sigma_t * length * (piece.s1 - piece.s0) * piece.mean_density(transfer);
                 if tau <= 0.0 {
                     return ControlFlow::Continue(());
                 }
@@ -139,7 +139,7 @@ pub fn radiance(
                 });
                 let ld = direct.as_ref().map_or(Rgb::BLACK, |direct| {
                     let median = optics.median();
-                    let fraction = piece.invert(&transfer, median / (sigma_t * length));
+                    let fraction = piece.invert(transfer, median / (sigma_t * length));
                     let t_median = s.t_in + fraction * (s.t_out - s.t_in);
                     let x = ray.at(t_median);
                     direct.at(&NodeWeights::on_segment(medium, s, t_median, x), x)
