@@ -17,6 +17,7 @@ use crate::io::{CellData, LoadOptions, NanPolicy, TimeChoice};
 use crate::io::{FieldMesh, GridFile};
 use crate::light::{Light, SceneSphere};
 use crate::optics::bins::DirectionBins;
+use crate::optics::clip::{ClipRegion, HalfSpace};
 use crate::optics::grid_medium::GridInterpolation;
 use crate::optics::medium::{Coefficients, Medium};
 use crate::optics::phase::Phase;
@@ -47,6 +48,10 @@ pub struct SceneSpec {
     pub colormap: Option<String>,
     /// Only values inside these intervals are haze, each scattering its colour if it has one.
     pub bands: Option<Vec<BandSpec>>,
+    /// Haze kept on the side of each plane its normal points to: [px, py, pz, nx, ny, nz].
+    pub clip_planes: Option<Vec<[f64; 6]>>,
+    /// Haze kept inside the box [x0, y0, z0, x1, y1, z1].
+    pub clip_box: Option<[f64; 6]>,
     pub sigma: Option<f64>,
     pub kappa: Option<f64>,
     pub kappa_render: Option<f64>,
@@ -122,6 +127,8 @@ impl SceneSpec {
             above,
             colormap,
             bands,
+            clip_planes,
+            clip_box,
             sigma,
             kappa,
             kappa_render,
@@ -325,6 +332,8 @@ pub struct Scene {
     /// The filled-in spec (what `--print-scene` writes).
     pub spec: SceneSpec,
     pub transfer: Transfer,
+    /// Where the haze is kept (`--clip-plane`, `--clip-box`); None: everywhere.
+    pub clip: Option<ClipRegion>,
     pub coefficients: Coefficients,
     /// Absorption used in pass 2 (the paper's "one illumination, several looks").
     pub render_coefficients: Coefficients,
@@ -441,6 +450,22 @@ impl Scene {
         let extent = field_bounds.diagonal().max_element().max(f64::MIN_POSITIVE);
 
         let transfer = spec.fill_transfer(loaded)?;
+        let mut planes: Vec<HalfSpace> = spec
+            .clip_planes
+            .iter()
+            .flatten()
+            .map(|p| HalfSpace {
+                point: DVec3::new(p[0], p[1], p[2]),
+                normal: DVec3::new(p[3], p[4], p[5]),
+            })
+            .collect();
+        if let Some(b) = spec.clip_box {
+            planes.extend(ClipRegion::box_planes(
+                DVec3::new(b[0], b[1], b[2]),
+                DVec3::new(b[3], b[4], b[5]),
+            )?);
+        }
+        let clip = ClipRegion::new(planes)?;
 
         // Default coefficients: optical depth 2 across the longest extent at the mean node
         // (or tet, or voxel) density, albedo 0.8.
@@ -546,6 +571,7 @@ impl Scene {
             exposure: spec.exposure,
             spec,
             transfer,
+            clip,
             coefficients: Coefficients { sigma, kappa },
             render_coefficients: Coefficients {
                 sigma,

@@ -834,6 +834,8 @@ fn colour_flags_print_a_scene_that_reads_back_and_render_in_colour() {
         "--sky=0.05,0.5:0.7:1",
         "--background=#202030",
         "--reflectance=#cccccc",
+        "--clip-plane=0,0,-0.5,0,0.2,1",
+        "--clip-box=-1,-1,-1,1,1,0.8",
     ];
     let out = meshhaze(&[&flags[..], &["--print-scene"]].concat());
     assert!(out.status.success(), "{}", text(&out.stderr));
@@ -857,6 +859,14 @@ fn colour_flags_print_a_scene_that_reads_back_and_render_in_colour() {
     let lights = parsed["lights"].as_array().unwrap();
     assert_eq!(lights.len(), 3);
     assert_eq!(numbers(&lights[1]["color"]), [0.2, 0.4, 1.0]);
+    assert_eq!(
+        numbers(&parsed["clip_planes"].as_array().unwrap()[0]),
+        [0.0, 0.0, -0.5, 0.0, 0.2, 1.0]
+    );
+    assert_eq!(
+        numbers(&parsed["clip_box"]),
+        [-1.0, -1.0, -1.0, 1.0, 1.0, 0.8]
+    );
     let path = dir.path().join("scene.toml");
     std::fs::write(&path, &scene).unwrap();
     let again = meshhaze(&["--scene", path.to_str().unwrap(), "--print-scene"]);
@@ -915,6 +925,13 @@ fn colour_flags_print_a_scene_that_reads_back_and_render_in_colour() {
         ),
         (vec!["--colormap", "2:0:0"], "in [0, 1]", 2),
         (vec!["--background", "#12"], "six hexadecimal digits", 2),
+        (
+            vec!["--clip-box=1,1,1,0,0,0"],
+            "the first below the second",
+            2,
+        ),
+        (vec!["--clip-plane=0,0,0,0,0,0"], "the normal not zero", 2),
+        (vec!["--clip-plane=0,0,0,1"], "expected 6 numbers", 2),
     ] {
         let output = dir.path().join("never.png");
         let out = meshhaze(

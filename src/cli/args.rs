@@ -74,6 +74,14 @@ pub struct RenderArgs {
     /// colour map's colour). Repeatable; a value in several bands takes the first one's colour.
     #[arg(long, allow_hyphen_values = true)]
     pub band: Vec<String>,
+    /// Keep the haze on the side of the plane through (PX, PY, PZ) that the normal
+    /// (NX, NY, NZ) points to, as ParaView's Clip (repeatable: the haze is kept where every
+    /// plane keeps it).
+    #[arg(long, allow_hyphen_values = true)]
+    pub clip_plane: Vec<String>,
+    /// Keep the haze inside the box X0,Y0,Z0,X1,Y1,Z1.
+    #[arg(long, allow_hyphen_values = true)]
+    pub clip_box: Option<String>,
     /// Scattering coefficient at density 1 (1/m). Default: scaled to the field.
     #[arg(long)]
     pub sigma: Option<f64>,
@@ -493,6 +501,19 @@ impl RenderArgs {
                 })
             })
             .collect::<meshhaze::Result<Vec<_>>>()?;
+        let six = |text: &str, what: &str| -> meshhaze::Result<[f64; 6]> {
+            numbers(text, what, &[6]).map(|v| [v[0], v[1], v[2], v[3], v[4], v[5]])
+        };
+        let clip_planes = self
+            .clip_plane
+            .iter()
+            .map(|t| six(t, "--clip-plane"))
+            .collect::<meshhaze::Result<Vec<_>>>()?;
+        let clip_box = self
+            .clip_box
+            .as_deref()
+            .map(|t| six(t, "--clip-box"))
+            .transpose()?;
         let background = self
             .background
             .as_deref()
@@ -557,6 +578,8 @@ impl RenderArgs {
             above: self.above.map(OutsideArg::outside),
             colormap: self.colormap.clone(),
             bands: (!bands.is_empty()).then_some(bands),
+            clip_planes: (!clip_planes.is_empty()).then_some(clip_planes),
+            clip_box,
             sigma: self.sigma,
             kappa: self.kappa,
             kappa_render: self.kappa_render,

@@ -15,6 +15,7 @@ use std::ops::ControlFlow;
 
 use glam::DVec3;
 
+use super::clip::ClipRegion;
 use super::medium::{Medium, NodeSite, NodeWeights};
 use super::pieces;
 use crate::accel::grid_walk::{AxisPlanes, RectilinearGrid};
@@ -62,6 +63,8 @@ pub struct GridMedium {
     transfer: Transfer,
     tolerance: f64,
     fingerprint: u64,
+    /// Where the haze is kept (None: everywhere).
+    clip: Option<ClipRegion>,
 }
 
 impl GridMedium {
@@ -146,6 +149,8 @@ impl GridMedium {
             )
             .as_bytes(),
         );
+        super::medium::hash_colour_and_clip(&mut hash, &transfer, None);
+        let fingerprint = hash.finish();
         Ok(GridMedium {
             grid: grid.lattice(),
             interpolation,
@@ -160,8 +165,21 @@ impl GridMedium {
             values,
             transfer,
             tolerance: pieces::tolerance((lo, hi), grid.range()),
-            fingerprint: hash.finish(),
+            fingerprint,
+            clip: None,
         })
+    }
+
+    /// The same medium kept inside `clip` (0 outside); its fingerprint says so.
+    pub fn with_clip(mut self, clip: Option<ClipRegion>) -> GridMedium {
+        if let Some(region) = &clip {
+            let mut hash = Fnv1a::default();
+            hash.u64(self.fingerprint).bytes(b"clip");
+            region.hash_into(&mut hash);
+            self.fingerprint = hash.finish();
+        }
+        self.clip = clip;
+        self
     }
 
     pub fn interpolation(&self) -> GridInterpolation {
@@ -217,6 +235,13 @@ impl Medium for GridMedium {
         _hint: Option<u32>,
         visit: &mut dyn FnMut(&Segment) -> ControlFlow<()>,
     ) {
+        let (t_min, t_max) = match &self.clip {
+            None => (t_min, t_max),
+            Some(clip) => match clip.span(&ray, t_min, t_max) {
+                None => return,
+                Some(span) => span,
+            },
+        };
         self.cells.walk(ray, t_min, t_max, &mut |c, t0, t1| {
             let tet = self.cells.cell_index(c);
             let value = |t: f64| self.value_in(c, ray.at(t));

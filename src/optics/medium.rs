@@ -6,6 +6,7 @@ use std::ops::ControlFlow;
 
 use glam::DVec3;
 
+use super::clip::ClipRegion;
 use super::pieces;
 use crate::accel::{MeshIndex, Ray, Segment, TetWalker};
 use crate::field::{NodalField, ParentCells, Transfer};
@@ -301,6 +302,8 @@ pub struct TetMedium<'a> {
     tolerance: f64,
     /// The field (for its fingerprint, computed when asked for).
     field: &'a NodalField,
+    /// Where the haze is kept (None: everywhere).
+    clip: Option<&'a ClipRegion>,
 }
 
 impl<'a> TetMedium<'a> {
@@ -321,13 +324,25 @@ impl<'a> TetMedium<'a> {
             tolerance: pieces::tolerance(transfer.window(), field.range()),
             transfer,
             field,
+            clip: None,
         }
     }
 
+    /// The same medium kept inside `clip` (0 outside).
+    pub fn with_clip(mut self, clip: Option<&'a ClipRegion>) -> TetMedium<'a> {
+        self.clip = clip;
+        self
+    }
+
     /// FNV-1a over the nodes' coordinates, the tets' nodes, the values (per node, and per
-    /// tet where constant), the parent cells (shape and nodes) and the transfer's window,
-    /// scale and rule above it.
-    pub fn fingerprint_of(mesh: &TetMesh, field: &NodalField, transfer: &Transfer) -> u64 {
+    /// tet where constant), the parent cells (shape and nodes), the transfer's window, scale,
+    /// rule above it and colours ([`hash_colour_and_clip`]), and the clip region.
+    pub fn fingerprint_of(
+        mesh: &TetMesh,
+        field: &NodalField,
+        transfer: &Transfer,
+        clip: Option<&ClipRegion>,
+    ) -> u64 {
         let mut hash = Fnv1a::default();
         for p in mesh.nodes() {
             hash.f64(p.x).f64(p.y).f64(p.z);
@@ -362,7 +377,30 @@ impl<'a> TetMedium<'a> {
         hash.f64(lo)
             .f64(hi)
             .bytes(format!("{:?}{:?}", transfer.scale(), transfer.above()).as_bytes());
+        hash_colour_and_clip(&mut hash, transfer, clip);
         hash.finish()
+    }
+}
+
+/// Adds to a medium's fingerprint what a grey, unclipped medium lacks (so its fingerprint
+/// stays what it was): the bands (ends and colours), the colour map's table, the clip
+/// region's planes.
+pub fn hash_colour_and_clip(hash: &mut Fnv1a, transfer: &Transfer, clip: Option<&ClipRegion>) {
+    for b in transfer.bands() {
+        hash.bytes(b"band").f64(b.lo).f64(b.hi);
+        if let Some(c) = b.colour {
+            hash.f64(c.0[0]).f64(c.0[1]).f64(c.0[2]);
+        }
+    }
+    if let crate::field::Tint::Map(table) = transfer.tint() {
+        hash.bytes(b"map");
+        for c in table.entries() {
+            hash.f64(c.0[0]).f64(c.0[1]).f64(c.0[2]);
+        }
+    }
+    if let Some(clip) = clip {
+        hash.bytes(b"clip");
+        clip.hash_into(hash);
     }
 }
 
@@ -441,6 +479,15 @@ impl TetMedium<'_> {
         hint: Option<u32>,
         mut visit: impl FnMut(&Segment) -> ControlFlow<()>,
     ) {
+        // Inside a clip region only its span of the ray is walked; a hint holds for t_min
+        // only if the span starts there.
+        let (t_min, t_max, hint) = match self.clip {
+            None => (t_min, t_max, hint),
+            Some(clip) => match clip.span(&ray, t_min, t_max) {
+                None => return,
+                Some((a, b)) => (a, b, hint.filter(|_| a == t_min)),
+            },
+        };
         let Some(parents) = self.parents else {
             for segment in self.walker.walk_from(hint, ray, t_min, t_max) {
                 if visit(&segment).is_break() {
@@ -548,7 +595,7 @@ impl Medium for TetMedium<'_> {
     }
 
     fn fingerprint(&self) -> u64 {
-        TetMedium::fingerprint_of(self.walker.mesh, self.field, &self.transfer)
+        TetMedium::fingerprint_of(self.walker.mesh, self.field, &self.transfer, self.clip)
     }
 
     fn node_sites(&self) -> Vec<Option<NodeSite>> {

@@ -3,6 +3,7 @@
 //! through.
 
 pub mod bins;
+pub mod clip;
 pub mod depth;
 pub mod directions;
 pub mod grid_medium;

@@ -285,7 +285,8 @@ impl Renderer {
             Field::Grid(file) => {
                 let t = Instant::now();
                 let medium =
-                    GridMedium::new(&file.grid, scene.grid_interpolation, scene.transfer.clone())?;
+                    GridMedium::new(&file.grid, scene.grid_interpolation, scene.transfer.clone())?
+                        .with_clip(scene.clip.clone());
                 let seconds = t.elapsed().as_secs_f64();
                 (MediumData::Grid(Box::new(medium)), scene.sphere, seconds)
             }
@@ -345,12 +346,10 @@ impl Renderer {
         match &self.medium {
             MediumData::Mesh {
                 occupied: Some(o), ..
-            } => f(&TetMedium::new(
-                &o.mesh,
-                &o.field,
-                &o.index,
-                self.scene.transfer.clone(),
-            )),
+            } => f(
+                &TetMedium::new(&o.mesh, &o.field, &o.index, self.scene.transfer.clone())
+                    .with_clip(self.scene.clip.as_ref()),
+            ),
             MediumData::Mesh {
                 mesh,
                 occupied: None,
@@ -359,7 +358,8 @@ impl Renderer {
                 &mesh.loaded.field,
                 &mesh.index,
                 self.scene.transfer.clone(),
-            )),
+            )
+            .with_clip(self.scene.clip.as_ref())),
             MediumData::Grid(medium) => f(&**medium),
         }
     }
@@ -367,9 +367,12 @@ impl Renderer {
     /// The fingerprint of the whole field's medium, computed once.
     fn fingerprint(&self) -> u64 {
         *self.fingerprint.get_or_init(|| match &self.field {
-            Field::Mesh(m) => {
-                TetMedium::fingerprint_of(&m.loaded.mesh, &m.loaded.field, &self.scene.transfer)
-            }
+            Field::Mesh(m) => TetMedium::fingerprint_of(
+                &m.loaded.mesh,
+                &m.loaded.field,
+                &self.scene.transfer,
+                self.scene.clip.as_ref(),
+            ),
             Field::Grid(_) => self.with_medium(|medium| medium.fingerprint()),
         })
     }
