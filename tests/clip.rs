@@ -65,15 +65,15 @@ fn a_clipped_field_absorbs_only_inside_the_region() {
                     Some((a.max(t0.min(t1)), b.min(t0.max(t1))))
                 });
             }
-            span = span.and_then(|(a, b)| {
+            span = span.map(|(a, b)| {
                 let s = normal.dot(ray.origin - point);
                 let d = normal.dot(ray.direction);
                 let t = -s / d;
-                Some(if d > 0.0 {
+                if d > 0.0 {
                     (a.max(t), b)
                 } else {
                     (a, b.min(t))
-                })
+                }
             });
             let expected = match span.filter(|(a, b)| b > a) {
                 None => {
