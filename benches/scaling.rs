@@ -95,8 +95,8 @@ fn passes(c: &mut Criterion, loaded: FieldMesh, n: usize) {
     let spec = SceneSpec {
         range: Some([0.0, 60.0]),
         sigma: Some(8.0),
-        kappa: Some(2.0),
-        kappa_render: Some(2.0),
+        kappa: Some(meshhaze::colour::GreyOrColour::Grey(2.0)),
+        kappa_render: Some(meshhaze::colour::GreyOrColour::Grey(2.0)),
         phase: Some("hg:0.6".parse().unwrap()),
         lights: Some(vec![Light::Sun {
             direction: [-0.4, -0.3, -1.0],

@@ -53,8 +53,9 @@ pub struct SceneSpec {
     /// Haze kept inside the box [x0, y0, z0, x1, y1, z1].
     pub clip_box: Option<[f64; 6]>,
     pub sigma: Option<f64>,
-    pub kappa: Option<f64>,
-    pub kappa_render: Option<f64>,
+    /// A number, or [r, g, b] for absorption that differs by channel.
+    pub kappa: Option<GreyOrColour>,
+    pub kappa_render: Option<GreyOrColour>,
     /// isotropic | haze | rayleigh | hg:G | schlick:K | schlick2:R,K,K2
     pub phase: Option<PhaseSpec>,
     pub lights: Option<Vec<Light>>,
@@ -478,16 +479,17 @@ impl Scene {
             / values.len().max(1) as f64;
         let sigma_t = 2.0 / (extent * mean_density.max(0.01));
         let sigma = *spec.sigma.get_or_insert(0.8 * sigma_t);
-        let kappa = *spec.kappa.get_or_insert(0.2 * sigma_t);
+        let kappa = *spec.kappa.get_or_insert(GreyOrColour::Grey(0.2 * sigma_t));
         let kappa_render = *spec.kappa_render.get_or_insert(kappa);
         for (name, value) in [
-            ("sigma", sigma),
-            ("kappa", kappa),
-            ("kappa-render", kappa_render),
+            ("sigma", Rgb::grey(sigma)),
+            ("kappa", kappa.rgb()),
+            ("kappa-render", kappa_render.rgb()),
         ] {
-            if !(value >= 0.0 && value.is_finite()) {
+            if !value.0.iter().all(|v| *v >= 0.0 && v.is_finite()) {
                 return Err(Error::Usage(format!(
-                    "{name} = {value}: coefficients are finite and >= 0 (1/m)"
+                    "{name} = {:?}: coefficients are finite and >= 0 (1/m)",
+                    value.0
                 )));
             }
         }
@@ -572,11 +574,8 @@ impl Scene {
             spec,
             transfer,
             clip,
-            coefficients: Coefficients { sigma, kappa },
-            render_coefficients: Coefficients {
-                sigma,
-                kappa: kappa_render,
-            },
+            coefficients: Coefficients::new(sigma, kappa.rgb()),
+            render_coefficients: Coefficients::new(sigma, kappa_render.rgb()),
             phase,
             lights,
             sphere,
@@ -597,6 +596,7 @@ impl Scene {
     /// it goes through the colour path and gives the grey values in each).
     pub fn is_chromatic(&self) -> bool {
         self.transfer.is_coloured()
+            || !self.coefficients.is_grey()
             || self.lights.iter().any(|l| l.colour() != Rgb::WHITE)
             || matches!(self.spec.reflectance, Some(GreyOrColour::Colour(_)))
     }

@@ -25,7 +25,9 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ("surface", &["colour", "accel", "geometry", "hash"]),
     (
         "optics",
-        &["accel", "field", "mesh", "geometry", "hash", "error"],
+        &[
+            "colour", "accel", "field", "mesh", "geometry", "hash", "error",
+        ],
     ),
     ("light", &["colour", "optics"]),
     ("camera", &["accel", "geometry"]),

@@ -28,7 +28,7 @@ fn a_clipped_field_absorbs_only_inside_the_region() {
     let spec = SceneSpec {
         range: Some([-1.0, 4.0]),
         sigma: Some(0.0),
-        kappa: Some(kappa),
+        kappa: Some(meshhaze::colour::GreyOrColour::Grey(kappa)),
         background: Some(GreyOrColour::Grey(1.0)),
         clip_planes: Some(vec![[
             point.x, point.y, point.z, normal.x, normal.y, normal.z,

@@ -29,7 +29,7 @@ fn blob_spec(size: usize) -> SceneSpec {
     SceneSpec {
         range: Some([0.0, 1.0]),
         sigma: Some(4.0),
-        kappa: Some(1.0),
+        kappa: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
         phase: Some("hg:0.4".parse().unwrap()),
         lights: Some(vec![Light::Sun {
             direction: [-0.5, 0.3, -1.0],
@@ -177,7 +177,9 @@ fn a_constant_colour_is_the_grey_render_of_its_coefficients() {
         let grey_spec = |seed: u64| SceneSpec {
             colormap: None,
             sigma: Some(sigma * colour.0[c]),
-            kappa: Some(kappa + sigma * (1.0 - colour.0[c])),
+            kappa: Some(meshhaze::colour::GreyOrColour::Grey(
+                kappa + sigma * (1.0 - colour.0[c]),
+            )),
             seed: Some(seed),
             ..spec.clone()
         };
@@ -260,7 +262,7 @@ fn band_edges_are_exact_under_pure_absorption() {
     let spec = SceneSpec {
         range: Some([lo, hi]),
         sigma: Some(0.0),
-        kappa: Some(kappa),
+        kappa: Some(meshhaze::colour::GreyOrColour::Grey(kappa)),
         background: Some(GreyOrColour::Colour(background)),
         bands: Some(
             bands
@@ -462,4 +464,118 @@ fn a_constant_preset_renders_as_its_colour() {
     let viridis = meshhaze::io::preset::built_in("viridis").unwrap();
     assert_eq!(viridis.display(0.0), [0.267004, 0.004874, 0.329415]);
     assert_eq!(viridis.display(1.0), [0.993248, 0.906157, 0.143936]);
+}
+
+/// Absorption that differs by channel under pure absorption: each channel of every pixel is
+/// exp(-kappa_c int rho ds) times the background, to 1e-4, in the two-pass method and the path
+/// tracer alike.
+#[test]
+fn absorption_by_channel_is_exact_under_pure_absorption() {
+    let lattice = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 3);
+    let linear = Linear {
+        a: DVec3::new(2.0, -1.0, 0.5),
+        b: 0.5,
+        origin: DVec3::ZERO,
+    };
+    let loaded = lattice.field(|p| linear.value(p));
+    let kappa = Rgb([0.5, 2.0, 6.0]);
+    for method in [Method::TwoPass, Method::PathTrace] {
+        let spec = SceneSpec {
+            method: Some(method),
+            range: Some([0.2, 1.2]),
+            sigma: Some(0.0),
+            kappa: Some(GreyOrColour::Colour(kappa)),
+            background: Some(GreyOrColour::Grey(1.0)),
+            camera_position: Some([0.5, -2.5, 0.6]),
+            focal_point: Some([0.5, 0.5, 0.45]),
+            view_up: Some([0.0, 0.0, 1.0]),
+            view_angle: Some(40.0),
+            size: Some([24, 24]),
+            ..Default::default()
+        };
+        let scene = Scene::resolve(spec, &loaded, None).unwrap();
+        let result = render(&loaded, scene.spec.clone(), None);
+        let bounds = loaded.mesh.bounds();
+        let mut checked = 0;
+        for y in 0..24 {
+            for x in 0..24 {
+                let got = result.image.pixel(x, y);
+                for (c, &k) in kappa.0.iter().enumerate() {
+                    let want = common::pure_absorption(&linear, &scene, &bounds, k, (x, y))
+                        .inspect(|_| checked += 1)
+                        .unwrap_or(1.0);
+                    assert!(
+                        (f64::from(got[c]) - want).abs() < 1e-4,
+                        "{method:?} pixel ({x}, {y}) channel {c}: {} vs {want}",
+                        got[c]
+                    );
+                }
+            }
+        }
+        assert!(checked > 400, "{checked}");
+    }
+}
+
+/// Absorption that differs by channel with multiple scattering: channel c agrees with the
+/// grey render of kappa_c as two grey renders of different seeds agree, in the two-pass
+/// method (pass 1 flies with the smallest channel's extinction and weights the others) and
+/// in the path tracer (mean within three times two grey seeds' difference, plus 1.5 %);
+/// pass 1's energy balances per channel.
+#[test]
+fn absorption_by_channel_is_the_grey_render_of_each_channel() {
+    let loaded = blob();
+    let kappa = Rgb([0.2, 1.5, 4.0]);
+    let spec = SceneSpec {
+        kappa: Some(GreyOrColour::Colour(kappa)),
+        rays: Some(400_000),
+        ..blob_spec(20)
+    };
+    let coloured = render(&loaded, spec.clone(), None);
+    let e = coloured.report.energy;
+    assert!(e.relative_residual() < 1e-12, "{e:?}");
+    assert!(e.absorbed_medium.0[0] < e.absorbed_medium.0[1]);
+    assert_eq!(coloured.illumination().unwrap().channels, 3);
+    let traced_spec = SceneSpec {
+        method: Some(Method::PathTrace),
+        spp: Some(64),
+        size: Some([12, 12]),
+        ..spec.clone()
+    };
+    let traced = render(&loaded, traced_spec.clone(), None);
+    for (c, &k) in kappa.0.iter().enumerate() {
+        let grey_spec = |seed: u64| SceneSpec {
+            kappa: Some(GreyOrColour::Grey(k)),
+            seed: Some(seed),
+            ..spec.clone()
+        };
+        let grey = channel(&render(&loaded, grey_spec(1), None).image, 0);
+        let other = channel(&render(&loaded, grey_spec(2), None).image, 0);
+        let got = channel(&coloured.image, c);
+        let noise = relative_rmse(&other, &grey);
+        let error = relative_rmse(&got, &grey);
+        assert!(
+            error < 2.0 * noise + 2e-3,
+            "channel {c}: {error} against the grey render, noise {noise}"
+        );
+        let traced_grey = |seed: u64| {
+            let result = render(
+                &loaded,
+                SceneSpec {
+                    kappa: Some(GreyOrColour::Grey(k)),
+                    seed: Some(seed),
+                    ..traced_spec.clone()
+                },
+                None,
+            );
+            mean(&channel(&result.image, 0))
+        };
+        let (first, second) = (traced_grey(7), traced_grey(8));
+        let ratio = mean(&channel(&traced.image, c)) / first;
+        let noise = (second / first - 1.0).abs();
+        assert!(
+            (ratio - 1.0).abs() < 3.0 * noise + 0.015,
+            "path tracer, channel {c}: {ratio}, two grey seeds {}",
+            second / first
+        );
+    }
 }

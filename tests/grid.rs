@@ -409,7 +409,7 @@ fn the_mesh_versus_grid_difference_falls_as_the_grid_grows() {
         let spec = SceneSpec {
             range: Some([0.0, 1.0]),
             sigma: Some(sigma),
-            kappa: Some(1.0),
+            kappa: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
             rays: Some(0),
             background: Some(meshhaze::colour::GreyOrColour::Grey(background)),
             size: Some([32, 32]),
@@ -444,7 +444,7 @@ fn a_linear_field_on_a_grid_renders_pure_absorption_exactly_like_the_mesh() {
     let spec = SceneSpec {
         range: Some([0.2, 1.2]),
         sigma: Some(0.0),
-        kappa: Some(3.0),
+        kappa: Some(meshhaze::colour::GreyOrColour::Grey(3.0)),
         background: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
         size: Some([24, 24]),
         camera_position: Some([0.5, -2.5, 0.6]),

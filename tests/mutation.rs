@@ -83,7 +83,16 @@ struct Seed {
     bytes: Vec<u8>,
     /// For TetGen: the other file of the pair, copied beside each mutant.
     partner: Option<PathBuf>,
-    surface: bool,
+    kind: Kind,
+}
+
+/// What reads a seed's mutants.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Kind {
+    Field,
+    Surface,
+    /// A ParaView colour-map preset, read and sampled into the transport's table.
+    Preset,
 }
 
 fn data_dir() -> PathBuf {
@@ -129,7 +138,7 @@ fn seeds(work: &Path) -> Vec<Seed> {
             path: copy.with_file_name(format!("mutant.{extension}")),
             bytes: std::fs::read(&file).unwrap(),
             partner,
-            surface: false,
+            kind: Kind::Field,
         });
     }
     let floor = Path::new(env!("CARGO_MANIFEST_DIR")).join("meshes/floor.obj");
@@ -138,15 +147,34 @@ fn seeds(work: &Path) -> Vec<Seed> {
         path: work.join("mutant.obj"),
         bytes: std::fs::read(floor).unwrap(),
         partner: None,
-        surface: true,
+        kind: Kind::Surface,
     });
     seeds.push(Seed {
         label: "a glTF triangle".into(),
         path: work.join("mutant.gltf"),
         bytes: GLTF.as_bytes().to_vec(),
         partner: None,
-        surface: true,
+        kind: Kind::Surface,
     });
+    for (label, bytes) in [
+        (
+            "src/colour/presets.json",
+            std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("src/colour/presets.json"))
+                .unwrap(),
+        ),
+        (
+            "two-point presets",
+            std::fs::read(data_dir().join("two_point_presets.json")).unwrap(),
+        ),
+    ] {
+        seeds.push(Seed {
+            label: label.into(),
+            path: work.join("mutant.json"),
+            bytes,
+            partner: None,
+            kind: Kind::Preset,
+        });
+    }
     let mut table = String::from("x,y,z,T,flag\n");
     let mut rng = StdRng::seed_from_u64(3);
     for _ in 0..200 {
@@ -158,7 +186,7 @@ fn seeds(work: &Path) -> Vec<Seed> {
         path: work.join("mutant.csv"),
         bytes: table.into_bytes(),
         partner: None,
-        surface: false,
+        kind: Kind::Field,
     });
     seeds
 }
@@ -257,10 +285,16 @@ fn mutate(bytes: &[u8], rng: &mut StdRng) -> Vec<u8> {
 }
 
 /// Reads a mutant through the whole load: a field file (reader, mesh, field, samples to
-/// tets) or surfaces.
-fn read(path: &Path, surface: bool) {
-    if surface {
+/// tets), surfaces, or a colour-map preset (every map sampled as the transport reads it).
+fn read(path: &Path, kind: Kind) {
+    if kind == Kind::Surface {
         let _ = read_surfaces(&[path.to_path_buf()]);
+    } else if kind == Kind::Preset {
+        if let Ok(maps) = meshhaze::io::preset::read(path) {
+            for map in &maps {
+                let _ = meshhaze::colour::map::ColourTable::of(map);
+            }
+        }
     } else {
         let _ = FieldFile::load(path, &ArraySpec::default(), &LoadOptions::default());
     }
@@ -337,7 +371,7 @@ fn run(inputs: usize) {
                 );
                 // On the input's own one-thread pool: all its load allocates is counted there.
                 let (outcome, peak) = pool.install(|| {
-                    peak_during(|| std::panic::catch_unwind(|| read(&path, seed.surface)))
+                    peak_during(|| std::panic::catch_unwind(|| read(&path, seed.kind)))
                 });
                 starts[worker].store(0, Ordering::Relaxed);
                 let limit = (64 << 20) + 64 * mutant.len();

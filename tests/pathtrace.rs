@@ -49,7 +49,7 @@ fn pure_absorption_is_exact_and_the_furnace_returns_exactly_one() {
             SceneSpec {
                 range: Some([0.2, 1.2]),
                 sigma: Some(0.0),
-                kappa: Some(kappa),
+                kappa: Some(meshhaze::colour::GreyOrColour::Grey(kappa)),
                 background: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
                 ..Default::default()
             },
@@ -71,7 +71,7 @@ fn pure_absorption_is_exact_and_the_furnace_returns_exactly_one() {
     for phase in ["isotropic", "hg:0.8", "schlick:-0.6"] {
         let spec = SceneSpec {
             sigma: Some(6.0),
-            kappa: Some(0.0),
+            kappa: Some(meshhaze::colour::GreyOrColour::Grey(0.0)),
             phase: Some(phase.parse().unwrap()),
             lights: Some(vec![Light::Sky {
                 radiance: 1.0,
@@ -133,7 +133,7 @@ fn the_two_pass_method_converges_toward_the_path_tracer() {
     let base = SceneSpec {
         range: Some([0.0, 1.0]),
         sigma: Some(3.0),
-        kappa: Some(0.75),
+        kappa: Some(meshhaze::colour::GreyOrColour::Grey(0.75)),
         phase: Some("hg:0.4".parse().unwrap()),
         lights: Some(vec![Light::Sun {
             direction: [0.4, 0.6, -1.0],

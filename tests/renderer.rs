@@ -17,7 +17,7 @@ use meshhaze::{Error, ErrorClass};
 fn spec() -> SceneSpec {
     SceneSpec {
         sigma: Some(3.0),
-        kappa: Some(1.0),
+        kappa: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
         rays: Some(30_000),
         size: Some([24, 20]),
         ..SceneSpec::default()
@@ -53,7 +53,7 @@ fn two_views_from_one_illumination_equal_two_separate_runs() {
             position: [2.5, 0.3, 0.8],
             ..front.camera
         },
-        kappa_render: 0.25,
+        kappa_render: meshhaze::colour::Rgb::grey(0.25),
         spp: 4,
         ..front.clone()
     };
@@ -61,7 +61,7 @@ fn two_views_from_one_illumination_equal_two_separate_runs() {
 
     let side_spec = SceneSpec {
         camera_position: Some([2.5, 0.3, 0.8]),
-        kappa_render: Some(0.25),
+        kappa_render: Some(meshhaze::colour::GreyOrColour::Grey(0.25)),
         spp: Some(4),
         ..spec()
     };
@@ -91,7 +91,7 @@ fn a_render_needs_an_illumination_and_a_valid_view() {
     renderer.illuminate(&Silent);
     assert!(renderer.is_illuminated());
     let bad = View {
-        kappa_render: -1.0,
+        kappa_render: meshhaze::colour::Rgb::grey(-1.0),
         ..view.clone()
     };
     assert!(renderer.render(&bad, &Silent).is_err());

@@ -475,7 +475,7 @@ fn layered_samples_render_pure_absorption_exactly() {
     let spec = SceneSpec {
         range: Some([0.2, 1.2]),
         sigma: Some(0.0),
-        kappa: Some(kappa),
+        kappa: Some(meshhaze::colour::GreyOrColour::Grey(kappa)),
         background: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
         size: Some([size, size]),
         camera_position: Some([0.5, -2.5, 0.6]),

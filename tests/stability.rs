@@ -72,7 +72,7 @@ fn an_opaque_box_has_a_black_silhouette_and_casts_a_black_shadow() {
         let spec = SceneSpec {
             range: Some([0.0, 1.0]),
             sigma: Some(0.0),
-            kappa: Some(kappa),
+            kappa: Some(meshhaze::colour::GreyOrColour::Grey(kappa)),
             background: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
             lights: Some(vec![Light::Sun {
                 direction: [1.0, 0.0, -1.0],
@@ -144,7 +144,7 @@ fn an_opaque_box_has_a_black_silhouette_and_casts_a_black_shadow() {
     let spec = SceneSpec {
         range: Some([0.0, 1.0]),
         sigma: Some(50.0),
-        kappa: Some(0.0),
+        kappa: Some(meshhaze::colour::GreyOrColour::Grey(0.0)),
         rays: Some(500),
         ..Default::default()
     };
@@ -178,7 +178,7 @@ fn nearly_empty_and_extreme_coefficients_stay_finite() {
         SceneSpec {
             range: Some([0.0, 1.0]),
             sigma: Some(1.0),
-            kappa: Some(1.0),
+            kappa: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
             background: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
             ..Default::default()
         },
@@ -206,7 +206,7 @@ fn nearly_empty_and_extreme_coefficients_stay_finite() {
             SceneSpec {
                 range: Some([0.0, 1.0]),
                 sigma: Some(sigma),
-                kappa: Some(kappa),
+                kappa: Some(meshhaze::colour::GreyOrColour::Grey(kappa)),
                 background: Some(meshhaze::colour::GreyOrColour::Grey(0.5)),
                 ..Default::default()
             },
@@ -250,7 +250,7 @@ fn delta_phase_functions_pass_light_straight_on() {
             SceneSpec {
                 range: Some([0.0, 1.0]),
                 sigma: Some(2.0),
-                kappa: Some(0.5),
+                kappa: Some(meshhaze::colour::GreyOrColour::Grey(0.5)),
                 phase: Some(phase.parse().unwrap()),
                 ..Default::default()
             },
@@ -307,7 +307,7 @@ fn coordinates_near_a_million_with_millimetre_cells() {
     let spec = SceneSpec {
         range: Some([0.0, 4.0]),
         sigma: Some(2000.0),
-        kappa: Some(500.0),
+        kappa: Some(meshhaze::colour::GreyOrColour::Grey(500.0)),
         background: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
         ..Default::default()
     };

@@ -96,8 +96,8 @@ fn the_unshaded_floor_has_radiance_r_over_pi_e_cos_theta_and_the_haze_shadow_is_
         SceneSpec {
             range: Some([0.0, 3.0]),
             sigma: Some(sigma),
-            kappa: Some(kappa),
-            kappa_render: Some(kappa),
+            kappa: Some(meshhaze::colour::GreyOrColour::Grey(kappa)),
+            kappa_render: Some(meshhaze::colour::GreyOrColour::Grey(kappa)),
             lights: Some(vec![Light::Sun {
                 direction: sun.to_array(),
                 irradiance: 2.0,
@@ -231,7 +231,7 @@ fn energy_balances_with_surfaces_and_nothing_passes_through_a_surface_in_the_haz
         SceneSpec {
             range: Some([0.0, 1.0]),
             sigma: Some(1.5),
-            kappa: Some(0.5),
+            kappa: Some(meshhaze::colour::GreyOrColour::Grey(0.5)),
             phase: Some("isotropic".parse().unwrap()),
             lights: Some(vec![Light::Lamp {
                 position: [0.5, 0.5, 0.9],
@@ -269,7 +269,7 @@ fn a_white_floor_under_a_uniform_sky_has_the_sky_radiance() {
         &surfaces,
         SceneSpec {
             sigma: Some(0.0),
-            kappa: Some(0.0),
+            kappa: Some(meshhaze::colour::GreyOrColour::Grey(0.0)),
             range: Some([0.5, 1.0]),
             lights: Some(vec![Light::Sky {
                 radiance: 1.0,

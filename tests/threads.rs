@@ -58,7 +58,7 @@ fn ball() -> meshhaze::io::FieldMesh {
 fn spec() -> SceneSpec {
     SceneSpec {
         sigma: Some(4.0),
-        kappa: Some(1.0),
+        kappa: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
         rays: Some(40_000),
         size: Some([20, 16]),
         spp: Some(2),

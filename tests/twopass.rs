@@ -45,7 +45,7 @@ fn pure_absorption_of_a_linear_field_is_exact_per_pixel() {
         SceneSpec {
             range: Some([0.2, 1.2]),
             sigma: Some(0.0),
-            kappa: Some(kappa),
+            kappa: Some(meshhaze::colour::GreyOrColour::Grey(kappa)),
             background: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
             ..Default::default()
         },
@@ -92,7 +92,7 @@ fn the_white_furnace_makes_the_medium_vanish() {
         let spec = camera_spec(
             SceneSpec {
                 sigma: Some(4.0),
-                kappa: Some(0.0),
+                kappa: Some(meshhaze::colour::GreyOrColour::Grey(0.0)),
                 phase: Some(phase.parse().unwrap()),
                 lights: Some(vec![Light::Sky {
                     radiance: 1.0,
@@ -166,7 +166,7 @@ fn the_error_falls_as_one_over_the_square_root_of_the_photons() {
         let spec = camera_spec(
             SceneSpec {
                 sigma: Some(2.0),
-                kappa: Some(0.5),
+                kappa: Some(meshhaze::colour::GreyOrColour::Grey(0.5)),
                 phase: Some("hg:0.5".parse().unwrap()),
                 optical: Some([4, 4, 4]),
                 bins: Some([4, 8]),
@@ -226,7 +226,7 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
                 range: Some([0.0, 0.3]),
                 above: Some(above),
                 sigma: Some(3.0),
-                kappa: Some(1.0),
+                kappa: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
                 rays: Some(20_000),
                 background: Some(meshhaze::colour::GreyOrColour::Grey(0.5)),
                 ..Default::default()
@@ -254,6 +254,7 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
                 lights: &scene.lights,
                 surfaces: None,
                 sigma_t: scene.coefficients.sigma_t(),
+                extra: meshhaze::colour::Rgb::BLACK,
             },
         );
         for (i, &pixel) in common::grey(&skipped.image).iter().enumerate().step_by(7) {
@@ -321,7 +322,7 @@ fn total_absorption_of_a_wide_slab_matches_adding_doubling() {
         let spec = SceneSpec {
             range: Some([0.0, 1.0]),
             sigma: Some(a * b),
-            kappa: Some((1.0 - a) * b),
+            kappa: Some(meshhaze::colour::GreyOrColour::Grey((1.0 - a) * b)),
             phase: Some(format!("hg:{g}").parse().unwrap()),
             lights: Some(vec![Light::Sun {
                 direction: [0.0, 0.0, -1.0],
@@ -378,6 +379,7 @@ fn node_optical_depths_to_a_sun_are_exact_on_the_boundary_too() {
             lights: &scene.lights,
             surfaces: None,
             sigma_t,
+            extra: meshhaze::colour::Rgb::BLACK,
         },
     );
     let (_, depths) = shadows.optical_depths().next().expect("one sun");
@@ -410,7 +412,7 @@ fn both_estimators_of_pass_1_agree_and_the_track_length_has_less_variance() {
     let index = MeshIndex::build(&loaded.mesh);
     let spec = SceneSpec {
         sigma: Some(3.0),
-        kappa: Some(1.0),
+        kappa: Some(meshhaze::colour::GreyOrColour::Grey(1.0)),
         phase: Some("hg:0.5".parse().unwrap()),
         lights: Some(vec![
             Light::Sun {

@@ -85,12 +85,13 @@ pub struct RenderArgs {
     /// Scattering coefficient at density 1 (1/m). Default: scaled to the field.
     #[arg(long)]
     pub sigma: Option<f64>,
-    /// Absorption coefficient at density 1 (1/m). Default: scaled to the field.
-    #[arg(long)]
-    pub kappa: Option<f64>,
-    /// Absorption used in pass 2 only (one illumination, several looks).
-    #[arg(long)]
-    pub kappa_render: Option<f64>,
+    /// Absorption coefficient at density 1 (1/m), K or KR:KG:KB per channel. Default: scaled
+    /// to the field.
+    #[arg(long, value_parser = absorption)]
+    pub kappa: Option<GreyOrColour>,
+    /// Absorption used in pass 2 only (one illumination, several looks), K or KR:KG:KB.
+    #[arg(long, value_parser = absorption)]
+    pub kappa_render: Option<GreyOrColour>,
     /// isotropic | haze | rayleigh | hg:G | schlick:K | schlick2:R,K,K2 (default haze).
     #[arg(long, allow_hyphen_values = true, value_parser = typed::<PhaseSpec>)]
     pub phase: Option<PhaseSpec>,
@@ -450,6 +451,16 @@ fn vector(text: &Option<String>, what: &str) -> meshhaze::Result<Option<[f64; 3]
     text.as_deref()
         .map(|t| numbers(t, what, &[3]).map(|v| [v[0], v[1], v[2]]))
         .transpose()
+}
+
+/// An absorption coefficient: K, or KR:KG:KB per channel (1/m; not a display colour).
+fn absorption(text: &str) -> Result<GreyOrColour, String> {
+    if text.starts_with('#') {
+        return Err(format!(
+            "'{text}': absorption is K or KR:KG:KB in 1/m, not a display colour"
+        ));
+    }
+    GreyOrColour::parse(text).map_err(|e| e.to_string())
 }
 
 /// A flag's value through the library's own parser (its message on failure).

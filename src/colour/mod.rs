@@ -268,6 +268,16 @@ impl GreyOrColour {
     }
 }
 
+/// A number as Rust writes it, or [r, g, b].
+impl std::fmt::Display for GreyOrColour {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            GreyOrColour::Grey(v) => write!(f, "{v}"),
+            GreyOrColour::Colour(c) => write!(f, "[{}, {}, {}]", c.0[0], c.0[1], c.0[2]),
+        }
+    }
+}
+
 /// The sRGB decoding of a display value c in [0, 1] (IEC 61966-2-1):
 ///   c / 12.92 for c <= 0.04045, else ((c + 0.055) / 1.055)^2.4.
 pub fn srgb_to_linear(c: f64) -> f64 {

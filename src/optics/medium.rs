@@ -9,19 +9,59 @@ use glam::DVec3;
 use super::clip::ClipRegion;
 use super::pieces;
 use crate::accel::{MeshIndex, Ray, Segment, TetWalker};
+use crate::colour::Rgb;
 use crate::field::{NodalField, ParentCells, Transfer};
 use crate::geometry::Bounds;
 use crate::hash::Fnv1a;
 use crate::mesh::TetMesh;
 
-/// Coefficients at relative density 1 (1/m): sigma_s = sigma rho, sigma_a = kappa rho.
+/// Coefficients at relative density 1 (1/m): sigma_s = sigma rho, sigma_a,c = kappa_c rho.
+/// Absorption may differ by channel (`--kappa KR:KG:KB`): `kappa` is the smallest channel's,
+/// the one flights are sampled with (sigma_t = sigma + kappa), and `extra_kappa` what each
+/// channel absorbs beyond it (>= 0), carried as a weight exp(-extra_c int rho ds); grey
+/// absorption has extra_kappa = 0.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Coefficients {
     pub sigma: f64,
     pub kappa: f64,
+    pub extra_kappa: Rgb,
 }
 
 impl Coefficients {
+    /// Grey absorption.
+    pub fn grey(sigma: f64, kappa: f64) -> Coefficients {
+        Coefficients {
+            sigma,
+            kappa,
+            extra_kappa: Rgb::BLACK,
+        }
+    }
+
+    /// Absorption per channel: the smallest channel samples, the rest is extra.
+    pub fn new(sigma: f64, kappa: Rgb) -> Coefficients {
+        let least = kappa.min();
+        Coefficients {
+            sigma,
+            kappa: least,
+            extra_kappa: kappa.map(|k| k - least),
+        }
+    }
+
+    /// Whether every channel absorbs alike.
+    pub fn is_grey(&self) -> bool {
+        self.extra_kappa == Rgb::BLACK
+    }
+
+    /// kappa per channel.
+    pub fn kappa_rgb(&self) -> Rgb {
+        Rgb::grey(self.kappa) + self.extra_kappa
+    }
+
+    /// sigma + kappa_c per channel.
+    pub fn sigma_t_rgb(&self) -> Rgb {
+        Rgb::grey(self.sigma_t()) + self.extra_kappa
+    }
+
     pub fn sigma_t(&self) -> f64 {
         self.sigma + self.kappa
     }

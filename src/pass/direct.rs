@@ -3,7 +3,7 @@
 //! toward it, and the irradiance it delivers on a plane facing it, E for a sun and
 //! I(-w) / r^2 for a lamp, times the exact transmittance of the shadow ray through the
 //! medium; zero when a surface blocks it. A coloured light delivers that times its colour C
-//! per channel.
+//! per channel, and where absorption differs by channel each has its own transmittance.
 
 use glam::DVec3;
 
@@ -18,8 +18,10 @@ use crate::surface::Surfaces;
 pub struct DirectLight<'a> {
     pub lights: &'a [Light],
     pub surfaces: Option<&'a Surfaces>,
-    /// Extinction at rho = 1 along the light's paths.
+    /// Extinction at rho = 1 along the light's paths (the smallest channel's).
     pub sigma_t: f64,
+    /// What each channel's extinction exceeds it by (0 where absorption is grey).
+    pub extra: Rgb,
 }
 
 /// A sun or lamp as seen from a point.
@@ -94,20 +96,36 @@ impl DirectLight<'_> {
             {
                 continue;
             }
-            let t = if self.sigma_t > 0.0 {
-                let shadow = Ray::new(start, incidence.toward);
+            let shadow = Ray::new(start, incidence.toward);
+            let through = |sigma_t: f64| {
                 transmittance(
                     medium,
-                    self.sigma_t,
+                    sigma_t,
                     shadow,
                     (0.0, incidence.distance),
                     cell,
                     T_CUTOFF,
                 )
-            } else {
-                1.0
             };
-            if t > 0.0 {
+            let t = if self.extra == Rgb::BLACK {
+                Rgb::grey(if self.sigma_t > 0.0 {
+                    through(self.sigma_t)
+                } else {
+                    1.0
+                })
+            } else {
+                // One shadow ray at the least positive extinction; the other channels see
+                // its transmittance raised to their ratio to it (its cut-off holds for them).
+                let sigma_t = Rgb::grey(self.sigma_t) + self.extra;
+                let least = sigma_t
+                    .0
+                    .into_iter()
+                    .filter(|&s| s > 0.0)
+                    .fold(f64::INFINITY, f64::min);
+                let base = through(least);
+                sigma_t.map(|s| if s > 0.0 { base.powf(s / least) } else { 1.0 })
+            };
+            if t.max() > 0.0 {
                 visit(
                     incidence.toward,
                     (incidence.irradiance * t) * light.colour(),

@@ -218,6 +218,11 @@ impl<'a> Energize<'a> {
         };
         let sigma_t = self.coefficients.sigma_t();
         let albedo = self.coefficients.albedo();
+        // Absorption beyond the sampling extinction, per channel: a weight exp(-e_c X) over
+        // the int rho ds = X a flight crosses (nothing where absorption is grey).
+        let extra = self.coefficients.extra_kappa;
+        let chromatic = extra != Rgb::BLACK;
+        let fade = |x: f64| extra.map(|e| (-e * x).exp());
         let transfer = self.medium.transfer();
         let mut segments = Vec::new();
         let nb = self.bins.count();
@@ -281,7 +286,7 @@ impl<'a> Energize<'a> {
                     // Only a flight that scores its track needs one.
                     let mut track = (tracks && !direct).then(|| {
                         let bin = self.bins.bin(direction);
-                        FlightTrack::new(&self.grid, transfer, ray, bin, nb)
+                        FlightTrack::new(&self.grid, transfer, ray, bin, nb, extra)
                     });
                     // The surface ahead, if any, ends the flight through the medium.
                     let surface_hit = self
@@ -289,7 +294,7 @@ impl<'a> Energize<'a> {
                         .and_then(|(s, _)| s.intersect(&ray, 0.0, f64::INFINITY));
                     let t_surface = surface_hit.map_or(f64::INFINITY, |h| h.t);
                     let u = rng.random::<f64>();
-                    let (collision, travelled, _) = if straight_to_surface {
+                    let (collision, travelled, flown_depth) = if straight_to_surface {
                         // The part of a split photon that crosses to the surface unscattered.
                         straight_to_surface = false;
                         (None, 0.0, 0.0)
@@ -305,7 +310,12 @@ impl<'a> Energize<'a> {
                             track.expect(&segments, w * albedo, sigma_t, &mut tally);
                         }
                         if interacting > 0.0 {
-                            let crossing = w * (1.0 - interacting);
+                            let mut crossing = w * (1.0 - interacting);
+                            if chromatic {
+                                let kept = crossing * fade(depth / sigma_t);
+                                result.energy.absorbed_medium += crossing - kept;
+                                crossing = kept;
+                            }
                             if surface_hit.is_some() {
                                 branches.push(Branch {
                                     origin,
@@ -342,6 +352,13 @@ impl<'a> Energize<'a> {
                         (None, 0.0, 0.0)
                     };
                     result.path_length += travelled;
+                    if chromatic && flown_depth > 0.0 {
+                        // The extra absorption over what this flight crossed (to its
+                        // collision, the surface or the medium's end).
+                        let kept = w * fade(flown_depth / sigma_t);
+                        result.energy.absorbed_medium += w - kept;
+                        w = kept;
+                    }
                     let Some(collision) = collision else {
                         let (Some(hit), Some((surfaces, store))) = (surface_hit, self.surfaces)
                         else {

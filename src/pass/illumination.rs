@@ -209,7 +209,8 @@ pub struct IlluminationHeader {
     /// Fingerprint of mesh, node values and transfer ([`crate::optics::medium::Medium::fingerprint`]).
     pub medium: String,
     pub sigma: f64,
-    pub kappa: f64,
+    /// A number, or [r, g, b] where absorption differs by channel.
+    pub kappa: crate::colour::GreyOrColour,
     pub phase: String,
     pub lights: Vec<crate::light::Light>,
     pub grid: OpticalGrid,
@@ -633,7 +634,7 @@ mod tests {
             meshhaze_version: "test".into(),
             medium: "0123456789abcdef".into(),
             sigma: 1.0,
-            kappa: 0.5,
+            kappa: crate::colour::GreyOrColour::Grey(0.5),
             phase: "isotropic".into(),
             lights: Vec::new(),
             grid,

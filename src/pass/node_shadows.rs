@@ -32,6 +32,9 @@ const DEPTH_LIMIT: f64 = 50.0;
 #[derive(Debug, Clone)]
 pub struct NodeShadows {
     lights: Vec<(Light, Vec<f32>)>,
+    /// sigma_t,c / sigma_t per channel: the depths are pass 1's sampling extinction's, and a
+    /// channel that absorbs more sees them scaled (white where absorption is grey).
+    ratio: Rgb,
     /// Shadow rays traced (one per used node and light).
     pub shadow_rays: u64,
 }
@@ -81,16 +84,30 @@ impl NodeShadows {
         let shadow_rays = used * lights.len() as u64;
         NodeShadows {
             lights,
+            ratio: WHITE_RATIO,
             shadow_rays,
         }
+        .with_absorption(direct)
     }
 
-    /// Shadows read back (see [`super::illumination::Illumination::load`]).
+    /// Shadows read back (see [`super::illumination::Illumination::load`]), for grey
+    /// absorption until [`NodeShadows::with_absorption`] says otherwise.
     pub fn from_depths(lights: Vec<(Light, Vec<f32>)>) -> NodeShadows {
         NodeShadows {
             lights,
+            ratio: WHITE_RATIO,
             shadow_rays: 0,
         }
+    }
+
+    /// The same depths seen through `direct`'s absorption per channel.
+    pub fn with_absorption(mut self, direct: &DirectLight) -> NodeShadows {
+        self.ratio = if direct.extra == Rgb::BLACK || direct.sigma_t <= 0.0 {
+            WHITE_RATIO
+        } else {
+            (Rgb::grey(direct.sigma_t) + direct.extra) / direct.sigma_t
+        };
+        self
     }
 
     /// Each sun and lamp with the optical depth from every node to it (0 for unused nodes).
@@ -166,7 +183,14 @@ impl RayShadows<'_> {
                     None => continue,
                 },
             };
-            total += (factor * transmittance(weights, depth)) * light.colour();
+            let seen = if self.shadows.ratio == WHITE_RATIO {
+                Rgb::grey(factor * transmittance(weights, depth, 1.0))
+            } else {
+                self.shadows
+                    .ratio
+                    .map(|r| factor * transmittance(weights, depth, r))
+            };
+            total += seen * light.colour();
         }
         total
     }
@@ -182,12 +206,17 @@ fn seen_from(light: &Light, x: DVec3, phase: &Phase, toward_eye: DVec3) -> Optio
     Some(phase.value(-incidence.toward.dot(toward_eye)) * incidence.irradiance)
 }
 
+/// Grey absorption's ratio.
+const WHITE_RATIO: Rgb = Rgb::WHITE;
+
 /// The transmittance to a light at a point with node weights w_i, from the nodes' optical
 /// depths tau_i: exp(-sum w_i tau_i), or sum w_i exp(-tau_i) where a node is blocked
 /// (tau_i infinite), which keeps the edge of a surface's shadow one cell wide. The depths
 /// are read once for the sum and the test of blocking.
+/// The depths are scaled by `r` (a channel that absorbs r times more; 1 exactly leaves
+/// them, and the bits, as they are).
 #[inline]
-fn transmittance(weights: &NodeWeights, depth: &[f32]) -> f64 {
+fn transmittance(weights: &NodeWeights, depth: &[f32], r: f64) -> f64 {
     let mut sum = 0.0;
     let mut blocked = false;
     for (n, w) in weights.iter() {
@@ -198,10 +227,10 @@ fn transmittance(weights: &NodeWeights, depth: &[f32]) -> f64 {
     if blocked {
         weights
             .iter()
-            .map(|(n, w)| w * (-f64::from(depth[n as usize])).exp())
+            .map(|(n, w)| w * (-r * f64::from(depth[n as usize])).exp())
             .sum()
     } else {
-        (-sum).exp()
+        (-r * sum).exp()
     }
 }
 
@@ -228,7 +257,7 @@ mod tests {
             }
             total += (phase.value(-incidence.toward.dot(toward_eye))
                 * incidence.irradiance
-                * transmittance(weights, depth))
+                * transmittance(weights, depth, 1.0))
                 * light.colour();
         }
         total

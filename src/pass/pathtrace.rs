@@ -16,6 +16,8 @@
 //! A path that leaves everything sees the background if it is the camera ray, else the sky
 //! (suns and lamps are delta lights: only next-event estimation reaches them). The camera
 //! segment uses the render-pass absorption like pass 2; later segments the physical one.
+//! Absorption that differs by channel needs nothing more: it is a weight already,
+//! exp(-kappa_c / sigma tau_s) per channel.
 //!
 //! Colour: the throughput beta is per channel. Free flights and the roulette at a surface use
 //! the grey extinction and the largest channel of the reflectance R, so paths are the same in
@@ -70,11 +72,12 @@ impl PathTracer<'_> {
         let (mut origin, mut d) = (ray.origin, ray.direction.normalize());
         let mut hint = None;
         for depth in 0..=MAX_SCATTERINGS {
-            let Coefficients { sigma, kappa } = if depth == 0 {
+            let coefficients = if depth == 0 {
                 self.render_coefficients
             } else {
                 self.coefficients
             };
+            let (sigma, kappa) = (coefficients.sigma, coefficients.kappa_rgb());
             let ray = Ray::new(origin, d);
             let hit = self
                 .surfaces
@@ -90,7 +93,8 @@ impl PathTracer<'_> {
                     let tau_total =
                         self.medium
                             .record_flight(sigma, ray, f64::INFINITY, hint, segments);
-                    l += (beta * (-(1.0 + kappa / sigma) * tau_total).exp()) * environment;
+                    let passing = kappa.map(|k| (-(1.0 + k / sigma) * tau_total).exp());
+                    l += (beta * passing) * environment;
                     let scattered = interception(tau_total);
                     if scattered <= 0.0 {
                         return None;
@@ -104,17 +108,23 @@ impl PathTracer<'_> {
                 let Some((collision, scattered, tau_s)) = forced else {
                     return l;
                 };
-                beta *= scattered * (-kappa / sigma * tau_s).exp();
+                beta *= kappa.map(|k| scattered * (-k / sigma * tau_s).exp());
                 Some(collision)
             } else if sigma > 0.0 {
                 let target = -(1.0 - rng.random::<f64>()).ln();
                 let (collision, _, tau_s) =
                     sample_collision(self.medium, sigma, ray, (0.0, t_surface), hint, target);
-                beta *= (-kappa / sigma * tau_s).exp();
+                beta *= kappa.map(|k| (-k / sigma * tau_s).exp());
                 collision
             } else {
-                if kappa > 0.0 {
-                    beta *= transmittance(self.medium, kappa, ray, (0.0, t_surface), hint, 0.0);
+                if coefficients.is_grey() {
+                    if kappa.0[0] > 0.0 {
+                        let k = kappa.0[0];
+                        beta *= transmittance(self.medium, k, ray, (0.0, t_surface), hint, 0.0);
+                    }
+                } else {
+                    beta *= kappa
+                        .map(|k| transmittance(self.medium, k, ray, (0.0, t_surface), hint, 0.0));
                 }
                 None
             };

@@ -114,7 +114,17 @@ pub fn radiance(
     let t_end = hit.map_or(f64::INFINITY, |h| h.t);
     let transfer = medium.transfer();
     let sigma_t = coefficients.sigma_t();
-    let albedo = coefficients.albedo();
+    // Absorption that differs by channel: each channel's own depth, attenuation and albedo
+    // (exact per channel); grey, the one channel's for all three.
+    let chromatic = !coefficients.is_grey();
+    let sigma_t_rgb = coefficients.sigma_t_rgb();
+    let albedo = sigma_t_rgb.map(|st| {
+        if st > 0.0 {
+            coefficients.sigma / st
+        } else {
+            0.0
+        }
+    });
     let speed = ray.speed();
     let toward_eye = -ray.direction / speed;
     let mut stored = gather.store.map(|store| store.along(toward_eye));
@@ -122,40 +132,60 @@ pub fn radiance(
         .direct
         .map(|(shadows, phase)| shadows.along(phase, toward_eye));
     let mut l = Rgb::BLACK;
-    let mut t = 1.0;
-    if sigma_t > 0.0 {
+    let mut t = Rgb::WHITE;
+    if sigma_t_rgb.max() > 0.0 {
         medium.walk(ray, 0.0, t_end, None, &mut |s| {
             let length = (s.t_out - s.t_in) * speed;
             transfer.for_each_piece(s.v_in, s.v_out, |piece| {
-                let tau = sigma_t * length * (piece.s1 - piece.s0) * piece.mean_density(transfer);
-                if tau <= 0.0 {
+                let depth =
+                    |st: f64| st * length * (piece.s1 - piece.s0) * piece.mean_density(transfer);
+                let tau = depth(sigma_t);
+                let taus = if chromatic {
+                    sigma_t_rgb.map(depth)
+                } else {
+                    Rgb::grey(tau)
+                };
+                if taus.max() <= 0.0 {
                     return ControlFlow::Continue(());
                 }
                 let optics = PieceOptics::of(tau);
+                let (interacting, attenuation) = if chromatic {
+                    let each = taus.0.map(PieceOptics::of);
+                    (
+                        Rgb(each.map(|o| o.interacting)),
+                        Rgb(each.map(|o| o.attenuation)),
+                    )
+                } else {
+                    (Rgb::grey(optics.interacting), Rgb::grey(optics.attenuation))
+                };
                 let s_mid = 0.5 * (piece.s0 + piece.s1);
                 let ls = stored.as_mut().map_or(Rgb::BLACK, |stored| {
                     let mid = s.t_in + s_mid * (s.t_out - s.t_in);
                     stored.at(ray.at(mid))
                 });
-                let ld = direct.as_ref().map_or(Rgb::BLACK, |direct| {
-                    let median = optics.median();
-                    let fraction = piece.invert(transfer, median / (sigma_t * length));
-                    let t_median = s.t_in + fraction * (s.t_out - s.t_in);
-                    let x = ray.at(t_median);
-                    direct.at(&NodeWeights::on_segment(medium, s, t_median, x), x)
-                });
+                // (Direct light needs sigma > 0, and so tau > 0.)
+                let ld = direct
+                    .as_ref()
+                    .filter(|_| tau > 0.0)
+                    .map_or(Rgb::BLACK, |direct| {
+                        let median = optics.median();
+                        let fraction = piece.invert(transfer, median / (sigma_t * length));
+                        let t_median = s.t_in + fraction * (s.t_out - s.t_in);
+                        let x = ray.at(t_median);
+                        direct.at(&NodeWeights::on_segment(medium, s, t_median, x), x)
+                    });
                 let colour = transfer.colour(s.v_in + s_mid * (s.v_out - s.v_in));
-                l += ((t * albedo * optics.interacting) * colour) * (ls + ld);
-                t *= optics.attenuation;
-                if t < T_CUTOFF {
-                    t = 0.0;
+                l += ((t * albedo * interacting) * colour) * (ls + ld);
+                t *= attenuation;
+                if t.max() < T_CUTOFF {
+                    t = Rgb::BLACK;
                     return ControlFlow::Break(());
                 }
                 ControlFlow::Continue(())
             })
         });
     }
-    if t == 0.0 {
+    if t == Rgb::BLACK {
         return l;
     }
     match (hit, shading) {

@@ -19,6 +19,13 @@
 //! In colour, w and the scores are per channel, and sigma_s carries the medium's colour:
 //! a part of a flight scores w sigma C(v) int rho ds, C taken at the part's middle value
 //! (exact for a constant colour and for bands, whose edges end segments' pieces).
+//!
+//! Where absorption differs by channel, flights are sampled with the smallest channel's
+//! extinction sigma_t and each channel c carries the rest, e_c = kappa_c - kappa_min, as the
+//! weight exp(-e_c X) over the int rho ds = X flown; a part [a, b] of a flight then scores,
+//! exactly, w sigma C exp(-e_c X_a) (1 - exp(-e_c (X_b - X_a))) / e_c, and a forced flight's
+//! part w C sigma / sigma_t,c T_c(a) (1 - exp(-sigma_t,c (X_b - X_a))) with
+//! sigma_t,c = sigma_t + e_c and T_c its transmittance.
 
 use super::optical_grid::{CellWalk, OpticalGrid};
 use crate::accel::{Ray, Segment};
@@ -104,6 +111,10 @@ pub struct FlightTrack<'a> {
     /// The flight's direction bin: its entry of P in cell j is j * bins + bin.
     bin: usize,
     bins: usize,
+    /// What each channel absorbs beyond the sampling extinction (0: grey absorption).
+    extra: Rgb,
+    /// int rho ds flown so far (for the channels' extra absorption).
+    flown: f64,
 }
 
 impl<'a> FlightTrack<'a> {
@@ -113,6 +124,7 @@ impl<'a> FlightTrack<'a> {
         ray: Ray,
         bin: usize,
         bins: usize,
+        extra: Rgb,
     ) -> FlightTrack<'a> {
         FlightTrack {
             grid,
@@ -122,6 +134,8 @@ impl<'a> FlightTrack<'a> {
             cells: None,
             bin,
             bins,
+            extra,
+            flown: 0.0,
         }
     }
 
@@ -152,20 +166,54 @@ impl<'a> FlightTrack<'a> {
     /// The track-length score of segment `s` (cut where the flight ended): w sigma C int rho ds
     /// for each part, `scale` = w sigma (sigma the scattering coefficient at rho = 1).
     pub fn score(&mut self, s: &Segment, scale: Rgb, tally: &mut Tally) {
+        let extra = self.extra;
+        if extra == Rgb::BLACK {
+            self.parts(s, |entry, rho_length, colour| {
+                tally.add(entry, (scale * rho_length) * colour)
+            });
+            return;
+        }
+        let mut flown = self.flown;
         self.parts(s, |entry, rho_length, colour| {
-            tally.add(entry, (scale * rho_length) * colour)
+            let part = extra.map(|e| {
+                if e > 0.0 {
+                    (-e * flown).exp() * -(-e * rho_length).exp_m1() / e
+                } else {
+                    rho_length
+                }
+            });
+            tally.add(entry, (scale * part) * colour);
+            flown += rho_length;
         });
+        self.flown = flown;
     }
 
     /// The expected score of a whole flight walked to its end: for each part [a, b],
     /// w albedo C T(a) (1 - exp(-tau_ab)), with tau = sigma_t int rho ds; `scale` = w albedo.
     pub fn expect(&mut self, segments: &[Segment], scale: Rgb, sigma_t: f64, tally: &mut Tally) {
-        let mut transmittance = 1.0;
+        let extra = self.extra;
+        if extra == Rgb::BLACK {
+            let mut transmittance = 1.0;
+            for s in segments {
+                self.parts(s, |entry, rho_length, colour| {
+                    let interacting = interception(sigma_t * rho_length);
+                    tally.add(entry, ((scale * transmittance) * interacting) * colour);
+                    transmittance *= 1.0 - interacting;
+                });
+            }
+            return;
+        }
+        let sigma_t_rgb = Rgb::grey(sigma_t) + extra;
+        let ratio = sigma_t_rgb.map(|st| if st > 0.0 { sigma_t / st } else { 0.0 });
+        let mut transmittance = Rgb::WHITE;
         for s in segments {
             self.parts(s, |entry, rho_length, colour| {
-                let interacting = interception(sigma_t * rho_length);
-                tally.add(entry, ((scale * transmittance) * interacting) * colour);
-                transmittance *= 1.0 - interacting;
+                let interacting = sigma_t_rgb.map(|st| interception(st * rho_length));
+                tally.add(
+                    entry,
+                    ((scale * ratio * transmittance) * interacting) * colour,
+                );
+                transmittance *= Rgb::WHITE - interacting;
             });
         }
     }
@@ -307,7 +355,7 @@ mod tests {
             v_out: 1.0,
             corners: None,
         };
-        let mut track = FlightTrack::new(&grid, &transfer, ray, 2, 4);
+        let mut track = FlightTrack::new(&grid, &transfer, ray, 2, 4, Rgb::BLACK);
         let mut deposits = Tally::default();
         track.score(&segment, Rgb::grey(2.0), &mut deposits);
         let sums = deposits.into_sums();
@@ -332,7 +380,7 @@ mod tests {
         }
         let mut deposits = Tally::default();
         let sigma_t = 1.5;
-        let mut track = FlightTrack::new(&grid, &transfer, ray, 2, 4);
+        let mut track = FlightTrack::new(&grid, &transfer, ray, 2, 4, Rgb::BLACK);
         track.expect(&[segment], Rgb::grey(0.8), sigma_t, &mut deposits);
         let total: f64 = deposits.into_sums().iter().map(|d| d.1.0[0]).sum();
         let tau = sigma_t * 1.5; // int of z / 3 over [0, 3]

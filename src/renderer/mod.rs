@@ -85,7 +85,7 @@ pub struct View {
     /// Radiance of rays that leave everything (W / (m^2 sr)).
     pub background: Rgb,
     /// Absorption at density 1 along camera rays (1/m); pass 1's is the scene's.
-    pub kappa_render: f64,
+    pub kappa_render: Rgb,
     /// PNG exposure in EV; None: automatic.
     pub exposure: Option<f64>,
     /// Draw the legend (the colour bar over the window) into a PNG.
@@ -100,7 +100,7 @@ impl View {
             spp: scene.render.spp,
             seed: scene.render.seed,
             background: scene.render.background,
-            kappa_render: scene.render_coefficients.kappa,
+            kappa_render: scene.render_coefficients.kappa_rgb(),
             exposure: scene.exposure,
             legend: scene.spec.legend.unwrap_or(false),
         }
@@ -115,10 +115,15 @@ impl View {
                 "spp = 0: at least one sample per pixel".into(),
             ));
         }
-        if !(self.kappa_render >= 0.0 && self.kappa_render.is_finite()) {
+        if !self
+            .kappa_render
+            .0
+            .iter()
+            .all(|k| *k >= 0.0 && k.is_finite())
+        {
             return Err(Error::Usage(format!(
-                "kappa-render = {}: coefficients are finite and >= 0 (1/m)",
-                self.kappa_render
+                "kappa-render = {:?}: coefficients are finite and >= 0 (1/m)",
+                self.kappa_render.0
             )));
         }
         self.background.check_range("background", f64::INFINITY)?;
@@ -387,7 +392,7 @@ impl Renderer {
             meshhaze_version: env!("CARGO_PKG_VERSION").into(),
             medium: format!("{:016x}", self.fingerprint()),
             sigma: scene.coefficients.sigma,
-            kappa: scene.coefficients.kappa,
+            kappa: crate::colour::GreyOrColour::of(scene.coefficients.kappa_rgb()),
             phase: scene
                 .spec
                 .phase
@@ -572,7 +577,7 @@ impl Renderer {
                 .left_out
                 .push("node shadows: read with the illumination".into());
             report.memory.node_shadows = shadows.memory_bytes();
-            Some(shadows)
+            Some(shadows.with_absorption(&self.direct_light(self.surfaces.as_deref())))
         } else {
             let t = Instant::now();
             let shadows = self.with_medium(|medium| {
@@ -609,6 +614,7 @@ impl Renderer {
             lights: &self.scene.lights,
             surfaces,
             sigma_t: self.scene.coefficients.sigma_t(),
+            extra: self.scene.coefficients.extra_kappa,
         }
     }
 
@@ -619,10 +625,7 @@ impl Renderer {
         let lit = self.illuminated.as_ref().ok_or_else(not_illuminated)?;
         let mut report = lit.report.clone();
         self.note_view(&mut report, view);
-        let coefficients = Coefficients {
-            sigma: self.scene.coefficients.sigma,
-            kappa: view.kappa_render,
-        };
+        let coefficients = Coefficients::new(self.scene.coefficients.sigma, view.kappa_render);
         let shading = self.surfaces.as_deref().map(|surfaces| SurfaceShading {
             surfaces,
             store: lit.surface_store.as_ref(),
@@ -673,10 +676,7 @@ impl Renderer {
             let tracer = PathTracer {
                 medium,
                 coefficients: scene.coefficients,
-                render_coefficients: Coefficients {
-                    sigma: scene.coefficients.sigma,
-                    kappa: view.kappa_render,
-                },
+                render_coefficients: Coefficients::new(scene.coefficients.sigma, view.kappa_render),
                 phase: scene.phase,
                 direct: self.direct_light(self.surfaces.as_deref()),
                 surfaces: self.surfaces.as_deref(),
@@ -715,7 +715,7 @@ impl Renderer {
         spec.size = Some([view.camera.width, view.camera.height]);
         spec.spp = Some(view.spp);
         spec.background = Some(crate::colour::GreyOrColour::of(view.background));
-        spec.kappa_render = Some(view.kappa_render);
+        spec.kappa_render = Some(crate::colour::GreyOrColour::of(view.kappa_render));
         spec.exposure = view.exposure;
         spec.legend = view.legend.then_some(true);
     }

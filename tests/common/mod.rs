@@ -411,7 +411,7 @@ pub fn thin_box_spec() -> meshhaze::scene::SceneSpec {
     meshhaze::scene::SceneSpec {
         range: Some([0.0, 1.0]),
         sigma: Some(THIN_BOX.0),
-        kappa: Some(THIN_BOX.1),
+        kappa: Some(meshhaze::colour::GreyOrColour::Grey(THIN_BOX.1)),
         phase: Some("isotropic".parse().unwrap()),
         lights: Some(vec![meshhaze::light::Light::Sun {
             direction: [0.0, 0.0, -1.0],
@@ -479,6 +479,7 @@ pub fn direct_light(scene: &meshhaze::scene::Scene) -> meshhaze::pass::direct::D
         lights: &scene.lights,
         surfaces: None,
         sigma_t: scene.coefficients.sigma_t(),
+        extra: scene.coefficients.extra_kappa,
     }
 }
 
