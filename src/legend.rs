@@ -1,6 +1,6 @@
 //! The legend drawn into a PNG (`--legend`), as ParaView's scalar bar: a vertical bar of the
 //! medium's scattering colour C(v) over the transfer's window, the value rising upward
-//! (logarithmically on a log scale), values that are no haze (outside every band) drawn
+//! (logarithmically on a log scale), values outside every band (no haze) drawn
 //! dark, ticks at the window's ends and between them (round values; decades on a log scale),
 //! the array's name above, and each band's range beside it. It is drawn on the exposed,
 //! sRGB-encoded pixels; the EXR's radiance is never touched. Also owns the font that every
@@ -136,7 +136,8 @@ impl Legend {
         for y in y0..=y1 {
             let f = f64::from(y1 - y) / f64::from(y1 - y0);
             let v = value_at(t, f);
-            let colour = if t.density(v) > 0.0 || t.window().0 == t.window().1 {
+            let in_bands = t.bands().is_empty() || t.bands().iter().any(|b| b.lo <= v && v <= b.hi);
+            let colour = if in_bands {
                 t.colour(v)
                     .0
                     .map(|c| (linear_to_srgb(c) * 255.0).round() as u8)

@@ -579,3 +579,60 @@ fn absorption_by_channel_is_the_grey_render_of_each_channel() {
         );
     }
 }
+
+/// The two-pass method against the path tracer in colour, where the channels differ most:
+/// two bands (one red, one blue, no green) and the Jet map (no red or green at its low end),
+/// under a white sun. The red and blue channels' image means agree within 4 % (the two
+/// methods' bias and noise on this scene: measured 0.5 to 2.5 %).
+#[test]
+fn two_pass_and_path_tracer_agree_in_colour() {
+    let loaded = blob();
+    for (name, spec) in [
+        (
+            "bands",
+            SceneSpec {
+                bands: Some(vec![
+                    BandSpec {
+                        range: [0.15, 0.45],
+                        color: Some(Rgb([1.0, 0.0, 0.1])),
+                    },
+                    BandSpec {
+                        range: [0.45, 1.0],
+                        color: Some(Rgb([0.1, 0.0, 1.0])),
+                    },
+                ]),
+                ..blob_spec(16)
+            },
+        ),
+        (
+            "jet",
+            SceneSpec {
+                colormap: Some("jet".into()),
+                ..blob_spec(16)
+            },
+        ),
+    ] {
+        let two_pass = render(
+            &loaded,
+            SceneSpec {
+                rays: Some(400_000),
+                ..spec.clone()
+            },
+            None,
+        );
+        let traced = render(
+            &loaded,
+            SceneSpec {
+                method: Some(Method::PathTrace),
+                spp: Some(256),
+                ..spec
+            },
+            None,
+        );
+        for c in [0, 2] {
+            let (a, b) = (channel(&two_pass.image, c), channel(&traced.image, c));
+            let ratio = mean(&a) / mean(&b);
+            assert!((ratio - 1.0).abs() < 0.04, "{name}, channel {c}: {ratio}");
+        }
+    }
+}

@@ -15,7 +15,7 @@
 //!   more than 0.33 pi of hue apart meet at an unsaturated white of M = max(M_1, M_2, 88),
 //!   and the hue of an unsaturated end is spun by s sqrt(M_u^2 - M^2) / (M sin s) away
 //!   from the saturated one's (toward it in purple hues, below -0.3 pi);
-//! - `Step`: the colour of the point below.
+//! - `Step`: the colour of the first point at or above the value (VTK's step).
 //!
 //! Outside [x_0, x_n] the end colours hold (ParaView's default of clamping).
 
@@ -53,22 +53,15 @@ pub struct ColourMap {
     pub name: String,
     pub space: ColourSpace,
     points: Vec<(f64, [f64; 3])>,
-    /// The colour of NaN values (display sRGB); meshhaze's fields hold no NaN in the haze
-    /// (they are refused or their cells left out), so it is kept for reports only.
-    pub nan: [f64; 3],
     /// A constant map made from a linear colour keeps it exactly.
     linear_constant: Option<Rgb>,
 }
 
 impl ColourMap {
     /// A map from control points, checked: at least one, x finite and non-decreasing,
-    /// channels in [0, 1]. A map of one point (or whose points share one x) is constant.
-    pub fn new(
-        name: &str,
-        space: ColourSpace,
-        points: Vec<(f64, [f64; 3])>,
-        nan: [f64; 3],
-    ) -> Result<ColourMap> {
+    /// channels in [0, 1]. A map of one point is constant; where all points share one x, u = 0
+    /// takes the first colour and every u > 0 the last.
+    pub fn new(name: &str, space: ColourSpace, points: Vec<(f64, [f64; 3])>) -> Result<ColourMap> {
         let bad = |why: String| Err(Error::Usage(format!("colour map '{name}': {why}")));
         if points.is_empty() {
             return bad("has no control points".into());
@@ -93,7 +86,6 @@ impl ColourMap {
             name: name.to_string(),
             space,
             points,
-            nan,
             linear_constant: None,
         })
     }
@@ -105,7 +97,6 @@ impl ColourMap {
             "constant",
             ColourSpace::Rgb,
             vec![(0.0, colour.0.map(linear_to_srgb))],
-            [0.0; 3],
         )
         .map(|mut m| {
             // Kept exactly: the constant colour is linear already (encoding and decoding
@@ -140,11 +131,14 @@ impl ColourMap {
         if u >= points[last].0 {
             return points[last].1;
         }
-        // The first point above u; u lies in [x_{k-1}, x_k).
+        if self.space == ColourSpace::Step {
+            // VTK's step: the colour of the first point at or above u.
+            return points[points.partition_point(|p| p.0 < u)].1;
+        }
+        // The first point above u; u lies in [x_{k-1}, x_k), x_k > x_{k-1}.
         let k = points.partition_point(|p| p.0 <= u);
         let ((xa, a), (xb, b)) = (points[k - 1], points[k]);
-        let s = if xb > xa { (u - xa) / (xb - xa) } else { 0.0 };
-        interpolate(self.space, a, b, s)
+        interpolate(self.space, a, b, (u - xa) / (xb - xa))
     }
 
     /// The linear colour at u (the display colour decoded).
@@ -154,11 +148,6 @@ impl ColourMap {
         }
         Rgb(self.display(u).map(srgb_to_linear))
     }
-
-    /// Whether every control point has the same colour (the map is then one colour).
-    pub fn is_constant(&self) -> bool {
-        self.linear_constant.is_some() || self.points.iter().all(|p| p.1 == self.points[0].1)
-    }
 }
 
 /// Display colour between a (s = 0) and b (s = 1) in `space`.
@@ -166,8 +155,7 @@ fn interpolate(space: ColourSpace, a: [f64; 3], b: [f64; 3], s: f64) -> [f64; 3]
     let lerp3 =
         |p: [f64; 3], q: [f64; 3], s: f64| std::array::from_fn(|i| p[i] + s * (q[i] - p[i]));
     match space {
-        ColourSpace::Rgb => lerp3(a, b, s),
-        ColourSpace::Step => a,
+        ColourSpace::Rgb | ColourSpace::Step => lerp3(a, b, s),
         ColourSpace::Hsv => hsv_to_rgb(lerp3(rgb_to_hsv(a), rgb_to_hsv(b), s)),
         ColourSpace::Lab => lab_to_rgb(lerp3(rgb_to_lab(a), rgb_to_lab(b), s)),
         ColourSpace::Diverging => diverging(a, b, s),
@@ -350,10 +338,11 @@ impl ColourTable {
         ColourTable { entries }
     }
 
-    /// The linear colour at u (clamped to [0, 1]).
+    /// The linear colour at u (clamped to [0, 1]; NaN reads as 0).
     #[inline]
     pub fn at(&self, u: f64) -> Rgb {
-        let x = u.clamp(0.0, 1.0) * (TABLE_ENTRIES - 1) as f64;
+        let u = if u.is_nan() { 0.0 } else { u.clamp(0.0, 1.0) };
+        let x = u * (TABLE_ENTRIES - 1) as f64;
         let k = (x as usize).min(TABLE_ENTRIES - 2);
         let f = x - k as f64;
         let (a, b) = (self.entries[k], self.entries[k + 1]);
@@ -371,7 +360,7 @@ mod tests {
     use super::*;
 
     fn two_point(space: ColourSpace, a: [f64; 3], b: [f64; 3]) -> ColourMap {
-        ColourMap::new("test", space, vec![(0.0, a), (1.0, b)], [0.0; 3]).unwrap()
+        ColourMap::new("test", space, vec![(0.0, a), (1.0, b)]).unwrap()
     }
 
     #[test]
@@ -387,7 +376,7 @@ mod tests {
             ColourSpace::Hsv,
             ColourSpace::Step,
         ] {
-            let map = ColourMap::new("m", space, points.clone(), [0.0; 3]).unwrap();
+            let map = ColourMap::new("m", space, points.clone()).unwrap();
             assert_eq!(map.display(0.0), [0.0, 0.0, 1.0]);
             let at_middle = map.display(0.25);
             for (got, want) in at_middle.iter().zip([0.5, 0.5, 0.5]) {
@@ -399,6 +388,21 @@ mod tests {
         }
         let rgb = two_point(ColourSpace::Rgb, [0.0, 0.2, 1.0], [1.0, 0.4, 0.0]);
         assert_eq!(rgb.display(0.25), [0.25, 0.25, 0.75]);
+        // Step, as VTK steps: red to blue at 0.5 is blue above 0 (the point at or above).
+        let step = ColourMap::new(
+            "step",
+            ColourSpace::Step,
+            vec![
+                (0.0, [1.0, 0.0, 0.0]),
+                (0.5, [0.0, 1.0, 0.0]),
+                (1.0, [0.0, 0.0, 1.0]),
+            ],
+        )
+        .unwrap();
+        assert_eq!(step.display(0.0), [1.0, 0.0, 0.0]);
+        assert_eq!(step.display(0.2), [0.0, 1.0, 0.0]);
+        assert_eq!(step.display(0.5), [0.0, 1.0, 0.0]);
+        assert_eq!(step.display(0.7), [0.0, 0.0, 1.0]);
     }
 
     #[test]
@@ -443,6 +447,7 @@ mod tests {
             let (a, b) = (table.at(u), map.linear(u));
             assert!((a - b).map(f64::abs).max() < 1e-5, "{u}: {a:?} {b:?}");
         }
+        assert_eq!(table.at(f64::NAN), table.at(0.0));
         let white = ColourTable::of(&ColourMap::constant(Rgb::WHITE).unwrap());
         for i in 0..=100 {
             assert_eq!(white.at(f64::from(i) / 100.0), Rgb::WHITE);
@@ -451,21 +456,11 @@ mod tests {
 
     #[test]
     fn bad_maps_are_refused() {
-        assert!(ColourMap::new("m", ColourSpace::Rgb, vec![], [0.0; 3]).is_err());
-        let unordered = vec![(1.0, [0.0; 3]), (0.0, [1.0; 3])];
-        assert!(ColourMap::new("m", ColourSpace::Rgb, unordered, [0.0; 3]).is_err());
-        assert!(
-            ColourMap::new(
-                "m",
-                ColourSpace::Rgb,
-                vec![(0.0, [1.5, 0.0, 0.0])],
-                [0.0; 3]
-            )
-            .is_err()
-        );
-        assert!(
-            ColourMap::new("m", ColourSpace::Rgb, vec![(f64::NAN, [0.0; 3])], [0.0; 3]).is_err()
-        );
+        let map = |points| ColourMap::new("m", ColourSpace::Rgb, points);
+        assert!(map(vec![]).is_err());
+        assert!(map(vec![(1.0, [0.0; 3]), (0.0, [1.0; 3])]).is_err());
+        assert!(map(vec![(0.0, [1.5, 0.0, 0.0])]).is_err());
+        assert!(map(vec![(f64::NAN, [0.0; 3])]).is_err());
         assert!(ColourMap::constant(Rgb([2.0, 0.0, 0.0])).is_err());
     }
 }

@@ -58,11 +58,6 @@ impl Rgb {
         self.0[0] == self.0[1] && self.0[1] == self.0[2]
     }
 
-    /// Rec.709 luminance, 0.2126 R + 0.7152 G + 0.0722 B.
-    pub fn luminance(self) -> f64 {
-        0.2126 * self.0[0] + 0.7152 * self.0[1] + 0.0722 * self.0[2]
-    }
-
     pub fn is_finite(self) -> bool {
         self.0.iter().all(|c| c.is_finite())
     }

@@ -198,6 +198,37 @@ impl Transfer {
         self.coloured(v)
     }
 
+    /// The density-weighted mean colour over v linear from v0 to v1,
+    ///   int rho C ds / int rho ds,
+    /// by the pieces where there are bands (a band's edge inside the stretch splits it, each
+    /// piece taking its own band's colour), else the colour at the middle value; white
+    /// where the stretch holds no haze.
+    #[inline]
+    pub fn mean_colour(&self, v0: f64, v1: f64) -> Rgb {
+        if self.band_count == 0 {
+            return self.colour(0.5 * (v0 + v1));
+        }
+        self.banded_mean_colour(v0, v1)
+    }
+
+    #[inline(never)]
+    fn banded_mean_colour(&self, v0: f64, v1: f64) -> Rgb {
+        let (mut sum, mut weight) = (Rgb::BLACK, 0.0);
+        for p in self.banded_pieces(v0, v1) {
+            let w = (p.s1 - p.s0) * p.mean_density(self);
+            if w > 0.0 {
+                let mid = 0.5 * (p.s0 + p.s1);
+                sum += w * self.colour(v0 + mid * (v1 - v0));
+                weight += w;
+            }
+        }
+        if weight > 0.0 {
+            sum / weight
+        } else {
+            Rgb::WHITE
+        }
+    }
+
     /// [`Transfer::colour`] where there are bands or a colour map (out of line).
     #[inline(never)]
     fn coloured(&self, v: f64) -> Rgb {

@@ -145,13 +145,14 @@ fn map_of(preset: Preset, index: usize, path: &Path) -> Result<ColourMap> {
         .chunks_exact(4)
         .map(|p| (p[0], [p[1], p[2], p[3]]))
         .collect();
-    let nan = match preset.nan_color.as_deref() {
-        None => [1.0, 1.0, 0.0],
-        Some([r, g, b, ..]) => [*r, *g, *b],
-        Some(other) => return Err(bad(format!("NanColor {other:?} is not r, g, b"))),
-    };
-    ColourMap::new(&name, space, points, nan.map(|c| c.clamp(0.0, 1.0)))
-        .map_err(|e| bad(e.to_string()))
+    // NaN values hold no haze in meshhaze (they are refused or their cells left out), so a
+    // NanColor is only checked.
+    if let Some(nan) = preset.nan_color.as_deref()
+        && nan.len() < 3
+    {
+        return Err(bad(format!("NanColor {nan:?} is not r, g, b")));
+    }
+    ColourMap::new(&name, space, points).map_err(|e| bad(e.to_string()))
 }
 
 #[cfg(test)]

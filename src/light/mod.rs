@@ -99,16 +99,6 @@ impl Light {
         }
     }
 
-    /// The same light in colour `color`.
-    pub fn with_colour(mut self, colour: Rgb) -> Light {
-        match &mut self {
-            Light::Sun { color, .. } | Light::Lamp { color, .. } | Light::Sky { color, .. } => {
-                *color = colour
-            }
-        }
-        self
-    }
-
     /// Emitted grey power (W) into the scene sphere: channel c emits this times C_c.
     pub fn power(&self, sphere: SceneSphere) -> f64 {
         match *self {

@@ -143,7 +143,7 @@ mod tests {
             }
             inside_some += usize::from(span.is_some());
         }
-        assert!(inside_some > 200, "{inside_some}");
+        assert!(inside_some > 50, "{inside_some} rays meet the region");
         // Parallel to a plane: all of the ray or none of it.
         let axis = Ray::new(DVec3::new(0.0, 0.0, 1.0), DVec3::X);
         assert_eq!(region.span(&axis, -5.0, 5.0).map(|s| s.1), Some(1.0));

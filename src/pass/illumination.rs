@@ -4,8 +4,8 @@
 //!
 //! In colour every entry is per channel c: P_c is the power scattered in channel c and
 //! S_j,c = int over C_j of sigma rho C_c dV, so that Ls_c times the local sigma rho C_c(x)
-//! is the in-scattered radiance. A grey scene keeps one channel (the memory of today's grey
-//! store); any colour option keeps three, which a white one fills with the grey values.
+//! is the in-scattered radiance. A grey scene keeps one channel (a third of the memory); any
+//! colour option keeps three, which a white one fills with the grey values.
 
 use glam::DVec3;
 use rayon::prelude::*;
@@ -132,14 +132,16 @@ pub struct RayRadiance<'a> {
 }
 
 /// The eight cells of a frame as the trilinear interpolation reads them: each one's radiance
-/// toward the ray (0 without medium), and 1 where it holds medium, 0 where not, so that
-///   Ls = sum_k w_k L_k / sum_k w_k m_k
+/// toward the ray (0 without medium), and, per channel, 1 where it holds medium (S_j,c > 0),
+/// 0 where not, so that
+///   Ls_c = sum_k w_k L_k,c / sum_k w_k m_k,c
 /// interpolates over all eight (the terms of empty cells are 0, so the sums are those over
-/// the cells with medium); where all eight hold medium the denominator is 1 and is skipped.
+/// the cells with medium in that channel: a cell whose haze scatters no red does not darken
+/// its neighbours' red); where all eight hold medium the denominator is 1 and is skipped.
 #[derive(Debug, Clone, Copy, Default)]
 struct CornerRadiance {
     radiance: [Rgb; 8],
-    medium: [f64; 8],
+    medium: [Rgb; 8],
     /// Every cell holds medium: the weights' sum is 1 and needs no division.
     all_medium: bool,
 }
@@ -159,11 +161,13 @@ impl RayRadiance<'_> {
             return total;
         }
         let weight = frame.interpolate(&self.corners.medium);
-        if weight > 0.0 {
-            total / weight
-        } else {
-            Rgb::BLACK
-        }
+        Rgb(std::array::from_fn(|c| {
+            if weight.0[c] > 0.0 {
+                total.0[c] / weight.0[c]
+            } else {
+                0.0
+            }
+        }))
     }
 
     /// The radiance toward the ray's direction of the eight cells around `frame`.
@@ -176,11 +180,15 @@ impl RayRadiance<'_> {
         };
         for (k, cell) in store.grid.frame_cells(frame).into_iter().enumerate() {
             let volumes = &store.sigma_s_volume[cell * ch..(cell + 1) * ch];
-            if volumes.iter().all(|&s| s <= 0.0) {
+            let holds = |c: usize| f64::from(u8::from(volumes[c.min(ch - 1)] > 0.0));
+            let mask = Rgb(std::array::from_fn(holds));
+            if mask != Rgb::WHITE {
                 corners.all_medium = false;
+            }
+            if mask == Rgb::BLACK {
                 continue;
             }
-            corners.medium[k] = 1.0;
+            corners.medium[k] = mask;
             let radiance_of = |n: usize| {
                 let at = (cell * nb + n) * ch;
                 if ch == 1 {
@@ -310,6 +318,7 @@ impl Illumination {
         shadows: Option<&NodeShadows>,
         surface_power: &[Rgb],
     ) -> crate::Result<()> {
+        debug_assert_eq!(header.channels, self.channels, "a header for this store");
         let json = serde_json::to_vec(header).expect("headers serialise");
         let mut bytes = Vec::with_capacity(
             32 + json.len() + 8 * (self.power.len() + self.sigma_s_volume.len()),
@@ -731,6 +740,29 @@ mod tests {
                 && refused.contains("2 entries in the surfaces' store"),
             "{refused}"
         );
+    }
+
+    /// Between a cell whose haze scatters only red and one that scatters only blue, each
+    /// channel interpolates over the cells that hold medium in it: red is the red cell's
+    /// radiance between the two centres, not faded toward 0 by the blue one (and blue the
+    /// blue cell's).
+    #[test]
+    fn each_channel_interpolates_over_its_own_medium() {
+        let grid = OpticalGrid::new(
+            Bounds {
+                min: DVec3::ZERO,
+                max: DVec3::new(2.0, 1.0, 1.0),
+            },
+            [2, 1, 1],
+        );
+        let power = vec![2.0, 0.0, 0.0, 0.0, 0.0, 4.0];
+        let sigma_s_volume = vec![1.0, 0.0, 0.0, 0.0, 0.0, 1.0];
+        let store = Illumination::new(grid, DirectionBins::ONE, 3, power, sigma_s_volume, &[1.0]);
+        let mut along = store.along(DVec3::X);
+        for x in [0.6, 0.8, 1.0, 1.3, 1.4] {
+            let ls = along.at(DVec3::new(x, 0.5, 0.5));
+            assert_eq!(ls, Rgb([2.0, 0.0, 4.0]), "at x = {x}");
+        }
     }
 
     /// The conversion, row by row of Phi with empty bins skipped, gives the radiance (f32) of

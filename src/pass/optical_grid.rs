@@ -301,7 +301,7 @@ impl OpticalGrid {
     /// boundaries) on a k x k grid of lines per cell column, midpoint rule across them. The
     /// error is O((h/k)^2) in x and y only, and zero for density constant in x and y. With
     /// three channels, int over C_j of rho C_c dV for each channel c in turn (cell * 3 + c),
-    /// C taken at each part's middle value.
+    /// C each part's density-weighted mean colour ([`crate::field::Transfer::mean_colour`]).
     pub fn density_integrals(&self, medium: &dyn Medium, channels: usize) -> (Vec<f64>, usize) {
         let [nx, ny, nz] = self.dims;
         let k = ((40_000.0 / (nx * ny) as f64).sqrt().ceil() as usize).clamp(2, 16);
@@ -330,7 +330,7 @@ impl OpticalGrid {
                             if channels == 1 {
                                 sums[cell] += integral;
                             } else {
-                                let colour = transfer.colour(0.5 * (va + vb));
+                                let colour = transfer.mean_colour(va, vb);
                                 for (c, sum) in
                                     sums[cell * channels..][..channels].iter_mut().enumerate()
                                 {

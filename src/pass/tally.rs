@@ -17,8 +17,9 @@
 //! for the same walk.
 //!
 //! In colour, w and the scores are per channel, and sigma_s carries the medium's colour:
-//! a part of a flight scores w sigma C(v) int rho ds, C taken at the part's middle value
-//! (exact for a constant colour and for bands, whose edges end segments' pieces).
+//! a part of a flight scores w sigma C int rho ds, C the part's density-weighted mean colour
+//! (exact for a constant colour and for bands, split at their edges; a colour map is taken
+//! at the part's middle value).
 //!
 //! Where absorption differs by channel, flights are sampled with the smallest channel's
 //! extinction sigma_t and each channel c carries the rest, e_c = kappa_c - kappa_min, as the
@@ -140,8 +141,9 @@ impl<'a> FlightTrack<'a> {
     }
 
     /// Calls `part(entry, int rho ds, C)` for each part of segment `s` in one optical voxel
-    /// (m: the exact integral of rho over the part, the value being linear along it; C the
-    /// scattering colour at the part's middle value). Segments come in the order of the walk.
+    /// (m: the exact integral of rho over the part, the value being linear along it; C its
+    /// density-weighted mean scattering colour, [`Transfer::mean_colour`]). Segments come in
+    /// the order of the walk.
     fn parts(&mut self, s: &Segment, mut part: impl FnMut(usize, f64, Rgb)) {
         let (grid, transfer, speed) = (self.grid, self.transfer, self.speed);
         let (bin, bins) = (self.bin, self.bins);
@@ -154,11 +156,7 @@ impl<'a> FlightTrack<'a> {
             let rho = transfer.mean_density(v0, v1);
             let rho_length = (t1 - t0) * speed * rho;
             if rho_length > 0.0 {
-                part(
-                    cell * bins + bin,
-                    rho_length,
-                    transfer.colour(0.5 * (v0 + v1)),
-                );
+                part(cell * bins + bin, rho_length, transfer.mean_colour(v0, v1));
             }
         });
     }
