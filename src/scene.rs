@@ -513,9 +513,23 @@ impl Scene {
                 }]
             })
             .clone();
-        for light in &lights {
+        let mut lights = lights;
+        for light in &mut lights {
+            if let Light::Goniometric {
+                file,
+                table,
+                checksum,
+                ..
+            } = light
+                && table.is_none()
+            {
+                let read = crate::io::ies::read(file)?;
+                *checksum = read.checksum;
+                *table = Some(std::sync::Arc::new(read));
+            }
             light.validate()?;
         }
+        spec.lights = Some(lights.clone());
         let sphere = SceneSphere {
             center: bounds.center(),
             radius: 0.5 * bounds.diagonal().length().max(f64::MIN_POSITIVE),
@@ -674,6 +688,21 @@ impl Light {
                 "a lamp needs a finite position and intensity >= 0; a spot a non-zero axis, a cone angle in (0, 180] and an exponent >= 0",
             ),
             Light::Sky { radiance, .. } => (power(radiance), "a sky needs a finite radiance >= 0"),
+            Light::Goniometric {
+                position,
+                axis,
+                roll,
+                scale,
+                ref table,
+                ..
+            } => (
+                DVec3::from(position).is_finite()
+                    && direction(axis)
+                    && roll.is_finite()
+                    && power(scale)
+                    && table.is_some(),
+                "a goniometric lamp needs a finite position, a non-zero axis, a finite roll, a scale >= 0 and its table",
+            ),
         };
         self.colour()
             .check_range(&format!("light {self:?}: its colour"), f64::INFINITY)?;

@@ -29,14 +29,14 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "colour", "accel", "field", "mesh", "geometry", "hash", "error",
         ],
     ),
-    ("light", &["colour", "optics"]),
+    ("light", &["colour", "optics", "hash", "error"]),
     ("camera", &["accel", "geometry"]),
     ("image", &[]),
     ("legend", &["colour", "field", "error"]),
     (
         "io",
         &[
-            "legend", "colour", "field", "mesh", "scatter", "surface", "image", "optics",
+            "light", "legend", "colour", "field", "mesh", "scatter", "surface", "image", "optics",
             "geometry", "error",
         ],
     ),

@@ -103,6 +103,12 @@ pub struct RenderArgs {
     /// Repeatable.
     #[arg(long, allow_hyphen_values = true)]
     pub lamp: Vec<String>,
+    /// A goniometric lamp from an IES LM-63 file: FILE@X,Y,Z[,AX,AY,AZ,ROLL][,SCALE][,COLOR]
+    /// (split at the last @): at (X, Y, Z), the file's nadir along A (default 0,0,-1), its
+    /// C = 0 plane ROLL degrees about it, the file's candela times SCALE (default 1/683 W/sr
+    /// per cd). Repeatable.
+    #[arg(long, allow_hyphen_values = true)]
+    pub lamp_ies: Vec<String>,
     /// A uniform sky of radiance L (W/(m^2 sr)) from all directions, optionally L,COLOR.
     /// Repeatable.
     #[arg(long)]
@@ -492,6 +498,34 @@ impl RenderArgs {
                 intensity: v[3],
                 spot,
                 color,
+            });
+        }
+        for text in &self.lamp_ies {
+            let (file, rest) = text.rsplit_once('@').ok_or_else(|| {
+                usage(format!(
+                    "--lamp-ies '{text}': write FILE@X,Y,Z[,AX,AY,AZ,ROLL][,SCALE][,COLOR]"
+                ))
+            })?;
+            let (v, color) = numbers_and_colour(rest, "--lamp-ies", &[3, 4, 7, 8])?;
+            let (axis, roll) = if v.len() >= 7 {
+                ([v[3], v[4], v[5]], v[6])
+            } else {
+                ([0.0, 0.0, -1.0], 0.0)
+            };
+            let scale = if v.len() == 4 || v.len() == 8 {
+                v[v.len() - 1]
+            } else {
+                meshhaze::light::CANDELA_TO_WATT_PER_SR
+            };
+            lights.push(Light::Goniometric {
+                position: [v[0], v[1], v[2]],
+                file: PathBuf::from(file),
+                axis,
+                roll,
+                scale,
+                color,
+                checksum: 0,
+                table: None,
             });
         }
         for sky in &self.sky {

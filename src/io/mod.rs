@@ -7,6 +7,7 @@ mod cells;
 pub mod collection;
 pub mod gltf;
 pub mod gmsh;
+pub mod ies;
 pub mod image;
 mod load_report;
 pub mod nrrd;

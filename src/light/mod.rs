@@ -11,11 +11,18 @@
 //!   cosine-weighted inward directions: power L pi 4 pi R^2 (what a uniform environment sends
 //!   into the sphere).
 //!
+//! - Goniometric lamp (`--lamp-ies`): intensity I(w) tabulated by direction from an IES
+//!   file ([`goniometric`]), aimed along an axis with a roll about it, in the file's candela
+//!   times a scale (W/sr per cd): power scale int I dOmega.
+//!
 //! Every light has a colour C (linear RGB, white by default) that scales its power per
 //! channel: a sun of irradiance E and colour C delivers E C_c in channel c. Photons are
 //! emitted in proportion to the grey power (E, I or L without the colour) and carry C.
 
+pub mod goniometric;
+
 use std::f64::consts::PI;
+use std::sync::Arc;
 
 use glam::DVec3;
 use rand::Rng;
@@ -42,7 +49,7 @@ pub struct Spot {
     pub exponent: f64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "kind", rename_all = "lowercase")]
 pub enum Light {
     Sun {
@@ -64,7 +71,29 @@ pub enum Light {
         #[serde(default = "white", skip_serializing_if = "is_white")]
         color: Rgb,
     },
+    /// A lamp whose intensity an IES file tabulates (`table`, read from `file` when the
+    /// scene is resolved; its checksum is what scene files and headers keep of it).
+    Goniometric {
+        position: [f64; 3],
+        file: std::path::PathBuf,
+        /// The file's nadir (gamma = 0) points along it.
+        axis: [f64; 3],
+        /// Degrees about the axis from the reference direction to the file's C = 0.
+        roll: f64,
+        /// W/sr per cd of the file.
+        scale: f64,
+        #[serde(default = "white", skip_serializing_if = "is_white")]
+        color: Rgb,
+        #[serde(default)]
+        checksum: u64,
+        #[serde(skip)]
+        table: Option<Arc<goniometric::Intensities>>,
+    },
 }
+
+/// The scale of a goniometric lamp by default: 1/683 W/sr per cd (the luminous efficacy of
+/// 555 nm light), so a file's candela become radiant intensity.
+pub const CANDELA_TO_WATT_PER_SR: f64 = 1.0 / 683.0;
 
 fn white() -> Rgb {
     Rgb::WHITE
@@ -93,9 +122,10 @@ impl Light {
     /// The light's colour.
     pub fn colour(&self) -> Rgb {
         match *self {
-            Light::Sun { color, .. } | Light::Lamp { color, .. } | Light::Sky { color, .. } => {
-                color
-            }
+            Light::Sun { color, .. }
+            | Light::Lamp { color, .. }
+            | Light::Sky { color, .. }
+            | Light::Goniometric { color, .. } => color,
         }
     }
 
@@ -117,7 +147,20 @@ impl Light {
                 2.0 * PI * intensity * (1.0 - c.powf(spot.exponent + 1.0)) / (spot.exponent + 1.0)
             }
             Light::Sky { radiance, .. } => radiance * PI * 4.0 * PI * sphere.radius * sphere.radius,
+            Light::Goniometric {
+                scale, ref table, ..
+            } => table.as_ref().map_or(0.0, |t| scale * t.sampled_total()),
         }
+    }
+
+    /// A goniometric lamp's frame: its unit aim a and the directions u (C = 0) and
+    /// v (C = 90) about it.
+    fn aim_frame(axis: [f64; 3], roll: f64) -> (DVec3, DVec3, DVec3) {
+        let a = DVec3::from(axis).normalize();
+        let (t, b) = orthonormal_basis(a);
+        let (s, c) = roll.to_radians().sin_cos();
+        let u = t * c + b * s;
+        (a, u, a.cross(u))
     }
 
     /// A lamp's radiant intensity (W/sr) along the unit direction w leaving it.
@@ -140,13 +183,51 @@ impl Light {
                     0.0
                 }
             }
+            Light::Goniometric {
+                axis,
+                roll,
+                scale,
+                ref table,
+                ..
+            } => table.as_ref().map_or(0.0, |t| {
+                let (a, u, v) = Light::aim_frame(axis, roll);
+                let gamma = w.dot(a).clamp(-1.0, 1.0).acos().to_degrees();
+                let c = w.dot(v).atan2(w.dot(u)).to_degrees();
+                scale * t.candela(gamma, c)
+            }),
             _ => 0.0,
         }
     }
 
-    /// A photon's origin and unit direction of travel, distributed in proportion to emitted
-    /// power.
-    pub fn sample_emission(&self, sphere: SceneSphere, rng: &mut impl Rng) -> (DVec3, DVec3) {
+    /// A photon's origin, unit direction of travel and weight, distributed in proportion to
+    /// emitted power (weight 1), or to a goniometric lamp's sampler with the weight I / M
+    /// that makes it so ([`goniometric`]).
+    pub fn sample_emission(&self, sphere: SceneSphere, rng: &mut impl Rng) -> (DVec3, DVec3, f64) {
+        if let Light::Goniometric {
+            position,
+            axis,
+            roll,
+            ref table,
+            ..
+        } = *self
+        {
+            let (a, u, v) = Light::aim_frame(axis, roll);
+            let sampled = table
+                .as_ref()
+                .and_then(|t| t.sample(rng.random(), rng.random(), rng.random()));
+            let Some((cos_gamma, c, weight)) = sampled else {
+                return (DVec3::from(position), a, 0.0);
+            };
+            let sin_gamma = (1.0 - cos_gamma * cos_gamma).max(0.0).sqrt();
+            let d = a * cos_gamma + (u * c.cos() + v * c.sin()) * sin_gamma;
+            return (DVec3::from(position), d.normalize(), weight);
+        }
+        let (origin, direction) = self.sample_uniform_power(sphere, rng);
+        (origin, direction, 1.0)
+    }
+
+    /// The emission of a light whose photons all carry the same power.
+    fn sample_uniform_power(&self, sphere: SceneSphere, rng: &mut impl Rng) -> (DVec3, DVec3) {
         match *self {
             Light::Sun { direction, .. } => {
                 let d = DVec3::from(direction).normalize();
@@ -182,6 +263,7 @@ impl Light {
                 // Cosine-weighted about the inward normal.
                 (origin, sample_cosine(-outward, rng))
             }
+            Light::Goniometric { .. } => unreachable!("sampled by its table"),
         }
     }
 }
@@ -231,7 +313,7 @@ mod tests {
         let c = 40f64.to_radians().cos();
         let mut mean_mu = 0.0;
         for _ in 0..n {
-            let (_, d) = light.sample_emission(sphere, &mut rng);
+            let (_, d, _) = light.sample_emission(sphere, &mut rng);
             let mu = -d.z;
             assert!(mu >= c - 1e-12);
             mean_mu += mu / n as f64;
@@ -253,7 +335,7 @@ mod tests {
         let n = 100_000;
         let mut mean_cos = 0.0;
         for _ in 0..n {
-            let (o, d) = Light::Sky {
+            let (o, d, _) = Light::Sky {
                 radiance: 1.0,
                 color: Rgb::WHITE,
             }

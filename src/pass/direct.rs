@@ -48,7 +48,7 @@ impl Incidence {
                 distance: f64::INFINITY,
                 irradiance,
             }),
-            Light::Lamp { position, .. } => {
+            Light::Lamp { position, .. } | Light::Goniometric { position, .. } => {
                 let to = DVec3::from(position) - point;
                 let distance = to.length();
                 (distance > 0.0).then(|| {

@@ -240,11 +240,12 @@ impl<'a> Energize<'a> {
                         pick < 0.0
                     })
                     .map_or(&self.lights[self.lights.len() - 1], |(l, _)| l);
-                let (origin, direction) = light.sample_emission(self.sphere, &mut rng);
+                let (origin, direction, weight) = light.sample_emission(self.sphere, &mut rng);
                 Emission {
                     light,
                     origin,
                     direction,
+                    weight,
                 }
             })
             .collect();
@@ -257,8 +258,11 @@ impl<'a> Energize<'a> {
                 light,
                 origin,
                 direction,
+                weight: emitted,
             } = emissions[index as usize];
-            let w = weight * light.colour();
+            // A goniometric lamp's photons carry their sampler's weight; other photons 1
+            // (a factor of exactly 1 changes no bit).
+            let w = (weight * emitted) * light.colour();
             result.energy.emitted += w;
             let is_sky = matches!(light, Light::Sky { .. });
             let mut branches = vec![Branch {
@@ -432,6 +436,8 @@ struct Emission<'a> {
     light: &'a Light,
     origin: DVec3,
     direction: DVec3,
+    /// The photon's weight from its light's sampler (1 for lights sampled by power).
+    weight: f64,
 }
 
 /// A photon, or the part of one that a forced first collision split off.

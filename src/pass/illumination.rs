@@ -465,8 +465,8 @@ fn read_shadows(
         .ok_or((0, "the node shadows' count is missing".to_string()))?;
     let shadowing: Vec<crate::light::Light> = lights
         .iter()
-        .copied()
         .filter(|l| !matches!(l, crate::light::Light::Sky { .. }))
+        .cloned()
         .collect();
     if count != 0 && count != shadowing.len() {
         return Err((
@@ -497,7 +497,7 @@ fn read_shadows(
         if let Some(i) = values.iter().position(|v| v.is_nan() || *v < 0.0) {
             return Err((at + 8 + 4 * i, format!("node depth {i} is negative or NaN")));
         }
-        depths.push((*light, values));
+        depths.push((light.clone(), values));
         at = end;
     }
     Ok(((count > 0).then(|| NodeShadows::from_depths(depths)), at))

@@ -79,7 +79,7 @@ impl NodeShadows {
                     }
                 })
                 .collect();
-            lights.push((*light, depth));
+            lights.push((light.clone(), depth));
         }
         let shadow_rays = used * lights.len() as u64;
         NodeShadows {
