@@ -86,6 +86,11 @@ struct Seed {
     kind: Kind,
 }
 
+/// A bilateral IES photometric file with a tilt table.
+const IES: &str = "IESNA:LM-63-2002\n[TEST] mutation seed\nTILT=INCLUDE\n1\n3\n0 45 90\n1 0.9 0.8\n\
+    1 -1 1 5 3 1 2 0 0 0\n1 1 10\n0 22.5 45 67.5 90\n0 90 180\n\
+    900 700 300 80 0\n600 500 250 60 0\n300 200 100 30 0\n";
+
 /// What reads a seed's mutants.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum Kind {
@@ -93,6 +98,8 @@ enum Kind {
     Surface,
     /// A ParaView colour-map preset, read and sampled into the transport's table.
     Preset,
+    /// An IES photometric file, read into a goniometric lamp's table and sampled.
+    Ies,
 }
 
 fn data_dir() -> PathBuf {
@@ -175,6 +182,13 @@ fn seeds(work: &Path) -> Vec<Seed> {
             kind: Kind::Preset,
         });
     }
+    seeds.push(Seed {
+        label: "an IES file".into(),
+        path: work.join("mutant.ies"),
+        bytes: IES.as_bytes().to_vec(),
+        partner: None,
+        kind: Kind::Ies,
+    });
     let mut table = String::from("x,y,z,T,flag\n");
     let mut rng = StdRng::seed_from_u64(3);
     for _ in 0..200 {
@@ -294,6 +308,10 @@ fn read(path: &Path, kind: Kind) {
             for map in &maps {
                 let _ = meshhaze::colour::map::ColourTable::of(map);
             }
+        }
+    } else if kind == Kind::Ies {
+        if let Ok(table) = meshhaze::io::ies::read(path) {
+            let _ = table.sample(0.3, 0.6, 0.9);
         }
     } else {
         let _ = FieldFile::load(path, &ArraySpec::default(), &LoadOptions::default());
