@@ -523,7 +523,7 @@ impl Scene {
             } = light
                 && table.is_none()
             {
-                let read = crate::io::ies::read(file)?;
+                let read = crate::io::read_photometry(file)?;
                 *checksum = read.checksum;
                 *table = Some(std::sync::Arc::new(read));
             }

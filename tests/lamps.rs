@@ -24,6 +24,20 @@ fn constant_ies(candela: f64) -> String {
     )
 }
 
+/// The same lamp as an EULUMDAT file: rotationally symmetric, 1000 lm, `candela` cd per klm.
+fn constant_ldt(candela: f64) -> String {
+    let mut lines: Vec<String> = [
+        "meshhaze", "1", "1", "1", "0", "2", "180", "r", "n", "1", "f", "d", "1", "1", "1", "1",
+        "1", "0", "0", "0", "0", "50", "100", "1", "0", "1", "1", "LED", "1000", "c", "r", "1",
+    ]
+    .map(String::from)
+    .to_vec();
+    lines.extend((0..10).map(|_| "0.5".to_string()));
+    lines.extend(["0", "0", "180"].map(String::from));
+    lines.extend([candela, candela].map(|v| v.to_string()));
+    lines.join("\n")
+}
+
 /// A bilateral spot: strong straight down, brighter toward C = 0 than C = 180.
 const SPOT: &str = "IESNA:LM-63-2002\n[TEST] bilateral spot\nTILT=NONE\n\
     1 -1 1 5 3 1 2 0 0 0\n1 1 10\n0 22.5 45 67.5 90\n0 90 180\n\
@@ -96,6 +110,10 @@ fn a_constant_table_is_the_isotropic_lamp() {
     let table = image(goniometric(&file, [0.0, 0.0, -1.0], 1.0), 0, 1);
     let iso = image(lamp.clone(), 0, 1);
     assert!(iso.iter().any(|&v| v > 0.0));
+    let ldt = dir.path().join("constant.ldt");
+    std::fs::write(&ldt, constant_ldt(2.0)).unwrap();
+    let from_ldt = image(goniometric(&ldt, [0.0, 0.0, -1.0], 1.0), 0, 1);
+    assert_eq!(from_ldt, table, "the EULUMDAT file renders as the IES file");
     for (i, (a, b)) in table.iter().zip(&iso).enumerate() {
         assert!(
             (a - b).abs() <= 1e-6 * b.abs().max(1e-9),

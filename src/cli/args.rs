@@ -103,7 +103,8 @@ pub struct RenderArgs {
     /// Repeatable.
     #[arg(long, allow_hyphen_values = true)]
     pub lamp: Vec<String>,
-    /// A goniometric lamp from an IES LM-63 file: FILE@X,Y,Z[,AX,AY,AZ,ROLL][,SCALE][,COLOR]
+    /// A goniometric lamp from an IES LM-63 (.ies) or EULUMDAT (.ldt) file:
+    /// FILE@X,Y,Z[,AX,AY,AZ,ROLL][,SCALE][,COLOR]
     /// (split at the last @): at (X, Y, Z), the file's nadir along A (default 0,0,-1), its
     /// C = 0 plane ROLL degrees about it, the file's candela times SCALE (default 1/683 W/sr
     /// per cd). Repeatable.

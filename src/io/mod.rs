@@ -5,6 +5,7 @@
 
 mod cells;
 pub mod collection;
+pub mod eulumdat;
 pub mod gltf;
 pub mod gmsh;
 pub mod ies;
@@ -564,6 +565,19 @@ pub fn read_surfaces(paths: &[PathBuf]) -> Result<crate::surface::SurfaceMeshes>
 }
 
 /// Reads a whole file, naming it in the error.
+/// A photometric file's intensity table, by its extension: IES LM-63 (`.ies`) or
+/// EULUMDAT (`.ldt`).
+pub fn read_photometry(path: &Path) -> Result<crate::light::goniometric::Intensities> {
+    match extension_of(path).as_deref() {
+        Some("ies") => ies::read(path),
+        Some("ldt") => eulumdat::read(path),
+        _ => Err(Error::Usage(format!(
+            "{}: a photometric file is .ies (IES LM-63) or .ldt (EULUMDAT)",
+            path.display()
+        ))),
+    }
+}
+
 pub fn read_file(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| Error::io(path, e))
 }
