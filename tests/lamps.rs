@@ -210,13 +210,45 @@ fn a_tabulated_lamp_emits_as_its_table() {
     }
 }
 
-/// C of a direction in the frame of a lamp aimed along -z with roll 0, as the light builds
-/// it (the reference direction from the same orthonormal basis).
+/// C of a direction for a lamp aimed straight down with roll 0, as LM-63 counts it: from +x
+/// counterclockwise seen from above (C = 90 along +y).
 fn frame_c(d: DVec3) -> f64 {
-    let a = DVec3::new(0.0, 0.0, -1.0);
-    let (u, _) = meshhaze::optics::directions::orthonormal_basis(a);
-    let v = a.cross(u);
-    d.dot(v).atan2(d.dot(u)).to_degrees().rem_euclid(360.0)
+    d.y.atan2(d.x).to_degrees().rem_euclid(360.0)
+}
+
+/// A full table (C = 0, 90, 180, 270) whose C = 90 column is the brightest: aimed down, the
+/// lamp is brightest toward +y; aimed along +x with a roll of 90 degrees, C = 0 turns from
+/// +y (the reference across an aim along x) to -z... as its frame says, checked by the
+/// directions of its largest intensity.
+#[test]
+fn horizontal_angles_turn_counterclockwise_seen_from_above() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("side.ies");
+    std::fs::write(
+        &file,
+        "IESNA:LM-63-2002\nTILT=NONE\n1 -1 1 2 4 1 2 0 0 0\n1 1 10\n0 90\n0 90 180 270\n\
+         100 100\n400 400\n100 100\n0 0\n",
+    )
+    .unwrap();
+    let table = ies::read(&file).unwrap();
+    let mut light = goniometric(&file, [0.0, 0.0, -1.0], 1.0);
+    if let Light::Goniometric { table: t, .. } = &mut light {
+        *t = Some(std::sync::Arc::new(table));
+    }
+    let toward = |x: f64, y: f64, z: f64| light.intensity_toward(DVec3::new(x, y, z).normalize());
+    assert!(
+        (toward(0.0, 1.0, -1.0) - 400.0).abs() < 1e-9,
+        "C = 90 along +y"
+    );
+    assert!(toward(0.0, -1.0, -1.0).abs() < 1e-9, "C = 270 along -y");
+    assert!(
+        (toward(1.0, 0.0, -1.0) - 100.0).abs() < 1e-9,
+        "C = 0 along +x"
+    );
+    assert!(
+        (toward(-1.0, 1.0, -1.0) - 250.0).abs() < 1e-9,
+        "C = 135 between"
+    );
 }
 
 /// int over bin (ig, ic) of I dOmega, by a fine midpoint rule in (cos gamma, C).
@@ -295,4 +327,38 @@ fn the_command_line_reads_lamp_ies() {
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(3), "{stderr}");
     assert!(stderr.contains("bad.ies: line 6"), "{stderr}");
+}
+
+/// A saved illumination of a scene with a goniometric lamp is taken back for the same scene
+/// (its lamp compared by file and table checksum) and renders the same bytes, the lamp's
+/// direct light included.
+#[test]
+fn a_goniometric_lamp_s_illumination_reads_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("spot.ies");
+    std::fs::write(&file, SPOT).unwrap();
+    let loaded = blob();
+    let scene = Scene::resolve(
+        spec(goniometric(&file, [0.0, 0.0, -1.0], 0.01), 20_000),
+        &loaded,
+        None,
+    )
+    .unwrap();
+    let first = common::two_pass(&loaded, &scene, None);
+    assert!(first.image.pixels.iter().any(|&v| v > 0.0));
+    let saved = dir.path().join("lamp.illum");
+    first.renderer.save_illumination(&saved).unwrap();
+    let mut again = meshhaze::renderer::Renderer::new(
+        meshhaze::renderer::Field::mesh(loaded.clone()),
+        None,
+        scene.clone(),
+    )
+    .unwrap();
+    again.use_illumination(&saved).unwrap();
+    let view = again.default_view();
+    let image = again
+        .render(&view, &meshhaze::renderer::Silent)
+        .unwrap()
+        .image;
+    assert_eq!(image.pixels, first.image.pixels);
 }

@@ -91,6 +91,21 @@ const IES: &str = "IESNA:LM-63-2002\n[TEST] mutation seed\nTILT=INCLUDE\n1\n3\n0
     1 -1 1 5 3 1 2 0 0 0\n1 1 10\n0 22.5 45 67.5 90\n0 90 180\n\
     900 700 300 80 0\n600 500 250 60 0\n300 200 100 30 0\n";
 
+/// An EULUMDAT file symmetric about C0-C180: 4 C planes, 3 gamma angles, one lamp set.
+fn ldt() -> String {
+    let mut lines: Vec<String> = [
+        "meshhaze", "1", "2", "4", "90", "3", "45", "r", "n", "1", "f", "d", "100", "100", "50",
+        "80", "80", "0", "0", "0", "0", "100", "80", "1", "0", "1", "1", "LED", "2000", "c", "r",
+        "20",
+    ]
+    .map(String::from)
+    .to_vec();
+    lines.extend((0..10).map(|_| "0.5".to_string()));
+    lines.extend(["0", "90", "180", "270", "0", "45", "90"].map(String::from));
+    lines.extend(["100", "50", "0", "80", "40", "0", "60", "30", "0"].map(String::from));
+    lines.join("\r\n")
+}
+
 /// What reads a seed's mutants.
 #[derive(Clone, Copy, PartialEq, Eq, Debug)]
 enum Kind {
@@ -98,8 +113,9 @@ enum Kind {
     Surface,
     /// A ParaView colour-map preset, read and sampled into the transport's table.
     Preset,
-    /// An IES photometric file, read into a goniometric lamp's table and sampled.
-    Ies,
+    /// A photometric file (IES, EULUMDAT), read into a goniometric lamp's table, sampled
+    /// and evaluated.
+    Photometry,
 }
 
 fn data_dir() -> PathBuf {
@@ -182,13 +198,18 @@ fn seeds(work: &Path) -> Vec<Seed> {
             kind: Kind::Preset,
         });
     }
-    seeds.push(Seed {
-        label: "an IES file".into(),
-        path: work.join("mutant.ies"),
-        bytes: IES.as_bytes().to_vec(),
-        partner: None,
-        kind: Kind::Ies,
-    });
+    for (label, name, text) in [
+        ("an IES file", "mutant.ies", IES.to_string()),
+        ("an EULUMDAT file", "mutant.ldt", ldt()),
+    ] {
+        seeds.push(Seed {
+            label: label.into(),
+            path: work.join(name),
+            bytes: text.into_bytes(),
+            partner: None,
+            kind: Kind::Photometry,
+        });
+    }
     let mut table = String::from("x,y,z,T,flag\n");
     let mut rng = StdRng::seed_from_u64(3);
     for _ in 0..200 {
@@ -309,9 +330,10 @@ fn read(path: &Path, kind: Kind) {
                 let _ = meshhaze::colour::map::ColourTable::of(map);
             }
         }
-    } else if kind == Kind::Ies {
-        if let Ok(table) = meshhaze::io::ies::read(path) {
+    } else if kind == Kind::Photometry {
+        if let Ok(table) = meshhaze::io::read_photometry(path) {
             let _ = table.sample(0.3, 0.6, 0.9);
+            let _ = table.candela(30.0, 200.0);
         }
     } else {
         let _ = FieldFile::load(path, &ArraySpec::default(), &LoadOptions::default());

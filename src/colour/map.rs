@@ -155,7 +155,9 @@ fn interpolate(space: ColourSpace, a: [f64; 3], b: [f64; 3], s: f64) -> [f64; 3]
     let lerp3 =
         |p: [f64; 3], q: [f64; 3], s: f64| std::array::from_fn(|i| p[i] + s * (q[i] - p[i]));
     match space {
-        ColourSpace::Rgb | ColourSpace::Step => lerp3(a, b, s),
+        ColourSpace::Rgb => lerp3(a, b, s),
+        // Between two points, the upper one's (a point itself keeps its own: see `display`).
+        ColourSpace::Step => b,
         ColourSpace::Hsv => hsv_to_rgb(lerp3(rgb_to_hsv(a), rgb_to_hsv(b), s)),
         ColourSpace::Lab => lab_to_rgb(lerp3(rgb_to_lab(a), rgb_to_lab(b), s)),
         ColourSpace::Diverging => diverging(a, b, s),

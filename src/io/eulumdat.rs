@@ -6,8 +6,8 @@
 //! type, total flux, colour, rendering, watts), ten direct ratios, the Mc C angles, the Ng
 //! gamma angles, then the intensities in cd per 1000 lm for the C planes the symmetry keeps
 //! (Isym 0: all Mc; 1: one; 2: C0 to C180; 3: C90 to C270; 4: C0 to C90), Ng values each.
-//! Intensities are the values times the lamp sets' total flux / 1000 times the conversion
-//! factor; the symmetry is unfolded as for IES files ([`crate::light::goniometric`]), C90
+//! Intensities are the values times the first lamp set's total flux / 1000 (the sets are
+//! alternative fittings) times the conversion factor; the symmetry is unfolded as for IES files ([`crate::light::goniometric`]), C90
 //! to C270 mirrored about that plane.
 
 use std::path::Path;
@@ -141,11 +141,15 @@ pub fn parse(text: &str, path: &Path) -> Result<Intensities> {
     let conversion = f.number("the conversion factor")?;
     f.number("the tilt")?;
     let sets = f.count("the number of lamp sets", 1)?;
+    // The sets are alternative fittings: the intensities are for the first.
     let mut flux = 0.0;
-    for _ in 0..sets {
+    for set in 0..sets {
         f.text("a lamp set's number of lamps")?;
         f.text("its lamp type")?;
-        flux += f.number("its total luminous flux")?;
+        let total = f.number("its total luminous flux")?;
+        if set == 0 {
+            flux = total;
+        }
         for what in ["its colour", "its colour rendering", "its wattage"] {
             f.text(what)?;
         }
@@ -180,9 +184,10 @@ pub fn parse(text: &str, path: &Path) -> Result<Intensities> {
         // C90 to C270, mirrored about that plane: I(C) = I(180 - C) for C < 90 and
         // I(540 - C) above 270; unfolded here to a full table.
         let at = |c: f64| {
+            let k = stored.partition_point(|(a, _)| *a < c - 1e-9);
             stored
-                .iter()
-                .find(|(a, _)| (a - c).abs() < 1e-9)
+                .get(k)
+                .filter(|(a, _)| (a - c).abs() < 1e-9)
                 .map(|(_, v)| v.to_vec())
         };
         let mut h = Vec::new();

@@ -5,7 +5,9 @@
 //! opening's three sizes, the ballast factor, the ballast-lamp photometric factor and the
 //! input watts, then the vertical angles, the horizontal angles and the candela values
 //! (for each horizontal angle, one per vertical angle). Intensities are the values times
-//! the candela multiplier, the ballast factor and the ballast-lamp factor. `TILT=NONE` and
+//! the candela multiplier and the ballast factor, and, in the editions before 2002, the
+//! ballast-lamp photometric factor (2002 left that field for future use, 2019 gives it to
+//! the file generation type). `TILT=NONE` and
 //! `TILT=INCLUDE` (its tilt table read and left unused: meshhaze lamps do not tilt their
 //! lamp inside the luminaire) are read; a tilt in another file is refused.
 
@@ -103,7 +105,9 @@ pub fn parse(text: &str, path: &Path) -> Result<Intensities> {
     }
     let vertical = tokens.numbers(vertical_count, "a vertical angle")?;
     let horizontal = tokens.numbers(horizontal_count, "a horizontal angle")?;
-    let factor = multiplier * ballast * ballast_lamp;
+    let first = lines.first().map_or("", |l| l.trim()).to_ascii_uppercase();
+    let modern = first.contains("LM-63-2002") || first.contains("LM-63-2019");
+    let factor = multiplier * ballast * if modern { 1.0 } else { ballast_lamp };
     let candela: Vec<f64> = tokens
         .numbers(vertical_count * horizontal_count, "an intensity")?
         .into_iter()

@@ -564,7 +564,6 @@ pub fn read_surfaces(paths: &[PathBuf]) -> Result<crate::surface::SurfaceMeshes>
     Ok(all)
 }
 
-/// Reads a whole file, naming it in the error.
 /// A photometric file's intensity table, by its extension: IES LM-63 (`.ies`) or
 /// EULUMDAT (`.ldt`).
 pub fn read_photometry(path: &Path) -> Result<crate::light::goniometric::Intensities> {
@@ -578,6 +577,7 @@ pub fn read_photometry(path: &Path) -> Result<crate::light::goniometric::Intensi
     }
 }
 
+/// Reads a whole file, naming it in the error.
 pub fn read_file(path: &Path) -> Result<Vec<u8>> {
     std::fs::read(path).map_err(|e| Error::io(path, e))
 }

@@ -51,6 +51,9 @@ impl std::fmt::Debug for Intensities {
     }
 }
 
+/// The most cells a sampler may have (64 MB of them).
+const MAX_SAMPLER_CELLS: usize = 4_000_000;
+
 /// Splits [a, b] into equal parts of at most `step`.
 fn subdivide(edges: &[f64], step: f64, out: &mut Vec<f64>) {
     for pair in edges.windows(2) {
@@ -152,6 +155,22 @@ impl Intensities {
                 "horizontal angles end at {last}: type C photometry ends at 90, 180 or 360"
             ));
         }
+        // The sampler's cells (at most 1 degree inside the table's): bounded before any is
+        // made, as a file of few bytes can name many angles.
+        let cells = |edges: &[f64]| -> f64 {
+            edges
+                .windows(2)
+                .map(|w| ((w[1] - w[0]) / 1.0).ceil().max(1.0))
+                .sum::<f64>()
+        };
+        let gamma_cells = cells(&vertical) + 2.0;
+        if gamma_cells * cells(&angles) > MAX_SAMPLER_CELLS as f64 {
+            return bad(format!(
+                "{} x {} angles make more than {MAX_SAMPLER_CELLS} cells of at most 1 degree",
+                vertical.len(),
+                angles.len()
+            ));
+        }
         let candela: Vec<f64> = columns.concat();
         let mut hash = Fnv1a::default();
         for v in vertical.iter().chain(&angles).chain(&candela) {
@@ -168,6 +187,9 @@ impl Intensities {
             checksum: hash.finish(),
         };
         table.build_sampler();
+        if !table.sampled_total().is_finite() {
+            return bad("the intensities' integral over the sphere is not finite".into());
+        }
         Ok(table)
     }
 

@@ -129,7 +129,9 @@ impl Light {
         }
     }
 
-    /// Emitted grey power (W) into the scene sphere: channel c emits this times C_c.
+    /// Emitted grey power (W) into the scene sphere: channel c emits this times C_c. For a
+    /// goniometric lamp, the bound its sampler allots photons by, scale int M dOmega >= its
+    /// power scale int I dOmega (its photons carry I / M, so what they emit is the power).
     pub fn power(&self, sphere: SceneSphere) -> f64 {
         match *self {
             Light::Sun { irradiance, .. } => irradiance * PI * sphere.radius * sphere.radius,
@@ -154,13 +156,18 @@ impl Light {
     }
 
     /// A goniometric lamp's frame: its unit aim a and the directions u (C = 0) and
-    /// v (C = 90) about it.
+    /// v (C = 90) about it. C = 0 lies along world +x projected across the aim (+y for an
+    /// aim within 0.9 of +-x), turned by the roll; C rises counterclockwise seen from behind
+    /// the lamp looking along its aim (v = u x a), as LM-63 counts it seen from above a
+    /// downward lamp: aimed down, C = 90 lies along +y.
     fn aim_frame(axis: [f64; 3], roll: f64) -> (DVec3, DVec3, DVec3) {
         let a = DVec3::from(axis).normalize();
-        let (t, b) = orthonormal_basis(a);
+        let reference = if a.x.abs() < 0.9 { DVec3::X } else { DVec3::Y };
+        let t = (reference - a * reference.dot(a)).normalize();
+        let b = t.cross(a);
         let (s, c) = roll.to_radians().sin_cos();
         let u = t * c + b * s;
-        (a, u, a.cross(u))
+        (a, u, u.cross(a))
     }
 
     /// A lamp's radiant intensity (W/sr) along the unit direction w leaving it.

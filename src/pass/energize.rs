@@ -258,11 +258,11 @@ impl<'a> Energize<'a> {
                 light,
                 origin,
                 direction,
-                weight: emitted,
+                weight: sampler_weight,
             } = emissions[index as usize];
             // A goniometric lamp's photons carry their sampler's weight; other photons 1
             // (a factor of exactly 1 changes no bit).
-            let w = (weight * emitted) * light.colour();
+            let w = (weight * sampler_weight) * light.colour();
             result.energy.emitted += w;
             let is_sky = matches!(light, Light::Sky { .. });
             let mut branches = vec![Branch {
@@ -356,10 +356,20 @@ impl<'a> Energize<'a> {
                         (None, 0.0, 0.0)
                     };
                     result.path_length += travelled;
-                    if chromatic && flown_depth > 0.0 {
-                        // The extra absorption over what this flight crossed (to its
-                        // collision, the surface or the medium's end).
-                        let kept = w * fade(flown_depth / sigma_t);
+                    // int rho ds over what this flight crossed (to its collision, the
+                    // surface or the medium's end); with no sampling extinction (sigma = 0
+                    // and the least kappa 0) the flight crossed all of it to the surface.
+                    let flown = if !chromatic {
+                        0.0
+                    } else if sigma_t > 0.0 {
+                        flown_depth / sigma_t
+                    } else {
+                        self.medium
+                            .optical_depth(1.0, ray, (0.0, t_surface), hint, f64::INFINITY)
+                    };
+                    if flown > 0.0 {
+                        // The extra absorption over it.
+                        let kept = w * fade(flown);
                         result.energy.absorbed_medium += w - kept;
                         w = kept;
                     }

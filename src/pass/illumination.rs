@@ -260,8 +260,9 @@ impl IlluminationHeader {
         check("phase", self.phase.clone(), other.phase.clone());
         check(
             "lights",
-            format!("{:?}", self.lights),
-            format!("{:?}", other.lights),
+            // As files keep them (a goniometric lamp by its file and table checksum).
+            serde_json::to_string(&self.lights).unwrap_or_default(),
+            serde_json::to_string(&other.lights).unwrap_or_default(),
         );
         check(
             "optical grid",
@@ -431,7 +432,9 @@ impl Illumination {
             ));
         }
         let shadows_at = header_end + store_bytes;
-        let (shadows, shadows_len) = read_shadows(&body[shadows_at..], &header.lights)
+        // The run's lights (the header matched them), which hold what files do not: a
+        // goniometric lamp's table.
+        let (shadows, shadows_len) = read_shadows(&body[shadows_at..], &expected.lights)
             .map_err(|(at, m)| bad(shadows_at + at, m))?;
         let surfaces_at = shadows_at + shadows_len;
         let surface_power =
