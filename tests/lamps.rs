@@ -10,7 +10,6 @@ use std::path::Path;
 use common::Lattice;
 use glam::DVec3;
 use meshhaze::colour::{GreyOrColour, Rgb};
-use meshhaze::io::ies;
 use meshhaze::light::{Light, SceneSphere};
 use meshhaze::scene::{Scene, SceneSpec};
 use rand::SeedableRng;
@@ -146,7 +145,7 @@ fn a_tabulated_lamp_emits_as_its_table() {
     let dir = tempfile::tempdir().unwrap();
     let file = dir.path().join("spot.ies");
     std::fs::write(&file, SPOT).unwrap();
-    let table = ies::read(&file).unwrap();
+    let table = meshhaze::io::read_photometry(&file).unwrap();
     let (ng, nc) = (12, 8);
     let bin_of = |cos_gamma: f64, c: f64| {
         let ig = (((1.0 - cos_gamma) / 2.0 * ng as f64) as usize).min(ng - 1);
@@ -230,7 +229,7 @@ fn horizontal_angles_turn_counterclockwise_seen_from_above() {
          100 100\n400 400\n100 100\n0 0\n",
     )
     .unwrap();
-    let table = ies::read(&file).unwrap();
+    let table = meshhaze::io::read_photometry(&file).unwrap();
     let mut light = goniometric(&file, [0.0, 0.0, -1.0], 1.0);
     if let Light::Goniometric { table: t, .. } = &mut light {
         *t = Some(std::sync::Arc::new(table));

@@ -13,29 +13,7 @@
 use std::path::Path;
 
 use crate::error::{Error, Place, Result};
-use crate::light::goniometric::Intensities;
-
-/// A file larger than this is refused before it is read.
-const MAX_LDT_BYTES: u64 = 16 << 20;
-
-/// The most C planes or gamma angles.
-const MAX_ANGLES: usize = 100_000;
-
-/// Reads an EULUMDAT file's intensity table.
-pub fn read(path: &Path) -> Result<Intensities> {
-    let size = std::fs::metadata(path)
-        .map_err(|e| Error::io(path, e))?
-        .len();
-    if size > MAX_LDT_BYTES {
-        return Err(Error::parse(
-            path,
-            Place::File,
-            format!("{size} bytes; a photometric file is refused above {MAX_LDT_BYTES}"),
-        ));
-    }
-    let bytes = super::read_file(path)?;
-    parse(&String::from_utf8_lossy(&bytes), path)
-}
+use crate::light::goniometric::{Intensities, MAX_ANGLES};
 
 /// The lines of a file, read one field at a time with the line each came from.
 struct Fields<'a> {

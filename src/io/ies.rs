@@ -14,29 +14,7 @@
 use std::path::Path;
 
 use crate::error::{Error, Place, Result};
-use crate::light::goniometric::Intensities;
-
-/// A file larger than this is refused before it is read (a photometric file is kilobytes).
-const MAX_IES_BYTES: u64 = 16 << 20;
-
-/// The most angles along either axis (files hold at most a few hundred).
-const MAX_ANGLES: usize = 100_000;
-
-/// Reads an IES file's intensity table.
-pub fn read(path: &Path) -> Result<Intensities> {
-    let size = std::fs::metadata(path)
-        .map_err(|e| Error::io(path, e))?
-        .len();
-    if size > MAX_IES_BYTES {
-        return Err(Error::parse(
-            path,
-            Place::File,
-            format!("{size} bytes; a photometric file is refused above {MAX_IES_BYTES}"),
-        ));
-    }
-    let bytes = super::read_file(path)?;
-    parse(&String::from_utf8_lossy(&bytes), path)
-}
+use crate::light::goniometric::{Intensities, MAX_ANGLES};
 
 /// The table of an IES file's text (`path` names it in errors).
 pub fn parse(text: &str, path: &Path) -> Result<Intensities> {

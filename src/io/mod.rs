@@ -565,16 +565,37 @@ pub fn read_surfaces(paths: &[PathBuf]) -> Result<crate::surface::SurfaceMeshes>
 }
 
 /// A photometric file's intensity table, by its extension: IES LM-63 (`.ies`) or
-/// EULUMDAT (`.ldt`).
+/// EULUMDAT (`.ldt`); a file over 16 MiB is refused before it is read (a photometric file
+/// is kilobytes).
 pub fn read_photometry(path: &Path) -> Result<crate::light::goniometric::Intensities> {
-    match extension_of(path).as_deref() {
-        Some("ies") => ies::read(path),
-        Some("ldt") => eulumdat::read(path),
-        _ => Err(Error::Usage(format!(
-            "{}: a photometric file is .ies (IES LM-63) or .ldt (EULUMDAT)",
-            path.display()
-        ))),
+    let parse = match extension_of(path).as_deref() {
+        Some("ies") => ies::parse,
+        Some("ldt") => eulumdat::parse,
+        _ => {
+            return Err(Error::Usage(format!(
+                "{}: a photometric file is .ies (IES LM-63) or .ldt (EULUMDAT)",
+                path.display()
+            )));
+        }
+    };
+    let bytes = read_bounded(path, 16 << 20, "a photometric file")?;
+    parse(&String::from_utf8_lossy(&bytes), path)
+}
+
+/// Reads a whole file of at most `max` bytes, refusing a larger one before reading it
+/// (`what` names the kind of file in the message).
+pub fn read_bounded(path: &Path, max: u64, what: &str) -> Result<Vec<u8>> {
+    let size = std::fs::metadata(path)
+        .map_err(|e| Error::io(path, e))?
+        .len();
+    if size > max {
+        return Err(Error::parse(
+            path,
+            Place::File,
+            format!("{size} bytes; {what} is refused above {max}"),
+        ));
     }
+    read_file(path)
 }
 
 /// Reads a whole file, naming it in the error.

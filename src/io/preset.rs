@@ -81,17 +81,8 @@ pub fn built_in(name: &str) -> Option<ColourMap> {
 
 /// Every map of a preset file, in the file's order.
 pub fn read(path: &Path) -> Result<Vec<ColourMap>> {
-    let size = std::fs::metadata(path)
-        .map_err(|e| Error::io(path, e))?
-        .len();
-    if size > MAX_PRESET_BYTES {
-        return Err(Error::parse(
-            path,
-            Place::File,
-            format!("{size} bytes; a colour-map preset file is refused above {MAX_PRESET_BYTES}"),
-        ));
-    }
-    parse(&super::read_file(path)?, path)
+    let bytes = super::read_bounded(path, MAX_PRESET_BYTES, "a colour-map preset file")?;
+    parse(&bytes, path)
 }
 
 /// The maps of preset JSON `bytes` (`path` names them in errors).

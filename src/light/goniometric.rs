@@ -51,6 +51,9 @@ impl std::fmt::Debug for Intensities {
     }
 }
 
+/// The most vertical or horizontal angles a photometric file may give.
+pub const MAX_ANGLES: usize = 100_000;
+
 /// The most cells a sampler may have (64 MB of them).
 const MAX_SAMPLER_CELLS: usize = 4_000_000;
 
