@@ -25,24 +25,22 @@ fn a_clipped_field_absorbs_only_inside_the_region() {
     let kappa = 3.0;
     let (point, normal) = (DVec3::new(0.5, 0.5, 0.5), DVec3::new(1.0, 0.3, -0.4));
     let (box_min, box_max) = (DVec3::new(-1.0, 0.1, 0.15), DVec3::new(0.8, 2.0, 2.0));
-    let spec = SceneSpec {
-        range: Some([-1.0, 4.0]),
-        sigma: Some(0.0),
-        kappa: Some(meshhaze::colour::GreyOrColour::Grey(kappa)),
-        background: Some(GreyOrColour::Grey(1.0)),
-        clip_planes: Some(vec![[
-            point.x, point.y, point.z, normal.x, normal.y, normal.z,
-        ]]),
-        clip_box: Some([
-            box_min.x, box_min.y, box_min.z, box_max.x, box_max.y, box_max.z,
-        ]),
-        camera_position: Some([0.5, -2.5, 0.6]),
-        focal_point: Some([0.5, 0.5, 0.45]),
-        view_up: Some([0.0, 0.0, 1.0]),
-        view_angle: Some(40.0),
-        size: Some([40, 40]),
-        ..Default::default()
-    };
+    let spec = common::side_view(
+        SceneSpec {
+            range: Some([-1.0, 4.0]),
+            sigma: Some(0.0),
+            kappa: Some(meshhaze::colour::GreyOrColour::Grey(kappa)),
+            background: Some(GreyOrColour::Grey(1.0)),
+            clip_planes: Some(vec![[
+                point.x, point.y, point.z, normal.x, normal.y, normal.z,
+            ]]),
+            clip_box: Some([
+                box_min.x, box_min.y, box_min.z, box_max.x, box_max.y, box_max.z,
+            ]),
+            ..Default::default()
+        },
+        40,
+    );
     let scene = Scene::resolve(spec, &loaded, None).unwrap();
     let result = common::two_pass(&loaded, &scene, None);
     let cube = loaded.mesh.bounds();

@@ -90,6 +90,26 @@ fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len() as f64
 }
 
+/// Checks that `got` (channel c of a colour render) agrees with the grey render that
+/// `grey_spec(seed)` describes as well as two seeds of it agree with each other (relative
+/// RMSE within twice theirs, plus 2e-3); the grey render and that noise.
+fn agrees_with_grey(
+    loaded: &FieldMesh,
+    got: &[f64],
+    grey_spec: impl Fn(u64) -> SceneSpec,
+    c: usize,
+) -> (Vec<f64>, f64) {
+    let grey = channel(&render(loaded, grey_spec(1), None).image, 0);
+    let other = channel(&render(loaded, grey_spec(2), None).image, 0);
+    let noise = relative_rmse(&other, &grey);
+    let error = relative_rmse(got, &grey);
+    assert!(
+        error < 2.0 * noise + 2e-3,
+        "channel {c}: {error} against the grey render, noise {noise}"
+    );
+    (grey, noise)
+}
+
 /// sqrt(mean (a - b)^2) / mean(b).
 fn relative_rmse(a: &[f64], b: &[f64]) -> f64 {
     let mse = a.iter().zip(b).map(|(x, y)| (x - y).powi(2)).sum::<f64>() / a.len() as f64;
@@ -183,15 +203,8 @@ fn a_constant_colour_is_the_grey_render_of_its_coefficients() {
             seed: Some(seed),
             ..spec.clone()
         };
-        let grey = channel(&render(&loaded, grey_spec(1), None).image, 0);
-        let other = channel(&render(&loaded, grey_spec(2), None).image, 0);
         let got = channel(&coloured.image, c);
-        let noise = relative_rmse(&other, &grey);
-        let error = relative_rmse(&got, &grey);
-        assert!(
-            error < 2.0 * noise + 2e-3,
-            "channel {c}: {error} against the grey render, noise {noise}"
-        );
+        let (grey, noise) = agrees_with_grey(&loaded, &got, grey_spec, c);
         let ratio = mean(&got) / mean(&grey);
         assert!(
             (ratio - 1.0).abs() < 0.015,
@@ -259,24 +272,22 @@ fn band_edges_are_exact_under_pure_absorption() {
     let (kappa, lo, hi) = (3.0, 0.2, 1.2);
     let bands = [[0.3, 0.6], [0.9, 1.6]];
     let background = Rgb([1.0, 0.5, 0.25]);
-    let spec = SceneSpec {
-        range: Some([lo, hi]),
-        sigma: Some(0.0),
-        kappa: Some(meshhaze::colour::GreyOrColour::Grey(kappa)),
-        background: Some(GreyOrColour::Colour(background)),
-        bands: Some(
-            bands
-                .iter()
-                .map(|&range| BandSpec { range, color: None })
-                .collect(),
-        ),
-        camera_position: Some([0.5, -2.5, 0.6]),
-        focal_point: Some([0.5, 0.5, 0.45]),
-        view_up: Some([0.0, 0.0, 1.0]),
-        view_angle: Some(40.0),
-        size: Some([40, 40]),
-        ..Default::default()
-    };
+    let spec = common::side_view(
+        SceneSpec {
+            range: Some([lo, hi]),
+            sigma: Some(0.0),
+            kappa: Some(meshhaze::colour::GreyOrColour::Grey(kappa)),
+            background: Some(GreyOrColour::Colour(background)),
+            bands: Some(
+                bands
+                    .iter()
+                    .map(|&range| BandSpec { range, color: None })
+                    .collect(),
+            ),
+            ..Default::default()
+        },
+        40,
+    );
     let scene = Scene::resolve(spec, &loaded, None).unwrap();
     let result = common::two_pass(&loaded, &scene, None);
     let bounds = loaded.mesh.bounds();
@@ -480,19 +491,17 @@ fn absorption_by_channel_is_exact_under_pure_absorption() {
     let loaded = lattice.field(|p| linear.value(p));
     let kappa = Rgb([0.5, 2.0, 6.0]);
     for method in [Method::TwoPass, Method::PathTrace] {
-        let spec = SceneSpec {
-            method: Some(method),
-            range: Some([0.2, 1.2]),
-            sigma: Some(0.0),
-            kappa: Some(GreyOrColour::Colour(kappa)),
-            background: Some(GreyOrColour::Grey(1.0)),
-            camera_position: Some([0.5, -2.5, 0.6]),
-            focal_point: Some([0.5, 0.5, 0.45]),
-            view_up: Some([0.0, 0.0, 1.0]),
-            view_angle: Some(40.0),
-            size: Some([24, 24]),
-            ..Default::default()
-        };
+        let spec = common::side_view(
+            SceneSpec {
+                method: Some(method),
+                range: Some([0.2, 1.2]),
+                sigma: Some(0.0),
+                kappa: Some(GreyOrColour::Colour(kappa)),
+                background: Some(GreyOrColour::Grey(1.0)),
+                ..Default::default()
+            },
+            24,
+        );
         let scene = Scene::resolve(spec, &loaded, None).unwrap();
         let result = render(&loaded, scene.spec.clone(), None);
         let bounds = loaded.mesh.bounds();
@@ -548,15 +557,8 @@ fn absorption_by_channel_is_the_grey_render_of_each_channel() {
             seed: Some(seed),
             ..spec.clone()
         };
-        let grey = channel(&render(&loaded, grey_spec(1), None).image, 0);
-        let other = channel(&render(&loaded, grey_spec(2), None).image, 0);
         let got = channel(&coloured.image, c);
-        let noise = relative_rmse(&other, &grey);
-        let error = relative_rmse(&got, &grey);
-        assert!(
-            error < 2.0 * noise + 2e-3,
-            "channel {c}: {error} against the grey render, noise {noise}"
-        );
+        agrees_with_grey(&loaded, &got, grey_spec, c);
         let traced_grey = |seed: u64| {
             let result = render(
                 &loaded,

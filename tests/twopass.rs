@@ -20,17 +20,6 @@ const TILTED: Linear = Linear {
     origin: DVec3::ZERO,
 };
 
-fn camera_spec(spec: SceneSpec, size: usize) -> SceneSpec {
-    SceneSpec {
-        camera_position: Some([0.5, -2.5, 0.6]),
-        focal_point: Some([0.5, 0.5, 0.45]),
-        view_up: Some([0.0, 0.0, 1.0]),
-        view_angle: Some(40.0),
-        size: Some([size, size]),
-        ..spec
-    }
-}
-
 #[test]
 fn pure_absorption_of_a_linear_field_is_exact_per_pixel() {
     let lattice = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 3);
@@ -41,7 +30,7 @@ fn pure_absorption_of_a_linear_field_is_exact_per_pixel() {
     };
     let loaded = lattice.field(|p| linear.value(p));
     let kappa = 3.0;
-    let spec = camera_spec(
+    let spec = common::side_view(
         SceneSpec {
             range: Some([0.2, 1.2]),
             sigma: Some(0.0),
@@ -89,7 +78,7 @@ fn the_white_furnace_makes_the_medium_vanish() {
     let lattice = Lattice::new(5, 0.2).jitter(0.15, 8);
     let loaded = lattice.field(|p| TILTED.value(p));
     for phase in ["isotropic", "hg:0.7"] {
-        let spec = camera_spec(
+        let spec = common::side_view(
             SceneSpec {
                 sigma: Some(4.0),
                 kappa: Some(meshhaze::colour::GreyOrColour::Grey(0.0)),
@@ -163,7 +152,7 @@ fn the_error_falls_as_one_over_the_square_root_of_the_photons() {
     let lattice = Lattice::new(4, 0.25).jitter(0.15, 4);
     let loaded = lattice.field(|p| TILTED.value(p));
     let render = |rays: u64, seed: u64| {
-        let spec = camera_spec(
+        let spec = common::side_view(
             SceneSpec {
                 sigma: Some(2.0),
                 kappa: Some(meshhaze::colour::GreyOrColour::Grey(0.5)),
@@ -221,7 +210,7 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
     let loaded = lattice.field(|p| (p - DVec3::splat(0.5)).length());
     let index = MeshIndex::build(&loaded.mesh);
     for above in [Outside::Clamp, Outside::Cut] {
-        let spec = camera_spec(
+        let spec = common::side_view(
             SceneSpec {
                 range: Some([0.0, 0.3]),
                 above: Some(above),

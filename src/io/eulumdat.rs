@@ -38,31 +38,13 @@ impl<'a> Fields<'a> {
     fn number(&mut self, what: &str) -> Result<f64> {
         let line = self.at + 1;
         let text = self.text(what)?;
-        text.replace(',', ".")
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| {
-                Error::parse(
-                    self.path,
-                    Place::Line(line),
-                    format!("{what}: '{text}' is not a finite number"),
-                )
-            })
+        super::finite_number(self.path, line, what, &text.replace(',', "."))
     }
 
     fn count(&mut self, what: &str, min: usize) -> Result<usize> {
         let line = self.at + 1;
         let v = self.number(what)?;
-        if v.fract() == 0.0 && v >= min as f64 && v <= MAX_ANGLES as f64 {
-            Ok(v as usize)
-        } else {
-            Err(Error::parse(
-                self.path,
-                Place::Line(line),
-                format!("{what} {v}: a whole number from {min} to {MAX_ANGLES}"),
-            ))
-        }
+        super::whole_count(self.path, line, what, v, min, MAX_ANGLES)
     }
 
     fn numbers(&mut self, n: usize, what: &str) -> Result<Vec<f64>> {

@@ -115,31 +115,13 @@ impl Tokens<'_> {
         };
         self.at += 1;
         self.line = line;
-        token
-            .parse::<f64>()
-            .ok()
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| {
-                Error::parse(
-                    self.path,
-                    Place::Line(line),
-                    format!("{what}: '{token}' is not a finite number"),
-                )
-            })
+        super::finite_number(self.path, line, what, token)
     }
 
     /// A count of angles: a whole number from 1 to [`MAX_ANGLES`].
     fn count(&mut self, what: &str) -> Result<usize> {
         let v = self.number(what)?;
-        if v.fract() == 0.0 && (1.0..=MAX_ANGLES as f64).contains(&v) {
-            Ok(v as usize)
-        } else {
-            Err(Error::parse(
-                self.path,
-                Place::Line(self.line),
-                format!("{what} {v}: a whole number from 1 to {MAX_ANGLES}"),
-            ))
-        }
+        super::whole_count(self.path, self.line, what, v, 1, MAX_ANGLES)
     }
 
     fn numbers(&mut self, n: usize, what: &str) -> Result<Vec<f64>> {

@@ -582,6 +582,41 @@ pub fn read_photometry(path: &Path) -> Result<crate::light::goniometric::Intensi
     parse(&String::from_utf8_lossy(&bytes), path)
 }
 
+/// `token` (on `line` of `path`) as a finite number, or an error saying which `what` it is.
+fn finite_number(path: &Path, line: usize, what: &str, token: &str) -> Result<f64> {
+    token
+        .parse::<f64>()
+        .ok()
+        .filter(|v| v.is_finite())
+        .ok_or_else(|| {
+            Error::parse(
+                path,
+                Place::Line(line),
+                format!("{what}: '{token}' is not a finite number"),
+            )
+        })
+}
+
+/// `v` (read on `line` of `path`) as a whole number from `min` to `max`.
+fn whole_count(
+    path: &Path,
+    line: usize,
+    what: &str,
+    v: f64,
+    min: usize,
+    max: usize,
+) -> Result<usize> {
+    if v.fract() == 0.0 && v >= min as f64 && v <= max as f64 {
+        Ok(v as usize)
+    } else {
+        Err(Error::parse(
+            path,
+            Place::Line(line),
+            format!("{what} {v}: a whole number from {min} to {max}"),
+        ))
+    }
+}
+
 /// Reads a whole file of at most `max` bytes, refusing a larger one before reading it
 /// (`what` names the kind of file in the message).
 pub fn read_bounded(path: &Path, max: u64, what: &str) -> Result<Vec<u8>> {

@@ -679,3 +679,16 @@ pub fn grey(image: &meshhaze::image::Image) -> Vec<f32> {
         })
         .collect()
 }
+
+/// The side view of the unit-cube lattice tests: from (0.5, -2.5, 0.6) toward
+/// (0.5, 0.5, 0.45), +z up, 40 degrees, `size` x `size` pixels.
+pub fn side_view(spec: meshhaze::scene::SceneSpec, size: usize) -> meshhaze::scene::SceneSpec {
+    meshhaze::scene::SceneSpec {
+        camera_position: Some([0.5, -2.5, 0.6]),
+        focal_point: Some([0.5, 0.5, 0.45]),
+        view_up: Some([0.0, 0.0, 1.0]),
+        view_angle: Some(40.0),
+        size: Some([size, size]),
+        ..spec
+    }
+}
