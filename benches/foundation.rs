@@ -103,6 +103,7 @@ fn foundation(c: &mut Criterion) {
         focal_point: [0.0, 0.0, -0.2],
         view_up: [0.0, 0.0, 1.0],
         view_angle: 35.0,
+        parallel_scale: None,
         width: 256,
         height: 256,
     };

@@ -31,13 +31,13 @@ const ALLOWED: &[(&str, &[&str])] = &[
     ),
     ("light", &["colour", "optics", "hash", "error"]),
     ("camera", &["accel", "geometry"]),
-    ("image", &[]),
+    ("image", &["colour", "error"]),
     ("legend", &["colour", "field", "error"]),
     (
         "io",
         &[
             "light", "legend", "colour", "field", "mesh", "scatter", "surface", "image", "optics",
-            "geometry", "error",
+            "camera", "geometry", "hash", "error",
         ],
     ),
     (
@@ -50,14 +50,15 @@ const ALLOWED: &[(&str, &[&str])] = &[
     (
         "scene",
         &[
-            "colour", "pass", "optics", "light", "camera", "io", "field", "scatter", "geometry",
-            "error",
+            "colour", "pass", "optics", "light", "camera", "image", "io", "field", "scatter",
+            "geometry", "error",
         ],
     ),
     (
         "report",
         &[
-            "scene", "pass", "io", "optics", "field", "mesh", "accel", "geometry",
+            "scene", "pass", "camera", "image", "io", "optics", "field", "mesh", "accel",
+            "geometry",
         ],
     ),
     (

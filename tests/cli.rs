@@ -251,14 +251,7 @@ fn outputs_are_checked_before_the_work_starts() {
 }
 
 #[test]
-fn rendering_needs_an_output_and_renders_a_floor() {
-    let out = meshhaze(&["meshes/dipole.vtk"]);
-    assert_eq!(out.status.code(), Some(2));
-    assert!(
-        text(&out.stderr).contains("no output"),
-        "{}",
-        text(&out.stderr)
-    );
+fn a_floor_is_rendered_and_the_scene_printed() {
     let dir = tempfile::tempdir().unwrap();
     let image = dir.path().join("floor.png");
     let report = dir.path().join("floor.json");
@@ -364,18 +357,21 @@ fn a_saved_illumination_gives_the_same_image_and_is_refused_for_another_medium()
         "a file that does not fit the flags"
     );
     assert!(
-        text(&out.stderr).contains("was made for another mesh or medium: sigma:"),
+        text(&out.stderr).contains("made with other settings")
+            && text(&out.stderr).contains("(file) vs 3.0 (this run)"),
         "{}",
         text(&out.stderr)
     );
-    let out = run(&[
+    // Another field with the same settings: its values differ.
+    let out = meshhaze(&[
+        "tests/data/vtu_more/series_1.vtu",
+        "-q",
         "-o",
         &path("x.exr"),
         "--illumination",
         &illum,
-        "--range",
-        "0,1",
     ]);
+    assert_eq!(out.status.code(), Some(2));
     assert!(
         text(&out.stderr).contains("mesh, values and transfer"),
         "{}",
@@ -474,10 +470,7 @@ fn a_saved_illumination_keeps_the_light_on_the_surfaces() {
         "the view did not change"
     );
     // Other surfaces (another reflectance), or none: refused, saying what differs.
-    for extra in [
-        &["meshes/floor.obj", "--reflectance", "0.5"][..],
-        &["--sun", "0.8,0.15,-0.55,1"][..],
-    ] {
+    for extra in [&["meshes/floor.obj", "--reflectance", "0.5"][..], &[][..]] {
         let mut args = extra.to_vec();
         args.extend_from_slice(&["-o", "x.exr", "--illumination", &illum]);
         let out = run(&args);

@@ -260,7 +260,8 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
                 None,
                 scene.render.background,
                 ray,
-            );
+            )
+            .radiance;
             assert!(direct.is_grey(), "{direct:?}");
             let direct = direct.0[0];
             assert!(

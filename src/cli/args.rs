@@ -9,13 +9,14 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use meshhaze::Error;
 use meshhaze::colour::{GreyOrColour, Rgb};
 use meshhaze::field::Outside;
+use meshhaze::image::display::ToneCurve;
 use meshhaze::io::{ArraySpec, CellData, LoadOptions, NanPolicy, TimeChoice};
 use meshhaze::light::{Light, Spot};
 use meshhaze::optics::grid_medium::GridInterpolation;
 use meshhaze::pass::tally::Estimator;
 use meshhaze::scatter::{Arrangement, Interpolation, ScatterOptions};
 use meshhaze::scene::BandSpec;
-use meshhaze::scene::{Method, PhaseSpec, SceneSpec};
+use meshhaze::scene::{Method, PhaseSpec, SceneSpec, StepSpec};
 
 #[derive(Parser)]
 #[command(
@@ -139,6 +140,36 @@ pub struct RenderArgs {
     /// Vertical view angle in degrees (default 30).
     #[arg(long)]
     pub view_angle: Option<f64>,
+    /// A ParaView camera file (.pvcc, from "Save Camera"; PyVista writes them too); the
+    /// camera flags given beside it override it.
+    #[arg(long)]
+    pub camera: Option<PathBuf>,
+    /// Parallel projection, the view S metres high from its centre to its top edge
+    /// (ParaView's parallel scale).
+    #[arg(long)]
+    pub parallel_scale: Option<f64>,
+    /// Write the (first) camera as a ParaView camera file (.pvcc) that ParaView and PyVista
+    /// read.
+    #[arg(long)]
+    pub save_camera: Option<PathBuf>,
+    /// N frames orbiting the focal point about view up, at the camera's distance and
+    /// elevation, from one pass 1.
+    #[arg(long)]
+    pub orbit: Option<usize>,
+    /// A camera path (TOML: [[key]] tables of camera_position, focal_point, view_up,
+    /// view_angle, parallel_scale, camera = "key.pvcc", time), interpolated over --frames.
+    #[arg(long)]
+    pub camera_path: Option<PathBuf>,
+    /// Frames of a camera path (default 60).
+    #[arg(long)]
+    pub frames: Option<usize>,
+    /// Frames per second of an animated PNG (-o NAME.apng; default 24).
+    #[arg(long)]
+    pub fps: Option<f64>,
+    /// A time series of files, one step each: a glob such as 'step*.vtu' (quoted), in natural
+    /// order; renders --step all by default.
+    #[arg(long)]
+    pub series: Option<String>,
     /// Image size WxH (default 512x512).
     #[arg(long)]
     pub size: Option<String>,
@@ -149,9 +180,19 @@ pub struct RenderArgs {
     /// else 0). Lights nothing.
     #[arg(long)]
     pub background: Option<String>,
-    /// PNG exposure in EV (default: automatic from the 99.5th percentile, printed).
+    /// PNG exposure in EV (default: automatic, the haze's 99.5th percentile shown at 0.9;
+    /// printed).
     #[arg(long, allow_hyphen_values = true)]
     pub exposure: Option<f64>,
+    /// The PNG's tone curve: aces (default: ACES filmic, Narkowicz's fit), reinhard, or clip
+    /// (linear, clipped at white).
+    #[arg(long, value_parser = typed::<ToneCurve>)]
+    pub tonemap: Option<ToneCurve>,
+    /// The colour a PNG shows where rays leave the scene, seen through the haze: #RRGGBB,
+    /// R:G:B (linear) or none (default: ParaView's grey-blue #52576E; none with a sky or
+    /// --background).
+    #[arg(long)]
+    pub backdrop: Option<String>,
     /// Draw the legend into the PNG: the colour bar over the --range window with ticks, the
     /// array's name and the bands, as ParaView's scalar bar.
     #[arg(long)]
@@ -299,9 +340,10 @@ pub struct InputArgs {
     /// For a .pvd collection: the time step at this time (default: the first).
     #[arg(long, conflicts_with = "step", allow_hyphen_values = true)]
     pub time: Option<f64>,
-    /// For a .pvd collection: the N-th time step, from 0, in increasing time.
-    #[arg(long)]
-    pub step: Option<usize>,
+    /// For a .pvd collection (or --series): the N-th time step, from 0, in increasing time;
+    /// all, or A:B (both included) for one frame each.
+    #[arg(long, value_parser = typed::<StepSpec>)]
+    pub step: Option<StepSpec>,
     /// Scattered samples: auto (layers if on a few horizontal planes, a slab if on one
     /// plane, else volume), volume (3D Delaunay), layers or slab.
     #[arg(long, value_enum)]
@@ -334,7 +376,13 @@ impl InputArgs {
             },
             nan: self.nan.unwrap_or_default(),
             cell_data: self.cell_data.unwrap_or_default(),
-            time: TimeChoice::from_flags(self.time, self.step),
+            time: TimeChoice::from_flags(
+                self.time,
+                match self.step {
+                    Some(StepSpec::One(n)) => Some(n),
+                    _ => None,
+                },
+            ),
         }
     }
 }
@@ -478,6 +526,13 @@ fn typed<T: std::str::FromStr<Err = Error>>(text: &str) -> Result<T, String> {
 impl RenderArgs {
     /// The flags as a partial scene (what they leave open stays None).
     pub fn spec(&self) -> meshhaze::Result<SceneSpec> {
+        // With --series the files are the field: every positional file is a surface.
+        let surfaces: Vec<PathBuf> = match (&self.series, &self.field) {
+            (Some(_), Some(first)) => std::iter::once(first.clone())
+                .chain(self.surfaces.iter().cloned())
+                .collect(),
+            _ => self.surfaces.clone(),
+        };
         let mut lights = Vec::new();
         for sun in &self.sun {
             let (v, color) = numbers_and_colour(sun, "--sun", &[3, 4])?;
@@ -615,8 +670,8 @@ impl RenderArgs {
             .transpose()?;
         Ok(SceneSpec {
             method: self.method,
-            field: self.field.clone(),
-            surfaces: (!self.surfaces.is_empty()).then(|| self.surfaces.clone()),
+            field: self.series.is_none().then(|| self.field.clone()).flatten(),
+            surfaces: (!surfaces.is_empty()).then_some(surfaces),
             reflectance,
             array: self.array.clone(),
             range: self.range.map(|(lo, hi)| [lo, hi]),
@@ -639,10 +694,19 @@ impl RenderArgs {
             focal_point: vector(&self.focal_point, "--focal-point")?,
             view_up: vector(&self.view_up, "--view-up")?,
             view_angle: self.view_angle,
+            camera: self.camera.clone(),
+            parallel_projection: self.parallel_scale.map(|_| true),
+            parallel_scale: self.parallel_scale,
+            orbit: self.orbit,
+            camera_path: self.camera_path.clone(),
+            frames: self.frames,
+            fps: self.fps,
             size,
             spp: self.spp,
             background,
+            backdrop: self.backdrop.clone(),
             exposure: self.exposure,
+            tonemap: self.tonemap,
             legend: self.legend.then_some(true),
             seed: self.seed,
             grid_interpolation: self.grid_interpolation,
@@ -653,6 +717,7 @@ impl RenderArgs {
             cell_data: self.input.cell_data,
             time: self.input.time,
             step: self.input.step,
+            series: self.series.clone(),
         })
     }
 }

@@ -1,10 +1,12 @@
 //! The binary's own modules: the command line's definitions, its progress bars, and the
 //! commands other than rendering, each of which calls the library and prints.
 
+use std::path::PathBuf;
 use std::sync::Arc;
 
 use meshhaze::Result;
 use meshhaze::io::{ArraySpec, read_surfaces};
+use meshhaze::pass::illumination::Illumination;
 use meshhaze::renderer::Field;
 use meshhaze::scene::SceneSpec;
 use meshhaze::surface::Surfaces;
@@ -14,6 +16,7 @@ use args::{RenderArgs, usage};
 pub mod args;
 pub mod fields;
 pub mod progress;
+pub mod render;
 pub mod studies;
 
 /// Prints what was done on stderr, a line at a time after the program's name.
@@ -31,7 +34,10 @@ pub struct Inputs {
     pub surfaces: Option<Arc<Surfaces>>,
 }
 
-pub fn load_inputs(args: &RenderArgs) -> Result<Inputs> {
+/// The scene the flags describe: the scene file (`--scene`), a camera file (`--camera`),
+/// the flags; with `--illumination`, the pass-1 entries the file was made with. Sets the
+/// thread count first.
+pub fn scene_spec(args: &RenderArgs) -> Result<SceneSpec> {
     if let Some(threads) = args.threads {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads.max(1))
@@ -42,28 +48,57 @@ pub fn load_inputs(args: &RenderArgs) -> Result<Inputs> {
         Some(path) => SceneSpec::read(path)?,
         None => SceneSpec::default(),
     };
-    let spec = from_file.overlaid_by(args.spec()?);
-    let Some(path) = spec.field.clone() else {
-        return Err(usage(
-            "no field: give FIELD (a mesh or grid file) or field = \"...\" in --scene",
-        ));
-    };
-    let array: ArraySpec = match &spec.array {
-        Some(text) => text.parse().map_err(usage)?,
-        None => ArraySpec::default(),
-    };
-    let (field, report) = Field::load(&path, &array, &spec.load_options())?;
+    let mut spec = SceneSpec::layered(from_file, args.spec()?)?;
+    if let Some(path) = &args.illumination {
+        let header = Illumination::read_header(path)?;
+        if !header.settings.is_empty() {
+            let saved = SceneSpec::parse(&header.settings, path)?;
+            spec = spec.taking_pass1_from(&saved, path)?;
+        }
+    }
+    Ok(spec)
+}
+
+/// The array a spec names.
+pub fn array_of(spec: &SceneSpec) -> Result<ArraySpec> {
+    match &spec.array {
+        Some(text) => text.parse().map_err(usage),
+        None => Ok(ArraySpec::default()),
+    }
+}
+
+/// The field file a spec names.
+pub fn field_path(spec: &SceneSpec) -> Result<PathBuf> {
+    spec.field.clone().ok_or_else(|| {
+        usage("no field: give FIELD (a mesh or grid file), --series 'GLOB' or field = \"...\" in --scene")
+    })
+}
+
+/// Loads the field a spec names, printing what loading decided.
+pub fn load_field(spec: &SceneSpec) -> Result<Field> {
+    let (field, report) = Field::load(&field_path(spec)?, &array_of(spec)?, &spec.load_options())?;
     note(report);
-    let surfaces = match spec.surfaces.as_deref() {
+    Ok(field)
+}
+
+/// The surfaces a spec names, with its reflectance.
+pub fn load_surfaces(spec: &SceneSpec) -> Result<Option<Arc<Surfaces>>> {
+    match spec.surfaces.as_deref() {
         Some(paths) if !paths.is_empty() => {
             let mut meshes = read_surfaces(paths)?;
             if let Some(r) = spec.reflectance {
                 meshes.override_reflectance(r.rgb());
             }
-            Some(Arc::new(Surfaces::new(meshes)))
+            Ok(Some(Arc::new(Surfaces::new(meshes))))
         }
-        _ => None,
-    };
+        _ => Ok(None),
+    }
+}
+
+pub fn load_inputs(args: &RenderArgs) -> Result<Inputs> {
+    let spec = scene_spec(args)?;
+    let field = load_field(&spec)?;
+    let surfaces = load_surfaces(&spec)?;
     Ok(Inputs {
         spec,
         field,

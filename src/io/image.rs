@@ -1,5 +1,6 @@
-//! Images out: `.exr` = linear float32 RGB radiance (W / (m^2 sr)); `.png` = exposure, then
-//! sRGB encoding, 8 bit a channel. Both written atomically.
+//! Images out: `.exr` = linear float32 RGB radiance (W / (m^2 sr)); `.png` = the display's
+//! values ([`crate::image::display`]: exposure, tone curve, backdrop, sRGB), 8 bit a channel.
+//! Both written atomically.
 
 use std::path::Path;
 
@@ -8,38 +9,8 @@ use exr::prelude::{Encoding, Image as ExrImage, LineOrder, SpecificChannels, Vec
 use super::write_atomically;
 use crate::error::{Error, Result};
 use crate::image::Image;
+use crate::image::display::{Display, to_srgb8};
 use crate::legend::Legend;
-
-/// How radiance maps to display values in a PNG.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Exposure {
-    /// The 99.5th percentile of the image maps to 0.9 (before sRGB encoding).
-    Auto,
-    /// Display value = radiance * 2^EV.
-    Ev(f64),
-}
-
-/// The exposure value (EV) that `Exposure::Auto` picks for an image: the 99.5th percentile
-/// of the pixels' largest channel maps to 0.9.
-pub fn auto_exposure(image: &Image) -> f64 {
-    let mut values: Vec<f32> = image
-        .rgb()
-        .map(|[r, g, b]| r.max(g).max(b))
-        .filter(|v| v.is_finite())
-        .collect();
-    if values.is_empty() {
-        return 0.0;
-    }
-    let k = ((values.len() as f64 * 0.995) as usize).min(values.len() - 1);
-    let (_, &mut high, _) = values.select_nth_unstable_by(k, f32::total_cmp);
-    if high > 0.0 {
-        (0.9 / f64::from(high)).log2()
-    } else {
-        0.0
-    }
-}
-
-use crate::colour::linear_to_srgb;
 
 /// Writes 8-bit sRGB pixels (r, g, b row by row from the top left) as a PNG marked sRGB,
 /// atomically.
@@ -61,25 +32,17 @@ pub fn write_png(path: &Path, rgb: &[u8], width: usize, height: usize) -> Result
 }
 
 /// Writes the image by the file's extension; returns the EV used (PNG) or None (EXR). A
-/// legend, if any, is drawn on a PNG's exposed pixels (an EXR keeps the radiance alone).
+/// legend, if any, is drawn on a PNG's display values (an EXR keeps the radiance alone).
 pub fn write_image(
     path: &Path,
     image: &Image,
-    exposure: Exposure,
+    display: &Display,
     legend: Option<&Legend>,
 ) -> Result<Option<f64>> {
     match super::extension_of(path).as_deref() {
         Some("png") => {
-            let ev = match exposure {
-                Exposure::Auto => auto_exposure(image),
-                Exposure::Ev(ev) => ev,
-            };
-            let scale = 2f64.powf(ev);
-            let mut rgb: Vec<u8> = image
-                .pixels
-                .iter()
-                .map(|&v| (linear_to_srgb(f64::from(v) * scale) * 255.0).round() as u8)
-                .collect();
+            let ev = display.ev(&[image]);
+            let mut rgb = to_srgb8(image, display, ev);
             if let Some(legend) = legend {
                 legend.draw(&mut rgb, image.width, image.height)?;
             }
@@ -117,6 +80,17 @@ pub fn write_image(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::colour::linear_to_srgb;
+    use crate::image::display::ToneCurve;
+
+    /// Exposure `ev`, clipped: the display of old.
+    fn clipped(ev: Option<f64>) -> Display {
+        Display {
+            exposure: ev,
+            curve: ToneCurve::Clip,
+            backdrop: None,
+        }
+    }
 
     #[test]
     fn srgb_matches_the_standard_at_its_knots() {
@@ -128,15 +102,21 @@ mod tests {
     #[test]
     fn png_and_exr_are_written_and_read_back() {
         let dir = tempfile::tempdir().unwrap();
-        let image = Image {
-            width: 3,
-            height: 2,
-            pixels: vec![
+        let image = Image::of_radiance(
+            3,
+            2,
+            vec![
                 0.0, 0.25, 0.5, 1.0, 2.0, 4.0, 0.5, 0.0, 1.0, 0.125, 0.25, 0.0, 3.0, 0.0, 0.0, 0.0,
                 1.0, 0.0,
             ],
-        };
-        let ev = write_image(&dir.path().join("a.png"), &image, Exposure::Ev(-2.0), None).unwrap();
+        );
+        let ev = write_image(
+            &dir.path().join("a.png"),
+            &image,
+            &clipped(Some(-2.0)),
+            None,
+        )
+        .unwrap();
         assert_eq!(ev, Some(-2.0));
         let decoder = png::Decoder::new(std::io::BufReader::new(
             std::fs::File::open(dir.path().join("a.png")).unwrap(),
@@ -152,7 +132,7 @@ mod tests {
             .collect();
         assert_eq!(buf, expected);
         assert_eq!(buf[3], (linear_to_srgb(0.25) * 255.0).round() as u8); // pixel 1's red: 1.0 * 2^-2
-        write_image(&dir.path().join("a.exr"), &image, Exposure::Auto, None).unwrap();
+        write_image(&dir.path().join("a.exr"), &image, &clipped(None), None).unwrap();
         let back = exr::prelude::read_first_rgba_layer_from_file(
             dir.path().join("a.exr"),
             |resolution, _| vec![0f32; 3 * resolution.width() * resolution.height()],
@@ -173,15 +153,15 @@ mod tests {
     fn an_exr_of_many_blocks_is_written_in_block_order() {
         let dir = tempfile::tempdir().unwrap();
         let (width, height) = (300, 200);
-        let image = Image {
+        let image = Image::of_radiance(
             width,
             height,
-            pixels: (0..3 * width * height)
+            (0..3 * width * height)
                 .map(|i| (i % 97) as f32 * 0.01)
                 .collect(),
-        };
+        );
         let path = dir.path().join("many.exr");
-        write_image(&path, &image, Exposure::Auto, None).unwrap();
+        write_image(&path, &image, &clipped(None), None).unwrap();
         let bytes = std::fs::read(&path).unwrap();
         let mut at = 8;
         let (mut chunks, mut line_order) = (None, None);
@@ -216,7 +196,7 @@ mod tests {
             offsets.windows(2).all(|w| w[0] < w[1]),
             "blocks out of order: {offsets:?}"
         );
-        write_image(&dir.path().join("again.exr"), &image, Exposure::Auto, None).unwrap();
+        write_image(&dir.path().join("again.exr"), &image, &clipped(None), None).unwrap();
         assert_eq!(std::fs::read(dir.path().join("again.exr")).unwrap(), bytes);
     }
 }

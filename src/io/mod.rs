@@ -6,6 +6,7 @@
 mod cells;
 pub mod collection;
 pub mod eulumdat;
+pub mod frames;
 pub mod gltf;
 pub mod gmsh;
 pub mod ies;
@@ -14,8 +15,10 @@ mod load_report;
 pub mod nrrd;
 pub mod obj;
 pub mod preset;
+pub mod pvcc;
 pub mod samples;
 mod scanner;
+pub mod series;
 pub mod tetgen;
 pub mod vol;
 pub mod vti;
@@ -306,7 +309,11 @@ pub struct LoadTimes {
 #[derive(Debug, Clone)]
 pub struct FieldMesh {
     pub path: PathBuf,
-    pub mesh: TetMesh,
+    /// Shared by the steps of a series whose cells are the same.
+    pub mesh: std::sync::Arc<TetMesh>,
+    /// The fingerprint of the nodes and cells the mesh was built from, in the file's order
+    /// ([`topology_fingerprint`]).
+    pub topology: u64,
     pub field: NodalField,
     pub cell_counts: CellCounts,
     pub skipped_cells: usize,
@@ -350,6 +357,27 @@ impl FieldFile {
         let start = Instant::now();
         let data = read_mesh_data_at(path, options.time)?;
         FieldFile::from_data(path, data, spec, options, start.elapsed())
+    }
+
+    /// Reads a field file as [`FieldFile::load`] does, sharing `previous`'s mesh where the
+    /// file's nodes and cells are the same as the ones it was built from (the next step of
+    /// a series): only the values are new.
+    pub fn load_reusing(
+        path: &Path,
+        spec: &ArraySpec,
+        options: &LoadOptions,
+        previous: Option<&FieldMesh>,
+    ) -> Result<FieldFile> {
+        let start = Instant::now();
+        let data = read_mesh_data_at(path, options.time)?;
+        let read = start.elapsed();
+        match previous {
+            Some(previous) if data.lattice.is_none() => {
+                FieldMesh::from_data_reusing(path, data, spec, options, read, Some(previous))
+                    .map(FieldFile::Mesh)
+            }
+            _ => FieldFile::from_data(path, data, spec, options, read),
+        }
     }
 
     /// What a reader found made into a field: a grid, or the mesh (renumbered, oriented, with
@@ -445,10 +473,21 @@ impl FieldMesh {
 
     fn from_data(
         path: &Path,
+        data: MeshData,
+        spec: &ArraySpec,
+        options: &LoadOptions,
+        read: Duration,
+    ) -> Result<FieldMesh> {
+        FieldMesh::from_data_reusing(path, data, spec, options, read, None)
+    }
+
+    fn from_data_reusing(
+        path: &Path,
         mut data: MeshData,
         spec: &ArraySpec,
         options: &LoadOptions,
         read: Duration,
+        previous: Option<&FieldMesh>,
     ) -> Result<FieldMesh> {
         if data.lattice.is_some() {
             return Err(Error::Usage(format!(
@@ -474,6 +513,8 @@ impl FieldMesh {
         } else {
             None
         };
+        // The cells as the file gives them (scattered samples: as triangulated).
+        let topology = topology_fingerprint(&data.nodes, &data.tets);
         // Near in space, near in memory (the file's numbering is not kept).
         let renumbering = Renumbering::along_hilbert(&data.nodes, &data.tets);
         let (nodes, tets, values) = renumbering.apply(&data.nodes, &data.tets, field.values());
@@ -498,13 +539,20 @@ impl FieldMesh {
         );
         let field = field.with_range_over(&used);
         let parents = field.parents().map(|p| ParentReport::of(p, &nodes));
-        let mesh = TetMesh::new(nodes, tets)?;
+        // The same nodes and cells make the same mesh: share it.
+        let mesh = match previous {
+            Some(p) if p.topology == topology && p.mesh.nodes().len() == nodes.len() => {
+                std::sync::Arc::clone(&p.mesh)
+            }
+            _ => std::sync::Arc::new(TetMesh::new(nodes, tets)?),
+        };
         let times = LoadTimes {
             read,
             mesh: start.elapsed(),
         };
         Ok(FieldMesh {
             path: path.to_path_buf(),
+            topology,
             mesh,
             field,
             cell_counts: data.cell_counts,
@@ -519,6 +567,21 @@ impl FieldMesh {
             non_finite,
         })
     }
+}
+
+/// FNV-1a of the node coordinates' bits and the tets' node indices: equal for the steps of
+/// a series on one mesh.
+pub fn topology_fingerprint(nodes: &[glam::DVec3], tets: &[[u32; 4]]) -> u64 {
+    let mut hash = crate::hash::Fnv1a::default();
+    hash.u64(nodes.len() as u64).u64(tets.len() as u64);
+    for p in nodes {
+        hash.f64(p.x).f64(p.y).f64(p.z);
+    }
+    for t in tets {
+        hash.u64(u64::from(t[0]) | (u64::from(t[1]) << 32))
+            .u64(u64::from(t[2]) | (u64::from(t[3]) << 32));
+    }
+    hash.finish()
 }
 
 /// Reads any supported mesh file by its extension (a `.pvd` at its first time step).

@@ -239,6 +239,10 @@ pub struct IlluminationHeader {
     pub channels: usize,
     /// The medium's scattering colour as the scene chose it (colour map, bands; "white").
     pub colour: String,
+    /// The scene's pass-1 entries (TOML), for runs that read this file to take them; empty
+    /// in files from before they were kept.
+    #[serde(default)]
+    pub settings: String,
 }
 
 impl IlluminationHeader {
@@ -306,6 +310,16 @@ const MAGIC: &[u8; 16] = b"MESHHAZE-ILLUM\0\0";
 /// refused, saying so: pass 1 must run again.
 const VERSION: u32 = 4;
 
+/// Why a file of another format version is refused.
+fn version_mismatch(version: u32) -> String {
+    let why = if version < VERSION {
+        "made by an older meshhaze (before colour): run pass 1 again"
+    } else {
+        "made by a newer meshhaze"
+    };
+    format!("illumination format version {version}, {why}; this meshhaze reads version {VERSION}")
+}
+
 impl Illumination {
     /// Writes the pass-1 result: magic, version, a JSON header, P and S_j as little-endian
     /// f64 (`channels` values per entry), the node shadows (u32 count of lights, then per
@@ -351,6 +365,31 @@ impl Illumination {
         crate::io::write_atomically(path, |out| out.write_all(&bytes))
     }
 
+    /// Reads only the header of a saved illumination (the file's start: magic, version, the
+    /// header's length and the header).
+    pub fn read_header(path: &std::path::Path) -> crate::Result<IlluminationHeader> {
+        use crate::error::{Error, Place};
+        use std::io::Read;
+        let bad = |at: usize, message: String| Error::parse(path, Place::Byte(at), message);
+        let mut file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        let size = file.metadata().map_err(|e| Error::io(path, e))?.len();
+        let mut start = [0u8; 24];
+        if size < 32 || file.read_exact(&mut start).is_err() || &start[..16] != MAGIC {
+            return Err(bad(0, "not a meshhaze illumination file".into()));
+        }
+        let version = u32::from_le_bytes(start[16..20].try_into().unwrap());
+        if version != VERSION {
+            return Err(bad(16, version_mismatch(version)));
+        }
+        let header_len = u64::from(u32::from_le_bytes(start[20..24].try_into().unwrap()));
+        if 24 + header_len > size - 8 {
+            return Err(bad(20, "header length beyond the file".into()));
+        }
+        let mut json = vec![0u8; header_len as usize];
+        file.read_exact(&mut json).map_err(|e| Error::io(path, e))?;
+        serde_json::from_slice(&json).map_err(|e| bad(24, format!("header: {e}")))
+    }
+
     /// Reads a saved illumination, checks it, and converts it to radiance with `phase`.
     /// Refuses a file whose header differs from `expected`, saying what differs.
     pub fn load(
@@ -366,17 +405,7 @@ impl Illumination {
         }
         let version = u32::from_le_bytes(bytes[16..20].try_into().unwrap());
         if version != VERSION {
-            let why = if version < VERSION {
-                "made by an older meshhaze (before colour): run pass 1 again"
-            } else {
-                "made by a newer meshhaze"
-            };
-            return Err(bad(
-                16,
-                format!(
-                    "illumination format version {version}, {why}; this meshhaze reads version {VERSION}"
-                ),
-            ));
+            return Err(bad(16, version_mismatch(version)));
         }
         let (body, tail) = bytes.split_at(bytes.len() - 8);
         if crate::hash::Fnv1a::default().bytes(body).finish()
@@ -658,6 +687,7 @@ mod tests {
             surface_cells,
             channels: 1,
             colour: "white".into(),
+            settings: String::new(),
         };
         let store = vec![
             Rgb([0.0, 1.0 / 3.0, 2.5e-300]),

@@ -33,7 +33,7 @@ use rand::rngs::StdRng;
 use super::direct::DirectLight;
 use super::flight::{collide_in, forced_depth, sample_collision, transmittance};
 use super::limits::MAX_SCATTERINGS;
-use super::render::{RenderSettings, RenderStats, render_pixels};
+use super::render::{RenderSettings, RenderStats, Sample, render_pixels};
 use crate::accel::{Ray, Segment};
 use crate::camera::Camera;
 use crate::colour::Rgb;
@@ -65,9 +65,14 @@ pub struct PathTracer<'a> {
 }
 
 impl PathTracer<'_> {
-    /// One path's estimate of the radiance arriving along `ray` (its origin is the eye).
-    pub fn radiance(&self, ray: Ray, background: Rgb, rng: &mut StdRng) -> Rgb {
+    /// One path's estimate of the radiance arriving along `ray` (its origin is the eye),
+    /// split for the display: the haze's part is what follows a first collision in the
+    /// medium, the see-through the weight of the background in the estimate.
+    pub fn radiance(&self, ray: Ray, background: Rgb, rng: &mut StdRng) -> Sample {
         let mut l = Rgb::BLACK;
+        let mut see_through = Rgb::BLACK;
+        // The radiance gathered before the path's first collision in the medium, if it had one.
+        let mut before_haze = None;
         let mut beta = Rgb::WHITE;
         let (mut origin, mut d) = (ray.origin, ray.direction.normalize());
         let mut hint = None;
@@ -95,6 +100,9 @@ impl PathTracer<'_> {
                             .record_flight(sigma, ray, f64::INFINITY, hint, segments);
                     let passing = kappa.map(|k| (-(1.0 + k / sigma) * tau_total).exp());
                     l += (beta * passing) * environment;
+                    if depth == 0 {
+                        see_through += beta * passing;
+                    }
                     let scattered = interception(tau_total);
                     if scattered <= 0.0 {
                         return None;
@@ -106,7 +114,7 @@ impl PathTracer<'_> {
                     collision.map(|c| (c, scattered, tau_s))
                 });
                 let Some((collision, scattered, tau_s)) = forced else {
-                    return l;
+                    break;
                 };
                 beta *= kappa.map(|k| scattered * (-k / sigma * tau_s).exp());
                 Some(collision)
@@ -131,11 +139,14 @@ impl PathTracer<'_> {
             let largest = beta.max();
             if largest < 0.05 {
                 if rng.random::<f64>() * 0.05 >= largest {
-                    return l;
+                    break;
                 }
                 beta = (beta / largest) * 0.05;
             }
             if let Some(c) = collision {
+                if depth == 0 {
+                    before_haze = Some(l);
+                }
                 let x = ray.at(c.t);
                 // The scattering keeps C(v) of each channel, the light from the suns and
                 // lamps included.
@@ -172,7 +183,7 @@ impl PathTracer<'_> {
                 );
                 let survival = r.max();
                 if rng.random::<f64>() >= survival {
-                    return l;
+                    break;
                 }
                 beta *= r / survival;
                 d = sample_cosine(n, rng);
@@ -181,11 +192,19 @@ impl PathTracer<'_> {
                 continue;
             }
             if sigma > 0.0 {
-                return l; // what passes through an open segment is already added
+                break; // what passes through an open segment is already added
             }
-            return l + beta * environment;
+            if depth == 0 {
+                see_through += beta;
+            }
+            l += beta * environment;
+            break;
         }
-        l
+        Sample {
+            radiance: l,
+            haze: before_haze.map_or(Rgb::BLACK, |before| l - before),
+            see_through,
+        }
     }
 
     /// The image, spp paths per pixel (sampled as pass 2 samples its pixels).

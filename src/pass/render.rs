@@ -100,6 +100,18 @@ pub struct Gather<'a> {
     pub direct: Option<(&'a NodeShadows, Phase)>,
 }
 
+/// One camera ray's estimate, split as the display needs it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sample {
+    /// All the radiance arriving along the ray.
+    pub radiance: Rgb,
+    /// The part the haze scattered toward the eye before any surface.
+    pub haze: Rgb,
+    /// The transmittance to the background: the weight of the background radiance in
+    /// `radiance` (0 where a surface blocks the ray).
+    pub see_through: Rgb,
+}
+
 /// The radiance arriving at the ray's origin from along it: the medium up to the first
 /// surface, then the surface, or the background.
 pub fn radiance(
@@ -109,7 +121,7 @@ pub fn radiance(
     shading: Option<&SurfaceShading>,
     background: Rgb,
     ray: Ray,
-) -> Rgb {
+) -> Sample {
     let hit = shading.and_then(|s| s.surfaces.intersect(&ray, 0.0, f64::INFINITY));
     let t_end = hit.map_or(f64::INFINITY, |h| h.t);
     let transfer = medium.transfer();
@@ -185,12 +197,25 @@ pub fn radiance(
             })
         });
     }
+    let haze = l;
     if t == Rgb::BLACK {
-        return l;
+        return Sample {
+            radiance: l,
+            haze,
+            see_through: Rgb::BLACK,
+        };
     }
     match (hit, shading) {
-        (Some(hit), Some(shading)) => l + t * shading.radiance(medium, &hit, &ray),
-        _ => l + t * background,
+        (Some(hit), Some(shading)) => Sample {
+            radiance: l + t * shading.radiance(medium, &hit, &ray),
+            haze,
+            see_through: Rgb::BLACK,
+        },
+        _ => Sample {
+            radiance: l + t * background,
+            haze,
+            see_through: t,
+        },
     }
 }
 
@@ -249,25 +274,27 @@ pub fn render(
 /// Every pixel's mean of `settings.spp` estimates `estimate(ray, rng)`: spp = 1 is one ray
 /// through the pixel centre, more is stratified jitter on a ceil(sqrt(spp)) grid in the pixel.
 /// Rows in parallel, one random stream per pixel (from the seed and `salt`), so the image does
-/// not depend on the number of threads.
+/// not depend on the number of threads. The image's haze and see-through planes are the
+/// means of the samples' `haze` (its largest channel) and `see_through`.
 pub fn render_pixels(
     camera: &Camera,
     settings: &RenderSettings,
     salt: u64,
     progress: &(dyn Fn(u64) + Sync),
-    estimate: impl Fn(Ray, &mut StdRng) -> Rgb + Sync,
+    estimate: impl Fn(Ray, &mut StdRng) -> Sample + Sync,
 ) -> (Image, RenderStats) {
     let start = Instant::now();
     let (w, h) = (camera.width, camera.height);
     let spp = settings.spp.max(1);
     let grid = f64::from(spp).sqrt().ceil() as u32;
-    let rows: Vec<Vec<f32>> = (0..h)
+    let rows: Vec<Vec<[f32; 7]>> = (0..h)
         .into_par_iter()
         .map(|y| {
             let row = (0..w)
-                .flat_map(|x| {
+                .map(|x| {
                     let mut rng = stream_rng(settings.seed ^ salt, (y * w + x) as u64);
                     let mut sum = Rgb::BLACK;
+                    let (mut haze, mut see_through) = (Rgb::BLACK, Rgb::BLACK);
                     for s in 0..spp {
                         let (jx, jy) = if spp == 1 {
                             (0.5, 0.5)
@@ -278,19 +305,30 @@ pub fn render_pixels(
                                 (f64::from(j) + rng.random::<f64>()) / f64::from(grid),
                             )
                         };
-                        sum += estimate(camera.ray(x as f64 + jx, y as f64 + jy), &mut rng);
+                        let sample = estimate(camera.ray(x as f64 + jx, y as f64 + jy), &mut rng);
+                        sum += sample.radiance;
+                        haze += sample.haze;
+                        see_through += sample.see_through;
                     }
-                    (sum / f64::from(spp)).0.map(|c| c as f32)
+                    let n = f64::from(spp);
+                    let ([r, g, b], [tr, tg, tb]) = (
+                        (sum / n).0.map(|c| c as f32),
+                        (see_through / n).0.map(|c| c as f32),
+                    );
+                    [r, g, b, (haze / n).max() as f32, tr, tg, tb]
                 })
                 .collect();
             progress(w as u64);
             row
         })
         .collect();
+    let pixels = rows.concat();
     let image = Image {
         width: w,
         height: h,
-        pixels: rows.concat(),
+        pixels: pixels.iter().flat_map(|p| [p[0], p[1], p[2]]).collect(),
+        haze: pixels.iter().map(|p| p[3]).collect(),
+        see_through: pixels.iter().flat_map(|p| [p[4], p[5], p[6]]).collect(),
     };
     let stats = RenderStats {
         camera_rays: (w * h) as u64 * u64::from(spp),

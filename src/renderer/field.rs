@@ -15,7 +15,8 @@ use crate::scene::FieldSource;
 /// A tet mesh's field and the index its walks and point locations use.
 pub struct IndexedMesh {
     pub loaded: FieldMesh,
-    pub index: MeshIndex,
+    /// Shared, with the mesh, by the steps of a series whose cells are the same.
+    pub index: Arc<MeshIndex>,
 }
 
 /// A field ready to render, behind a shared handle (cloning it copies no data).
@@ -38,10 +39,44 @@ impl Field {
         Ok((Field::from(file), report))
     }
 
+    /// Reads a field file as [`Field::load`] does, sharing `previous`'s mesh and index where
+    /// the file's nodes and cells are the ones `previous` was built from (the steps of a
+    /// series on one mesh): then only the values are new.
+    pub fn load_reusing(
+        path: &Path,
+        array: &ArraySpec,
+        options: &LoadOptions,
+        previous: Option<&Field>,
+    ) -> Result<(Field, LoadReport)> {
+        let before = previous.and_then(Field::as_mesh);
+        let file = FieldFile::load_reusing(path, array, options, before.map(|m| &m.loaded))?;
+        let report = LoadReport::of(path, &file, array, options);
+        let field = match (file, before) {
+            (FieldFile::Mesh(loaded), Some(before))
+                if Arc::ptr_eq(&loaded.mesh, &before.loaded.mesh) =>
+            {
+                Field::Mesh(Arc::new(IndexedMesh {
+                    loaded,
+                    index: Arc::clone(&before.index),
+                }))
+            }
+            (file, _) => Field::from(file),
+        };
+        Ok((field, report))
+    }
+
+    /// Whether this field shares its mesh with `other` (a series' steps on one mesh).
+    pub fn shares_mesh_with(&self, other: &Field) -> bool {
+        match (self, other) {
+            (Field::Mesh(a), Field::Mesh(b)) => Arc::ptr_eq(&a.loaded.mesh, &b.loaded.mesh),
+            _ => false,
+        }
+    }
+
     /// A loaded mesh, indexed now (the tet BVH is built by the first point location that
     /// needs it: [`MeshIndex::build_deferred`]).
     pub fn mesh(loaded: FieldMesh) -> Field {
-        let index = MeshIndex::build_deferred(&loaded.mesh);
+        let index = Arc::new(MeshIndex::build_deferred(&loaded.mesh));
         Field::Mesh(Arc::new(IndexedMesh { loaded, index }))
     }
 

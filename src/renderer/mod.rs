@@ -25,6 +25,7 @@
 //! ```
 
 mod field;
+pub mod series;
 
 use std::path::Path;
 use std::sync::{Arc, OnceLock};
@@ -38,7 +39,8 @@ use crate::colour::Rgb;
 use crate::error::{Error, Result};
 use crate::field::NodalField;
 use crate::image::Image;
-use crate::io::image::{Exposure, write_image};
+use crate::image::display::Display;
+use crate::io::image::write_image;
 use crate::legend::Legend;
 use crate::light::SceneSphere;
 use crate::mesh::TetMesh;
@@ -61,6 +63,24 @@ pub trait Progress: Sync {
     fn start(&self, stage: &str, total: u64);
     fn advance(&self, n: u64);
     fn finish(&self);
+}
+
+/// A progress display whose stages are named after `label` (the frame, the step).
+pub struct Labelled<'a> {
+    pub inner: &'a dyn Progress,
+    pub label: String,
+}
+
+impl Progress for Labelled<'_> {
+    fn start(&self, stage: &str, total: u64) {
+        self.inner.start(&format!("{}: {stage}", self.label), total);
+    }
+    fn advance(&self, n: u64) {
+        self.inner.advance(n);
+    }
+    fn finish(&self) {
+        self.inner.finish();
+    }
 }
 
 /// No progress display.
@@ -86,8 +106,8 @@ pub struct View {
     pub background: Rgb,
     /// Absorption at density 1 along camera rays (1/m); pass 1's is the scene's.
     pub kappa_render: Rgb,
-    /// PNG exposure in EV; None: automatic.
-    pub exposure: Option<f64>,
+    /// How a PNG shows the radiance: exposure (None: automatic), tone curve, backdrop.
+    pub display: Display,
     /// Draw the legend (the colour bar over the window) into a PNG.
     pub legend: bool,
 }
@@ -101,7 +121,7 @@ impl View {
             seed: scene.render.seed,
             background: scene.render.background,
             kappa_render: scene.render_coefficients.kappa_rgb(),
-            exposure: scene.exposure,
+            display: scene.display,
             legend: scene.spec.legend.unwrap_or(false),
         }
     }
@@ -143,7 +163,7 @@ impl View {
 pub struct Rendered {
     pub image: Image,
     pub report: RunReport,
-    exposure: Option<f64>,
+    display: Display,
     legend: Option<Legend>,
 }
 
@@ -151,21 +171,20 @@ pub struct Rendered {
 pub struct PathTraced {
     pub image: Image,
     pub report: RunReport,
-    exposure: Option<f64>,
+    display: Display,
     legend: Option<Legend>,
 }
 
-/// Writes an image by its extension (`.png` exposed, `.exr` linear) and notes the exposure
+/// Writes an image by its extension (`.png` displayed, `.exr` linear) and notes the exposure
 /// used in the report; the exposure in EV for a PNG.
 fn write_reported(
     image: &Image,
     report: &mut RunReport,
-    exposure: Option<f64>,
+    display: &Display,
     legend: Option<&Legend>,
     path: &Path,
 ) -> Result<Option<f64>> {
-    let exposure = exposure.map_or(Exposure::Auto, Exposure::Ev);
-    let ev = write_image(path, image, exposure, legend)?;
+    let ev = write_image(path, image, display, legend)?;
     report.exposure_ev = ev;
     Ok(ev)
 }
@@ -176,7 +195,7 @@ impl Rendered {
         write_reported(
             &self.image,
             &mut self.report,
-            self.exposure,
+            &self.display,
             self.legend.as_ref(),
             path,
         )
@@ -189,7 +208,7 @@ impl PathTraced {
         write_reported(
             &self.image,
             &mut self.report,
-            self.exposure,
+            &self.display,
             self.legend.as_ref(),
             path,
         )
@@ -325,9 +344,23 @@ impl Renderer {
         &self.field
     }
 
-    /// The view the scene describes.
+    /// The view the scene describes (its first frame's).
     pub fn default_view(&self) -> View {
         View::of(&self.scene)
+    }
+
+    /// Every frame's view: the scene's cameras (an orbit's, a camera path's, or the one),
+    /// each with the scene's samples, background, absorption and display.
+    pub fn views(&self) -> Vec<View> {
+        let first = self.default_view();
+        self.scene
+            .cameras
+            .iter()
+            .map(|&camera| View {
+                camera,
+                ..first.clone()
+            })
+            .collect()
     }
 
     /// Whether [`Renderer::illuminate`] or [`Renderer::use_illumination`] has run.
@@ -405,6 +438,7 @@ impl Renderer {
             estimator: scene.estimator.name().into(),
             channels: self.channels,
             colour: scene.spec.colour_note(),
+            settings: scene.spec.pass1_entries().to_toml(),
             seed: scene.seed,
             surfaces: surfaces
                 .map_or_else(String::new, |s| format!("{:016x}", s.meshes.fingerprint())),
@@ -656,7 +690,7 @@ impl Renderer {
         Ok(Rendered {
             image,
             report,
-            exposure: view.exposure,
+            display: view.display,
             legend: self.legend(view),
         })
     }
@@ -692,13 +726,13 @@ impl Renderer {
         Ok(PathTraced {
             image,
             report,
-            exposure: view.exposure,
+            display: view.display,
             legend: self.legend(view),
         })
     }
 
     /// The legend a view asks for: the array's name over the scene's transfer.
-    fn legend(&self, view: &View) -> Option<Legend> {
+    pub fn legend(&self, view: &View) -> Option<Legend> {
         view.legend.then(|| Legend {
             title: self.field.summary().array,
             transfer: self.scene.transfer.clone(),
@@ -716,7 +750,12 @@ impl Renderer {
         spec.spp = Some(view.spp);
         spec.background = Some(crate::colour::GreyOrColour::of(view.background));
         spec.kappa_render = Some(crate::colour::GreyOrColour::of(view.kappa_render));
-        spec.exposure = view.exposure;
+        spec.exposure = view.display.exposure;
+        spec.tonemap = Some(view.display.curve);
+        spec.backdrop = Some(view.display.backdrop.map_or_else(
+            || "none".into(),
+            |b| format!("{}:{}:{}", b.0[0], b.0[1], b.0[2]),
+        ));
         spec.legend = view.legend.then_some(true);
     }
 
@@ -724,7 +763,7 @@ impl Renderer {
     /// location that needed it), the sub-mesh's memory, peak memory and the total time.
     fn finish_report(&self, report: &mut RunReport, illumination_seconds: f64) {
         if let MediumData::Mesh { mesh, occupied } = &self.medium {
-            let index = occupied.as_ref().map_or(&mesh.index, |o| &o.index);
+            let index = occupied.as_ref().map_or(&*mesh.index, |o| &o.index);
             if let Some(o) = occupied {
                 report.memory.empty_space_skipping = o.mesh.memory_bytes() + o.index.memory_bytes();
             }

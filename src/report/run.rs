@@ -4,6 +4,8 @@
 
 use std::path::Path;
 
+use crate::camera::Camera;
+use crate::image::display::DisplayStats;
 use crate::io::{FieldMesh, GridFile, write_atomically};
 use crate::pass::energize::{EnergizeStats, EnergyBalance};
 use crate::pass::render::RenderStats;
@@ -122,6 +124,34 @@ pub struct RunReport {
     pub surfaces: Option<SurfaceReport>,
     pub left_out: Vec<String>,
     pub exposure_ev: Option<f64>,
+    /// What the PNG display made of the (first) image.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub display: Option<DisplayStats>,
+    /// Every frame of an orbit, a camera path or a series (none for a single view, which
+    /// the entries above describe; for several, they describe the first frame).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub frames: Vec<FrameReport>,
+}
+
+/// One frame of many: its file, step, camera and what it cost.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct FrameReport {
+    pub index: usize,
+    /// The file written (for an animated PNG, the animation).
+    pub file: std::path::PathBuf,
+    /// The series step and its time (a `.pvd`'s), for a series.
+    pub step: Option<usize>,
+    pub time: Option<f64>,
+    pub camera: Camera,
+    /// Pass 1 and the node shadows for this frame's step (0 for a frame that reuses the
+    /// step's illumination).
+    pub illumination_seconds: f64,
+    /// Loading the step (0 for a frame that reuses it), and whether its mesh and index were
+    /// the previous step's.
+    pub load_seconds: f64,
+    pub mesh_reused: bool,
+    pub pass2_seconds: f64,
+    pub camera_rays: u64,
 }
 
 impl RunReport {

@@ -16,12 +16,12 @@ use plotters::prelude::*;
 
 use std::sync::Arc;
 
-use crate::colour::linear_to_srgb;
 use crate::error::{Error, Result};
 use crate::field::resample::resample;
 use crate::image::Image;
+use crate::image::display::{Display, to_srgb8};
 use crate::image::metrics::image_error;
-use crate::io::image::{auto_exposure, write_png};
+use crate::io::image::write_png;
 use crate::io::{GridFile, LoadTimes, write_atomically};
 use crate::renderer::{Field, IndexedMesh, Progress, Rendered, Renderer};
 use crate::scene::Scene;
@@ -49,6 +49,8 @@ pub struct Comparison {
     /// The mesh first, then the mesh with another seed (when pass 1 runs), then each grid.
     pub rows: Vec<CompareRow>,
     pub grids: Vec<(usize, Image)>,
+    /// How the sheet shows the renders (the scene's display).
+    pub display: Display,
 }
 
 /// Renders the mesh and a grid of n^3 points for each n in `sizes`, all with `scene` (its
@@ -131,6 +133,7 @@ pub fn compare(
         grids.push((n, result.image));
     }
     Ok(Comparison {
+        display: scene.display,
         mesh: first.image,
         rows,
         grids,
@@ -184,7 +187,7 @@ pub fn write_outputs(dir: &Path, comparison: &Comparison, command: &str) -> Resu
     })?;
     write_atomically(&dir.join("compare.md"), |out| out.write_all(md.as_bytes()))?;
     let (w, h) = (comparison.mesh.width, comparison.mesh.height);
-    let ev = auto_exposure(&comparison.mesh);
+    let ev = comparison.display.ev(&[&comparison.mesh]);
     let scale = comparison
         .grids
         .iter()
@@ -203,10 +206,24 @@ pub fn write_outputs(dir: &Path, comparison: &Comparison, command: &str) -> Resu
     let (sheet_w, sheet_h) = (columns * w, 2 * (h + caption));
     let mut rgb = vec![255u8; sheet_w * sheet_h * 3];
     let mut captions = vec![((0, 0), "mesh".to_string())];
-    paint_render(&mut rgb, sheet_w, (0, caption), &comparison.mesh, ev);
+    paint_render(
+        &mut rgb,
+        sheet_w,
+        (0, caption),
+        &comparison.mesh,
+        &comparison.display,
+        ev,
+    );
     for (c, (n, grid)) in comparison.grids.iter().enumerate() {
         let x = (c + 1) * w;
-        paint_render(&mut rgb, sheet_w, (x, caption), grid, ev);
+        paint_render(
+            &mut rgb,
+            sheet_w,
+            (x, caption),
+            grid,
+            &comparison.display,
+            ev,
+        );
         paint_difference(
             &mut rgb,
             sheet_w,
@@ -281,14 +298,25 @@ fn put(rgb: &mut [u8], stride: usize, x: usize, y: usize, c: [u8; 3]) {
     rgb[i..i + 3].copy_from_slice(&c);
 }
 
-fn paint_render(rgb: &mut [u8], stride: usize, (x0, y0): (usize, usize), image: &Image, ev: f64) {
-    let gain = 2f64.powf(ev);
+fn paint_render(
+    rgb: &mut [u8],
+    stride: usize,
+    (x0, y0): (usize, usize),
+    image: &Image,
+    display: &Display,
+    ev: f64,
+) {
+    let shown = to_srgb8(image, display, ev);
     for y in 0..image.height {
         for x in 0..image.width {
-            let c = image
-                .pixel(x, y)
-                .map(|v| (255.0 * linear_to_srgb(f64::from(v) * gain)).round() as u8);
-            put(rgb, stride, x0 + x, y0 + y, c);
+            let at = 3 * (y * image.width + x);
+            put(
+                rgb,
+                stride,
+                x0 + x,
+                y0 + y,
+                [shown[at], shown[at + 1], shown[at + 2]],
+            );
         }
     }
 }

@@ -19,8 +19,9 @@ use std::sync::Arc;
 
 use crate::error::{Error, Result};
 use crate::image::Image;
+use crate::image::display::Display;
 use crate::image::metrics::{self, ImageError, mean_squared_difference};
-use crate::io::image::{Exposure, write_image, write_png};
+use crate::io::image::{write_image, write_png};
 use crate::io::write_atomically;
 use crate::pass::tally::Estimator;
 use crate::renderer::{Field, Progress, Renderer};
@@ -206,7 +207,7 @@ impl PathTracedReference {
             )?;
             let renderer = Renderer::new(field.clone(), surfaces.cloned(), scene)?;
             let result = renderer.path_trace(&renderer.default_view(), progress)?;
-            write_image(&dir.join(name), &result.image, Exposure::Auto, None)?;
+            write_image(&dir.join(name), &result.image, &Display::default(), None)?;
             seconds[half] = result.report.pass2.seconds;
             halves.push(result.image);
         }
@@ -215,7 +216,7 @@ impl PathTracedReference {
             pixels: reference.pixels.clone(),
             ..halves[0].clone()
         };
-        write_image(&dir.join("reference.exr"), &mean, Exposure::Auto, None)?;
+        write_image(&dir.join("reference.exr"), &mean, &Display::default(), None)?;
         Ok(PathTracedReference {
             reference,
             spp,

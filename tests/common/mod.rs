@@ -144,8 +144,12 @@ pub fn field_on(mesh: TetMesh, value: impl Fn(DVec3) -> f64) -> meshhaze::io::Fi
     let values = mesh.nodes().iter().map(|&p| value(p)).collect();
     meshhaze::io::FieldMesh {
         path: "generated".into(),
+        topology: meshhaze::io::topology_fingerprint(
+            mesh.nodes(),
+            &mesh.tets().collect::<Vec<_>>(),
+        ),
         field: NodalField::new("v", values),
-        mesh,
+        mesh: mesh.into(),
         cell_counts: Default::default(),
         skipped_cells: 0,
         split_cells: Default::default(),

@@ -13,6 +13,7 @@ use crate::colour::{GreyOrColour, Rgb};
 use crate::error::{Error, Result};
 use crate::field::{Band, Outside, Scale, Tint, Transfer};
 use crate::geometry::Bounds;
+use crate::image::display::{Display, ToneCurve};
 use crate::io::{CellData, LoadOptions, NanPolicy, TimeChoice};
 use crate::io::{FieldMesh, GridFile};
 use crate::light::{Light, SceneSphere};
@@ -26,6 +27,14 @@ use crate::pass::optical_grid::OpticalGrid;
 use crate::pass::render::RenderSettings;
 use crate::pass::tally::Estimator;
 use crate::scatter::{Arrangement, Interpolation, ScatterOptions};
+
+mod framing;
+mod look;
+mod saved;
+mod views;
+
+pub use look::{FIRST_LOOK_COLOUR_MAP, first_look_is_log, first_look_window};
+pub use views::{MAX_FRAMES, StepSpec, read_camera_path};
 
 /// The partial scene: a TOML file or the flags of one run.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -68,11 +77,29 @@ pub struct SceneSpec {
     pub focal_point: Option<[f64; 3]>,
     pub view_up: Option<[f64; 3]>,
     pub view_angle: Option<f64>,
+    /// A ParaView camera file (.pvcc) whose camera the camera entries of the flags override.
+    pub camera: Option<PathBuf>,
+    /// Parallel projection (ParaView's CameraParallelProjection) instead of perspective.
+    pub parallel_projection: Option<bool>,
+    /// Half the height of a parallel view (m).
+    pub parallel_scale: Option<f64>,
+    /// Frames of an orbit about the focal point around view up.
+    pub orbit: Option<usize>,
+    /// A camera path file (TOML, [[key]] cameras) sampled in `frames` frames.
+    pub camera_path: Option<PathBuf>,
+    pub frames: Option<usize>,
+    /// Frames per second of an animated PNG (default 24).
+    pub fps: Option<f64>,
     pub size: Option<[usize; 2]>,
     pub spp: Option<u32>,
     /// A number or [r, g, b] (linear).
     pub background: Option<GreyOrColour>,
+    /// The display colour seen through the haze where rays leave the scene: "#RRGGBB",
+    /// "R:G:B" (linear) or "none" (the background radiance alone).
+    pub backdrop: Option<String>,
     pub exposure: Option<f64>,
+    /// "clip", "reinhard" or "aces" (the tone curve of PNG images).
+    pub tonemap: Option<ToneCurve>,
     /// Draw the legend (colour bar, ticks, the array's name, bands) into a PNG.
     pub legend: Option<bool>,
     pub seed: Option<u64>,
@@ -91,8 +118,11 @@ pub struct SceneSpec {
     pub cell_data: Option<CellData>,
     /// For a `.pvd` collection: the time step at this time.
     pub time: Option<f64>,
-    /// For a `.pvd` collection: the N-th time step (from 0, in increasing time).
-    pub step: Option<usize>,
+    /// For a `.pvd` collection or a series: the N-th time step (from 0, in increasing time),
+    /// "all", or "A:B" (both included), one frame each.
+    pub step: Option<StepSpec>,
+    /// A series of field files, one time step each: a glob (`step*.vtu`), in natural order.
+    pub series: Option<String>,
 }
 
 macro_rules! overlay {
@@ -105,7 +135,12 @@ impl SceneSpec {
     /// Reads a scene file.
     pub fn read(path: &std::path::Path) -> Result<SceneSpec> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        toml::from_str(&text).map_err(|e| {
+        SceneSpec::parse(&text, path)
+    }
+
+    /// Parses a scene's TOML text (`path` names where it came from in errors, with the line).
+    pub fn parse(text: &str, path: &std::path::Path) -> Result<SceneSpec> {
+        toml::from_str(text).map_err(|e| {
             let place = e.span().map_or(crate::Place::File, |span| {
                 crate::Place::Line(1 + text[..span.start].matches('\n').count())
             });
@@ -143,10 +178,19 @@ impl SceneSpec {
             focal_point,
             view_up,
             view_angle,
+            camera,
+            parallel_projection,
+            parallel_scale,
+            orbit,
+            camera_path,
+            frames,
+            fps,
             size,
             spp,
             background,
+            backdrop,
             exposure,
+            tonemap,
             legend,
             seed,
             grid_interpolation,
@@ -156,7 +200,8 @@ impl SceneSpec {
             nan,
             cell_data,
             time,
-            step
+            step,
+            series
         )
     }
 
@@ -170,7 +215,13 @@ impl SceneSpec {
             },
             nan: self.nan.unwrap_or_default(),
             cell_data: self.cell_data.unwrap_or_default(),
-            time: TimeChoice::from_flags(self.time, self.step),
+            time: TimeChoice::from_flags(
+                self.time,
+                match self.step {
+                    Some(StepSpec::One(n)) => Some(n),
+                    _ => None,
+                },
+            ),
         }
     }
 
@@ -196,7 +247,7 @@ impl SceneSpec {
             })
             .collect();
         let tint = match self.colormap.as_deref() {
-            None => Tint::White,
+            None | Some(NO_COLOUR_MAP) => Tint::White,
             Some(spec) => Tint::Map(std::sync::Arc::new(ColourTable::of(&colour_map(spec)?))),
         };
         Ok(Transfer::new(lo, hi, scale, above)?
@@ -208,7 +259,7 @@ impl SceneSpec {
     /// "white", or the colour map and the bands.
     pub fn colour_note(&self) -> String {
         let mut parts = Vec::new();
-        if let Some(map) = &self.colormap {
+        if let Some(map) = self.colormap.as_ref().filter(|m| *m != NO_COLOUR_MAP) {
             parts.push(format!("colour map {map}"));
         }
         for b in self.bands.iter().flatten() {
@@ -238,6 +289,10 @@ pub struct BandSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub color: Option<Rgb>,
 }
+
+/// The colour map that names none: the haze scatters white (one channel, unless other
+/// options are in colour).
+pub const NO_COLOUR_MAP: &str = "none";
 
 /// The colour map `spec` names: one colour (`#RRGGBB`, `R:G:B`), a built-in map (ParaView's
 /// name or a short one, any case), or a ParaView preset file (its first map).
@@ -346,17 +401,15 @@ pub struct Scene {
     pub rays: u64,
     pub estimator: Estimator,
     pub camera: Camera,
+    /// Every frame's camera (the first is `camera`; one for a single view).
+    pub cameras: Vec<Camera>,
     pub render: RenderSettings,
-    /// None: automatic.
-    pub exposure: Option<f64>,
+    /// Exposure (None: automatic), tone curve and backdrop of PNG images.
+    pub display: Display,
     pub seed: u64,
     /// How a voxel-grid field is read between samples (a mesh ignores it).
     pub grid_interpolation: GridInterpolation,
 }
-
-/// The default sun: from above and in front of the default camera (which looks along +y),
-/// travelling along (0.3, 0.5, -1) normalised, 1 W/m^2.
-pub const DEFAULT_SUN: [f64; 3] = [0.3, 0.5, -1.0];
 
 /// What a scene needs of its field: where it lies, its values, how many cells it has, and
 /// what a report says of it. A tet mesh and a voxel grid both provide it.
@@ -421,10 +474,8 @@ impl FieldSource for GridFile {
     }
 }
 
-/// The default sun when there are surfaces: from the left and a little in front, 33 degrees
-/// above the horizon, so the haze's shadow falls on the floor beside the haze as the default
-/// camera sees it, not hidden behind it.
-pub const DEFAULT_SUN_WITH_SURFACES: [f64; 3] = [0.8, 0.15, -0.55];
+/// The default backdrop: ParaView's default background colour (0.32, 0.34, 0.43).
+pub const DEFAULT_BACKDROP: &str = "#52576E";
 
 impl Scene {
     /// Fills in the spec for a loaded field. The spec's array must be the one `loaded` was
@@ -498,13 +549,14 @@ impl Scene {
             .get_or_insert_with(|| "haze".parse().expect("a known phase function"))
             .phase();
 
+        // The floor: the plane through the surfaces' lowest point.
+        let floor = surfaces.filter(|s| !s.is_empty());
         let lights = spec
             .lights
             .get_or_insert_with(|| {
-                let direction = if surfaces.is_some() {
-                    DEFAULT_SUN_WITH_SURFACES
-                } else {
-                    DEFAULT_SUN
+                let direction = match floor {
+                    Some(floor) => framing::sun_beside(field_bounds, floor.min.z),
+                    None => framing::SUN_WITHOUT_FLOOR,
                 };
                 vec![Light::Sun {
                     direction,
@@ -556,18 +608,47 @@ impl Scene {
         spec.bins = Some([bins.n_theta, bins.n_phi]);
 
         let [width, height] = *spec.size.get_or_insert([512, 512]);
-        let framing = Camera::framing(bounds, width.max(1), height.max(1));
+        // Frame the haze: large, with room around it for its shadow on a floor.
+        let margin = if floor.is_some() { 1.25 } else { 1.05 };
+        let framing = Camera::framing(field_bounds, margin, width.max(1), height.max(1));
+        let parallel = *spec.parallel_projection.get_or_insert(false);
         let camera = Camera {
             position: *spec.camera_position.get_or_insert(framing.position),
             focal_point: *spec.focal_point.get_or_insert(framing.focal_point),
             view_up: *spec.view_up.get_or_insert(framing.view_up),
             view_angle: *spec.view_angle.get_or_insert(framing.view_angle),
+            // A parallel view as high as the bounding sphere, by default.
+            parallel_scale: parallel.then(|| {
+                *spec
+                    .parallel_scale
+                    .get_or_insert(0.5 * 1.05 * bounds.diagonal().length())
+            }),
             width,
             height,
         };
         camera.validate()?;
+        let cameras =
+            views::frame_cameras(camera, spec.orbit, spec.camera_path.as_deref(), spec.frames)?;
         let seed = *spec.seed.get_or_insert(1);
         let sky = crate::light::sky_radiance(&lights);
+        // The backdrop shows where nothing else is seen: not behind a sky or a background
+        // radiance the spec sets.
+        let backdrop_text = spec.backdrop.get_or_insert_with(|| {
+            if spec.background.is_some() || sky != Rgb::BLACK {
+                "none".into()
+            } else {
+                DEFAULT_BACKDROP.into()
+            }
+        });
+        let backdrop = match backdrop_text.as_str() {
+            "none" => None,
+            text => Some(Rgb::parse(text)?.check_range("backdrop", 1.0)?),
+        };
+        let display = Display {
+            exposure: spec.exposure,
+            curve: *spec.tonemap.get_or_insert_default(),
+            backdrop,
+        };
         let render = RenderSettings {
             spp: (*spec.spp.get_or_insert(1)).max(1),
             // Escaping camera rays see the sky, if there is one.
@@ -584,7 +665,7 @@ impl Scene {
         Ok(Scene {
             method,
             grid_interpolation,
-            exposure: spec.exposure,
+            display,
             spec,
             transfer,
             clip,
@@ -598,6 +679,7 @@ impl Scene {
             rays,
             estimator,
             camera,
+            cameras,
             render,
             seed,
         })
