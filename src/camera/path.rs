@@ -56,10 +56,10 @@ pub fn along(keys: &[Key], frames: usize) -> Vec<Camera> {
     let (t0, t1) = (times[0], times[times.len() - 1]);
     (0..frames)
         .map(|j| {
-            let t = if frames == 1 {
-                t0
-            } else {
-                t0 + (t1 - t0) * j as f64 / (frames - 1) as f64
+            let t = match j {
+                0 => t0,
+                _ if j == frames - 1 => t1,
+                _ => t0 + (t1 - t0) * j as f64 / (frames - 1) as f64,
             };
             at_time(keys, &times, t)
         })

@@ -9,7 +9,7 @@ use clap::{Args, Parser, Subcommand, ValueEnum};
 use meshhaze::Error;
 use meshhaze::colour::{GreyOrColour, Rgb};
 use meshhaze::field::Outside;
-use meshhaze::image::display::ToneCurve;
+use meshhaze::image::display::{ExposureKey, ToneCurve};
 use meshhaze::io::{ArraySpec, CellData, LoadOptions, NanPolicy, TimeChoice};
 use meshhaze::light::{Light, Spot};
 use meshhaze::optics::grid_medium::GridInterpolation;
@@ -146,8 +146,11 @@ pub struct RenderArgs {
     pub camera: Option<PathBuf>,
     /// Parallel projection, the view S metres high from its centre to its top edge
     /// (ParaView's parallel scale).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "perspective")]
     pub parallel_scale: Option<f64>,
+    /// Perspective projection, where a camera file or scene asks for a parallel one.
+    #[arg(long)]
+    pub perspective: bool,
     /// Write the (first) camera as a ParaView camera file (.pvcc) that ParaView and PyVista
     /// read.
     #[arg(long)]
@@ -188,6 +191,10 @@ pub struct RenderArgs {
     /// (linear, clipped at white).
     #[arg(long, value_parser = typed::<ToneCurve>)]
     pub tonemap: Option<ToneCurve>,
+    /// What an automatic exposure keys on: haze (default: the haze's brightest at 0.9, the
+    /// image's brightest at most 0.75) or image (the image's brightest at 0.9).
+    #[arg(long, value_parser = typed::<ExposureKey>)]
+    pub exposure_key: Option<ExposureKey>,
     /// The colour a PNG shows where rays leave the scene, seen through the haze: #RRGGBB,
     /// R:G:B (linear) or none (default: ParaView's grey-blue #52576E; none with a sky or
     /// --background).
@@ -367,8 +374,19 @@ impl OutsideArg {
 }
 
 impl InputArgs {
-    pub fn options(&self) -> LoadOptions {
-        LoadOptions {
+    /// How these flags load one field; a series of steps is refused (only rendering makes
+    /// a frame of each).
+    pub fn options(&self) -> meshhaze::Result<LoadOptions> {
+        let step = match self.step {
+            Some(StepSpec::One(n)) => Some(n),
+            Some(series) => {
+                return Err(usage(format!(
+                    "--step {series}: this command reads one step (--step N or --time T)"
+                )));
+            }
+            None => None,
+        };
+        Ok(LoadOptions {
             scatter: ScatterOptions {
                 arrangement: self.samples.unwrap_or_default(),
                 interpolation: self.interpolation.unwrap_or_default(),
@@ -376,14 +394,8 @@ impl InputArgs {
             },
             nan: self.nan.unwrap_or_default(),
             cell_data: self.cell_data.unwrap_or_default(),
-            time: TimeChoice::from_flags(
-                self.time,
-                match self.step {
-                    Some(StepSpec::One(n)) => Some(n),
-                    _ => None,
-                },
-            ),
-        }
+            time: TimeChoice::from_flags(self.time, step),
+        })
     }
 }
 
@@ -695,7 +707,11 @@ impl RenderArgs {
             view_up: vector(&self.view_up, "--view-up")?,
             view_angle: self.view_angle,
             camera: self.camera.clone(),
-            parallel_projection: self.parallel_scale.map(|_| true),
+            parallel_projection: if self.perspective {
+                Some(false)
+            } else {
+                self.parallel_scale.map(|_| true)
+            },
             parallel_scale: self.parallel_scale,
             orbit: self.orbit,
             camera_path: self.camera_path.clone(),
@@ -707,6 +723,7 @@ impl RenderArgs {
             backdrop: self.backdrop.clone(),
             exposure: self.exposure,
             tonemap: self.tonemap,
+            exposure_key: self.exposure_key,
             legend: self.legend.then_some(true),
             seed: self.seed,
             grid_interpolation: self.grid_interpolation,

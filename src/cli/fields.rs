@@ -22,7 +22,7 @@ use super::progress::Bars;
 /// decisions printed.
 fn load_field(args: &FieldArgs) -> Result<FieldFile> {
     let spec = args.array.clone().unwrap_or_default();
-    let options = args.input.options();
+    let options = args.input.options()?;
     let file = FieldFile::load(&args.field, &spec, &options)?;
     note(LoadReport::of(&args.field, &file, &spec, &options));
     Ok(file)

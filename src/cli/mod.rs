@@ -36,8 +36,10 @@ pub struct Inputs {
 
 /// The scene the flags describe: the scene file (`--scene`), a camera file (`--camera`),
 /// the flags; with `--illumination`, the pass-1 entries the file was made with. Sets the
-/// thread count first.
-pub fn scene_spec(args: &RenderArgs) -> Result<SceneSpec> {
+/// thread count first. With it, whether the first look fills what is left open: always,
+/// except under a scene file that sets the window (as every `--print-scene` file does,
+/// which so keeps the plain defaults it was written with).
+pub fn scene_spec(args: &RenderArgs) -> Result<(SceneSpec, bool)> {
     if let Some(threads) = args.threads {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads.max(1))
@@ -48,6 +50,7 @@ pub fn scene_spec(args: &RenderArgs) -> Result<SceneSpec> {
         Some(path) => SceneSpec::read(path)?,
         None => SceneSpec::default(),
     };
+    let first_look = args.scene.is_none() || from_file.range.is_none();
     let mut spec = SceneSpec::layered(from_file, args.spec()?)?;
     if let Some(path) = &args.illumination {
         let header = Illumination::read_header(path)?;
@@ -56,7 +59,7 @@ pub fn scene_spec(args: &RenderArgs) -> Result<SceneSpec> {
             spec = spec.taking_pass1_from(&saved, path)?;
         }
     }
-    Ok(spec)
+    Ok((spec, first_look))
 }
 
 /// The array a spec names.
@@ -95,8 +98,27 @@ pub fn load_surfaces(spec: &SceneSpec) -> Result<Option<Arc<Surfaces>>> {
     }
 }
 
+/// The inputs of a study (`compare`, `converge`): one view of one field, with the library's
+/// plain defaults (no first look: a study measures the method, not a picture).
 pub fn load_inputs(args: &RenderArgs) -> Result<Inputs> {
-    let spec = scene_spec(args)?;
+    let (spec, _) = scene_spec(args)?;
+    let one_view = [
+        ("--orbit", spec.orbit.is_some()),
+        ("--camera-path", spec.camera_path.is_some()),
+        ("--frames", spec.frames.is_some()),
+        ("--fps", spec.fps.is_some()),
+        ("--series", spec.series.is_some()),
+        (
+            "--step all or A:B",
+            spec.step.is_some_and(|s| s.is_series()),
+        ),
+        ("--save-camera", args.save_camera.is_some()),
+    ];
+    if let Some((flag, _)) = one_view.iter().find(|(_, set)| *set) {
+        return Err(usage(format!(
+            "{flag}: a study renders one view of one field"
+        )));
+    }
     let field = load_field(&spec)?;
     let surfaces = load_surfaces(&spec)?;
     Ok(Inputs {

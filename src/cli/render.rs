@@ -34,7 +34,7 @@ fn default_output(spec: &SceneSpec) -> Result<PathBuf> {
 
 pub fn render(args: &RenderArgs) -> Result<()> {
     let start = Instant::now();
-    let mut spec = scene_spec(args)?;
+    let (mut spec, first_look) = scene_spec(args)?;
     let output = match (&args.output, args.print_scene) {
         (Some(path), _) => Some(path.clone()),
         (None, true) => None,
@@ -85,10 +85,16 @@ pub fn render(args: &RenderArgs) -> Result<()> {
     if let Some(steps) = &steps {
         spec.field = Some(steps[0].path.clone());
     }
-    spec.fill_first_look(&field);
+    if first_look {
+        spec.fill_first_look(&field);
+    }
     let scene = Scene::resolve(spec, &field, bounds)?;
     if args.print_scene {
         print!("{}", scene.spec.to_toml());
+    }
+    if let Some(path) = &args.save_camera {
+        meshhaze::io::pvcc::write(path, &scene.camera)?;
+        note(format!("wrote {}", path.display()));
     }
     let Some(output) = &output else {
         return Ok(());
@@ -101,10 +107,6 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             "--method pathtrace has no pass 1: it neither reads nor writes illumination",
         ));
     }
-    if let Some(path) = &args.save_camera {
-        meshhaze::io::pvcc::write(path, &scene.camera)?;
-        note(format!("wrote {}", path.display()));
-    }
     let step_count = steps.as_ref().map_or(1, Vec::len);
     let frame_count = step_count * scene.cameras.len();
     if frame_count > meshhaze::scene::MAX_FRAMES {
@@ -113,6 +115,12 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             scene.cameras.len(),
             meshhaze::scene::MAX_FRAMES
         )));
+    }
+    let animated = meshhaze::io::extension_of(output).as_deref() == Some("apng");
+    if scene.spec.fps.is_some() && !animated {
+        return Err(usage(
+            "--fps: only an animated PNG (-o NAME.apng) has a frame rate",
+        ));
     }
     let fps = scene.spec.fps.unwrap_or(DEFAULT_FPS);
     let size = (scene.camera.width, scene.camera.height);
@@ -137,8 +145,9 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         let step = steps.as_ref().map(|s| &s[step_index]);
         let label = |frame: usize| match step {
             Some(step) => format!(
-                "step {} of {step_count}, frame {}/{frame_count}",
+                "step {} ({} of {step_count}), frame {}/{frame_count}",
                 step.index,
+                step_index + 1,
                 frame + 1
             ),
             None if frame_count > 1 => format!("frame {}/{frame_count}", frame + 1),
@@ -182,7 +191,11 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             let index = frames.len();
             frames.push(FrameReport {
                 index,
-                file: meshhaze::io::frames::frame_path(output, index, frame_count),
+                file: if animated {
+                    output.clone()
+                } else {
+                    meshhaze::io::frames::frame_path(output, index, frame_count)
+                },
                 step: step.map(|s| s.index),
                 time: step.and_then(|s| s.time),
                 camera: view.camera,

@@ -16,6 +16,7 @@ use super::Image;
 #[serde(rename_all = "lowercase")]
 pub enum ToneCurve {
     /// min(x, 1): linear up to white, clipped above.
+    #[default]
     Clip,
     /// Reinhard's x / (1 + x).
     Reinhard,
@@ -23,7 +24,6 @@ pub enum ToneCurve {
     ///   x (2.51 x + 0.03) / (x (2.43 x + 0.59) + 0.14), clamped to [0, 1].
     /// Linear-looking in the shadows, a shoulder that rolls highlights off instead of
     /// clipping them.
-    #[default]
     Aces,
 }
 
@@ -50,22 +50,48 @@ impl ToneCurve {
         }
     }
 
-    /// The exposed radiance the curve shows as `display` in (0, 1) (bisection; each curve
-    /// rises monotonically).
-    pub fn inverse(self, display: f64) -> f64 {
-        let (mut lo, mut hi) = (0.0, 1.0);
-        while self.apply(hi) < display && hi < 1e12 {
-            hi *= 2.0;
-        }
-        for _ in 0..100 {
-            let mid = 0.5 * (lo + hi);
-            if self.apply(mid) < display {
-                lo = mid;
-            } else {
-                hi = mid;
+    /// The exposed radiance the curve shows as `y` in (0, 1): y (clip), y / (1 - y)
+    /// (Reinhard), and for the ACES fit the positive root of
+    ///   (2.43 y - 2.51) x^2 + (0.59 y - 0.03) x + 0.14 y = 0.
+    pub fn inverse(self, y: f64) -> f64 {
+        match self {
+            ToneCurve::Clip => y,
+            ToneCurve::Reinhard => y / (1.0 - y),
+            ToneCurve::Aces => {
+                let (a, b, c) = (2.43 * y - 2.51, 0.59 * y - 0.03, 0.14 * y);
+                (-b - (b * b - 4.0 * a * c).sqrt()) / (2.0 * a)
             }
         }
-        0.5 * (lo + hi)
+    }
+}
+
+/// What the automatic exposure keys on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum ExposureKey {
+    /// The haze's radiance, with a ceiling for the brightest pixels (a lit floor).
+    Haze,
+    /// Every pixel's radiance.
+    #[default]
+    Image,
+}
+
+impl ExposureKey {
+    pub fn name(self) -> &'static str {
+        match self {
+            ExposureKey::Haze => "haze",
+            ExposureKey::Image => "image",
+        }
+    }
+}
+
+impl std::str::FromStr for ExposureKey {
+    type Err = Error;
+    fn from_str(text: &str) -> Result<ExposureKey> {
+        [ExposureKey::Haze, ExposureKey::Image]
+            .into_iter()
+            .find(|k| k.name() == text)
+            .ok_or_else(|| Error::Usage(format!("exposure key '{text}': use haze or image")))
     }
 }
 
@@ -86,6 +112,8 @@ pub struct Display {
     /// ([`auto_exposure`]).
     pub exposure: Option<f64>,
     pub curve: ToneCurve,
+    /// What an automatic exposure keys on.
+    pub key: ExposureKey,
     /// The colour seen where the image sees through to the background (linear display
     /// values); None: nothing added.
     pub backdrop: Option<Rgb>,
@@ -95,7 +123,7 @@ impl Display {
     /// The exposure (EV) for `images`: the one set, or the automatic one over all of them.
     pub fn ev(&self, images: &[&Image]) -> f64 {
         self.exposure
-            .unwrap_or_else(|| auto_exposure(images, self.curve))
+            .unwrap_or_else(|| auto_exposure(images, self.curve, self.key))
     }
 
     /// The same display with its exposure fixed at `ev`.
@@ -116,18 +144,22 @@ pub const CEILING_DISPLAY: f64 = 0.75;
 /// The percentile of the key radiance and of the ceiling.
 pub const KEY_PERCENTILE: f64 = 0.995;
 
-/// The exposure (EV) for `images` through `curve`: the haze's key, the 99.5th percentile of
-/// the haze's radiance (each pixel's largest channel, over the pixels the haze lights),
-/// shown as [`KEY_DISPLAY`], unless that would show the 99.5th percentile of every pixel's
-/// largest channel (a lit floor) above [`CEILING_DISPLAY`]: the lower of the two exposures.
-/// Images without haze planes or haze: every pixel's key shown as [`KEY_DISPLAY`]. One
-/// exposure for many frames is the key over all their pixels.
-pub fn auto_exposure(images: &[&Image], curve: ToneCurve) -> f64 {
-    let haze: Vec<f32> = images
-        .iter()
-        .flat_map(|i| i.haze.iter().copied())
-        .filter(|v| *v > 0.0 && v.is_finite())
-        .collect();
+/// The exposure (EV) for `images` through `curve`. Keyed on the image: the 99.5th
+/// percentile of every pixel's largest channel shown as [`KEY_DISPLAY`]. Keyed on the haze:
+/// the 99.5th percentile of the haze's radiance (each pixel's largest channel, over the
+/// pixels the haze lights) shown as [`KEY_DISPLAY`], unless that would show the image's
+/// 99.5th percentile (a lit floor) above [`CEILING_DISPLAY`]: the lower of the two
+/// exposures; images without haze planes or haze are keyed on the image. One exposure for
+/// many frames is the key over all their pixels.
+pub fn auto_exposure(images: &[&Image], curve: ToneCurve, key: ExposureKey) -> f64 {
+    let haze: Vec<f32> = match key {
+        ExposureKey::Image => Vec::new(),
+        ExposureKey::Haze => images
+            .iter()
+            .flat_map(|i| i.haze.iter().copied())
+            .filter(|v| *v > 0.0 && v.is_finite())
+            .collect(),
+    };
     let all: Vec<f32> = images
         .iter()
         .flat_map(|i| i.rgb())
@@ -275,20 +307,26 @@ mod tests {
         let pixels = vec![8.0, 8.0, 8.0, 8.0, 8.0, 8.0, 8.5, 8.5, 8.5, 0.0, 0.0, 0.0];
         let lit = image(pixels.clone(), vec![0.0, 0.0, 0.5, 0.0], vec![0.0; 12]);
         // The haze's key would show the floor at 8 / 0.5 * 0.9: the ceiling holds it at 0.97.
-        let ev = auto_exposure(&[&lit], ToneCurve::Clip);
+        let ev = auto_exposure(&[&lit], ToneCurve::Clip, ExposureKey::Haze);
         assert!((2f64.powf(ev) * 8.5 - CEILING_DISPLAY).abs() < 1e-9, "{ev}");
         let dim_floor: Vec<f32> = pixels.iter().map(|v| v / 32.0).collect();
         let under = image(dim_floor, vec![0.0, 0.0, 0.5, 0.0], vec![0.0; 12]);
-        let ev = auto_exposure(&[&under], ToneCurve::Clip);
+        let ev = auto_exposure(&[&under], ToneCurve::Clip, ExposureKey::Haze);
         assert!((2f64.powf(ev) * 0.5 - KEY_DISPLAY).abs() < 1e-9, "{ev}");
+        // Keyed on the image, clipped: the 99.5th percentile of every pixel at 0.9, exactly.
+        let ev = auto_exposure(&[&lit], ToneCurve::Clip, ExposureKey::Image);
+        assert_eq!(ev, (0.9f64 / 8.5).log2());
         let plain = Image::of_radiance(4, 1, pixels);
-        let ev = auto_exposure(&[&plain], ToneCurve::Clip);
+        let ev = auto_exposure(&[&plain], ToneCurve::Clip, ExposureKey::Haze);
         assert!((2f64.powf(ev) * 8.5 - KEY_DISPLAY).abs() < 1e-9, "{ev}");
         // Two frames: one key over both.
         let dim = image(vec![0.0; 12], vec![0.0, 0.0, 0.25, 0.0], vec![0.0; 12]);
-        let both = auto_exposure(&[&dim, &lit], ToneCurve::Clip);
-        assert_eq!(both, auto_exposure(&[&lit], ToneCurve::Clip));
-        assert_eq!(auto_exposure(&[], ToneCurve::Aces), 0.0);
+        let both = auto_exposure(&[&dim, &lit], ToneCurve::Clip, ExposureKey::Haze);
+        assert_eq!(
+            both,
+            auto_exposure(&[&lit], ToneCurve::Clip, ExposureKey::Haze)
+        );
+        assert_eq!(auto_exposure(&[], ToneCurve::Aces, ExposureKey::Haze), 0.0);
     }
 
     #[test]
@@ -302,6 +340,7 @@ mod tests {
         let display = Display {
             exposure: None,
             curve: ToneCurve::Clip,
+            key: ExposureKey::Image,
             backdrop: Some(backdrop),
         };
         let encode = |d: f64| (linear_to_srgb(d) * 255.0).round() as u8;

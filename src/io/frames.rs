@@ -4,7 +4,8 @@
 //!
 //! With a fixed exposure (or EXR frames, which keep radiance), every frame is written as it
 //! comes; an automatic exposure over all frames needs them all first, so their radiance is
-//! held until [`FrameWriter::finish`], within [`MAX_HELD_BYTES`].
+//! held until [`FrameWriter::finish`], within [`MAX_HELD_BYTES`] (as are an animation's
+//! encoded frames).
 
 use std::path::{Path, PathBuf};
 
@@ -84,6 +85,15 @@ impl FrameWriter {
                 MAX_HELD_BYTES >> 30
             )));
         }
+        // An animation is encoded in memory: its frames' 3 bytes a pixel.
+        let encoded = count.saturating_mul(width * height).saturating_mul(3);
+        if animated && encoded > MAX_HELD_BYTES {
+            return Err(Error::Usage(format!(
+                "{count} frames of {width}x{height} make an animated PNG of up to {:.1} GiB (at most {} GiB): write numbered frames (-o NAME.png) instead",
+                encoded as f64 / f64::from(1 << 30),
+                MAX_HELD_BYTES >> 30
+            )));
+        }
         Ok(FrameWriter {
             path: path.to_path_buf(),
             count,
@@ -98,15 +108,6 @@ impl FrameWriter {
             written: Vec::new(),
             ev: None,
         })
-    }
-
-    /// Frames given so far.
-    pub fn len(&self) -> usize {
-        self.written.len() + self.held.len() + self.encoded.len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len() == 0
     }
 
     /// Takes the next frame (all of one size).

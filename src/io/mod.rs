@@ -1046,7 +1046,7 @@ pub fn write_atomically(
 }
 
 /// The lower-case extension of a path, if any.
-pub(crate) fn extension_of(path: &Path) -> Option<String> {
+pub fn extension_of(path: &Path) -> Option<String> {
     path.extension()
         .and_then(|e| e.to_str())
         .map(str::to_ascii_lowercase)

@@ -26,6 +26,16 @@ pub struct SavedCamera {
     pub parallel_scale: f64,
 }
 
+/// The properties meshhaze reads.
+const READ: [&str; 6] = [
+    "CameraPosition",
+    "CameraFocalPoint",
+    "CameraViewUp",
+    "CameraViewAngle",
+    "CameraParallelProjection",
+    "CameraParallelScale",
+];
+
 /// A camera file is a few kilobytes; one over 1 MiB is refused unread.
 const MAX_BYTES: u64 = 1 << 20;
 
@@ -68,53 +78,54 @@ pub fn parse(bytes: &[u8], path: &Path) -> Result<SavedCamera> {
                     b"Property" => {
                         let name = attribute(b"name")
                             .ok_or_else(|| bad(at, "a Property without a name".into()))?;
-                        let count = match attribute(b"number_of_elements") {
-                            None => 0,
-                            Some(n) => n.trim().parse::<usize>().ok().filter(|&n| n <= 16).ok_or_else(
-                                || bad(at, format!("Property {name}: number_of_elements '{n}' is not a count up to 16")),
-                            )?,
-                        };
-                        properties.insert(
-                            name.clone(),
-                            Property {
-                                values: vec![None; count],
-                                at,
-                            },
-                        );
-                        current = opens.then_some(name);
+                        // Only the properties read are checked; the others are skipped.
+                        current = None;
+                        if READ.contains(&name.as_str()) {
+                            let count = attribute(b"number_of_elements")
+                                .and_then(|n| n.trim().parse::<usize>().ok())
+                                .filter(|&n| n <= 3)
+                                .ok_or_else(|| {
+                                    bad(
+                                        at,
+                                        format!(
+                                            "Property {name}: number_of_elements is not 1 or 3"
+                                        ),
+                                    )
+                                })?;
+                            properties.insert(
+                                name.clone(),
+                                Property {
+                                    values: vec![None; count],
+                                    at,
+                                },
+                            );
+                            current = opens.then_some(name);
+                        }
                     }
                     b"Element" => {
-                        let Some(property) = current.as_ref().and_then(|n| properties.get_mut(n))
-                        else {
-                            continue;
-                        };
-                        let (Some(index), Some(value)) = (attribute(b"index"), attribute(b"value"))
-                        else {
-                            return Err(bad(at, "an Element needs an index and a value".into()));
-                        };
-                        let index = index
-                            .trim()
-                            .parse::<usize>()
-                            .ok()
-                            .filter(|&i| i < property.values.len())
-                            .ok_or_else(|| {
-                                bad(
+                        if let Some(property) = current.as_ref().and_then(|n| properties.get_mut(n))
+                        {
+                            let (Some(index), Some(text)) =
+                                (attribute(b"index"), attribute(b"value"))
+                            else {
+                                return Err(bad(
                                     at,
-                                    format!(
-                                        "Element index '{index}' outside the property's elements"
-                                    ),
-                                )
-                            })?;
-                        let value = value.trim().parse::<f64>().ok().filter(|v| v.is_finite());
-                        property.values[index] = Some(value.ok_or_else(|| {
-                            bad(
-                                at,
-                                format!(
-                                    "Element value '{}' is not a finite number",
-                                    attribute(b"value").unwrap_or_default()
-                                ),
-                            )
-                        })?);
+                                    "an Element needs an index and a value".into(),
+                                ));
+                            };
+                            let index = index
+                                .trim()
+                                .parse::<usize>()
+                                .ok()
+                                .filter(|&i| i < property.values.len())
+                                .ok_or_else(|| {
+                                    bad(at, format!("Element index '{index}' outside the property's elements"))
+                                })?;
+                            let value = text.trim().parse::<f64>().ok().filter(|v| v.is_finite());
+                            property.values[index] = Some(value.ok_or_else(|| {
+                                bad(at, format!("Element value '{text}' is not a finite number"))
+                            })?);
+                        }
                     }
                     _ => {}
                 }

@@ -27,6 +27,11 @@ pub struct Step {
 pub fn steps(spec: &SceneSpec) -> Result<Option<Vec<Step>>> {
     let options = spec.load_options();
     if let Some(pattern) = &spec.series {
+        if spec.time.is_some() {
+            return Err(Error::Usage(
+                "series and time: the files of a series have no times; choose them by step".into(),
+            ));
+        }
         let files = series::files(pattern)?;
         let chosen = spec.step.unwrap_or(StepSpec::All).steps(files.len())?;
         return Ok(Some(

@@ -9,11 +9,18 @@
 //! - Logarithmic where the window is positive and spans two decades or more (1/r fields,
 //!   stresses, concentrations); linear otherwise (pressures, temperatures).
 //! - The colour map: ParaView's default, Cool to Warm, over the window.
+//! - The display: the ACES tone curve, the exposure keyed on the haze (with a ceiling for
+//!   a lit floor), and ParaView's default background colour as the backdrop where rays
+//!   leave the scene (none behind a sky or a background radiance).
 
 use super::{FieldSource, SceneSpec};
+use crate::image::display::{ExposureKey, ToneCurve};
 
 /// The colour map of the first look.
 pub const FIRST_LOOK_COLOUR_MAP: &str = "Cool to Warm";
+
+/// The first look's backdrop: ParaView's default background colour (0.32, 0.34, 0.43).
+pub const FIRST_LOOK_BACKDROP: &str = "#52576E";
 
 /// The window's percentiles.
 pub const WINDOW_PERCENTILES: [f64; 2] = [0.02, 0.98];
@@ -48,8 +55,9 @@ pub fn first_look_is_log([lo, hi]: [f64; 2]) -> bool {
 }
 
 impl SceneSpec {
-    /// Fills the window, its scale and the colour map where the spec leaves them open (the
-    /// scale only with the window: a window the user gives keeps the linear default).
+    /// Fills the window, its scale, the colour map and the display where the spec leaves
+    /// them open (the scale only with the window: a window the user gives keeps the linear
+    /// default).
     pub fn fill_first_look(&mut self, field: &dyn FieldSource) {
         if self.range.is_none()
             && let Some(window) = first_look_window(field)
@@ -59,6 +67,19 @@ impl SceneSpec {
         }
         self.colormap
             .get_or_insert_with(|| FIRST_LOOK_COLOUR_MAP.into());
+        self.tonemap.get_or_insert(ToneCurve::Aces);
+        self.exposure_key.get_or_insert(ExposureKey::Haze);
+        let sky = self
+            .lights
+            .iter()
+            .flatten()
+            .any(|l| matches!(l, crate::light::Light::Sky { .. }));
+        let backdrop = if self.background.is_some() || sky {
+            "none"
+        } else {
+            FIRST_LOOK_BACKDROP
+        };
+        self.backdrop.get_or_insert_with(|| backdrop.into());
     }
 }
 

@@ -13,7 +13,7 @@ use crate::colour::{GreyOrColour, Rgb};
 use crate::error::{Error, Result};
 use crate::field::{Band, Outside, Scale, Tint, Transfer};
 use crate::geometry::Bounds;
-use crate::image::display::{Display, ToneCurve};
+use crate::image::display::{Display, ExposureKey, ToneCurve};
 use crate::io::{CellData, LoadOptions, NanPolicy, TimeChoice};
 use crate::io::{FieldMesh, GridFile};
 use crate::light::{Light, SceneSphere};
@@ -100,6 +100,8 @@ pub struct SceneSpec {
     pub exposure: Option<f64>,
     /// "clip", "reinhard" or "aces" (the tone curve of PNG images).
     pub tonemap: Option<ToneCurve>,
+    /// What an automatic exposure keys on: "haze" or "image".
+    pub exposure_key: Option<ExposureKey>,
     /// Draw the legend (colour bar, ticks, the array's name, bands) into a PNG.
     pub legend: Option<bool>,
     pub seed: Option<u64>,
@@ -191,6 +193,7 @@ impl SceneSpec {
             backdrop,
             exposure,
             tonemap,
+            exposure_key,
             legend,
             seed,
             grid_interpolation,
@@ -247,7 +250,8 @@ impl SceneSpec {
             })
             .collect();
         let tint = match self.colormap.as_deref() {
-            None | Some(NO_COLOUR_MAP) => Tint::White,
+            None => Tint::White,
+            Some(spec) if spec.eq_ignore_ascii_case(NO_COLOUR_MAP) => Tint::White,
             Some(spec) => Tint::Map(std::sync::Arc::new(ColourTable::of(&colour_map(spec)?))),
         };
         Ok(Transfer::new(lo, hi, scale, above)?
@@ -259,7 +263,11 @@ impl SceneSpec {
     /// "white", or the colour map and the bands.
     pub fn colour_note(&self) -> String {
         let mut parts = Vec::new();
-        if let Some(map) = self.colormap.as_ref().filter(|m| *m != NO_COLOUR_MAP) {
+        if let Some(map) = self
+            .colormap
+            .as_ref()
+            .filter(|m| !m.eq_ignore_ascii_case(NO_COLOUR_MAP))
+        {
             parts.push(format!("colour map {map}"));
         }
         for b in self.bands.iter().flatten() {
@@ -474,9 +482,6 @@ impl FieldSource for GridFile {
     }
 }
 
-/// The default backdrop: ParaView's default background colour (0.32, 0.34, 0.43).
-pub const DEFAULT_BACKDROP: &str = "#52576E";
-
 impl Scene {
     /// Fills in the spec for a loaded field. The spec's array must be the one `loaded` was
     /// loaded with.
@@ -611,17 +616,21 @@ impl Scene {
         // Frame the haze: large, with room around it for its shadow on a floor.
         let margin = if floor.is_some() { 1.25 } else { 1.05 };
         let framing = Camera::framing(field_bounds, margin, width.max(1), height.max(1));
-        let parallel = *spec.parallel_projection.get_or_insert(false);
+        // A parallel scale alone asks for a parallel view.
+        let parallel = *spec
+            .parallel_projection
+            .get_or_insert(spec.parallel_scale.is_some());
         let camera = Camera {
             position: *spec.camera_position.get_or_insert(framing.position),
             focal_point: *spec.focal_point.get_or_insert(framing.focal_point),
             view_up: *spec.view_up.get_or_insert(framing.view_up),
             view_angle: *spec.view_angle.get_or_insert(framing.view_angle),
-            // A parallel view as high as the bounding sphere, by default.
+            // A parallel view as high as the haze's bounding sphere with the framing's
+            // margin, by default.
             parallel_scale: parallel.then(|| {
                 *spec
                     .parallel_scale
-                    .get_or_insert(0.5 * 1.05 * bounds.diagonal().length())
+                    .get_or_insert(0.5 * margin * field_bounds.diagonal().length())
             }),
             width,
             height,
@@ -631,22 +640,14 @@ impl Scene {
             views::frame_cameras(camera, spec.orbit, spec.camera_path.as_deref(), spec.frames)?;
         let seed = *spec.seed.get_or_insert(1);
         let sky = crate::light::sky_radiance(&lights);
-        // The backdrop shows where nothing else is seen: not behind a sky or a background
-        // radiance the spec sets.
-        let backdrop_text = spec.backdrop.get_or_insert_with(|| {
-            if spec.background.is_some() || sky != Rgb::BLACK {
-                "none".into()
-            } else {
-                DEFAULT_BACKDROP.into()
-            }
-        });
-        let backdrop = match backdrop_text.as_str() {
+        let backdrop = match spec.backdrop.get_or_insert_with(|| "none".into()).as_str() {
             "none" => None,
             text => Some(Rgb::parse(text)?.check_range("backdrop", 1.0)?),
         };
         let display = Display {
             exposure: spec.exposure,
             curve: *spec.tonemap.get_or_insert_default(),
+            key: *spec.exposure_key.get_or_insert_default(),
             backdrop,
         };
         let render = RenderSettings {

@@ -40,6 +40,52 @@ macro_rules! pass1_entries {
     };
 }
 
+/// The entries compared one by one: every pass-1 entry but the time step, which `time` and
+/// `step` choose together (compared as one).
+macro_rules! compared_entries {
+    ($do:ident) => {
+        $do!(
+            array,
+            range,
+            log,
+            above,
+            colormap,
+            bands,
+            clip_planes,
+            clip_box,
+            sigma,
+            kappa,
+            phase,
+            lights,
+            optical,
+            bins,
+            rays,
+            estimator,
+            seed,
+            reflectance,
+            grid_interpolation,
+            samples,
+            sample_interpolation,
+            slab_thickness,
+            nan,
+            cell_data
+        )
+    };
+}
+
+/// A built-in colour map's name as ParaView writes it (names are read in any case and in
+/// short forms); other colour-map entries as they are.
+fn canonical_colour_map(spec: &SceneSpec) -> SceneSpec {
+    let colormap = spec
+        .colormap
+        .as_ref()
+        .map(|text| crate::io::preset::built_in(text).map_or_else(|| text.clone(), |map| map.name));
+    SceneSpec {
+        colormap,
+        ..spec.clone()
+    }
+}
+
 /// An entry as the message about it shows it: its JSON, without the photometric files'
 /// checksums (a flag's light has none until the file is read).
 fn shown(value: &impl serde::Serialize) -> String {
@@ -71,32 +117,59 @@ impl SceneSpec {
     }
 
     /// This spec with the pass-1 entries of `saved` (a saved illumination's); refused, naming
-    /// both values, where this spec sets an entry to another value.
+    /// both values, where this spec sets an entry to another value (a colour map by its
+    /// canonical name; the time step by `time` and `step` together).
     pub fn taking_pass1_from(
         mut self,
         saved: &SceneSpec,
         file: &std::path::Path,
     ) -> Result<SceneSpec> {
         let mut conflicts = Vec::new();
-        macro_rules! take {
+        let (ours, theirs) = (canonical_colour_map(&self), canonical_colour_map(saved));
+        macro_rules! compare {
             ($($field:ident),*) => {
                 $(
-                    if let (Some(ours), Some(theirs)) = (&self.$field, &saved.$field) {
-                        let (ours, theirs) = (shown(ours), shown(theirs));
-                        if ours != theirs {
+                    if let (Some(a), Some(b)) = (&ours.$field, &theirs.$field) {
+                        let (a, b) = (shown(a), shown(b));
+                        if a != b {
                             conflicts.push(format!(
-                                "{}: {theirs} (file) vs {ours} (this run)",
+                                "{}: {b} (file) vs {a} (this run)",
                                 stringify!($field).replace('_', "-")
                             ));
                         }
                     }
+                )*
+            };
+        }
+        compared_entries!(compare);
+        let step = |s: &SceneSpec| (s.time, s.step);
+        let given =
+            |(time, step): (Option<f64>, Option<super::StepSpec>)| time.is_some() || step.is_some();
+        if given(step(&self)) && given(step(saved)) && step(&self) != step(saved) {
+            let show = |s: &SceneSpec| match (s.time, s.step) {
+                (Some(t), _) => format!("time {t}"),
+                (None, Some(n)) => format!("step {n}"),
+                (None, None) => "the first step".into(),
+            };
+            conflicts.push(format!(
+                "time step: {} (file) vs {} (this run)",
+                show(saved),
+                show(&self)
+            ));
+        }
+        macro_rules! take {
+            ($($field:ident),*) => {
+                $(
                     if saved.$field.is_some() {
                         self.$field = saved.$field.clone();
                     }
                 )*
             };
         }
-        pass1_entries!(take);
+        compared_entries!(take);
+        if given(step(saved)) {
+            (self.time, self.step) = step(saved);
+        }
         if conflicts.is_empty() {
             Ok(self)
         } else {
@@ -113,6 +186,7 @@ impl SceneSpec {
 mod tests {
     use super::*;
     use crate::colour::GreyOrColour;
+    use std::path::Path;
 
     #[test]
     fn a_saved_run_s_entries_fill_and_contradictions_are_refused() {
@@ -133,7 +207,7 @@ mod tests {
         };
         let taken = run
             .clone()
-            .taking_pass1_from(&saved, std::path::Path::new("a.illum"))
+            .taking_pass1_from(&saved, Path::new("a.illum"))
             .unwrap();
         assert_eq!(taken.sigma, Some(3.0));
         assert_eq!(taken.optical, Some([14, 14, 14]));
@@ -144,7 +218,7 @@ mod tests {
             ..run
         };
         let error = other
-            .taking_pass1_from(&saved, std::path::Path::new("a.illum"))
+            .taking_pass1_from(&saved, Path::new("a.illum"))
             .unwrap_err()
             .to_string();
         assert!(
@@ -156,5 +230,29 @@ mod tests {
             "{error}"
         );
         assert!(error.contains("a.illum"), "{error}");
+        // A colour map in another spelling is the same; the time step is time and step.
+        let saved = SceneSpec {
+            colormap: Some("Cool to Warm".into()),
+            time: Some(1.5),
+            ..SceneSpec::default()
+        };
+        let run = SceneSpec {
+            colormap: Some("cool-to-warm".into()),
+            ..SceneSpec::default()
+        };
+        let taken = run.taking_pass1_from(&saved, Path::new("a.illum")).unwrap();
+        assert_eq!((taken.time, taken.step), (Some(1.5), None));
+        let other_step = SceneSpec {
+            step: Some(crate::scene::StepSpec::One(0)),
+            ..SceneSpec::default()
+        };
+        let error = other_step
+            .taking_pass1_from(&saved, Path::new("a.illum"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            error.contains("time step: time 1.5 (file) vs step 0 (this run)"),
+            "{error}"
+        );
     }
 }

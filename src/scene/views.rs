@@ -255,7 +255,16 @@ pub fn frame_cameras(
         }
         (None, Some(path)) => {
             let keys = read_camera_path(path, &base)?;
-            Ok(along(&keys, check(frames.unwrap_or(60), "frames")?))
+            let cameras = along(&keys, check(frames.unwrap_or(60), "frames")?);
+            for (i, camera) in cameras.iter().enumerate() {
+                camera.validate().map_err(|e| {
+                    Error::Usage(format!(
+                        "{}: frame {i} between the keys: {e} (move a key off the path's line through the focal point)",
+                        path.display()
+                    ))
+                })?;
+            }
+            Ok(cameras)
         }
         (None, None) => match frames {
             Some(_) => Err(Error::Usage(
