@@ -88,6 +88,7 @@ mod tests {
         Display {
             exposure: ev,
             curve: ToneCurve::Clip,
+            key: crate::image::display::ExposureKey::Image,
             backdrop: None,
         }
     }
