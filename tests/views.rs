@@ -618,3 +618,37 @@ fn the_default_image_frames_and_exposes_the_haze() {
         assert!(!pixels.contains(&[0, 0, 0]), "{name}: pure black pixels");
     }
 }
+
+/// Fields that fill their meshes (tools/make_realistic_fields.py: a bracket's von Mises
+/// stress on quadratic tets, a combustor's pressure), never seen before: the first look shows
+/// where they are high (red of Cool to Warm) and where low (blue), not a uniform fog.
+#[test]
+fn the_first_look_shows_where_a_field_is_high_and_low() {
+    let dir = tempfile::tempdir().unwrap();
+    for name in ["bracket_von_mises", "combustor_pressure"] {
+        let image = dir.path().join(format!("{name}.png"));
+        let field = format!("tests/data/{name}.vtu");
+        let image_path = image.to_string_lossy().into_owned();
+        ok(&meshhaze(&[
+            &field,
+            "--rays",
+            "40000",
+            "--size",
+            "96x96",
+            "-q",
+            "-o",
+            &image_path,
+        ]));
+        let pixels = png_pixels(&image);
+        let share = |f: &dyn Fn(&[u8; 3]) -> bool| {
+            pixels.iter().filter(|p| f(p)).count() as f64 / pixels.len() as f64
+        };
+        let warm = share(&|p| i32::from(p[0]) > i32::from(p[2]) + 40);
+        let cool = share(&|p| i32::from(p[2]) > i32::from(p[0]) + 40);
+        assert!(
+            warm >= 0.02 && cool >= 0.001,
+            "{name}: {warm} warm, {cool} cool"
+        );
+        assert_eq!(share(&|p| *p == [0, 0, 0]), 0.0, "{name}: black pixels");
+    }
+}

@@ -1,24 +1,19 @@
 #!/usr/bin/env python3
-"""Write two solver-like datasets: a steel L-bracket's von Mises stress and a can combustor's pressure.
+"""Write two solver-like test fields: a steel L-bracket's von Mises stress and a can combustor's pressure.
 
-`bracket_von_mises.vtu`: gmsh (OCC) builds an L-bracket (100 mm arm, 80 mm wall flange,
-50 mm wide, 8 mm thick, a 6 mm fillet in the inner corner, two 9 mm bolt holes in the
-flange) and meshes it with curved quadratic tetrahedra (tetra10), graded finer at the
-fillet and the holes. Linear elasticity (steel, E = 210 GPa, nu = 0.3) is assembled here
-with numpy/scipy on the isoparametric 10-node element (4-point Gauss rule): the bolt-hole
-walls are clamped and a 1 kN downward shear load is spread over the arm's end face. The
-stress is evaluated at each element's 10 nodes, averaged over the elements sharing a node
-and written as the point array `von_Mises` (Pa) at every node, mid-edge nodes included.
-`combustor_pressure.vtu`: gmsh builds a can combustor (swirler annulus, 150 mm liner with
-six radial dilution holes, a conical contraction to a 60 mm throat pipe; 0.30 m long) as
-linear tetrahedra. Potential flow is solved for the velocity potential (Laplace, P1: inflow
-velocities on the swirler and dilution-hole faces, phi = 0 at the outlet); the velocity
-grad(phi), volume-averaged to the nodes, gives the point array `p` (Pa) by Bernoulli,
-p = p_t - rho |v|^2 / 2, with p_t set so the outlet's mean pressure is 101325 Pa. Both
-files are binary VTU (zlib) written by meshio and read back with meshio and VTK. gmsh runs
-single-threaded with a fixed seed and fixed mesh sizes, so reruns give the same files.
+gmsh (OCC, single-threaded, fixed seed and sizes) meshes an L-bracket (100 mm arm, 8 mm thick,
+6 mm inner fillet, two bolt holes) as curved tetra10 and a 0.30 m can combustor (swirler annulus,
+liner with six dilution pipes, conical contraction to a throat pipe) as linear tetra. The bracket's
+linear elasticity (steel; bolt-hole walls clamped, 1 kN down on the arm's end face) and the
+combustor's potential flow (Laplace for phi: inflow speeds on the swirler and dilution faces, phi = 0
+at the outlet) are assembled here with numpy/scipy and solved by block-Jacobi conjugate gradients.
+Written as node arrays: `von_Mises` (Pa; element stress at each element's 10 nodes, averaged over the
+elements sharing the node) in `bracket_von_mises.vtu`, and `p` (Pa; Bernoulli p_t - rho |v|^2 / 2
+with the volume-averaged nodal velocity, outlet mean 101325 Pa) in `combustor_pressure.vtu`. Both are
+meshio binary VTU (zlib), read back with meshio and VTK; reruns give byte-identical files. From the
+repository root:
 
-    python3 tools/make_realistic_fields.py --size small --out tests/data/realistic
+    python3 tools/make_realistic_fields.py --size small --out tests/data
     python3 tools/make_realistic_fields.py --size large --out target/bench-data
 """
 
@@ -29,16 +24,20 @@ import time
 import gmsh
 import meshio
 import numpy as np
-import pyamg
 import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+import vtk
+from vtk.util.numpy_support import vtk_to_numpy
 
 SEED = 20260301
 
 # Mesh sizes per --size: the bracket's far size and its size at the fillet and holes (m), the
-# combustor's largest size (m) and its elements per 2 pi of surface curvature (the dilution pipes).
+# combustor's largest and smallest sizes (m) and its elements per 2 pi of surface curvature.
 MESH_SIZES = {
-    "small": dict(bracket_max=0.009, bracket_min=0.0035, combustor_max=0.018, combustor_curvature=10),
-    "large": dict(bracket_max=0.0036, bracket_min=0.0011, combustor_max=0.0042, combustor_curvature=24),
+    "small": dict(bracket_max=0.009, bracket_min=0.0035,
+                  combustor_max=0.020, combustor_min=0.009, combustor_curvature=7),
+    "large": dict(bracket_max=0.0036, bracket_min=0.0011,
+                  combustor_max=0.0050, combustor_min=0.0018, combustor_curvature=20),
 }
 
 # Bracket geometry (metres) and load case.
@@ -60,13 +59,28 @@ RHO, P_OUTLET = 1.2, 101325.0  # kg/m^3 (cold air), Pa
 # ----------------------------------------------------------------------------- solving
 
 
-def solve_spd(matrix, rhs, near_null_space=None, tol=1e-11):
-    """x with matrix @ x = rhs (symmetric positive definite): conjugate gradients preconditioned by
-    pyamg's smoothed-aggregation multigrid (deterministic; far faster than a direct solve here)."""
-    amg = pyamg.smoothed_aggregation_solver(matrix, B=near_null_space, max_coarse=1000)
-    x = amg.solve(rhs, tol=tol, accel="cg", maxiter=1000)
-    residual = np.linalg.norm(rhs - matrix @ x) / np.linalg.norm(rhs)
-    assert residual < 10 * tol, f"CG did not converge: relative residual {residual:.2e}"
+def triangle_areas(points, tris):
+    """Areas of the (flat) triangles with corner point indices tris[:, :3]."""
+    p0, p1, p2 = (points[tris[:, k]] for k in range(3))
+    return 0.5 * np.linalg.norm(np.cross(p1 - p0, p2 - p0), axis=1)
+
+
+def solve_spd(matrix, rhs, block=1, rtol=1e-10):
+    """x with matrix @ x = rhs (symmetric positive definite): conjugate gradients preconditioned
+    by the inverse of the matrix's block x block diagonal (block Jacobi; block 3 = one node)."""
+    a = sp.bsr_matrix(matrix, blocksize=(block, block))
+    a.sort_indices()
+    nb = a.shape[0] // block
+    rows = np.repeat(np.arange(nb), np.diff(a.indptr))
+    on_diag = rows == a.indices
+    diag = np.zeros((nb, block, block))
+    diag[rows[on_diag]] = a.data[on_diag]
+    precond = sp.bsr_matrix((np.linalg.inv(diag), np.arange(nb), np.arange(nb + 1)), shape=a.shape)
+    if block == 1:
+        a, precond = a.tocsr(), precond.tocsr()
+    x, info = spla.cg(a, rhs, rtol=rtol, maxiter=50000, M=precond)
+    residual = np.linalg.norm(rhs - a @ x) / np.linalg.norm(rhs)
+    assert info == 0 and residual < 1e-7, f"CG did not converge: info {info}, relative residual {residual:.2e}"
     return x
 
 
@@ -83,10 +97,10 @@ def gmsh_start(name):
     gmsh.model.add(name)
 
 
-def surfaces_in_box(lo, hi, eps=1e-6):
-    """Tags of the surfaces that lie entirely inside the box [lo, hi] (grown by eps)."""
+def entities_in_box(lo, hi, dim=2, eps=1e-6):
+    """Tags of the model's curves (dim 1) or surfaces (dim 2) lying inside the box [lo, hi] grown by eps."""
     box = [*(np.asarray(lo) - eps), *(np.asarray(hi) + eps)]
-    return [tag for _, tag in gmsh.model.getEntitiesInBoundingBox(*box, dim=2)]
+    return [tag for _, tag in gmsh.model.getEntitiesInBoundingBox(*box, dim=dim)]
 
 
 def volume_mesh(cell_type, nodes_per_cell):
@@ -99,7 +113,10 @@ def volume_mesh(cell_type, nodes_per_cell):
     used = np.unique(cells)  # tags of the nodes the tetrahedra use, sorted
     order = np.argsort(tags)
     points = coords.reshape(-1, 3)[order][np.searchsorted(tags[order], used)]
-    lookup = lambda t: np.searchsorted(used, np.asarray(t, dtype=used.dtype))  # noqa: E731
+
+    def lookup(node_tags):
+        return np.searchsorted(used, np.asarray(node_tags, dtype=used.dtype))
+
     cells = lookup(cells)
     if nodes_per_cell == 10:
         # gmsh's type 11 has nodes 8 and 9 on edges (2,3) and (1,3); VTK the other way round.
@@ -108,13 +125,12 @@ def volume_mesh(cell_type, nodes_per_cell):
 
 
 def surface_triangles(surface_tags, lookup):
-    """Corner point indices (n, 3) of the mesh triangles on the given surfaces."""
+    """Point indices of the mesh triangles on the given surfaces: (n, 3), or (n, 6) at order 2
+    (3 corners, then the mid-edge nodes of edges 01, 12, 20)."""
     tris = []
     for tag in surface_tags:
         types, _, conn = gmsh.model.mesh.getElements(2, tag)
-        for t, c in zip(types, conn):
-            n = gmsh.model.mesh.getElementProperties(t)[3]
-            tris.append(c.reshape(-1, n)[:, :3])
+        tris += [c.reshape(-1, {2: 3, 9: 6}[t]) for t, c in zip(types, conn) if t in (2, 9)]
     return lookup(np.concatenate(tris))
 
 
@@ -153,17 +169,16 @@ def mesh_bracket(size_max, size_min):
         flange = occ.addBox(0, 0, 0, THICKNESS, WIDTH, FLANGE_HEIGHT)
         (body,), _ = occ.fuse([(3, arm)], [(3, flange)])
         occ.synchronize()
-        t, e = THICKNESS, 1e-6
-        corner = gmsh.model.getEntitiesInBoundingBox(t - e, -e, t - e, t + e, WIDTH + e, t + e, dim=1)
-        body = occ.fillet([body[1]], [tag for _, tag in corner], [FILLET_RADIUS])
+        t = THICKNESS
+        body = occ.fillet([body[1]], entities_in_box((t, 0, t), (t, WIDTH, t), dim=1), [FILLET_RADIUS])
         holes = [(3, occ.addCylinder(-0.001, y, HOLE_Z, t + 0.002, 0, 0, HOLE_RADIUS)) for y in HOLE_YS]
         occ.cut(body, holes)
         occ.synchronize()
 
         r = HOLE_RADIUS
-        hole_surfs = [s for y in HOLE_YS for s in surfaces_in_box((0, y - r, HOLE_Z - r), (t, y + r, HOLE_Z + r))]
-        fillet_surfs = surfaces_in_box((t, 0, t), (t + FILLET_RADIUS, WIDTH, t + FILLET_RADIUS))
-        end_surfs = surfaces_in_box((ARM_LENGTH, 0, 0), (ARM_LENGTH, WIDTH, t))
+        hole_surfs = [s for y in HOLE_YS for s in entities_in_box((0, y - r, HOLE_Z - r), (t, y + r, HOLE_Z + r))]
+        fillet_surfs = entities_in_box((t, 0, t), (t + FILLET_RADIUS, WIDTH, t + FILLET_RADIUS))
+        end_surfs = entities_in_box((ARM_LENGTH, 0, 0), (ARM_LENGTH, WIDTH, t))
         assert len(hole_surfs) >= 2 and len(fillet_surfs) == 1 and len(end_surfs) == 1
         size_field_near(hole_surfs + fillet_surfs, size_min, size_max, 0.002, 0.025)
         gmsh.option.setNumber("Mesh.ElementOrder", 2)
@@ -171,16 +186,7 @@ def mesh_bracket(size_max, size_min):
         gmsh.model.mesh.generate(3)
 
         points, cells, lookup = volume_mesh(11, 10)
-        clamped = surface_nodes(hole_surfs, lookup)
-        end_tris = surface_triangles(end_surfs, lookup)
-        end_tri6 = []
-        for tag in end_surfs:
-            types, _, conn = gmsh.model.mesh.getElements(2, tag)
-            (c,) = [c for ty, c in zip(types, conn) if ty == 9]  # 6-node triangles
-            end_tri6.append(c.reshape(-1, 6))
-        end_tri6 = lookup(np.concatenate(end_tri6))
-        assert np.array_equal(end_tri6[:, :3], end_tris)
-        return points, cells, clamped, end_tri6
+        return points, cells, surface_nodes(hole_surfs, lookup), surface_triangles(end_surfs, lookup)
     finally:
         gmsh.finalize()
 
@@ -248,25 +254,17 @@ def solve_bracket(points, cells, clamped, end_tri6):
     bq = strain_matrix(grads)
     ke = np.einsum("mq,mqia,ij,mqjb->mab", det / 24.0, bq, d, bq, optimize=True)
     stiffness = sp.csr_matrix((ke.ravel(), (rows.ravel(), cols.ravel())), shape=(3 * n, 3 * n))
-    del grads, bq, ke, rows, cols
 
     # Uniform traction over the flat end face: the 6-node triangle's corner loads are 0, mid-edge A/3.
-    p0, p1, p2 = (points[end_tri6[:, k]] for k in range(3))
-    areas = 0.5 * np.linalg.norm(np.cross(p1 - p0, p2 - p0), axis=1)
+    areas = triangle_areas(points, end_tri6)
     force = np.zeros((n, 3))
     np.add.at(force, end_tri6[:, 3:].ravel(), np.repeat(areas / 3, 3)[:, None] * (TIP_FORCE / areas.sum()))
 
     free = np.ones(n, bool)
     free[clamped] = False
     free_dofs = np.repeat(free, 3)
-    # Near-null space for the AMG: the six rigid-body modes of the free nodes.
-    x, y, z = (points[free] - points.mean(axis=0)).T
-    one, zero = np.ones_like(x), np.zeros_like(x)
-    rigid = np.stack([np.stack(m, axis=1).ravel() for m in [
-        (one, zero, zero), (zero, one, zero), (zero, zero, one), (-y, x, zero), (zero, -z, y), (z, zero, -x)]], axis=1)
     u = np.zeros(3 * n)
-    u[free_dofs] = solve_spd(sp.bsr_matrix(stiffness[free_dofs][:, free_dofs], blocksize=(3, 3)),
-                             force.ravel()[free_dofs], rigid)
+    u[free_dofs] = solve_spd(stiffness[free_dofs][:, free_dofs], force.ravel()[free_dofs], block=3)
     u = u.reshape(n, 3)
 
     # Stress at each element's own nodes, averaged over the elements that share the node.
@@ -289,7 +287,7 @@ def dilution_axes():
     return np.stack([np.cos(angles), np.sin(angles)], axis=1)
 
 
-def mesh_combustor(size, curvature):
+def mesh_combustor(size_max, size_min, curvature):
     """Tetra mesh of the combustor, the inlet triangles with their inflow speeds, and the outlet nodes."""
     gmsh_start("combustor")
     try:
@@ -307,32 +305,30 @@ def mesh_combustor(size, curvature):
         occ.synchronize()
 
         # Round the convex edges, where potential flow would be singular, and the liner-cone corner.
-        def edges_in_box(lo, hi, eps=1e-6):
-            return [t for _, t in gmsh.model.getEntitiesInBoundingBox(*(np.subtract(lo, eps)), *(np.add(hi, eps)), 1)]
+        def circle(radius, z):
+            return entities_in_box((-radius, -radius, z), (radius, radius, z), dim=1)
 
-        rs, rl, rt = R_SWIRLER, R_LINER, R_THROAT
-        rounds = [(edges_in_box((-rs, -rs, Z_LINER), (rs, rs, Z_LINER)), FILLET_SWIRLER),  # swirler exit, hub
-                  (edges_in_box((-rl, -rl, Z_CONE), (rl, rl, Z_CONE)), FILLET_CONE),
-                  (edges_in_box((-rt, -rt, Z_THROAT), (rt, rt, Z_THROAT)), FILLET_CONE)]
-        for cx, cy in dilution_axes():
-            c = np.array([R_LINER * cx, R_LINER * cy, DILUTION_Z])
-            rounds.append((edges_in_box(c - DILUTION_R - 0.0015, c + DILUTION_R + 0.0015), FILLET_DILUTION))
+        rounds = [(circle(R_SWIRLER, Z_LINER), FILLET_SWIRLER),  # swirler exit and hub edges
+                  (circle(R_LINER, Z_CONE), FILLET_CONE), (circle(R_THROAT, Z_THROAT), FILLET_CONE)]
+        for cx, cy in dilution_axes():  # where each dilution pipe meets the liner
+            c, half = np.array([R_LINER * cx, R_LINER * cy, DILUTION_Z]), DILUTION_R + 0.0015
+            rounds.append((entities_in_box(c - half, c + half, dim=1), FILLET_DILUTION))
         curves = [t for edges, _ in rounds for t in edges]
         radii = [r for edges, r in rounds for _ in edges]
         occ.fillet([body[1]], curves, radii)
         occ.synchronize()
         assert len(gmsh.model.getEntities(3)) == 1
 
-        swirler_faces = surfaces_in_box((-R_SWIRLER, -R_SWIRLER, Z_INLET), (R_SWIRLER, R_SWIRLER, Z_INLET))
-        outlet_faces = surfaces_in_box((-R_THROAT, -R_THROAT, Z_OUTLET), (R_THROAT, R_THROAT, Z_OUTLET))
+        swirler_faces = entities_in_box((-R_SWIRLER, -R_SWIRLER, Z_INLET), (R_SWIRLER, R_SWIRLER, Z_INLET))
+        outlet_faces = entities_in_box((-R_THROAT, -R_THROAT, Z_OUTLET), (R_THROAT, R_THROAT, Z_OUTLET))
         dilution_faces = []
         for cx, cy in dilution_axes():
             c = np.array([DILUTION_TIP * cx, DILUTION_TIP * cy, DILUTION_Z])
-            dilution_faces += surfaces_in_box(c - DILUTION_R, c + DILUTION_R)  # the pipe's end disk
+            dilution_faces += entities_in_box(c - DILUTION_R, c + DILUTION_R)  # the pipe's end disk
         assert len(swirler_faces) == 1 and len(outlet_faces) == 1 and len(dilution_faces) == DILUTION_COUNT
 
-        gmsh.option.setNumber("Mesh.MeshSizeMin", size / 3)
-        gmsh.option.setNumber("Mesh.MeshSizeMax", size)
+        gmsh.option.setNumber("Mesh.MeshSizeMin", size_min)
+        gmsh.option.setNumber("Mesh.MeshSizeMax", size_max)
         gmsh.option.setNumber("Mesh.MeshSizeFromCurvature", curvature)
         gmsh.model.mesh.generate(3)
 
@@ -343,11 +339,6 @@ def mesh_combustor(size, curvature):
         return points, cells, inlets, outlet
     finally:
         gmsh.finalize()
-
-
-def triangle_areas(points, tris):
-    p0, p1, p2 = (points[tris[:, k]] for k in range(3))
-    return 0.5 * np.linalg.norm(np.cross(p1 - p0, p2 - p0), axis=1)
 
 
 def solve_combustor(points, cells, inlets, outlet):
@@ -385,6 +376,8 @@ def solve_combustor(points, cells, inlets, outlet):
 
 
 def write_and_check(path, points, cell_type, cells, name, values):
+    """Write the mesh with one point array as binary VTU (zlib), read it back with meshio and VTK
+    and compare; return the VTK cell type."""
     mesh = meshio.Mesh(points, [(cell_type, cells.astype(np.int32))], point_data={name: values})
     meshio.write(path, mesh, binary=True, compression="zlib")
 
@@ -392,21 +385,20 @@ def write_and_check(path, points, cell_type, cells, name, values):
     assert np.array_equal(back.points, points) and np.array_equal(back.point_data[name], values)
     assert len(back.cells) == 1 and back.cells[0].type == cell_type and np.array_equal(back.cells[0].data, cells)
 
-    import vtk
-    from vtk.util.numpy_support import vtk_to_numpy
-
     reader = vtk.vtkXMLUnstructuredGridReader()
     reader.SetFileName(path)
     reader.Update()
     grid = reader.GetOutput()
     vtk_type = {"tetra": vtk.VTK_TETRA, "tetra10": vtk.VTK_QUADRATIC_TETRA}[cell_type]
     assert grid.GetNumberOfPoints() == len(points) and grid.GetNumberOfCells() == len(cells)
+    assert np.array_equal(vtk_to_numpy(grid.GetPoints().GetData()), points)
     assert (vtk_to_numpy(grid.GetCellTypes()) == vtk_type).all()
     assert np.array_equal(vtk_to_numpy(grid.GetPointData().GetArray(name)), values)
     return vtk_type
 
 
 def report(path, points, cells, vtk_type, name, values):
+    """Print the file's size, counts, bounds and the field's range, percentiles and extremes."""
     q = np.percentile(values, [1, 5, 25, 50, 75, 95, 99])
     lo, hi = points.min(axis=0), points.max(axis=0)
     print(f"{path}: {os.path.getsize(path)} B, {len(points)} nodes, {len(cells)} cells (VTK type {vtk_type})")
@@ -419,7 +411,7 @@ def report(path, points, cells, vtk_type, name, values):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--size", choices=sorted(MESH_SIZES), default="small")
-    ap.add_argument("--out", default="tests/data/realistic")
+    ap.add_argument("--out", default="tests/data")
     args = ap.parse_args()
     os.makedirs(args.out, exist_ok=True)
     sizes = MESH_SIZES[args.size]
@@ -433,7 +425,8 @@ def main():
     print(f"  tip deflection {u[end_tri6.ravel(), 2].mean() * 1e3:.4f} mm, {time.time() - t0:.1f} s")
 
     t0 = time.time()
-    points, cells, inlets, outlet = mesh_combustor(sizes["combustor_max"], sizes["combustor_curvature"])
+    points, cells, inlets, outlet = mesh_combustor(
+        sizes["combustor_max"], sizes["combustor_min"], sizes["combustor_curvature"])
     velocity, pressure = solve_combustor(points, cells, inlets, outlet)
     path = os.path.join(args.out, "combustor_pressure.vtu")
     vtk_type = write_and_check(path, points, "tetra", cells, "p", pressure)
