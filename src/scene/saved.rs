@@ -6,44 +6,10 @@ use crate::error::{Error, Result};
 
 use super::SceneSpec;
 
-/// Applies `$do!(field)` to every pass-1 entry of a scene.
-macro_rules! pass1_entries {
-    ($do:ident) => {
-        $do!(
-            array,
-            range,
-            log,
-            above,
-            colormap,
-            bands,
-            clip_planes,
-            clip_box,
-            sigma,
-            kappa,
-            phase,
-            lights,
-            optical,
-            bins,
-            rays,
-            estimator,
-            seed,
-            reflectance,
-            grid_interpolation,
-            samples,
-            sample_interpolation,
-            slab_thickness,
-            nan,
-            cell_data,
-            time,
-            step
-        )
-    };
-}
-
-/// The entries compared one by one: every pass-1 entry but the time step, which `time` and
-/// `step` choose together (compared as one).
+/// Applies `$do!(field, ...)` to every pass-1 entry of a scene but the time step (which
+/// `time` and `step` choose together, compared as one), then to the `$extra` fields given.
 macro_rules! compared_entries {
-    ($do:ident) => {
+    ($do:ident $(, $extra:ident)*) => {
         $do!(
             array,
             range,
@@ -69,6 +35,7 @@ macro_rules! compared_entries {
             slab_thickness,
             nan,
             cell_data
+            $(, $extra)*
         )
     };
 }
@@ -113,7 +80,7 @@ impl SceneSpec {
                 SceneSpec { $($field: self.$field.clone(),)* ..SceneSpec::default() }
             };
         }
-        pass1_entries!(keep)
+        compared_entries!(keep, time, step)
     }
 
     /// This spec with the pass-1 entries of `saved` (a saved illumination's); refused, naming
