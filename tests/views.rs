@@ -263,15 +263,17 @@ fn an_orbit_renders_distinct_frames_from_one_pass_1() {
         report["timings"]["pass2"].as_f64().unwrap() > 0.0,
         "today's keys stay"
     );
-    // An orbit and a path at once, or frames without a path: refused.
-    let out = meshhaze(
-        &[
-            &SMALL[..],
-            &["--orbit", "4", "--frames", "3", "-o", &path("x.png")],
-        ]
-        .concat(),
-    );
-    assert_eq!(out.status.code(), Some(2), "{}", text(&out.stderr));
+    // Frames counted twice, or a frame rate without an animation: refused.
+    for extra in [&["--frames", "3"][..], &["--fps", "10"][..]] {
+        let out = meshhaze(&[&SMALL[..], &["--orbit", "4", "-o", &path("x.png")], extra].concat());
+        assert_eq!(
+            out.status.code(),
+            Some(2),
+            "{extra:?}: {}",
+            text(&out.stderr)
+        );
+        assert!(!dir.path().join("x.0000.png").exists(), "{extra:?}");
+    }
 }
 
 /// A camera path through two keys (one a camera file) sampled in 3 frames: the first and

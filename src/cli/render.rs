@@ -42,6 +42,11 @@ pub fn render(args: &RenderArgs) -> Result<()> {
     };
     if let Some(output) = &output {
         check_output(output, &["png", "exr", "apng"], "the image")?;
+        if spec.fps.is_some() && meshhaze::io::extension_of(output).as_deref() != Some("apng") {
+            return Err(usage(
+                "--fps: only an animated PNG (-o NAME.apng) has a frame rate",
+            ));
+        }
     }
     for (path, extensions, what) in [
         (&args.report, &[][..], "the report"),
@@ -117,11 +122,6 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         )));
     }
     let animated = meshhaze::io::extension_of(output).as_deref() == Some("apng");
-    if scene.spec.fps.is_some() && !animated {
-        return Err(usage(
-            "--fps: only an animated PNG (-o NAME.apng) has a frame rate",
-        ));
-    }
     let fps = scene.spec.fps.unwrap_or(DEFAULT_FPS);
     let size = (scene.camera.width, scene.camera.height);
     let mut renderer = Renderer::new(field, surfaces.clone(), scene)?;
