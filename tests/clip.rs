@@ -4,7 +4,7 @@
 
 mod common;
 
-use common::{Lattice, Linear};
+use common::Lattice;
 use glam::DVec3;
 use meshhaze::colour::GreyOrColour;
 use meshhaze::scene::{Scene, SceneSpec};
@@ -15,12 +15,8 @@ use meshhaze::scene::{Scene, SceneSpec};
 /// part of its ray inside the cube, the box and the plane's side, to 1e-4.
 #[test]
 fn a_clipped_field_absorbs_only_inside_the_region() {
-    let lattice = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 3);
-    let linear = Linear {
-        a: DVec3::new(2.0, -1.0, 0.5),
-        b: 0.5,
-        origin: DVec3::ZERO,
-    };
+    let lattice = common::jittered_cube();
+    let linear = common::ABSORBING;
     let loaded = lattice.field(|p| linear.value(p));
     let kappa = 3.0;
     let (point, normal) = (DVec3::new(0.5, 0.5, 0.5), DVec3::new(1.0, 0.3, -0.4));

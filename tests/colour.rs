@@ -7,7 +7,7 @@ mod common;
 
 use std::sync::Arc;
 
-use common::{Lattice, Linear};
+use common::Lattice;
 use glam::DVec3;
 use meshhaze::colour::map::ColourTable;
 use meshhaze::colour::{GreyOrColour, Rgb};
@@ -262,12 +262,8 @@ fn bands_without_green_leave_the_green_channel_black() {
 /// it), to 1e-4; the background is coloured, and each channel carries it alike.
 #[test]
 fn band_edges_are_exact_under_pure_absorption() {
-    let lattice = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 3);
-    let linear = Linear {
-        a: DVec3::new(2.0, -1.0, 0.5),
-        b: 0.5,
-        origin: DVec3::ZERO,
-    };
+    let lattice = common::jittered_cube();
+    let linear = common::ABSORBING;
     let loaded = lattice.field(|p| linear.value(p));
     let (kappa, lo, hi) = (3.0, 0.2, 1.2);
     let bands = [[0.3, 0.6], [0.9, 1.6]];
@@ -482,12 +478,8 @@ fn a_constant_preset_renders_as_its_colour() {
 /// tracer alike.
 #[test]
 fn absorption_by_channel_is_exact_under_pure_absorption() {
-    let lattice = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 3);
-    let linear = Linear {
-        a: DVec3::new(2.0, -1.0, 0.5),
-        b: 0.5,
-        origin: DVec3::ZERO,
-    };
+    let lattice = common::jittered_cube();
+    let linear = common::ABSORBING;
     let loaded = lattice.field(|p| linear.value(p));
     let kappa = Rgb([0.5, 2.0, 6.0]);
     for method in [Method::TwoPass, Method::PathTrace] {

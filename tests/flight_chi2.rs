@@ -9,7 +9,7 @@
 
 mod common;
 
-use common::{Lattice, Linear, chi_square_p};
+use common::{Linear, chi_square_p};
 use glam::DVec3;
 use meshhaze::accel::{MeshIndex, Ray};
 use meshhaze::field::{Outside, Scale, Transfer};
@@ -199,7 +199,7 @@ fn rays() -> [Ray; 3] {
 
 #[test]
 fn the_free_flight_samplers_pass_a_chi_square_test() {
-    let mesh = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 3).mesh();
+    let mesh = common::jittered_cube().mesh();
     let index = MeshIndex::build(&mesh);
     let field = field().field(&mesh);
     let mut cases = Vec::new();
@@ -232,7 +232,7 @@ fn the_free_flight_samplers_pass_a_chi_square_test() {
 
 #[test]
 fn a_sampler_off_by_five_percent_in_depth_fails_the_test() {
-    let mesh = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 3).mesh();
+    let mesh = common::jittered_cube().mesh();
     let index = MeshIndex::build(&mesh);
     let field = field().field(&mesh);
     let transfer = Transfer::new(WINDOW.0, WINDOW.1, Scale::Linear, Outside::Clamp).unwrap();

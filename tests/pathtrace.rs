@@ -2,22 +2,11 @@
 
 mod common;
 
-use common::{Lattice, Linear};
+use common::Lattice;
 use glam::DVec3;
 use meshhaze::io::FieldMesh;
 use meshhaze::light::Light;
 use meshhaze::scene::{Scene, SceneSpec};
-
-fn view(spec: SceneSpec, size: usize) -> SceneSpec {
-    SceneSpec {
-        camera_position: Some([0.5, -2.5, 0.6]),
-        focal_point: Some([0.5, 0.5, 0.45]),
-        view_up: Some([0.0, 0.0, 1.0]),
-        view_angle: Some(40.0),
-        size: Some([size, size]),
-        ..spec
-    }
-}
 
 fn path_traced(loaded: &FieldMesh, spec: SceneSpec) -> (Scene, Vec<f32>) {
     let scene = Scene::resolve(
@@ -36,16 +25,12 @@ fn path_traced(loaded: &FieldMesh, spec: SceneSpec) -> (Scene, Vec<f32>) {
 #[test]
 fn pure_absorption_is_exact_and_the_furnace_returns_exactly_one() {
     let lattice = Lattice::new(5, 0.2).jitter(0.15, 11);
-    let linear = Linear {
-        a: DVec3::new(2.0, -1.0, 0.5),
-        b: 0.5,
-        origin: DVec3::ZERO,
-    };
+    let linear = common::ABSORBING;
     let loaded = lattice.field(|p| linear.value(p));
     let kappa = 2.5;
     let (scene, pixels) = path_traced(
         &loaded,
-        view(
+        common::side_view(
             SceneSpec {
                 range: Some([0.2, 1.2]),
                 sigma: Some(0.0),
@@ -80,7 +65,7 @@ fn pure_absorption_is_exact_and_the_furnace_returns_exactly_one() {
             spp: Some(16),
             ..Default::default()
         };
-        let (_, pixels) = path_traced(&loaded, view(spec, 16));
+        let (_, pixels) = path_traced(&loaded, common::side_view(spec, 16));
         let mean = pixels.iter().map(|&p| f64::from(p)).sum::<f64>() / pixels.len() as f64;
         assert!((mean - 1.0).abs() < 0.01, "{phase}: mean {mean}");
         assert!(
@@ -144,7 +129,7 @@ fn the_two_pass_method_converges_toward_the_path_tracer() {
     };
     let (_, reference) = path_traced(
         &loaded,
-        view(
+        common::side_view(
             SceneSpec {
                 spp: Some(2048),
                 ..base.clone()
@@ -156,7 +141,7 @@ fn the_two_pass_method_converges_toward_the_path_tracer() {
     let mean_ref = reference.iter().sum::<f64>() / reference.len() as f64;
     let mut errors = Vec::new();
     for (rays, optical, bins) in [(20_000, 3, [4, 8]), (400_000, 6, [12, 24])] {
-        let spec = view(
+        let spec = common::side_view(
             SceneSpec {
                 rays: Some(rays),
                 optical: Some([optical; 3]),

@@ -22,12 +22,8 @@ const TILTED: Linear = Linear {
 
 #[test]
 fn pure_absorption_of_a_linear_field_is_exact_per_pixel() {
-    let lattice = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 3);
-    let linear = Linear {
-        a: DVec3::new(2.0, -1.0, 0.5),
-        b: 0.5,
-        origin: DVec3::ZERO,
-    };
+    let lattice = common::jittered_cube();
+    let linear = common::ABSORBING;
     let loaded = lattice.field(|p| linear.value(p));
     let kappa = 3.0;
     let spec = common::side_view(

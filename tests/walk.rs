@@ -252,7 +252,7 @@ fn the_tet_medium_s_optical_depth_and_flights_have_the_bits_of_its_walk() {
 
 #[test]
 fn rays_starting_inside_and_clipped_t_ranges_are_exact() {
-    let mesh = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 3).mesh();
+    let mesh = common::jittered_cube().mesh();
     let index = MeshIndex::build(&mesh);
     let linear = linear_for(&mesh);
     let mut rng = StdRng::seed_from_u64(5);

@@ -9,7 +9,7 @@ use meshhaze::image::display::DisplayStats;
 use meshhaze::io::check_output;
 use meshhaze::io::frames::{DEFAULT_FPS, FrameWriter};
 use meshhaze::renderer::series::{self, Step};
-use meshhaze::renderer::{Field, Labelled, Progress, Renderer};
+use meshhaze::renderer::{Field, Labelled, Renderer};
 use meshhaze::report::{FrameReport, RunReport};
 use meshhaze::scene::{Method, Scene, SceneSpec};
 
@@ -159,10 +159,9 @@ pub fn render(args: &RenderArgs) -> Result<()> {
                 inner: &bars,
                 label: label(frames.len()),
             };
-            let progress: &dyn Progress = if frame_count > 1 { &progress } else { &bars };
             match &args.illumination {
                 Some(path) => renderer.use_illumination(path)?,
-                None => renderer.illuminate(progress),
+                None => renderer.illuminate(&progress),
             }
             if let Some(path) = &args.save_illumination {
                 match renderer.pass1_skipped() {
@@ -180,12 +179,11 @@ pub fn render(args: &RenderArgs) -> Result<()> {
                 inner: &bars,
                 label: label(frames.len()),
             };
-            let progress: &dyn Progress = if frame_count > 1 { &progress } else { &bars };
             let (image, report) = if method == Method::PathTrace {
-                let traced = renderer.path_trace(&view, progress)?;
+                let traced = renderer.path_trace(&view, &progress)?;
                 (traced.image, traced.report)
             } else {
-                let rendered = renderer.render(&view, progress)?;
+                let rendered = renderer.render(&view, &progress)?;
                 (rendered.image, rendered.report)
             };
             let index = frames.len();

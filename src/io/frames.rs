@@ -176,7 +176,7 @@ impl FrameWriter {
 
 /// Writes frames of 8-bit RGB as one animated PNG (APNG), each shown 1 / fps s, looping,
 /// atomically. The first frame is also the still image of viewers without APNG.
-pub fn write_apng(
+fn write_apng(
     path: &Path,
     frames: &[Vec<u8>],
     width: usize,

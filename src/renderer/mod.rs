@@ -65,7 +65,8 @@ pub trait Progress: Sync {
     fn finish(&self);
 }
 
-/// A progress display whose stages are named after `label` (the frame, the step).
+/// A progress display whose stages are named after `label` (the frame, the step; empty:
+/// the stage's name alone).
 pub struct Labelled<'a> {
     pub inner: &'a dyn Progress,
     pub label: String,
@@ -73,7 +74,11 @@ pub struct Labelled<'a> {
 
 impl Progress for Labelled<'_> {
     fn start(&self, stage: &str, total: u64) {
-        self.inner.start(&format!("{}: {stage}", self.label), total);
+        if self.label.is_empty() {
+            self.inner.start(stage, total);
+        } else {
+            self.inner.start(&format!("{}: {stage}", self.label), total);
+        }
     }
     fn advance(&self, n: u64) {
         self.inner.advance(n);

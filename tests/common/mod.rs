@@ -262,6 +262,19 @@ impl Linear {
     }
 }
 
+/// The linear field of the pure-absorption tests, v = 2x - y + z / 2 + 1/2.
+pub const ABSORBING: Linear = Linear {
+    a: DVec3::new(2.0, -1.0, 0.5),
+    b: 0.5,
+    origin: DVec3::ZERO,
+};
+
+/// The Kuhn lattice of the unit cube, 6 cells a side, its inner nodes jittered by 0.15 of a
+/// cell (seed 3), that many walk, flight and absorption tests share.
+pub fn jittered_cube() -> Lattice {
+    Lattice::new(6, 1.0 / 6.0).jitter(0.15, 3)
+}
+
 /// The transmittance of the camera ray through pixel (x, y) (its centre) across the box
 /// `bounds` filled with this linear field under pure absorption kappa, in closed form
 /// (the mean density of a linear value over a segment): None where the ray misses the box.
