@@ -138,6 +138,13 @@ pub trait Medium: Sync {
     /// at the nodes interpolates to sum w_i a_i (barycentric in a tet, as the value is in a
     /// tet that has no parent cell; attributes stay barycentric in a parent's tets too).
     fn node_weights(&self, cell: u32, p: DVec3) -> NodeWeights;
+
+    /// Every cell's centre, by cell index, where the node shadows test their interpolation
+    /// (`pass::node_shadows`). By default none: a voxel grid's trilinear shadows are not
+    /// tested.
+    fn cell_centres(&self) -> Vec<DVec3> {
+        Vec::new()
+    }
 }
 
 /// The optical depth of one walked segment of a ray whose direction has length `speed`:
@@ -653,6 +660,14 @@ impl Medium for TetMedium<'_> {
             }
         }
         sites
+    }
+
+    /// The tets' centroids.
+    fn cell_centres(&self) -> Vec<DVec3> {
+        let mesh = self.walker.mesh;
+        mesh.tets()
+            .map(|tet| 0.25 * tet.iter().map(|&n| mesh.nodes()[n as usize]).sum::<DVec3>())
+            .collect()
     }
 
     fn node_weights(&self, cell: u32, p: DVec3) -> NodeWeights {

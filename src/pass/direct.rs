@@ -65,14 +65,19 @@ impl Incidence {
     }
 }
 
+/// Whether one of `surfaces` lies between `start` and the light seen as `incidence`.
+pub fn surface_between(surfaces: Option<&Surfaces>, start: DVec3, incidence: &Incidence) -> bool {
+    let shadow = Ray::new(start, incidence.toward);
+    surfaces.is_some_and(|s| {
+        s.intersect(&shadow, 0.0, incidence.distance * (1.0 - 1e-9))
+            .is_some()
+    })
+}
+
 impl DirectLight<'_> {
     /// Whether a surface lies between `start` and the light.
     pub fn blocked(&self, start: DVec3, incidence: &Incidence) -> bool {
-        let shadow = Ray::new(start, incidence.toward);
-        self.surfaces.is_some_and(|s| {
-            s.intersect(&shadow, 0.0, incidence.distance * (1.0 - 1e-9))
-                .is_some()
-        })
+        surface_between(self.surfaces, start, incidence)
     }
 
     /// Calls `visit(w, E T C)` for every sun and lamp seen from `start` for which `wanted(w)`

@@ -142,7 +142,14 @@ pub fn radiance(
     let mut stored = gather.store.map(|store| store.along(toward_eye));
     let direct = gather
         .direct
-        .map(|(shadows, phase)| shadows.along(phase, toward_eye));
+        .map(|(shadows, phase)| {
+            shadows.along(
+                phase,
+                toward_eye,
+                medium,
+                shading.map(|shading| shading.surfaces),
+            )
+        });
     let mut l = Rgb::BLACK;
     let mut t = Rgb::WHITE;
     if sigma_t_rgb.max() > 0.0 {
@@ -184,7 +191,7 @@ pub fn radiance(
                         let fraction = piece.invert(transfer, median / (sigma_t * length));
                         let t_median = s.t_in + fraction * (s.t_out - s.t_in);
                         let x = ray.at(t_median);
-                        direct.at(&NodeWeights::on_segment(medium, s, t_median, x), x)
+                        direct.at(s.tet, &NodeWeights::on_segment(medium, s, t_median, x), x)
                     });
                 let colour = transfer.colour(s.v_in + s_mid * (s.v_out - s.v_in));
                 l += ((t * albedo * interacting) * colour) * (ls + ld);

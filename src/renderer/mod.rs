@@ -615,8 +615,15 @@ impl Renderer {
             report
                 .left_out
                 .push("node shadows: read with the illumination".into());
+            let t = Instant::now();
+            let shadows = self.with_medium(|medium| {
+                shadows.for_medium(medium, &self.direct_light(self.surfaces.as_deref()))
+            });
             report.memory.node_shadows = shadows.memory_bytes();
-            Some(shadows.with_absorption(&self.direct_light(self.surfaces.as_deref())))
+            report.timings.node_shadows = t.elapsed().as_secs_f64();
+            report.shadow_rays = shadows.shadow_rays;
+            report.refined_shadow_cells = shadows.refined_cells;
+            Some(shadows)
         } else {
             let t = Instant::now();
             let shadows = self.with_medium(|medium| {
@@ -625,6 +632,7 @@ impl Renderer {
             report.timings.node_shadows = t.elapsed().as_secs_f64();
             report.memory.node_shadows = shadows.memory_bytes();
             report.shadow_rays = shadows.shadow_rays;
+            report.refined_shadow_cells = shadows.refined_cells;
             (!shadows.is_empty()).then_some(shadows)
         };
         if shadows.is_none() {
