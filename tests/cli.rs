@@ -531,7 +531,7 @@ fn converge_writes_the_table_the_csv_and_both_plots() {
     assert_eq!(
         lines.next(),
         Some(
-            "method,estimator,rays,optical,bins,spp,seconds,rmse,rel_rmse,max_abs,rel_noise,rel_bias"
+            "method,estimator,rays,optical,bins,spp,seconds,rmse,rel_rmse,max_abs,rel_noise,rel_bias,mean_ratio"
         )
     );
     let rows: Vec<&str> = lines.collect();

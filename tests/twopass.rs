@@ -502,3 +502,116 @@ fn both_estimators_of_pass_1_agree_and_the_track_length_has_less_variance() {
     );
     println!("sum z^2 {chi2:.1} over {dof} cells, worst |z| {worst:.2}; variance ratio {ratio:.3}");
 }
+
+/// Direct single scattering in a uniform cube under an oblique sun against its closed form
+/// per pixel (no photons, so pass 2's direct light alone):
+///   L = int sigma p E exp(-sigma_t (s - s0)) exp(-sigma_t l(x(s))) ds
+/// along each camera ray, l(x) the distance from x out of the cube toward the sun. l is
+/// piecewise linear, with kinks on the planes through the cube's edges along the sun, where
+/// the nodes' depths interpolate badly; the cells there trace exact shadow rays.
+#[test]
+fn direct_light_in_a_cube_under_an_oblique_sun_matches_its_closed_form() {
+    let loaded = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 4).field(|_| 1.0);
+    let index = MeshIndex::build(&loaded.mesh);
+    let (sigma, kappa) = (1.5, 0.5);
+    let sun = DVec3::new(0.5, 0.3, -1.0);
+    let spec = SceneSpec {
+        range: Some([0.0, 1.0]),
+        sigma: Some(sigma),
+        kappa: Some(meshhaze::colour::GreyOrColour::Grey(kappa)),
+        phase: Some("isotropic".parse().unwrap()),
+        lights: Some(vec![Light::Sun {
+            direction: sun.to_array(),
+            irradiance: 1.0,
+            color: meshhaze::colour::Rgb::WHITE,
+        }]),
+        camera_position: Some([-1.5, -5.0, 1.2]),
+        focal_point: Some([0.5, 0.5, 0.5]),
+        view_angle: Some(22.0),
+        size: Some([24, 24]),
+        rays: Some(0),
+        ..Default::default()
+    };
+    let scene = Scene::resolve(spec, &loaded, None).unwrap();
+    let medium = meshhaze::optics::medium::TetMedium::new(
+        &loaded.mesh,
+        &loaded.field,
+        &index,
+        scene.transfer.clone(),
+    );
+    let sigma_t = sigma + kappa;
+    let shadows = NodeShadows::build(
+        &medium,
+        &DirectLight {
+            lights: &scene.lights,
+            surfaces: None,
+            sigma_t,
+            extra: meshhaze::colour::Rgb::BLACK,
+        },
+    );
+    assert!(shadows.refined_cells > 0, "the kinks' cells are refined");
+    let toward_sun = -sun.normalize();
+    let out_of_cube = |x: DVec3| {
+        (0..3)
+            .filter(|&a| toward_sun[a] != 0.0)
+            .map(|a| {
+                let wall = if toward_sun[a] > 0.0 { 1.0 } else { 0.0 };
+                (wall - x[a]) / toward_sun[a]
+            })
+            .fold(f64::INFINITY, f64::min)
+            .max(0.0)
+    };
+    let bounds = loaded.mesh.bounds();
+    let (mut worst, mut sum, mut compared) = (0.0f64, 0.0, 0);
+    for y in 0..24 {
+        for x in 0..24 {
+            let ray = scene.camera.ray(x as f64 + 0.5, y as f64 + 0.5);
+            let Some((t0, t1)) = bounds.clip_ray(ray.origin, ray.direction) else {
+                continue;
+            };
+            let speed = ray.direction.length();
+            let (s0, s1) = (t0.max(0.0) * speed, t1 * speed);
+            let steps = 20_000;
+            let ds = (s1 - s0) / f64::from(steps);
+            let expected: f64 = (0..steps)
+                .map(|i| {
+                    let s = s0 + (f64::from(i) + 0.5) * ds;
+                    let p = ray.origin + ray.direction / speed * s;
+                    (-sigma_t * (s - s0) - sigma_t * out_of_cube(p)).exp()
+                })
+                .sum::<f64>()
+                * ds
+                * sigma
+                / (4.0 * std::f64::consts::PI);
+            if expected < 1e-3 {
+                continue;
+            }
+            let got = meshhaze::pass::render::radiance(
+                &medium,
+                scene.render_coefficients,
+                Gather {
+                    store: None,
+                    direct: Some((&shadows, scene.phase)),
+                },
+                None,
+                meshhaze::colour::Rgb::BLACK,
+                ray,
+            )
+            .radiance
+            .0[0];
+            let error = got / expected - 1.0;
+            worst = worst.max(error.abs());
+            sum += error;
+            compared += 1;
+        }
+    }
+    // Refined: worst 2.8 %, mean -0.56 % (one point per piece for the direct light, whose
+    // depth to the sun changes by up to 1.2 across a piece here); interpolated everywhere:
+    // worst 25 %, mean +5.1 %.
+    let mean = sum / f64::from(compared);
+    assert!(compared > 100, "{compared} pixels see the cube");
+    assert!(
+        worst < 0.04 && mean.abs() < 0.01,
+        "worst {worst:.3e}, mean {mean:+.3e} over {compared} pixels"
+    );
+}

@@ -42,6 +42,8 @@ pub struct ConvergePoint {
     pub rmse: f64,
     pub rel_rmse: f64,
     pub max_abs: f64,
+    /// mean(image) / mean(reference): where the error is a bias, its sign and size.
+    pub mean_ratio: f64,
     /// The error split into noise and bias (two-pass points of a sweep with `split_noise`).
     pub split: Option<NoiseSplit>,
 }
@@ -298,6 +300,7 @@ pub fn sweep(
             rmse: e.rmse,
             rel_rmse: e.rel_rmse,
             max_abs: e.max_abs,
+            mean_ratio: metrics::mean(&image.pixels) / reference.mean(),
             split,
         });
     }
@@ -326,6 +329,7 @@ pub fn sweep(
             rmse: e.rmse,
             rel_rmse: e.rel_rmse,
             max_abs: e.max_abs,
+            mean_ratio: metrics::mean(&image.pixels) / reference.mean(),
             split: None,
         });
     }
@@ -424,7 +428,7 @@ pub fn write_outputs(
 ) -> Result<String> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let mut csv = String::from(
-        "method,estimator,rays,optical,bins,spp,seconds,rmse,rel_rmse,max_abs,rel_noise,rel_bias\n",
+        "method,estimator,rays,optical,bins,spp,seconds,rmse,rel_rmse,max_abs,rel_noise,rel_bias,mean_ratio\n",
     );
     let mut md = if reference.noise_variance > 0.0 {
         format!(
@@ -449,7 +453,7 @@ pub fn write_outputs(
         let _ = writeln!(md, "| {name} | {a} | {b} | {c} |");
     }
     md.push_str(
-        "\n| method | estimator | rays | optical | bins | spp | seconds | rmse | rel. rmse | max abs | rel. noise | rel. bias |\n|---|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|\n",
+        "\n| method | estimator | rays | optical | bins | spp | seconds | rmse | rel. rmse | max abs | rel. noise | rel. bias | mean / ref. |\n|---|---|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for p in points {
         let optical = format!("{}x{}x{}", p.optical[0], p.optical[1], p.optical[2]);
@@ -465,12 +469,20 @@ pub fn write_outputs(
         };
         let _ = writeln!(
             csv,
-            "{},{},{},{optical},{bins},{},{:.6},{:.6e},{:.6e},{:.6e},{noise_csv},{bias_csv}",
-            p.method, p.estimator, p.rays, p.spp, p.seconds, p.rmse, p.rel_rmse, p.max_abs
+            "{},{},{},{optical},{bins},{},{:.6},{:.6e},{:.6e},{:.6e},{noise_csv},{bias_csv},{:.6}",
+            p.method,
+            p.estimator,
+            p.rays,
+            p.spp,
+            p.seconds,
+            p.rmse,
+            p.rel_rmse,
+            p.max_abs,
+            p.mean_ratio
         );
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {optical} | {bins} | {} | {:.2} | {:.3e} | {:.2} % | {:.3e} | {noise_md} | {bias_md} |",
+            "| {} | {} | {} | {optical} | {bins} | {} | {:.2} | {:.3e} | {:.2} % | {:.3e} | {noise_md} | {bias_md} | {:.4} |",
             p.method,
             p.estimator,
             p.rays,
@@ -478,7 +490,8 @@ pub fn write_outputs(
             p.seconds,
             p.rmse,
             100.0 * p.rel_rmse,
-            p.max_abs
+            p.max_abs,
+            p.mean_ratio
         );
     }
     write_atomically(&dir.join("converge.csv"), |out| {
