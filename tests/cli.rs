@@ -548,7 +548,10 @@ fn converge_writes_the_table_the_csv_and_both_plots() {
     // leave the columns empty.
     for row in &rows {
         let fields: Vec<&str> = row.split(',').collect();
-        let split: Vec<f64> = fields[10..].iter().filter_map(|f| f.parse().ok()).collect();
+        let split: Vec<f64> = fields[10..12]
+            .iter()
+            .filter_map(|f| f.parse().ok())
+            .collect();
         if row.starts_with("twopass,") {
             assert!(
                 split.len() == 2

@@ -576,8 +576,8 @@ fn absorption_by_channel_is_the_grey_render_of_each_channel() {
 
 /// The two-pass method against the path tracer in colour, where the channels differ most:
 /// two bands (one red, one blue, no green) and the Jet map (no red or green at its low end),
-/// under a white sun. The red and blue channels' image means agree within 4 % (the two
-/// methods' bias and noise on this scene: measured 0.5 to 2.5 %).
+/// under a white sun. The red and blue channels' image means agree within 3 % (the two
+/// methods' bias and noise on this scene: measured 0.05 to 1.8 %).
 #[test]
 fn two_pass_and_path_tracer_agree_in_colour() {
     let loaded = blob();
@@ -626,7 +626,7 @@ fn two_pass_and_path_tracer_agree_in_colour() {
         for c in [0, 2] {
             let (a, b) = (channel(&two_pass.image, c), channel(&traced.image, c));
             let ratio = mean(&a) / mean(&b);
-            assert!((ratio - 1.0).abs() < 0.04, "{name}, channel {c}: {ratio}");
+            assert!((ratio - 1.0).abs() < 0.03, "{name}, channel {c}: {ratio}");
         }
     }
 }

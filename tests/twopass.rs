@@ -508,7 +508,8 @@ fn both_estimators_of_pass_1_agree_and_the_track_length_has_less_variance() {
 ///   L = int sigma p E exp(-sigma_t (s - s0)) exp(-sigma_t l(x(s))) ds
 /// along each camera ray, l(x) the distance from x out of the cube toward the sun. l is
 /// piecewise linear, with kinks on the planes through the cube's edges along the sun, where
-/// the nodes' depths interpolate badly; the cells there trace exact shadow rays.
+/// the nodes' depths interpolate badly; the cells there trace exact shadow rays, and pieces
+/// thicker than 0.1 take their direct light at several points.
 #[test]
 fn direct_light_in_a_cube_under_an_oblique_sun_matches_its_closed_form() {
     let loaded = Lattice::new(6, 1.0 / 6.0).jitter(0.15, 4).field(|_| 1.0);
@@ -605,13 +606,13 @@ fn direct_light_in_a_cube_under_an_oblique_sun_matches_its_closed_form() {
             compared += 1;
         }
     }
-    // Refined: worst 2.8 %, mean -0.56 % (one point per piece for the direct light, whose
-    // depth to the sun changes by up to 1.2 across a piece here); interpolated everywhere:
-    // worst 25 %, mean +5.1 %.
+    // With refined cells and thick pieces taken at several points: worst 0.64 %, mean
+    // -0.10 %. Interpolated everywhere and one point per piece (the depth to the sun changes
+    // by up to 1.2 across a piece here): worst 25 %, mean +5.1 %.
     let mean = sum / f64::from(compared);
     assert!(compared > 100, "{compared} pixels see the cube");
     assert!(
-        worst < 0.04 && mean.abs() < 0.01,
+        worst < 0.015 && mean.abs() < 0.004,
         "worst {worst:.3e}, mean {mean:+.3e} over {compared} pixels"
     );
 }

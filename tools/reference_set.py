@@ -14,8 +14,9 @@ CylinderQuadratic.vtk (an FE pipe flow on 1,522 quadratic tets, R. McGregor, ETH
 
 `run` measures each scene with `meshhaze converge`: the reference is path-traced once in two
 independent halves (REFERENCE_SPP paths per pixel in all) and kept in OUT/NAME/; later runs
-(another binary, --label) reuse it. The two-pass points are the default photons and
-4,000,000, each rendered twice (--split-noise) at 4 samples per pixel, so every row gives
+(another binary, --label) reuse it. The two-pass points are the defaults (500,000 photons,
+the optical voxels chosen for them) and `--rays 4000000` (the voxels chosen for that many),
+each rendered twice (--split-noise) at 4 samples per pixel, so every row gives
 the relative RMSE against the reference (its noise taken out), the noise and the bias, and
 the image mean against the reference's. --sweep adds the photons' sweep of error against
 time. The table goes to OUT/LABEL.md and OUT/LABEL.csv.
@@ -36,6 +37,7 @@ SIZE = "96x96"
 SPP = 4
 REFERENCE_SPP = 1024
 SUN = [0.4, 0.3, -1.0]
+SWEEP_RAYS = "20000,80000,320000,1280000,4000000"
 
 # name: (mesh, what it tests, scene entries). Meshes named *.vtu are made here.
 SCENES = {
@@ -61,7 +63,7 @@ SCENES = {
     "post": (str(PUBLIC / "post.vtk"), "real CFD: pressure on 8,750 tets (VTK's LOX post)", {}),
     "quadratic": (str(PUBLIC / "CylinderQuadratic.vtk"),
                   "real FE: pipe-flow pressure on 1,522 quadratic tets",
-                  {"array": "pressure"}),
+                  {"array": "pressure@point"}),
 }
 
 
@@ -156,32 +158,37 @@ def run(out, meshhaze, only, label, sweep):
         work.mkdir(exist_ok=True)
         reference = [work / "reference_a.exr", work / "reference_b.exr"]
         points = out / f"{name}-{label}"
-        args = [meshhaze, "converge", "--scene", str(scene), "--out-dir", str(points),
-                "--split-noise", "--sweep-spp", "16",
-                "--sweep-rays", "20000,80000,320000,1280000,4000000" if sweep else "500000,4000000"]
-        if all(r.exists() for r in reference):
-            args += ["--reference", ",".join(map(str, reference))]
-        else:
-            args += ["--reference-spp", str(REFERENCE_SPP)]
-        print(" ".join(args), flush=True)
-        subprocess.run(args, check=True, cwd=out)
-        if not all(r.exists() for r in reference):
-            for r in reference:
-                shutil.copy(points / r.name, r)
-        with open(points / "converge.csv") as f:
-            for row in csv.DictReader(f):
-                if row["method"] != "twopass":
-                    continue
-                rows.append({"scene": name, **row})
+        # The defaults (500,000 photons and the optical voxels chosen for them, with the
+        # sweep if asked), then 4,000,000 photons as `--rays 4000000` sets them up (the
+        # voxels chosen for that many).
+        runs = [("", ["--sweep-rays", SWEEP_RAYS if sweep else "500000", "--sweep-spp", "16"]),
+                ("-4M", ["--rays", "4000000", "--sweep-rays", "4000000", "--sweep-spp", "4"])]
+        for suffix, extra in runs:
+            args = [meshhaze, "converge", "--scene", str(scene), "--out-dir",
+                    f"{points}{suffix}", "--split-noise", *extra]
+            if all(r.exists() for r in reference):
+                args += ["--reference", ",".join(map(str, reference))]
+            else:
+                args += ["--reference-spp", str(REFERENCE_SPP)]
+            print(" ".join(args), flush=True)
+            subprocess.run(args, check=True, cwd=out)
+            if not all(r.exists() for r in reference):
+                for r in reference:
+                    shutil.copy(Path(f"{points}{suffix}") / r.name, r)
+            with open(Path(f"{points}{suffix}") / "converge.csv") as f:
+                for row in csv.DictReader(f):
+                    if row["method"] != "twopass":
+                        continue
+                    rows.append({"scene": name, **row})
     with open(out / f"{label}.csv", "w", newline="") as f:
         writer = csv.DictWriter(f, fieldnames=list(rows[0].keys()))
         writer.writeheader()
         writer.writerows(rows)
-    lines = ["| scene | photons | seconds | rel. RMSE | noise | bias | mean / reference |",
-             "|---|---:|---:|---:|---:|---:|---:|"]
+    lines = ["| scene | photons | optical | seconds | rel. RMSE | noise | bias | mean / reference |",
+             "|---|---:|---|---:|---:|---:|---:|---:|"]
     pct = lambda v: f"{100 * float(v):.2f} %" if v not in ("", None) else ""
     for r in rows:
-        lines.append(f"| {r['scene']} | {int(r['rays']):,} | {float(r['seconds']):.1f} | "
+        lines.append(f"| {r['scene']} | {int(r['rays']):,} | {r['optical']} | {float(r['seconds']):.1f} | "
                      f"{pct(r['rel_rmse'])} | {pct(r['rel_noise'])} | {pct(r['rel_bias'])} | "
                      f"{float(r['mean_ratio']):.4f} |")
     (out / f"{label}.md").write_text("\n".join(lines) + "\n")

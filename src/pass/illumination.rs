@@ -58,13 +58,19 @@ impl Illumination {
     ) -> Illumination {
         let nb = bins.count();
         let ch = channels;
+        let pooled = pool_slivers(&grid, nb, ch, &power, &sigma_s_volume);
         let mut radiance = vec![0f32; power.len()];
         radiance
             .par_chunks_mut(nb * ch)
+            .enumerate()
             .zip(power.par_chunks(nb * ch).zip(sigma_s_volume.par_chunks(ch)))
             .for_each_init(
                 || vec![0.0; nb],
-                |sums, (out, (p, s))| {
+                |sums, ((cell, out), (p, s))| {
+                    let (p, s) = match pooled.slot[cell] {
+                        Some(k) => (&pooled.power[k][..], &pooled.volume[k][..]),
+                        None => (p, s),
+                    };
                     for (c, &s) in s.iter().enumerate() {
                         let p = p.iter().skip(c).step_by(ch);
                         if s <= 0.0 || p.clone().all(|&x| x == 0.0) {
@@ -110,6 +116,96 @@ impl Illumination {
             + self.sigma_s_volume.capacity() * 8
             + self.radiance.capacity() * 4
     }
+}
+
+/// A sliver holds, in some channel, less than this fraction of the sigma_s volume of its
+/// fullest face neighbour (see [`pool_slivers`]).
+const SLIVER: f64 = 0.1;
+
+/// The pooled deposits of the slivers: cells at the medium's boundary (next to a cell without
+/// medium, or to the grid's edge) that hold a little medium beside much fuller ones, where a
+/// cut through the boundary leaves a tiny S_j and Ls = P / S_j a heavy tail (a low density
+/// inside the medium, next to a front, is not a sliver). A sliver's radiance is found instead from its own deposits and those of its
+/// face neighbours together,
+///   Ls[j][n] = sum_m Phi[m][n] (P[j][m] + sum_k P[k][m]) / (S_j + sum_k S_k),
+/// the same ratio over a larger volume (its expectation moves toward the neighbours').
+struct Pooled {
+    /// Per cell, its index in `power` and `volume` if it is a sliver.
+    slot: Vec<Option<usize>>,
+    power: Vec<Vec<f64>>,
+    volume: Vec<Vec<f64>>,
+}
+
+fn pool_slivers(grid: &OpticalGrid, nb: usize, ch: usize, power: &[f64], volume: &[f64]) -> Pooled {
+    let dims = grid.dims;
+    let neighbours = |cell: usize| {
+        let p = [
+            cell % dims[0],
+            cell / dims[0] % dims[1],
+            cell / (dims[0] * dims[1]),
+        ];
+        (0..6).filter_map(move |k| {
+            let (a, up) = (k / 2, k % 2 == 1);
+            let mut q = p;
+            if up {
+                (q[a] + 1 < dims[a]).then(|| q[a] += 1)?;
+            } else {
+                (q[a] > 0).then(|| q[a] -= 1)?;
+            }
+            Some(grid.index(q))
+        })
+    };
+    // Whether a cell lies at the medium's boundary in channel c: one of its 26 neighbours
+    // holds no medium there, or lies outside the grid.
+    let at_boundary = |cell: usize, c: usize| {
+        let p = [
+            cell % dims[0],
+            cell / dims[0] % dims[1],
+            cell / (dims[0] * dims[1]),
+        ];
+        (0..27).filter(|&k| k != 13).any(|k| {
+            let mut q = [0usize; 3];
+            for a in 0..3 {
+                let step = [k % 3, k / 3 % 3, k / 9][a];
+                let Some(v) = (p[a] + step).checked_sub(1).filter(|&v| v < dims[a]) else {
+                    return true;
+                };
+                q[a] = v;
+            }
+            volume[grid.index(q) * ch + c] <= 0.0
+        })
+    };
+    let mut pooled = Pooled {
+        slot: vec![None; grid.count()],
+        power: Vec::new(),
+        volume: Vec::new(),
+    };
+    for cell in 0..grid.count() {
+        let sliver = (0..ch).any(|c| {
+            let own = volume[cell * ch + c];
+            let fullest = neighbours(cell)
+                .map(|k| volume[k * ch + c])
+                .fold(0.0, f64::max);
+            own > 0.0 && own < SLIVER * fullest && at_boundary(cell, c)
+        });
+        if !sliver {
+            continue;
+        }
+        let mut p = power[cell * nb * ch..(cell + 1) * nb * ch].to_vec();
+        let mut s = volume[cell * ch..(cell + 1) * ch].to_vec();
+        for k in neighbours(cell) {
+            for (a, b) in p.iter_mut().zip(&power[k * nb * ch..(k + 1) * nb * ch]) {
+                *a += b;
+            }
+            for (a, b) in s.iter_mut().zip(&volume[k * ch..(k + 1) * ch]) {
+                *a += b;
+            }
+        }
+        pooled.slot[cell] = Some(pooled.power.len());
+        pooled.power.push(p);
+        pooled.volume.push(s);
+    }
+    pooled
 }
 
 /// Ls at the points of one camera ray, leaving along its direction: trilinear over the
@@ -308,12 +404,14 @@ const MAGIC: &[u8; 16] = b"MESHHAZE-ILLUM\0\0";
 /// 4: colour: the header names the channels (1 or 3) and the scattering colour, P and S_j
 /// hold that many values per entry, the surfaces' store three (R, G, B). Older files are
 /// refused, saying so: pass 1 must run again.
-const VERSION: u32 = 4;
+/// 5: each light's node depths are followed by its refined cells (a u64 count of words, then
+/// the words, one bit per cell of the medium).
+const VERSION: u32 = 5;
 
 /// Why a file of another format version is refused.
 fn version_mismatch(version: u32) -> String {
     let why = if version < VERSION {
-        "made by an older meshhaze (before colour): run pass 1 again"
+        "made by an older meshhaze: run pass 1 again"
     } else {
         "made by a newer meshhaze"
     };
@@ -323,7 +421,8 @@ fn version_mismatch(version: u32) -> String {
 impl Illumination {
     /// Writes the pass-1 result: magic, version, a JSON header, P and S_j as little-endian
     /// f64 (`channels` values per entry), the node shadows (u32 count of lights, then per
-    /// light a u64 count and the optical depths as f32), the surfaces' store (u64 count of
+    /// light a u64 count and the optical depths as f32, a u64 count and the words of its
+    /// refined cells), the surfaces' store (u64 count of
     /// entries, 0 without surfaces, then the power per cell and side as three f64, R, G, B),
     /// and an FNV-1a checksum of all that precedes it; atomically.
     pub fn save(
@@ -345,15 +444,19 @@ impl Illumination {
         for v in self.power.iter().chain(&self.sigma_s_volume) {
             bytes.extend_from_slice(&v.to_le_bytes());
         }
-        let depths: Vec<&[f32]> = shadows
+        let depths: Vec<(&[f32], &[u64])> = shadows
             .iter()
-            .flat_map(|s| s.optical_depths().map(|(_, d)| d))
+            .flat_map(|s| s.optical_depths().map(|(_, d)| d).zip(s.refined_words()))
             .collect();
         bytes.extend_from_slice(&(depths.len() as u32).to_le_bytes());
-        for d in depths {
+        for (d, refined) in depths {
             bytes.extend_from_slice(&(d.len() as u64).to_le_bytes());
             for v in d {
                 bytes.extend_from_slice(&v.to_le_bytes());
+            }
+            bytes.extend_from_slice(&(refined.len() as u64).to_le_bytes());
+            for w in refined {
+                bytes.extend_from_slice(&w.to_le_bytes());
             }
         }
         bytes.extend_from_slice(&(surface_power.len() as u64).to_le_bytes());
@@ -511,6 +614,7 @@ fn read_shadows(
     }
     let mut at = 4;
     let mut depths = Vec::new();
+    let mut refined = Vec::new();
     for light in shadowing.iter().take(count) {
         let n = bytes
             .get(at..at + 8)
@@ -531,8 +635,31 @@ fn read_shadows(
         }
         depths.push((light.clone(), values));
         at = end;
+        let words = bytes
+            .get(at..at + 8)
+            .map(|b| u64::from_le_bytes(b.try_into().unwrap()))
+            .and_then(|n| usize::try_from(n).ok())
+            .ok_or((at, "the refined cells' count is missing".to_string()))?;
+        let end = words
+            .checked_mul(8)
+            .and_then(|b| b.checked_add(at + 8))
+            .filter(|&e| e <= bytes.len())
+            .ok_or((
+                at,
+                format!("{words} words of refined cells run past the end of the file"),
+            ))?;
+        refined.push(
+            bytes[at + 8..end]
+                .chunks_exact(8)
+                .map(|c| u64::from_le_bytes(c.try_into().unwrap()))
+                .collect(),
+        );
+        at = end;
     }
-    Ok(((count > 0).then(|| NodeShadows::from_depths(depths)), at))
+    Ok((
+        (count > 0).then(|| NodeShadows::from_depths(depths).with_refined(refined)),
+        at,
+    ))
 }
 
 /// The surfaces' store, the last thing before the checksum: `expected` entries of three
@@ -746,7 +873,7 @@ mod tests {
         refused_at(
             older,
             16,
-            "version 3, made by an older meshhaze (before colour): run pass 1 again",
+            "version 3, made by an older meshhaze: run pass 1 again",
         );
 
         let without = header("", 0);
@@ -796,6 +923,65 @@ mod tests {
             let ls = along.at(DVec3::new(x, 0.5, 0.5));
             assert_eq!(ls, Rgb([2.0, 0.0, 4.0]), "at x = {x}");
         }
+    }
+
+    /// A cell inside the medium with a tenth of its neighbours' medium keeps its own ratio;
+    /// once a neighbour holds none (the cell lies at the boundary) it is a sliver and takes
+    /// the ratio of its own and its face neighbours' deposits together.
+    #[test]
+    fn slivers_at_the_boundary_pool_their_deposits_with_their_neighbours() {
+        let grid = OpticalGrid::new(
+            Bounds {
+                min: DVec3::ZERO,
+                max: DVec3::splat(3.0),
+            },
+            [3, 3, 3],
+        );
+        let centre = grid.index([1, 1, 1]);
+        let mut sigma_s_volume = vec![1.0; 27];
+        sigma_s_volume[centre] = 0.05;
+        let mut power = vec![2.0; 27];
+        power[centre] = 0.5;
+        let centre_radiance = |power: &[f64], volume: &[f64]| {
+            let store = Illumination::new(
+                grid,
+                DirectionBins::ONE,
+                1,
+                power.to_vec(),
+                volume.to_vec(),
+                &[1.0],
+            );
+            f64::from(store.radiance[centre])
+        };
+        // Inside: every neighbour holds medium, and the grid's edge is a cell away.
+        let big = OpticalGrid::new(
+            Bounds {
+                min: DVec3::ZERO,
+                max: DVec3::splat(5.0),
+            },
+            [5, 5, 5],
+        );
+        let mut volume = vec![1.0; 125];
+        let mut deposits = vec![2.0; 125];
+        let inner = big.index([2, 2, 2]);
+        volume[inner] = 0.05;
+        deposits[inner] = 0.5;
+        let store = Illumination::new(big, DirectionBins::ONE, 1, deposits, volume, &[1.0]);
+        assert_eq!(
+            f64::from(store.radiance[inner]),
+            (0.5f64 / 0.05) as f32 as f64
+        );
+        // Beside a cell without medium: pooled with its six face neighbours.
+        let empty = grid.index([1, 1, 2]);
+        sigma_s_volume[empty] = 0.0;
+        power[empty] = 0.0;
+        let pooled = (0.5 + 5.0 * 2.0) / (0.05 + 5.0 * 1.0);
+        let got = centre_radiance(&power, &sigma_s_volume);
+        assert!((got - pooled).abs() < 1e-6 * pooled, "{got} vs {pooled}");
+        // Not a sliver beside neighbours less than ten times fuller: its own ratio.
+        sigma_s_volume[centre] = 0.2;
+        let got = centre_radiance(&power, &sigma_s_volume);
+        assert!((got - 2.5).abs() < 1e-6, "{got}");
     }
 
     /// The conversion, row by row of Phi with empty bins skipped, gives the radiance (f32) of

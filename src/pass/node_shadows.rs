@@ -38,7 +38,7 @@ const DEPTH_LIMIT: f64 = 50.0;
 
 /// How far (in transmittance) the interpolation may miss an exact shadow ray at a cell's
 /// centre before the cell is refined (see the module's notes).
-pub const REFINE_TOLERANCE: f64 = 0.005;
+pub const REFINE_TOLERANCE: f64 = 0.01;
 
 /// The optical depth from every node to each sun and lamp, and the cells where pass 2 traces
 /// exact shadow rays instead.
@@ -52,8 +52,12 @@ pub struct NodeShadows {
     /// sigma_t,c / sigma_t per channel: the depths are pass 1's sampling extinction's, and a
     /// channel that absorbs more sees them scaled (white where absorption is grey).
     ratio: Rgb,
-    /// Shadow rays traced: one per used node and light, and one per tested cell and light.
+    /// Shadow rays traced from the nodes: one per used node and light (0 for depths read
+    /// back).
     pub shadow_rays: u64,
+    /// Shadow rays traced from cells' centres to test the interpolation: one per tested cell
+    /// and light.
+    pub cell_tests: u64,
     /// Cells refined, summed over the lights.
     pub refined_cells: u64,
 }
@@ -106,8 +110,9 @@ impl NodeShadows {
         shadows.for_medium(medium, direct)
     }
 
-    /// Shadows read back (see [`super::illumination::Illumination::load`]), for grey
-    /// absorption and without refined cells until [`NodeShadows::for_medium`] finds them.
+    /// Depths alone, for grey absorption and without refined cells until
+    /// [`NodeShadows::for_medium`] finds them (or [`NodeShadows::with_refined`] gives those
+    /// read back with them).
     pub fn from_depths(lights: Vec<(Light, Vec<f32>)>) -> NodeShadows {
         NodeShadows {
             refined: vec![Vec::new(); lights.len()],
@@ -115,6 +120,7 @@ impl NodeShadows {
             sigma_t: 0.0,
             ratio: WHITE_RATIO,
             shadow_rays: 0,
+            cell_tests: 0,
             refined_cells: 0,
         }
     }
@@ -132,6 +138,9 @@ impl NodeShadows {
                 .enumerate()
                 .map(|(cell, &centre)| {
                     let weights = medium.node_weights(cell as u32, centre);
+                    // Equal depths at every corner: a cell in the light's full view (or in the
+                    // shadow of a uniform layer); a kink's ridge between corners of equal
+                    // depth is tested.
                     let first = depth[weights.nodes[0] as usize];
                     if weights.iter().all(|(n, _)| depth[n as usize] == first) {
                         return (false, false);
@@ -148,7 +157,7 @@ impl NodeShadows {
                     (true, (exact - interpolated).abs() > REFINE_TOLERANCE)
                 })
                 .collect();
-            self.shadow_rays += tested.iter().filter(|t| t.0).count() as u64;
+            self.cell_tests += tested.iter().filter(|t| t.0).count() as u64;
             *refined = vec![0u64; centres.len().div_ceil(64)];
             for (cell, _) in tested.iter().enumerate().filter(|(_, t)| t.1) {
                 refined[cell / 64] |= 1 << (cell % 64);
@@ -156,6 +165,30 @@ impl NodeShadows {
             }
         }
         self.with_absorption(direct)
+    }
+
+    /// Shadows read back with their refined cells (one word list per light), made ready for
+    /// pass 2 through `direct` without testing any cell again.
+    pub fn with_refined(mut self, refined: Vec<Vec<u64>>) -> NodeShadows {
+        self.refined_cells = refined
+            .iter()
+            .flatten()
+            .map(|w| u64::from(w.count_ones()))
+            .sum();
+        self.refined = refined;
+        self
+    }
+
+    /// Read-back shadows made ready for pass 2 through `direct`: its extinction and its
+    /// absorption per channel (the refined cells came with them).
+    pub fn for_saved(mut self, direct: &DirectLight) -> NodeShadows {
+        self.sigma_t = direct.sigma_t;
+        self.with_absorption(direct)
+    }
+
+    /// Each light's refined cells, one bit per cell (as saved).
+    pub fn refined_words(&self) -> impl Iterator<Item = &[u64]> {
+        self.refined.iter().map(Vec::as_slice)
     }
 
     /// The same depths seen through `direct`'s absorption per channel.
@@ -218,7 +251,10 @@ impl NodeShadows {
     }
 
     pub fn memory_bytes(&self) -> usize {
-        self.lights.iter().map(|(_, d)| d.capacity() * 4).sum::<usize>()
+        self.lights
+            .iter()
+            .map(|(_, d)| d.capacity() * 4)
+            .sum::<usize>()
             + self.refined.iter().map(|r| r.capacity() * 8).sum::<usize>()
     }
 }
@@ -274,9 +310,9 @@ impl RayShadows<'_> {
                     cell,
                 );
                 // exp(-r tau) from exp(-tau): 1 exactly leaves grey bits alone.
-                self.shadows.ratio.map(|r| {
-                    factor * if r == 1.0 { exact } else { exact.powf(r) }
-                })
+                self.shadows
+                    .ratio
+                    .map(|r| factor * if r == 1.0 { exact } else { exact.powf(r) })
             } else if self.shadows.ratio == WHITE_RATIO {
                 Rgb::grey(factor * transmittance(weights, depth, 1.0))
             } else {

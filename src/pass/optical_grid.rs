@@ -201,6 +201,11 @@ impl CellWalk {
     }
 }
 
+/// The fewest optical cells along an axis the field extends along: with one cell across a
+/// slab 0.2 m thick (tau 1 through it) the pixels along its edges were 12 % too bright
+/// against the path tracer, with 14 x 14 x 6 cells 6 % (and 3 % with 28 x 28 x 6).
+pub const MIN_CELLS_PER_AXIS: usize = 6;
+
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct OpticalGrid {
     pub min: [f64; 3],
@@ -217,18 +222,27 @@ impl OpticalGrid {
         }
     }
 
-    /// The default resolution: about cbrt(min(cells / 8, photons / 40)) cells along the
-    /// longest axis (8 to 64), and proportionally fewer along the others, so that a cell holds
-    /// some tens of the field's cells and receives some tens of photons (a finer grid than the
-    /// photons can fill only adds noise).
+    /// The default resolution: about cbrt(min(cells, photons / 40)) cells along the longest
+    /// axis (8 to 64), and proportionally fewer along the others, so that a cell receives some
+    /// tens of photons (a finer grid than the photons can fill only adds noise) and is no
+    /// smaller than the field's cells; but at least [`MIN_CELLS_PER_AXIS`] along every axis
+    /// the field extends along, so that a thin slab's light is resolved across it. The
+    /// voxels' bias is a ring along hard boundaries, first order in their size (see
+    /// docs/accuracy.md): on its scenes at 500,000 photons, the rest of the code the same,
+    /// a limit of cells / 8 gave a bias of 1.8 to 11.1 %, this one 1.1 to 8.6 %.
     pub fn for_field(bounds: Bounds, cells: usize, photons: u64) -> OpticalGrid {
-        let target = (cells as f64 / 8.0).min(photons as f64 / 40.0);
+        let target = (cells as f64).min(photons as f64 / 40.0);
         let along_longest = (target.cbrt().round() as usize).clamp(8, 64);
         let extent = bounds.diagonal();
         let longest = extent.max_element().max(f64::MIN_POSITIVE);
-        let dims = extent
-            .to_array()
-            .map(|e| ((e / longest * along_longest as f64).round() as usize).max(1));
+        let dims = extent.to_array().map(|e| {
+            let proportional = (e / longest * along_longest as f64).round() as usize;
+            if e > 0.0 {
+                proportional.max(MIN_CELLS_PER_AXIS)
+            } else {
+                1
+            }
+        });
         OpticalGrid::new(bounds, dims)
     }
 

@@ -140,16 +140,14 @@ pub fn radiance(
     let speed = ray.speed();
     let toward_eye = -ray.direction / speed;
     let mut stored = gather.store.map(|store| store.along(toward_eye));
-    let direct = gather
-        .direct
-        .map(|(shadows, phase)| {
-            shadows.along(
-                phase,
-                toward_eye,
-                medium,
-                shading.map(|shading| shading.surfaces),
-            )
-        });
+    let direct = gather.direct.map(|(shadows, phase)| {
+        shadows.along(
+            phase,
+            toward_eye,
+            medium,
+            shading.map(|shading| shading.surfaces),
+        )
+    });
     let mut l = Rgb::BLACK;
     let mut t = Rgb::WHITE;
     if sigma_t_rgb.max() > 0.0 {
@@ -187,11 +185,26 @@ pub fn radiance(
                     .as_ref()
                     .filter(|_| tau > 0.0)
                     .map_or(Rgb::BLACK, |direct| {
-                        let median = optics.median();
-                        let fraction = piece.invert(transfer, median / (sigma_t * length));
-                        let t_median = s.t_in + fraction * (s.t_out - s.t_in);
-                        let x = ray.at(t_median);
-                        direct.at(s.tet, &NodeWeights::on_segment(medium, s, t_median, x), x)
+                        let at_depth = |depth: f64| {
+                            let fraction = piece.invert(transfer, depth / (sigma_t * length));
+                            let t = s.t_in + fraction * (s.t_out - s.t_in);
+                            let x = ray.at(t);
+                            direct.at(s.tet, &NodeWeights::on_segment(medium, s, t, x), x)
+                        };
+                        let parts = direct_parts(tau);
+                        if parts == 1 {
+                            return at_depth(optics.median());
+                        }
+                        // The interception-weighted mean over equal parts in depth.
+                        let part = PieceOptics::of(tau / parts as f64);
+                        let mut sum = Rgb::BLACK;
+                        let mut reaching = 1.0;
+                        for i in 0..parts {
+                            let depth = tau * i as f64 / parts as f64 + part.median();
+                            sum += at_depth(depth) * (reaching * part.interacting);
+                            reaching *= part.attenuation;
+                        }
+                        sum * (1.0 / optics.interacting)
                     });
                 let colour = transfer.colour(s.v_in + s_mid * (s.v_out - s.v_in));
                 l += ((t * albedo * interacting) * colour) * (ls + ld);
@@ -224,6 +237,18 @@ pub fn radiance(
             see_through: t,
         },
     }
+}
+
+/// The optical depth of a piece beyond which its direct light is taken at more than one
+/// point: on a cube's jittered 6^3 lattice with tau up to 1.2 per piece, one median point per
+/// piece left the direct light 0.56 % too dark on average against its closed form.
+const DIRECT_DEPTH_STEP: f64 = 0.1;
+
+/// How many parts of equal optical depth a piece of depth tau is cut into for its direct
+/// light: ceil(tau / [`DIRECT_DEPTH_STEP`]), 1 to 16, each taken at its median collision
+/// point and weighted by its interception probability, T_i (1 - exp(-tau / k)).
+fn direct_parts(tau: f64) -> usize {
+    ((tau / DIRECT_DEPTH_STEP).ceil() as usize).clamp(1, 16)
 }
 
 /// What a piece of optical depth tau > 0 does to a camera ray, from one interception

@@ -615,13 +615,8 @@ impl Renderer {
             report
                 .left_out
                 .push("node shadows: read with the illumination".into());
-            let t = Instant::now();
-            let shadows = self.with_medium(|medium| {
-                shadows.for_medium(medium, &self.direct_light(self.surfaces.as_deref()))
-            });
+            let shadows = shadows.for_saved(&self.direct_light(self.surfaces.as_deref()));
             report.memory.node_shadows = shadows.memory_bytes();
-            report.timings.node_shadows = t.elapsed().as_secs_f64();
-            report.shadow_rays = shadows.shadow_rays;
             report.refined_shadow_cells = shadows.refined_cells;
             Some(shadows)
         } else {
@@ -632,6 +627,7 @@ impl Renderer {
             report.timings.node_shadows = t.elapsed().as_secs_f64();
             report.memory.node_shadows = shadows.memory_bytes();
             report.shadow_rays = shadows.shadow_rays;
+            report.shadow_cell_tests = shadows.cell_tests;
             report.refined_shadow_cells = shadows.refined_cells;
             (!shadows.is_empty()).then_some(shadows)
         };

@@ -119,6 +119,8 @@ pub struct RunReport {
     pub pass2: RenderStats,
     /// Shadow rays from nodes to suns and lamps, for pass 2's direct single scattering.
     pub shadow_rays: u64,
+    /// Shadow rays from cells' centres that tested the node depths' interpolation.
+    pub shadow_cell_tests: u64,
     /// Cells where pass 2 traces exact shadow rays (summed over the suns and lamps), where
     /// the node depths' interpolation missed an exact shadow ray at the cell's centre.
     pub refined_shadow_cells: u64,
