@@ -13,6 +13,24 @@ use meshhaze::pass::node_shadows::NodeShadows;
 use meshhaze::pass::render::Gather;
 use meshhaze::scene::{Scene, SceneSpec};
 
+/// The node shadows of `scene`'s lights through `medium` with extinction `sigma_t` at
+/// density 1 and no surfaces.
+fn shadows_of(
+    medium: &dyn meshhaze::optics::medium::Medium,
+    scene: &Scene,
+    sigma_t: f64,
+) -> NodeShadows {
+    NodeShadows::build(
+        medium,
+        &DirectLight {
+            lights: &scene.lights,
+            surfaces: None,
+            sigma_t,
+            extra: meshhaze::colour::Rgb::BLACK,
+        },
+    )
+}
+
 /// The linear field of the lattice tests, v = x + y / 2 - z / 2 + 0.3.
 const TILTED: Linear = Linear {
     a: DVec3::new(1.0, 0.5, -0.5),
@@ -233,15 +251,7 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
             &index,
             scene.transfer.clone(),
         );
-        let shadows = NodeShadows::build(
-            &full,
-            &DirectLight {
-                lights: &scene.lights,
-                surfaces: None,
-                sigma_t: scene.coefficients.sigma_t(),
-                extra: meshhaze::colour::Rgb::BLACK,
-            },
-        );
+        let shadows = shadows_of(&full, &scene, scene.coefficients.sigma_t());
         for (i, &pixel) in common::grey(&skipped.image).iter().enumerate().step_by(7) {
             let ray = scene
                 .camera
@@ -359,15 +369,7 @@ fn node_optical_depths_to_a_sun_are_exact_on_the_boundary_too() {
         scene.transfer.clone(),
     );
     let sigma_t = scene.coefficients.sigma_t();
-    let shadows = NodeShadows::build(
-        &medium,
-        &DirectLight {
-            lights: &scene.lights,
-            surfaces: None,
-            sigma_t,
-            extra: meshhaze::colour::Rgb::BLACK,
-        },
-    );
+    let shadows = shadows_of(&medium, &scene, sigma_t);
     let (_, depths) = shadows.optical_depths().next().expect("one sun");
     for (i, p) in loaded.mesh.nodes().iter().enumerate() {
         let exact = sigma_t * (1.0 - p.z);
@@ -541,15 +543,7 @@ fn direct_light_in_a_cube_under_an_oblique_sun_matches_its_closed_form() {
         scene.transfer.clone(),
     );
     let sigma_t = sigma + kappa;
-    let shadows = NodeShadows::build(
-        &medium,
-        &DirectLight {
-            lights: &scene.lights,
-            surfaces: None,
-            sigma_t,
-            extra: meshhaze::colour::Rgb::BLACK,
-        },
-    );
+    let shadows = shadows_of(&medium, &scene, sigma_t);
     assert!(shadows.refined_cells > 0, "the kinks' cells are refined");
     let toward_sun = -sun.normalize();
     let out_of_cube = |x: DVec3| {

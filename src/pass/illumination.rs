@@ -616,17 +616,8 @@ fn read_shadows(
     let mut depths = Vec::new();
     let mut refined = Vec::new();
     for light in shadowing.iter().take(count) {
-        let n = bytes
-            .get(at..at + 8)
-            .map(|b| u64::from_le_bytes(b.try_into().unwrap()))
-            .and_then(|n| usize::try_from(n).ok())
-            .ok_or((at, "a node count is missing".to_string()))?;
-        let end = n
-            .checked_mul(4)
-            .and_then(|b| b.checked_add(at + 8))
-            .filter(|&e| e <= bytes.len())
-            .ok_or((at, format!("{n} node depths run past the end of the file")))?;
-        let values: Vec<f32> = bytes[at + 8..end]
+        let (values, end) = counted(bytes, at, 4, "node depths")?;
+        let values: Vec<f32> = values
             .chunks_exact(4)
             .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
             .collect();
@@ -634,22 +625,9 @@ fn read_shadows(
             return Err((at + 8 + 4 * i, format!("node depth {i} is negative or NaN")));
         }
         depths.push((light.clone(), values));
-        at = end;
-        let words = bytes
-            .get(at..at + 8)
-            .map(|b| u64::from_le_bytes(b.try_into().unwrap()))
-            .and_then(|n| usize::try_from(n).ok())
-            .ok_or((at, "the refined cells' count is missing".to_string()))?;
-        let end = words
-            .checked_mul(8)
-            .and_then(|b| b.checked_add(at + 8))
-            .filter(|&e| e <= bytes.len())
-            .ok_or((
-                at,
-                format!("{words} words of refined cells run past the end of the file"),
-            ))?;
+        let (words, end) = counted(bytes, end, 8, "words of refined cells")?;
         refined.push(
-            bytes[at + 8..end]
+            words
                 .chunks_exact(8)
                 .map(|c| u64::from_le_bytes(c.try_into().unwrap()))
                 .collect(),
@@ -660,6 +638,27 @@ fn read_shadows(
         (count > 0).then(|| NodeShadows::from_depths(depths).with_refined(refined)),
         at,
     ))
+}
+
+/// The bytes of the values, `width` bytes each, that follow a u64 count at `at`, and the
+/// offset after them; `what` names them in errors ((offset in `bytes`, message)).
+fn counted<'b>(
+    bytes: &'b [u8],
+    at: usize,
+    width: usize,
+    what: &str,
+) -> std::result::Result<(&'b [u8], usize), (usize, String)> {
+    let n = bytes
+        .get(at..at + 8)
+        .map(|b| u64::from_le_bytes(b.try_into().unwrap()))
+        .and_then(|n| usize::try_from(n).ok())
+        .ok_or((at, format!("the count of {what} is missing")))?;
+    let end = n
+        .checked_mul(width)
+        .and_then(|b| b.checked_add(at + 8))
+        .filter(|&e| e <= bytes.len())
+        .ok_or((at, format!("{n} {what} run past the end of the file")))?;
+    Ok((&bytes[at + 8..end], end))
 }
 
 /// The surfaces' store, the last thing before the checksum: `expected` entries of three
