@@ -115,7 +115,7 @@ pub struct RenderArgs {
     /// Repeatable.
     #[arg(long)]
     pub sky: Vec<String>,
-    /// Optical voxels: N along every axis, or NX,NY,NZ (default: about cbrt(min(cells/8, rays/40)) along the longest).
+    /// Optical voxels: N along every axis, or NX,NY,NZ (default: about cbrt(min(cells, rays/40)) along the longest, at least 6 along every axis).
     #[arg(long)]
     pub optical: Option<String>,
     /// Direction bins NTHETA,NPHI (default from the phase function: 1 for isotropic).
