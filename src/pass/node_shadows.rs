@@ -77,29 +77,14 @@ impl NodeShadows {
                 .par_iter()
                 .map(|site| {
                     let Some(site) = site else { return 0.0 };
-                    let start = site.start();
-                    let Some(incidence) = Incidence::of(light, start) else {
-                        return 0.0;
-                    };
-                    if direct.blocked(start, &incidence) {
-                        return f32::INFINITY;
-                    }
-                    if direct.sigma_t <= 0.0 {
-                        return 0.0;
-                    }
-                    let shadow = Ray::new(start, incidence.toward);
-                    let tau = medium.optical_depth(
+                    depth_to(
+                        medium,
+                        direct.surfaces,
                         direct.sigma_t,
-                        shadow,
-                        (0.0, incidence.distance),
-                        Some(site.cell),
-                        DEPTH_LIMIT,
-                    );
-                    if tau > DEPTH_LIMIT {
-                        f32::INFINITY
-                    } else {
-                        tau as f32
-                    }
+                        light,
+                        site.start(),
+                        site.cell,
+                    ) as f32
                 })
                 .collect();
             lights.push((light.clone(), depth));
@@ -347,24 +332,42 @@ fn exact_transmittance(
     x: DVec3,
     cell: u32,
 ) -> f64 {
-    let Some(incidence) = Incidence::of(light, x) else {
-        return 1.0;
-    };
-    if surface_between(surfaces, x, &incidence) {
+    (-depth_to(medium, surfaces, sigma_t, light, x, cell)).exp()
+}
+
+/// The optical depth tau_l from `start` (in `cell`) to `light` by one exact shadow ray
+/// through the medium with extinction `sigma_t` at density 1: infinite where a surface
+/// blocks it or past [`DEPTH_LIMIT`], 0 for a sky, a lamp at `start` or sigma_t = 0 (the
+/// node shadows' depth and the refined cells' transmittance, exp(-tau_l), both come from it).
+fn depth_to(
+    medium: &dyn Medium,
+    surfaces: Option<&Surfaces>,
+    sigma_t: f64,
+    light: &Light,
+    start: DVec3,
+    cell: u32,
+) -> f64 {
+    let Some(incidence) = Incidence::of(light, start) else {
         return 0.0;
+    };
+    if surface_between(surfaces, start, &incidence) {
+        return f64::INFINITY;
     }
-    let shadow = Ray::new(x, incidence.toward);
     if sigma_t <= 0.0 {
-        return 1.0;
+        return 0.0;
     }
     let tau = medium.optical_depth(
         sigma_t,
-        shadow,
+        Ray::new(start, incidence.toward),
         (0.0, incidence.distance),
         Some(cell),
         DEPTH_LIMIT,
     );
-    if tau > DEPTH_LIMIT { 0.0 } else { (-tau).exp() }
+    if tau > DEPTH_LIMIT {
+        f64::INFINITY
+    } else {
+        tau
+    }
 }
 
 /// Grey absorption's ratio.

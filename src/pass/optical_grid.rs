@@ -371,3 +371,43 @@ impl OpticalGrid {
         (integrals, k * k * nx * ny)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn grid_over(max: DVec3, cells: usize, photons: u64) -> [usize; 3] {
+        OpticalGrid::for_field(
+            Bounds {
+                min: DVec3::ZERO,
+                max,
+            },
+            cells,
+            photons,
+        )
+        .dims
+    }
+
+    /// The longest axis gets cbrt(min(cells, photons / 40)) cells (8 to 64), the others
+    /// their share but at least six; a flat axis one.
+    #[test]
+    fn the_default_resolution_follows_the_photons_and_resolves_thin_axes() {
+        // 500,000 photons allow 12,500 voxels: 23 along a cube's axes, whatever the mesh
+        // holds beyond that.
+        assert_eq!(grid_over(DVec3::ONE, 1_000_000, 500_000), [23; 3]);
+        // A small mesh: no more voxels than cells.
+        assert_eq!(grid_over(DVec3::ONE, 1_000, 4_000_000), [10; 3]);
+        // A slab 0.2 thick: six across, not one.
+        assert_eq!(
+            grid_over(DVec3::new(2.0, 2.0, 0.2), 20_000, 500_000),
+            [23, 23, 6]
+        );
+        // A flat field keeps one cell across.
+        assert_eq!(
+            grid_over(DVec3::new(1.0, 1.0, 0.0), 20_000, 500_000),
+            [23, 23, 1]
+        );
+        // Few photons: at least 8 along the longest axis.
+        assert_eq!(grid_over(DVec3::ONE, 1_000_000, 1_000), [8; 3]);
+    }
+}

@@ -467,31 +467,26 @@ pub fn write_outputs(
             ),
             None => Default::default(),
         };
+        let ConvergePoint {
+            method,
+            estimator,
+            rays,
+            spp,
+            seconds,
+            rmse,
+            rel_rmse,
+            max_abs,
+            mean_ratio,
+            ..
+        } = p;
         let _ = writeln!(
             csv,
-            "{},{},{},{optical},{bins},{},{:.6},{:.6e},{:.6e},{:.6e},{noise_csv},{bias_csv},{:.6}",
-            p.method,
-            p.estimator,
-            p.rays,
-            p.spp,
-            p.seconds,
-            p.rmse,
-            p.rel_rmse,
-            p.max_abs,
-            p.mean_ratio
+            "{method},{estimator},{rays},{optical},{bins},{spp},{seconds:.6},{rmse:.6e},{rel_rmse:.6e},{max_abs:.6e},{noise_csv},{bias_csv},{mean_ratio:.6}",
         );
+        let percent = 100.0 * rel_rmse;
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {optical} | {bins} | {} | {:.2} | {:.3e} | {:.2} % | {:.3e} | {noise_md} | {bias_md} | {:.4} |",
-            p.method,
-            p.estimator,
-            p.rays,
-            p.spp,
-            p.seconds,
-            p.rmse,
-            100.0 * p.rel_rmse,
-            p.max_abs,
-            p.mean_ratio
+            "| {method} | {estimator} | {rays} | {optical} | {bins} | {spp} | {seconds:.2} | {rmse:.3e} | {percent:.2} % | {max_abs:.3e} | {noise_md} | {bias_md} | {mean_ratio:.4} |",
         );
     }
     write_atomically(&dir.join("converge.csv"), |out| {
