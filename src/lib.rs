@@ -51,5 +51,6 @@ pub mod scatter;
 pub mod scene;
 pub mod study;
 pub mod surface;
+pub mod viewer;
 
 pub use error::{Error, ErrorClass, Place, Result};

@@ -13,7 +13,7 @@ use std::process::ExitCode;
 use clap::Parser;
 
 use cli::args::{Cli, Command};
-use cli::{fields, render, studies};
+use cli::{fields, render, studies, view};
 use meshhaze::{Error, ErrorClass};
 
 /// The exit code of a failure (see the module doc).
@@ -33,6 +33,7 @@ fn main() -> ExitCode {
         Some(Command::Resample(args)) => fields::resample(args),
         Some(Command::Tetrahedralize(args)) => fields::tetrahedralize(args),
         Some(Command::Compare(args)) => studies::compare(args),
+        Some(Command::View(args)) => view::view(args),
         None => render::render(&cli.render),
     };
     match result {

@@ -75,6 +75,12 @@ const ALLOWED: &[(&str, &[&str])] = &[
             "surface", "error",
         ],
     ),
+    (
+        "viewer",
+        &[
+            "legend", "renderer", "scene", "camera", "image", "io", "colour", "surface", "error",
+        ],
+    ),
 ];
 
 /// The modules each top-level module names as `crate::NAME` outside comments and test

@@ -254,6 +254,24 @@ pub enum Command {
     /// Render the mesh and grid versions of its field (same scene and seed) and compare:
     /// compare.md, compare.csv, difference images and a side-by-side sheet in --out-dir.
     Compare(Box<CompareArgs>),
+    /// Explore the haze in a browser: pass 1 once (or --illumination), then every camera
+    /// move is a pass 2 alone. Serves http://127.0.0.1:PORT/ and opens it.
+    View(Box<ViewArgs>),
+}
+
+#[derive(Args)]
+pub struct ViewArgs {
+    #[command(flatten)]
+    pub scene: RenderArgs,
+    /// The port (0: any free port).
+    #[arg(long, default_value_t = 8080)]
+    pub port: u16,
+    /// The address to listen on; anything but loopback lets others render.
+    #[arg(long, default_value = "127.0.0.1")]
+    pub host: std::net::IpAddr,
+    /// Print the URL without opening a browser.
+    #[arg(long)]
+    pub no_browser: bool,
 }
 
 #[derive(Args)]

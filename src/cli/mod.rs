@@ -18,6 +18,7 @@ pub mod fields;
 pub mod progress;
 pub mod render;
 pub mod studies;
+pub mod view;
 
 /// Prints what was done on stderr, a line at a time after the program's name.
 pub fn note(text: impl std::fmt::Display) {

@@ -12,23 +12,64 @@ use crate::image::Image;
 use crate::image::display::{Display, to_srgb8};
 use crate::legend::Legend;
 
-/// Writes 8-bit sRGB pixels (r, g, b row by row from the top left) as a PNG marked sRGB,
-/// atomically.
-pub fn write_png(path: &Path, rgb: &[u8], width: usize, height: usize) -> Result<()> {
+/// Encodes 8-bit sRGB pixels (r, g, b row by row from the top left) as a PNG marked sRGB.
+pub fn encode_png(rgb: &[u8], width: usize, height: usize) -> std::io::Result<Vec<u8>> {
     let mut encoded = Vec::new();
-    {
-        let mut encoder = png::Encoder::new(&mut encoded, width as u32, height as u32);
-        encoder.set_color(png::ColorType::Rgb);
-        encoder.set_depth(png::BitDepth::Eight);
-        encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
-        let mut writer = encoder
-            .write_header()
-            .map_err(|e| Error::io(path, std::io::Error::other(e)))?;
-        writer
-            .write_image_data(rgb)
-            .map_err(|e| Error::io(path, std::io::Error::other(e)))?;
-    }
+    let mut encoder = png::Encoder::new(&mut encoded, width as u32, height as u32);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_source_srgb(png::SrgbRenderingIntent::Perceptual);
+    let mut writer = encoder.write_header().map_err(std::io::Error::other)?;
+    writer
+        .write_image_data(rgb)
+        .map_err(std::io::Error::other)?;
+    writer.finish().map_err(std::io::Error::other)?;
+    Ok(encoded)
+}
+
+/// Writes 8-bit sRGB pixels (see [`encode_png`]) as a PNG, atomically.
+pub fn write_png(path: &Path, rgb: &[u8], width: usize, height: usize) -> Result<()> {
+    let encoded = encode_png(rgb, width, height).map_err(|e| Error::io(path, e))?;
     write_atomically(path, |out| out.write_all(&encoded))
+}
+
+/// The image as a PNG's display values: exposed (the EV `display` chooses), tone-mapped,
+/// sRGB-encoded, with the legend drawn over them; with the EV used.
+pub fn display_png(
+    image: &Image,
+    display: &Display,
+    legend: Option<&Legend>,
+) -> Result<(Vec<u8>, f64)> {
+    let ev = display.ev(&[image]);
+    let mut rgb = to_srgb8(image, display, ev);
+    if let Some(legend) = legend {
+        legend.draw(&mut rgb, image.width, image.height)?;
+    }
+    let encoded = encode_png(&rgb, image.width, image.height)
+        .map_err(|e| Error::Usage(format!("PNG encoding: {e}")))?;
+    Ok((encoded, ev))
+}
+
+/// The image's linear radiance as an EXR file's bytes: float32 R, G, B, blocks in
+/// increasing order, so the same image always gives the same bytes.
+pub fn encode_exr(image: &Image) -> std::io::Result<Vec<u8>> {
+    let (w, pixels) = (image.width, &image.pixels);
+    let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
+        let at = Image::CHANNELS * (y * w + x);
+        (pixels[at], pixels[at + 1], pixels[at + 2])
+    });
+    let mut buffer = std::io::Cursor::new(Vec::new());
+    // Blocks in increasing order (exr sorts what its threads compress). With the default
+    // unspecified order they were written as the threads finished them.
+    let encoding = Encoding {
+        line_order: LineOrder::Increasing,
+        ..Encoding::FAST_LOSSLESS
+    };
+    ExrImage::from_encoded_channels((image.width, image.height), encoding, channels)
+        .write()
+        .to_buffered(&mut buffer)
+        .map_err(std::io::Error::other)?;
+    Ok(buffer.into_inner())
 }
 
 /// Writes the image by the file's extension; returns the EV used (PNG) or None (EXR). A
@@ -41,33 +82,13 @@ pub fn write_image(
 ) -> Result<Option<f64>> {
     match super::extension_of(path).as_deref() {
         Some("png") => {
-            let ev = display.ev(&[image]);
-            let mut rgb = to_srgb8(image, display, ev);
-            if let Some(legend) = legend {
-                legend.draw(&mut rgb, image.width, image.height)?;
-            }
-            write_png(path, &rgb, image.width, image.height)?;
+            let (encoded, ev) = display_png(image, display, legend)?;
+            write_atomically(path, |out| out.write_all(&encoded))?;
             Ok(Some(ev))
         }
         Some("exr") => {
-            let (w, pixels) = (image.width, &image.pixels);
-            let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
-                let at = Image::CHANNELS * (y * w + x);
-                (pixels[at], pixels[at + 1], pixels[at + 2])
-            });
-            let mut buffer = std::io::Cursor::new(Vec::new());
-            // Blocks in increasing order (exr sorts what its threads compress): the same image
-            // gives the same bytes. With the default unspecified order they were written as
-            // the threads finished them.
-            let encoding = Encoding {
-                line_order: LineOrder::Increasing,
-                ..Encoding::FAST_LOSSLESS
-            };
-            ExrImage::from_encoded_channels((image.width, image.height), encoding, channels)
-                .write()
-                .to_buffered(&mut buffer)
-                .map_err(|e| Error::io(path, std::io::Error::other(e)))?;
-            write_atomically(path, |out| out.write_all(buffer.get_ref()))?;
+            let encoded = encode_exr(image).map_err(|e| Error::io(path, e))?;
+            write_atomically(path, |out| out.write_all(&encoded))?;
             Ok(None)
         }
         _ => Err(Error::Usage(format!(

@@ -40,7 +40,7 @@ use crate::error::{Error, Result};
 use crate::field::NodalField;
 use crate::image::Image;
 use crate::image::display::Display;
-use crate::io::image::write_image;
+use crate::io::image::{display_png, encode_exr, write_image};
 use crate::legend::Legend;
 use crate::light::SceneSphere;
 use crate::mesh::TetMesh;
@@ -205,6 +205,16 @@ impl Rendered {
             path,
         )
     }
+
+    /// The PNG's bytes as [`Rendered::write`] would write them, with the EV used.
+    pub fn png(&self) -> Result<(Vec<u8>, f64)> {
+        display_png(&self.image, &self.display, self.legend.as_ref())
+    }
+
+    /// The EXR's bytes (linear radiance) as [`Rendered::write`] would write them.
+    pub fn exr(&self) -> Result<Vec<u8>> {
+        encode_exr(&self.image).map_err(|e| Error::Usage(format!("EXR encoding: {e}")))
+    }
 }
 
 impl PathTraced {
@@ -349,6 +359,11 @@ impl Renderer {
         &self.field
     }
 
+    /// The solid surfaces, if any.
+    pub fn surfaces(&self) -> Option<&Arc<Surfaces>> {
+        self.surfaces.as_ref()
+    }
+
     /// The view the scene describes (its first frame's).
     pub fn default_view(&self) -> View {
         View::of(&self.scene)
@@ -485,7 +500,11 @@ impl Renderer {
                 )
             })),
         };
+        // The node shadows have no finer progress than their end.
+        progress.start("node shadows", 1);
         self.finish_illumination(voxels, None, surface_store, skipped, report, start);
+        progress.advance(1);
+        progress.finish();
     }
 
     /// Takes the illumination saved at `path` instead of running pass 1, after checking that

@@ -1,0 +1,357 @@
+//! The viewer's request parameters: a query string (`camera_position=1,2,3&size=640x480&...`)
+//! read over the served view, every value checked, and a scene file's entries for a relight
+//! checked against what a relight may change. A request is refused with one message that
+//! names the parameter, the value and the rule.
+
+use crate::camera::Camera;
+use crate::colour::Rgb;
+use crate::image::display::ToneCurve;
+use crate::renderer::View;
+use crate::scene::SceneSpec;
+
+/// The longest side of an image the viewer renders.
+pub const MAX_SIDE: usize = 8192;
+/// The most samples per pixel the viewer renders.
+pub const MAX_SPP: u32 = 4096;
+
+/// What a `/render` request returns.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    /// The display's values (exposure, tone curve, legend), 8-bit sRGB.
+    Png,
+    /// Linear radiance, float32 RGB.
+    Exr,
+}
+
+/// The parameters a view request may set, in the order the page and the docs list them.
+pub const VIEW_PARAMETERS: [&str; 12] = [
+    "camera_position",
+    "focal_point",
+    "view_up",
+    "view_angle",
+    "parallel_scale",
+    "size",
+    "spp",
+    "kappa_render",
+    "exposure",
+    "tonemap",
+    "legend",
+    "format",
+];
+
+/// A view request: the served view with what the query sets, and the format asked for.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ViewQuery {
+    pub view: View,
+    pub format: Format,
+}
+
+/// Reads `query` (the part of a URL after `?`, percent-encoded) over `base`: every
+/// parameter at most once, each one known and its value valid, and the whole view valid
+/// ([`View::validate`]).
+pub fn parse_view(query: &str, base: &View) -> Result<ViewQuery, String> {
+    let mut view = base.clone();
+    let mut format = Format::Png;
+    let mut seen: Vec<String> = Vec::new();
+    for (key, value) in form_urlencoded::parse(query.as_bytes()) {
+        if seen.iter().any(|k| *k == key) {
+            return Err(format!("{key}: given twice"));
+        }
+        seen.push(key.to_string());
+        let value = value.trim();
+        let camera = &mut view.camera;
+        match &*key {
+            "camera_position" => camera.position = vector(&key, value)?,
+            "focal_point" => camera.focal_point = vector(&key, value)?,
+            "view_up" => camera.view_up = vector(&key, value)?,
+            "view_angle" => {
+                camera.view_angle = number(&key, value)?;
+                if !(camera.view_angle > 0.0 && camera.view_angle < 180.0) {
+                    return Err(format!(
+                        "view_angle = {value}: degrees in (0, 180) are a perspective view"
+                    ));
+                }
+            }
+            "parallel_scale" => camera.parallel_scale = parallel_scale(value)?,
+            "size" => (camera.width, camera.height) = size(value)?,
+            "spp" => view.spp = spp(value)?,
+            "kappa_render" => view.kappa_render = coefficients(&key, value)?,
+            "exposure" => {
+                view.display.exposure = match value {
+                    "auto" => None,
+                    _ => Some(number(&key, value)?),
+                }
+            }
+            "tonemap" => {
+                view.display.curve = match value {
+                    "clip" => ToneCurve::Clip,
+                    "reinhard" => ToneCurve::Reinhard,
+                    "aces" => ToneCurve::Aces,
+                    _ => {
+                        return Err(format!("tonemap = {value}: one of {}", ToneCurve::NAMES));
+                    }
+                }
+            }
+            "legend" => view.legend = flag(&key, value)?,
+            "format" => {
+                format = match value {
+                    "png" => Format::Png,
+                    "exr" => Format::Exr,
+                    _ => return Err(format!("format = {value}: png or exr")),
+                }
+            }
+            _ => {
+                return Err(format!(
+                    "{key}: not a parameter (known: {})",
+                    VIEW_PARAMETERS.join(", ")
+                ));
+            }
+        }
+    }
+    view.validate().map_err(|e| e.to_string())?;
+    Ok(ViewQuery { view, format })
+}
+
+/// A finite number.
+fn number(key: &str, value: &str) -> Result<f64, String> {
+    match value.parse::<f64>() {
+        Ok(x) if x.is_finite() => Ok(x),
+        _ => Err(format!("{key} = {value}: a finite number")),
+    }
+}
+
+/// Three finite numbers, `X,Y,Z`.
+fn vector(key: &str, value: &str) -> Result<[f64; 3], String> {
+    let wrong = || format!("{key} = {value}: three finite numbers X,Y,Z");
+    let parts: Vec<&str> = value.split(',').map(str::trim).collect();
+    let [x, y, z] = parts[..] else {
+        return Err(wrong());
+    };
+    let [x, y, z] = [x, y, z].map(|s| number(key, s));
+    Ok([
+        x.map_err(|_| wrong())?,
+        y.map_err(|_| wrong())?,
+        z.map_err(|_| wrong())?,
+    ])
+}
+
+/// The half-height of a parallel view (m, finite and > 0), or `none` for perspective.
+fn parallel_scale(value: &str) -> Result<Option<f64>, String> {
+    if value == "none" {
+        return Ok(None);
+    }
+    match value.parse::<f64>() {
+        Ok(s) if s > 0.0 && s.is_finite() => Ok(Some(s)),
+        _ => Err(format!(
+            "parallel_scale = {value}: a finite half-height > 0 (m), or none for perspective"
+        )),
+    }
+}
+
+/// `WxH`, each side from 1 to [`MAX_SIDE`].
+fn size(value: &str) -> Result<(usize, usize), String> {
+    let side = |s: &str| {
+        s.trim()
+            .parse::<usize>()
+            .ok()
+            .filter(|n| (1..=MAX_SIDE).contains(n))
+    };
+    match value.split_once(['x', 'X']) {
+        Some((w, h)) => match (side(w), side(h)) {
+            (Some(w), Some(h)) => Ok((w, h)),
+            _ => Err(format!(
+                "size = {value}: WxH with each side from 1 to {MAX_SIDE} pixels"
+            )),
+        },
+        None => Err(format!("size = {value}: WxH, e.g. 640x480")),
+    }
+}
+
+/// Samples per pixel, from 1 to [`MAX_SPP`].
+fn spp(value: &str) -> Result<u32, String> {
+    match value.parse::<u32>() {
+        Ok(n) if (1..=MAX_SPP).contains(&n) => Ok(n),
+        _ => Err(format!(
+            "spp = {value}: from 1 to {MAX_SPP} samples per pixel"
+        )),
+    }
+}
+
+/// An absorption coefficient (1/m): `K` for every channel or `R,G,B`, finite and >= 0.
+fn coefficients(key: &str, value: &str) -> Result<Rgb, String> {
+    let parts: Vec<&str> = value.split(',').map(str::trim).collect();
+    let values: Vec<f64> = match parts[..] {
+        [k] => vec![number(key, k)?; 3],
+        [r, g, b] => vec![number(key, r)?, number(key, g)?, number(key, b)?],
+        _ => return Err(format!("{key} = {value}: K or R,G,B (1/m)")),
+    };
+    if values.iter().any(|k| *k < 0.0) {
+        return Err(format!("{key} = {value}: coefficients are >= 0 (1/m)"));
+    }
+    Ok(Rgb([values[0], values[1], values[2]]))
+}
+
+/// `0`, `1`, `false` or `true`.
+fn flag(key: &str, value: &str) -> Result<bool, String> {
+    match value {
+        "1" | "true" => Ok(true),
+        "0" | "false" => Ok(false),
+        _ => Err(format!("{key} = {value}: 0 or 1")),
+    }
+}
+
+/// The scene file's entries a relight refuses: they choose the field, the surfaces or the
+/// frames, which the viewer loaded once.
+pub fn refused_by_relight(spec: &SceneSpec) -> Option<&'static str> {
+    let set = [
+        ("field", spec.field.is_some()),
+        ("surfaces", spec.surfaces.is_some()),
+        ("reflectance", spec.reflectance.is_some()),
+        ("array", spec.array.is_some()),
+        ("cell_data", spec.cell_data.is_some()),
+        ("nan", spec.nan.is_some()),
+        ("samples", spec.samples.is_some()),
+        ("sample_interpolation", spec.sample_interpolation.is_some()),
+        ("slab_thickness", spec.slab_thickness.is_some()),
+        ("time", spec.time.is_some()),
+        ("step", spec.step.is_some()),
+        ("series", spec.series.is_some()),
+        ("method", spec.method.is_some()),
+        ("orbit", spec.orbit.is_some()),
+        ("camera_path", spec.camera_path.is_some()),
+        ("frames", spec.frames.is_some()),
+        ("fps", spec.fps.is_some()),
+        ("camera", spec.camera.is_some()),
+    ];
+    set.iter()
+        .find(|(_, is_set)| *is_set)
+        .map(|(name, _)| *name)
+}
+
+/// The view's own entries written into a scene spec, so that `--scene` renders that view.
+pub fn spec_with_view(mut spec: SceneSpec, view: &View) -> SceneSpec {
+    let Camera {
+        position,
+        focal_point,
+        view_up,
+        view_angle,
+        parallel_scale,
+        width,
+        height,
+    } = view.camera;
+    spec.camera_position = Some(position);
+    spec.focal_point = Some(focal_point);
+    spec.view_up = Some(view_up);
+    spec.view_angle = Some(view_angle);
+    spec.parallel_projection = Some(parallel_scale.is_some());
+    spec.parallel_scale = parallel_scale;
+    spec.size = Some([width, height]);
+    spec.spp = Some(view.spp);
+    spec.kappa_render = Some(crate::colour::GreyOrColour::of(view.kappa_render));
+    spec.exposure = view.display.exposure;
+    spec.tonemap = Some(view.display.curve);
+    spec.legend = Some(view.legend);
+    spec
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::image::display::Display;
+
+    fn base() -> View {
+        View {
+            camera: Camera {
+                position: [0.0, -4.0, 0.0],
+                focal_point: [0.0, 0.0, 0.0],
+                view_up: [0.0, 0.0, 1.0],
+                view_angle: 30.0,
+                parallel_scale: None,
+                width: 64,
+                height: 48,
+            },
+            spp: 2,
+            seed: 7,
+            background: Rgb([0.0; 3]),
+            kappa_render: Rgb([1.0; 3]),
+            display: Display::default(),
+            legend: false,
+        }
+    }
+
+    #[test]
+    fn an_empty_query_is_the_served_view() {
+        let q = parse_view("", &base()).unwrap();
+        assert_eq!(q.view, base());
+        assert_eq!(q.format, Format::Png);
+    }
+
+    #[test]
+    fn every_parameter_reaches_the_view() {
+        let q = parse_view(
+            "camera_position=1%2C2%2C3&focal_point=0,0,0.5&view_up=0,1,0&view_angle=45\
+             &parallel_scale=1.5&size=320x200&spp=16&kappa_render=0.5,1,2&exposure=-1.5\
+             &tonemap=aces&legend=1&format=exr",
+            &base(),
+        )
+        .unwrap();
+        let c = q.view.camera;
+        assert_eq!(c.position, [1.0, 2.0, 3.0]);
+        assert_eq!(c.focal_point, [0.0, 0.0, 0.5]);
+        assert_eq!(c.view_up, [0.0, 1.0, 0.0]);
+        assert_eq!(c.view_angle, 45.0);
+        assert_eq!(c.parallel_scale, Some(1.5));
+        assert_eq!((c.width, c.height), (320, 200));
+        assert_eq!(q.view.spp, 16);
+        assert_eq!(q.view.kappa_render, Rgb([0.5, 1.0, 2.0]));
+        assert_eq!(q.view.display.exposure, Some(-1.5));
+        assert_eq!(q.view.display.curve, ToneCurve::Aces);
+        assert!(q.view.legend);
+        assert_eq!(q.format, Format::Exr);
+        assert_eq!(q.view.seed, 7, "the seed is the served one");
+    }
+
+    #[test]
+    fn bad_values_are_refused_with_the_parameter_named() {
+        for (query, names) in [
+            ("spp=0", "spp = 0"),
+            ("spp=-3", "spp = -3"),
+            ("spp=100000", "spp = 100000"),
+            ("size=0x10", "size = 0x10"),
+            ("size=8193x10", "size = 8193x10"),
+            ("size=640", "size = 640"),
+            ("view_angle=NaN", "view_angle = NaN"),
+            ("view_angle=180", "view_angle = 180"),
+            ("camera_position=1,2", "camera_position = 1,2"),
+            ("camera_position=inf,0,0", "camera_position = inf,0,0"),
+            ("focal_point=0,-4,0", "focal point equals the position"),
+            ("view_up=0,1,0", "parallel to the view direction"),
+            ("kappa_render=-1", "kappa_render = -1"),
+            ("kappa_render=1,2", "kappa_render = 1,2"),
+            ("exposure=nan", "exposure = nan"),
+            ("parallel_scale=0", "parallel_scale = 0"),
+            ("tonemap=filmic", "tonemap = filmic"),
+            ("legend=yes", "legend = yes"),
+            ("format=jpg", "format = jpg"),
+            ("zoom=2", "zoom: not a parameter"),
+            ("spp=1&spp=2", "spp: given twice"),
+        ] {
+            let error = parse_view(query, &base()).unwrap_err();
+            assert!(error.contains(names), "{query}: {error}");
+        }
+    }
+
+    #[test]
+    fn a_relight_refuses_what_the_viewer_loaded_once() {
+        let spec = SceneSpec {
+            sigma: Some(2.0),
+            ..SceneSpec::default()
+        };
+        assert_eq!(refused_by_relight(&spec), None);
+        let spec = SceneSpec {
+            array: Some("p".into()),
+            ..spec
+        };
+        assert_eq!(refused_by_relight(&spec), Some("array"));
+    }
+}
