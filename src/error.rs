@@ -55,6 +55,9 @@ pub enum Error {
     /// An option that does not fit the data (an array that does not exist, an empty window).
     #[error("{0}")]
     Usage(String),
+    /// Work the caller cancelled through its progress display.
+    #[error("{0}")]
+    Stopped(String),
 }
 
 /// What kind of failure an error is.
@@ -75,7 +78,7 @@ impl Error {
             Error::Parse { .. } | Error::Unsupported { .. } | Error::InvalidMesh(_) => {
                 ErrorClass::BadInput
             }
-            Error::Usage(_) => ErrorClass::Usage,
+            Error::Usage(_) | Error::Stopped(_) => ErrorClass::Usage,
         }
     }
 

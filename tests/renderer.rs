@@ -230,3 +230,45 @@ fn a_field_loads_from_a_file_with_its_load_report() {
     assert!(field.as_mesh().is_some());
     assert_eq!(field.summary().cells, 67_607);
 }
+
+/// Cancels after `rows` rows: what the viewer's progress does when a newer view waits.
+struct CancelAfter {
+    rows: std::sync::atomic::AtomicU64,
+    limit: u64,
+}
+
+impl meshhaze::renderer::Progress for CancelAfter {
+    fn start(&self, _: &str, _: u64) {}
+    fn advance(&self, _: u64) {
+        self.rows.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+    }
+    fn finish(&self) {}
+    fn cancelled(&self) -> bool {
+        self.rows.load(std::sync::atomic::Ordering::SeqCst) >= self.limit
+    }
+}
+
+#[test]
+fn a_cancelled_render_stops_early_and_says_so() {
+    let field = ball_field();
+    let mut renderer = renderer(&field, spec());
+    renderer.illuminate(&Silent);
+    let mut view = renderer.default_view();
+    view.camera.height = 400;
+    let cancel = CancelAfter {
+        rows: 0.into(),
+        limit: 3,
+    };
+    let result = renderer.render(&view, &cancel);
+    assert!(matches!(result, Err(Error::Stopped(_))), "not stopped");
+    let rows = cancel.rows.load(std::sync::atomic::Ordering::SeqCst);
+    // Rows already begun on other threads finish; no row starts after the stop is seen.
+    assert!(
+        rows < 3 + 2 * rayon::current_num_threads() as u64,
+        "{rows} of 400 rows"
+    );
+    let traced = renderer.path_trace(&view, &cancel);
+    assert!(matches!(traced, Err(Error::Stopped(_))));
+    // Without a cancel, the same view renders whole.
+    assert_eq!(renderer.render(&view, &Silent).unwrap().image.height, 400);
+}

@@ -230,7 +230,10 @@ fn bad_requests_are_refused_with_what_is_wrong() {
             "/render?camera_position=inf,0,0",
             "camera_position = inf,0,0",
         ),
-        ("/render?camera_position=1,2", "camera_position = 1,2: three finite numbers"),
+        (
+            "/render?camera_position=1,2",
+            "camera_position = 1,2: three finite numbers",
+        ),
         ("/render?kappa_render=-2", "kappa_render = -2"),
         ("/render?exposure=1e999", "exposure = 1e999"),
         ("/render?parallel_scale=-1", "parallel_scale = -1"),
@@ -281,8 +284,8 @@ fn bad_requests_are_refused_with_what_is_wrong() {
 #[test]
 fn a_flood_of_moves_renders_only_the_latest() {
     let (address, stopper) = serve();
-    // A slow render holds the worker while the moves arrive.
-    let slow = std::thread::spawn(move || get(address, "/render?size=400x400&spp=64"));
+    // A slow render holds the worker while the moves arrive: the first move stops it.
+    let slow = std::thread::spawn(move || get(address, "/render?size=800x800&spp=256"));
     std::thread::sleep(Duration::from_millis(100));
     let moves: Vec<_> = (0..24)
         .map(|i| {
@@ -293,7 +296,9 @@ fn a_flood_of_moves_renders_only_the_latest() {
         })
         .collect();
     let replies: Vec<Reply> = moves.into_iter().map(|h| h.join().unwrap()).collect();
-    assert_eq!(slow.join().unwrap().status, 200);
+    let slow = slow.join().unwrap();
+    assert_eq!(slow.status, 503, "{}", slow.text());
+    assert!(slow.text().contains("superseded"));
     let rendered = replies.iter().filter(|r| r.status == 200).count();
     let superseded = replies
         .iter()

@@ -212,7 +212,7 @@ impl PathTracer<'_> {
         &self,
         camera: &Camera,
         settings: &RenderSettings,
-        progress: &(dyn Fn(u64) + Sync),
+        progress: &(dyn Fn(u64) -> bool + Sync),
     ) -> (Image, RenderStats) {
         render_pixels(camera, settings, 0x7a7e_5eed, progress, |ray, rng| {
             self.radiance(ray, settings.background, rng)

@@ -10,6 +10,7 @@
 //! the brightest in-scattering it meets).
 
 use std::ops::ControlFlow;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use rayon::prelude::*;
@@ -47,6 +48,10 @@ pub struct RenderStats {
     /// The seed of the pixels' random streams.
     pub seed: u64,
     pub seconds: f64,
+    /// The progress callback asked to stop: rows after that are black, the image is to be
+    /// discarded.
+    #[serde(skip)]
+    pub stopped: bool,
 }
 
 /// What pass 2 needs to shade surfaces: Lambertian radiance R / pi * (direct irradiance by
@@ -289,7 +294,7 @@ pub fn render(
     shading: Option<&SurfaceShading>,
     camera: &Camera,
     settings: &RenderSettings,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &(dyn Fn(u64) -> bool + Sync),
 ) -> (Image, RenderStats) {
     render_pixels(camera, settings, 0x05ee_d0f9_a552, progress, |ray, _| {
         radiance(
@@ -307,21 +312,27 @@ pub fn render(
 /// through the pixel centre, more is stratified jitter on a ceil(sqrt(spp)) grid in the pixel.
 /// Rows in parallel, one random stream per pixel (from the seed and `salt`), so the image does
 /// not depend on the number of threads. The image's haze and see-through planes are the
-/// means of the samples' `haze` (its largest channel) and `see_through`.
+/// means of the samples' `haze` (its largest channel) and `see_through`. `progress(n)` is
+/// told of each row of n pixels done; once it returns false, the rows not yet begun are
+/// left black and the stats say `stopped`.
 pub fn render_pixels(
     camera: &Camera,
     settings: &RenderSettings,
     salt: u64,
-    progress: &(dyn Fn(u64) + Sync),
+    progress: &(dyn Fn(u64) -> bool + Sync),
     estimate: impl Fn(Ray, &mut StdRng) -> Sample + Sync,
 ) -> (Image, RenderStats) {
     let start = Instant::now();
     let (w, h) = (camera.width, camera.height);
     let spp = settings.spp.max(1);
     let grid = f64::from(spp).sqrt().ceil() as u32;
+    let stopped = AtomicBool::new(false);
     let rows: Vec<Vec<[f32; 7]>> = (0..h)
         .into_par_iter()
         .map(|y| {
+            if stopped.load(Ordering::Relaxed) {
+                return vec![[0.0; 7]; w];
+            }
             let row = (0..w)
                 .map(|x| {
                     let mut rng = stream_rng(settings.seed ^ salt, (y * w + x) as u64);
@@ -350,7 +361,9 @@ pub fn render_pixels(
                     [r, g, b, (haze / n).max() as f32, tr, tg, tb]
                 })
                 .collect();
-            progress(w as u64);
+            if !progress(w as u64) {
+                stopped.store(true, Ordering::Relaxed);
+            }
             row
         })
         .collect();
@@ -366,6 +379,7 @@ pub fn render_pixels(
         camera_rays: (w * h) as u64 * u64::from(spp),
         seed: settings.seed,
         seconds: start.elapsed().as_secs_f64(),
+        stopped: stopped.into_inner(),
     };
     (image, stats)
 }

@@ -58,11 +58,17 @@ use crate::surface::Surfaces;
 use crate::surface::store::SurfaceStore;
 
 /// Progress of long stages, implemented by the caller (the command line draws bars on
-/// stderr). `advance` is called from worker threads.
+/// stderr). `advance` and `cancelled` are called from worker threads.
 pub trait Progress: Sync {
     fn start(&self, stage: &str, total: u64);
     fn advance(&self, n: u64);
     fn finish(&self);
+    /// Whether the caller no longer wants the image being rendered (the viewer, when a
+    /// newer view is waiting): pass 2 and the path tracer then stop and return
+    /// [`Error::Stopped`].
+    fn cancelled(&self) -> bool {
+        false
+    }
 }
 
 /// A progress display whose stages are named after `label` (the frame, the step; empty:
@@ -85,6 +91,9 @@ impl Progress for Labelled<'_> {
     }
     fn finish(&self) {
         self.inner.finish();
+    }
+    fn cancelled(&self) -> bool {
+        self.inner.cancelled()
     }
 }
 
@@ -708,10 +717,16 @@ impl Renderer {
                 shading.as_ref(),
                 &view.camera,
                 &view.settings(),
-                &|n| progress.advance(n),
+                &|n| {
+                    progress.advance(n);
+                    !progress.cancelled()
+                },
             )
         });
         progress.finish();
+        if stats.stopped {
+            return Err(stopped());
+        }
         report.timings.pass2 = stats.seconds;
         report.pass2 = stats;
         self.finish_report(&mut report, lit.illumination_seconds);
@@ -745,9 +760,15 @@ impl Renderer {
                 sky: crate::light::sky_radiance(&scene.lights),
                 offset: scene.surface_offset(),
             };
-            tracer.render(&view.camera, &view.settings(), &|n| progress.advance(n))
+            tracer.render(&view.camera, &view.settings(), &|n| {
+                progress.advance(n);
+                !progress.cancelled()
+            })
         });
         progress.finish();
+        if stats.stopped {
+            return Err(stopped());
+        }
         report.timings.pass2 = stats.seconds;
         report.pass2 = stats;
         self.finish_report(&mut report, 0.0);
@@ -812,6 +833,10 @@ impl Renderer {
             + illumination_seconds
             + report.timings.pass2;
     }
+}
+
+fn stopped() -> Error {
+    Error::Stopped("the render was cancelled before its end".into())
 }
 
 fn not_illuminated() -> Error {

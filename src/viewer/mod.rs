@@ -13,8 +13,10 @@
 //!   a new pass 1, with its progress in `/status`.
 //!
 //! One worker renders: it holds at most one waiting render and one waiting relight, and a
-//! newer request replaces the waiting one (answered 503, superseded), so a flood of moves
-//! renders only the latest with bounded memory. Relights go first.
+//! newer request replaces the waiting one (answered 503, superseded) and stops the render in
+//! progress at its next row (also answered 503), so a flood of moves renders only the latest
+//! with bounded memory and a move never waits for a long render of an older view. Relights
+//! go first.
 
 pub mod query;
 
@@ -32,7 +34,7 @@ use crate::error::{Error, Result};
 use crate::image::Image;
 use crate::io::image::display_png;
 use crate::legend::Legend;
-use crate::renderer::{Field, Progress, Renderer, Silent, View};
+use crate::renderer::{Field, Progress, Renderer, View};
 use crate::scene::{Scene, SceneSpec};
 use crate::surface::Surfaces;
 use query::{Format, ViewQuery, parse_view, refused_by_relight, spec_with_view};
@@ -289,7 +291,7 @@ impl Shared {
             return respond_text(job.request, 503, "no illumination yet");
         };
         let result = renderer
-            .render(&job.query.view, &Silent)
+            .render(&job.query.view, &Superseded(self))
             .and_then(|rendered| {
                 let seconds = rendered.report.pass2.seconds;
                 match job.query.format {
@@ -312,6 +314,9 @@ impl Shared {
                         response.with_header(header("X-Meshhaze-Exposure", &format!("{ev}")));
                 }
                 let _ = job.request.respond(response);
+            }
+            Err(Error::Stopped(_)) => {
+                respond_text(job.request, 503, "superseded by a newer view");
             }
             Err(e) => respond_text(job.request, 500, &e.to_string()),
         }
@@ -557,6 +562,19 @@ enum Route {
     Legend,
     Status,
     Relight,
+}
+
+/// A render's progress: cancelled once a newer render waits, or the viewer stops.
+struct Superseded<'a>(&'a Shared);
+
+impl Progress for Superseded<'_> {
+    fn start(&self, _: &str, _: u64) {}
+    fn advance(&self, _: u64) {}
+    fn finish(&self) {}
+    fn cancelled(&self) -> bool {
+        self.0.stopping.load(Ordering::Relaxed)
+            || self.0.queue.lock().expect("not poisoned").render.is_some()
+    }
 }
 
 /// Pass 1's progress into `/status`.

@@ -519,7 +519,7 @@ pub fn render_from(
         None,
         &scene.camera,
         &scene.render,
-        &|_| {},
+        &|_| true,
     )
     .0
 }
