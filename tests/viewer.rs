@@ -212,6 +212,7 @@ fn every_route_answers() {
     assert_eq!(s["relight"]["rays"], 1000);
     let after = get(address, "/render");
     assert_eq!(after.status, 200);
+    assert_eq!(after.header("x-meshhaze-generation"), Some("2"));
     assert_ne!(after.body, r.body, "a new medium, the same image");
     stopper.stop();
 }

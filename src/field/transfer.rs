@@ -583,7 +583,11 @@ impl DensityPiece {
     /// rho times the segment fraction), for 0 <= x <= (s1 - s0) * mean_density.
     /// Constant rho: s0 + x / rho. Linear rho from ra to rb over the length D = s1 - s0:
     /// ra u + (rb - ra) u^2 / (2 D) = x, solved as u = 2x / (ra + sqrt(ra^2 + 2 (rb - ra) x / D))
-    /// (no cancellation). Log scale: bisection on the exact integral (60 halvings).
+    /// (no cancellation). Log scale: Newton's method on the exact integral
+    /// F(u) = u mean(rho over [0, u]) - x, whose slope is rho(v(u)), kept inside a bracket of
+    /// the root that every step narrows (a step that would leave it halves the bracket
+    /// instead); it ends when a step moves u by less than 1e-15 of the piece, or after 60
+    /// steps. From the guess of a constant density it takes a handful of steps.
     #[inline]
     pub fn invert(&self, transfer: &Transfer, x: f64) -> f64 {
         let length = self.s1 - self.s0;
@@ -604,15 +608,36 @@ impl DensityPiece {
             PieceKind::Log { va, vb } => {
                 let v_at = |u: f64| va + (vb - va) * u / length;
                 let (mut lo, mut hi) = (0.0, length);
+                let mean = transfer.mean_inside(va, vb);
+                let mut u = if mean > 0.0 {
+                    (x / mean).min(length)
+                } else {
+                    0.5 * length
+                };
                 for _ in 0..60 {
-                    let mid = 0.5 * (lo + hi);
-                    if mid * transfer.mean_inside(va, v_at(mid)) < x {
-                        lo = mid;
+                    let f = u * transfer.mean_inside(va, v_at(u)) - x;
+                    if f == 0.0 {
+                        break;
+                    }
+                    if f < 0.0 {
+                        lo = u;
                     } else {
-                        hi = mid;
+                        hi = u;
+                    }
+                    let slope = transfer.inside(v_at(u));
+                    let newton = u - f / slope;
+                    let next = if slope > 0.0 && newton > lo && newton < hi {
+                        newton
+                    } else {
+                        0.5 * (lo + hi)
+                    };
+                    let step = (next - u).abs();
+                    u = next;
+                    if step <= 1e-15 * length {
+                        break;
                     }
                 }
-                0.5 * (lo + hi)
+                u
             }
         };
         self.s0 + u.clamp(0.0, length)
@@ -734,6 +759,50 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// On log windows, Newton's inversion lands where 100 halvings of the bracket do, to
+    /// 1e-12 of the piece, over random pieces: rising and falling, from the window's low end
+    /// (density 0, where the slope vanishes) and from near its top, short and long.
+    #[test]
+    fn newton_on_a_log_piece_agrees_with_bisection() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+        let t = Transfer::new(2.0, 60.0, Scale::Log, Outside::Cut).unwrap();
+        let mut checked = 0;
+        for _ in 0..20_000 {
+            let v0 = if rng.random::<f64>() < 0.2 {
+                2.0
+            } else {
+                rng.random_range(2.0..60.0)
+            };
+            let v1 = rng.random_range(2.0..60.0);
+            for piece in t.pieces(v0, v1) {
+                let PieceKind::Log { va, vb } = piece.kind else {
+                    continue;
+                };
+                let length = piece.s1 - piece.s0;
+                let x = rng.random::<f64>() * length * piece.mean_density(&t);
+                let (mut lo, mut hi) = (0.0, length);
+                for _ in 0..100 {
+                    let mid = 0.5 * (lo + hi);
+                    let v_mid = va + (vb - va) * mid / length;
+                    if mid * t.mean_inside(va, v_mid) < x {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                let want = piece.s0 + 0.5 * (lo + hi);
+                let got = piece.invert(&t, x);
+                assert!(
+                    (got - want).abs() <= 1e-12 * length,
+                    "{va} {vb} x {x}: {got} vs {want}"
+                );
+                checked += 1;
+            }
+        }
+        assert!(checked > 15_000, "{checked} log pieces");
     }
 
     /// The shortcut for a segment with both (distinct) ends in the window gives the sum over

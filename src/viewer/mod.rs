@@ -286,7 +286,10 @@ impl Shared {
     }
 
     fn render(&self, job: RenderJob) {
-        let renderer = self.current.read().expect("not poisoned").renderer.clone();
+        let (renderer, generation) = {
+            let current = self.current.read().expect("not poisoned");
+            (current.renderer.clone(), current.generation)
+        };
         let Some(renderer) = renderer else {
             return respond_text(job.request, 503, "no illumination yet");
         };
@@ -308,7 +311,8 @@ impl Shared {
                 let mut response = Response::from_data(bytes)
                     .with_header(header("Content-Type", kind))
                     .with_header(header("Cache-Control", "no-store"))
-                    .with_header(header("X-Meshhaze-Pass2-Seconds", &format!("{seconds}")));
+                    .with_header(header("X-Meshhaze-Pass2-Seconds", &format!("{seconds}")))
+                    .with_header(header("X-Meshhaze-Generation", &format!("{generation}")));
                 if let Some(ev) = ev {
                     response =
                         response.with_header(header("X-Meshhaze-Exposure", &format!("{ev}")));

@@ -88,14 +88,19 @@ function stages() {
 
 let serial = 0;
 let busy = false;
+// The request in flight: its stage and how to abort it.
+let inFlight = null;
 
-// The view changed: render it again from the preview.
+// The view changed: render it again from the preview. A full or refined frame of the old
+// view in flight is dropped at once (the server stops it when the new request arrives); a
+// preview in flight is let finish, so that a continuous drag still shows frames.
 function viewChanged() {
   serial += 1;
   mh.movedAt = performance.now();
   mh.timings = {};
   updateLinks();
   if (!busy) run();
+  else if (inFlight && inFlight.stage.kind !== "preview") inFlight.controller.abort();
 }
 
 async function run() {
@@ -108,7 +113,16 @@ async function run() {
         // Previews keep the last full frame's exposure, so that a move does not flicker.
         const exposure = params.exposure ?? (stage.kind === "preview" ? lastEv : null);
         const q = viewQuery(stage.div, stage.spp, exposure);
-        const response = await fetch("/render?" + q.toString(), { cache: "no-store" });
+        inFlight = { stage, controller: new AbortController() };
+        let response;
+        try {
+          response = await fetch("/render?" + q.toString(), { cache: "no-store", signal: inFlight.controller.signal });
+        } catch (e) {
+          if (e.name === "AbortError") break;
+          throw e;
+        } finally {
+          inFlight = null;
+        }
         if (response.status === 503) break;
         if (!response.ok) {
           showError(`${response.status}: ${await response.text()}`);
@@ -117,6 +131,7 @@ async function run() {
         }
         const blob = await response.blob();
         if (mine !== serial) break;
+        stage.generation = parseInt(response.headers.get("X-Meshhaze-Generation"), 10);
         const ev = parseFloat(response.headers.get("X-Meshhaze-Exposure"));
         if (stage.kind !== "preview" && Number.isFinite(ev)) {
           lastEv = ev;
@@ -143,7 +158,8 @@ function show(blob, stage, seconds) {
       if (old) URL.revokeObjectURL(old);
       img.style.width = `${params.width}px`;
       mh.frames += 1;
-      mh.last = { kind: stage.kind, spp: stage.spp, width: img.naturalWidth, height: img.naturalHeight,
+      mh.last = { kind: stage.kind, spp: stage.spp, generation: stage.generation,
+                  width: img.naturalWidth, height: img.naturalHeight,
                   camera: JSON.parse(JSON.stringify(mh.camera)) };
       const since = Math.round(performance.now() - mh.movedAt);
       if (!(stage.kind in mh.timings)) mh.timings[stage.kind] = since;
