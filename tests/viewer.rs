@@ -290,12 +290,25 @@ fn a_flood_of_moves_renders_only_the_latest() {
     std::thread::sleep(Duration::from_millis(100));
     let moves: Vec<_> = (0..24)
         .map(|i| {
-            let target = format!("/render?camera_position=3,{},0.5", 0.05 * f64::from(i));
+            // Each move takes longer than the 5 ms to the next: they pile up.
+            let target = format!(
+                "/render?camera_position=3,{},0.5&size=300x300&spp=16",
+                0.05 * f64::from(i)
+            );
             let handle = std::thread::spawn(move || get(address, &target));
             std::thread::sleep(Duration::from_millis(5));
             handle
         })
         .collect();
+    // The latest move, well after the others so that none can overtake it.
+    std::thread::sleep(Duration::from_millis(100));
+    let latest = get(address, "/render?camera_position=3,2,0.5");
+    assert_eq!(
+        latest.status,
+        200,
+        "the latest is rendered: {}",
+        latest.text()
+    );
     let replies: Vec<Reply> = moves.into_iter().map(|h| h.join().unwrap()).collect();
     let slow = slow.join().unwrap();
     assert_eq!(slow.status, 503, "{}", slow.text());
@@ -307,12 +320,23 @@ fn a_flood_of_moves_renders_only_the_latest() {
         .count();
     assert_eq!(rendered + superseded, replies.len(), "every move answered");
     assert!(superseded > 0, "no move was superseded");
-    assert_eq!(
-        replies.last().unwrap().status,
-        200,
-        "the latest is rendered"
-    );
     assert_eq!(get(address, "/render").status, 200, "still serving");
+    stopper.stop();
+}
+
+#[test]
+fn many_connections_and_a_stalled_one_do_not_stop_the_viewer() {
+    let (address, stopper) = serve();
+    // A client that sends half a request and waits.
+    let mut stalled = TcpStream::connect(address).unwrap();
+    stalled.write_all(b"GET /sta").unwrap();
+    let clients: Vec<_> = (0..200)
+        .map(|_| std::thread::spawn(move || get(address, "/status").status))
+        .collect();
+    let statuses: Vec<u16> = clients.into_iter().map(|c| c.join().unwrap()).collect();
+    assert!(statuses.iter().all(|s| *s == 200), "{statuses:?}");
+    assert_eq!(get(address, "/render").status, 200);
+    drop(stalled);
     stopper.stop();
 }
 

@@ -268,11 +268,18 @@ impl Shared {
                     None => (None, queue.render.take()),
                 }
             };
-            if let Some(scene) = relight {
-                self.relight(*scene);
-            }
-            if let Some(job) = render {
-                self.render(job);
+            // A panic (a bug) fails its job, not the viewer: a render's request, dropped while
+            // unwinding, is answered 500 by tiny_http; a relight says so in the status.
+            let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                if let Some(scene) = relight {
+                    self.relight(*scene);
+                }
+                if let Some(job) = render {
+                    self.render(job);
+                }
+            }));
+            if outcome.is_err() && self.status().state == "illuminating" {
+                self.set_status("failed", "", "pass 1 failed (a bug: see stderr)", 0.0);
             }
         }
     }

@@ -1,5 +1,5 @@
 // The meshhaze viewer page: the camera under the mouse, progressive frames from /render
-// (a quarter-size preview, the full frame, then more samples while the view stays still),
+// (a small preview, the full frame, then more samples while the view stays still),
 // the relight form, downloads. Everything it shows comes from this page's own server.
 "use strict";
 
@@ -76,10 +76,21 @@ function viewQuery(div, spp, exposure) {
   return q;
 }
 
+// Pass 2's seconds per pixel and sample, from the last full or refined frame.
+let costPerSample = null;
+
+// The preview's size divisor: a preview of about 40 ms of pass 2 by the last full frame's
+// cost (a quarter of each side before one was measured), from 2 to 16.
+function previewDivisor() {
+  if (!costPerSample) return 4;
+  const pixels = 0.04 / costPerSample;
+  return Math.min(16, Math.max(2, Math.ceil(Math.sqrt((params.width * params.height) / pixels))));
+}
+
 // The frames of one view, coarse to fine.
 function stages() {
   const max = mh.limits.max_spp;
-  const list = [{ kind: "preview", div: 4, spp: 1 }, { kind: "full", div: 1, spp: params.spp }];
+  const list = [{ kind: "preview", div: previewDivisor(), spp: 1 }, { kind: "full", div: 1, spp: params.spp }];
   for (const k of [4, 16]) {
     if (params.spp * k <= max) list.push({ kind: "refined", div: 1, spp: params.spp * k });
   }
@@ -137,7 +148,11 @@ async function run() {
           lastEv = ev;
           if (params.exposure === null) $("exposure").value = ev.toFixed(2);
         }
-        await show(blob, stage, parseFloat(response.headers.get("X-Meshhaze-Pass2-Seconds")));
+        const seconds = parseFloat(response.headers.get("X-Meshhaze-Pass2-Seconds"));
+        if (stage.kind !== "preview" && seconds > 0) {
+          costPerSample = seconds / (params.width * params.height * stage.spp);
+        }
+        await show(blob, stage, seconds);
       }
       if (mine === serial) return;
     }
@@ -158,7 +173,7 @@ function show(blob, stage, seconds) {
       if (old) URL.revokeObjectURL(old);
       img.style.width = `${params.width}px`;
       mh.frames += 1;
-      mh.last = { kind: stage.kind, spp: stage.spp, generation: stage.generation,
+      mh.last = { kind: stage.kind, spp: stage.spp, div: stage.div, generation: stage.generation,
                   width: img.naturalWidth, height: img.naturalHeight,
                   camera: JSON.parse(JSON.stringify(mh.camera)) };
       const since = Math.round(performance.now() - mh.movedAt);
