@@ -78,7 +78,8 @@ const ALLOWED: &[(&str, &[&str])] = &[
     (
         "viewer",
         &[
-            "legend", "renderer", "scene", "camera", "image", "io", "colour", "surface", "error",
+            "legend", "renderer", "scene", "light", "camera", "image", "io", "colour", "surface",
+            "error",
         ],
     ),
 ];

@@ -270,6 +270,13 @@ fn bad_requests_are_refused_with_what_is_wrong() {
     let r = exchange(address, "POST", "/relight", b"field = \"other.vtk\"\n");
     assert_eq!(r.status, 400);
     assert!(r.text().contains("field is chosen when the viewer starts"));
+    let r = exchange(address, "POST", "/relight", b"colormap = \"/etc/passwd\"\n");
+    assert_eq!(r.status, 400);
+    assert!(
+        r.text().contains("reads no file a request names"),
+        "{}",
+        r.text()
+    );
     let r = exchange(address, "POST", "/relight", b"sigma = -1\n");
     assert_eq!(r.status, 400, "{}", r.text());
     let r = exchange(address, "POST", "/relight", &[0xff, 0xfe]);

@@ -37,7 +37,7 @@ use crate::legend::Legend;
 use crate::renderer::{Field, Progress, Renderer, View};
 use crate::scene::{Scene, SceneSpec};
 use crate::surface::Surfaces;
-use query::{Format, ViewQuery, parse_view, refused_by_relight, spec_with_view};
+use query::{Format, ViewQuery, new_file, parse_view, refused_by_relight, spec_with_view};
 
 const PAGE: &str = include_str!("page/index.html");
 const SCRIPT: &str = include_str!("page/viewer.js");
@@ -479,7 +479,13 @@ impl Shared {
                 "relight: {entry} is chosen when the viewer starts; a relight changes the colour map, bands, lights and medium"
             ));
         }
-        let spec = self.current_scene().spec.clone().overlaid_by(over);
+        let current = self.current_scene();
+        if let Some(file) = new_file(&over, &current.spec) {
+            return Err(format!(
+                "relight: {file}: the viewer reads no file a request names (a preset or photometric file is given when it starts)"
+            ));
+        }
+        let spec = current.spec.clone().overlaid_by(over);
         let bounds = self.surfaces.as_ref().map(|s| s.bounds());
         Scene::resolve(spec, &self.field, bounds).map_err(|e| e.to_string())
     }

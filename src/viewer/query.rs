@@ -228,6 +228,33 @@ pub fn refused_by_relight(spec: &SceneSpec) -> Option<&'static str> {
         .map(|(name, _)| *name)
 }
 
+/// A file that a relight's entries name and the served scene does not: a colour-map preset
+/// (a `colormap` that is not a map's name or a colour) or a goniometric lamp's photometric
+/// file. A request never makes the viewer read a file.
+pub fn new_file(over: &SceneSpec, served: &SceneSpec) -> Option<String> {
+    if let Some(map) = &over.colormap
+        && served.colormap.as_ref() != Some(map)
+        && (map.to_ascii_lowercase().ends_with(".json") || std::path::Path::new(map).exists())
+    {
+        return Some(format!("colormap = {map:?}"));
+    }
+    let files = |spec: &SceneSpec| -> Vec<std::path::PathBuf> {
+        spec.lights
+            .iter()
+            .flatten()
+            .filter_map(|light| match light {
+                crate::light::Light::Goniometric { file, .. } => Some(file.clone()),
+                _ => None,
+            })
+            .collect()
+    };
+    let known = files(served);
+    files(over)
+        .into_iter()
+        .find(|f| !known.contains(f))
+        .map(|f| format!("file = {:?}", f.display().to_string()))
+}
+
 /// The view's own entries written into a scene spec, so that `--scene` renders that view.
 pub fn spec_with_view(mut spec: SceneSpec, view: &View) -> SceneSpec {
     let Camera {
@@ -339,6 +366,26 @@ mod tests {
             let error = parse_view(query, &base()).unwrap_err();
             assert!(error.contains(names), "{query}: {error}");
         }
+    }
+
+    #[test]
+    fn a_relight_reads_no_file_the_served_scene_does_not_name() {
+        let served = SceneSpec {
+            colormap: Some("tests/data/constant_preset.json".into()),
+            ..SceneSpec::default()
+        };
+        let over = |map: &str| SceneSpec {
+            colormap: Some(map.into()),
+            ..SceneSpec::default()
+        };
+        assert_eq!(new_file(&over("viridis"), &served), None);
+        assert_eq!(new_file(&over("#336699"), &served), None);
+        assert_eq!(
+            new_file(&over("tests/data/constant_preset.json"), &served),
+            None
+        );
+        assert!(new_file(&over("tests/data/two_point_presets.json"), &served).is_some());
+        assert!(new_file(&over("/etc/passwd"), &served).is_some());
     }
 
     #[test]
