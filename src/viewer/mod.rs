@@ -37,7 +37,10 @@ use crate::legend::Legend;
 use crate::renderer::{Field, Progress, Renderer, View};
 use crate::scene::{Scene, SceneSpec};
 use crate::surface::Surfaces;
-use query::{Format, ViewQuery, new_file, parse_view, refused_by_relight, spec_with_view};
+use query::{
+    Format, ViewQuery, new_file, parse_view, refused_by_relight, spec_with_view,
+    with_absolute_paths,
+};
 
 const PAGE: &str = include_str!("page/index.html");
 const SCRIPT: &str = include_str!("page/viewer.js");
@@ -372,15 +375,8 @@ impl Shared {
             },
             Route::Scene => match self.view_query(query) {
                 Ok(q) => {
-                    let mut spec = spec_with_view(self.current_scene().spec.clone(), &q.view);
-                    // Absolute paths, so that the file renders from wherever it is saved.
-                    spec.field = spec.field.map(|p| std::path::absolute(&p).unwrap_or(p));
-                    spec.surfaces = spec.surfaces.map(|paths| {
-                        paths
-                            .into_iter()
-                            .map(|p| std::path::absolute(&p).unwrap_or(p))
-                            .collect()
-                    });
+                    let spec = spec_with_view(self.current_scene().spec.clone(), &q.view);
+                    let spec = with_absolute_paths(spec);
                     respond_typed(request, spec.to_toml(), "application/toml; charset=utf-8");
                 }
                 Err(message) => respond_text(request, 400, &message),

@@ -255,6 +255,27 @@ pub fn new_file(over: &SceneSpec, served: &SceneSpec) -> Option<String> {
         .map(|f| format!("file = {:?}", f.display().to_string()))
 }
 
+/// The spec with every file it names (field, surfaces, a colour-map preset, photometric
+/// files) made absolute, so that a scene file renders from wherever it is saved.
+pub fn with_absolute_paths(mut spec: SceneSpec) -> SceneSpec {
+    let absolute = |p: std::path::PathBuf| std::path::absolute(&p).unwrap_or(p);
+    spec.field = spec.field.map(absolute);
+    spec.surfaces = spec
+        .surfaces
+        .map(|paths| paths.into_iter().map(absolute).collect());
+    if let Some(map) = &spec.colormap
+        && std::path::Path::new(map).is_file()
+    {
+        spec.colormap = Some(absolute(map.into()).display().to_string());
+    }
+    for light in spec.lights.iter_mut().flatten() {
+        if let crate::light::Light::Goniometric { file, .. } = light {
+            *file = absolute(file.clone());
+        }
+    }
+    spec
+}
+
 /// The view's own entries written into a scene spec, so that `--scene` renders that view.
 pub fn spec_with_view(mut spec: SceneSpec, view: &View) -> SceneSpec {
     let Camera {
@@ -386,6 +407,26 @@ mod tests {
         );
         assert!(new_file(&over("tests/data/two_point_presets.json"), &served).is_some());
         assert!(new_file(&over("/etc/passwd"), &served).is_some());
+    }
+
+    #[test]
+    fn a_downloaded_scene_names_its_files_absolutely() {
+        let spec = with_absolute_paths(SceneSpec {
+            field: Some("meshes/dipole.vtk".into()),
+            surfaces: Some(vec!["meshes/floor.obj".into()]),
+            colormap: Some("tests/data/constant_preset.json".into()),
+            ..SceneSpec::default()
+        });
+        let here = std::env::current_dir().unwrap();
+        assert_eq!(spec.field, Some(here.join("meshes/dipole.vtk")));
+        assert_eq!(spec.surfaces, Some(vec![here.join("meshes/floor.obj")]));
+        let map = std::path::PathBuf::from(spec.colormap.unwrap());
+        assert_eq!(map, here.join("tests/data/constant_preset.json"));
+        let named = with_absolute_paths(SceneSpec {
+            colormap: Some("viridis".into()),
+            ..SceneSpec::default()
+        });
+        assert_eq!(named.colormap.as_deref(), Some("viridis"));
     }
 
     #[test]
