@@ -35,14 +35,22 @@ impl Reply {
     }
 }
 
-fn exchange(address: SocketAddr, method: &str, target: &str, body: &[u8]) -> Reply {
+/// A request with the headers `extra` (each line ending in CRLF) besides Host, Connection
+/// and Content-Length.
+fn exchange_with(
+    address: SocketAddr,
+    method: &str,
+    target: &str,
+    extra: &str,
+    body: &[u8],
+) -> Reply {
     let mut stream = TcpStream::connect(address).unwrap();
     stream
         .set_read_timeout(Some(Duration::from_secs(120)))
         .unwrap();
     write!(
         stream,
-        "{method} {target} HTTP/1.1\r\nHost: {address}\r\nConnection: close\r\nContent-Length: {}\r\n\r\n",
+        "{method} {target} HTTP/1.1\r\nHost: {address}\r\n{extra}Connection: close\r\nContent-Length: {}\r\n\r\n",
         body.len()
     )
     .unwrap();
@@ -74,8 +82,23 @@ fn exchange(address: SocketAddr, method: &str, target: &str, body: &[u8]) -> Rep
     }
 }
 
+fn exchange(address: SocketAddr, method: &str, target: &str, body: &[u8]) -> Reply {
+    exchange_with(address, method, target, "", body)
+}
+
 fn get(address: SocketAddr, target: &str) -> Reply {
     exchange(address, "GET", target, b"")
+}
+
+/// A relight request, as the page sends it.
+fn relight(address: SocketAddr, body: &[u8]) -> Reply {
+    exchange_with(
+        address,
+        "POST",
+        "/relight",
+        "Content-Type: application/toml\r\n",
+        body,
+    )
 }
 
 /// The scene every in-process test serves: the tiny field, 2,000 photons, 32x24.
@@ -181,6 +204,12 @@ fn every_route_answers() {
     assert_eq!(png_size(&moved.body), (20, 10));
     assert_ne!(moved.body, r.body);
     assert_eq!(moved.header("x-meshhaze-exposure"), Some("0"));
+    let download = get(address, "/download?format=exr&size=20x10");
+    assert_eq!(download.status, 200);
+    assert_eq!(
+        download.header("content-disposition"),
+        Some("attachment; filename=\"meshhaze.exr\"")
+    );
     let exr = get(address, "/render?format=exr");
     assert_eq!(exr.header("content-type"), Some("image/x-exr"));
     assert_eq!(&exr.body[..4], &[0x76, 0x2f, 0x31, 0x01], "EXR magic");
@@ -205,7 +234,7 @@ fn every_route_answers() {
     assert_eq!(png_size(&legend.body).1, 256);
 
     // A relight: a new pass 1, then views of it.
-    let relit = exchange(address, "POST", "/relight", b"sigma = 3\nrays = 1000\n");
+    let relit = relight(address, b"sigma = 3\nrays = 1000\n");
     assert_eq!(relit.status, 202, "{}", relit.text());
     let s = wait_ready(address, 2);
     assert_eq!(s["relight"]["sigma"], 3.0);
@@ -241,6 +270,9 @@ fn bad_requests_are_refused_with_what_is_wrong() {
         ("/render?format=gif", "format = gif"),
         ("/render?tonemap=x", "tonemap = x"),
         ("/render?zoom=2", "zoom: not a parameter"),
+        ("/render?exposure=100", "exposure = 100"),
+        ("/render?size=8192x8192&spp=64", "at most 2147483648"),
+        ("/legend.png?height=100&height=200", "height: given twice"),
         ("/render?spp=1&spp=2", "given twice"),
         ("/render?view_up=0,0,0", "view-up"),
         ("/scene?size=0x0", "size = 0x0"),
@@ -264,25 +296,78 @@ fn bad_requests_are_refused_with_what_is_wrong() {
     }
     assert_eq!(exchange(address, "POST", "/render", b"").status, 405);
     assert_eq!(get(address, "/relight").status, 405);
-    let r = exchange(address, "POST", "/relight", b"sigma = \"many\"\n");
+    let r = relight(address, b"sigma = \"many\"\n");
     assert_eq!(r.status, 400);
     assert!(r.text().contains("relight: line 1"), "{}", r.text());
-    let r = exchange(address, "POST", "/relight", b"field = \"other.vtk\"\n");
+    let r = relight(address, b"field = \"other.vtk\"\n");
     assert_eq!(r.status, 400);
-    assert!(r.text().contains("field is chosen when the viewer starts"));
-    let r = exchange(address, "POST", "/relight", b"colormap = \"/etc/passwd\"\n");
+    assert!(
+        r.text().contains("field is not a relight's"),
+        "{}",
+        r.text()
+    );
+    for (body, needle) in [
+        (&b"size = [100000, 100000]\n"[..], "size is not a relight's"),
+        (b"spp = 4000\n", "spp is not a relight's"),
+        (
+            b"camera_position = [1, 2, 3]\n",
+            "camera_position is not a relight's",
+        ),
+        (b"rays = 100000000000\n", "rays = 100000000000: at most"),
+        (b"optical = [1000, 1000, 1000]\n", "optical voxels"),
+        (b"bins = [1000000, 1000]\n", "direction bins"),
+    ] {
+        let r = relight(address, body);
+        assert_eq!(r.status, 400, "{}", r.text());
+        assert!(r.text().contains(needle), "{}", r.text());
+    }
+    let r = exchange(address, "POST", "/relight", b"sigma = 3\n");
+    assert_eq!(
+        r.status,
+        415,
+        "a relight without its content type: {}",
+        r.text()
+    );
+    let r = relight(address, b"colormap = \"/etc/passwd\"\n");
     assert_eq!(r.status, 400);
     assert!(
         r.text().contains("reads no file a request names"),
         "{}",
         r.text()
     );
-    let r = exchange(address, "POST", "/relight", b"sigma = -1\n");
+    let r = relight(address, b"sigma = -1\n");
     assert_eq!(r.status, 400, "{}", r.text());
-    let r = exchange(address, "POST", "/relight", &[0xff, 0xfe]);
+    let r = relight(address, &[0xff, 0xfe]);
     assert_eq!(r.status, 400);
     let huge = vec![b'#'; meshhaze::viewer::MAX_RELIGHT_BYTES + 1];
-    assert_eq!(exchange(address, "POST", "/relight", &huge).status, 413);
+    assert_eq!(relight(address, &huge).status, 413);
+    // Requests that do not come from this viewer's page or a client of its own.
+    for (extra, needle) in [
+        ("Sec-Fetch-Site: cross-site\r\n", "another site"),
+        ("Sec-Fetch-Site: same-site\r\n", "another site"),
+    ] {
+        let r = exchange_with(address, "GET", "/status", extra, b"");
+        assert_eq!(r.status, 403, "{extra}");
+        assert!(r.text().contains(needle));
+    }
+    let mut stream = TcpStream::connect(address).unwrap();
+    write!(
+        stream,
+        "GET /scene HTTP/1.1\r\nHost: attacker.example:80\r\nConnection: close\r\n\r\n"
+    )
+    .unwrap();
+    let mut raw = String::new();
+    stream.read_to_string(&mut raw).unwrap();
+    assert!(raw.starts_with("HTTP/1.1 403"), "{raw}");
+    assert!(raw.contains("Host header"));
+    let same = exchange_with(
+        address,
+        "GET",
+        "/status",
+        "Sec-Fetch-Site: same-origin\r\n",
+        b"",
+    );
+    assert_eq!(same.status, 200);
     // Still serving, the first illumination untouched.
     assert_eq!(status(address)["generation"], 1);
     assert_eq!(get(address, "/render").status, 200);
@@ -295,6 +380,10 @@ fn a_flood_of_moves_renders_only_the_latest() {
     // A slow render holds the worker while the moves arrive: the first move stops it.
     let slow = std::thread::spawn(move || get(address, "/render?size=800x800&spp=256"));
     std::thread::sleep(Duration::from_millis(100));
+    // A download waits in a slot of its own: the moves neither replace nor stop it.
+    let download =
+        std::thread::spawn(move || get(address, "/download?size=300x300&spp=16&format=png"));
+    std::thread::sleep(Duration::from_millis(20));
     let moves: Vec<_> = (0..24)
         .map(|i| {
             // Each move takes longer than the 5 ms to the next: they pile up.
@@ -317,6 +406,9 @@ fn a_flood_of_moves_renders_only_the_latest() {
         latest.text()
     );
     let replies: Vec<Reply> = moves.into_iter().map(|h| h.join().unwrap()).collect();
+    let download = download.join().unwrap();
+    assert_eq!(download.status, 200, "{}", download.text());
+    assert_eq!(png_size(&download.body), (300, 300));
     let slow = slow.join().unwrap();
     assert_eq!(slow.status, 503, "{}", slow.text());
     assert!(slow.text().contains("superseded"));

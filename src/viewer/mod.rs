@@ -5,27 +5,29 @@
 //!   is ever read from the file system.
 //! - `GET /render?...`: one view as PNG or EXR (the parameters of [`query`]); a parameter
 //!   left out takes the served scene's value. An EXR is the bytes `meshhaze ... -o x.exr`
-//!   writes for the same view.
+//!   writes for the same view. `GET /download?...` is the same as an attachment, rendered in
+//!   a slot of its own that views neither replace nor stop.
 //! - `GET /scene?...` (the scene as TOML, readable by `--scene`), `GET /camera.pvcc?...`
 //!   (the camera as a ParaView camera file), `GET /legend.png?height=H`, `GET /status`
 //!   (JSON: the illumination's progress and the served view).
-//! - `POST /relight` with scene-file entries (colour map, bands, lights, medium) in its body:
-//!   a new pass 1, with its progress in `/status`.
+//! - `POST /relight` with scene-file entries (colour map, bands, lights, medium) in its body
+//!   (`Content-Type: application/toml`): a new pass 1, with its progress in `/status`.
 //!
-//! One worker renders: it holds at most one waiting render and one waiting relight, and a
-//! newer request replaces the waiting one (answered 503, superseded) and stops the render in
-//! progress at its next row (also answered 503), so a flood of moves renders only the latest
-//! with bounded memory and a move never waits for a long render of an older view. Relights
-//! go first.
+//! Each request is answered on a thread of its own and the worker never writes to a socket,
+//! so no client, however slow, holds up another. Bound to loopback, the viewer answers only
+//! requests whose `Host` names it and refuses cross-site ones (`Sec-Fetch-Site`), so a web
+//! page elsewhere cannot drive it. One worker renders: it holds at most one waiting render,
+//! one waiting download and one waiting relight. A newer render replaces the waiting one
+//! (answered 503, superseded) and stops the render in progress at its next row (also
+//! answered 503), so a flood of moves renders only the latest with bounded memory and a
+//! move never waits for a long render of an older view. Relights go first, then downloads.
 
 pub mod query;
 
 use std::io::Read;
 use std::net::SocketAddr;
-use std::path::Path;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Condvar, Mutex, RwLock};
-use std::thread::JoinHandle;
 use std::time::Instant;
 
 use tiny_http::{Header, Request, Response, Server, StatusCode};
@@ -38,8 +40,7 @@ use crate::renderer::{Field, Progress, Renderer, View};
 use crate::scene::{Scene, SceneSpec};
 use crate::surface::Surfaces;
 use query::{
-    Format, ViewQuery, new_file, parse_view, refused_by_relight, spec_with_view,
-    with_absolute_paths,
+    Format, ViewQuery, new_file, parse_relight, parse_view, spec_with_view, with_absolute_paths,
 };
 
 const PAGE: &str = include_str!("page/index.html");
@@ -48,8 +49,8 @@ const STYLE: &str = include_str!("page/viewer.css");
 
 /// The largest relight body read (scene-file entries).
 pub const MAX_RELIGHT_BYTES: usize = 64 * 1024;
-/// The tallest legend image served.
-const MAX_LEGEND_HEIGHT: usize = 4096;
+/// The heights of a legend image served.
+pub const LEGEND_HEIGHTS: std::ops::RangeInclusive<usize> = 64..=4096;
 
 /// Where the viewer listens.
 #[derive(Debug, Clone, Copy)]
@@ -59,11 +60,10 @@ pub struct Address {
     pub port: u16,
 }
 
-/// A running viewer: its server, the worker that renders, and what both share.
+/// A running viewer: its server and what it shares with the worker that renders.
 pub struct Viewer {
     server: Arc<Server>,
     shared: Arc<Shared>,
-    worker: Option<JoinHandle<()>>,
     address: SocketAddr,
 }
 
@@ -75,7 +75,8 @@ pub struct Stopper {
 }
 
 impl Stopper {
-    /// Ends [`Viewer::run`]: no new request is taken and waiting ones are answered 503.
+    /// Ends [`Viewer::run`]: no new request is taken, the render in progress stops, and
+    /// waiting ones are answered 503.
     pub fn stop(&self) {
         self.shared.stopping.store(true, Ordering::SeqCst);
         self.shared.wake.notify_all();
@@ -84,7 +85,7 @@ impl Stopper {
 }
 
 /// What the served scene is: the renderer views come from (None until the first
-/// illumination ends), the scene it renders, and what a relight resolves against.
+/// illumination ends, or if it failed), the scene it renders, and its generation.
 struct Current {
     renderer: Option<Arc<Renderer>>,
     scene: Arc<Scene>,
@@ -92,10 +93,11 @@ struct Current {
     generation: u64,
 }
 
-/// The worker's waiting jobs: the latest render and the latest relight.
+/// The worker's waiting jobs: the latest render, the latest download, the latest relight.
 #[derive(Default)]
 struct Queue {
     render: Option<RenderJob>,
+    download: Option<RenderJob>,
     relight: Option<Box<Scene>>,
 }
 
@@ -105,7 +107,7 @@ struct RenderJob {
 }
 
 /// The illumination's state as `/status` reports it.
-#[derive(Debug, Clone, Default, serde::Serialize)]
+#[derive(Debug, Clone, Default)]
 struct Status {
     /// `illuminating`, `ready` or `failed`.
     state: &'static str,
@@ -125,6 +127,8 @@ struct Shared {
     stopping: AtomicBool,
     field: Field,
     surfaces: Option<Arc<Surfaces>>,
+    /// The `Host` values a request must carry (loopback only; None: any).
+    hosts: Option<Vec<String>>,
 }
 
 impl Viewer {
@@ -142,6 +146,15 @@ impl Viewer {
             .server_addr()
             .to_ip()
             .expect("an HTTP server on an IP address");
+        let port = address.port();
+        let hosts = address.ip().is_loopback().then(|| {
+            vec![
+                address.to_string(),
+                format!("localhost:{port}"),
+                format!("127.0.0.1:{port}"),
+                format!("[::1]:{port}"),
+            ]
+        });
         let illuminated = renderer.is_illuminated();
         let scene = Arc::new(renderer.scene().clone());
         let shared = Arc::new(Shared {
@@ -161,21 +174,21 @@ impl Viewer {
             stopping: AtomicBool::new(false),
             field: renderer.field().clone(),
             surfaces: renderer.surfaces().cloned(),
+            hosts,
         });
-        let worker = {
+        {
             let shared = Arc::clone(&shared);
             std::thread::Builder::new()
                 .name("meshhaze-render".into())
                 .spawn(move || {
-                    shared.publish(renderer, illuminated);
+                    shared.guarded(|| shared.publish(renderer, illuminated));
                     shared.work();
                 })
-                .map_err(|e| Error::Usage(format!("cannot start the render thread: {e}")))?
-        };
+                .map_err(|e| Error::Usage(format!("cannot start the render thread: {e}")))?;
+        }
         Ok(Viewer {
             server: Arc::new(server),
             shared,
-            worker: Some(worker),
             address,
         })
     }
@@ -197,26 +210,28 @@ impl Viewer {
         }
     }
 
-    /// Answers requests until stopped ([`Stopper::stop`]).
-    pub fn run(mut self) {
+    /// Answers requests until stopped ([`Stopper::stop`]), each on a thread of its own. A
+    /// pass 1 in progress is left to the process's end.
+    pub fn run(self) {
         for request in self.server.incoming_requests() {
             if self.shared.stopping.load(Ordering::SeqCst) {
-                respond_text(request, 503, "the viewer is stopping");
+                send_text(request, 503, "the viewer is stopping");
                 break;
             }
-            self.shared.answer(request);
+            let shared = Arc::clone(&self.shared);
+            let spawned = std::thread::Builder::new()
+                .name("meshhaze-request".into())
+                .spawn(move || shared.answer(request));
+            if spawned.is_err() {
+                // No thread to answer on: the request is dropped, which tiny_http answers 500.
+                continue;
+            }
         }
         self.shared.stopping.store(true, Ordering::SeqCst);
         self.shared.wake.notify_all();
         let waiting = std::mem::take(&mut *self.shared.queue.lock().expect("not poisoned"));
-        if let Some(job) = waiting.render {
-            respond_text(job.request, 503, "the viewer is stopping");
-        }
-        // A render ends within its frame; a pass 1 in progress is left to the process's end.
-        if let Some(worker) = self.worker.take()
-            && self.shared.status().state != "illuminating"
-        {
-            let _ = worker.join();
+        for job in [waiting.render, waiting.download].into_iter().flatten() {
+            send_text(job.request, 503, "the viewer is stopping");
         }
     }
 }
@@ -235,7 +250,17 @@ impl Shared {
         };
     }
 
-    /// Illuminates `renderer` (unless it is) and makes it the one views come from.
+    /// Runs a job; a panic (a bug) fails that job, not the viewer. A render's request,
+    /// dropped while unwinding, is answered 500 by tiny_http; a pass 1 says so in the status.
+    fn guarded(&self, job: impl FnOnce()) {
+        let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(job));
+        if outcome.is_err() && self.status().state == "illuminating" {
+            self.set_status("failed", "", "pass 1 failed (a bug: see stderr)", 0.0);
+        }
+    }
+
+    /// Illuminates `renderer` (unless it is) and makes it the one views come from. The
+    /// status says ready unless a relight is waiting.
     fn publish(&self, mut renderer: Renderer, illuminated: bool) {
         let start = Instant::now();
         if !illuminated {
@@ -249,15 +274,20 @@ impl Shared {
             current.scene = scene;
             current.generation += 1;
         }
-        self.set_status("ready", "", "", start.elapsed().as_secs_f64());
+        let queue = self.queue.lock().expect("not poisoned");
+        if queue.relight.is_none() {
+            self.set_status("ready", "", "", start.elapsed().as_secs_f64());
+        }
     }
 
-    /// The worker's loop: the waiting relight first, then the waiting render.
+    /// The worker's loop: the waiting relight first, then the waiting download, then the
+    /// waiting render.
     fn work(&self) {
         loop {
-            let (relight, render) = {
+            let (relight, download, render) = {
                 let mut queue = self.queue.lock().expect("not poisoned");
                 while queue.render.is_none()
+                    && queue.download.is_none()
                     && queue.relight.is_none()
                     && !self.stopping.load(Ordering::SeqCst)
                 {
@@ -266,24 +296,25 @@ impl Shared {
                 if self.stopping.load(Ordering::SeqCst) {
                     return;
                 }
-                match queue.relight.take() {
-                    Some(scene) => (Some(scene), None),
-                    None => (None, queue.render.take()),
+                if let Some(scene) = queue.relight.take() {
+                    (Some(scene), None, None)
+                } else if let Some(job) = queue.download.take() {
+                    (None, Some(job), None)
+                } else {
+                    (None, None, queue.render.take())
                 }
             };
-            // A panic (a bug) fails its job, not the viewer: a render's request, dropped while
-            // unwinding, is answered 500 by tiny_http; a relight says so in the status.
-            let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            self.guarded(|| {
                 if let Some(scene) = relight {
                     self.relight(*scene);
                 }
-                if let Some(job) = render {
-                    self.render(job);
+                if let Some(job) = download {
+                    self.render(job, &Stopping(self), true);
                 }
-            }));
-            if outcome.is_err() && self.status().state == "illuminating" {
-                self.set_status("failed", "", "pass 1 failed (a bug: see stderr)", 0.0);
-            }
+                if let Some(job) = render {
+                    self.render(job, &Superseded(self), false);
+                }
+            });
         }
     }
 
@@ -295,29 +326,34 @@ impl Shared {
         }
     }
 
-    fn render(&self, job: RenderJob) {
+    /// Renders a job's view and hands the image to a thread that sends it.
+    fn render(&self, job: RenderJob, progress: &dyn Progress, attachment: bool) {
         let (renderer, generation) = {
             let current = self.current.read().expect("not poisoned");
             (current.renderer.clone(), current.generation)
         };
         let Some(renderer) = renderer else {
-            return respond_text(job.request, 503, "no illumination yet");
+            return send_text(
+                job.request,
+                503,
+                "no illumination (pass 1 has not ended, or failed)",
+            );
         };
         let result = renderer
-            .render(&job.query.view, &Superseded(self))
+            .render(&job.query.view, progress)
             .and_then(|rendered| {
                 let seconds = rendered.report.pass2.seconds;
                 match job.query.format {
-                    Format::Png => rendered
-                        .png()
-                        .map(|(bytes, ev)| (bytes, "image/png", Some(ev), seconds)),
-                    Format::Exr => rendered
-                        .exr()
-                        .map(|bytes| (bytes, "image/x-exr", None, seconds)),
+                    Format::Png => rendered.png().map(|(bytes, ev)| (bytes, Some(ev), seconds)),
+                    Format::Exr => rendered.exr().map(|bytes| (bytes, None, seconds)),
                 }
             });
         match result {
-            Ok((bytes, kind, ev, seconds)) => {
+            Ok((bytes, ev, seconds)) => {
+                let (kind, name) = match job.query.format {
+                    Format::Png => ("image/png", "meshhaze.png"),
+                    Format::Exr => ("image/x-exr", "meshhaze.exr"),
+                };
                 let mut response = Response::from_data(bytes)
                     .with_header(header("Content-Type", kind))
                     .with_header(header("Cache-Control", "no-store"))
@@ -327,17 +363,38 @@ impl Shared {
                     response =
                         response.with_header(header("X-Meshhaze-Exposure", &format!("{ev}")));
                 }
-                let _ = job.request.respond(response);
+                if attachment {
+                    response = response.with_header(header(
+                        "Content-Disposition",
+                        &format!("attachment; filename=\"{name}\""),
+                    ));
+                }
+                send(job.request, response);
             }
-            Err(Error::Stopped(_)) => {
-                respond_text(job.request, 503, "superseded by a newer view");
-            }
-            Err(e) => respond_text(job.request, 500, &e.to_string()),
+            Err(Error::Stopped(_)) => send_text(job.request, 503, "superseded by a newer view"),
+            Err(e) => send_text(job.request, 500, &e.to_string()),
+        }
+    }
+
+    /// Why a request is refused before its route: a `Host` that does not name this
+    /// loopback viewer (a DNS-rebinding page), or a cross-site fetch.
+    fn foreign(&self, request: &Request) -> Option<&'static str> {
+        if let Some(hosts) = &self.hosts
+            && !header_value(request, "Host").is_some_and(|host| hosts.contains(&host))
+        {
+            return Some("the Host header does not name this viewer");
+        }
+        match header_value(request, "Sec-Fetch-Site").as_deref() {
+            None | Some("same-origin") | Some("none") => None,
+            Some(_) => Some("a request from another site"),
         }
     }
 
     /// Answers one request: the page, the routes, or 404 / 405 / 400 with a message.
     fn answer(&self, request: Request) {
+        if let Some(why) = self.foreign(&request) {
+            return send_text(request, 403, why);
+        }
         let url = request.url().to_string();
         let (path, query) = url.split_once('?').unwrap_or((&url, ""));
         let method = request.method().clone();
@@ -346,6 +403,7 @@ impl Shared {
             "/viewer.js" => Some(("GET", Route::Page(SCRIPT, "text/javascript; charset=utf-8"))),
             "/viewer.css" => Some(("GET", Route::Page(STYLE, "text/css; charset=utf-8"))),
             "/render" => Some(("GET", Route::Render)),
+            "/download" => Some(("GET", Route::Download)),
             "/scene" => Some(("GET", Route::Scene)),
             "/camera.pvcc" => Some(("GET", Route::Camera)),
             "/legend.png" => Some(("GET", Route::Legend)),
@@ -354,53 +412,45 @@ impl Shared {
             _ => None,
         };
         let Some((allowed, route)) = route else {
-            return respond_text(request, 404, &format!("{path}: no such page"));
+            return send_text(request, 404, &format!("{path}: no such page"));
         };
         if method.as_str() != allowed {
-            let response = Response::from_string(format!("{path}: {allowed} only"))
+            let response = Response::from_string(format!("{path}: {allowed} only\n"))
                 .with_status_code(405)
                 .with_header(header("Allow", allowed));
-            let _ = request.respond(response);
-            return;
+            return send(request, response);
         }
+        let viewing =
+            |request: Request, reply: &dyn Fn(ViewQuery, Request)| match self.view_query(query) {
+                Ok(q) => reply(q, request),
+                Err(message) => send_text(request, 400, &message),
+            };
         match route {
-            Route::Page(text, kind) => {
-                let response =
-                    Response::from_string(text).with_header(header("Content-Type", kind));
-                let _ = request.respond(response);
-            }
-            Route::Render => match self.view_query(query) {
-                Ok(query) => self.queue_render(RenderJob { query, request }),
-                Err(message) => respond_text(request, 400, &message),
-            },
-            Route::Scene => match self.view_query(query) {
-                Ok(q) => {
-                    let spec = spec_with_view(self.current_scene().spec.clone(), &q.view);
-                    let spec = with_absolute_paths(spec);
-                    respond_typed(request, spec.to_toml(), "application/toml; charset=utf-8");
-                }
-                Err(message) => respond_text(request, 400, &message),
-            },
-            Route::Camera => match self.view_query(query) {
-                Ok(q) => respond_typed(
-                    request,
-                    crate::io::pvcc::to_xml(&q.view.camera),
-                    "application/xml; charset=utf-8",
-                ),
-                Err(message) => respond_text(request, 400, &message),
-            },
+            Route::Page(text, kind) => send_typed(request, text.to_string(), kind),
+            Route::Render => viewing(request, &|query, request| {
+                self.queue(RenderJob { query, request }, false)
+            }),
+            Route::Download => viewing(request, &|query, request| {
+                self.queue(RenderJob { query, request }, true)
+            }),
+            Route::Scene => viewing(request, &|q, request| {
+                let spec = spec_with_view(self.current_scene().spec.clone(), &q.view);
+                let toml = with_absolute_paths(spec).to_toml();
+                send_typed(request, toml, "application/toml; charset=utf-8");
+            }),
+            Route::Camera => viewing(request, &|q, request| {
+                let xml = crate::io::pvcc::to_xml(&q.view.camera);
+                send_typed(request, xml, "application/xml; charset=utf-8");
+            }),
             Route::Legend => match self.legend_png(query) {
                 Ok(bytes) => {
                     let response =
                         Response::from_data(bytes).with_header(header("Content-Type", "image/png"));
-                    let _ = request.respond(response);
+                    send(request, response);
                 }
-                Err(message) => respond_text(request, 400, &message),
+                Err(message) => send_text(request, 400, &message),
             },
-            Route::Status => {
-                let json = self.status_json();
-                respond_typed(request, json, "application/json");
-            }
+            Route::Status => send_typed(request, self.status_json(), "application/json"),
             Route::Relight => self.queue_relight(request),
         }
     }
@@ -414,24 +464,38 @@ impl Shared {
         parse_view(query, &View::of(&self.current_scene()))
     }
 
-    /// Puts a render in the queue; the one it replaces is answered 503.
-    fn queue_render(&self, job: RenderJob) {
-        let replaced = self.queue.lock().expect("not poisoned").render.replace(job);
+    /// Puts a render (or a download) in its slot; the one it replaces is answered 503.
+    fn queue(&self, job: RenderJob, download: bool) {
+        let replaced = {
+            let mut queue = self.queue.lock().expect("not poisoned");
+            let slot = if download {
+                &mut queue.download
+            } else {
+                &mut queue.render
+            };
+            slot.replace(job)
+        };
         self.wake.notify_one();
         if let Some(old) = replaced {
-            respond_text(old.request, 503, "superseded by a newer view");
+            send_text(old.request, 503, "superseded by a newer view");
         }
     }
 
     /// Reads a relight's entries, resolves the new scene (refusing what does not fit with
     /// 400) and queues it; answers 202 at once.
     fn queue_relight(&self, mut request: Request) {
-        if request.body_length().is_some_and(|n| n > MAX_RELIGHT_BYTES) {
-            return respond_text(
+        let toml = header_value(&request, "Content-Type")
+            .is_some_and(|kind| kind.starts_with("application/toml"));
+        if !toml {
+            return send_text(
                 request,
-                413,
-                &format!("a relight's entries are at most {MAX_RELIGHT_BYTES} bytes"),
+                415,
+                "a relight's entries are scene-file TOML: Content-Type: application/toml",
             );
+        }
+        let too_long = format!("a relight's entries are at most {MAX_RELIGHT_BYTES} bytes");
+        if request.body_length().is_some_and(|n| n > MAX_RELIGHT_BYTES) {
+            return send_text(request, 413, &too_long);
         }
         let mut body = Vec::new();
         let read = request
@@ -439,70 +503,81 @@ impl Shared {
             .take(MAX_RELIGHT_BYTES as u64 + 1)
             .read_to_end(&mut body);
         if let Err(e) = read {
-            return respond_text(request, 400, &format!("relight: {e}"));
+            return send_text(request, 400, &format!("relight: {e}"));
         }
         if body.len() > MAX_RELIGHT_BYTES {
-            return respond_text(
-                request,
-                413,
-                &format!("a relight's entries are at most {MAX_RELIGHT_BYTES} bytes"),
-            );
+            return send_text(request, 413, &too_long);
         }
-        match self.relight_scene(&body) {
+        let over = match parse_relight(&body) {
+            Ok(over) => over,
+            Err(message) => return send_text(request, 400, &message),
+        };
+        // Over the relight already waiting, if one is, so that its entries are kept.
+        let waiting = self
+            .queue
+            .lock()
+            .expect("not poisoned")
+            .relight
+            .as_ref()
+            .map(|s| s.spec.clone());
+        let base = waiting.unwrap_or_else(|| self.current_scene().spec.clone());
+        match self.relight_scene(over, base) {
             Ok(scene) => {
-                self.set_status("illuminating", "queued", "", 0.0);
-                self.queue
-                    .lock()
-                    .expect("not poisoned")
-                    .relight
-                    .replace(Box::new(scene));
+                {
+                    let mut queue = self.queue.lock().expect("not poisoned");
+                    queue.relight = Some(Box::new(scene));
+                    self.set_status("illuminating", "queued", "", 0.0);
+                }
                 self.wake.notify_one();
                 let response = Response::from_string("{\"state\":\"illuminating\"}")
                     .with_status_code(202)
                     .with_header(header("Content-Type", "application/json"));
-                let _ = request.respond(response);
+                send(request, response);
             }
-            Err(message) => respond_text(request, 400, &message),
+            Err(message) => send_text(request, 400, &message),
         }
     }
 
-    /// The served scene with a relight's entries over it, resolved.
-    fn relight_scene(&self, body: &[u8]) -> std::result::Result<Scene, String> {
-        let text = std::str::from_utf8(body).map_err(|e| format!("relight: not UTF-8: {e}"))?;
-        let over = SceneSpec::parse(text, Path::new("relight")).map_err(|e| e.to_string())?;
-        if let Some(entry) = refused_by_relight(&over) {
-            return Err(format!(
-                "relight: {entry} is chosen when the viewer starts; a relight changes the colour map, bands, lights and medium"
-            ));
-        }
-        let current = self.current_scene();
-        if let Some(file) = new_file(&over, &current.spec) {
+    /// `base` with a relight's entries over it, resolved.
+    fn relight_scene(
+        &self,
+        over: SceneSpec,
+        base: SceneSpec,
+    ) -> std::result::Result<Scene, String> {
+        if let Some(file) = new_file(&over, &base) {
             return Err(format!(
                 "relight: {file}: the viewer reads no file a request names (a preset or photometric file is given when it starts)"
             ));
         }
-        let spec = current.spec.clone().overlaid_by(over);
+        let spec = base.overlaid_by(over);
         let bounds = self.surfaces.as_ref().map(|s| s.bounds());
         Scene::resolve(spec, &self.field, bounds).map_err(|e| e.to_string())
     }
 
     /// The legend alone (`height=H` pixels tall) over the scene's backdrop.
     fn legend_png(&self, query: &str) -> std::result::Result<Vec<u8>, String> {
-        let mut height = 512;
+        let mut height = None;
         for (key, value) in form_urlencoded::parse(query.as_bytes()) {
             match &*key {
+                "height" if height.is_some() => return Err("height: given twice".into()),
                 "height" => {
-                    height = value
+                    let h = value
                         .parse::<usize>()
                         .ok()
-                        .filter(|h| (64..=MAX_LEGEND_HEIGHT).contains(h))
+                        .filter(|h| LEGEND_HEIGHTS.contains(h))
                         .ok_or_else(|| {
-                            format!("height = {value}: from 64 to {MAX_LEGEND_HEIGHT} pixels")
+                            format!(
+                                "height = {value}: from {} to {} pixels",
+                                LEGEND_HEIGHTS.start(),
+                                LEGEND_HEIGHTS.end()
+                            )
                         })?;
+                    height = Some(h);
                 }
                 _ => return Err(format!("{key}: not a parameter (known: height)")),
             }
         }
+        let height = height.unwrap_or(512);
         let scene = self.current_scene();
         let legend = Legend {
             title: self.field.summary().array,
@@ -561,6 +636,8 @@ impl Shared {
             "limits": {
                 "max_side": query::MAX_SIDE,
                 "max_spp": query::MAX_SPP,
+                "max_samples": query::MAX_SAMPLES,
+                "legend_heights": [LEGEND_HEIGHTS.start(), LEGEND_HEIGHTS.end()],
             },
         });
         json.to_string()
@@ -570,6 +647,7 @@ impl Shared {
 enum Route {
     Page(&'static str, &'static str),
     Render,
+    Download,
     Scene,
     Camera,
     Legend,
@@ -590,6 +668,18 @@ impl Progress for Superseded<'_> {
     }
 }
 
+/// A download's progress: cancelled only when the viewer stops.
+struct Stopping<'a>(&'a Shared);
+
+impl Progress for Stopping<'_> {
+    fn start(&self, _: &str, _: u64) {}
+    fn advance(&self, _: u64) {}
+    fn finish(&self) {}
+    fn cancelled(&self) -> bool {
+        self.0.stopping.load(Ordering::Relaxed)
+    }
+}
+
 /// Pass 1's progress into `/status`.
 struct StatusProgress<'a>(&'a Shared);
 
@@ -605,20 +695,39 @@ impl Progress for StatusProgress<'_> {
     fn finish(&self) {}
 }
 
+/// A request header's value (the first of that name, any case), in lower case.
+fn header_value(request: &Request, name: &str) -> Option<String> {
+    request
+        .headers()
+        .iter()
+        .find(|h| h.field.as_str().as_str().eq_ignore_ascii_case(name))
+        .map(|h| h.value.as_str().to_ascii_lowercase())
+}
+
 fn header(name: &str, value: &str) -> Header {
     Header::from_bytes(name.as_bytes(), value.as_bytes()).expect("ASCII header")
 }
 
-fn respond_text(request: Request, code: u16, message: &str) {
+/// Sends a response on a thread of its own, so that a client that does not read holds up
+/// nothing else (tiny_http writes a connection's responses in order, and with no timeout).
+fn send<R: Read + Send + 'static>(request: Request, response: Response<R>) {
+    let _ = std::thread::Builder::new()
+        .name("meshhaze-send".into())
+        .spawn(move || {
+            let _ = request.respond(response);
+        });
+}
+
+fn send_text(request: Request, code: u16, message: &str) {
     let response = Response::from_string(format!("{message}\n"))
         .with_status_code(StatusCode(code))
         .with_header(header("Content-Type", "text/plain; charset=utf-8"));
-    let _ = request.respond(response);
+    send(request, response);
 }
 
-fn respond_typed(request: Request, body: String, kind: &str) {
+fn send_typed(request: Request, body: String, kind: &str) {
     let response = Response::from_string(body)
         .with_header(header("Content-Type", kind))
         .with_header(header("Cache-Control", "no-store"));
-    let _ = request.respond(response);
+    send(request, response);
 }

@@ -13,6 +13,15 @@ use crate::scene::SceneSpec;
 pub const MAX_SIDE: usize = 8192;
 /// The most samples per pixel the viewer renders.
 pub const MAX_SPP: u32 = 4096;
+/// The most camera samples (width x height x spp) of one image: 8192 x 8192 at 32 spp.
+pub const MAX_SAMPLES: u64 = 1 << 31;
+/// The largest exposure, up or down (EV).
+pub const MAX_EV: f64 = 64.0;
+/// A relight's photons at most.
+pub const MAX_RELIGHT_RAYS: u64 = 1_000_000_000;
+/// A relight's optical voxels at most, and voxels times direction bins at most.
+pub const MAX_RELIGHT_CELLS: usize = 1 << 21;
+pub const MAX_RELIGHT_VALUES: usize = 1 << 27;
 
 /// What a `/render` request returns.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -79,7 +88,14 @@ pub fn parse_view(query: &str, base: &View) -> Result<ViewQuery, String> {
             "exposure" => {
                 view.display.exposure = match value {
                     "auto" => None,
-                    _ => Some(number(&key, value)?),
+                    _ => match number(&key, value)? {
+                        ev if ev.abs() <= MAX_EV => Some(ev),
+                        _ => {
+                            return Err(format!(
+                                "exposure = {value}: EV from -{MAX_EV} to {MAX_EV}, or auto"
+                            ));
+                        }
+                    },
                 }
             }
             "tonemap" => {
@@ -109,6 +125,21 @@ pub fn parse_view(query: &str, base: &View) -> Result<ViewQuery, String> {
         }
     }
     view.validate().map_err(|e| e.to_string())?;
+    // The whole view, whatever set it (the query or the served scene), within the limits.
+    let (w, h) = (view.camera.width, view.camera.height);
+    if w.max(h) > MAX_SIDE || view.spp > MAX_SPP {
+        return Err(format!(
+            "{w}x{h} at {} spp: at most {MAX_SIDE} pixels a side and {MAX_SPP} spp (give size and spp)",
+            view.spp
+        ));
+    }
+    let samples = (w * h) as u64 * u64::from(view.spp);
+    if samples > MAX_SAMPLES {
+        return Err(format!(
+            "{w}x{h} at {} spp is {samples} samples: at most {MAX_SAMPLES} in one image",
+            view.spp
+        ));
+    }
     Ok(ViewQuery { view, format })
 }
 
@@ -200,9 +231,43 @@ fn flag(key: &str, value: &str) -> Result<bool, String> {
     }
 }
 
-/// The scene file's entries a relight refuses: they choose the field, the surfaces or the
-/// frames, which the viewer loaded once.
-pub fn refused_by_relight(spec: &SceneSpec) -> Option<&'static str> {
+/// A relight's body read as scene-file entries, refused where it sets what a relight may
+/// not change or asks for more than the limits.
+pub fn parse_relight(body: &[u8]) -> Result<SceneSpec, String> {
+    let text = std::str::from_utf8(body).map_err(|e| format!("relight: not UTF-8: {e}"))?;
+    let over =
+        SceneSpec::parse(text, std::path::Path::new("relight")).map_err(|e| e.to_string())?;
+    if let Some(entry) = refused_by_relight(&over) {
+        return Err(format!(
+            "relight: {entry} is not a relight's: a relight changes the colour map, bands, lights and medium (the view comes with each render)"
+        ));
+    }
+    if let Some(rays) = over.rays
+        && rays > MAX_RELIGHT_RAYS
+    {
+        return Err(format!(
+            "relight: rays = {rays}: at most {MAX_RELIGHT_RAYS} photons"
+        ));
+    }
+    let cells = over.optical.map_or(1, |d| {
+        d.iter()
+            .map(|&n| n.max(1))
+            .fold(1usize, usize::saturating_mul)
+    });
+    let bins = over
+        .bins
+        .map_or(1, |[t, p]| t.max(1).saturating_mul(p.max(1)));
+    if cells > MAX_RELIGHT_CELLS || cells.saturating_mul(bins) > MAX_RELIGHT_VALUES {
+        return Err(format!(
+            "relight: {cells} optical voxels x {bins} direction bins: at most {MAX_RELIGHT_CELLS} voxels and {MAX_RELIGHT_VALUES} voxels x bins"
+        ));
+    }
+    Ok(over)
+}
+
+/// The scene file's entries a relight refuses: those that choose the field, the surfaces
+/// or the frames, which the viewer loaded once, and the view's, which each render gives.
+fn refused_by_relight(spec: &SceneSpec) -> Option<&'static str> {
     let set = [
         ("field", spec.field.is_some()),
         ("surfaces", spec.surfaces.is_some()),
@@ -222,19 +287,37 @@ pub fn refused_by_relight(spec: &SceneSpec) -> Option<&'static str> {
         ("frames", spec.frames.is_some()),
         ("fps", spec.fps.is_some()),
         ("camera", spec.camera.is_some()),
+        ("camera_position", spec.camera_position.is_some()),
+        ("focal_point", spec.focal_point.is_some()),
+        ("view_up", spec.view_up.is_some()),
+        ("view_angle", spec.view_angle.is_some()),
+        ("parallel_projection", spec.parallel_projection.is_some()),
+        ("parallel_scale", spec.parallel_scale.is_some()),
+        ("size", spec.size.is_some()),
+        ("spp", spec.spp.is_some()),
+        ("kappa_render", spec.kappa_render.is_some()),
+        ("background", spec.background.is_some()),
+        ("backdrop", spec.backdrop.is_some()),
+        ("exposure", spec.exposure.is_some()),
+        ("tonemap", spec.tonemap.is_some()),
+        ("exposure_key", spec.exposure_key.is_some()),
+        ("legend", spec.legend.is_some()),
     ];
     set.iter()
         .find(|(_, is_set)| *is_set)
         .map(|(name, _)| *name)
 }
 
-/// A file that a relight's entries name and the served scene does not: a colour-map preset
-/// (a `colormap` that is not a map's name or a colour) or a goniometric lamp's photometric
-/// file. A request never makes the viewer read a file.
+/// A file that a relight's entries may name and the served scene does not: a `colormap`
+/// that is neither the served one, a built-in map's name, `none` nor a colour (so possibly
+/// a preset file), or a goniometric lamp's photometric file. Decided from the text alone: a
+/// request never makes the viewer read, or look for, a file.
 pub fn new_file(over: &SceneSpec, served: &SceneSpec) -> Option<String> {
     if let Some(map) = &over.colormap
         && served.colormap.as_ref() != Some(map)
-        && (map.to_ascii_lowercase().ends_with(".json") || std::path::Path::new(map).exists())
+        && map != crate::scene::NO_COLOUR_MAP
+        && !Rgb::looks_like_colour(map)
+        && crate::io::preset::built_in(map).is_none()
     {
         return Some(format!("colormap = {map:?}"));
     }
@@ -287,6 +370,8 @@ pub fn spec_with_view(mut spec: SceneSpec, view: &View) -> SceneSpec {
         width,
         height,
     } = view.camera;
+    // The view's entries replace a camera file, which would override them.
+    spec.camera = None;
     spec.camera_position = Some(position);
     spec.focal_point = Some(focal_point);
     spec.view_up = Some(view_up);
