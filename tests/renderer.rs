@@ -267,8 +267,17 @@ fn a_cancelled_render_stops_early_and_says_so() {
         rows < 3 + 2 * rayon::current_num_threads() as u64,
         "{rows} of 400 rows"
     );
+    let cancel = CancelAfter {
+        rows: 0.into(),
+        limit: 3,
+    };
     let traced = renderer.path_trace(&view, &cancel);
-    assert!(matches!(traced, Err(Error::Stopped(_))));
+    assert!(matches!(traced, Err(Error::Stopped(_))), "not stopped");
+    let rows = cancel.rows.load(std::sync::atomic::Ordering::SeqCst);
+    assert!(
+        rows < 3 + 2 * rayon::current_num_threads() as u64,
+        "{rows} of 400 rows"
+    );
     // Without a cancel, the same view renders whole.
     assert_eq!(renderer.render(&view, &Silent).unwrap().image.height, 400);
 }

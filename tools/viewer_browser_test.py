@@ -24,6 +24,7 @@ import signal
 import statistics
 import subprocess
 import sys
+import threading
 import time
 import tomllib
 import urllib.request
@@ -50,14 +51,14 @@ def check(condition, message):
 def start_viewer(binary, inputs, flags):
     command = [binary, "view", *inputs, "--no-browser", "--port", "0", "-q", *flags]
     viewer = subprocess.Popen(command, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 120
     for line in viewer.stderr:
         sys.stderr.write(line)
         found = re.search(r"http://[0-9.]+:\d+/", line)
         if found:
+            # The rest of stderr is copied on, so that the pipe never fills.
+            threading.Thread(target=lambda: [sys.stderr.write(l) for l in viewer.stderr],
+                             daemon=True).start()
             return viewer, found.group(0)
-        if time.time() > deadline:
-            break
     fail(f"no URL from {' '.join(command)} (exit {viewer.poll()})")
 
 
@@ -147,12 +148,20 @@ def main():
         image = driver.find_element(By.ID, "frame")
 
         frames = s["frames"]
-        drag(driver, image, 80, 24)
+        drag(driver, image, 0, 40)
         s = wait_for(driver, full_frame_after(frames), "a full frame after a drag")
         moved = s["last"]["camera"]
         check(moved["camera_position"] != served["camera_position"], "a drag moves the camera")
         check(abs(distance(moved) - distance(served)) < 1e-6 * distance(served),
               "an orbit keeps the distance to the focal point")
+        # The served view-up made perpendicular to the view direction, as the page does.
+        forward = [f - p for p, f in zip(served["camera_position"], served["focal_point"])]
+        n = sum(x * x for x in forward) ** 0.5
+        forward = [x / n for x in forward]
+        along = sum(u * f for u, f in zip(served["view_up"], forward))
+        up = [u - along * f for u, f in zip(served["view_up"], forward)]
+        height = lambda c: sum((p - f) * u for p, f, u in zip(c["camera_position"], c["focal_point"], up))
+        check(height(moved) > height(served), "a drag down raises the camera (as VTK's trackball)")
         after_drag = driver.execute_script(PIXELS)[2]
         check(after_drag != first_hash, "the new view's frame differs from the first")
         check("preview" in s["timings"] and "full" in s["timings"],
@@ -160,9 +169,11 @@ def main():
 
         frames = s["frames"]
         drag(driver, image, 40, 0, shift=True)
-        s = wait_for(driver, lambda t: full_frame_after(frames)(t)
-                     and t["last"]["camera"]["focal_point"] != moved["focal_point"], "a pan")
-        check(True, "shift-drag pans the focal point")
+        s = wait_for(driver, full_frame_after(frames), "a full frame after a shift-drag")
+        panned = s["last"]["camera"]
+        check(panned["focal_point"] != moved["focal_point"]
+              and abs(distance(panned) - distance(moved)) < 1e-6 * distance(moved),
+              "shift-drag pans: the focal point moves with the camera")
 
         frames = s["frames"]
         before = distance(s["last"]["camera"])

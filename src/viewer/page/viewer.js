@@ -9,6 +9,7 @@ const $ = (id) => document.getElementById(id);
 // kind and camera, the latency of the last move.
 const mh = (window.meshhaze = {
   camera: null,
+  limits: { max_side: 8192, max_spp: 4096, legend_heights: [64, 4096] },
   served: null,
   frames: 0,
   last: null,
@@ -117,44 +118,58 @@ function viewChanged() {
 async function run() {
   busy = true;
   try {
-    while (true) {
-      const mine = serial;
-      for (const stage of stages()) {
-        if (mine !== serial) break;
-        // Previews keep the last full frame's exposure, so that a move does not flicker.
-        const exposure = params.exposure ?? (stage.kind === "preview" ? lastEv : null);
-        const q = viewQuery(stage.div, stage.spp, exposure);
-        inFlight = { stage, controller: new AbortController() };
-        let response;
-        try {
-          response = await fetch("/render?" + q.toString(), { cache: "no-store", signal: inFlight.controller.signal });
-        } catch (e) {
-          if (e.name === "AbortError") break;
-          throw e;
-        } finally {
-          inFlight = null;
-        }
-        if (response.status === 503) break;
-        if (!response.ok) {
-          showError(`${response.status}: ${await response.text()}`);
-          mh.errors += 1;
-          return;
-        }
-        const blob = await response.blob();
-        if (mine !== serial) break;
-        stage.generation = parseInt(response.headers.get("X-Meshhaze-Generation"), 10);
-        const ev = parseFloat(response.headers.get("X-Meshhaze-Exposure"));
-        if (stage.kind !== "preview" && Number.isFinite(ev)) {
-          lastEv = ev;
-          if (params.exposure === null) $("exposure").value = ev.toFixed(2);
-        }
-        const seconds = parseFloat(response.headers.get("X-Meshhaze-Pass2-Seconds"));
-        if (stage.kind !== "preview" && seconds > 0) {
-          costPerSample = seconds / (params.width * params.height * stage.spp);
-        }
-        await show(blob, stage, seconds);
+    let mine = serial;
+    let list = stages();
+    let i = 0;
+    while (i < list.length || mine !== serial) {
+      if (mine !== serial) {
+        // The view moved: start again from its preview.
+        mine = serial;
+        list = stages();
+        i = 0;
       }
-      if (mine === serial) return;
+      const stage = list[i];
+      // Previews keep the last full frame's exposure, so that a move does not flicker.
+      const exposure = params.exposure ?? (stage.kind === "preview" ? lastEv : null);
+      const q = viewQuery(stage.div, stage.spp, exposure);
+      stage.camera = JSON.parse(JSON.stringify(mh.camera));
+      inFlight = { stage, controller: new AbortController() };
+      let response;
+      try {
+        response = await fetch("/render?" + q.toString(), { cache: "no-store", signal: inFlight.controller.signal });
+      } catch (e) {
+        if (e.name === "AbortError") continue;
+        throw e;
+      } finally {
+        inFlight = null;
+      }
+      if (response.status === 503) {
+        // Superseded by another client of this viewer (a download, another tab): the same
+        // frame again in a moment, unless the view moves on.
+        await new Promise((r) => setTimeout(r, 150));
+        continue;
+      }
+      if (!response.ok) {
+        showError(`${response.status}: ${await response.text()}`);
+        mh.errors += 1;
+        return;
+      }
+      const blob = await response.blob();
+      // A full frame of a view left behind is dropped; a preview is shown all the same, so
+      // that a continuous drag shows frames.
+      if (mine !== serial && stage.kind !== "preview") continue;
+      stage.generation = parseInt(response.headers.get("X-Meshhaze-Generation"), 10);
+      const ev = parseFloat(response.headers.get("X-Meshhaze-Exposure"));
+      if (stage.kind !== "preview" && Number.isFinite(ev)) {
+        lastEv = ev;
+        if (params.exposure === null) $("exposure").value = ev.toFixed(2);
+      }
+      const seconds = parseFloat(response.headers.get("X-Meshhaze-Pass2-Seconds"));
+      if (stage.kind !== "preview" && seconds > 0) {
+        costPerSample = seconds / (params.width * params.height * stage.spp);
+      }
+      await show(blob, stage, seconds, mine === serial);
+      i += 1;
     }
   } catch (e) {
     showError(String(e));
@@ -163,7 +178,9 @@ async function run() {
   }
 }
 
-function show(blob, stage, seconds) {
+// Shows a frame; `current`: of the view now asked for (a stale preview is shown, but its
+// latency is not the current move's).
+function show(blob, stage, seconds, current) {
   return new Promise((resolve) => {
     const img = $("frame");
     const url = URL.createObjectURL(blob);
@@ -175,16 +192,19 @@ function show(blob, stage, seconds) {
       mh.frames += 1;
       mh.last = { kind: stage.kind, spp: stage.spp, div: stage.div, generation: stage.generation,
                   width: img.naturalWidth, height: img.naturalHeight,
-                  camera: JSON.parse(JSON.stringify(mh.camera)) };
+                  camera: stage.camera };
       const since = Math.round(performance.now() - mh.movedAt);
-      if (!(stage.kind in mh.timings)) mh.timings[stage.kind] = since;
+      if (current && !(stage.kind in mh.timings)) mh.timings[stage.kind] = since;
       const parts = Object.entries(mh.timings).map(([k, ms]) => `${k} ${ms} ms`);
       $("timings").textContent = `${parts.join(" · ")} after the move; last frame ${stage.spp} spp, pass 2 ${
         Number.isFinite(seconds) ? seconds.toFixed(3) : "?"} s`;
       hideError();
       resolve();
     };
-    img.onerror = () => resolve();
+    img.onerror = () => {
+      URL.revokeObjectURL(url);
+      resolve();
+    };
     img.src = url;
   });
 }
@@ -207,14 +227,23 @@ function pixelSize() {
   return extent / shown;
 }
 
+// The view-up made perpendicular to the view direction (a served camera may be tilted).
+function trueUp(c) {
+  const f = unit(sub(c.focal_point, c.camera_position));
+  const up = c.view_up;
+  return unit(sub(up, scale(f, dot(f, up))));
+}
+
+// As VTK's trackball camera: a drag to the right turns the camera left about view-up, a
+// drag down raises it; both about the focal point, keeping its distance.
 function orbit(dx, dy) {
   const c = mh.camera;
   const shown = $("frame").clientHeight || params.height;
-  const up = unit(c.view_up);
+  const up = trueUp(c);
   const offset = sub(c.camera_position, c.focal_point);
   const right = unit(cross(scale(offset, -1), up));
   const azimuth = (-dx * Math.PI) / shown;
-  const elevation = (dy * Math.PI) / shown;
+  const elevation = (-dy * Math.PI) / shown;
   const turned = rotate(offset, up, azimuth);
   const axis = rotate(right, up, azimuth);
   c.camera_position = add(c.focal_point, rotate(turned, axis, elevation));
@@ -223,7 +252,7 @@ function orbit(dx, dy) {
 
 function pan(dx, dy) {
   const c = mh.camera;
-  const up = unit(c.view_up);
+  const up = trueUp(c);
   const right = unit(cross(sub(c.focal_point, c.camera_position), up));
   const s = pixelSize();
   const move = add(scale(right, -dx * s), scale(up, dy * s));
@@ -311,47 +340,73 @@ for (const id of ["width", "height", "spp", "kappa_render", "exposure", "tonemap
 function updateLinks() {
   if (!mh.camera) return;
   const q = viewQuery(1, params.spp, params.exposure);
-  $("get-png").href = "/render?" + q + "&format=png";
-  $("get-exr").href = "/render?" + q + "&format=exr";
-  const v = new URLSearchParams(q);
-  v.delete("format");
-  $("get-scene").href = "/scene?" + v;
-  $("get-camera").href = "/camera.pvcc?" + v;
-  $("get-legend").href = `/legend.png?height=${Math.min(4096, Math.max(64, params.height))}`;
+  $("get-png").href = "/download?" + q + "&format=png";
+  $("get-exr").href = "/download?" + q + "&format=exr";
+  $("get-scene").href = "/scene?" + q;
+  $("get-camera").href = "/camera.pvcc?" + q;
+  const [lo, hi] = mh.limits.legend_heights;
+  $("get-legend").href = `/legend.png?height=${Math.min(hi, Math.max(lo, params.height))}`;
 }
 
-// Relight: scene-file entries from the form, a new pass 1.
-function tomlValue(text) {
-  const t = text.trim();
-  if (/^[-+0-9.eE]+$/.test(t)) return t;
-  if (/^[-+0-9.eE\s]+(,[-+0-9.eE\s]+){2}$/.test(t)) return `[${t}]`;
-  return JSON.stringify(t);
+// Relight: the form's fields that differ from the served scene's, and the free entries, as
+// scene-file TOML; a new pass 1.
+const RELIGHT_FIELDS = ["colormap", "sigma", "kappa", "phase", "rays"];
+let relightServed = {};
+
+// One field as a TOML entry, or null where its text is not a value of that entry.
+function tomlEntry(id, text) {
+  if (id === "colormap" || id === "phase") return `${id} = ${JSON.stringify(text)}`;
+  const numbers = text.split(",").map((x) => Number(x.trim()));
+  if (numbers.some((x) => !Number.isFinite(x))) return null;
+  if (id === "rays") return numbers.length === 1 && Number.isInteger(numbers[0]) ? `rays = ${numbers[0]}` : null;
+  if (numbers.length === 1) return `${id} = ${numbers[0]}`;
+  if (id === "kappa" && numbers.length === 3) return `kappa = [${numbers.join(", ")}]`;
+  return null;
 }
 
 $("relight").addEventListener("click", async () => {
   const lines = [];
-  for (const id of ["colormap", "sigma", "kappa", "phase", "rays"]) {
-    const v = $(id).value.trim();
-    if (v !== "") lines.push(`${id} = ${id === "colormap" || id === "phase" ? JSON.stringify(v) : tomlValue(v)}`);
+  for (const id of RELIGHT_FIELDS) {
+    const text = $(id).value.trim();
+    if (text === "" || text === relightServed[id]) continue;
+    const entry = tomlEntry(id, text);
+    if (entry === null) {
+      showError(`${id} = ${text}: not a value of ${id}`);
+      return;
+    }
+    lines.push(entry);
   }
   const body = lines.join("\n") + "\n" + $("extra").value;
-  const response = await fetch("/relight", { method: "POST", body });
-  if (!response.ok) {
-    showError(`relight refused: ${await response.text()}`);
+  try {
+    const response = await fetch("/relight", { method: "POST", body, headers: { "Content-Type": "application/toml" } });
+    if (!response.ok) {
+      showError(`relight refused: ${await response.text()}`);
+      return;
+    }
+  } catch (e) {
+    showError(`relight: ${e}`);
     return;
   }
   hideError();
   poll();
 });
 
-// /status: the illumination's progress; a new illumination renders the view again.
-async function poll() {
+// /status: the illumination's progress; a new illumination renders the view again. One
+// polling loop at a time.
+let polling = false;
+function poll() {
+  if (polling) return;
+  polling = true;
+  pollOnce();
+}
+
+async function pollOnce() {
   let status;
   try {
     status = await (await fetch("/status", { cache: "no-store" })).json();
   } catch (e) {
     $("status").textContent = "the viewer does not answer";
-    setTimeout(poll, 1000);
+    setTimeout(pollOnce, 1000);
     return;
   }
   mh.limits = status.limits;
@@ -368,9 +423,10 @@ async function poll() {
     $("busy-text").textContent = status.total > 0 ? `${status.stage} ${(100 * fraction).toFixed(0)} %` : status.stage;
     $("busy-bar").value = fraction;
     $("status").textContent = "illuminating";
-    setTimeout(poll, 200);
+    setTimeout(pollOnce, 200);
     return;
   }
+  polling = false;
   busyBox.hidden = true;
   if (status.state === "failed") {
     showError(`relight failed: ${status.message}`);
@@ -383,6 +439,7 @@ async function poll() {
     const r = status.relight;
     for (const id of ["colormap", "sigma", "phase", "rays"]) $(id).value = r[id] ?? "";
     $("kappa").value = r.kappa ? (r.kappa.every((k) => k === r.kappa[0]) ? r.kappa[0] : r.kappa.join(",")) : "";
+    for (const id of RELIGHT_FIELDS) relightServed[id] = $(id).value.trim();
     if (first) {
       const v = status.view;
       mh.camera = JSON.parse(JSON.stringify(v));
