@@ -33,9 +33,9 @@ pub fn write_png(path: &Path, rgb: &[u8], width: usize, height: usize) -> Result
     write_atomically(path, |out| out.write_all(&encoded))
 }
 
-/// The image as a PNG's display values: exposed (the EV `display` chooses), tone-mapped,
-/// sRGB-encoded, with the legend drawn over them; with the EV used.
-pub fn display_png(
+/// The image as a PNG shows it: exposed (the EV `display` chooses), tone-mapped,
+/// sRGB-encoded 8-bit pixels with the legend drawn over them; with the EV used.
+pub fn display_pixels(
     image: &Image,
     display: &Display,
     legend: Option<&Legend>,
@@ -45,9 +45,7 @@ pub fn display_png(
     if let Some(legend) = legend {
         legend.draw(&mut rgb, image.width, image.height)?;
     }
-    let encoded = encode_png(&rgb, image.width, image.height)
-        .map_err(|e| Error::Usage(format!("PNG encoding: {e}")))?;
-    Ok((encoded, ev))
+    Ok((rgb, ev))
 }
 
 /// The image's linear radiance as an EXR file's bytes: float32 R, G, B, blocks in
@@ -82,8 +80,8 @@ pub fn write_image(
 ) -> Result<Option<f64>> {
     match super::extension_of(path).as_deref() {
         Some("png") => {
-            let (encoded, ev) = display_png(image, display, legend)?;
-            write_atomically(path, |out| out.write_all(&encoded))?;
+            let (rgb, ev) = display_pixels(image, display, legend)?;
+            write_png(path, &rgb, image.width, image.height)?;
             Ok(Some(ev))
         }
         Some("exr") => {

@@ -40,7 +40,7 @@ use crate::error::{Error, Result};
 use crate::field::NodalField;
 use crate::image::Image;
 use crate::image::display::Display;
-use crate::io::image::{display_png, encode_exr, write_image};
+use crate::io::image::{display_pixels, encode_exr, encode_png, write_image};
 use crate::legend::Legend;
 use crate::light::SceneSphere;
 use crate::mesh::TetMesh;
@@ -217,7 +217,10 @@ impl Rendered {
 
     /// The PNG's bytes as [`Rendered::write`] would write them, with the EV used.
     pub fn png(&self) -> Result<(Vec<u8>, f64)> {
-        display_png(&self.image, &self.display, self.legend.as_ref())
+        let (rgb, ev) = display_pixels(&self.image, &self.display, self.legend.as_ref())?;
+        let encoded = encode_png(&rgb, self.image.width, self.image.height)
+            .map_err(|e| Error::Usage(format!("PNG encoding: {e}")))?;
+        Ok((encoded, ev))
     }
 
     /// The EXR's bytes (linear radiance) as [`Rendered::write`] would write them.

@@ -34,7 +34,7 @@ use tiny_http::{Header, Request, Response, Server, StatusCode};
 
 use crate::error::{Error, Result};
 use crate::image::Image;
-use crate::io::image::display_png;
+use crate::io::image::{display_pixels, encode_png};
 use crate::legend::Legend;
 use crate::renderer::{Field, Progress, Renderer, View};
 use crate::scene::{Scene, SceneSpec};
@@ -589,9 +589,9 @@ impl Shared {
             exposure: Some(0.0),
             ..scene.display
         };
-        display_png(&blank, &display, Some(&legend))
-            .map(|(bytes, _)| bytes)
-            .map_err(|e| e.to_string())
+        let (rgb, _) =
+            display_pixels(&blank, &display, Some(&legend)).map_err(|e| e.to_string())?;
+        encode_png(&rgb, width, height).map_err(|e| format!("PNG encoding: {e}"))
     }
 
     /// `/status`: the illumination's state and progress, and the served view.
