@@ -99,11 +99,10 @@ pub fn load_surfaces(spec: &SceneSpec) -> Result<Option<Arc<Surfaces>>> {
     }
 }
 
-/// The inputs of a study (`compare`, `converge`): one view of one field, with the library's
-/// plain defaults (no first look: a study measures the method, not a picture).
-pub fn load_inputs(args: &RenderArgs) -> Result<Inputs> {
-    let (spec, _) = scene_spec(args)?;
-    let one_view = [
+/// The first option of `spec` that asks for many frames (an orbit, a camera path, frames, a
+/// frame rate, a series, many steps), if any.
+pub fn many_frames_option(spec: &SceneSpec) -> Option<&'static str> {
+    [
         ("--orbit", spec.orbit.is_some()),
         ("--camera-path", spec.camera_path.is_some()),
         ("--frames", spec.frames.is_some()),
@@ -113,9 +112,19 @@ pub fn load_inputs(args: &RenderArgs) -> Result<Inputs> {
             "--step all or A:B",
             spec.step.is_some_and(|s| s.is_series()),
         ),
-        ("--save-camera", args.save_camera.is_some()),
-    ];
-    if let Some((flag, _)) = one_view.iter().find(|(_, set)| *set) {
+    ]
+    .into_iter()
+    .find(|(_, set)| *set)
+    .map(|(flag, _)| flag)
+}
+
+/// The inputs of a study (`compare`, `converge`): one view of one field, with the library's
+/// plain defaults (no first look: a study measures the method, not a picture).
+pub fn load_inputs(args: &RenderArgs) -> Result<Inputs> {
+    let (spec, _) = scene_spec(args)?;
+    let one_view =
+        many_frames_option(&spec).or(args.save_camera.is_some().then_some("--save-camera"));
+    if let Some(flag) = one_view {
         return Err(usage(format!(
             "{flag}: a study renders one view of one field"
         )));

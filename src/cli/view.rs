@@ -8,7 +8,7 @@ use meshhaze::viewer::{Address, Viewer};
 
 use super::args::{ViewArgs, usage};
 use super::progress::Bars;
-use super::{load_field, load_surfaces, note, scene_spec};
+use super::{load_field, load_surfaces, many_frames_option, note, scene_spec};
 
 pub fn view(args: &ViewArgs) -> Result<()> {
     let flags = &args.scene;
@@ -18,18 +18,14 @@ pub fn view(args: &ViewArgs) -> Result<()> {
         ("--print-scene", flags.print_scene),
         ("--report", flags.report.is_some()),
         ("--save-camera", flags.save_camera.is_some()),
-        ("--orbit", spec.orbit.is_some()),
-        ("--camera-path", spec.camera_path.is_some()),
-        ("--frames", spec.frames.is_some()),
-        ("--fps", spec.fps.is_some()),
-        ("--series", spec.series.is_some()),
-        (
-            "--step all or A:B",
-            spec.step.is_some_and(|s| s.is_series()),
-        ),
         ("--method pathtrace", spec.method == Some(Method::PathTrace)),
     ];
-    if let Some((flag, _)) = one_view.iter().find(|(_, set)| *set) {
+    let refused = one_view
+        .iter()
+        .find(|(_, set)| *set)
+        .map(|(flag, _)| *flag)
+        .or_else(|| many_frames_option(&spec));
+    if let Some(flag) = refused {
         return Err(usage(format!(
             "{flag}: the viewer shows one field by the two-pass method; its page downloads images, scenes and cameras"
         )));
