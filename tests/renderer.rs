@@ -281,3 +281,82 @@ fn a_cancelled_render_stops_early_and_says_so() {
     // Without a cancel, the same view renders whole.
     assert_eq!(renderer.render(&view, &Silent).unwrap().image.height, 400);
 }
+
+/// Adaptive sampling: the pixels it refines are the full render's bits, the ones it keeps at
+/// their centre sample are within its tolerance of the full render, the edges
+/// of the haze are refined and the flat background is not, and it counts its rays.
+#[test]
+fn adaptive_sampling_refines_where_the_image_is_not_smooth() {
+    let field = ball_field();
+    let spp = 16;
+    let mut renderer = renderer(
+        &field,
+        SceneSpec {
+            spp: Some(spp),
+            size: Some([96, 80]),
+            ..spec()
+        },
+    );
+    renderer.illuminate(&Silent);
+    let full_view = renderer.default_view();
+    let full = renderer.render(&full_view, &Silent).unwrap();
+    let tol = 0.05;
+    let view = View {
+        adaptive: Some(tol),
+        ..full_view.clone()
+    };
+    let adaptive = renderer.render(&view, &Silent).unwrap();
+    let (w, h) = (96usize, 80usize);
+    let refined = adaptive
+        .report
+        .pass2
+        .refined_pixels
+        .expect("adaptive stats");
+    assert_eq!(
+        adaptive.report.pass2.camera_rays,
+        (w * h) as u64 + refined * u64::from(spp)
+    );
+    let (a, f) = (&adaptive.image.pixels, &full.image.pixels);
+    let mean = f.iter().map(|v| f64::from(*v)).sum::<f64>() / f.len() as f64;
+    let (mut same, mut kept, mut worst) = (0, 0, 0.0f64);
+    for i in 0..w * h {
+        let (pa, pf) = (&a[3 * i..3 * i + 3], &f[3 * i..3 * i + 3]);
+        if pa == pf {
+            same += 1;
+        } else {
+            kept += 1;
+            for k in 0..3 {
+                let scale = f64::from(pf[k]).max(0.01 * mean);
+                worst = worst.max((f64::from(pa[k]) - f64::from(pf[k])).abs() / scale);
+            }
+        }
+    }
+
+    assert!(refined > 0 && kept > 0, "refined {refined}, kept {kept}");
+    assert!(
+        same as u64 >= refined,
+        "a refined pixel differs from the full render"
+    );
+    assert!(
+        worst < 4.0 * tol,
+        "a kept pixel is {worst} off the full render"
+    );
+    // The corners see only the background: smooth. The ball's rim is not.
+    assert_eq!(&a[..3], &f[..3]);
+    let smooth = adaptive.report.pass2.refined_pixels.unwrap() < (w * h) as u64 / 2;
+    assert!(smooth, "{refined} of {} pixels refined", w * h);
+    // The path tracer refuses it, and a tolerance outside [0, 1].
+    for spec in [
+        SceneSpec {
+            adaptive: Some(0.02),
+            method: Some(meshhaze::scene::Method::PathTrace),
+            ..spec()
+        },
+        SceneSpec {
+            adaptive: Some(1.5),
+            ..spec()
+        },
+    ] {
+        assert!(Scene::resolve(spec, &field, None).is_err());
+    }
+}

@@ -179,6 +179,11 @@ pub struct RenderArgs {
     /// Samples per pixel: 1 = the pixel centre, more = stratified jitter.
     #[arg(long)]
     pub spp: Option<u32>,
+    /// Adaptive sampling with this tolerance (e.g. 0.02): a pixel whose 8 neighbours' centre
+    /// samples are within 2 % of its own keeps one sample; the others take --spp. Two-pass
+    /// method only.
+    #[arg(long)]
+    pub adaptive: Option<f64>,
     /// Radiance seen by rays that escape: L or a colour (#RRGGBB, R:G:B; default: the sky's,
     /// else 0). Lights nothing.
     #[arg(long)]
@@ -737,6 +742,7 @@ impl RenderArgs {
             fps: self.fps,
             size,
             spp: self.spp,
+            adaptive: self.adaptive,
             background,
             backdrop: self.backdrop.clone(),
             exposure: self.exposure,

@@ -40,6 +40,9 @@ pub struct RenderSettings {
     /// Radiance seen by rays that leave everything (W / (m^2 sr)).
     pub background: Rgb,
     pub seed: u64,
+    /// Adaptive sampling's tolerance ([`smooth_pixels`]); None: every pixel takes spp samples.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub adaptive: Option<f64>,
 }
 
 #[derive(Debug, Clone, Default, serde::Serialize)]
@@ -48,6 +51,10 @@ pub struct RenderStats {
     /// The seed of the pixels' random streams.
     pub seed: u64,
     pub seconds: f64,
+    /// With adaptive sampling: the pixels that took every sample (the others kept their
+    /// centre sample).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub refined_pixels: Option<u64>,
     /// The progress callback asked to stop: rows after that are black, the image is to be
     /// discarded.
     #[serde(skip)]
@@ -315,6 +322,11 @@ pub fn render(
 /// means of the samples' `haze` (its largest channel) and `see_through`. `progress(n)` is
 /// told of each row of n pixels done; once it returns false, the rows not yet begun are
 /// left black and the stats say `stopped`.
+///
+/// With `settings.adaptive = Some(tol)` (and spp > 1), every pixel is first sampled once at
+/// its centre, and a pixel keeps that one sample where it is smooth ([`smooth_pixels`]):
+/// the others take their spp samples exactly as without `adaptive`, so they are the same
+/// bits.
 pub fn render_pixels(
     camera: &Camera,
     settings: &RenderSettings,
@@ -327,47 +339,77 @@ pub fn render_pixels(
     let spp = settings.spp.max(1);
     let grid = f64::from(spp).sqrt().ceil() as u32;
     let stopped = AtomicBool::new(false);
-    let rows: Vec<Vec<[f32; 7]>> = (0..h)
-        .into_par_iter()
-        .map(|y| {
-            if stopped.load(Ordering::Relaxed) {
-                return vec![[0.0; 7]; w];
-            }
-            let row = (0..w)
-                .map(|x| {
-                    let mut rng = stream_rng(settings.seed ^ salt, (y * w + x) as u64);
-                    let mut sum = Rgb::BLACK;
-                    let (mut haze, mut see_through) = (Rgb::BLACK, Rgb::BLACK);
-                    for s in 0..spp {
-                        let (jx, jy) = if spp == 1 {
-                            (0.5, 0.5)
-                        } else {
-                            let (i, j) = (s % grid, s / grid);
-                            (
-                                (f64::from(i) + rng.random::<f64>()) / f64::from(grid),
-                                (f64::from(j) + rng.random::<f64>()) / f64::from(grid),
-                            )
-                        };
-                        let sample = estimate(camera.ray(x as f64 + jx, y as f64 + jy), &mut rng);
-                        sum += sample.radiance;
-                        haze += sample.haze;
-                        see_through += sample.see_through;
+    // One pixel's mean of n samples: radiance, haze, see-through.
+    let pixel = |x: usize, y: usize, n: u32| -> [f32; 7] {
+        let mut rng = stream_rng(settings.seed ^ salt, (y * w + x) as u64);
+        let mut sum = Rgb::BLACK;
+        let (mut haze, mut see_through) = (Rgb::BLACK, Rgb::BLACK);
+        for s in 0..n {
+            let (jx, jy) = if n == 1 {
+                (0.5, 0.5)
+            } else {
+                let (i, j) = (s % grid, s / grid);
+                (
+                    (f64::from(i) + rng.random::<f64>()) / f64::from(grid),
+                    (f64::from(j) + rng.random::<f64>()) / f64::from(grid),
+                )
+            };
+            let sample = estimate(camera.ray(x as f64 + jx, y as f64 + jy), &mut rng);
+            sum += sample.radiance;
+            haze += sample.haze;
+            see_through += sample.see_through;
+        }
+        let n = f64::from(n);
+        let ([r, g, b], [tr, tg, tb]) = (
+            (sum / n).0.map(|c| c as f32),
+            (see_through / n).0.map(|c| c as f32),
+        );
+        [r, g, b, (haze / n).max() as f32, tr, tg, tb]
+    };
+    // Rows of `value(x, y)` in parallel, `report`ing each row to the progress.
+    let rows = |value: &(dyn Fn(usize, usize) -> [f32; 7] + Sync), report: bool| {
+        (0..h)
+            .into_par_iter()
+            .map(|y| {
+                if stopped.load(Ordering::Relaxed) {
+                    return vec![[0.0; 7]; w];
+                }
+                let row: Vec<[f32; 7]> = (0..w).map(|x| value(x, y)).collect();
+                if !progress(if report { w as u64 } else { 0 }) {
+                    stopped.store(true, Ordering::Relaxed);
+                }
+                row
+            })
+            .collect::<Vec<_>>()
+            .concat()
+    };
+    let (pixels, camera_rays, refined) = match settings.adaptive.filter(|_| spp > 1) {
+        None => (
+            rows(&|x, y| pixel(x, y, spp), true),
+            (w * h) as u64 * u64::from(spp),
+            None,
+        ),
+        Some(tol) => {
+            let centres = rows(&|x, y| pixel(x, y, 1), false);
+            let smooth = smooth_pixels(&centres, w, h, tol);
+            let pixels = rows(
+                &|x, y| {
+                    if smooth[y * w + x] {
+                        centres[y * w + x]
+                    } else {
+                        pixel(x, y, spp)
                     }
-                    let n = f64::from(spp);
-                    let ([r, g, b], [tr, tg, tb]) = (
-                        (sum / n).0.map(|c| c as f32),
-                        (see_through / n).0.map(|c| c as f32),
-                    );
-                    [r, g, b, (haze / n).max() as f32, tr, tg, tb]
-                })
-                .collect();
-            if !progress(w as u64) {
-                stopped.store(true, Ordering::Relaxed);
-            }
-            row
-        })
-        .collect();
-    let pixels = rows.concat();
+                },
+                true,
+            );
+            let refined = smooth.iter().filter(|s| !**s).count() as u64;
+            (
+                pixels,
+                (w * h) as u64 + refined * u64::from(spp),
+                Some(refined),
+            )
+        }
+    };
     let image = Image {
         width: w,
         height: h,
@@ -376,12 +418,48 @@ pub fn render_pixels(
         see_through: pixels.iter().flat_map(|p| [p[4], p[5], p[6]]).collect(),
     };
     let stats = RenderStats {
-        camera_rays: (w * h) as u64 * u64::from(spp),
+        camera_rays,
         seed: settings.seed,
         seconds: start.elapsed().as_secs_f64(),
+        refined_pixels: refined,
         stopped: stopped.into_inner(),
     };
     (image, stats)
+}
+
+/// The share of the image's mean brightness below which differences do not count: what
+/// [`smooth_pixels`] compares with in dark parts of the image.
+pub const ADAPTIVE_FLOOR: f64 = 0.01;
+
+/// Which pixels are smooth, from one centre sample each (`centres`: radiance first, w x h): a
+/// pixel is smooth where, for each of its 8 neighbours in the image and each channel k,
+///   |L_n,k - L_c,k| <= tol * max(L_c,k, L_n,k, f),
+/// with f = [`ADAPTIVE_FLOOR`] times the image's mean largest channel. Across a smooth pixel
+/// the radiance varies by less than tol of itself between neighbouring centres, so its centre
+/// sample is within about tol of its mean over the pixel; edges, the haze's thin parts and
+/// the floor's far edge are not smooth and take every sample.
+pub fn smooth_pixels(centres: &[[f32; 7]], w: usize, h: usize, tol: f64) -> Vec<bool> {
+    let brightest = |p: &[f32; 7]| f64::from(p[0].max(p[1]).max(p[2]));
+    let floor =
+        ADAPTIVE_FLOOR * centres.iter().map(brightest).sum::<f64>() / centres.len().max(1) as f64;
+    (0..w * h)
+        .into_par_iter()
+        .map(|i| {
+            let (x, y) = (i % w, i / w);
+            let c = &centres[i];
+            let mut smooth = true;
+            for ny in y.saturating_sub(1)..(y + 2).min(h) {
+                for nx in x.saturating_sub(1)..(x + 2).min(w) {
+                    let n = &centres[ny * w + nx];
+                    smooth &= (0..3).all(|k| {
+                        let (a, b) = (f64::from(c[k]), f64::from(n[k]));
+                        (a - b).abs() <= tol * a.max(b).max(floor)
+                    });
+                }
+            }
+            smooth
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -124,6 +124,8 @@ pub struct View {
     pub display: Display,
     /// Draw the legend (the colour bar over the window) into a PNG.
     pub legend: bool,
+    /// Adaptive sampling's tolerance (pass 2 only; [`crate::pass::render::smooth_pixels`]).
+    pub adaptive: Option<f64>,
 }
 
 impl View {
@@ -137,6 +139,7 @@ impl View {
             kappa_render: scene.render_coefficients.kappa_rgb(),
             display: scene.display,
             legend: scene.spec.legend.unwrap_or(false),
+            adaptive: scene.render.adaptive,
         }
     }
 
@@ -169,6 +172,7 @@ impl View {
             spp: self.spp,
             background: self.background,
             seed: self.seed,
+            adaptive: self.adaptive,
         }
     }
 }
@@ -763,7 +767,12 @@ impl Renderer {
                 sky: crate::light::sky_radiance(&scene.lights),
                 offset: scene.surface_offset(),
             };
-            tracer.render(&view.camera, &view.settings(), &|n| {
+            // The reference takes every sample of every pixel.
+            let settings = RenderSettings {
+                adaptive: None,
+                ..view.settings()
+            };
+            tracer.render(&view.camera, &settings, &|n| {
                 progress.advance(n);
                 !progress.cancelled()
             })

@@ -92,6 +92,9 @@ pub struct SceneSpec {
     pub fps: Option<f64>,
     pub size: Option<[usize; 2]>,
     pub spp: Option<u32>,
+    /// Adaptive sampling's tolerance: a pixel whose neighbours' centre samples differ from
+    /// its own by at most this share keeps one sample (two-pass method only).
+    pub adaptive: Option<f64>,
     /// A number or [r, g, b] (linear).
     pub background: Option<GreyOrColour>,
     /// The display colour seen through the haze where rays leave the scene: "#RRGGBB",
@@ -189,6 +192,7 @@ impl SceneSpec {
             fps,
             size,
             spp,
+            adaptive,
             background,
             backdrop,
             exposure,
@@ -650,7 +654,21 @@ impl Scene {
             key: *spec.exposure_key.get_or_insert_default(),
             backdrop,
         };
+        if let Some(tol) = spec.adaptive
+            && !(tol.is_finite() && (0.0..=1.0).contains(&tol))
+        {
+            return Err(Error::Usage(format!(
+                "adaptive = {tol}: a tolerance from 0 to 1 (0.02: 2 %)"
+            )));
+        }
+        if spec.adaptive.is_some() && spec.method == Some(Method::PathTrace) {
+            return Err(Error::Usage(
+                "adaptive: the path tracer's samples are noisy, so its pixels are never smooth; adaptive sampling is the two-pass method's"
+                    .into(),
+            ));
+        }
         let render = RenderSettings {
+            adaptive: spec.adaptive,
             spp: (*spec.spp.get_or_insert(1)).max(1),
             // Escaping camera rays see the sky, if there is one.
             background: spec

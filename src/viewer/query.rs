@@ -33,7 +33,7 @@ pub enum Format {
 }
 
 /// The parameters a view request may set, in the order the page and the docs list them.
-pub const VIEW_PARAMETERS: [&str; 12] = [
+pub const VIEW_PARAMETERS: [&str; 13] = [
     "camera_position",
     "focal_point",
     "view_up",
@@ -41,6 +41,7 @@ pub const VIEW_PARAMETERS: [&str; 12] = [
     "parallel_scale",
     "size",
     "spp",
+    "adaptive",
     "kappa_render",
     "exposure",
     "tonemap",
@@ -84,6 +85,19 @@ pub fn parse_view(query: &str, base: &View) -> Result<ViewQuery, String> {
             "parallel_scale" => camera.parallel_scale = parallel_scale(value)?,
             "size" => (camera.width, camera.height) = size(value)?,
             "spp" => view.spp = spp(value)?,
+            "adaptive" => {
+                view.adaptive = match value {
+                    "none" => None,
+                    _ => match number(&key, value)? {
+                        tol if (0.0..=1.0).contains(&tol) => Some(tol),
+                        _ => {
+                            return Err(format!(
+                                "adaptive = {value}: a tolerance from 0 to 1, or none"
+                            ));
+                        }
+                    },
+                }
+            }
             "kappa_render" => view.kappa_render = coefficients(&key, value)?,
             "exposure" => {
                 view.display.exposure = match value {
@@ -295,6 +309,7 @@ fn refused_by_relight(spec: &SceneSpec) -> Option<&'static str> {
         ("parallel_scale", spec.parallel_scale.is_some()),
         ("size", spec.size.is_some()),
         ("spp", spec.spp.is_some()),
+        ("adaptive", spec.adaptive.is_some()),
         ("kappa_render", spec.kappa_render.is_some()),
         ("background", spec.background.is_some()),
         ("backdrop", spec.backdrop.is_some()),
@@ -380,6 +395,7 @@ pub fn spec_with_view(mut spec: SceneSpec, view: &View) -> SceneSpec {
     spec.parallel_scale = parallel_scale;
     spec.size = Some([width, height]);
     spec.spp = Some(view.spp);
+    spec.adaptive = view.adaptive;
     spec.kappa_render = Some(crate::colour::GreyOrColour::of(view.kappa_render));
     spec.exposure = view.display.exposure;
     spec.tonemap = Some(view.display.curve);
@@ -409,6 +425,7 @@ mod tests {
             kappa_render: Rgb([1.0; 3]),
             display: Display::default(),
             legend: false,
+            adaptive: None,
         }
     }
 
@@ -467,6 +484,7 @@ mod tests {
             ("legend=yes", "legend = yes"),
             ("format=jpg", "format = jpg"),
             ("zoom=2", "zoom: not a parameter"),
+            ("adaptive=2", "adaptive = 2"),
             ("spp=1&spp=2", "spp: given twice"),
         ] {
             let error = parse_view(query, &base()).unwrap_err();
