@@ -9,7 +9,7 @@ const $ = (id) => document.getElementById(id);
 // kind and camera, the latency of the last move.
 const mh = (window.meshhaze = {
   camera: null,
-  limits: { max_side: 8192, max_spp: 4096, legend_heights: [64, 4096] },
+  limits: { max_side: 8192, max_spp: 4096, max_samples: 2 ** 31, legend_heights: [64, 4096] },
   served: null,
   frames: 0,
   last: null,
@@ -90,10 +90,11 @@ function previewDivisor() {
 
 // The frames of one view, coarse to fine.
 function stages() {
-  const max = mh.limits.max_spp;
+  const { max_spp: maxSpp, max_samples: maxSamples } = mh.limits;
   const list = [{ kind: "preview", div: previewDivisor(), spp: 1 }, { kind: "full", div: 1, spp: params.spp }];
   for (const k of [4, 16]) {
-    if (params.spp * k <= max) list.push({ kind: "refined", div: 1, spp: params.spp * k });
+    const spp = params.spp * k;
+    if (spp <= maxSpp && params.width * params.height * spp <= maxSamples) list.push({ kind: "refined", div: 1, spp });
   }
   return list;
 }
@@ -410,6 +411,8 @@ async function pollOnce() {
     return;
   }
   mh.limits = status.limits;
+  for (const id of ["width", "height"]) $(id).max = status.limits.max_side;
+  $("spp").max = status.limits.max_spp;
   if (mh.frames === 0) {
     // Until the first frame, the image's place has the served size.
     $("frame").style.width = `${status.view.size[0]}px`;
