@@ -255,29 +255,25 @@ fn a_cancelled_render_stops_early_and_says_so() {
     renderer.illuminate(&Silent);
     let mut view = renderer.default_view();
     view.camera.height = 400;
-    let cancel = CancelAfter {
-        rows: 0.into(),
-        limit: 3,
-    };
-    let result = renderer.render(&view, &cancel);
-    assert!(matches!(result, Err(Error::Stopped(_))), "not stopped");
-    let rows = cancel.rows.load(std::sync::atomic::Ordering::SeqCst);
-    // Rows already begun on other threads finish; no row starts after the stop is seen.
-    assert!(
-        rows < 3 + 2 * rayon::current_num_threads() as u64,
-        "{rows} of 400 rows"
-    );
-    let cancel = CancelAfter {
-        rows: 0.into(),
-        limit: 3,
-    };
-    let traced = renderer.path_trace(&view, &cancel);
-    assert!(matches!(traced, Err(Error::Stopped(_))), "not stopped");
-    let rows = cancel.rows.load(std::sync::atomic::Ordering::SeqCst);
-    assert!(
-        rows < 3 + 2 * rayon::current_num_threads() as u64,
-        "{rows} of 400 rows"
-    );
+    // Pass 2, then the path tracer: each told to stop after 3 rows.
+    for method in ["pass 2", "path tracer"] {
+        let cancel = CancelAfter {
+            rows: 0.into(),
+            limit: 3,
+        };
+        let stopped = if method == "pass 2" {
+            matches!(renderer.render(&view, &cancel), Err(Error::Stopped(_)))
+        } else {
+            matches!(renderer.path_trace(&view, &cancel), Err(Error::Stopped(_)))
+        };
+        assert!(stopped, "{method}: not stopped");
+        let rows = cancel.rows.load(std::sync::atomic::Ordering::SeqCst);
+        // Rows already begun on other threads finish; no row starts after the stop is seen.
+        assert!(
+            rows < 3 + 2 * rayon::current_num_threads() as u64,
+            "{method}: {rows} of 400 rows"
+        );
+    }
     // Without a cancel, the same view renders whole.
     assert_eq!(renderer.render(&view, &Silent).unwrap().image.height, 400);
 }

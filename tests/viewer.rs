@@ -296,18 +296,14 @@ fn bad_requests_are_refused_with_what_is_wrong() {
     }
     assert_eq!(exchange(address, "POST", "/render", b"").status, 405);
     assert_eq!(get(address, "/relight").status, 405);
-    let r = relight(address, b"sigma = \"many\"\n");
-    assert_eq!(r.status, 400);
-    assert!(r.text().contains("relight: line 1"), "{}", r.text());
-    let r = relight(address, b"field = \"other.vtk\"\n");
-    assert_eq!(r.status, 400);
-    assert!(
-        r.text().contains("field is not a relight's"),
-        "{}",
-        r.text()
-    );
     for (body, needle) in [
-        (&b"size = [100000, 100000]\n"[..], "size is not a relight's"),
+        (&b"sigma = \"many\"\n"[..], "relight: line 1"),
+        (b"field = \"other.vtk\"\n", "field is not a relight's"),
+        (
+            b"colormap = \"/etc/passwd\"\n",
+            "reads no file a request names",
+        ),
+        (b"size = [100000, 100000]\n", "size is not a relight's"),
         (b"spp = 4000\n", "spp is not a relight's"),
         (
             b"camera_position = [1, 2, 3]\n",
@@ -326,13 +322,6 @@ fn bad_requests_are_refused_with_what_is_wrong() {
         r.status,
         415,
         "a relight without its content type: {}",
-        r.text()
-    );
-    let r = relight(address, b"colormap = \"/etc/passwd\"\n");
-    assert_eq!(r.status, 400);
-    assert!(
-        r.text().contains("reads no file a request names"),
-        "{}",
         r.text()
     );
     let r = relight(address, b"sigma = -1\n");

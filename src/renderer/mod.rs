@@ -167,6 +167,27 @@ impl View {
         Ok(())
     }
 
+    /// Writes the view's entries into a scene spec: the camera's position, focal point,
+    /// view-up and angle, size, samples, background, kappa-render, exposure, tone curve,
+    /// backdrop and legend.
+    pub fn write_into(&self, spec: &mut crate::scene::SceneSpec) {
+        spec.camera_position = Some(self.camera.position);
+        spec.focal_point = Some(self.camera.focal_point);
+        spec.view_up = Some(self.camera.view_up);
+        spec.view_angle = Some(self.camera.view_angle);
+        spec.size = Some([self.camera.width, self.camera.height]);
+        spec.spp = Some(self.spp);
+        spec.background = Some(crate::colour::GreyOrColour::of(self.background));
+        spec.kappa_render = Some(crate::colour::GreyOrColour::of(self.kappa_render));
+        spec.exposure = self.display.exposure;
+        spec.tonemap = Some(self.display.curve);
+        spec.backdrop = Some(self.display.backdrop.map_or_else(
+            || "none".into(),
+            |b| format!("{}:{}:{}", b.0[0], b.0[1], b.0[2]),
+        ));
+        spec.legend = self.legend.then_some(true);
+    }
+
     fn settings(&self) -> RenderSettings {
         RenderSettings {
             spp: self.spp,
@@ -802,22 +823,7 @@ impl Renderer {
 
     /// The view's own entries in the report's scene.
     fn note_view(&self, report: &mut RunReport, view: &View) {
-        let spec = &mut report.scene;
-        spec.camera_position = Some(view.camera.position);
-        spec.focal_point = Some(view.camera.focal_point);
-        spec.view_up = Some(view.camera.view_up);
-        spec.view_angle = Some(view.camera.view_angle);
-        spec.size = Some([view.camera.width, view.camera.height]);
-        spec.spp = Some(view.spp);
-        spec.background = Some(crate::colour::GreyOrColour::of(view.background));
-        spec.kappa_render = Some(crate::colour::GreyOrColour::of(view.kappa_render));
-        spec.exposure = view.display.exposure;
-        spec.tonemap = Some(view.display.curve);
-        spec.backdrop = Some(view.display.backdrop.map_or_else(
-            || "none".into(),
-            |b| format!("{}:{}:{}", b.0[0], b.0[1], b.0[2]),
-        ));
-        spec.legend = view.legend.then_some(true);
+        view.write_into(&mut report.scene);
     }
 
     /// What a run's report ends with: the tet BVH (built, if at all, by the first point

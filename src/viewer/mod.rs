@@ -309,10 +309,10 @@ impl Shared {
                     self.relight(*scene);
                 }
                 if let Some(job) = download {
-                    self.render(job, &Stopping(self), true);
+                    self.render(job, true);
                 }
                 if let Some(job) = render {
-                    self.render(job, &Superseded(self), false);
+                    self.render(job, false);
                 }
             });
         }
@@ -326,8 +326,13 @@ impl Shared {
         }
     }
 
-    /// Renders a job's view and hands the image to a thread that sends it.
-    fn render(&self, job: RenderJob, progress: &dyn Progress, attachment: bool) {
+    /// Renders a job's view and hands the image to a thread that sends it: a download as an
+    /// attachment, never cancelled by newer views.
+    fn render(&self, job: RenderJob, download: bool) {
+        let progress = Cancel {
+            shared: self,
+            download,
+        };
         let (renderer, generation) = {
             let current = self.current.read().expect("not poisoned");
             (current.renderer.clone(), current.generation)
@@ -340,7 +345,7 @@ impl Shared {
             );
         };
         let result = renderer
-            .render(&job.query.view, progress)
+            .render(&job.query.view, &progress)
             .and_then(|rendered| {
                 let seconds = rendered.report.pass2.seconds;
                 match job.query.format {
@@ -363,7 +368,7 @@ impl Shared {
                     response =
                         response.with_header(header("X-Meshhaze-Exposure", &format!("{ev}")));
                 }
-                if attachment {
+                if download {
                     response = response.with_header(header(
                         "Content-Disposition",
                         &format!("attachment; filename=\"{name}\""),
@@ -655,28 +660,21 @@ enum Route {
     Relight,
 }
 
-/// A render's progress: cancelled once a newer render waits, or the viewer stops.
-struct Superseded<'a>(&'a Shared);
-
-impl Progress for Superseded<'_> {
-    fn start(&self, _: &str, _: u64) {}
-    fn advance(&self, _: u64) {}
-    fn finish(&self) {}
-    fn cancelled(&self) -> bool {
-        self.0.stopping.load(Ordering::Relaxed)
-            || self.0.queue.lock().expect("not poisoned").render.is_some()
-    }
+/// A render's progress: cancelled when the viewer stops, and for a view (not a download)
+/// once a newer render waits.
+struct Cancel<'a> {
+    shared: &'a Shared,
+    download: bool,
 }
 
-/// A download's progress: cancelled only when the viewer stops.
-struct Stopping<'a>(&'a Shared);
-
-impl Progress for Stopping<'_> {
+impl Progress for Cancel<'_> {
     fn start(&self, _: &str, _: u64) {}
     fn advance(&self, _: u64) {}
     fn finish(&self) {}
     fn cancelled(&self) -> bool {
-        self.0.stopping.load(Ordering::Relaxed)
+        let shared = self.shared;
+        shared.stopping.load(Ordering::Relaxed)
+            || (!self.download && shared.queue.lock().expect("not poisoned").render.is_some())
     }
 }
 

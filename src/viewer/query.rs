@@ -3,7 +3,6 @@
 //! checked against what a relight may change. A request is refused with one message that
 //! names the parameter, the value and the rule.
 
-use crate::camera::Camera;
 use crate::colour::Rgb;
 use crate::image::display::ToneCurve;
 use crate::renderer::View;
@@ -374,31 +373,15 @@ pub fn with_absolute_paths(mut spec: SceneSpec) -> SceneSpec {
     spec
 }
 
-/// The view's own entries written into a scene spec, so that `--scene` renders that view.
+/// The view's own entries written into a scene spec ([`View::write_into`], with the
+/// projection and adaptive sampling), so that `--scene` renders that view.
 pub fn spec_with_view(mut spec: SceneSpec, view: &View) -> SceneSpec {
-    let Camera {
-        position,
-        focal_point,
-        view_up,
-        view_angle,
-        parallel_scale,
-        width,
-        height,
-    } = view.camera;
+    view.write_into(&mut spec);
     // The view's entries replace a camera file, which would override them.
     spec.camera = None;
-    spec.camera_position = Some(position);
-    spec.focal_point = Some(focal_point);
-    spec.view_up = Some(view_up);
-    spec.view_angle = Some(view_angle);
-    spec.parallel_projection = Some(parallel_scale.is_some());
-    spec.parallel_scale = parallel_scale;
-    spec.size = Some([width, height]);
-    spec.spp = Some(view.spp);
+    spec.parallel_projection = Some(view.camera.parallel_scale.is_some());
+    spec.parallel_scale = view.camera.parallel_scale;
     spec.adaptive = view.adaptive;
-    spec.kappa_render = Some(crate::colour::GreyOrColour::of(view.kappa_render));
-    spec.exposure = view.display.exposure;
-    spec.tonemap = Some(view.display.curve);
     spec.legend = Some(view.legend);
     spec
 }
@@ -406,6 +389,7 @@ pub fn spec_with_view(mut spec: SceneSpec, view: &View) -> SceneSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::camera::Camera;
     use crate::image::display::Display;
 
     fn base() -> View {
