@@ -34,7 +34,7 @@ fn passes(c: &mut Criterion) {
         seed: 1,
         ..scene.pass1(&medium)
     };
-    let (deposits, stats) = pass1.run(&|_| {});
+    let (deposits, stats) = pass1.run(&|_| true);
     let power = deposits.power;
     println!(
         "pass 1: {} photons, {} interceptions in {:.3} s: {:.0} photons/s, {:.0} interceptions/s",
@@ -49,7 +49,7 @@ fn passes(c: &mut Criterion) {
         .sample_size(10)
         .measurement_time(Duration::from_secs(10));
     group.throughput(Throughput::Elements(scene.rays));
-    group.bench_function("pass1_100k_photons", |b| b.iter(|| pass1.run(&|_| {})));
+    group.bench_function("pass1_100k_photons", |b| b.iter(|| pass1.run(&|_| true)));
 
     let illumination = common::illumination_from(&medium, &scene, power);
     let direct = common::direct_light(&scene);

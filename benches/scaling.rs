@@ -124,9 +124,9 @@ fn passes(c: &mut Criterion, loaded: FieldMesh, n: usize) {
         .measurement_time(Duration::from_secs(8));
     group.throughput(Throughput::Elements(scene.rays));
     group.bench_function(BenchmarkId::new("pass1_photons", n), |b| {
-        b.iter(|| pass1.run(&|_| {}))
+        b.iter(|| pass1.run(&|_| true))
     });
-    let (deposits, stats) = pass1.run(&|_| {});
+    let (deposits, stats) = pass1.run(&|_| true);
     let illumination = common::illumination_from(&medium, &scene, deposits.power);
     let shadows = NodeShadows::build(&medium, &common::direct_light(&scene));
     group.throughput(Throughput::Elements(

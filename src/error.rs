@@ -17,6 +17,8 @@ pub enum Place {
     Byte(usize),
     /// The whole file (e.g. it is empty).
     File,
+    /// 0-based index into an array given in memory (by another program, not a file).
+    Entry(usize),
 }
 
 impl fmt::Display for Place {
@@ -25,6 +27,7 @@ impl fmt::Display for Place {
             Place::Line(line) => write!(f, "line {line}"),
             Place::Byte(offset) => write!(f, "byte {offset}"),
             Place::File => write!(f, "file"),
+            Place::Entry(index) => write!(f, "entry {index}"),
         }
     }
 }

@@ -388,7 +388,9 @@ fn render_grid_version(
         ..scene.clone()
     };
     let mut renderer = Renderer::new(Field::grid(file), None, scene).unwrap();
-    renderer.illuminate(&Silent);
+    renderer
+        .illuminate(&Silent)
+        .expect("pass 1 runs to its end without a cancel");
     renderer
         .render(&renderer.default_view(), &Silent)
         .unwrap()

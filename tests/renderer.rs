@@ -46,7 +46,9 @@ fn bits(pixels: &[f32]) -> Vec<u32> {
 fn two_views_from_one_illumination_equal_two_separate_runs() {
     let field = ball_field();
     let mut shared = renderer(&field, spec());
-    shared.illuminate(&Silent);
+    shared
+        .illuminate(&Silent)
+        .expect("pass 1 runs to its end without a cancel");
     let front = shared.default_view();
     let side = View {
         camera: meshhaze::camera::Camera {
@@ -68,7 +70,9 @@ fn two_views_from_one_illumination_equal_two_separate_runs() {
     for (spec, shared_image) in [(spec(), &from_shared[0]), (side_spec, &from_shared[1])] {
         // A field loaded anew, as a second run of the binary would.
         let mut alone = renderer(&ball_field(), spec);
-        alone.illuminate(&Silent);
+        alone
+            .illuminate(&Silent)
+            .expect("pass 1 runs to its end without a cancel");
         let image = alone.render(&alone.default_view(), &Silent).unwrap().image;
         assert_eq!(bits(&image.pixels), bits(&shared_image.pixels));
     }
@@ -88,7 +92,9 @@ fn a_render_needs_an_illumination_and_a_valid_view() {
     let view = renderer.default_view();
     let error = renderer.render(&view, &Silent).err().unwrap();
     assert_eq!(error.class(), ErrorClass::Usage, "{error}");
-    renderer.illuminate(&Silent);
+    renderer
+        .illuminate(&Silent)
+        .expect("pass 1 runs to its end without a cancel");
     assert!(renderer.is_illuminated());
     let bad = View {
         kappa_render: meshhaze::colour::Rgb::grey(-1.0),
@@ -113,7 +119,9 @@ fn a_saved_illumination_is_checked_against_the_scene_through_the_api() {
     let path = dir.path().join("lit.illum");
     let field = ball_field();
     let mut first = renderer(&field, spec());
-    first.illuminate(&Silent);
+    first
+        .illuminate(&Silent)
+        .expect("pass 1 runs to its end without a cancel");
     first.save_illumination(&path).unwrap();
     let image = first.render(&first.default_view(), &Silent).unwrap().image;
 
@@ -173,7 +181,9 @@ fn without_scattering_no_pass_1_runs_and_none_is_saved() {
             ..spec()
         },
     );
-    renderer.illuminate(&Silent);
+    renderer
+        .illuminate(&Silent)
+        .expect("pass 1 runs to its end without a cancel");
     assert!(renderer.pass1_skipped().is_some());
     assert!(renderer.illumination().is_none());
     let error = renderer
@@ -252,7 +262,9 @@ impl meshhaze::renderer::Progress for CancelAfter {
 fn a_cancelled_render_stops_early_and_says_so() {
     let field = ball_field();
     let mut renderer = renderer(&field, spec());
-    renderer.illuminate(&Silent);
+    renderer
+        .illuminate(&Silent)
+        .expect("pass 1 runs to its end without a cancel");
     let mut view = renderer.default_view();
     view.camera.height = 400;
     // Pass 2, then the path tracer: each told to stop after 3 rows.
@@ -293,7 +305,9 @@ fn adaptive_sampling_refines_where_the_image_is_not_smooth() {
             ..spec()
         },
     );
-    renderer.illuminate(&Silent);
+    renderer
+        .illuminate(&Silent)
+        .expect("pass 1 runs to its end without a cancel");
     let full_view = renderer.default_view();
     let full = renderer.render(&full_view, &Silent).unwrap();
     let tol = 0.05;

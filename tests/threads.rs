@@ -74,7 +74,9 @@ fn two_pass(
 ) -> (Vec<u32>, Vec<u64>) {
     let scene = Scene::resolve(spec, field, surfaces.as_ref().map(|s| s.bounds())).unwrap();
     let mut renderer = Renderer::new(field.clone(), surfaces, scene).unwrap();
-    renderer.illuminate(&Silent);
+    renderer
+        .illuminate(&Silent)
+        .expect("pass 1 runs to its end without a cancel");
     let image = renderer
         .render(&renderer.default_view(), &Silent)
         .unwrap()

@@ -457,7 +457,7 @@ fn both_estimators_of_pass_1_agree_and_the_track_length_has_less_variance() {
                     surface_offset: 1e-9,
                     ..scene.pass1(&medium)
                 };
-                let (deposits, _) = pass.run(&|_| {});
+                let (deposits, _) = pass.run(&|_| true);
                 let nb = scene.bins.count();
                 (0..cells)
                     .map(|j| deposits.power[j * nb..(j + 1) * nb].iter().sum())

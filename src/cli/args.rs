@@ -713,6 +713,7 @@ impl RenderArgs {
             log: self.log.then_some(true),
             above: self.above.map(OutsideArg::outside),
             colormap: self.colormap.clone(),
+            colormap_points: None,
             bands: (!bands.is_empty()).then_some(bands),
             clip_planes: (!clip_planes.is_empty()).then_some(clip_planes),
             clip_box,

@@ -5,9 +5,8 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use meshhaze::Result;
-use meshhaze::io::{ArraySpec, read_surfaces};
-use meshhaze::pass::illumination::Illumination;
-use meshhaze::renderer::Field;
+use meshhaze::io::ArraySpec;
+use meshhaze::renderer::{Field, load_surfaces};
 use meshhaze::scene::SceneSpec;
 use meshhaze::surface::Surfaces;
 
@@ -47,20 +46,11 @@ pub fn scene_spec(args: &RenderArgs) -> Result<(SceneSpec, bool)> {
             .build_global()
             .map_err(|e| usage(format!("--threads {threads}: {e}")))?;
     }
-    let from_file = match &args.scene {
-        Some(path) => SceneSpec::read(path)?,
-        None => SceneSpec::default(),
-    };
-    let first_look = args.scene.is_none() || from_file.range.is_none();
-    let mut spec = SceneSpec::layered(from_file, args.spec()?)?;
-    if let Some(path) = &args.illumination {
-        let header = Illumination::read_header(path)?;
-        if !header.settings.is_empty() {
-            let saved = SceneSpec::parse(&header.settings, path)?;
-            spec = spec.taking_pass1_from(&saved, path)?;
-        }
-    }
-    Ok((spec, first_look))
+    SceneSpec::of_run(
+        args.scene.as_deref(),
+        args.spec()?,
+        args.illumination.as_deref(),
+    )
 }
 
 /// The array a spec names.
@@ -85,45 +75,13 @@ pub fn load_field(spec: &SceneSpec) -> Result<Field> {
     Ok(field)
 }
 
-/// The surfaces a spec names, with its reflectance.
-pub fn load_surfaces(spec: &SceneSpec) -> Result<Option<Arc<Surfaces>>> {
-    match spec.surfaces.as_deref() {
-        Some(paths) if !paths.is_empty() => {
-            let mut meshes = read_surfaces(paths)?;
-            if let Some(r) = spec.reflectance {
-                meshes.override_reflectance(r.rgb());
-            }
-            Ok(Some(Arc::new(Surfaces::new(meshes))))
-        }
-        _ => Ok(None),
-    }
-}
-
-/// The first option of `spec` that asks for many frames (an orbit, a camera path, frames, a
-/// frame rate, a series, many steps), if any.
-pub fn many_frames_option(spec: &SceneSpec) -> Option<&'static str> {
-    [
-        ("--orbit", spec.orbit.is_some()),
-        ("--camera-path", spec.camera_path.is_some()),
-        ("--frames", spec.frames.is_some()),
-        ("--fps", spec.fps.is_some()),
-        ("--series", spec.series.is_some()),
-        (
-            "--step all or A:B",
-            spec.step.is_some_and(|s| s.is_series()),
-        ),
-    ]
-    .into_iter()
-    .find(|(_, set)| *set)
-    .map(|(flag, _)| flag)
-}
-
 /// The inputs of a study (`compare`, `converge`): one view of one field, with the library's
 /// plain defaults (no first look: a study measures the method, not a picture).
 pub fn load_inputs(args: &RenderArgs) -> Result<Inputs> {
     let (spec, _) = scene_spec(args)?;
-    let one_view =
-        many_frames_option(&spec).or(args.save_camera.is_some().then_some("--save-camera"));
+    let one_view = spec
+        .many_frames_option()
+        .or(args.save_camera.is_some().then_some("--save-camera"));
     if let Some(flag) = one_view {
         return Err(usage(format!(
             "{flag}: a study renders one view of one field"

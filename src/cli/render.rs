@@ -15,7 +15,9 @@ use meshhaze::scene::{Method, Scene, SceneSpec};
 
 use super::args::{RenderArgs, usage};
 use super::progress::Bars;
-use super::{array_of, field_path, load_field, load_surfaces, note, scene_spec};
+use meshhaze::renderer::load_surfaces;
+
+use super::{array_of, field_path, load_field, note, scene_spec};
 
 /// Where the image goes without `-o`: the field's (or the series' first file's) stem with
 /// `.png`, in the current folder.
@@ -161,7 +163,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             };
             match &args.illumination {
                 Some(path) => renderer.use_illumination(path)?,
-                None => renderer.illuminate(&progress),
+                None => renderer.illuminate(&progress)?,
             }
             if let Some(path) = &args.save_illumination {
                 match renderer.pass1_skipped() {

@@ -8,7 +8,9 @@ use meshhaze::viewer::{Address, Viewer};
 
 use super::args::{ViewArgs, usage};
 use super::progress::Bars;
-use super::{load_field, load_surfaces, many_frames_option, note, scene_spec};
+use meshhaze::renderer::load_surfaces;
+
+use super::{load_field, note, scene_spec};
 
 pub fn view(args: &ViewArgs) -> Result<()> {
     let flags = &args.scene;
@@ -24,7 +26,7 @@ pub fn view(args: &ViewArgs) -> Result<()> {
         .iter()
         .find(|(_, set)| *set)
         .map(|(flag, _)| *flag)
-        .or_else(|| many_frames_option(&spec));
+        .or_else(|| spec.many_frames_option());
     if let Some(flag) = refused {
         return Err(usage(format!(
             "{flag}: the viewer shows one field by the two-pass method; its page downloads images, scenes and cameras"
@@ -46,7 +48,7 @@ pub fn view(args: &ViewArgs) -> Result<()> {
         note(format!("illumination read from {}", path.display()));
     } else if let Some(path) = &flags.save_illumination {
         // Saved before serving: pass 1 runs here, with its bars on stderr.
-        renderer.illuminate(&Bars::new(flags.quiet));
+        renderer.illuminate(&Bars::new(flags.quiet))?;
         renderer.save_illumination(path)?;
         note(format!("wrote {}", path.display()));
     }

@@ -12,6 +12,7 @@ pub mod gmsh;
 pub mod ies;
 pub mod image;
 mod load_report;
+pub mod memory;
 pub mod nrrd;
 pub mod obj;
 pub mod preset;

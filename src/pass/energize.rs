@@ -102,6 +102,9 @@ pub struct EnergizeStats {
     pub energy: EnergyBalance,
     /// Grey power per light (W, before its colour), in the order given.
     pub light_power: Vec<f64>,
+    /// The caller stopped the pass (its progress returned false): the deposits are partial.
+    #[serde(skip)]
+    pub stopped: bool,
 }
 
 /// What pass 1 needs.
@@ -142,8 +145,10 @@ struct ChunkResult {
 }
 
 impl<'a> Energize<'a> {
-    /// Runs pass 1: the deposits and the statistics.
-    pub fn run(&self, progress: &(dyn Fn(u64) + Sync)) -> (Deposits, EnergizeStats) {
+    /// Runs pass 1: the deposits and the statistics. `progress` is told of every chunk's
+    /// photons; where it returns false, the pass stops after the batch of chunks under way
+    /// (`stopped` in the statistics; the deposits are then partial).
+    pub fn run(&self, progress: &(dyn Fn(u64) -> bool + Sync)) -> (Deposits, EnergizeStats) {
         let start = Instant::now();
         let light_power: Vec<f64> = self.lights.iter().map(|l| l.power(self.sphere)).collect();
         let total: f64 = light_power.iter().sum();
@@ -170,13 +175,20 @@ impl<'a> Energize<'a> {
         let batch = 8 * rayon::current_num_threads() as u64;
         let mut path_length = 0.0;
         let mut surface = Vec::new();
+        let stop = std::sync::atomic::AtomicBool::new(false);
         for first in (0..chunks).step_by(batch as usize) {
+            if stop.load(std::sync::atomic::Ordering::Relaxed) {
+                stats.stopped = true;
+                break;
+            }
             let results: Vec<ChunkResult> = (first..chunks.min(first + batch))
                 .into_par_iter()
                 .map(|chunk| {
                     let count = chunk_photons.min(self.photons - chunk * chunk_photons);
                     let result = self.chunk(chunk, count, weight, &light_power, total);
-                    progress(count);
+                    if !progress(count) {
+                        stop.store(true, std::sync::atomic::Ordering::Relaxed);
+                    }
                     result
                 })
                 .collect();

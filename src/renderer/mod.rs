@@ -15,7 +15,7 @@
 //! let spec = SceneSpec { rays: Some(2_000), size: Some([16, 12]), ..SceneSpec::default() };
 //! let scene = Scene::resolve(spec, &field, None)?;
 //! let mut renderer = Renderer::new(field, None, scene)?;
-//! renderer.illuminate(&Silent);
+//! renderer.illuminate(&Silent)?;
 //! let front = renderer.render(&renderer.default_view(), &Silent)?;
 //! let mut side = renderer.default_view();
 //! side.camera.position = [3.0, 0.5, 0.5];
@@ -506,8 +506,9 @@ impl Renderer {
     }
 
     /// Pass 1 (unless nothing scatters or no light shines), then the node shadows: what every
-    /// view's pass 2 gathers. Replaces any earlier illumination.
-    pub fn illuminate(&mut self, progress: &dyn Progress) {
+    /// view's pass 2 gathers. Replaces any earlier illumination. [`Error::Stopped`] where
+    /// `progress` is cancelled during pass 1 (the earlier illumination is then kept).
+    pub fn illuminate(&mut self, progress: &dyn Progress) -> Result<()> {
         let start = Instant::now();
         let mut report = self.illumination_report();
         let scene = &self.scene;
@@ -535,13 +536,14 @@ impl Renderer {
                     progress,
                     &mut report,
                 )
-            })),
+            })?),
         };
         // The node shadows have no finer progress than their end.
         progress.start("node shadows", 1);
         self.finish_illumination(voxels, None, surface_store, skipped, report, start);
         progress.advance(1);
         progress.finish();
+        Ok(())
     }
 
     /// Takes the illumination saved at `path` instead of running pass 1, after checking that
@@ -875,7 +877,7 @@ fn run_pass1(
     surfaces: Option<(&Surfaces, &mut SurfaceStore)>,
     progress: &dyn Progress,
     report: &mut RunReport,
-) -> Illumination {
+) -> Result<Illumination> {
     let t = Instant::now();
     let (integrals, lines) = scene.grid.density_integrals(medium, channels);
     let sigma_s_volume: Vec<f64> = integrals
@@ -892,11 +894,17 @@ fn run_pass1(
         surfaces: surfaces.as_ref().map(|(s, store)| (*s, &**store)),
         ..scene.pass1(medium)
     };
-    let (deposits, stats) = pass.run(&|n| progress.advance(n));
+    let (deposits, stats) = pass.run(&|n| {
+        progress.advance(n);
+        !progress.cancelled()
+    });
+    progress.finish();
+    if stats.stopped {
+        return Err(stopped());
+    }
     if let Some((_, store)) = surfaces {
         store.deposit(deposits.surface);
     }
-    progress.finish();
     report.timings.pass1 = stats.seconds;
     report.energy = stats.energy;
     report.pass1 = Some(stats);
@@ -912,7 +920,21 @@ fn run_pass1(
         &matrix,
     );
     report.timings.radiance_conversion = t.elapsed().as_secs_f64();
-    illumination
+    Ok(illumination)
+}
+
+/// The surfaces a spec names (OBJ, glTF), with its reflectance; None where it names none.
+pub fn load_surfaces(spec: &crate::scene::SceneSpec) -> Result<Option<Arc<Surfaces>>> {
+    match spec.surfaces.as_deref() {
+        Some(paths) if !paths.is_empty() => {
+            let mut meshes = crate::io::read_surfaces(paths)?;
+            if let Some(r) = spec.reflectance {
+                meshes.override_reflectance(r.rgb());
+            }
+            Ok(Some(Arc::new(Surfaces::new(meshes))))
+        }
+        _ => Ok(None),
+    }
 }
 
 /// The bounding sphere of the nodes of a mesh's tets, or None for a mesh without tets.

@@ -65,8 +65,10 @@ impl SceneSpec {
             self.range = Some(window);
             self.log.get_or_insert(first_look_is_log(window));
         }
-        self.colormap
-            .get_or_insert_with(|| FIRST_LOOK_COLOUR_MAP.into());
+        if self.colormap_points.is_none() {
+            self.colormap
+                .get_or_insert_with(|| FIRST_LOOK_COLOUR_MAP.into());
+        }
         self.tonemap.get_or_insert(ToneCurve::Aces);
         self.exposure_key.get_or_insert(ExposureKey::Haze);
         let sky = self
@@ -86,6 +88,8 @@ impl SceneSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::colour::map::ColourTable;
+    use crate::field::{Outside, Scale, Tint};
     use crate::geometry::Bounds;
 
     struct Values(Vec<f64>);
@@ -106,6 +110,37 @@ mod tests {
         fn memory_bytes(&self) -> usize {
             0
         }
+    }
+
+    /// A colour map by its control points is the map a preset of the same points makes, and
+    /// the first look keeps it (it fills a colour map only where none is given).
+    #[test]
+    fn a_colour_map_by_control_points_is_the_presets_and_the_first_look_keeps_it() {
+        let field = Values(vec![0.0, 1.0]);
+        let points = vec![[0.0, 1.0, 0.0, 0.0], [1.0, 0.0, 0.0, 1.0]];
+        let mut spec = SceneSpec {
+            range: Some([0.0, 1.0]),
+            colormap_points: Some(points),
+            ..SceneSpec::default()
+        };
+        spec.fill_first_look(&field);
+        assert_eq!(spec.colormap, None);
+        let by_points = spec.fill_transfer(&field).unwrap();
+        let preset = br#"[{"Name": "red-blue", "ColorSpace": "RGB", "RGBPoints": [0, 1, 0, 0, 1, 0, 0, 1]}]"#;
+        let map = crate::io::preset::parse(preset, std::path::Path::new("preset")).unwrap();
+        let by_preset = crate::field::Transfer::new(0.0, 1.0, Scale::Linear, Outside::Clamp)
+            .unwrap()
+            .with_tint(Tint::Map(std::sync::Arc::new(ColourTable::of(&map[0]))));
+        for v in [0.0, 0.2, 0.5, 0.9, 1.0] {
+            assert_eq!(by_points.colour(v), by_preset.colour(v), "at {v}");
+        }
+        assert_eq!(by_points.colour(0.0).0, [1.0, 0.0, 0.0]);
+        assert!(spec.colour_note().contains("custom (2 control points)"));
+        spec.colormap_points = Some(vec![[0.0, 2.0, 0.0, 0.0]]);
+        assert!(
+            spec.fill_transfer(&field).is_err(),
+            "a channel above 1 is refused"
+        );
     }
 
     #[test]

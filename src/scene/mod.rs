@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use glam::DVec3;
 
 use crate::camera::Camera;
-use crate::colour::map::{ColourMap, ColourTable};
+use crate::colour::map::{ColourMap, ColourSpace, ColourTable};
 use crate::colour::{GreyOrColour, Rgb};
 use crate::error::{Error, Result};
 use crate::field::{Band, Outside, Scale, Tint, Transfer};
@@ -55,6 +55,10 @@ pub struct SceneSpec {
     /// The medium's scattering colour by value: a built-in map's name, a ParaView preset
     /// file, or one colour ("#RRGGBB" or "R:G:B").
     pub colormap: Option<String>,
+    /// A colour map given by its control points instead, as ParaView's RGBPoints: rows
+    /// [x, r, g, b] in increasing x, display sRGB in [0, 1], interpolated in RGB (a
+    /// matplotlib colour map sampled by the Python package); `colormap` then names it.
+    pub colormap_points: Option<Vec<[f64; 4]>>,
     /// Only values inside these intervals are haze, each scattering its colour if it has one.
     pub bands: Option<Vec<BandSpec>>,
     /// Haze kept on the side of each plane its normal points to: [px, py, pz, nx, ny, nz].
@@ -167,6 +171,7 @@ impl SceneSpec {
             log,
             above,
             colormap,
+            colormap_points,
             bands,
             clip_planes,
             clip_box,
@@ -253,10 +258,17 @@ impl SceneSpec {
                 colour: b.color,
             })
             .collect();
-        let tint = match self.colormap.as_deref() {
-            None => Tint::White,
-            Some(spec) if spec.eq_ignore_ascii_case(NO_COLOUR_MAP) => Tint::White,
-            Some(spec) => Tint::Map(std::sync::Arc::new(ColourTable::of(&colour_map(spec)?))),
+        let tint = match (&self.colormap_points, self.colormap.as_deref()) {
+            (Some(points), name) => {
+                let points = points.iter().map(|p| (p[0], [p[1], p[2], p[3]])).collect();
+                let map = ColourMap::new(name.unwrap_or("custom"), ColourSpace::Rgb, points)?;
+                Tint::Map(std::sync::Arc::new(ColourTable::of(&map)))
+            }
+            (None, None) => Tint::White,
+            (None, Some(spec)) if spec.eq_ignore_ascii_case(NO_COLOUR_MAP) => Tint::White,
+            (None, Some(spec)) => {
+                Tint::Map(std::sync::Arc::new(ColourTable::of(&colour_map(spec)?)))
+            }
         };
         Ok(Transfer::new(lo, hi, scale, above)?
             .with_bands(&bands)?
@@ -267,7 +279,13 @@ impl SceneSpec {
     /// "white", or the colour map and the bands.
     pub fn colour_note(&self) -> String {
         let mut parts = Vec::new();
-        if let Some(map) = self
+        if let Some(points) = &self.colormap_points {
+            let name = self.colormap.as_deref().unwrap_or("custom");
+            parts.push(format!(
+                "colour map {name} ({} control points)",
+                points.len()
+            ));
+        } else if let Some(map) = self
             .colormap
             .as_ref()
             .filter(|m| !m.eq_ignore_ascii_case(NO_COLOUR_MAP))

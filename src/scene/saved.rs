@@ -16,6 +16,7 @@ macro_rules! compared_entries {
             log,
             above,
             colormap,
+            colormap_points,
             bands,
             clip_planes,
             clip_box,
@@ -73,6 +74,32 @@ fn strip_checksums(json: &mut serde_json::Value) {
 }
 
 impl SceneSpec {
+    /// The scene of one run: the scene file (if any), a camera file under the options, the
+    /// options (`over`); with a saved illumination, the pass-1 entries it was made with.
+    /// With it, whether the first look fills what is left open: always, except under a
+    /// scene file that sets the window (as every printed scene does, which so keeps the
+    /// plain defaults it was written with).
+    pub fn of_run(
+        scene_file: Option<&std::path::Path>,
+        over: SceneSpec,
+        illumination: Option<&std::path::Path>,
+    ) -> Result<(SceneSpec, bool)> {
+        let from_file = match scene_file {
+            Some(path) => SceneSpec::read(path)?,
+            None => SceneSpec::default(),
+        };
+        let first_look = scene_file.is_none() || from_file.range.is_none();
+        let mut spec = SceneSpec::layered(from_file, over)?;
+        if let Some(path) = illumination {
+            let header = crate::pass::illumination::Illumination::read_header(path)?;
+            if !header.settings.is_empty() {
+                let saved = SceneSpec::parse(&header.settings, path)?;
+                spec = spec.taking_pass1_from(&saved, path)?;
+            }
+        }
+        Ok((spec, first_look))
+    }
+
     /// The entries pass 1 depends on, the others left open.
     pub fn pass1_entries(&self) -> SceneSpec {
         macro_rules! keep {

@@ -123,6 +123,25 @@ impl SceneSpec {
     /// A scene file's entries under the flags' (`flags` override `file`), with the camera
     /// file either names (`camera`, the flags' first) between them: its camera replaces the
     /// scene file's, and the flags' camera entries replace its.
+    /// The first option that asks for many frames (an orbit, a camera path, frames, a frame
+    /// rate, a series, many steps), as the command line names it, if any.
+    pub fn many_frames_option(&self) -> Option<&'static str> {
+        [
+            ("--orbit", self.orbit.is_some()),
+            ("--camera-path", self.camera_path.is_some()),
+            ("--frames", self.frames.is_some()),
+            ("--fps", self.fps.is_some()),
+            ("--series", self.series.is_some()),
+            (
+                "--step all or A:B",
+                self.step.is_some_and(|s| s.is_series()),
+            ),
+        ]
+        .into_iter()
+        .find(|(_, set)| *set)
+        .map(|(flag, _)| flag)
+    }
+
     pub fn layered(file: SceneSpec, flags: SceneSpec) -> Result<SceneSpec> {
         let camera_file = flags.camera.clone().or_else(|| file.camera.clone());
         let base = match &camera_file {

@@ -64,7 +64,7 @@ pub fn compare(
 ) -> Result<Comparison> {
     let render = |field: Field, scene: &Scene| -> Result<Rendered> {
         let mut renderer = Renderer::new(field, surfaces.cloned(), scene.clone())?;
-        renderer.illuminate(progress);
+        renderer.illuminate(progress)?;
         renderer.render(&renderer.default_view(), progress)
     };
     let (loaded, index) = (&mesh.loaded, &mesh.index);

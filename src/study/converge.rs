@@ -264,7 +264,7 @@ pub fn sweep(
     // One two-pass render from the start: the medium prepared, pass 1, pass 2.
     let two_pass = |scene: Scene| -> Result<Image> {
         let mut renderer = Renderer::new(field.clone(), surfaces.cloned(), scene)?;
-        renderer.illuminate(progress);
+        renderer.illuminate(progress)?;
         Ok(renderer.render(&renderer.default_view(), progress)?.image)
     };
     let mut points = Vec::new();

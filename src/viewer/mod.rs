@@ -265,7 +265,10 @@ impl Shared {
         let start = Instant::now();
         if !illuminated {
             self.set_status("illuminating", "preparing", "", 0.0);
-            renderer.illuminate(&StatusProgress(self));
+            if let Err(e) = renderer.illuminate(&StatusProgress(self)) {
+                self.set_status("failed", "", &e.to_string(), 0.0);
+                return;
+            }
         }
         let scene = Arc::new(renderer.scene().clone());
         {

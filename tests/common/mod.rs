@@ -655,7 +655,9 @@ pub fn two_pass(
 ) -> Run {
     use meshhaze::renderer::Silent;
     let mut renderer = renderer_of(loaded, scene, surfaces);
-    renderer.illuminate(&Silent);
+    renderer
+        .illuminate(&Silent)
+        .expect("pass 1 runs to its end without a cancel");
     let rendered = renderer
         .render(&renderer.default_view(), &Silent)
         .expect("the scene's view");
