@@ -576,8 +576,9 @@ fn absorption_by_channel_is_the_grey_render_of_each_channel() {
 
 /// The two-pass method against the path tracer in colour, where the channels differ most:
 /// two bands (one red, one blue, no green) and the Jet map (no red or green at its low end),
-/// under a white sun. The red and blue channels' image means agree within 3 % (the two
-/// methods' bias and noise on this scene: measured 0.05 to 1.8 %).
+/// under a white sun; and an opacity table (PyVista's transfer) that makes the blob a hollow
+/// shell. The red and blue channels' image means agree within 3 % (the two methods' bias and
+/// noise on these scenes: measured 0.05 to 1.8 %; 1.4 % and 0.5 % with the table).
 #[test]
 fn two_pass_and_path_tracer_agree_in_colour() {
     let loaded = blob();
@@ -605,6 +606,7 @@ fn two_pass_and_path_tracer_agree_in_colour() {
                 ..blob_spec(16)
             },
         ),
+        ("an opacity table", hollow_shell()),
     ] {
         let two_pass = render(
             &loaded,
@@ -628,5 +630,40 @@ fn two_pass_and_path_tracer_agree_in_colour() {
             let ratio = mean(&a) / mean(&b);
             assert!((ratio - 1.0).abs() < 0.03, "{name}, channel {c}: {ratio}");
         }
+    }
+}
+
+/// An opacity table (PyVista's transfer) in the transport makes another image than the one
+/// without it: the shell of the agreement test above, densest at a third of the window,
+/// moves the image's red and blue means by more than 10 %.
+#[test]
+fn an_opacity_table_changes_where_the_haze_is() {
+    let loaded = blob();
+    let spec = SceneSpec {
+        rays: Some(400_000),
+        ..hollow_shell()
+    };
+    let with_table = render(&loaded, spec.clone(), None);
+    let plain = render(
+        &loaded,
+        SceneSpec {
+            opacity: None,
+            ..spec
+        },
+        None,
+    );
+    for c in [0, 2] {
+        let change = mean(&channel(&with_table.image, c)) / mean(&channel(&plain.image, c));
+        assert!((change - 1.0).abs() > 0.1, "channel {c}: {change}");
+    }
+}
+
+/// The blob through an opacity table that makes it a hollow shell: densest at a third of
+/// the window, faint at its ends, coloured by Jet.
+fn hollow_shell() -> SceneSpec {
+    SceneSpec {
+        opacity: Some(vec![0.0, 1.0, 0.3, 0.1]),
+        colormap: Some("jet".into()),
+        ..blob_spec(16)
     }
 }

@@ -290,6 +290,52 @@ fn a_cancelled_render_stops_early_and_says_so() {
     assert_eq!(renderer.render(&view, &Silent).unwrap().image.height, 400);
 }
 
+/// Pass 1 told to stop after its first chunks of photons stops at the end of the batch under
+/// way: an error that says so, the earlier illumination kept, and a whole pass 1 after it.
+#[test]
+fn a_cancelled_pass_1_stops_after_its_batch_and_keeps_the_earlier_illumination() {
+    let field = ball_field();
+    let mut renderer = renderer(
+        &field,
+        SceneSpec {
+            rays: Some(2_000_000),
+            ..spec()
+        },
+    );
+    let cancel = CancelAfter {
+        rows: 0.into(),
+        limit: 1,
+    };
+    assert!(matches!(
+        renderer.illuminate(&cancel),
+        Err(Error::Stopped(_))
+    ));
+    assert!(
+        !renderer.is_illuminated(),
+        "a stopped pass 1 leaves no illumination"
+    );
+    // 2,000,000 photons are 128 chunks of 16,384; a batch is 8 chunks a thread.
+    let chunks = cancel.rows.load(std::sync::atomic::Ordering::SeqCst);
+    assert!(
+        chunks <= 8 * rayon::current_num_threads() as u64 + 1,
+        "{chunks} of 128 chunks ran"
+    );
+    renderer
+        .illuminate(&Silent)
+        .expect("pass 1 runs to its end without a cancel");
+    let first = renderer.render(&renderer.default_view(), &Silent).unwrap();
+    assert!(
+        matches!(renderer.illuminate(&cancel), Err(Error::Stopped(_))),
+        "stopped again"
+    );
+    assert!(
+        renderer.is_illuminated(),
+        "the earlier illumination is kept"
+    );
+    let again = renderer.render(&renderer.default_view(), &Silent).unwrap();
+    assert_eq!(first.image.pixels, again.image.pixels);
+}
+
 /// Adaptive sampling: the pixels it refines are the full render's bits, the ones it keeps at
 /// their centre sample are within its tolerance of the full render, the edges
 /// of the haze are refined and the flat background is not, and it counts its rays.

@@ -6,7 +6,8 @@ No solver output can be shipped, so the script first writes one: a warm plume ri
 a vent, the temperature sampled on the nodes of an unstructured tetrahedral mesh of the box
 above the floor, saved as a .vtu as a CFD code's VTK export would be. Then, as a user does
 with a real case, it reads the file with PyVista, renders the temperature as haze coloured
-by value ("Inferno") over the repository's floor, lit by a low sun and the sky, and writes
+by value ("Inferno", PyVista's sigmoid opacity so that the cool air stays clear) over the
+repository's floor, lit by a low sun and the sky, and writes
 plume.png and the run's report. Two more views come from the same pass 1.
 """
 
@@ -49,7 +50,8 @@ def main() -> None:
         scalars="T",
         clim=(296, 340),
         cmap="inferno",
-        sigma=12,
+        opacity="sigmoid",
+        sigma=25,
         suns=[(0.6, 0.3, -0.5, 3.0, "#fff2dd")],
         sky=(0.15, "#9bbcff"),
         camera_position=(3.2, -3.0, 1.6),

@@ -176,15 +176,31 @@ def _matplotlib_map(name: str) -> Any:
         return None
 
 
-# Knots of an opacity transfer, as PyVista samples one (its n_colors).
+# Knots of an opacity transfer, as PyVista samples one (its n_colors), and the knot counts
+# tried for fewer (n - 1 divides 255, so that every knot is one of PyVista's samples).
 OPACITY_KNOTS = 256
+FEWER_KNOTS = (2, 4, 6, 16, 18, 52, 86)
+
+
+def _fewest_knots(table: np.ndarray) -> np.ndarray:
+    """The fewest evenly spaced knots of PyVista's 8-bit table whose linear interpolation
+    stays within one step of 8 bits (1/255) of every sample: the table as PyVista's own
+    resolution holds it, with far fewer bends to split segments at (a staircase of 256
+    quantised samples bends at almost every one)."""
+    u = np.linspace(0.0, 1.0, table.size)
+    for n in FEWER_KNOTS:
+        knots = table[np.round(np.linspace(0, table.size - 1, n)).astype(int)]
+        if np.max(np.abs(np.interp(u, np.linspace(0.0, 1.0, n), knots) - table)) <= 1.0 / 255 + 1e-12:
+            return knots
+    return table
 
 
 def _opacity(value: Any) -> Any:
     """PyVista's opacity transfer (``add_volume``'s ``opacity``) as the density's factor at
     evenly spaced points of the window: a name ('linear', 'linear_r', 'geom', 'sigmoid',
-    'sigmoid_5', 'foreground', ... as PyVista computes them) or a list of values in [0, 1]
-    spread over the window. None for 'linear', which is meshhaze's own map."""
+    'sigmoid_5', 'foreground', ... as PyVista computes them, on the fewest of its samples
+    that keep it within one 8-bit step) or a list of values in [0, 1] spread over the
+    window (taken as given). None for 'linear', which is meshhaze's own map."""
     if isinstance(value, str) and value == "linear":
         return None
     try:
@@ -197,6 +213,7 @@ def _opacity(value: Any) -> Any:
                 table = opacity_transfer_function(value, OPACITY_KNOTS) / 255.0
             except (KeyError, ValueError) as e:
                 raise ValueError(f"opacity = {value!r}: {e}") from None
+            table = _fewest_knots(np.asarray(table, dtype=float))
         elif value == "linear_r":
             table = np.linspace(1.0, 0.0, OPACITY_KNOTS)
         else:

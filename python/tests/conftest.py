@@ -15,10 +15,13 @@ QUICK = {"rays": 20000, "size": (96, 72)}
 
 @pytest.fixture(scope="session")
 def cli():
-    """Runs the command line (MESHHAZE_BIN, else the debug or release build) with arguments."""
-    candidates = [os.environ.get("MESHHAZE_BIN"), ROOT / "target/release/meshhaze",
-                  ROOT / "target/debug/meshhaze"]
-    binary = next((pathlib.Path(c) for c in candidates if c and pathlib.Path(c).is_file()), None)
+    """Runs the command line (MESHHAZE_BIN, else the newer of the debug and release builds)
+    with arguments."""
+    builds = [p for p in (ROOT / "target/debug/meshhaze", ROOT / "target/release/meshhaze")
+              if p.is_file()]
+    given = os.environ.get("MESHHAZE_BIN")
+    binary = pathlib.Path(given) if given else max(builds, key=lambda p: p.stat().st_mtime,
+                                                     default=None)
     if binary is None:
         pytest.fail("no meshhaze binary: build it with cargo build (or set MESHHAZE_BIN)")
 

@@ -36,7 +36,8 @@ def test_a_malformed_file_is_a_value_error_naming_the_file_and_place(tmp_path):
     ({"array": "no_such_array"}, "no_such_array"),
     ({"suns": [(0, 0)]}, "suns"),
     ({"colormap": "no-such-map"}, "no-such-map"),
-    ({"opacity": "sigmoid"}, "opacity"),
+    ({"opacity": "no-such-transfer"}, "opacity"),
+    ({"opacity": [0.5, 1.5]}, "opacity"),
     ({"orbit": 12}, "orbit"),
     ({"scalars": "E", "array": "E"}, "given twice"),
 ])

@@ -9,6 +9,7 @@ import pytest
 
 import meshhaze
 from conftest import FIELD, FLOOR, QUICK
+from meshhaze._options import _opacity
 
 
 def exr_pixels(path):
@@ -115,6 +116,32 @@ def test_a_matplotlib_colour_map_is_its_control_points(tmp_path):
     by_preset = meshhaze.render(FIELD, colormap=preset, **QUICK)
     assert np.array_equal(by_object, by_preset)
     assert not np.array_equal(by_object, meshhaze.render(FIELD, **QUICK))
+
+
+def test_pyvista_opacity_transfers_reach_the_density(cli, tmp_path):
+    from pyvista.plotting.tools import opacity_transfer_function
+
+    plain = meshhaze.render(FIELD, **QUICK)
+    # 'linear' is meshhaze's own map: the same bits.
+    assert np.array_equal(meshhaze.render(FIELD, opacity="linear", **QUICK), plain)
+    sigmoid = meshhaze.render(FIELD, opacity="sigmoid", **QUICK)
+    assert not np.array_equal(sigmoid, plain)
+    # PyVista's table on fewer of its samples: within one 8-bit step of all 256 of them.
+    table = opacity_transfer_function("sigmoid", 256) / 255.0
+    knots = np.asarray(_opacity("sigmoid"))
+    assert 2 <= knots.size < 256
+    u = np.linspace(0, 1, 256)
+    assert np.max(np.abs(np.interp(u, np.linspace(0, 1, knots.size), knots) - table)) <= 1 / 255 + 1e-12
+    # The full table renders within the noise of the fewer knots' render.
+    full = meshhaze.render(FIELD, opacity=list(table), **QUICK)
+    assert abs(float(full.mean()) / float(sigmoid.mean()) - 1) < 0.02
+    # The command line's flag with the same factors: the same bits.
+    cli(FIELD, "--rays", 20000, "--size", "96x72", "--opacity", ",".join(repr(float(x)) for x in knots),
+        "-o", tmp_path / "cli.exr")
+    assert sigmoid.exr() == (tmp_path / "cli.exr").read_bytes()
+    # A reversed ramp puts the haze where the values are low: another picture.
+    reversed_ = meshhaze.render(FIELD, opacity=[1.0, 0.0], **QUICK)
+    assert abs(float(reversed_.mean()) / float(plain.mean()) - 1) > 0.05
 
 
 def test_images_do_not_depend_on_the_thread_count():

@@ -71,6 +71,11 @@ pub struct RenderArgs {
     /// file (.json), or one colour (#RRGGBB or R:G:B). Read over the --range window.
     #[arg(long)]
     pub colormap: Option<String>,
+    /// The density's factor at evenly spaced points of the --range window, F0,F1,...,
+    /// each in [0, 1], linear between them (PyVista's opacity transfer; 2 to 1024 values).
+    /// "1,0" makes the low values the densest.
+    #[arg(long, allow_hyphen_values = true)]
+    pub opacity: Option<String>,
     /// Only values in [LO, HI] are haze, scattering COLOR (#RRGGBB or R:G:B; default: the
     /// colour map's colour). Repeatable; a value in several bands takes the first one's colour.
     #[arg(long, allow_hyphen_values = true)]
@@ -714,6 +719,20 @@ impl RenderArgs {
             above: self.above.map(OutsideArg::outside),
             colormap: self.colormap.clone(),
             colormap_points: None,
+            opacity: self
+                .opacity
+                .as_deref()
+                .map(|text| {
+                    text.split(',')
+                        .map(|x| x.trim().parse::<f64>())
+                        .collect::<Result<Vec<_>, _>>()
+                        .map_err(|_| {
+                            usage(format!(
+                                "--opacity '{text}': expected comma-separated numbers"
+                            ))
+                        })
+                })
+                .transpose()?,
             bands: (!bands.is_empty()).then_some(bands),
             clip_planes: (!clip_planes.is_empty()).then_some(clip_planes),
             clip_box,

@@ -8,7 +8,9 @@ pub mod resample;
 mod transfer;
 
 pub use parent::{ParentCell, ParentCells, Shape};
-pub use transfer::{Band, DensityPiece, MAX_BANDS, Outside, Pieces, Scale, Tint, Transfer};
+pub use transfer::{
+    Band, DensityPiece, MAX_BANDS, MAX_OPACITY_KNOTS, Outside, Scale, Tint, Transfer,
+};
 
 use glam::DVec3;
 

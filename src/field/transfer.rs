@@ -20,6 +20,13 @@
 //! one, else the colour map at the value's coordinate in the window,
 //!   u = (v - lo) / (hi - lo) (linear) or ln(v / lo) / ln(hi / lo) (log), clamped to [0, 1],
 //! else white. Colour never changes extinction, only what part of it scatters.
+//!
+//! **Opacity** (PyVista's opacity transfer, `opacity` in scene files): factors f_0 .. f_{n-1}
+//! in [0, 1] at the evenly spaced coordinates u_k = k / (n - 1), linear between them, scale
+//! the density inside the window: rho = f(u) with u the coordinate above (and f(1) above
+//! the window when clamping). A segment is then also split where v crosses a knot's value,
+//! so that on every piece rho is linear in v (linear window) or affine in ln v (log window),
+//! and optical depths stay exact.
 
 use std::ops::ControlFlow;
 use std::sync::Arc;
@@ -29,6 +36,45 @@ use crate::colour::map::ColourTable;
 
 /// The most bands a transfer takes.
 pub const MAX_BANDS: usize = 8;
+
+/// The most factors an opacity table takes (PyVista samples its transfers at 256).
+pub const MAX_OPACITY_KNOTS: usize = 1024;
+
+/// Density factors by the coordinate in the window (see the module doc), with the values
+/// at the inner knots, where segments are split.
+#[derive(Debug, Clone, PartialEq)]
+struct Opacity {
+    factors: Vec<f64>,
+    /// v at the inner knots u_1 .. u_{n-2} where f bends, increasing (empty for a step
+    /// window). A knot inside a straight run (a flat one, as a table quantised to 8 bits
+    /// has many) splits nothing: on either side f is the same line.
+    knot_values: Vec<f64>,
+}
+
+impl Opacity {
+    /// The knot interval k of u (u_k <= u <= u_{k+1}, the last for u = 1).
+    #[inline]
+    fn interval(&self, u: f64) -> usize {
+        let spans = self.factors.len() - 1;
+        ((u * spans as f64) as usize).min(spans - 1)
+    }
+
+    /// f(u), linear between the knots.
+    #[inline]
+    fn at(&self, u: f64) -> f64 {
+        let (a, b) = self.affine(self.interval(u));
+        (a + b * u).clamp(0.0, 1.0)
+    }
+
+    /// (a, b) with f(u) = a + b u on knot interval k.
+    #[inline]
+    fn affine(&self, k: usize) -> (f64, f64) {
+        let spans = (self.factors.len() - 1) as f64;
+        let (f0, f1) = (self.factors[k], self.factors[k + 1]);
+        let slope = (f1 - f0) * spans;
+        (f0 - slope * (k as f64 / spans), slope)
+    }
+}
 
 /// An interval of values that is haze, and the colour it scatters (None: the colour map's).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -88,6 +134,8 @@ pub struct Transfer {
     bands: [Band; MAX_BANDS],
     band_count: usize,
     tint: Tint,
+    /// Density factors by coordinate (None: rho = u).
+    opacity: Option<Arc<Opacity>>,
 }
 
 impl Transfer {
@@ -122,7 +170,53 @@ impl Transfer {
             }; MAX_BANDS],
             band_count: 0,
             tint: Tint::White,
+            opacity: None,
         })
+    }
+
+    /// The same transfer with the density inside the window scaled by `factors` at evenly
+    /// spaced coordinates (see the module doc). Errors for fewer than 2 or more than
+    /// [`MAX_OPACITY_KNOTS`] factors, or one outside [0, 1].
+    pub fn with_opacity(mut self, factors: &[f64]) -> crate::Result<Transfer> {
+        let bad = |why: String| Err(crate::Error::Usage(format!("opacity: {why}")));
+        if !(2..=MAX_OPACITY_KNOTS).contains(&factors.len()) {
+            return bad(format!(
+                "{} factors; give 2 to {MAX_OPACITY_KNOTS}",
+                factors.len()
+            ));
+        }
+        if let Some((k, f)) = factors
+            .iter()
+            .enumerate()
+            .find(|(_, f)| !(0.0..=1.0).contains(*f))
+        {
+            return bad(format!("factor {k} is {f}, outside [0, 1]"));
+        }
+        let spans = (factors.len() - 1) as f64;
+        let knot_values = if self.lo < self.hi {
+            (1..factors.len() - 1)
+                .filter(|&k| factors[k] - factors[k - 1] != factors[k + 1] - factors[k])
+                .map(|k| {
+                    let u = k as f64 / spans;
+                    match self.scale {
+                        Scale::Linear => self.lo + u * (self.hi - self.lo),
+                        Scale::Log => (self.ln_lo + u * self.ln_ratio).exp(),
+                    }
+                })
+                .collect()
+        } else {
+            Vec::new()
+        };
+        self.opacity = Some(Arc::new(Opacity {
+            factors: factors.to_vec(),
+            knot_values,
+        }));
+        Ok(self)
+    }
+
+    /// The opacity factors, if any.
+    pub fn opacity(&self) -> Option<&[f64]> {
+        self.opacity.as_deref().map(|o| o.factors.as_slice())
     }
 
     /// The same transfer with only the values inside `bands` as haze. Errors for more than
@@ -185,7 +279,7 @@ impl Transfer {
         } else if v >= self.hi || self.lo == self.hi {
             1.0
         } else {
-            self.inside(v)
+            self.coordinate_inside(v)
         }
     }
 
@@ -214,14 +308,15 @@ impl Transfer {
     #[inline(never)]
     fn banded_mean_colour(&self, v0: f64, v1: f64) -> Rgb {
         let (mut sum, mut weight) = (Rgb::BLACK, 0.0);
-        for p in self.banded_pieces(v0, v1) {
+        let _ = self.for_each_piece(v0, v1, |p| {
             let w = (p.s1 - p.s0) * p.mean_density(self);
             if w > 0.0 {
                 let mid = 0.5 * (p.s0 + p.s1);
                 sum += w * self.colour(v0 + mid * (v1 - v0));
                 weight += w;
             }
-        }
+            ControlFlow::Continue(())
+        });
         if weight > 0.0 {
             sum / weight
         } else {
@@ -271,28 +366,40 @@ impl Transfer {
                 let (a, z) = (b.lo.max(min), b.hi.min(max));
                 a < z || (min == max && b.holds(min))
             });
+        let zero_at_lo = self.opacity.as_ref().is_none_or(|o| o.factors[0] == 0.0);
         outside_bands
             || max < lo
-            || (lo < hi && max <= lo)
+            || (lo < hi && max <= lo && zero_at_lo)
             || (self.above == Outside::Cut && min > hi)
     }
 
     #[inline]
     fn above_density(&self) -> f64 {
-        match self.above {
-            Outside::Clamp => 1.0,
-            Outside::Cut => 0.0,
+        match (self.above, &self.opacity) {
+            (Outside::Clamp, None) => 1.0,
+            (Outside::Clamp, Some(o)) => o.factors[o.factors.len() - 1],
+            (Outside::Cut, _) => 0.0,
         }
     }
 
-    /// rho(v) for a value inside the window (lo <= v <= hi, lo < hi).
+    /// The coordinate u of a value inside the window (lo <= v <= hi, lo < hi).
     #[inline]
-    fn inside(&self, v: f64) -> f64 {
-        let rho = match self.scale {
+    fn coordinate_inside(&self, v: f64) -> f64 {
+        let u = match self.scale {
             Scale::Linear => (v - self.lo) / (self.hi - self.lo),
             Scale::Log => (v / self.lo).ln() / self.ln_ratio,
         };
-        rho.clamp(0.0, 1.0)
+        u.clamp(0.0, 1.0)
+    }
+
+    /// rho(v) for a value inside the window (lo <= v <= hi, lo < hi): u, or f(u).
+    #[inline]
+    fn inside(&self, v: f64) -> f64 {
+        let u = self.coordinate_inside(v);
+        match &self.opacity {
+            None => u,
+            Some(o) => o.at(u),
+        }
     }
 
     /// Whether lo <= v <= hi.
@@ -316,9 +423,11 @@ impl Transfer {
     /// crosses the window's ends (and the bands' ends, where there are bands): on each, rho is
     /// constant or the transfer of a linear v. A segment with both ends in the window (and
     /// no bands) crosses neither end: it is one piece, found without the two divisions that
-    /// place the crossings (which would give 0 and 1).
+    /// place the crossings (which would give 0 and 1). Without an opacity table (whose
+    /// knots [`Transfer::for_each_piece`] splits at too).
     #[inline]
-    pub fn pieces(&self, v0: f64, v1: f64) -> Pieces {
+    fn pieces(&self, v0: f64, v1: f64) -> Pieces {
+        debug_assert!(self.opacity.is_none(), "pieces at knots: for_each_piece");
         if self.band_count == 0 {
             let mut out = Few::<3>::new();
             for (s0, s1) in self.window_parts(v0, v1) {
@@ -337,6 +446,22 @@ impl Transfer {
     #[inline(never)]
     fn banded_pieces(&self, v0: f64, v1: f64) -> Pieces {
         let mut out = Few::<{ 3 + 2 * MAX_BANDS }>::new();
+        let (cuts, count) = self.ends_crossed(v0, v1);
+        let cuts = &cuts[..count];
+        let mut s0 = 0.0;
+        for &s in cuts.iter().chain(std::iter::once(&1.0)) {
+            if s > s0 {
+                out.push(self.piece(v0, v1, s0, s));
+            }
+            s0 = s0.max(s);
+        }
+        Pieces::Banded(out)
+    }
+
+    /// Where a segment from v0 to v1 crosses the window's and the bands' ends inside it, as
+    /// fractions s in (0, 1), increasing: the first `count` of the array.
+    #[inline]
+    fn ends_crossed(&self, v0: f64, v1: f64) -> ([f64; 2 + 2 * MAX_BANDS], usize) {
         let mut cuts = [0.0f64; 2 + 2 * MAX_BANDS];
         let mut count = 0;
         if v0 != v1 {
@@ -351,16 +476,8 @@ impl Transfer {
                 }
             }
         }
-        let cuts = &mut cuts[..count];
-        cuts.sort_by(f64::total_cmp);
-        let mut s0 = 0.0;
-        for &s in cuts.iter().chain(std::iter::once(&1.0)) {
-            if s > s0 {
-                out.push(self.piece(v0, v1, s0, s));
-            }
-            s0 = s0.max(s);
-        }
-        Pieces::Banded(out)
+        cuts[..count].sort_by(f64::total_cmp);
+        (cuts, count)
     }
 
     /// The three candidate parts [0, a], [a, b], [b, 1] of a segment cut where v crosses the
@@ -410,7 +527,16 @@ impl Transfer {
         v1: f64,
         mut visit: impl FnMut(DensityPiece) -> ControlFlow<()>,
     ) -> ControlFlow<()> {
-        if self.band_count == 0 && self.lo < self.hi && self.in_window(v0) && self.in_window(v1) {
+        let inside =
+            self.band_count == 0 && self.lo < self.hi && self.in_window(v0) && self.in_window(v1);
+        if let Some(opacity) = &self.opacity {
+            // Both ends on one knot interval: the one piece the knots' path would give.
+            let interval = |v: f64| opacity.interval(self.coordinate_inside(v));
+            if !(inside && interval(v0) == interval(v1)) {
+                return self.knotted_pieces(v0, v1, visit);
+            }
+        }
+        if inside {
             // v(s) = v0 + s (v1 - v0) at s = 0 and 1, clamped, as `pieces` computes them (at
             // s = 0 that is not v0 itself for v0 = -0.0).
             let v_at = |s: f64| (v0 + s * (v1 - v0)).clamp(self.lo, self.hi);
@@ -423,6 +549,66 @@ impl Transfer {
         self.pieces(v0, v1).try_for_each(visit)
     }
 
+    /// [`Transfer::for_each_piece`] with an opacity table: every end (the window's, the
+    /// bands' and the table's inner knots) that v crosses inside the segment is a breakpoint,
+    /// visited in the order the segment meets them. Out of line, as the banded pieces are.
+    #[inline(never)]
+    fn knotted_pieces(
+        &self,
+        v0: f64,
+        v1: f64,
+        mut visit: impl FnMut(DensityPiece) -> ControlFlow<()>,
+    ) -> ControlFlow<()> {
+        let opacity = self
+            .opacity
+            .as_deref()
+            .expect("called with an opacity table");
+        let (ends, count) = self.ends_crossed(v0, v1);
+        let ends = &ends[..count];
+        // The knots crossed, as a range of the increasing knot values.
+        let (first, last) = if v0 != v1 {
+            let (a, b) = (v0.min(v1), v0.max(v1));
+            (
+                opacity.knot_values.partition_point(|&v| v <= a),
+                opacity.knot_values.partition_point(|&v| v < b),
+            )
+        } else {
+            (0, 0)
+        };
+        let knot_s = |i: usize| {
+            // In the order the segment meets them: increasing v, or decreasing.
+            let k = if v1 > v0 { first + i } else { last - 1 - i };
+            ((opacity.knot_values[k] - v0) / (v1 - v0)).clamp(0.0, 1.0)
+        };
+        let knots = last - first;
+        let (mut i, mut j) = (0, 0);
+        let mut s0 = 0.0;
+        loop {
+            let next = match (ends.get(i), j < knots) {
+                (Some(&e), true) if e <= knot_s(j) => {
+                    i += 1;
+                    e
+                }
+                (_, true) => {
+                    j += 1;
+                    knot_s(j - 1)
+                }
+                (Some(&e), false) => {
+                    i += 1;
+                    e
+                }
+                (None, false) => 1.0,
+            };
+            if next > s0 {
+                visit(self.piece(v0, v1, s0, next))?;
+            }
+            s0 = s0.max(next);
+            if s0 >= 1.0 {
+                return ControlFlow::Continue(());
+            }
+        }
+    }
+
     /// The form of rho along a piece inside the window where v goes from va to vb: on the
     /// linear scale by its end densities (found once for the piece's mean and inversion).
     #[inline]
@@ -432,7 +618,13 @@ impl Transfer {
                 ra: self.inside(va),
                 rb: self.inside(vb),
             },
-            Scale::Log => PieceKind::Log { va, vb },
+            Scale::Log => {
+                // rho = a + b u on the piece: u itself, or the table's line on its interval.
+                let (a, b) = self.opacity.as_ref().map_or((0.0, 1.0), |o| {
+                    o.affine(o.interval(self.coordinate_inside(0.5 * (va + vb))))
+                });
+                PieceKind::Log { va, vb, a, b }
+            }
         }
     }
 
@@ -442,9 +634,17 @@ impl Transfer {
         if v0 == v1 {
             return self.density(v0);
         }
+        if self.opacity.is_some() {
+            let mut sum = 0.0;
+            let _ = self.for_each_piece(v0, v1, |p| {
+                sum += (p.s1 - p.s0) * p.mean_density(self);
+                ControlFlow::Continue(())
+            });
+            return sum;
+        }
         if self.band_count == 0 && self.in_window(v0) && self.in_window(v1) {
             // The one piece `pieces` gives, without its iterator: v from v0 to v(1).
-            return self.mean_inside(v0, (v0 + (v1 - v0)).clamp(self.lo, self.hi));
+            return self.mean_coordinate(v0, (v0 + (v1 - v0)).clamp(self.lo, self.hi));
         }
         if self.band_count == 0 {
             return self
@@ -468,11 +668,12 @@ impl Transfer {
             .sum()
     }
 
-    /// Mean of rho over v linear from va to vb, both in the window.
+    /// Mean of the coordinate u over v linear from va to vb, both in the window (rho itself
+    /// without an opacity table).
     #[inline]
-    fn mean_inside(&self, va: f64, vb: f64) -> f64 {
+    fn mean_coordinate(&self, va: f64, vb: f64) -> f64 {
         match self.scale {
-            Scale::Linear => 0.5 * (self.inside(va) + self.inside(vb)),
+            Scale::Linear => 0.5 * (self.coordinate_inside(va) + self.coordinate_inside(vb)),
             Scale::Log => {
                 let mean_ln = mean_ln_linear(va, vb);
                 ((mean_ln - self.ln_lo) / self.ln_ratio).clamp(0.0, 1.0)
@@ -488,7 +689,7 @@ impl Transfer {
     clippy::large_enum_variant,
     reason = "returned by value on the stack: only the variant made is written, and boxing would allocate per segment"
 )]
-pub enum Pieces {
+enum Pieces {
     Window(Few<3>),
     Banded(Few<{ 3 + 2 * MAX_BANDS }>),
 }
@@ -506,7 +707,7 @@ impl Iterator for Pieces {
 
 /// Up to N pieces, handed out in order.
 #[derive(Debug, Clone, Copy)]
-pub struct Few<const N: usize> {
+struct Few<const N: usize> {
     items: [DensityPiece; N],
     len: usize,
     next: usize,
@@ -561,10 +762,13 @@ enum PieceKind {
         ra: f64,
         rb: f64,
     },
-    /// Inside a log window, v linear from va to vb.
+    /// Inside a log window, v linear from va to vb: rho = a + b u (u itself without an
+    /// opacity table, a = 0 and b = 1).
     Log {
         va: f64,
         vb: f64,
+        a: f64,
+        b: f64,
     },
 }
 
@@ -575,7 +779,7 @@ impl DensityPiece {
         match self.kind {
             PieceKind::Constant(rho) => rho,
             PieceKind::Linear { ra, rb } => 0.5 * (ra + rb),
-            PieceKind::Log { va, vb } => transfer.mean_inside(va, vb),
+            PieceKind::Log { va, vb, a, b } => a + b * transfer.mean_coordinate(va, vb),
         }
     }
 
@@ -605,17 +809,17 @@ impl DensityPiece {
                     length
                 }
             }
-            PieceKind::Log { va, vb } => {
+            PieceKind::Log { va, vb, a, b } => {
                 let v_at = |u: f64| va + (vb - va) * u / length;
                 let (mut lo, mut hi) = (0.0, length);
-                let mean = transfer.mean_inside(va, vb);
+                let mean = a + b * transfer.mean_coordinate(va, vb);
                 let mut u = if mean > 0.0 {
                     (x / mean).min(length)
                 } else {
                     0.5 * length
                 };
                 for _ in 0..60 {
-                    let f = u * transfer.mean_inside(va, v_at(u)) - x;
+                    let f = u * (a + b * transfer.mean_coordinate(va, v_at(u))) - x;
                     if f == 0.0 {
                         break;
                     }
@@ -624,7 +828,7 @@ impl DensityPiece {
                     } else {
                         hi = u;
                     }
-                    let slope = transfer.inside(v_at(u));
+                    let slope = a + b * transfer.coordinate_inside(v_at(u));
                     let newton = u - f / slope;
                     let next = if slope > 0.0 && newton > lo && newton < hi {
                         newton
@@ -778,7 +982,7 @@ mod tests {
             };
             let v1 = rng.random_range(2.0..60.0);
             for piece in t.pieces(v0, v1) {
-                let PieceKind::Log { va, vb } = piece.kind else {
+                let PieceKind::Log { va, vb, .. } = piece.kind else {
                     continue;
                 };
                 let length = piece.s1 - piece.s0;
@@ -787,7 +991,7 @@ mod tests {
                 for _ in 0..100 {
                     let mid = 0.5 * (lo + hi);
                     let v_mid = va + (vb - va) * mid / length;
-                    if mid * t.mean_inside(va, v_mid) < x {
+                    if mid * t.mean_coordinate(va, v_mid) < x {
                         lo = mid;
                     } else {
                         hi = mid;
@@ -854,7 +1058,7 @@ mod tests {
             let kind = match p.kind {
                 PieceKind::Constant(rho) => (0, rho.to_bits(), 0),
                 PieceKind::Linear { ra, rb } => (1, ra.to_bits(), rb.to_bits()),
-                PieceKind::Log { va, vb } => (2, va.to_bits(), vb.to_bits()),
+                PieceKind::Log { va, vb, .. } => (2, va.to_bits(), vb.to_bits()),
             };
             (p.s0.to_bits(), p.s1.to_bits(), kind)
         };
@@ -902,6 +1106,118 @@ mod tests {
             }
         }
         assert!(shortcut > 10_000 && split > 10_000, "{shortcut} {split}");
+    }
+
+    /// Transfers with opacity tables: a ramp down, a bump, and PyVista's 'foreground' (0
+    /// then 1), on linear and log windows, with and without bands, clamping and cutting.
+    fn opacity_transfers() -> Vec<Transfer> {
+        let tables: [&[f64]; 3] = [
+            &[1.0, 0.0],
+            &[0.0, 0.2, 1.0, 0.1, 0.6],
+            &[0.0, 1.0, 1.0, 1.0],
+        ];
+        let mut out = Vec::new();
+        for table in tables {
+            for (lo, hi, scale) in [(1.0, 3.0, Scale::Linear), (0.05, 20.0, Scale::Log)] {
+                for above in [Outside::Clamp, Outside::Cut] {
+                    let t = Transfer::new(lo, hi, scale, above).unwrap();
+                    out.push(t.clone().with_opacity(table).unwrap());
+                    let band = Band {
+                        lo: 1.2,
+                        hi: 2.5,
+                        colour: None,
+                    };
+                    out.push(t.with_bands(&[band]).unwrap().with_opacity(table).unwrap());
+                }
+            }
+        }
+        out
+    }
+
+    /// With an opacity table, optical depths stay exact: the mean density of a segment is
+    /// the midpoint rule's over the density itself, and the pieces visited lie each on one
+    /// knot interval (rho on a linear window is then the line through its ends).
+    #[test]
+    fn opacity_tables_keep_optical_depths_exact() {
+        for t in opacity_transfers() {
+            for (v0, v1) in [
+                (0.0, 4.0),
+                (2.9, 1.1),
+                (1.5, 1.6),
+                (25.0, 0.01),
+                (0.3, 12.0),
+            ] {
+                let exact = t.mean_density(v0, v1);
+                let numeric = numeric_mean(&t, v0, v1);
+                assert!(
+                    (exact - numeric).abs() < 2e-5,
+                    "{:?} {v0} {v1}: {exact} vs {numeric}",
+                    t.opacity()
+                );
+                let mut covered = 0.0;
+                let _ = t.for_each_piece(v0, v1, |p| {
+                    covered += p.s1 - p.s0;
+                    let v = |s: f64| v0 + s * (v1 - v0);
+                    let mid = t.density(v(0.5 * (p.s0 + p.s1)));
+                    if t.scale() == Scale::Linear {
+                        let line = 0.5 * (t.density(v(p.s0 + 1e-12)) + t.density(v(p.s1 - 1e-12)));
+                        assert!((mid - line).abs() < 1e-9, "{v0} {v1}: a piece over a knot");
+                    }
+                    ControlFlow::Continue(())
+                });
+                assert!((covered - 1.0).abs() < 1e-12);
+            }
+        }
+    }
+
+    /// The identity table [0, 1] is the transfer without a table; a table changes the
+    /// density inside the window and above it (f(1)), never the colour's coordinate.
+    #[test]
+    fn an_opacity_table_scales_the_density_by_the_coordinate() {
+        for (lo, hi, scale) in [(1.0, 3.0, Scale::Linear), (0.05, 20.0, Scale::Log)] {
+            let plain = Transfer::new(lo, hi, scale, Outside::Clamp).unwrap();
+            let identity = plain.clone().with_opacity(&[0.0, 1.0]).unwrap();
+            let reversed = plain.clone().with_opacity(&[1.0, 0.25]).unwrap();
+            for (v0, v1) in [(0.5, 2.5), (1.2, 1.3), (30.0, 0.01)] {
+                let (a, b) = (plain.mean_density(v0, v1), identity.mean_density(v0, v1));
+                assert!((a - b).abs() < 1e-14, "{v0} {v1}: {a} vs {b}");
+            }
+            let mid = match scale {
+                Scale::Linear => 2.0,
+                Scale::Log => 1.0,
+            };
+            assert!((reversed.density(mid) - 0.625).abs() < 1e-12);
+            assert_eq!(reversed.density(100.0), 0.25);
+            assert_eq!(reversed.density(lo), 1.0);
+            assert_eq!(reversed.coordinate(mid), plain.coordinate(mid));
+            // Values all at lo are haze where the table is not 0 there.
+            assert!(plain.is_empty_over(&[lo, lo]));
+            assert!(!reversed.is_empty_over(&[lo, lo]));
+        }
+        let t = Transfer::new(1.0, 3.0, Scale::Linear, Outside::Clamp).unwrap();
+        assert!(t.clone().with_opacity(&[0.5]).is_err());
+        assert!(t.clone().with_opacity(&[0.0, 1.5]).is_err());
+        assert!(t.with_opacity(&vec![0.5; MAX_OPACITY_KNOTS + 1]).is_err());
+    }
+
+    /// Inverting the pieces of a table's transfer finds the fraction of their integral, as
+    /// without a table.
+    #[test]
+    fn inverting_an_opacity_piece_finds_the_fraction_of_its_integral() {
+        for t in opacity_transfers() {
+            for (v0, v1) in [(0.0, 4.0), (2.5, 1.2), (40.0, 0.07)] {
+                let _ = t.for_each_piece(v0, v1, |piece| {
+                    let total = (piece.s1 - piece.s0) * piece.mean_density(&t);
+                    for f in [0.0, 0.3, 0.9, 1.0] {
+                        let s = piece.invert(&t, f * total);
+                        let v = |s: f64| v0 + s * (v1 - v0);
+                        let got = (s - piece.s0) * t.mean_density(v(piece.s0), v(s));
+                        assert!((got - f * total).abs() < 1e-9, "{v0} {v1} {f}: {got}");
+                    }
+                    ControlFlow::Continue(())
+                });
+            }
+        }
     }
 
     #[test]

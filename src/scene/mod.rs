@@ -59,6 +59,9 @@ pub struct SceneSpec {
     /// [x, r, g, b] in increasing x, display sRGB in [0, 1], interpolated in RGB (a
     /// matplotlib colour map sampled by the Python package); `colormap` then names it.
     pub colormap_points: Option<Vec<[f64; 4]>>,
+    /// The density's factor by the value's coordinate in the window (PyVista's opacity
+    /// transfer): values in [0, 1] at evenly spaced coordinates, linear between them.
+    pub opacity: Option<Vec<f64>>,
     /// Only values inside these intervals are haze, each scattering its colour if it has one.
     pub bands: Option<Vec<BandSpec>>,
     /// Haze kept on the side of each plane its normal points to: [px, py, pz, nx, ny, nz].
@@ -172,6 +175,7 @@ impl SceneSpec {
             above,
             colormap,
             colormap_points,
+            opacity,
             bands,
             clip_planes,
             clip_box,
@@ -270,9 +274,13 @@ impl SceneSpec {
                 Tint::Map(std::sync::Arc::new(ColourTable::of(&colour_map(spec)?)))
             }
         };
-        Ok(Transfer::new(lo, hi, scale, above)?
+        let transfer = Transfer::new(lo, hi, scale, above)?
             .with_bands(&bands)?
-            .with_tint(tint))
+            .with_tint(tint);
+        match &self.opacity {
+            Some(factors) => transfer.with_opacity(factors),
+            None => Ok(transfer),
+        }
     }
 
     /// What the scene's colour options choose, for reports and illumination headers:

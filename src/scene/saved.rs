@@ -17,6 +17,7 @@ macro_rules! compared_entries {
             above,
             colormap,
             colormap_points,
+            opacity,
             bands,
             clip_planes,
             clip_box,
