@@ -14,6 +14,7 @@ use meshhaze::colour::{GreyOrColour, Rgb};
 use meshhaze::image::Image;
 use meshhaze::io::FieldMesh;
 use meshhaze::light::Light;
+use meshhaze::renderer::Field;
 use meshhaze::scene::{BandSpec, Method, Scene, SceneSpec};
 use meshhaze::surface::{Material, SurfaceMeshes, Surfaces, Triangle};
 
@@ -655,6 +656,37 @@ fn an_opacity_table_changes_where_the_haze_is() {
     for c in [0, 2] {
         let change = mean(&channel(&with_table.image, c)) / mean(&channel(&plain.image, c));
         assert!((change - 1.0).abs() > 0.1, "channel {c}: {change}");
+    }
+}
+
+/// An opacity table is part of the medium's fingerprint: an illumination saved without one,
+/// or with another, is refused for the scene with the table (naming the transfer).
+#[test]
+fn an_illumination_is_refused_for_another_opacity_table() {
+    let loaded = blob();
+    let quick = |opacity: Option<Vec<f64>>| SceneSpec {
+        rays: Some(2_000),
+        size: Some([8, 8]),
+        opacity,
+        ..blob_spec(8)
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("plain.illum");
+    render(&loaded, quick(None), None)
+        .renderer
+        .save_illumination(&path)
+        .unwrap();
+    let shell = dir.path().join("shell.illum");
+    render(&loaded, quick(Some(vec![0.0, 1.0, 0.3])), None)
+        .renderer
+        .save_illumination(&shell)
+        .unwrap();
+    for (saved, table) in [(&path, vec![0.0, 1.0, 0.3]), (&shell, vec![0.0, 1.0, 0.4])] {
+        let scene = Scene::resolve(quick(Some(table)), &loaded, None).unwrap();
+        let mut other =
+            meshhaze::renderer::Renderer::new(Field::mesh(loaded.clone()), None, scene).unwrap();
+        let refused = other.use_illumination(saved).unwrap_err().to_string();
+        assert!(refused.contains("mesh, values and transfer"), "{refused}");
     }
 }
 

@@ -314,11 +314,11 @@ fn a_cancelled_pass_1_stops_after_its_batch_and_keeps_the_earlier_illumination()
         !renderer.is_illuminated(),
         "a stopped pass 1 leaves no illumination"
     );
-    // 2,000,000 photons are 128 chunks of 16,384; a batch is 8 chunks a thread.
+    // 2,000,000 photons are 123 chunks of up to 16,384; a batch is 8 chunks a thread.
     let chunks = cancel.rows.load(std::sync::atomic::Ordering::SeqCst);
     assert!(
         chunks <= 8 * rayon::current_num_threads() as u64 + 1,
-        "{chunks} of 128 chunks ran"
+        "{chunks} of 123 chunks ran"
     );
     renderer
         .illuminate(&Silent)

@@ -116,8 +116,8 @@ class Renderer:
         threads: Optional[int] = None,
         **options: Any,
     ) -> None:
-        source, implied = source_of(field, options)
-        entries = scene_entries({**implied, **options}, surfaces)
+        source = source_of(field)
+        entries = scene_entries(options, surfaces)
         self._threads = _threads(threads)
         self._native = _native.Renderer(
             source,
@@ -213,10 +213,14 @@ def render(
 
 
 def info(field: Any, **options: Any) -> str:
-    """What ``meshhaze info`` prints of a field: counts, arrays, bounds, the window."""
-    source, implied = source_of(field, options)
-    entries = scene_entries({**implied, **options}, ())
-    return _native.info(source, json.dumps(_load_entries(entries)))
+    """What ``meshhaze info`` prints of a field: counts, arrays, bounds, the window. Takes
+    the options that choose and load the array (array, range, log, above, nan, cell_data,
+    samples, time, step, ...)."""
+    entries = scene_entries(options, ())
+    ignored = sorted(set(entries) - set(_load_entries(entries)))
+    if ignored:
+        raise ValueError(f"info takes the options that load the field, not {', '.join(ignored)}")
+    return _native.info(source_of(field), json.dumps(entries))
 
 
 def colormaps() -> list:
@@ -231,14 +235,16 @@ def tqdm_progress(**tqdm_options: Any) -> Progress:
     state: dict = {"stage": None, "bar": None}
 
     def progress(stage: str, done: int, total: int) -> None:
-        if stage != state["stage"]:
-            if state["bar"] is not None:
-                state["bar"].close()
-            state["stage"] = stage
-            state["bar"] = tqdm(total=total, desc=stage, **tqdm_options)
         bar = state["bar"]
+        # A new stage, or the same stage begun again (the next render's pass 2).
+        if bar is None or stage != state["stage"] or done < bar.n or state.get("closed"):
+            if bar is not None and not state.get("closed"):
+                bar.close()
+            bar = state["bar"] = tqdm(total=total, desc=stage, **tqdm_options)
+            state["stage"], state["closed"] = stage, False
         bar.update(done - bar.n)
         if done >= total:
             bar.close()
+            state["closed"] = True
 
     return progress

@@ -16,7 +16,8 @@ import numpy as np
 
 from . import _native
 
-# meshio's cell type names and the VTK types (node orders as VTK's, which meshio keeps).
+# meshio's cell type names and the VTK types. meshio keeps VTK's node order but for a few
+# types (the linear wedge takes gmsh's), which `meshio_to_vtk_order` puts back.
 MESHIO_TYPES = {
     "vertex": 1, "line": 3, "triangle": 5, "polygon": 7, "quad": 9, "tetra": 10,
     "hexahedron": 12, "wedge": 13, "pyramid": 14, "line3": 21, "triangle6": 22, "quad8": 23,
@@ -150,8 +151,12 @@ def _from_pyvista(obj: Any) -> Any:
         dims = [int(d) for d in obj.dimensions]
         cells = int(np.prod([max(d - 1, 1) for d in dims]))
         arrays = _arrays(point_data, cell_data, int(np.prod(dims)), cells)
-        return _native.Mesh.lattice(label, dims, [float(x) for x in obj.origin],
-                                    [float(x) for x in obj.spacing], arrays)
+        # The first point is at origin + offset * spacing (a grid cut from another keeps
+        # its extent's start as the offset).
+        spacing = np.asarray(obj.spacing, dtype=float)
+        first = np.asarray(obj.origin, dtype=float) + np.asarray(getattr(obj, "offset", (0, 0, 0))) * spacing
+        return _native.Mesh.lattice(label, dims, [float(x) for x in first],
+                                    [float(x) for x in spacing], arrays)
     if kind != "UnstructuredGrid":
         obj = obj.cast_to_unstructured_grid()
         point_data = {k: obj.point_data[k] for k in obj.point_data.keys()}
@@ -192,6 +197,8 @@ def _is_meshio(obj: Any) -> bool:
 
 
 def _from_meshio(obj: Any) -> Any:
+    from meshio._vtk_common import meshio_to_vtk_order
+
     label = "meshio Mesh"
     cells = []
     for block in obj.cells:
@@ -199,7 +206,11 @@ def _from_meshio(obj: Any) -> Any:
             raise ValueError(f"{label}: polyhedron cells; read the file by its path instead")
         if block.type not in MESHIO_TYPES:
             raise ValueError(f"{label}: cell type '{block.type}' is not one meshhaze reads")
-        cells.append((block.type, np.asarray(block.data)))
+        data = np.asarray(block.data)
+        order = meshio_to_vtk_order(block.type)
+        if order is not None:
+            data = data[:, order]
+        cells.append((block.type, data))
     offsets, connectivity, types = [np.zeros(1, np.uint64)], [], []
     end = 0
     for kind, data in cells:
@@ -224,19 +235,19 @@ def _from_meshio(obj: Any) -> Any:
         np.concatenate(types) if types else np.zeros(0, np.uint64), arrays)
 
 
-def source_of(field: Any, options: Mapping[str, Any]) -> Tuple[Any, dict]:
-    """What the native renderer takes for `field` (a path or a native mesh), and options the
-    object implies (none yet: arrays are chosen as from the file)."""
+def source_of(field: Any) -> Any:
+    """What the native renderer takes for `field`: a path, or a native mesh (its arrays are
+    chosen as a file's are)."""
     if isinstance(field, (str, os.PathLike)):
-        return os.fspath(field), {}
+        return os.fspath(field)
     if isinstance(field, Field):
-        return field.mesh, {}
+        return field.mesh
     if isinstance(field, _native.Mesh):
-        return field, {}
+        return field
     if _is_pyvista(field):
-        return _from_pyvista(field), {}
+        return _from_pyvista(field)
     if _is_meshio(field):
-        return _from_meshio(field), {}
+        return _from_meshio(field)
     raise ValueError(
         f"the field: {type(field).__name__} is not a path, a pyvista dataset, a meshio Mesh "
         "or a meshhaze.Field")

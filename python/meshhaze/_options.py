@@ -25,7 +25,9 @@ PLAIN = {
     "view_angle", "camera", "parallel_projection", "parallel_scale", "size", "spp",
     "adaptive", "background", "backdrop", "exposure", "tonemap", "exposure_key", "legend",
     "seed", "grid_interpolation", "samples", "sample_interpolation", "slab_thickness", "nan",
-    "cell_data", "time", "step",
+    "cell_data", "time", "step", "colormap_points",
+    # Refused by the renderer with the reason (one view per call).
+    "orbit", "camera_path", "frames", "fps",
 }
 
 # PyVista's names (add_volume, add_mesh) for the same options.

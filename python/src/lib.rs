@@ -107,7 +107,9 @@ struct Watch {
 
 impl Progress for Watch {
     fn start(&self, stage: &str, total: u64) {
-        *self.stage.lock().expect("not poisoned") = (stage.to_string(), total);
+        // Under the stage's lock, so that a reader sees a stage with its own count.
+        let mut current = self.stage.lock().expect("not poisoned");
+        *current = (stage.to_string(), total);
         self.done.store(0, Ordering::Relaxed);
     }
 
@@ -177,8 +179,11 @@ fn run<T: Send>(
                 let mut check = || -> PyResult<()> {
                     py.check_signals()?;
                     if let Some(callback) = callback {
-                        let (stage, total) = watch.stage.lock().expect("not poisoned").clone();
-                        let done = watch.done.load(Ordering::Relaxed).min(total);
+                        let (stage, total, done) = {
+                            let current = watch.stage.lock().expect("not poisoned");
+                            let done = watch.done.load(Ordering::Relaxed).min(current.1);
+                            (current.0.clone(), current.1, done)
+                        };
                         if !stage.is_empty()
                             && (stage.as_str(), done) != (reported.0.as_str(), reported.1)
                         {
@@ -311,7 +316,8 @@ impl Mesh {
         })
     }
 
-    /// The number of points (nodes before any split) and of tets the cells became.
+    /// The number of nodes (the points, and the centres that splitting hexahedra and
+    /// polyhedra added) and of tets the cells became.
     #[getter]
     fn counts(&self) -> (usize, usize) {
         (self.data.nodes.len(), self.data.tets.len())

@@ -1,7 +1,5 @@
 """Every kind of error: a Python exception with meshhaze's message, never a crash."""
 
-import os
-import signal
 import subprocess
 import sys
 import textwrap
@@ -38,7 +36,7 @@ def test_a_malformed_file_is_a_value_error_naming_the_file_and_place(tmp_path):
     ({"colormap": "no-such-map"}, "no-such-map"),
     ({"opacity": "no-such-transfer"}, "opacity"),
     ({"opacity": [0.5, 1.5]}, "opacity"),
-    ({"orbit": 12}, "orbit"),
+    ({"orbit": 12}, "orbit: one view per call"),
     ({"scalars": "E", "array": "E"}, "given twice"),
 ])
 def test_bad_options_are_value_errors_naming_them(options, message):
@@ -77,21 +75,30 @@ def test_bad_meshes_in_memory_name_the_entry():
 
 
 def test_ctrl_c_interrupts_a_render_and_the_interpreter_goes_on():
-    # In a child process: SIGINT half a second into a render of many photons.
+    # In a child process: SIGINT as soon as pass 1's photons are under way, in a render of
+    # 10^8 photons. The last progress seen says pass 1 had not finished.
     script = textwrap.dedent(f"""
-        import os, signal, threading, time, meshhaze
-        threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT)).start()
-        start = time.time()
+        import os, signal, threading, meshhaze
+        seen = []
+        def progress(stage, done, total):
+            if not seen and stage == "pass 1: photons":
+                # From another thread, as a terminal's Ctrl-C comes: while the render waits.
+                threading.Timer(0.05, os.kill, (os.getpid(), signal.SIGINT)).start()
+            if stage == "pass 1: photons":
+                seen.append((stage, done, total))
         try:
-            meshhaze.render({str(FIELD)!r}, rays=100_000_000, size=(64, 48))
+            meshhaze.render({str(FIELD)!r}, rays=100_000_000, size=(64, 48), progress=progress)
             print("finished")
         except KeyboardInterrupt:
-            print("interrupted after", round(time.time() - start, 2))
+            stage, done, total = seen[-1]
+            print("interrupted in", stage, "at", done, "of", total)
         image = meshhaze.render({str(FIELD)!r}, rays=2000, size=(16, 12))
         print("then rendered", image.shape)
     """)
     out = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True,
                          timeout=300, cwd=ROOT)
     assert out.returncode == 0, out.stderr
-    assert "interrupted after" in out.stdout, out.stdout
+    assert "interrupted in pass 1: photons at" in out.stdout, out.stdout
+    done, total = [int(x) for x in out.stdout.split(" at ")[1].split()[0:3:2]]
+    assert done < total
     assert "then rendered (12, 16, 3)" in out.stdout, out.stdout

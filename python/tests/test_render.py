@@ -12,12 +12,6 @@ from conftest import FIELD, FLOOR, QUICK
 from meshhaze._options import _opacity
 
 
-def exr_pixels(path):
-    """An EXR of the command line read back through the package's own encoder: equal bytes
-    mean equal pixels (the encoding is deterministic)."""
-    return path.read_bytes()
-
-
 def test_a_render_from_a_path_is_the_command_lines_exr_bit_for_bit(cli, tmp_path):
     cli(FIELD, FLOOR, "--rays", 20000, "--size", "96x72", "-o", tmp_path / "cli.exr")
     cli(FIELD, FLOOR, "--rays", 20000, "--size", "96x72", "-o", tmp_path / "cli.png")
@@ -76,6 +70,33 @@ def test_a_pyvista_mesh_built_in_memory_renders_with_point_or_cell_data():
     assert np.array_equal(meshhaze.render(plain, rays=5000, size=(40, 30)), point)
 
 
+def test_wedges_from_meshio_and_pyvista_render_as_their_file(tmp_path):
+    # Wedges (meshio orders a linear wedge's nodes as gmsh does) and tetrahedra in one file.
+    base = pv.ImageData(dimensions=(4, 4, 4), spacing=(0.3, 0.3, 0.3))
+    points = np.asarray(base.points)
+    index = lambda i, j, k: i + 4 * (j + 4 * k)
+    wedges, tets = [], []
+    for i in range(3):
+        for j in range(3):
+            for k in range(3):
+                a, b, c, d = index(i, j, k), index(i + 1, j, k), index(i, j + 1, k), index(i + 1, j + 1, k)
+                up = lambda n: n + 16
+                wedges.append([a, b, c, up(a), up(b), up(c)])
+                if k == 0:
+                    tets.append([b, d, c, up(d)])
+                else:
+                    wedges.append([b, d, c, up(b), up(d), up(c)])
+    grid = pv.UnstructuredGrid({13: np.array(wedges), 10: np.array(tets)}, points)
+    grid.point_data["v"] = np.sin(3 * points[:, 0]) + points[:, 1] * points[:, 2]
+    path = tmp_path / "wedges.vtu"
+    grid.save(path)
+    options = {"rays": 5000, "size": (40, 30)}
+    from_path = meshhaze.render(path, **options)
+    assert from_path.max() > 0
+    assert np.array_equal(meshhaze.render(meshio.read(path), **options), from_path)
+    assert np.array_equal(meshhaze.render(pv.read(path), **options), from_path)
+
+
 def test_a_voxel_grid_as_image_data_renders_as_its_file(tmp_path):
     grid = pv.ImageData(dimensions=(9, 8, 7), spacing=(0.1, 0.1, 0.1), origin=(-0.4, -0.35, -0.3))
     grid.point_data["density"] = np.exp(-20 * np.sum(grid.points ** 2, axis=1))
@@ -85,6 +106,13 @@ def test_a_voxel_grid_as_image_data_renders_as_its_file(tmp_path):
     assert in_memory.max() > 0
     assert np.array_equal(in_memory, meshhaze.render(path, rays=5000, size=(40, 30)))
     assert "grid" in meshhaze.info(grid).lower()
+    # A grid whose extent does not start at 0 (PyVista's offset) keeps its place.
+    part = pv.ImageData(dimensions=(4, 5, 3), spacing=(0.1, 0.2, 0.3), origin=(1, 0, 0),
+                        offset=(2, 1, 3))
+    part.point_data["density"] = np.ones(part.n_points)
+    b = [float(x) for x in part.bounds]
+    expected = f"x [{b[0]:.6f}, {b[1]:.6f}]  y [{b[2]:.6f}, {b[3]:.6f}]  z [{b[4]:.6f}, {b[5]:.6f}]"
+    assert expected in meshhaze.info(part)
 
 
 def test_one_renderer_renders_many_views_from_one_pass_1(tmp_path):

@@ -49,9 +49,18 @@ struct Opacity {
     /// window). A knot inside a straight run (a flat one, as a table quantised to 8 bits
     /// has many) splits nothing: on either side f is the same line.
     knot_values: Vec<f64>,
+    /// For each knot interval, how many bends lie at or below its start: two intervals of
+    /// one straight run have the same count, and a segment between them crosses no bend.
+    runs: Vec<u32>,
 }
 
 impl Opacity {
+    /// Whether coordinates u0 and u1 lie on one straight run of f (no bend between them).
+    #[inline]
+    fn one_run(&self, u0: f64, u1: f64) -> bool {
+        self.runs[self.interval(u0)] == self.runs[self.interval(u1)]
+    }
+
     /// The knot interval k of u (u_k <= u <= u_{k+1}, the last for u = 1).
     #[inline]
     fn interval(&self, u: f64) -> usize {
@@ -125,9 +134,8 @@ pub struct Transfer {
     hi: f64,
     scale: Scale,
     above: Outside,
-    /// ln lo and ln(hi / lo) of a log window (0 for a linear one), found once: the compiler
-    /// may evaluate a pure call ahead of the branch that needs it, so computing them in
-    /// [`Transfer::mean_inside`] cost two logarithms per segment on every scale.
+    /// ln lo and ln(hi / lo) of a log window (0 for a linear one), found once, not per
+    /// segment (the compiler may evaluate a pure call ahead of the branch that needs it).
     ln_lo: f64,
     ln_ratio: f64,
     /// The bands, the first `band_count` of `bands` (none: every value in the window is haze).
@@ -193,9 +201,16 @@ impl Transfer {
             return bad(format!("factor {k} is {f}, outside [0, 1]"));
         }
         let spans = (factors.len() - 1) as f64;
+        let bends = |k: usize| factors[k] - factors[k - 1] != factors[k + 1] - factors[k];
+        let runs = (0..factors.len() - 1)
+            .scan(0, |run, k| {
+                *run += u32::from(k > 0 && bends(k));
+                Some(*run)
+            })
+            .collect();
         let knot_values = if self.lo < self.hi {
             (1..factors.len() - 1)
-                .filter(|&k| factors[k] - factors[k - 1] != factors[k + 1] - factors[k])
+                .filter(|&k| bends(k))
                 .map(|k| {
                     let u = k as f64 / spans;
                     match self.scale {
@@ -210,6 +225,7 @@ impl Transfer {
         self.opacity = Some(Arc::new(Opacity {
             factors: factors.to_vec(),
             knot_values,
+            runs,
         }));
         Ok(self)
     }
@@ -516,10 +532,11 @@ impl Transfer {
         DensityPiece { s0, s1, kind }
     }
 
-    /// Calls `visit` with each piece of the segment ([`Transfer::pieces`]) in order, until
-    /// it breaks. A segment with both ends in a proper window (lo < hi), the usual case
-    /// inside the haze, is its one piece, made directly (the same piece `pieces` gives,
-    /// without its three candidates; a step window's one value is a step, not a ramp).
+    /// Calls `visit` with each piece of the segment in order (split at the window's ends,
+    /// the bands' and an opacity table's bends), until it breaks. A segment with both ends
+    /// in a proper window (lo < hi), the usual case inside the haze, is its one piece, made
+    /// directly (the same piece `pieces` gives, without its three candidates; a step
+    /// window's one value is a step, not a ramp); so is one on a straight run of a table.
     #[inline]
     pub fn for_each_piece(
         &self,
@@ -530,9 +547,11 @@ impl Transfer {
         let inside =
             self.band_count == 0 && self.lo < self.hi && self.in_window(v0) && self.in_window(v1);
         if let Some(opacity) = &self.opacity {
-            // Both ends on one knot interval: the one piece the knots' path would give.
-            let interval = |v: f64| opacity.interval(self.coordinate_inside(v));
-            if !(inside && interval(v0) == interval(v1)) {
+            // Both ends on one straight run of the table: the one piece the knots' path
+            // would give.
+            let one_run =
+                || opacity.one_run(self.coordinate_inside(v0), self.coordinate_inside(v1));
+            if !(inside && one_run()) {
                 return self.knotted_pieces(v0, v1, visit);
             }
         }

@@ -430,8 +430,8 @@ impl<'a> TetMedium<'a> {
 }
 
 /// Adds to a medium's fingerprint what a grey, unclipped medium lacks (so its fingerprint
-/// stays what it was): the bands (ends and colours), the colour map's table, the clip
-/// region's planes.
+/// stays what it was): the bands (ends and colours), the colour map's table, the opacity
+/// table's factors, the clip region's planes.
 pub fn hash_colour_and_clip(hash: &mut Fnv1a, transfer: &Transfer, clip: Option<&ClipRegion>) {
     for b in transfer.bands() {
         hash.bytes(b"band").f64(b.lo).f64(b.hi);
@@ -443,6 +443,12 @@ pub fn hash_colour_and_clip(hash: &mut Fnv1a, transfer: &Transfer, clip: Option<
         hash.bytes(b"map");
         for c in table.entries() {
             hash.f64(c.0[0]).f64(c.0[1]).f64(c.0[2]);
+        }
+    }
+    if let Some(factors) = transfer.opacity() {
+        hash.bytes(b"opacity");
+        for &f in factors {
+            hash.f64(f);
         }
     }
     if let Some(clip) = clip {

@@ -120,9 +120,6 @@ fn camera_entries(saved: &SavedCamera) -> SceneSpec {
 }
 
 impl SceneSpec {
-    /// A scene file's entries under the flags' (`flags` override `file`), with the camera
-    /// file either names (`camera`, the flags' first) between them: its camera replaces the
-    /// scene file's, and the flags' camera entries replace its.
     /// The first option that asks for many frames (an orbit, a camera path, frames, a frame
     /// rate, a series, many steps), as the command line names it, if any.
     pub fn many_frames_option(&self) -> Option<&'static str> {
@@ -142,6 +139,9 @@ impl SceneSpec {
         .map(|(flag, _)| flag)
     }
 
+    /// A scene file's entries under the flags' (`flags` override `file`), with the camera
+    /// file either names (`camera`, the flags' first) between them: its camera replaces the
+    /// scene file's, and the flags' camera entries replace its.
     pub fn layered(file: SceneSpec, flags: SceneSpec) -> Result<SceneSpec> {
         let camera_file = flags.camera.clone().or_else(|| file.camera.clone());
         let base = match &camera_file {
