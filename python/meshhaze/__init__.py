@@ -22,7 +22,7 @@ import numpy as np
 
 from . import _native
 from ._convert import Field, source_of
-from ._options import scene_entries, view_entries
+from ._options import scene_entries
 
 __all__ = [
     "Field",
@@ -139,7 +139,7 @@ class Renderer:
         focal_point, view_up, view_angle, camera, parallel_projection, parallel_scale, size,
         spp, adaptive, seed, background, backdrop, kappa_render, exposure, tonemap,
         exposure_key, legend). Other options change pass 1: they are refused here."""
-        view = view_entries(view_options)
+        view = scene_entries(view_options, ())
         pixels, extras, report = self._native.render(json.dumps(view), progress, self._threads)
         return Image(pixels, extras, json.loads(report))
 

@@ -106,26 +106,33 @@ def _cell_list(cells: Any, label: str) -> Tuple[np.ndarray, np.ndarray, np.ndarr
         offsets, connectivity, types = cells
         return (_uint64(offsets, f"{label}: offsets"), _uint64(connectivity, f"{label}: connectivity"),
                 _uint64(types, f"{label}: types"))
-    blocks = cells.items() if isinstance(cells, Mapping) else [(None, cells)]
-    offsets, connectivity, types = [np.zeros(1, np.uint64)], [], []
-    end = 0
-    for kind, block in blocks:
+    blocks = []
+    for kind, block in cells.items() if isinstance(cells, Mapping) else [(None, cells)]:
         block = np.asarray(block)
         if block.ndim != 2:
             raise ValueError(f"{label}: cells of shape {block.shape}, not (m, nodes per cell)")
-        m, k = block.shape
         if kind is None:
-            kind = TYPES_BY_NODES.get(k)
+            kind = TYPES_BY_NODES.get(block.shape[1])
             if kind is None:
                 raise ValueError(
-                    f"{label}: cells of {k} nodes; give {{VTK type: cells}} for this kind")
+                    f"{label}: cells of {block.shape[1]} nodes; give {{VTK type: cells}} for this kind")
         elif isinstance(kind, str):
             if kind not in MESHIO_TYPES:
                 raise ValueError(f"{label}: cell type '{kind}' is not one meshhaze reads")
             kind = MESHIO_TYPES[kind]
+        blocks.append((int(kind), block))
+    return _blocks_as_cell_list(blocks, label)
+
+
+def _blocks_as_cell_list(blocks: list, label: str) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """VTK's cell list of blocks (VTK type, (m, k) node indices), in the blocks' order."""
+    offsets, connectivity, types = [np.zeros(1, np.uint64)], [], []
+    end = 0
+    for kind, block in blocks:
+        m, k = block.shape
         connectivity.append(_uint64(block, f"{label}: cells"))
         offsets.append(end + k * np.arange(1, m + 1, dtype=np.uint64))
-        types.append(np.full(m, int(kind), np.uint64))
+        types.append(np.full(m, kind, np.uint64))
         end += m * k
     return (np.concatenate(offsets), np.concatenate(connectivity) if connectivity else
             np.zeros(0, np.uint64), np.concatenate(types) if types else np.zeros(0, np.uint64))
@@ -210,16 +217,9 @@ def _from_meshio(obj: Any) -> Any:
         order = meshio_to_vtk_order(block.type)
         if order is not None:
             data = data[:, order]
-        cells.append((block.type, data))
-    offsets, connectivity, types = [np.zeros(1, np.uint64)], [], []
-    end = 0
-    for kind, data in cells:
-        m, k = data.shape
-        connectivity.append(_uint64(data, f"{label}: cells"))
-        offsets.append(end + k * np.arange(1, m + 1, dtype=np.uint64))
-        types.append(np.full(m, MESHIO_TYPES[kind], np.uint64))
-        end += m * k
-    n_cells = sum(len(d) for _, d in cells)
+        cells.append((MESHIO_TYPES[block.type], data))
+    offsets, connectivity, types = _blocks_as_cell_list(cells, label)
+    n_cells = len(types)
     cell_data = {}
     for name, per_block in obj.cell_data.items():
         parts = [np.asarray(p) for p in per_block]
@@ -229,10 +229,7 @@ def _from_meshio(obj: Any) -> Any:
     points = np.ascontiguousarray(obj.points, dtype=np.float64)
     if points.shape[1] == 2:
         points = np.ascontiguousarray(np.column_stack([points, np.zeros(len(points))]))
-    return _native.Mesh.cells(
-        label, points, np.concatenate(offsets),
-        np.concatenate(connectivity) if connectivity else np.zeros(0, np.uint64),
-        np.concatenate(types) if types else np.zeros(0, np.uint64), arrays)
+    return _native.Mesh.cells(label, points, offsets, connectivity, types, arrays)
 
 
 def source_of(field: Any) -> Any:

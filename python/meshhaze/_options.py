@@ -17,19 +17,6 @@ import numpy as np
 
 from . import _native
 
-# Scene entries taken as they are (after numpy values become Python ones).
-PLAIN = {
-    "method", "reflectance", "array", "range", "log", "above", "colormap", "bands",
-    "clip_planes", "clip_box", "sigma", "kappa", "kappa_render", "phase", "lights",
-    "optical", "bins", "rays", "estimator", "camera_position", "focal_point", "view_up",
-    "view_angle", "camera", "parallel_projection", "parallel_scale", "size", "spp",
-    "adaptive", "background", "backdrop", "exposure", "tonemap", "exposure_key", "legend",
-    "seed", "grid_interpolation", "samples", "sample_interpolation", "slab_thickness", "nan",
-    "cell_data", "time", "step", "colormap_points",
-    # Refused by the renderer with the reason (one view per call).
-    "orbit", "camera_path", "frames", "fps",
-}
-
 # PyVista's names (add_volume, add_mesh) for the same options.
 ALIASES = {"scalars": "array", "clim": "range", "cmap": "colormap", "log_scale": "log"}
 
@@ -41,6 +28,15 @@ COLOURS = {"reflectance", "background"}
 
 # Entries that are paths.
 PATHS = {"camera"}
+
+# Entries given as the arguments, not as options.
+ARGUMENTS = {"field", "surfaces", "series"}
+
+# Entries taken as they are (after numpy values become Python ones): every scene entry the
+# native side knows but those read above. Orbits and camera paths among them are refused
+# there with the reason (one view per call).
+PLAIN = set(_native.SCENE_ENTRIES) - COLOURS - PATHS - ARGUMENTS - {
+    "colormap", "bands", "lights", "opacity"}
 
 
 def _plain(value: Any) -> Any:
@@ -259,10 +255,11 @@ def scene_entries(options: Mapping[str, Any], surfaces: Any) -> dict:
             entries[key] = os.fspath(value)
         elif key in PLAIN:
             entries[key] = _plain(value)
-        elif key == "field":
-            raise ValueError("field: give the field as the first argument")
+        elif key in ARGUMENTS:
+            raise ValueError(f"{key}: give the field and the surfaces as the arguments")
         else:
-            known = sorted(PLAIN | set(ALIASES) | set(LIGHTS) | {"opacity", "scene", "threads"})
+            known = sorted(set(_native.SCENE_ENTRIES) - ARGUMENTS | set(ALIASES) | set(LIGHTS)
+                           | {"scene", "threads"})
             raise ValueError(f"unknown option '{name}' (options: {', '.join(known)})")
     if lights:
         entries["lights"] = lights
@@ -275,14 +272,3 @@ def scene_entries(options: Mapping[str, Any], surfaces: Any) -> dict:
         entries["surfaces"] = [os.fspath(p) for p in paths]
     return entries
 
-
-def view_entries(options: Mapping[str, Any]) -> dict:
-    """The entries of a view's options (the native side refuses any that is not a view's)."""
-    view = set(_native.VIEW_OPTIONS)
-    for name in options:
-        if name not in view:
-            raise ValueError(
-                f"{name} is not a view option: it changes pass 1, so give it to meshhaze.Renderer "
-                f"(view options: {', '.join(_native.VIEW_OPTIONS)})"
-            )
-    return scene_entries(options, ())

@@ -19,7 +19,7 @@ use meshhaze::error::ErrorClass;
 use meshhaze::image::Image;
 use meshhaze::image::display::Display;
 use meshhaze::io::memory::{self, ArrayIn};
-use meshhaze::io::{Association, FieldFile, Lattice, MeshData};
+use meshhaze::io::{Association, FieldFile, Lattice, LoadReport, MeshData};
 use meshhaze::legend::Legend;
 use meshhaze::renderer::{self, Field, Progress, View};
 use meshhaze::report::info::FieldInfo;
@@ -32,27 +32,14 @@ use pyo3::exceptions::{PyFileNotFoundError, PyOSError, PyRuntimeError, PyValueEr
 use pyo3::prelude::*;
 use pyo3::types::PyBytes;
 
-/// The scene entries a view may change without a new pass 1 (`Renderer.render`'s options).
-const VIEW_ENTRIES: &[&str] = &[
-    "camera_position",
-    "focal_point",
-    "view_up",
-    "view_angle",
-    "camera",
-    "parallel_projection",
-    "parallel_scale",
-    "size",
-    "spp",
-    "adaptive",
-    "seed",
-    "background",
-    "backdrop",
-    "kappa_render",
-    "exposure",
-    "tonemap",
-    "exposure_key",
-    "legend",
-];
+/// The options of `Renderer.render`: the view's entries, and the seed of its pixels' streams.
+fn view_options() -> Vec<&'static str> {
+    renderer::VIEW_ENTRIES
+        .iter()
+        .copied()
+        .chain(["seed"])
+        .collect()
+}
 
 /// A meshhaze error as the Python exception of its class, with meshhaze's message (which
 /// names the file and the place): OSError (FileNotFoundError for a missing file) for files
@@ -223,6 +210,17 @@ fn run<T: Send>(
     })
 }
 
+/// The values of a one-dimensional array, in place.
+fn contiguous<'a>(
+    array: &'a PyReadonlyArray1<'_, u64>,
+    name: &str,
+    what: &str,
+) -> PyResult<&'a [u64]> {
+    array
+        .as_slice()
+        .map_err(|_| usage(format!("{name}: {what} must be a contiguous array")))
+}
+
 /// A mesh handed over from arrays: its data as a reader would have read it from a file.
 #[pyclass(frozen, module = "meshhaze._native")]
 struct Mesh {
@@ -275,16 +273,21 @@ impl Mesh {
                 points.shape()
             )));
         }
-        let coordinates: Vec<f64> = points.as_array().iter().copied().collect();
-        let points: Vec<[f64; 3]> = coordinates
-            .chunks_exact(3)
+        let points: Vec<[f64; 3]> = points
+            .as_array()
+            .rows()
+            .into_iter()
             .map(|p| [p[0], p[1], p[2]])
             .collect();
-        let slice = |a: &PyReadonlyArray1<'_, u64>| a.as_array().to_vec();
+        // The cell list is read in place (the package hands it over contiguous).
         let data = memory::from_cells(
             Path::new(name),
             &points,
-            (&slice(&offsets), &slice(&connectivity), &slice(&types)),
+            (
+                contiguous(&offsets, name, "offsets")?,
+                contiguous(&connectivity, name, "connectivity")?,
+                contiguous(&types, name, "types")?,
+            ),
             arrays_in(arrays)?,
         )
         .map_err(python_error)?;
@@ -344,19 +347,19 @@ impl Source {
 
     /// The field as `spec` chooses its array and load options, with what loading decided.
     fn load(&self, spec: &SceneSpec) -> meshhaze::Result<(Field, String)> {
-        let array = array_of(spec)?;
-        let options = spec.load_options();
-        let (field, report) = match self {
-            Source::File(path) => Field::load(path, &array, &options)?,
-            Source::Memory(name, data) => {
-                Field::from_data(name, MeshData::clone(data), &array, &options)?
-            }
-        };
-        Ok((field, report.to_string()))
+        let file = self.load_file(spec)?;
+        let report = LoadReport::of(
+            self.name(),
+            &file,
+            &spec.array_spec()?,
+            &spec.load_options(),
+        );
+        Ok((Field::from(file), report.to_string()))
     }
 
+    /// The field file (a mesh or a grid) as `spec` chooses its array and load options.
     fn load_file(&self, spec: &SceneSpec) -> meshhaze::Result<FieldFile> {
-        let array = array_of(spec)?;
+        let array = spec.array_spec()?;
         let options = spec.load_options();
         match self {
             Source::File(path) => FieldFile::load(path, &array, &options),
@@ -369,14 +372,13 @@ impl Source {
             ),
         }
     }
-}
 
-fn array_of(spec: &SceneSpec) -> meshhaze::Result<meshhaze::io::ArraySpec> {
-    spec.array
-        .as_deref()
-        .map_or(Ok(Default::default()), |text| {
-            text.parse().map_err(meshhaze::Error::Usage)
-        })
+    /// The path, or the name a mesh in memory goes by in messages.
+    fn name(&self) -> &Path {
+        match self {
+            Source::File(path) | Source::Memory(path, _) => path,
+        }
+    }
 }
 
 /// What `meshhaze info` prints of a field, with the window `options` set.
@@ -421,19 +423,18 @@ impl Renderer {
     /// The view `json` asks for over the renderer's scene: only view entries, each over the
     /// scene's (a camera file under the others).
     fn view(&self, json: &str) -> PyResult<View> {
-        let entries: serde_json::Map<String, serde_json::Value> =
-            serde_json::from_str(json).map_err(|e| usage(format!("view options: {e}")))?;
-        if let Some(key) = entries
-            .iter()
-            .find(|(k, v)| !v.is_null() && !VIEW_ENTRIES.contains(&k.as_str()))
-            .map(|(k, _)| k)
+        let over = spec_of(json, "view options")?;
+        let options = view_options();
+        if let Some(key) = over
+            .entries_set()
+            .into_iter()
+            .find(|k| !options.contains(&k.as_str()))
         {
             return Err(usage(format!(
                 "{key} is not a view option: it changes pass 1, so give it to meshhaze.Renderer (view options: {})",
-                VIEW_ENTRIES.join(", ")
+                options.join(", ")
             )));
         }
-        let over = spec_of(json, "view options")?;
         if over == SceneSpec::default() {
             return Ok(self.inner.default_view());
         }
@@ -727,7 +728,7 @@ fn _native(module: &Bound<'_, PyModule>) -> PyResult<()> {
     module.add_function(wrap_pyfunction!(parse_colour, module)?)?;
     module.add_function(wrap_pyfunction!(colormap_names, module)?)?;
     module.add_function(wrap_pyfunction!(is_colour_map, module)?)?;
-    module.add("VIEW_OPTIONS", VIEW_ENTRIES.to_vec())?;
+    module.add("SCENE_ENTRIES", SceneSpec::entry_names())?;
     module.add("VERSION", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

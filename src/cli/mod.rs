@@ -5,7 +5,6 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 use meshhaze::Result;
-use meshhaze::io::ArraySpec;
 use meshhaze::renderer::{Field, load_surfaces};
 use meshhaze::scene::SceneSpec;
 use meshhaze::surface::Surfaces;
@@ -53,14 +52,6 @@ pub fn scene_spec(args: &RenderArgs) -> Result<(SceneSpec, bool)> {
     )
 }
 
-/// The array a spec names.
-pub fn array_of(spec: &SceneSpec) -> Result<ArraySpec> {
-    match &spec.array {
-        Some(text) => text.parse().map_err(usage),
-        None => Ok(ArraySpec::default()),
-    }
-}
-
 /// The field file a spec names.
 pub fn field_path(spec: &SceneSpec) -> Result<PathBuf> {
     spec.field.clone().ok_or_else(|| {
@@ -70,7 +61,11 @@ pub fn field_path(spec: &SceneSpec) -> Result<PathBuf> {
 
 /// Loads the field a spec names, printing what loading decided.
 pub fn load_field(spec: &SceneSpec) -> Result<Field> {
-    let (field, report) = Field::load(&field_path(spec)?, &array_of(spec)?, &spec.load_options())?;
+    let (field, report) = Field::load(
+        &field_path(spec)?,
+        &spec.array_spec()?,
+        &spec.load_options(),
+    )?;
     note(report);
     Ok(field)
 }

@@ -17,7 +17,7 @@ use super::args::{RenderArgs, usage};
 use super::progress::Bars;
 use meshhaze::renderer::load_surfaces;
 
-use super::{array_of, field_path, load_field, note, scene_spec};
+use super::{field_path, load_field, note, scene_spec};
 
 /// Where the image goes without `-o`: the field's (or the series' first file's) stem with
 /// `.png`, in the current folder.
@@ -66,7 +66,7 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         ));
     }
     let bars = Bars::new(args.quiet);
-    let array = array_of(&spec)?;
+    let array = spec.array_spec()?;
     if let Some(steps) = &steps
         && spec.range.is_none()
     {

@@ -8,7 +8,7 @@ use std::sync::Arc;
 use crate::accel::MeshIndex;
 use crate::error::Result;
 use crate::geometry::Bounds;
-use crate::io::{ArraySpec, FieldFile, FieldMesh, GridFile, LoadOptions, LoadReport, MeshData};
+use crate::io::{ArraySpec, FieldFile, FieldMesh, GridFile, LoadOptions, LoadReport};
 use crate::report::FieldSummary;
 use crate::scene::FieldSource;
 
@@ -36,19 +36,6 @@ impl Field {
     ) -> Result<(Field, LoadReport)> {
         let file = FieldFile::load(path, array, options)?;
         let report = LoadReport::of(path, &file, array, options);
-        Ok((Field::from(file), report))
-    }
-
-    /// A field from a mesh another program handed over ([`crate::io::memory`]), chosen and
-    /// built as a file's is (`name` stands for its path in messages and the report).
-    pub fn from_data(
-        name: &Path,
-        data: MeshData,
-        array: &ArraySpec,
-        options: &LoadOptions,
-    ) -> Result<(Field, LoadReport)> {
-        let file = FieldFile::from_data(name, data, array, options, std::time::Duration::ZERO)?;
-        let report = LoadReport::of(name, &file, array, options);
         Ok((Field::from(file), report))
     }
 

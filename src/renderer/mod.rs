@@ -106,6 +106,29 @@ impl Progress for Silent {
     fn finish(&self) {}
 }
 
+/// The scene entries of a view's camera, image and display, which [`View::of`] reads and a
+/// view may change over its scene without a new pass 1 (the seed, which a view reads too,
+/// is pass 1's as well).
+pub const VIEW_ENTRIES: &[&str] = &[
+    "camera",
+    "camera_position",
+    "focal_point",
+    "view_up",
+    "view_angle",
+    "parallel_projection",
+    "parallel_scale",
+    "size",
+    "spp",
+    "adaptive",
+    "kappa_render",
+    "background",
+    "backdrop",
+    "exposure",
+    "tonemap",
+    "exposure_key",
+    "legend",
+];
+
 /// How one image is looked at: what pass 2 (or the path tracer) may change without a new
 /// pass 1.
 #[derive(Debug, Clone, PartialEq)]

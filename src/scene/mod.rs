@@ -221,6 +221,15 @@ impl SceneSpec {
         )
     }
 
+    /// The array the spec names (`NAME`, `NAME:K`, `NAME:magnitude`, `@point` or `@cell`),
+    /// or the file's default.
+    pub fn array_spec(&self) -> Result<crate::io::ArraySpec> {
+        match &self.array {
+            Some(text) => text.parse().map_err(Error::Usage),
+            None => Ok(crate::io::ArraySpec::default()),
+        }
+    }
+
     /// How the field file becomes a field.
     pub fn load_options(&self) -> LoadOptions {
         LoadOptions {
@@ -310,6 +319,28 @@ impl SceneSpec {
             "white".into()
         } else {
             parts.join("; ")
+        }
+    }
+
+    /// The names of every entry a scene file may hold.
+    pub fn entry_names() -> Vec<String> {
+        match serde_json::to_value(SceneSpec::default()).expect("a scene always serialises") {
+            serde_json::Value::Object(entries) => {
+                entries.into_iter().map(|(name, _)| name).collect()
+            }
+            _ => unreachable!("a scene serialises as a table"),
+        }
+    }
+
+    /// The names of the entries that are set, as scene files name them.
+    pub fn entries_set(&self) -> Vec<String> {
+        match serde_json::to_value(self).expect("a scene always serialises") {
+            serde_json::Value::Object(entries) => entries
+                .into_iter()
+                .filter(|(_, value)| !value.is_null())
+                .map(|(name, _)| name)
+                .collect(),
+            _ => unreachable!("a scene serialises as a table"),
         }
     }
 

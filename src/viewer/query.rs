@@ -5,7 +5,7 @@
 
 use crate::colour::Rgb;
 use crate::image::display::ToneCurve;
-use crate::renderer::View;
+use crate::renderer::{VIEW_ENTRIES, View};
 use crate::scene::SceneSpec;
 
 /// The longest side of an image the viewer renders.
@@ -281,45 +281,31 @@ pub fn parse_relight(body: &[u8]) -> Result<SceneSpec, String> {
 /// The scene file's entries a relight refuses: those that choose the field, the surfaces
 /// or the frames, which the viewer loaded once, and the view's, which each render gives.
 fn refused_by_relight(spec: &SceneSpec) -> Option<&'static str> {
-    let set = [
-        ("field", spec.field.is_some()),
-        ("surfaces", spec.surfaces.is_some()),
-        ("reflectance", spec.reflectance.is_some()),
-        ("array", spec.array.is_some()),
-        ("cell_data", spec.cell_data.is_some()),
-        ("nan", spec.nan.is_some()),
-        ("samples", spec.samples.is_some()),
-        ("sample_interpolation", spec.sample_interpolation.is_some()),
-        ("slab_thickness", spec.slab_thickness.is_some()),
-        ("time", spec.time.is_some()),
-        ("step", spec.step.is_some()),
-        ("series", spec.series.is_some()),
-        ("method", spec.method.is_some()),
-        ("orbit", spec.orbit.is_some()),
-        ("camera_path", spec.camera_path.is_some()),
-        ("frames", spec.frames.is_some()),
-        ("fps", spec.fps.is_some()),
-        ("camera", spec.camera.is_some()),
-        ("camera_position", spec.camera_position.is_some()),
-        ("focal_point", spec.focal_point.is_some()),
-        ("view_up", spec.view_up.is_some()),
-        ("view_angle", spec.view_angle.is_some()),
-        ("parallel_projection", spec.parallel_projection.is_some()),
-        ("parallel_scale", spec.parallel_scale.is_some()),
-        ("size", spec.size.is_some()),
-        ("spp", spec.spp.is_some()),
-        ("adaptive", spec.adaptive.is_some()),
-        ("kappa_render", spec.kappa_render.is_some()),
-        ("background", spec.background.is_some()),
-        ("backdrop", spec.backdrop.is_some()),
-        ("exposure", spec.exposure.is_some()),
-        ("tonemap", spec.tonemap.is_some()),
-        ("exposure_key", spec.exposure_key.is_some()),
-        ("legend", spec.legend.is_some()),
+    const LOADED_ONCE: &[&str] = &[
+        "field",
+        "surfaces",
+        "reflectance",
+        "array",
+        "cell_data",
+        "nan",
+        "samples",
+        "sample_interpolation",
+        "slab_thickness",
+        "time",
+        "step",
+        "series",
+        "method",
+        "orbit",
+        "camera_path",
+        "frames",
+        "fps",
     ];
-    set.iter()
-        .find(|(_, is_set)| *is_set)
-        .map(|(name, _)| *name)
+    let set = spec.entries_set();
+    LOADED_ONCE
+        .iter()
+        .chain(VIEW_ENTRIES)
+        .find(|name| set.iter().any(|s| s == *name))
+        .copied()
 }
 
 /// A file that a relight's entries may name and the served scene does not: a `colormap`
