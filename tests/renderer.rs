@@ -336,6 +336,75 @@ fn a_cancelled_pass_1_stops_after_its_batch_and_keeps_the_earlier_illumination()
     assert_eq!(first.image.pixels, again.image.pixels);
 }
 
+/// Adaptive sampling at one sample per pixel, on an image whose sides are not multiples of
+/// the lattice's spacing: every pixel is traced or interpolated and the report counts both;
+/// with tol = 0 only equal centres are interpolated, so the image (radiance, haze and
+/// see-through) is the full render's bit for bit with a fraction of its rays; with tol = 0.05
+/// a pixel that differs from the full render was interpolated, and is within tol of it.
+#[test]
+fn adaptive_sampling_at_one_sample_interpolates_where_the_lattice_is_smooth() {
+    let field = ball_field();
+    let (w, h) = (101usize, 77usize);
+    let mut renderer = renderer(
+        &field,
+        SceneSpec {
+            spp: Some(1),
+            size: Some([w, h]),
+            ..spec()
+        },
+    );
+    renderer
+        .illuminate(&Silent)
+        .expect("pass 1 runs to its end without a cancel");
+    let full_view = renderer.default_view();
+    let full = renderer.render(&full_view, &Silent).unwrap();
+    assert_eq!(full.report.pass2.interpolated_pixels, None);
+    let f = &full.image.pixels;
+    let mean = f.iter().map(|v| f64::from(*v)).sum::<f64>() / f.len() as f64;
+    for tol in [0.0, 0.05] {
+        let view = View {
+            adaptive: Some(tol),
+            ..full_view.clone()
+        };
+        let adaptive = renderer.render(&view, &Silent).unwrap();
+        let pass2 = &adaptive.report.pass2;
+        let interpolated = pass2.interpolated_pixels.expect("adaptive stats");
+        assert_eq!(pass2.camera_rays + interpolated, (w * h) as u64, "{tol}");
+        assert_eq!(pass2.refined_pixels, Some(pass2.camera_rays), "{tol}");
+        assert!(
+            interpolated > (w * h) as u64 / 4,
+            "{tol}: {interpolated} of {} interpolated",
+            w * h
+        );
+        let a = &adaptive.image.pixels;
+        if tol == 0.0 {
+            assert_eq!(bits(a), bits(f));
+            assert_eq!(bits(&adaptive.image.haze), bits(&full.image.haze));
+            assert_eq!(
+                bits(&adaptive.image.see_through),
+                bits(&full.image.see_through)
+            );
+            continue;
+        }
+        let (mut differing, mut worst) = (0u64, 0.0f64);
+        for i in 0..w * h {
+            let (pa, pf) = (&a[3 * i..3 * i + 3], &f[3 * i..3 * i + 3]);
+            if pa != pf {
+                differing += 1;
+                for k in 0..3 {
+                    let scale = f64::from(pf[k]).max(0.01 * mean);
+                    worst = worst.max((f64::from(pa[k]) - f64::from(pf[k])).abs() / scale);
+                }
+            }
+        }
+        assert!(differing <= interpolated, "{differing} > {interpolated}");
+        assert!(
+            worst < tol,
+            "an interpolated pixel is {worst} off the full render"
+        );
+    }
+}
+
 /// Adaptive sampling: the pixels it refines are the full render's bits, the ones it keeps at
 /// their centre sample are within its tolerance of the full render, the edges
 /// of the haze are refined and the flat background is not, and it counts its rays.
@@ -368,6 +437,7 @@ fn adaptive_sampling_refines_where_the_image_is_not_smooth() {
         .pass2
         .refined_pixels
         .expect("adaptive stats");
+    assert_eq!(adaptive.report.pass2.interpolated_pixels, None);
     assert_eq!(
         adaptive.report.pass2.camera_rays,
         (w * h) as u64 + refined * u64::from(spp)

@@ -48,10 +48,19 @@ Debian's libosmesa6 installed it renders through OSMesa (llvmpipe). llvmpipe's
 thread count is set to --threads through LP_NUM_THREADS (if unset); the ray
 caster gets SetNumberOfThreads(--threads).
 
+Dense mode (--dense, issue 37): the field fills the box. meshhaze gets no value
+window (its default: the data range, logarithmic where the data span decades) and
+--sigma 8 --kappa 2 --phase hg:0.6; VTK's opacity follows the same window (the
+logarithmic curve by 65 points where meshhaze's is logarithmic). Besides the
+steady frames it compares the whole meshhaze process with VTK's load and first
+frame (reading the file and the ray caster's first Render()).
+--meshhaze-args adds options to the timed meshhaze runs (for example
+"--adaptive 0.05").
+
 Usage (from the repository root):
     python3 tools/bench_vs_vtk.py --mesh target/bench-data/dipole_L.vtk \
         [--frames 5] [--threads 2] [--size 512] [--meshhaze target/release/meshhaze] \
-        [--out-dir target/bench-data/bench_vs_vtk] [--zsweep]
+        [--out-dir target/bench-data/bench_vs_vtk] [--zsweep] [--dense] [--meshhaze-args ARGS]
 
 Prints the load average at start, every run's time, the medians and the
 ratios VTK median / meshhaze median. Writes one PNG per renderer (round 1's
@@ -84,6 +93,10 @@ def parse_args():
     ap.add_argument("--range", default="2,60", help="value window LO,HI (default 2,60)")
     ap.add_argument("--out-dir", default=os.path.join(REPO, "target", "bench-data", "bench_vs_vtk"),
                     help="illumination, reports and PNGs (default target/bench-data/bench_vs_vtk)")
+    ap.add_argument("--dense", action="store_true",
+                    help="the field fills the box: no value window, sigma 8, kappa 2, hg:0.6")
+    ap.add_argument("--meshhaze-args", default="",
+                    help="more options for the timed meshhaze runs (split at spaces)")
     ap.add_argument("--zsweep", action="store_true",
                     help="also time ONE frame of vtkUnstructuredGridVolumeZSweepMapper (slow; "
                          "first frame, no warm-up) after the rounds")
@@ -132,7 +145,6 @@ def main():
     threads = args.threads
     os.makedirs(args.out_dir, exist_ok=True)
     mesh = os.path.abspath(args.mesh)
-    lo, hi = (float(x) for x in args.range.split(","))
     load_start = os.getloadavg()
 
     # Offscreen VTK through OSMesa; llvmpipe and VTK's SMP tools get --threads.
@@ -147,8 +159,13 @@ def main():
     vtk.vtkSMPTools.Initialize(threads)
 
     mh = os.path.abspath(args.meshhaze)
-    base = [mh, mesh, "--array", args.array, "--range", f"{lo},{hi}",
+    if args.dense:
+        window = ["--sigma", "8", "--kappa", "2", "--phase", "hg:0.6"]
+    else:
+        window = ["--range", args.range]
+    base = [mh, mesh, "--array", args.array, *window,
             "--size", f"{width}x{height}", "--threads", str(threads)]
+    extra = args.meshhaze_args.split()
 
     print(f"load average at start (1, 5, 15 min): {load_start[0]:.2f} {load_start[1]:.2f} "
           f"{load_start[2]:.2f}  ({os.cpu_count()} cores)")
@@ -168,6 +185,10 @@ def main():
     up = scene["view_up"]
     view_angle = scene["view_angle"]
     extinction = scene["sigma"] + scene["kappa_render"]
+    lo, hi = scene["range"]
+    log_window = scene.get("log", False)
+    print(f"meshhaze window {lo:.6g}..{hi:.6g}{' (logarithmic)' if log_window else ''}"
+          f"{', more options for the timed runs: ' + ' '.join(extra) if extra else ''}")
     print(f"camera (meshhaze default): position {fmt_vec(cam_pos)}, focal point {fmt_vec(focal)}, "
           f"view up {fmt_vec(up)}, view angle {view_angle} deg")
     print(f"meshhaze sigma {scene['sigma']:.6g}, kappa_render {scene['kappa_render']:.6g} 1/m -> "
@@ -183,7 +204,7 @@ def main():
           f"pass2 {t0['pass2']:.2f} s, node_shadows {t0['node_shadows']:.2f} s)")
 
     # VTK: the mesh with float scalars.
-    t = time.perf_counter()
+    vtk_load_start = time.perf_counter()
     reader = vtk.vtkUnstructuredGridReader()
     reader.SetFileName(mesh)
     reader.ReadAllScalarsOn()
@@ -209,12 +230,18 @@ def main():
         grid = tri.GetOutput()
         print(f"VTK: cell types {types} -> vtkDataSetTriangleFilter")
     print(f"VTK: read {grid.GetNumberOfPoints()} points, {grid.GetNumberOfCells()} tets "
-          f"in {time.perf_counter() - t:.2f} s; scalars {args.array} as float32")
+          f"in {time.perf_counter() - vtk_load_start:.2f} s; scalars {args.array} as float32")
+    vtk_load = time.perf_counter() - vtk_load_start
 
     prop = vtk.vtkVolumeProperty()
     otf = vtk.vtkPiecewiseFunction()
-    otf.AddPoint(lo, 0.0)
-    otf.AddPoint(hi, 1.0)
+    if log_window:
+        for k in range(65):
+            u = k / 64
+            otf.AddPoint(lo * (hi / lo) ** u, u)
+    else:
+        otf.AddPoint(lo, 0.0)
+        otf.AddPoint(hi, 1.0)
     otf.ClampingOn()
     ctf = vtk.vtkColorTransferFunction()
     ctf.AddRGBPoint(lo, 1.0, 1.0, 1.0)
@@ -272,9 +299,12 @@ def main():
     pt = vtk.vtkOpenGLProjectedTetrahedraMapper()
     views = {"raycast": make_view(rc), "ptets": make_view(pt)}
     print(f"VTK render window: {views['raycast'][0].GetClassName()}")
+    first_frame = {}
     for name, (win, ren) in views.items():
-        w = frame(win, ren, cam_pos)
-        print(f"VTK {name} warm-up frame: {w:.2f} s")
+        first_frame[name] = frame(win, ren, cam_pos)
+        print(f"VTK {name} warm-up frame: {first_frame[name]:.2f} s")
+    vtk_first = vtk_load + first_frame["raycast"]
+    print(f"VTK ray caster, load and first frame: {vtk_first:.2f} s")
     gl = views["ptets"][0].ReportCapabilities().splitlines()
     print("OpenGL: " + "; ".join(x.strip() for x in gl[:3]))
     integ = rc.GetRayIntegrator()
@@ -297,7 +327,7 @@ def main():
         wall, _ = run(base + ["--illumination", ill, "--camera-position", fmt_vec(pos),
                               "--focal-point", fmt_vec(focal), "--view-up", fmt_vec(up),
                               "--view-angle", repr(float(view_angle)),
-                              "--report", rep, "-o", png, "-q"])
+                              "--report", rep, "-o", png, "-q", *extra])
         tm = json.load(open(rep))["timings"]
         times["mh_p2"].append(tm["pass2"] + tm["node_shadows"])
         times["mh_pass2"].append(tm["pass2"])
@@ -319,9 +349,19 @@ def main():
     for vk in ("raycast", "ptets"):
         for mk in ("mh_p2", "mh_pass2", "mh_wall"):
             print(f"  {names[vk]:46s} / {names[mk]:40s} = {med[vk] / med[mk]:6.2f}")
-    ok = med["raycast"] / med["mh_p2"] >= 5.0
-    print(f"issue 9 target (meshhaze pass 2 >= 5x faster than VTK's ray-cast frame): "
-          f"{'met' if ok else 'NOT met'} ({med['raycast'] / med['mh_p2']:.2f}x)")
+    print(f"  VTK ray caster load and first frame {vtk_first:.3f} s / meshhaze whole process"
+          f" = {vtk_first / med['mh_wall']:6.2f}")
+    if args.dense:
+        steady = med["raycast"] / med["mh_p2"]
+        whole = vtk_first / med["mh_wall"]
+        print(f"issue 37 target 1 (pass 2 >= 3x faster than VTK's steady ray-cast frame): "
+              f"{'met' if steady >= 3.0 else 'NOT met'} ({steady:.2f}x); (the whole process >= 2x "
+              f"faster than VTK's load and first frame): {'met' if whole >= 2.0 else 'NOT met'} "
+              f"({whole:.2f}x)")
+    else:
+        ok = med["raycast"] / med["mh_p2"] >= 5.0
+        print(f"issue 9 target (meshhaze pass 2 >= 5x faster than VTK's ray-cast frame): "
+              f"{'met' if ok else 'NOT met'} ({med['raycast'] / med['mh_p2']:.2f}x)")
 
     if args.zsweep:
         zs = vtk.vtkUnstructuredGridVolumeZSweepMapper()

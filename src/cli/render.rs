@@ -294,9 +294,10 @@ fn print_passes(report: &RunReport, quiet: bool) {
     let e = &report.energy;
     if let Some(pass1) = &report.pass1 {
         note(format!(
-            "pass 1: {} photons, {} interceptions in {:.2} s; energy (W): emitted {:.6e}, absorbed {:.6e}, escaped {:.6e}",
+            "pass 1: {} photons, {} interceptions, {} tet crossings in {:.2} s; energy (W): emitted {:.6e}, absorbed {:.6e}, escaped {:.6e}",
             pass1.photons,
             pass1.interceptions,
+            pass1.tet_crossings,
             pass1.seconds,
             e.emitted,
             e.absorbed_medium,

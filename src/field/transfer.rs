@@ -688,14 +688,16 @@ impl Transfer {
     }
 
     /// Mean of the coordinate u over v linear from va to vb, both in the window (rho itself
-    /// without an opacity table).
+    /// without an opacity table); on a log scale the mean of ln(v / lo) / ln(hi / lo),
+    ///   (ln(va / lo) + M((vb - va) / va)) / ln(hi / lo),
+    /// with M the mean of ln(1 + e) ([`ln_1p_and_mean`]).
     #[inline]
     fn mean_coordinate(&self, va: f64, vb: f64) -> f64 {
         match self.scale {
             Scale::Linear => 0.5 * (self.coordinate_inside(va) + self.coordinate_inside(vb)),
             Scale::Log => {
-                let mean_ln = mean_ln_linear(va, vb);
-                ((mean_ln - self.ln_lo) / self.ln_ratio).clamp(0.0, 1.0)
+                let mean_ln = (va / self.lo).ln() + ln_1p_and_mean((vb - va) / va).1;
+                (mean_ln / self.ln_ratio).clamp(0.0, 1.0)
             }
         }
     }
@@ -806,11 +808,14 @@ impl DensityPiece {
     /// rho times the segment fraction), for 0 <= x <= (s1 - s0) * mean_density.
     /// Constant rho: s0 + x / rho. Linear rho from ra to rb over the length D = s1 - s0:
     /// ra u + (rb - ra) u^2 / (2 D) = x, solved as u = 2x / (ra + sqrt(ra^2 + 2 (rb - ra) x / D))
-    /// (no cancellation). Log scale: Newton's method on the exact integral
-    /// F(u) = u mean(rho over [0, u]) - x, whose slope is rho(v(u)), kept inside a bracket of
-    /// the root that every step narrows (a step that would leave it halves the bracket
-    /// instead); it ends when a step moves u by less than 1e-15 of the piece, or after 60
-    /// steps. From the guess of a constant density it takes a handful of steps.
+    /// (no cancellation). Log scale, v = va (1 + k u) with k = (vb - va) / (va D) and
+    /// rho = a + B (ln(va / lo) + ln(1 + k u)), B = b / ln(hi / lo): Newton's method on the
+    /// exact integral F(u) = u (a + B (ln(va / lo) + M(k u))) - x, M(e) the mean of ln(1 + e')
+    /// over [0, e] ([`ln_1p_and_mean`]), whose slope rho(u) shares M's one logarithm, from
+    /// the root for rho linear between its ends. Every step stays inside a bracket of the
+    /// root that it narrows (a step that would leave it halves the bracket instead); it ends
+    /// when a step moves u by less than 1e-15 of the piece, when Newton's estimate of the
+    /// next error, rho' step^2 / (2 rho), is below 5e-17 of it, or after 60 steps.
     #[inline]
     pub fn invert(&self, transfer: &Transfer, x: f64) -> f64 {
         let length = self.s1 - self.s0;
@@ -829,16 +834,22 @@ impl DensityPiece {
                 }
             }
             PieceKind::Log { va, vb, a, b } => {
-                let v_at = |u: f64| va + (vb - va) * u / length;
+                let scale = b / transfer.ln_ratio;
+                let start = a + scale * (va / transfer.lo).ln();
+                let k = (vb - va) / (va * length);
                 let (mut lo, mut hi) = (0.0, length);
-                let mean = a + b * transfer.mean_coordinate(va, vb);
-                let mut u = if mean > 0.0 {
-                    (x / mean).min(length)
+                let end = start + scale * ln_1p_and_mean(k * length).0;
+                let root = (start * start + 2.0 * (end - start) * x / length)
+                    .max(0.0)
+                    .sqrt();
+                let mut u = if start + root > 0.0 {
+                    (2.0 * x / (start + root)).min(length)
                 } else {
                     0.5 * length
                 };
                 for _ in 0..60 {
-                    let f = u * (a + b * transfer.mean_coordinate(va, v_at(u))) - x;
+                    let (ln_1p, mean_ln_1p) = ln_1p_and_mean(k * u);
+                    let f = u * (start + scale * mean_ln_1p) - x;
                     if f == 0.0 {
                         break;
                     }
@@ -847,16 +858,17 @@ impl DensityPiece {
                     } else {
                         hi = u;
                     }
-                    let slope = a + b * transfer.coordinate_inside(v_at(u));
+                    let slope = start + scale * ln_1p;
                     let newton = u - f / slope;
-                    let next = if slope > 0.0 && newton > lo && newton < hi {
-                        newton
-                    } else {
-                        0.5 * (lo + hi)
-                    };
+                    let converging = slope > 0.0 && newton > lo && newton < hi;
+                    let next = if converging { newton } else { 0.5 * (lo + hi) };
                     let step = (next - u).abs();
                     u = next;
-                    if step <= 1e-15 * length {
+                    // Newton's next error, rho' step^2 / (2 rho), with rho' = B k / (1 + k u).
+                    let curvature = (scale * k / (1.0 + k * u)).abs();
+                    if step <= 1e-15 * length
+                        || (converging && curvature * step * step <= 1e-16 * length * slope)
+                    {
                         break;
                     }
                 }
@@ -867,30 +879,46 @@ impl DensityPiece {
     }
 }
 
-/// Mean of ln v for v linear from a to b (a, b > 0):
-///   (F(b) - F(a)) / (b - a),  F(v) = v ln v - v,
-/// written around the midpoint m = (a + b) / 2 with r = (b - a) / (2 m) in (-1, 1):
-///   ln m + ((1 + r) ln(1 + r) - (1 - r) ln(1 - r)) / (2 r) - 1,
-/// whose only cancellation is in the last two terms, O(r^2) small next to ln m, so the
-/// absolute error is a few ulps of ln m for every r.
-fn mean_ln_linear(a: f64, b: f64) -> f64 {
-    let m = 0.5 * (a + b);
-    let r = (b - a) / (a + b);
-    if r.abs() < 1e-4 {
-        // Series: ln m - r^2/6 - r^4/20 (next term r^6/42 is below 1e-25).
-        let r2 = r * r;
-        return m.ln() - r2 / 6.0 - r2 * r2 / 20.0;
-    }
-    if r.abs() >= 1.0 {
-        // One end is 0: the limit of the formula, ln(2m) - 1 (integrable log singularity).
-        return (2.0 * m).ln() - 1.0;
-    }
-    m.ln() + ((1.0 + r) * r.ln_1p() - (1.0 - r) * (-r).ln_1p()) / (2.0 * r) - 1.0
+/// ln(1 + e) and the mean of ln(1 + e') over e' from 0 to e > -1,
+///   M(e) = ((1 + e) ln(1 + e) - e) / e,
+/// by its series e/2 - e^2/6 + e^3/12 - e^4/20 + e^5/30 where |e| < 1e-3 (the next term,
+/// e^6/42, is below 1e-16 of M there), where the quotient would cancel.
+#[inline]
+fn ln_1p_and_mean(e: f64) -> (f64, f64) {
+    let ln_1p = e.ln_1p();
+    let mean = if e.abs() < 1e-3 {
+        e * (0.5 - e * (1.0 / 6.0 - e * (1.0 / 12.0 - e * (1.0 / 20.0 - e / 30.0))))
+    } else {
+        ((1.0 + e) * ln_1p - e) / e
+    };
+    (ln_1p, mean)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Mean of ln v for v linear from a to b (a, b > 0), by a formula of its own (the tests'
+    /// reference for [`ln_1p_and_mean`] and the log window's means):
+    ///   (F(b) - F(a)) / (b - a),  F(v) = v ln v - v,
+    /// written around the midpoint m = (a + b) / 2 with r = (b - a) / (2 m) in (-1, 1):
+    ///   ln m + ((1 + r) ln(1 + r) - (1 - r) ln(1 - r)) / (2 r) - 1,
+    /// whose only cancellation is in the last two terms, O(r^2) small next to ln m, so the
+    /// absolute error is a few ulps of ln m for every r.
+    fn mean_ln_linear(a: f64, b: f64) -> f64 {
+        let m = 0.5 * (a + b);
+        let r = (b - a) / (a + b);
+        if r.abs() < 1e-4 {
+            // Series: ln m - r^2/6 - r^4/20 (next term r^6/42 is below 1e-25).
+            let r2 = r * r;
+            return m.ln() - r2 / 6.0 - r2 * r2 / 20.0;
+        }
+        if r.abs() >= 1.0 {
+            // One end is 0: the limit of the formula, ln(2m) - 1 (integrable log singularity).
+            return (2.0 * m).ln() - 1.0;
+        }
+        m.ln() + ((1.0 + r) * r.ln_1p() - (1.0 - r) * (-r).ln_1p()) / (2.0 * r) - 1.0
+    }
 
     /// Midpoint-rule mean of rho over a linear v, as an independent check.
     fn numeric_mean(t: &Transfer, v0: f64, v1: f64) -> f64 {
@@ -938,6 +966,39 @@ mod tests {
                 "{v0} {v1}: {exact} vs {numeric}"
             );
         }
+    }
+
+    /// M(e), the mean of ln(1 + e') over [0, e], against the mean of ln v over [1, 1 + e]
+    /// by [`mean_ln_linear`] (another formula), across the series' switch at |e| = 1e-3 and
+    /// from e near -1 to 1e8; and ln(1 + e) against libm.
+    #[test]
+    fn the_mean_of_ln_1p_matches_the_mean_of_ln() {
+        let mut checked = 0;
+        for magnitude in [
+            1e-12, 1e-6, 3e-4, 9.99e-4, 1.001e-3, 0.01, 0.3, 0.9, 0.999_999,
+        ] {
+            for e in [magnitude, -magnitude] {
+                let (ln_1p, mean) = ln_1p_and_mean(e);
+                let want = mean_ln_linear(1.0, 1.0 + e);
+                // mean_ln_linear's own error: a few ulps of its ln m, m = 1 + e/2 rounded.
+                assert!(
+                    (mean - want).abs() <= 1e-12 * want.abs() + 4e-16,
+                    "{e}: {mean} vs {want}"
+                );
+                assert_eq!(ln_1p, e.ln_1p());
+                checked += 1;
+            }
+        }
+        for e in [2.0, 57.0, 1e4, 1e8] {
+            let want = mean_ln_linear(1.0, 1.0 + e);
+            assert!(
+                (ln_1p_and_mean(e).1 - want).abs() <= 1e-13 * want.abs(),
+                "{e}"
+            );
+            checked += 1;
+        }
+        assert_eq!(ln_1p_and_mean(0.0), (0.0, 0.0));
+        assert_eq!(checked, 22);
     }
 
     #[test]

@@ -96,6 +96,10 @@ impl EnergyBalance {
 pub struct EnergizeStats {
     pub photons: u64,
     pub interceptions: u64,
+    /// The segments the flights walked (tets crossed, or their parts where a split cell's
+    /// function is followed in pieces), over the forced first flights and the walks to a
+    /// collision: the walk's work, whose rate per second and thread measures it.
+    pub tet_crossings: u64,
     /// Mean length travelled through the medium per photon (m).
     pub mean_path_length: f64,
     pub seconds: f64,
@@ -141,6 +145,7 @@ struct ChunkResult {
     surface_deposits: Vec<(u32, Rgb)>,
     energy: EnergyBalance,
     interceptions: u64,
+    tet_crossings: u64,
     path_length: f64,
 }
 
@@ -202,6 +207,7 @@ impl<'a> Energize<'a> {
                 }
                 stats.energy.add(&result.energy);
                 stats.interceptions += result.interceptions;
+                stats.tet_crossings += result.tet_crossings;
                 path_length += result.path_length;
             }
         }
@@ -226,6 +232,7 @@ impl<'a> Energize<'a> {
             surface_deposits: Vec::new(),
             energy: EnergyBalance::default(),
             interceptions: 0,
+            tet_crossings: 0,
             path_length: 0.0,
         };
         let sigma_t = self.coefficients.sigma_t();
@@ -321,6 +328,7 @@ impl<'a> Energize<'a> {
                         let depth =
                             self.medium
                                 .record_flight(sigma_t, ray, t_surface, None, &mut segments);
+                        result.tet_crossings += segments.len() as u64;
                         let interacting = interception(depth);
                         if let Some(track) = track.as_mut() {
                             track.expect(&segments, w * albedo, sigma_t, &mut tally);
@@ -359,6 +367,7 @@ impl<'a> Energize<'a> {
                             hint,
                             target,
                             &mut |s| {
+                                result.tet_crossings += 1;
                                 if let Some(track) = track.as_mut() {
                                     track.score(s, scale, &mut tally);
                                 }

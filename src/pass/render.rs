@@ -55,6 +55,10 @@ pub struct RenderStats {
     /// centre sample).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub refined_pixels: Option<u64>,
+    /// With adaptive sampling: the pixels whose centre sample was interpolated from the
+    /// lattice around it instead of traced ([`centre_samples`]).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub interpolated_pixels: Option<u64>,
     /// The progress callback asked to stop: rows after that are black, the image is to be
     /// discarded.
     #[serde(skip)]
@@ -323,10 +327,12 @@ pub fn render(
 /// told of each row of n pixels done; once it returns false, the rows not yet begun are
 /// left black and the stats say `stopped`.
 ///
-/// With `settings.adaptive = Some(tol)` (and spp > 1), every pixel is first sampled once at
-/// its centre, and a pixel keeps that one sample where it is smooth ([`smooth_pixels`]):
-/// the others take their spp samples exactly as without `adaptive`, so they are the same
-/// bits.
+/// With `settings.adaptive = Some(tol)` and spp = 1, a pixel's centre sample is traced or,
+/// where the lattice around it is smooth, interpolated ([`centre_samples`]); traced ones are
+/// the bits of the render without `adaptive`. With more, every pixel is first sampled once
+/// at its centre, and a pixel keeps that one sample where it is smooth
+/// ([`smooth_pixels`]): the others take their spp samples exactly as without `adaptive`, so
+/// they are the same bits.
 pub fn render_pixels(
     camera: &Camera,
     settings: &RenderSettings,
@@ -366,6 +372,13 @@ pub fn render_pixels(
         );
         [r, g, b, (haze / n).max() as f32, tr, tg, tb]
     };
+    // Tells the progress of n more pixels done; false once it has asked to stop.
+    let advance = |n: u64| {
+        if !progress(n) {
+            stopped.store(true, Ordering::Relaxed);
+        }
+        !stopped.load(Ordering::Relaxed)
+    };
     // Rows of `value(x, y)` in parallel, `report`ing each row to the progress.
     let rows = |value: &(dyn Fn(usize, usize) -> [f32; 7] + Sync), report: bool| {
         (0..h)
@@ -375,20 +388,24 @@ pub fn render_pixels(
                     return vec![[0.0; 7]; w];
                 }
                 let row: Vec<[f32; 7]> = (0..w).map(|x| value(x, y)).collect();
-                if !progress(if report { w as u64 } else { 0 }) {
-                    stopped.store(true, Ordering::Relaxed);
-                }
+                advance(if report { w as u64 } else { 0 });
                 row
             })
             .collect::<Vec<_>>()
             .concat()
     };
-    let (pixels, camera_rays, refined) = match settings.adaptive.filter(|_| spp > 1) {
+    let (pixels, camera_rays, refined, interpolated) = match settings.adaptive {
         None => (
             rows(&|x, y| pixel(x, y, spp), true),
             (w * h) as u64 * u64::from(spp),
             None,
+            None,
         ),
+        Some(tol) if spp == 1 => {
+            let (centres, traced) = centre_samples(w, h, tol, &|x, y| pixel(x, y, 1), &advance);
+            let interpolated = (w * h) as u64 - traced;
+            (centres, traced, Some(traced), Some(interpolated))
+        }
         Some(tol) => {
             let centres = rows(&|x, y| pixel(x, y, 1), false);
             let smooth = smooth_pixels(&centres, w, h, tol);
@@ -407,6 +424,7 @@ pub fn render_pixels(
                 pixels,
                 (w * h) as u64 + refined * u64::from(spp),
                 Some(refined),
+                None,
             )
         }
     };
@@ -422,6 +440,7 @@ pub fn render_pixels(
         seed: settings.seed,
         seconds: start.elapsed().as_secs_f64(),
         refined_pixels: refined,
+        interpolated_pixels: interpolated,
         stopped: stopped.into_inner(),
     };
     (image, stats)
@@ -431,40 +450,252 @@ pub fn render_pixels(
 /// [`smooth_pixels`] compares with in dark parts of the image.
 pub const ADAPTIVE_FLOOR: f64 = 0.01;
 
-/// Which pixels are smooth, from one centre sample each (`centres`: radiance first, w x h): a
-/// pixel is smooth where, for each of its 8 neighbours in the image and each channel k,
-///   |L_n,k - L_c,k| <= tol * max(L_c,k, L_n,k, f),
-/// with f = [`ADAPTIVE_FLOOR`] times the image's mean largest channel. Across a smooth pixel
-/// the radiance varies by less than tol of itself between neighbouring centres, so its centre
+/// The spacing in pixels of the coarsest lattice of centre samples that adaptive sampling
+/// traces ([`centre_samples`]).
+pub const LATTICE_SPACING: usize = 8;
+
+/// Whether two centre samples agree within `tol`: for each channel k of the radiance and, if
+/// `planes`, of the haze and see-through planes too,
+///   |a_k - b_k| <= tol * max(a_k, b_k, f),
+/// with f = `floor` (a radiance) for the radiance and the haze, and [`ADAPTIVE_FLOOR`] for the
+/// see-through fractions. With tol = 0 they agree only where they are equal.
+fn agree(a: &[f32; 7], b: &[f32; 7], tol: f64, floor: f64, planes: bool) -> bool {
+    (0..if planes { 7 } else { 3 }).all(|k| {
+        let (a, b) = (f64::from(a[k]), f64::from(b[k]));
+        let f = if k < 4 { floor } else { ADAPTIVE_FLOOR };
+        (a - b).abs() <= tol * a.max(b).max(f)
+    })
+}
+
+/// [`ADAPTIVE_FLOOR`] times the samples' mean largest channel of radiance.
+fn brightness_floor(samples: &[[f32; 7]]) -> f64 {
+    let sum: f64 = samples
+        .iter()
+        .map(|p| f64::from(p[0].max(p[1]).max(p[2])))
+        .sum();
+    ADAPTIVE_FLOOR * sum / samples.len().max(1) as f64
+}
+
+/// Which pixels are smooth, from one centre sample each (`centres`, w x h): a pixel is
+/// smooth where its radiance [`agree`]s with each of its 8 neighbours' in the image, the
+/// floor f being
+/// [`ADAPTIVE_FLOOR`] times the image's mean largest channel. Across a smooth pixel the
+/// radiance varies by less than tol of itself between neighbouring centres, so its centre
 /// sample is within about tol of its mean over the pixel; edges, the haze's thin parts and
 /// the floor's far edge are not smooth and take every sample.
 pub fn smooth_pixels(centres: &[[f32; 7]], w: usize, h: usize, tol: f64) -> Vec<bool> {
-    let brightest = |p: &[f32; 7]| f64::from(p[0].max(p[1]).max(p[2]));
-    let floor =
-        ADAPTIVE_FLOOR * centres.iter().map(brightest).sum::<f64>() / centres.len().max(1) as f64;
+    let floor = brightness_floor(centres);
     (0..w * h)
         .into_par_iter()
         .map(|i| {
             let (x, y) = (i % w, i / w);
-            let c = &centres[i];
-            let mut smooth = true;
-            for ny in y.saturating_sub(1)..(y + 2).min(h) {
-                for nx in x.saturating_sub(1)..(x + 2).min(w) {
-                    let n = &centres[ny * w + nx];
-                    smooth &= (0..3).all(|k| {
-                        let (a, b) = (f64::from(c[k]), f64::from(n[k]));
-                        (a - b).abs() <= tol * a.max(b).max(floor)
-                    });
-                }
-            }
-            smooth
+            (y.saturating_sub(1)..(y + 2).min(h)).all(|ny| {
+                (x.saturating_sub(1)..(x + 2).min(w))
+                    .all(|nx| agree(&centres[i], &centres[ny * w + nx], tol, floor, false))
+            })
         })
         .collect()
+}
+
+/// The lattice of spacing s along an axis of n > 0 pixels: 0, s, 2s, ... and n - 1.
+fn lattice(s: usize, n: usize) -> Vec<usize> {
+    let mut at: Vec<usize> = (0..n).step_by(s).collect();
+    if at.last() != Some(&(n - 1)) {
+        at.push(n - 1);
+    }
+    at
+}
+
+/// The lattice points around x: (i, j) with at[i] <= x <= at[j] and j = i where x is one.
+fn around(at: &[usize], x: usize) -> (usize, usize) {
+    let j = at.partition_point(|&a| a < x);
+    if at[j] == x { (j, j) } else { (j - 1, j) }
+}
+
+/// Every pixel's centre sample, traced by `trace(x, y)` or interpolated, and how many were
+/// traced. The lattice [`LATTICE_SPACING`] pixels apart (with the last row and column) is
+/// traced; then on each lattice of half the spacing, down to every pixel, a new point takes
+/// the bilinear interpolation of the coarser lattice's points around it (the corners of its
+/// cell, or the ends of the edge it lies on) where each of them is smooth on that lattice
+/// (its radiance, haze and see-through [`agree`] with its 8 neighbours' there, f from the
+/// coarsest lattice's samples), and
+/// is traced otherwise. So a pixel is interpolated only from points that agree within tol
+/// with everything one coarse step around them. `advance(n)` is told of each row's n new
+/// points (all of them add up to w x h) and stops the work when it returns false.
+fn centre_samples(
+    w: usize,
+    h: usize,
+    tol: f64,
+    trace: &(dyn Fn(usize, usize) -> [f32; 7] + Sync),
+    advance: &(dyn Fn(u64) -> bool + Sync),
+) -> (Vec<[f32; 7]>, u64) {
+    let mut centres = vec![[0.0f32; 7]; w * h];
+    let (mut xs, mut ys) = (lattice(LATTICE_SPACING, w), lattice(LATTICE_SPACING, h));
+    let coarsest: Vec<Vec<[f32; 7]>> = ys
+        .par_iter()
+        .map(|&y| {
+            if !advance(0) {
+                return Vec::new();
+            }
+            let row = xs.iter().map(|&x| trace(x, y)).collect();
+            advance(xs.len() as u64);
+            row
+        })
+        .collect();
+    for (&y, row) in ys.iter().zip(&coarsest) {
+        for (&x, value) in xs.iter().zip(row) {
+            centres[y * w + x] = *value;
+        }
+    }
+    let mut traced = (xs.len() * ys.len()) as u64;
+    let floor = brightness_floor(&coarsest.concat());
+    let mut spacing = LATTICE_SPACING;
+    while spacing > 1 {
+        spacing /= 2;
+        let (fine_xs, fine_ys) = (lattice(spacing, w), lattice(spacing, h));
+        let at = |i: usize, j: usize| &centres[ys[j] * w + xs[i]];
+        let smooth: Vec<bool> = (0..xs.len() * ys.len())
+            .into_par_iter()
+            .map(|k| {
+                let (i, j) = (k % xs.len(), k / xs.len());
+                (j.saturating_sub(1)..(j + 2).min(ys.len())).all(|nj| {
+                    (i.saturating_sub(1)..(i + 2).min(xs.len()))
+                        .all(|ni| agree(at(i, j), at(ni, nj), tol, floor, true))
+                })
+            })
+            .collect();
+        let new: Vec<Vec<(usize, [f32; 7], bool)>> = fine_ys
+            .par_iter()
+            .map(|&y| {
+                if !advance(0) {
+                    return Vec::new();
+                }
+                let (j0, j1) = around(&ys, y);
+                let row: Vec<_> = fine_xs
+                    .iter()
+                    .filter_map(|&x| {
+                        let (i0, i1) = around(&xs, x);
+                        if i0 == i1 && j0 == j1 {
+                            return None;
+                        }
+                        let corners = [(i0, j0), (i1, j0), (i0, j1), (i1, j1)];
+                        if !corners.iter().all(|&(i, j)| smooth[j * xs.len() + i]) {
+                            return Some((x, trace(x, y), true));
+                        }
+                        let share = |v: usize, lo: usize, hi: usize| {
+                            if hi == lo {
+                                0.0
+                            } else {
+                                (v - lo) as f64 / (hi - lo) as f64
+                            }
+                        };
+                        let (fx, fy) = (share(x, xs[i0], xs[i1]), share(y, ys[j0], ys[j1]));
+                        let mut value = [0.0f32; 7];
+                        for (k, v) in value.iter_mut().enumerate() {
+                            let edge = |j: usize| {
+                                (1.0 - fx) * f64::from(at(i0, j)[k]) + fx * f64::from(at(i1, j)[k])
+                            };
+                            *v = ((1.0 - fy) * edge(j0) + fy * edge(j1)) as f32;
+                        }
+                        Some((x, value, false))
+                    })
+                    .collect();
+                advance(row.len() as u64);
+                row
+            })
+            .collect();
+        for (&y, row) in fine_ys.iter().zip(&new) {
+            for &(x, value, was_traced) in row {
+                centres[y * w + x] = value;
+                traced += u64::from(was_traced);
+            }
+        }
+        (xs, ys) = (fine_xs, fine_ys);
+    }
+    (centres, traced)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::sync::atomic::AtomicU64;
+
+    /// [`centre_samples`] of `image(x, y)` (in the radiance's three channels) at w x h: the
+    /// centres, what it traced, and what it told the progress.
+    fn centres_of(
+        w: usize,
+        h: usize,
+        tol: f64,
+        image: impl Fn(usize, usize) -> f32 + Sync,
+    ) -> (Vec<[f32; 7]>, u64, u64, u64) {
+        let (calls, told) = (AtomicU64::new(0), AtomicU64::new(0));
+        let trace = |x: usize, y: usize| {
+            calls.fetch_add(1, Ordering::Relaxed);
+            let v = image(x, y);
+            [v, v, v, v, 1.0, 1.0, 1.0]
+        };
+        let advance = |n: u64| {
+            told.fetch_add(n, Ordering::Relaxed);
+            true
+        };
+        let (centres, traced) = centre_samples(w, h, tol, &trace, &advance);
+        (centres, traced, calls.into_inner(), told.into_inner())
+    }
+
+    /// A linear ramp is interpolated exactly: only the coarsest lattice is traced (sides
+    /// not multiples of its spacing), the rest is the ramp to rounding, and the progress is
+    /// told of every pixel once.
+    #[test]
+    fn a_ramp_is_interpolated_from_the_coarsest_lattice() {
+        let (w, h) = (45, 30);
+        let ramp = |x: usize, y: usize| 1.0 + 0.001 * x as f32 + 0.0005 * y as f32;
+        let (centres, traced, calls, told) = centres_of(w, h, 0.02, ramp);
+        let lattice = (w.div_ceil(LATTICE_SPACING) + 1) * (h.div_ceil(LATTICE_SPACING) + 1);
+        assert_eq!(
+            (traced, calls, told),
+            (lattice as u64, lattice as u64, (w * h) as u64)
+        );
+        for y in 0..h {
+            for x in 0..w {
+                let got = centres[y * w + x];
+                assert!((got[0] - ramp(x, y)).abs() < 1e-6, "({x}, {y}): {got:?}");
+                assert_eq!(got[4..], [1.0; 3]);
+            }
+        }
+    }
+
+    /// A step is never interpolated across: the centres are the image's, exactly, however
+    /// the step falls between the lattice's points, and pixels away from it are interpolated.
+    #[test]
+    fn a_step_is_traced_where_it_falls() {
+        let (w, h) = (64, 40);
+        for edge in [5, 8, 13, 31, 32, 63] {
+            let step = |x: usize, y: usize| if x + y / 4 < edge { 1.0 } else { 2.0 };
+            let (centres, traced, calls, told) = centres_of(w, h, 0.01, step);
+            assert_eq!((traced, told), (calls, (w * h) as u64));
+            assert!(traced < (w * h) as u64 / 2, "edge {edge}: {traced} traced");
+            for y in 0..h {
+                for x in 0..w {
+                    assert_eq!(centres[y * w + x][0], step(x, y), "edge {edge} ({x}, {y})");
+                }
+            }
+        }
+    }
+
+    /// Images of one row or one column, and of one pixel, are sampled whole.
+    #[test]
+    fn thin_images_are_sampled_whole() {
+        for (w, h) in [(1, 1), (1, 17), (23, 1), (2, 9)] {
+            let (centres, traced, _, told) = centres_of(w, h, 0.5, |x, y| (x + y) as f32);
+            assert_eq!(told, (w * h) as u64);
+            assert!(traced >= 1 && traced <= (w * h) as u64);
+            for y in 0..h {
+                for x in 0..w {
+                    assert!((centres[y * w + x][0] - (x + y) as f32).abs() < 1e-5);
+                }
+            }
+        }
+    }
 
     /// The attenuation, 1 minus the interception probability, against exp, from tau = 1e-300
     /// to an opaque piece (the interception probability and the median depth have their own
