@@ -27,7 +27,9 @@ fn passes(c: &mut Criterion) {
     };
     let scene = Scene::resolve(spec, &loaded, None).unwrap();
     // As a run does: walk only the tets that hold haze.
-    let (occupied, field) = occupied_submesh(&loaded.mesh, &loaded.field, &scene.transfer).unwrap();
+    let (occupied, field) = occupied_submesh(&loaded.mesh, &loaded.field, &scene.transfer)
+        .submesh
+        .expect("the window 2..60 empties most of the sample's tets");
     let occupied_index = MeshIndex::build(&occupied);
     let medium = TetMedium::new(&occupied, &field, &occupied_index, scene.transfer.clone());
     let pass1 = Energize {

@@ -2059,7 +2059,9 @@ fn cell_data_constant_keeps_each_cells_value_on_its_tets() {
     )
     .unwrap();
     let (sub, sub_field) =
-        meshhaze::optics::medium::occupied_submesh(mesh, &constant.field, &transfer).unwrap();
+        meshhaze::optics::medium::occupied_submesh(mesh, &constant.field, &transfer)
+            .submesh
+            .expect("enough empty cells to skip");
     assert!(sub.tet_count() < mesh.tet_count() && sub.tet_count() > 0);
     let full_by_nodes: std::collections::HashMap<[u32; 4], f64> = (0..mesh.tet_count() as u32)
         .map(|t| {

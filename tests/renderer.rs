@@ -36,6 +36,22 @@ fn renderer(field: &Field, spec: SceneSpec) -> Renderer {
     Renderer::new(field.clone(), None, scene).unwrap()
 }
 
+/// A renderer of `field` at `spp` samples per pixel and `size`, with its pass 1 run.
+fn illuminated(field: &Field, spp: u32, size: [usize; 2]) -> Renderer {
+    let mut renderer = renderer(
+        field,
+        SceneSpec {
+            spp: Some(spp),
+            size: Some(size),
+            ..spec()
+        },
+    );
+    renderer
+        .illuminate(&Silent)
+        .expect("pass 1 runs to its end without a cancel");
+    renderer
+}
+
 fn bits(pixels: &[f32]) -> Vec<u32> {
     pixels.iter().map(|p| p.to_bits()).collect()
 }
@@ -345,17 +361,7 @@ fn a_cancelled_pass_1_stops_after_its_batch_and_keeps_the_earlier_illumination()
 fn adaptive_sampling_at_one_sample_interpolates_where_the_lattice_is_smooth() {
     let field = ball_field();
     let (w, h) = (101usize, 77usize);
-    let mut renderer = renderer(
-        &field,
-        SceneSpec {
-            spp: Some(1),
-            size: Some([w, h]),
-            ..spec()
-        },
-    );
-    renderer
-        .illuminate(&Silent)
-        .expect("pass 1 runs to its end without a cancel");
+    let renderer = illuminated(&field, 1, [w, h]);
     let full_view = renderer.default_view();
     let full = renderer.render(&full_view, &Silent).unwrap();
     assert_eq!(full.report.pass2.interpolated_pixels, None);
@@ -412,17 +418,7 @@ fn adaptive_sampling_at_one_sample_interpolates_where_the_lattice_is_smooth() {
 fn adaptive_sampling_refines_where_the_image_is_not_smooth() {
     let field = ball_field();
     let spp = 16;
-    let mut renderer = renderer(
-        &field,
-        SceneSpec {
-            spp: Some(spp),
-            size: Some([96, 80]),
-            ..spec()
-        },
-    );
-    renderer
-        .illuminate(&Silent)
-        .expect("pass 1 runs to its end without a cancel");
+    let renderer = illuminated(&field, spp, [96, 80]);
     let full_view = renderer.default_view();
     let full = renderer.render(&full_view, &Silent).unwrap();
     let tol = 0.05;

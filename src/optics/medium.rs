@@ -316,26 +316,43 @@ pub fn is_empty_tet(mesh: &TetMesh, field: &NodalField, transfer: &Transfer, t: 
     }
 }
 
+/// The least share of a mesh's tets that must be empty for rays to jump over them: below
+/// it, building the sub-mesh of the others and its index (about as long as indexing the mesh
+/// itself) costs more than the walks save, and rays walk the empty tets (rho = 0 adds
+/// nothing to their depths).
+pub const MIN_EMPTY_SHARE: f64 = 0.1;
+
+/// The empty tets of a mesh ([`occupied_submesh`]).
+pub struct Occupancy {
+    /// How many tets have density 0 everywhere.
+    pub empty: usize,
+    /// The sub-mesh of the others and the field as it sees it, where at least
+    /// [`MIN_EMPTY_SHARE`] of the tets are empty.
+    pub submesh: Option<(TetMesh, NodalField)>,
+}
+
 /// The tets a ray must walk: those whose density is not zero everywhere
-/// ([`is_empty_tet`]), as a mesh of their own (same nodes). Rays cross the empty space
-/// between them in one jump, through the boundary BVH, as they cross the holes of a mesh:
-/// exact, since rho = 0 there adds nothing. None when no tet is empty (walk the mesh itself);
-/// else the sub-mesh and the field as it sees it.
-pub fn occupied_submesh(
-    mesh: &TetMesh,
-    field: &NodalField,
-    transfer: &Transfer,
-) -> Option<(TetMesh, NodalField)> {
+/// ([`is_empty_tet`]), as a mesh of their own (same nodes) where enough tets are empty.
+/// Rays cross the empty space between them in one jump, through the boundary BVH, as they
+/// cross the holes of a mesh: exact, since rho = 0 there adds nothing.
+pub fn occupied_submesh(mesh: &TetMesh, field: &NodalField, transfer: &Transfer) -> Occupancy {
     let kept: Vec<u32> = (0..mesh.tet_count() as u32)
         .filter(|&t| !is_empty_tet(mesh, field, transfer, t))
         .collect();
-    if kept.len() == mesh.tet_count() {
-        return None;
+    let empty = mesh.tet_count() - kept.len();
+    if empty == 0 || (empty as f64) < MIN_EMPTY_SHARE * mesh.tet_count() as f64 {
+        return Occupancy {
+            empty,
+            submesh: None,
+        };
     }
     let tets = kept.iter().map(|&t| mesh.tet(t)).collect();
     let submesh =
         TetMesh::new(mesh.nodes().to_vec(), tets).expect("a subset of a valid mesh is valid");
-    Some((submesh, field.on_tets(&kept)))
+    Occupancy {
+        empty,
+        submesh: Some((submesh, field.on_tets(&kept))),
+    }
 }
 
 /// The tetrahedral field as a medium. In a tet split from a cell the value is the cell's

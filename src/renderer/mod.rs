@@ -45,7 +45,7 @@ use crate::legend::Legend;
 use crate::light::SceneSphere;
 use crate::mesh::TetMesh;
 use crate::optics::grid_medium::GridMedium;
-use crate::optics::medium::{Coefficients, Medium, TetMedium, occupied_submesh};
+use crate::optics::medium::{Coefficients, MIN_EMPTY_SHARE, Medium, TetMedium, occupied_submesh};
 use crate::pass::direct::DirectLight;
 use crate::pass::illumination::{Illumination, IlluminationHeader, SavedIllumination};
 use crate::pass::node_shadows::NodeShadows;
@@ -354,16 +354,23 @@ impl Renderer {
             Field::Mesh(mesh) => {
                 report.memory.mesh = mesh.loaded.mesh.memory_bytes();
                 let t = Instant::now();
-                let occupied =
-                    occupied_submesh(&mesh.loaded.mesh, &mesh.loaded.field, &scene.transfer).map(
-                        |(mesh, field)| {
-                            let index = MeshIndex::build_deferred(&mesh);
-                            Box::new(Occupied { mesh, index, field })
-                        },
-                    );
+                let occupancy =
+                    occupied_submesh(&mesh.loaded.mesh, &mesh.loaded.field, &scene.transfer);
+                let occupied = occupancy.submesh.map(|(mesh, field)| {
+                    let index = MeshIndex::build_deferred(&mesh);
+                    Box::new(Occupied { mesh, index, field })
+                });
                 let mut sphere = scene.sphere;
+                let all = mesh.loaded.mesh.tet_count();
+                if occupied.is_none() && occupancy.empty > 0 {
+                    report.left_out.push(format!(
+                        "empty tets: {} of {all} ({:.1} %) have density 0 everywhere, too few to jump over (below {} %): rays walk them",
+                        occupancy.empty,
+                        100.0 * occupancy.empty as f64 / all as f64,
+                        100.0 * MIN_EMPTY_SHARE,
+                    ));
+                }
                 if let Some(o) = &occupied {
-                    let all = mesh.loaded.mesh.tet_count();
                     report.left_out.push(format!(
                         "empty tets: {} of {all} have density 0 everywhere; rays jump over them",
                         all - o.mesh.tet_count(),
