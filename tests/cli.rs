@@ -735,7 +735,7 @@ fn cell_data_constant_is_said_and_renders_with_empty_cells_skipped() {
     );
     let json: serde_json::Value = serde_json::from_slice(&std::fs::read(&report).unwrap()).unwrap();
     let left_out = json["left_out"].to_string();
-    assert!(left_out.contains("empty tets"), "{left_out}");
+    assert!(left_out.contains("rays jump over them"), "{left_out}");
     assert_energy_balance(&json);
 }
 

@@ -215,6 +215,43 @@ fn the_error_falls_as_one_over_the_square_root_of_the_photons() {
     }
 }
 
+/// The sub-mesh of non-empty tets is built where at least MIN_EMPTY_SHARE of the tets are
+/// empty, and not for fewer: the count and the occupied bounds are the same either way.
+#[test]
+fn empty_tets_are_skipped_only_where_enough_are_empty() {
+    use meshhaze::field::{Scale, Transfer};
+    use meshhaze::optics::medium::{MIN_EMPTY_SHARE, is_empty_tet, occupied_submesh};
+    let loaded = Lattice::new(12, 1.0 / 12.0)
+        .jitter(0.15, 3)
+        .field(|p| (p - DVec3::splat(0.5)).length());
+    let all = loaded.mesh.tet_count();
+    let (mut few, mut many) = (false, false);
+    for radius in [0.3, 0.6, 0.65, 0.7, 0.75, 0.8] {
+        let transfer = Transfer::new(0.0, radius, Scale::Linear, Outside::Cut).unwrap();
+        let empty = (0..all as u32)
+            .filter(|&t| is_empty_tet(&loaded.mesh, &loaded.field, &transfer, t))
+            .count();
+        let occupancy = occupied_submesh(&loaded.mesh, &loaded.field, &transfer);
+        assert_eq!(occupancy.empty, empty, "{radius}");
+        let enough = empty as f64 >= MIN_EMPTY_SHARE * all as f64;
+        assert_eq!(
+            occupancy.submesh.is_some(),
+            enough,
+            "{radius}: {empty} of {all}"
+        );
+        if let Some((sub, _)) = &occupancy.submesh {
+            assert_eq!(sub.tet_count(), all - empty);
+            let bounds = meshhaze::geometry::Bounds::from_points(
+                sub.tets().flatten().map(|n| &sub.nodes()[n as usize]),
+            );
+            assert_eq!(bounds, occupancy.occupied_bounds, "{radius}");
+        }
+        few |= empty > 0 && !enough;
+        many |= enough;
+    }
+    assert!(few && many, "windows with few and with many empty tets");
+}
+
 #[test]
 fn skipping_empty_tets_changes_nothing_but_the_work() {
     // The distance from the centre with the window [0, 0.3]: cut above it, the density is
@@ -277,8 +314,8 @@ fn skipping_empty_tets_changes_nothing_but_the_work() {
         }
         if above == Outside::Cut {
             assert!(
-                note.is_some_and(|n| n.contains("have density 0 everywhere")),
-                "the cut window leaves tets empty"
+                note.is_some_and(|n| n.contains("rays jump over them")),
+                "the cut window leaves enough tets empty to skip them"
             );
         }
     }

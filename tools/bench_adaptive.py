@@ -4,10 +4,11 @@
     python3 tools/bench_adaptive.py [--rounds 3] [--tol 0.02,0.05] [--spp 1] [--name NAME] -- ARGS...
 
 ARGS are meshhaze's field, surfaces and options for one scene (e.g. `--scene
-scenes/benchmark.toml`). Pass 1 runs once (--save-illumination); then each round renders the
+scenes/benchmark.toml`), without --spp (this script's own option). Pass 1 runs once (--save-illumination); then each round renders the
 same view from that illumination without --adaptive and with each TOL, alternating, in new
 processes. Prints one markdown row per setting: the median pass 2 (the report's
-timings.pass2) and whole process, the camera rays, the interpolated pixels, and the
+timings.pass2) and whole process, the camera rays, the refined and the interpolated pixels,
+and the
 difference from the full render (relative RMSE over all pixels and channels, the worst
 pixel relative to max(its value, 1 % of the image's mean), the share of pixels more than 1 %
 off). Needs numpy and OpenEXR (tools/requirements.txt) and the release binary.
@@ -37,7 +38,10 @@ def read_exr(path):
 
 def difference(image, full):
     d = image - full
-    rmse = np.sqrt((d**2).mean()) / max(np.sqrt((full**2).mean()), 1e-300)
+    scale = np.sqrt((full**2).mean())
+    if scale == 0.0:
+        sys.exit("the full render is black: no relative difference to take")
+    rmse = np.sqrt((d**2).mean()) / scale
     relative = np.abs(d) / np.maximum(full, 0.01 * full.mean())
     return rmse, relative.max(), (relative.max(-1) > 0.01).mean()
 
@@ -59,6 +63,8 @@ def main():
     parser.add_argument("--meshhaze", default=str(ROOT / "target/release/meshhaze"))
     parser.add_argument("args", nargs="+", help="meshhaze's field, surfaces and options")
     opts = parser.parse_args()
+    if "--spp" in opts.args:
+        parser.error("give --spp to this script, before --, not in ARGS")
     tols = [float(t) for t in opts.tol.split(",")]
     name = opts.name or " ".join(opts.args)
     base = [opts.meshhaze, *opts.args, "--spp", str(opts.spp), "-q"]
@@ -67,7 +73,8 @@ def main():
         illumination = tmp / "scene.mhi"
         run(base + ["--save-illumination", str(illumination), "-o", str(tmp / "first.exr")])
         settings = [None, *tols]
-        rows = {s: {"pass2": [], "wall": [], "rays": 0, "interpolated": 0, "error": None}
+        rows = {s: {"pass2": [], "wall": [], "rays": 0, "refined": 0, "interpolated": 0,
+                    "error": None}
                 for s in settings}
         for round_ in range(opts.rounds):
             for s in settings:
@@ -80,14 +87,16 @@ def main():
                 row["pass2"].append(r["timings"]["pass2"])
                 row["wall"].append(wall)
                 row["rays"] = r["pass2"]["camera_rays"]
+                row["refined"] = r["pass2"].get("refined_pixels", 0)
                 row["interpolated"] = r["pass2"].get("interpolated_pixels", 0)
             full = read_exr(tmp / "None.exr")
             for s in tols:
                 rows[s]["error"] = difference(read_exr(tmp / f"{s}.exr"), full)
         print(f"{name}, {opts.spp} spp, {opts.rounds} rounds (medians; ranges in brackets)")
-        print("| setting | pass 2 (s) | whole process (s) | camera rays | interpolated pixels "
-              "| rel. RMSE from the full render | worst pixel | pixels > 1 % off |")
-        print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+        print("| setting | pass 2 (s) | whole process (s) | camera rays | refined pixels "
+              "| interpolated pixels | rel. RMSE from the full render | worst pixel "
+              "| pixels > 1 % off |")
+        print("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
         for s in settings:
             row = rows[s]
             p2, wall = row["pass2"], row["wall"]
@@ -96,6 +105,7 @@ def main():
                 f"{statistics.median(p2):.3f} [{min(p2):.3f}-{max(p2):.3f}]",
                 f"{statistics.median(wall):.3f}",
                 f"{row['rays']:,}",
+                f"{row['refined']:,}",
                 f"{row['interpolated']:,}",
             ]
             if row["error"] is None:

@@ -54,8 +54,10 @@ window (its default: the data range, logarithmic where the data span decades) an
 logarithmic curve by 65 points where meshhaze's is logarithmic). Besides the
 steady frames it compares the whole meshhaze process with VTK's load and first
 frame (reading the file and the ray caster's first Render()).
---meshhaze-args adds options to the timed meshhaze runs (for example
-"--adaptive 0.05").
+--meshhaze-args adds view options to the timed meshhaze runs (for example
+"--adaptive 0.05"); the run that saves the illumination and VTK's transfer
+functions do not see them. meshhaze's whole process starts from the saved
+illumination (no pass 1); VTK's load and first frame read the file and render.
 
 Usage (from the repository root):
     python3 tools/bench_vs_vtk.py --mesh target/bench-data/dipole_L.vtk \
@@ -96,7 +98,8 @@ def parse_args():
     ap.add_argument("--dense", action="store_true",
                     help="the field fills the box: no value window, sigma 8, kappa 2, hg:0.6")
     ap.add_argument("--meshhaze-args", default="",
-                    help="more options for the timed meshhaze runs (split at spaces)")
+                    help="more options for the timed meshhaze runs, split at spaces: view "
+                         "options only (the saved illumination and VTK's opacity do not see them)")
     ap.add_argument("--zsweep", action="store_true",
                     help="also time ONE frame of vtkUnstructuredGridVolumeZSweepMapper (slow; "
                          "first frame, no warm-up) after the rounds")

@@ -184,9 +184,10 @@ pub struct RenderArgs {
     /// Samples per pixel: 1 = the pixel centre, more = stratified jitter.
     #[arg(long)]
     pub spp: Option<u32>,
-    /// Adaptive sampling with this tolerance (e.g. 0.02): a pixel whose 8 neighbours' centre
-    /// samples are within 2 % of its own keeps one sample; the others take --spp. Two-pass
-    /// method only.
+    /// Adaptive sampling with this tolerance (e.g. 0.02): above one sample per pixel, a pixel
+    /// whose 8 neighbours' centre samples are within 2 % of its own keeps one sample and the
+    /// others take --spp; at one, pixel centres are interpolated from a coarser lattice of
+    /// them where it agrees within 2 %. Two-pass method only.
     #[arg(long)]
     pub adaptive: Option<f64>,
     /// Radiance seen by rays that escape: L or a colour (#RRGGBB, R:G:B; default: the sky's,

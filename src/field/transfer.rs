@@ -836,9 +836,10 @@ impl DensityPiece {
             PieceKind::Log { va, vb, a, b } => {
                 let scale = b / transfer.ln_ratio;
                 let start = a + scale * (va / transfer.lo).ln();
-                let k = (vb - va) / (va * length);
+                // v = va (1 + e_end u / D).
+                let e_end = (vb - va) / va;
                 let (mut lo, mut hi) = (0.0, length);
-                let end = start + scale * ln_1p_and_mean(k * length).0;
+                let end = start + scale * ln_1p_and_mean(e_end).0;
                 let root = (start * start + 2.0 * (end - start) * x / length)
                     .max(0.0)
                     .sqrt();
@@ -848,7 +849,7 @@ impl DensityPiece {
                     0.5 * length
                 };
                 for _ in 0..60 {
-                    let (ln_1p, mean_ln_1p) = ln_1p_and_mean(k * u);
+                    let (ln_1p, mean_ln_1p) = ln_1p_and_mean(e_end * (u / length));
                     let f = u * (start + scale * mean_ln_1p) - x;
                     if f == 0.0 {
                         break;
@@ -865,7 +866,7 @@ impl DensityPiece {
                     let step = (next - u).abs();
                     u = next;
                     // Newton's next error, rho' step^2 / (2 rho), with rho' = B k / (1 + k u).
-                    let curvature = (scale * k / (1.0 + k * u)).abs();
+                    let curvature = (scale * e_end / (length + e_end * u)).abs();
                     if step <= 1e-15 * length
                         || (converging && curvature * step * step <= 1e-16 * length * slope)
                     {
@@ -879,15 +880,21 @@ impl DensityPiece {
     }
 }
 
-/// ln(1 + e) and the mean of ln(1 + e') over e' from 0 to e > -1,
+/// ln(1 + e) and the mean of ln(1 + e') over e' from 0 to e >= -1,
 ///   M(e) = ((1 + e) ln(1 + e) - e) / e,
-/// by its series e/2 - e^2/6 + e^3/12 - e^4/20 + e^5/30 where |e| < 1e-3 (the next term,
-/// e^6/42, is below 1e-16 of M there), where the quotient would cancel.
+/// by its series sum_n (-1)^(n+1) e^n / (n (n + 1)) to e^8 where |e| < 1e-2 (the next term,
+/// e^9/90, is below 3e-18 of M there), where the quotient would cancel; at e = -1 (and
+/// below, which rounding can reach) its limit, (-inf, -1).
 #[inline]
 fn ln_1p_and_mean(e: f64) -> (f64, f64) {
+    if e <= -1.0 {
+        return (f64::NEG_INFINITY, -1.0);
+    }
     let ln_1p = e.ln_1p();
-    let mean = if e.abs() < 1e-3 {
-        e * (0.5 - e * (1.0 / 6.0 - e * (1.0 / 12.0 - e * (1.0 / 20.0 - e / 30.0))))
+    let mean = if e.abs() < 1e-2 {
+        let tail = 1.0 / 42.0 - e * (1.0 / 56.0 - e / 72.0);
+        e * (0.5
+            - e * (1.0 / 6.0 - e * (1.0 / 12.0 - e * (1.0 / 20.0 - e * (1.0 / 30.0 - e * tail)))))
     } else {
         ((1.0 + e) * ln_1p - e) / e
     };
@@ -949,6 +956,32 @@ mod tests {
         }
     }
 
+    /// A window of 20 decades crossed from end to end: going down, (vb - va) / va rounds to
+    /// -1, where M takes its limit. The means stay finite and match quadrature, and the
+    /// inversion lands inside its piece at the integral asked for.
+    #[test]
+    fn a_window_of_twenty_decades_is_crossed_without_nan() {
+        let t = Transfer::new(1e-10, 1e10, Scale::Log, Outside::Clamp).unwrap();
+        for (v0, v1) in [(1e10, 1e-10), (1e-10, 1e10), (1e10, 2e-10)] {
+            let exact = t.mean_density(v0, v1);
+            let numeric = numeric_mean(&t, v0, v1);
+            assert!(
+                (exact - numeric).abs() < 1e-5,
+                "{v0} {v1}: {exact} vs {numeric}"
+            );
+            for piece in t.pieces(v0, v1) {
+                let total = (piece.s1 - piece.s0) * piece.mean_density(&t);
+                for f in [0.1, 0.5, 0.9] {
+                    let s = piece.invert(&t, f * total);
+                    assert!(s >= piece.s0 && s <= piece.s1, "{v0} {v1} {f}: {s}");
+                    let v = |s: f64| v0 + s * (v1 - v0);
+                    let got = (s - piece.s0) * t.mean_density(v(piece.s0), v(s));
+                    assert!((got - f * total).abs() < 1e-9, "{v0} {v1} {f}: {got}");
+                }
+            }
+        }
+    }
+
     #[test]
     fn log_mean_density_matches_quadrature() {
         let t = Transfer::new(0.01, 100.0, Scale::Log, Outside::Clamp).unwrap();
@@ -975,14 +1008,14 @@ mod tests {
     fn the_mean_of_ln_1p_matches_the_mean_of_ln() {
         let mut checked = 0;
         for magnitude in [
-            1e-12, 1e-6, 3e-4, 9.99e-4, 1.001e-3, 0.01, 0.3, 0.9, 0.999_999,
+            1e-12, 1e-6, 3e-4, 1e-3, 9.99e-3, 1.001e-2, 0.03, 0.3, 0.9, 0.999_999,
         ] {
             for e in [magnitude, -magnitude] {
                 let (ln_1p, mean) = ln_1p_and_mean(e);
                 let want = mean_ln_linear(1.0, 1.0 + e);
                 // mean_ln_linear's own error: a few ulps of its ln m, m = 1 + e/2 rounded.
                 assert!(
-                    (mean - want).abs() <= 1e-12 * want.abs() + 4e-16,
+                    (mean - want).abs() <= 2e-14 * want.abs() + 4e-16,
                     "{e}: {mean} vs {want}"
                 );
                 assert_eq!(ln_1p, e.ln_1p());
@@ -998,7 +1031,11 @@ mod tests {
             checked += 1;
         }
         assert_eq!(ln_1p_and_mean(0.0), (0.0, 0.0));
-        assert_eq!(checked, 22);
+        // Its limit at -1, and below, where a rounded ratio can land.
+        for e in [-1.0, -1.0 - f64::EPSILON] {
+            assert_eq!(ln_1p_and_mean(e), (f64::NEG_INFINITY, -1.0));
+        }
+        assert_eq!(checked, 24);
     }
 
     #[test]
@@ -1015,6 +1052,13 @@ mod tests {
                 assert!(
                     (got - want).abs() <= 1e-14 * want.abs().max(1.0),
                     "{a} {b}: {got} vs {want}"
+                );
+                // The window's own mean, on a window around both ends.
+                let t = Transfer::new(0.5 * a, 2.0 * b, Scale::Log, Outside::Clamp).unwrap();
+                let mean_ln = t.mean_coordinate(a, b) * t.ln_ratio + t.ln_lo;
+                assert!(
+                    (mean_ln - want).abs() <= 1e-14 * want.abs().max(1.0),
+                    "{a} {b}: {mean_ln} vs {want}"
                 );
             }
         }
@@ -1071,7 +1115,8 @@ mod tests {
                 for _ in 0..100 {
                     let mid = 0.5 * (lo + hi);
                     let v_mid = va + (vb - va) * mid / length;
-                    if mid * t.mean_coordinate(va, v_mid) < x {
+                    let u_mean = (mean_ln_linear(va, v_mid) - t.ln_lo) / t.ln_ratio;
+                    if mid * u_mean < x {
                         lo = mid;
                     } else {
                         hi = mid;

@@ -326,6 +326,8 @@ pub const MIN_EMPTY_SHARE: f64 = 0.1;
 pub struct Occupancy {
     /// How many tets have density 0 everywhere.
     pub empty: usize,
+    /// The bounds of the other tets' nodes (empty where every tet is empty).
+    pub occupied_bounds: Bounds,
     /// The sub-mesh of the others and the field as it sees it, where at least
     /// [`MIN_EMPTY_SHARE`] of the tets are empty.
     pub submesh: Option<(TetMesh, NodalField)>,
@@ -340,9 +342,15 @@ pub fn occupied_submesh(mesh: &TetMesh, field: &NodalField, transfer: &Transfer)
         .filter(|&t| !is_empty_tet(mesh, field, transfer, t))
         .collect();
     let empty = mesh.tet_count() - kept.len();
+    let occupied_bounds = Bounds::from_points(
+        kept.iter()
+            .flat_map(|&t| mesh.tet(t))
+            .map(|n| &mesh.nodes()[n as usize]),
+    );
     if empty == 0 || (empty as f64) < MIN_EMPTY_SHARE * mesh.tet_count() as f64 {
         return Occupancy {
             empty,
+            occupied_bounds,
             submesh: None,
         };
     }
@@ -351,6 +359,7 @@ pub fn occupied_submesh(mesh: &TetMesh, field: &NodalField, transfer: &Transfer)
         TetMesh::new(mesh.nodes().to_vec(), tets).expect("a subset of a valid mesh is valid");
     Occupancy {
         empty,
+        occupied_bounds,
         submesh: Some((submesh, field.on_tets(&kept))),
     }
 }

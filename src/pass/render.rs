@@ -40,7 +40,8 @@ pub struct RenderSettings {
     /// Radiance seen by rays that leave everything (W / (m^2 sr)).
     pub background: Rgb,
     pub seed: u64,
-    /// Adaptive sampling's tolerance ([`smooth_pixels`]); None: every pixel takes spp samples.
+    /// Adaptive sampling's tolerance ([`smooth_pixels`] above one sample per pixel,
+    /// [`centre_samples`] at one); None: every pixel takes spp samples.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub adaptive: Option<f64>,
 }
@@ -52,7 +53,7 @@ pub struct RenderStats {
     pub seed: u64,
     pub seconds: f64,
     /// With adaptive sampling: the pixels that took every sample (the others kept their
-    /// centre sample).
+    /// centre sample; at one sample per pixel, the traced ones).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub refined_pixels: Option<u64>,
     /// With adaptive sampling: the pixels whose centre sample was interpolated from the
@@ -447,7 +448,8 @@ pub fn render_pixels(
 }
 
 /// The share of the image's mean brightness below which differences do not count: what
-/// [`smooth_pixels`] compares with in dark parts of the image.
+/// [`smooth_pixels`] and [`centre_samples`] compare with in dark parts of the image; also
+/// the floor of the see-through fractions' differences.
 pub const ADAPTIVE_FLOOR: f64 = 0.01;
 
 /// The spacing in pixels of the coarsest lattice of centre samples that adaptive sampling
@@ -550,7 +552,7 @@ fn centre_samples(
     let mut traced = (xs.len() * ys.len()) as u64;
     let floor = brightness_floor(&coarsest.concat());
     let mut spacing = LATTICE_SPACING;
-    while spacing > 1 {
+    while spacing > 1 && advance(0) {
         spacing /= 2;
         let (fine_xs, fine_ys) = (lattice(spacing, w), lattice(spacing, h));
         let at = |i: usize, j: usize| &centres[ys[j] * w + xs[i]];

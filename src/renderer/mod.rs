@@ -147,7 +147,7 @@ pub struct View {
     pub display: Display,
     /// Draw the legend (the colour bar over the window) into a PNG.
     pub legend: bool,
-    /// Adaptive sampling's tolerance (pass 2 only; [`crate::pass::render::smooth_pixels`]).
+    /// Adaptive sampling's tolerance (pass 2 only; [`crate::pass::render::render_pixels`]).
     pub adaptive: Option<f64>,
 }
 
@@ -344,7 +344,8 @@ pub struct Renderer {
 
 impl Renderer {
     /// Prepares `scene` (resolved for `field` and the surfaces' bounds): the medium, over the
-    /// sub-mesh of non-empty tets where some are empty.
+    /// sub-mesh of non-empty tets where at least
+    /// [`MIN_EMPTY_SHARE`](crate::optics::medium::MIN_EMPTY_SHARE) of them are empty.
     pub fn new(field: Field, surfaces: Option<Arc<Surfaces>>, scene: Scene) -> Result<Renderer> {
         let start = Instant::now();
         let mut report = RunReport::new(field.summary(), field.memory_bytes(), &scene);
@@ -361,6 +362,11 @@ impl Renderer {
                     Box::new(Occupied { mesh, index, field })
                 });
                 let mut sphere = scene.sphere;
+                // Without surfaces only the non-empty tets can scatter: aim the photons at
+                // them.
+                if occupancy.empty > 0 && surfaces.is_none() {
+                    sphere = sphere_around(&occupancy.occupied_bounds).unwrap_or(scene.sphere);
+                }
                 let all = mesh.loaded.mesh.tet_count();
                 if occupied.is_none() && occupancy.empty > 0 {
                     report.left_out.push(format!(
@@ -375,11 +381,6 @@ impl Renderer {
                         "empty tets: {} of {all} have density 0 everywhere; rays jump over them",
                         all - o.mesh.tet_count(),
                     ));
-                    // Without surfaces only the non-empty tets can scatter: aim the photons
-                    // at them.
-                    if surfaces.is_none() {
-                        sphere = occupied_sphere(&o.mesh).unwrap_or(scene.sphere);
-                    }
                 }
                 report.timings.empty_space_skipping = t.elapsed().as_secs_f64();
                 let medium = MediumData::Mesh {
@@ -967,11 +968,8 @@ pub fn load_surfaces(spec: &crate::scene::SceneSpec) -> Result<Option<Arc<Surfac
     }
 }
 
-/// The bounding sphere of the nodes of a mesh's tets, or None for a mesh without tets.
-fn occupied_sphere(mesh: &TetMesh) -> Option<SceneSphere> {
-    let bounds = crate::geometry::Bounds::from_points(
-        mesh.tets().flatten().map(|n| &mesh.nodes()[n as usize]),
-    );
+/// The bounding sphere of `bounds`, or None where they are empty.
+fn sphere_around(bounds: &crate::geometry::Bounds) -> Option<SceneSphere> {
     (!bounds.is_empty()).then(|| SceneSphere {
         center: bounds.center(),
         radius: 0.5 * bounds.diagonal().length() * (1.0 + 1e-9) + f64::MIN_POSITIVE,

@@ -100,7 +100,8 @@ pub struct SceneSpec {
     pub size: Option<[usize; 2]>,
     pub spp: Option<u32>,
     /// Adaptive sampling's tolerance: a pixel whose neighbours' centre samples differ from
-    /// its own by at most this share keeps one sample (two-pass method only).
+    /// its own by at most this share keeps one sample; at one sample per pixel, centres are
+    /// interpolated where their lattice agrees within it (two-pass method only).
     pub adaptive: Option<f64>,
     /// A number or [r, g, b] (linear).
     pub background: Option<GreyOrColour>,
