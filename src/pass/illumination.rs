@@ -406,7 +406,11 @@ const MAGIC: &[u8; 16] = b"MESHHAZE-ILLUM\0\0";
 /// refused, saying so: pass 1 must run again.
 /// 5: each light's node depths are followed by its refined cells (a u64 count of words, then
 /// the words, one bit per cell of the medium).
-const VERSION: u32 = 5;
+/// 6: the cells of the medium are the mesh's own where fewer than
+/// [`MIN_EMPTY_SHARE`](crate::optics::medium::MIN_EMPTY_SHARE) of them are empty (before, those
+/// of the sub-mesh of non-empty tets wherever one was empty), so version 5's refined cells
+/// may name other cells.
+const VERSION: u32 = 6;
 
 /// Why a file of another format version is refused.
 fn version_mismatch(version: u32) -> String {
