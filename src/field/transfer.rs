@@ -936,6 +936,32 @@ mod tests {
             / n as f64
     }
 
+    /// Asserts that `t`'s mean density from v0 to v1 is [`numeric_mean`]'s within `tolerance`.
+    fn assert_quadrature_mean(t: &Transfer, v0: f64, v1: f64, tolerance: f64) {
+        let exact = t.mean_density(v0, v1);
+        let numeric = numeric_mean(t, v0, v1);
+        assert!(
+            (exact - numeric).abs() < tolerance,
+            "{:?} {v0} {v1}: {exact} vs {numeric}",
+            t.opacity()
+        );
+    }
+
+    /// `piece` (of the segment from v0 to v1) inverted at the fraction f of its integral,
+    /// asserting that the exact mean of the sub-piece it ends gives that integral to 1e-9.
+    fn inverted(t: &Transfer, v0: f64, v1: f64, piece: &DensityPiece, f: f64) -> f64 {
+        let total = (piece.s1 - piece.s0) * piece.mean_density(t);
+        let s = piece.invert(t, f * total);
+        let v = |s: f64| v0 + s * (v1 - v0);
+        let got = (s - piece.s0) * t.mean_density(v(piece.s0), v(s));
+        assert!(
+            (got - f * total).abs() < 1e-9,
+            "{t:?} {v0} {v1} {f}: {got} vs {}",
+            f * total
+        );
+        s
+    }
+
     #[test]
     fn linear_mean_density_is_exact_across_both_window_ends() {
         let t = Transfer::new(1.0, 3.0, Scale::Linear, Outside::Clamp).unwrap();
@@ -951,8 +977,7 @@ mod tests {
             (5.0, 6.0),
             (-1.0, -2.0),
         ] {
-            let exact = t.mean_density(v0, v1);
-            assert!((exact - numeric_mean(&t, v0, v1)).abs() < 1e-6, "{v0} {v1}");
+            assert_quadrature_mean(&t, v0, v1, 1e-6);
         }
     }
 
@@ -963,20 +988,11 @@ mod tests {
     fn a_window_of_twenty_decades_is_crossed_without_nan() {
         let t = Transfer::new(1e-10, 1e10, Scale::Log, Outside::Clamp).unwrap();
         for (v0, v1) in [(1e10, 1e-10), (1e-10, 1e10), (1e10, 2e-10)] {
-            let exact = t.mean_density(v0, v1);
-            let numeric = numeric_mean(&t, v0, v1);
-            assert!(
-                (exact - numeric).abs() < 1e-5,
-                "{v0} {v1}: {exact} vs {numeric}"
-            );
+            assert_quadrature_mean(&t, v0, v1, 1e-5);
             for piece in t.pieces(v0, v1) {
-                let total = (piece.s1 - piece.s0) * piece.mean_density(&t);
                 for f in [0.1, 0.5, 0.9] {
-                    let s = piece.invert(&t, f * total);
+                    let s = inverted(&t, v0, v1, &piece, f);
                     assert!(s >= piece.s0 && s <= piece.s1, "{v0} {v1} {f}: {s}");
-                    let v = |s: f64| v0 + s * (v1 - v0);
-                    let got = (s - piece.s0) * t.mean_density(v(piece.s0), v(s));
-                    assert!((got - f * total).abs() < 1e-9, "{v0} {v1} {f}: {got}");
                 }
             }
         }
@@ -992,12 +1008,7 @@ mod tests {
             (5.0, 0.5),
             (0.0, 1.0),
         ] {
-            let exact = t.mean_density(v0, v1);
-            let numeric = numeric_mean(&t, v0, v1);
-            assert!(
-                (exact - numeric).abs() < 1e-6,
-                "{v0} {v1}: {exact} vs {numeric}"
-            );
+            assert_quadrature_mean(&t, v0, v1, 1e-6);
         }
     }
 
@@ -1072,17 +1083,8 @@ mod tests {
         ] {
             for (v0, v1) in [(0.0, 4.0), (2.5, 1.2), (40.0, 0.7), (2.0, 2.0)] {
                 for piece in t.pieces(v0, v1) {
-                    let total = (piece.s1 - piece.s0) * piece.mean_density(&t);
                     for f in [0.0, 0.3, 0.9, 1.0] {
-                        let s = piece.invert(&t, f * total);
-                        // The integral from s0 to s, by the exact mean of the sub-piece.
-                        let v = |s: f64| v0 + s * (v1 - v0);
-                        let got = (s - piece.s0) * t.mean_density(v(piece.s0), v(s));
-                        assert!(
-                            (got - f * total).abs() < 1e-9,
-                            "{t:?} {v0} {v1} {f}: {got} vs {}",
-                            f * total
-                        );
+                        inverted(&t, v0, v1, &piece, f);
                     }
                 }
             }
@@ -1272,13 +1274,7 @@ mod tests {
                 (25.0, 0.01),
                 (0.3, 12.0),
             ] {
-                let exact = t.mean_density(v0, v1);
-                let numeric = numeric_mean(&t, v0, v1);
-                assert!(
-                    (exact - numeric).abs() < 2e-5,
-                    "{:?} {v0} {v1}: {exact} vs {numeric}",
-                    t.opacity()
-                );
+                assert_quadrature_mean(&t, v0, v1, 2e-5);
                 let mut covered = 0.0;
                 let _ = t.for_each_piece(v0, v1, |p| {
                     covered += p.s1 - p.s0;
@@ -1332,12 +1328,8 @@ mod tests {
         for t in opacity_transfers() {
             for (v0, v1) in [(0.0, 4.0), (2.5, 1.2), (40.0, 0.07)] {
                 let _ = t.for_each_piece(v0, v1, |piece| {
-                    let total = (piece.s1 - piece.s0) * piece.mean_density(&t);
                     for f in [0.0, 0.3, 0.9, 1.0] {
-                        let s = piece.invert(&t, f * total);
-                        let v = |s: f64| v0 + s * (v1 - v0);
-                        let got = (s - piece.s0) * t.mean_density(v(piece.s0), v(s));
-                        assert!((got - f * total).abs() < 1e-9, "{v0} {v1} {f}: {got}");
+                        inverted(&t, v0, v1, &piece, f);
                     }
                     ControlFlow::Continue(())
                 });

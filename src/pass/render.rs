@@ -480,20 +480,33 @@ fn brightness_floor(samples: &[[f32; 7]]) -> f64 {
 
 /// Which pixels are smooth, from one centre sample each (`centres`, w x h): a pixel is
 /// smooth where its radiance [`agree`]s with each of its 8 neighbours' in the image, the
-/// floor f being
-/// [`ADAPTIVE_FLOOR`] times the image's mean largest channel. Across a smooth pixel the
-/// radiance varies by less than tol of itself between neighbouring centres, so its centre
-/// sample is within about tol of its mean over the pixel; edges, the haze's thin parts and
-/// the floor's far edge are not smooth and take every sample.
+/// floor f being [`ADAPTIVE_FLOOR`] times the image's mean largest channel. Across a smooth
+/// pixel the radiance varies by less than tol of itself between neighbouring centres, so its
+/// centre sample is within about tol of its mean over the pixel; edges, the haze's thin parts
+/// and the floor's far edge are not smooth and take every sample.
 pub fn smooth_pixels(centres: &[[f32; 7]], w: usize, h: usize, tol: f64) -> Vec<bool> {
+    let (xs, ys): (Vec<usize>, Vec<usize>) = ((0..w).collect(), (0..h).collect());
     let floor = brightness_floor(centres);
-    (0..w * h)
+    smooth_on_lattice(centres, w, (&xs, &ys), |a, b| {
+        agree(a, b, tol, floor, false)
+    })
+}
+
+/// For each point (xs[i], ys[j]) of a lattice over an image `w` wide, row by row, whether it
+/// agrees (`agree`) with each of its 8 neighbours on the lattice.
+fn smooth_on_lattice(
+    image: &[[f32; 7]],
+    w: usize,
+    (xs, ys): (&[usize], &[usize]),
+    agree: impl Fn(&[f32; 7], &[f32; 7]) -> bool + Sync,
+) -> Vec<bool> {
+    let at = |i: usize, j: usize| &image[ys[j] * w + xs[i]];
+    (0..xs.len() * ys.len())
         .into_par_iter()
-        .map(|i| {
-            let (x, y) = (i % w, i / w);
-            (y.saturating_sub(1)..(y + 2).min(h)).all(|ny| {
-                (x.saturating_sub(1)..(x + 2).min(w))
-                    .all(|nx| agree(&centres[i], &centres[ny * w + nx], tol, floor, false))
+        .map(|k| {
+            let (i, j) = (k % xs.len(), k / xs.len());
+            (j.saturating_sub(1)..(j + 2).min(ys.len())).all(|nj| {
+                (i.saturating_sub(1)..(i + 2).min(xs.len())).all(|ni| agree(at(i, j), at(ni, nj)))
             })
         })
         .collect()
@@ -520,9 +533,8 @@ fn around(at: &[usize], x: usize) -> (usize, usize) {
 /// the bilinear interpolation of the coarser lattice's points around it (the corners of its
 /// cell, or the ends of the edge it lies on) where each of them is smooth on that lattice
 /// (its radiance, haze and see-through [`agree`] with its 8 neighbours' there, f from the
-/// coarsest lattice's samples), and
-/// is traced otherwise. So a pixel is interpolated only from points that agree within tol
-/// with everything one coarse step around them. `advance(n)` is told of each row's n new
+/// coarsest lattice's samples), and is traced otherwise. So a pixel is interpolated only
+/// from points that agree within tol with everything one coarse step around them. `advance(n)` is told of each row's n new
 /// points (all of them add up to w x h) and stops the work when it returns false.
 fn centre_samples(
     w: usize,
@@ -555,17 +567,10 @@ fn centre_samples(
     while spacing > 1 && advance(0) {
         spacing /= 2;
         let (fine_xs, fine_ys) = (lattice(spacing, w), lattice(spacing, h));
+        let smooth = smooth_on_lattice(&centres, w, (&xs, &ys), |a, b| {
+            agree(a, b, tol, floor, true)
+        });
         let at = |i: usize, j: usize| &centres[ys[j] * w + xs[i]];
-        let smooth: Vec<bool> = (0..xs.len() * ys.len())
-            .into_par_iter()
-            .map(|k| {
-                let (i, j) = (k % xs.len(), k / xs.len());
-                (j.saturating_sub(1)..(j + 2).min(ys.len())).all(|nj| {
-                    (i.saturating_sub(1)..(i + 2).min(xs.len()))
-                        .all(|ni| agree(at(i, j), at(ni, nj), tol, floor, true))
-                })
-            })
-            .collect();
         let new: Vec<Vec<(usize, [f32; 7], bool)>> = fine_ys
             .par_iter()
             .map(|&y| {
@@ -680,6 +685,25 @@ mod tests {
                 for x in 0..w {
                     assert_eq!(centres[y * w + x][0], step(x, y), "edge {edge} ({x}, {y})");
                 }
+            }
+        }
+    }
+
+    /// A step in the see-through plane alone (the radiance flat) is traced too: the planes
+    /// are never interpolated across an edge the radiance does not show.
+    #[test]
+    fn a_step_in_the_see_through_plane_is_traced() {
+        let (w, h) = (40, 24);
+        let through = |x: usize| if x < 13 { 0.0 } else { 1.0 };
+        let trace = |x: usize, _y: usize| {
+            let t = through(x);
+            [1.0, 1.0, 1.0, 0.5, t, t, t]
+        };
+        let (centres, traced) = centre_samples(w, h, 0.01, &trace, &|_| true);
+        assert!(traced < (w * h) as u64 / 2, "{traced} traced");
+        for y in 0..h {
+            for x in 0..w {
+                assert_eq!(centres[y * w + x][4], through(x), "({x}, {y})");
             }
         }
     }
