@@ -2,6 +2,9 @@
 //! print. Rendering (`meshhaze FIELD [SURFACE...] -o out.png`) keeps the top level; other
 //! jobs are subcommands (`src/cli/`).
 //!
+//! Built with `--features mpi` and started by `mpirun -np N`, a render runs on N ranks
+//! (`cli::ranks`); errors then end every rank.
+//!
 //! Exit codes: 0 success; 2 a usage error (flags or values that do not fit, clap's own
 //! included); 3 bad input (a file that is malformed or holds what meshhaze does not handle);
 //! 4 an I/O failure (a file that cannot be read or written). 101 is a panic, a bug.
@@ -13,7 +16,8 @@ use std::process::ExitCode;
 use clap::Parser;
 
 use cli::args::{Cli, Command};
-use cli::{fields, render, studies, view};
+use cli::ranks::Ranks;
+use cli::{fields, merge, render, studies, view};
 use meshhaze::{Error, ErrorClass};
 
 /// The exit code of a failure (see the module doc).
@@ -27,20 +31,49 @@ fn exit_code(error: &Error) -> u8 {
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
-    let result = match &cli.command {
-        Some(Command::Info(args)) => fields::info(args),
-        Some(Command::Converge(args)) => studies::converge(args),
-        Some(Command::Resample(args)) => fields::resample(args),
-        Some(Command::Tetrahedralize(args)) => fields::tetrahedralize(args),
-        Some(Command::Compare(args)) => studies::compare(args),
-        Some(Command::View(args)) => view::view(args),
-        None => render::render(&cli.render),
+    let ranks = Ranks::start();
+    if !ranks.is_root() {
+        cli::silence_notes();
+    }
+    let result = match (&cli.command, ranks.size()) {
+        (None, _) => render::render(&cli.render, &ranks),
+        (Some(command), 1) => run_command(command),
+        (Some(_), n) => Err(Error::Usage(format!(
+            "{n} MPI ranks: only a render (`mpirun -np N meshhaze FIELD ...`) shares its work; run other commands once"
+        ))),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(error) if ranks.size() > 1 => {
+            // Every rank ends: one that failed alone must not leave the others waiting.
+            // Rank 0 speaks first; another rank's message comes after a pause, where rank 0
+            // (failing the same way, as ranks of one input do) has not ended them all.
+            if !ranks.is_root() {
+                std::thread::sleep(std::time::Duration::from_secs(1));
+            }
+            eprintln!(
+                "meshhaze: error (rank {} of {}): {error}",
+                ranks.rank(),
+                ranks.size()
+            );
+            ranks.abort(exit_code(&error))
+        }
         Err(error) => {
             eprintln!("meshhaze: error: {error}");
             ExitCode::from(exit_code(&error))
         }
+    }
+}
+
+/// A subcommand, on one process.
+fn run_command(command: &Command) -> meshhaze::Result<()> {
+    match command {
+        Command::Info(args) => fields::info(args),
+        Command::Converge(args) => studies::converge(args),
+        Command::Resample(args) => fields::resample(args),
+        Command::Tetrahedralize(args) => fields::tetrahedralize(args),
+        Command::Compare(args) => studies::compare(args),
+        Command::View(args) => view::view(args),
+        Command::Merge(args) => merge::merge(args),
     }
 }

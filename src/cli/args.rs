@@ -13,6 +13,7 @@ use meshhaze::image::display::{ExposureKey, ToneCurve};
 use meshhaze::io::{ArraySpec, CellData, LoadOptions, NanPolicy, TimeChoice};
 use meshhaze::light::{Light, Spot};
 use meshhaze::optics::grid_medium::GridInterpolation;
+use meshhaze::pass::share::Part;
 use meshhaze::pass::tally::Estimator;
 use meshhaze::scatter::{Arrangement, Interpolation, ScatterOptions};
 use meshhaze::scene::BandSpec;
@@ -238,6 +239,11 @@ pub struct RenderArgs {
     /// surfaces; the camera may differ).
     #[arg(long)]
     pub illumination: Option<PathBuf>,
+    /// Run part K of N of pass 1's photons (K from 1; one task of a job array) and save it
+    /// with --save-illumination as a part file for `meshhaze merge`; an image (-o, only if
+    /// asked) shows part K's light alone.
+    #[arg(long, value_name = "K/N", value_parser = parse_part)]
+    pub part: Option<Part>,
     /// For a voxel-grid field (.vti, STRUCTURED_POINTS): nearest or trilinear (default).
     #[arg(long, value_parser = typed::<GridInterpolation>)]
     pub grid_interpolation: Option<GridInterpolation>,
@@ -268,6 +274,19 @@ pub enum Command {
     /// Explore the haze in a browser: pass 1 once (or --illumination), then every camera
     /// move is a pass 2 alone. Serves http://127.0.0.1:PORT/ and opens it.
     View(Box<ViewArgs>),
+    /// Add the part files of one pass 1 (`--part K/N --save-illumination`, parts 1 to N in
+    /// any order) into the illumination one whole run saves, the same bytes.
+    Merge(MergeArgs),
+}
+
+#[derive(Args)]
+pub struct MergeArgs {
+    /// The part files, each part of the pass once.
+    #[arg(required = true)]
+    pub parts: Vec<PathBuf>,
+    /// The illumination to write (read by --illumination).
+    #[arg(short, long)]
+    pub output: PathBuf,
 }
 
 #[derive(Args)]
@@ -469,6 +488,21 @@ pub struct ConvergeArgs {
 pub struct InfoArgs {
     #[command(flatten)]
     pub field: FieldArgs,
+}
+
+/// K/N, 1 <= K <= N, as the part (K - 1) of N.
+fn parse_part(text: &str) -> Result<Part, String> {
+    let bad = || format!("'{text}': expected K/N with 1 <= K <= N, e.g. 3/8");
+    let (k, n) = text.split_once('/').ok_or_else(bad)?;
+    let k: u64 = k.trim().parse().map_err(|_| bad())?;
+    let count: u64 = n.trim().parse().map_err(|_| bad())?;
+    if k == 0 || k > count {
+        return Err(bad());
+    }
+    Ok(Part {
+        index: k - 1,
+        count,
+    })
 }
 
 /// NTHETAxNPHI.

@@ -13,13 +13,26 @@ use args::{RenderArgs, usage};
 
 pub mod args;
 pub mod fields;
+pub mod merge;
 pub mod progress;
+pub mod ranks;
 pub mod render;
 pub mod studies;
 pub mod view;
 
 /// Prints what was done on stderr, a line at a time after the program's name.
+/// Set on MPI ranks but the first: only rank 0 prints.
+static SILENT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// From now on, [`note`] prints nothing.
+pub fn silence_notes() {
+    SILENT.store(true, std::sync::atomic::Ordering::Relaxed);
+}
+
 pub fn note(text: impl std::fmt::Display) {
+    if SILENT.load(std::sync::atomic::Ordering::Relaxed) {
+        return;
+    }
     for line in text.to_string().lines() {
         eprintln!("meshhaze: {line}");
     }
@@ -81,6 +94,11 @@ pub fn load_inputs(args: &RenderArgs) -> Result<Inputs> {
         return Err(usage(format!(
             "{flag}: a study renders one view of one field"
         )));
+    }
+    if args.part.is_some() {
+        return Err(usage(
+            "--part: a study runs its own passes; a part of pass 1 is run by `meshhaze FIELD ... --part K/N --save-illumination PART`",
+        ));
     }
     let field = load_field(&spec)?;
     let surfaces = load_surfaces(&spec)?;

@@ -8,13 +8,16 @@ use meshhaze::Result;
 use meshhaze::image::display::DisplayStats;
 use meshhaze::io::check_output;
 use meshhaze::io::frames::{DEFAULT_FPS, FrameWriter};
+use meshhaze::pass::energize::chunk_count;
+use meshhaze::pass::share::{Part, Together};
 use meshhaze::renderer::series::{self, Step};
 use meshhaze::renderer::{Field, Labelled, Renderer};
-use meshhaze::report::{FrameReport, RunReport};
+use meshhaze::report::{FrameReport, RankReport, RunReport};
 use meshhaze::scene::{Method, Scene, SceneSpec};
 
 use super::args::{RenderArgs, usage};
 use super::progress::Bars;
+use super::ranks::Ranks;
 use meshhaze::renderer::load_surfaces;
 
 use super::{field_path, load_field, note, scene_spec};
@@ -34,14 +37,33 @@ fn default_output(spec: &SceneSpec) -> Result<PathBuf> {
     Ok(PathBuf::from(format!("{stem}.png")))
 }
 
-pub fn render(args: &RenderArgs) -> Result<()> {
+pub fn render(args: &RenderArgs, ranks: &Ranks) -> Result<()> {
     let start = Instant::now();
     let (mut spec, first_look) = scene_spec(args)?;
-    let output = match (&args.output, args.print_scene) {
+    // A part of pass 1 writes an image only where -o asks for one.
+    let output = match (&args.output, args.print_scene || args.part.is_some()) {
         (Some(path), _) => Some(path.clone()),
         (None, true) => None,
         (None, false) => Some(default_output(&spec)?),
     };
+    if args.part.is_some() {
+        if args.save_illumination.is_none() {
+            return Err(usage(
+                "--part K/N: name its part file with --save-illumination (`meshhaze merge` adds the parts)",
+            ));
+        }
+        if args.illumination.is_some() {
+            return Err(usage(
+                "--part K/N runs a part of pass 1; --illumination reads one instead",
+            ));
+        }
+        if ranks.size() > 1 {
+            return Err(usage(format!(
+                "--part K/N under mpirun: the {} ranks already share pass 1; run one part per job, or one job on all ranks",
+                ranks.size()
+            )));
+        }
+    }
     if let Some(output) = &output {
         check_output(output, &["png", "exr", "apng"], "the image")?;
         if spec.fps.is_some() && meshhaze::io::extension_of(output).as_deref() != Some("apng") {
@@ -65,7 +87,8 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             "a series runs pass 1 for every step: it neither reads nor writes one illumination",
         ));
     }
-    let bars = Bars::new(args.quiet);
+    // Only rank 0 shows progress.
+    let bars = Bars::new(args.quiet || !ranks.is_root());
     let array = spec.array_spec()?;
     if let Some(steps) = &steps
         && spec.range.is_none()
@@ -96,16 +119,13 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         spec.fill_first_look(&field);
     }
     let scene = Scene::resolve(spec, &field, bounds)?;
-    if args.print_scene {
+    if args.print_scene && ranks.is_root() {
         print!("{}", scene.spec.to_toml());
     }
-    if let Some(path) = &args.save_camera {
+    if let Some(path) = args.save_camera.as_ref().filter(|_| ranks.is_root()) {
         meshhaze::io::pvcc::write(path, &scene.camera)?;
         note(format!("wrote {}", path.display()));
     }
-    let Some(output) = &output else {
-        return Ok(());
-    };
     let method = scene.method;
     if method == Method::PathTrace
         && (args.illumination.is_some() || args.save_illumination.is_some())
@@ -114,6 +134,23 @@ pub fn render(args: &RenderArgs) -> Result<()> {
             "--method pathtrace has no pass 1: it neither reads nor writes illumination",
         ));
     }
+    if let Some(part) = args.part {
+        let chunks = chunk_count(scene.rays);
+        if part.count > chunks {
+            return Err(usage(format!(
+                "--part {}/{}: pass 1's {} photons run as {chunks} chunks, so at most {chunks} parts",
+                part.index + 1,
+                part.count,
+                scene.rays
+            )));
+        }
+    }
+    let Some(output) = &output else {
+        if let Some(part) = args.part {
+            return run_part(args, Renderer::new(field, surfaces, scene)?, part);
+        }
+        return Ok(());
+    };
     let step_count = steps.as_ref().map_or(1, Vec::len);
     let frame_count = step_count * scene.cameras.len();
     if frame_count > meshhaze::scene::MAX_FRAMES {
@@ -129,14 +166,24 @@ pub fn render(args: &RenderArgs) -> Result<()> {
     let mut renderer = Renderer::new(field, surfaces.clone(), scene)?;
     let first_view = renderer.default_view();
     first_view.validate()?;
-    let mut writer = FrameWriter::new(
-        output,
-        frame_count,
-        size,
-        first_view.display,
-        renderer.legend(&first_view),
-        fps,
-    )?;
+    // Rank 0 writes the frames.
+    let mut writer = ranks
+        .is_root()
+        .then(|| {
+            FrameWriter::new(
+                output,
+                frame_count,
+                size,
+                first_view.display,
+                renderer.legend(&first_view),
+                fps,
+            )
+        })
+        .transpose()?;
+    let mut own = RankReport {
+        rank: ranks.rank(),
+        ..RankReport::default()
+    };
     let mut first_report: Option<RunReport> = None;
     let mut first_image = None;
     let mut frames = Vec::new();
@@ -161,11 +208,19 @@ pub fn render(args: &RenderArgs) -> Result<()> {
                 inner: &bars,
                 label: label(frames.len()),
             };
-            match &args.illumination {
-                Some(path) => renderer.use_illumination(path)?,
-                None => renderer.illuminate(&progress)?,
+            match (&args.illumination, args.part) {
+                (Some(path), _) => renderer.use_illumination(path)?,
+                (None, Some(part)) => renderer.illuminate_part(part, &progress)?,
+                (None, None) if ranks.size() > 1 => {
+                    renderer.illuminate_together(ranks, &progress)?
+                }
+                (None, None) => renderer.illuminate(&progress)?,
             }
-            if let Some(path) = &args.save_illumination {
+            if let Some(r) = renderer.illumination_run_report() {
+                own.pass1_seconds += r.timings.pass1;
+                own.node_shadows_seconds += r.timings.node_shadows;
+            }
+            if let Some(path) = args.save_illumination.as_ref().filter(|_| ranks.is_root()) {
                 match renderer.pass1_skipped() {
                     Some(why) => note(format!(
                         "warning: {} not written: this scene ran no pass 1 ({why})",
@@ -181,13 +236,15 @@ pub fn render(args: &RenderArgs) -> Result<()> {
                 inner: &bars,
                 label: label(frames.len()),
             };
-            let (image, report) = if method == Method::PathTrace {
-                let traced = renderer.path_trace(&view, &progress)?;
+            let (mut image, report) = if method == Method::PathTrace {
+                let traced = renderer.path_trace_rows(&view, ranks.part(), &progress)?;
                 (traced.image, traced.report)
             } else {
-                let rendered = renderer.render(&view, &progress)?;
+                let rendered = renderer.render_rows(&view, ranks.part(), &progress)?;
                 (rendered.image, rendered.report)
             };
+            own.pass2_seconds += report.pass2.seconds;
+            ranks.add_images(&mut image);
             let index = frames.len();
             frames.push(FrameReport {
                 index,
@@ -211,7 +268,9 @@ pub fn render(args: &RenderArgs) -> Result<()> {
                 first_report = Some(report);
                 first_image = args.report.is_some().then(|| image.clone());
             }
-            writer.push(image)?;
+            if let Some(writer) = writer.as_mut() {
+                writer.push(image)?;
+            }
         }
         step_index += 1;
         let Some(next) = steps.as_ref().and_then(|s| s.get(step_index)) else {
@@ -229,6 +288,11 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         let scene = Scene::resolve(spec, &field, bounds)?;
         renderer = Renderer::new(field, surfaces.clone(), scene)?;
     }
+    own.peak_resident = meshhaze::report::peak_memory_bytes();
+    let rank_reports = ranks.gather(own);
+    let Some(writer) = writer else {
+        return Ok(());
+    };
     let (ev, files) = writer.finish()?;
     match (ev, files.as_slice()) {
         (Some(ev), [file]) => note(format!(
@@ -257,10 +321,49 @@ pub fn render(args: &RenderArgs) -> Result<()> {
         if frame_count > 1 {
             report.frames = frames;
         }
+        report.ranks = rank_reports;
         // The whole run, from reading the flags to the last image written.
         report.timings.total = start.elapsed().as_secs_f64();
         report.memory.peak_resident = meshhaze::report::peak_memory_bytes();
         report.write(path)?;
+    }
+    Ok(())
+}
+
+/// `--part K/N` without an image: part K of pass 1, saved as a part file (and its report).
+fn run_part(args: &RenderArgs, mut renderer: Renderer, part: Part) -> Result<()> {
+    renderer.illuminate_part(part, &Bars::new(args.quiet))?;
+    let path = args
+        .save_illumination
+        .as_ref()
+        .expect("--part is refused without --save-illumination");
+    if let Some(why) = renderer.pass1_skipped() {
+        return Err(usage(format!(
+            "{} not written: this scene runs no pass 1 ({why})",
+            path.display()
+        )));
+    }
+    renderer.save_illumination(path)?;
+    let report = renderer
+        .illumination_run_report()
+        .expect("illuminated just now");
+    if let Some(pass1) = &report.pass1 {
+        note(format!(
+            "pass 1, part {} of {}: {} photons, {} interceptions, {} tet crossings in {:.2} s",
+            part.index + 1,
+            part.count,
+            pass1.photons,
+            pass1.interceptions,
+            pass1.tet_crossings,
+            pass1.seconds
+        ));
+    }
+    note(format!(
+        "wrote {} (a part file for `meshhaze merge`)",
+        path.display()
+    ));
+    if let Some(report_path) = &args.report {
+        report.write(report_path)?;
     }
     Ok(())
 }

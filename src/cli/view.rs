@@ -20,6 +20,7 @@ pub fn view(args: &ViewArgs) -> Result<()> {
         ("--print-scene", flags.print_scene),
         ("--report", flags.report.is_some()),
         ("--save-camera", flags.save_camera.is_some()),
+        ("--part", flags.part.is_some()),
         ("--method pathtrace", spec.method == Some(Method::PathTrace)),
     ];
     let refused = one_view

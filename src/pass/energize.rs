@@ -18,8 +18,10 @@
 //! since pass 2 has no shadow ray for it.
 //!
 //! Determinism: photons are processed in chunks with one random stream per chunk (seeded by
-//! seed and chunk index); chunk results are merged in chunk order (a batch of chunks at a
-//! time), so the result is the same for any number of threads.
+//! seed and chunk index), and the chunks' deposits, energies and path lengths are added as
+//! exact sums ([`super::exact_sum`]), so the result is the same bits for any number of
+//! threads and for any split of the chunks into parts ([`Part`]: `--part K/N`, MPI ranks)
+//! whose sums are added afterwards.
 //!
 //! Order: a chunk first emits all its photons, then flies them in the Hilbert order of the
 //! points one scene radius along their rays (across a sun's beam, around a lamp), so that
@@ -38,9 +40,11 @@ use glam::DVec3;
 use rand::Rng;
 use rayon::prelude::*;
 
+use super::exact_sum::{ExactSums, Quantum};
 use super::flight::{collide_in, forced_depth, sample_collision_along};
 use super::limits::MAX_SCATTERINGS;
 use super::optical_grid::OpticalGrid;
+use super::share::{Part, Together};
 use super::streams::stream_rng;
 use super::tally::{Estimator, FlightTrack, Tally};
 use crate::accel::Ray;
@@ -55,7 +59,7 @@ use crate::optics::phase::Phase;
 use crate::surface::Surfaces;
 use crate::surface::store::SurfaceStore;
 
-/// Photons per random stream (a chunk; chunks are merged in order, a batch at a time): a 32nd
+/// Photons per random stream (a chunk; chunks run a batch at a time): a 32nd
 /// of the photons, from 2,048 to 16,384. Flown in Hilbert order, the photons of a large chunk
 /// lie close enough across the beam to find each other's tets in the caches, and where there
 /// are 65,536 photons or more there are at least 32 chunks for the threads to share. The
@@ -83,12 +87,165 @@ impl EnergyBalance {
         (self.emitted - out).map(f64::abs).ratio(self.emitted).max()
     }
 
-    fn add(&mut self, r: &EnergyBalance) {
-        self.emitted += r.emitted;
-        self.absorbed_medium += r.absorbed_medium;
-        self.absorbed_surfaces += r.absorbed_surfaces;
-        self.escaped += r.escaped;
-        self.truncated += r.truncated;
+    /// The accounts in a fixed order (for their exact sums).
+    fn accounts(&self) -> [Rgb; 5] {
+        [
+            self.emitted,
+            self.absorbed_medium,
+            self.absorbed_surfaces,
+            self.escaped,
+            self.truncated,
+        ]
+    }
+
+    fn from_accounts(a: [Rgb; 5]) -> EnergyBalance {
+        let [
+            emitted,
+            absorbed_medium,
+            absorbed_surfaces,
+            escaped,
+            truncated,
+        ] = a;
+        EnergyBalance {
+            emitted,
+            absorbed_medium,
+            absorbed_surfaces,
+            escaped,
+            truncated,
+        }
+    }
+}
+
+/// The photons of `part`'s chunks ([`Part::block`]) of a pass of `photons`.
+pub fn part_photons(part: Part, photons: u64) -> u64 {
+    let size = chunk_size(photons);
+    let chunks = part.block(chunk_count(photons));
+    (chunks.end * size).min(photons) - (chunks.start * size).min(photons)
+}
+
+/// The chunks pass 1 runs for `photons` photons.
+pub fn chunk_count(photons: u64) -> u64 {
+    photons.div_ceil(chunk_size(photons))
+}
+
+/// What a part of pass 1 (some of its chunks) deposited and accounted, as exact sums: parts
+/// of the same pass added with [`PhotonSums::absorb`] are, bit for bit, the pass run whole.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PhotonSums {
+    /// P (cells x bins x channels), W, as [`Deposits::power`].
+    pub power: ExactSums,
+    /// The surfaces' store, three per entry (R, G, B), W; none without surfaces.
+    pub surface: ExactSums,
+    /// The energy accounts (emitted, absorbed in the medium, on surfaces, escaped,
+    /// truncated), three each.
+    pub energy: ExactSums,
+    /// The length travelled through the medium (m), one entry.
+    pub path_length: ExactSums,
+    /// Photons run (the chunks' photons).
+    pub photons: u64,
+    pub interceptions: u64,
+    pub tet_crossings: u64,
+}
+
+impl PhotonSums {
+    /// Empty sums for a pass whose photons carry `weight` (W) in a scene of `radius` (m).
+    fn new(entries: usize, surface_entries: usize, weight: f64, radius: f64) -> PhotonSums {
+        let power = Quantum::for_scale(weight);
+        PhotonSums {
+            power: ExactSums::new(power, entries),
+            surface: ExactSums::new(power, 3 * surface_entries),
+            energy: ExactSums::new(power, 15),
+            path_length: ExactSums::new(Quantum::for_scale(radius), 1),
+            photons: 0,
+            interceptions: 0,
+            tet_crossings: 0,
+        }
+    }
+
+    /// Adds the sums of another part of the same pass.
+    pub fn absorb(&mut self, other: &PhotonSums) {
+        self.power.absorb(&other.power);
+        self.surface.absorb(&other.surface);
+        self.energy.absorb(&other.energy);
+        self.path_length.absorb(&other.path_length);
+        self.photons += other.photons;
+        self.interceptions += other.interceptions;
+        self.tet_crossings += other.tet_crossings;
+    }
+
+    /// Every process's sums, added, in each ([`Together`]).
+    pub fn add_together(&mut self, together: &dyn Together) {
+        for exact in [
+            &mut self.power,
+            &mut self.surface,
+            &mut self.energy,
+            &mut self.path_length,
+        ] {
+            together.add_integers(&mut exact.sums);
+        }
+        let mut counts = [self.photons, self.interceptions, self.tet_crossings];
+        together.add_counts(&mut counts);
+        [self.photons, self.interceptions, self.tet_crossings] = counts;
+    }
+
+    fn add_chunk(&mut self, result: &ChunkResult, channels: usize) {
+        for &(index, w) in &result.deposits {
+            let at = index as usize * channels;
+            for (c, w) in w.0.into_iter().take(channels).enumerate() {
+                self.power.add(at + c, w);
+            }
+        }
+        for &(index, w) in &result.surface_deposits {
+            for (c, w) in w.0.into_iter().enumerate() {
+                self.surface.add(3 * index as usize + c, w);
+            }
+        }
+        for (k, account) in result.energy.accounts().into_iter().enumerate() {
+            for (c, w) in account.0.into_iter().enumerate() {
+                self.energy.add(3 * k + c, w);
+            }
+        }
+        self.path_length.add(0, result.path_length);
+        self.photons += result.photons;
+        self.interceptions += result.interceptions;
+        self.tet_crossings += result.tet_crossings;
+    }
+
+    /// The deposits, rounded to f64.
+    pub fn deposits(&self) -> Deposits {
+        let surface = self.surface.values();
+        Deposits {
+            power: self.power.values(),
+            surface: surface
+                .chunks_exact(3)
+                .map(|c| Rgb([c[0], c[1], c[2]]))
+                .collect(),
+        }
+    }
+
+    /// Where the power went.
+    pub fn energy(&self) -> EnergyBalance {
+        let channel = |k: usize| Rgb(std::array::from_fn(|c| self.energy.value(3 * k + c)));
+        EnergyBalance::from_accounts(std::array::from_fn(channel))
+    }
+
+    /// The statistics of these photons (`seconds` and `light_power` as the caller measured
+    /// and chose them).
+    pub fn statistics(&self, seconds: f64, light_power: Vec<f64>) -> EnergizeStats {
+        EnergizeStats {
+            photons: self.photons,
+            interceptions: self.interceptions,
+            tet_crossings: self.tet_crossings,
+            mean_path_length: if self.photons > 0 {
+                self.path_length.value(0) / self.photons as f64
+            } else {
+                0.0
+            },
+            seconds,
+            energy: self.energy(),
+            light_power,
+            stopped: false,
+        }
     }
 }
 
@@ -135,8 +292,8 @@ pub struct Energize<'a> {
 pub struct Deposits {
     /// P (cells x bins x channels), W: entry (cell * bins + bin) * channels + channel.
     pub power: Vec<f64>,
-    /// (surface store index, W) in a fixed order.
-    pub surface: Vec<(u32, Rgb)>,
+    /// The power per entry of the surfaces' store (W); empty without surfaces.
+    pub surface: Vec<Rgb>,
 }
 
 struct ChunkResult {
@@ -144,49 +301,59 @@ struct ChunkResult {
     deposits: Vec<(u32, Rgb)>,
     surface_deposits: Vec<(u32, Rgb)>,
     energy: EnergyBalance,
+    photons: u64,
     interceptions: u64,
     tet_crossings: u64,
     path_length: f64,
 }
 
 impl<'a> Energize<'a> {
-    /// Runs pass 1: the deposits and the statistics. `progress` is told of every chunk's
-    /// photons; where it returns false, the pass stops after the batch of chunks under way
-    /// (`stopped` in the statistics; the deposits are then partial).
+    /// Runs pass 1 whole: the deposits and the statistics (see [`Energize::run_part`]).
     pub fn run(&self, progress: &(dyn Fn(u64) -> bool + Sync)) -> (Deposits, EnergizeStats) {
+        let (sums, stats) = self.run_part(Part::WHOLE, progress);
+        (sums.deposits(), stats)
+    }
+
+    /// Runs `part` of pass 1's chunks (a block of them, [`Part::block`]): their exact sums and their statistics. `progress` is
+    /// told of every chunk's photons; where it returns false, the pass stops after the batch
+    /// of chunks under way (`stopped` in the statistics; the sums are then partial).
+    pub fn run_part(
+        &self,
+        part: Part,
+        progress: &(dyn Fn(u64) -> bool + Sync),
+    ) -> (PhotonSums, EnergizeStats) {
         let start = Instant::now();
         let light_power: Vec<f64> = self.lights.iter().map(|l| l.power(self.sphere)).collect();
         let total: f64 = light_power.iter().sum();
         let channels = self.channels;
-        let mut power = vec![0.0; self.grid.count() * self.bins.count() * channels];
-        let mut stats = EnergizeStats {
-            light_power: light_power.clone(),
-            ..Default::default()
+        let weight = if self.photons > 0 {
+            total / self.photons as f64
+        } else {
+            0.0
         };
+        let mut sums = PhotonSums::new(
+            self.grid.count() * self.bins.count() * channels,
+            self.surfaces.map_or(0, |(_, store)| store.power().len()),
+            weight,
+            self.sphere.radius,
+        );
         if total <= 0.0 || self.photons == 0 {
-            return (
-                Deposits {
-                    power,
-                    surface: Vec::new(),
-                },
-                stats,
-            );
+            let stats = sums.statistics(0.0, light_power);
+            return (sums, stats);
         }
-        let weight = total / self.photons as f64;
         let chunk_photons = chunk_size(self.photons);
-        let chunks = self.photons.div_ceil(chunk_photons);
-        // Chunks run in parallel a batch at a time (eight a thread) and are merged in chunk
-        // order, so what waits to be merged is bounded by the batch, not by the photons.
+        let chunks = part.block(chunk_count(self.photons));
+        // Chunks run in parallel a batch at a time (eight a thread), so what waits to be
+        // added is bounded by the batch, not by the photons.
         let batch = 8 * rayon::current_num_threads() as u64;
-        let mut path_length = 0.0;
-        let mut surface = Vec::new();
         let stop = std::sync::atomic::AtomicBool::new(false);
-        for first in (0..chunks).step_by(batch as usize) {
+        let mut stopped = false;
+        for first in chunks.clone().step_by(batch as usize) {
             if stop.load(std::sync::atomic::Ordering::Relaxed) {
-                stats.stopped = true;
+                stopped = true;
                 break;
             }
-            let results: Vec<ChunkResult> = (first..chunks.min(first + batch))
+            let results: Vec<ChunkResult> = (first..chunks.end.min(first + batch))
                 .into_par_iter()
                 .map(|chunk| {
                     let count = chunk_photons.min(self.photons - chunk * chunk_photons);
@@ -198,23 +365,12 @@ impl<'a> Energize<'a> {
                 })
                 .collect();
             for result in &results {
-                surface.extend_from_slice(&result.surface_deposits);
-                for &(index, w) in &result.deposits {
-                    let at = index as usize * channels;
-                    for (p, w) in power[at..at + channels].iter_mut().zip(w.0) {
-                        *p += w;
-                    }
-                }
-                stats.energy.add(&result.energy);
-                stats.interceptions += result.interceptions;
-                stats.tet_crossings += result.tet_crossings;
-                path_length += result.path_length;
+                sums.add_chunk(result, channels);
             }
         }
-        stats.photons = self.photons;
-        stats.mean_path_length = path_length / self.photons as f64;
-        stats.seconds = start.elapsed().as_secs_f64();
-        (Deposits { power, surface }, stats)
+        let mut stats = sums.statistics(start.elapsed().as_secs_f64(), light_power);
+        stats.stopped = stopped;
+        (sums, stats)
     }
 
     fn chunk(
@@ -231,6 +387,7 @@ impl<'a> Energize<'a> {
             deposits: Vec::new(),
             surface_deposits: Vec::new(),
             energy: EnergyBalance::default(),
+            photons: count,
             interceptions: 0,
             tet_crossings: 0,
             path_length: 0.0,

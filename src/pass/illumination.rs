@@ -342,12 +342,19 @@ pub struct IlluminationHeader {
 }
 
 impl IlluminationHeader {
-    /// The entries in which `other` differs from this header, as "name: this vs other".
+    /// The entries a run that reads this file must share with it, in which `other` (this
+    /// run's) differs, as "name: this (file) vs other (this run)".
     pub fn differences(&self, other: &IlluminationHeader) -> Vec<String> {
+        self.differences_as(other, ["file", "this run"])
+    }
+
+    /// [`IlluminationHeader::differences`], the two headers called by `names`.
+    pub fn differences_as(&self, other: &IlluminationHeader, names: [&str; 2]) -> Vec<String> {
+        let [this, that] = names;
         let mut out = Vec::new();
         let mut check = |name: &str, a: String, b: String| {
             if a != b {
-                out.push(format!("{name}: {a} (file) vs {b} (this run)"));
+                out.push(format!("{name}: {a} ({this}) vs {b} ({that})"));
             }
         };
         check(
@@ -410,10 +417,10 @@ const MAGIC: &[u8; 16] = b"MESHHAZE-ILLUM\0\0";
 /// [`MIN_EMPTY_SHARE`](crate::optics::medium::MIN_EMPTY_SHARE) of them are empty (before, those
 /// of the sub-mesh of non-empty tets wherever one was empty), so version 5's refined cells
 /// may name other cells.
-const VERSION: u32 = 6;
+pub(super) const VERSION: u32 = 6;
 
 /// Why a file of another format version is refused.
-fn version_mismatch(version: u32) -> String {
+pub(super) fn version_mismatch(version: u32) -> String {
     let why = if version < VERSION {
         "made by an older meshhaze: run pass 1 again"
     } else {
@@ -437,38 +444,13 @@ impl Illumination {
         surface_power: &[Rgb],
     ) -> crate::Result<()> {
         debug_assert_eq!(header.channels, self.channels, "a header for this store");
-        let json = serde_json::to_vec(header).expect("headers serialise");
-        let mut bytes = Vec::with_capacity(
-            32 + json.len() + 8 * (self.power.len() + self.sigma_s_volume.len()),
+        let bytes = file_bytes(
+            header,
+            &self.power,
+            &self.sigma_s_volume,
+            &shadow_section(shadows),
+            surface_power,
         );
-        bytes.extend_from_slice(MAGIC);
-        bytes.extend_from_slice(&VERSION.to_le_bytes());
-        bytes.extend_from_slice(&(json.len() as u32).to_le_bytes());
-        bytes.extend_from_slice(&json);
-        for v in self.power.iter().chain(&self.sigma_s_volume) {
-            bytes.extend_from_slice(&v.to_le_bytes());
-        }
-        let depths: Vec<(&[f32], &[u64])> = shadows
-            .iter()
-            .flat_map(|s| s.optical_depths().map(|(_, d)| d).zip(s.refined_words()))
-            .collect();
-        bytes.extend_from_slice(&(depths.len() as u32).to_le_bytes());
-        for (d, refined) in depths {
-            bytes.extend_from_slice(&(d.len() as u64).to_le_bytes());
-            for v in d {
-                bytes.extend_from_slice(&v.to_le_bytes());
-            }
-            bytes.extend_from_slice(&(refined.len() as u64).to_le_bytes());
-            for w in refined {
-                bytes.extend_from_slice(&w.to_le_bytes());
-            }
-        }
-        bytes.extend_from_slice(&(surface_power.len() as u64).to_le_bytes());
-        for v in surface_power.iter().flat_map(|c| c.0) {
-            bytes.extend_from_slice(&v.to_le_bytes());
-        }
-        let checksum = crate::hash::Fnv1a::default().bytes(&bytes).finish();
-        bytes.extend_from_slice(&checksum.to_le_bytes());
         crate::io::write_atomically(path, |out| out.write_all(&bytes))
     }
 
@@ -590,6 +572,58 @@ impl Illumination {
             surface_power,
         })
     }
+}
+
+/// An illumination file's bytes (see [`Illumination::save`]), the node shadows as
+/// [`shadow_section`] wrote them.
+pub(super) fn file_bytes(
+    header: &IlluminationHeader,
+    power: &[f64],
+    sigma_s_volume: &[f64],
+    shadows: &[u8],
+    surface_power: &[Rgb],
+) -> Vec<u8> {
+    let json = serde_json::to_vec(header).expect("headers serialise");
+    let mut bytes = Vec::with_capacity(
+        48 + json.len() + 8 * (power.len() + sigma_s_volume.len()) + shadows.len(),
+    );
+    bytes.extend_from_slice(MAGIC);
+    bytes.extend_from_slice(&VERSION.to_le_bytes());
+    bytes.extend_from_slice(&(json.len() as u32).to_le_bytes());
+    bytes.extend_from_slice(&json);
+    for v in power.iter().chain(sigma_s_volume) {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    bytes.extend_from_slice(shadows);
+    bytes.extend_from_slice(&(surface_power.len() as u64).to_le_bytes());
+    for v in surface_power.iter().flat_map(|c| c.0) {
+        bytes.extend_from_slice(&v.to_le_bytes());
+    }
+    let checksum = crate::hash::Fnv1a::default().bytes(&bytes).finish();
+    bytes.extend_from_slice(&checksum.to_le_bytes());
+    bytes
+}
+
+/// The node shadows as files keep them: a u32 count of lights, then per light a u64 count
+/// and the optical depths as f32, a u64 count and the words of its refined cells.
+pub(super) fn shadow_section(shadows: Option<&NodeShadows>) -> Vec<u8> {
+    let depths: Vec<(&[f32], &[u64])> = shadows
+        .iter()
+        .flat_map(|s| s.optical_depths().map(|(_, d)| d).zip(s.refined_words()))
+        .collect();
+    let mut bytes = Vec::new();
+    bytes.extend_from_slice(&(depths.len() as u32).to_le_bytes());
+    for (d, refined) in depths {
+        bytes.extend_from_slice(&(d.len() as u64).to_le_bytes());
+        for v in d {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        bytes.extend_from_slice(&(refined.len() as u64).to_le_bytes());
+        for w in refined {
+            bytes.extend_from_slice(&w.to_le_bytes());
+        }
+    }
+    bytes
 }
 
 /// The node shadows after S_j, and the bytes they take: (offset in `bytes`, message) on

@@ -3,12 +3,15 @@
 
 pub mod direct;
 pub mod energize;
+pub mod exact_sum;
 pub mod flight;
 pub mod illumination;
 pub mod limits;
 pub mod node_shadows;
 pub mod optical_grid;
+pub mod parts;
 pub mod pathtrace;
 pub mod render;
+pub mod share;
 pub mod streams;
 pub mod tally;

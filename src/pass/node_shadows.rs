@@ -27,6 +27,7 @@ use crate::colour::Rgb;
 use rayon::prelude::*;
 
 use super::direct::{DirectLight, Incidence, surface_between};
+use super::share::{Part, Together};
 use crate::accel::Ray;
 use crate::light::Light;
 use crate::optics::medium::{Medium, NodeWeights};
@@ -66,6 +67,18 @@ impl NodeShadows {
     /// One shadow ray per used node and sun or lamp, in parallel (each node on its own, so
     /// the result does not depend on the number of threads).
     pub fn build(medium: &dyn Medium, direct: &DirectLight) -> NodeShadows {
+        NodeShadows::build_together(medium, direct, None)
+    }
+
+    /// [`NodeShadows::build`] shared among processes (`together`): each traces the nodes and
+    /// tests the cells of its part (interleaved, [`Part::takes`]) and the results are added,
+    /// the same bits as one process's.
+    pub fn build_together(
+        medium: &dyn Medium,
+        direct: &DirectLight,
+        together: Option<&dyn Together>,
+    ) -> NodeShadows {
+        let part = together.map_or(Part::WHOLE, |t| t.part());
         let sites = medium.node_sites();
         let used = sites.iter().filter(|n| n.is_some()).count() as u64;
         let mut lights = Vec::new();
@@ -73,10 +86,13 @@ impl NodeShadows {
             if matches!(light, Light::Sky { .. }) {
                 continue;
             }
-            let depth: Vec<f32> = sites
+            let mut depth: Vec<f32> = sites
                 .par_iter()
-                .map(|site| {
-                    let Some(site) = site else { return 0.0 };
+                .enumerate()
+                .map(|(node, site)| {
+                    let Some(site) = site.as_ref().filter(|_| part.takes(node as u64)) else {
+                        return 0.0;
+                    };
                     depth_to(
                         medium,
                         direct.surfaces,
@@ -87,12 +103,15 @@ impl NodeShadows {
                     ) as f32
                 })
                 .collect();
+            if let Some(together) = together {
+                together.add_floats(&mut depth);
+            }
             lights.push((light.clone(), depth));
         }
         let shadow_rays = used * lights.len() as u64;
         let mut shadows = NodeShadows::from_depths(lights);
         shadows.shadow_rays = shadow_rays;
-        shadows.for_medium(medium, direct)
+        shadows.for_medium(medium, direct, together)
     }
 
     /// Depths alone, for grey absorption and without refined cells until
@@ -114,7 +133,14 @@ impl NodeShadows {
     /// absorption per channel, with the cells where the interpolation misses an exact shadow
     /// ray at their centre refined (one shadow ray per cell and light whose nodes' depths
     /// differ, in parallel, each cell on its own).
-    pub fn for_medium(mut self, medium: &dyn Medium, direct: &DirectLight) -> NodeShadows {
+    /// Shared among processes as [`NodeShadows::build_together`] shares the nodes.
+    fn for_medium(
+        mut self,
+        medium: &dyn Medium,
+        direct: &DirectLight,
+        together: Option<&dyn Together>,
+    ) -> NodeShadows {
+        let part = together.map_or(Part::WHOLE, |t| t.part());
         self.sigma_t = direct.sigma_t;
         let centres = medium.cell_centres();
         for ((light, depth), refined) in self.lights.iter().zip(&mut self.refined) {
@@ -122,6 +148,9 @@ impl NodeShadows {
                 .par_iter()
                 .enumerate()
                 .map(|(cell, &centre)| {
+                    if !part.takes(cell as u64) {
+                        return (false, false);
+                    }
                     let weights = medium.node_weights(cell as u32, centre);
                     // Equal depths at every corner: a cell in the light's full view (or in the
                     // shadow of a uniform layer); a kink's ridge between corners of equal
@@ -142,12 +171,22 @@ impl NodeShadows {
                     (true, (exact - interpolated).abs() > REFINE_TOLERANCE)
                 })
                 .collect();
-            self.cell_tests += tested.iter().filter(|t| t.0).count() as u64;
+            let mut counts = [
+                tested.iter().filter(|t| t.0).count() as u64,
+                tested.iter().filter(|t| t.1).count() as u64,
+            ];
             *refined = vec![0u64; centres.len().div_ceil(64)];
             for (cell, _) in tested.iter().enumerate().filter(|(_, t)| t.1) {
                 refined[cell / 64] |= 1 << (cell % 64);
-                self.refined_cells += 1;
             }
+            if let Some(together) = together {
+                // Each cell's bit is set by one process alone: the sum of the words is
+                // their union.
+                together.add_counts(refined);
+                together.add_counts(&mut counts);
+            }
+            self.cell_tests += counts[0];
+            self.refined_cells += counts[1];
         }
         self.with_absorption(direct)
     }

@@ -21,6 +21,7 @@ use super::direct::DirectLight;
 use super::illumination::Illumination;
 use super::limits::T_CUTOFF;
 use super::node_shadows::NodeShadows;
+use super::share::Part;
 use super::streams::stream_rng;
 use crate::accel::Ray;
 use crate::camera::Camera;
@@ -44,6 +45,10 @@ pub struct RenderSettings {
     /// [`centre_samples`] at one); None: every pixel takes spp samples.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub adaptive: Option<f64>,
+    /// The rows this process renders, interleaved ([`Part::takes`]); the other rows are left
+    /// 0, so that the images of all the parts add up to the whole one.
+    #[serde(skip)]
+    pub rows: Part,
 }
 
 #[derive(Debug, Clone, Default, serde::Serialize)]
@@ -328,6 +333,9 @@ pub fn render(
 /// told of each row of n pixels done; once it returns false, the rows not yet begun are
 /// left black and the stats say `stopped`.
 ///
+/// Only the rows of `settings.rows` are rendered (the others are 0), except that adaptive
+/// sampling at spp = 1 traces every lattice it needs, then keeps those rows alone.
+///
 /// With `settings.adaptive = Some(tol)` and spp = 1, a pixel's centre sample is traced or,
 /// where the lattice around it is smooth, interpolated ([`centre_samples`]); traced ones are
 /// the bits of the render without `adaptive`. With more, every pixel is first sampled once
@@ -380,12 +388,13 @@ pub fn render_pixels(
         }
         !stopped.load(Ordering::Relaxed)
     };
-    // Rows of `value(x, y)` in parallel, `report`ing each row to the progress.
-    let rows = |value: &(dyn Fn(usize, usize) -> [f32; 7] + Sync), report: bool| {
+    // Rows of `value(x, y)` in parallel (those of `share`; the others are 0), `report`ing
+    // each row to the progress.
+    let rows = |value: &(dyn Fn(usize, usize) -> [f32; 7] + Sync), share: Part, report: bool| {
         (0..h)
             .into_par_iter()
             .map(|y| {
-                if stopped.load(Ordering::Relaxed) {
+                if stopped.load(Ordering::Relaxed) || !share.takes(y as u64) {
                     return vec![[0.0; 7]; w];
                 }
                 let row: Vec<[f32; 7]> = (0..w).map(|x| value(x, y)).collect();
@@ -397,18 +406,24 @@ pub fn render_pixels(
     };
     let (pixels, camera_rays, refined, interpolated) = match settings.adaptive {
         None => (
-            rows(&|x, y| pixel(x, y, spp), true),
+            rows(&|x, y| pixel(x, y, spp), settings.rows, true),
             (w * h) as u64 * u64::from(spp),
             None,
             None,
         ),
         Some(tol) if spp == 1 => {
-            let (centres, traced) = centre_samples(w, h, tol, &|x, y| pixel(x, y, 1), &advance);
+            let (mut centres, traced) = centre_samples(w, h, tol, &|x, y| pixel(x, y, 1), &advance);
+            for (y, row) in centres.chunks_mut(w.max(1)).enumerate() {
+                if !settings.rows.takes(y as u64) {
+                    row.fill([0.0; 7]);
+                }
+            }
             let interpolated = (w * h) as u64 - traced;
             (centres, traced, Some(traced), Some(interpolated))
         }
         Some(tol) => {
-            let centres = rows(&|x, y| pixel(x, y, 1), false);
+            // Every row's centres (a pixel is smooth by its neighbours'), then the share's.
+            let centres = rows(&|x, y| pixel(x, y, 1), Part::WHOLE, false);
             let smooth = smooth_pixels(&centres, w, h, tol);
             let pixels = rows(
                 &|x, y| {
@@ -418,6 +433,7 @@ pub fn render_pixels(
                         pixel(x, y, spp)
                     }
                 },
+                settings.rows,
                 true,
             );
             let refined = smooth.iter().filter(|s| !**s).count() as u64;

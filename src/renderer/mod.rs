@@ -47,10 +47,12 @@ use crate::mesh::TetMesh;
 use crate::optics::grid_medium::GridMedium;
 use crate::optics::medium::{Coefficients, MIN_EMPTY_SHARE, Medium, TetMedium, occupied_submesh};
 use crate::pass::direct::DirectLight;
+use crate::pass::energize::{PhotonSums, chunk_count, part_photons};
 use crate::pass::illumination::{Illumination, IlluminationHeader, SavedIllumination};
 use crate::pass::node_shadows::NodeShadows;
 use crate::pass::pathtrace::PathTracer;
 use crate::pass::render::{Gather, RenderSettings, SurfaceShading, render};
+use crate::pass::share::{Part, Together};
 use crate::report::{RunReport, SurfaceReport, peak_memory_bytes};
 use crate::scene::FieldSource;
 use crate::scene::Scene;
@@ -217,6 +219,7 @@ impl View {
             background: self.background,
             seed: self.seed,
             adaptive: self.adaptive,
+            rows: Part::WHOLE,
         }
     }
 }
@@ -318,6 +321,9 @@ struct Illuminated {
     surface_store: Option<SurfaceStore>,
     /// Why no pass 1 ran, where none did and none was read.
     skipped: Option<&'static str>,
+    /// The part of pass 1 this illumination holds and its exact sums, where it holds only
+    /// a part (`--part K/N`): what its saved file keeps for the merge.
+    part: Option<(Part, PhotonSums)>,
     /// The report so far: preparation and illumination.
     report: RunReport,
     illumination_seconds: f64,
@@ -463,6 +469,12 @@ impl Renderer {
     }
 
     /// Why no pass 1 ran (nothing scatters, no light), once illuminated.
+    /// The report of the illumination (preparation, pass 1 and node shadows), once there is
+    /// one.
+    pub fn illumination_run_report(&self) -> Option<&RunReport> {
+        self.illuminated.as_ref().map(|l| &l.report)
+    }
+
     pub fn pass1_skipped(&self) -> Option<&'static str> {
         self.illuminated.as_ref().and_then(|l| l.skipped)
     }
@@ -540,6 +552,34 @@ impl Renderer {
     /// view's pass 2 gathers. Replaces any earlier illumination. [`Error::Stopped`] where
     /// `progress` is cancelled during pass 1 (the earlier illumination is then kept).
     pub fn illuminate(&mut self, progress: &dyn Progress) -> Result<()> {
+        self.illuminate_shared(Part::WHOLE, None, progress)
+    }
+
+    /// Pass 1's chunks of `part` alone ([`Part::block`]; a job array's task), then the node
+    /// shadows. Unless `part` is the whole, the illumination holds this part's light alone;
+    /// saved, it is a part file for [`crate::pass::parts::merge`].
+    pub fn illuminate_part(&mut self, part: Part, progress: &dyn Progress) -> Result<()> {
+        self.illuminate_shared(part, None, progress)
+    }
+
+    /// [`Renderer::illuminate`] run by processes together (MPI's ranks): each runs its
+    /// part's chunks and their sums are added, then each traces its part of the node shadows
+    /// and they are added; every process then holds the illumination one process would make,
+    /// bit for bit.
+    pub fn illuminate_together(
+        &mut self,
+        together: &dyn Together,
+        progress: &dyn Progress,
+    ) -> Result<()> {
+        self.illuminate_shared(together.part(), Some(together), progress)
+    }
+
+    fn illuminate_shared(
+        &mut self,
+        part: Part,
+        together: Option<&dyn Together>,
+        progress: &dyn Progress,
+    ) -> Result<()> {
         let start = Instant::now();
         let mut report = self.illumination_report();
         let scene = &self.scene;
@@ -552,26 +592,54 @@ impl Renderer {
             None
         };
         let mut surface_store = self.new_surface_store();
-        let voxels = match skipped {
+        let (voxels, sums) = match skipped {
             Some(why) => {
                 report.left_out.push(format!("pass 1: {why}"));
-                None
+                (None, None)
             }
-            None => Some(self.with_medium(|medium| {
-                run_pass1(
-                    medium,
-                    scene,
-                    self.channels,
-                    self.sphere,
-                    self.surfaces.as_deref().zip(surface_store.as_mut()),
-                    progress,
-                    &mut report,
-                )
-            })?),
+            None => {
+                let (voxels, sums) = self.with_medium(|medium| {
+                    run_pass1(
+                        Pass1 {
+                            medium,
+                            scene,
+                            channels: self.channels,
+                            sphere: self.sphere,
+                            part,
+                            together,
+                        },
+                        self.surfaces.as_deref().zip(surface_store.as_mut()),
+                        progress,
+                        &mut report,
+                    )
+                })?;
+                (Some(voxels), Some(sums))
+            }
         };
+        let part = sums.filter(|s| s.photons < scene.rays).map(|sums| {
+            let chunks = part.block(chunk_count(scene.rays));
+            report.left_out.push(format!(
+                "pass 1: part {} of {} alone (chunks {} to {} of {}, {} of {} photons)",
+                part.index + 1,
+                part.count,
+                chunks.start,
+                chunks.end.max(1) - 1,
+                chunk_count(scene.rays),
+                sums.photons,
+                scene.rays
+            ));
+            (part, sums)
+        });
         // The node shadows have no finer progress than their end.
         progress.start("node shadows", 1);
-        self.finish_illumination(voxels, None, surface_store, skipped, report, start);
+        let shadows = ShadowSource {
+            saved: None,
+            together,
+        };
+        self.finish_illumination(voxels, shadows, surface_store, skipped, report, start);
+        if let Some(lit) = self.illuminated.as_mut() {
+            lit.part = part;
+        }
         progress.advance(1);
         progress.finish();
         Ok(())
@@ -614,7 +682,10 @@ impl Renderer {
         }
         self.finish_illumination(
             Some(illumination),
-            shadows,
+            ShadowSource {
+                saved: shadows,
+                together: None,
+            },
             surface_store,
             None,
             report,
@@ -634,6 +705,16 @@ impl Renderer {
                 lit.skipped.unwrap_or("none was needed")
             )));
         };
+        if let Some((part, sums)) = &lit.part {
+            return crate::pass::parts::save_part(
+                path,
+                &self.illumination_header(),
+                *part,
+                sums,
+                &voxels.sigma_s_volume,
+                lit.shadows.as_ref(),
+            );
+        }
         let surface_power = lit.surface_store.as_ref().map_or(&[][..], |s| s.power());
         voxels.save(
             path,
@@ -681,7 +762,7 @@ impl Renderer {
     fn finish_illumination(
         &mut self,
         voxels: Option<Illumination>,
-        saved_shadows: Option<NodeShadows>,
+        shadows: ShadowSource,
         surface_store: Option<SurfaceStore>,
         skipped: Option<&'static str>,
         mut report: RunReport,
@@ -694,7 +775,7 @@ impl Renderer {
                 .push("direction bins: one bin (isotropic phase function)".into());
         }
         // Saved shadows are used where they have a depth for every node of the medium.
-        let saved_shadows = saved_shadows.filter(|s| {
+        let saved_shadows = shadows.saved.filter(|s| {
             let nodes = self.with_medium(|m| m.node_sites().len());
             s.optical_depths().all(|(_, d)| d.len() == nodes)
         });
@@ -711,7 +792,11 @@ impl Renderer {
         } else {
             let t = Instant::now();
             let shadows = self.with_medium(|medium| {
-                NodeShadows::build(medium, &self.direct_light(self.surfaces.as_deref()))
+                NodeShadows::build_together(
+                    medium,
+                    &self.direct_light(self.surfaces.as_deref()),
+                    shadows.together,
+                )
             });
             report.timings.node_shadows = t.elapsed().as_secs_f64();
             report.memory.node_shadows = shadows.memory_bytes();
@@ -734,6 +819,7 @@ impl Renderer {
             shadows,
             surface_store,
             skipped,
+            part: None,
             report,
             illumination_seconds: start.elapsed().as_secs_f64(),
         });
@@ -753,6 +839,18 @@ impl Renderer {
     /// Pass 2 from the illumination: refused before [`Renderer::illuminate`] or
     /// [`Renderer::use_illumination`].
     pub fn render(&self, view: &View, progress: &dyn Progress) -> Result<Rendered> {
+        self.render_rows(view, Part::WHOLE, progress)
+    }
+
+    /// [`Renderer::render`] of `rows` alone (interleaved, [`Part::takes`]; the other rows
+    /// are 0): the images of all the parts add up to the whole image, bit for bit, and each
+    /// report's figures but its timings are the whole render's.
+    pub fn render_rows(
+        &self,
+        view: &View,
+        rows: Part,
+        progress: &dyn Progress,
+    ) -> Result<Rendered> {
         view.validate()?;
         let lit = self.illuminated.as_ref().ok_or_else(not_illuminated)?;
         let mut report = lit.report.clone();
@@ -768,8 +866,19 @@ impl Renderer {
             store: lit.voxels.as_ref(),
             direct: lit.shadows.as_ref().map(|s| (s, self.scene.phase)),
         };
-        let pixels = (view.camera.width * view.camera.height) as u64;
+        let (width, height) = (view.camera.width as u64, view.camera.height as u64);
+        let share_rows = (0..height).filter(|&y| rows.takes(y)).count() as u64;
+        // Adaptive sampling at one sample per pixel traces its lattices over every row.
+        let pixels = if view.adaptive.is_some() && view.spp <= 1 {
+            width * height
+        } else {
+            width * share_rows
+        };
         progress.start("pass 2: render", pixels);
+        let settings = RenderSettings {
+            rows,
+            ..view.settings()
+        };
         let (image, stats) = self.with_medium(|medium| {
             render(
                 medium,
@@ -777,7 +886,7 @@ impl Renderer {
                 gather,
                 shading.as_ref(),
                 &view.camera,
-                &view.settings(),
+                &settings,
                 &|n| {
                     progress.advance(n);
                     !progress.cancelled()
@@ -801,6 +910,16 @@ impl Renderer {
 
     /// The reference path tracer on the same scene (it needs no illumination).
     pub fn path_trace(&self, view: &View, progress: &dyn Progress) -> Result<PathTraced> {
+        self.path_trace_rows(view, Part::WHOLE, progress)
+    }
+
+    /// [`Renderer::path_trace`] of `rows` alone, as [`Renderer::render_rows`].
+    pub fn path_trace_rows(
+        &self,
+        view: &View,
+        rows: Part,
+        progress: &dyn Progress,
+    ) -> Result<PathTraced> {
         view.validate()?;
         let mut report = self.prepared.clone();
         self.note_view(&mut report, view);
@@ -808,8 +927,11 @@ impl Renderer {
             .left_out
             .push("pass 1 and the optical voxels: the path tracer needs neither".into());
         let scene = &self.scene;
-        let pixels = (view.camera.width * view.camera.height) as u64;
-        progress.start("path tracing", pixels);
+        let width = view.camera.width as u64;
+        let share_rows = (0..view.camera.height as u64)
+            .filter(|&y| rows.takes(y))
+            .count();
+        progress.start("path tracing", width * share_rows as u64);
         let (image, stats) = self.with_medium(|medium| {
             let tracer = PathTracer {
                 medium,
@@ -824,6 +946,7 @@ impl Renderer {
             // The reference takes every sample of every pixel.
             let settings = RenderSettings {
                 adaptive: None,
+                rows,
                 ..view.settings()
             };
             tracer.render(&view.camera, &settings, &|n| {
@@ -899,16 +1022,40 @@ fn store_cell_size(scene: &Scene) -> f64 {
     scene.grid.cell_size().min_element()
 }
 
-/// Pass 1 into the optical voxels' store (and the surfaces' store), noting its statistics.
-fn run_pass1(
-    medium: &dyn Medium,
-    scene: &Scene,
+/// Where an illumination's node shadows come from: read with it (where it has them), else
+/// traced, by this process alone or shared with the processes `together`.
+struct ShadowSource<'a> {
+    saved: Option<NodeShadows>,
+    together: Option<&'a dyn Together>,
+}
+
+/// What one pass 1 runs: the medium and scene, the part of its chunks, and the processes
+/// that add their parts' sums, if any.
+struct Pass1<'a> {
+    medium: &'a dyn Medium,
+    scene: &'a Scene,
     channels: usize,
     sphere: SceneSphere,
+    part: Part,
+    together: Option<&'a dyn Together>,
+}
+
+/// Pass 1 (`part`'s block of its chunks, added `together`) into the optical voxels' store (and the
+/// surfaces' store), noting its statistics; with its exact sums.
+fn run_pass1(
+    pass1: Pass1,
     surfaces: Option<(&Surfaces, &mut SurfaceStore)>,
     progress: &dyn Progress,
     report: &mut RunReport,
-) -> Result<Illumination> {
+) -> Result<(Illumination, PhotonSums)> {
+    let Pass1 {
+        medium,
+        scene,
+        channels,
+        sphere,
+        part,
+        together,
+    } = pass1;
     let t = Instant::now();
     let (integrals, lines) = scene.grid.density_integrals(medium, channels);
     let sigma_s_volume: Vec<f64> = integrals
@@ -918,14 +1065,14 @@ fn run_pass1(
     report.timings.density_integrals = t.elapsed().as_secs_f64();
     report.optical.density_lines = lines;
 
-    progress.start("pass 1: photons", scene.rays);
+    progress.start("pass 1: photons", part_photons(part, scene.rays));
     let pass = crate::pass::energize::Energize {
         sphere,
         channels,
         surfaces: surfaces.as_ref().map(|(s, store)| (*s, &**store)),
         ..scene.pass1(medium)
     };
-    let (deposits, stats) = pass.run(&|n| {
+    let (mut sums, stats) = pass.run_part(part, &|n| {
         progress.advance(n);
         !progress.cancelled()
     });
@@ -933,8 +1080,14 @@ fn run_pass1(
     if stats.stopped {
         return Err(stopped());
     }
+    if let Some(together) = together {
+        sums.add_together(together);
+    }
+    // The statistics of what was added (this part's where nothing was).
+    let stats = sums.statistics(stats.seconds, stats.light_power);
+    let deposits = sums.deposits();
     if let Some((_, store)) = surfaces {
-        store.deposit(deposits.surface);
+        store.deposit(&deposits.surface);
     }
     report.timings.pass1 = stats.seconds;
     report.energy = stats.energy;
@@ -951,7 +1104,7 @@ fn run_pass1(
         &matrix,
     );
     report.timings.radiance_conversion = t.elapsed().as_secs_f64();
-    Ok(illumination)
+    Ok((illumination, sums))
 }
 
 /// The surfaces a spec names (OBJ, glTF), with its reflectance; None where it names none.

@@ -3,7 +3,9 @@
 pub mod info;
 mod run;
 
-pub use run::{FieldSummary, FrameReport, Memory, Optical, RunReport, SurfaceReport, Timings};
+pub use run::{
+    FieldSummary, FrameReport, Memory, Optical, RankReport, RunReport, SurfaceReport, Timings,
+};
 
 /// The peak resident memory of this process in bytes (VmHWM on Linux), if the platform
 /// tells it.

@@ -136,6 +136,21 @@ pub struct RunReport {
     /// the entries above describe; for several, they describe the first frame).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub frames: Vec<FrameReport>,
+    /// Under MPI (`mpirun -np N`, N > 1), what each rank spent, rank 0 first.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub ranks: Vec<RankReport>,
+}
+
+/// One MPI rank's share of a run: its pass 1 (its chunks, the sums' adding included), its
+/// node shadows (its nodes and cells), its pass 2 (its rows), each summed over the steps and
+/// frames, and its peak memory.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct RankReport {
+    pub rank: u64,
+    pub pass1_seconds: f64,
+    pub node_shadows_seconds: f64,
+    pub pass2_seconds: f64,
+    pub peak_resident: Option<u64>,
 }
 
 /// One frame of many: its file, step, camera and what it cost.

@@ -735,6 +735,7 @@ impl Scene {
                 .rgb()
                 .check_range("background", f64::INFINITY)?,
             seed,
+            rows: crate::pass::share::Part::WHOLE,
         };
         let grid_interpolation = spec
             .grid_interpolation

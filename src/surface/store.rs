@@ -103,10 +103,10 @@ impl SurfaceStore {
         2 * self.locate(hit).0 + side
     }
 
-    /// Adds pass-1 deposits (index from [`SurfaceStore::index`], power in W).
-    pub fn deposit(&mut self, deposits: impl IntoIterator<Item = (u32, Rgb)>) {
-        for (index, w) in deposits {
-            self.power[index as usize] += w;
+    /// Adds pass-1 deposits: the power per entry (index from [`SurfaceStore::index`], W).
+    pub fn deposit(&mut self, deposits: &[Rgb]) {
+        for (power, &w) in self.power.iter_mut().zip(deposits) {
+            *power += w;
         }
     }
 
