@@ -37,9 +37,11 @@ fn main() -> ExitCode {
     }
     let result = match (&cli.command, ranks.size()) {
         (None, _) => render::render(&cli.render, &ranks),
-        (Some(command), 1) => run_command(command),
+        (Some(command), n) if n == 1 || matches!(command, Command::Converge(_)) => {
+            run_command(command, &ranks)
+        }
         (Some(_), n) => Err(Error::Usage(format!(
-            "{n} MPI ranks: only a render (`mpirun -np N meshhaze FIELD ...`) shares its work; run other commands once"
+            "{n} MPI ranks: only a render and `converge` share their work; run other commands once"
         ))),
     };
     match result {
@@ -65,11 +67,11 @@ fn main() -> ExitCode {
     }
 }
 
-/// A subcommand, on one process.
-fn run_command(command: &Command) -> meshhaze::Result<()> {
+/// A subcommand (`converge` shared among the ranks, the others on one process).
+fn run_command(command: &Command, ranks: &Ranks) -> meshhaze::Result<()> {
     match command {
         Command::Info(args) => fields::info(args),
-        Command::Converge(args) => studies::converge(args),
+        Command::Converge(args) => studies::converge(args, ranks),
         Command::Resample(args) => fields::resample(args),
         Command::Tetrahedralize(args) => fields::tetrahedralize(args),
         Command::Compare(args) => studies::compare(args),

@@ -1,8 +1,9 @@
 //! The binary under MPI (`--features mpi`; `.ci/run` runs these with Debian's OpenMPI): on
 //! 1, 2 and 3 ranks a render writes the bytes of the run without mpirun (image,
 //! illumination, the report's figures but timings and memory), for the two-pass method
-//! (one view, an orbit's frames, adaptive sampling) and the path tracer; an error ends every
-//! rank with its message and the exit code of its class.
+//! (one view, an orbit's frames, adaptive sampling) and the path tracer, and `converge`
+//! measures the same errors; an error ends every rank with its message and the exit code of
+//! its class.
 #![cfg(feature = "mpi")]
 
 use std::path::Path;
@@ -11,7 +12,8 @@ use std::time::{Duration, Instant};
 
 const BIN: &str = env!("CARGO_BIN_EXE_meshhaze");
 
-/// `meshhaze ARGS` on `ranks` MPI ranks (None: without mpirun), ended after two minutes.
+/// `meshhaze ARGS` on `ranks` MPI ranks (None: without mpirun), killed after two minutes
+/// (its output read all along, so that a full pipe cannot stall it).
 fn run(ranks: Option<usize>, args: &[&str]) -> Output {
     let mut command = match ranks {
         Some(n) => {
@@ -27,22 +29,29 @@ fn run(ranks: Option<usize>, args: &[&str]) -> Output {
         }
         None => Command::new(BIN),
     };
-    let mut child = command
+    let child = command
         .args(args)
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("mpirun runs (Debian: openmpi-bin)");
+    let pid = child.id().to_string();
+    let (done, finished) = std::sync::mpsc::channel();
+    let waiting = std::thread::spawn(move || {
+        let output = child.wait_with_output().unwrap();
+        done.send(()).ok();
+        output
+    });
     let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > Duration::from_secs(120) {
-            child.kill().ok();
-            panic!("{ranks:?} ranks, {args:?}: still running after two minutes");
-        }
-        std::thread::sleep(Duration::from_millis(50));
+    if finished.recv_timeout(Duration::from_secs(120)).is_err() {
+        Command::new("kill").args(["-9", &pid]).status().ok();
+        panic!(
+            "{ranks:?} ranks, {args:?}: still running after {:.0} s",
+            start.elapsed().as_secs_f64()
+        );
     }
-    child.wait_with_output().unwrap()
+    waiting.join().unwrap()
 }
 
 fn stderr(out: &Output) -> String {
@@ -154,6 +163,62 @@ fn every_rank_count_writes_the_bytes_of_one_process() {
     }
 }
 
+/// converge.csv without its seconds column.
+fn errors_of(dir: &Path) -> Vec<Vec<String>> {
+    let text = std::fs::read_to_string(dir.join("converge.csv")).unwrap();
+    let mut lines = text
+        .lines()
+        .map(|l| l.split(',').map(str::to_string).collect::<Vec<_>>());
+    let header = lines.next().unwrap();
+    let seconds = header.iter().position(|h| h == "seconds").unwrap();
+    std::iter::once(header)
+        .chain(lines)
+        .map(|mut row| {
+            row.remove(seconds);
+            row
+        })
+        .collect()
+}
+
+#[test]
+fn converge_on_ranks_measures_the_errors_of_one_process() {
+    let dir = tempfile::tempdir().unwrap();
+    let study = |ranks: Option<usize>, name: &str| {
+        let out = dir.path().join(name);
+        let out_text = out.to_string_lossy().into_owned();
+        let args = [
+            "converge",
+            "meshes/dipole.vtk",
+            "--size",
+            "24x18",
+            "--reference-spp",
+            "4",
+            "--sweep-rays",
+            "4000,8000",
+            "--sweep-spp",
+            "1,2",
+            "-q",
+            "--out-dir",
+            &out_text,
+        ];
+        let result = run(ranks, &args);
+        assert!(result.status.success(), "{ranks:?}: {}", stderr(&result));
+        out
+    };
+    let alone = study(None, "alone");
+    for ranks in [2, 3] {
+        let shared = study(Some(ranks), &format!("np{ranks}"));
+        assert_eq!(errors_of(&shared), errors_of(&alone), "{ranks} ranks");
+        for reference in ["reference.exr", "reference_a.exr"] {
+            assert!(
+                std::fs::read(shared.join(reference)).unwrap()
+                    == std::fs::read(alone.join(reference)).unwrap(),
+                "{ranks} ranks: {reference}"
+            );
+        }
+    }
+}
+
 #[test]
 fn an_error_ends_every_rank_with_its_message() {
     let out = run(Some(2), &["meshes/no-such-field.vtk", "-o", "x.exr", "-q"]);
@@ -182,5 +247,9 @@ fn an_error_ends_every_rank_with_its_message() {
     );
     let out = run(Some(3), &["info", "meshes/dipole.vtk"]);
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
-    assert!(stderr(&out).contains("only a render"), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("only a render and `converge`"),
+        "{}",
+        stderr(&out)
+    );
 }

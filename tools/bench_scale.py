@@ -40,8 +40,9 @@ def parse_args():
     return ap.parse_args()
 
 
-def mesh_for(tets, out_dir):
-    path = os.path.join(REPO, "target", "bench-data", f"dipole_lattice_{tets // 1_000_000}M.vtk")
+def mesh_for(tets):
+    """The lattice mesh of about `tets` tets, made by tools/gen_dipole.py when missing."""
+    path = os.path.join(REPO, "target", "bench-data", f"dipole_lattice_{tets}.vtk")
     if not os.path.exists(path):
         os.makedirs(os.path.dirname(path), exist_ok=True)
         subprocess.run([sys.executable, os.path.join(REPO, "tools", "gen_dipole.py"), "--lattice",
@@ -52,7 +53,7 @@ def mesh_for(tets, out_dir):
 def main():
     args = parse_args()
     os.makedirs(args.out_dir, exist_ok=True)
-    mesh = mesh_for(args.tets, args.out_dir)
+    mesh = mesh_for(args.tets)
     cores = os.cpu_count() or 1
     print(f"mesh {mesh} ({os.path.getsize(mesh) / 2**20:.0f} MiB), {args.rays} photons, "
           f"{args.size}, {cores} cores")

@@ -20,7 +20,6 @@ pub mod render;
 pub mod studies;
 pub mod view;
 
-/// Prints what was done on stderr, a line at a time after the program's name.
 /// Set on MPI ranks but the first: only rank 0 prints.
 static SILENT: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
@@ -29,6 +28,7 @@ pub fn silence_notes() {
     SILENT.store(true, std::sync::atomic::Ordering::Relaxed);
 }
 
+/// Prints what was done on stderr, a line at a time after the program's name.
 pub fn note(text: impl std::fmt::Display) {
     if SILENT.load(std::sync::atomic::Ordering::Relaxed) {
         return;

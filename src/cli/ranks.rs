@@ -10,7 +10,8 @@
 //!
 //! MPI has no 128-bit integers: a sum n is sent as its four 32-bit limbs, each in a u64,
 //! whose sums over up to 2^32 ranks are exact; n is then sum_k S_k 2^(32 k) modulo 2^128,
-//! the two's-complement sum.
+//! the two's-complement sum. (Where one process's sum would saturate, past 2^46 photon
+//! weights, this one wraps: no pass comes near.)
 
 use meshhaze::image::Image;
 use meshhaze::pass::share::{Part, Together};
@@ -123,6 +124,21 @@ impl Ranks {
         std::process::exit(i32::from(code))
     }
 
+    /// Every rank's `values`, added, in each (all-reduce), in blocks of 2^22.
+    #[cfg(feature = "mpi")]
+    fn add_all<T: Equivalence + Copy>(&self, values: &mut [T]) {
+        if let Some((_, world)) = &self.world {
+            for block in values.chunks_mut(1 << 22) {
+                let send = block.to_vec();
+                world.all_reduce_into(&send[..], block, SystemOperation::sum());
+            }
+        }
+    }
+
+    /// One process has nothing to add.
+    #[cfg(not(feature = "mpi"))]
+    fn add_all<T>(&self, _values: &mut [T]) {}
+
     fn add_floats_on_root(&self, values: &mut [f32]) {
         #[cfg(feature = "mpi")]
         if let Some((_, world)) = &self.world {
@@ -184,27 +200,11 @@ impl Together for Ranks {
     }
 
     fn add_counts(&self, values: &mut [u64]) {
-        #[cfg(feature = "mpi")]
-        if let Some((_, world)) = &self.world {
-            for block in values.chunks_mut(1 << 22) {
-                let send = block.to_vec();
-                world.all_reduce_into(&send[..], block, SystemOperation::sum());
-            }
-        }
-        #[cfg(not(feature = "mpi"))]
-        let _ = values;
+        self.add_all(values);
     }
 
     fn add_floats(&self, values: &mut [f32]) {
-        #[cfg(feature = "mpi")]
-        if let Some((_, world)) = &self.world {
-            for block in values.chunks_mut(1 << 22) {
-                let send = block.to_vec();
-                world.all_reduce_into(&send[..], block, SystemOperation::sum());
-            }
-        }
-        #[cfg(not(feature = "mpi"))]
-        let _ = values;
+        self.add_all(values);
     }
 }
 

@@ -222,6 +222,12 @@ pub fn render(args: &RenderArgs, ranks: &Ranks) -> Result<()> {
             }
             if let Some(path) = args.save_illumination.as_ref().filter(|_| ranks.is_root()) {
                 match renderer.pass1_skipped() {
+                    Some(why) if args.part.is_some() => {
+                        return Err(usage(format!(
+                            "{} not written: this scene runs no pass 1 ({why})",
+                            path.display()
+                        )));
+                    }
                     Some(why) => note(format!(
                         "warning: {} not written: this scene ran no pass 1 ({why})",
                         path.display()

@@ -10,9 +10,14 @@ use meshhaze::study::{compare, converge};
 
 use super::args::{CompareArgs, ConvergeArgs, usage};
 use super::progress::Bars;
+use super::ranks::Ranks;
 use super::{load_inputs, note};
+use meshhaze::pass::share::Together;
 
-pub fn converge(args: &ConvergeArgs) -> Result<()> {
+/// `meshhaze converge`, on this process or shared among MPI's `ranks` (each render's work
+/// shared as a render's is; rank 0 writes and prints, its seconds in the table).
+pub fn converge(args: &ConvergeArgs, ranks: &Ranks) -> Result<()> {
+    let together = (ranks.size() > 1).then_some(ranks as &dyn Together);
     make_out_dir(&args.out_dir)?;
     let inputs = load_inputs(&args.scene)?;
     if inputs.field.as_mesh().is_none() {
@@ -20,7 +25,7 @@ pub fn converge(args: &ConvergeArgs) -> Result<()> {
             "converge studies a tet mesh; a voxel grid is compared with `meshhaze compare`",
         ));
     }
-    let bars = Bars::new(args.scene.quiet);
+    let bars = Bars::new(args.scene.quiet || !ranks.is_root());
     let bounds = inputs.surfaces.as_ref().map(|s| s.bounds());
     let base = Scene::resolve(inputs.spec.clone(), &inputs.field, bounds)?;
     let (width, height) = (base.camera.width, base.camera.height);
@@ -36,6 +41,7 @@ pub fn converge(args: &ConvergeArgs) -> Result<()> {
                 (args.reference_spp / 2).max(1),
                 &args.out_dir,
                 &bars,
+                together,
             )?;
             for (half, seconds) in run.seconds.iter().enumerate() {
                 note(format!(
@@ -71,7 +77,11 @@ pub fn converge(args: &ConvergeArgs) -> Result<()> {
         &sweep,
         &reference,
         &bars,
+        together,
     )?;
+    if !converge::writes(together) {
+        return Ok(());
+    }
     let table = converge::write_outputs(&args.out_dir, &points, &reference)?;
     print!("{table}");
     note(format!(

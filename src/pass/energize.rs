@@ -168,9 +168,10 @@ impl PhotonSums {
         self.surface.absorb(&other.surface);
         self.energy.absorb(&other.energy);
         self.path_length.absorb(&other.path_length);
-        self.photons += other.photons;
-        self.interceptions += other.interceptions;
-        self.tet_crossings += other.tet_crossings;
+        // Saturating: a part file's counts are checked, but not against overflow.
+        self.photons = self.photons.saturating_add(other.photons);
+        self.interceptions = self.interceptions.saturating_add(other.interceptions);
+        self.tet_crossings = self.tet_crossings.saturating_add(other.tet_crossings);
     }
 
     /// Every process's sums, added, in each ([`Together`]).
@@ -314,9 +315,10 @@ impl<'a> Energize<'a> {
         (sums.deposits(), stats)
     }
 
-    /// Runs `part` of pass 1's chunks (a block of them, [`Part::block`]): their exact sums and their statistics. `progress` is
-    /// told of every chunk's photons; where it returns false, the pass stops after the batch
-    /// of chunks under way (`stopped` in the statistics; the sums are then partial).
+    /// Runs `part` of pass 1's chunks (a block of them, [`Part::block`]): their exact sums
+    /// and their statistics. `progress` is told of every chunk's photons; where it returns
+    /// false, the pass stops after the batch of chunks under way (`stopped` in the
+    /// statistics; the sums are then partial).
     pub fn run_part(
         &self,
         part: Part,

@@ -5,8 +5,8 @@
 //! of the chunks (threads, `--part K/N`, MPI ranks) give the same bits as one run.
 //!
 //! The quantum is q = 2^(e - 80) for a scale s = 2^e m (1 <= m < 2): x / q is exact (a
-//! change of exponent), a term loses at most q / 2 (2^-81 s), and a sum holds up to 2^127 q
-//! (2^47 s, 10^14 photons of weight s) before it saturates.
+//! change of exponent), a term loses at most q / 2 (at most 2^-81 s), and a sum holds up to
+//! 2^127 q (2^47 2^e, at least 2^46 s: 7 x 10^13 photons of weight s) before it saturates.
 
 /// Fractional bits kept below a scale's leading bit.
 const FRACTION_BITS: i32 = 80;

@@ -404,7 +404,7 @@ impl IlluminationHeader {
     }
 }
 
-const MAGIC: &[u8; 16] = b"MESHHAZE-ILLUM\0\0";
+pub(super) const MAGIC: &[u8; 16] = b"MESHHAZE-ILLUM\0\0";
 /// 2: P holds only light that has scattered or bounced before (pass 2 computes the direct
 /// single scattering from suns and lamps), and the node shadows follow S_j.
 /// 3: the surfaces' store follows the node shadows.
@@ -417,10 +417,10 @@ const MAGIC: &[u8; 16] = b"MESHHAZE-ILLUM\0\0";
 /// [`MIN_EMPTY_SHARE`](crate::optics::medium::MIN_EMPTY_SHARE) of them are empty (before, those
 /// of the sub-mesh of non-empty tets wherever one was empty), so version 5's refined cells
 /// may name other cells.
-pub(super) const VERSION: u32 = 6;
+const VERSION: u32 = 6;
 
 /// Why a file of another format version is refused.
-pub(super) fn version_mismatch(version: u32) -> String {
+fn version_mismatch(version: u32) -> String {
     let why = if version < VERSION {
         "made by an older meshhaze: run pass 1 again"
     } else {
@@ -489,27 +489,7 @@ impl Illumination {
         use crate::error::{Error, Place};
         let bytes = crate::io::read_file(path)?;
         let bad = |at: usize, message: String| Error::parse(path, Place::Byte(at), message);
-        if bytes.len() < 32 || &bytes[..16] != MAGIC {
-            return Err(bad(0, "not a meshhaze illumination file".into()));
-        }
-        let version = u32::from_le_bytes(bytes[16..20].try_into().unwrap());
-        if version != VERSION {
-            return Err(bad(16, version_mismatch(version)));
-        }
-        let (body, tail) = bytes.split_at(bytes.len() - 8);
-        if crate::hash::Fnv1a::default().bytes(body).finish()
-            != u64::from_le_bytes(tail.try_into().unwrap())
-        {
-            return Err(bad(
-                body.len(),
-                "checksum mismatch: the file is damaged or truncated".into(),
-            ));
-        }
-        let header_len = u32::from_le_bytes(bytes[20..24].try_into().unwrap()) as usize;
-        let header_end = 24usize
-            .checked_add(header_len)
-            .filter(|&e| e <= body.len())
-            .ok_or_else(|| bad(20, "header length beyond the file".into()))?;
+        let (body, header_end) = checked_body(path, &bytes, MAGIC, "a meshhaze illumination file")?;
         let header: IlluminationHeader = serde_json::from_slice(&bytes[24..header_end])
             .map_err(|e| bad(24, format!("header: {e}")))?;
         let differences = header.differences(expected);
@@ -574,6 +554,42 @@ impl Illumination {
     }
 }
 
+/// A file in the layout of illumination files (magic, format version, a u32 length and a
+/// JSON header, ..., an FNV-1a checksum of all before it), checked: the magic `magic`
+/// (else "not `what`"), this format version and the checksum. The body (all but the
+/// checksum) and where the header ends.
+pub(super) fn checked_body<'b>(
+    path: &std::path::Path,
+    bytes: &'b [u8],
+    magic: &[u8; 16],
+    what: &str,
+) -> crate::Result<(&'b [u8], usize)> {
+    use crate::error::{Error, Place};
+    let bad = |at: usize, message: String| Error::parse(path, Place::Byte(at), message);
+    if bytes.len() < 32 || &bytes[..16] != magic {
+        return Err(bad(0, format!("not {what}")));
+    }
+    let version = u32::from_le_bytes(bytes[16..20].try_into().unwrap());
+    if version != VERSION {
+        return Err(bad(16, version_mismatch(version)));
+    }
+    let (body, tail) = bytes.split_at(bytes.len() - 8);
+    if crate::hash::Fnv1a::default().bytes(body).finish()
+        != u64::from_le_bytes(tail.try_into().unwrap())
+    {
+        return Err(bad(
+            body.len(),
+            "checksum mismatch: the file is damaged or truncated".into(),
+        ));
+    }
+    let header_len = u32::from_le_bytes(bytes[20..24].try_into().unwrap()) as usize;
+    let header_end = 24usize
+        .checked_add(header_len)
+        .filter(|&e| e <= body.len())
+        .ok_or_else(|| bad(20, "header length beyond the file".into()))?;
+    Ok((body, header_end))
+}
+
 /// An illumination file's bytes (see [`Illumination::save`]), the node shadows as
 /// [`shadow_section`] wrote them.
 pub(super) fn file_bytes(
@@ -584,21 +600,27 @@ pub(super) fn file_bytes(
     surface_power: &[Rgb],
 ) -> Vec<u8> {
     let json = serde_json::to_vec(header).expect("headers serialise");
-    let mut bytes = Vec::with_capacity(
-        48 + json.len() + 8 * (power.len() + sigma_s_volume.len()) + shadows.len(),
-    );
-    bytes.extend_from_slice(MAGIC);
+    framed(MAGIC, &json, |bytes| {
+        for v in power.iter().chain(sigma_s_volume) {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        bytes.extend_from_slice(shadows);
+        bytes.extend_from_slice(&(surface_power.len() as u64).to_le_bytes());
+        for v in surface_power.iter().flat_map(|c| c.0) {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+    })
+}
+
+/// A file in the layout [`checked_body`] reads: `magic`, this format version, the header
+/// `json` and its length, what `payload` writes, and the checksum of all that.
+pub(super) fn framed(magic: &[u8; 16], json: &[u8], payload: impl FnOnce(&mut Vec<u8>)) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    bytes.extend_from_slice(magic);
     bytes.extend_from_slice(&VERSION.to_le_bytes());
     bytes.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    bytes.extend_from_slice(&json);
-    for v in power.iter().chain(sigma_s_volume) {
-        bytes.extend_from_slice(&v.to_le_bytes());
-    }
-    bytes.extend_from_slice(shadows);
-    bytes.extend_from_slice(&(surface_power.len() as u64).to_le_bytes());
-    for v in surface_power.iter().flat_map(|c| c.0) {
-        bytes.extend_from_slice(&v.to_le_bytes());
-    }
+    bytes.extend_from_slice(json);
+    payload(&mut bytes);
     let checksum = crate::hash::Fnv1a::default().bytes(&bytes).finish();
     bytes.extend_from_slice(&checksum.to_le_bytes());
     bytes
@@ -628,7 +650,7 @@ pub(super) fn shadow_section(shadows: Option<&NodeShadows>) -> Vec<u8> {
 
 /// The node shadows after S_j, and the bytes they take: (offset in `bytes`, message) on
 /// error. None when the file holds none (the scene had no sun or lamp, or sigma was 0).
-fn read_shadows(
+pub(super) fn read_shadows(
     bytes: &[u8],
     lights: &[crate::light::Light],
 ) -> std::result::Result<(Option<NodeShadows>, usize), (usize, String)> {

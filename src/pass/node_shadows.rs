@@ -71,7 +71,7 @@ impl NodeShadows {
     }
 
     /// [`NodeShadows::build`] shared among processes (`together`): each traces the nodes and
-    /// tests the cells of its part (interleaved, [`Part::takes`]) and the results are added,
+    /// tests the cells of its part (interleaved, [`Part::owns`]) and the results are added,
     /// the same bits as one process's.
     pub fn build_together(
         medium: &dyn Medium,
@@ -90,7 +90,7 @@ impl NodeShadows {
                 .par_iter()
                 .enumerate()
                 .map(|(node, site)| {
-                    let Some(site) = site.as_ref().filter(|_| part.takes(node as u64)) else {
+                    let Some(site) = site.as_ref().filter(|_| part.owns(node as u64)) else {
                         return 0.0;
                     };
                     depth_to(
@@ -114,9 +114,8 @@ impl NodeShadows {
         shadows.for_medium(medium, direct, together)
     }
 
-    /// Depths alone, for grey absorption and without refined cells until
-    /// [`NodeShadows::for_medium`] finds them (or [`NodeShadows::with_refined`] gives those
-    /// read back with them).
+    /// Depths alone, for grey absorption and without refined cells until the build finds
+    /// them (or [`NodeShadows::with_refined`] gives those read back with them).
     pub fn from_depths(lights: Vec<(Light, Vec<f32>)>) -> NodeShadows {
         NodeShadows {
             refined: vec![Vec::new(); lights.len()],
@@ -148,7 +147,7 @@ impl NodeShadows {
                 .par_iter()
                 .enumerate()
                 .map(|(cell, &centre)| {
-                    if !part.takes(cell as u64) {
+                    if !part.owns(cell as u64) {
                         return (false, false);
                     }
                     let weights = medium.node_weights(cell as u32, centre);

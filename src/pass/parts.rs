@@ -10,13 +10,14 @@
 use std::path::{Path, PathBuf};
 
 use super::energize::PhotonSums;
+use super::energize::part_photons;
 use super::exact_sum::{ExactSums, Quantum};
 use super::illumination::{
-    IlluminationHeader, VERSION, file_bytes, shadow_section, version_mismatch,
+    IlluminationHeader, MAGIC as ILLUMINATION_MAGIC, checked_body, file_bytes, framed,
+    read_shadows, shadow_section,
 };
 use super::node_shadows::NodeShadows;
 use super::share::Part;
-use crate::colour::Rgb;
 use crate::error::{Error, Place, Result};
 
 const MAGIC: &[u8; 16] = b"MESHHAZE-PART\0\0\0";
@@ -72,22 +73,17 @@ pub fn save_part(
         path_quantum: sums.path_length.quantum.exponent,
     };
     let json = serde_json::to_vec(&header).expect("headers serialise");
-    let mut bytes = Vec::new();
-    bytes.extend_from_slice(MAGIC);
-    bytes.extend_from_slice(&VERSION.to_le_bytes());
-    bytes.extend_from_slice(&(json.len() as u32).to_le_bytes());
-    bytes.extend_from_slice(&json);
-    for sums in [&sums.power, &sums.surface, &sums.energy, &sums.path_length] {
-        for n in &sums.sums {
-            bytes.extend_from_slice(&n.to_le_bytes());
+    let bytes = framed(MAGIC, &json, |bytes| {
+        for sums in [&sums.power, &sums.surface, &sums.energy, &sums.path_length] {
+            for n in &sums.sums {
+                bytes.extend_from_slice(&n.to_le_bytes());
+            }
         }
-    }
-    for v in sigma_s_volume {
-        bytes.extend_from_slice(&v.to_le_bytes());
-    }
-    bytes.extend_from_slice(&shadow_section(shadows));
-    let checksum = crate::hash::Fnv1a::default().bytes(&bytes).finish();
-    bytes.extend_from_slice(&checksum.to_le_bytes());
+        for v in sigma_s_volume {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        bytes.extend_from_slice(&shadow_section(shadows));
+    });
     crate::io::write_atomically(path, |out| out.write_all(&bytes))
 }
 
@@ -95,42 +91,44 @@ pub fn save_part(
 pub fn read_part(path: &Path) -> Result<SavedPart> {
     let bad = |at: usize, message: String| Error::parse(path, Place::Byte(at), message);
     let bytes = crate::io::read_file(path)?;
-    if bytes.len() < 32 || &bytes[..16] != MAGIC {
-        let what = if bytes.starts_with(b"MESHHAZE-ILLUM") {
-            "a whole illumination, not a part of one (--part K/N --save-illumination writes parts; part 1/1 is the whole)"
-        } else {
-            "not a meshhaze part file"
-        };
-        return Err(bad(0, what.into()));
-    }
-    let version = u32::from_le_bytes(bytes[16..20].try_into().unwrap());
-    if version != VERSION {
-        return Err(bad(16, version_mismatch(version)));
-    }
-    let (body, tail) = bytes.split_at(bytes.len() - 8);
-    if crate::hash::Fnv1a::default().bytes(body).finish()
-        != u64::from_le_bytes(tail.try_into().unwrap())
-    {
+    if bytes.starts_with(ILLUMINATION_MAGIC) {
         return Err(bad(
-            body.len(),
-            "checksum mismatch: the file is damaged or truncated".into(),
+            0,
+            "a whole illumination, not a part of one (--part K/N --save-illumination writes parts; part 1/1 is the whole)".into(),
         ));
     }
-    let header_len = u32::from_le_bytes(bytes[20..24].try_into().unwrap()) as usize;
-    let header_end = 24usize
-        .checked_add(header_len)
-        .filter(|&e| e <= body.len())
-        .ok_or_else(|| bad(20, "header length beyond the file".into()))?;
+    let (body, header_end) = checked_body(path, &bytes, MAGIC, "a meshhaze part file")?;
     let header: PartHeader = serde_json::from_slice(&bytes[24..header_end])
         .map_err(|e| bad(24, format!("header: {e}")))?;
-    if header.part.count == 0 || header.part.index >= header.part.count {
+    let part = header.part;
+    if !part.is_valid() {
         return Err(bad(
             24,
             format!(
                 "part {} of {}: not a part",
-                header.part.index + 1,
-                header.part.count
+                part.index.saturating_add(1),
+                part.count
             ),
+        ));
+    }
+    let photons = part_photons(part, header.illumination.rays);
+    if header.photons != photons {
+        return Err(bad(
+            24,
+            format!(
+                "part {} of {} of {} photons holds {} photons, not {photons}",
+                part.index + 1,
+                part.count,
+                header.illumination.rays,
+                header.photons
+            ),
+        ));
+    }
+    let quanta = [header.power_quantum, header.path_quantum];
+    if quanta.iter().any(|q| !(-900..=900).contains(q)) {
+        return Err(bad(
+            24,
+            format!("the sums' quanta 2^{quanta:?} are out of range"),
         ));
     }
     let (power, surface, cells) = sizes(&header.illumination)
@@ -179,11 +177,23 @@ pub fn read_part(path: &Path) -> Result<SavedPart> {
             format!("S_j value {i} is negative or not finite"),
         ));
     }
+    // The node shadows are copied as they are, once checked to fill the rest of the file.
+    let shadows = &body[shadows_at..];
+    match read_shadows(shadows, &header.illumination.lights) {
+        Ok((_, length)) if length == shadows.len() => {}
+        Ok((_, length)) => {
+            return Err(bad(
+                shadows_at + length,
+                format!("{} bytes after the node shadows", shadows.len() - length),
+            ));
+        }
+        Err((at, message)) => return Err(bad(shadows_at + at, message)),
+    }
     Ok(SavedPart {
         header,
         sums,
         sigma_s_volume,
-        shadows: body[shadows_at..].to_vec(),
+        shadows: shadows.to_vec(),
     })
 }
 
@@ -229,6 +239,10 @@ pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged> {
                 part.header.part.count,
                 first_path.display()
             ))
+        } else if [part.header.power_quantum, part.header.path_quantum]
+            != [first.header.power_quantum, first.header.path_quantum]
+        {
+            Some("its sums are in other quanta (another meshhaze)".to_string())
         } else if part.sigma_s_volume != first.sigma_s_volume || part.shadows != first.shadows {
             Some("its S_j or node shadows differ (another mesh, or another build)".to_string())
         } else {
@@ -271,13 +285,12 @@ pub fn merge(paths: &[PathBuf], out: &Path) -> Result<Merged> {
         )));
     }
     let deposits = sums.deposits();
-    let surface: Vec<Rgb> = deposits.surface;
     let bytes = file_bytes(
         &first.header.illumination,
         &deposits.power,
         &first.sigma_s_volume,
         &first.shadows,
-        &surface,
+        &deposits.surface,
     );
     crate::io::write_atomically(out, |o| o.write_all(&bytes))?;
     Ok(Merged { parts: count, sums })

@@ -45,7 +45,7 @@ pub struct RenderSettings {
     /// [`centre_samples`] at one); None: every pixel takes spp samples.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub adaptive: Option<f64>,
-    /// The rows this process renders, interleaved ([`Part::takes`]); the other rows are left
+    /// The rows this process renders, interleaved ([`Part::owns`]); the other rows are left
     /// 0, so that the images of all the parts add up to the whole one.
     #[serde(skip)]
     pub rows: Part,
@@ -394,7 +394,7 @@ pub fn render_pixels(
         (0..h)
             .into_par_iter()
             .map(|y| {
-                if stopped.load(Ordering::Relaxed) || !share.takes(y as u64) {
+                if stopped.load(Ordering::Relaxed) || !share.owns(y as u64) {
                     return vec![[0.0; 7]; w];
                 }
                 let row: Vec<[f32; 7]> = (0..w).map(|x| value(x, y)).collect();
@@ -414,7 +414,7 @@ pub fn render_pixels(
         Some(tol) if spp == 1 => {
             let (mut centres, traced) = centre_samples(w, h, tol, &|x, y| pixel(x, y, 1), &advance);
             for (y, row) in centres.chunks_mut(w.max(1)).enumerate() {
-                if !settings.rows.takes(y as u64) {
+                if !settings.rows.owns(y as u64) {
                     row.fill([0.0; 7]);
                 }
             }

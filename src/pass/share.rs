@@ -32,8 +32,18 @@ impl Part {
     }
 
     /// Whether item k of an interleaved share is this part's: k mod count = index.
-    pub fn takes(self, k: u64) -> bool {
+    pub fn owns(self, k: u64) -> bool {
         k % self.count == self.index
+    }
+
+    /// How many of `items` an interleaved share gives this part.
+    pub fn owned(self, items: u64) -> u64 {
+        items / self.count + u64::from(items % self.count > self.index)
+    }
+
+    /// Whether this is a part at all: 0 <= index < count.
+    pub fn is_valid(self) -> bool {
+        self.index < self.count
     }
 }
 
@@ -55,8 +65,7 @@ mod tests {
         for items in [0u64, 1, 5, 30, 61] {
             for count in 1..=9 {
                 let parts = (0..count).map(|index| Part { index, count });
-                let mut blocks: Vec<u64> = parts.clone().flat_map(|p| p.block(items)).collect();
-                blocks.dedup();
+                let blocks: Vec<u64> = parts.clone().flat_map(|p| p.block(items)).collect();
                 assert_eq!(blocks, (0..items).collect::<Vec<_>>(), "{items} in {count}");
                 let sizes: Vec<u64> = parts
                     .clone()
@@ -64,7 +73,13 @@ mod tests {
                     .collect();
                 assert!(sizes.iter().max().unwrap() - sizes.iter().min().unwrap() <= 1);
                 for k in 0..items {
-                    assert_eq!(parts.clone().filter(|p| p.takes(k)).count(), 1);
+                    assert_eq!(parts.clone().filter(|p| p.owns(k)).count(), 1);
+                }
+                for p in parts.clone() {
+                    assert_eq!(
+                        p.owned(items),
+                        (0..items).filter(|&k| p.owns(k)).count() as u64
+                    );
                 }
             }
         }

@@ -468,13 +468,13 @@ impl Renderer {
         self.illuminated.as_ref().and_then(|l| l.voxels.as_ref())
     }
 
-    /// Why no pass 1 ran (nothing scatters, no light), once illuminated.
     /// The report of the illumination (preparation, pass 1 and node shadows), once there is
     /// one.
     pub fn illumination_run_report(&self) -> Option<&RunReport> {
         self.illuminated.as_ref().map(|l| &l.report)
     }
 
+    /// Why no pass 1 ran (nothing scatters, no light), once illuminated.
     pub fn pass1_skipped(&self) -> Option<&'static str> {
         self.illuminated.as_ref().and_then(|l| l.skipped)
     }
@@ -580,6 +580,7 @@ impl Renderer {
         together: Option<&dyn Together>,
         progress: &dyn Progress,
     ) -> Result<()> {
+        check_part(part)?;
         let start = Instant::now();
         let mut report = self.illumination_report();
         let scene = &self.scene;
@@ -618,12 +619,15 @@ impl Renderer {
         };
         let part = sums.filter(|s| s.photons < scene.rays).map(|sums| {
             let chunks = part.block(chunk_count(scene.rays));
+            let which = if chunks.is_empty() {
+                "no chunk".to_string()
+            } else {
+                format!("chunks {} to {}", chunks.start + 1, chunks.end)
+            };
             report.left_out.push(format!(
-                "pass 1: part {} of {} alone (chunks {} to {} of {}, {} of {} photons)",
+                "pass 1: part {} of {} alone ({which} of {}, {} of {} photons)",
                 part.index + 1,
                 part.count,
-                chunks.start,
-                chunks.end.max(1) - 1,
                 chunk_count(scene.rays),
                 sums.photons,
                 scene.rays
@@ -842,7 +846,7 @@ impl Renderer {
         self.render_rows(view, Part::WHOLE, progress)
     }
 
-    /// [`Renderer::render`] of `rows` alone (interleaved, [`Part::takes`]; the other rows
+    /// [`Renderer::render`] of `rows` alone (interleaved, [`Part::owns`]; the other rows
     /// are 0): the images of all the parts add up to the whole image, bit for bit, and each
     /// report's figures but its timings are the whole render's.
     pub fn render_rows(
@@ -852,6 +856,7 @@ impl Renderer {
         progress: &dyn Progress,
     ) -> Result<Rendered> {
         view.validate()?;
+        check_part(rows)?;
         let lit = self.illuminated.as_ref().ok_or_else(not_illuminated)?;
         let mut report = lit.report.clone();
         self.note_view(&mut report, view);
@@ -867,7 +872,7 @@ impl Renderer {
             direct: lit.shadows.as_ref().map(|s| (s, self.scene.phase)),
         };
         let (width, height) = (view.camera.width as u64, view.camera.height as u64);
-        let share_rows = (0..height).filter(|&y| rows.takes(y)).count() as u64;
+        let share_rows = rows.owned(height);
         // Adaptive sampling at one sample per pixel traces its lattices over every row.
         let pixels = if view.adaptive.is_some() && view.spp <= 1 {
             width * height
@@ -921,17 +926,15 @@ impl Renderer {
         progress: &dyn Progress,
     ) -> Result<PathTraced> {
         view.validate()?;
+        check_part(rows)?;
         let mut report = self.prepared.clone();
         self.note_view(&mut report, view);
         report
             .left_out
             .push("pass 1 and the optical voxels: the path tracer needs neither".into());
         let scene = &self.scene;
-        let width = view.camera.width as u64;
-        let share_rows = (0..view.camera.height as u64)
-            .filter(|&y| rows.takes(y))
-            .count();
-        progress.start("path tracing", width * share_rows as u64);
+        let share_rows = rows.owned(view.camera.height as u64);
+        progress.start("path tracing", view.camera.width as u64 * share_rows);
         let (image, stats) = self.with_medium(|medium| {
             let tracer = PathTracer {
                 medium,
@@ -1013,6 +1016,19 @@ fn stopped() -> Error {
     Error::Stopped("the render was cancelled before its end".into())
 }
 
+/// Refuses a part that is none (index at or past its count).
+fn check_part(part: Part) -> Result<()> {
+    if part.is_valid() {
+        Ok(())
+    } else {
+        Err(Error::Usage(format!(
+            "part {} of {}: not a part (parts are 1 to N)",
+            part.index.saturating_add(1),
+            part.count
+        )))
+    }
+}
+
 fn not_illuminated() -> Error {
     Error::Usage("no illumination: call illuminate or use_illumination before render".into())
 }
@@ -1080,11 +1096,14 @@ fn run_pass1(
     if stats.stopped {
         return Err(stopped());
     }
+    let adding = Instant::now();
     if let Some(together) = together {
         sums.add_together(together);
     }
-    // The statistics of what was added (this part's where nothing was).
-    let stats = sums.statistics(stats.seconds, stats.light_power);
+    // The statistics of what was added (this part's where nothing was), the adding timed
+    // with the photons.
+    let seconds = stats.seconds + adding.elapsed().as_secs_f64();
+    let stats = sums.statistics(seconds, stats.light_power);
     let deposits = sums.deposits();
     if let Some((_, store)) = surfaces {
         store.deposit(&deposits.surface);

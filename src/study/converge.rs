@@ -23,6 +23,7 @@ use crate::image::display::Display;
 use crate::image::metrics::{self, ImageError, mean_squared_difference};
 use crate::io::image::{write_image, write_png};
 use crate::io::write_atomically;
+use crate::pass::share::{Part, Together};
 use crate::pass::tally::Estimator;
 use crate::renderer::{Field, Progress, Renderer};
 use crate::scene::{Method, Scene, SceneSpec};
@@ -183,6 +184,8 @@ pub struct PathTracedReference {
 }
 
 impl PathTracedReference {
+    /// Shared among processes `together` where there are (each its rows, the first one
+    /// writing).
     pub fn render(
         field: &Field,
         surfaces: Option<&Arc<Surfaces>>,
@@ -190,6 +193,7 @@ impl PathTracedReference {
         spp: u32,
         dir: &Path,
         progress: &dyn Progress,
+        together: Option<&dyn Together>,
     ) -> Result<PathTracedReference> {
         let bounds = surfaces.map(|s| s.bounds());
         let base = Scene::resolve(spec.clone(), field, bounds)?;
@@ -208,17 +212,21 @@ impl PathTracedReference {
                 bounds,
             )?;
             let renderer = Renderer::new(field.clone(), surfaces.cloned(), scene)?;
-            let result = renderer.path_trace(&renderer.default_view(), progress)?;
-            write_image(&dir.join(name), &result.image, &Display::default(), None)?;
-            seconds[half] = result.report.pass2.seconds;
-            halves.push(result.image);
+            let (image, pass2_seconds) = path_traced(&renderer, together, progress)?;
+            if writes(together) {
+                write_image(&dir.join(name), &image, &Display::default(), None)?;
+            }
+            seconds[half] = pass2_seconds;
+            halves.push(image);
         }
         let reference = Reference::from_halves(&halves[0].pixels, &halves[1].pixels);
         let mean = Image {
             pixels: reference.pixels.clone(),
             ..halves[0].clone()
         };
-        write_image(&dir.join("reference.exr"), &mean, &Display::default(), None)?;
+        if writes(together) {
+            write_image(&dir.join("reference.exr"), &mean, &Display::default(), None)?;
+        }
         Ok(PathTracedReference {
             reference,
             spp,
@@ -227,7 +235,37 @@ impl PathTracedReference {
     }
 }
 
-/// Renders every point of the sweep and measures it against `reference`.
+/// Whether this process writes the study's files: the first of those `together`, or the
+/// only one.
+pub fn writes(together: Option<&dyn Together>) -> bool {
+    together.is_none_or(|t| t.part().index == 0)
+}
+
+/// The image processes `together` (or this one alone) render: each its rows, added.
+fn added(mut image: Image, together: Option<&dyn Together>) -> Image {
+    if let Some(together) = together {
+        for plane in [&mut image.pixels, &mut image.haze, &mut image.see_through] {
+            together.add_floats(plane);
+        }
+    }
+    image
+}
+
+/// The default view path-traced by processes `together` (or this one alone), and this
+/// process's seconds.
+fn path_traced(
+    renderer: &Renderer,
+    together: Option<&dyn Together>,
+    progress: &dyn Progress,
+) -> Result<(Image, f64)> {
+    let rows = together.map_or(Part::WHOLE, |t| t.part());
+    let traced = renderer.path_trace_rows(&renderer.default_view(), rows, progress)?;
+    Ok((added(traced.image, together), traced.report.pass2.seconds))
+}
+
+/// Renders every point of the sweep and measures it against `reference`; shared among
+/// processes `together` where there are (pass 1 and pass 2 of every point, each process
+/// then holding every image), the seconds this process's.
 pub fn sweep(
     field: &Field,
     surfaces: Option<&Arc<Surfaces>>,
@@ -235,6 +273,7 @@ pub fn sweep(
     sweep: &Sweep,
     reference: &Reference,
     progress: &dyn Progress,
+    together: Option<&dyn Together>,
 ) -> Result<Vec<ConvergePoint>> {
     let bounds = surfaces.map(|s| s.bounds());
     let base = Scene::resolve(spec.clone(), field, bounds)?;
@@ -264,8 +303,13 @@ pub fn sweep(
     // One two-pass render from the start: the medium prepared, pass 1, pass 2.
     let two_pass = |scene: Scene| -> Result<Image> {
         let mut renderer = Renderer::new(field.clone(), surfaces.cloned(), scene)?;
-        renderer.illuminate(progress)?;
-        Ok(renderer.render(&renderer.default_view(), progress)?.image)
+        match together {
+            Some(together) => renderer.illuminate_together(together, progress)?,
+            None => renderer.illuminate(progress)?,
+        }
+        let rows = together.map_or(Part::WHOLE, |t| t.part());
+        let rendered = renderer.render_rows(&renderer.default_view(), rows, progress)?;
+        Ok(added(rendered.image, together))
     };
     let mut points = Vec::new();
     for (estimator, cells, b, rays) in settings {
@@ -313,9 +357,7 @@ pub fn sweep(
         let scene = Scene::resolve(spec, field, bounds)?;
         let start = Instant::now();
         let renderer = Renderer::new(field.clone(), surfaces.cloned(), scene)?;
-        let image = renderer
-            .path_trace(&renderer.default_view(), progress)?
-            .image;
+        let (image, _) = path_traced(&renderer, together, progress)?;
         let seconds = start.elapsed().as_secs_f64();
         let e = reference.error(&image.pixels);
         points.push(ConvergePoint {
