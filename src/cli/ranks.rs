@@ -1,8 +1,9 @@
-//! The processes one render runs on: this one alone, or, built with `--features mpi` and
-//! started by `mpirun -np N meshhaze ...`, MPI's N ranks. Every rank loads the mesh and
-//! prepares the scene; pass 1's chunks are shared in blocks and its exact sums added on
-//! every rank (all-reduce), so each holds the whole illumination; pass 2's rows are shared
-//! interleaved and the images added on rank 0, which alone writes files and prints.
+//! The processes one render (or `converge`) runs on: this one alone, or, built with
+//! `--features mpi` and started by `mpirun -np N meshhaze ...`, MPI's N ranks. Every rank
+//! loads the mesh and prepares the scene; pass 1's chunks are shared in blocks and its exact
+//! sums added on every rank (all-reduce), so each holds the whole illumination; the node
+//! shadows' nodes and cells are shared interleaved and added so too; pass 2's rows are
+//! shared interleaved and the images added on rank 0, which alone writes files and prints.
 //!
 //! The sums are exact integers ([`meshhaze::pass::exact_sum`]), and each pixel comes from
 //! one rank (the others add +0): the image, the illumination and the report's figures are
