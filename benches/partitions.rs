@@ -24,7 +24,8 @@ use meshhaze::scene::{Scene, SceneSpec};
 
 const PARTITIONS: [u64; 2] = [8, 64];
 
-/// A medium that walks as `inner` does and counts the partition changes along each walk.
+/// A medium that walks as `inner` does and counts the partition changes along each walk
+/// (optical depths by the trait's default, through this `walk`).
 struct Counting<'a> {
     inner: &'a TetMedium<'a>,
     tets: u64,
@@ -75,17 +76,6 @@ impl Medium for Counting<'_> {
             visit(s)
         });
         self.count(tets.into_iter());
-    }
-
-    fn optical_depth(
-        &self,
-        sigma_t: f64,
-        ray: Ray,
-        span: (f64, f64),
-        hint: Option<u32>,
-        limit: f64,
-    ) -> f64 {
-        meshhaze::optics::medium::optical_depth_by_walk(self, sigma_t, ray, span, hint, limit)
     }
 
     fn record_flight(
